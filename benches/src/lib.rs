@@ -1,0 +1,1 @@
+//! Benchmarks of inhand. Empty until the benchmark issue.

@@ -1,0 +1,1 @@
+//! `inhandd`: the shared-memory planner daemon. Empty until the daemon issue.

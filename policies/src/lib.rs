@@ -1,0 +1,66 @@
+//! # inhand-policies: the planning science of inhand
+//!
+//! Grasp-sequence planning for in-hand manipulation after U. Prieur's thesis: states
+//! are the 33 Feix grasp types plus an absorbing failure state; per object class each
+//! transition has a success probability; a finite-horizon MDP gives the most likely
+//! grasp sequence to the task grasp and ranks candidate initial grasps.
+//!
+//! Why it is shaped this way:
+//! - **Pure.** No I/O, threads or clock: data files are parsed from `&str` that the
+//!   caller hands in, and the shipped data is embedded, so the daemon, the CLI and the
+//!   tests all compute the same thing and replay is deterministic.
+//! - **Precompute, then look up.** [`PolicySet`] solves every (object, task) by
+//!   backward induction once; a plan query is a walk over stored choices. Constrained
+//!   replans and k-best run on the fly over a [`Scratch`] reserved at set-up, so no
+//!   query allocates.
+//! - **Typed at the edges.** [`Planner`] validates ids and capacities and answers with
+//!   typed `Copy` errors naming the bad field; the solver underneath works on 0-based
+//!   state indices of any model size (synthetic models in benchmarks).
+//!
+//! ```
+//! use inhand_policies::*;
+//! let planner = Planner::shipped();
+//! let pen = planner.objects().resolve("test tube").unwrap();
+//! let plan = planner.plan(&PlanRequest::new(pen, GraspId(8), GraspId(15)), &mut planner.scratch()).unwrap();
+//! assert!((plan.probability() - 0.8f64.powi(4)).abs() < 1e-12); // the seed's pipette plan
+//! ```
+
+mod graph;
+mod keygrasps;
+mod model;
+mod objects;
+mod planner;
+mod policy;
+mod prior;
+mod rank;
+mod solver;
+mod taxonomy;
+
+pub use graph::transition_graph_dot;
+pub use keygrasps::{KeyGraspScore, key_grasps};
+pub use model::{DEFAULT_PRIOR_WEIGHT, ModelError, Outcome, TransitionModel, eq_4_19};
+pub use objects::{
+    CatalogError, Classification, ClassifyError, Gaussian, MAX_OBJECT_CLASSES, ObjectCatalog, ObjectClass,
+    ObjectId, SHIPPED_OBJECTS, UnknownObject,
+};
+pub use planner::{
+    MAX_AVOIDED, MAX_EXCLUDED, PlanError, PlanRequest, Planner, PlannerBuildError, PlannerConfig,
+    RankOrPlanError,
+};
+pub use policy::PolicySet;
+pub use prior::{
+    Category, CategoryProbabilities, EXCLUDED_GRASPS, ExpertTable, HOOK_GRASPS, OVERRIDES, PairDerivation,
+    PriorParseError, SHIPPED_PRIOR, SHIPPED_PRIOR_HEADER, derive_pair, derive_table,
+};
+pub use rank::{
+    Candidate, DEFAULT_QUALITY_THRESHOLD, DEFAULT_QUALITY_WEIGHT, DEFAULT_RELEVANCE_THRESHOLD,
+    MAX_CANDIDATES, MergeMethod, RankError, RankedCandidate, rank_candidates,
+};
+pub use solver::{
+    DEFAULT_HORIZON, MAX_ALTERNATIVES, MAX_HORIZON, MAX_PLAN_LEN, Mask, Plan, ProbMatrix, Scratch,
+    SolveError, TIE_TOLERANCE, ValueTable, k_best, plan_constrained, probability_tie,
+};
+pub use taxonomy::{
+    Grasp, GraspId, GraspKind, Opposition, SHIPPED_TAXONOMY, State, Taxonomy, TaxonomyError, Thumb,
+    UnknownGrasp, VirtualFinger,
+};

@@ -1,0 +1,335 @@
+//! The 9 object classes, their members, compatible grasps and the naive Bayes
+//! classifier over cylinder dimensions (section 4.2 of the seed).
+
+use crate::taxonomy::{GraspId, Taxonomy, slugify};
+use serde::Deserialize;
+use std::fmt;
+
+/// Text of the shipped object classes (Tables 4.1, 4.3, 4.4 and Fig. 4.6).
+pub const SHIPPED_OBJECTS: &str = include_str!("../data/objects.toml");
+
+/// Index of an object class in its [`ObjectCatalog`] (0-based, in file order).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct ObjectId(pub u8);
+
+impl ObjectId {
+    /// The 0-based index.
+    pub fn index(self) -> usize {
+        usize::from(self.0)
+    }
+}
+
+impl fmt::Display for ObjectId {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.0)
+    }
+}
+
+/// A Gaussian over one cylinder dimension, in millimetres.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Gaussian {
+    /// Mean, mm.
+    pub mean: f64,
+    /// Variance, mm squared.
+    pub variance: f64,
+}
+
+impl Gaussian {
+    /// Natural log of the density at `x`.
+    fn ln_pdf(self, x: f64) -> f64 {
+        let d = x - self.mean;
+        -0.5 * (2.0 * std::f64::consts::PI * self.variance).ln() - d * d / (2.0 * self.variance)
+    }
+}
+
+/// One object class: objects manipulated the same way.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ObjectClass {
+    /// Short name used on the command line and in JSON, e.g. "bottle".
+    pub slug: String,
+    /// Human name listing the representative objects, e.g. "Bottle, Can, Spray".
+    pub name: String,
+    /// Member object names (lowercase), e.g. ["bottle", "can", "spray"].
+    pub members: Vec<String>,
+    /// Bit `g.index()` set when grasp `g` is feasible on this class.
+    compatible: u64,
+    /// Classifier Gaussian over the diameter.
+    pub diameter_mm: Gaussian,
+    /// Classifier Gaussian over the length.
+    pub length_mm: Gaussian,
+}
+
+impl ObjectClass {
+    /// True when the grasp type is feasible on this class (Fig. 4.6).
+    pub fn is_compatible(&self, grasp: GraspId) -> bool {
+        grasp.0 >= 1 && grasp.0 <= 64 && self.compatible & (1u64 << grasp.index()) != 0
+    }
+
+    /// The compatible grasp ids, ascending.
+    pub fn compatible_grasps(&self) -> Vec<GraspId> {
+        (1..=64u8)
+            .map(GraspId)
+            .filter(|g| self.is_compatible(*g))
+            .collect()
+    }
+}
+
+/// Why an object catalog file was refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CatalogError {
+    /// Not valid TOML of the expected shape.
+    #[error("objects: {0}")]
+    Syntax(String),
+    /// A class is inconsistent.
+    #[error("objects: class '{class}': {message}")]
+    Invalid {
+        /// The class slug.
+        class: String,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// Why an object name was not resolved.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("unknown object '{text}': expected a class ({classes}) or a member object such as can")]
+pub struct UnknownObject {
+    /// What was given.
+    pub text: String,
+    /// The class slugs, comma separated.
+    pub classes: String,
+}
+
+/// Why a classification was refused.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum ClassifyError {
+    /// Diameter not a finite number in (0, 10000] mm.
+    #[error("diameter {0} mm is not a finite length in (0, 10000] mm")]
+    Diameter(f64),
+    /// Length not a finite number in (0, 10000] mm.
+    #[error("length {0} mm is not a finite length in (0, 10000] mm")]
+    Length(f64),
+}
+
+/// The result of classifying a cylinder.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Classification<const N: usize> {
+    /// The most probable class.
+    pub class: ObjectId,
+    /// Posterior probability of each class (uniform class prior), summing to 1.
+    /// Only the first `count` entries are meaningful.
+    pub posterior: [f64; N],
+    /// Number of classes.
+    pub count: usize,
+}
+
+/// Most object classes a catalog may hold (the classifier's posterior is a fixed array).
+pub const MAX_OBJECT_CLASSES: usize = 32;
+
+/// The object classes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ObjectCatalog {
+    classes: Vec<ObjectClass>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CatalogFile {
+    class: Vec<ClassRecord>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ClassRecord {
+    slug: String,
+    name: String,
+    members: Vec<String>,
+    compatible: Vec<u32>,
+    diameter_mm: Gaussian,
+    length_mm: Gaussian,
+}
+
+impl ObjectCatalog {
+    /// The shipped 9 classes.
+    ///
+    /// ```
+    /// let taxonomy = inhand_policies::Taxonomy::shipped();
+    /// let objects = inhand_policies::ObjectCatalog::shipped(&taxonomy);
+    /// assert_eq!(objects.len(), 9);
+    /// ```
+    pub fn shipped(taxonomy: &Taxonomy) -> ObjectCatalog {
+        ObjectCatalog::parse(SHIPPED_OBJECTS, taxonomy).expect("the shipped objects are valid")
+    }
+
+    /// Parses classes in the TOML shape of `policies/data/objects.toml`, checking grasp
+    /// ids against `taxonomy`, that names resolve to one class only, and that the
+    /// classifier parameters are finite with positive variances.
+    pub fn parse(text: &str, taxonomy: &Taxonomy) -> Result<ObjectCatalog, CatalogError> {
+        let file: CatalogFile = toml::from_str(text).map_err(|e| CatalogError::Syntax(e.to_string()))?;
+        if file.class.is_empty() || file.class.len() > MAX_OBJECT_CLASSES {
+            return Err(CatalogError::Syntax(format!(
+                "expected 1 to {MAX_OBJECT_CLASSES} [[class]] entries, found {}",
+                file.class.len()
+            )));
+        }
+        let mut classes: Vec<ObjectClass> = Vec::with_capacity(file.class.len());
+        for record in file.class {
+            let invalid = |message: String| CatalogError::Invalid {
+                class: record.slug.clone(),
+                message,
+            };
+            if slugify(&record.slug) != record.slug || record.slug.is_empty() {
+                return Err(invalid("slug must be lowercase words joined by '-'".into()));
+            }
+            let mut compatible = 0u64;
+            for &g in &record.compatible {
+                if g == 0 || g as usize > taxonomy.len() || g > 64 {
+                    return Err(invalid(format!("compatible grasp {g} is not in the taxonomy")));
+                }
+                compatible |= 1 << (g - 1);
+            }
+            for (field, gaussian) in [
+                ("diameter_mm", record.diameter_mm),
+                ("length_mm", record.length_mm),
+            ] {
+                // Written so that NaN fails.
+                if !(gaussian.mean.is_finite() && gaussian.variance > 0.0 && gaussian.variance.is_finite()) {
+                    return Err(invalid(format!(
+                        "{field} needs a finite mean and a finite positive variance"
+                    )));
+                }
+            }
+            let members: Vec<String> = record.members.iter().map(|m| m.trim().to_lowercase()).collect();
+            let class = ObjectClass {
+                slug: record.slug.clone(),
+                name: record.name,
+                members,
+                compatible,
+                diameter_mm: record.diameter_mm,
+                length_mm: record.length_mm,
+            };
+            let keys: Vec<String> = std::iter::once(class.slug.clone())
+                .chain(class.members.iter().map(|m| slugify(m)))
+                .collect();
+            for key in keys {
+                if classes.iter().any(|c| c.resolves(&key)) {
+                    return Err(invalid(format!("name '{key}' already names another class")));
+                }
+            }
+            classes.push(class);
+        }
+        Ok(ObjectCatalog { classes })
+    }
+
+    /// Number of classes.
+    pub fn len(&self) -> usize {
+        self.classes.len()
+    }
+
+    /// Always false: a catalog has at least one class.
+    pub fn is_empty(&self) -> bool {
+        self.classes.is_empty()
+    }
+
+    /// All classes, in id order.
+    pub fn classes(&self) -> &[ObjectClass] {
+        &self.classes
+    }
+
+    /// The class with this id.
+    pub fn class(&self, id: ObjectId) -> Option<&ObjectClass> {
+        self.classes.get(id.index())
+    }
+
+    /// Resolves a class slug (`"bottle"`), a member object (`"can"`, `"Test Tube"`,
+    /// `"rubik's cube"`) or a class index (`"8"`), case-insensitively.
+    ///
+    /// ```
+    /// let t = inhand_policies::Taxonomy::shipped();
+    /// let objects = inhand_policies::ObjectCatalog::shipped(&t);
+    /// let can = objects.resolve("Can").unwrap();
+    /// assert_eq!(objects.class(can).unwrap().slug, "bottle");
+    /// assert!(objects.resolve("anvil").is_err());
+    /// ```
+    pub fn resolve(&self, text: &str) -> Result<ObjectId, UnknownObject> {
+        let key = slugify(text);
+        if let Ok(index) = text.trim().parse::<usize>() {
+            if index < self.classes.len() {
+                return Ok(ObjectId(index as u8));
+            }
+        }
+        self.classes
+            .iter()
+            .position(|c| c.resolves(&key))
+            .map(|i| ObjectId(i as u8))
+            .ok_or_else(|| UnknownObject {
+                text: text.to_string(),
+                classes: self
+                    .classes
+                    .iter()
+                    .map(|c| c.slug.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            })
+    }
+
+    /// Naive Bayes classification of a cylinder (Table 4.4): the product of the
+    /// diameter and length Gaussians per class, a uniform class prior, normalised to
+    /// a posterior. Computed in log space so far-away inputs do not underflow to 0/0.
+    ///
+    /// # Arguments
+    /// * `diameter_mm`, `length_mm` - the cylinder, finite and in (0, 10000] mm.
+    ///
+    /// # Real-time
+    /// No allocation, no locks: a fixed-size posterior array.
+    ///
+    /// ```
+    /// let t = inhand_policies::Taxonomy::shipped();
+    /// let objects = inhand_policies::ObjectCatalog::shipped(&t);
+    /// let c = objects.classify(15.0, 130.0).unwrap();
+    /// assert_eq!(objects.class(c.class).unwrap().slug, "pen");
+    /// assert!(objects.classify(f64::NAN, 1.0).is_err());
+    /// ```
+    pub fn classify(
+        &self,
+        diameter_mm: f64,
+        length_mm: f64,
+    ) -> Result<Classification<MAX_OBJECT_CLASSES>, ClassifyError> {
+        let valid = |x: f64| x > 0.0 && x <= 10_000.0;
+        if !valid(diameter_mm) {
+            return Err(ClassifyError::Diameter(diameter_mm));
+        }
+        if !valid(length_mm) {
+            return Err(ClassifyError::Length(length_mm));
+        }
+        let mut posterior = [0.0; MAX_OBJECT_CLASSES];
+        let mut best = 0;
+        for (i, class) in self.classes.iter().enumerate() {
+            posterior[i] = class.diameter_mm.ln_pdf(diameter_mm) + class.length_mm.ln_pdf(length_mm);
+            if posterior[i] > posterior[best] {
+                best = i;
+            }
+        }
+        let max = posterior[best];
+        let mut sum = 0.0;
+        for p in posterior.iter_mut().take(self.classes.len()) {
+            *p = (*p - max).exp();
+            sum += *p;
+        }
+        for p in posterior.iter_mut().take(self.classes.len()) {
+            *p /= sum;
+        }
+        Ok(Classification {
+            class: ObjectId(best as u8),
+            posterior,
+            count: self.classes.len(),
+        })
+    }
+}
+
+impl ObjectClass {
+    fn resolves(&self, key: &str) -> bool {
+        self.slug == key || self.members.iter().any(|m| slugify(m) == key)
+    }
+}

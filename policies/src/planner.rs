@@ -1,0 +1,481 @@
+//! The planner: taxonomy, objects, prior, learned model and precomputed policies
+//! behind one validated, typed query API (what the daemon and the CLI call).
+
+use crate::keygrasps::{KeyGraspScore, key_grasps};
+use crate::model::{DEFAULT_PRIOR_WEIGHT, ModelError, Outcome, TransitionModel};
+use crate::objects::{ObjectCatalog, ObjectId};
+use crate::policy::PolicySet;
+use crate::prior::{CategoryProbabilities, ExpertTable};
+use crate::rank::{Candidate, MergeMethod, RankError, RankedCandidate, rank_candidates};
+use crate::solver::{
+    DEFAULT_HORIZON, MAX_ALTERNATIVES, MAX_HORIZON, Plan, ProbMatrix, Scratch, SolveError, k_best,
+    plan_constrained,
+};
+use crate::taxonomy::{GraspId, Taxonomy};
+
+/// Most excluded transitions one request may carry.
+pub const MAX_EXCLUDED: usize = 16;
+/// Most avoided grasps one request may carry.
+pub const MAX_AVOIDED: usize = 16;
+
+/// Settings of a planner.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlannerConfig {
+    /// D, the most transitions in a plan (1..=[`MAX_HORIZON`]; seed: 9).
+    pub horizon: usize,
+    /// ha, the prior's weight in imaginary attempts.
+    pub prior_weight: f64,
+    /// Probabilities of simple and complex transitions.
+    pub probabilities: CategoryProbabilities,
+}
+
+impl Default for PlannerConfig {
+    fn default() -> Self {
+        PlannerConfig {
+            horizon: DEFAULT_HORIZON,
+            prior_weight: DEFAULT_PRIOR_WEIGHT,
+            probabilities: CategoryProbabilities::default(),
+        }
+    }
+}
+
+/// Why a planner could not be built.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum PlannerBuildError {
+    /// Horizon outside 1..=MAX_HORIZON.
+    #[error("horizon {0} is outside 1..={max}", max = MAX_HORIZON)]
+    Horizon(usize),
+    /// The model could not be built.
+    #[error(transparent)]
+    Model(#[from] ModelError),
+}
+
+/// Which field of a query was bad.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum PlanError {
+    /// The object class index is unknown.
+    #[error("object {0} is not a known object class")]
+    Object(ObjectId),
+    /// The start grasp is outside the taxonomy.
+    #[error("from grasp {0} is not in the taxonomy")]
+    From(GraspId),
+    /// The task grasp is outside the taxonomy.
+    #[error("to grasp {0} is not in the taxonomy")]
+    To(GraspId),
+    /// An excluded transition names a grasp outside the taxonomy.
+    #[error("excluded transition {index} names a grasp outside the taxonomy")]
+    Excluded {
+        /// Position in the request.
+        index: usize,
+    },
+    /// An avoided grasp is outside the taxonomy.
+    #[error("avoided grasp {index} is not in the taxonomy")]
+    Avoided {
+        /// Position in the request.
+        index: usize,
+    },
+    /// More excluded transitions than [`MAX_EXCLUDED`].
+    #[error("{0} excluded transitions; at most {max} per request", max = MAX_EXCLUDED)]
+    TooManyExcluded(usize),
+    /// More avoided grasps than [`MAX_AVOIDED`].
+    #[error("{0} avoided grasps; at most {max} per request", max = MAX_AVOIDED)]
+    TooManyAvoided(usize),
+    /// Horizon outside 1..=MAX_HORIZON.
+    #[error("horizon {0} is outside 1..={max}", max = MAX_HORIZON)]
+    Horizon(usize),
+    /// Alternatives outside 1..=MAX_ALTERNATIVES.
+    #[error("{0} alternatives asked; between 1 and {max} allowed", max = MAX_ALTERNATIVES)]
+    Alternatives(usize),
+    /// The task grasp is also in the avoid list.
+    #[error("the task grasp is in the avoid list")]
+    TaskAvoided,
+}
+
+/// A plan query.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlanRequest<'a> {
+    /// Object class.
+    pub object: ObjectId,
+    /// Current grasp.
+    pub from: GraspId,
+    /// Task grasp.
+    pub to: GraspId,
+    /// Directed transitions not to use (found infeasible by the low level).
+    pub excluded: &'a [(GraspId, GraspId)],
+    /// Grasps not to pass through.
+    pub avoided: &'a [GraspId],
+    /// Most transitions; `None` for the planner's horizon.
+    pub horizon: Option<usize>,
+}
+
+impl<'a> PlanRequest<'a> {
+    /// A request without constraints.
+    pub fn new(object: ObjectId, from: GraspId, to: GraspId) -> PlanRequest<'a> {
+        PlanRequest {
+            object,
+            from,
+            to,
+            excluded: &[],
+            avoided: &[],
+            horizon: None,
+        }
+    }
+}
+
+/// Planner state: everything a query reads.
+#[derive(Clone, Debug)]
+pub struct Planner {
+    taxonomy: Taxonomy,
+    objects: ObjectCatalog,
+    table: ExpertTable,
+    config: PlannerConfig,
+    model: TransitionModel,
+    policies: PolicySet,
+}
+
+impl Planner {
+    /// Builds the model from the prior and solves every (object, task).
+    ///
+    /// ```
+    /// use inhand_policies::*;
+    /// let t = Taxonomy::shipped();
+    /// let objects = ObjectCatalog::shipped(&t);
+    /// let planner = Planner::new(t, objects, ExpertTable::shipped(), PlannerConfig::default()).unwrap();
+    /// assert_eq!(planner.horizon(), 9);
+    /// ```
+    pub fn new(
+        taxonomy: Taxonomy,
+        objects: ObjectCatalog,
+        table: ExpertTable,
+        config: PlannerConfig,
+    ) -> Result<Planner, PlannerBuildError> {
+        if !(1..=MAX_HORIZON).contains(&config.horizon) {
+            return Err(PlannerBuildError::Horizon(config.horizon));
+        }
+        let model = TransitionModel::from_prior(
+            &taxonomy,
+            &objects,
+            &table,
+            config.probabilities,
+            config.prior_weight,
+        )?;
+        let policies = PolicySet::solve(&model, config.horizon);
+        Ok(Planner {
+            taxonomy,
+            objects,
+            table,
+            config,
+            model,
+            policies,
+        })
+    }
+
+    /// The shipped taxonomy, objects and prior with default settings.
+    ///
+    /// ```
+    /// use inhand_policies::*;
+    /// let planner = Planner::shipped();
+    /// let pen = planner.objects().resolve("pen").unwrap();
+    /// let plan = planner.plan(&PlanRequest::new(pen, GraspId(8), GraspId(15)), &mut planner.scratch()).unwrap();
+    /// assert_eq!(planner.grasps(&plan), vec![GraspId(8), GraspId(6), GraspId(22), GraspId(2), GraspId(15)]);
+    /// ```
+    pub fn shipped() -> Planner {
+        let taxonomy = Taxonomy::shipped();
+        let objects = ObjectCatalog::shipped(&taxonomy);
+        Planner::new(
+            taxonomy,
+            objects,
+            ExpertTable::shipped(),
+            PlannerConfig::default(),
+        )
+        .expect("the shipped data builds a planner")
+    }
+
+    /// Working memory for constrained queries; make one per thread at set-up.
+    pub fn scratch(&self) -> Scratch {
+        Scratch::new(self.taxonomy.len(), MAX_HORIZON)
+    }
+
+    /// The taxonomy.
+    pub fn taxonomy(&self) -> &Taxonomy {
+        &self.taxonomy
+    }
+
+    /// The object classes.
+    pub fn objects(&self) -> &ObjectCatalog {
+        &self.objects
+    }
+
+    /// The expert table the model was initialised from.
+    pub fn prior_table(&self) -> &ExpertTable {
+        &self.table
+    }
+
+    /// The settings.
+    pub fn config(&self) -> PlannerConfig {
+        self.config
+    }
+
+    /// D, the default horizon.
+    pub fn horizon(&self) -> usize {
+        self.config.horizon
+    }
+
+    /// The learned model.
+    pub fn model(&self) -> &TransitionModel {
+        &self.model
+    }
+
+    /// The precomputed policies.
+    pub fn policies(&self) -> &PolicySet {
+        &self.policies
+    }
+
+    /// A plan's states as grasp ids.
+    pub fn grasps(&self, plan: &Plan) -> Vec<GraspId> {
+        plan.states()
+            .iter()
+            .map(|&s| GraspId::from_index(usize::from(s)))
+            .collect()
+    }
+
+    /// The object-independent prior as a row-major n x n matrix (diagonal 1).
+    pub fn prior_matrix(&self) -> Vec<f64> {
+        let n = self.taxonomy.len();
+        let mut p = vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..n {
+                p[i * n + j] = if i == j {
+                    1.0
+                } else {
+                    self.config
+                        .probabilities
+                        .of(self.table.get(GraspId::from_index(i), GraspId::from_index(j)))
+                };
+            }
+        }
+        p
+    }
+
+    fn matrix(&self, object: ObjectId) -> Result<ProbMatrix<'_>, PlanError> {
+        self.model
+            .matrix(object)
+            .and_then(|p| ProbMatrix::new(self.taxonomy.len(), p))
+            .ok_or(PlanError::Object(object))
+    }
+
+    fn check_grasp(&self, g: GraspId) -> bool {
+        self.taxonomy.grasp(g).is_some()
+    }
+
+    /// Validates a request and converts its constraints to solver states.
+    fn prepare(
+        &self,
+        request: &PlanRequest<'_>,
+        excluded: &mut [(u16, u16); MAX_EXCLUDED],
+        avoided: &mut [u16; MAX_AVOIDED],
+    ) -> Result<(ProbMatrix<'_>, usize), PlanError> {
+        let matrix = self.matrix(request.object)?;
+        if !self.check_grasp(request.from) {
+            return Err(PlanError::From(request.from));
+        }
+        if !self.check_grasp(request.to) {
+            return Err(PlanError::To(request.to));
+        }
+        let horizon = request.horizon.unwrap_or(self.config.horizon);
+        if !(1..=MAX_HORIZON).contains(&horizon) {
+            return Err(PlanError::Horizon(horizon));
+        }
+        if request.excluded.len() > MAX_EXCLUDED {
+            return Err(PlanError::TooManyExcluded(request.excluded.len()));
+        }
+        if request.avoided.len() > MAX_AVOIDED {
+            return Err(PlanError::TooManyAvoided(request.avoided.len()));
+        }
+        for (index, &(a, b)) in request.excluded.iter().enumerate() {
+            if !self.check_grasp(a) || !self.check_grasp(b) {
+                return Err(PlanError::Excluded { index });
+            }
+            excluded[index] = (a.index() as u16, b.index() as u16);
+        }
+        for (index, &g) in request.avoided.iter().enumerate() {
+            if !self.check_grasp(g) {
+                return Err(PlanError::Avoided { index });
+            }
+            avoided[index] = g.index() as u16;
+        }
+        if request.from != request.to && request.avoided.contains(&request.to) {
+            return Err(PlanError::TaskAvoided);
+        }
+        Ok((matrix, horizon))
+    }
+
+    /// The most likely grasp sequence (`from == to`: one grasp, probability 1; no
+    /// sequence with p > 0: the unreachable plan, not an error).
+    ///
+    /// # Arguments
+    /// * `request` - object, grasps, optional exclusions, avoided grasps and horizon.
+    /// * `scratch` - from [`Planner::scratch`]; used only when the request has
+    ///   constraints or its own horizon.
+    ///
+    /// # Real-time
+    /// No allocation or locking. Without constraints: a lookup walk over the
+    /// precomputed policy. With constraints: one backward induction in `scratch`.
+    ///
+    /// ```
+    /// use inhand_policies::*;
+    /// let planner = Planner::shipped();
+    /// let can = planner.objects().resolve("can").unwrap();
+    /// let plan = planner.plan(&PlanRequest::new(can, GraspId(9), GraspId(8)), &mut planner.scratch()).unwrap();
+    /// assert_eq!(plan.probability(), 0.8);
+    /// ```
+    pub fn plan(&self, request: &PlanRequest<'_>, scratch: &mut Scratch) -> Result<Plan, PlanError> {
+        let mut excluded = [(0u16, 0u16); MAX_EXCLUDED];
+        let mut avoided = [0u16; MAX_AVOIDED];
+        let (matrix, horizon) = self.prepare(request, &mut excluded, &mut avoided)?;
+        let (from, to) = (request.from.index(), request.to.index());
+        if request.excluded.is_empty() && request.avoided.is_empty() && horizon == self.config.horizon {
+            return Ok(self.policies.plan(&self.model, request.object, from, to));
+        }
+        plan_constrained(
+            matrix,
+            from,
+            to,
+            horizon,
+            &excluded[..request.excluded.len()],
+            &avoided[..request.avoided.len()],
+            scratch,
+        )
+        .map_err(|e| map_solve_error(e, request))
+    }
+
+    /// The `k` best distinct sequences under the request's constraints, best first,
+    /// written to `out[..returned]` (`out[0]` is the plan).
+    ///
+    /// # Real-time
+    /// No allocation or locking: Yen's algorithm over `scratch`.
+    ///
+    /// ```
+    /// use inhand_policies::*;
+    /// let planner = Planner::shipped();
+    /// let pen = planner.objects().resolve("pen").unwrap();
+    /// let mut out = [Plan::UNREACHABLE; 3];
+    /// let n = planner.alternatives(&PlanRequest::new(pen, GraspId(8), GraspId(15)), 3,
+    ///     &mut planner.scratch(), &mut out).unwrap();
+    /// assert_eq!(n, 3);
+    /// assert!(out[0].probability() >= out[1].probability());
+    /// ```
+    pub fn alternatives(
+        &self,
+        request: &PlanRequest<'_>,
+        k: usize,
+        scratch: &mut Scratch,
+        out: &mut [Plan],
+    ) -> Result<usize, PlanError> {
+        if k == 0 || k > MAX_ALTERNATIVES || k > out.len() {
+            return Err(PlanError::Alternatives(k));
+        }
+        let mut excluded = [(0u16, 0u16); MAX_EXCLUDED];
+        let mut avoided = [0u16; MAX_AVOIDED];
+        let (matrix, horizon) = self.prepare(request, &mut excluded, &mut avoided)?;
+        k_best(
+            matrix,
+            request.from.index(),
+            request.to.index(),
+            horizon,
+            &excluded[..request.excluded.len()],
+            &avoided[..request.avoided.len()],
+            k,
+            scratch,
+            out,
+        )
+        .map_err(|e| map_solve_error(e, request))
+    }
+
+    /// Ranks candidate initial grasps for reaching `task` on `object`.
+    ///
+    /// # Real-time
+    /// No allocation or locking: one lookup walk per candidate, an in-place sort.
+    ///
+    /// ```
+    /// use inhand_policies::*;
+    /// let planner = Planner::shipped();
+    /// let can = planner.objects().resolve("can").unwrap();
+    /// let candidates = [Candidate { grasp: GraspId(9), quality: Some(0.7), id: None },
+    ///                   Candidate { grasp: GraspId(1), quality: Some(0.9), id: Some(7) }];
+    /// let mut out = [RankedCandidate::EMPTY; 2];
+    /// planner.rank(can, GraspId(8), &candidates, MergeMethod::default(), &mut out).unwrap();
+    /// assert_eq!(out[0].candidate.grasp, GraspId(9));
+    /// ```
+    pub fn rank(
+        &self,
+        object: ObjectId,
+        task: GraspId,
+        candidates: &[Candidate],
+        method: MergeMethod,
+        out: &mut [RankedCandidate],
+    ) -> Result<usize, RankOrPlanError> {
+        self.matrix(object)?;
+        if !self.check_grasp(task) {
+            return Err(PlanError::To(task).into());
+        }
+        if let Some(c) = candidates.iter().find(|c| !self.check_grasp(c.grasp)) {
+            return Err(PlanError::From(c.grasp).into());
+        }
+        let to = task.index();
+        Ok(rank_candidates(
+            candidates,
+            |g| self.policies.plan(&self.model, object, g.index(), to),
+            method,
+            out,
+        )?)
+    }
+
+    /// Folds one trial into the model and re-solves that object's tasks.
+    pub fn fold_outcome(&mut self, outcome: Outcome) -> Result<(), ModelError> {
+        self.model.fold_outcome(outcome)?;
+        self.policies.resolve_object(&self.model, outcome.object);
+        Ok(())
+    }
+
+    /// The key-grasp analysis on the object-independent prior, best first.
+    pub fn key_grasps(&self) -> Vec<KeyGraspScore> {
+        key_grasps(self.taxonomy.len(), &self.prior_matrix())
+    }
+}
+
+/// A ranking failed on the request (object, task, a candidate grasp) or its values.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum RankOrPlanError {
+    /// Object, task or a candidate's grasp is bad.
+    #[error(transparent)]
+    Plan(#[from] PlanError),
+    /// Qualities, method parameter or count are bad.
+    #[error(transparent)]
+    Rank(#[from] RankError),
+}
+
+impl RankedCandidate {
+    /// A placeholder for output arrays.
+    pub const EMPTY: RankedCandidate = RankedCandidate {
+        candidate: Candidate {
+            grasp: GraspId(0),
+            quality: None,
+            id: None,
+        },
+        index: 0,
+        relevance: 0.0,
+        selected: false,
+        score: 0.0,
+        plan: Plan::UNREACHABLE,
+    };
+}
+
+fn map_solve_error(e: SolveError, request: &PlanRequest<'_>) -> PlanError {
+    match e {
+        SolveError::Horizon(h) => PlanError::Horizon(h),
+        SolveError::Alternatives(k) => PlanError::Alternatives(k),
+        SolveError::TaskAvoided => PlanError::TaskAvoided,
+        SolveError::State(_) | SolveError::ScratchSize => PlanError::From(request.from),
+    }
+}

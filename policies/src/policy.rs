@@ -1,0 +1,125 @@
+//! Precomputed policies: one solved [`ValueTable`] per (object, task), so a plan query
+//! is a lookup walk, and the stochastic policy of Algorithm 1.
+
+use crate::model::TransitionModel;
+use crate::objects::ObjectId;
+use crate::solver::{MAX_HORIZON, Plan, ProbMatrix, ValueTable};
+
+/// Every (object, task) solved for one horizon.
+#[derive(Clone, Debug)]
+pub struct PolicySet {
+    n: usize,
+    horizon: usize,
+    /// `tables[object * n + task]`.
+    tables: Vec<ValueTable>,
+}
+
+impl PolicySet {
+    /// Solves all objects x tasks of `model` (the precomputation; allocates).
+    /// `horizon` is clamped to 1..=[`MAX_HORIZON`].
+    ///
+    /// ```
+    /// use inhand_policies::*;
+    /// let t = Taxonomy::shipped();
+    /// let objects = ObjectCatalog::shipped(&t);
+    /// let model = TransitionModel::from_prior(&t, &objects, &ExpertTable::shipped(),
+    ///     CategoryProbabilities::default(), DEFAULT_PRIOR_WEIGHT).unwrap();
+    /// let policies = PolicySet::solve(&model, DEFAULT_HORIZON);
+    /// let can = objects.resolve("can").unwrap();
+    /// let plan = policies.plan(&model, can, GraspId(9).index(), GraspId(8).index());
+    /// assert_eq!(plan.states(), &[8, 7]); // grasps 9 -> 8, as 0-based states
+    /// ```
+    pub fn solve(model: &TransitionModel, horizon: usize) -> PolicySet {
+        let horizon = horizon.clamp(1, MAX_HORIZON);
+        let n = model.states();
+        let mut set = PolicySet {
+            n,
+            horizon,
+            tables: (0..model.objects() * n)
+                .map(|_| ValueTable::with_capacity(n, horizon))
+                .collect(),
+        };
+        for m in 0..model.objects() {
+            set.resolve_object(model, ObjectId(m as u8));
+        }
+        set
+    }
+
+    /// Re-solves the tasks of one object after its probabilities changed (no allocation).
+    pub fn resolve_object(&mut self, model: &TransitionModel, object: ObjectId) {
+        let Some(matrix) = model.matrix(object).and_then(|p| ProbMatrix::new(self.n, p)) else {
+            return;
+        };
+        let start = object.index() * self.n;
+        for (task, table) in self.tables[start..start + self.n].iter_mut().enumerate() {
+            table.solve(matrix, task, self.horizon, None);
+        }
+    }
+
+    /// The horizon the tables were solved for.
+    pub fn horizon(&self) -> usize {
+        self.horizon
+    }
+
+    /// The solved table of (object, task), if both are in range.
+    pub fn table(&self, object: ObjectId, task: usize) -> Option<&ValueTable> {
+        if task >= self.n {
+            return None;
+        }
+        self.tables.get(object.index() * self.n + task)
+    }
+
+    /// The optimal plan: a lookup walk over the precomputed choices.
+    /// Out-of-range arguments give the unreachable plan.
+    ///
+    /// # Real-time
+    /// No allocation, no locking, no solving: at most `horizon` table lookups.
+    pub fn plan(&self, model: &TransitionModel, object: ObjectId, from: usize, to: usize) -> Plan {
+        match (
+            self.table(object, to),
+            model.matrix(object).and_then(|p| ProbMatrix::new(self.n, p)),
+        ) {
+            (Some(table), Some(matrix)) => table.walk(matrix, from),
+            _ => Plan::UNREACHABLE,
+        }
+    }
+
+    /// The stochastic policy of Algorithm 1 at `state` for `task`: q_j proportional to
+    /// Q*(a_{state,j}) = p(state -> j) * V*_{D-1}(j) over moves j != state, normalised.
+    /// Writes q into `out[..n]` and returns the sum of Q* before normalising (0 when no
+    /// move leads to the task; then `out` is all 0). At the task itself the policy is
+    /// to stay, and `out` is all 0 as well.
+    ///
+    /// # Real-time
+    /// No allocation: O(n).
+    pub fn action_distribution(
+        &self,
+        model: &TransitionModel,
+        object: ObjectId,
+        state: usize,
+        task: usize,
+        out: &mut [f64],
+    ) -> f64 {
+        out.iter_mut().for_each(|q| *q = 0.0);
+        let (Some(table), Some(matrix)) = (
+            self.table(object, task),
+            model.matrix(object).and_then(|p| ProbMatrix::new(self.n, p)),
+        ) else {
+            return 0.0;
+        };
+        if state >= self.n || state == task || out.len() < self.n {
+            return 0.0;
+        }
+        let mut sum = 0.0;
+        for (j, q) in out.iter_mut().enumerate().take(self.n) {
+            if j != state {
+                *q = table.action_value(matrix, state, j, self.horizon);
+                sum += *q;
+            }
+        }
+        if sum > 0.0 {
+            out.iter_mut().take(self.n).for_each(|q| *q /= sum);
+        }
+        sum
+    }
+}

@@ -1,0 +1,216 @@
+//! Ranking candidate initial grasps by task relevance and grasp quality (5.2.2).
+
+use crate::solver::{Plan, probability_tie};
+use crate::taxonomy::GraspId;
+use std::cmp::Ordering;
+
+/// Most candidates one ranking may hold.
+pub const MAX_CANDIDATES: usize = 64;
+/// Default quality threshold of [`MergeMethod::QualityFirst`].
+pub const DEFAULT_QUALITY_THRESHOLD: f64 = 0.5;
+/// Default relevance threshold of [`MergeMethod::RelevanceFirst`].
+pub const DEFAULT_RELEVANCE_THRESHOLD: f64 = 0.1;
+/// Default quality weight of [`MergeMethod::Weighted`].
+pub const DEFAULT_QUALITY_WEIGHT: f64 = 0.5;
+
+/// A candidate initial grasp from grasp synthesis.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Candidate {
+    /// Its grasp type.
+    pub grasp: GraspId,
+    /// Grasp quality metric in [0, 1], if the synthesiser computed one.
+    pub quality: Option<f64>,
+    /// The caller's own id for the candidate, echoed back.
+    pub id: Option<u64>,
+}
+
+/// How grasp quality and task relevance are merged (the three methods of 5.2.2).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum MergeMethod {
+    /// The seed's choice: candidates with quality >= threshold (or no quality given)
+    /// first, ranked by relevance; then the others, ranked the same way.
+    QualityFirst {
+        /// Quality threshold in [0, 1].
+        threshold: f64,
+    },
+    /// Candidates with relevance >= threshold first, ranked by quality; then the others.
+    RelevanceFirst {
+        /// Relevance threshold in [0, 1].
+        threshold: f64,
+    },
+    /// Score = w * quality + (1 - w) * relevance (a missing quality counts 0).
+    Weighted {
+        /// Weight of quality, w in [0, 1].
+        quality_weight: f64,
+    },
+}
+
+impl Default for MergeMethod {
+    fn default() -> Self {
+        MergeMethod::QualityFirst {
+            threshold: DEFAULT_QUALITY_THRESHOLD,
+        }
+    }
+}
+
+/// Why a ranking was refused.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum RankError {
+    /// A candidate's quality is not in [0, 1] (or is NaN).
+    #[error("candidate {index}: quality {quality} is not a number in [0, 1]")]
+    Quality {
+        /// Position in the request.
+        index: usize,
+        /// The value given.
+        quality: f64,
+    },
+    /// The method's parameter is not in [0, 1] (or is NaN).
+    #[error("{name} {value} is not a number in [0, 1]")]
+    Parameter {
+        /// Which parameter.
+        name: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// More candidates than [`MAX_CANDIDATES`] or than the output can hold.
+    #[error("{0} candidates; at most {max} per request", max = MAX_CANDIDATES)]
+    TooMany(usize),
+    /// No candidates.
+    #[error("no candidates given")]
+    Empty,
+}
+
+/// One ranked candidate.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RankedCandidate {
+    /// The candidate as given.
+    pub candidate: Candidate,
+    /// Position in the request.
+    pub index: usize,
+    /// Task relevance: success probability of reaching the task grasp.
+    pub relevance: f64,
+    /// Passed the method's threshold (always true for `Weighted`).
+    pub selected: bool,
+    /// The merged score for `Weighted`; the relevance otherwise.
+    pub score: f64,
+    /// The sequence from the candidate grasp to the task grasp.
+    pub plan: Plan,
+}
+
+impl MergeMethod {
+    /// Checks the parameter is in [0, 1], written so that NaN fails.
+    pub fn validate(self) -> Result<(), RankError> {
+        let (name, value) = match self {
+            MergeMethod::QualityFirst { threshold } => ("quality threshold", threshold),
+            MergeMethod::RelevanceFirst { threshold } => ("relevance threshold", threshold),
+            MergeMethod::Weighted { quality_weight } => ("quality weight", quality_weight),
+        };
+        if (0.0..=1.0).contains(&value) {
+            Ok(())
+        } else {
+            Err(RankError::Parameter { name, value })
+        }
+    }
+}
+
+fn quality_desc(a: Option<f64>, b: Option<f64>) -> Ordering {
+    match (a, b) {
+        (Some(x), Some(y)) => y.partial_cmp(&x).unwrap_or(Ordering::Equal),
+        (Some(_), None) => Ordering::Less,
+        (None, Some(_)) => Ordering::Greater,
+        (None, None) => Ordering::Equal,
+    }
+}
+
+fn desc(a: f64, b: f64) -> Ordering {
+    if probability_tie(a, b) {
+        Ordering::Equal
+    } else {
+        b.partial_cmp(&a).unwrap_or(Ordering::Equal)
+    }
+}
+
+/// Ranks candidates given their plans to the task.
+///
+/// # Arguments
+/// * `candidates` - up to [`MAX_CANDIDATES`], qualities in [0, 1].
+/// * `plan_of` - the plan from a grasp to the task (the relevance is its probability).
+/// * `method` - how quality and relevance merge.
+/// * `out` - receives the ranking, best first, in `out[..candidates.len()]`.
+///
+/// Ties end in a fixed order: same grasp type by quality (missing last), then by grasp
+/// id, then by request position, so the ranking is deterministic.
+///
+/// # Real-time
+/// No allocation: an in-place unstable sort over `out`.
+///
+/// ```
+/// use inhand_policies::*;
+/// let plan = |g: GraspId| Plan::from_states(&[g.index() as u16], |_, _| 1.0).unwrap();
+/// let candidates = [
+///     Candidate { grasp: GraspId(9), quality: Some(0.7), id: None },
+///     Candidate { grasp: GraspId(6), quality: Some(0.2), id: None },
+/// ];
+/// let mut slots = [RankedCandidate { candidate: candidates[0], index: 0, relevance: 0.0,
+///     selected: false, score: 0.0, plan: Plan::UNREACHABLE }; 2];
+/// let n = rank_candidates(&candidates, plan, MergeMethod::default(), &mut slots).unwrap();
+/// assert_eq!(n, 2);
+/// assert_eq!(slots[0].candidate.grasp, GraspId(9)); // 6 is below the quality threshold
+/// ```
+pub fn rank_candidates(
+    candidates: &[Candidate],
+    mut plan_of: impl FnMut(GraspId) -> Plan,
+    method: MergeMethod,
+    out: &mut [RankedCandidate],
+) -> Result<usize, RankError> {
+    method.validate()?;
+    if candidates.is_empty() {
+        return Err(RankError::Empty);
+    }
+    if candidates.len() > MAX_CANDIDATES || candidates.len() > out.len() {
+        return Err(RankError::TooMany(candidates.len()));
+    }
+    for (index, c) in candidates.iter().enumerate() {
+        if let Some(q) = c.quality {
+            if !(0.0..=1.0).contains(&q) {
+                return Err(RankError::Quality { index, quality: q });
+            }
+        }
+    }
+    for (index, (c, slot)) in candidates.iter().zip(out.iter_mut()).enumerate() {
+        let plan = plan_of(c.grasp);
+        let relevance = plan.probability();
+        let (selected, score) = match method {
+            MergeMethod::QualityFirst { threshold } => (c.quality.is_none_or(|q| q >= threshold), relevance),
+            MergeMethod::RelevanceFirst { threshold } => (relevance >= threshold, relevance),
+            MergeMethod::Weighted { quality_weight } => (
+                true,
+                quality_weight * c.quality.unwrap_or(0.0) + (1.0 - quality_weight) * relevance,
+            ),
+        };
+        *slot = RankedCandidate {
+            candidate: *c,
+            index,
+            relevance,
+            selected,
+            score,
+            plan,
+        };
+    }
+    let ranked = &mut out[..candidates.len()];
+    ranked.sort_unstable_by(|a, b| {
+        let primary = b.selected.cmp(&a.selected).then_with(|| match method {
+            MergeMethod::QualityFirst { .. } => desc(a.relevance, b.relevance),
+            MergeMethod::RelevanceFirst { .. } => quality_desc(a.candidate.quality, b.candidate.quality)
+                .then_with(|| desc(a.relevance, b.relevance)),
+            MergeMethod::Weighted { .. } => {
+                desc(a.score, b.score).then_with(|| desc(a.relevance, b.relevance))
+            }
+        });
+        primary
+            .then_with(|| quality_desc(a.candidate.quality, b.candidate.quality))
+            .then_with(|| a.candidate.grasp.cmp(&b.candidate.grasp))
+            .then_with(|| a.index.cmp(&b.index))
+    });
+    Ok(candidates.len())
+}
