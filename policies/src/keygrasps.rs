@@ -119,13 +119,19 @@ pub fn key_grasps(n: usize, p: &[f64]) -> Vec<KeyGraspScore> {
             }
         })
         .collect();
-    // Sums of the same figures in another order differ in the last bits: treat those as ties.
-    scores.sort_by(|a, b| {
-        if crate::solver::probability_tie(a.score, b.score) {
-            a.state.cmp(&b.state)
-        } else {
-            b.score.total_cmp(&a.score)
+    // Sums of the same figures in another order differ in the last bits: snap runs of
+    // near-equal scores to one key so ties fall to the state index (a total order).
+    scores.sort_by(|a, b| b.score.total_cmp(&a.score));
+    let mut keys = Vec::with_capacity(n);
+    let mut head = f64::NAN;
+    for s in &scores {
+        if !crate::solver::probability_tie(s.score, head) {
+            head = s.score;
         }
-    });
+        keys.push((head, s.state));
+    }
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| keys[b].0.total_cmp(&keys[a].0).then(keys[a].1.cmp(&keys[b].1)));
+    let scores: Vec<KeyGraspScore> = order.into_iter().map(|i| scores[i]).collect();
     scores
 }

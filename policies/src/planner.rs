@@ -468,6 +468,8 @@ impl RankedCandidate {
         selected: false,
         score: 0.0,
         plan: Plan::UNREACHABLE,
+        relevance_key: 0.0,
+        score_key: 0.0,
     };
 }
 

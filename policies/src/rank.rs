@@ -95,6 +95,10 @@ pub struct RankedCandidate {
     pub score: f64,
     /// The sequence from the candidate grasp to the task grasp.
     pub plan: Plan,
+    /// `relevance` and `score` with near-ties (see [`probability_tie`]) snapped to one
+    /// value, so the final sort compares exactly and its order is total.
+    pub(crate) relevance_key: f64,
+    pub(crate) score_key: f64,
 }
 
 impl MergeMethod {
@@ -122,11 +126,21 @@ fn quality_desc(a: Option<f64>, b: Option<f64>) -> Ordering {
     }
 }
 
-fn desc(a: f64, b: f64) -> Ordering {
-    if probability_tie(a, b) {
-        Ordering::Equal
-    } else {
-        b.partial_cmp(&a).unwrap_or(Ordering::Equal)
+/// Sorts by `value` descending, then gives every run of near-equal values the run's
+/// first value as its key.
+fn snap_ties(
+    ranked: &mut [RankedCandidate],
+    value: fn(&RankedCandidate) -> f64,
+    set_key: fn(&mut RankedCandidate, f64),
+) {
+    ranked.sort_unstable_by(|a, b| value(b).total_cmp(&value(a)));
+    let mut head = f64::NAN;
+    for r in ranked.iter_mut() {
+        let v = value(r);
+        if !probability_tie(v, head) {
+            head = v;
+        }
+        set_key(r, head);
     }
 }
 
@@ -151,8 +165,7 @@ fn desc(a: f64, b: f64) -> Ordering {
 ///     Candidate { grasp: GraspId(9), quality: Some(0.7), id: None },
 ///     Candidate { grasp: GraspId(6), quality: Some(0.2), id: None },
 /// ];
-/// let mut slots = [RankedCandidate { candidate: candidates[0], index: 0, relevance: 0.0,
-///     selected: false, score: 0.0, plan: Plan::UNREACHABLE }; 2];
+/// let mut slots = [RankedCandidate::EMPTY; 2];
 /// let n = rank_candidates(&candidates, plan, MergeMethod::default(), &mut slots).unwrap();
 /// assert_eq!(n, 2);
 /// assert_eq!(slots[0].candidate.grasp, GraspId(9)); // 6 is below the quality threshold
@@ -195,16 +208,21 @@ pub fn rank_candidates(
             selected,
             score,
             plan,
+            relevance_key: relevance,
+            score_key: score,
         };
     }
     let ranked = &mut out[..candidates.len()];
+    snap_ties(ranked, |r| r.relevance, |r, k| r.relevance_key = k);
+    snap_ties(ranked, |r| r.score, |r, k| r.score_key = k);
+    let desc = |a: f64, b: f64| b.total_cmp(&a);
     ranked.sort_unstable_by(|a, b| {
         let primary = b.selected.cmp(&a.selected).then_with(|| match method {
-            MergeMethod::QualityFirst { .. } => desc(a.relevance, b.relevance),
+            MergeMethod::QualityFirst { .. } => desc(a.relevance_key, b.relevance_key),
             MergeMethod::RelevanceFirst { .. } => quality_desc(a.candidate.quality, b.candidate.quality)
-                .then_with(|| desc(a.relevance, b.relevance)),
+                .then_with(|| desc(a.relevance_key, b.relevance_key)),
             MergeMethod::Weighted { .. } => {
-                desc(a.score, b.score).then_with(|| desc(a.relevance, b.relevance))
+                desc(a.score_key, b.score_key).then_with(|| desc(a.relevance_key, b.relevance_key))
             }
         });
         primary
