@@ -57,9 +57,9 @@ pub fn key_grasps(n: usize, p: &[f64]) -> Vec<KeyGraspScore> {
         let mut k = 0;
         while k < members.len() {
             let i = members[k];
-            for j in 0..n {
-                if group[j] == usize::MAX && (w(i, j) > 0.0 || w(j, i) > 0.0) {
-                    group[j] = id;
+            for (j, g) in group.iter_mut().enumerate() {
+                if *g == usize::MAX && (w(i, j) > 0.0 || w(j, i) > 0.0) {
+                    *g = id;
                     members.push(j);
                 }
             }

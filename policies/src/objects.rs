@@ -259,9 +259,12 @@ impl ObjectCatalog {
                 return Ok(ObjectId(index as u8));
             }
         }
+        let plain = text
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, ' ' | '-' | '_' | '\''));
         self.classes
             .iter()
-            .position(|c| c.resolves(&key))
+            .position(|c| plain && c.resolves(&key))
             .map(|i| ObjectId(i as u8))
             .ok_or_else(|| UnknownObject {
                 text: text.to_string(),

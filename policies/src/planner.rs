@@ -438,6 +438,36 @@ impl Planner {
         Ok(())
     }
 
+    /// Folds a batch of trials (a replayed log, say), then re-solves each object that
+    /// changed once. Stops at the first bad outcome, returning its position; the
+    /// outcomes before it stay folded and their objects are re-solved.
+    ///
+    /// ```
+    /// use inhand_policies::*;
+    /// let mut planner = Planner::shipped();
+    /// let can = planner.objects().resolve("can").unwrap();
+    /// let trial = Outcome { object: can, from: GraspId(9), to: GraspId(8), success: true };
+    /// planner.fold_outcomes(&[trial, trial]).unwrap();
+    /// assert_eq!(planner.model().observed(can, GraspId(9), GraspId(8)), (2, 2));
+    /// ```
+    pub fn fold_outcomes(&mut self, outcomes: &[Outcome]) -> Result<(), (usize, ModelError)> {
+        let mut touched = 0u64;
+        let mut result = Ok(());
+        for (index, outcome) in outcomes.iter().enumerate() {
+            if let Err(e) = self.model.fold_outcome(*outcome) {
+                result = Err((index, e));
+                break;
+            }
+            touched |= 1 << outcome.object.index();
+        }
+        for m in 0..self.objects.len() {
+            if touched & (1 << m) != 0 {
+                self.policies.resolve_object(&self.model, ObjectId(m as u8));
+            }
+        }
+        result
+    }
+
     /// The key-grasp analysis on the object-independent prior, best first.
     pub fn key_grasps(&self) -> Vec<KeyGraspScore> {
         key_grasps(self.taxonomy.len(), &self.prior_matrix())

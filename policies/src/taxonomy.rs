@@ -353,6 +353,12 @@ impl Taxonomy {
                 _ => Err(unknown()),
             };
         }
+        if !trimmed
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, ' ' | '-' | '_'))
+        {
+            return Err(unknown());
+        }
         let slug = slugify(trimmed);
         self.grasps
             .iter()

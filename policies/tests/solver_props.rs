@@ -1,4 +1,5 @@
 //! Backward induction and k-best against brute-force enumeration on random small models.
+#![allow(clippy::too_many_arguments)]
 
 use inhand_policies::{Plan, ProbMatrix, Scratch, TIE_TOLERANCE, k_best, plan_constrained};
 use proptest::prelude::*;

@@ -1,0 +1,213 @@
+//! Folding outcomes: eq. 4.19 exactly, deterministic replay, and plans that follow.
+
+use inhand_policies::*;
+use rand::{Rng, SeedableRng};
+
+fn outcomes(seed: u64, count: usize, objects: usize) -> Vec<Outcome> {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+    (0..count)
+        .map(|_| {
+            let from = rng.random_range(1..=33u8);
+            let mut to = rng.random_range(1..=33u8);
+            if to == from {
+                to = from % 33 + 1;
+            }
+            Outcome {
+                object: ObjectId(rng.random_range(0..objects) as u8),
+                from: GraspId(from),
+                to: GraspId(to),
+                success: rng.random_bool(0.6),
+            }
+        })
+        .collect()
+}
+
+fn bits(planner: &Planner) -> Vec<u64> {
+    (0..planner.objects().len())
+        .flat_map(|m| {
+            planner
+                .model()
+                .matrix(ObjectId(m as u8))
+                .unwrap()
+                .iter()
+                .map(|p| p.to_bits())
+        })
+        .collect()
+}
+
+#[test]
+fn folded_probability_is_eq_4_19_exactly() {
+    let mut planner = Planner::shipped();
+    let ha = planner.model().prior_weight();
+    let log = outcomes(1, 5_000, 9);
+    planner.fold_outcomes(&log).unwrap();
+    let mut counts = std::collections::HashMap::new();
+    for x in &log {
+        let entry = counts.entry((x.object, x.from, x.to)).or_insert((0u64, 0u64));
+        entry.0 += 1;
+        entry.1 += u64::from(x.success);
+    }
+    let mut checked = 0;
+    for m in 0..9u8 {
+        for from in 1..=33u8 {
+            for to in 1..=33u8 {
+                if from == to {
+                    continue;
+                }
+                let (o, a, b) = (ObjectId(m), GraspId(from), GraspId(to));
+                let (attempts, successes) = counts.get(&(o, a, b)).copied().unwrap_or((0, 0));
+                assert_eq!(planner.model().observed(o, a, b), (attempts, successes));
+                let p0 = planner.model().initial_probability(o, a, b);
+                let expected = (ha * p0 + successes as f64) / (ha + attempts as f64);
+                assert_eq!(planner.model().probability(o, a, b).to_bits(), expected.to_bits());
+                checked += usize::from(attempts > 0);
+            }
+        }
+    }
+    assert!(checked > 2_000, "only {checked} transitions were exercised");
+}
+
+#[test]
+fn replaying_outcomes_gives_an_identical_model_in_any_order() {
+    let log = outcomes(2, 3_000, 9);
+    let mut first = Planner::shipped();
+    let mut second = Planner::shipped();
+    let mut shuffled = Planner::shipped();
+    // One at a time (re-solving after each) and as one batch must agree.
+    for o in &log[..300] {
+        first.fold_outcome(*o).unwrap();
+    }
+    first.fold_outcomes(&log[300..]).unwrap();
+    second.fold_outcomes(&log).unwrap();
+    let mut reordered = log.clone();
+    reordered.reverse();
+    shuffled.fold_outcomes(&reordered).unwrap();
+    assert_eq!(bits(&first), bits(&second));
+    assert_eq!(bits(&first), bits(&shuffled));
+    assert_ne!(bits(&first), bits(&Planner::shipped()));
+    // The re-solved policies agree too.
+    let mut scratch = first.scratch();
+    for m in 0..9u8 {
+        for (from, to) in [(8, 15), (9, 8), (1, 33), (24, 16)] {
+            let request = PlanRequest::new(ObjectId(m), GraspId(from), GraspId(to));
+            let a = first.plan(&request, &mut scratch).unwrap();
+            let b = shuffled.plan(&request, &mut scratch).unwrap();
+            assert_eq!(
+                (a.states(), a.probability().to_bits()),
+                (b.states(), b.probability().to_bits())
+            );
+        }
+    }
+}
+
+#[test]
+fn failures_reroute_the_plan_and_successes_open_new_ways() {
+    let mut planner = Planner::shipped();
+    let can = planner.objects().resolve("can").unwrap();
+    let request = PlanRequest::new(can, GraspId(9), GraspId(8));
+    let mut scratch = planner.scratch();
+    assert_eq!(
+        planner.grasps(&planner.plan(&request, &mut scratch).unwrap()),
+        [9, 8].map(GraspId)
+    );
+    for _ in 0..40 {
+        planner
+            .fold_outcome(Outcome {
+                object: can,
+                from: GraspId(9),
+                to: GraspId(8),
+                success: false,
+            })
+            .unwrap();
+    }
+    let p = planner.model().probability(can, GraspId(9), GraspId(8));
+    assert_eq!(p, 8.0 / 50.0);
+    let rerouted = planner.plan(&request, &mut scratch).unwrap();
+    assert_eq!(rerouted.transitions(), 2, "{:?}", planner.grasps(&rerouted));
+    // The reverse direction is its own transition and is unchanged.
+    assert_eq!(planner.model().probability(can, GraspId(8), GraspId(9)), 0.8);
+    // An impossible transition the robot keeps achieving becomes usable.
+    let pen = planner.objects().resolve("pen").unwrap();
+    assert_eq!(planner.model().probability(pen, GraspId(8), GraspId(15)), 0.0);
+    for _ in 0..90 {
+        planner
+            .fold_outcome(Outcome {
+                object: pen,
+                from: GraspId(8),
+                to: GraspId(15),
+                success: true,
+            })
+            .unwrap();
+    }
+    let direct = planner
+        .plan(&PlanRequest::new(pen, GraspId(8), GraspId(15)), &mut scratch)
+        .unwrap();
+    assert_eq!(planner.grasps(&direct), [8, 15].map(GraspId));
+    assert_eq!(direct.probability(), 0.9);
+}
+
+#[test]
+fn bad_outcomes_are_refused_and_change_nothing() {
+    let mut planner = Planner::shipped();
+    let before = bits(&planner);
+    let bad = [
+        Outcome {
+            object: ObjectId(9),
+            from: GraspId(1),
+            to: GraspId(2),
+            success: true,
+        },
+        Outcome {
+            object: ObjectId(0),
+            from: GraspId(0),
+            to: GraspId(2),
+            success: true,
+        },
+        Outcome {
+            object: ObjectId(0),
+            from: GraspId(1),
+            to: GraspId(34),
+            success: true,
+        },
+        Outcome {
+            object: ObjectId(0),
+            from: GraspId(5),
+            to: GraspId(5),
+            success: true,
+        },
+    ];
+    for o in bad {
+        assert!(planner.fold_outcome(o).is_err(), "{o:?}");
+    }
+    assert_eq!(before, bits(&planner));
+}
+
+#[test]
+fn prior_weight_is_validated() {
+    let t = Taxonomy::shipped();
+    let objects = ObjectCatalog::shipped(&t);
+    for ha in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        let config = PlannerConfig {
+            prior_weight: ha,
+            ..PlannerConfig::default()
+        };
+        assert!(
+            Planner::new(t.clone(), objects.clone(), ExpertTable::shipped(), config).is_err(),
+            "{ha}"
+        );
+    }
+    let config = PlannerConfig {
+        horizon: 0,
+        ..PlannerConfig::default()
+    };
+    assert!(Planner::new(t.clone(), objects.clone(), ExpertTable::shipped(), config).is_err());
+    let bad_p = CategoryProbabilities {
+        simple: 0.1,
+        complex: 0.5,
+    };
+    let config = PlannerConfig {
+        probabilities: bad_p,
+        ..PlannerConfig::default()
+    };
+    assert!(Planner::new(t, objects, ExpertTable::shipped(), config).is_err());
+}

@@ -1,0 +1,119 @@
+//! The query hot path does not allocate: plan lookups, constrained replans, k-best,
+//! ranking, classification and folding, counted by a counting global allocator.
+
+use inhand_policies::*;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+thread_local! {
+    // Only the measuring thread counts: the test harness allocates on its own threads.
+    static ARMED: Cell<bool> = const { Cell::new(false) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if ARMED.with(Cell::get) {
+            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        if ARMED.with(Cell::get) {
+            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations_in(f: impl FnOnce()) -> usize {
+    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    ARMED.with(|a| a.set(true));
+    f();
+    ARMED.with(|a| a.set(false));
+    ALLOCATIONS.load(Ordering::Relaxed) - before
+}
+
+#[test]
+fn the_counter_sees_allocations() {
+    assert!(allocations_in(|| drop(std::hint::black_box(vec![1u8; 64]))) >= 1);
+}
+
+#[test]
+fn queries_do_not_allocate() {
+    let mut planner = Planner::shipped();
+    let mut scratch = planner.scratch();
+    let pen = planner.objects().resolve("pen").unwrap();
+    let can = planner.objects().resolve("can").unwrap();
+    let excluded = [(GraspId(6), GraspId(22)), (GraspId(9), GraspId(22))];
+    let avoided = [GraspId(13)];
+    let candidates: Vec<Candidate> = (1..=33)
+        .cycle()
+        .take(MAX_CANDIDATES)
+        .enumerate()
+        .map(|(i, g)| Candidate {
+            grasp: GraspId(g),
+            quality: Some((i % 10) as f64 / 10.0),
+            id: Some(i as u64),
+        })
+        .collect();
+    let mut ranked = [RankedCandidate::EMPTY; MAX_CANDIDATES];
+    let mut alternatives = [Plan::UNREACHABLE; MAX_ALTERNATIVES];
+    let mut q = [0.0; 33];
+    let mut checksum = 0.0;
+    let count = allocations_in(|| {
+        for from in 1..=33 {
+            for to in 1..=33 {
+                let plan = planner
+                    .plan(&PlanRequest::new(pen, GraspId(from), GraspId(to)), &mut scratch)
+                    .unwrap();
+                checksum += plan.probability();
+            }
+        }
+        let replan = PlanRequest {
+            excluded: &excluded,
+            avoided: &avoided,
+            ..PlanRequest::new(pen, GraspId(8), GraspId(15))
+        };
+        checksum += planner.plan(&replan, &mut scratch).unwrap().probability();
+        let n = planner
+            .alternatives(&replan, MAX_ALTERNATIVES, &mut scratch, &mut alternatives)
+            .unwrap();
+        checksum += n as f64;
+        for method in [
+            MergeMethod::default(),
+            MergeMethod::RelevanceFirst { threshold: 0.1 },
+            MergeMethod::Weighted { quality_weight: 0.3 },
+        ] {
+            let n = planner
+                .rank(can, GraspId(8), &candidates, method, &mut ranked)
+                .unwrap();
+            checksum += ranked[..n][0].relevance;
+        }
+        let c = planner.objects().classify(15.0, 130.0).unwrap();
+        checksum += c.posterior[0];
+        checksum += planner
+            .policies()
+            .action_distribution(planner.model(), pen, 7, 14, &mut q);
+        planner
+            .fold_outcome(Outcome {
+                object: can,
+                from: GraspId(9),
+                to: GraspId(8),
+                success: true,
+            })
+            .unwrap();
+    });
+    assert!(checksum > 0.0);
+    assert_eq!(count, 0, "the hot path allocated {count} times");
+}
