@@ -72,10 +72,10 @@ struct PlanArgs {
     #[arg(long, value_parser = parse_grasp, value_name = "GRASP")]
     avoid: Vec<GraspId>,
     /// Also list the K best distinct sequences (1-16).
-    #[arg(long, value_name = "K", value_parser = clap::value_parser!(u16).range(1..=MAX_ALTERNATIVES as i64))]
+    #[arg(long, value_name = "K", allow_negative_numbers = true, value_parser = clap::value_parser!(u16).range(1..=MAX_ALTERNATIVES as i64))]
     alternatives: Option<u16>,
     /// Most transitions in a plan (1-32; default 9, the seed's D).
-    #[arg(long, value_name = "D", value_parser = clap::value_parser!(u16).range(1..=32))]
+    #[arg(long, value_name = "D", allow_negative_numbers = true, value_parser = clap::value_parser!(u16).range(1..=32))]
     horizon: Option<u16>,
     /// Read one JSON request per stdin line, write one JSON result per line.
     #[arg(long, conflicts_with_all = ["object", "from", "to", "exclude", "avoid", "alternatives", "horizon"])]
@@ -107,23 +107,23 @@ struct RankArgs {
     #[arg(long, value_enum, default_value = "quality-first")]
     method: Method,
     /// Quality threshold of quality-first.
-    #[arg(long, value_parser = parse_unit, default_value_t = DEFAULT_QUALITY_THRESHOLD)]
+    #[arg(long, value_parser = parse_unit, allow_negative_numbers = true, default_value_t = DEFAULT_QUALITY_THRESHOLD)]
     quality_threshold: f64,
     /// Relevance threshold of relevance-first.
-    #[arg(long, value_parser = parse_unit, default_value_t = DEFAULT_RELEVANCE_THRESHOLD)]
+    #[arg(long, value_parser = parse_unit, allow_negative_numbers = true, default_value_t = DEFAULT_RELEVANCE_THRESHOLD)]
     relevance_threshold: f64,
     /// Weight of quality in weighted (relevance gets 1 - w).
-    #[arg(long, value_parser = parse_unit, default_value_t = DEFAULT_QUALITY_WEIGHT)]
+    #[arg(long, value_parser = parse_unit, allow_negative_numbers = true, default_value_t = DEFAULT_QUALITY_WEIGHT)]
     quality_weight: f64,
 }
 
 #[derive(Args, Debug)]
 struct ClassifyArgs {
     /// Cylinder diameter in millimetres.
-    #[arg(long, value_parser = parse_length)]
+    #[arg(long, value_parser = parse_length, allow_negative_numbers = true)]
     diameter_mm: f64,
     /// Cylinder length in millimetres.
-    #[arg(long, value_parser = parse_length)]
+    #[arg(long, value_parser = parse_length, allow_negative_numbers = true)]
     length_mm: f64,
 }
 
@@ -242,8 +242,13 @@ fn main() -> ExitCode {
             // One line naming the flag and the value; clap's usage block follows
             // only with --help.
             let rendered = e.render().to_string();
-            let first = rendered.lines().next().unwrap_or("invalid arguments");
-            eprintln!("inhand: {}", first.trim_start_matches("error: "));
+            let message: Vec<&str> = rendered
+                .lines()
+                .map(str::trim)
+                .take_while(|l| !l.starts_with("Usage:") && !l.starts_with("For more information"))
+                .filter(|l| !l.is_empty() && !l.starts_with("tip:"))
+                .collect();
+            eprintln!("inhand: {}", message.join(" ").trim_start_matches("error: "));
             return ExitCode::from(2);
         }
     };

@@ -25,6 +25,8 @@
 //! assert!((plan.probability() - 0.8f64.powi(4)).abs() < 1e-12); // the seed's pipette plan
 //! ```
 
+#![warn(missing_docs)]
+
 mod graph;
 mod keygrasps;
 mod model;
