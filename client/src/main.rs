@@ -261,8 +261,10 @@ fn main() -> ExitCode {
     }
 }
 
-fn build_planner(cli: &Cli) -> Result<Planner, Failure> {
-    let table = match &cli.prior {
+/// The planner for this invocation; `--prior` is read only by commands that plan.
+fn build_planner(cli: &Cli, needs_prior: bool) -> Result<Planner, Failure> {
+    let prior = cli.prior.as_ref().filter(|_| needs_prior);
+    let table = match prior {
         None => ExpertTable::shipped(),
         Some(path) => {
             let text = std::fs::read_to_string(path)
@@ -278,8 +280,7 @@ fn build_planner(cli: &Cli) -> Result<Planner, Failure> {
         PlannerConfig::default(),
     )
     .map_err(|e| {
-        let flag = cli
-            .prior
+        let flag = prior
             .as_ref()
             .map(|p| format!("--prior {}: ", p.display()))
             .unwrap_or_default();
@@ -297,7 +298,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
             "this version computes in-process only: pass --offline (the inhandd daemon arrives in a later version)",
         ));
     }
-    let planner = build_planner(&cli)?;
+    let planner = build_planner(&cli, needs_planner)?;
     let out = std::io::stdout();
     let mut out = out.lock();
     let write = |out: &mut dyn Write, text: &str| -> Result<(), Failure> {

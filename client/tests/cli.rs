@@ -517,21 +517,12 @@ fn invalid_input_exits_2_with_one_clear_line() {
         &["--offline", "plan", "--object", "pen", "--from", "8"],
         &["--to"],
     );
-    let rank = |candidate: &str| {
-        vec![
-            "--offline",
-            "rank",
-            "--object",
-            "can",
-            "--task",
-            "8",
-            "--candidate",
-            candidate,
-        ]
-        .into_iter()
-        .map(String::from)
-        .collect::<Vec<_>>()
+    let rank_with = |extra: &[&str]| {
+        let mut args = vec!["--offline", "rank", "--object", "can", "--task", "8"];
+        args.extend_from_slice(extra);
+        args.into_iter().map(String::from).collect::<Vec<_>>()
     };
+    let rank = |candidate: &str| rank_with(&["--candidate", candidate]);
     run(rank("9:NaN"), &["--candidate", "'9:NaN'", "quality"]);
     run(rank("9:-0.1"), &["--candidate", "'9:-0.1'"]);
     run(rank("9:1.5"), &["--candidate", "'9:1.5'"]);
@@ -542,34 +533,12 @@ fn invalid_input_exits_2_with_one_clear_line() {
         &["--offline", "rank", "--object", "can", "--task", "8"],
         &["--candidate"],
     );
-    invalid(
-        &[
-            "--offline",
-            "rank",
-            "--object",
-            "can",
-            "--task",
-            "8",
-            "--candidate",
-            "9",
-            "--method",
-            "best",
-        ],
+    run(
+        rank_with(&["--candidate", "9", "--method", "best"]),
         &["--method", "'best'"],
     );
-    invalid(
-        &[
-            "--offline",
-            "rank",
-            "--object",
-            "can",
-            "--task",
-            "8",
-            "--candidate",
-            "9",
-            "--quality-threshold",
-            "NaN",
-        ],
+    run(
+        rank_with(&["--candidate", "9", "--quality-threshold", "NaN"]),
         &["--quality-threshold", "'NaN'"],
     );
     invalid(
@@ -584,19 +553,8 @@ fn invalid_input_exits_2_with_one_clear_line() {
         &["classify", "--diameter-mm", "5", "--length-mm", "0"],
         &["--length-mm", "'0'"],
     );
-    invalid(
-        &[
-            "--offline",
-            "rank",
-            "--object",
-            "can",
-            "--task",
-            "8",
-            "--candidate",
-            "9",
-            "--quality-weight",
-            "-1",
-        ],
+    run(
+        rank_with(&["--candidate", "9", "--quality-weight", "-1"]),
         &["--quality-weight", "'-1'"],
     );
     invalid(

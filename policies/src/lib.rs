@@ -59,7 +59,7 @@ pub use rank::{
     MAX_CANDIDATES, MergeMethod, RankError, RankedCandidate, rank_candidates,
 };
 pub use solver::{
-    DEFAULT_HORIZON, MAX_ALTERNATIVES, MAX_HORIZON, MAX_PLAN_LEN, Mask, Plan, ProbMatrix, Scratch,
+    DEFAULT_HORIZON, MAX_ALTERNATIVES, MAX_HORIZON, MAX_PLAN_LEN, Mask, Plan, ProbMatrix, Query, Scratch,
     SolveError, TIE_TOLERANCE, ValueTable, k_best, plan_constrained, probability_tie,
 };
 pub use taxonomy::{

@@ -114,12 +114,12 @@ pub enum ClassifyError {
 
 /// The result of classifying a cylinder.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Classification<const N: usize> {
+pub struct Classification {
     /// The most probable class.
     pub class: ObjectId,
     /// Posterior probability of each class (uniform class prior), summing to 1.
     /// Only the first `count` entries are meaningful.
-    pub posterior: [f64; N],
+    pub posterior: [f64; MAX_OBJECT_CLASSES],
     /// Number of classes.
     pub count: usize,
 }
@@ -242,8 +242,8 @@ impl ObjectCatalog {
         self.classes.get(id.index())
     }
 
-    /// Resolves a class slug (`"bottle"`), a member object (`"can"`, `"Test Tube"`,
-    /// `"rubik's cube"`) or a class index (`"8"`), case-insensitively.
+    /// Resolves a class slug (`"bottle"`) or a member object (`"can"`, `"Test Tube"`,
+    /// `"rubik's cube"`), case-insensitively; spaces and hyphens are alike.
     ///
     /// ```
     /// let t = inhand_policies::Taxonomy::shipped();
@@ -254,11 +254,6 @@ impl ObjectCatalog {
     /// ```
     pub fn resolve(&self, text: &str) -> Result<ObjectId, UnknownObject> {
         let key = slugify(text);
-        if let Ok(index) = text.trim().parse::<usize>() {
-            if index < self.classes.len() {
-                return Ok(ObjectId(index as u8));
-            }
-        }
         let plain = text
             .chars()
             .all(|c| c.is_ascii_alphanumeric() || matches!(c, ' ' | '-' | '_' | '\''));
@@ -294,11 +289,7 @@ impl ObjectCatalog {
     /// assert_eq!(objects.class(c.class).unwrap().slug, "pen");
     /// assert!(objects.classify(f64::NAN, 1.0).is_err());
     /// ```
-    pub fn classify(
-        &self,
-        diameter_mm: f64,
-        length_mm: f64,
-    ) -> Result<Classification<MAX_OBJECT_CLASSES>, ClassifyError> {
+    pub fn classify(&self, diameter_mm: f64, length_mm: f64) -> Result<Classification, ClassifyError> {
         let valid = |x: f64| x > 0.0 && x <= 10_000.0;
         if !valid(diameter_mm) {
             return Err(ClassifyError::Diameter(diameter_mm));

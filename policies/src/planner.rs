@@ -8,7 +8,7 @@ use crate::policy::PolicySet;
 use crate::prior::{CategoryProbabilities, ExpertTable};
 use crate::rank::{Candidate, MergeMethod, RankError, RankedCandidate, rank_candidates};
 use crate::solver::{
-    DEFAULT_HORIZON, MAX_ALTERNATIVES, MAX_HORIZON, Plan, ProbMatrix, Scratch, SolveError, k_best,
+    DEFAULT_HORIZON, MAX_ALTERNATIVES, MAX_HORIZON, Plan, ProbMatrix, Query, Scratch, SolveError, k_best,
     plan_constrained,
 };
 use crate::taxonomy::{GraspId, Taxonomy};
@@ -89,6 +89,9 @@ pub enum PlanError {
     /// The task grasp is also in the avoid list.
     #[error("the task grasp is in the avoid list")]
     TaskAvoided,
+    /// The scratch space was made for a model of another size.
+    #[error("scratch space was made for another model size")]
+    Scratch,
 }
 
 /// A plan query.
@@ -337,16 +340,15 @@ impl Planner {
         if request.excluded.is_empty() && request.avoided.is_empty() && horizon == self.config.horizon {
             return Ok(self.policies.plan(&self.model, request.object, from, to));
         }
-        plan_constrained(
+        let query = Query {
             matrix,
             from,
             to,
             horizon,
-            &excluded[..request.excluded.len()],
-            &avoided[..request.avoided.len()],
-            scratch,
-        )
-        .map_err(|e| map_solve_error(e, request))
+            excluded: &excluded[..request.excluded.len()],
+            avoided: &avoided[..request.avoided.len()],
+        };
+        plan_constrained(&query, scratch).map_err(map_solve_error)
     }
 
     /// The `k` best distinct sequences under the request's constraints, best first,
@@ -378,18 +380,15 @@ impl Planner {
         let mut excluded = [(0u16, 0u16); MAX_EXCLUDED];
         let mut avoided = [0u16; MAX_AVOIDED];
         let (matrix, horizon) = self.prepare(request, &mut excluded, &mut avoided)?;
-        k_best(
+        let query = Query {
             matrix,
-            request.from.index(),
-            request.to.index(),
+            from: request.from.index(),
+            to: request.to.index(),
             horizon,
-            &excluded[..request.excluded.len()],
-            &avoided[..request.avoided.len()],
-            k,
-            scratch,
-            out,
-        )
-        .map_err(|e| map_solve_error(e, request))
+            excluded: &excluded[..request.excluded.len()],
+            avoided: &avoided[..request.avoided.len()],
+        };
+        k_best(&query, k, scratch, out).map_err(map_solve_error)
     }
 
     /// Ranks candidate initial grasps for reaching `task` on `object`.
@@ -503,11 +502,13 @@ impl RankedCandidate {
     };
 }
 
-fn map_solve_error(e: SolveError, request: &PlanRequest<'_>) -> PlanError {
+fn map_solve_error(e: SolveError) -> PlanError {
     match e {
         SolveError::Horizon(h) => PlanError::Horizon(h),
         SolveError::Alternatives(k) => PlanError::Alternatives(k),
         SolveError::TaskAvoided => PlanError::TaskAvoided,
-        SolveError::State(_) | SolveError::ScratchSize => PlanError::From(request.from),
+        // States were validated against the taxonomy, so only a scratch made for
+        // another model can fail here.
+        SolveError::State(_) | SolveError::ScratchSize => PlanError::Scratch,
     }
 }

@@ -439,39 +439,52 @@ impl Scratch {
     }
 }
 
+/// A constrained query on one model, in solver states.
+#[derive(Clone, Copy, Debug)]
+pub struct Query<'a> {
+    /// The object's success probabilities.
+    pub matrix: ProbMatrix<'a>,
+    /// Start state (0-based).
+    pub from: usize,
+    /// Task state (0-based).
+    pub to: usize,
+    /// Most transitions allowed (1..=the scratch's capacity).
+    pub horizon: usize,
+    /// Directed transitions (i, j) not to use.
+    pub excluded: &'a [(u16, u16)],
+    /// States not to enter (the start may be one: the hand is already there).
+    pub avoided: &'a [u16],
+}
+
 /// The best plan under constraints, solved on the fly.
 ///
 /// # Arguments
-/// * `matrix` - the object's success probabilities.
-/// * `from`, `to` - start and task states (0-based).
-/// * `horizon` - most transitions allowed (1..=capacity of `scratch`).
-/// * `excluded` - directed transitions (i, j) not to use.
-/// * `avoided` - states not to enter (the start may be one: the hand is already there).
+/// * `query` - model, start, task, horizon and constraints.
 /// * `scratch` - working memory from [`Scratch::new`] for this model size.
 ///
 /// # Real-time
 /// No allocation or locking: one backward induction over `scratch`.
 ///
 /// ```
-/// use inhand_policies::{ProbMatrix, Scratch, plan_constrained};
+/// use inhand_policies::{ProbMatrix, Query, Scratch, plan_constrained};
 /// // 0 -> 1 -> 2 (0.9 * 0.9) beats 0 -> 2 (0.5) until 1 -> 2 is excluded.
 /// let p = [1.0, 0.9, 0.5,  0.0, 1.0, 0.9,  0.0, 0.0, 1.0];
-/// let m = ProbMatrix::new(3, &p).unwrap();
+/// let matrix = ProbMatrix::new(3, &p).unwrap();
 /// let mut scratch = Scratch::new(3, 9);
-/// let plan = plan_constrained(m, 0, 2, 9, &[], &[], &mut scratch).unwrap();
-/// assert_eq!(plan.states(), &[0, 1, 2]);
-/// let plan = plan_constrained(m, 0, 2, 9, &[(1, 2)], &[], &mut scratch).unwrap();
-/// assert_eq!(plan.states(), &[0, 2]);
+/// let query = Query { matrix, from: 0, to: 2, horizon: 9, excluded: &[], avoided: &[] };
+/// assert_eq!(plan_constrained(&query, &mut scratch).unwrap().states(), &[0, 1, 2]);
+/// let query = Query { excluded: &[(1, 2)], ..query };
+/// assert_eq!(plan_constrained(&query, &mut scratch).unwrap().states(), &[0, 2]);
 /// ```
-pub fn plan_constrained(
-    matrix: ProbMatrix<'_>,
-    from: usize,
-    to: usize,
-    horizon: usize,
-    excluded: &[(u16, u16)],
-    avoided: &[u16],
-    scratch: &mut Scratch,
-) -> Result<Plan, SolveError> {
+pub fn plan_constrained(query: &Query<'_>, scratch: &mut Scratch) -> Result<Plan, SolveError> {
+    let &Query {
+        matrix,
+        from,
+        to,
+        horizon,
+        excluded,
+        avoided,
+    } = query;
     scratch.check(matrix, from, to, horizon)?;
     if avoided.iter().any(|&a| usize::from(a) == to) && from != to {
         return Err(SolveError::TaskAvoided);
@@ -488,30 +501,28 @@ pub fn plan_constrained(
 /// Writes them to `out[..returned]`; fewer than `k` when fewer sequences exist.
 ///
 /// # Arguments
-/// As [`plan_constrained`], plus `k` (1..=[`MAX_ALTERNATIVES`], at most `out.len()`).
+/// * `query` - as for [`plan_constrained`].
+/// * `k` - how many (1..=[`MAX_ALTERNATIVES`], at most `out.len()`).
+/// * `scratch` - working memory from [`Scratch::new`].
+/// * `out` - receives the sequences.
 ///
 /// # Real-time
 /// No allocation or locking: candidates live in `scratch`, reserved at creation;
 /// O(k * horizon) backward inductions.
 ///
 /// ```
-/// use inhand_policies::{ProbMatrix, Scratch, Plan, k_best};
+/// use inhand_policies::{ProbMatrix, Query, Scratch, Plan, k_best};
 /// let p = [1.0, 0.9, 0.5,  0.0, 1.0, 0.9,  0.0, 0.0, 1.0];
-/// let m = ProbMatrix::new(3, &p).unwrap();
+/// let matrix = ProbMatrix::new(3, &p).unwrap();
 /// let mut scratch = Scratch::new(3, 9);
 /// let mut out = [Plan::UNREACHABLE; 3];
-/// let found = k_best(m, 0, 2, 9, &[], &[], 3, &mut scratch, &mut out).unwrap();
+/// let query = Query { matrix, from: 0, to: 2, horizon: 9, excluded: &[], avoided: &[] };
+/// let found = k_best(&query, 3, &mut scratch, &mut out).unwrap();
 /// assert_eq!(found, 2);
 /// assert_eq!(out[1].states(), &[0, 2]);
 /// ```
-#[allow(clippy::too_many_arguments)]
 pub fn k_best(
-    matrix: ProbMatrix<'_>,
-    from: usize,
-    to: usize,
-    horizon: usize,
-    excluded: &[(u16, u16)],
-    avoided: &[u16],
+    query: &Query<'_>,
     k: usize,
     scratch: &mut Scratch,
     out: &mut [Plan],
@@ -519,7 +530,14 @@ pub fn k_best(
     if k == 0 || k > MAX_ALTERNATIVES || k > out.len() {
         return Err(SolveError::Alternatives(k));
     }
-    let first = plan_constrained(matrix, from, to, horizon, excluded, avoided, scratch)?;
+    let &Query {
+        matrix,
+        from,
+        to,
+        horizon,
+        ..
+    } = query;
+    let first = plan_constrained(query, scratch)?;
     if first.is_unreachable() {
         return Ok(0);
     }

@@ -1,7 +1,7 @@
 //! Backward induction and k-best against brute-force enumeration on random small models.
 #![allow(clippy::too_many_arguments)]
 
-use inhand_policies::{Plan, ProbMatrix, Scratch, TIE_TOLERANCE, k_best, plan_constrained};
+use inhand_policies::{Plan, ProbMatrix, Query, Scratch, TIE_TOLERANCE, k_best, plan_constrained};
 use proptest::prelude::*;
 
 /// Every chain (revisits allowed) from `from` to `to` with at most `horizon`
@@ -73,6 +73,27 @@ fn constraints(n: usize) -> impl Strategy<Value = (Vec<(u16, u16)>, Vec<u16>)> {
     )
 }
 
+/// Start and task from a seed, constraints restricted to the model's states; the task
+/// is never avoided (that is an error, tested elsewhere).
+fn endpoints(
+    n: usize,
+    seed: u64,
+    excluded: Vec<(u16, u16)>,
+    avoided: Vec<u16>,
+) -> (usize, usize, Vec<(u16, u16)>, Vec<u16>) {
+    let from = (seed % n as u64) as usize;
+    let to = ((seed >> 8) % n as u64) as usize;
+    let excluded = excluded
+        .into_iter()
+        .filter(|(a, b)| usize::from(*a) < n && usize::from(*b) < n)
+        .collect();
+    let avoided = avoided
+        .into_iter()
+        .filter(|a| usize::from(*a) < n && usize::from(*a) != to)
+        .collect();
+    (from, to, excluded, avoided)
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 400, failure_persistence: None, ..ProptestConfig::default() })]
 
@@ -87,13 +108,10 @@ proptest! {
         seed in any::<u64>(),
         (excluded, avoided) in constraints(6),
     ) {
-        let from = (seed % n as u64) as usize;
-        let to = ((seed >> 8) % n as u64) as usize;
-        let excluded: Vec<(u16, u16)> = excluded.into_iter().filter(|(a, b)| usize::from(*a) < n && usize::from(*b) < n).collect();
-        let avoided: Vec<u16> = avoided.into_iter().filter(|a| usize::from(*a) < n && usize::from(*a) != to).collect();
-        let m = ProbMatrix::new(n, &p).unwrap();
+        let (from, to, excluded, avoided) = endpoints(n, seed, excluded, avoided);
+        let query = Query { matrix: ProbMatrix::new(n, &p).unwrap(), from, to, horizon, excluded: &excluded, avoided: &avoided };
         let mut scratch = Scratch::new(n, 9);
-        let plan = plan_constrained(m, from, to, horizon, &excluded, &avoided, &mut scratch).unwrap();
+        let plan = plan_constrained(&query, &mut scratch).unwrap();
         let all = enumerate(n, &p, from, to, horizon, &excluded, &avoided, false);
         let best = all.iter().min_by(|a, b| a.rank_cmp(b));
         match best {
@@ -118,14 +136,11 @@ proptest! {
         seed in any::<u64>(),
         (excluded, avoided) in constraints(6),
     ) {
-        let from = (seed % n as u64) as usize;
-        let to = ((seed >> 8) % n as u64) as usize;
-        let excluded: Vec<(u16, u16)> = excluded.into_iter().filter(|(a, b)| usize::from(*a) < n && usize::from(*b) < n).collect();
-        let avoided: Vec<u16> = avoided.into_iter().filter(|a| usize::from(*a) < n && usize::from(*a) != to).collect();
-        let m = ProbMatrix::new(n, &p).unwrap();
+        let (from, to, excluded, avoided) = endpoints(n, seed, excluded, avoided);
+        let query = Query { matrix: ProbMatrix::new(n, &p).unwrap(), from, to, horizon, excluded: &excluded, avoided: &avoided };
         let mut scratch = Scratch::new(n, 9);
         let mut out = [Plan::UNREACHABLE; 8];
-        let found = k_best(m, from, to, horizon, &excluded, &avoided, k, &mut scratch, &mut out).unwrap();
+        let found = k_best(&query, k, &mut scratch, &mut out).unwrap();
         let mut all = enumerate(n, &p, from, to, horizon, &excluded, &avoided, true);
         all.sort_by(|a, b| a.rank_cmp(b));
         prop_assert_eq!(found, all.len().min(k));
