@@ -1,11 +1,18 @@
-//! # inhand-client: the `inhand` command and its library
+//! # inhand-client: the client of `inhandd`, and the `inhand` command
 //!
-//! The command is glue: arguments are parsed by clap into typed values (grasp ids
-//! and object classes are resolved while parsing, so a bad value fails with the
-//! flag's name), then handed to [`inhand_policies::Planner`], then rendered as a
-//! table or as one JSON document. In this version every query runs in-process
-//! (`--offline`); talking to `inhandd` over shared memory arrives with the daemon.
-//!
-//! The JSON shapes built in [`report`] are a contract other tools rely on.
+//! Why it is shaped this way:
+//! - [`Planner`] is what a hand controller links: typed, blocking calls (plan, replan,
+//!   alternatives, rank, classify, report, stats) with a timeout each, answers matched
+//!   to requests by sequence number, and ports rebuilt after the daemon restarts.
+//!   Answers are fixed-size `Copy` values, so a controller's loop does not allocate.
+//! - The `inhand` command is glue over the same library (daemon mode) or over
+//!   `inhand-policies` (`--offline`); its JSON documents are built in [`report`], one
+//!   function per command, so the contract's field names live in one place.
 
+mod connection;
 pub mod report;
+
+pub use connection::{
+    Alternatives, Answer, CallError, Classified, ClientOptions, ConnectError, DEFAULT_TIMEOUT, ModelExport,
+    PlanQuery, Planner, Ranked, Ranking, WaitMode,
+};

@@ -1,35 +1,48 @@
 //! JSON documents printed by `inhand --json`: one function per command, so the field
-//! names of the contract live in one place.
+//! names of the contract live in one place. The same functions serve offline and
+//! daemon answers.
 
-use inhand_policies::{GraspId, KeyGraspScore, ObjectId, Plan, Planner, RankedCandidate};
+use inhand_policies::{
+    Candidate, CategoryProbabilities, ExpertTable, GraspId, KeyGraspScore, ObjectCatalog, ObjectId, Plan,
+    Taxonomy,
+};
+use inhand_schemas::{StatsResponse, kind, status};
 use serde_json::{Map, Value, json};
 
-fn ids(planner: &Planner, plan: &Plan) -> Vec<u8> {
-    planner.grasps(plan).iter().map(|g| g.0).collect()
+/// A plan's grasp ids.
+pub fn grasp_ids(plan: &Plan) -> Vec<u8> {
+    plan.states()
+        .iter()
+        .map(|&s| GraspId::from_index(usize::from(s)).0)
+        .collect()
 }
 
 /// `{"sequence": [...], "probability": p}` of one alternative.
-pub fn alternative(planner: &Planner, plan: &Plan) -> Value {
-    json!({"sequence": ids(planner, plan), "probability": plan.probability()})
+pub fn alternative(plan: &Plan) -> Value {
+    json!({"sequence": grasp_ids(plan), "probability": plan.probability()})
+}
+
+fn slug(objects: &ObjectCatalog, object: ObjectId) -> &str {
+    objects.class(object).map(|c| c.slug.as_str()).unwrap_or("")
 }
 
 /// The `plan` document.
 pub fn plan(
-    planner: &Planner,
+    objects: &ObjectCatalog,
     object: ObjectId,
     from: GraspId,
     to: GraspId,
     plan: &Plan,
     alternatives: Option<&[Plan]>,
 ) -> Value {
-    let sequence = ids(planner, plan);
+    let sequence = grasp_ids(plan);
     let steps: Vec<Value> = sequence
         .windows(2)
         .zip(plan.step_probabilities())
         .map(|(w, p)| json!({"from": w[0], "to": w[1], "p": p}))
         .collect();
     let mut doc = json!({
-        "object": planner.objects().class(object).map(|c| c.slug.as_str()).unwrap_or(""),
+        "object": slug(objects, object),
         "from": from.0,
         "to": to.0,
         "probability": plan.probability(),
@@ -37,18 +50,33 @@ pub fn plan(
         "steps": steps,
     });
     if let Some(alternatives) = alternatives {
-        doc["alternatives"] = alternatives.iter().map(|a| alternative(planner, a)).collect();
+        doc["alternatives"] = alternatives.iter().map(alternative).collect();
     }
     doc
 }
 
+/// One ranked candidate, from either backend.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RankRow {
+    /// The candidate as given.
+    pub candidate: Candidate,
+    /// Task relevance.
+    pub relevance: f64,
+    /// Passed the threshold.
+    pub selected: bool,
+    /// The merged score.
+    pub score: f64,
+    /// The sequence to the task grasp.
+    pub plan: Plan,
+}
+
 /// The `rank` document.
 pub fn rank(
-    planner: &Planner,
+    objects: &ObjectCatalog,
     object: ObjectId,
     task: GraspId,
     method: &str,
-    ranked: &[RankedCandidate],
+    ranked: &[RankRow],
 ) -> Value {
     let entries: Vec<Value> = ranked
         .iter()
@@ -57,7 +85,7 @@ pub fn rank(
                 "grasp": r.candidate.grasp.0,
                 "quality": r.candidate.quality,
                 "relevance": r.relevance,
-                "sequence": ids(planner, &r.plan),
+                "sequence": grasp_ids(&r.plan),
                 "selected": r.selected,
                 "score": r.score,
             });
@@ -67,24 +95,16 @@ pub fn rank(
             entry
         })
         .collect();
-    json!({
-        "object": planner.objects().class(object).map(|c| c.slug.as_str()).unwrap_or(""),
-        "task": task.0,
-        "method": method,
-        "ranked": entries,
-    })
+    json!({"object": slug(objects, object), "task": task.0, "method": method, "ranked": entries})
 }
 
 /// The `classify` document.
-pub fn classify(planner: &Planner, class: ObjectId, posterior: &[f64]) -> Value {
+pub fn classify(objects: &ObjectCatalog, class: ObjectId, posterior: &[f64]) -> Value {
     let mut map = Map::new();
-    for (c, p) in planner.objects().classes().iter().zip(posterior) {
+    for (c, p) in objects.classes().iter().zip(posterior) {
         map.insert(c.slug.clone(), json!(p));
     }
-    json!({
-        "class": planner.objects().class(class).map(|c| c.slug.as_str()).unwrap_or(""),
-        "posterior": map,
-    })
+    json!({"class": slug(objects, class), "posterior": map})
 }
 
 /// How the key-grasp frequency is computed, printed with the figures.
@@ -92,14 +112,14 @@ pub const FREQUENCY_METHOD: &str = "exact stationary distribution of the random 
 grasp in proportion to p (the seed sampled 10,000 steps); for a symmetric prior it is proportional to linkability";
 
 /// The `key-grasps` document.
-pub fn key_grasps(planner: &Planner, ranking: &[KeyGraspScore]) -> Value {
+pub fn key_grasps(taxonomy: &Taxonomy, ranking: &[KeyGraspScore]) -> Value {
     let entries: Vec<Value> = ranking
         .iter()
         .map(|s| {
             let g = GraspId::from_index(s.state);
             json!({
                 "grasp": g.0,
-                "name": planner.taxonomy().grasp(g).map(|g| g.name.as_str()).unwrap_or(""),
+                "name": taxonomy.grasp(g).map(|g| g.name.as_str()).unwrap_or(""),
                 "linkability": s.linkability,
                 "frequency": s.frequency,
                 "score": s.score,
@@ -109,26 +129,130 @@ pub fn key_grasps(planner: &Planner, ranking: &[KeyGraspScore]) -> Value {
     json!({"ranking": entries, "frequency_method": FREQUENCY_METHOD})
 }
 
+/// A model as either backend has it: the prior it started from and its current p.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelView {
+    /// The default horizon.
+    pub horizon: usize,
+    /// ha.
+    pub prior_weight: f64,
+    /// The expert table.
+    pub table: ExpertTable,
+    /// p of the table's categories.
+    pub probabilities: CategoryProbabilities,
+    /// Per object, row-major n x n.
+    pub p: Vec<Vec<f64>>,
+    /// Per object, observed (attempts, successes), row-major n x n.
+    pub observed: Vec<Vec<(u64, u64)>>,
+    /// The model's fingerprint.
+    pub fingerprint: u64,
+}
+
+impl ModelView {
+    /// The model of an in-process planner.
+    pub fn of(planner: &inhand_policies::Planner) -> ModelView {
+        let n = planner.taxonomy().len();
+        let model = planner.model();
+        let objects = planner.objects().len();
+        ModelView {
+            horizon: planner.horizon(),
+            prior_weight: model.prior_weight(),
+            table: planner.prior_table().clone(),
+            probabilities: planner.config().probabilities,
+            p: (0..objects)
+                .map(|m| model.matrix(ObjectId(m as u8)).unwrap_or(&[]).to_vec())
+                .collect(),
+            observed: (0..objects)
+                .map(|m| {
+                    (0..n * n)
+                        .map(|k| {
+                            model.observed(
+                                ObjectId(m as u8),
+                                GraspId::from_index(k / n),
+                                GraspId::from_index(k % n),
+                            )
+                        })
+                        .collect()
+                })
+                .collect(),
+            fingerprint: model.fingerprint(),
+        }
+    }
+
+    /// The object-independent prior as a row-major matrix (diagonal 1).
+    pub fn prior_matrix(&self) -> Vec<f64> {
+        let n = self.table.len();
+        (0..n * n)
+            .map(|k| {
+                if k / n == k % n {
+                    1.0
+                } else {
+                    self.probabilities.of(self
+                        .table
+                        .get(GraspId::from_index(k / n), GraspId::from_index(k % n)))
+                }
+            })
+            .collect()
+    }
+}
+
 /// The `export-model` document: row i / column j = p(grasp i+1 -> grasp j+1), diagonal 1.
-pub fn export_model(planner: &Planner) -> Value {
-    let n = planner.taxonomy().len();
-    let grasps: Vec<Value> = planner
-        .taxonomy()
+pub fn export_model(taxonomy: &Taxonomy, objects: &ObjectCatalog, model: &ModelView) -> Value {
+    let n = taxonomy.len();
+    let grasps: Vec<Value> = taxonomy
         .grasps()
         .iter()
         .map(|g| json!({"id": g.id.0, "name": g.name}))
         .collect();
-    let objects: Vec<Value> = planner
-        .objects()
+    let classes: Vec<Value> = objects
         .classes()
         .iter()
         .map(|c| json!({"name": c.slug, "members": c.members}))
         .collect();
     let mut p = Map::new();
-    for (m, class) in planner.objects().classes().iter().enumerate() {
-        let matrix = planner.model().matrix(ObjectId(m as u8)).unwrap_or(&[]);
+    for (class, matrix) in objects.classes().iter().zip(&model.p) {
         let rows: Vec<Value> = matrix.chunks(n).map(|row| json!(row)).collect();
         p.insert(class.slug.clone(), Value::Array(rows));
     }
-    json!({"horizon": planner.horizon(), "grasps": grasps, "objects": objects, "p": p})
+    json!({"horizon": model.horizon, "grasps": grasps, "objects": classes, "p": p})
+}
+
+/// The `stats` document.
+pub fn stats(generation: u64, s: &StatsResponse) -> Value {
+    let mut requests = Map::new();
+    let mut latency = Map::new();
+    for k in 0..kind::COUNT {
+        let mut by_status = Map::new();
+        for (code, count) in s.requests[k].iter().enumerate() {
+            by_status.insert(status::name(code as u32).to_string(), json!(count));
+        }
+        requests.insert(kind::name(k as u32).to_string(), Value::Object(by_status));
+        let l = s.latency[k];
+        let us = |ns: u64| ns as f64 / 1000.0;
+        latency.insert(
+            kind::name(k as u32).to_string(),
+            json!({"p50_us": us(l.p50_ns), "p90_us": us(l.p90_ns), "p99_us": us(l.p99_ns),
+                   "p999_us": us(l.p999_ns), "max_us": us(l.max_ns)}),
+        );
+    }
+    let mode = match s.serving_mode {
+        inhand_schemas::serving_mode::SPIN => "spin",
+        inhand_schemas::serving_mode::EVENT => "event",
+        _ => "adaptive",
+    };
+    json!({
+        "generation": generation,
+        "uptime_s": s.uptime_ns as f64 / 1e9,
+        "pid": s.pid,
+        "serving_mode": mode,
+        "requests": requests,
+        "latency": latency,
+        "events_folded": s.events_folded,
+        "queue_depth": s.queue_depth,
+        "queue_capacity": s.queue_capacity,
+        "model_fingerprint": format!("{:016x}", s.model_fingerprint),
+        "horizon": s.horizon,
+        "objects": s.object_count,
+        "prior_weight": s.prior_weight,
+    })
 }

@@ -240,11 +240,6 @@ fn classify_json() {
     assert_eq!(posterior.len(), 9);
     let sum: f64 = posterior.values().map(|v| v.as_f64().unwrap()).sum();
     assert!((sum - 1.0).abs() < 1e-12);
-    // Classification needs no model, so it works without --offline as well.
-    assert_eq!(
-        json(&["--json", "classify", "--diameter-mm", "64", "--length-mm", "64"])["class"],
-        "orange"
-    );
 }
 
 #[test]
@@ -557,9 +552,34 @@ fn invalid_input_exits_2_with_one_clear_line() {
         rank_with(&["--candidate", "9", "--quality-weight", "-1"]),
         &["--quality-weight", "'-1'"],
     );
-    invalid(
-        &["plan", "--object", "pen", "--from", "8", "--to", "15"],
-        &["--offline"],
-    );
     invalid(&["--offline", "teleport"], &["teleport"]);
+}
+
+#[test]
+fn without_a_daemon_commands_exit_3_and_say_how_to_start_one() {
+    let prefix = format!("inhand-cli-none-{}", std::process::id());
+    for args in [
+        vec!["plan", "--object", "pen", "--from", "8", "--to", "15"],
+        vec!["stats"],
+        vec![
+            "report",
+            "--object",
+            "can",
+            "--from",
+            "9",
+            "--to",
+            "8",
+            "--success",
+        ],
+    ] {
+        let mut all = vec!["--service-prefix", prefix.as_str()];
+        all.extend(args);
+        let out = inhand(&all).code(3).get_output().clone();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(stderr.lines().count(), 1, "{stderr}");
+        assert!(
+            stderr.contains(&format!("inhandd --service-prefix {prefix}")),
+            "{stderr}"
+        );
+    }
 }

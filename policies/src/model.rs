@@ -269,6 +269,66 @@ impl TransitionModel {
     }
 }
 
+impl TransitionModel {
+    /// A 64-bit FNV-1a fingerprint of everything the model holds (size, prior weight,
+    /// prior probabilities, counts): equal models have equal fingerprints, so two
+    /// robots, or a replay and the live daemon, can be compared cheaply.
+    ///
+    /// ```
+    /// use inhand_policies::*;
+    /// let mut a = Planner::shipped();
+    /// let b = Planner::shipped();
+    /// assert_eq!(a.model().fingerprint(), b.model().fingerprint());
+    /// let can = a.objects().resolve("can").unwrap();
+    /// a.fold_outcome(Outcome { object: can, from: GraspId(9), to: GraspId(8), success: true }).unwrap();
+    /// assert_ne!(a.model().fingerprint(), b.model().fingerprint());
+    /// ```
+    pub fn fingerprint(&self) -> u64 {
+        let mut hash = Fnv1a::default();
+        hash.write_u64(self.n as u64);
+        hash.write_u64(self.p.len() as u64);
+        hash.write_u64(self.prior_weight.to_bits());
+        for m in 0..self.p.len() {
+            for k in 0..self.n * self.n {
+                hash.write_u64(self.initial[m][k].to_bits());
+                hash.write_u64(self.attempts[m][k]);
+                hash.write_u64(self.successes[m][k]);
+            }
+        }
+        hash.finish()
+    }
+}
+
+/// 64-bit FNV-1a: tiny, stable across platforms and releases (unlike `DefaultHasher`).
+#[derive(Clone, Copy, Debug)]
+pub struct Fnv1a(u64);
+
+impl Default for Fnv1a {
+    fn default() -> Self {
+        Fnv1a(0xcbf2_9ce4_8422_2325)
+    }
+}
+
+impl Fnv1a {
+    /// Feeds bytes.
+    pub fn write(&mut self, bytes: &[u8]) {
+        for b in bytes {
+            self.0 ^= u64::from(*b);
+            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+
+    /// Feeds a u64, little-endian.
+    pub fn write_u64(&mut self, value: u64) {
+        self.write(&value.to_le_bytes());
+    }
+
+    /// The hash so far.
+    pub fn finish(self) -> u64 {
+        self.0
+    }
+}
+
 /// p = (ha * p_init + Ns) / (ha + Na), eq. 4.18-4.19.
 pub fn eq_4_19(prior_weight: f64, initial: f64, attempts: u64, successes: u64) -> f64 {
     (prior_weight * initial + successes as f64) / (prior_weight + attempts as f64)

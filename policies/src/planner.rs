@@ -467,6 +467,26 @@ impl Planner {
         result
     }
 
+    /// Fingerprint of the taxonomy and object classes (their parsed content), so a
+    /// client and a daemon can check they speak of the same grasps and objects.
+    pub fn catalog_fingerprint(&self) -> u64 {
+        let mut hash = crate::model::Fnv1a::default();
+        for g in self.taxonomy.grasps() {
+            hash.write(g.slug.as_bytes());
+            hash.write(&[g.id.0, g.vf1.parts, g.vf2.parts, g.vf3.map_or(0, |v| v.parts)]);
+        }
+        for c in self.objects.classes() {
+            hash.write(c.slug.as_bytes());
+            for m in &c.members {
+                hash.write(m.as_bytes());
+            }
+            for g in c.compatible_grasps() {
+                hash.write(&[g.0]);
+            }
+        }
+        hash.finish()
+    }
+
     /// The key-grasp analysis on the object-independent prior, best first.
     pub fn key_grasps(&self) -> Vec<KeyGraspScore> {
         key_grasps(self.taxonomy.len(), &self.prior_matrix())

@@ -67,6 +67,25 @@ impl Plan {
         Some(plan)
     }
 
+    /// Builds a plan from states and the probability of each transition (one fewer),
+    /// multiplying them in order. `None` when the lengths do not fit.
+    ///
+    /// ```
+    /// let plan = inhand_policies::Plan::from_parts(&[8, 7], &[0.8]).unwrap();
+    /// assert_eq!((plan.probability(), plan.transitions()), (0.8, 1));
+    /// ```
+    pub fn from_parts(states: &[u16], step_p: &[f64]) -> Option<Plan> {
+        if states.is_empty() || states.len() > MAX_PLAN_LEN || states.len() != step_p.len() + 1 {
+            return None;
+        }
+        let mut plan = Plan::UNREACHABLE;
+        plan.states[..states.len()].copy_from_slice(states);
+        plan.step_p[..step_p.len()].copy_from_slice(step_p);
+        plan.probability = step_p.iter().product();
+        plan.len = states.len() as u8;
+        Some(plan)
+    }
+
     /// Success probability of the whole sequence (1 for a one-grasp plan, 0 if unreachable).
     pub fn probability(&self) -> f64 {
         self.probability

@@ -1,0 +1,277 @@
+//! Where answers come from: this process (`--offline`) or the daemon.
+
+use inhand_client::report::{ModelView, RankRow};
+use inhand_client::{CallError, ConnectError, PlanQuery};
+use inhand_policies::{
+    Candidate, Category, ExpertTable, GraspId, MergeMethod, ObjectId, Outcome, Plan, PlanRequest, Planner,
+    RankedCandidate,
+};
+use inhand_schemas::{GRASPS, StatsResponse, category};
+
+/// An error meant for the user: one line, and the exit code.
+pub struct Failure {
+    /// 1 failure, 2 invalid input, 3 daemon unreachable.
+    pub code: u8,
+    /// The line.
+    pub message: String,
+}
+
+impl Failure {
+    /// Invalid input (exit 2).
+    pub fn input(message: impl Into<String>) -> Failure {
+        Failure {
+            code: 2,
+            message: message.into(),
+        }
+    }
+
+    /// Anything else (exit 1).
+    pub fn other(message: impl Into<String>) -> Failure {
+        Failure {
+            code: 1,
+            message: message.into(),
+        }
+    }
+}
+
+fn call_failure(e: CallError) -> Failure {
+    let code = match e {
+        CallError::Timeout | CallError::Unavailable => 3,
+        CallError::Rejected { .. } => 2,
+        _ => 1,
+    };
+    Failure {
+        code,
+        message: e.to_string(),
+    }
+}
+
+/// Answers from this process or from `inhandd`.
+pub enum Backend {
+    /// In-process.
+    Offline(Planner),
+    /// The daemon, with the shipped catalog for names.
+    Daemon {
+        /// The connection (boxed: it holds the daemon's stats).
+        client: Box<inhand_client::Planner>,
+        /// Taxonomy and objects (checked equal to the daemon's by fingerprint).
+        local: Planner,
+    },
+}
+
+impl Backend {
+    /// Connects to the daemon at `prefix`, checking it serves the same grasps and objects.
+    pub fn connect(prefix: &str, timeout: std::time::Duration) -> Result<Backend, Failure> {
+        let options = inhand_client::ClientOptions {
+            timeout,
+            ..Default::default()
+        };
+        let client = inhand_client::Planner::connect_with(prefix, options).map_err(|e| Failure {
+            code: match e {
+                ConnectError::Incompatible { .. } => 1,
+                _ => 3,
+            },
+            message: e.to_string(),
+        })?;
+        let local = Planner::shipped();
+        if client.daemon().catalog_fingerprint != local.catalog_fingerprint() {
+            return Err(Failure::other(format!(
+                "the daemon at prefix '{prefix}' serves other grasp types or object classes than this inhand"
+            )));
+        }
+        Ok(Backend::Daemon {
+            client: Box::new(client),
+            local,
+        })
+    }
+
+    /// Taxonomy and objects, for names.
+    pub fn local(&self) -> &Planner {
+        match self {
+            Backend::Offline(p) => p,
+            Backend::Daemon { local, .. } => local,
+        }
+    }
+
+    /// The plan, and the alternatives when asked.
+    pub fn plan(
+        &mut self,
+        request: &PlanRequest<'_>,
+        alternatives: Option<usize>,
+    ) -> Result<(Plan, Option<Vec<Plan>>), Failure> {
+        match self {
+            Backend::Offline(planner) => {
+                let mut scratch = planner.scratch();
+                match alternatives {
+                    None => Ok((
+                        planner
+                            .plan(request, &mut scratch)
+                            .map_err(|e| Failure::input(e.to_string()))?,
+                        None,
+                    )),
+                    Some(k) => {
+                        let mut out = vec![Plan::UNREACHABLE; k];
+                        let found = planner
+                            .alternatives(request, k, &mut scratch, &mut out)
+                            .map_err(|e| Failure::input(e.to_string()))?;
+                        out.truncate(found);
+                        Ok((out.first().copied().unwrap_or(Plan::UNREACHABLE), Some(out)))
+                    }
+                }
+            }
+            Backend::Daemon { client, .. } => {
+                let query = PlanQuery {
+                    object: request.object,
+                    from: request.from,
+                    to: request.to,
+                    excluded: request.excluded,
+                    avoided: request.avoided,
+                    horizon: request.horizon,
+                };
+                match alternatives {
+                    None => Ok((client.plan(&query).map_err(call_failure)?.value, None)),
+                    Some(k) => {
+                        let answer = client.alternatives(&query, k).map_err(call_failure)?;
+                        let plans = answer.value.plans().to_vec();
+                        Ok((plans.first().copied().unwrap_or(Plan::UNREACHABLE), Some(plans)))
+                    }
+                }
+            }
+        }
+    }
+
+    /// The ranking, best first.
+    pub fn rank(
+        &mut self,
+        object: ObjectId,
+        task: GraspId,
+        candidates: &[Candidate],
+        method: MergeMethod,
+    ) -> Result<Vec<RankRow>, Failure> {
+        match self {
+            Backend::Offline(planner) => {
+                let mut ranked = vec![RankedCandidate::EMPTY; candidates.len()];
+                let n = planner
+                    .rank(object, task, candidates, method, &mut ranked)
+                    .map_err(|e| Failure::input(e.to_string()))?;
+                Ok(ranked[..n]
+                    .iter()
+                    .map(|r| RankRow {
+                        candidate: r.candidate,
+                        relevance: r.relevance,
+                        selected: r.selected,
+                        score: r.score,
+                        plan: r.plan,
+                    })
+                    .collect())
+            }
+            Backend::Daemon { client, .. } => {
+                let answer = client
+                    .rank(object, task, candidates, method)
+                    .map_err(call_failure)?;
+                Ok(answer
+                    .value
+                    .iter()
+                    .map(|r| RankRow {
+                        candidate: r.candidate,
+                        relevance: r.relevance,
+                        selected: r.selected,
+                        score: r.score,
+                        plan: r.plan,
+                    })
+                    .collect())
+            }
+        }
+    }
+
+    /// The class and the posterior.
+    pub fn classify(&mut self, diameter_mm: f64, length_mm: f64) -> Result<(ObjectId, Vec<f64>), Failure> {
+        match self {
+            Backend::Offline(planner) => {
+                let c = planner
+                    .objects()
+                    .classify(diameter_mm, length_mm)
+                    .map_err(|e| Failure::input(e.to_string()))?;
+                Ok((c.class, c.posterior[..c.count].to_vec()))
+            }
+            Backend::Daemon { client, .. } => {
+                let c = client
+                    .classify(diameter_mm, length_mm)
+                    .map_err(call_failure)?
+                    .value;
+                Ok((c.class, c.posterior[..c.count].to_vec()))
+            }
+        }
+    }
+
+    /// The model: the prior it started from and its current p.
+    pub fn model(&mut self) -> Result<ModelView, Failure> {
+        match self {
+            Backend::Offline(planner) => Ok(ModelView::of(planner)),
+            Backend::Daemon { client, local } => {
+                let m = client.model().map_err(call_failure)?.value;
+                if m.catalog_fingerprint != local.catalog_fingerprint() || m.objects != local.objects().len()
+                {
+                    return Err(Failure::other(
+                        "the daemon's model is for other grasp types or object classes",
+                    ));
+                }
+                let mut table = ExpertTable::all_impossible(GRASPS);
+                for i in 0..GRASPS {
+                    for j in 0..i {
+                        let c = match m.prior[i * GRASPS + j] {
+                            category::SIMPLE => Category::Simple,
+                            category::COMPLEX => Category::Complex,
+                            _ => Category::Impossible,
+                        };
+                        table.set(GraspId::from_index(i), GraspId::from_index(j), c);
+                    }
+                }
+                let cells = GRASPS * GRASPS;
+                Ok(ModelView {
+                    horizon: m.horizon,
+                    prior_weight: m.prior_weight,
+                    table,
+                    probabilities: inhand_policies::CategoryProbabilities {
+                        simple: m.simple_p,
+                        complex: m.complex_p,
+                    },
+                    p: m.p.chunks(cells).map(<[f64]>::to_vec).collect(),
+                    observed: m
+                        .attempts
+                        .chunks(cells)
+                        .zip(m.successes.chunks(cells))
+                        .map(|(a, s)| {
+                            a.iter()
+                                .zip(s)
+                                .map(|(a, s)| (u64::from(*a), u64::from(*s)))
+                                .collect()
+                        })
+                        .collect(),
+                    fingerprint: m.model_fingerprint,
+                })
+            }
+        }
+    }
+
+    /// Reports an outcome; returns the first generation that includes it.
+    pub fn report(&mut self, outcome: Outcome) -> Result<u64, Failure> {
+        match self {
+            Backend::Offline(_) => Err(Failure::input(
+                "report needs the daemon: an offline model is rebuilt from the prior on every run",
+            )),
+            Backend::Daemon { client, .. } => Ok(client.report(outcome).map_err(call_failure)?.generation),
+        }
+    }
+
+    /// The daemon's statistics and current generation.
+    pub fn stats(&mut self) -> Result<(u64, StatsResponse), Failure> {
+        match self {
+            Backend::Offline(_) => Err(Failure::input("stats are the daemon's: run without --offline")),
+            Backend::Daemon { client, .. } => {
+                let answer = client.stats().map_err(call_failure)?;
+                Ok((answer.generation, answer.value))
+            }
+        }
+    }
+}

@@ -1,0 +1,325 @@
+//! The daemon's configuration: parsed from TOML (unknown keys rejected), then
+//! validated (ranges written so that NaN fails), then built into [`DaemonConfig`].
+//!
+//! Every key, with its default:
+//!
+//! ```toml
+//! service_prefix = "inhand"   # services are <prefix>/plan, <prefix>/rank, ...
+//! state_dir = "..."           # default $XDG_STATE_HOME/inhand or ~/.local/state/inhand
+//!
+//! [planner]
+//! horizon = 9                 # most transitions in a plan, 1-32
+//! prior_weight = 10.0         # ha: the prior's weight in imaginary attempts, (0, 1e9]
+//! simple_p = 0.8              # p of an "a" transition, [0, 1]
+//! complex_p = 0.2             # p of an "h" transition, [0, simple_p]
+//! # prior_file = "my_prior.txt"   # an expert table instead of the shipped one
+//!
+//! [serving]
+//! mode = "adaptive"           # "spin" | "event" | "adaptive"
+//! spin_window_us = 2000       # adaptive: spin this long after the last request, 0-1000000
+//! idle_wake_ms = 50           # longest sleep between housekeeping rounds, 1-10000
+//! max_clients = 32            # client ports per service, 1-1024
+//! max_active_requests = 4     # requests in flight per client and service, 1-64
+//! cleanup_interval_ms = 1000  # how often dead clients' slots are reclaimed, 10-600000
+//!
+//! [learner]
+//! queue_capacity = 1024       # outcome events waiting to be folded, 1-1000000
+//! max_batch = 256             # events folded before one re-solve and publish, 1-65536
+//!
+//! [log]
+//! summary_interval_s = 60     # periodic summary line; 0 = off, up to 86400
+//! ```
+
+use serde::Deserialize;
+use std::path::PathBuf;
+use std::time::Duration;
+
+/// How the request loop waits for work.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ServingMode {
+    /// Busy-poll: lowest latency, one core at 100%.
+    Spin,
+    /// Sleep until a client's notification.
+    Event,
+    /// Spin for `spin_window` after the last request, then sleep.
+    Adaptive,
+}
+
+impl ServingMode {
+    /// The wire code.
+    pub fn code(self) -> u32 {
+        match self {
+            ServingMode::Spin => inhand_schemas::serving_mode::SPIN,
+            ServingMode::Event => inhand_schemas::serving_mode::EVENT,
+            ServingMode::Adaptive => inhand_schemas::serving_mode::ADAPTIVE,
+        }
+    }
+}
+
+/// A validated configuration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DaemonConfig {
+    /// Service name prefix.
+    pub service_prefix: String,
+    /// Where durable state lives.
+    pub state_dir: PathBuf,
+    /// Planner settings.
+    pub planner: inhand_policies::PlannerConfig,
+    /// An expert table file, instead of the shipped prior.
+    pub prior_file: Option<PathBuf>,
+    /// Serving mode.
+    pub mode: ServingMode,
+    /// Adaptive mode's spin window.
+    pub spin_window: Duration,
+    /// Longest sleep between housekeeping rounds.
+    pub idle_wake: Duration,
+    /// Service limits.
+    pub services: inhand_schemas::services::ServiceSettings,
+    /// Dead-client cleanup period.
+    pub cleanup_interval: Duration,
+    /// Learner queue capacity.
+    pub queue_capacity: usize,
+    /// Events per fold batch.
+    pub max_batch: usize,
+    /// Summary line period; `None` = off.
+    pub summary_interval: Option<Duration>,
+}
+
+impl Default for DaemonConfig {
+    fn default() -> Self {
+        DaemonConfig::from_toml("").expect("the defaults are valid")
+    }
+}
+
+/// Why a configuration was refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ConfigError {
+    /// Not TOML of the documented shape (unknown keys included).
+    #[error("config: {0}")]
+    Syntax(String),
+    /// A value is out of range.
+    #[error("config: {key} = {value} is outside {range}")]
+    Range {
+        /// The key, e.g. `planner.horizon`.
+        key: &'static str,
+        /// The value given.
+        value: String,
+        /// The allowed range.
+        range: &'static str,
+    },
+    /// The service prefix is not usable.
+    #[error("config: service_prefix '{0}' must be 1-200 characters of letters, digits and -_./")]
+    Prefix(String),
+    /// No state directory given and no home to put one in.
+    #[error("config: no state_dir given and neither XDG_STATE_HOME nor HOME is set")]
+    NoStateDir,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawConfig {
+    service_prefix: Option<String>,
+    state_dir: Option<PathBuf>,
+    #[serde(default)]
+    planner: RawPlanner,
+    #[serde(default)]
+    serving: RawServing,
+    #[serde(default)]
+    learner: RawLearner,
+    #[serde(default)]
+    log: RawLog,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawPlanner {
+    horizon: Option<i64>,
+    prior_weight: Option<f64>,
+    simple_p: Option<f64>,
+    complex_p: Option<f64>,
+    prior_file: Option<PathBuf>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawServing {
+    mode: Option<ServingMode>,
+    spin_window_us: Option<i64>,
+    idle_wake_ms: Option<i64>,
+    max_clients: Option<i64>,
+    max_active_requests: Option<i64>,
+    cleanup_interval_ms: Option<i64>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawLearner {
+    queue_capacity: Option<i64>,
+    max_batch: Option<i64>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawLog {
+    summary_interval_s: Option<i64>,
+}
+
+fn int(
+    key: &'static str,
+    value: Option<i64>,
+    default: i64,
+    lo: i64,
+    hi: i64,
+    range: &'static str,
+) -> Result<u64, ConfigError> {
+    let v = value.unwrap_or(default);
+    if (lo..=hi).contains(&v) {
+        Ok(v as u64)
+    } else {
+        Err(ConfigError::Range {
+            key,
+            value: v.to_string(),
+            range,
+        })
+    }
+}
+
+/// The default state directory: `$XDG_STATE_HOME/inhand`, else `~/.local/state/inhand`.
+pub fn default_state_dir() -> Option<PathBuf> {
+    let non_empty = |k: &str| std::env::var_os(k).filter(|v| !v.is_empty()).map(PathBuf::from);
+    non_empty("XDG_STATE_HOME")
+        .map(|d| d.join("inhand"))
+        .or_else(|| non_empty("HOME").map(|h| h.join(".local/state/inhand")))
+}
+
+impl DaemonConfig {
+    /// Parses and validates a TOML configuration (empty text = all defaults).
+    ///
+    /// ```
+    /// let config = inhand_daemon::DaemonConfig::from_toml("[planner]\nhorizon = 5\n").unwrap();
+    /// assert_eq!(config.planner.horizon, 5);
+    /// assert!(inhand_daemon::DaemonConfig::from_toml("[planner]\nprior_weight = nan\n").is_err());
+    /// assert!(inhand_daemon::DaemonConfig::from_toml("colour = 1\n").is_err());
+    /// ```
+    pub fn from_toml(text: &str) -> Result<DaemonConfig, ConfigError> {
+        let raw: RawConfig =
+            toml::from_str(text).map_err(|e| ConfigError::Syntax(e.to_string().trim().replace('\n', " ")))?;
+        let service_prefix = raw
+            .service_prefix
+            .unwrap_or_else(|| inhand_schemas::services::DEFAULT_PREFIX.into());
+        if inhand_schemas::services::validate_prefix(&service_prefix).is_err() {
+            return Err(ConfigError::Prefix(service_prefix));
+        }
+        let state_dir = match raw.state_dir {
+            Some(d) => d,
+            None => default_state_dir().ok_or(ConfigError::NoStateDir)?,
+        };
+        let p = &raw.planner;
+        let horizon = int(
+            "planner.horizon",
+            p.horizon,
+            9,
+            1,
+            inhand_policies::MAX_HORIZON as i64,
+            "1-32",
+        )? as usize;
+        let prior_weight = p.prior_weight.unwrap_or(inhand_policies::DEFAULT_PRIOR_WEIGHT);
+        if !(prior_weight > 0.0 && prior_weight <= 1e9) {
+            return Err(ConfigError::Range {
+                key: "planner.prior_weight",
+                value: prior_weight.to_string(),
+                range: "(0, 1e9]",
+            });
+        }
+        let simple = p.simple_p.unwrap_or(0.8);
+        if !(0.0..=1.0).contains(&simple) {
+            return Err(ConfigError::Range {
+                key: "planner.simple_p",
+                value: simple.to_string(),
+                range: "[0, 1]",
+            });
+        }
+        let complex = p.complex_p.unwrap_or(0.2);
+        if !(0.0 <= complex && complex <= simple) {
+            return Err(ConfigError::Range {
+                key: "planner.complex_p",
+                value: complex.to_string(),
+                range: "[0, simple_p]",
+            });
+        }
+        let s = &raw.serving;
+        let services = inhand_schemas::services::ServiceSettings {
+            max_clients: int("serving.max_clients", s.max_clients, 32, 1, 1024, "1-1024")? as usize,
+            max_active_requests_per_client: int(
+                "serving.max_active_requests",
+                s.max_active_requests,
+                4,
+                1,
+                64,
+                "1-64",
+            )? as usize,
+        };
+        let summary = int(
+            "log.summary_interval_s",
+            raw.log.summary_interval_s,
+            60,
+            0,
+            86_400,
+            "0-86400",
+        )?;
+        Ok(DaemonConfig {
+            service_prefix,
+            state_dir,
+            planner: inhand_policies::PlannerConfig {
+                horizon,
+                prior_weight,
+                probabilities: inhand_policies::CategoryProbabilities { simple, complex },
+            },
+            prior_file: raw.planner.prior_file,
+            mode: s.mode.unwrap_or(ServingMode::Adaptive),
+            spin_window: Duration::from_micros(int(
+                "serving.spin_window_us",
+                s.spin_window_us,
+                2000,
+                0,
+                1_000_000,
+                "0-1000000",
+            )?),
+            idle_wake: Duration::from_millis(int(
+                "serving.idle_wake_ms",
+                s.idle_wake_ms,
+                50,
+                1,
+                10_000,
+                "1-10000",
+            )?),
+            services,
+            cleanup_interval: Duration::from_millis(int(
+                "serving.cleanup_interval_ms",
+                s.cleanup_interval_ms,
+                1000,
+                10,
+                600_000,
+                "10-600000",
+            )?),
+            queue_capacity: int(
+                "learner.queue_capacity",
+                raw.learner.queue_capacity,
+                1024,
+                1,
+                1_000_000,
+                "1-1000000",
+            )? as usize,
+            max_batch: int(
+                "learner.max_batch",
+                raw.learner.max_batch,
+                256,
+                1,
+                65_536,
+                "1-65536",
+            )? as usize,
+            summary_interval: (summary > 0).then(|| Duration::from_secs(summary)),
+        })
+    }
+}

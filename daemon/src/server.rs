@@ -1,0 +1,846 @@
+//! The request thread: ports, the serving loop, and shutdown.
+
+use crate::config::{DaemonConfig, ServingMode};
+use crate::learner::{Ack, Event, Learner};
+use crate::stats::Stats;
+use arc_swap::ArcSwap;
+use crossbeam_channel::{Receiver, Sender, TrySendError};
+use iceoryx2::active_request::ActiveRequest;
+use iceoryx2::node::Node;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::server::Server;
+use iceoryx2::prelude::*;
+use inhand_policies::{
+    ExpertTable, ObjectCatalog, Plan, PlanRequest as CoreRequest, Planner, RankedCandidate, Taxonomy,
+};
+use inhand_schemas::services::{self, Endpoint, Ipc, Wake};
+use inhand_schemas::{
+    ClassifyEndpoint, GRASPS, MAX_ALTERNATIVES, MAX_CANDIDATES, MAX_OBJECTS, ModelEndpoint, OutcomeEndpoint,
+    PlanEndpoint, RankEndpoint, ResponseHeader, StatsEndpoint, decode, encode, field, kind, status, zeroed,
+};
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::time::{Duration, Instant};
+
+/// An immutable planner state queries are answered from.
+#[derive(Debug)]
+pub struct Snapshot {
+    /// Starts at 1; +1 per published fold batch.
+    pub generation: u64,
+    /// Taxonomy, objects, model and solved policies of this generation.
+    pub planner: Planner,
+    /// The model's fingerprint, computed once when the snapshot is made.
+    pub fingerprint: u64,
+}
+
+impl Snapshot {
+    /// Wraps a planner as generation `generation`.
+    pub fn new(generation: u64, planner: Planner) -> Snapshot {
+        let fingerprint = planner.model().fingerprint();
+        Snapshot {
+            generation,
+            planner,
+            fingerprint,
+        }
+    }
+}
+
+/// The trigger that stops [`run`]: cloned into signal handlers or tests.
+#[derive(Debug, Clone, Default)]
+pub struct Shutdown(Arc<AtomicBool>);
+
+impl Shutdown {
+    /// A trigger not yet pulled.
+    pub fn new() -> Shutdown {
+        Shutdown::default()
+    }
+
+    /// Asks the daemon to stop.
+    pub fn trigger(&self) {
+        self.0.store(true, Ordering::SeqCst);
+    }
+
+    /// True once triggered.
+    pub fn is_triggered(&self) -> bool {
+        self.0.load(Ordering::SeqCst)
+    }
+
+    /// The flag itself, for `signal_hook::flag::register`.
+    pub fn flag(&self) -> Arc<AtomicBool> {
+        self.0.clone()
+    }
+}
+
+/// Why the daemon could not start or run.
+#[derive(Debug, thiserror::Error)]
+pub enum DaemonError {
+    /// The state directory could not be made.
+    #[error("state directory {path}: {error}")]
+    StateDir {
+        /// The directory.
+        path: PathBuf,
+        /// What failed.
+        error: std::io::Error,
+    },
+    /// The prior file could not be read or parsed.
+    #[error("prior file {path}: {message}")]
+    Prior {
+        /// The file.
+        path: PathBuf,
+        /// What failed.
+        message: String,
+    },
+    /// The planner could not be built from the configuration.
+    #[error("planner: {0}")]
+    Planner(#[from] inhand_policies::PlannerBuildError),
+    /// iceoryx2 failed.
+    #[error("transport: {what}: {detail}")]
+    Transport {
+        /// What was being done.
+        what: &'static str,
+        /// The transport's error.
+        detail: String,
+    },
+}
+
+fn transport(what: &'static str) -> impl FnOnce(String) -> DaemonError {
+    move |detail| DaemonError::Transport { what, detail }
+}
+
+/// What a run did, returned at clean shutdown.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RunSummary {
+    /// Requests answered.
+    pub requests: u64,
+    /// Of those, not OK.
+    pub errors: u64,
+    /// Outcome events folded.
+    pub events_folded: u64,
+    /// The last generation.
+    pub generation: u64,
+}
+
+type Active<E> = ActiveRequest<Ipc, <E as Endpoint>::Request, u128, <E as Endpoint>::Response, ()>;
+type Port<E> = Server<Ipc, <E as Endpoint>::Request, u128, <E as Endpoint>::Response, ()>;
+
+struct Pending {
+    ticket: u64,
+    request: Active<OutcomeEndpoint>,
+    listener: u128,
+    started: Instant,
+}
+
+/// Everything the request thread owns.
+struct RequestLoop {
+    config: DaemonConfig,
+    node: Node<Ipc>,
+    plan: Port<PlanEndpoint>,
+    rank: Port<RankEndpoint>,
+    classify: Port<ClassifyEndpoint>,
+    outcome: Port<OutcomeEndpoint>,
+    stats_port: Port<StatsEndpoint>,
+    model: Port<ModelEndpoint>,
+    wake: Listener<Ipc>,
+    notify_clients: Notifier<Ipc>,
+    shared: Arc<ArcSwap<Snapshot>>,
+    folded: Arc<AtomicU64>,
+    events: Option<Sender<Event>>,
+    acks: Receiver<Ack>,
+    pending: Vec<Pending>,
+    next_ticket: u64,
+    scratch: inhand_policies::Scratch,
+    alternatives: [Plan; MAX_ALTERNATIVES],
+    ranked: [RankedCandidate; MAX_CANDIDATES],
+    stats: Stats,
+    started: Instant,
+    catalog_fingerprint: u64,
+}
+
+fn build_planner(config: &DaemonConfig) -> Result<Planner, DaemonError> {
+    let taxonomy = Taxonomy::shipped();
+    let objects = ObjectCatalog::shipped(&taxonomy);
+    let table = match &config.prior_file {
+        None => ExpertTable::shipped(),
+        Some(path) => {
+            let text = std::fs::read_to_string(path).map_err(|e| DaemonError::Prior {
+                path: path.clone(),
+                message: e.to_string(),
+            })?;
+            ExpertTable::parse(&text).map_err(|e| DaemonError::Prior {
+                path: path.clone(),
+                message: e.to_string(),
+            })?
+        }
+    };
+    Ok(Planner::new(taxonomy, objects, table, config.planner)?)
+}
+
+fn make_state_dir(path: &PathBuf) -> Result<(), DaemonError> {
+    use std::os::unix::fs::DirBuilderExt;
+    std::fs::DirBuilder::new()
+        .recursive(true)
+        .mode(0o700)
+        .create(path)
+        .map_err(|error| DaemonError::StateDir {
+            path: path.clone(),
+            error,
+        })
+}
+
+/// Runs the daemon until `shutdown` is triggered: builds the planner and every
+/// service, serves requests in the configured mode, and on shutdown stops taking
+/// requests, lets the learner fold and acknowledge what it accepted, and returns.
+///
+/// # Arguments
+/// * `config` - a validated configuration ([`DaemonConfig::from_toml`]).
+/// * `shutdown` - pulled by a signal handler or a test.
+pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, DaemonError> {
+    make_state_dir(&config.state_dir)?;
+    let planner = build_planner(config)?;
+    if planner.objects().len() > MAX_OBJECTS || planner.taxonomy().len() != GRASPS {
+        return Err(DaemonError::Transport {
+            what: "contract",
+            detail: format!("the wire contract carries {GRASPS} grasps and at most {MAX_OBJECTS} objects"),
+        });
+    }
+    let catalog_fingerprint = planner.catalog_fingerprint();
+    let shared = Arc::new(ArcSwap::from_pointee(Snapshot::new(1, planner)));
+    let folded = Arc::new(AtomicU64::new(0));
+    let (event_tx, event_rx) = crossbeam_channel::bounded::<Event>(config.queue_capacity);
+    let pending_capacity = config.services.max_clients * config.services.max_active_requests_per_client;
+    let (ack_tx, ack_rx) = crossbeam_channel::bounded::<Ack>(config.queue_capacity + pending_capacity);
+
+    let node = NodeBuilder::new()
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<Ipc>()
+        .map_err(|e| transport("creating the node")(format!("{e:?}")))?;
+    // A daemon that crashed left its node behind: reclaim it before opening services.
+    let _ = node.try_cleanup_dead_nodes();
+    let prefix = config.service_prefix.as_str();
+    let settings = config.services;
+    let open = |what: &'static str, e: services::ServiceOpenError| transport(what)(e.to_string());
+    macro_rules! server {
+        ($endpoint:ty, $what:literal) => {
+            services::open_or_create::<$endpoint>(&node, prefix, settings)
+                .map_err(|e| open($what, e))?
+                .server_builder()
+                .create()
+                .map_err(|e| transport($what)(format!("{e:?}")))?
+        };
+    }
+    let plan = server!(PlanEndpoint, "plan service");
+    let rank = server!(RankEndpoint, "rank service");
+    let classify = server!(ClassifyEndpoint, "classify service");
+    let outcome = server!(OutcomeEndpoint, "outcome service");
+    let stats_port = server!(StatsEndpoint, "stats service");
+    let model = server!(ModelEndpoint, "model service");
+    let wake_server =
+        services::wake_service(&node, prefix, Wake::Server, settings).map_err(|e| open("wake-server", e))?;
+    let wake = wake_server
+        .listener_builder()
+        .create()
+        .map_err(|e| transport("wake listener")(format!("{e:?}")))?;
+    let notify_clients = services::wake_service(&node, prefix, Wake::Client, settings)
+        .map_err(|e| open("wake-client", e))?
+        .notifier_builder()
+        .create()
+        .map_err(|e| transport("client notifier")(format!("{e:?}")))?;
+
+    // The learner wakes the request thread through the same event service clients use.
+    let learner = {
+        let learner = Learner {
+            shared: shared.clone(),
+            folded: folded.clone(),
+            max_batch: config.max_batch,
+        };
+        let prefix = prefix.to_string();
+        std::thread::Builder::new()
+            .name("inhand-learner".into())
+            .spawn(move || {
+                let notifier = NodeBuilder::new()
+                    .signal_handling_mode(SignalHandlingMode::Disabled)
+                    .create::<Ipc>()
+                    .ok()
+                    .and_then(|node| {
+                        let notifier = services::wake_service(&node, &prefix, Wake::Server, settings)
+                            .ok()?
+                            .notifier_builder()
+                            .create()
+                            .ok()?;
+                        Some((node, notifier))
+                    });
+                learner.run(event_rx, ack_tx, || {
+                    if let Some((_, n)) = &notifier {
+                        let _ = n.notify();
+                    }
+                });
+            })
+            .map_err(|e| transport("starting the learner thread")(e.to_string()))?
+    };
+
+    let mut state = RequestLoop {
+        config: config.clone(),
+        node,
+        plan,
+        rank,
+        classify,
+        outcome,
+        stats_port,
+        model,
+        wake,
+        notify_clients,
+        shared,
+        folded,
+        events: Some(event_tx),
+        acks: ack_rx,
+        pending: Vec::with_capacity(pending_capacity),
+        next_ticket: 1,
+        scratch: inhand_policies::Scratch::new(GRASPS, inhand_policies::MAX_HORIZON),
+        alternatives: [Plan::UNREACHABLE; MAX_ALTERNATIVES],
+        ranked: [RankedCandidate::EMPTY; MAX_CANDIDATES],
+        stats: Stats::new(),
+        started: Instant::now(),
+        catalog_fingerprint,
+    };
+    tracing::info!(
+        prefix,
+        mode = ?config.mode,
+        horizon = config.planner.horizon,
+        prior_weight = config.planner.prior_weight,
+        state_dir = %config.state_dir.display(),
+        "serving"
+    );
+    state.serve(shutdown);
+    // Stop taking requests; the learner folds what it accepted, we answer those.
+    drop(state.events.take());
+    state.drain_acks_until_learner_ends();
+    let _ = learner.join();
+    let (requests, errors) = state.stats.totals();
+    let summary = RunSummary {
+        requests,
+        errors,
+        events_folded: state.folded.load(Ordering::Relaxed),
+        generation: state.shared.load().generation,
+    };
+    tracing::info!(?summary, "stopped");
+    Ok(summary)
+}
+
+impl RequestLoop {
+    fn serve(&mut self, shutdown: &Shutdown) {
+        let mut last_request = Instant::now();
+        let mut last_cleanup = Instant::now();
+        let mut last_summary = Instant::now();
+        while !shutdown.is_triggered() {
+            let answered = self.poll_once();
+            let now = Instant::now();
+            if answered > 0 {
+                last_request = now;
+            }
+            if now.duration_since(last_cleanup) >= self.config.cleanup_interval {
+                last_cleanup = now;
+                // Crashed controllers must not hold client slots.
+                let state = self.node.try_cleanup_dead_nodes();
+                tracing::trace!(?state, "dead node cleanup");
+            }
+            if let Some(every) = self.config.summary_interval {
+                if now.duration_since(last_summary) >= every {
+                    last_summary = now;
+                    self.log_summary();
+                }
+            }
+            if answered > 0 {
+                continue;
+            }
+            let spin = match self.config.mode {
+                ServingMode::Spin => true,
+                ServingMode::Event => false,
+                ServingMode::Adaptive => now.duration_since(last_request) < self.config.spin_window,
+            };
+            if spin {
+                std::hint::spin_loop();
+            } else {
+                // Sleep until a client (or the learner) notifies, at most idle_wake so
+                // housekeeping and shutdown are noticed.
+                let _ = self.wake.timed_wait(|_| {}, self.config.idle_wake);
+            }
+        }
+    }
+
+    fn log_summary(&self) {
+        let (requests, errors) = self.stats.totals();
+        let plan = self.stats.percentiles(kind::PLAN as usize);
+        tracing::info!(
+            generation = self.shared.load().generation,
+            requests,
+            errors,
+            events_folded = self.folded.load(Ordering::Relaxed),
+            queue_depth = self.events.as_ref().map_or(0, |s| s.len()),
+            plan_p50_ns = plan.p50_ns,
+            plan_p99_ns = plan.p99_ns,
+            "summary"
+        );
+    }
+
+    /// One pass over every service and the learner's acks; returns answers sent.
+    fn poll_once(&mut self) -> usize {
+        let mut answered = 0;
+        answered += self.serve_plans();
+        answered += self.serve_ranks();
+        answered += self.serve_classify();
+        answered += self.serve_outcomes();
+        answered += self.serve_stats();
+        answered += self.serve_model();
+        answered += self.answer_acks();
+        answered
+    }
+
+    fn notify(&self, listener: u128) {
+        if listener == 0 {
+            return;
+        }
+        self.notify_clients.for_each_listener(|monofier, details| {
+            if details.listener_id.value() == listener {
+                let _ = monofier.notify();
+                CallbackProgression::Stop
+            } else {
+                CallbackProgression::Continue
+            }
+        });
+    }
+
+    fn finish(&mut self, kind: u32, status: u32, started: Instant, listener: u128) {
+        self.stats
+            .record(kind, status, started.elapsed().as_nanos() as u64);
+        self.notify(listener);
+    }
+
+    /// # Real-time
+    /// Copies each request, validates it, answers in place; no allocation.
+    fn serve_plans(&mut self) -> usize {
+        let mut n = 0;
+        while let Ok(Some(active)) = self.plan.receive() {
+            let started = Instant::now();
+            let request = *active.payload();
+            let listener = *active.user_header();
+            let snapshot = self.shared.load();
+            let Ok(mut response) = active.loan_uninit() else {
+                continue;
+            };
+            let out = zeroed(response.payload_mut());
+            out.header = header(request.header.sequence, snapshot.generation);
+            let kind = if request.alternatives > 0 {
+                kind::ALTERNATIVES
+            } else {
+                kind::PLAN
+            };
+            match decode::plan(&request, &snapshot.planner) {
+                Err(r) => reject(&mut out.header, r),
+                Ok(q) => {
+                    let core = CoreRequest {
+                        object: q.object,
+                        from: q.from,
+                        to: q.to,
+                        excluded: &q.excluded[..q.excluded_count],
+                        avoided: &q.avoided[..q.avoided_count],
+                        horizon: q.horizon,
+                    };
+                    if q.alternatives == 0 {
+                        match snapshot.planner.plan(&core, &mut self.scratch) {
+                            Ok(plan) => {
+                                encode::write_plan(&plan, &mut out.plans[0]);
+                                out.plan_count = 1;
+                            }
+                            Err(e) => reject(&mut out.header, plan_rejection(e)),
+                        }
+                    } else {
+                        match snapshot.planner.alternatives(
+                            &core,
+                            q.alternatives,
+                            &mut self.scratch,
+                            &mut self.alternatives,
+                        ) {
+                            Ok(found) => {
+                                for (plan, slot) in
+                                    self.alternatives[..found].iter().zip(out.plans.iter_mut())
+                                {
+                                    encode::write_plan(plan, slot);
+                                }
+                                out.plan_count = found as u32;
+                            }
+                            Err(e) => reject(&mut out.header, plan_rejection(e)),
+                        }
+                    }
+                }
+            }
+            let status = out.header.status;
+            // SAFETY: `zeroed` initialised every byte and we wrote only plain values.
+            let _ = unsafe { response.assume_init() }.send();
+            drop(snapshot);
+            self.finish(kind, status, started, listener);
+            n += 1;
+        }
+        n
+    }
+
+    /// # Real-time
+    /// No allocation: candidates and results in fixed arrays.
+    fn serve_ranks(&mut self) -> usize {
+        let mut n = 0;
+        while let Ok(Some(active)) = self.rank.receive() {
+            let started = Instant::now();
+            let request = *active.payload();
+            let listener = *active.user_header();
+            let snapshot = self.shared.load();
+            let Ok(mut response) = active.loan_uninit() else {
+                continue;
+            };
+            let out = zeroed(response.payload_mut());
+            out.header = header(request.header.sequence, snapshot.generation);
+            match decode::rank(&request, &snapshot.planner) {
+                Err(r) => reject(&mut out.header, r),
+                Ok(q) => {
+                    match snapshot.planner.rank(
+                        q.object,
+                        q.task,
+                        &q.candidates[..q.count],
+                        q.method,
+                        &mut self.ranked,
+                    ) {
+                        Ok(count) => {
+                            for (r, slot) in self.ranked[..count].iter().zip(out.ranked.iter_mut()) {
+                                encode::write_ranked(r, slot);
+                            }
+                            out.count = count as u32;
+                        }
+                        Err(e) => reject(&mut out.header, rank_rejection(e)),
+                    }
+                }
+            }
+            let status = out.header.status;
+            // SAFETY: as in `serve_plans`.
+            let _ = unsafe { response.assume_init() }.send();
+            drop(snapshot);
+            self.finish(kind::RANK, status, started, listener);
+            n += 1;
+        }
+        n
+    }
+
+    /// # Real-time
+    /// No allocation.
+    fn serve_classify(&mut self) -> usize {
+        let mut n = 0;
+        while let Ok(Some(active)) = self.classify.receive() {
+            let started = Instant::now();
+            let request = *active.payload();
+            let listener = *active.user_header();
+            let snapshot = self.shared.load();
+            let Ok(mut response) = active.loan_uninit() else {
+                continue;
+            };
+            let out = zeroed(response.payload_mut());
+            out.header = header(request.header.sequence, snapshot.generation);
+            match decode::classify(&request) {
+                Err(r) => reject(&mut out.header, r),
+                Ok((d, l)) => match snapshot.planner.objects().classify(d, l) {
+                    Ok(c) => {
+                        out.class = u32::from(c.class.0);
+                        out.class_count = c.count as u32;
+                        let count = c.count.min(MAX_OBJECTS);
+                        out.posterior[..count].copy_from_slice(&c.posterior[..count]);
+                    }
+                    Err(_) => reject(&mut out.header, decode::Rejection::invalid(field::DIAMETER, 0)),
+                },
+            }
+            let status = out.header.status;
+            // SAFETY: as in `serve_plans`.
+            let _ = unsafe { response.assume_init() }.send();
+            drop(snapshot);
+            self.finish(kind::CLASSIFY, status, started, listener);
+            n += 1;
+        }
+        n
+    }
+
+    /// Valid events go to the learner and are answered when folded; a full queue or a
+    /// full pending table answers BUSY_RETRY at once.
+    ///
+    /// # Real-time
+    /// No allocation: the pending table and the channel are bounded and pre-sized.
+    fn serve_outcomes(&mut self) -> usize {
+        let mut n = 0;
+        while let Ok(Some(active)) = self.outcome.receive() {
+            let started = Instant::now();
+            let request = *active.payload();
+            let listener = *active.user_header();
+            let snapshot = self.shared.load();
+            let generation = snapshot.generation;
+            let decoded = decode::outcome(&request, &snapshot.planner);
+            drop(snapshot);
+            let immediate = match decoded {
+                Err(r) => Some(r),
+                Ok(outcome) => match &self.events {
+                    None => Some(decode::Rejection {
+                        status: status::SHUTTING_DOWN,
+                        field: field::NONE,
+                        index: 0,
+                    }),
+                    Some(_) if self.pending.len() == self.pending.capacity() => Some(busy()),
+                    Some(events) => {
+                        let ticket = self.next_ticket;
+                        match events.try_send(Event { ticket, outcome }) {
+                            Ok(()) => {
+                                self.next_ticket += 1;
+                                self.pending.push(Pending {
+                                    ticket,
+                                    request: active,
+                                    listener,
+                                    started,
+                                });
+                                n += 1;
+                                continue;
+                            }
+                            Err(TrySendError::Full(_)) => Some(busy()),
+                            Err(TrySendError::Disconnected(_)) => Some(decode::Rejection {
+                                status: status::SHUTTING_DOWN,
+                                field: field::NONE,
+                                index: 0,
+                            }),
+                        }
+                    }
+                },
+            };
+            if let Some(r) = immediate {
+                let depth = self.queue_depth();
+                if let Ok(mut response) = active.loan_uninit() {
+                    let out = zeroed(response.payload_mut());
+                    out.header = header(request.header.sequence, generation);
+                    out.queue_depth = depth;
+                    reject(&mut out.header, r);
+                    // SAFETY: as in `serve_plans`.
+                    let _ = unsafe { response.assume_init() }.send();
+                }
+                self.finish(kind::OUTCOME, r.status, started, listener);
+                n += 1;
+            }
+        }
+        n
+    }
+
+    fn queue_depth(&self) -> u32 {
+        self.events.as_ref().map_or(0, |s| s.len() as u32)
+    }
+
+    /// Answers outcome requests the learner has folded.
+    fn answer_acks(&mut self) -> usize {
+        let mut n = 0;
+        while let Ok(ack) = self.acks.try_recv() {
+            if let Some(i) = self.pending.iter().position(|p| p.ticket == ack.ticket) {
+                let depth = self.queue_depth();
+                let p = self.pending.swap_remove(i);
+                let sequence = p.request.payload().header.sequence;
+                if let Ok(mut response) = p.request.loan_uninit() {
+                    let out = zeroed(response.payload_mut());
+                    out.header = header(sequence, ack.generation);
+                    out.queue_depth = depth;
+                    // SAFETY: as in `serve_plans`.
+                    let _ = unsafe { response.assume_init() }.send();
+                }
+                self.finish(kind::OUTCOME, status::OK, p.started, p.listener);
+                n += 1;
+            }
+        }
+        n
+    }
+
+    fn drain_acks_until_learner_ends(&mut self) {
+        loop {
+            self.answer_acks();
+            if self.pending.is_empty() && self.acks.is_empty() {
+                // With the event sender gone, the learner ends once its queue is
+                // empty; pending entries all have acks coming.
+                match self.acks.recv_timeout(Duration::from_millis(20)) {
+                    Ok(_) | Err(crossbeam_channel::RecvTimeoutError::Disconnected) => return,
+                    Err(crossbeam_channel::RecvTimeoutError::Timeout) => {
+                        if self.pending.is_empty() {
+                            continue;
+                        }
+                    }
+                }
+            } else {
+                std::thread::sleep(Duration::from_micros(200));
+            }
+        }
+    }
+
+    fn serve_stats(&mut self) -> usize {
+        let mut n = 0;
+        while let Ok(Some(active)) = self.stats_port.receive() {
+            let started = Instant::now();
+            let request = *active.payload();
+            let listener = *active.user_header();
+            let snapshot = self.shared.load();
+            let Ok(mut response) = active.loan_uninit() else {
+                continue;
+            };
+            let out = zeroed(response.payload_mut());
+            out.header = header(request.header.sequence, snapshot.generation);
+            match decode::header(&request.header) {
+                Err(r) => reject(&mut out.header, r),
+                Ok(()) => {
+                    out.uptime_ns = self.started.elapsed().as_nanos() as u64;
+                    out.pid = std::process::id();
+                    out.serving_mode = self.config.mode.code();
+                    out.requests = *self.stats.requests();
+                    for (k, slot) in out.latency.iter_mut().enumerate() {
+                        *slot = self.stats.percentiles(k);
+                    }
+                    out.events_folded = self.folded.load(Ordering::Relaxed);
+                    out.queue_depth = self.queue_depth();
+                    out.queue_capacity = self.config.queue_capacity as u32;
+                    out.model_fingerprint = snapshot.fingerprint;
+                    out.catalog_fingerprint = self.catalog_fingerprint;
+                    out.horizon = snapshot.planner.horizon() as u32;
+                    out.object_count = snapshot.planner.objects().len() as u32;
+                    out.prior_weight = snapshot.planner.model().prior_weight();
+                }
+            }
+            let status = out.header.status;
+            // SAFETY: as in `serve_plans`.
+            let _ = unsafe { response.assume_init() }.send();
+            drop(snapshot);
+            self.finish(kind::STATS, status, started, listener);
+            n += 1;
+        }
+        n
+    }
+
+    fn serve_model(&mut self) -> usize {
+        let mut n = 0;
+        while let Ok(Some(active)) = self.model.receive() {
+            let started = Instant::now();
+            let request = *active.payload();
+            let listener = *active.user_header();
+            let snapshot = self.shared.load();
+            let Ok(mut response) = active.loan_uninit() else {
+                continue;
+            };
+            let out = zeroed(response.payload_mut());
+            out.header = header(request.header.sequence, snapshot.generation);
+            match decode::header(&request.header) {
+                Err(r) => reject(&mut out.header, r),
+                Ok(()) => write_model(&snapshot, self.catalog_fingerprint, out),
+            }
+            let status = out.header.status;
+            // SAFETY: as in `serve_plans`.
+            let _ = unsafe { response.assume_init() }.send();
+            drop(snapshot);
+            self.finish(kind::MODEL, status, started, listener);
+            n += 1;
+        }
+        n
+    }
+}
+
+fn write_model(snapshot: &Snapshot, catalog_fingerprint: u64, out: &mut inhand_schemas::ModelResponse) {
+    let planner = &snapshot.planner;
+    let model = planner.model();
+    out.object_count = planner.objects().len() as u32;
+    out.grasp_count = GRASPS as u32;
+    out.horizon = planner.horizon() as u32;
+    out.prior_weight = model.prior_weight();
+    out.catalog_fingerprint = catalog_fingerprint;
+    out.model_fingerprint = snapshot.fingerprint;
+    let probabilities = planner.config().probabilities;
+    out.simple_p = probabilities.simple;
+    out.complex_p = probabilities.complex;
+    for i in 0..GRASPS {
+        for j in 0..GRASPS {
+            let (a, b) = (
+                inhand_policies::GraspId::from_index(i),
+                inhand_policies::GraspId::from_index(j),
+            );
+            out.prior[i * GRASPS + j] = match planner.prior_table().get(a, b) {
+                inhand_policies::Category::Impossible => inhand_schemas::category::IMPOSSIBLE,
+                inhand_policies::Category::Complex => inhand_schemas::category::COMPLEX,
+                inhand_policies::Category::Simple => inhand_schemas::category::SIMPLE,
+            };
+        }
+    }
+    for m in 0..planner.objects().len() {
+        let object = inhand_policies::ObjectId(m as u8);
+        for i in 0..GRASPS {
+            for j in 0..GRASPS {
+                let (a, b) = (
+                    inhand_policies::GraspId::from_index(i),
+                    inhand_policies::GraspId::from_index(j),
+                );
+                let cell = (m * GRASPS + i) * GRASPS + j;
+                out.p[cell] = model.probability(object, a, b);
+                let (attempts, successes) = model.observed(object, a, b);
+                out.attempts[cell] = u32::try_from(attempts).unwrap_or(u32::MAX);
+                out.successes[cell] = u32::try_from(successes).unwrap_or(u32::MAX);
+            }
+        }
+    }
+}
+
+fn header(sequence: u64, generation: u64) -> ResponseHeader {
+    ResponseHeader {
+        sequence,
+        generation,
+        status: status::OK,
+        bad_field: field::NONE,
+        bad_index: 0,
+        _reserved: 0,
+    }
+}
+
+fn reject(h: &mut ResponseHeader, r: decode::Rejection) {
+    h.status = r.status;
+    h.bad_field = r.field;
+    h.bad_index = r.index;
+}
+
+fn busy() -> decode::Rejection {
+    decode::Rejection {
+        status: status::BUSY_RETRY,
+        field: field::NONE,
+        index: 0,
+    }
+}
+
+fn plan_rejection(e: inhand_policies::PlanError) -> decode::Rejection {
+    use inhand_policies::PlanError as E;
+    let (f, i) = match e {
+        E::Object(_) => (field::OBJECT, 0),
+        E::From(_) => (field::FROM, 0),
+        E::To(_) => (field::TO, 0),
+        E::Excluded { index } => (field::EXCLUDED, index),
+        E::Avoided { index } => (field::AVOIDED, index),
+        E::TooManyExcluded(_) => (field::EXCLUDED_COUNT, 0),
+        E::TooManyAvoided(_) => (field::AVOIDED_COUNT, 0),
+        E::Horizon(_) => (field::HORIZON, 0),
+        E::Alternatives(_) => (field::ALTERNATIVES, 0),
+        E::TaskAvoided => (field::AVOIDED, 0),
+        E::Scratch => (field::NONE, 0),
+    };
+    decode::Rejection::invalid(f, i)
+}
+
+fn rank_rejection(e: inhand_policies::RankOrPlanError) -> decode::Rejection {
+    use inhand_policies::{RankError, RankOrPlanError};
+    match e {
+        RankOrPlanError::Plan(p) => plan_rejection(p),
+        RankOrPlanError::Rank(RankError::Quality { index, .. }) => {
+            decode::Rejection::invalid(field::CANDIDATE_QUALITY, index)
+        }
+        RankOrPlanError::Rank(RankError::Parameter { .. }) => decode::Rejection::invalid(field::PARAMETER, 0),
+        RankOrPlanError::Rank(RankError::TooMany(_) | RankError::Empty) => {
+            decode::Rejection::invalid(field::CANDIDATE_COUNT, 0)
+        }
+    }
+}
