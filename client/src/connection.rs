@@ -475,6 +475,7 @@ impl Planner {
                 let _ = ports.wake_daemon.notify();
             }
             let started = Instant::now();
+            let mut disconnected = false;
             loop {
                 while let Some(response) = pending
                     .receive()
@@ -503,8 +504,14 @@ impl Planner {
                 if waited >= options.timeout {
                     return Err(CallError::Timeout);
                 }
-                if !pending.is_connected() {
+                if disconnected {
                     return Err(CallError::Unavailable);
+                }
+                // The server drops its side right after answering: look for the
+                // answer once more before calling the daemon gone.
+                disconnected = !pending.is_connected();
+                if disconnected {
+                    continue;
                 }
                 if spin_only || waited < options.spin_before_sleep {
                     std::hint::spin_loop();

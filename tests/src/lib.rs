@@ -1,1 +1,4 @@
-//! Workspace-level tests live in `tests/tests/`.
+//! Workspace-level tests live in `tests/tests/`; `src/bin/load_client.rs` is a client
+//! process they start, and [`harness`] starts and stops real `inhandd` processes.
+
+pub mod harness;

@@ -1,0 +1,257 @@
+//! A real inhandd answers like the core, in every serving mode; outcome events fold
+//! exactly as the core folds them and the next queries see the new generation.
+
+use inhand_client::{CallError, PlanQuery, Planner as Client};
+use inhand_policies::{Candidate, GraspId, MergeMethod, ObjectId, Outcome, Plan, PlanRequest, Planner};
+use inhand_tests::harness::Daemon;
+
+fn same(a: &Plan, b: &Plan) -> bool {
+    a.states() == b.states() && a.probability().to_bits() == b.probability().to_bits()
+}
+
+fn check_answers(mode: &str) {
+    let daemon = Daemon::start(&format!("answers-{mode}"), mode, "");
+    let core = Planner::shipped();
+    let mut scratch = core.scratch();
+    let mut client = Client::connect(&daemon.prefix).unwrap();
+    for m in 0..9u8 {
+        for (from, to) in [(8, 15), (9, 8), (1, 33), (24, 16), (5, 5), (1, 2)] {
+            let (object, from, to) = (ObjectId(m), GraspId(from), GraspId(to));
+            let answer = client.plan(&PlanQuery::new(object, from, to)).unwrap();
+            assert_eq!(answer.generation, 1);
+            let expected = core
+                .plan(&PlanRequest::new(object, from, to), &mut scratch)
+                .unwrap();
+            assert!(same(&answer.value, &expected), "{mode}: {m} {from}->{to}");
+            let excluded = [(GraspId(6), GraspId(22))];
+            let avoided = [GraspId(9)];
+            let q = PlanQuery {
+                excluded: &excluded,
+                avoided: &avoided,
+                horizon: Some(7),
+                ..PlanQuery::new(object, from, to)
+            };
+            let r = PlanRequest {
+                excluded: &excluded,
+                avoided: &avoided,
+                horizon: Some(7),
+                ..PlanRequest::new(object, from, to)
+            };
+            if to != GraspId(9) {
+                let answer = client.alternatives(&q, 4).unwrap();
+                let mut expected = [Plan::UNREACHABLE; 4];
+                let n = core.alternatives(&r, 4, &mut scratch, &mut expected).unwrap();
+                assert_eq!(answer.value.count, n);
+                for (a, b) in answer.value.plans().iter().zip(&expected[..n]) {
+                    assert!(same(a, b), "{mode}: alternatives {m} {from}->{to}");
+                }
+            }
+        }
+    }
+    let candidates = [
+        Candidate {
+            grasp: GraspId(9),
+            quality: Some(0.7),
+            id: Some(1),
+        },
+        Candidate {
+            grasp: GraspId(6),
+            quality: Some(0.9),
+            id: None,
+        },
+        Candidate {
+            grasp: GraspId(1),
+            quality: None,
+            id: Some(3),
+        },
+    ];
+    let can = core.objects().resolve("can").unwrap();
+    for method in [
+        MergeMethod::default(),
+        MergeMethod::RelevanceFirst { threshold: 0.3 },
+        MergeMethod::Weighted { quality_weight: 0.4 },
+    ] {
+        let answer = client.rank(can, GraspId(8), &candidates, method).unwrap();
+        let mut expected = [inhand_policies::RankedCandidate::EMPTY; 3];
+        core.rank(can, GraspId(8), &candidates, method, &mut expected)
+            .unwrap();
+        let got: Vec<_> = answer
+            .value
+            .iter()
+            .map(|r| (r.candidate, r.relevance.to_bits(), r.selected, r.score.to_bits()))
+            .collect();
+        let want: Vec<_> = expected
+            .iter()
+            .map(|r| (r.candidate, r.relevance.to_bits(), r.selected, r.score.to_bits()))
+            .collect();
+        assert_eq!(got, want, "{mode}: {method:?}");
+    }
+    let c = client.classify(15.0, 130.0).unwrap().value;
+    let e = core.objects().classify(15.0, 130.0).unwrap();
+    assert_eq!(
+        (c.class, &c.posterior[..c.count]),
+        (e.class, &e.posterior[..e.count])
+    );
+    let stats = client.stats().unwrap().value;
+    assert_eq!(stats.pid, daemon.pid());
+    assert!(stats.requests[inhand_schemas::kind::PLAN as usize][0] >= 54);
+    assert_eq!(stats.horizon, 9);
+}
+
+#[test]
+fn answers_match_the_core_in_spin_mode() {
+    check_answers("spin");
+}
+
+#[test]
+fn answers_match_the_core_in_event_mode() {
+    check_answers("event");
+}
+
+#[test]
+fn answers_match_the_core_in_adaptive_mode() {
+    check_answers("adaptive");
+}
+
+#[test]
+fn outcomes_fold_like_the_core_and_new_generations_are_seen() {
+    let daemon = Daemon::start("fold", "adaptive", "");
+    let mut client = Client::connect(&daemon.prefix).unwrap();
+    let mut core = Planner::shipped();
+    let can = core.objects().resolve("can").unwrap();
+    let mut scratch = core.scratch();
+    let mut last_generation = 1;
+    for k in 0..30 {
+        let outcome = Outcome {
+            object: can,
+            from: GraspId(9),
+            to: GraspId(8),
+            success: k % 5 == 0,
+        };
+        let ack = client.report(outcome).unwrap();
+        assert!(
+            ack.generation > last_generation,
+            "each acknowledged event makes a new generation"
+        );
+        last_generation = ack.generation;
+        core.fold_outcome(outcome).unwrap();
+        // The next query sees at least the acknowledged generation, and the core's answer.
+        let answer = client.plan(&PlanQuery::new(can, GraspId(9), GraspId(8))).unwrap();
+        assert!(answer.generation >= ack.generation);
+        let expected = core
+            .plan(&PlanRequest::new(can, GraspId(9), GraspId(8)), &mut scratch)
+            .unwrap();
+        assert!(same(&answer.value, &expected), "after {} events", k + 1);
+    }
+    let model = client.model().unwrap().value;
+    assert_eq!(model.model_fingerprint, core.model().fingerprint());
+    let cell = (usize::from(can.0) * 33 + 8) * 33 + 7;
+    assert_eq!((model.attempts[cell], model.successes[cell]), (30, 6));
+    assert_eq!(
+        model.p[cell].to_bits(),
+        core.model().probability(can, GraspId(9), GraspId(8)).to_bits()
+    );
+    let stats = client.stats().unwrap().value;
+    assert_eq!(stats.events_folded, 30);
+    assert_eq!(stats.model_fingerprint, core.model().fingerprint());
+    // The plan moved away from the failing direct transition.
+    let plan = client
+        .plan(&PlanQuery::new(can, GraspId(9), GraspId(8)))
+        .unwrap()
+        .value;
+    assert!(plan.transitions() >= 2, "{:?}", plan.states());
+    // Invalid outcomes are refused and change nothing.
+    for bad in [
+        Outcome {
+            object: can,
+            from: GraspId(9),
+            to: GraspId(9),
+            success: true,
+        },
+        Outcome {
+            object: ObjectId(9),
+            from: GraspId(9),
+            to: GraspId(8),
+            success: true,
+        },
+        Outcome {
+            object: can,
+            from: GraspId(0),
+            to: GraspId(8),
+            success: true,
+        },
+    ] {
+        assert!(
+            matches!(client.report(bad), Err(CallError::Rejected { .. })),
+            "{bad:?}"
+        );
+    }
+    assert_eq!(
+        client.stats().unwrap().value.model_fingerprint,
+        core.model().fingerprint()
+    );
+}
+
+#[test]
+fn sigterm_folds_what_was_accepted_and_exits_0() {
+    let mut daemon = Daemon::start("sigterm", "event", "[learner]\nmax_batch = 1\n");
+    let prefix = daemon.prefix.clone();
+    let reporter = std::thread::spawn(move || {
+        let mut client = Client::connect(&prefix).unwrap();
+        let mut acknowledged = 0u64;
+        for k in 0..10_000u32 {
+            let outcome = Outcome {
+                object: ObjectId(8),
+                from: GraspId(9),
+                to: GraspId(8),
+                success: k % 2 == 0,
+            };
+            match client.report(outcome) {
+                Ok(_) => acknowledged += 1,
+                Err(_) => break,
+            }
+        }
+        acknowledged
+    });
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let status = daemon.terminate();
+    assert!(status.success(), "exit status {status}: {}", daemon.log());
+    let acknowledged = reporter.join().unwrap();
+    assert!(acknowledged > 0);
+    let log = daemon.log();
+    let folded: u64 = log
+        .split("events_folded: ")
+        .nth(1)
+        .and_then(|s| s.split(|c: char| !c.is_ascii_digit()).next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no summary in the log: {log}"));
+    assert!(
+        folded >= acknowledged,
+        "folded {folded} < acknowledged {acknowledged}"
+    );
+}
+
+#[test]
+fn bad_configuration_is_refused_with_the_key() {
+    for (config, needle) in [
+        ("colour = 1\n", "colour"),
+        ("[planner]\nprior_weight = nan\n", "planner.prior_weight"),
+        ("[planner]\nhorizon = 0\n", "planner.horizon"),
+        ("[serving]\nmode = \"fast\"\n", "fast"),
+        ("[learner]\nqueue_capacity = -5\n", "learner.queue_capacity"),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("bad.toml");
+        std::fs::write(&path, config).unwrap();
+        let out = std::process::Command::new(inhand_tests::harness::binary("inhandd"))
+            .arg("--config")
+            .arg(&path)
+            .arg("--state-dir")
+            .arg(dir.path().join("state"))
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{config}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(stderr.contains(needle), "{config}: {stderr}");
+    }
+}
