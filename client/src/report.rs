@@ -254,5 +254,7 @@ pub fn stats(generation: u64, s: &StatsResponse) -> Value {
         "horizon": s.horizon,
         "objects": s.object_count,
         "prior_weight": s.prior_weight,
+        "hot_path_allocations": s.hot_path_allocations,
+        "transport_allocations": s.transport_allocations,
     })
 }

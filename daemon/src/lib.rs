@@ -16,10 +16,12 @@
 //! - **Testable.** [`run`] takes its shutdown trigger as an argument (mini-redis
 //!   style), so tests and the binary stop it the same way.
 
+mod alloc;
 mod config;
 mod learner;
 mod server;
 mod stats;
 
+pub use alloc::{CountingAllocator, handling_allocations, transport_allocations};
 pub use config::{ConfigError, DaemonConfig, ServingMode, default_state_dir};
 pub use server::{DaemonError, RunSummary, Shutdown, Snapshot, run};

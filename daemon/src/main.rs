@@ -27,6 +27,10 @@ struct Args {
     help_config: bool,
 }
 
+/// Counts allocations on the request path for `inhand stats`.
+#[global_allocator]
+static ALLOCATOR: inhand_daemon::CountingAllocator = inhand_daemon::CountingAllocator;
+
 const CONFIG_DOC: &str = include_str!("config.rs");
 
 fn main() -> ExitCode {

@@ -385,7 +385,13 @@ impl RequestLoop {
     }
 
     /// One pass over every service and the learner's acks; returns answers sent.
+    /// Allocations are counted (see `alloc`): none expected while handling.
     fn poll_once(&mut self) -> usize {
+        let _serving = crate::alloc::Serving::enter();
+        self.poll_services()
+    }
+
+    fn poll_services(&mut self) -> usize {
         let mut answered = 0;
         answered += self.serve_plans();
         answered += self.serve_ranks();
@@ -430,6 +436,7 @@ impl RequestLoop {
                 continue;
             };
             let out = zeroed(response.payload_mut());
+            let handling = crate::alloc::Handling::enter();
             out.header = header(request.header.sequence, snapshot.generation);
             let kind = if request.alternatives > 0 {
                 kind::ALTERNATIVES
@@ -476,6 +483,7 @@ impl RequestLoop {
                 }
             }
             let status = out.header.status;
+            drop(handling);
             // SAFETY: `zeroed` initialised every byte and we wrote only plain values.
             let _ = unsafe { response.assume_init() }.send();
             drop(snapshot);
@@ -498,6 +506,7 @@ impl RequestLoop {
                 continue;
             };
             let out = zeroed(response.payload_mut());
+            let handling = crate::alloc::Handling::enter();
             out.header = header(request.header.sequence, snapshot.generation);
             match decode::rank(&request, &snapshot.planner) {
                 Err(r) => reject(&mut out.header, r),
@@ -520,6 +529,7 @@ impl RequestLoop {
                 }
             }
             let status = out.header.status;
+            drop(handling);
             // SAFETY: as in `serve_plans`.
             let _ = unsafe { response.assume_init() }.send();
             drop(snapshot);
@@ -542,6 +552,7 @@ impl RequestLoop {
                 continue;
             };
             let out = zeroed(response.payload_mut());
+            let handling = crate::alloc::Handling::enter();
             out.header = header(request.header.sequence, snapshot.generation);
             match decode::classify(&request) {
                 Err(r) => reject(&mut out.header, r),
@@ -556,6 +567,7 @@ impl RequestLoop {
                 },
             }
             let status = out.header.status;
+            drop(handling);
             // SAFETY: as in `serve_plans`.
             let _ = unsafe { response.assume_init() }.send();
             drop(snapshot);
@@ -576,6 +588,7 @@ impl RequestLoop {
             let started = Instant::now();
             let request = *active.payload();
             let listener = *active.user_header();
+            let handling = crate::alloc::Handling::enter();
             let snapshot = self.shared.load();
             let generation = snapshot.generation;
             let decoded = decode::outcome(&request, &snapshot.planner);
@@ -613,6 +626,7 @@ impl RequestLoop {
                     }
                 },
             };
+            drop(handling);
             if let Some(r) = immediate {
                 let depth = self.queue_depth();
                 if let Ok(mut response) = active.loan_uninit() {
@@ -687,6 +701,7 @@ impl RequestLoop {
                 continue;
             };
             let out = zeroed(response.payload_mut());
+            let handling = crate::alloc::Handling::enter();
             out.header = header(request.header.sequence, snapshot.generation);
             match decode::header(&request.header) {
                 Err(r) => reject(&mut out.header, r),
@@ -706,9 +721,12 @@ impl RequestLoop {
                     out.horizon = snapshot.planner.horizon() as u32;
                     out.object_count = snapshot.planner.objects().len() as u32;
                     out.prior_weight = snapshot.planner.model().prior_weight();
+                    out.hot_path_allocations = crate::alloc::handling_allocations();
+                    out.transport_allocations = crate::alloc::transport_allocations();
                 }
             }
             let status = out.header.status;
+            drop(handling);
             // SAFETY: as in `serve_plans`.
             let _ = unsafe { response.assume_init() }.send();
             drop(snapshot);
@@ -729,12 +747,14 @@ impl RequestLoop {
                 continue;
             };
             let out = zeroed(response.payload_mut());
+            let handling = crate::alloc::Handling::enter();
             out.header = header(request.header.sequence, snapshot.generation);
             match decode::header(&request.header) {
                 Err(r) => reject(&mut out.header, r),
                 Ok(()) => write_model(&snapshot, self.catalog_fingerprint, out),
             }
             let status = out.header.status;
+            drop(handling);
             // SAFETY: as in `serve_plans`.
             let _ = unsafe { response.assume_init() }.send();
             drop(snapshot);

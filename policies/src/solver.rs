@@ -67,21 +67,31 @@ impl Plan {
         Some(plan)
     }
 
-    /// Builds a plan from states and the probability of each transition (one fewer),
-    /// multiplying them in order. `None` when the lengths do not fit.
+    /// Rebuilds a plan from its parts (as sent over the wire): the states, each
+    /// transition's probability (one fewer) and the whole sequence's probability.
+    /// `None` when the lengths do not fit or the probability is not the product of
+    /// the steps (up to [`TIE_TOLERANCE`]).
     ///
     /// ```
-    /// let plan = inhand_policies::Plan::from_parts(&[8, 7], &[0.8]).unwrap();
+    /// let plan = inhand_policies::Plan::from_parts(&[8, 7], &[0.8], 0.8).unwrap();
     /// assert_eq!((plan.probability(), plan.transitions()), (0.8, 1));
+    /// assert!(inhand_policies::Plan::from_parts(&[8, 7], &[0.8], 0.5).is_none());
     /// ```
-    pub fn from_parts(states: &[u16], step_p: &[f64]) -> Option<Plan> {
+    pub fn from_parts(states: &[u16], step_p: &[f64], probability: f64) -> Option<Plan> {
         if states.is_empty() || states.len() > MAX_PLAN_LEN || states.len() != step_p.len() + 1 {
+            return None;
+        }
+        let mut product = 1.0;
+        for p in step_p {
+            product *= p;
+        }
+        if !probability_tie(product, probability) {
             return None;
         }
         let mut plan = Plan::UNREACHABLE;
         plan.states[..states.len()].copy_from_slice(states);
         plan.step_p[..step_p.len()].copy_from_slice(step_p);
-        plan.probability = step_p.iter().product();
+        plan.probability = probability;
         plan.len = states.len() as u8;
         Some(plan)
     }

@@ -79,5 +79,6 @@ pub fn read_plan(wire: &WirePlan, grasps: usize) -> Result<Plan, BadResponse> {
     if !steps.iter().all(|p| probability(*p)) {
         return Err(BadResponse("step probability outside [0, 1]"));
     }
-    Plan::from_parts(&states[..count], steps).ok_or(BadResponse("inconsistent plan lengths"))
+    Plan::from_parts(&states[..count], steps, wire.probability)
+        .ok_or(BadResponse("plan probability is not the product of its steps"))
 }

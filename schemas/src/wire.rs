@@ -597,6 +597,12 @@ pub struct StatsResponse {
     pub object_count: u32,
     /// The prior's weight in imaginary attempts.
     pub prior_weight: f64,
+    /// Heap allocations counted while handling requests: validation, planning,
+    /// writing answers (expected 0).
+    pub hot_path_allocations: u64,
+    /// Heap allocations counted inside the transport's receive, loan and send
+    /// (iceoryx2 0.10 makes two small reference-counted objects per request).
+    pub transport_allocations: u64,
 }
 
 impl Default for StatsResponse {
@@ -616,6 +622,8 @@ impl Default for StatsResponse {
             horizon: 0,
             object_count: 0,
             prior_weight: 0.0,
+            hot_path_allocations: 0,
+            transport_allocations: 0,
         }
     }
 }

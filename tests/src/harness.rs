@@ -185,3 +185,86 @@ pub fn reclaim_dead_nodes() {
         let _ = node.try_cleanup_dead_nodes();
     }
 }
+
+/// A raw client of one endpoint, for sending malformed requests: it writes the
+/// request bytes itself and returns a copy of the response.
+pub struct RawClient<E: inhand_schemas::Endpoint> {
+    _node: iceoryx2::node::Node<inhand_schemas::services::Ipc>,
+    client: iceoryx2::port::client::Client<inhand_schemas::services::Ipc, E::Request, u128, E::Response, ()>,
+    wake: iceoryx2::port::notifier::Notifier<inhand_schemas::services::Ipc>,
+}
+
+impl<E: inhand_schemas::Endpoint> RawClient<E> {
+    /// Opens the endpoint of the daemon at `prefix`.
+    pub fn open(prefix: &str) -> RawClient<E> {
+        let node = iceoryx2::prelude::NodeBuilder::new()
+            .signal_handling_mode(iceoryx2::prelude::SignalHandlingMode::Disabled)
+            .create::<inhand_schemas::services::Ipc>()
+            .expect("a node");
+        let client = inhand_schemas::services::open::<E>(&node, prefix, 1)
+            .expect("the endpoint")
+            .client_builder()
+            .create()
+            .expect("a client port");
+        let wake = inhand_schemas::services::open_wake(&node, prefix, inhand_schemas::services::Wake::Server)
+            .expect("the wake service")
+            .notifier_builder()
+            .create()
+            .expect("a notifier");
+        RawClient {
+            _node: node,
+            client,
+            wake,
+        }
+    }
+
+    /// Sends a request written as raw bytes (`bytes` cover the payload from its start;
+    /// the rest is zero) and returns the response, or `None` after `timeout`.
+    pub fn send_bytes(&self, bytes: &[u8], timeout: Duration) -> Option<E::Response> {
+        let mut request = self.client.loan_uninit().expect("a request loan");
+        let size = std::mem::size_of::<E::Request>();
+        let slot = request.payload_mut();
+        // SAFETY: the request types are plain data (any byte pattern is a value); we
+        // write at most `size` bytes into the slot, zeroing the rest.
+        let request = unsafe {
+            let ptr = slot.as_mut_ptr().cast::<u8>();
+            ptr.write_bytes(0, size);
+            std::ptr::copy_nonoverlapping(bytes.as_ptr(), ptr, bytes.len().min(size));
+            request.assume_init()
+        };
+        self.exchange(request, timeout)
+    }
+
+    /// Sends a typed request and returns the response, or `None` after `timeout`.
+    pub fn send(&self, value: E::Request, timeout: Duration) -> Option<E::Response> {
+        let request = self
+            .client
+            .loan_uninit()
+            .expect("a request loan")
+            .write_payload(value);
+        self.exchange(request, timeout)
+    }
+
+    fn exchange(
+        &self,
+        request: iceoryx2::request_mut::RequestMut<
+            inhand_schemas::services::Ipc,
+            E::Request,
+            u128,
+            E::Response,
+            (),
+        >,
+        timeout: Duration,
+    ) -> Option<E::Response> {
+        let pending = request.send().expect("sending");
+        let _ = self.wake.notify();
+        let deadline = Instant::now() + timeout;
+        while Instant::now() < deadline {
+            if let Some(response) = pending.receive().expect("receiving") {
+                return Some(*response.payload());
+            }
+            std::thread::sleep(Duration::from_micros(50));
+        }
+        None
+    }
+}

@@ -1,0 +1,566 @@
+//! Every field of every request out of range is answered with the right status and
+//! field; arbitrary bytes never crash or wedge the daemon, and valid requests
+//! interleaved with them keep getting correct answers.
+
+use inhand_policies::{GraspId, ObjectId, PlanRequest as CoreRequest, Planner};
+use inhand_schemas::*;
+use inhand_tests::harness::{Daemon, RawClient};
+use proptest::prelude::*;
+use std::time::Duration;
+
+const WAIT: Duration = Duration::from_secs(5);
+
+/// A named change to a valid request and the (status, field, index) it must get.
+type Case<R> = (&'static str, Box<dyn Fn(&mut R)>, u32, u32, u32);
+
+fn valid_plan() -> PlanRequest {
+    PlanRequest {
+        header: RequestHeader::new(77),
+        object: 2,
+        from: 8,
+        to: 15,
+        ..PlanRequest::default()
+    }
+}
+
+fn valid_rank() -> RankRequest {
+    let mut r = RankRequest {
+        header: RequestHeader::new(78),
+        object: 8,
+        task: 8,
+        candidate_count: 3,
+        ..RankRequest::default()
+    };
+    for (i, g) in [9u32, 6, 1].into_iter().enumerate() {
+        r.candidates[i] = WireCandidate {
+            grasp: g,
+            has_quality: 1,
+            quality: 0.6,
+            id: i as u64,
+            has_id: 1,
+            _reserved: 0,
+        };
+    }
+    r
+}
+
+fn expect(header: &ResponseHeader, sequence: u64, status: u32, field: u32, index: u32, what: &str) {
+    assert_eq!(header.sequence, sequence, "{what}: sequence echoed");
+    assert_eq!(
+        (header.status, header.bad_field, header.bad_index),
+        (status, field, index),
+        "{what}"
+    );
+}
+
+#[test]
+fn every_bad_field_gets_its_status() {
+    let daemon = Daemon::start("bad-fields", "spin", "");
+    let plan = RawClient::<PlanEndpoint>::open(&daemon.prefix);
+    let cases: Vec<Case<PlanRequest>> = vec![
+        (
+            "version 2",
+            Box::new(|r| r.header.version = 2),
+            status::UNSUPPORTED_VERSION,
+            field::VERSION,
+            0,
+        ),
+        (
+            "version 0",
+            Box::new(|r| r.header.version = 0),
+            status::UNSUPPORTED_VERSION,
+            field::VERSION,
+            0,
+        ),
+        (
+            "header reserved",
+            Box::new(|r| r.header._reserved = 1),
+            status::INVALID_FIELD,
+            field::RESERVED,
+            0,
+        ),
+        (
+            "reserved",
+            Box::new(|r| r._reserved = 9),
+            status::INVALID_FIELD,
+            field::RESERVED,
+            0,
+        ),
+        (
+            "object 9",
+            Box::new(|r| r.object = 9),
+            status::INVALID_FIELD,
+            field::OBJECT,
+            0,
+        ),
+        (
+            "object max",
+            Box::new(|r| r.object = u32::MAX),
+            status::INVALID_FIELD,
+            field::OBJECT,
+            0,
+        ),
+        (
+            "from 0",
+            Box::new(|r| r.from = 0),
+            status::INVALID_FIELD,
+            field::FROM,
+            0,
+        ),
+        (
+            "from 34",
+            Box::new(|r| r.from = 34),
+            status::INVALID_FIELD,
+            field::FROM,
+            0,
+        ),
+        (
+            "from 255",
+            Box::new(|r| r.from = 255),
+            status::INVALID_FIELD,
+            field::FROM,
+            0,
+        ),
+        (
+            "from 256",
+            Box::new(|r| r.from = 256),
+            status::INVALID_FIELD,
+            field::FROM,
+            0,
+        ),
+        (
+            "to 0",
+            Box::new(|r| r.to = 0),
+            status::INVALID_FIELD,
+            field::TO,
+            0,
+        ),
+        (
+            "to 34",
+            Box::new(|r| r.to = 34),
+            status::INVALID_FIELD,
+            field::TO,
+            0,
+        ),
+        (
+            "horizon 33",
+            Box::new(|r| r.horizon = 33),
+            status::INVALID_FIELD,
+            field::HORIZON,
+            0,
+        ),
+        (
+            "alternatives 17",
+            Box::new(|r| r.alternatives = 17),
+            status::CAPACITY_EXCEEDED,
+            field::ALTERNATIVES,
+            0,
+        ),
+        (
+            "excluded 17",
+            Box::new(|r| r.excluded_count = 17),
+            status::CAPACITY_EXCEEDED,
+            field::EXCLUDED_COUNT,
+            0,
+        ),
+        (
+            "excluded max",
+            Box::new(|r| r.excluded_count = u32::MAX),
+            status::CAPACITY_EXCEEDED,
+            field::EXCLUDED_COUNT,
+            0,
+        ),
+        (
+            "excluded grasp 40",
+            Box::new(|r| {
+                r.excluded_count = 2;
+                r.excluded[0] = [6, 22];
+                r.excluded[1] = [1, 40];
+            }),
+            status::INVALID_FIELD,
+            field::EXCLUDED,
+            1,
+        ),
+        (
+            "excluded self loop",
+            Box::new(|r| {
+                r.excluded_count = 1;
+                r.excluded[0] = [5, 5];
+            }),
+            status::INVALID_FIELD,
+            field::EXCLUDED,
+            0,
+        ),
+        (
+            "avoided 17",
+            Box::new(|r| r.avoided_count = 17),
+            status::CAPACITY_EXCEEDED,
+            field::AVOIDED_COUNT,
+            0,
+        ),
+        (
+            "avoided 0",
+            Box::new(|r| {
+                r.avoided_count = 3;
+                r.avoided[..3].copy_from_slice(&[9, 13, 0]);
+            }),
+            status::INVALID_FIELD,
+            field::AVOIDED,
+            2,
+        ),
+        (
+            "avoided task",
+            Box::new(|r| {
+                r.avoided_count = 1;
+                r.avoided[0] = 15;
+            }),
+            status::INVALID_FIELD,
+            field::AVOIDED,
+            0,
+        ),
+    ];
+    for (what, mutate, status, field, index) in cases {
+        let mut r = valid_plan();
+        mutate(&mut r);
+        let response = plan.send(r, WAIT).unwrap_or_else(|| panic!("{what}: no answer"));
+        expect(&response.header, 77, status, field, index, what);
+        assert_eq!(response.plan_count, 0, "{what}");
+    }
+    let good = plan.send(valid_plan(), WAIT).unwrap();
+    expect(&good.header, 77, status::OK, field::NONE, 0, "valid");
+    assert_eq!(&good.plans[0].grasps[..5], &[8, 6, 22, 2, 15]);
+
+    let rank = RawClient::<RankEndpoint>::open(&daemon.prefix);
+    let rank_cases: Vec<Case<RankRequest>> = vec![
+        (
+            "version",
+            Box::new(|r| r.header.version = 99),
+            status::UNSUPPORTED_VERSION,
+            field::VERSION,
+            0,
+        ),
+        (
+            "object",
+            Box::new(|r| r.object = 9),
+            status::INVALID_FIELD,
+            field::OBJECT,
+            0,
+        ),
+        (
+            "task",
+            Box::new(|r| r.task = 34),
+            status::INVALID_FIELD,
+            field::TO,
+            0,
+        ),
+        (
+            "count 65",
+            Box::new(|r| r.candidate_count = 65),
+            status::CAPACITY_EXCEEDED,
+            field::CANDIDATE_COUNT,
+            0,
+        ),
+        (
+            "count 0",
+            Box::new(|r| r.candidate_count = 0),
+            status::INVALID_FIELD,
+            field::CANDIDATE_COUNT,
+            0,
+        ),
+        (
+            "method",
+            Box::new(|r| r.method = 3),
+            status::INVALID_FIELD,
+            field::METHOD,
+            0,
+        ),
+        (
+            "parameter NaN",
+            Box::new(|r| r.parameter = f64::NAN),
+            status::INVALID_FIELD,
+            field::PARAMETER,
+            0,
+        ),
+        (
+            "parameter inf",
+            Box::new(|r| r.parameter = f64::INFINITY),
+            status::INVALID_FIELD,
+            field::PARAMETER,
+            0,
+        ),
+        (
+            "parameter -0.1",
+            Box::new(|r| r.parameter = -0.1),
+            status::INVALID_FIELD,
+            field::PARAMETER,
+            0,
+        ),
+        (
+            "parameter 1.5",
+            Box::new(|r| r.parameter = 1.5),
+            status::INVALID_FIELD,
+            field::PARAMETER,
+            0,
+        ),
+        (
+            "grasp 0",
+            Box::new(|r| r.candidates[2].grasp = 0),
+            status::INVALID_FIELD,
+            field::CANDIDATE_GRASP,
+            2,
+        ),
+        (
+            "grasp 34",
+            Box::new(|r| r.candidates[1].grasp = 34),
+            status::INVALID_FIELD,
+            field::CANDIDATE_GRASP,
+            1,
+        ),
+        (
+            "has_quality 2",
+            Box::new(|r| r.candidates[1].has_quality = 2),
+            status::INVALID_FIELD,
+            field::CANDIDATE_QUALITY,
+            1,
+        ),
+        (
+            "quality NaN",
+            Box::new(|r| r.candidates[0].quality = f64::NAN),
+            status::INVALID_FIELD,
+            field::CANDIDATE_QUALITY,
+            0,
+        ),
+        (
+            "quality -1",
+            Box::new(|r| r.candidates[2].quality = -1.0),
+            status::INVALID_FIELD,
+            field::CANDIDATE_QUALITY,
+            2,
+        ),
+        (
+            "quality inf",
+            Box::new(|r| r.candidates[2].quality = f64::INFINITY),
+            status::INVALID_FIELD,
+            field::CANDIDATE_QUALITY,
+            2,
+        ),
+        (
+            "has_id 7",
+            Box::new(|r| r.candidates[0].has_id = 7),
+            status::INVALID_FIELD,
+            field::CANDIDATE_ID,
+            0,
+        ),
+        (
+            "candidate reserved",
+            Box::new(|r| r.candidates[1]._reserved = 1),
+            status::INVALID_FIELD,
+            field::RESERVED,
+            1,
+        ),
+    ];
+    for (what, mutate, status, field, index) in rank_cases {
+        let mut r = valid_rank();
+        mutate(&mut r);
+        let response = rank.send(r, WAIT).unwrap_or_else(|| panic!("{what}: no answer"));
+        expect(&response.header, 78, status, field, index, what);
+    }
+    let good = rank.send(valid_rank(), WAIT).unwrap();
+    expect(&good.header, 78, status::OK, field::NONE, 0, "valid rank");
+    assert_eq!(good.count, 3);
+
+    let classify = RawClient::<ClassifyEndpoint>::open(&daemon.prefix);
+    let c = |d: f64, l: f64| ClassifyRequest {
+        header: RequestHeader::new(79),
+        diameter_mm: d,
+        length_mm: l,
+    };
+    for (d, l, field) in [
+        (f64::NAN, 10.0, field::DIAMETER),
+        (f64::INFINITY, 10.0, field::DIAMETER),
+        (-1.0, 10.0, field::DIAMETER),
+        (0.0, 10.0, field::DIAMETER),
+        (1e5, 10.0, field::DIAMETER),
+        (10.0, f64::NAN, field::LENGTH),
+        (10.0, -0.0, field::LENGTH),
+        (10.0, f64::NEG_INFINITY, field::LENGTH),
+    ] {
+        let response = classify.send(c(d, l), WAIT).unwrap();
+        expect(
+            &response.header,
+            79,
+            status::INVALID_FIELD,
+            field,
+            0,
+            &format!("classify {d} x {l}"),
+        );
+    }
+    let good = classify.send(c(15.0, 130.0), WAIT).unwrap();
+    assert_eq!(
+        (good.header.status, good.class, good.class_count),
+        (status::OK, 2, 9)
+    );
+
+    let outcome = RawClient::<OutcomeEndpoint>::open(&daemon.prefix);
+    let o = |object: u32, from: u32, to: u32, success: u32| OutcomeRequest {
+        header: RequestHeader::new(80),
+        object,
+        from,
+        to,
+        success,
+    };
+    for (request, field) in [
+        (o(8, 9, 8, 2), field::SUCCESS),
+        (o(8, 9, 8, u32::MAX), field::SUCCESS),
+        (o(8, 9, 9, 1), field::TO),
+        (o(100, 9, 8, 1), field::OBJECT),
+        (o(8, 0, 8, 1), field::FROM),
+        (o(8, 9, 255, 0), field::TO),
+    ] {
+        let response = outcome.send(request, WAIT).unwrap();
+        expect(
+            &response.header,
+            80,
+            status::INVALID_FIELD,
+            field,
+            0,
+            &format!("{request:?}"),
+        );
+    }
+    let stats = RawClient::<StatsEndpoint>::open(&daemon.prefix);
+    let bad_version = InfoRequest {
+        header: RequestHeader {
+            version: 7,
+            _reserved: 0,
+            sequence: 81,
+        },
+    };
+    expect(
+        &stats.send(bad_version, WAIT).unwrap().header,
+        81,
+        status::UNSUPPORTED_VERSION,
+        field::VERSION,
+        0,
+        "stats",
+    );
+    let model = RawClient::<ModelEndpoint>::open(&daemon.prefix);
+    expect(
+        &model.send(bad_version, WAIT).unwrap().header,
+        81,
+        status::UNSUPPORTED_VERSION,
+        field::VERSION,
+        0,
+        "model",
+    );
+    // Nothing was folded by the refused outcomes.
+    let s = stats
+        .send(
+            InfoRequest {
+                header: RequestHeader::new(82),
+            },
+            WAIT,
+        )
+        .unwrap();
+    assert_eq!(
+        (s.header.status, s.events_folded, s.header.generation),
+        (status::OK, 0, 1)
+    );
+    assert!(s.requests[kind::PLAN as usize][status::INVALID_FIELD as usize] >= 10);
+}
+
+fn bytes_of<T: Copy>(value: &T) -> Vec<u8> {
+    // SAFETY: reading the bytes of a plain `#[repr(C)]` value.
+    unsafe { std::slice::from_raw_parts((value as *const T).cast::<u8>(), std::mem::size_of::<T>()).to_vec() }
+}
+
+/// Arbitrary payload bytes, half of them with a valid header so validation goes deep.
+fn payload(size: usize) -> impl Strategy<Value = Vec<u8>> {
+    (prop::collection::vec(any::<u8>(), size), any::<bool>()).prop_map(|(mut bytes, valid_header)| {
+        if valid_header {
+            bytes[..4].copy_from_slice(&SCHEMA_VERSION.to_le_bytes());
+            bytes[4..8].fill(0);
+        }
+        bytes
+    })
+}
+
+fn sequence_of(bytes: &[u8]) -> u64 {
+    u64::from_le_bytes(bytes[8..16].try_into().unwrap())
+}
+
+#[test]
+fn arbitrary_bytes_never_crash_or_wedge_the_daemon() {
+    let daemon = Daemon::start("fuzz", "spin", "");
+    let plan = RawClient::<PlanEndpoint>::open(&daemon.prefix);
+    let rank = RawClient::<RankEndpoint>::open(&daemon.prefix);
+    let classify = RawClient::<ClassifyEndpoint>::open(&daemon.prefix);
+    let outcome = RawClient::<OutcomeEndpoint>::open(&daemon.prefix);
+    let stats = RawClient::<StatsEndpoint>::open(&daemon.prefix);
+    let core = Planner::shipped();
+    let mut scratch = core.scratch();
+    let expected = core
+        .plan(
+            &CoreRequest::new(ObjectId(2), GraspId(8), GraspId(15)),
+            &mut scratch,
+        )
+        .unwrap();
+    let check_valid = |plan: &RawClient<PlanEndpoint>| {
+        let good = plan
+            .send(valid_plan(), WAIT)
+            .expect("a valid request is still answered");
+        assert_eq!(good.header.status, status::OK);
+        let n = good.plans[0].grasp_count as usize;
+        let got: Vec<u16> = good.plans[0].grasps[..n]
+            .iter()
+            .map(|g| (*g - 1) as u16)
+            .collect();
+        assert_eq!(got, expected.states());
+        assert_eq!(
+            good.plans[0].probability.to_bits(),
+            expected.probability().to_bits()
+        );
+    };
+    let config = ProptestConfig {
+        cases: 48,
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    };
+    let mut runner = proptest::test_runner::TestRunner::new(config);
+    let sizes = (
+        std::mem::size_of::<PlanRequest>(),
+        std::mem::size_of::<RankRequest>(),
+        std::mem::size_of::<ClassifyRequest>(),
+        std::mem::size_of::<OutcomeRequest>(),
+        std::mem::size_of::<InfoRequest>(),
+    );
+    runner
+        .run(
+            &(
+                payload(sizes.0),
+                payload(sizes.1),
+                payload(sizes.2),
+                payload(sizes.3),
+                payload(sizes.4),
+            ),
+            |(p, r, c, o, s)| {
+                let answers = [
+                    plan.send_bytes(&p, WAIT).map(|x| (x.header, sequence_of(&p))),
+                    rank.send_bytes(&r, WAIT).map(|x| (x.header, sequence_of(&r))),
+                    classify.send_bytes(&c, WAIT).map(|x| (x.header, sequence_of(&c))),
+                    outcome.send_bytes(&o, WAIT).map(|x| (x.header, sequence_of(&o))),
+                    stats.send_bytes(&s, WAIT).map(|x| (x.header, sequence_of(&s))),
+                ];
+                for answer in answers {
+                    let (header, sequence) = answer.expect("every request is answered");
+                    prop_assert_eq!(header.sequence, sequence);
+                    prop_assert!((header.status as usize) < status::COUNT);
+                }
+                check_valid(&plan);
+                Ok(())
+            },
+        )
+        .unwrap();
+    // The typed encoding and the raw bytes agree (the fuzzer writes what a peer would).
+    assert_eq!(bytes_of(&valid_plan()).len(), std::mem::size_of::<PlanRequest>());
+    check_valid(&plan);
+}

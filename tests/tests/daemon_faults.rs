@@ -1,0 +1,125 @@
+//! Crashed clients and a crashed daemon: slots are reclaimed, other clients keep being
+//! served, and connected clients resume after the daemon restarts.
+
+use inhand_client::{CallError, ClientOptions, PlanQuery, Planner as Client};
+use inhand_policies::{GraspId, ObjectId};
+use inhand_tests::harness::{Daemon, binary, signal};
+use std::io::{BufRead, BufReader};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn streamer(prefix: &str, seed: u64) -> (std::process::Child, std::sync::mpsc::Receiver<String>) {
+    let mut child = Command::new(binary("load_client"))
+        .args([prefix, &seed.to_string(), "1000000", "2"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("load_client");
+    let stdout = child.stdout.take().unwrap();
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        for line in BufReader::new(stdout).lines().map_while(Result::ok) {
+            if tx.send(line).is_err() {
+                break;
+            }
+        }
+    });
+    (child, rx)
+}
+
+fn lines_within(rx: &std::sync::mpsc::Receiver<String>, n: usize, within: Duration) -> usize {
+    let deadline = Instant::now() + within;
+    let mut got = 0;
+    while got < n {
+        let left = deadline.saturating_duration_since(Instant::now());
+        if left.is_zero() || rx.recv_timeout(left).is_err() {
+            break;
+        }
+        got += 1;
+    }
+    got
+}
+
+#[test]
+fn a_killed_client_frees_its_slot_and_others_keep_being_served() {
+    let daemon = Daemon::start(
+        "dead-client",
+        "adaptive",
+        "[serving]\nmax_clients = 3\ncleanup_interval_ms = 50\n",
+    );
+    let (mut victim, victim_rx) = streamer(&daemon.prefix, 1);
+    let (mut survivor, survivor_rx) = streamer(&daemon.prefix, 2);
+    assert_eq!(lines_within(&victim_rx, 5, Duration::from_secs(10)), 5);
+    assert_eq!(lines_within(&survivor_rx, 5, Duration::from_secs(10)), 5);
+    let mut mine = Client::connect(&daemon.prefix).unwrap();
+    // All three slots are taken: a fourth client is refused.
+    assert!(
+        Client::connect(&daemon.prefix).is_err(),
+        "max_clients = 3 should be full"
+    );
+    signal(victim.id(), "KILL");
+    victim.wait().unwrap();
+    // The survivor and our client keep being answered.
+    assert_eq!(lines_within(&survivor_rx, 20, Duration::from_secs(10)), 20);
+    mine.plan(&PlanQuery::new(ObjectId(2), GraspId(8), GraspId(15)))
+        .unwrap();
+    // The dead client's slot is reclaimed: a new client process can connect and run.
+    let deadline = Instant::now() + Duration::from_secs(10);
+    loop {
+        let out = Command::new(binary("load_client"))
+            .args([daemon.prefix.as_str(), "3", "20"])
+            .output()
+            .unwrap();
+        if out.status.success() {
+            assert_eq!(String::from_utf8_lossy(&out.stdout).lines().count(), 20);
+            break;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "the dead client's slot was not reclaimed"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    assert!(lines_within(&survivor_rx, 5, Duration::from_secs(10)) == 5);
+    survivor.kill().unwrap();
+    survivor.wait().unwrap();
+}
+
+#[test]
+fn clients_resume_after_the_daemon_is_killed_and_restarted() {
+    let mut daemon = Daemon::start("restart", "event", "");
+    let options = ClientOptions {
+        timeout: Duration::from_millis(300),
+        ..ClientOptions::default()
+    };
+    let mut client = Client::connect_with(&daemon.prefix, options).unwrap();
+    let query = PlanQuery::new(ObjectId(8), GraspId(9), GraspId(8));
+    assert_eq!(client.plan(&query).unwrap().value.probability(), 0.8);
+    let old_pid = daemon.pid();
+    daemon.kill9();
+    // Meanwhile: a clear timeout or "unavailable", never a wrong answer or a hang.
+    for _ in 0..3 {
+        let started = Instant::now();
+        match client.plan(&query) {
+            Err(CallError::Timeout | CallError::Unavailable) => {}
+            other => panic!("with the daemon dead: {other:?}"),
+        }
+        assert!(started.elapsed() < Duration::from_secs(2));
+    }
+    daemon.restart("event");
+    assert_ne!(daemon.pid(), old_pid);
+    let deadline = Instant::now() + Duration::from_secs(10);
+    loop {
+        match client.plan(&query) {
+            Ok(answer) => {
+                assert_eq!(answer.value.probability(), 0.8);
+                assert_eq!(client.stats().unwrap().value.pid, daemon.pid());
+                break;
+            }
+            Err(CallError::Timeout | CallError::Unavailable) if Instant::now() < deadline => {
+                std::thread::sleep(Duration::from_millis(20));
+            }
+            Err(e) => panic!("the client did not resume: {e}"),
+        }
+    }
+}
