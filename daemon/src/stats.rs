@@ -15,7 +15,7 @@ impl Stats {
         Stats {
             requests: [[0; status::COUNT]; kind::COUNT],
             latency: (0..kind::COUNT)
-                .map(|_| Histogram::new_with_bounds(1, 60_000_000_000, 3).expect("valid histogram bounds"))
+                .map(|_| Histogram::new_with_bounds(1, 10_000_000_000, 2).expect("valid histogram bounds"))
                 .collect(),
         }
     }

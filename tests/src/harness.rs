@@ -245,6 +245,36 @@ impl<E: inhand_schemas::Endpoint> RawClient<E> {
         self.exchange(request, timeout)
     }
 
+    /// Sends all `values` before reading any answer (up to the service's in-flight
+    /// limit), then returns each answer in order; `None` for one that did not come.
+    pub fn send_all(&self, values: &[E::Request], timeout: Duration) -> Vec<Option<E::Response>> {
+        let pending: Vec<_> = values
+            .iter()
+            .map(|v| {
+                self.client
+                    .loan_uninit()
+                    .expect("a request loan")
+                    .write_payload(*v)
+                    .send()
+                    .expect("sending")
+            })
+            .collect();
+        let _ = self.wake.notify();
+        let deadline = Instant::now() + timeout;
+        let mut answers: Vec<Option<E::Response>> = vec![None; pending.len()];
+        while Instant::now() < deadline && answers.iter().any(Option::is_none) {
+            for (p, a) in pending.iter().zip(answers.iter_mut()) {
+                if a.is_none()
+                    && let Some(response) = p.receive().expect("receiving")
+                {
+                    *a = Some(*response.payload());
+                }
+            }
+            std::thread::sleep(Duration::from_micros(50));
+        }
+        answers
+    }
+
     fn exchange(
         &self,
         request: iceoryx2::request_mut::RequestMut<

@@ -255,3 +255,62 @@ fn bad_configuration_is_refused_with_the_key() {
         assert!(stderr.contains(needle), "{config}: {stderr}");
     }
 }
+
+#[test]
+fn a_full_learner_queue_answers_busy_and_drops_nothing() {
+    use inhand_schemas::{OutcomeEndpoint, OutcomeRequest, RequestHeader, status};
+    use inhand_tests::harness::RawClient;
+    let daemon = Daemon::start("busy", "spin", "[learner]\nqueue_capacity = 1\nmax_batch = 1\n");
+    let barrier = std::sync::Barrier::new(4);
+    // Four client threads, each with four events in flight per round: 16 events
+    // against a queue of one.
+    let counts: Vec<(u64, u64)> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..4u64)
+            .map(|c| {
+                let (prefix, barrier) = (daemon.prefix.clone(), &barrier);
+                s.spawn(move || {
+                    let raw = RawClient::<OutcomeEndpoint>::open(&prefix);
+                    let (mut ok, mut busy) = (0, 0);
+                    for round in 0..20u64 {
+                        let batch: Vec<OutcomeRequest> = (0..4u64)
+                            .map(|i| OutcomeRequest {
+                                header: RequestHeader::new(round * 100 + c * 10 + i),
+                                object: 8,
+                                from: 9,
+                                to: 8,
+                                success: u32::from(i % 2 == 0),
+                            })
+                            .collect();
+                        barrier.wait();
+                        let answers = raw.send_all(&batch, std::time::Duration::from_secs(10));
+                        for (request, answer) in batch.iter().zip(answers) {
+                            let answer = answer.expect("every event is answered, none dropped");
+                            assert_eq!(answer.header.sequence, request.header.sequence);
+                            match answer.header.status {
+                                status::OK => ok += 1,
+                                status::BUSY_RETRY => busy += 1,
+                                other => panic!("unexpected status {other}"),
+                            }
+                        }
+                    }
+                    (ok, busy)
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    let ok: u64 = counts.iter().map(|c| c.0).sum();
+    let busy: u64 = counts.iter().map(|c| c.1).sum();
+    assert_eq!(ok + busy, 20 * 16);
+    assert!(busy > 0, "a queue of one under 16 events in flight should fill");
+    assert!(ok > 0);
+    let mut client = Client::connect(&daemon.prefix).unwrap();
+    let stats = client.stats().unwrap().value;
+    assert_eq!(
+        stats.events_folded, ok,
+        "exactly the acknowledged events were folded"
+    );
+    let model = client.model().unwrap().value;
+    let cell = (8 * 33 + 8) * 33 + 7;
+    assert_eq!(u64::from(model.attempts[cell]), ok);
+}

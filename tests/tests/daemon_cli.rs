@@ -1,0 +1,193 @@
+//! The `inhand` command in daemon mode: the same JSON documents as offline, plus
+//! report and stats, and exit code 3 when the daemon goes away.
+
+use inhand_tests::harness::{Daemon, binary};
+use serde_json::Value;
+use std::io::Write;
+use std::process::{Command, Stdio};
+
+fn inhand(prefix: Option<&str>, args: &[&str], stdin: Option<&str>) -> (i32, String, String) {
+    let mut cmd = Command::new(binary("inhand"));
+    match prefix {
+        Some(p) => cmd.args(["--service-prefix", p]),
+        None => cmd.arg("--offline"),
+    };
+    let mut child = cmd
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    if let Some(input) = stdin {
+        child.stdin.take().unwrap().write_all(input.as_bytes()).unwrap();
+    } else {
+        drop(child.stdin.take());
+    }
+    let out = child.wait_with_output().unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8(out.stdout).unwrap(),
+        String::from_utf8(out.stderr).unwrap(),
+    )
+}
+
+#[test]
+fn daemon_answers_the_same_documents_as_offline() {
+    let mut daemon = Daemon::start("cli", "event", "");
+    let prefix = daemon.prefix.clone();
+    for args in [
+        vec!["--json", "plan", "--object", "pen", "--from", "8", "--to", "15"],
+        vec![
+            "--json",
+            "plan",
+            "--object",
+            "pen",
+            "--from",
+            "8",
+            "--to",
+            "15",
+            "--exclude",
+            "6-22",
+            "--avoid",
+            "9",
+            "--alternatives",
+            "3",
+        ],
+        vec!["--json", "plan", "--object", "pen", "--from", "1", "--to", "15"],
+        vec![
+            "--json",
+            "rank",
+            "--object",
+            "can",
+            "--task",
+            "8",
+            "--candidate",
+            "9:0.7",
+            "--candidate",
+            "6:0.9",
+            "--candidate",
+            "1:0.2:5",
+        ],
+        vec![
+            "--json",
+            "rank",
+            "--object",
+            "can",
+            "--task",
+            "8",
+            "--candidate",
+            "9:0.1",
+            "--method",
+            "weighted",
+        ],
+        vec!["--json", "classify", "--diameter-mm", "15", "--length-mm", "130"],
+        vec!["--json", "key-grasps"],
+        vec!["--json", "export-model"],
+        vec!["graph", "--object", "pen"],
+        vec!["graph"],
+        vec!["prior"],
+    ] {
+        let (code, daemon_out, err) = inhand(Some(&prefix), &args, None);
+        assert_eq!(code, 0, "{args:?}: {err}");
+        let (_, offline_out, _) = inhand(None, &args, None);
+        assert_eq!(daemon_out, offline_out, "{args:?}");
+    }
+    let batch = "{\"object\": \"can\", \"from\": 9, \"to\": 8}\nnot json\n{\"object\": \"pen\", \"from\": 8, \"to\": 15, \"alternatives\": 2}\n";
+    let (code, daemon_out, _) = inhand(Some(&prefix), &["--json", "plan", "--batch"], Some(batch));
+    assert_eq!(code, 0);
+    let (_, offline_out, _) = inhand(None, &["--json", "plan", "--batch"], Some(batch));
+    assert_eq!(daemon_out, offline_out);
+    assert_eq!(daemon_out.lines().count(), 3);
+
+    let (code, out, err) = inhand(
+        Some(&prefix),
+        &[
+            "--json",
+            "report",
+            "--object",
+            "can",
+            "--from",
+            "9",
+            "--to",
+            "8",
+            "--failure",
+        ],
+        None,
+    );
+    assert_eq!(code, 0, "{err}");
+    let ack: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(
+        (ack["accepted"].as_bool(), ack["generation"].as_u64()),
+        (Some(true), Some(2))
+    );
+    let (code, out, _) = inhand(Some(&prefix), &["--json", "stats"], None);
+    assert_eq!(code, 0);
+    let stats: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(stats["generation"], 2);
+    assert_eq!(stats["events_folded"], 1);
+    assert_eq!(stats["requests"]["outcome"]["ok"], 1);
+    assert_eq!(stats["pid"], daemon.pid());
+    assert_eq!(stats["hot_path_allocations"], 0);
+    let (_, out, _) = inhand(Some(&prefix), &["--json", "export-model"], None);
+    let model: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(
+        model["p"]["bottle"][8][7].as_f64(),
+        Some(8.0 / 11.0),
+        "(10 * 0.8 + 0) / (10 + 1)"
+    );
+    let (code, out, _) = inhand(Some(&prefix), &["stats"], None);
+    assert_eq!(code, 0);
+    assert!(out.contains("events folded 1"), "{out}");
+
+    // Bad input the command catches and the daemon refuses both exit 2.
+    let (code, _, err) = inhand(
+        Some(&prefix),
+        &[
+            "plan", "--object", "pen", "--from", "8", "--to", "15", "--avoid", "15",
+        ],
+        None,
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("avoided"), "{err}");
+    let (code, _, err) = inhand(
+        Some(&prefix),
+        &[
+            "report",
+            "--object",
+            "can",
+            "--from",
+            "9",
+            "--to",
+            "9",
+            "--success",
+        ],
+        None,
+    );
+    assert_eq!(code, 2, "{err}");
+    let (code, _, _) = inhand(
+        Some(&prefix),
+        &["report", "--object", "can", "--from", "9", "--to", "8"],
+        None,
+    );
+    assert_eq!(code, 2, "--success or --failure is required");
+
+    daemon.kill9();
+    let (code, _, err) = inhand(
+        Some(&prefix),
+        &[
+            "--timeout-ms",
+            "300",
+            "plan",
+            "--object",
+            "pen",
+            "--from",
+            "8",
+            "--to",
+            "15",
+        ],
+        None,
+    );
+    assert_eq!(code, 3, "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+}
