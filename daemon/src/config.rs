@@ -21,6 +21,7 @@
 //! max_clients = 32            # client ports per service, 1-1024
 //! max_active_requests = 4     # requests in flight per client and service, 1-64
 //! cleanup_interval_ms = 1000  # how often dead clients' slots are reclaimed, 10-600000
+//! # cpu = 1                   # pin the request thread to this CPU (for spin mode), 0-1023
 //!
 //! [learner]
 //! queue_capacity = 1024       # outcome events waiting to be folded, 1-1000000
@@ -78,6 +79,8 @@ pub struct DaemonConfig {
     pub services: inhand_schemas::services::ServiceSettings,
     /// Dead-client cleanup period.
     pub cleanup_interval: Duration,
+    /// The CPU the request thread is pinned to, if any.
+    pub cpu: Option<usize>,
     /// Learner queue capacity.
     pub queue_capacity: usize,
     /// Events per fold batch.
@@ -150,6 +153,7 @@ struct RawServing {
     max_clients: Option<i64>,
     max_active_requests: Option<i64>,
     cleanup_interval_ms: Option<i64>,
+    cpu: Option<i64>,
 }
 
 #[derive(Deserialize, Default)]
@@ -303,6 +307,11 @@ impl DaemonConfig {
                 600_000,
                 "10-600000",
             )?),
+            cpu: s
+                .cpu
+                .map(|c| int("serving.cpu", Some(c), 0, 0, 1023, "0-1023"))
+                .transpose()?
+                .map(|c| c as usize),
             queue_capacity: int(
                 "learner.queue_capacity",
                 raw.learner.queue_capacity,

@@ -95,6 +95,9 @@ pub enum DaemonError {
     /// The planner could not be built from the configuration.
     #[error("planner: {0}")]
     Planner(#[from] inhand_policies::PlannerBuildError),
+    /// The request thread could not be pinned to the configured CPU.
+    #[error("serving.cpu = {0}: cannot pin the request thread to that CPU (this machine has {1})")]
+    Cpu(usize, usize),
     /// iceoryx2 failed.
     #[error("transport: {what}: {detail}")]
     Transport {
@@ -198,6 +201,14 @@ fn make_state_dir(path: &PathBuf) -> Result<(), DaemonError> {
 /// * `shutdown` - pulled by a signal handler or a test.
 pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, DaemonError> {
     make_state_dir(&config.state_dir)?;
+    if let Some(cpu) = config.cpu {
+        let cores = core_affinity::get_core_ids().unwrap_or_default();
+        if !cores.iter().any(|c| c.id == cpu)
+            || !core_affinity::set_for_current(core_affinity::CoreId { id: cpu })
+        {
+            return Err(DaemonError::Cpu(cpu, cores.len()));
+        }
+    }
     let planner = build_planner(config)?;
     if planner.objects().len() > MAX_OBJECTS || planner.taxonomy().len() != GRASPS {
         return Err(DaemonError::Transport {
@@ -345,11 +356,11 @@ impl RequestLoop {
                 let state = self.node.try_cleanup_dead_nodes();
                 tracing::trace!(?state, "dead node cleanup");
             }
-            if let Some(every) = self.config.summary_interval {
-                if now.duration_since(last_summary) >= every {
-                    last_summary = now;
-                    self.log_summary();
-                }
+            if let Some(every) = self.config.summary_interval
+                && now.duration_since(last_summary) >= every
+            {
+                last_summary = now;
+                self.log_summary();
             }
             if answered > 0 {
                 continue;
@@ -652,40 +663,48 @@ impl RequestLoop {
     fn answer_acks(&mut self) -> usize {
         let mut n = 0;
         while let Ok(ack) = self.acks.try_recv() {
-            if let Some(i) = self.pending.iter().position(|p| p.ticket == ack.ticket) {
-                let depth = self.queue_depth();
-                let p = self.pending.swap_remove(i);
-                let sequence = p.request.payload().header.sequence;
-                if let Ok(mut response) = p.request.loan_uninit() {
-                    let out = zeroed(response.payload_mut());
-                    out.header = header(sequence, ack.generation);
-                    out.queue_depth = depth;
-                    // SAFETY: as in `serve_plans`.
-                    let _ = unsafe { response.assume_init() }.send();
-                }
-                self.finish(kind::OUTCOME, status::OK, p.started, p.listener);
-                n += 1;
-            }
+            n += self.answer_ack(ack);
         }
         n
     }
 
+    /// Answers the pending request of one ack; returns 1 if there was one.
+    fn answer_ack(&mut self, ack: Ack) -> usize {
+        let Some(i) = self.pending.iter().position(|p| p.ticket == ack.ticket) else {
+            return 0;
+        };
+        let depth = self.queue_depth();
+        let p = self.pending.swap_remove(i);
+        let sequence = p.request.payload().header.sequence;
+        if let Ok(mut response) = p.request.loan_uninit() {
+            let out = zeroed(response.payload_mut());
+            out.header = header(sequence, ack.generation);
+            out.queue_depth = depth;
+            // SAFETY: as in `serve_plans`.
+            let _ = unsafe { response.assume_init() }.send();
+        }
+        self.finish(kind::OUTCOME, status::OK, p.started, p.listener);
+        1
+    }
+
+    /// After the event sender is dropped: answer every accepted event as the learner
+    /// folds it, until the learner has finished and dropped its ack sender.
     fn drain_acks_until_learner_ends(&mut self) {
         loop {
-            self.answer_acks();
-            if self.pending.is_empty() && self.acks.is_empty() {
-                // With the event sender gone, the learner ends once its queue is
-                // empty; pending entries all have acks coming.
-                match self.acks.recv_timeout(Duration::from_millis(20)) {
-                    Ok(_) | Err(crossbeam_channel::RecvTimeoutError::Disconnected) => return,
-                    Err(crossbeam_channel::RecvTimeoutError::Timeout) => {
-                        if self.pending.is_empty() {
-                            continue;
-                        }
-                    }
+            match self.acks.recv_timeout(Duration::from_millis(20)) {
+                Ok(ack) => {
+                    self.answer_ack(ack);
                 }
-            } else {
-                std::thread::sleep(Duration::from_micros(200));
+                Err(crossbeam_channel::RecvTimeoutError::Timeout) => {}
+                Err(crossbeam_channel::RecvTimeoutError::Disconnected) => {
+                    if !self.pending.is_empty() {
+                        tracing::error!(
+                            pending = self.pending.len(),
+                            "the learner ended before acknowledging"
+                        );
+                    }
+                    return;
+                }
             }
         }
     }

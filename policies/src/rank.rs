@@ -184,10 +184,10 @@ pub fn rank_candidates(
         return Err(RankError::TooMany(candidates.len()));
     }
     for (index, c) in candidates.iter().enumerate() {
-        if let Some(q) = c.quality {
-            if !(0.0..=1.0).contains(&q) {
-                return Err(RankError::Quality { index, quality: q });
-            }
+        if let Some(q) = c.quality
+            && !(0.0..=1.0).contains(&q)
+        {
+            return Err(RankError::Quality { index, quality: q });
         }
     }
     for (index, (c, slot)) in candidates.iter().zip(out.iter_mut()).enumerate() {

@@ -10,7 +10,13 @@ fn same(a: &Plan, b: &Plan) -> bool {
 }
 
 fn check_answers(mode: &str) {
-    let daemon = Daemon::start(&format!("answers-{mode}"), mode, "");
+    // Spin mode pins its request thread to CPU 0, as a deployment would.
+    let config = if mode == "spin" {
+        "[serving]\ncpu = 0\n"
+    } else {
+        ""
+    };
+    let daemon = Daemon::start(&format!("answers-{mode}"), mode, config);
     let core = Planner::shipped();
     let mut scratch = core.scratch();
     let mut client = Client::connect(&daemon.prefix).unwrap();
@@ -239,6 +245,7 @@ fn bad_configuration_is_refused_with_the_key() {
         ("[planner]\nhorizon = 0\n", "planner.horizon"),
         ("[serving]\nmode = \"fast\"\n", "fast"),
         ("[learner]\nqueue_capacity = -5\n", "learner.queue_capacity"),
+        ("[serving]\ncpu = 5000\n", "serving.cpu"),
     ] {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("bad.toml");
