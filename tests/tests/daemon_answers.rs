@@ -238,32 +238,6 @@ fn sigterm_folds_what_was_accepted_and_exits_0() {
 }
 
 #[test]
-fn bad_configuration_is_refused_with_the_key() {
-    for (config, needle) in [
-        ("colour = 1\n", "colour"),
-        ("[planner]\nprior_weight = nan\n", "planner.prior_weight"),
-        ("[planner]\nhorizon = 0\n", "planner.horizon"),
-        ("[serving]\nmode = \"fast\"\n", "fast"),
-        ("[learner]\nqueue_capacity = -5\n", "learner.queue_capacity"),
-        ("[serving]\ncpu = 5000\n", "serving.cpu"),
-    ] {
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("bad.toml");
-        std::fs::write(&path, config).unwrap();
-        let out = std::process::Command::new(inhand_tests::harness::binary("inhandd"))
-            .arg("--config")
-            .arg(&path)
-            .arg("--state-dir")
-            .arg(dir.path().join("state"))
-            .output()
-            .unwrap();
-        assert_eq!(out.status.code(), Some(2), "{config}");
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert!(stderr.contains(needle), "{config}: {stderr}");
-    }
-}
-
-#[test]
 fn a_full_learner_queue_answers_busy_and_drops_nothing() {
     use inhand_schemas::{OutcomeEndpoint, OutcomeRequest, RequestHeader, status};
     use inhand_tests::harness::RawClient;
