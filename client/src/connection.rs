@@ -149,36 +149,9 @@ impl From<BadResponse> for CallError {
     }
 }
 
-/// A plan query for [`Planner::plan`] and [`Planner::alternatives`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PlanQuery<'a> {
-    /// Object class.
-    pub object: ObjectId,
-    /// Current grasp.
-    pub from: GraspId,
-    /// Task grasp.
-    pub to: GraspId,
-    /// Transitions not to use.
-    pub excluded: &'a [(GraspId, GraspId)],
-    /// Grasps not to pass through.
-    pub avoided: &'a [GraspId],
-    /// Most transitions; `None` for the daemon's horizon.
-    pub horizon: Option<usize>,
-}
-
-impl<'a> PlanQuery<'a> {
-    /// A query without constraints.
-    pub fn new(object: ObjectId, from: GraspId, to: GraspId) -> PlanQuery<'a> {
-        PlanQuery {
-            object,
-            from,
-            to,
-            excluded: &[],
-            avoided: &[],
-            horizon: None,
-        }
-    }
-}
+/// A plan query for [`Planner::plan`] and [`Planner::alternatives`]: the core's own
+/// request type (object, grasps, exclusions, avoided grasps, horizon).
+pub type PlanQuery<'a> = inhand_policies::PlanRequest<'a>;
 
 /// Answers carry the model generation they were computed on.
 #[derive(Debug, Clone, Copy, PartialEq)]

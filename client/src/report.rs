@@ -70,6 +70,30 @@ pub struct RankRow {
     pub plan: Plan,
 }
 
+impl From<&inhand_policies::RankedCandidate> for RankRow {
+    fn from(r: &inhand_policies::RankedCandidate) -> RankRow {
+        RankRow {
+            candidate: r.candidate,
+            relevance: r.relevance,
+            selected: r.selected,
+            score: r.score,
+            plan: r.plan,
+        }
+    }
+}
+
+impl From<&crate::Ranked> for RankRow {
+    fn from(r: &crate::Ranked) -> RankRow {
+        RankRow {
+            candidate: r.candidate,
+            relevance: r.relevance,
+            selected: r.selected,
+            score: r.score,
+            plan: r.plan,
+        }
+    }
+}
+
 /// The `rank` document.
 pub fn rank(
     objects: &ObjectCatalog,

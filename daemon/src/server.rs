@@ -19,6 +19,7 @@ use inhand_schemas::{
     ClassifyEndpoint, GRASPS, MAX_ALTERNATIVES, MAX_CANDIDATES, MAX_OBJECTS, ModelEndpoint, OutcomeEndpoint,
     PlanEndpoint, RankEndpoint, ResponseHeader, StatsEndpoint, decode, encode, field, kind, status, zeroed,
 };
+use inhand_schemas::{Request as _, Response as _};
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -403,189 +404,58 @@ impl RequestLoop {
     }
 
     fn poll_services(&mut self) -> usize {
+        let depth = self.queue_depth();
+        let RequestLoop {
+            plan,
+            rank,
+            classify,
+            stats_port,
+            model,
+            shared,
+            stats,
+            notify_clients,
+            scratch,
+            alternatives,
+            ranked,
+            config,
+            started,
+            catalog_fingerprint,
+            folded,
+            ..
+        } = self;
+        let info = Info {
+            started: *started,
+            mode: config.mode.code(),
+            queue_depth: depth,
+            queue_capacity: config.queue_capacity as u32,
+            events_folded: folded.load(Ordering::Relaxed),
+            catalog_fingerprint: *catalog_fingerprint,
+        };
         let mut answered = 0;
-        answered += self.serve_plans();
-        answered += self.serve_ranks();
-        answered += self.serve_classify();
+        answered += serve::<PlanEndpoint>(plan, shared, stats, notify_clients, |r, snap, _, out| {
+            answer_plan(r, snap, scratch, alternatives, out)
+        });
+        answered += serve::<RankEndpoint>(rank, shared, stats, notify_clients, |r, snap, _, out| {
+            answer_rank(r, snap, ranked, out)
+        });
+        answered += serve::<ClassifyEndpoint>(classify, shared, stats, notify_clients, |r, snap, _, out| {
+            answer_classify(r, snap, out)
+        });
+        answered += serve::<StatsEndpoint>(stats_port, shared, stats, notify_clients, |r, snap, st, out| {
+            answer_stats(r, snap, st, &info, out)
+        });
+        answered += serve::<ModelEndpoint>(model, shared, stats, notify_clients, |r, snap, _, out| {
+            answer_model(r, snap, info.catalog_fingerprint, out)
+        });
         answered += self.serve_outcomes();
-        answered += self.serve_stats();
-        answered += self.serve_model();
         answered += self.answer_acks();
         answered
-    }
-
-    fn notify(&self, listener: u128) {
-        if listener == 0 {
-            return;
-        }
-        self.notify_clients.for_each_listener(|monofier, details| {
-            if details.listener_id.value() == listener {
-                let _ = monofier.notify();
-                CallbackProgression::Stop
-            } else {
-                CallbackProgression::Continue
-            }
-        });
     }
 
     fn finish(&mut self, kind: u32, status: u32, started: Instant, listener: u128) {
         self.stats
             .record(kind, status, started.elapsed().as_nanos() as u64);
-        self.notify(listener);
-    }
-
-    /// # Real-time
-    /// Copies each request, validates it, answers in place; no allocation.
-    fn serve_plans(&mut self) -> usize {
-        let mut n = 0;
-        while let Ok(Some(active)) = self.plan.receive() {
-            let started = Instant::now();
-            let request = *active.payload();
-            let listener = *active.user_header();
-            let snapshot = self.shared.load();
-            let Ok(mut response) = active.loan_uninit() else {
-                continue;
-            };
-            let out = zeroed(response.payload_mut());
-            let handling = crate::alloc::Handling::enter();
-            out.header = header(request.header.sequence, snapshot.generation);
-            let kind = if request.alternatives > 0 {
-                kind::ALTERNATIVES
-            } else {
-                kind::PLAN
-            };
-            match decode::plan(&request, &snapshot.planner) {
-                Err(r) => reject(&mut out.header, r),
-                Ok(q) => {
-                    let core = CoreRequest {
-                        object: q.object,
-                        from: q.from,
-                        to: q.to,
-                        excluded: &q.excluded[..q.excluded_count],
-                        avoided: &q.avoided[..q.avoided_count],
-                        horizon: q.horizon,
-                    };
-                    if q.alternatives == 0 {
-                        match snapshot.planner.plan(&core, &mut self.scratch) {
-                            Ok(plan) => {
-                                encode::write_plan(&plan, &mut out.plans[0]);
-                                out.plan_count = 1;
-                            }
-                            Err(e) => reject(&mut out.header, plan_rejection(e)),
-                        }
-                    } else {
-                        match snapshot.planner.alternatives(
-                            &core,
-                            q.alternatives,
-                            &mut self.scratch,
-                            &mut self.alternatives,
-                        ) {
-                            Ok(found) => {
-                                for (plan, slot) in
-                                    self.alternatives[..found].iter().zip(out.plans.iter_mut())
-                                {
-                                    encode::write_plan(plan, slot);
-                                }
-                                out.plan_count = found as u32;
-                            }
-                            Err(e) => reject(&mut out.header, plan_rejection(e)),
-                        }
-                    }
-                }
-            }
-            let status = out.header.status;
-            drop(handling);
-            // SAFETY: `zeroed` initialised every byte and we wrote only plain values.
-            let _ = unsafe { response.assume_init() }.send();
-            drop(snapshot);
-            self.finish(kind, status, started, listener);
-            n += 1;
-        }
-        n
-    }
-
-    /// # Real-time
-    /// No allocation: candidates and results in fixed arrays.
-    fn serve_ranks(&mut self) -> usize {
-        let mut n = 0;
-        while let Ok(Some(active)) = self.rank.receive() {
-            let started = Instant::now();
-            let request = *active.payload();
-            let listener = *active.user_header();
-            let snapshot = self.shared.load();
-            let Ok(mut response) = active.loan_uninit() else {
-                continue;
-            };
-            let out = zeroed(response.payload_mut());
-            let handling = crate::alloc::Handling::enter();
-            out.header = header(request.header.sequence, snapshot.generation);
-            match decode::rank(&request, &snapshot.planner) {
-                Err(r) => reject(&mut out.header, r),
-                Ok(q) => {
-                    match snapshot.planner.rank(
-                        q.object,
-                        q.task,
-                        &q.candidates[..q.count],
-                        q.method,
-                        &mut self.ranked,
-                    ) {
-                        Ok(count) => {
-                            for (r, slot) in self.ranked[..count].iter().zip(out.ranked.iter_mut()) {
-                                encode::write_ranked(r, slot);
-                            }
-                            out.count = count as u32;
-                        }
-                        Err(e) => reject(&mut out.header, rank_rejection(e)),
-                    }
-                }
-            }
-            let status = out.header.status;
-            drop(handling);
-            // SAFETY: as in `serve_plans`.
-            let _ = unsafe { response.assume_init() }.send();
-            drop(snapshot);
-            self.finish(kind::RANK, status, started, listener);
-            n += 1;
-        }
-        n
-    }
-
-    /// # Real-time
-    /// No allocation.
-    fn serve_classify(&mut self) -> usize {
-        let mut n = 0;
-        while let Ok(Some(active)) = self.classify.receive() {
-            let started = Instant::now();
-            let request = *active.payload();
-            let listener = *active.user_header();
-            let snapshot = self.shared.load();
-            let Ok(mut response) = active.loan_uninit() else {
-                continue;
-            };
-            let out = zeroed(response.payload_mut());
-            let handling = crate::alloc::Handling::enter();
-            out.header = header(request.header.sequence, snapshot.generation);
-            match decode::classify(&request) {
-                Err(r) => reject(&mut out.header, r),
-                Ok((d, l)) => match snapshot.planner.objects().classify(d, l) {
-                    Ok(c) => {
-                        out.class = u32::from(c.class.0);
-                        out.class_count = c.count as u32;
-                        let count = c.count.min(MAX_OBJECTS);
-                        out.posterior[..count].copy_from_slice(&c.posterior[..count]);
-                    }
-                    Err(_) => reject(&mut out.header, decode::Rejection::invalid(field::DIAMETER, 0)),
-                },
-            }
-            let status = out.header.status;
-            drop(handling);
-            // SAFETY: as in `serve_plans`.
-            let _ = unsafe { response.assume_init() }.send();
-            drop(snapshot);
-            self.finish(kind::CLASSIFY, status, started, listener);
-            n += 1;
-        }
-        n
+        notify(&self.notify_clients, listener);
     }
 
     /// Valid events go to the learner and are answered when folded; a full queue or a
@@ -708,80 +578,216 @@ impl RequestLoop {
             }
         }
     }
+}
 
-    fn serve_stats(&mut self) -> usize {
-        let mut n = 0;
-        while let Ok(Some(active)) = self.stats_port.receive() {
-            let started = Instant::now();
-            let request = *active.payload();
-            let listener = *active.user_header();
-            let snapshot = self.shared.load();
-            let Ok(mut response) = active.loan_uninit() else {
-                continue;
-            };
-            let out = zeroed(response.payload_mut());
-            let handling = crate::alloc::Handling::enter();
-            out.header = header(request.header.sequence, snapshot.generation);
-            match decode::header(&request.header) {
-                Err(r) => reject(&mut out.header, r),
-                Ok(()) => {
-                    out.uptime_ns = self.started.elapsed().as_nanos() as u64;
-                    out.pid = std::process::id();
-                    out.serving_mode = self.config.mode.code();
-                    out.requests = *self.stats.requests();
-                    for (k, slot) in out.latency.iter_mut().enumerate() {
-                        *slot = self.stats.percentiles(k);
-                    }
-                    out.events_folded = self.folded.load(Ordering::Relaxed);
-                    out.queue_depth = self.queue_depth();
-                    out.queue_capacity = self.config.queue_capacity as u32;
-                    out.model_fingerprint = snapshot.fingerprint;
-                    out.catalog_fingerprint = self.catalog_fingerprint;
-                    out.horizon = snapshot.planner.horizon() as u32;
-                    out.object_count = snapshot.planner.objects().len() as u32;
-                    out.prior_weight = snapshot.planner.model().prior_weight();
-                    out.hot_path_allocations = crate::alloc::handling_allocations();
-                    out.transport_allocations = crate::alloc::transport_allocations();
+/// What the stats answer reports besides counters.
+struct Info {
+    started: Instant,
+    mode: u32,
+    queue_depth: u32,
+    queue_capacity: u32,
+    events_folded: u64,
+    catalog_fingerprint: u64,
+}
+
+/// Notifies the client listener `listener` (0: the client polls).
+fn notify(notifier: &Notifier<Ipc>, listener: u128) {
+    if listener == 0 {
+        return;
+    }
+    notifier.for_each_listener(|monofier, details| {
+        if details.listener_id.value() == listener {
+            let _ = monofier.notify();
+            CallbackProgression::Stop
+        } else {
+            CallbackProgression::Continue
+        }
+    });
+}
+
+/// Answers every waiting request of endpoint `E`: copies the request out of shared
+/// memory, zeroes the response in place, lets `handle` fill it (returning the kind to
+/// count it as), sends it, records the processing time and wakes the client.
+///
+/// # Real-time
+/// `handle` runs in the counted handling zone; nothing here allocates (iceoryx2's own
+/// receive and loan are counted as transport).
+fn serve<E: Endpoint>(
+    port: &Port<E>,
+    shared: &ArcSwap<Snapshot>,
+    stats: &mut Stats,
+    notifier: &Notifier<Ipc>,
+    mut handle: impl FnMut(&E::Request, &Snapshot, &Stats, &mut E::Response) -> u32,
+) -> usize {
+    let mut n = 0;
+    while let Ok(Some(active)) = port.receive() {
+        let started = Instant::now();
+        let request = *active.payload();
+        let listener = *active.user_header();
+        let snapshot = shared.load();
+        let Ok(mut response) = active.loan_uninit() else {
+            continue;
+        };
+        let out = zeroed(response.payload_mut());
+        let handling = crate::alloc::Handling::enter();
+        *out.header_mut() = header(request.header().sequence, snapshot.generation);
+        let kind = handle(&request, &snapshot, stats, out);
+        let status = out.header().status;
+        drop(handling);
+        // SAFETY: `zeroed` initialised every byte and the handlers write plain values.
+        let _ = unsafe { response.assume_init() }.send();
+        drop(snapshot);
+        stats.record(kind, status, started.elapsed().as_nanos() as u64);
+        notify(notifier, listener);
+        n += 1;
+    }
+    n
+}
+
+/// # Real-time
+/// No allocation: the scratch and the alternatives buffer were made at set-up.
+fn answer_plan(
+    request: &inhand_schemas::PlanRequest,
+    snapshot: &Snapshot,
+    scratch: &mut inhand_policies::Scratch,
+    alternatives: &mut [Plan; MAX_ALTERNATIVES],
+    out: &mut inhand_schemas::PlanResponse,
+) -> u32 {
+    let kind = if request.alternatives > 0 {
+        kind::ALTERNATIVES
+    } else {
+        kind::PLAN
+    };
+    let q = match decode::plan(request, &snapshot.planner) {
+        Ok(q) => q,
+        Err(r) => {
+            reject(&mut out.header, r);
+            return kind;
+        }
+    };
+    let core = CoreRequest {
+        object: q.object,
+        from: q.from,
+        to: q.to,
+        excluded: &q.excluded[..q.excluded_count],
+        avoided: &q.avoided[..q.avoided_count],
+        horizon: q.horizon,
+    };
+    if q.alternatives == 0 {
+        match snapshot.planner.plan(&core, scratch) {
+            Ok(plan) => {
+                encode::write_plan(&plan, &mut out.plans[0]);
+                out.plan_count = 1;
+            }
+            Err(e) => reject(&mut out.header, plan_rejection(e)),
+        }
+    } else {
+        match snapshot
+            .planner
+            .alternatives(&core, q.alternatives, scratch, alternatives)
+        {
+            Ok(found) => {
+                for (plan, slot) in alternatives[..found].iter().zip(out.plans.iter_mut()) {
+                    encode::write_plan(plan, slot);
                 }
+                out.plan_count = found as u32;
             }
-            let status = out.header.status;
-            drop(handling);
-            // SAFETY: as in `serve_plans`.
-            let _ = unsafe { response.assume_init() }.send();
-            drop(snapshot);
-            self.finish(kind::STATS, status, started, listener);
-            n += 1;
+            Err(e) => reject(&mut out.header, plan_rejection(e)),
         }
-        n
     }
+    kind
+}
 
-    fn serve_model(&mut self) -> usize {
-        let mut n = 0;
-        while let Ok(Some(active)) = self.model.receive() {
-            let started = Instant::now();
-            let request = *active.payload();
-            let listener = *active.user_header();
-            let snapshot = self.shared.load();
-            let Ok(mut response) = active.loan_uninit() else {
-                continue;
-            };
-            let out = zeroed(response.payload_mut());
-            let handling = crate::alloc::Handling::enter();
-            out.header = header(request.header.sequence, snapshot.generation);
-            match decode::header(&request.header) {
-                Err(r) => reject(&mut out.header, r),
-                Ok(()) => write_model(&snapshot, self.catalog_fingerprint, out),
+/// # Real-time
+/// No allocation: candidates and results in fixed arrays.
+fn answer_rank(
+    request: &inhand_schemas::RankRequest,
+    snapshot: &Snapshot,
+    ranked: &mut [RankedCandidate; MAX_CANDIDATES],
+    out: &mut inhand_schemas::RankResponse,
+) -> u32 {
+    match decode::rank(request, &snapshot.planner) {
+        Err(r) => reject(&mut out.header, r),
+        Ok(q) => match snapshot
+            .planner
+            .rank(q.object, q.task, &q.candidates[..q.count], q.method, ranked)
+        {
+            Ok(count) => {
+                for (r, slot) in ranked[..count].iter().zip(out.ranked.iter_mut()) {
+                    encode::write_ranked(r, slot);
+                }
+                out.count = count as u32;
             }
-            let status = out.header.status;
-            drop(handling);
-            // SAFETY: as in `serve_plans`.
-            let _ = unsafe { response.assume_init() }.send();
-            drop(snapshot);
-            self.finish(kind::MODEL, status, started, listener);
-            n += 1;
-        }
-        n
+            Err(e) => reject(&mut out.header, rank_rejection(e)),
+        },
     }
+    kind::RANK
+}
+
+/// # Real-time
+/// No allocation: a fixed posterior array.
+fn answer_classify(
+    request: &inhand_schemas::ClassifyRequest,
+    snapshot: &Snapshot,
+    out: &mut inhand_schemas::ClassifyResponse,
+) -> u32 {
+    match decode::classify(request) {
+        Err(r) => reject(&mut out.header, r),
+        Ok((d, l)) => match snapshot.planner.objects().classify(d, l) {
+            Ok(c) => {
+                out.class = u32::from(c.class.0);
+                out.class_count = c.count as u32;
+                let count = c.count.min(MAX_OBJECTS);
+                out.posterior[..count].copy_from_slice(&c.posterior[..count]);
+            }
+            Err(_) => reject(&mut out.header, decode::Rejection::invalid(field::DIAMETER, 0)),
+        },
+    }
+    kind::CLASSIFY
+}
+
+fn answer_stats(
+    request: &inhand_schemas::InfoRequest,
+    snapshot: &Snapshot,
+    stats: &Stats,
+    info: &Info,
+    out: &mut inhand_schemas::StatsResponse,
+) -> u32 {
+    if let Err(r) = decode::header(&request.header) {
+        reject(&mut out.header, r);
+        return kind::STATS;
+    }
+    out.uptime_ns = info.started.elapsed().as_nanos() as u64;
+    out.pid = std::process::id();
+    out.serving_mode = info.mode;
+    out.requests = *stats.requests();
+    for (k, slot) in out.latency.iter_mut().enumerate() {
+        *slot = stats.percentiles(k);
+    }
+    out.events_folded = info.events_folded;
+    out.queue_depth = info.queue_depth;
+    out.queue_capacity = info.queue_capacity;
+    out.model_fingerprint = snapshot.fingerprint;
+    out.catalog_fingerprint = info.catalog_fingerprint;
+    out.horizon = snapshot.planner.horizon() as u32;
+    out.object_count = snapshot.planner.objects().len() as u32;
+    out.prior_weight = snapshot.planner.model().prior_weight();
+    out.hot_path_allocations = crate::alloc::handling_allocations();
+    out.transport_allocations = crate::alloc::transport_allocations();
+    kind::STATS
+}
+
+fn answer_model(
+    request: &inhand_schemas::InfoRequest,
+    snapshot: &Snapshot,
+    catalog_fingerprint: u64,
+    out: &mut inhand_schemas::ModelResponse,
+) -> u32 {
+    match decode::header(&request.header) {
+        Err(r) => reject(&mut out.header, r),
+        Ok(()) => write_model(snapshot, catalog_fingerprint, out),
+    }
+    kind::MODEL
 }
 
 fn write_model(snapshot: &Snapshot, catalog_fingerprint: u64, out: &mut inhand_schemas::ModelResponse) {

@@ -120,18 +120,11 @@ impl Backend {
                 }
             }
             Backend::Daemon { client, .. } => {
-                let query = PlanQuery {
-                    object: request.object,
-                    from: request.from,
-                    to: request.to,
-                    excluded: request.excluded,
-                    avoided: request.avoided,
-                    horizon: request.horizon,
-                };
+                let query: &PlanQuery<'_> = request;
                 match alternatives {
-                    None => Ok((client.plan(&query).map_err(call_failure)?.value, None)),
+                    None => Ok((client.plan(query).map_err(call_failure)?.value, None)),
                     Some(k) => {
-                        let answer = client.alternatives(&query, k).map_err(call_failure)?;
+                        let answer = client.alternatives(query, k).map_err(call_failure)?;
                         let plans = answer.value.plans().to_vec();
                         Ok((plans.first().copied().unwrap_or(Plan::UNREACHABLE), Some(plans)))
                     }
@@ -154,32 +147,13 @@ impl Backend {
                 let n = planner
                     .rank(object, task, candidates, method, &mut ranked)
                     .map_err(|e| Failure::input(e.to_string()))?;
-                Ok(ranked[..n]
-                    .iter()
-                    .map(|r| RankRow {
-                        candidate: r.candidate,
-                        relevance: r.relevance,
-                        selected: r.selected,
-                        score: r.score,
-                        plan: r.plan,
-                    })
-                    .collect())
+                Ok(ranked[..n].iter().map(RankRow::from).collect())
             }
             Backend::Daemon { client, .. } => {
                 let answer = client
                     .rank(object, task, candidates, method)
                     .map_err(call_failure)?;
-                Ok(answer
-                    .value
-                    .iter()
-                    .map(|r| RankRow {
-                        candidate: r.candidate,
-                        relevance: r.relevance,
-                        selected: r.selected,
-                        score: r.score,
-                        plan: r.plan,
-                    })
-                    .collect())
+                Ok(answer.value.iter().map(RankRow::from).collect())
             }
         }
     }
