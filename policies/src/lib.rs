@@ -40,7 +40,7 @@ mod taxonomy;
 
 pub use graph::transition_graph_dot;
 pub use keygrasps::{KeyGraspScore, key_grasps};
-pub use model::{DEFAULT_PRIOR_WEIGHT, Fnv1a, ModelError, Outcome, TransitionModel, eq_4_19};
+pub use model::{DEFAULT_PRIOR_WEIGHT, Fnv1a, ModelError, Observed, Outcome, TransitionModel, eq_4_19};
 pub use objects::{
     CatalogError, Classification, ClassifyError, Gaussian, MAX_OBJECT_CLASSES, ObjectCatalog, ObjectClass,
     ObjectId, SHIPPED_OBJECTS, UnknownObject,

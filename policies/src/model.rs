@@ -61,6 +61,14 @@ pub enum ModelError {
     /// An outcome's from and to are the same grasp: staying is not a trial.
     #[error("from and to are both grasp {0}: staying is not a transition")]
     SameGrasp(GraspId),
+    /// More successes than attempts.
+    #[error("{successes} successes out of {attempts} attempts")]
+    Counts {
+        /// Attempts given.
+        attempts: u64,
+        /// Successes given.
+        successes: u64,
+    },
 }
 
 /// Pseudo-counts and observed counts for every transition of every object class.
@@ -242,23 +250,56 @@ impl TransitionModel {
     /// assert_eq!(model.probability(can, GraspId(9), GraspId(8)), (10.0 * 0.8 + 0.0) / (10.0 + 1.0));
     /// ```
     pub fn fold_outcome(&mut self, outcome: Outcome) -> Result<(), ModelError> {
-        let m = outcome.object.index();
+        self.add_observed(Observed {
+            object: outcome.object,
+            from: outcome.from,
+            to: outcome.to,
+            attempts: 1,
+            successes: u64::from(outcome.success),
+        })
+    }
+
+    /// Adds observed counts to one transition (what an import of another robot's
+    /// trials does): Na += attempts, Ns += successes, then eq. 4.19. Folding N outcomes
+    /// one by one and adding their totals at once give bit-identical models.
+    ///
+    /// # Real-time
+    /// O(1), no allocation.
+    ///
+    /// ```
+    /// use inhand_policies::*;
+    /// let mut a = Planner::shipped();
+    /// let mut b = Planner::shipped();
+    /// let can = a.objects().resolve("can").unwrap();
+    /// let (from, to) = (GraspId(9), GraspId(8));
+    /// for success in [true, false, true] {
+    ///     a.fold_outcome(Outcome { object: can, from, to, success }).unwrap();
+    /// }
+    /// b.add_observed(&[Observed { object: can, from, to, attempts: 3, successes: 2 }]).unwrap();
+    /// assert_eq!(a.model().fingerprint(), b.model().fingerprint());
+    /// ```
+    pub fn add_observed(&mut self, observed: Observed) -> Result<(), ModelError> {
+        let m = observed.object.index();
         if m >= self.objects() {
-            return Err(ModelError::Object(outcome.object));
+            return Err(ModelError::Object(observed.object));
         }
-        for g in [outcome.from, outcome.to] {
+        for g in [observed.from, observed.to] {
             if g.0 == 0 || g.index() >= self.n {
                 return Err(ModelError::Grasp(g));
             }
         }
-        if outcome.from == outcome.to {
-            return Err(ModelError::SameGrasp(outcome.from));
+        if observed.from == observed.to {
+            return Err(ModelError::SameGrasp(observed.from));
         }
-        let k = outcome.from.index() * self.n + outcome.to.index();
-        self.attempts[m][k] = self.attempts[m][k].saturating_add(1);
-        if outcome.success {
-            self.successes[m][k] = self.successes[m][k].saturating_add(1);
+        if observed.successes > observed.attempts {
+            return Err(ModelError::Counts {
+                attempts: observed.attempts,
+                successes: observed.successes,
+            });
         }
+        let k = observed.from.index() * self.n + observed.to.index();
+        self.attempts[m][k] = self.attempts[m][k].saturating_add(observed.attempts);
+        self.successes[m][k] = self.successes[m][k].saturating_add(observed.successes);
         self.p[m][k] = eq_4_19(
             self.prior_weight,
             self.initial[m][k],
@@ -267,6 +308,21 @@ impl TransitionModel {
         );
         Ok(())
     }
+}
+
+/// Counts observed on one transition: attempts and how many succeeded.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Observed {
+    /// The object class.
+    pub object: ObjectId,
+    /// Grasp before the attempts.
+    pub from: GraspId,
+    /// Grasp aimed at.
+    pub to: GraspId,
+    /// Attempts.
+    pub attempts: u64,
+    /// Of those, successes (at most `attempts`).
+    pub successes: u64,
 }
 
 impl TransitionModel {

@@ -487,6 +487,27 @@ impl Planner {
         hash.finish()
     }
 
+    /// Adds observed counts (an import, or a snapshot being restored), then re-solves
+    /// each object that changed once. Stops at the first bad entry, returning its
+    /// position; the entries before it stay added.
+    pub fn add_observed(&mut self, observed: &[crate::model::Observed]) -> Result<(), (usize, ModelError)> {
+        let mut touched = 0u64;
+        let mut result = Ok(());
+        for (index, o) in observed.iter().enumerate() {
+            if let Err(e) = self.model.add_observed(*o) {
+                result = Err((index, e));
+                break;
+            }
+            touched |= 1 << o.object.index();
+        }
+        for m in 0..self.objects.len() {
+            if touched & (1 << m) != 0 {
+                self.policies.resolve_object(&self.model, ObjectId(m as u8));
+            }
+        }
+        result
+    }
+
     /// The key-grasp analysis on the object-independent prior, best first.
     pub fn key_grasps(&self) -> Vec<KeyGraspScore> {
         key_grasps(self.taxonomy.len(), &self.prior_matrix())
