@@ -111,6 +111,8 @@ pub enum CallError {
     Busy,
     /// The daemon is stopping.
     ShuttingDown,
+    /// The daemon could not write the event to its log, so it did not take it.
+    Storage,
     /// The daemon's answer broke the contract.
     Protocol(&'static str),
     /// The transport failed.
@@ -135,6 +137,9 @@ impl std::fmt::Display for CallError {
             ),
             CallError::Busy => f.write_str("the daemon's learner stayed busy; retry later"),
             CallError::ShuttingDown => f.write_str("the daemon is shutting down"),
+            CallError::Storage => {
+                f.write_str("the daemon could not store the event (disk full?); it was not taken")
+            }
             CallError::Protocol(what) => write!(f, "malformed answer from the daemon: {what}"),
             CallError::Transport(what) => write!(f, "shared-memory transport failed: {what}"),
         }
@@ -466,6 +471,7 @@ impl Planner {
                         }),
                         status::BUSY_RETRY => Err(CallError::Busy),
                         status::SHUTTING_DOWN => Err(CallError::ShuttingDown),
+                        status::STORAGE_FAILED => Err(CallError::Storage),
                         s => Err(CallError::Rejected {
                             status: s,
                             field: header.bad_field,

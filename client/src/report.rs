@@ -272,6 +272,7 @@ pub fn stats(generation: u64, s: &StatsResponse) -> Value {
         "requests": requests,
         "latency": latency,
         "events_folded": s.events_folded,
+        "last_sequence": s.last_sequence,
         "queue_depth": s.queue_depth,
         "queue_capacity": s.queue_capacity,
         "model_fingerprint": format!("{:016x}", s.model_fingerprint),

@@ -27,6 +27,12 @@
 //! queue_capacity = 1024       # outcome events waiting to be folded, 1-1000000
 //! max_batch = 256             # events folded before one re-solve and publish, 1-65536
 //!
+//! [storage]
+//! durability = "fsync"        # "fsync": acknowledged events survive a power cut;
+//!                             # "os": they survive a crash or kill -9 of the daemon, but
+//!                             # the last events may be lost on power loss
+//! snapshot_every = 10000      # events between snapshots of the learned counts, 1-100000000
+//!
 //! [log]
 //! summary_interval_s = 60     # periodic summary line; 0 = off, up to 86400
 //! ```
@@ -87,6 +93,12 @@ pub struct DaemonConfig {
     pub max_batch: usize,
     /// Summary line period; `None` = off.
     pub summary_interval: Option<Duration>,
+    /// When an outcome counts as stored.
+    pub durability: crate::store::Durability,
+    /// Events between snapshots.
+    pub snapshot_every: u64,
+    /// Start despite a damaged log or snapshot, moving the damaged files aside.
+    pub salvage: bool,
 }
 
 impl Default for DaemonConfig {
@@ -131,7 +143,16 @@ struct RawConfig {
     #[serde(default)]
     learner: RawLearner,
     #[serde(default)]
+    storage: RawStorage,
+    #[serde(default)]
     log: RawLog,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawStorage {
+    durability: Option<crate::store::Durability>,
+    snapshot_every: Option<i64>,
 }
 
 #[derive(Deserialize, Default)]
@@ -329,6 +350,16 @@ impl DaemonConfig {
                 "1-65536",
             )? as usize,
             summary_interval: (summary > 0).then(|| Duration::from_secs(summary)),
+            durability: raw.storage.durability.unwrap_or(crate::store::Durability::Fsync),
+            snapshot_every: int(
+                "storage.snapshot_every",
+                raw.storage.snapshot_every,
+                10_000,
+                1,
+                100_000_000,
+                "1-100000000",
+            )?,
+            salvage: false,
         })
     }
 }

@@ -1,10 +1,15 @@
-//! The learner thread: folds outcome events in batches, re-solves the objects they
-//! touch, publishes a new generation, then acknowledges the events it folded.
+//! The learner thread: writes each batch of outcome events to the log (one write and,
+//! in fsync mode, one fdatasync: group commit), folds them, re-solves the objects they
+//! touch, publishes a new generation, then acknowledges them. Snapshots of the learned
+//! counts are written every `snapshot_every` events and when it stops.
 
 use crate::server::Snapshot;
+use crate::store::{self, Ledger, LogWriter, Record};
 use arc_swap::ArcSwap;
 use crossbeam_channel::{Receiver, Sender};
 use inhand_policies::{Outcome, Planner};
+use inhand_schemas::status;
+use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -17,16 +22,18 @@ pub struct Event {
     pub outcome: Outcome,
 }
 
-/// An event folded into `generation`.
+/// The learner's verdict on an event.
 #[derive(Debug, Clone, Copy)]
 pub struct Ack {
     /// The event's ticket.
     pub ticket: u64,
-    /// The first generation that includes it.
+    /// The first generation that includes it (or the current one, if not taken).
     pub generation: u64,
+    /// OK, or STORAGE_FAILED when it could not be logged (and was not folded).
+    pub status: u32,
 }
 
-/// State the learner shares with the request thread.
+/// State the learner owns or shares with the request thread.
 pub struct Learner {
     /// Published snapshots.
     pub shared: Arc<ArcSwap<Snapshot>>,
@@ -34,20 +41,37 @@ pub struct Learner {
     pub folded: Arc<AtomicU64>,
     /// Most events per batch.
     pub max_batch: usize,
+    /// The log.
+    pub log: LogWriter,
+    /// The learned counts, in step with the published planner.
+    pub ledger: Ledger,
+    /// Where snapshots go.
+    pub state_dir: PathBuf,
+    /// Written into snapshots.
+    pub catalog_fingerprint: u64,
+    /// Events between snapshots.
+    pub snapshot_every: u64,
+    /// Events in the log that no snapshot covers yet (replayed at start).
+    pub unsnapshotted: u64,
+    /// The last sequence number logged, for the stats.
+    pub last_seq: Arc<AtomicU64>,
 }
 
 impl Learner {
     /// Runs until every sender of `events` is dropped and the queue is empty, so what
-    /// was accepted is always folded and acknowledged. `wake` is called after acks are
-    /// sent so a sleeping request thread answers them promptly.
-    pub fn run(self, events: Receiver<Event>, acks: Sender<Ack>, mut wake: impl FnMut()) {
+    /// was accepted is always logged, folded and acknowledged; then writes a final
+    /// snapshot. `wake` is called after acks are sent so a sleeping request thread
+    /// answers them promptly.
+    pub fn run(mut self, events: Receiver<Event>, acks: Sender<Ack>, mut wake: impl FnMut()) {
         let mut planner: Planner = self.shared.load().planner.clone();
         let mut generation = self.shared.load().generation;
         // The snapshot before the current one: kept until the next publish, so the
         // request thread never drops the last reference (and frees it) on its path.
         let mut retired: Option<Arc<Snapshot>> = None;
         let mut batch: Vec<Event> = Vec::with_capacity(self.max_batch);
+        let mut records: Vec<Record> = Vec::with_capacity(self.max_batch);
         let mut outcomes: Vec<Outcome> = Vec::with_capacity(self.max_batch);
+        let mut since_snapshot = self.unsnapshotted;
         while let Ok(first) = events.recv() {
             batch.clear();
             batch.push(first);
@@ -57,32 +81,75 @@ impl Learner {
                     Err(_) => break,
                 }
             }
+            records.clear();
+            records.extend(batch.iter().enumerate().map(|(i, e)| Record::Outcome {
+                seq: self.ledger.last_seq + 1 + i as u64,
+                outcome: e.outcome,
+            }));
+            if let Err(error) = self.log.append(&records) {
+                // Not durable, so not taken: the events are refused, the model unchanged.
+                tracing::error!(%error, events = batch.len(), "could not log outcome events");
+                for e in &batch {
+                    let _ = acks.send(Ack {
+                        ticket: e.ticket,
+                        generation,
+                        status: status::STORAGE_FAILED,
+                    });
+                }
+                wake();
+                continue;
+            }
+            for r in &records {
+                self.ledger.apply(r);
+            }
+            self.last_seq.store(self.ledger.last_seq, Ordering::Relaxed);
             outcomes.clear();
             outcomes.extend(batch.iter().map(|e| e.outcome));
-            // Outcomes were validated by the request thread, so folding cannot fail;
-            // if it ever did, the events before the bad one are still folded.
-            let folded = match planner.fold_outcomes(&outcomes) {
-                Ok(()) => outcomes.len(),
-                Err((index, error)) => {
-                    tracing::error!(%error, index, "an accepted outcome did not fold");
-                    index
-                }
-            };
+            // Outcomes were validated by the request thread, so folding cannot fail.
+            if let Err((index, error)) = planner.fold_outcomes(&outcomes) {
+                tracing::error!(%error, index, "a logged outcome did not fold");
+            }
             generation += 1;
-            let snapshot = Arc::new(Snapshot::new(generation, planner.clone()));
-            let previous = self.shared.swap(snapshot);
+            let previous = self
+                .shared
+                .swap(Arc::new(Snapshot::new(generation, planner.clone())));
             drop(retired.replace(previous));
-            self.folded.fetch_add(folded as u64, Ordering::Relaxed);
+            self.folded.fetch_add(batch.len() as u64, Ordering::Relaxed);
             tracing::debug!(generation, events = batch.len(), "published a new generation");
             for e in &batch {
-                // The request thread drains acks until the learner ends; it never
-                // stops listening first, so this does not block forever.
+                // The request thread drains acks until the learner ends.
                 let _ = acks.send(Ack {
                     ticket: e.ticket,
                     generation,
+                    status: status::OK,
                 });
             }
             wake();
+            since_snapshot += batch.len() as u64;
+            if since_snapshot >= self.snapshot_every {
+                since_snapshot = 0;
+                self.snapshot();
+            }
+        }
+        if since_snapshot > 0 {
+            self.snapshot();
+        }
+    }
+
+    fn snapshot(&mut self) {
+        let snapshot = store::Snapshot {
+            catalog_fingerprint: self.catalog_fingerprint,
+            ledger: self.ledger.clone(),
+        };
+        match store::write_snapshot(&self.state_dir, &snapshot).and_then(|path| {
+            self.log.rotate(self.ledger.last_seq)?;
+            Ok(path)
+        }) {
+            Ok(path) => {
+                tracing::info!(path = %path.display(), seq = self.ledger.last_seq, "wrote a snapshot")
+            }
+            // The log still holds everything: a failed snapshot costs replay time only.
+            Err(error) => tracing::warn!(%error, "could not write a snapshot"),
         }
     }
 }

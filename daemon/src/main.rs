@@ -22,6 +22,10 @@ struct Args {
     /// Serving mode (overrides the config's): spin, event or adaptive.
     #[arg(long, value_name = "MODE")]
     mode: Option<String>,
+    /// Start even if the log or the snapshots are damaged: damaged log segments are
+    /// moved aside as *.damaged and what precedes the damage is kept.
+    #[arg(long)]
+    salvage: bool,
     /// Print the documented configuration with its defaults and exit.
     #[arg(long)]
     help_config: bool,
@@ -76,6 +80,7 @@ fn main() -> ExitCode {
             tracing_subscriber::EnvFilter::try_from_env("INHAND_LOG").unwrap_or_else(|_| "info".into()),
         )
         .with_writer(std::io::stderr)
+        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
         .init();
     let mut text = String::new();
     if let Some(path) = &args.config {
@@ -95,6 +100,7 @@ fn main() -> ExitCode {
         overrides.push_str(&format!("state_dir = {}\n", toml_string(&d.to_string_lossy())));
     }
     let config = DaemonConfig::from_toml(&merge(&text, &overrides)).and_then(|mut c| {
+        c.salvage = args.salvage;
         if let Some(mode) = &args.mode {
             c.mode = DaemonConfig::from_toml(&format!("[serving]\nmode = {}\n", toml_string(mode)))?.mode;
         }

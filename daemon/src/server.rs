@@ -77,14 +77,9 @@ impl Shutdown {
 /// Why the daemon could not start or run.
 #[derive(Debug, thiserror::Error)]
 pub enum DaemonError {
-    /// The state directory could not be made.
-    #[error("state directory {path}: {error}")]
-    StateDir {
-        /// The directory.
-        path: PathBuf,
-        /// What failed.
-        error: std::io::Error,
-    },
+    /// The state directory could not be opened or recovered.
+    #[error(transparent)]
+    Store(#[from] crate::store::StoreError),
     /// The prior file could not be read or parsed.
     #[error("prior file {path}: {message}")]
     Prior {
@@ -150,6 +145,7 @@ struct RequestLoop {
     notify_clients: Notifier<Ipc>,
     shared: Arc<ArcSwap<Snapshot>>,
     folded: Arc<AtomicU64>,
+    last_seq: Arc<AtomicU64>,
     events: Option<Sender<Event>>,
     acks: Receiver<Ack>,
     pending: Vec<Pending>,
@@ -181,18 +177,6 @@ fn build_planner(config: &DaemonConfig) -> Result<Planner, DaemonError> {
     Ok(Planner::new(taxonomy, objects, table, config.planner)?)
 }
 
-fn make_state_dir(path: &PathBuf) -> Result<(), DaemonError> {
-    use std::os::unix::fs::DirBuilderExt;
-    std::fs::DirBuilder::new()
-        .recursive(true)
-        .mode(0o700)
-        .create(path)
-        .map_err(|error| DaemonError::StateDir {
-            path: path.clone(),
-            error,
-        })
-}
-
 /// Runs the daemon until `shutdown` is triggered: builds the planner and every
 /// service, serves requests in the configured mode, and on shutdown stops taking
 /// requests, lets the learner fold and acknowledge what it accepted, and returns.
@@ -201,7 +185,7 @@ fn make_state_dir(path: &PathBuf) -> Result<(), DaemonError> {
 /// * `config` - a validated configuration ([`DaemonConfig::from_toml`]).
 /// * `shutdown` - pulled by a signal handler or a test.
 pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, DaemonError> {
-    make_state_dir(&config.state_dir)?;
+    let state = crate::store::StateDir::open(&config.state_dir)?;
     if let Some(cpu) = config.cpu {
         let cores = core_affinity::get_core_ids().unwrap_or_default();
         if !cores.iter().any(|c| c.id == cpu)
@@ -210,7 +194,7 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
             return Err(DaemonError::Cpu(cpu, cores.len()));
         }
     }
-    let planner = build_planner(config)?;
+    let mut planner = build_planner(config)?;
     if planner.objects().len() > MAX_OBJECTS || planner.taxonomy().len() != GRASPS {
         return Err(DaemonError::Transport {
             what: "contract",
@@ -218,8 +202,19 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
         });
     }
     let catalog_fingerprint = planner.catalog_fingerprint();
+    let (ledger, recovery) = crate::store::recover(state.path(), catalog_fingerprint, config.salvage)?;
+    report_recovery(&recovery, &ledger);
+    planner
+        .add_observed(&ledger.observed())
+        .map_err(|(index, e)| DaemonError::Transport {
+            what: "restoring learned counts",
+            detail: format!("entry {index}: {e}"),
+        })?;
+    let log_start = crate::store::LogWriter::newest_segment(state.path())?.unwrap_or(ledger.last_seq + 1);
+    let log = crate::store::LogWriter::open(state.path(), log_start, config.durability)?;
     let shared = Arc::new(ArcSwap::from_pointee(Snapshot::new(1, planner)));
     let folded = Arc::new(AtomicU64::new(0));
+    let last_seq = Arc::new(AtomicU64::new(ledger.last_seq));
     let (event_tx, event_rx) = crossbeam_channel::bounded::<Event>(config.queue_capacity);
     let pending_capacity = config.services.max_clients * config.services.max_active_requests_per_client;
     let (ack_tx, ack_rx) = crossbeam_channel::bounded::<Ack>(config.queue_capacity + pending_capacity);
@@ -266,6 +261,13 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
             shared: shared.clone(),
             folded: folded.clone(),
             max_batch: config.max_batch,
+            log,
+            ledger,
+            state_dir: state.path().to_path_buf(),
+            catalog_fingerprint,
+            snapshot_every: config.snapshot_every,
+            unsnapshotted: recovery.replayed,
+            last_seq: last_seq.clone(),
         };
         let prefix = prefix.to_string();
         std::thread::Builder::new()
@@ -292,6 +294,7 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
             .map_err(|e| transport("starting the learner thread")(e.to_string()))?
     };
 
+    let lock = state;
     let mut state = RequestLoop {
         config: config.clone(),
         node,
@@ -305,6 +308,7 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
         notify_clients,
         shared,
         folded,
+        last_seq,
         events: Some(event_tx),
         acks: ack_rx,
         pending: Vec::with_capacity(pending_capacity),
@@ -329,6 +333,7 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
     drop(state.events.take());
     state.drain_acks_until_learner_ends();
     let _ = learner.join();
+    drop(lock);
     let (requests, errors) = state.stats.totals();
     let summary = RunSummary {
         requests,
@@ -421,6 +426,7 @@ impl RequestLoop {
             started,
             catalog_fingerprint,
             folded,
+            last_seq,
             ..
         } = self;
         let info = Info {
@@ -429,6 +435,7 @@ impl RequestLoop {
             queue_depth: depth,
             queue_capacity: config.queue_capacity as u32,
             events_folded: folded.load(Ordering::Relaxed),
+            last_sequence: last_seq.load(Ordering::Relaxed),
             catalog_fingerprint: *catalog_fingerprint,
         };
         let mut answered = 0;
@@ -549,11 +556,12 @@ impl RequestLoop {
         if let Ok(mut response) = p.request.loan_uninit() {
             let out = zeroed(response.payload_mut());
             out.header = header(sequence, ack.generation);
+            out.header.status = ack.status;
             out.queue_depth = depth;
             // SAFETY: as in `serve_plans`.
             let _ = unsafe { response.assume_init() }.send();
         }
-        self.finish(kind::OUTCOME, status::OK, p.started, p.listener);
+        self.finish(kind::OUTCOME, ack.status, p.started, p.listener);
         1
     }
 
@@ -587,6 +595,7 @@ struct Info {
     queue_depth: u32,
     queue_capacity: u32,
     events_folded: u64,
+    last_sequence: u64,
     catalog_fingerprint: u64,
 }
 
@@ -765,6 +774,7 @@ fn answer_stats(
         *slot = stats.percentiles(k);
     }
     out.events_folded = info.events_folded;
+    out.last_sequence = info.last_sequence;
     out.queue_depth = info.queue_depth;
     out.queue_capacity = info.queue_capacity;
     out.model_fingerprint = snapshot.fingerprint;
@@ -831,6 +841,28 @@ fn write_model(snapshot: &Snapshot, catalog_fingerprint: u64, out: &mut inhand_s
             }
         }
     }
+}
+
+fn report_recovery(recovery: &crate::store::Recovery, ledger: &crate::store::Ledger) {
+    for skipped in &recovery.skipped_snapshots {
+        tracing::warn!(snapshot = %skipped, "skipped a damaged snapshot; falling back to the previous one");
+    }
+    if let Some((path, bytes)) = &recovery.torn {
+        tracing::warn!(file = %path.display(), bytes, "truncated a torn last record (an event that was never acknowledged)");
+    }
+    for path in &recovery.salvaged {
+        tracing::warn!(file = %path.display(), "--salvage: moved a damaged log segment aside");
+    }
+    tracing::info!(
+        snapshot = recovery
+            .snapshot
+            .as_ref()
+            .map(|p| p.display().to_string())
+            .unwrap_or_else(|| "none".into()),
+        replayed = recovery.replayed,
+        last_seq = ledger.last_seq,
+        "recovered the learned model"
+    );
 }
 
 fn header(sequence: u64, generation: u64) -> ResponseHeader {

@@ -66,8 +66,10 @@ pub mod status {
     pub const BUSY_RETRY: u32 = 4;
     /// The daemon is stopping and takes no new work.
     pub const SHUTTING_DOWN: u32 = 5;
+    /// The event could not be written to the daemon's log: it was not taken.
+    pub const STORAGE_FAILED: u32 = 6;
     /// Number of status codes.
-    pub const COUNT: usize = 6;
+    pub const COUNT: usize = 7;
     /// A short name for a status code.
     pub fn name(code: u32) -> &'static str {
         match code {
@@ -77,6 +79,7 @@ pub mod status {
             UNSUPPORTED_VERSION => "unsupported-version",
             BUSY_RETRY => "busy-retry",
             SHUTTING_DOWN => "shutting-down",
+            STORAGE_FAILED => "storage-failed",
             _ => "unknown-status",
         }
     }
@@ -581,8 +584,11 @@ pub struct StatsResponse {
     pub requests: [[u64; status::COUNT]; kind::COUNT],
     /// Server-side processing time per kind.
     pub latency: [Percentiles; kind::COUNT],
-    /// Outcome events folded into the model.
+    /// Outcome events folded into the model since the daemon started.
     pub events_folded: u64,
+    /// The sequence number of the last record in the durable log (events and imports
+    /// learned over the state directory's whole life).
+    pub last_sequence: u64,
     /// Events waiting in the learner's queue.
     pub queue_depth: u32,
     /// The queue's capacity.
@@ -615,6 +621,7 @@ impl Default for StatsResponse {
             requests: [[0; status::COUNT]; kind::COUNT],
             latency: [Percentiles::default(); kind::COUNT],
             events_folded: 0,
+            last_sequence: 0,
             queue_depth: 0,
             queue_capacity: 0,
             model_fingerprint: 0,

@@ -68,7 +68,17 @@ impl Daemon {
         self.dir.path().join("state")
     }
 
+    /// Restarts with extra command-line arguments.
+    pub fn restart_with(&mut self, mode: &str, extra: &[&str]) {
+        assert!(self.child.is_none(), "restart only a stopped daemon");
+        self.spawn_with(mode, extra);
+    }
+
     fn spawn(&mut self, mode: &str) {
+        self.spawn_with(mode, &[]);
+    }
+
+    fn spawn_with(&mut self, mode: &str, extra: &[&str]) {
         let config_path = self.dir.path().join("inhandd.toml");
         std::fs::write(&config_path, &self.config).expect("writing the config");
         let log = std::fs::OpenOptions::new()
@@ -85,6 +95,7 @@ impl Daemon {
             .arg(mode)
             .arg("--config")
             .arg(&config_path)
+            .args(extra)
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(log)
@@ -92,6 +103,23 @@ impl Daemon {
             .expect("starting inhandd");
         self.child = Some(child);
         self.wait_ready();
+    }
+
+    /// Starts another daemon on this one's state directory (and a new prefix) and
+    /// returns its exit status and log, without waiting for it to serve.
+    pub fn run_once(&self, extra: &[&str]) -> (std::process::ExitStatus, String) {
+        let out = Command::new(binary("inhandd"))
+            .arg("--service-prefix")
+            .arg(unique_prefix("once"))
+            .arg("--state-dir")
+            .arg(self.state_dir())
+            .args(extra)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .output()
+            .expect("running inhandd");
+        (out.status, String::from_utf8_lossy(&out.stderr).into_owned())
     }
 
     /// Restarts a daemon that was stopped or killed, same prefix and state.

@@ -1,0 +1,800 @@
+//! Durable learning: the state directory, its append-only event log, snapshots of
+//! the learned counts, and recovery.
+//!
+//! Layout of a state directory (owner-only, one daemon at a time):
+//!
+//! ```text
+//! LOCK                         exclusive lock, holds the owner's pid
+//! ORIGIN                       this robot's 128-bit origin id, hex
+//! log-<first seq>.log          segments of the event log, "INHLOG\0\x01" then records
+//! snapshot-<last seq>.bin      learned counts up to a sequence number (newest two kept)
+//! ```
+//!
+//! A record is `len: u32 | crc32c(payload): u32 | payload`, little-endian; the payload
+//! starts with `seq: u64, kind: u16, schema version: u16`. Outcome payloads then hold
+//! object, from, to and success as one byte each (16 bytes in all); import payloads hold
+//! the exporting robot's origin, its sequence range and the counts added.
+
+use inhand_policies::{GraspId, ObjectId, Observed, Outcome};
+use std::collections::BTreeMap;
+use std::fs::{File, OpenOptions};
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+
+const LOG_MAGIC: &[u8; 8] = b"INHLOG\0\x01";
+const SNAPSHOT_MAGIC: &[u8; 8] = b"INHSNAP\x01";
+/// Version of the record and snapshot formats.
+pub const FORMAT_VERSION: u16 = 1;
+const KIND_OUTCOME: u16 = 1;
+const KIND_IMPORT: u16 = 2;
+const MAX_RECORD: usize = 1 << 20;
+const OUTCOME_LEN: usize = 16;
+
+/// How outcome records reach the disk before an event is acknowledged.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Durability {
+    /// `fdatasync` before acknowledging: an acknowledged event survives a power cut.
+    Fsync,
+    /// Written to the OS only: survives a crash or `kill -9` of the daemon, but the
+    /// last events may be lost if the machine loses power.
+    Os,
+}
+
+/// Counts per transition: (object, from, to) as 0-based object and 1-based grasp ids.
+pub type Counts = BTreeMap<(u8, u8, u8), (u64, u64)>;
+
+/// What another robot's imports added, per origin.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Imported {
+    /// The highest sequence number of that robot's log imported so far.
+    pub last: u64,
+    /// The counts imported from it, in total.
+    pub counts: Counts,
+}
+
+/// Everything learned, as counts: this robot's own trials and what was imported.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Ledger {
+    /// The last sequence number applied.
+    pub last_seq: u64,
+    /// Counts of this robot's own outcome events.
+    pub own: Counts,
+    /// Imports, by origin id.
+    pub imports: BTreeMap<u128, Imported>,
+}
+
+impl Ledger {
+    /// Every count the model holds: own plus imported, as core values.
+    pub fn observed(&self) -> Vec<Observed> {
+        let mut all = self.own.clone();
+        for imported in self.imports.values() {
+            for (k, (a, s)) in &imported.counts {
+                let e = all.entry(*k).or_insert((0, 0));
+                e.0 += a;
+                e.1 += s;
+            }
+        }
+        all.into_iter()
+            .map(|((o, f, t), (a, s))| Observed {
+                object: ObjectId(o),
+                from: GraspId(f),
+                to: GraspId(t),
+                attempts: a,
+                successes: s,
+            })
+            .collect()
+    }
+
+    /// Applies one record (in sequence order).
+    pub fn apply(&mut self, record: &Record) {
+        self.last_seq = record.seq();
+        match record {
+            Record::Outcome { outcome, .. } => {
+                let e = self
+                    .own
+                    .entry((outcome.object.0, outcome.from.0, outcome.to.0))
+                    .or_insert((0, 0));
+                e.0 += 1;
+                e.1 += u64::from(outcome.success);
+            }
+            Record::Import {
+                origin, last, counts, ..
+            } => {
+                let imported = self.imports.entry(*origin).or_default();
+                imported.last = imported.last.max(*last);
+                for (k, (a, s)) in counts {
+                    let e = imported.counts.entry(*k).or_insert((0, 0));
+                    e.0 += a;
+                    e.1 += s;
+                }
+            }
+        }
+    }
+}
+
+/// One log record.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Record {
+    /// A trial of this robot.
+    Outcome {
+        /// Sequence number.
+        seq: u64,
+        /// The trial.
+        outcome: Outcome,
+    },
+    /// Counts added from another robot's export.
+    Import {
+        /// Sequence number.
+        seq: u64,
+        /// The exporting robot.
+        origin: u128,
+        /// The export's sequence range.
+        first: u64,
+        /// The export's last sequence number.
+        last: u64,
+        /// The counts added by this import (the difference to what was imported before).
+        counts: Counts,
+    },
+}
+
+impl Record {
+    /// Its sequence number.
+    pub fn seq(&self) -> u64 {
+        match self {
+            Record::Outcome { seq, .. } | Record::Import { seq, .. } => *seq,
+        }
+    }
+
+    /// The framed bytes, appended to `out`.
+    pub fn encode(&self, out: &mut Vec<u8>) {
+        let mut payload = Vec::with_capacity(OUTCOME_LEN);
+        payload.extend_from_slice(&self.seq().to_le_bytes());
+        match self {
+            Record::Outcome { outcome, .. } => {
+                payload.extend_from_slice(&KIND_OUTCOME.to_le_bytes());
+                payload.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+                payload.extend_from_slice(&[
+                    outcome.object.0,
+                    outcome.from.0,
+                    outcome.to.0,
+                    u8::from(outcome.success),
+                ]);
+            }
+            Record::Import {
+                origin,
+                first,
+                last,
+                counts,
+                ..
+            } => {
+                payload.extend_from_slice(&KIND_IMPORT.to_le_bytes());
+                payload.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+                payload.extend_from_slice(&origin.to_le_bytes());
+                payload.extend_from_slice(&first.to_le_bytes());
+                payload.extend_from_slice(&last.to_le_bytes());
+                encode_counts(counts, &mut payload);
+            }
+        }
+        out.extend_from_slice(&(payload.len() as u32).to_le_bytes());
+        out.extend_from_slice(&crc32c::crc32c(&payload).to_le_bytes());
+        out.extend_from_slice(&payload);
+    }
+
+    fn decode(payload: &[u8]) -> Result<Record, &'static str> {
+        let mut r = Reader(payload);
+        let seq = r.u64()?;
+        let kind = r.u16()?;
+        let version = r.u16()?;
+        if version != FORMAT_VERSION {
+            return Err("unknown record format version");
+        }
+        let record = match kind {
+            KIND_OUTCOME => {
+                let [o, f, t, s] = r.bytes::<4>()?;
+                if s > 1 || f == t || f == 0 || t == 0 || f > 33 || t > 33 {
+                    return Err("outcome record out of range");
+                }
+                Record::Outcome {
+                    seq,
+                    outcome: Outcome {
+                        object: ObjectId(o),
+                        from: GraspId(f),
+                        to: GraspId(t),
+                        success: s == 1,
+                    },
+                }
+            }
+            KIND_IMPORT => Record::Import {
+                seq,
+                origin: u128::from_le_bytes(r.bytes::<16>()?),
+                first: r.u64()?,
+                last: r.u64()?,
+                counts: decode_counts(&mut r)?,
+            },
+            _ => return Err("unknown record kind"),
+        };
+        if !r.0.is_empty() {
+            return Err("trailing bytes in a record");
+        }
+        Ok(record)
+    }
+}
+
+fn encode_counts(counts: &Counts, out: &mut Vec<u8>) {
+    out.extend_from_slice(&(counts.len() as u32).to_le_bytes());
+    for ((o, f, t), (a, s)) in counts {
+        out.extend_from_slice(&[*o, *f, *t, 0]);
+        out.extend_from_slice(&a.to_le_bytes());
+        out.extend_from_slice(&s.to_le_bytes());
+    }
+}
+
+fn decode_counts(r: &mut Reader<'_>) -> Result<Counts, &'static str> {
+    let n = r.u32()? as usize;
+    if n > 33 * 33 * 64 {
+        return Err("too many counts");
+    }
+    let mut counts = Counts::new();
+    for _ in 0..n {
+        let [o, f, t, _] = r.bytes::<4>()?;
+        let (a, s) = (r.u64()?, r.u64()?);
+        if s > a || f == t || f == 0 || t == 0 || f > 33 || t > 33 {
+            return Err("counts out of range");
+        }
+        counts.insert((o, f, t), (a, s));
+    }
+    Ok(counts)
+}
+
+struct Reader<'a>(&'a [u8]);
+
+impl Reader<'_> {
+    fn bytes<const N: usize>(&mut self) -> Result<[u8; N], &'static str> {
+        if self.0.len() < N {
+            return Err("record too short");
+        }
+        let (head, tail) = self.0.split_at(N);
+        self.0 = tail;
+        Ok(head.try_into().expect("N bytes"))
+    }
+    fn u16(&mut self) -> Result<u16, &'static str> {
+        self.bytes::<2>().map(u16::from_le_bytes)
+    }
+    fn u32(&mut self) -> Result<u32, &'static str> {
+        self.bytes::<4>().map(u32::from_le_bytes)
+    }
+    fn u64(&mut self) -> Result<u64, &'static str> {
+        self.bytes::<8>().map(u64::from_le_bytes)
+    }
+}
+
+/// Why the state could not be opened or recovered.
+#[derive(Debug, thiserror::Error)]
+pub enum StoreError {
+    /// Another process holds the state directory.
+    #[error(
+        "state directory {dir} is in use by process {pid} (another inhandd?); stop it or use another --state-dir"
+    )]
+    Locked {
+        /// The directory.
+        dir: PathBuf,
+        /// The holder's pid as it wrote it.
+        pid: String,
+    },
+    /// A file could not be read or written.
+    #[error("{path}: {error}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What failed.
+        error: std::io::Error,
+    },
+    /// Damage that cannot be skipped safely.
+    #[error(
+        "{path} is damaged at byte {offset}: {message}; acknowledged events would be lost, so inhandd does not start. To start anyway, keeping the damaged file aside as *.damaged, run inhandd with --salvage"
+    )]
+    Corrupt {
+        /// The file.
+        path: PathBuf,
+        /// Where.
+        offset: u64,
+        /// What.
+        message: String,
+    },
+    /// The state was made for another taxonomy or object set.
+    #[error(
+        "{path} was written for other grasp types or object classes (catalog fingerprint {found:016x}, this daemon's {expected:016x}); use another --state-dir"
+    )]
+    Catalog {
+        /// The snapshot.
+        path: PathBuf,
+        /// Its fingerprint.
+        found: u64,
+        /// Ours.
+        expected: u64,
+    },
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> StoreError + '_ {
+    move |error| StoreError::Io {
+        path: path.to_path_buf(),
+        error,
+    }
+}
+
+/// Fsyncs a directory so a rename or a new file in it is durable.
+fn sync_dir(dir: &Path) -> Result<(), StoreError> {
+    File::open(dir).and_then(|d| d.sync_all()).map_err(io(dir))
+}
+
+/// The open state directory: holds the lock for as long as it lives.
+pub struct StateDir {
+    dir: PathBuf,
+    _lock: File,
+    /// This robot's origin id.
+    pub origin: u128,
+}
+
+impl StateDir {
+    /// Creates (0700) or opens `dir`, takes its exclusive lock and reads or makes the
+    /// origin id.
+    pub fn open(dir: &Path) -> Result<StateDir, StoreError> {
+        use std::os::unix::fs::{DirBuilderExt, OpenOptionsExt};
+        std::fs::DirBuilder::new()
+            .recursive(true)
+            .mode(0o700)
+            .create(dir)
+            .map_err(io(dir))?;
+        let lock_path = dir.join("LOCK");
+        let mut lock = OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .mode(0o600)
+            .open(&lock_path)
+            .map_err(io(&lock_path))?;
+        if lock.try_lock().is_err() {
+            let mut pid = String::new();
+            let _ = lock.read_to_string(&mut pid);
+            return Err(StoreError::Locked {
+                dir: dir.to_path_buf(),
+                pid: pid.trim().to_string(),
+            });
+        }
+        lock.set_len(0).map_err(io(&lock_path))?;
+        writeln!(lock, "{}", std::process::id()).map_err(io(&lock_path))?;
+        let origin_path = dir.join("ORIGIN");
+        let origin = match std::fs::read_to_string(&origin_path) {
+            Ok(text) => u128::from_str_radix(text.trim(), 16).map_err(|_| StoreError::Corrupt {
+                path: origin_path.clone(),
+                offset: 0,
+                message: "not a 32-digit hex origin id".into(),
+            })?,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                let origin: u128 = rand::random::<u128>() | 1;
+                let tmp = dir.join("ORIGIN.tmp");
+                let mut f = OpenOptions::new()
+                    .write(true)
+                    .create(true)
+                    .truncate(true)
+                    .mode(0o600)
+                    .open(&tmp)
+                    .map_err(io(&tmp))?;
+                writeln!(f, "{origin:032x}")
+                    .and_then(|_| f.sync_all())
+                    .map_err(io(&tmp))?;
+                std::fs::rename(&tmp, &origin_path).map_err(io(&origin_path))?;
+                sync_dir(dir)?;
+                origin
+            }
+            Err(e) => return Err(io(&origin_path)(e)),
+        };
+        Ok(StateDir {
+            dir: dir.to_path_buf(),
+            _lock: lock,
+            origin,
+        })
+    }
+
+    /// The directory.
+    pub fn path(&self) -> &Path {
+        &self.dir
+    }
+}
+
+fn numbered(dir: &Path, prefix: &str, suffix: &str) -> Result<Vec<(u64, PathBuf)>, StoreError> {
+    let mut out = Vec::new();
+    for entry in std::fs::read_dir(dir).map_err(io(dir))? {
+        let entry = entry.map_err(io(dir))?;
+        let name = entry.file_name();
+        let Some(name) = name.to_str() else { continue };
+        if let Some(n) = name
+            .strip_prefix(prefix)
+            .and_then(|r| r.strip_suffix(suffix))
+            .and_then(|n| n.parse().ok())
+        {
+            out.push((n, entry.path()));
+        }
+    }
+    out.sort();
+    Ok(out)
+}
+
+/// A snapshot's content.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Snapshot {
+    /// The catalog it was written for.
+    pub catalog_fingerprint: u64,
+    /// The learned counts.
+    pub ledger: Ledger,
+}
+
+fn encode_snapshot(snapshot: &Snapshot) -> Vec<u8> {
+    let mut body = Vec::new();
+    body.extend_from_slice(&u32::from(FORMAT_VERSION).to_le_bytes());
+    body.extend_from_slice(&snapshot.catalog_fingerprint.to_le_bytes());
+    body.extend_from_slice(&snapshot.ledger.last_seq.to_le_bytes());
+    encode_counts(&snapshot.ledger.own, &mut body);
+    body.extend_from_slice(&(snapshot.ledger.imports.len() as u32).to_le_bytes());
+    for (origin, imported) in &snapshot.ledger.imports {
+        body.extend_from_slice(&origin.to_le_bytes());
+        body.extend_from_slice(&imported.last.to_le_bytes());
+        encode_counts(&imported.counts, &mut body);
+    }
+    let mut out = Vec::with_capacity(body.len() + 16);
+    out.extend_from_slice(SNAPSHOT_MAGIC);
+    out.extend_from_slice(&(body.len() as u32).to_le_bytes());
+    out.extend_from_slice(&crc32c::crc32c(&body).to_le_bytes());
+    out.extend_from_slice(&body);
+    out
+}
+
+fn decode_snapshot(bytes: &[u8]) -> Result<Snapshot, (u64, &'static str)> {
+    if bytes.len() < 16 || &bytes[..8] != SNAPSHOT_MAGIC {
+        return Err((0, "not an inhand snapshot (bad magic or too short)"));
+    }
+    let len = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes")) as usize;
+    let crc = u32::from_le_bytes(bytes[12..16].try_into().expect("4 bytes"));
+    let body = bytes.get(16..16 + len).ok_or((16, "truncated"))?;
+    if bytes.len() != 16 + len {
+        return Err((16 + len as u64, "trailing bytes"));
+    }
+    if crc32c::crc32c(body) != crc {
+        return Err((16, "checksum mismatch"));
+    }
+    let mut r = Reader(body);
+    let at = |e| (16, e);
+    if r.u32().map_err(at)? != u32::from(FORMAT_VERSION) {
+        return Err((16, "unknown snapshot format version"));
+    }
+    let catalog_fingerprint = r.u64().map_err(at)?;
+    let last_seq = r.u64().map_err(at)?;
+    let own = decode_counts(&mut r).map_err(at)?;
+    let mut imports = BTreeMap::new();
+    for _ in 0..r.u32().map_err(at)? {
+        let origin = u128::from_le_bytes(r.bytes::<16>().map_err(at)?);
+        let last = r.u64().map_err(at)?;
+        imports.insert(
+            origin,
+            Imported {
+                last,
+                counts: decode_counts(&mut r).map_err(at)?,
+            },
+        );
+    }
+    Ok(Snapshot {
+        catalog_fingerprint,
+        ledger: Ledger {
+            last_seq,
+            own,
+            imports,
+        },
+    })
+}
+
+/// Writes a snapshot durably: a temporary file, fsync, rename, fsync of the directory.
+pub fn write_snapshot(dir: &Path, snapshot: &Snapshot) -> Result<PathBuf, StoreError> {
+    let path = dir.join(format!("snapshot-{:020}.bin", snapshot.ledger.last_seq));
+    let tmp = dir.join("snapshot.tmp");
+    let bytes = encode_snapshot(snapshot);
+    use std::os::unix::fs::OpenOptionsExt;
+    let mut f = OpenOptions::new()
+        .write(true)
+        .create(true)
+        .truncate(true)
+        .mode(0o600)
+        .open(&tmp)
+        .map_err(io(&tmp))?;
+    f.write_all(&bytes).and_then(|_| f.sync_all()).map_err(io(&tmp))?;
+    std::fs::rename(&tmp, &path).map_err(io(&path))?;
+    sync_dir(dir)?;
+    Ok(path)
+}
+
+/// The log writer: appends framed records to the current segment.
+pub struct LogWriter {
+    dir: PathBuf,
+    path: PathBuf,
+    file: File,
+    durability: Durability,
+    buffer: Vec<u8>,
+}
+
+impl LogWriter {
+    /// Opens the segment that starts at `first_seq` for appending (creating it with its
+    /// header, durably, if new).
+    pub fn open(dir: &Path, first_seq: u64, durability: Durability) -> Result<LogWriter, StoreError> {
+        let path = dir.join(format!("log-{first_seq:020}.log"));
+        let exists = path.exists();
+        use std::os::unix::fs::OpenOptionsExt;
+        let mut file = OpenOptions::new()
+            .create(true)
+            .append(true)
+            .mode(0o600)
+            .open(&path)
+            .map_err(io(&path))?;
+        if !exists || file.metadata().map_err(io(&path))?.len() == 0 {
+            file.write_all(LOG_MAGIC)
+                .and_then(|_| file.sync_all())
+                .map_err(io(&path))?;
+            sync_dir(dir)?;
+        }
+        Ok(LogWriter {
+            dir: dir.to_path_buf(),
+            path,
+            file,
+            durability,
+            buffer: Vec::with_capacity(4096),
+        })
+    }
+
+    /// Appends records with one write and, in `fsync` mode, one `fdatasync`: the group
+    /// commit of a learner batch.
+    pub fn append(&mut self, records: &[Record]) -> Result<(), StoreError> {
+        self.buffer.clear();
+        for r in records {
+            r.encode(&mut self.buffer);
+        }
+        self.file.write_all(&self.buffer).map_err(io(&self.path))?;
+        if self.durability == Durability::Fsync {
+            self.file.sync_data().map_err(io(&self.path))?;
+        }
+        Ok(())
+    }
+
+    /// The first sequence number of the newest segment, to append to after recovery
+    /// (`None` when there is no segment yet).
+    pub fn newest_segment(dir: &Path) -> Result<Option<u64>, StoreError> {
+        Ok(numbered(dir, "log-", ".log")?.last().map(|s| s.0))
+    }
+
+    /// Starts a new segment after a snapshot at `last_seq`, and removes what the two
+    /// newest snapshots no longer need.
+    pub fn rotate(&mut self, last_seq: u64) -> Result<(), StoreError> {
+        self.file.sync_all().map_err(io(&self.path))?;
+        *self = LogWriter::open(&self.dir, last_seq + 1, self.durability)?;
+        prune(&self.dir)
+    }
+}
+
+/// Keeps the two newest snapshots and the log segments needed to replay from the
+/// older of them.
+fn prune(dir: &Path) -> Result<(), StoreError> {
+    let snapshots = numbered(dir, "snapshot-", ".bin")?;
+    if snapshots.len() <= 2 {
+        return Ok(());
+    }
+    let keep_from = snapshots[snapshots.len() - 2].0;
+    for (_, path) in &snapshots[..snapshots.len() - 2] {
+        std::fs::remove_file(path).map_err(io(path))?;
+    }
+    let segments = numbered(dir, "log-", ".log")?;
+    // A segment is needed if a later one does not start at or before keep_from + 1.
+    for (i, (_, path)) in segments.iter().enumerate() {
+        let next_start = segments.get(i + 1).map(|s| s.0);
+        if next_start.is_some_and(|n| n <= keep_from + 1) {
+            std::fs::remove_file(path).map_err(io(path))?;
+        }
+    }
+    sync_dir(dir)
+}
+
+/// What recovery found and did, for the log.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Recovery {
+    /// The snapshot loaded, if any.
+    pub snapshot: Option<PathBuf>,
+    /// Snapshots that were damaged and skipped (with why).
+    pub skipped_snapshots: Vec<String>,
+    /// Records replayed from the log.
+    pub replayed: u64,
+    /// Bytes of a torn last record dropped, and from which file.
+    pub torn: Option<(PathBuf, u64)>,
+    /// Files moved aside by `--salvage`.
+    pub salvaged: Vec<PathBuf>,
+}
+
+/// A frame at `at` in `bytes`: Ok(Some((record, next offset))), Ok(None) at the end,
+/// Err(reason) if damaged or incomplete.
+fn frame(bytes: &[u8], at: usize) -> Result<Option<(Record, usize)>, (&'static str, bool)> {
+    if at == bytes.len() {
+        return Ok(None);
+    }
+    let incomplete = |why| Err((why, true));
+    if bytes.len() - at < 8 {
+        return incomplete("record header cut short");
+    }
+    let len = u32::from_le_bytes(bytes[at..at + 4].try_into().expect("4 bytes")) as usize;
+    let crc = u32::from_le_bytes(bytes[at + 4..at + 8].try_into().expect("4 bytes"));
+    if !(OUTCOME_LEN..=MAX_RECORD).contains(&len) {
+        return Err(("record length out of range", false));
+    }
+    let Some(payload) = bytes.get(at + 8..at + 8 + len) else {
+        return incomplete("record cut short");
+    };
+    if crc32c::crc32c(payload) != crc {
+        return Err(("checksum mismatch", at + 8 + len == bytes.len()));
+    }
+    let record = Record::decode(payload).map_err(|e| (e, false))?;
+    Ok(Some((record, at + 8 + len)))
+}
+
+/// True if any well-formed record starts after `at` (then damage at `at` is not a torn
+/// tail: acknowledged records follow it).
+fn valid_record_after(bytes: &[u8], at: usize) -> bool {
+    (at + 1..bytes.len().saturating_sub(8)).any(|i| matches!(frame(bytes, i), Ok(Some(_))))
+}
+
+/// Loads the newest valid snapshot and replays the log after it. A torn last record
+/// is truncated (reported in [`Recovery::torn`]); damage anywhere else refuses, unless
+/// `salvage`, which moves the damaged file aside and keeps what precedes the damage.
+pub fn recover(
+    dir: &Path,
+    catalog_fingerprint: u64,
+    salvage: bool,
+) -> Result<(Ledger, Recovery), StoreError> {
+    let mut report = Recovery::default();
+    let snapshots = numbered(dir, "snapshot-", ".bin")?;
+    let segments = numbered(dir, "log-", ".log")?;
+    let mut base: Option<Ledger> = None;
+    for (_, path) in snapshots.iter().rev() {
+        let bytes = std::fs::read(path).map_err(io(path))?;
+        match decode_snapshot(&bytes) {
+            Ok(s) if s.catalog_fingerprint != catalog_fingerprint => {
+                return Err(StoreError::Catalog {
+                    path: path.clone(),
+                    found: s.catalog_fingerprint,
+                    expected: catalog_fingerprint,
+                });
+            }
+            Ok(s) => {
+                // Usable only if the log continues right after it.
+                let covered =
+                    segments.iter().any(|(first, _)| *first <= s.ledger.last_seq + 1) || segments.is_empty();
+                if covered || s.ledger.last_seq == 0 {
+                    report.snapshot = Some(path.clone());
+                    base = Some(s.ledger);
+                    break;
+                }
+                report
+                    .skipped_snapshots
+                    .push(format!("{}: the log after it is missing", path.display()));
+            }
+            Err((offset, why)) => report
+                .skipped_snapshots
+                .push(format!("{} at byte {offset}: {why}", path.display())),
+        }
+    }
+    if base.is_none() && !report.skipped_snapshots.is_empty() && segments.first().is_none_or(|s| s.0 != 1) {
+        let (_, newest) = snapshots.last().expect("snapshots were found");
+        return Err(StoreError::Corrupt {
+            path: newest.clone(),
+            offset: 0,
+            message: format!(
+                "no usable snapshot ({}) and the log does not go back to the first event",
+                report.skipped_snapshots.join("; ")
+            ),
+        });
+    }
+    let mut ledger = base.unwrap_or_default();
+    let last_segment = segments.len().saturating_sub(1);
+    for (i, (_, path)) in segments.iter().enumerate() {
+        let bytes = std::fs::read(path).map_err(io(path))?;
+        if bytes.len() < LOG_MAGIC.len() || &bytes[..LOG_MAGIC.len()] != LOG_MAGIC {
+            if i == last_segment && LOG_MAGIC.starts_with(&bytes) {
+                // A segment whose header write was cut short holds no records.
+                truncate(path, 0, &mut report, bytes.len() as u64)?;
+                continue;
+            }
+            return damaged(
+                path,
+                0,
+                "not an inhand log segment (bad magic)",
+                salvage,
+                &mut report,
+                &segments[i..],
+            )
+            .map(|()| (ledger.clone(), report.clone()));
+        }
+        let mut at = LOG_MAGIC.len();
+        loop {
+            match frame(&bytes, at) {
+                Ok(None) => break,
+                Ok(Some((record, next))) => {
+                    let seq = record.seq();
+                    if seq <= ledger.last_seq {
+                        at = next; // covered by the snapshot
+                        continue;
+                    }
+                    if seq != ledger.last_seq + 1 {
+                        let why = "sequence numbers jump: records are missing";
+                        damaged(path, at as u64, why, salvage, &mut report, &segments[i..])?;
+                        return Ok((ledger, report));
+                    }
+                    ledger.apply(&record);
+                    report.replayed += 1;
+                    at = next;
+                }
+                Err((why, at_end)) => {
+                    let torn = i == last_segment && (at_end || !valid_record_after(&bytes, at));
+                    if torn {
+                        truncate(path, at as u64, &mut report, (bytes.len() - at) as u64)?;
+                        break;
+                    }
+                    damaged(path, at as u64, why, salvage, &mut report, &segments[i..])?;
+                    return Ok((ledger, report));
+                }
+            }
+        }
+    }
+    Ok((ledger, report))
+}
+
+fn truncate(path: &Path, at: u64, report: &mut Recovery, dropped: u64) -> Result<(), StoreError> {
+    let f = OpenOptions::new().write(true).open(path).map_err(io(path))?;
+    f.set_len(at).and_then(|_| f.sync_all()).map_err(io(path))?;
+    report.torn = Some((path.to_path_buf(), dropped));
+    Ok(())
+}
+
+/// Refuses, or with `salvage` keeps the valid prefix of `segments[0]` and moves it and
+/// every later segment aside.
+fn damaged(
+    path: &Path,
+    offset: u64,
+    why: &str,
+    salvage: bool,
+    report: &mut Recovery,
+    segments: &[(u64, PathBuf)],
+) -> Result<(), StoreError> {
+    if !salvage {
+        return Err(StoreError::Corrupt {
+            path: path.to_path_buf(),
+            offset,
+            message: why.to_string(),
+        });
+    }
+    for (k, (_, p)) in segments.iter().enumerate() {
+        let aside = p.with_extension("log.damaged");
+        if k == 0 {
+            let bytes = std::fs::read(p).map_err(io(p))?;
+            std::fs::rename(p, &aside).map_err(io(p))?;
+            let keep = (offset as usize)
+                .min(bytes.len())
+                .max(LOG_MAGIC.len().min(bytes.len()));
+            let mut f = File::create(p).map_err(io(p))?;
+            f.write_all(&bytes[..keep])
+                .and_then(|_| f.sync_all())
+                .map_err(io(p))?;
+        } else {
+            std::fs::rename(p, &aside).map_err(io(p))?;
+        }
+        report.salvaged.push(aside);
+    }
+    if let Some(dir) = path.parent() {
+        sync_dir(dir)?;
+    }
+    Ok(())
+}

@@ -1,0 +1,331 @@
+//! Nothing acknowledged is lost: kill -9 at random moments, torn and damaged files,
+//! two daemons on one state directory.
+
+use inhand_client::{CallError, ClientOptions, Planner as Client};
+use inhand_policies::{GraspId, ObjectId, Outcome, Planner};
+use inhand_tests::harness::Daemon;
+use rand::{Rng, SeedableRng};
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+fn outcome(k: u64) -> Outcome {
+    // Spread over objects and transitions; all valid.
+    let from = 1 + (k * 5 % 33) as u8;
+    let to = 1 + ((k * 5 + 1 + k % 7) % 33) as u8;
+    Outcome {
+        object: ObjectId((k % 9) as u8),
+        from: GraspId(from),
+        to: GraspId(if to == from { to % 33 + 1 } else { to }),
+        success: k.is_multiple_of(3),
+    }
+}
+
+fn cell(o: &Outcome) -> usize {
+    (o.object.index() * 33 + o.from.index()) * 33 + o.to.index()
+}
+
+fn total_attempts(client: &mut Client) -> u64 {
+    client
+        .model()
+        .unwrap()
+        .value
+        .attempts
+        .iter()
+        .map(|a| u64::from(*a))
+        .sum()
+}
+
+fn segments(dir: &Path) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "log"))
+        .collect();
+    v.sort();
+    v
+}
+
+fn snapshots(dir: &Path) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "bin"))
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn kill_9_at_random_moments_loses_no_acknowledged_event() {
+    let mut daemon = Daemon::start("kill9", "event", "[storage]\nsnapshot_every = 37\n");
+    let mut rng = rand::rngs::StdRng::seed_from_u64(42);
+    let mut acked: Vec<Outcome> = Vec::new();
+    let mut unsure = 0u64; // sent but killed before the answer: may or may not be in
+    let mut k = 0u64;
+    for cycle in 0..12 {
+        let prefix = daemon.prefix.clone();
+        let kill_after = Duration::from_millis(rng.random_range(20..200));
+        let (ready_tx, ready_rx) = std::sync::mpsc::channel();
+        let streamer = std::thread::spawn(move || {
+            let options = ClientOptions {
+                timeout: Duration::from_millis(500),
+                ..ClientOptions::default()
+            };
+            let mut client =
+                Client::connect_with(&prefix, options).unwrap_or_else(|e| panic!("cycle {cycle}: {e:?}"));
+            let mut acked = Vec::new();
+            let mut k = k;
+            ready_tx.send(()).unwrap();
+            loop {
+                let o = outcome(k);
+                match client.report(o) {
+                    Ok(_) => acked.push(o),
+                    Err(CallError::Timeout | CallError::Unavailable) => return (acked, k + 1, 1u64),
+                    Err(e) => panic!("report: {e}"),
+                }
+                k += 1;
+            }
+        });
+        ready_rx.recv().unwrap();
+        std::thread::sleep(kill_after);
+        daemon.kill9();
+        let (got, next_k, in_flight) = streamer.join().unwrap();
+        acked.extend(got);
+        unsure += in_flight;
+        k = next_k;
+        daemon.restart("event");
+        let mut client = Client::connect(&daemon.prefix).unwrap();
+        let model = client.model().unwrap().value;
+        // Every acknowledged event is in, none twice: per transition, the model holds
+        // at least the acknowledged attempts and at most those plus the unsure ones.
+        let mut expected = vec![0u64; 9 * 33 * 33];
+        for o in &acked {
+            expected[cell(o)] += 1;
+        }
+        let total: u64 = model.attempts.iter().map(|a| u64::from(*a)).sum();
+        for (i, want) in expected.iter().enumerate() {
+            let got = u64::from(model.attempts[i]);
+            assert!(
+                got >= *want,
+                "cycle {cycle}: cell {i} has {got} attempts, {want} acknowledged"
+            );
+        }
+        assert!(
+            total >= acked.len() as u64 && total <= acked.len() as u64 + unsure,
+            "cycle {cycle}: {total} vs {}",
+            acked.len()
+        );
+        let stats = client.stats().unwrap().value;
+        assert_eq!(
+            stats.last_sequence, total,
+            "one log record per event in the model"
+        );
+    }
+    assert!(acked.len() > 100, "only {} events were acknowledged", acked.len());
+    // The model equals a replay of the log: a clean restart gives the same fingerprint.
+    let mut client = Client::connect(&daemon.prefix).unwrap();
+    let live = client.stats().unwrap().value.model_fingerprint;
+    drop(client);
+    assert!(daemon.terminate().success());
+    daemon.restart("event");
+    let mut client = Client::connect(&daemon.prefix).unwrap();
+    assert_eq!(client.stats().unwrap().value.model_fingerprint, live);
+    assert!(
+        daemon.log().contains("wrote a snapshot"),
+        "snapshots were taken along the way"
+    );
+}
+
+#[test]
+fn replaying_the_log_from_empty_equals_the_live_model() {
+    let mut daemon = Daemon::start("replay", "event", "[storage]\nsnapshot_every = 1000000\n");
+    let mut client = Client::connect(&daemon.prefix).unwrap();
+    let mut core = Planner::shipped();
+    for k in 0..150 {
+        client.report(outcome(k)).unwrap();
+        core.fold_outcome(outcome(k)).unwrap();
+    }
+    let live = client.stats().unwrap().value.model_fingerprint;
+    assert_eq!(
+        live,
+        core.model().fingerprint(),
+        "the daemon folds as the core does"
+    );
+    drop(client);
+    daemon.kill9();
+    for s in snapshots(&daemon.state_dir()) {
+        std::fs::remove_file(s).unwrap();
+    }
+    daemon.restart("event");
+    let mut client = Client::connect(&daemon.prefix).unwrap();
+    assert_eq!(client.stats().unwrap().value.model_fingerprint, live);
+    assert!(daemon.log().contains("replayed=150"), "{}", daemon.log());
+}
+
+fn daemon_with_events(test: &str, events: u64, config: &str) -> Daemon {
+    let mut daemon = Daemon::start(test, "event", config);
+    let mut client = Client::connect(&daemon.prefix).unwrap();
+    for k in 0..events {
+        client.report(outcome(k)).unwrap();
+    }
+    drop(client);
+    daemon.kill9();
+    daemon
+}
+
+#[test]
+fn a_torn_tail_is_truncated_with_a_warning() {
+    let mut daemon = daemon_with_events("torn", 10, "");
+    let log = segments(&daemon.state_dir()).pop().unwrap();
+    let size = std::fs::metadata(&log).unwrap().len();
+    // Half a record: a header promising 16 bytes, then 5 of them.
+    let mut torn = Vec::new();
+    torn.extend_from_slice(&16u32.to_le_bytes());
+    torn.extend_from_slice(&0xdead_beefu32.to_le_bytes());
+    torn.extend_from_slice(&[1, 2, 3, 4, 5]);
+    let mut f = std::fs::OpenOptions::new().append(true).open(&log).unwrap();
+    std::io::Write::write_all(&mut f, &torn).unwrap();
+    drop(f);
+    daemon.restart("event");
+    assert!(
+        daemon.log().contains("truncated a torn last record"),
+        "{}",
+        daemon.log()
+    );
+    assert!(daemon.log().contains("bytes=13"), "{}", daemon.log());
+    assert_eq!(
+        std::fs::metadata(&log).unwrap().len(),
+        size,
+        "cut back to the last whole record"
+    );
+    let mut client = Client::connect(&daemon.prefix).unwrap();
+    assert_eq!(total_attempts(&mut client), 10);
+}
+
+#[test]
+fn a_flipped_bit_in_a_middle_record_refuses_to_start_unless_salvaged() {
+    let mut daemon = daemon_with_events("bitflip", 10, "");
+    let log = segments(&daemon.state_dir()).pop().unwrap();
+    let mut bytes = std::fs::read(&log).unwrap();
+    // Header 8 bytes, then 24-byte records: flip a payload bit of the third record.
+    let offset = 8 + 2 * 24;
+    bytes[offset + 8 + 10] ^= 0x10;
+    std::fs::write(&log, &bytes).unwrap();
+    let (status, stderr) = daemon.run_once(&[]);
+    assert_eq!(status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains(&log.display().to_string()) && stderr.contains(&format!("byte {offset}")),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("--salvage"),
+        "the message says how to start anyway: {stderr}"
+    );
+    // With --salvage it starts, keeping the two records before the damage.
+    daemon.restart_with("event", &["--salvage"]);
+    assert!(
+        daemon.log().contains("moved a damaged log segment aside"),
+        "{}",
+        daemon.log()
+    );
+    let mut client = Client::connect(&daemon.prefix).unwrap();
+    assert_eq!(total_attempts(&mut client), 2);
+    assert!(
+        std::fs::read_dir(daemon.state_dir()).unwrap().any(|e| e
+            .unwrap()
+            .path()
+            .to_string_lossy()
+            .ends_with(".damaged")),
+        "the damaged file is kept aside"
+    );
+}
+
+#[test]
+fn a_truncated_snapshot_falls_back_to_the_previous_one() {
+    let mut daemon = Daemon::start("snapshot", "event", "[storage]\nsnapshot_every = 5\n");
+    let mut client = Client::connect(&daemon.prefix).unwrap();
+    for k in 0..12 {
+        client.report(outcome(k)).unwrap();
+    }
+    let live = client.stats().unwrap().value.model_fingerprint;
+    drop(client);
+    // Wait until both snapshots (after 5 and 10 events) are on disk.
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while snapshots(&daemon.state_dir()).len() < 2 {
+        assert!(Instant::now() < deadline, "snapshots were not written");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    daemon.kill9();
+    let newest = snapshots(&daemon.state_dir()).pop().unwrap();
+    let len = std::fs::metadata(&newest).unwrap().len();
+    std::fs::OpenOptions::new()
+        .write(true)
+        .open(&newest)
+        .unwrap()
+        .set_len(len / 2)
+        .unwrap();
+    // A crash between writing and renaming a snapshot leaves a temporary file: ignored.
+    std::fs::write(daemon.state_dir().join("snapshot.tmp"), b"half written").unwrap();
+    daemon.restart("event");
+    assert!(
+        daemon.log().contains("skipped a damaged snapshot"),
+        "{}",
+        daemon.log()
+    );
+    let mut client = Client::connect(&daemon.prefix).unwrap();
+    assert_eq!(client.stats().unwrap().value.model_fingerprint, live);
+    assert_eq!(total_attempts(&mut client), 12);
+}
+
+#[test]
+fn without_a_usable_snapshot_or_full_log_it_refuses_naming_the_file() {
+    let mut daemon = Daemon::start("no-snapshot", "event", "[storage]\nsnapshot_every = 5\n");
+    let mut client = Client::connect(&daemon.prefix).unwrap();
+    for k in 0..17 {
+        client.report(outcome(k)).unwrap();
+    }
+    drop(client);
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while snapshots(&daemon.state_dir()).len() < 2
+        || segments(&daemon.state_dir())
+            .first()
+            .is_some_and(|s| s.to_string_lossy().ends_with("01.log"))
+    {
+        assert!(Instant::now() < deadline, "the log was not pruned");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    daemon.kill9();
+    for s in snapshots(&daemon.state_dir()) {
+        std::fs::write(&s, b"garbage").unwrap();
+    }
+    let (status, stderr) = daemon.run_once(&[]);
+    assert_eq!(status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("snapshot-") && stderr.contains("no usable snapshot"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn a_second_daemon_on_the_same_state_directory_refuses() {
+    let daemon = Daemon::start("lock", "event", "");
+    let (status, stderr) = daemon.run_once(&[]);
+    assert_eq!(status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains(&format!("in use by process {}", daemon.pid())),
+        "{stderr}"
+    );
+    // The first keeps serving.
+    let mut client = Client::connect(&daemon.prefix).unwrap();
+    client.stats().unwrap();
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let mode = std::fs::metadata(daemon.state_dir())
+            .unwrap()
+            .permissions()
+            .mode()
+            & 0o777;
+        assert_eq!(mode, 0o700, "owner-only state directory");
+    }
+}
