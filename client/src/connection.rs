@@ -252,6 +252,14 @@ pub struct ModelExport {
     pub model_fingerprint: u64,
     /// Fingerprint of taxonomy and objects.
     pub catalog_fingerprint: u64,
+    /// This robot's own attempts (what an export carries), same indexing.
+    pub own_attempts: Vec<u32>,
+    /// This robot's own successes.
+    pub own_successes: Vec<u32>,
+    /// The daemon's origin id.
+    pub origin: u128,
+    /// The last sequence number of its log.
+    pub last_sequence: u64,
 }
 
 /// The client port of endpoint `E`.
@@ -749,6 +757,10 @@ impl Planner {
                     successes: r.successes[..cells].to_vec(),
                     model_fingerprint: r.model_fingerprint,
                     catalog_fingerprint: r.catalog_fingerprint,
+                    own_attempts: r.own_attempts[..cells].to_vec(),
+                    own_successes: r.own_successes[..cells].to_vec(),
+                    origin: (u128::from(r.origin_hi) << 64) | u128::from(r.origin_lo),
+                    last_sequence: r.last_sequence,
                 })
             },
         )

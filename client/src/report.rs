@@ -170,6 +170,19 @@ pub struct ModelView {
     pub observed: Vec<Vec<(u64, u64)>>,
     /// The model's fingerprint.
     pub fingerprint: u64,
+    /// Where the counts come from, when the model has a state directory behind it.
+    pub learned: Option<Learned>,
+}
+
+/// A robot's identity and its own counts, for portable exports.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Learned {
+    /// The robot's origin id.
+    pub origin: u128,
+    /// The last sequence number of its log.
+    pub last_sequence: u64,
+    /// Its own counts per object, row-major n x n (attempts, successes).
+    pub own: Vec<Vec<(u64, u64)>>,
 }
 
 impl ModelView {
@@ -200,6 +213,7 @@ impl ModelView {
                 })
                 .collect(),
             fingerprint: model.fingerprint(),
+            learned: None,
         }
     }
 
@@ -238,7 +252,26 @@ pub fn export_model(taxonomy: &Taxonomy, objects: &ObjectCatalog, model: &ModelV
         let rows: Vec<Value> = matrix.chunks(n).map(|row| json!(row)).collect();
         p.insert(class.slug.clone(), Value::Array(rows));
     }
-    json!({"horizon": model.horizon, "grasps": grasps, "objects": classes, "p": p})
+    let mut doc = json!({"horizon": model.horizon, "grasps": grasps, "objects": classes, "p": p,
+                         "prior_weight": model.prior_weight});
+    let mut observed = Map::new();
+    if let Some(learned) = &model.learned {
+        for (class, counts) in objects.classes().iter().zip(&learned.own) {
+            let entries: Vec<Value> = counts
+                .iter()
+                .enumerate()
+                .filter(|(_, (a, _))| *a > 0)
+                .map(|(k, (a, s))| json!({"from": k / n + 1, "to": k % n + 1, "attempts": a, "successes": s}))
+                .collect();
+            if !entries.is_empty() {
+                observed.insert(class.slug.clone(), Value::Array(entries));
+            }
+        }
+        doc["origin"] = json!(format!("{:032x}", learned.origin));
+        doc["sequence"] = json!({"first": 1, "last": learned.last_sequence});
+    }
+    doc["observed"] = Value::Object(observed);
+    doc
 }
 
 /// The `stats` document.

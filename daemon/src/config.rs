@@ -99,6 +99,8 @@ pub struct DaemonConfig {
     pub snapshot_every: u64,
     /// Start despite a damaged log or snapshot, moving the damaged files aside.
     pub salvage: bool,
+    /// Other robots' exports to merge in at start (`--import`).
+    pub imports: Vec<PathBuf>,
 }
 
 impl Default for DaemonConfig {
@@ -360,6 +362,7 @@ impl DaemonConfig {
                 "1-100000000",
             )?,
             salvage: false,
+            imports: Vec::new(),
         })
     }
 }

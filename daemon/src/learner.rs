@@ -110,9 +110,9 @@ impl Learner {
                 tracing::error!(%error, index, "a logged outcome did not fold");
             }
             generation += 1;
-            let previous = self
-                .shared
-                .swap(Arc::new(Snapshot::new(generation, planner.clone())));
+            let previous =
+                self.shared
+                    .swap(Arc::new(Snapshot::new(generation, planner.clone(), &self.ledger)));
             drop(retired.replace(previous));
             self.folded.fetch_add(batch.len() as u64, Ordering::Relaxed);
             tracing::debug!(generation, events = batch.len(), "published a new generation");

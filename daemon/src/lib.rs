@@ -18,6 +18,7 @@
 
 mod alloc;
 mod config;
+pub mod export;
 mod learner;
 mod server;
 mod stats;

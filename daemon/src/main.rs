@@ -26,6 +26,10 @@ struct Args {
     /// moved aside as *.damaged and what precedes the damage is kept.
     #[arg(long)]
     salvage: bool,
+    /// Merge another robot's `inhand export-model --json` into this state at start
+    /// (counts add; the same export twice adds nothing); repeatable.
+    #[arg(long, value_name = "FILE")]
+    import: Vec<PathBuf>,
     /// Print the documented configuration with its defaults and exit.
     #[arg(long)]
     help_config: bool,
@@ -101,6 +105,7 @@ fn main() -> ExitCode {
     }
     let config = DaemonConfig::from_toml(&merge(&text, &overrides)).and_then(|mut c| {
         c.salvage = args.salvage;
+        c.imports = args.import.clone();
         if let Some(mode) = &args.mode {
             c.mode = DaemonConfig::from_toml(&format!("[serving]\nmode = {}\n", toml_string(mode)))?.mode;
         }

@@ -34,16 +34,22 @@ pub struct Snapshot {
     pub planner: Planner,
     /// The model's fingerprint, computed once when the snapshot is made.
     pub fingerprint: u64,
+    /// This robot's own counts (what an export carries), and its log position.
+    pub own: crate::store::Counts,
+    /// The last sequence number logged.
+    pub last_seq: u64,
 }
 
 impl Snapshot {
-    /// Wraps a planner as generation `generation`.
-    pub fn new(generation: u64, planner: Planner) -> Snapshot {
+    /// Wraps a planner as generation `generation`, with the ledger it was built from.
+    pub fn new(generation: u64, planner: Planner, ledger: &crate::store::Ledger) -> Snapshot {
         let fingerprint = planner.model().fingerprint();
         Snapshot {
             generation,
             planner,
             fingerprint,
+            own: ledger.own.clone(),
+            last_seq: ledger.last_seq,
         }
     }
 }
@@ -86,6 +92,14 @@ pub enum DaemonError {
         /// The file.
         path: PathBuf,
         /// What failed.
+        message: String,
+    },
+    /// An export could not be imported.
+    #[error("--import {path}: {message}")]
+    Import {
+        /// The file.
+        path: PathBuf,
+        /// Why.
         message: String,
     },
     /// The planner could not be built from the configuration.
@@ -156,6 +170,7 @@ struct RequestLoop {
     stats: Stats,
     started: Instant,
     catalog_fingerprint: u64,
+    origin: u128,
 }
 
 fn build_planner(config: &DaemonConfig) -> Result<Planner, DaemonError> {
@@ -202,7 +217,12 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
         });
     }
     let catalog_fingerprint = planner.catalog_fingerprint();
-    let (ledger, recovery) = crate::store::recover(state.path(), catalog_fingerprint, config.salvage)?;
+    let mode = if config.salvage {
+        crate::store::RecoverMode::Salvage
+    } else {
+        crate::store::RecoverMode::Repair
+    };
+    let (mut ledger, recovery) = crate::store::recover(state.path(), catalog_fingerprint, mode)?;
     report_recovery(&recovery, &ledger);
     planner
         .add_observed(&ledger.observed())
@@ -211,8 +231,12 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
             detail: format!("entry {index}: {e}"),
         })?;
     let log_start = crate::store::LogWriter::newest_segment(state.path())?.unwrap_or(ledger.last_seq + 1);
-    let log = crate::store::LogWriter::open(state.path(), log_start, config.durability)?;
-    let shared = Arc::new(ArcSwap::from_pointee(Snapshot::new(1, planner)));
+    let mut log = crate::store::LogWriter::open(state.path(), log_start, config.durability)?;
+    let mut imported = 0;
+    for path in &config.imports {
+        imported += import(path, &mut planner, &mut ledger, &mut log, state.origin)?;
+    }
+    let shared = Arc::new(ArcSwap::from_pointee(Snapshot::new(1, planner, &ledger)));
     let folded = Arc::new(AtomicU64::new(0));
     let last_seq = Arc::new(AtomicU64::new(ledger.last_seq));
     let (event_tx, event_rx) = crossbeam_channel::bounded::<Event>(config.queue_capacity);
@@ -266,7 +290,7 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
             state_dir: state.path().to_path_buf(),
             catalog_fingerprint,
             snapshot_every: config.snapshot_every,
-            unsnapshotted: recovery.replayed,
+            unsnapshotted: recovery.replayed + imported,
             last_seq: last_seq.clone(),
         };
         let prefix = prefix.to_string();
@@ -319,6 +343,7 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
         stats: Stats::new(),
         started: Instant::now(),
         catalog_fingerprint,
+        origin: lock.origin,
     };
     tracing::info!(
         prefix,
@@ -427,6 +452,7 @@ impl RequestLoop {
             catalog_fingerprint,
             folded,
             last_seq,
+            origin,
             ..
         } = self;
         let info = Info {
@@ -437,6 +463,7 @@ impl RequestLoop {
             events_folded: folded.load(Ordering::Relaxed),
             last_sequence: last_seq.load(Ordering::Relaxed),
             catalog_fingerprint: *catalog_fingerprint,
+            origin: *origin,
         };
         let mut answered = 0;
         answered += serve::<PlanEndpoint>(plan, shared, stats, notify_clients, |r, snap, _, out| {
@@ -452,7 +479,7 @@ impl RequestLoop {
             answer_stats(r, snap, st, &info, out)
         });
         answered += serve::<ModelEndpoint>(model, shared, stats, notify_clients, |r, snap, _, out| {
-            answer_model(r, snap, info.catalog_fingerprint, out)
+            answer_model(r, snap, &info, out)
         });
         answered += self.serve_outcomes();
         answered += self.answer_acks();
@@ -597,6 +624,7 @@ struct Info {
     events_folded: u64,
     last_sequence: u64,
     catalog_fingerprint: u64,
+    origin: u128,
 }
 
 /// Notifies the client listener `listener` (0: the client polls).
@@ -790,17 +818,28 @@ fn answer_stats(
 fn answer_model(
     request: &inhand_schemas::InfoRequest,
     snapshot: &Snapshot,
-    catalog_fingerprint: u64,
+    info: &Info,
     out: &mut inhand_schemas::ModelResponse,
 ) -> u32 {
     match decode::header(&request.header) {
         Err(r) => reject(&mut out.header, r),
-        Ok(()) => write_model(snapshot, catalog_fingerprint, out),
+        Ok(()) => write_model(snapshot, info, out),
     }
     kind::MODEL
 }
 
-fn write_model(snapshot: &Snapshot, catalog_fingerprint: u64, out: &mut inhand_schemas::ModelResponse) {
+fn write_model(snapshot: &Snapshot, info: &Info, out: &mut inhand_schemas::ModelResponse) {
+    let catalog_fingerprint = info.catalog_fingerprint;
+    out.origin_hi = (info.origin >> 64) as u64;
+    out.origin_lo = info.origin as u64;
+    out.last_sequence = snapshot.last_seq;
+    for ((o, f, t), (a, s)) in &snapshot.own {
+        if usize::from(*o) < MAX_OBJECTS && (1..=GRASPS as u8).contains(f) && (1..=GRASPS as u8).contains(t) {
+            let cell = (usize::from(*o) * GRASPS + usize::from(f - 1)) * GRASPS + usize::from(t - 1);
+            out.own_attempts[cell] = u32::try_from(*a).unwrap_or(u32::MAX);
+            out.own_successes[cell] = u32::try_from(*s).unwrap_or(u32::MAX);
+        }
+    }
     let planner = &snapshot.planner;
     let model = planner.model();
     out.object_count = planner.objects().len() as u32;
@@ -839,6 +878,57 @@ fn write_model(snapshot: &Snapshot, catalog_fingerprint: u64, out: &mut inhand_s
                 out.attempts[cell] = u32::try_from(attempts).unwrap_or(u32::MAX);
                 out.successes[cell] = u32::try_from(successes).unwrap_or(u32::MAX);
             }
+        }
+    }
+}
+
+/// Imports another robot's export into the state (logged durably like an event) and
+/// the planner. Returns 1 if counts were added, 0 if the export was already in.
+fn import(
+    path: &std::path::Path,
+    planner: &mut Planner,
+    ledger: &mut crate::store::Ledger,
+    log: &mut crate::store::LogWriter,
+    own_origin: u128,
+) -> Result<u64, DaemonError> {
+    let refuse = |message: String| DaemonError::Import {
+        path: path.to_path_buf(),
+        message,
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| refuse(e.to_string()))?;
+    let export = crate::export::parse(&text, planner).map_err(refuse)?;
+    match crate::store::plan_import(ledger, own_origin, &export).map_err(refuse)? {
+        crate::store::ImportPlan::AlreadyImported { last } => {
+            tracing::warn!(file = %path.display(), origin = format!("{:032x}", export.origin), last, "already imported: nothing added");
+            Ok(0)
+        }
+        crate::store::ImportPlan::Apply(record) => {
+            log.append(std::slice::from_ref(&record))?;
+            ledger.apply(&record);
+            if let crate::store::Record::Import { counts, .. } = &record {
+                let observed: Vec<inhand_policies::Observed> = counts
+                    .iter()
+                    .map(|((o, f, t), (a, s))| inhand_policies::Observed {
+                        object: inhand_policies::ObjectId(*o),
+                        from: inhand_policies::GraspId(*f),
+                        to: inhand_policies::GraspId(*t),
+                        attempts: *a,
+                        successes: *s,
+                    })
+                    .collect();
+                planner
+                    .add_observed(&observed)
+                    .map_err(|(i, e)| refuse(format!("entry {i}: {e}")))?;
+                tracing::info!(
+                    file = %path.display(),
+                    origin = format!("{:032x}", export.origin),
+                    first = export.first,
+                    last = export.last,
+                    transitions = observed.len(),
+                    "imported learned counts"
+                );
+            }
+            Ok(1)
         }
     }
 }

@@ -337,6 +337,29 @@ pub struct StateDir {
 }
 
 impl StateDir {
+    /// Opens an existing state directory to read it, sharing its lock (so not while a
+    /// daemon owns it). Returns the directory and its origin id.
+    pub fn open_read_only(dir: &Path) -> Result<(PathBuf, u128), StoreError> {
+        let lock_path = dir.join("LOCK");
+        let mut lock = File::open(&lock_path).map_err(io(&lock_path))?;
+        if lock.try_lock_shared().is_err() {
+            let mut pid = String::new();
+            let _ = lock.read_to_string(&mut pid);
+            return Err(StoreError::Locked {
+                dir: dir.to_path_buf(),
+                pid: pid.trim().to_string(),
+            });
+        }
+        let origin_path = dir.join("ORIGIN");
+        let text = std::fs::read_to_string(&origin_path).map_err(io(&origin_path))?;
+        let origin = u128::from_str_radix(text.trim(), 16).map_err(|_| StoreError::Corrupt {
+            path: origin_path.clone(),
+            offset: 0,
+            message: "not a 32-digit hex origin id".into(),
+        })?;
+        Ok((dir.to_path_buf(), origin))
+    }
+
     /// Creates (0700) or opens `dir`, takes its exclusive lock and reads or makes the
     /// origin id.
     pub fn open(dir: &Path) -> Result<StateDir, StoreError> {
@@ -647,14 +670,27 @@ fn valid_record_after(bytes: &[u8], at: usize) -> bool {
     (at + 1..bytes.len().saturating_sub(8)).any(|i| matches!(frame(bytes, i), Ok(Some(_))))
 }
 
+/// How recovery may change the state directory.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RecoverMode {
+    /// Truncate a torn tail; refuse on other damage (a daemon's normal start).
+    Repair,
+    /// Also move damaged log segments aside and keep what precedes the damage.
+    Salvage,
+    /// Change nothing (reading another robot's state, an offline export).
+    ReadOnly,
+}
+
 /// Loads the newest valid snapshot and replays the log after it. A torn last record
 /// is truncated (reported in [`Recovery::torn`]); damage anywhere else refuses, unless
 /// `salvage`, which moves the damaged file aside and keeps what precedes the damage.
 pub fn recover(
     dir: &Path,
     catalog_fingerprint: u64,
-    salvage: bool,
+    mode: RecoverMode,
 ) -> Result<(Ledger, Recovery), StoreError> {
+    let salvage = mode == RecoverMode::Salvage;
+    let read_only = mode == RecoverMode::ReadOnly;
     let mut report = Recovery::default();
     let snapshots = numbered(dir, "snapshot-", ".bin")?;
     let segments = numbered(dir, "log-", ".log")?;
@@ -705,7 +741,9 @@ pub fn recover(
         if bytes.len() < LOG_MAGIC.len() || &bytes[..LOG_MAGIC.len()] != LOG_MAGIC {
             if i == last_segment && LOG_MAGIC.starts_with(&bytes) {
                 // A segment whose header write was cut short holds no records.
-                truncate(path, 0, &mut report, bytes.len() as u64)?;
+                if !read_only {
+                    truncate(path, 0, &mut report, bytes.len() as u64)?;
+                }
                 continue;
             }
             return damaged(
@@ -740,7 +778,11 @@ pub fn recover(
                 Err((why, at_end)) => {
                     let torn = i == last_segment && (at_end || !valid_record_after(&bytes, at));
                     if torn {
-                        truncate(path, at as u64, &mut report, (bytes.len() - at) as u64)?;
+                        if read_only {
+                            report.torn = Some((path.clone(), (bytes.len() - at) as u64));
+                        } else {
+                            truncate(path, at as u64, &mut report, (bytes.len() - at) as u64)?;
+                        }
                         break;
                     }
                     damaged(path, at as u64, why, salvage, &mut report, &segments[i..])?;
@@ -797,4 +839,71 @@ fn damaged(
         sync_dir(dir)?;
     }
     Ok(())
+}
+
+/// The learned counts another robot exported, as `inhandd --import` reads them.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Export {
+    /// The exporting robot.
+    pub origin: u128,
+    /// The first sequence number its export covers.
+    pub first: u64,
+    /// The last.
+    pub last: u64,
+    /// Its own counts up to `last`.
+    pub counts: Counts,
+}
+
+/// What importing an export would do.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ImportPlan {
+    /// Nothing: counts up to this sequence number of that robot are already in.
+    AlreadyImported {
+        /// The last sequence number already imported from it.
+        last: u64,
+    },
+    /// Log and apply this record (the counts the export adds to what was imported).
+    Apply(Record),
+}
+
+/// Decides what an import adds: exports are cumulative, so a newer export of the same
+/// robot adds only its difference, and the same export twice adds nothing.
+pub fn plan_import(ledger: &Ledger, own_origin: u128, export: &Export) -> Result<ImportPlan, String> {
+    if export.origin == own_origin {
+        return Err("this export was made by this robot itself".into());
+    }
+    let before = ledger.imports.get(&export.origin);
+    if let Some(before) = before
+        && export.last <= before.last
+    {
+        return Ok(ImportPlan::AlreadyImported { last: before.last });
+    }
+    let mut delta = Counts::new();
+    for (k, (a, s)) in &export.counts {
+        let (a0, s0) = before.and_then(|b| b.counts.get(k)).copied().unwrap_or((0, 0));
+        if *a < a0 || *s < s0 {
+            return Err(format!(
+                "object {} {}->{} has fewer counts ({a}/{s}) than already imported from this robot ({a0}/{s0})",
+                k.0, k.1, k.2
+            ));
+        }
+        if (a - a0, s - s0) != (0, 0) {
+            delta.insert(*k, (a - a0, s - s0));
+        }
+    }
+    if let Some(before) = before
+        && let Some(k) = before.counts.keys().find(|k| !export.counts.contains_key(k))
+    {
+        return Err(format!(
+            "object {} {}->{} was imported before but is missing from this export",
+            k.0, k.1, k.2
+        ));
+    }
+    Ok(ImportPlan::Apply(Record::Import {
+        seq: ledger.last_seq + 1,
+        origin: export.origin,
+        first: export.first,
+        last: export.last,
+        counts: delta,
+    }))
 }

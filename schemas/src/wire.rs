@@ -664,10 +664,21 @@ pub struct ModelResponse {
     pub prior: [u32; GRASPS * GRASPS],
     /// p[(object * GRASPS + from) * GRASPS + to], 0-based grasp indices.
     pub p: [f64; MODEL_CELLS],
-    /// Observed attempts, same indexing (saturating at u32::MAX).
+    /// Observed attempts, same indexing (saturating at u32::MAX): this robot's own
+    /// and imported ones.
     pub attempts: [u32; MODEL_CELLS],
     /// Observed successes, same indexing (saturating at u32::MAX).
     pub successes: [u32; MODEL_CELLS],
+    /// This robot's own attempts only (what an export carries), same indexing.
+    pub own_attempts: [u32; MODEL_CELLS],
+    /// This robot's own successes only.
+    pub own_successes: [u32; MODEL_CELLS],
+    /// This robot's origin id, high 64 bits.
+    pub origin_hi: u64,
+    /// This robot's origin id, low 64 bits.
+    pub origin_lo: u64,
+    /// The last sequence number of its log.
+    pub last_sequence: u64,
 }
 
 plain!(

@@ -122,6 +122,46 @@ impl Daemon {
         (out.status, String::from_utf8_lossy(&out.stderr).into_owned())
     }
 
+    /// Like [`Daemon::run_once`], on a copy of the state directory (so it can run
+    /// while this daemon holds the original); the copy is stopped with SIGTERM once it
+    /// serves, or returns early if it refuses to start.
+    pub fn run_once_on_copy(&self, extra: &[&str]) -> (std::process::ExitStatus, String) {
+        let copy = self
+            .dir
+            .path()
+            .join(format!("copy-{}", COUNTER.fetch_add(1, Ordering::Relaxed)));
+        std::fs::create_dir_all(&copy).expect("a copy directory");
+        for entry in std::fs::read_dir(self.state_dir()).expect("the state directory") {
+            let entry = entry.expect("an entry");
+            if entry.file_name() != "LOCK" {
+                std::fs::copy(entry.path(), copy.join(entry.file_name())).expect("copying state");
+            }
+        }
+        let mut child = Command::new(binary("inhandd"))
+            .arg("--service-prefix")
+            .arg(unique_prefix("copy"))
+            .arg("--state-dir")
+            .arg(&copy)
+            .args(extra)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("running inhandd");
+        let deadline = Instant::now() + Duration::from_secs(5);
+        while Instant::now() < deadline {
+            if child.try_wait().expect("waiting").is_some() {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        if child.try_wait().expect("waiting").is_none() {
+            signal(child.id(), "TERM");
+        }
+        let out = child.wait_with_output().expect("its output");
+        (out.status, String::from_utf8_lossy(&out.stderr).into_owned())
+    }
+
     /// Restarts a daemon that was stopped or killed, same prefix and state.
     pub fn restart(&mut self, mode: &str) {
         assert!(self.child.is_none(), "restart only a stopped daemon");

@@ -83,7 +83,6 @@ fn daemon_answers_the_same_documents_as_offline() {
         ],
         vec!["--json", "classify", "--diameter-mm", "15", "--length-mm", "130"],
         vec!["--json", "key-grasps"],
-        vec!["--json", "export-model"],
         vec!["graph", "--object", "pen"],
         vec!["graph"],
         vec!["prior"],
@@ -93,6 +92,18 @@ fn daemon_answers_the_same_documents_as_offline() {
         let (_, offline_out, _) = inhand(None, &args, None);
         assert_eq!(daemon_out, offline_out, "{args:?}");
     }
+    // The model export: the same model; the daemon's also says whose counts they are.
+    let (_, daemon_out, _) = inhand(Some(&prefix), &["--json", "export-model"], None);
+    let (_, offline_out, _) = inhand(None, &["--json", "export-model"], None);
+    let (d, o): (Value, Value) = (
+        serde_json::from_str(&daemon_out).unwrap(),
+        serde_json::from_str(&offline_out).unwrap(),
+    );
+    for key in ["horizon", "grasps", "objects", "p", "prior_weight", "observed"] {
+        assert_eq!(d[key], o[key], "{key}");
+    }
+    assert_eq!(d["origin"].as_str().map(str::len), Some(32));
+    assert_eq!(d["sequence"], serde_json::json!({"first": 1, "last": 0}));
     let batch = "{\"object\": \"can\", \"from\": 9, \"to\": 8}\nnot json\n{\"object\": \"pen\", \"from\": 8, \"to\": 15, \"alternatives\": 2}\n";
     let (code, daemon_out, _) = inhand(Some(&prefix), &["--json", "plan", "--batch"], Some(batch));
     assert_eq!(code, 0);

@@ -22,6 +22,10 @@ pub struct Cli {
     /// see `inhand prior`); with --offline only (a daemon has its own).
     #[arg(long, global = true, value_name = "FILE", requires = "offline")]
     pub prior: Option<std::path::PathBuf>,
+    /// With --offline: read the learned model from this state directory (read-only;
+    /// not while a daemon owns it).
+    #[arg(long, global = true, value_name = "DIR", requires = "offline")]
+    pub state_dir: Option<std::path::PathBuf>,
     /// The daemon's service prefix (as given to `inhandd --service-prefix`).
     #[arg(long, global = true, value_name = "PREFIX", default_value = inhand_schemas::services::DEFAULT_PREFIX)]
     pub service_prefix: String,

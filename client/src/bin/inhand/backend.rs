@@ -48,8 +48,8 @@ fn call_failure(e: CallError) -> Failure {
 
 /// Answers from this process or from `inhandd`.
 pub enum Backend {
-    /// In-process.
-    Offline(Planner),
+    /// In-process (with what a state directory holds, if one was given).
+    Offline(Planner, Option<inhand_client::report::Learned>),
     /// The daemon, with the shipped catalog for names.
     Daemon {
         /// The connection (boxed: it holds the daemon's stats).
@@ -88,7 +88,7 @@ impl Backend {
     /// Taxonomy and objects, for names.
     pub fn local(&self) -> &Planner {
         match self {
-            Backend::Offline(p) => p,
+            Backend::Offline(p, _) => p,
             Backend::Daemon { local, .. } => local,
         }
     }
@@ -100,7 +100,7 @@ impl Backend {
         alternatives: Option<usize>,
     ) -> Result<(Plan, Option<Vec<Plan>>), Failure> {
         match self {
-            Backend::Offline(planner) => {
+            Backend::Offline(planner, _) => {
                 let mut scratch = planner.scratch();
                 match alternatives {
                     None => Ok((
@@ -142,7 +142,7 @@ impl Backend {
         method: MergeMethod,
     ) -> Result<Vec<RankRow>, Failure> {
         match self {
-            Backend::Offline(planner) => {
+            Backend::Offline(planner, _) => {
                 let mut ranked = vec![RankedCandidate::EMPTY; candidates.len()];
                 let n = planner
                     .rank(object, task, candidates, method, &mut ranked)
@@ -161,7 +161,7 @@ impl Backend {
     /// The class and the posterior.
     pub fn classify(&mut self, diameter_mm: f64, length_mm: f64) -> Result<(ObjectId, Vec<f64>), Failure> {
         match self {
-            Backend::Offline(planner) => {
+            Backend::Offline(planner, _) => {
                 let c = planner
                     .objects()
                     .classify(diameter_mm, length_mm)
@@ -181,7 +181,10 @@ impl Backend {
     /// The model: the prior it started from and its current p.
     pub fn model(&mut self) -> Result<ModelView, Failure> {
         match self {
-            Backend::Offline(planner) => Ok(ModelView::of(planner)),
+            Backend::Offline(planner, learned) => Ok(ModelView {
+                learned: learned.clone(),
+                ..ModelView::of(planner)
+            }),
             Backend::Daemon { client, local } => {
                 let m = client.model().map_err(call_failure)?.value;
                 if m.catalog_fingerprint != local.catalog_fingerprint() || m.objects != local.objects().len()
@@ -223,6 +226,21 @@ impl Backend {
                         })
                         .collect(),
                     fingerprint: m.model_fingerprint,
+                    learned: Some(inhand_client::report::Learned {
+                        origin: m.origin,
+                        last_sequence: m.last_sequence,
+                        own: m
+                            .own_attempts
+                            .chunks(cells)
+                            .zip(m.own_successes.chunks(cells))
+                            .map(|(a, s)| {
+                                a.iter()
+                                    .zip(s)
+                                    .map(|(a, s)| (u64::from(*a), u64::from(*s)))
+                                    .collect()
+                            })
+                            .collect(),
+                    }),
                 })
             }
         }
@@ -231,7 +249,7 @@ impl Backend {
     /// Reports an outcome; returns the first generation that includes it.
     pub fn report(&mut self, outcome: Outcome) -> Result<u64, Failure> {
         match self {
-            Backend::Offline(_) => Err(Failure::input(
+            Backend::Offline(..) => Err(Failure::input(
                 "report needs the daemon: an offline model is rebuilt from the prior on every run",
             )),
             Backend::Daemon { client, .. } => Ok(client.report(outcome).map_err(call_failure)?.generation),
@@ -241,7 +259,7 @@ impl Backend {
     /// The daemon's statistics and current generation.
     pub fn stats(&mut self) -> Result<(u64, StatsResponse), Failure> {
         match self {
-            Backend::Offline(_) => Err(Failure::input("stats are the daemon's: run without --offline")),
+            Backend::Offline(..) => Err(Failure::input("stats are the daemon's: run without --offline")),
             Backend::Daemon { client, .. } => {
                 let answer = client.stats().map_err(call_failure)?;
                 Ok((answer.generation, answer.value))

@@ -80,6 +80,30 @@ fn offline_planner(cli: &Cli) -> Result<Planner, Failure> {
     })
 }
 
+/// Reads a state directory (read-only, not while a daemon owns it) into `planner`.
+fn load_state(dir: &std::path::Path, planner: &mut Planner) -> Result<report::Learned, Failure> {
+    use inhand_daemon::store;
+    let at = |e: store::StoreError| Failure::other(format!("--state-dir {}: {e}", dir.display()));
+    let (dir, origin) = store::StateDir::open_read_only(dir).map_err(at)?;
+    let (ledger, _) =
+        store::recover(&dir, planner.catalog_fingerprint(), store::RecoverMode::ReadOnly).map_err(at)?;
+    planner
+        .add_observed(&ledger.observed())
+        .map_err(|(i, e)| Failure::other(format!("--state-dir {}: entry {i}: {e}", dir.display())))?;
+    let n = planner.taxonomy().len();
+    let mut own = vec![vec![(0u64, 0u64); n * n]; planner.objects().len()];
+    for ((o, f, t), counts) in &ledger.own {
+        if let Some(m) = own.get_mut(usize::from(*o)) {
+            m[usize::from(f - 1) * n + usize::from(t - 1)] = *counts;
+        }
+    }
+    Ok(report::Learned {
+        origin,
+        last_sequence: ledger.last_seq,
+        own,
+    })
+}
+
 fn write(text: &str) -> Result<(), Failure> {
     let mut out = std::io::stdout().lock();
     out.write_all(text.as_bytes())
@@ -108,7 +132,12 @@ fn run(cli: Cli) -> Result<u8, Failure> {
         _ => {}
     }
     let mut backend = if cli.offline {
-        Backend::Offline(offline_planner(&cli)?)
+        let mut planner = offline_planner(&cli)?;
+        let learned = match &cli.state_dir {
+            Some(dir) => Some(load_state(dir, &mut planner)?),
+            None => None,
+        };
+        Backend::Offline(planner, learned)
     } else {
         Backend::connect(
             &cli.service_prefix,
