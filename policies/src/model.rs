@@ -355,7 +355,8 @@ impl TransitionModel {
     }
 }
 
-/// 64-bit FNV-1a: tiny, stable across platforms and releases (unlike `DefaultHasher`).
+/// 64-bit FNV-1a (bytes, or whole 64-bit words): tiny, stable across platforms and
+/// releases (unlike `DefaultHasher`).
 #[derive(Clone, Copy, Debug)]
 pub struct Fnv1a(u64);
 
@@ -374,9 +375,11 @@ impl Fnv1a {
         }
     }
 
-    /// Feeds a u64, little-endian.
+    /// Feeds a u64 as one word (FNV-1a over 64-bit words: 8 times fewer steps than
+    /// bytes, which matters for a model of 30,000 counts hashed every generation).
     pub fn write_u64(&mut self, value: u64) {
-        self.write(&value.to_le_bytes());
+        self.0 ^= value;
+        self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
     }
 
     /// The hash so far.

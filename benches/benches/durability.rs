@@ -1,0 +1,99 @@
+//! Acknowledged outcome events per second and acknowledgement latency, with group
+//! commit, for both durability modes. Not a test: it reports, it does not assert.
+//!
+//! `cargo bench -p inhand-benches --bench durability [-- --clients 8 --seconds 3]`
+//!
+//! The daemon runs in this process (`inhand_daemon::run` with its shutdown trigger);
+//! clients are threads talking to it over shared memory, each waiting for every
+//! acknowledgement before sending its next event, as an executor would.
+
+use hdrhistogram::Histogram;
+use inhand_client::{ClientOptions, Planner as Client};
+use inhand_daemon::{DaemonConfig, Shutdown};
+use inhand_policies::{GraspId, ObjectId, Outcome};
+use std::time::{Duration, Instant};
+
+fn arg(name: &str, default: u64) -> u64 {
+    let args: Vec<String> = std::env::args().collect();
+    args.iter()
+        .position(|a| a == name)
+        .and_then(|i| args.get(i + 1))
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}
+
+fn run(durability: &str, clients: u64, seconds: u64) {
+    let dir = tempfile::tempdir().expect("a temporary directory");
+    let prefix = format!("inhand-bench-{}-{durability}", std::process::id());
+    let config = DaemonConfig::from_toml(&format!(
+        "service_prefix = \"{prefix}\"\nstate_dir = \"{}\"\n[serving]\nmode = \"event\"\n[storage]\ndurability = \"{durability}\"\n",
+        dir.path().join("state").display()
+    ))
+    .expect("a valid configuration");
+    let shutdown = Shutdown::new();
+    let daemon = {
+        let shutdown = shutdown.clone();
+        std::thread::spawn(move || inhand_daemon::run(&config, &shutdown).expect("the daemon runs"))
+    };
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while Client::connect(&prefix).is_err() {
+        assert!(Instant::now() < deadline, "the daemon did not start");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let started = Instant::now();
+    let stop = started + Duration::from_secs(seconds);
+    let workers: Vec<_> = (0..clients)
+        .map(|c| {
+            let prefix = prefix.clone();
+            std::thread::spawn(move || {
+                let options = ClientOptions {
+                    timeout: Duration::from_secs(10),
+                    ..ClientOptions::default()
+                };
+                let mut client = Client::connect_with(&prefix, options).expect("a client");
+                let mut latency = Histogram::<u64>::new_with_bounds(1, 60_000_000, 3).expect("bounds");
+                let mut k = c;
+                while Instant::now() < stop {
+                    let outcome = Outcome {
+                        object: ObjectId((k % 9) as u8),
+                        from: GraspId(1 + (k % 32) as u8),
+                        to: GraspId(2 + (k % 32) as u8),
+                        success: k % 3 != 0,
+                    };
+                    let t = Instant::now();
+                    client.report(outcome).expect("acknowledged");
+                    latency.saturating_record(t.elapsed().as_micros() as u64);
+                    k += clients;
+                }
+                latency
+            })
+        })
+        .collect();
+    let mut all = Histogram::<u64>::new_with_bounds(1, 60_000_000, 3).expect("bounds");
+    for w in workers {
+        all.add(w.join().expect("a worker")).expect("same bounds");
+    }
+    let elapsed = started.elapsed().as_secs_f64();
+    shutdown.trigger();
+    let summary = daemon.join().expect("the daemon thread");
+    println!(
+        "durability={durability:<5} clients={clients} events={:>7} events/s={:>9.0} ack p50={:>6} us p90={:>6} us p99={:>6} us p99.9={:>6} us max={:>7} us (generations {})",
+        all.len(),
+        all.len() as f64 / elapsed,
+        all.value_at_quantile(0.5),
+        all.value_at_quantile(0.9),
+        all.value_at_quantile(0.99),
+        all.value_at_quantile(0.999),
+        all.max(),
+        summary.generation - 1,
+    );
+}
+
+fn main() {
+    let clients = arg("--clients", 8);
+    let seconds = arg("--seconds", 3);
+    println!("acknowledged outcome events with group commit, {clients} clients, {seconds} s per mode");
+    for durability in ["fsync", "os"] {
+        run(durability, clients, seconds);
+    }
+}

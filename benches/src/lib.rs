@@ -1,1 +1,0 @@
-//! Benchmarks of inhand. Empty until the benchmark issue.
