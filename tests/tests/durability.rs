@@ -329,3 +329,32 @@ fn a_second_daemon_on_the_same_state_directory_refuses() {
         assert_eq!(mode, 0o700, "owner-only state directory");
     }
 }
+
+#[test]
+fn a_rename_lost_with_an_unsynced_directory_recovers_from_the_previous_snapshot() {
+    // If power fails after a snapshot's rename but before the directory is synced, the
+    // new name may be gone, and with it the segment started after it. Simulate both.
+    let mut daemon = Daemon::start("dir-fsync", "event", "[storage]\nsnapshot_every = 4\n");
+    let mut client = Client::connect(&daemon.prefix).unwrap();
+    for k in 0..8 {
+        client.report(outcome(k)).unwrap();
+    }
+    let live = client.stats().unwrap().value.model_fingerprint;
+    drop(client);
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while snapshots(&daemon.state_dir()).len() < 2 {
+        assert!(Instant::now() < deadline, "snapshots were not written");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    daemon.kill9();
+    std::fs::remove_file(snapshots(&daemon.state_dir()).pop().unwrap()).unwrap();
+    if let Some(newest) = segments(&daemon.state_dir()).pop() {
+        if std::fs::metadata(&newest).unwrap().len() <= 8 {
+            std::fs::remove_file(newest).unwrap(); // the empty segment made after it
+        }
+    }
+    daemon.restart("event");
+    let mut client = Client::connect(&daemon.prefix).unwrap();
+    assert_eq!(client.stats().unwrap().value.model_fingerprint, live);
+    assert_eq!(total_attempts(&mut client), 8);
+}
