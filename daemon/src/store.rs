@@ -352,12 +352,7 @@ impl StateDir {
         }
         let origin_path = dir.join("ORIGIN");
         let text = std::fs::read_to_string(&origin_path).map_err(io(&origin_path))?;
-        let origin = u128::from_str_radix(text.trim(), 16).map_err(|_| StoreError::Corrupt {
-            path: origin_path.clone(),
-            offset: 0,
-            message: "not a 32-digit hex origin id".into(),
-        })?;
-        Ok((dir.to_path_buf(), origin))
+        Ok((dir.to_path_buf(), parse_origin(&origin_path, &text)?))
     }
 
     /// Creates (0700) or opens `dir`, takes its exclusive lock and reads or makes the
@@ -390,11 +385,7 @@ impl StateDir {
         writeln!(lock, "{}", std::process::id()).map_err(io(&lock_path))?;
         let origin_path = dir.join("ORIGIN");
         let origin = match std::fs::read_to_string(&origin_path) {
-            Ok(text) => u128::from_str_radix(text.trim(), 16).map_err(|_| StoreError::Corrupt {
-                path: origin_path.clone(),
-                offset: 0,
-                message: "not a 32-digit hex origin id".into(),
-            })?,
+            Ok(text) => parse_origin(&origin_path, &text)?,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
                 let origin: u128 = rand::random::<u128>() | 1;
                 let tmp = dir.join("ORIGIN.tmp");
@@ -425,6 +416,14 @@ impl StateDir {
     pub fn path(&self) -> &Path {
         &self.dir
     }
+}
+
+fn parse_origin(path: &Path, text: &str) -> Result<u128, StoreError> {
+    u128::from_str_radix(text.trim(), 16).map_err(|_| StoreError::Corrupt {
+        path: path.to_path_buf(),
+        offset: 0,
+        message: "not a 32-digit hex origin id".into(),
+    })
 }
 
 fn numbered(dir: &Path, prefix: &str, suffix: &str) -> Result<Vec<(u64, PathBuf)>, StoreError> {

@@ -162,6 +162,15 @@ fn replaying_the_log_from_empty_equals_the_live_model() {
     assert!(daemon.log().contains("replayed=150"), "{}", daemon.log());
 }
 
+/// Waits until the learner has written `n` snapshots (it writes them after acking).
+fn wait_for_snapshots(dir: &Path, n: usize) {
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while snapshots(dir).len() < n {
+        assert!(Instant::now() < deadline, "snapshots were not written");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
 fn daemon_with_events(test: &str, events: u64, config: &str) -> Daemon {
     let mut daemon = Daemon::start(test, "event", config);
     let mut client = Client::connect(&daemon.prefix).unwrap();
@@ -250,11 +259,7 @@ fn a_truncated_snapshot_falls_back_to_the_previous_one() {
     let live = client.stats().unwrap().value.model_fingerprint;
     drop(client);
     // Wait until both snapshots (after 5 and 10 events) are on disk.
-    let deadline = Instant::now() + Duration::from_secs(10);
-    while snapshots(&daemon.state_dir()).len() < 2 {
-        assert!(Instant::now() < deadline, "snapshots were not written");
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    wait_for_snapshots(&daemon.state_dir(), 2);
     daemon.kill9();
     let newest = snapshots(&daemon.state_dir()).pop().unwrap();
     let len = std::fs::metadata(&newest).unwrap().len();
@@ -341,17 +346,13 @@ fn a_rename_lost_with_an_unsynced_directory_recovers_from_the_previous_snapshot(
     }
     let live = client.stats().unwrap().value.model_fingerprint;
     drop(client);
-    let deadline = Instant::now() + Duration::from_secs(10);
-    while snapshots(&daemon.state_dir()).len() < 2 {
-        assert!(Instant::now() < deadline, "snapshots were not written");
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    wait_for_snapshots(&daemon.state_dir(), 2);
     daemon.kill9();
     std::fs::remove_file(snapshots(&daemon.state_dir()).pop().unwrap()).unwrap();
-    if let Some(newest) = segments(&daemon.state_dir()).pop() {
-        if std::fs::metadata(&newest).unwrap().len() <= 8 {
-            std::fs::remove_file(newest).unwrap(); // the empty segment made after it
-        }
+    if let Some(newest) = segments(&daemon.state_dir()).pop()
+        && std::fs::metadata(&newest).unwrap().len() <= 8
+    {
+        std::fs::remove_file(newest).unwrap(); // the empty segment made after it
     }
     daemon.restart("event");
     let mut client = Client::connect(&daemon.prefix).unwrap();

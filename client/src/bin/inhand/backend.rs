@@ -34,6 +34,20 @@ impl Failure {
     }
 }
 
+/// Flat (attempts, successes) arrays as per-object rows of `cells` pairs.
+fn per_object(attempts: &[u32], successes: &[u32], cells: usize) -> Vec<Vec<(u64, u64)>> {
+    attempts
+        .chunks(cells)
+        .zip(successes.chunks(cells))
+        .map(|(a, s)| {
+            a.iter()
+                .zip(s)
+                .map(|(a, s)| (u64::from(*a), u64::from(*s)))
+                .collect()
+        })
+        .collect()
+}
+
 fn call_failure(e: CallError) -> Failure {
     let code = match e {
         CallError::Timeout | CallError::Unavailable => 3,
@@ -214,32 +228,12 @@ impl Backend {
                         complex: m.complex_p,
                     },
                     p: m.p.chunks(cells).map(<[f64]>::to_vec).collect(),
-                    observed: m
-                        .attempts
-                        .chunks(cells)
-                        .zip(m.successes.chunks(cells))
-                        .map(|(a, s)| {
-                            a.iter()
-                                .zip(s)
-                                .map(|(a, s)| (u64::from(*a), u64::from(*s)))
-                                .collect()
-                        })
-                        .collect(),
+                    observed: per_object(&m.attempts, &m.successes, cells),
                     fingerprint: m.model_fingerprint,
                     learned: Some(inhand_client::report::Learned {
                         origin: m.origin,
                         last_sequence: m.last_sequence,
-                        own: m
-                            .own_attempts
-                            .chunks(cells)
-                            .zip(m.own_successes.chunks(cells))
-                            .map(|(a, s)| {
-                                a.iter()
-                                    .zip(s)
-                                    .map(|(a, s)| (u64::from(*a), u64::from(*s)))
-                                    .collect()
-                            })
-                            .collect(),
+                        own: per_object(&m.own_attempts, &m.own_successes, cells),
                     }),
                 })
             }
