@@ -227,6 +227,9 @@ impl Mask {
 pub struct ValueTable {
     n: usize,
     horizon: usize,
+    /// Levels actually stored: once a level equals the one before, every later level
+    /// would too (same inputs), so the induction stops and lookups clamp to it.
+    levels: usize,
     task: usize,
     value: Vec<f64>,
     len: Vec<u8>,
@@ -240,6 +243,7 @@ impl ValueTable {
         ValueTable {
             n,
             horizon: 0,
+            levels: 0,
             task: 0,
             value: vec![0.0; cells],
             len: vec![0; cells],
@@ -279,6 +283,7 @@ impl ValueTable {
             return false;
         }
         self.horizon = horizon;
+        self.levels = horizon;
         self.task = task;
         for s in 0..n {
             self.value[s] = if s == task { 1.0 } else { 0.0 };
@@ -323,8 +328,19 @@ impl ValueTable {
                 cur_l[s] = best_l;
                 cur_n[s] = best_n;
             }
+            if cur_v == prev_v && cur_l == prev_l && cur_n == prev_n {
+                // A fixed point: level k equals level k - 1, and so would all later ones.
+                self.levels = k - 1;
+                break;
+            }
         }
         true
+    }
+
+    /// The stored level for `steps` transitions left.
+    #[inline]
+    fn level(&self, steps: usize) -> usize {
+        steps.min(self.levels)
     }
 
     /// Horizon of the last solve.
@@ -342,7 +358,7 @@ impl ValueTable {
         if state >= self.n || steps > self.horizon {
             return 0.0;
         }
-        self.value[steps * self.n + state]
+        self.value[self.level(steps) * self.n + state]
     }
 
     /// Q*(a_{state,next}) with `steps` transitions left, including the move itself:
@@ -372,7 +388,7 @@ impl ValueTable {
         plan.len = 1;
         let (mut s, mut k) = (from, self.horizon);
         while s != self.task && k > 0 {
-            let next = self.next[k * self.n + s];
+            let next = self.next[self.level(k) * self.n + s];
             if next == NONE {
                 return Plan::UNREACHABLE;
             }

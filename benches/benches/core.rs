@@ -1,0 +1,154 @@
+//! Micro-benchmarks of the planning core, with the horizon and the number of states as
+//! parameters so they show how the cost grows with the work.
+//!
+//! `cargo bench -p inhand-benches --bench core`
+
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use inhand_policies::*;
+use rand::{Rng, SeedableRng};
+use std::hint::black_box;
+
+/// A synthetic model: `n` states, each linked to about 8 others with p in (0.05, 0.95).
+fn synthetic(n: usize, seed: u64) -> TransitionModel {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+    let mut p = vec![0.0; n * n];
+    for i in 0..n {
+        for _ in 0..8 {
+            let j = rng.random_range(0..n);
+            let v = rng.random_range(0.05..0.95);
+            p[i * n + j] = v;
+            p[j * n + i] = v;
+        }
+    }
+    TransitionModel::from_initial(n, DEFAULT_PRIOR_WEIGHT, vec![p])
+}
+
+fn shipped(c: &mut Criterion) {
+    let planner = Planner::shipped();
+    let mut scratch = planner.scratch();
+    let pen = planner.objects().resolve("pen").unwrap();
+    let can = planner.objects().resolve("can").unwrap();
+    c.bench_function("plan lookup walk (pen 8 -> 15)", |b| {
+        let request = PlanRequest::new(pen, GraspId(8), GraspId(15));
+        b.iter(|| black_box(planner.plan(black_box(&request), &mut scratch).unwrap()))
+    });
+    c.bench_function("replan with 2 exclusions and 1 avoided grasp", |b| {
+        let excluded = [(GraspId(6), GraspId(22)), (GraspId(9), GraspId(22))];
+        let avoided = [GraspId(13)];
+        let request = PlanRequest {
+            excluded: &excluded,
+            avoided: &avoided,
+            ..PlanRequest::new(pen, GraspId(8), GraspId(15))
+        };
+        b.iter(|| black_box(planner.plan(black_box(&request), &mut scratch).unwrap()))
+    });
+    c.bench_function("k-best, k = 3", |b| {
+        let request = PlanRequest::new(pen, GraspId(8), GraspId(15));
+        let mut out = [Plan::UNREACHABLE; 3];
+        b.iter(|| {
+            black_box(
+                planner
+                    .alternatives(black_box(&request), 3, &mut scratch, &mut out)
+                    .unwrap(),
+            )
+        })
+    });
+    for n in [16usize, 64] {
+        let candidates: Vec<Candidate> = (0..n)
+            .map(|i| Candidate {
+                grasp: GraspId(1 + (i % 33) as u8),
+                quality: Some((i % 10) as f64 / 10.0),
+                id: Some(i as u64),
+            })
+            .collect();
+        let mut out = vec![RankedCandidate::EMPTY; n];
+        c.bench_with_input(BenchmarkId::new("rank candidates", n), &n, |b, _| {
+            b.iter(|| {
+                black_box(
+                    planner
+                        .rank(
+                            can,
+                            GraspId(8),
+                            black_box(&candidates),
+                            MergeMethod::default(),
+                            &mut out,
+                        )
+                        .unwrap(),
+                )
+            })
+        });
+    }
+    c.bench_function("classify", |b| {
+        b.iter(|| {
+            black_box(
+                planner
+                    .objects()
+                    .classify(black_box(15.0), black_box(130.0))
+                    .unwrap(),
+            )
+        })
+    });
+    c.bench_function("fold one outcome (model only)", |b| {
+        let mut model = planner.model().clone();
+        let outcome = Outcome {
+            object: can,
+            from: GraspId(9),
+            to: GraspId(8),
+            success: true,
+        };
+        b.iter(|| model.fold_outcome(black_box(outcome)).unwrap())
+    });
+    c.bench_function("re-solve one object (33 tasks)", |b| {
+        let mut policies = planner.policies().clone();
+        b.iter(|| policies.resolve_object(planner.model(), black_box(can)))
+    });
+    c.bench_function("solve all (9 objects x 33 tasks)", |b| {
+        b.iter(|| black_box(PolicySet::solve(planner.model(), DEFAULT_HORIZON)))
+    });
+    c.bench_function("clone the planner (what a publish copies)", |b| {
+        b.iter(|| black_box(planner.clone()))
+    });
+}
+
+fn scaling(c: &mut Criterion) {
+    let mut group = c.benchmark_group("solve one task");
+    for n in [33usize, 66, 132, 264] {
+        let model = synthetic(n, n as u64);
+        let matrix = ProbMatrix::new(n, model.matrix(ObjectId(0)).unwrap()).unwrap();
+        for horizon in [5usize, 9, 17] {
+            let mut table = ValueTable::with_capacity(n, horizon);
+            group.bench_with_input(
+                BenchmarkId::new(format!("states {n}"), horizon),
+                &horizon,
+                |b, &h| b.iter(|| table.solve(matrix, black_box(n / 2), h, None)),
+            );
+        }
+    }
+    group.finish();
+    let mut group = c.benchmark_group("k-best k = 3");
+    for n in [33usize, 66, 132, 264] {
+        let model = synthetic(n, 7 + n as u64);
+        let matrix = ProbMatrix::new(n, model.matrix(ObjectId(0)).unwrap()).unwrap();
+        let mut scratch = Scratch::new(n, 17);
+        let mut out = [Plan::UNREACHABLE; 3];
+        for horizon in [5usize, 9, 17] {
+            let query = Query {
+                matrix,
+                from: 0,
+                to: n / 2,
+                horizon,
+                excluded: &[],
+                avoided: &[],
+            };
+            group.bench_with_input(
+                BenchmarkId::new(format!("states {n}"), horizon),
+                &horizon,
+                |b, _| b.iter(|| black_box(k_best(black_box(&query), 3, &mut scratch, &mut out).unwrap())),
+            );
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, shipped, scaling);
+criterion_main!(benches);
