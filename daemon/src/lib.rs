@@ -26,4 +26,7 @@ pub mod store;
 
 pub use alloc::{CountingAllocator, handling_allocations, transport_allocations};
 pub use config::{ConfigError, DaemonConfig, ServingMode, default_state_dir};
-pub use server::{DaemonError, RunSummary, Shutdown, Snapshot, run};
+pub use server::{
+    DaemonError, RunSummary, Shutdown, Snapshot, answer_classify, answer_plan, answer_rank,
+    header as response_header, run,
+};

@@ -681,9 +681,12 @@ fn serve<E: Endpoint>(
     n
 }
 
+/// Answers a plan request from a snapshot into `out` (header already set); returns
+/// the kind to count it as. Shared by the daemon and the benchmark's socket server.
+///
 /// # Real-time
 /// No allocation: the scratch and the alternatives buffer were made at set-up.
-fn answer_plan(
+pub fn answer_plan(
     request: &inhand_schemas::PlanRequest,
     snapshot: &Snapshot,
     scratch: &mut inhand_policies::Scratch,
@@ -735,9 +738,11 @@ fn answer_plan(
     kind
 }
 
+/// Answers a ranking request (see [`answer_plan`]).
+///
 /// # Real-time
 /// No allocation: candidates and results in fixed arrays.
-fn answer_rank(
+pub fn answer_rank(
     request: &inhand_schemas::RankRequest,
     snapshot: &Snapshot,
     ranked: &mut [RankedCandidate; MAX_CANDIDATES],
@@ -761,9 +766,11 @@ fn answer_rank(
     kind::RANK
 }
 
+/// Answers a classification request (see [`answer_plan`]).
+///
 /// # Real-time
 /// No allocation: a fixed posterior array.
-fn answer_classify(
+pub fn answer_classify(
     request: &inhand_schemas::ClassifyRequest,
     snapshot: &Snapshot,
     out: &mut inhand_schemas::ClassifyResponse,
@@ -955,7 +962,8 @@ fn report_recovery(recovery: &crate::store::Recovery, ledger: &crate::store::Led
     );
 }
 
-fn header(sequence: u64, generation: u64) -> ResponseHeader {
+/// A response header for `sequence` at `generation`, status OK.
+pub fn header(sequence: u64, generation: u64) -> ResponseHeader {
     ResponseHeader {
         sequence,
         generation,

@@ -57,6 +57,14 @@ pub enum Command {
     Report(ReportArgs),
     /// The daemon's statistics.
     Stats,
+    /// Planning latency over every transport, with baselines from the same run.
+    Bench(BenchArgs),
+    /// (Used by `inhand bench`.) An echo server or a Unix-socket planning server.
+    #[command(hide = true)]
+    BenchServer(BenchServerArgs),
+    /// (Used by `inhand bench`.) One client process of a load variant.
+    #[command(hide = true)]
+    BenchClient(BenchClientArgs),
     /// The grasp taxonomy.
     Grasps,
     /// The object classes, their members and compatible grasps.
@@ -144,6 +152,43 @@ pub struct ReportArgs {
     /// The transition failed.
     #[arg(long)]
     pub failure: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// Start temporary daemons (each serving mode) and baseline servers; without it,
+    /// measure the daemon at --service-prefix.
+    #[arg(long)]
+    pub spawn: bool,
+    /// A short run (seconds): the smoke test CI runs.
+    #[arg(long)]
+    pub quick: bool,
+    /// Client processes in the load variants.
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u64).range(1..=16))]
+    pub clients: u64,
+    /// Outcome events per second in the background-stream variants.
+    #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u64).range(1..=100_000))]
+    pub events_per_s: u64,
+}
+
+#[derive(Args, Debug)]
+pub struct BenchServerArgs {
+    /// Answer every endpoint at this prefix without planning (the transport floor).
+    #[arg(long, value_name = "PREFIX", conflicts_with = "uds")]
+    pub echo: Option<String>,
+    /// Serve plan, rank and classify over a Unix socket at this path.
+    #[arg(long, value_name = "PATH")]
+    pub uds: Option<String>,
+}
+
+#[derive(Args, Debug)]
+pub struct BenchClientArgs {
+    /// The daemon's prefix.
+    pub prefix: String,
+    /// The query kind.
+    pub query: String,
+    /// Iterations after warm-up.
+    pub iterations: u64,
 }
 
 #[derive(Args, Debug)]

@@ -3,6 +3,7 @@
 
 mod args;
 mod backend;
+mod bench;
 
 use args::{Cli, Command, Method, RankArgs, catalog, parse_grasp, parse_object, taxonomy};
 use backend::{Backend, Failure};
@@ -128,6 +129,27 @@ fn run(cli: Cli) -> Result<u8, Failure> {
         Command::Objects => return list_objects(&cli).map(|_| 0),
         Command::Prior(args) if args.derive || args.explain.is_some() => {
             return prior_rules(&cli, args).map(|_| 0);
+        }
+        Command::Bench(args) => {
+            let options = bench::BenchOptions {
+                spawn: args.spawn,
+                quick: args.quick,
+                clients: args.clients,
+                events_per_s: args.events_per_s,
+                prefix: cli.service_prefix.clone(),
+            };
+            return bench::run(&options, cli.json).map(|_| 0);
+        }
+        Command::BenchServer(args) => {
+            return match (&args.echo, &args.uds) {
+                (Some(prefix), _) => bench::serve_echo(prefix),
+                (_, Some(path)) => bench::serve_uds(path),
+                _ => Err(Failure::input("bench-server needs --echo PREFIX or --uds PATH")),
+            }
+            .map(|_| 0);
+        }
+        Command::BenchClient(args) => {
+            return bench::bench_client(&args.prefix, &args.query, args.iterations).map(|_| 0);
         }
         _ => {}
     }
@@ -263,7 +285,13 @@ fn run(cli: Cli) -> Result<u8, Failure> {
             let doc = report::stats(generation, &stats);
             emit(&cli, doc.clone(), || human_stats(&doc))?;
         }
-        Command::Grasps | Command::Objects => unreachable!("handled above"),
+        Command::Grasps
+        | Command::Objects
+        | Command::Bench(_)
+        | Command::BenchServer(_)
+        | Command::BenchClient(_) => {
+            unreachable!("handled above")
+        }
     }
     Ok(0)
 }
