@@ -538,8 +538,6 @@ impl RankedCandidate {
         selected: false,
         score: 0.0,
         plan: Plan::UNREACHABLE,
-        relevance_key: 0.0,
-        score_key: 0.0,
     };
 }
 

@@ -95,10 +95,6 @@ pub struct RankedCandidate {
     pub score: f64,
     /// The sequence from the candidate grasp to the task grasp.
     pub plan: Plan,
-    /// `relevance` and `score` with near-ties (see [`probability_tie`]) snapped to one
-    /// value, so the final sort compares exactly and its order is total.
-    pub(crate) relevance_key: f64,
-    pub(crate) score_key: f64,
 }
 
 impl MergeMethod {
@@ -117,30 +113,26 @@ impl MergeMethod {
     }
 }
 
+/// Gives every run of near-equal values (by `value`, descending) the run's first value
+/// as its key: `keys[i]` for entry `i`. Sorts `order` by value on the way.
+fn snap_ties(order: &mut [u8], value: impl Fn(usize) -> f64, keys: &mut [f64; MAX_CANDIDATES]) {
+    order.sort_unstable_by(|&a, &b| value(usize::from(b)).total_cmp(&value(usize::from(a))));
+    let mut head = f64::NAN;
+    for &i in order.iter() {
+        let v = value(usize::from(i));
+        if !probability_tie(v, head) {
+            head = v;
+        }
+        keys[usize::from(i)] = head;
+    }
+}
+
 fn quality_desc(a: Option<f64>, b: Option<f64>) -> Ordering {
     match (a, b) {
         (Some(x), Some(y)) => y.partial_cmp(&x).unwrap_or(Ordering::Equal),
         (Some(_), None) => Ordering::Less,
         (None, Some(_)) => Ordering::Greater,
         (None, None) => Ordering::Equal,
-    }
-}
-
-/// Sorts by `value` descending, then gives every run of near-equal values the run's
-/// first value as its key.
-fn snap_ties(
-    ranked: &mut [RankedCandidate],
-    value: fn(&RankedCandidate) -> f64,
-    set_key: fn(&mut RankedCandidate, f64),
-) {
-    ranked.sort_unstable_by(|a, b| value(b).total_cmp(&value(a)));
-    let mut head = f64::NAN;
-    for r in ranked.iter_mut() {
-        let v = value(r);
-        if !probability_tie(v, head) {
-            head = v;
-        }
-        set_key(r, head);
     }
 }
 
@@ -208,27 +200,57 @@ pub fn rank_candidates(
             selected,
             score,
             plan,
-            relevance_key: relevance,
-            score_key: score,
         };
     }
-    let ranked = &mut out[..candidates.len()];
-    snap_ties(ranked, |r| r.relevance, |r, k| r.relevance_key = k);
-    snap_ties(ranked, |r| r.score, |r, k| r.score_key = k);
+    // Sort indices, not the (large) entries, then move each entry once. Near-ties
+    // (see [`probability_tie`]) are snapped to one key first, so the final comparison
+    // is exact and its order total.
+    let n = candidates.len();
+    let ranked = &mut out[..n];
+    let mut order = [0u8; MAX_CANDIDATES];
+    for (i, o) in order.iter_mut().enumerate().take(n) {
+        *o = i as u8;
+    }
+    let order = &mut order[..n];
+    let mut relevance_key = [0.0f64; MAX_CANDIDATES];
+    let mut score_key = [0.0f64; MAX_CANDIDATES];
+    snap_ties(order, |i| ranked[i].relevance, &mut relevance_key);
+    snap_ties(order, |i| ranked[i].score, &mut score_key);
     let desc = |a: f64, b: f64| b.total_cmp(&a);
-    ranked.sort_unstable_by(|a, b| {
+    order.sort_unstable_by(|&x, &y| {
+        let (a, b) = (&ranked[usize::from(x)], &ranked[usize::from(y)]);
+        let (ra, rb) = (relevance_key[usize::from(x)], relevance_key[usize::from(y)]);
+        let (sa, sb) = (score_key[usize::from(x)], score_key[usize::from(y)]);
         let primary = b.selected.cmp(&a.selected).then_with(|| match method {
-            MergeMethod::QualityFirst { .. } => desc(a.relevance_key, b.relevance_key),
-            MergeMethod::RelevanceFirst { .. } => quality_desc(a.candidate.quality, b.candidate.quality)
-                .then_with(|| desc(a.relevance_key, b.relevance_key)),
-            MergeMethod::Weighted { .. } => {
-                desc(a.score_key, b.score_key).then_with(|| desc(a.relevance_key, b.relevance_key))
+            MergeMethod::QualityFirst { .. } => desc(ra, rb),
+            MergeMethod::RelevanceFirst { .. } => {
+                quality_desc(a.candidate.quality, b.candidate.quality).then_with(|| desc(ra, rb))
             }
+            MergeMethod::Weighted { .. } => desc(sa, sb).then_with(|| desc(ra, rb)),
         });
         primary
             .then_with(|| quality_desc(a.candidate.quality, b.candidate.quality))
             .then_with(|| a.candidate.grasp.cmp(&b.candidate.grasp))
             .then_with(|| a.index.cmp(&b.index))
     });
+    // Apply the permutation in place, cycle by cycle: entry k becomes old entry order[k].
+    let mut done = 0u64;
+    for start in 0..n {
+        if done & (1 << start) != 0 {
+            continue;
+        }
+        let first = ranked[start];
+        let mut k = start;
+        loop {
+            done |= 1 << k;
+            let source = usize::from(order[k]);
+            if source == start {
+                ranked[k] = first;
+                break;
+            }
+            ranked[k] = ranked[source];
+            k = source;
+        }
+    }
     Ok(candidates.len())
 }
