@@ -687,11 +687,25 @@ pub fn run(options: &BenchOptions, json_out: bool) -> Result<(), Failure> {
     let load_iterations = if options.quick { 500 } else { 20_000 };
     let mut rows: Vec<Row> = Vec::new();
     let mut notes: Vec<String> = Vec::new();
-    let progress = std::io::IsTerminal::is_terminal(&std::io::stderr()) && !json_out;
+    // A progress bar on a terminal; nothing when stderr is a pipe or in --json mode.
+    let steps = if options.spawn {
+        3 * (QUERIES.len() + 4) + 2 * QUERIES.len()
+    } else {
+        QUERIES.len() + 4
+    } + QUERIES.len()
+        + 3;
+    let bar = if std::io::IsTerminal::is_terminal(&std::io::stderr()) && !json_out {
+        indicatif::ProgressBar::new(steps as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
     let say = |what: &str| {
-        if progress {
-            eprint!("\r\x1b[2K  measuring {what} ...");
-        }
+        bar.inc(1);
+        bar.set_message(what.to_string());
     };
     let dir = tempfile::tempdir().map_err(|e| Failure::other(e.to_string()))?;
     let mut extra = json!({});
@@ -881,9 +895,7 @@ pub fn run(options: &BenchOptions, json_out: bool) -> Result<(), Failure> {
     }
     let all_us = t.elapsed().as_secs_f64() * 1e6 / reps as f64;
     extra["resolve_us"] = json!({"object": (object_us * 10.0).round() / 10.0, "all": all_us.round()});
-    if progress {
-        eprint!("\r\x1b[2K");
-    }
+    bar.finish_and_clear();
     let doc = json!({
         "machine": machine(),
         "runs": rows.iter().map(Row::json).collect::<Vec<_>>(),

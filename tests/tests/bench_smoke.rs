@@ -1,0 +1,63 @@
+//! `inhand bench --spawn --quick --json` produces every row and field of the contract.
+
+use inhand_tests::harness::binary;
+use serde_json::Value;
+
+#[test]
+fn the_quick_benchmark_produces_every_row() {
+    let out = std::process::Command::new(binary("inhand"))
+        .args(["bench", "--spawn", "--quick", "--json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let doc: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(doc["machine"]["cpus"].as_u64().unwrap() > 0);
+    let runs = doc["runs"].as_array().unwrap();
+    let has = |q: &str, t: &str, clients: u64, rate: u64| {
+        runs.iter().any(|r| {
+            r["query"] == q && r["transport"] == t && r["clients"] == clients && r["events_per_s"] == rate
+        })
+    };
+    for t in [
+        "shm-spin",
+        "shm-event",
+        "shm-adaptive",
+        "shm-echo",
+        "uds",
+        "inproc",
+    ] {
+        for q in ["plan", "replan", "alternatives", "rank16", "rank64", "classify"] {
+            assert!(has(q, t, 1, 0), "{q} over {t} missing");
+        }
+    }
+    for t in ["shm-spin", "shm-event", "shm-adaptive"] {
+        assert!(
+            has("plan", t, 4, 0) && has("plan", t, 1, 200) && has("plan", t, 4, 200),
+            "load variants of {t}"
+        );
+    }
+    assert!(has("pingpong", "core-pingpong", 1, 0));
+    let python = std::process::Command::new("python3")
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    assert_eq!(
+        has("plan", "python-seed", 1, 0),
+        python,
+        "python-seed runs exactly when python3 is there"
+    );
+    for r in runs {
+        for key in ["n", "mean_us", "p50_us", "p90_us", "p99_us", "p999_us", "max_us"] {
+            assert!(r[key].as_f64().is_some(), "{key} in {r}");
+        }
+        assert!(
+            r["p50_us"].as_f64() <= r["p99_us"].as_f64() && r["p99_us"].as_f64() <= r["max_us"].as_f64(),
+            "{r}"
+        );
+        assert!(r["n"].as_u64().unwrap() > 0);
+    }
+    assert!(doc["freshness_us"]["p99"].as_f64().is_some());
+    assert!(doc["resolve_us"]["object"].as_f64().unwrap() > 0.0);
+    assert!(doc["rss_kib"].as_u64().unwrap() > 0);
+    assert_eq!(doc["hot_path_allocations"], 0);
+}
