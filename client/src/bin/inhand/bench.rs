@@ -764,11 +764,15 @@ pub fn run(options: &BenchOptions, json_out: bool) -> Result<(), Failure> {
         }
         // Load variants of the plan query: N client processes, and a background
         // stream of outcome events.
-        for (clients, rate) in [
-            (options.clients, 0),
-            (1, options.events_per_s),
-            (options.clients, options.events_per_s),
-        ] {
+        // Outcome events change a model: against a daemon we did not start, only the
+        // variant without them runs.
+        let rate = if options.spawn { options.events_per_s } else { 0 };
+        let variants: &[(u64, u64)] = if options.spawn {
+            &[(options.clients, 0), (1, rate), (options.clients, rate)]
+        } else {
+            &[(options.clients, 0)]
+        };
+        for &(clients, rate) in variants {
             say(&format!(
                 "plan over {transport}, {clients} clients, {rate} events/s"
             ));
@@ -791,7 +795,17 @@ pub fn run(options: &BenchOptions, json_out: bool) -> Result<(), Failure> {
                 hist,
             });
         }
-        if mode == "adaptive" || !options.spawn {
+        if !options.spawn {
+            notes.push("freshness and the event-stream variants need --spawn: they would add outcome events to this daemon's model".into());
+            let mut client = Client::connect(&prefix).map_err(|e| Failure {
+                code: 3,
+                message: e.to_string(),
+            })?;
+            let stats = client.stats().map_err(|e| Failure::other(e.to_string()))?.value;
+            extra["rss_kib"] = json!(rss_kib(stats.pid));
+            extra["hot_path_allocations"] = json!(stats.hot_path_allocations);
+        }
+        if mode == "adaptive" {
             say("freshness");
             let f = freshness(&prefix, if options.quick { 50 } else { 1_000 })?;
             extra["freshness_us"] = json!({"p50": f.value_at_quantile(0.5) as f64 / 1000.0, "p99": f.value_at_quantile(0.99) as f64 / 1000.0});
@@ -965,10 +979,16 @@ fn table(doc: &Value) -> String {
             ratio(p50(q, "uds")),
         ));
     }
+    let freshness = match (
+        doc["freshness_us"]["p50"].as_f64(),
+        doc["freshness_us"]["p99"].as_f64(),
+    ) {
+        (Some(p50), Some(p99)) => format!("p50 {p50} us, p99 {p99} us"),
+        _ => "not measured".to_string(),
+    };
     out.push_str(&format!(
-        "freshness: p50 {} us, p99 {} us; re-solve one object {} us, all {} us; daemon RSS {} KiB; hot-path allocations {}\n",
-        doc["freshness_us"]["p50"], doc["freshness_us"]["p99"], doc["resolve_us"]["object"], doc["resolve_us"]["all"],
-        doc["rss_kib"], doc["hot_path_allocations"]
+        "freshness: {freshness}; re-solve one object {} us, all {} us; daemon RSS {} KiB; hot-path allocations {}\n",
+        doc["resolve_us"]["object"], doc["resolve_us"]["all"], doc["rss_kib"], doc["hot_path_allocations"]
     ));
     for note in doc["notes"].as_array().cloned().unwrap_or_default() {
         out.push_str(&format!("note: {}\n", note.as_str().unwrap_or("")));
