@@ -323,6 +323,24 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> StoreError + '_ {
     }
 }
 
+/// Writes `bytes` to `path` so that after a crash either the old file or the whole
+/// new one is there: a temporary file (owner-only), fsync, rename, fsync of the
+/// directory.
+fn write_durably(dir: &Path, tmp_name: &str, path: &Path, bytes: &[u8]) -> Result<(), StoreError> {
+    use std::os::unix::fs::OpenOptionsExt;
+    let tmp = dir.join(tmp_name);
+    let mut f = OpenOptions::new()
+        .write(true)
+        .create(true)
+        .truncate(true)
+        .mode(0o600)
+        .open(&tmp)
+        .map_err(io(&tmp))?;
+    f.write_all(bytes).and_then(|_| f.sync_all()).map_err(io(&tmp))?;
+    std::fs::rename(&tmp, path).map_err(io(path))?;
+    sync_dir(dir)
+}
+
 /// Fsyncs a directory so a rename or a new file in it is durable.
 fn sync_dir(dir: &Path) -> Result<(), StoreError> {
     File::open(dir).and_then(|d| d.sync_all()).map_err(io(dir))
@@ -388,19 +406,12 @@ impl StateDir {
             Ok(text) => parse_origin(&origin_path, &text)?,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
                 let origin: u128 = rand::random::<u128>() | 1;
-                let tmp = dir.join("ORIGIN.tmp");
-                let mut f = OpenOptions::new()
-                    .write(true)
-                    .create(true)
-                    .truncate(true)
-                    .mode(0o600)
-                    .open(&tmp)
-                    .map_err(io(&tmp))?;
-                writeln!(f, "{origin:032x}")
-                    .and_then(|_| f.sync_all())
-                    .map_err(io(&tmp))?;
-                std::fs::rename(&tmp, &origin_path).map_err(io(&origin_path))?;
-                sync_dir(dir)?;
+                write_durably(
+                    dir,
+                    "ORIGIN.tmp",
+                    &origin_path,
+                    format!("{origin:032x}\n").as_bytes(),
+                )?;
                 origin
             }
             Err(e) => return Err(io(&origin_path)(e)),
@@ -519,19 +530,7 @@ fn decode_snapshot(bytes: &[u8]) -> Result<Snapshot, (u64, &'static str)> {
 /// Writes a snapshot durably: a temporary file, fsync, rename, fsync of the directory.
 pub fn write_snapshot(dir: &Path, snapshot: &Snapshot) -> Result<PathBuf, StoreError> {
     let path = dir.join(format!("snapshot-{:020}.bin", snapshot.ledger.last_seq));
-    let tmp = dir.join("snapshot.tmp");
-    let bytes = encode_snapshot(snapshot);
-    use std::os::unix::fs::OpenOptionsExt;
-    let mut f = OpenOptions::new()
-        .write(true)
-        .create(true)
-        .truncate(true)
-        .mode(0o600)
-        .open(&tmp)
-        .map_err(io(&tmp))?;
-    f.write_all(&bytes).and_then(|_| f.sync_all()).map_err(io(&tmp))?;
-    std::fs::rename(&tmp, &path).map_err(io(&path))?;
-    sync_dir(dir)?;
+    write_durably(dir, "snapshot.tmp", &path, &encode_snapshot(snapshot))?;
     Ok(path)
 }
 

@@ -653,6 +653,18 @@ fn freshness(prefix: &str, samples: u64) -> Result<Histogram<u64>, Failure> {
     Ok(hist)
 }
 
+/// The daemon's resident memory and its count of allocations while handling requests.
+fn daemon_figures(prefix: &str, extra: &mut Value) -> Result<(), Failure> {
+    let mut client = Client::connect(prefix).map_err(|e| Failure {
+        code: 3,
+        message: e.to_string(),
+    })?;
+    let stats = client.stats().map_err(|e| Failure::other(e.to_string()))?.value;
+    extra["rss_kib"] = json!(rss_kib(stats.pid));
+    extra["hot_path_allocations"] = json!(stats.hot_path_allocations);
+    Ok(())
+}
+
 fn rss_kib(pid: u32) -> Option<u64> {
     let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
     status
@@ -797,25 +809,13 @@ pub fn run(options: &BenchOptions, json_out: bool) -> Result<(), Failure> {
         }
         if !options.spawn {
             notes.push("freshness and the event-stream variants need --spawn: they would add outcome events to this daemon's model".into());
-            let mut client = Client::connect(&prefix).map_err(|e| Failure {
-                code: 3,
-                message: e.to_string(),
-            })?;
-            let stats = client.stats().map_err(|e| Failure::other(e.to_string()))?.value;
-            extra["rss_kib"] = json!(rss_kib(stats.pid));
-            extra["hot_path_allocations"] = json!(stats.hot_path_allocations);
+            daemon_figures(&prefix, &mut extra)?;
         }
         if mode == "adaptive" {
             say("freshness");
             let f = freshness(&prefix, if options.quick { 50 } else { 1_000 })?;
             extra["freshness_us"] = json!({"p50": f.value_at_quantile(0.5) as f64 / 1000.0, "p99": f.value_at_quantile(0.99) as f64 / 1000.0});
-            let mut client = Client::connect(&prefix).map_err(|e| Failure {
-                code: 3,
-                message: e.to_string(),
-            })?;
-            let stats = client.stats().map_err(|e| Failure::other(e.to_string()))?.value;
-            extra["rss_kib"] = json!(rss_kib(stats.pid));
-            extra["hot_path_allocations"] = json!(stats.hot_path_allocations);
+            daemon_figures(&prefix, &mut extra)?;
         }
     }
     if options.spawn {
