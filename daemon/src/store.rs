@@ -541,6 +541,9 @@ pub struct LogWriter {
     file: File,
     durability: Durability,
     buffer: Vec<u8>,
+    /// Bytes of whole records in the segment: a failed append is cut back to it, so
+    /// a half-written batch never sits before later good records.
+    len: u64,
 }
 
 impl LogWriter {
@@ -562,12 +565,14 @@ impl LogWriter {
                 .map_err(io(&path))?;
             sync_dir(dir)?;
         }
+        let len = file.metadata().map_err(io(&path))?.len();
         Ok(LogWriter {
             dir: dir.to_path_buf(),
             path,
             file,
             durability,
             buffer: Vec::with_capacity(4096),
+            len,
         })
     }
 
@@ -578,10 +583,19 @@ impl LogWriter {
         for r in records {
             r.encode(&mut self.buffer);
         }
-        self.file.write_all(&self.buffer).map_err(io(&self.path))?;
-        if self.durability == Durability::Fsync {
-            self.file.sync_data().map_err(io(&self.path))?;
+        let written = self.file.write_all(&self.buffer).and_then(|_| {
+            if self.durability == Durability::Fsync {
+                self.file.sync_data()
+            } else {
+                Ok(())
+            }
+        });
+        if let Err(error) = written {
+            // Best effort: if even this fails, recovery sees a torn tail or damage.
+            let _ = self.file.set_len(self.len);
+            return Err(io(&self.path)(error));
         }
+        self.len += self.buffer.len() as u64;
         Ok(())
     }
 
@@ -904,4 +918,99 @@ pub fn plan_import(ledger: &Ledger, own_origin: u128, export: &Export) -> Result
         last: export.last,
         counts: delta,
     }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn outcome(seq: u64) -> Record {
+        Record::Outcome {
+            seq,
+            outcome: Outcome {
+                object: ObjectId(1),
+                from: GraspId(9),
+                to: GraspId(8),
+                success: seq.is_multiple_of(2),
+            },
+        }
+    }
+
+    #[test]
+    fn records_round_trip_and_recover_in_order() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut log = LogWriter::open(dir.path(), 1, Durability::Os).unwrap();
+        let mut counts = Counts::new();
+        counts.insert((2, 8, 6), (5, 3));
+        let import = Record::Import {
+            seq: 3,
+            origin: 77,
+            first: 1,
+            last: 9,
+            counts,
+        };
+        log.append(&[outcome(1), outcome(2), import.clone()]).unwrap();
+        let (ledger, report) = recover(dir.path(), 0, RecoverMode::ReadOnly).unwrap();
+        assert_eq!((ledger.last_seq, report.replayed), (3, 3));
+        assert_eq!(ledger.own.get(&(1, 9, 8)), Some(&(2, 1)));
+        assert_eq!(ledger.imports[&77].counts.get(&(2, 8, 6)), Some(&(5, 3)));
+    }
+
+    #[test]
+    fn a_failed_append_is_cut_back_so_later_records_stay_readable() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut log = LogWriter::open(dir.path(), 1, Durability::Os).unwrap();
+        log.append(&[outcome(1)]).unwrap();
+        // Simulate a half-written batch: garbage past the last whole record, then the
+        // writer's own recovery from the failed write.
+        std::fs::OpenOptions::new()
+            .append(true)
+            .open(&log.path)
+            .unwrap()
+            .write_all(&[1, 2, 3])
+            .unwrap();
+        log.file.set_len(log.len).unwrap();
+        log.append(&[outcome(2)]).unwrap();
+        let (ledger, report) = recover(dir.path(), 0, RecoverMode::ReadOnly).unwrap();
+        assert_eq!((ledger.last_seq, report.replayed, report.torn), (2, 2, None));
+    }
+
+    #[test]
+    fn imports_add_only_what_is_new() {
+        let mut ledger = Ledger::default();
+        let mut counts = Counts::new();
+        counts.insert((8, 9, 8), (10, 7));
+        let export = Export {
+            origin: 5,
+            first: 1,
+            last: 20,
+            counts: counts.clone(),
+        };
+        let ImportPlan::Apply(record) = plan_import(&ledger, 1, &export).unwrap() else {
+            panic!("expected counts")
+        };
+        ledger.apply(&record);
+        assert_eq!(
+            plan_import(&ledger, 1, &export).unwrap(),
+            ImportPlan::AlreadyImported { last: 20 }
+        );
+        counts.insert((8, 9, 8), (15, 10));
+        let newer = Export {
+            origin: 5,
+            first: 1,
+            last: 30,
+            counts,
+        };
+        let ImportPlan::Apply(Record::Import { counts: delta, .. }) =
+            plan_import(&ledger, 1, &newer).unwrap()
+        else {
+            panic!("expected counts")
+        };
+        assert_eq!(delta.get(&(8, 9, 8)), Some(&(5, 3)));
+        assert!(
+            plan_import(&ledger, 5, &newer)
+                .unwrap_err()
+                .contains("this robot itself")
+        );
+    }
 }
