@@ -29,6 +29,7 @@
 
 mod graph;
 mod keygrasps;
+mod learning;
 mod model;
 mod objects;
 mod planner;
@@ -40,6 +41,11 @@ mod taxonomy;
 
 pub use graph::transition_graph_dot;
 pub use keygrasps::{KeyGraspScore, key_grasps};
+pub use learning::{
+    DEFAULT_POLICY_PRIOR_WEIGHT, DemonstratedPolicy, LearningPoint, Observe, Selection,
+    TEACHER_NOISE_VARIANCE, Teacher, TeacherBehaviour, bhattacharyya_distance, euclidean_distance,
+    learn_from_teacher,
+};
 pub use model::{DEFAULT_PRIOR_WEIGHT, Fnv1a, ModelError, Observed, Outcome, TransitionModel, eq_4_19};
 pub use objects::{
     CatalogError, Classification, ClassifyError, Gaussian, MAX_OBJECT_CLASSES, ObjectCatalog, ObjectClass,

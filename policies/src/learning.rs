@@ -1,0 +1,365 @@
+//! Learning a policy from demonstrations (sections 4.5-4.6): a Dirichlet over next
+//! grasps per parent set (state, task) of one object, initialised from Algorithm 1,
+//! updated by counts (eq. 4.23); its normalised entropy (eq. 4.24-4.25) picks what to
+//! ask a human next; a simulated teacher (5.1.1) produces demonstrations.
+//!
+//! Seeded randomness only (`rand` with explicit seeds): experiments replay exactly.
+
+use crate::model::TransitionModel;
+use crate::objects::ObjectId;
+use crate::policy::PolicySet;
+use rand::Rng;
+
+/// The seed's prior weight h_i for demonstrated policies.
+pub const DEFAULT_POLICY_PRIOR_WEIGHT: f64 = 30.0;
+
+/// The seed's variance of the simulated teacher's noise.
+pub const TEACHER_NOISE_VARIANCE: f64 = 0.02;
+
+/// A stochastic policy for one object: for every (state, task), a distribution over the
+/// next grasp, as prior pseudo-counts h * q0 plus observed demonstrations.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DemonstratedPolicy {
+    n: usize,
+    weight: f64,
+    /// q0 per (task, state, action), from Algorithm 1.
+    prior: Vec<f64>,
+    /// Observed choices per (task, state, action).
+    counts: Vec<u64>,
+    /// Observed choices per (task, state).
+    totals: Vec<u64>,
+}
+
+impl DemonstratedPolicy {
+    /// Algorithm 1 on a transition matrix: q0 proportional to Q* = p(s -> j) V*_{D-1}(j)
+    /// over moves j != s; `weight` is h_i of eq. 4.23.
+    ///
+    /// ```
+    /// use inhand_policies::*;
+    /// let planner = Planner::shipped();
+    /// let orange = planner.objects().resolve("orange").unwrap();
+    /// let policy = DemonstratedPolicy::from_matrix(planner.model().matrix(orange).unwrap(), 33, 9, 30.0);
+    /// assert!(policy.parent_sets().len() > 100);
+    /// ```
+    pub fn from_matrix(p: &[f64], n: usize, horizon: usize, weight: f64) -> DemonstratedPolicy {
+        let model = TransitionModel::from_initial(n, 1.0, vec![p.to_vec()]);
+        let policies = PolicySet::solve(&model, horizon);
+        let mut prior = vec![0.0; n * n * n];
+        let mut q = vec![0.0; n];
+        for task in 0..n {
+            for state in 0..n {
+                policies.action_distribution(&model, ObjectId(0), state, task, &mut q);
+                prior[(task * n + state) * n..(task * n + state + 1) * n].copy_from_slice(&q);
+            }
+        }
+        DemonstratedPolicy {
+            n,
+            weight,
+            prior,
+            counts: vec![0; n * n * n],
+            totals: vec![0; n * n],
+        }
+    }
+
+    /// The policy of an object of a model.
+    pub fn from_model(
+        model: &TransitionModel,
+        object: ObjectId,
+        horizon: usize,
+        weight: f64,
+    ) -> Option<DemonstratedPolicy> {
+        Some(DemonstratedPolicy::from_matrix(
+            model.matrix(object)?,
+            model.states(),
+            horizon,
+            weight,
+        ))
+    }
+
+    /// Number of states.
+    pub fn states(&self) -> usize {
+        self.n
+    }
+
+    /// q(action | state, task) = (h q0 + N_a) / (h + N), eq. 4.23.
+    pub fn q(&self, state: usize, task: usize, action: usize) -> f64 {
+        let n = self.n;
+        let k = (task * n + state) * n + action;
+        let total = self.totals[task * n + state] as f64;
+        (self.weight * self.prior[k] + self.counts[k] as f64) / (self.weight + total)
+    }
+
+    /// Writes the distribution at (state, task) into `out[..n]`.
+    pub fn distribution(&self, state: usize, task: usize, out: &mut [f64]) {
+        for (a, slot) in out.iter_mut().enumerate().take(self.n) {
+            *slot = self.q(state, task, a);
+        }
+    }
+
+    /// Counts one demonstrated choice.
+    pub fn observe(&mut self, state: usize, task: usize, action: usize) {
+        let n = self.n;
+        if state < n && task < n && action < n {
+            self.counts[(task * n + state) * n + action] += 1;
+            self.totals[task * n + state] += 1;
+        }
+    }
+
+    /// The feasible actions of (state, task): those with q0 > 0.
+    pub fn feasible(&self, state: usize, task: usize) -> impl Iterator<Item = usize> + '_ {
+        let n = self.n;
+        (0..n).filter(move |&a| self.prior[(task * n + state) * n + a] > 0.0)
+    }
+
+    /// Every (state, task) with at least one feasible action, in order.
+    pub fn parent_sets(&self) -> Vec<(usize, usize)> {
+        (0..self.n)
+            .flat_map(|task| (0..self.n).map(move |state| (state, task)))
+            .filter(|&(s, t)| self.feasible(s, t).next().is_some())
+            .collect()
+    }
+
+    /// Entropy over the feasible actions, eq. 4.24.
+    pub fn entropy(&self, state: usize, task: usize) -> f64 {
+        self.feasible(state, task)
+            .map(|a| self.q(state, task, a))
+            .filter(|&q| q > 0.0)
+            .map(|q| -q * q.ln())
+            .sum()
+    }
+
+    /// Entropy normalised by that of the uniform distribution over the same feasible
+    /// actions, eq. 4.25: in [0, 1], 0 for a single feasible action.
+    pub fn normalised_entropy(&self, state: usize, task: usize) -> f64 {
+        let fa = self.feasible(state, task).count();
+        if fa < 2 {
+            0.0
+        } else {
+            self.entropy(state, task) / (fa as f64).ln()
+        }
+    }
+
+    /// The `count` parent sets of highest normalised entropy (ties by order): what to
+    /// ask a human to demonstrate next.
+    pub fn most_uncertain(&self, count: usize) -> Vec<(usize, usize)> {
+        let mut sets: Vec<((usize, usize), f64)> = self
+            .parent_sets()
+            .into_iter()
+            .map(|ps| (ps, self.normalised_entropy(ps.0, ps.1)))
+            .collect();
+        sets.sort_by(|a, b| b.1.total_cmp(&a.1));
+        sets.into_iter().take(count).map(|(ps, _)| ps).collect()
+    }
+
+    /// Total entropy over all parent sets.
+    pub fn total_entropy(&self) -> f64 {
+        self.parent_sets().iter().map(|&(s, t)| self.entropy(s, t)).sum()
+    }
+
+    /// The greedy walk from `from` to `to` (the most probable action at each step), at
+    /// most `max_steps` transitions; `None` if it does not reach `to`.
+    pub fn greedy_sequence(&self, from: usize, to: usize, max_steps: usize) -> Option<Vec<usize>> {
+        let mut sequence = vec![from];
+        let mut s = from;
+        while s != to {
+            if sequence.len() > max_steps {
+                return None;
+            }
+            let next = self
+                .feasible(s, to)
+                .max_by(|&a, &b| self.q(s, to, a).total_cmp(&self.q(s, to, b)).then(b.cmp(&a)))?;
+            sequence.push(next);
+            s = next;
+        }
+        Some(sequence)
+    }
+}
+
+/// Euclidean distance between two policies over the parent sets of `a`.
+pub fn euclidean_distance(a: &DemonstratedPolicy, b: &DemonstratedPolicy) -> f64 {
+    let n = a.n;
+    a.parent_sets()
+        .iter()
+        .map(|&(s, t)| (0..n).map(|j| (a.q(s, t, j) - b.q(s, t, j)).powi(2)).sum::<f64>())
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// Bhattacharyya distance summed over the parent sets of `a`: -ln of the overlap
+/// sum_j sqrt(q_a q_b) per set.
+pub fn bhattacharyya_distance(a: &DemonstratedPolicy, b: &DemonstratedPolicy) -> f64 {
+    let n = a.n;
+    a.parent_sets()
+        .iter()
+        .map(|&(s, t)| {
+            let overlap: f64 = (0..n).map(|j| (a.q(s, t, j) * b.q(s, t, j)).sqrt()).sum();
+            -overlap.max(1e-300).ln()
+        })
+        .sum()
+}
+
+/// How the simulated teacher chooses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TeacherBehaviour {
+    /// Draws each action from its policy.
+    Stochastic,
+    /// Always takes its best action.
+    Greedy,
+}
+
+/// The simulated human of 5.1.1: the prior with Gaussian noise on every feasible
+/// transition probability, truncated to [0, 1], and the policy rebuilt from it.
+#[derive(Clone, Debug)]
+pub struct Teacher {
+    /// Its policy (no observations: its q is Algorithm 1 on its own model).
+    pub policy: DemonstratedPolicy,
+    /// How it chooses.
+    pub behaviour: TeacherBehaviour,
+    horizon: usize,
+}
+
+impl Teacher {
+    /// A teacher from the prior matrix `p` (n x n) with noise of `variance`.
+    pub fn new(
+        p: &[f64],
+        n: usize,
+        horizon: usize,
+        variance: f64,
+        behaviour: TeacherBehaviour,
+        rng: &mut impl Rng,
+    ) -> Teacher {
+        let sd = variance.sqrt();
+        let noisy: Vec<f64> = p
+            .iter()
+            .enumerate()
+            .map(|(k, &v)| {
+                if k / n == k % n || v <= 0.0 {
+                    v
+                } else {
+                    // Box-Muller: a standard normal from two uniforms.
+                    let (u1, u2): (f64, f64) = (rng.random::<f64>().max(1e-300), rng.random());
+                    let z = (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos();
+                    (v + sd * z).clamp(0.0, 1.0)
+                }
+            })
+            .collect();
+        Teacher {
+            policy: DemonstratedPolicy::from_matrix(&noisy, n, horizon, 1.0),
+            behaviour,
+            horizon,
+        }
+    }
+
+    fn choose(&self, state: usize, task: usize, rng: &mut impl Rng) -> Option<usize> {
+        let feasible: Vec<usize> = self.policy.feasible(state, task).collect();
+        match self.behaviour {
+            TeacherBehaviour::Greedy => feasible.iter().copied().max_by(|&a, &b| {
+                self.policy
+                    .q(state, task, a)
+                    .total_cmp(&self.policy.q(state, task, b))
+                    .then(b.cmp(&a))
+            }),
+            TeacherBehaviour::Stochastic => {
+                let mut x = rng.random::<f64>();
+                for &a in &feasible {
+                    x -= self.policy.q(state, task, a);
+                    if x <= 0.0 {
+                        return Some(a);
+                    }
+                }
+                feasible.last().copied()
+            }
+        }
+    }
+
+    /// A demonstration from `state` to `task`: the transitions (state, action) the
+    /// teacher takes, at most its horizon of them.
+    pub fn demonstrate(&self, state: usize, task: usize, rng: &mut impl Rng) -> Vec<(usize, usize)> {
+        let mut out = Vec::new();
+        let mut s = state;
+        while s != task && out.len() < self.horizon {
+            let Some(a) = self.choose(s, task, rng) else { break };
+            out.push((s, a));
+            s = a;
+        }
+        out
+    }
+}
+
+/// Whether a demonstration teaches its first transition only or all of them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Observe {
+    /// The first transition of each demonstrated sequence.
+    First,
+    /// Every transition of it.
+    All,
+}
+
+/// How the next parent sets to demonstrate are chosen.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Selection {
+    /// At random.
+    Batch,
+    /// The highest normalised entropy.
+    Active,
+}
+
+/// One point of a learning curve.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LearningPoint {
+    /// Transitions observed so far.
+    pub observed: u64,
+    /// Euclidean distance to the teacher.
+    pub euclidean: f64,
+    /// Bhattacharyya distance to the teacher.
+    pub bhattacharyya: f64,
+    /// The learner's total entropy.
+    pub entropy: f64,
+}
+
+/// Learns from the teacher in rounds of `set_size` parent sets, until `transitions` are
+/// observed; returns the curve (one point per round, the first before any).
+pub fn learn_from_teacher(
+    learner: &mut DemonstratedPolicy,
+    teacher: &Teacher,
+    selection: Selection,
+    observe: Observe,
+    set_size: usize,
+    transitions: u64,
+    rng: &mut impl Rng,
+) -> Vec<LearningPoint> {
+    let point = |l: &DemonstratedPolicy, observed| LearningPoint {
+        observed,
+        euclidean: euclidean_distance(l, &teacher.policy),
+        bhattacharyya: bhattacharyya_distance(l, &teacher.policy),
+        entropy: l.total_entropy(),
+    };
+    let sets = learner.parent_sets();
+    let mut curve = vec![point(learner, 0)];
+    let mut observed = 0u64;
+    while observed < transitions && !sets.is_empty() {
+        let round: Vec<(usize, usize)> = match selection {
+            Selection::Batch => (0..set_size)
+                .map(|_| sets[rng.random_range(0..sets.len())])
+                .collect(),
+            Selection::Active => learner.most_uncertain(set_size),
+        };
+        let before = observed;
+        for (state, task) in round {
+            let demo = teacher.demonstrate(state, task, rng);
+            let taken = match observe {
+                Observe::First => &demo[..demo.len().min(1)],
+                Observe::All => &demo[..],
+            };
+            for &(s, a) in taken {
+                learner.observe(s, task, a);
+                observed += 1;
+            }
+        }
+        curve.push(point(learner, observed));
+        if observed == before {
+            break; // nothing left to learn from these sets
+        }
+    }
+    curve
+}

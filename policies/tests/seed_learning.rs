@@ -1,0 +1,211 @@
+//! The seed's learning-from-demonstration observations (5.1.1), with fixed seeds and
+//! sensible margins. Sizes are reduced from the seed's to keep the suite short.
+
+use inhand_policies::*;
+use rand::SeedableRng;
+
+struct Setup {
+    prior: Vec<f64>,
+}
+
+fn orange() -> Setup {
+    let planner = Planner::shipped();
+    let orange = planner.objects().resolve("orange").unwrap();
+    Setup {
+        prior: planner.model().matrix(orange).unwrap().to_vec(),
+    }
+}
+
+fn run(
+    s: &Setup,
+    behaviour: TeacherBehaviour,
+    selection: Selection,
+    observe: Observe,
+    set_size: usize,
+    transitions: u64,
+    seed: u64,
+) -> Vec<LearningPoint> {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+    let teacher = Teacher::new(&s.prior, 33, 9, TEACHER_NOISE_VARIANCE, behaviour, &mut rng);
+    let mut learner = DemonstratedPolicy::from_matrix(&s.prior, 33, 9, DEFAULT_POLICY_PRIOR_WEIGHT);
+    learn_from_teacher(
+        &mut learner,
+        &teacher,
+        selection,
+        observe,
+        set_size,
+        transitions,
+        &mut rng,
+    )
+}
+
+#[test]
+fn batch_and_active_both_end_closer_to_the_teacher() {
+    let s = orange();
+    let batch = run(
+        &s,
+        TeacherBehaviour::Stochastic,
+        Selection::Batch,
+        Observe::All,
+        100,
+        20_000,
+        3,
+    );
+    let active = run(
+        &s,
+        TeacherBehaviour::Stochastic,
+        Selection::Active,
+        Observe::All,
+        100,
+        20_000,
+        3,
+    );
+    for (name, c, factor) in [("batch", &batch, 0.7), ("active", &active, 0.9)] {
+        let (first, last) = (c[0], *c.last().unwrap());
+        assert!(last.observed >= 20_000);
+        assert!(
+            last.euclidean < factor * first.euclidean,
+            "{name}: {} -> {}",
+            first.euclidean,
+            last.euclidean
+        );
+        assert!(
+            last.bhattacharyya < factor * first.bhattacharyya,
+            "{name}: {} -> {}",
+            first.bhattacharyya,
+            last.bhattacharyya
+        );
+    }
+}
+
+#[test]
+fn a_greedy_teacher_drives_entropy_down_and_is_not_the_stochastic_teacher() {
+    let s = orange();
+    let greedy = run(
+        &s,
+        TeacherBehaviour::Greedy,
+        Selection::Batch,
+        Observe::All,
+        100,
+        20_000,
+        3,
+    );
+    let stochastic = run(
+        &s,
+        TeacherBehaviour::Stochastic,
+        Selection::Batch,
+        Observe::All,
+        100,
+        20_000,
+        3,
+    );
+    let (first, last) = (greedy[0], *greedy.last().unwrap());
+    assert!(
+        last.entropy < 0.6 * first.entropy,
+        "entropy {} -> {}",
+        first.entropy,
+        last.entropy
+    );
+    // Distances are to each run's own teacher: the greedy learner ends far from a
+    // stochastic policy, the stochastic one close to it.
+    let end_stochastic = stochastic.last().unwrap().euclidean;
+    assert!(
+        last.euclidean > 2.0 * end_stochastic,
+        "greedy {} vs stochastic {}",
+        last.euclidean,
+        end_stochastic
+    );
+}
+
+#[test]
+fn active_learning_with_set_size_1_plateaus_and_larger_sets_end_closer() {
+    let s = orange();
+    let one = run(
+        &s,
+        TeacherBehaviour::Stochastic,
+        Selection::Active,
+        Observe::All,
+        1,
+        4_000,
+        5,
+    );
+    let ten = run(
+        &s,
+        TeacherBehaviour::Stochastic,
+        Selection::Active,
+        Observe::All,
+        10,
+        4_000,
+        5,
+    );
+    let at = |c: &[LearningPoint], n: u64| c.iter().find(|p| p.observed >= n).copied().unwrap();
+    let (start, mid, end) = (one[0], at(&one, 2_000), *one.last().unwrap());
+    // The second 2,000 transitions gain less than a fifth of what the first did: it
+    // keeps asking for the parent set whose entropy cannot drop.
+    let (early, late) = (start.euclidean - mid.euclidean, mid.euclidean - end.euclidean);
+    assert!(
+        late < 0.2 * early,
+        "set size 1: {} -> {} -> {}",
+        start.euclidean,
+        mid.euclidean,
+        end.euclidean
+    );
+    assert!(
+        ten.last().unwrap().euclidean < end.euclidean,
+        "set size 10 {} vs 1 {}",
+        ten.last().unwrap().euclidean,
+        end.euclidean
+    );
+}
+
+#[test]
+fn batch_wins_the_long_run_in_first_transition_learning() {
+    let s = orange();
+    let batch = run(
+        &s,
+        TeacherBehaviour::Stochastic,
+        Selection::Batch,
+        Observe::First,
+        100,
+        20_000,
+        7,
+    );
+    let active = run(
+        &s,
+        TeacherBehaviour::Stochastic,
+        Selection::Active,
+        Observe::First,
+        100,
+        20_000,
+        7,
+    );
+    let (b, a) = (batch.last().unwrap(), active.last().unwrap());
+    assert!(
+        b.euclidean < 0.8 * a.euclidean,
+        "batch {} vs active {}",
+        b.euclidean,
+        a.euclidean
+    );
+}
+
+#[test]
+fn the_learned_policy_starts_as_algorithm_1_and_plans_like_the_model() {
+    let planner = Planner::shipped();
+    let pen = planner.objects().resolve("pen").unwrap();
+    let policy = DemonstratedPolicy::from_model(planner.model(), pen, 9, 30.0).unwrap();
+    // The greedy walk of Algorithm 1's policy is the optimal plan.
+    let walk = policy.greedy_sequence(7, 14, 9).unwrap();
+    let plan = planner
+        .plan(
+            &PlanRequest::new(pen, GraspId(8), GraspId(15)),
+            &mut planner.scratch(),
+        )
+        .unwrap();
+    assert_eq!(walk.iter().map(|&s| s as u16).collect::<Vec<_>>(), plan.states());
+    // q sums to 1 at a parent set, and H' is in [0, 1].
+    let mut q = vec![0.0; 33];
+    policy.distribution(7, 14, &mut q);
+    assert!((q.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+    let h = policy.normalised_entropy(7, 14);
+    assert!((0.0..=1.0).contains(&h));
+}
