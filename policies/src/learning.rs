@@ -363,3 +363,287 @@ pub fn learn_from_teacher(
     }
     curve
 }
+
+/// A robot whose true transition probabilities differ from the prior: noise of
+/// standard deviation `spread` on every feasible transition, and a share `broken` of
+/// them impossible for its hand.
+#[derive(Clone, Debug)]
+pub struct SimulatedRobot {
+    n: usize,
+    /// True p, row-major n x n.
+    pub p: Vec<f64>,
+}
+
+impl SimulatedRobot {
+    /// A robot from a prior matrix.
+    pub fn new(prior: &[f64], n: usize, spread: f64, broken: f64, rng: &mut impl Rng) -> SimulatedRobot {
+        let p = prior
+            .iter()
+            .enumerate()
+            .map(|(k, &v)| {
+                if k / n == k % n {
+                    1.0
+                } else if v <= 0.0 || rng.random::<f64>() < broken {
+                    0.0
+                } else {
+                    (v + rng.random_range(-spread..spread)).clamp(0.0, 0.99)
+                }
+            })
+            .collect();
+        SimulatedRobot { n, p }
+    }
+
+    /// Tries `from -> to`: true with the transition's true probability.
+    pub fn attempt(&self, from: usize, to: usize, rng: &mut impl Rng) -> bool {
+        rng.random::<f64>() < self.p[from * self.n + to]
+    }
+
+    /// The true success probability of a state sequence.
+    pub fn probability(&self, states: &[usize]) -> f64 {
+        states.windows(2).map(|w| self.p[w[0] * self.n + w[1]]).product()
+    }
+}
+
+/// How the next physical trial is chosen.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TrialStrategy {
+    /// A random transition the prior allows; learning P (eq. 4.19).
+    Random,
+    /// The transition whose outcome most changes the plans that matter: the number of
+    /// optimal plans (over all start and task grasps) that use it, under a model drawn
+    /// from the Beta posteriors (Thompson sampling), times the variance of its
+    /// posterior; learning P.
+    Active,
+    /// Random trials counted into a demonstrated policy (success +1, failure -1,
+    /// floored at 0), the seed's primitive method; plans are its greedy walks.
+    PolicyCounts,
+}
+
+/// One point of a self-experience curve.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrialPoint {
+    /// Physical trials so far.
+    pub trials: u64,
+    /// Mean over (start, task) pairs of the true success probability of the plan the
+    /// strategy gives, relative to the true optimum.
+    pub relative_success: f64,
+}
+
+/// The transitions worth trying next, best first: (from, to, score) with score =
+/// (optimal plans using it) x (Beta posterior variance of its p).
+pub fn rank_trials(model: &TransitionModel, object: ObjectId, horizon: usize) -> Vec<(usize, usize, f64)> {
+    match model.matrix(object) {
+        Some(p) => trial_scores(model, object, horizon, p),
+        None => Vec::new(),
+    }
+}
+
+/// Scores every feasible transition by (optimal plans using it under `plans_on`) x
+/// (Beta posterior variance of its p under `model`).
+fn trial_scores(
+    model: &TransitionModel,
+    object: ObjectId,
+    horizon: usize,
+    plans_on: &[f64],
+) -> Vec<(usize, usize, f64)> {
+    let n = model.states();
+    let single = TransitionModel::from_initial(n, 1.0, vec![plans_on.to_vec()]);
+    let policies = PolicySet::solve(&single, horizon);
+    let mut usage = vec![0u64; n * n];
+    for task in 0..n {
+        for start in 0..n {
+            let plan = policies.plan(&single, ObjectId(0), start, task);
+            for w in plan.states().windows(2) {
+                usage[usize::from(w[0]) * n + usize::from(w[1])] += 1;
+            }
+        }
+    }
+    let mut out: Vec<(usize, usize, f64)> = (0..n * n)
+        .filter(|&k| {
+            k / n != k % n && model.initial_probability(object, from_index(k / n), from_index(k % n)) > 0.0
+        })
+        .map(|k| {
+            let (alpha, beta) = beta_posterior(model, object, k / n, k % n);
+            let variance = alpha * beta / ((alpha + beta).powi(2) * (alpha + beta + 1.0));
+            (k / n, k % n, (usage[k] as f64 + 1e-3) * variance)
+        })
+        .collect();
+    out.sort_by(|a, b| b.2.total_cmp(&a.2).then((a.0, a.1).cmp(&(b.0, b.1))));
+    out
+}
+
+/// The Beta posterior of p(i -> j): alpha = ha p0 + Ns, beta = ha (1 - p0) + Na - Ns.
+fn beta_posterior(model: &TransitionModel, object: ObjectId, i: usize, j: usize) -> (f64, f64) {
+    let ha = model.prior_weight();
+    let (na, ns) = model.observed(object, from_index(i), from_index(j));
+    let p0 = model.initial_probability(object, from_index(i), from_index(j));
+    (ha * p0 + ns as f64, ha * (1.0 - p0) + (na - ns) as f64)
+}
+
+/// Thompson sampling: every feasible p drawn from its Beta posterior.
+fn sample_matrix(model: &TransitionModel, object: ObjectId, rng: &mut impl Rng) -> Vec<f64> {
+    use rand_distr::Distribution;
+    let n = model.states();
+    (0..n * n)
+        .map(|k| {
+            let (i, j) = (k / n, k % n);
+            if i == j {
+                return 1.0;
+            }
+            let (alpha, beta) = beta_posterior(model, object, i, j);
+            if model.initial_probability(object, from_index(i), from_index(j)) <= 0.0 && alpha <= 0.0 {
+                return 0.0;
+            }
+            rand_distr::Beta::new(alpha.max(1e-6), beta.max(1e-6)).map_or(0.0, |d| d.sample(rng))
+        })
+        .collect()
+}
+
+fn from_index(i: usize) -> crate::taxonomy::GraspId {
+    crate::taxonomy::GraspId::from_index(i)
+}
+
+/// A self-experience run: the strategy, how many trials, how often to measure.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TrialRun {
+    /// How trials are chosen and learned from.
+    pub strategy: TrialStrategy,
+    /// Physical trials in all.
+    pub trials: u64,
+    /// Measure every this many trials.
+    pub every: u64,
+    /// The planning horizon.
+    pub horizon: usize,
+}
+
+/// Learns from simulated physical trials on `robot` for one object of `model`.
+pub fn learn_from_trials(
+    model: &TransitionModel,
+    object: ObjectId,
+    robot: &SimulatedRobot,
+    run: TrialRun,
+    rng: &mut impl Rng,
+) -> Vec<TrialPoint> {
+    let TrialRun {
+        strategy,
+        trials,
+        every,
+        horizon,
+    } = run;
+    let n = model.states();
+    let prior = model.matrix(object).map(<[f64]>::to_vec).unwrap_or_default();
+    let mut learned = TransitionModel::from_initial(n, model.prior_weight(), vec![prior.clone()]);
+    let policy = DemonstratedPolicy::from_matrix(&prior, n, horizon, DEFAULT_POLICY_PRIOR_WEIGHT);
+    let mut counts = vec![0i64; n * n]; // policy-counts: per transition, applied to every task
+    let candidates: Vec<(usize, usize)> = (0..n * n)
+        .filter(|&k| k / n != k % n && prior[k] > 0.0)
+        .map(|k| (k / n, k % n))
+        .collect();
+    // The truth's optimum per (start, task), where the truth can reach the task at all.
+    let truth = PolicySet::solve(
+        &TransitionModel::from_initial(n, 1.0, vec![robot.p.clone()]),
+        horizon,
+    );
+    let truth_model = TransitionModel::from_initial(n, 1.0, vec![robot.p.clone()]);
+    let pairs: Vec<(usize, usize, f64)> = (0..n)
+        .flat_map(|t| (0..n).map(move |s| (s, t)))
+        .filter(|(s, t)| s != t)
+        .filter_map(|(s, t)| {
+            let best = truth.plan(&truth_model, ObjectId(0), s, t).probability();
+            (best > 0.0).then_some((s, t, best))
+        })
+        .collect();
+    let measure = |learned: &TransitionModel, policy: &DemonstratedPolicy, counts: &[i64]| -> f64 {
+        if pairs.is_empty() {
+            return 1.0;
+        }
+        let total: f64 = match strategy {
+            TrialStrategy::PolicyCounts => pairs
+                .iter()
+                .map(|&(s, t, best)| {
+                    let walk = greedy_with_counts(policy, counts, s, t, horizon);
+                    walk.map_or(0.0, |w| robot.probability(&w)) / best
+                })
+                .sum(),
+            _ => {
+                let solved = PolicySet::solve(learned, horizon);
+                pairs
+                    .iter()
+                    .map(|&(s, t, best)| {
+                        let plan = solved.plan(learned, ObjectId(0), s, t);
+                        let states: Vec<usize> = plan.states().iter().map(|&x| usize::from(x)).collect();
+                        robot.probability(&states) / best
+                    })
+                    .sum()
+            }
+        };
+        total / pairs.len() as f64
+    };
+    let mut curve = vec![TrialPoint {
+        trials: 0,
+        relative_success: measure(&learned, &policy, &counts),
+    }];
+    for trial in 1..=trials {
+        if candidates.is_empty() {
+            break;
+        }
+        let (i, j) = match strategy {
+            TrialStrategy::Active => {
+                let sampled = sample_matrix(&learned, ObjectId(0), rng);
+                trial_scores(&learned, ObjectId(0), horizon, &sampled)
+                    .first()
+                    .map(|t| (t.0, t.1))
+                    .unwrap_or(candidates[0])
+            }
+            _ => candidates[rng.random_range(0..candidates.len())],
+        };
+        let success = robot.attempt(i, j, rng);
+        match strategy {
+            TrialStrategy::PolicyCounts => {
+                let c = &mut counts[i * n + j];
+                *c = if success { *c + 1 } else { (*c - 1).max(0) };
+            }
+            _ => {
+                let _ = learned.fold_outcome(crate::model::Outcome {
+                    object: ObjectId(0),
+                    from: from_index(i),
+                    to: from_index(j),
+                    success,
+                });
+            }
+        }
+        if trial % every == 0 || trial == trials {
+            curve.push(TrialPoint {
+                trials: trial,
+                relative_success: measure(&learned, &policy, &counts),
+            });
+        }
+    }
+    curve
+}
+
+/// The greedy walk of a demonstrated policy whose counts are the per-transition robot
+/// counts (the same for every task): q proportional to h q0 + N.
+fn greedy_with_counts(
+    policy: &DemonstratedPolicy,
+    counts: &[i64],
+    from: usize,
+    to: usize,
+    max_steps: usize,
+) -> Option<Vec<usize>> {
+    let n = policy.states();
+    let mut sequence = vec![from];
+    let mut s = from;
+    while s != to {
+        if sequence.len() > max_steps {
+            return None;
+        }
+        let score = |a: usize| policy.weight * policy.prior[(to * n + s) * n + a] + counts[s * n + a] as f64;
+        let next = policy
+            .feasible(s, to)
+            .max_by(|&a, &b| score(a).total_cmp(&score(b)).then(b.cmp(&a)))?;
+        sequence.push(next);
+        s = next;
+    }
+    Some(sequence)
+}

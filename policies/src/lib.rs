@@ -42,9 +42,9 @@ mod taxonomy;
 pub use graph::transition_graph_dot;
 pub use keygrasps::{KeyGraspScore, key_grasps};
 pub use learning::{
-    DEFAULT_POLICY_PRIOR_WEIGHT, DemonstratedPolicy, LearningPoint, Observe, Selection,
-    TEACHER_NOISE_VARIANCE, Teacher, TeacherBehaviour, bhattacharyya_distance, euclidean_distance,
-    learn_from_teacher,
+    DEFAULT_POLICY_PRIOR_WEIGHT, DemonstratedPolicy, LearningPoint, Observe, Selection, SimulatedRobot,
+    TEACHER_NOISE_VARIANCE, Teacher, TeacherBehaviour, TrialPoint, TrialRun, TrialStrategy,
+    bhattacharyya_distance, euclidean_distance, learn_from_teacher, learn_from_trials, rank_trials,
 };
 pub use model::{DEFAULT_PRIOR_WEIGHT, Fnv1a, ModelError, Observed, Outcome, TransitionModel, eq_4_19};
 pub use objects::{

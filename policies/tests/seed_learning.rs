@@ -209,3 +209,55 @@ fn the_learned_policy_starts_as_algorithm_1_and_plans_like_the_model() {
     let h = policy.normalised_entropy(7, 14);
     assert!((0.0..=1.0).contains(&h));
 }
+
+fn trials(strategy: TrialStrategy, n: u64, seed: u64) -> Vec<TrialPoint> {
+    let planner = Planner::shipped();
+    let orange = planner.objects().resolve("orange").unwrap();
+    let prior = planner.model().matrix(orange).unwrap();
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+    let robot = SimulatedRobot::new(prior, 33, 0.3, 0.15, &mut rng);
+    learn_from_trials(
+        planner.model(),
+        orange,
+        &robot,
+        TrialRun {
+            strategy,
+            trials: n,
+            every: 25,
+            horizon: 9,
+        },
+        &mut rng,
+    )
+}
+
+fn trials_to_reach(curve: &[TrialPoint], quality: f64) -> Option<u64> {
+    curve
+        .iter()
+        .find(|p| p.relative_success >= quality)
+        .map(|p| p.trials)
+}
+
+#[test]
+fn active_trials_reach_a_plan_quality_sooner_than_random_and_learning_p_beats_policy_counts() {
+    for seed in [11, 12] {
+        let random = trials(TrialStrategy::Random, 600, seed);
+        let active = trials(TrialStrategy::Active, 600, seed);
+        let counts = trials(TrialStrategy::PolicyCounts, 600, seed);
+        let target = 0.75;
+        let (r, a) = (trials_to_reach(&random, target), trials_to_reach(&active, target));
+        let a = a.unwrap_or_else(|| panic!("seed {seed}: active never reached {target}: {active:?}"));
+        let r = r.unwrap_or(u64::MAX);
+        assert!(
+            a * 2 <= r,
+            "seed {seed}: active reached {target} after {a} trials, random after {r}"
+        );
+        let (end_random, end_counts) = (
+            random.last().unwrap().relative_success,
+            counts.last().unwrap().relative_success,
+        );
+        assert!(
+            end_random > end_counts + 0.2,
+            "seed {seed}: learning P {end_random} vs policy counts {end_counts}"
+        );
+    }
+}
