@@ -59,6 +59,9 @@ pub enum Command {
     Stats,
     /// Planning latency over every transport, with baselines from the same run.
     Bench(BenchArgs),
+    /// The learning experiments: from a simulated teacher, from a simulated robot.
+    #[command(subcommand)]
+    Experiment(ExperimentCommand),
     /// (Used by `inhand bench`.) An echo server or a Unix-socket planning server.
     #[command(hide = true)]
     BenchServer(BenchServerArgs),
@@ -169,6 +172,88 @@ pub struct BenchArgs {
     /// Outcome events per second in the background-stream variants.
     #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u64).range(1..=100_000))]
     pub events_per_s: u64,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum ExperimentCommand {
+    /// Learning a policy from a simulated teacher's demonstrations (5.1.1).
+    Teacher(TeacherArgs),
+    /// Learning P from a simulated robot's trials: random, active and policy counts.
+    SelfExperience(SelfExperienceArgs),
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum SelectionArg {
+    /// Parent sets at random.
+    Batch,
+    /// The highest normalised entropy.
+    Active,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum ObserveArg {
+    /// The first transition of each demonstrated sequence.
+    First,
+    /// All of them.
+    All,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum TeacherArg {
+    /// Draws from its policy.
+    Stochastic,
+    /// Always its best action.
+    Greedy,
+}
+
+#[derive(Args, Debug)]
+pub struct TeacherArgs {
+    /// Object class.
+    #[arg(long, value_parser = parse_object, default_value = "orange")]
+    pub object: ObjectId,
+    /// How parent sets are chosen; repeat to overlay configurations.
+    #[arg(long, value_enum, default_values_t = [SelectionArg::Batch])]
+    pub selection: Vec<SelectionArg>,
+    /// Parent sets per round; repeat to overlay configurations.
+    #[arg(long, default_values_t = [100u64], value_parser = clap::value_parser!(u64).range(1..=100_000))]
+    pub set_size: Vec<u64>,
+    /// Which transitions of a demonstration are learned from.
+    #[arg(long, value_enum, default_value = "all")]
+    pub observe: ObserveArg,
+    /// The teacher's behaviour.
+    #[arg(long, value_enum, default_value = "stochastic")]
+    pub teacher: TeacherArg,
+    /// Transitions to observe.
+    #[arg(long, default_value_t = 80_000, value_parser = clap::value_parser!(u64).range(1..=10_000_000))]
+    pub transitions: u64,
+    /// Random seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// A short run (5,000 transitions).
+    #[arg(long)]
+    pub quick: bool,
+    /// Draw the curves into this PNG file.
+    #[arg(long, value_name = "FILE.png")]
+    pub plot: Option<String>,
+}
+
+#[derive(Args, Debug)]
+pub struct SelfExperienceArgs {
+    /// Object class.
+    #[arg(long, value_parser = parse_object, default_value = "orange")]
+    pub object: ObjectId,
+    /// Physical trials per strategy.
+    #[arg(long, default_value_t = 1_000, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
+    pub trials: u64,
+    /// Random seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// A short run (200 trials).
+    #[arg(long)]
+    pub quick: bool,
+    /// Draw the curves into this PNG file.
+    #[arg(long, value_name = "FILE.png")]
+    pub plot: Option<String>,
 }
 
 #[derive(Args, Debug)]

@@ -4,6 +4,7 @@
 mod args;
 mod backend;
 mod bench;
+mod experiment;
 
 use args::{Cli, Command, Method, RankArgs, catalog, parse_grasp, parse_object, taxonomy};
 use backend::{Backend, Failure};
@@ -151,6 +152,44 @@ fn run(cli: Cli) -> Result<u8, Failure> {
         Command::BenchClient(args) => {
             return bench::bench_client(&args.prefix, &args.query, args.iterations).map(|_| 0);
         }
+        Command::Experiment(args::ExperimentCommand::Teacher(a)) => {
+            use inhand_policies::{Observe, Selection, TeacherBehaviour};
+            let mut runs = Vec::new();
+            for selection in &a.selection {
+                for &set_size in &a.set_size {
+                    runs.push(experiment::TeacherRun {
+                        selection: if *selection == args::SelectionArg::Active {
+                            Selection::Active
+                        } else {
+                            Selection::Batch
+                        },
+                        set_size: set_size as usize,
+                        observe: if a.observe == args::ObserveArg::First {
+                            Observe::First
+                        } else {
+                            Observe::All
+                        },
+                        behaviour: if a.teacher == args::TeacherArg::Greedy {
+                            TeacherBehaviour::Greedy
+                        } else {
+                            TeacherBehaviour::Stochastic
+                        },
+                    });
+                }
+            }
+            let transitions = if a.quick {
+                a.transitions.min(5_000)
+            } else {
+                a.transitions
+            };
+            return experiment::teacher(a.object, &runs, transitions, a.seed, cli.json, a.plot.as_deref())
+                .map(|_| 0);
+        }
+        Command::Experiment(args::ExperimentCommand::SelfExperience(a)) => {
+            let trials = if a.quick { a.trials.min(200) } else { a.trials };
+            return experiment::self_experience(a.object, trials, a.seed, cli.json, a.plot.as_deref())
+                .map(|_| 0);
+        }
         _ => {}
     }
     let mut backend = if cli.offline {
@@ -289,7 +328,8 @@ fn run(cli: Cli) -> Result<u8, Failure> {
         | Command::Objects
         | Command::Bench(_)
         | Command::BenchServer(_)
-        | Command::BenchClient(_) => {
+        | Command::BenchClient(_)
+        | Command::Experiment(_) => {
             unreachable!("handled above")
         }
     }
