@@ -38,15 +38,8 @@ fn label(r: &TeacherRun) -> String {
     )
 }
 
-/// Runs every configuration on `object` and prints JSON or a summary; plots if asked.
-pub fn teacher(
-    object: ObjectId,
-    runs: &[TeacherRun],
-    transitions: u64,
-    seed: u64,
-    json_out: bool,
-    plot: Option<&str>,
-) -> Result<(), Failure> {
+/// The shipped planner, the object's prior matrix and its class slug.
+fn shipped_object(object: ObjectId) -> Result<(Planner, Vec<f64>, String), Failure> {
     let planner = Planner::shipped();
     let prior = planner
         .model()
@@ -58,6 +51,19 @@ pub fn teacher(
         .class(object)
         .map(|c| c.slug.clone())
         .unwrap_or_default();
+    Ok((planner, prior, slug))
+}
+
+/// Runs every configuration on `object` and prints JSON or a summary; plots if asked.
+pub fn teacher(
+    object: ObjectId,
+    runs: &[TeacherRun],
+    transitions: u64,
+    seed: u64,
+    json_out: bool,
+    plot: Option<&str>,
+) -> Result<(), Failure> {
+    let (planner, prior, slug) = shipped_object(object)?;
     let mut docs = Vec::new();
     let mut curves = Vec::new();
     for run in runs {
@@ -147,17 +153,7 @@ pub fn self_experience(
     json_out: bool,
     plot: Option<&str>,
 ) -> Result<(), Failure> {
-    let planner = Planner::shipped();
-    let prior = planner
-        .model()
-        .matrix(object)
-        .ok_or_else(|| Failure::input("unknown object"))?
-        .to_vec();
-    let slug = planner
-        .objects()
-        .class(object)
-        .map(|c| c.slug.clone())
-        .unwrap_or_default();
+    let (planner, prior, slug) = shipped_object(object)?;
     let mut strategies = Vec::new();
     let mut curves = Vec::new();
     for (name, strategy) in [
