@@ -583,3 +583,46 @@ fn without_a_daemon_commands_exit_3_and_say_how_to_start_one() {
         );
     }
 }
+
+#[test]
+fn suggest_lists_parent_sets_and_trials() {
+    let doc = json(&[
+        "--offline",
+        "--json",
+        "suggest",
+        "--object",
+        "orange",
+        "--count",
+        "5",
+    ]);
+    let sets = doc["parent_sets"].as_array().unwrap();
+    assert_eq!(sets.len(), 5);
+    let h: Vec<f64> = sets
+        .iter()
+        .map(|s| s["normalised_entropy"].as_f64().unwrap())
+        .collect();
+    assert!(h.windows(2).all(|w| w[0] >= w[1]), "highest H' first: {h:?}");
+    assert!(h.iter().all(|x| (0.0..=1.0).contains(x)));
+    let doc = json(&[
+        "--offline",
+        "--json",
+        "suggest",
+        "--object",
+        "can",
+        "--trials",
+        "--count",
+        "3",
+    ]);
+    let trials = doc["trials"].as_array().unwrap();
+    assert_eq!(trials.len(), 3);
+    let scores: Vec<f64> = trials.iter().map(|t| t["score"].as_f64().unwrap()).collect();
+    assert!(scores.windows(2).all(|w| w[0] >= w[1]), "{scores:?}");
+    invalid(
+        &["--offline", "suggest", "--object", "anvil"],
+        &["--object", "'anvil'"],
+    );
+    invalid(
+        &["--offline", "suggest", "--object", "can", "--count", "0"],
+        &["--count", "'0'"],
+    );
+}

@@ -147,6 +147,26 @@ fn daemon_answers_the_same_documents_as_offline() {
         Some(8.0 / 11.0),
         "(10 * 0.8 + 0) / (10 + 1)"
     );
+    // Suggestions come from the daemon's learned model: the reported trial counts.
+    let (code, out, err) = inhand(
+        Some(&prefix),
+        &[
+            "--json", "suggest", "--object", "can", "--trials", "--count", "500",
+        ],
+        None,
+    );
+    assert_eq!(code, 0, "{err}");
+    let suggested: Value = serde_json::from_str(&out).unwrap();
+    let tried = suggested["trials"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|t| t["from"] == 9 && t["to"] == 8)
+        .unwrap();
+    assert_eq!(
+        (tried["attempts"].as_u64(), tried["successes"].as_u64()),
+        (Some(1), Some(0))
+    );
     let (code, out, _) = inhand(Some(&prefix), &["stats"], None);
     assert_eq!(code, 0);
     assert!(out.contains("events folded 1"), "{out}");

@@ -51,6 +51,9 @@ pub enum Command {
     ExportModel,
     /// The transition graph as Graphviz DOT.
     Graph(GraphArgs),
+    /// What to learn next: the parent sets to ask a human to demonstrate (highest
+    /// normalised entropy), or with --trials the transitions to try on the robot.
+    Suggest(SuggestArgs),
     /// The expert prior table: print it, derive it from the rules, explain a pair.
     Prior(PriorArgs),
     /// Report an executed transition to the daemon's learner.
@@ -284,6 +287,20 @@ pub struct ClassifyArgs {
     /// Cylinder length in millimetres.
     #[arg(long, value_parser = parse_length, allow_negative_numbers = true)]
     pub length_mm: f64,
+}
+
+#[derive(Args, Debug)]
+pub struct SuggestArgs {
+    /// Object class or member object.
+    #[arg(long, value_parser = parse_object)]
+    pub object: ObjectId,
+    /// How many suggestions.
+    #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u64).range(1..=10_000))]
+    pub count: u64,
+    /// Suggest transitions to try on the robot (from the learned model) instead of
+    /// parent sets to demonstrate.
+    #[arg(long)]
+    pub trials: bool,
 }
 
 #[derive(Args, Debug)]

@@ -292,6 +292,11 @@ fn run(cli: Cli) -> Result<u8, Failure> {
             };
             write(&text)?;
         }
+        Command::Suggest(args) => {
+            let model = backend.model()?;
+            let doc = suggest(&model, args)?;
+            emit(&cli, doc.clone(), || human_suggest(&doc))?;
+        }
         Command::Graph(args) => {
             let model = backend.model()?;
             let (title, matrix) = graph_matrix(&model, args.object);
@@ -334,6 +339,103 @@ fn run(cli: Cli) -> Result<u8, Failure> {
         }
     }
     Ok(0)
+}
+
+/// The suggestions of `inhand suggest`, from a model (offline or the daemon's).
+fn suggest(model: &ModelView, args: &args::SuggestArgs) -> Result<Value, Failure> {
+    let n = taxonomy().len();
+    let object = args.object;
+    let slug = catalog()
+        .class(object)
+        .map(|c| c.slug.clone())
+        .unwrap_or_default();
+    // The model as counts on its prior, so posteriors are known.
+    let mut core = Planner::new(
+        taxonomy().clone(),
+        catalog().clone(),
+        model.table.clone(),
+        PlannerConfig {
+            horizon: model.horizon,
+            prior_weight: model.prior_weight,
+            probabilities: model.probabilities,
+        },
+    )
+    .map_err(|e| Failure::other(e.to_string()))?;
+    let observed: Vec<inhand_policies::Observed> = model
+        .observed
+        .get(object.index())
+        .map(|cells| {
+            cells
+                .iter()
+                .enumerate()
+                .filter(|(_, (a, _))| *a > 0)
+                .map(|(k, (a, s))| inhand_policies::Observed {
+                    object,
+                    from: GraspId::from_index(k / n),
+                    to: GraspId::from_index(k % n),
+                    attempts: *a,
+                    successes: *s,
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    core.add_observed(&observed)
+        .map_err(|(i, e)| Failure::other(format!("entry {i}: {e}")))?;
+    let count = args.count as usize;
+    if args.trials {
+        let ranked = inhand_policies::rank_trials(core.model(), object, core.horizon());
+        let entries: Vec<Value> = ranked
+            .iter()
+            .take(count)
+            .map(|&(i, j, score)| {
+                let (a, s) = core.model().observed(object, GraspId::from_index(i), GraspId::from_index(j));
+                json!({"from": i + 1, "to": j + 1, "score": score, "p": core.model().probability(object, GraspId::from_index(i), GraspId::from_index(j)), "attempts": a, "successes": s})
+            })
+            .collect();
+        return Ok(json!({"object": slug, "trials": entries}));
+    }
+    let policy = inhand_policies::DemonstratedPolicy::from_model(
+        core.model(),
+        object,
+        core.horizon(),
+        inhand_policies::DEFAULT_POLICY_PRIOR_WEIGHT,
+    )
+    .ok_or_else(|| Failure::other("unknown object"))?;
+    let entries: Vec<Value> = policy
+        .most_uncertain(count)
+        .iter()
+        .map(|&(state, task)| json!({"state": state + 1, "task": task + 1, "normalised_entropy": policy.normalised_entropy(state, task)}))
+        .collect();
+    Ok(json!({"object": slug, "parent_sets": entries}))
+}
+
+fn human_suggest(doc: &Value) -> String {
+    let mut text = format!("{}:\n", doc["object"].as_str().unwrap_or(""));
+    if let Some(trials) = doc["trials"].as_array() {
+        text.push_str("try next (transition, score, p, attempts/successes):\n");
+        for t in trials {
+            text.push_str(&format!(
+                "  {:>2} -> {:<2}  {:.4}  p = {:.3}  {}/{}\n",
+                t["from"],
+                t["to"],
+                t["score"].as_f64().unwrap_or(0.0),
+                t["p"].as_f64().unwrap_or(0.0),
+                t["attempts"],
+                t["successes"]
+            ));
+        }
+    } else if let Some(sets) = doc["parent_sets"].as_array() {
+        text.push_str("ask a human to demonstrate next (from grasp, task grasp, H'):\n");
+        for s in sets {
+            text.push_str(&format!(
+                "  {:>2} -> task {:<2}  {:.3}\n",
+                s["state"],
+                s["task"],
+                s["normalised_entropy"].as_f64().unwrap_or(0.0)
+            ));
+        }
+    }
+    text
 }
 
 fn merge_method(args: &RankArgs) -> (MergeMethod, &'static str) {
