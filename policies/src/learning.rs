@@ -540,11 +540,8 @@ pub fn learn_from_trials(
         .map(|k| (k / n, k % n))
         .collect();
     // The truth's optimum per (start, task), where the truth can reach the task at all.
-    let truth = PolicySet::solve(
-        &TransitionModel::from_initial(n, 1.0, vec![robot.p.clone()]),
-        horizon,
-    );
     let truth_model = TransitionModel::from_initial(n, 1.0, vec![robot.p.clone()]);
+    let truth = PolicySet::solve(&truth_model, horizon);
     let pairs: Vec<(usize, usize, f64)> = (0..n)
         .flat_map(|t| (0..n).map(move |s| (s, t)))
         .filter(|(s, t)| s != t)

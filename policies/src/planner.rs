@@ -459,11 +459,7 @@ impl Planner {
             }
             touched |= 1 << outcome.object.index();
         }
-        for m in 0..self.objects.len() {
-            if touched & (1 << m) != 0 {
-                self.policies.resolve_object(&self.model, ObjectId(m as u8));
-            }
-        }
+        self.resolve_touched(touched);
         result
     }
 
@@ -500,12 +496,17 @@ impl Planner {
             }
             touched |= 1 << o.object.index();
         }
+        self.resolve_touched(touched);
+        result
+    }
+
+    /// Re-solves the objects whose bit is set in `touched`, once each.
+    fn resolve_touched(&mut self, touched: u64) {
         for m in 0..self.objects.len() {
             if touched & (1 << m) != 0 {
                 self.policies.resolve_object(&self.model, ObjectId(m as u8));
             }
         }
-        result
     }
 
     /// The key-grasp analysis on the object-independent prior, best first.
