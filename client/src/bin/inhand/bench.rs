@@ -297,6 +297,21 @@ fn measure_uds(path: &str, query: &str, warmup: u64, iterations: u64) -> Result<
         boxed_zeroed::<ClassifyRequest>(),
         boxed_zeroed::<ClassifyResponse>(),
     );
+    // The same candidates the shared-memory client sends, made before the loop.
+    let wire = |n: usize| -> Vec<WireCandidate> {
+        candidates(n)
+            .iter()
+            .map(|c| WireCandidate {
+                grasp: u32::from(c.grasp.0),
+                has_quality: u32::from(c.quality.is_some()),
+                quality: c.quality.unwrap_or(0.0),
+                id: c.id.unwrap_or(0),
+                has_id: u32::from(c.id.is_some()),
+                _reserved: 0,
+            })
+            .collect()
+    };
+    let (w16, w64) = (wire(16), wire(64));
     let mut failed = false;
     let hist = measure(warmup, iterations, |i| {
         let (object, from, to) = queries[(i % 256) as usize];
@@ -332,16 +347,8 @@ fn measure_uds(path: &str, query: &str, warmup: u64, iterations: u64) -> Result<
                     candidate_count: n as u32,
                     ..RankRequest::default()
                 };
-                for (slot, c) in rank_rq.candidates.iter_mut().zip(candidates(n)) {
-                    *slot = WireCandidate {
-                        grasp: u32::from(c.grasp.0),
-                        has_quality: 1,
-                        quality: c.quality.unwrap_or(0.0),
-                        id: 0,
-                        has_id: 0,
-                        _reserved: 0,
-                    };
-                }
+                let source = if n == 16 { &w16 } else { &w64 };
+                rank_rq.candidates[..n].copy_from_slice(source);
                 let ok = stream
                     .write_all(&[UDS_RANK])
                     .and_then(|_| stream.write_all(bytes_of(&*rank_rq)))
