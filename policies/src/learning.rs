@@ -5,6 +5,7 @@
 //!
 //! Seeded randomness only (`rand` with explicit seeds): experiments replay exactly.
 
+use crate::demonstrations::DemonstrationCounts;
 use crate::model::TransitionModel;
 use crate::objects::ObjectId;
 use crate::policy::PolicySet;
@@ -24,10 +25,8 @@ pub struct DemonstratedPolicy {
     weight: f64,
     /// q0 per (task, state, action), from Algorithm 1.
     prior: Vec<f64>,
-    /// Observed choices per (task, state, action).
-    counts: Vec<u64>,
-    /// Observed choices per (task, state).
-    totals: Vec<u64>,
+    /// Observed choices.
+    demonstrations: DemonstrationCounts,
 }
 
 impl DemonstratedPolicy {
@@ -44,11 +43,22 @@ impl DemonstratedPolicy {
     pub fn from_matrix(p: &[f64], n: usize, horizon: usize, weight: f64) -> DemonstratedPolicy {
         let model = TransitionModel::from_initial(n, 1.0, vec![p.to_vec()]);
         let policies = PolicySet::solve(&model, horizon);
+        DemonstratedPolicy::from_policies(&model, &policies, ObjectId(0), weight)
+    }
+
+    /// Algorithm 1 on an already solved model (no new solve), for one object.
+    pub fn from_policies(
+        model: &TransitionModel,
+        policies: &PolicySet,
+        object: ObjectId,
+        weight: f64,
+    ) -> DemonstratedPolicy {
+        let n = model.states();
         let mut prior = vec![0.0; n * n * n];
         let mut q = vec![0.0; n];
         for task in 0..n {
             for state in 0..n {
-                policies.action_distribution(&model, ObjectId(0), state, task, &mut q);
+                policies.action_distribution(model, object, state, task, &mut q);
                 prior[(task * n + state) * n..(task * n + state + 1) * n].copy_from_slice(&q);
             }
         }
@@ -56,8 +66,7 @@ impl DemonstratedPolicy {
             n,
             weight,
             prior,
-            counts: vec![0; n * n * n],
-            totals: vec![0; n * n],
+            demonstrations: DemonstrationCounts::new(n),
         }
     }
 
@@ -85,8 +94,9 @@ impl DemonstratedPolicy {
     pub fn q(&self, state: usize, task: usize, action: usize) -> f64 {
         let n = self.n;
         let k = (task * n + state) * n + action;
-        let total = self.totals[task * n + state] as f64;
-        (self.weight * self.prior[k] + self.counts[k] as f64) / (self.weight + total)
+        let total = self.demonstrations.total(state, task) as f64;
+        let count = self.demonstrations.count(state, task, action) as f64;
+        (self.weight * self.prior[k] + count) / (self.weight + total)
     }
 
     /// Writes the distribution at (state, task) into `out[..n]`.
@@ -98,17 +108,28 @@ impl DemonstratedPolicy {
 
     /// Counts one demonstrated choice.
     pub fn observe(&mut self, state: usize, task: usize, action: usize) {
-        let n = self.n;
-        if state < n && task < n && action < n {
-            self.counts[(task * n + state) * n + action] += 1;
-            self.totals[task * n + state] += 1;
-        }
+        self.demonstrations.add(state, task, action, 1);
     }
 
-    /// The feasible actions of (state, task): those with q0 > 0.
+    /// Replaces the observed choices (a daemon's, say); their size must match.
+    pub fn with_demonstrations(mut self, demonstrations: DemonstrationCounts) -> DemonstratedPolicy {
+        if demonstrations.states() == self.n {
+            self.demonstrations = demonstrations;
+        }
+        self
+    }
+
+    /// The observed choices.
+    pub fn demonstrations(&self) -> &DemonstrationCounts {
+        &self.demonstrations
+    }
+
+    /// The feasible actions of (state, task): those with q0 > 0 or demonstrated.
     pub fn feasible(&self, state: usize, task: usize) -> impl Iterator<Item = usize> + '_ {
         let n = self.n;
-        (0..n).filter(move |&a| self.prior[(task * n + state) * n + a] > 0.0)
+        (0..n).filter(move |&a| {
+            self.prior[(task * n + state) * n + a] > 0.0 || self.demonstrations.count(state, task, a) > 0
+        })
     }
 
     /// Every (state, task) with at least one feasible action, in order.

@@ -27,6 +27,7 @@
 
 #![warn(missing_docs)]
 
+mod demonstrations;
 mod graph;
 mod keygrasps;
 mod learning;
@@ -39,6 +40,7 @@ mod rank;
 mod solver;
 mod taxonomy;
 
+pub use demonstrations::{DemonstratedCount, DemonstrationCounts, DemonstrationError};
 pub use graph::transition_graph_dot;
 pub use keygrasps::{KeyGraspScore, key_grasps};
 pub use learning::{
@@ -66,7 +68,7 @@ pub use rank::{
 };
 pub use solver::{
     DEFAULT_HORIZON, MAX_ALTERNATIVES, MAX_HORIZON, MAX_PLAN_LEN, Mask, Plan, ProbMatrix, Query, Scratch,
-    SolveError, TIE_TOLERANCE, ValueTable, k_best, plan_constrained, probability_tie,
+    SolveError, TIE_TOLERANCE, ValueTable, k_best, plan_constrained, probability_tie, solve_constrained,
 };
 pub use taxonomy::{
     Grasp, GraspId, GraspKind, Opposition, SHIPPED_TAXONOMY, State, Taxonomy, TaxonomyError, Thumb,

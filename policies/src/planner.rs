@@ -1,17 +1,20 @@
 //! The planner: taxonomy, objects, prior, learned model and precomputed policies
 //! behind one validated, typed query API (what the daemon and the CLI call).
 
+use crate::demonstrations::{DemonstratedCount, DemonstrationCounts, DemonstrationError};
 use crate::keygrasps::{KeyGraspScore, key_grasps};
+use crate::learning::{DEFAULT_POLICY_PRIOR_WEIGHT, DemonstratedPolicy};
 use crate::model::{DEFAULT_PRIOR_WEIGHT, ModelError, Outcome, TransitionModel};
 use crate::objects::{ObjectCatalog, ObjectId};
 use crate::policy::PolicySet;
 use crate::prior::{CategoryProbabilities, ExpertTable};
 use crate::rank::{Candidate, MergeMethod, RankError, RankedCandidate, rank_candidates};
 use crate::solver::{
-    DEFAULT_HORIZON, MAX_ALTERNATIVES, MAX_HORIZON, Plan, ProbMatrix, Query, Scratch, SolveError, k_best,
-    plan_constrained,
+    DEFAULT_HORIZON, MAX_ALTERNATIVES, MAX_HORIZON, MAX_PLAN_LEN, Plan, ProbMatrix, Query, Scratch,
+    SolveError, k_best, plan_constrained, solve_constrained,
 };
 use crate::taxonomy::{GraspId, Taxonomy};
+use std::sync::Arc;
 
 /// Most excluded transitions one request may carry.
 pub const MAX_EXCLUDED: usize = 16;
@@ -27,6 +30,9 @@ pub struct PlannerConfig {
     pub prior_weight: f64,
     /// Probabilities of simple and complex transitions.
     pub probabilities: CategoryProbabilities,
+    /// h_i of eq. 4.23: the weight, in imaginary demonstrations, of the Algorithm 1
+    /// policy that demonstrations update (seed: 30).
+    pub policy_prior_weight: f64,
 }
 
 impl Default for PlannerConfig {
@@ -35,6 +41,7 @@ impl Default for PlannerConfig {
             horizon: DEFAULT_HORIZON,
             prior_weight: DEFAULT_PRIOR_WEIGHT,
             probabilities: CategoryProbabilities::default(),
+            policy_prior_weight: DEFAULT_POLICY_PRIOR_WEIGHT,
         }
     }
 }
@@ -45,6 +52,9 @@ pub enum PlannerBuildError {
     /// Horizon outside 1..=MAX_HORIZON.
     #[error("horizon {0} is outside 1..={max}", max = MAX_HORIZON)]
     Horizon(usize),
+    /// The demonstrated policy's prior weight is not a finite number in (0, 1e9].
+    #[error("policy prior weight {0} is not a finite number in (0, 1e9]")]
+    PolicyPriorWeight(f64),
     /// The model could not be built.
     #[error(transparent)]
     Model(#[from] ModelError),
@@ -134,6 +144,8 @@ pub struct Planner {
     config: PlannerConfig,
     model: TransitionModel,
     policies: PolicySet,
+    /// Per object; shared between clones until one of them learns a demonstration.
+    demonstrations: Vec<Arc<DemonstrationCounts>>,
 }
 
 impl Planner {
@@ -155,6 +167,10 @@ impl Planner {
         if !(1..=MAX_HORIZON).contains(&config.horizon) {
             return Err(PlannerBuildError::Horizon(config.horizon));
         }
+        // Written so NaN fails.
+        if !(config.policy_prior_weight > 0.0 && config.policy_prior_weight <= 1e9) {
+            return Err(PlannerBuildError::PolicyPriorWeight(config.policy_prior_weight));
+        }
         let model = TransitionModel::from_prior(
             &taxonomy,
             &objects,
@@ -163,6 +179,9 @@ impl Planner {
             config.prior_weight,
         )?;
         let policies = PolicySet::solve(&model, config.horizon);
+        // Shared until an object's first demonstration (make_mut copies then).
+        let empty = Arc::new(DemonstrationCounts::new(taxonomy.len()));
+        let demonstrations = vec![empty; objects.len()];
         Ok(Planner {
             taxonomy,
             objects,
@@ -170,6 +189,7 @@ impl Planner {
             config,
             model,
             policies,
+            demonstrations,
         })
     }
 
@@ -389,6 +409,237 @@ impl Planner {
             avoided: &avoided[..request.avoided.len()],
         };
         k_best(&query, k, scratch, out).map_err(map_solve_error)
+    }
+
+    /// The greedy walk of the demonstrated policy of eq. 4.23: at each grasp, the next
+    /// grasp of highest q = (h q0 + N) / (h + N_total), where q0 is Algorithm 1 on the
+    /// learned model and N the demonstrated choices toward this task. With excluded
+    /// transitions or avoided grasps, q0 is Algorithm 1 on the model with them removed
+    /// (one backward induction in `scratch`) and the walk never takes them. The plan's
+    /// probabilities are the model's along the walk; a walk that does not reach the
+    /// task within the horizon, or gets stuck, is the unreachable plan.
+    ///
+    /// # Arguments
+    /// * `request` - object, grasps, optional exclusions, avoided grasps and horizon
+    ///   (the most transitions of the walk; q0 always looks the planner's horizon ahead).
+    /// * `scratch` - from [`Planner::scratch`]; used only when the request has
+    ///   constraints.
+    ///
+    /// # Real-time
+    /// No allocation or locking: O(horizon x grasps) lookups in the precomputed
+    /// policy and the demonstration counts (plus one backward induction with
+    /// constraints).
+    ///
+    /// ```
+    /// use inhand_policies::*;
+    /// let mut planner = Planner::shipped();
+    /// let pen = planner.objects().resolve("pen").unwrap();
+    /// let demo = [GraspId(8), GraspId(6), GraspId(22), GraspId(5), GraspId(15)];
+    /// for _ in 0..50 {
+    ///     planner.demonstrate(pen, &demo).unwrap();
+    /// }
+    /// let request = PlanRequest::new(pen, GraspId(8), GraspId(15));
+    /// let plan = planner.plan_demonstrated(&request, &mut planner.scratch()).unwrap();
+    /// assert_eq!(planner.grasps(&plan), demo);
+    /// ```
+    pub fn plan_demonstrated(
+        &self,
+        request: &PlanRequest<'_>,
+        scratch: &mut Scratch,
+    ) -> Result<Plan, PlanError> {
+        let mut excluded = [(0u16, 0u16); MAX_EXCLUDED];
+        let mut avoided = [0u16; MAX_AVOIDED];
+        let (matrix, horizon) = self.prepare(request, &mut excluded, &mut avoided)?;
+        let (excluded, avoided) = (
+            &excluded[..request.excluded.len()],
+            &avoided[..request.avoided.len()],
+        );
+        let (from, to) = (request.from.index(), request.to.index());
+        let Some(demonstrations) = self.demonstrations.get(request.object.index()) else {
+            return Err(PlanError::Object(request.object));
+        };
+        let steps = self.policies.horizon();
+        let table = if excluded.is_empty() && avoided.is_empty() {
+            self.policies.table(request.object, to)
+        } else {
+            let query = Query {
+                matrix,
+                from,
+                to,
+                horizon: steps,
+                excluded,
+                avoided,
+            };
+            Some(solve_constrained(&query, scratch).map_err(map_solve_error)?)
+        };
+        let Some(table) = table else {
+            return Err(PlanError::Object(request.object));
+        };
+        let (n, weight) = (self.taxonomy.len(), self.config.policy_prior_weight);
+        let allowed = |s: usize, a: usize| {
+            a != s && !avoided.contains(&(a as u16)) && !excluded.contains(&(s as u16, a as u16))
+        };
+        let mut states = [0u16; MAX_PLAN_LEN];
+        states[0] = from as u16;
+        let mut len = 1;
+        let mut s = from;
+        while s != to {
+            if len > horizon {
+                return Ok(Plan::UNREACHABLE);
+            }
+            // q0 as PolicySet::action_distribution computes it, so unconstrained walks
+            // agree with DemonstratedPolicy bit for bit.
+            let sum: f64 = (0..n)
+                .filter(|&j| allowed(s, j))
+                .map(|j| table.action_value(matrix, s, j, steps))
+                .sum();
+            let total = demonstrations.total(s, to) as f64;
+            let mut best: Option<(usize, f64)> = None;
+            for a in (0..n).filter(|&a| allowed(s, a)) {
+                let q0 = if sum > 0.0 {
+                    table.action_value(matrix, s, a, steps) / sum
+                } else {
+                    0.0
+                };
+                let count = demonstrations.count(s, to, a);
+                if q0 <= 0.0 && count == 0 {
+                    continue;
+                }
+                let q = (weight * q0 + count as f64) / (weight + total);
+                if best.is_none_or(|(_, b)| q > b) {
+                    best = Some((a, q));
+                }
+            }
+            let Some((next, _)) = best else {
+                return Ok(Plan::UNREACHABLE);
+            };
+            states[len] = next as u16;
+            len += 1;
+            s = next;
+        }
+        Ok(Plan::from_states(&states[..len], |i, j| matrix.get(i, j)).unwrap_or(Plan::UNREACHABLE))
+    }
+
+    /// Counts a demonstrated sequence (its last grasp is the task): every transition
+    /// in it is one choice N_ij(g_i, g_f, o_m) of eq. 4.23. Returns the transitions
+    /// counted. Nothing is counted if any grasp is bad.
+    ///
+    /// # Arguments
+    /// * `object` - the object class handled.
+    /// * `sequence` - the grasps the human went through, first to last (2 to
+    ///   [`MAX_PLAN_LEN`]), no grasp repeating the one before it, the last one not
+    ///   appearing earlier.
+    ///
+    /// ```
+    /// use inhand_policies::*;
+    /// let mut planner = Planner::shipped();
+    /// let pen = planner.objects().resolve("pen").unwrap();
+    /// assert_eq!(planner.demonstrate(pen, &[GraspId(8), GraspId(6), GraspId(15)]).unwrap(), 2);
+    /// let counts = planner.demonstrations(pen).unwrap();
+    /// assert_eq!(counts.count(GraspId(6).index(), GraspId(15).index(), GraspId(15).index()), 1);
+    /// assert!(planner.demonstrate(pen, &[GraspId(8), GraspId(8)]).is_err());
+    /// ```
+    pub fn demonstrate(
+        &mut self,
+        object: ObjectId,
+        sequence: &[GraspId],
+    ) -> Result<usize, DemonstrationError> {
+        self.check_demonstration(object, sequence)?;
+        let task = sequence[sequence.len() - 1].index();
+        let counts = Arc::make_mut(&mut self.demonstrations[object.index()]);
+        for pair in sequence.windows(2) {
+            counts.add(pair[0].index(), task, pair[1].index(), 1);
+        }
+        Ok(sequence.len() - 1)
+    }
+
+    /// Checks a demonstrated sequence without counting it (what [`Planner::demonstrate`]
+    /// refuses).
+    ///
+    /// # Real-time
+    /// No allocation.
+    pub fn check_demonstration(
+        &self,
+        object: ObjectId,
+        sequence: &[GraspId],
+    ) -> Result<(), DemonstrationError> {
+        if object.index() >= self.demonstrations.len() {
+            return Err(DemonstrationError::Object(object));
+        }
+        if !(2..=MAX_PLAN_LEN).contains(&sequence.len()) {
+            return Err(DemonstrationError::Length {
+                len: sequence.len(),
+                max: MAX_PLAN_LEN,
+            });
+        }
+        let task = sequence[sequence.len() - 1];
+        for (index, &grasp) in sequence.iter().enumerate() {
+            if !self.check_grasp(grasp) {
+                return Err(DemonstrationError::Grasp { index, grasp });
+            }
+            if index > 0 && sequence[index - 1] == grasp {
+                return Err(DemonstrationError::Repeated { index, grasp });
+            }
+            if grasp == task && index + 1 < sequence.len() {
+                return Err(DemonstrationError::TaskBeforeEnd { index, grasp });
+            }
+        }
+        Ok(())
+    }
+
+    /// Adds demonstrated counts (a snapshot being restored). Stops at the first bad
+    /// entry, returning its position; the entries before it stay added.
+    pub fn add_demonstrated(
+        &mut self,
+        counts: &[DemonstratedCount],
+    ) -> Result<(), (usize, DemonstrationError)> {
+        for (index, c) in counts.iter().enumerate() {
+            if c.object.index() >= self.demonstrations.len() {
+                return Err((index, DemonstrationError::Object(c.object)));
+            }
+            if [c.state, c.task, c.action].iter().any(|&g| !self.check_grasp(g))
+                || c.state == c.task
+                || c.state == c.action
+            {
+                return Err((index, DemonstrationError::Count));
+            }
+            Arc::make_mut(&mut self.demonstrations[c.object.index()]).add(
+                c.state.index(),
+                c.task.index(),
+                c.action.index(),
+                c.count,
+            );
+        }
+        Ok(())
+    }
+
+    /// The demonstrated choices of an object.
+    pub fn demonstrations(&self, object: ObjectId) -> Option<&DemonstrationCounts> {
+        self.demonstrations.get(object.index()).map(|c| &**c)
+    }
+
+    /// The demonstrated policy of an object as a table (q0 from this planner's solved
+    /// model, its demonstrations, its prior weight): for entropies and distances.
+    ///
+    /// ```
+    /// use inhand_policies::*;
+    /// let planner = Planner::shipped();
+    /// let ball = planner.objects().resolve("orange").unwrap();
+    /// let policy = planner.demonstrated_policy(ball).unwrap();
+    /// let (state, task) = policy.most_uncertain(1)[0];
+    /// assert!(policy.normalised_entropy(state, task) > 0.9);
+    /// ```
+    pub fn demonstrated_policy(&self, object: ObjectId) -> Option<DemonstratedPolicy> {
+        let counts = self.demonstrations(object)?;
+        Some(
+            DemonstratedPolicy::from_policies(
+                &self.model,
+                &self.policies,
+                object,
+                self.config.policy_prior_weight,
+            )
+            .with_demonstrations(counts.clone()),
+        )
     }
 
     /// Ranks candidate initial grasps for reaching `task` on `object`.

@@ -522,6 +522,18 @@ pub struct Query<'a> {
 /// assert_eq!(plan_constrained(&query, &mut scratch).unwrap().states(), &[0, 2]);
 /// ```
 pub fn plan_constrained(query: &Query<'_>, scratch: &mut Scratch) -> Result<Plan, SolveError> {
+    Ok(solve_constrained(query, scratch)?.walk(query.matrix, query.from))
+}
+
+/// Solves the query's task under its constraints into `scratch` and returns the
+/// table (its `from` is not used): the values a constrained policy acts on.
+///
+/// # Real-time
+/// No allocation or locking: one backward induction over `scratch`.
+pub fn solve_constrained<'s>(
+    query: &Query<'_>,
+    scratch: &'s mut Scratch,
+) -> Result<&'s ValueTable, SolveError> {
     let &Query {
         matrix,
         from,
@@ -537,7 +549,7 @@ pub fn plan_constrained(query: &Query<'_>, scratch: &mut Scratch) -> Result<Plan
     scratch.load_constraints(excluded, avoided);
     let Scratch { table, base, .. } = scratch;
     table.solve(matrix, to, horizon, Some(base));
-    Ok(table.walk(matrix, from))
+    Ok(table)
 }
 
 /// The `k` best distinct loopless sequences from `from` to `to` with at most

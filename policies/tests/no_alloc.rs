@@ -1,5 +1,5 @@
 //! The query hot path does not allocate: plan lookups, constrained replans, k-best,
-//! ranking, classification and folding, counted by a counting global allocator.
+//! demonstrated walks, ranking, classification and folding, counted by a counting global allocator.
 
 use inhand_policies::*;
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -71,6 +71,13 @@ fn queries_do_not_allocate() {
     let mut alternatives = [Plan::UNREACHABLE; MAX_ALTERNATIVES];
     let mut q = [0.0; 33];
     let mut checksum = 0.0;
+    // Demonstrations allocate their table once, at set-up.
+    planner
+        .demonstrate(
+            pen,
+            &[GraspId(8), GraspId(6), GraspId(22), GraspId(5), GraspId(15)],
+        )
+        .unwrap();
     let count = allocations_in(|| {
         for from in 1..=33 {
             for to in 1..=33 {
@@ -86,6 +93,16 @@ fn queries_do_not_allocate() {
             ..PlanRequest::new(pen, GraspId(8), GraspId(15))
         };
         checksum += planner.plan(&replan, &mut scratch).unwrap().probability();
+        for from in 1..=33 {
+            let walk = planner
+                .plan_demonstrated(&PlanRequest::new(pen, GraspId(from), GraspId(15)), &mut scratch)
+                .unwrap();
+            checksum += walk.probability();
+        }
+        checksum += planner
+            .plan_demonstrated(&replan, &mut scratch)
+            .unwrap()
+            .probability();
         let n = planner
             .alternatives(&replan, MAX_ALTERNATIVES, &mut scratch, &mut alternatives)
             .unwrap();

@@ -1,0 +1,154 @@
+//! Demonstrated choices N_ij(g_i, g_f, o_m) of section 4.5: how often a human, in
+//! grasp i on the way to task grasp f, chose grasp j next. Kept apart from the
+//! transition model because they teach the policy, not the success probabilities.
+
+use crate::objects::ObjectId;
+use crate::taxonomy::GraspId;
+
+/// Counts of demonstrated choices of one object, per (task, state, action), 0-based.
+///
+/// The table is allocated on the first observation, so objects nobody demonstrated
+/// cost nothing.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct DemonstrationCounts {
+    n: usize,
+    /// Per (task, state, action), `(task * n + state) * n + action`; empty until used.
+    counts: Vec<u64>,
+    /// Per (task, state); empty until used.
+    totals: Vec<u64>,
+    transitions: u64,
+}
+
+impl DemonstrationCounts {
+    /// No observations, for `n` states.
+    pub fn new(n: usize) -> DemonstrationCounts {
+        DemonstrationCounts {
+            n,
+            counts: Vec::new(),
+            totals: Vec::new(),
+            transitions: 0,
+        }
+    }
+
+    /// Number of states.
+    pub fn states(&self) -> usize {
+        self.n
+    }
+
+    /// Choices of `action` in `state` on the way to `task` (0-based indices).
+    ///
+    /// # Real-time
+    /// O(1), no allocation.
+    pub fn count(&self, state: usize, task: usize, action: usize) -> u64 {
+        let n = self.n;
+        if state >= n || task >= n || action >= n {
+            return 0;
+        }
+        self.counts
+            .get((task * n + state) * n + action)
+            .copied()
+            .unwrap_or(0)
+    }
+
+    /// All choices observed in `state` on the way to `task`.
+    ///
+    /// # Real-time
+    /// O(1), no allocation.
+    pub fn total(&self, state: usize, task: usize) -> u64 {
+        if state >= self.n || task >= self.n {
+            return 0;
+        }
+        self.totals.get(task * self.n + state).copied().unwrap_or(0)
+    }
+
+    /// Adds `count` choices of `action` in `state` toward `task`; out-of-range indices
+    /// are ignored (callers validate ids first).
+    pub fn add(&mut self, state: usize, task: usize, action: usize, count: u64) {
+        let n = self.n;
+        if state >= n || task >= n || action >= n || count == 0 {
+            return;
+        }
+        if self.counts.is_empty() {
+            self.counts = vec![0; n * n * n];
+            self.totals = vec![0; n * n];
+        }
+        let k = (task * n + state) * n + action;
+        self.counts[k] = self.counts[k].saturating_add(count);
+        self.totals[task * n + state] = self.totals[task * n + state].saturating_add(count);
+        self.transitions = self.transitions.saturating_add(count);
+    }
+
+    /// Every demonstrated choice counted.
+    pub fn transitions(&self) -> u64 {
+        self.transitions
+    }
+
+    /// The non-zero counts as `(state, task, action, count)`, 0-based, in table order.
+    pub fn entries(&self) -> impl Iterator<Item = (usize, usize, usize, u64)> + '_ {
+        let n = self.n;
+        self.counts
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| **c > 0)
+            .map(move |(k, &c)| ((k / n) % n, k / (n * n), k % n, c))
+    }
+}
+
+/// A count of demonstrated choices, as the daemon's snapshots keep them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct DemonstratedCount {
+    /// The object class.
+    pub object: ObjectId,
+    /// The grasp the human was in.
+    pub state: GraspId,
+    /// The grasp the sequence ended in.
+    pub task: GraspId,
+    /// The grasp chosen next.
+    pub action: GraspId,
+    /// How often.
+    pub count: u64,
+}
+
+/// Why a demonstration was refused.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum DemonstrationError {
+    /// The object class is not in the catalog.
+    #[error("object {0} is not a known object class")]
+    Object(ObjectId),
+    /// Fewer than two grasps (no transition) or more than a plan can hold.
+    #[error("a demonstration has 2 to {max} grasps, this one has {len}")]
+    Length {
+        /// Grasps given.
+        len: usize,
+        /// The most allowed.
+        max: usize,
+    },
+    /// A grasp is not in the taxonomy.
+    #[error("grasp {grasp} at position {index} is not in the taxonomy")]
+    Grasp {
+        /// Position in the sequence.
+        index: usize,
+        /// The grasp given.
+        grasp: GraspId,
+    },
+    /// A grasp repeats the one before it: staying is not a transition.
+    #[error("grasp {grasp} at position {index} repeats the grasp before it")]
+    Repeated {
+        /// Position in the sequence.
+        index: usize,
+        /// The grasp given.
+        grasp: GraspId,
+    },
+    /// The task grasp (the last) appears earlier: the sequence reached its task there.
+    #[error("grasp {grasp} at position {index} is the task grasp, reached before the end of the sequence")]
+    TaskBeforeEnd {
+        /// Position in the sequence.
+        index: usize,
+        /// The grasp given.
+        grasp: GraspId,
+    },
+    /// A count names a state, task or action outside the taxonomy, or a state that is
+    /// its own task.
+    #[error("a demonstrated count names grasps outside the taxonomy or a state equal to its task")]
+    Count,
+}
