@@ -9,9 +9,9 @@ use inhand_policies::{Candidate, GraspId, MAX_ALTERNATIVES, MergeMethod, ObjectI
 use inhand_schemas::encode::{BadResponse, read_plan};
 use inhand_schemas::services::{self, Endpoint, Ipc, ServiceOpenError, Wake};
 use inhand_schemas::{
-    ClassifyEndpoint, GRASPS, MAX_CANDIDATES, ModelEndpoint, OutcomeEndpoint, PlanEndpoint, RankEndpoint,
-    Request, RequestHeader, Response, StatsEndpoint, StatsResponse, WireCandidate, field, method,
-    serving_mode, status, zeroed,
+    ClassifyEndpoint, DemonstrationEndpoint, DemonstrationsEndpoint, GRASPS, MAX_CANDIDATES, MAX_PLAN_GRASPS,
+    ModelEndpoint, OutcomeEndpoint, PlanEndpoint, RankEndpoint, Request, RequestHeader, Response,
+    StatsEndpoint, StatsResponse, WireCandidate, field, method, serving_mode, status, zeroed,
 };
 use std::time::{Duration, Instant};
 
@@ -262,6 +262,15 @@ pub struct ModelExport {
     pub last_sequence: u64,
 }
 
+/// One object's demonstrations as the daemon holds them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Demonstrations {
+    /// h of eq. 4.23.
+    pub policy_prior_weight: f64,
+    /// The demonstrated choices.
+    pub counts: inhand_policies::DemonstrationCounts,
+}
+
 /// The client port of endpoint `E`.
 type Port<E> = Client<Ipc, <E as Endpoint>::Request, u128, <E as Endpoint>::Response, ()>;
 
@@ -270,6 +279,8 @@ struct Ports {
     rank: Port<RankEndpoint>,
     classify: Port<ClassifyEndpoint>,
     outcome: Port<OutcomeEndpoint>,
+    demonstration: Port<DemonstrationEndpoint>,
+    demonstrations: Port<DemonstrationsEndpoint>,
     stats: Port<StatsEndpoint>,
     model: Port<ModelEndpoint>,
     wake_daemon: Notifier<Ipc>,
@@ -314,6 +325,8 @@ impl Ports {
             rank: client!(RankEndpoint),
             classify: client!(ClassifyEndpoint),
             outcome: client!(OutcomeEndpoint),
+            demonstration: client!(DemonstrationEndpoint),
+            demonstrations: client!(DemonstrationsEndpoint),
             stats: client!(StatsEndpoint),
             model: client!(ModelEndpoint),
             wake_daemon: services::open_wake(node, prefix, Wake::Server)
@@ -519,7 +532,18 @@ impl Planner {
 
     /// The most likely grasp sequence (replanning when the query has constraints).
     pub fn plan(&mut self, query: &PlanQuery<'_>) -> Result<Answer<Plan>, CallError> {
-        let answer = self.plan_request(query, 0)?;
+        let answer = self.plan_request(query, 0, inhand_schemas::policy::MODEL)?;
+        Ok(Answer {
+            generation: answer.generation,
+            value: answer.value.plans[0],
+        })
+    }
+
+    /// The greedy walk of the policy learned from human demonstrations (eq. 4.23),
+    /// with the model's probabilities along it; constraints skip excluded transitions
+    /// and avoided grasps.
+    pub fn plan_demonstrated(&mut self, query: &PlanQuery<'_>) -> Result<Answer<Plan>, CallError> {
+        let answer = self.plan_request(query, 0, inhand_schemas::policy::DEMONSTRATED)?;
         Ok(Answer {
             generation: answer.generation,
             value: answer.value.plans[0],
@@ -539,10 +563,15 @@ impl Planner {
                 index: 0,
             });
         }
-        self.plan_request(query, k)
+        self.plan_request(query, k, inhand_schemas::policy::MODEL)
     }
 
-    fn plan_request(&mut self, query: &PlanQuery<'_>, k: usize) -> Result<Answer<Alternatives>, CallError> {
+    fn plan_request(
+        &mut self,
+        query: &PlanQuery<'_>,
+        k: usize,
+        policy: u32,
+    ) -> Result<Answer<Alternatives>, CallError> {
         let capacity = |n: usize, max: usize, field: u32| {
             if n > max {
                 Err(CallError::Rejected {
@@ -574,6 +603,7 @@ impl Planner {
                 r.to = u32::from(q.to.0);
                 r.horizon = q.horizon.map_or(0, |h| h.min(u32::MAX as usize) as u32);
                 r.alternatives = k as u32;
+                r.policy = policy;
                 r.excluded_count = q.excluded.len() as u32;
                 for (slot, (a, b)) in r.excluded.iter_mut().zip(q.excluded) {
                     *slot = [u32::from(a.0), u32::from(b.0)];
@@ -703,10 +733,8 @@ impl Planner {
     /// answer's generation is the first that includes it. A busy learner is retried
     /// until the timeout.
     pub fn report(&mut self, outcome: Outcome) -> Result<Answer<()>, CallError> {
-        let started = Instant::now();
-        let mut backoff = Duration::from_micros(100);
-        loop {
-            let result = self.call::<OutcomeEndpoint, _>(
+        self.retry_busy(|planner| {
+            planner.call::<OutcomeEndpoint, _>(
                 |p| &p.outcome,
                 |r| {
                     r.object = u32::from(outcome.object.0);
@@ -715,8 +743,89 @@ impl Planner {
                     r.success = u32::from(outcome.success);
                 },
                 |_| Ok(()),
-            );
-            match result {
+            )
+        })
+    }
+
+    /// Reports a human demonstration: the grasps a person went through with `object`,
+    /// first to last (the last is the task grasp; 2 to 33 grasps, none repeating the
+    /// one before it). Answered once the learner counted it, with the transitions
+    /// counted; the answer's generation is the first whose demonstrated policy
+    /// includes it. A busy learner is retried until the timeout.
+    pub fn demonstrate(
+        &mut self,
+        object: ObjectId,
+        sequence: &[GraspId],
+    ) -> Result<Answer<usize>, CallError> {
+        if sequence.len() > MAX_PLAN_GRASPS {
+            return Err(CallError::Rejected {
+                status: status::CAPACITY_EXCEEDED,
+                field: field::GRASP_COUNT,
+                index: 0,
+            });
+        }
+        let expected = sequence.len().saturating_sub(1);
+        self.retry_busy(|planner| {
+            planner.call::<DemonstrationEndpoint, _>(
+                |p| &p.demonstration,
+                |r| {
+                    r.object = u32::from(object.0);
+                    r.grasp_count = sequence.len() as u32;
+                    for (slot, g) in r.grasps.iter_mut().zip(sequence) {
+                        *slot = u32::from(g.0);
+                    }
+                },
+                |r| {
+                    if r.transitions as usize != expected {
+                        return Err(CallError::Protocol(
+                            "the daemon counted another number of transitions",
+                        ));
+                    }
+                    Ok(expected)
+                },
+            )
+        })
+    }
+
+    /// One object's demonstrated choices, and the prior weight of the policy they
+    /// update.
+    pub fn demonstrations(&mut self, object: ObjectId) -> Result<Answer<Demonstrations>, CallError> {
+        self.call::<DemonstrationsEndpoint, _>(
+            |p| &p.demonstrations,
+            |r| r.object = u32::from(object.0),
+            |r| {
+                let weight = r.policy_prior_weight;
+                if r.object != u32::from(object.0)
+                    || r.grasp_count as usize != GRASPS
+                    || !(weight > 0.0 && weight <= 1e9)
+                {
+                    return Err(CallError::Protocol("demonstration counts out of range"));
+                }
+                let mut counts = inhand_policies::DemonstrationCounts::new(GRASPS);
+                for (k, &c) in r.counts.iter().enumerate().filter(|(_, c)| **c > 0) {
+                    let (task, state, action) = (k / (GRASPS * GRASPS), (k / GRASPS) % GRASPS, k % GRASPS);
+                    if state == task || state == action {
+                        return Err(CallError::Protocol("a demonstration count stays in a grasp"));
+                    }
+                    counts.add(state, task, action, u64::from(c));
+                }
+                Ok(Demonstrations {
+                    policy_prior_weight: weight,
+                    counts,
+                })
+            },
+        )
+    }
+
+    /// Calls `call` again while the learner is busy, backing off, until the timeout.
+    fn retry_busy<T>(
+        &mut self,
+        mut call: impl FnMut(&mut Planner) -> Result<Answer<T>, CallError>,
+    ) -> Result<Answer<T>, CallError> {
+        let started = Instant::now();
+        let mut backoff = Duration::from_micros(100);
+        loop {
+            match call(self) {
                 Err(CallError::Busy) if started.elapsed() + backoff < self.options.timeout => {
                     std::thread::sleep(backoff);
                     backoff = (backoff * 2).min(Duration::from_millis(20));

@@ -13,6 +13,6 @@ mod connection;
 pub mod report;
 
 pub use connection::{
-    Alternatives, Answer, CallError, Classified, ClientOptions, ConnectError, DEFAULT_TIMEOUT, ModelExport,
-    PlanQuery, Planner, Ranked, Ranking, WaitMode,
+    Alternatives, Answer, CallError, Classified, ClientOptions, ConnectError, DEFAULT_TIMEOUT,
+    Demonstrations, ModelExport, PlanQuery, Planner, Ranked, Ranking, WaitMode,
 };

@@ -3,8 +3,8 @@
 //! daemon answers.
 
 use inhand_policies::{
-    Candidate, CategoryProbabilities, ExpertTable, GraspId, KeyGraspScore, ObjectCatalog, ObjectId, Plan,
-    Taxonomy,
+    Candidate, CategoryProbabilities, DemonstratedCount, DemonstrationCounts, ExpertTable, GraspId,
+    KeyGraspScore, ObjectCatalog, ObjectId, Observed, Plan, Planner, PlannerConfig, Taxonomy,
 };
 use inhand_schemas::{StatsResponse, kind, status};
 use serde_json::{Map, Value, json};
@@ -172,6 +172,10 @@ pub struct ModelView {
     pub fingerprint: u64,
     /// Where the counts come from, when the model has a state directory behind it.
     pub learned: Option<Learned>,
+    /// h of eq. 4.23: the weight of the policy demonstrations update.
+    pub policy_prior_weight: f64,
+    /// Per object, the demonstrated choices.
+    pub demonstrations: Vec<DemonstrationCounts>,
 }
 
 /// A robot's identity and its own counts, for portable exports.
@@ -214,7 +218,70 @@ impl ModelView {
                 .collect(),
             fingerprint: model.fingerprint(),
             learned: None,
+            policy_prior_weight: planner.config().policy_prior_weight,
+            demonstrations: (0..objects)
+                .map(|m| {
+                    planner
+                        .demonstrations(ObjectId(m as u8))
+                        .cloned()
+                        .unwrap_or_else(|| DemonstrationCounts::new(n))
+                })
+                .collect(),
         }
+    }
+
+    /// A planner with this model: the prior, every observed count and every
+    /// demonstration (for posteriors, entropies and walks computed client-side).
+    pub fn planner(&self, taxonomy: &Taxonomy, objects: &ObjectCatalog) -> Result<Planner, String> {
+        let mut planner = Planner::new(
+            taxonomy.clone(),
+            objects.clone(),
+            self.table.clone(),
+            PlannerConfig {
+                horizon: self.horizon,
+                prior_weight: self.prior_weight,
+                probabilities: self.probabilities,
+                policy_prior_weight: self.policy_prior_weight,
+            },
+        )
+        .map_err(|e| e.to_string())?;
+        let n = taxonomy.len();
+        let mut observed = Vec::new();
+        let mut demonstrated = Vec::new();
+        for (m, (cells, demos)) in self.observed.iter().zip(&self.demonstrations).enumerate() {
+            let object = ObjectId(m as u8);
+            observed.extend(
+                cells
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, (a, _))| *a > 0)
+                    .map(|(k, &(a, s))| Observed {
+                        object,
+                        from: GraspId::from_index(k / n),
+                        to: GraspId::from_index(k % n),
+                        attempts: a,
+                        successes: s,
+                    }),
+            );
+            demonstrated.extend(
+                demos
+                    .entries()
+                    .map(|(state, task, action, count)| DemonstratedCount {
+                        object,
+                        state: GraspId::from_index(state),
+                        task: GraspId::from_index(task),
+                        action: GraspId::from_index(action),
+                        count,
+                    }),
+            );
+        }
+        planner
+            .add_observed(&observed)
+            .map_err(|(i, e)| format!("observed entry {i}: {e}"))?;
+        planner
+            .add_demonstrated(&demonstrated)
+            .map_err(|(i, e)| format!("demonstration entry {i}: {e}"))?;
+        Ok(planner)
     }
 
     /// The object-independent prior as a row-major matrix (diagonal 1).

@@ -10,6 +10,8 @@
 //! [planner]
 //! horizon = 9                 # most transitions in a plan, 1-32
 //! prior_weight = 10.0         # ha: the prior's weight in imaginary attempts, (0, 1e9]
+//! policy_prior_weight = 30.0  # h: the weight of the Algorithm 1 policy that human
+//!                             # demonstrations update, in imaginary demonstrations, (0, 1e9]
 //! simple_p = 0.8              # p of an "a" transition, [0, 1]
 //! complex_p = 0.2             # p of an "h" transition, [0, simple_p]
 //! # prior_file = "my_prior.txt"   # an expert table instead of the shipped one
@@ -162,6 +164,7 @@ struct RawStorage {
 struct RawPlanner {
     horizon: Option<i64>,
     prior_weight: Option<f64>,
+    policy_prior_weight: Option<f64>,
     simple_p: Option<f64>,
     complex_p: Option<f64>,
     prior_file: Option<PathBuf>,
@@ -259,6 +262,16 @@ impl DaemonConfig {
                 range: "(0, 1e9]",
             });
         }
+        let policy_prior_weight = p
+            .policy_prior_weight
+            .unwrap_or(inhand_policies::DEFAULT_POLICY_PRIOR_WEIGHT);
+        if !(policy_prior_weight > 0.0 && policy_prior_weight <= 1e9) {
+            return Err(ConfigError::Range {
+                key: "planner.policy_prior_weight",
+                value: policy_prior_weight.to_string(),
+                range: "(0, 1e9]",
+            });
+        }
         let simple = p.simple_p.unwrap_or(0.8);
         if !(0.0..=1.0).contains(&simple) {
             return Err(ConfigError::Range {
@@ -302,6 +315,7 @@ impl DaemonConfig {
                 horizon,
                 prior_weight,
                 probabilities: inhand_policies::CategoryProbabilities { simple, complex },
+                policy_prior_weight,
             },
             prior_file: raw.planner.prior_file,
             mode: s.mode.unwrap_or(ServingMode::Adaptive),

@@ -1,4 +1,5 @@
-//! The learner thread: writes each batch of outcome events to the log (one write and,
+//! The learner thread: writes each batch of events (robot outcomes and human
+//! demonstrations) to the log (one write and,
 //! in fsync mode, one fdatasync: group commit), folds them, re-solves the objects they
 //! touch, publishes a new generation, then acknowledges them. Snapshots of the learned
 //! counts are written every `snapshot_every` events and when it stops.
@@ -8,18 +9,28 @@ use crate::store::{self, Ledger, LogWriter, Record};
 use arc_swap::ArcSwap;
 use crossbeam_channel::{Receiver, Sender};
 use inhand_policies::{Outcome, Planner};
+use inhand_schemas::decode::Demonstration;
 use inhand_schemas::status;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
+
+/// What an event teaches.
+#[derive(Debug, Clone, Copy)]
+pub enum EventKind {
+    /// A trial of the robot: folded into the transition model (eq. 4.19).
+    Outcome(Outcome),
+    /// A human demonstration: counted into the demonstrated policy (eq. 4.23).
+    Demonstration(Demonstration),
+}
 
 /// One accepted event: the ticket the request thread answers it by.
 #[derive(Debug, Clone, Copy)]
 pub struct Event {
     /// Matches the request thread's pending entry.
     pub ticket: u64,
-    /// The validated outcome.
-    pub outcome: Outcome,
+    /// The validated event.
+    pub kind: EventKind,
 }
 
 /// The learner's verdict on an event.
@@ -82,13 +93,16 @@ impl Learner {
                 }
             }
             records.clear();
-            records.extend(batch.iter().enumerate().map(|(i, e)| Record::Outcome {
-                seq: self.ledger.last_seq + 1 + i as u64,
-                outcome: e.outcome,
+            records.extend(batch.iter().enumerate().map(|(i, e)| {
+                let seq = self.ledger.last_seq + 1 + i as u64;
+                match e.kind {
+                    EventKind::Outcome(outcome) => Record::Outcome { seq, outcome },
+                    EventKind::Demonstration(demonstration) => Record::Demonstration { seq, demonstration },
+                }
             }));
             if let Err(error) = self.log.append(&records) {
                 // Not durable, so not taken: the events are refused, the model unchanged.
-                tracing::error!(%error, events = batch.len(), "could not log outcome events");
+                tracing::error!(%error, events = batch.len(), "could not log events");
                 for e in &batch {
                     let _ = acks.send(Ack {
                         ticket: e.ticket,
@@ -104,8 +118,17 @@ impl Learner {
             }
             self.last_seq.store(self.ledger.last_seq, Ordering::Relaxed);
             outcomes.clear();
-            outcomes.extend(batch.iter().map(|e| e.outcome));
-            // Outcomes were validated by the request thread, so folding cannot fail.
+            for e in &batch {
+                match e.kind {
+                    EventKind::Outcome(outcome) => outcomes.push(outcome),
+                    // Validated by the request thread, so counting cannot fail.
+                    EventKind::Demonstration(d) => {
+                        if let Err(error) = planner.demonstrate(d.object, d.sequence()) {
+                            tracing::error!(%error, "a logged demonstration was not counted");
+                        }
+                    }
+                }
+            }
             if let Err((index, error)) = planner.fold_outcomes(&outcomes) {
                 tracing::error!(%error, index, "a logged outcome did not fold");
             }

@@ -1,7 +1,7 @@
 //! The request thread: ports, the serving loop, and shutdown.
 
 use crate::config::{DaemonConfig, ServingMode};
-use crate::learner::{Ack, Event, Learner};
+use crate::learner::{Ack, Event, EventKind, Learner};
 use crate::stats::Stats;
 use arc_swap::ArcSwap;
 use crossbeam_channel::{Receiver, Sender, TrySendError};
@@ -16,8 +16,9 @@ use inhand_policies::{
 };
 use inhand_schemas::services::{self, Endpoint, Ipc, Wake};
 use inhand_schemas::{
-    ClassifyEndpoint, GRASPS, MAX_ALTERNATIVES, MAX_CANDIDATES, MAX_OBJECTS, ModelEndpoint, OutcomeEndpoint,
-    PlanEndpoint, RankEndpoint, ResponseHeader, StatsEndpoint, decode, encode, field, kind, status, zeroed,
+    ClassifyEndpoint, DemonstrationEndpoint, DemonstrationsEndpoint, GRASPS, MAX_ALTERNATIVES,
+    MAX_CANDIDATES, MAX_OBJECTS, ModelEndpoint, OutcomeEndpoint, PlanEndpoint, RankEndpoint, ResponseHeader,
+    StatsEndpoint, decode, encode, field, kind, status, zeroed,
 };
 use inhand_schemas::{Request as _, Response as _};
 use std::path::PathBuf;
@@ -138,11 +139,85 @@ pub struct RunSummary {
 type Active<E> = ActiveRequest<Ipc, <E as Endpoint>::Request, u128, <E as Endpoint>::Response, ()>;
 type Port<E> = Server<Ipc, <E as Endpoint>::Request, u128, <E as Endpoint>::Response, ()>;
 
+/// An event request waiting for the learner's ack.
+enum PendingRequest {
+    Outcome(Active<OutcomeEndpoint>),
+    Demonstration(Active<DemonstrationEndpoint>),
+}
+
 struct Pending {
     ticket: u64,
-    request: Active<OutcomeEndpoint>,
+    request: PendingRequest,
     listener: u128,
     started: Instant,
+}
+
+/// The responses of event endpoints: a header and the queue depth, plus what an
+/// accepted event of the kind reports.
+trait EventResponse: inhand_schemas::Response {
+    type Request;
+    fn fill(&mut self, queue_depth: u32, accepted: Option<&Self::Request>);
+}
+
+impl EventResponse for inhand_schemas::OutcomeResponse {
+    type Request = inhand_schemas::OutcomeRequest;
+    fn fill(&mut self, queue_depth: u32, _: Option<&Self::Request>) {
+        self.queue_depth = queue_depth;
+    }
+}
+
+impl EventResponse for inhand_schemas::DemonstrationResponse {
+    type Request = inhand_schemas::DemonstrationRequest;
+    fn fill(&mut self, queue_depth: u32, accepted: Option<&Self::Request>) {
+        self.queue_depth = queue_depth;
+        // Validated when accepted: 2..=MAX_PLAN_GRASPS grasps.
+        self.transitions = accepted.map_or(0, |r| r.grasp_count.saturating_sub(1));
+    }
+}
+
+/// Endpoints whose requests are events for the learner.
+trait EventEndpoint: Endpoint<Response: EventResponse<Request = Self::Request>> + Sized {
+    fn decode(request: &Self::Request, planner: &Planner) -> Result<EventKind, decode::Rejection>;
+    fn pending(active: Active<Self>) -> PendingRequest;
+}
+
+impl EventEndpoint for OutcomeEndpoint {
+    fn decode(request: &Self::Request, planner: &Planner) -> Result<EventKind, decode::Rejection> {
+        decode::outcome(request, planner).map(EventKind::Outcome)
+    }
+    fn pending(active: Active<Self>) -> PendingRequest {
+        PendingRequest::Outcome(active)
+    }
+}
+
+impl EventEndpoint for DemonstrationEndpoint {
+    fn decode(request: &Self::Request, planner: &Planner) -> Result<EventKind, decode::Rejection> {
+        decode::demonstration(request, planner).map(EventKind::Demonstration)
+    }
+    fn pending(active: Active<Self>) -> PendingRequest {
+        PendingRequest::Demonstration(active)
+    }
+}
+
+/// Answers an event request: OK with what it counted, or `status` with `mark` naming
+/// the bad field.
+fn respond_event<E: Endpoint<Response: EventResponse<Request = E::Request>>>(
+    active: Active<E>,
+    generation: u64,
+    queue_depth: u32,
+    status: u32,
+    mark: impl FnOnce(&mut ResponseHeader),
+) {
+    let request = *active.payload();
+    if let Ok(mut response) = active.loan_uninit() {
+        let out = zeroed(response.payload_mut());
+        *out.header_mut() = header(request.header().sequence, generation);
+        out.header_mut().status = status;
+        mark(out.header_mut());
+        out.fill(queue_depth, (status == status::OK).then_some(&request));
+        // SAFETY: `zeroed` initialised every byte and `fill` writes plain values.
+        let _ = unsafe { response.assume_init() }.send();
+    }
 }
 
 /// Everything the request thread owns.
@@ -153,6 +228,8 @@ struct RequestLoop {
     rank: Port<RankEndpoint>,
     classify: Port<ClassifyEndpoint>,
     outcome: Port<OutcomeEndpoint>,
+    demonstration: Port<DemonstrationEndpoint>,
+    demonstrations: Port<DemonstrationsEndpoint>,
     stats_port: Port<StatsEndpoint>,
     model: Port<ModelEndpoint>,
     wake: Listener<Ipc>,
@@ -230,6 +307,12 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
             what: "restoring learned counts",
             detail: format!("entry {index}: {e}"),
         })?;
+    planner
+        .add_demonstrated(&ledger.demonstrated())
+        .map_err(|(index, e)| DaemonError::Transport {
+            what: "restoring demonstration counts",
+            detail: format!("entry {index}: {e}"),
+        })?;
     let log_start = crate::store::LogWriter::newest_segment(state.path())?.unwrap_or(ledger.last_seq + 1);
     let mut log = crate::store::LogWriter::open(state.path(), log_start, config.durability)?;
     let mut imported = 0;
@@ -265,6 +348,8 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
     let rank = server!(RankEndpoint, "rank service");
     let classify = server!(ClassifyEndpoint, "classify service");
     let outcome = server!(OutcomeEndpoint, "outcome service");
+    let demonstration = server!(DemonstrationEndpoint, "demonstration service");
+    let demonstrations = server!(DemonstrationsEndpoint, "demonstrations service");
     let stats_port = server!(StatsEndpoint, "stats service");
     let model = server!(ModelEndpoint, "model service");
     let wake_server =
@@ -326,6 +411,8 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
         rank,
         classify,
         outcome,
+        demonstration,
+        demonstrations,
         stats_port,
         model,
         wake,
@@ -441,6 +528,7 @@ impl RequestLoop {
             classify,
             stats_port,
             model,
+            demonstrations,
             shared,
             stats,
             notify_clients,
@@ -481,7 +569,15 @@ impl RequestLoop {
         answered += serve::<ModelEndpoint>(model, shared, stats, notify_clients, |r, snap, _, out| {
             answer_model(r, snap, &info, out)
         });
-        answered += self.serve_outcomes();
+        answered += serve::<DemonstrationsEndpoint>(
+            demonstrations,
+            shared,
+            stats,
+            notify_clients,
+            |r, snap, _, out| answer_demonstrations(r, snap, out),
+        );
+        answered += self.serve_events::<OutcomeEndpoint>(|s| &s.outcome);
+        answered += self.serve_events::<DemonstrationEndpoint>(|s| &s.demonstration);
         answered += self.answer_acks();
         answered
     }
@@ -492,69 +588,59 @@ impl RequestLoop {
         notify(&self.notify_clients, listener);
     }
 
-    /// Valid events go to the learner and are answered when folded; a full queue or a
-    /// full pending table answers BUSY_RETRY at once.
+    /// Valid events of endpoint `E` go to the learner and are answered when folded; a
+    /// full queue or a full pending table answers BUSY_RETRY at once.
     ///
     /// # Real-time
     /// No allocation: the pending table and the channel are bounded and pre-sized.
-    fn serve_outcomes(&mut self) -> usize {
+    fn serve_events<E: EventEndpoint>(&mut self, port: impl Fn(&RequestLoop) -> &Port<E>) -> usize {
         let mut n = 0;
-        while let Ok(Some(active)) = self.outcome.receive() {
+        while let Ok(Some(active)) = port(self).receive() {
             let started = Instant::now();
             let request = *active.payload();
             let listener = *active.user_header();
             let handling = crate::alloc::Handling::enter();
             let snapshot = self.shared.load();
             let generation = snapshot.generation;
-            let decoded = decode::outcome(&request, &snapshot.planner);
+            let decoded = E::decode(&request, &snapshot.planner);
             drop(snapshot);
+            let shutting_down = decode::Rejection {
+                status: status::SHUTTING_DOWN,
+                field: field::NONE,
+                index: 0,
+            };
             let immediate = match decoded {
-                Err(r) => Some(r),
-                Ok(outcome) => match &self.events {
-                    None => Some(decode::Rejection {
-                        status: status::SHUTTING_DOWN,
-                        field: field::NONE,
-                        index: 0,
-                    }),
-                    Some(_) if self.pending.len() == self.pending.capacity() => Some(busy()),
+                Err(r) => r,
+                Ok(kind) => match &self.events {
+                    None => shutting_down,
+                    Some(_) if self.pending.len() == self.pending.capacity() => busy(),
                     Some(events) => {
                         let ticket = self.next_ticket;
-                        match events.try_send(Event { ticket, outcome }) {
+                        match events.try_send(Event { ticket, kind }) {
                             Ok(()) => {
                                 self.next_ticket += 1;
                                 self.pending.push(Pending {
                                     ticket,
-                                    request: active,
+                                    request: E::pending(active),
                                     listener,
                                     started,
                                 });
                                 n += 1;
                                 continue;
                             }
-                            Err(TrySendError::Full(_)) => Some(busy()),
-                            Err(TrySendError::Disconnected(_)) => Some(decode::Rejection {
-                                status: status::SHUTTING_DOWN,
-                                field: field::NONE,
-                                index: 0,
-                            }),
+                            Err(TrySendError::Full(_)) => busy(),
+                            Err(TrySendError::Disconnected(_)) => shutting_down,
                         }
                     }
                 },
             };
             drop(handling);
-            if let Some(r) = immediate {
-                let depth = self.queue_depth();
-                if let Ok(mut response) = active.loan_uninit() {
-                    let out = zeroed(response.payload_mut());
-                    out.header = header(request.header.sequence, generation);
-                    out.queue_depth = depth;
-                    reject(&mut out.header, r);
-                    // SAFETY: as in `serve_plans`.
-                    let _ = unsafe { response.assume_init() }.send();
-                }
-                self.finish(kind::OUTCOME, r.status, started, listener);
-                n += 1;
-            }
+            let depth = self.queue_depth();
+            respond_event::<E>(active, generation, depth, immediate.status, |h| {
+                reject(h, immediate)
+            });
+            self.finish(E::KIND, immediate.status, started, listener);
+            n += 1;
         }
         n
     }
@@ -579,16 +665,17 @@ impl RequestLoop {
         };
         let depth = self.queue_depth();
         let p = self.pending.swap_remove(i);
-        let sequence = p.request.payload().header.sequence;
-        if let Ok(mut response) = p.request.loan_uninit() {
-            let out = zeroed(response.payload_mut());
-            out.header = header(sequence, ack.generation);
-            out.header.status = ack.status;
-            out.queue_depth = depth;
-            // SAFETY: as in `serve_plans`.
-            let _ = unsafe { response.assume_init() }.send();
-        }
-        self.finish(kind::OUTCOME, ack.status, p.started, p.listener);
+        let kind = match p.request {
+            PendingRequest::Outcome(active) => {
+                respond_event::<OutcomeEndpoint>(active, ack.generation, depth, ack.status, |_| {});
+                kind::OUTCOME
+            }
+            PendingRequest::Demonstration(active) => {
+                respond_event::<DemonstrationEndpoint>(active, ack.generation, depth, ack.status, |_| {});
+                kind::DEMONSTRATION
+            }
+        };
+        self.finish(kind, ack.status, p.started, p.listener);
         1
     }
 
@@ -714,7 +801,12 @@ pub fn answer_plan(
         horizon: q.horizon,
     };
     if q.alternatives == 0 {
-        match snapshot.planner.plan(&core, scratch) {
+        let plan = if q.demonstrated {
+            snapshot.planner.plan_demonstrated(&core, scratch)
+        } else {
+            snapshot.planner.plan(&core, scratch)
+        };
+        match plan {
             Ok(plan) => {
                 encode::write_plan(&plan, &mut out.plans[0]);
                 out.plan_count = 1;
@@ -820,6 +912,31 @@ fn answer_stats(
     out.hot_path_allocations = crate::alloc::handling_allocations();
     out.transport_allocations = crate::alloc::transport_allocations();
     kind::STATS
+}
+
+fn answer_demonstrations(
+    request: &inhand_schemas::DemonstrationsRequest,
+    snapshot: &Snapshot,
+    out: &mut inhand_schemas::DemonstrationsResponse,
+) -> u32 {
+    let planner = &snapshot.planner;
+    match decode::demonstrations(request, planner) {
+        Err(r) => reject(&mut out.header, r),
+        Ok(object) => {
+            out.object = u32::from(object.0);
+            out.grasp_count = GRASPS as u32;
+            out.policy_prior_weight = planner.config().policy_prior_weight;
+            if let Some(counts) = planner.demonstrations(object) {
+                out.transitions = counts.transitions();
+                for (state, task, action, count) in counts.entries() {
+                    if let Some(cell) = out.counts.get_mut((task * GRASPS + state) * GRASPS + action) {
+                        *cell = u32::try_from(count).unwrap_or(u32::MAX);
+                    }
+                }
+            }
+        }
+    }
+    kind::DEMONSTRATIONS
 }
 
 fn answer_model(

@@ -13,9 +13,14 @@
 //! A record is `len: u32 | crc32c(payload): u32 | payload`, little-endian; the payload
 //! starts with `seq: u64, kind: u16, schema version: u16`. Outcome payloads then hold
 //! object, from, to and success as one byte each (16 bytes in all); import payloads hold
-//! the exporting robot's origin, its sequence range and the counts added.
+//! the exporting robot's origin, its sequence range and the counts added; demonstration
+//! payloads hold the object, the number of grasps and the grasps, one byte each.
+//!
+//! Snapshots of format 2 add the demonstration counts after the imports; format 1
+//! snapshots (written before demonstrations existed) are still read.
 
-use inhand_policies::{GraspId, ObjectId, Observed, Outcome};
+use inhand_policies::{DemonstratedCount, GraspId, MAX_PLAN_LEN, ObjectId, Observed, Outcome};
+use inhand_schemas::decode::Demonstration;
 use std::collections::BTreeMap;
 use std::fs::{File, OpenOptions};
 use std::io::{Read, Write};
@@ -23,12 +28,17 @@ use std::path::{Path, PathBuf};
 
 const LOG_MAGIC: &[u8; 8] = b"INHLOG\0\x01";
 const SNAPSHOT_MAGIC: &[u8; 8] = b"INHSNAP\x01";
-/// Version of the record and snapshot formats.
-pub const FORMAT_VERSION: u16 = 1;
+/// Version of the record format (a new kind of record does not change it: older
+/// daemons refuse an unknown kind by name).
+pub const RECORD_VERSION: u16 = 1;
+/// Version of the snapshot format written (1 and 2 are read).
+pub const SNAPSHOT_VERSION: u32 = 2;
 const KIND_OUTCOME: u16 = 1;
 const KIND_IMPORT: u16 = 2;
+const KIND_DEMONSTRATION: u16 = 3;
 const MAX_RECORD: usize = 1 << 20;
-const OUTCOME_LEN: usize = 16;
+/// The shortest payload: an outcome (16 bytes), or a two-grasp demonstration.
+const MIN_PAYLOAD: usize = 16;
 
 /// How outcome records reach the disk before an event is acknowledged.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
@@ -43,6 +53,10 @@ pub enum Durability {
 
 /// Counts per transition: (object, from, to) as 0-based object and 1-based grasp ids.
 pub type Counts = BTreeMap<(u8, u8, u8), (u64, u64)>;
+
+/// Demonstrated choices: (object, state, task, action) as 0-based object and 1-based
+/// grasp ids, and how often.
+pub type DemonstrationCounts = BTreeMap<(u8, u8, u8, u8), u64>;
 
 /// What another robot's imports added, per origin.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
@@ -62,6 +76,8 @@ pub struct Ledger {
     pub own: Counts,
     /// Imports, by origin id.
     pub imports: BTreeMap<u128, Imported>,
+    /// Human demonstrations, as choice counts.
+    pub demonstrations: DemonstrationCounts,
 }
 
 impl Ledger {
@@ -82,6 +98,20 @@ impl Ledger {
                 to: GraspId(t),
                 attempts: a,
                 successes: s,
+            })
+            .collect()
+    }
+
+    /// The demonstration counts as core values.
+    pub fn demonstrated(&self) -> Vec<DemonstratedCount> {
+        self.demonstrations
+            .iter()
+            .map(|(&(o, s, t, a), &count)| DemonstratedCount {
+                object: ObjectId(o),
+                state: GraspId(s),
+                task: GraspId(t),
+                action: GraspId(a),
+                count,
             })
             .collect()
     }
@@ -107,6 +137,16 @@ impl Ledger {
                     let e = imported.counts.entry(*k).or_insert((0, 0));
                     e.0 += a;
                     e.1 += s;
+                }
+            }
+            Record::Demonstration { demonstration, .. } => {
+                let sequence = demonstration.sequence();
+                let task = sequence[sequence.len() - 1].0;
+                for pair in sequence.windows(2) {
+                    *self
+                        .demonstrations
+                        .entry((demonstration.object.0, pair[0].0, task, pair[1].0))
+                        .or_insert(0) += 1;
                 }
             }
         }
@@ -136,24 +176,33 @@ pub enum Record {
         /// The counts added by this import (the difference to what was imported before).
         counts: Counts,
     },
+    /// A human demonstration.
+    Demonstration {
+        /// Sequence number.
+        seq: u64,
+        /// The object and the grasps, validated.
+        demonstration: Demonstration,
+    },
 }
 
 impl Record {
     /// Its sequence number.
     pub fn seq(&self) -> u64 {
         match self {
-            Record::Outcome { seq, .. } | Record::Import { seq, .. } => *seq,
+            Record::Outcome { seq, .. } | Record::Import { seq, .. } | Record::Demonstration { seq, .. } => {
+                *seq
+            }
         }
     }
 
     /// The framed bytes, appended to `out`.
     pub fn encode(&self, out: &mut Vec<u8>) {
-        let mut payload = Vec::with_capacity(OUTCOME_LEN);
+        let mut payload = Vec::with_capacity(MIN_PAYLOAD);
         payload.extend_from_slice(&self.seq().to_le_bytes());
         match self {
             Record::Outcome { outcome, .. } => {
                 payload.extend_from_slice(&KIND_OUTCOME.to_le_bytes());
-                payload.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+                payload.extend_from_slice(&RECORD_VERSION.to_le_bytes());
                 payload.extend_from_slice(&[
                     outcome.object.0,
                     outcome.from.0,
@@ -169,11 +218,17 @@ impl Record {
                 ..
             } => {
                 payload.extend_from_slice(&KIND_IMPORT.to_le_bytes());
-                payload.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+                payload.extend_from_slice(&RECORD_VERSION.to_le_bytes());
                 payload.extend_from_slice(&origin.to_le_bytes());
                 payload.extend_from_slice(&first.to_le_bytes());
                 payload.extend_from_slice(&last.to_le_bytes());
                 encode_counts(counts, &mut payload);
+            }
+            Record::Demonstration { demonstration, .. } => {
+                payload.extend_from_slice(&KIND_DEMONSTRATION.to_le_bytes());
+                payload.extend_from_slice(&RECORD_VERSION.to_le_bytes());
+                payload.extend_from_slice(&[demonstration.object.0, demonstration.len as u8]);
+                payload.extend(demonstration.sequence().iter().map(|g| g.0));
             }
         }
         out.extend_from_slice(&(payload.len() as u32).to_le_bytes());
@@ -186,7 +241,7 @@ impl Record {
         let seq = r.u64()?;
         let kind = r.u16()?;
         let version = r.u16()?;
-        if version != FORMAT_VERSION {
+        if version != RECORD_VERSION {
             return Err("unknown record format version");
         }
         let record = match kind {
@@ -212,6 +267,34 @@ impl Record {
                 last: r.u64()?,
                 counts: decode_counts(&mut r)?,
             },
+            KIND_DEMONSTRATION => {
+                let [object, len] = r.bytes::<2>()?;
+                let len = usize::from(len);
+                if !(2..=MAX_PLAN_LEN).contains(&len) || r.0.len() != len {
+                    return Err("demonstration record of a bad length");
+                }
+                let mut grasps = [GraspId(0); MAX_PLAN_LEN];
+                for slot in grasps[..len].iter_mut() {
+                    let [g] = r.bytes::<1>()?;
+                    if g == 0 || g > 33 {
+                        return Err("demonstration record out of range");
+                    }
+                    *slot = GraspId(g);
+                }
+                let sequence = &grasps[..len];
+                let task = sequence[len - 1];
+                if sequence.windows(2).any(|w| w[0] == w[1]) || sequence[..len - 1].contains(&task) {
+                    return Err("demonstration record out of range");
+                }
+                Record::Demonstration {
+                    seq,
+                    demonstration: Demonstration {
+                        object: ObjectId(object),
+                        len,
+                        grasps,
+                    },
+                }
+            }
             _ => return Err("unknown record kind"),
         };
         if !r.0.is_empty() {
@@ -466,7 +549,7 @@ pub struct Snapshot {
 
 fn encode_snapshot(snapshot: &Snapshot) -> Vec<u8> {
     let mut body = Vec::new();
-    body.extend_from_slice(&u32::from(FORMAT_VERSION).to_le_bytes());
+    body.extend_from_slice(&SNAPSHOT_VERSION.to_le_bytes());
     body.extend_from_slice(&snapshot.catalog_fingerprint.to_le_bytes());
     body.extend_from_slice(&snapshot.ledger.last_seq.to_le_bytes());
     encode_counts(&snapshot.ledger.own, &mut body);
@@ -475,6 +558,11 @@ fn encode_snapshot(snapshot: &Snapshot) -> Vec<u8> {
         body.extend_from_slice(&origin.to_le_bytes());
         body.extend_from_slice(&imported.last.to_le_bytes());
         encode_counts(&imported.counts, &mut body);
+    }
+    body.extend_from_slice(&(snapshot.ledger.demonstrations.len() as u32).to_le_bytes());
+    for ((o, s, t, a), count) in &snapshot.ledger.demonstrations {
+        body.extend_from_slice(&[*o, *s, *t, *a]);
+        body.extend_from_slice(&count.to_le_bytes());
     }
     let mut out = Vec::with_capacity(body.len() + 16);
     out.extend_from_slice(SNAPSHOT_MAGIC);
@@ -499,7 +587,8 @@ fn decode_snapshot(bytes: &[u8]) -> Result<Snapshot, (u64, &'static str)> {
     }
     let mut r = Reader(body);
     let at = |e| (16, e);
-    if r.u32().map_err(at)? != u32::from(FORMAT_VERSION) {
+    let version = r.u32().map_err(at)?;
+    if !(1..=SNAPSHOT_VERSION).contains(&version) {
         return Err((16, "unknown snapshot format version"));
     }
     let catalog_fingerprint = r.u64().map_err(at)?;
@@ -517,12 +606,32 @@ fn decode_snapshot(bytes: &[u8]) -> Result<Snapshot, (u64, &'static str)> {
             },
         );
     }
+    let mut demonstrations = DemonstrationCounts::new();
+    if version >= 2 {
+        let n = r.u32().map_err(at)? as usize;
+        if n > 33 * 33 * 33 * 64 {
+            return Err((16, "too many demonstration counts"));
+        }
+        for _ in 0..n {
+            let [o, s, t, a] = r.bytes::<4>().map_err(at)?;
+            let count = r.u64().map_err(at)?;
+            let grasp = |g: u8| (1..=33).contains(&g);
+            if !(grasp(s) && grasp(t) && grasp(a)) || s == t || s == a {
+                return Err((16, "demonstration counts out of range"));
+            }
+            demonstrations.insert((o, s, t, a), count);
+        }
+    }
+    if !r.0.is_empty() {
+        return Err((16, "trailing bytes in the snapshot body"));
+    }
     Ok(Snapshot {
         catalog_fingerprint,
         ledger: Ledger {
             last_seq,
             own,
             imports,
+            demonstrations,
         },
     })
 }
@@ -663,7 +772,7 @@ fn frame(bytes: &[u8], at: usize) -> Result<Option<(Record, usize)>, (&'static s
     }
     let len = u32::from_le_bytes(bytes[at..at + 4].try_into().expect("4 bytes")) as usize;
     let crc = u32::from_le_bytes(bytes[at + 4..at + 8].try_into().expect("4 bytes"));
-    if !(OUTCOME_LEN..=MAX_RECORD).contains(&len) {
+    if !(MIN_PAYLOAD..=MAX_RECORD).contains(&len) {
         return Err(("record length out of range", false));
     }
     let Some(payload) = bytes.get(at + 8..at + 8 + len) else {

@@ -4,7 +4,9 @@
 //! memory while we read it) and checks every field, answering which one was bad.
 
 use crate::wire::*;
-use inhand_policies::{Candidate, GraspId, MAX_HORIZON, MergeMethod, ObjectId, Outcome, Planner};
+use inhand_policies::{
+    Candidate, DemonstrationError, GraspId, MAX_HORIZON, MergeMethod, ObjectId, Outcome, Planner,
+};
 
 /// Why a request was refused: a status and the field (and list position) at fault.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -86,6 +88,8 @@ pub struct PlanQuery {
     pub avoided: [GraspId; MAX_AVOIDED],
     /// Entries used in `avoided`.
     pub avoided_count: usize,
+    /// Follow the demonstrated policy instead of the model's.
+    pub demonstrated: bool,
 }
 
 /// Validates a plan request.
@@ -94,9 +98,11 @@ pub struct PlanQuery {
 /// No allocation: fixed arrays.
 pub fn plan(request: &PlanRequest, planner: &Planner) -> Result<PlanQuery, Rejection> {
     header(&request.header)?;
-    if request._reserved != 0 {
-        return Err(Rejection::invalid(field::RESERVED, 0));
-    }
+    let demonstrated = match request.policy {
+        policy::MODEL => false,
+        policy::DEMONSTRATED => true,
+        _ => return Err(Rejection::invalid(field::POLICY, 0)),
+    };
     let object = object(planner, request.object)?;
     let from = grasp(planner, request.from, field::FROM, 0)?;
     let to = grasp(planner, request.to, field::TO, 0)?;
@@ -108,6 +114,10 @@ pub fn plan(request: &PlanRequest, planner: &Planner) -> Result<PlanQuery, Rejec
     let alternatives = request.alternatives as usize;
     if alternatives > MAX_ALTERNATIVES {
         return Err(Rejection::capacity(field::ALTERNATIVES));
+    }
+    if demonstrated && alternatives > 0 {
+        // A greedy walk has one sequence; ranked alternatives are the model's.
+        return Err(Rejection::invalid(field::POLICY, 0));
     }
     let excluded_count = request.excluded_count as usize;
     if excluded_count > MAX_EXCLUDED {
@@ -145,6 +155,7 @@ pub fn plan(request: &PlanRequest, planner: &Planner) -> Result<PlanQuery, Rejec
         excluded_count,
         avoided,
         avoided_count,
+        demonstrated,
     })
 }
 
@@ -256,4 +267,67 @@ pub fn outcome(request: &OutcomeRequest, planner: &Planner) -> Result<Outcome, R
         to,
         success,
     })
+}
+
+/// A validated demonstration: the object and `grasps[..len]`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Demonstration {
+    /// Object class.
+    pub object: ObjectId,
+    /// Grasps used.
+    pub len: usize,
+    /// The sequence, `grasps[..len]`.
+    pub grasps: [GraspId; MAX_PLAN_GRASPS],
+}
+
+impl Demonstration {
+    /// The sequence.
+    pub fn sequence(&self) -> &[GraspId] {
+        &self.grasps[..self.len]
+    }
+}
+
+/// Validates a demonstration event.
+///
+/// # Real-time
+/// No allocation: a fixed array.
+pub fn demonstration(request: &DemonstrationRequest, planner: &Planner) -> Result<Demonstration, Rejection> {
+    header(&request.header)?;
+    if request._reserved != 0 {
+        return Err(Rejection::invalid(field::RESERVED, 0));
+    }
+    let object = object(planner, request.object)?;
+    let len = request.grasp_count as usize;
+    if len > MAX_PLAN_GRASPS {
+        return Err(Rejection::capacity(field::GRASP_COUNT));
+    }
+    if len < 2 {
+        return Err(Rejection::invalid(field::GRASP_COUNT, 0));
+    }
+    let mut grasps = [GraspId(0); MAX_PLAN_GRASPS];
+    for (i, g) in request.grasps[..len].iter().enumerate() {
+        grasps[i] = grasp(planner, *g, field::GRASPS, i)?;
+    }
+    let d = Demonstration { object, len, grasps };
+    planner
+        .check_demonstration(object, d.sequence())
+        .map_err(|e| match e {
+            DemonstrationError::Grasp { index, .. }
+            | DemonstrationError::Repeated { index, .. }
+            | DemonstrationError::TaskBeforeEnd { index, .. } => Rejection::invalid(field::GRASPS, index),
+            DemonstrationError::Object(_) => Rejection::invalid(field::OBJECT, 0),
+            DemonstrationError::Length { .. } | DemonstrationError::Count => {
+                Rejection::invalid(field::GRASP_COUNT, 0)
+            }
+        })?;
+    Ok(d)
+}
+
+/// Validates a request for an object's demonstration counts.
+pub fn demonstrations(request: &DemonstrationsRequest, planner: &Planner) -> Result<ObjectId, Rejection> {
+    header(&request.header)?;
+    if request._reserved != 0 {
+        return Err(Rejection::invalid(field::RESERVED, 0));
+    }
+    object(planner, request.object)
 }

@@ -22,6 +22,7 @@ pub mod services;
 mod wire;
 
 pub use services::{
-    ClassifyEndpoint, Endpoint, ModelEndpoint, OutcomeEndpoint, PlanEndpoint, RankEndpoint, StatsEndpoint,
+    ClassifyEndpoint, DemonstrationEndpoint, DemonstrationsEndpoint, Endpoint, ModelEndpoint,
+    OutcomeEndpoint, PlanEndpoint, RankEndpoint, StatsEndpoint,
 };
 pub use wire::*;

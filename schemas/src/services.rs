@@ -3,7 +3,7 @@
 //! checks the settings the protocol relies on).
 //!
 //! A daemon with prefix `P` serves `P/plan`, `P/rank`, `P/classify`, `P/outcome`,
-//! `P/stats` and `P/model`, plus two event services for the request-with-events
+//! `P/demonstration`, `P/demonstrations`, `P/stats` and `P/model`, plus two event services for the request-with-events
 //! pattern: clients notify `P/wake-server` after sending; the daemon notifies the
 //! listener named in the request's user header (a `u128` listener id, 0 = none) on
 //! `P/wake-client` after answering.
@@ -89,6 +89,15 @@ endpoint!(
 endpoint!(
     /// Outcome events for the learner.
     OutcomeEndpoint, OutcomeRequest, OutcomeResponse, "outcome", kind::OUTCOME
+);
+endpoint!(
+    /// Human demonstrations for the learner.
+    DemonstrationEndpoint, DemonstrationRequest, DemonstrationResponse, "demonstration", kind::DEMONSTRATION
+);
+endpoint!(
+    /// One object's demonstration counts (large and rare: one in flight).
+    DemonstrationsEndpoint, DemonstrationsRequest, DemonstrationsResponse, "demonstrations",
+    kind::DEMONSTRATIONS, 1
 );
 endpoint!(
     /// Statistics.

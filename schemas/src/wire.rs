@@ -129,9 +129,15 @@ pub mod field {
     pub const SUCCESS: u32 = 19;
     /// A reserved field that must be 0.
     pub const RESERVED: u32 = 20;
+    /// A plan request's `policy`.
+    pub const POLICY: u32 = 21;
+    /// A demonstration's `grasp_count`.
+    pub const GRASP_COUNT: u32 = 22;
+    /// A demonstration's grasp (`bad_index` says which).
+    pub const GRASPS: u32 = 23;
     /// A short name for a field code.
     pub fn name(code: u32) -> &'static str {
-        const NAMES: [&str; 21] = [
+        const NAMES: [&str; 24] = [
             "none",
             "version",
             "object",
@@ -153,6 +159,9 @@ pub mod field {
             "length_mm",
             "success",
             "reserved",
+            "policy",
+            "grasp_count",
+            "grasps",
         ];
         NAMES.get(code as usize).copied().unwrap_or("unknown-field")
     }
@@ -174,8 +183,12 @@ pub mod kind {
     pub const STATS: u32 = 5;
     /// A model export.
     pub const MODEL: u32 = 6;
+    /// A demonstration event.
+    pub const DEMONSTRATION: u32 = 7;
+    /// An export of an object's demonstration counts.
+    pub const DEMONSTRATIONS: u32 = 8;
     /// Number of kinds.
-    pub const COUNT: usize = 7;
+    pub const COUNT: usize = 9;
     /// A short name for a kind.
     pub fn name(code: u32) -> &'static str {
         const NAMES: [&str; COUNT] = [
@@ -186,6 +199,8 @@ pub mod kind {
             "outcome",
             "stats",
             "model",
+            "demonstration",
+            "demonstrations",
         ];
         NAMES.get(code as usize).copied().unwrap_or("unknown-kind")
     }
@@ -209,6 +224,14 @@ pub mod method {
     pub const RELEVANCE_FIRST: u32 = 1;
     /// Weighted sum (`parameter` = quality weight).
     pub const WEIGHTED: u32 = 2;
+}
+
+/// Which policy a plan follows (`PlanRequest::policy`).
+pub mod policy {
+    /// The optimal policy of the learned transition model (backward induction).
+    pub const MODEL: u32 = 0;
+    /// The greedy walk of the policy learned from human demonstrations (eq. 4.23).
+    pub const DEMONSTRATED: u32 = 1;
 }
 
 /// Serving modes (`StatsResponse::serving_mode`).
@@ -318,8 +341,9 @@ pub struct PlanRequest {
     pub excluded_count: u32,
     /// Entries used in `avoided`.
     pub avoided_count: u32,
-    /// 0.
-    pub _reserved: u32,
+    /// A [`policy`] code (0, the model's, in requests of older clients, where this
+    /// word was reserved).
+    pub policy: u32,
     /// Directed transitions [from, to] not to use.
     pub excluded: [[u32; 2]; MAX_EXCLUDED],
     /// Grasps not to pass through.
@@ -337,7 +361,7 @@ impl Default for PlanRequest {
             alternatives: 0,
             excluded_count: 0,
             avoided_count: 0,
-            _reserved: 0,
+            policy: policy::MODEL,
             excluded: [[0; 2]; MAX_EXCLUDED],
             avoided: [0; MAX_AVOIDED],
         }
@@ -541,6 +565,101 @@ pub struct OutcomeResponse {
     pub _reserved: u32,
 }
 
+/// A human demonstration: the grasps a person went through with an object, first to
+/// last; the last is the task grasp.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
+#[type_name("inhand.DemonstrationRequest.v1")]
+#[repr(C)]
+pub struct DemonstrationRequest {
+    /// Version and sequence.
+    pub header: RequestHeader,
+    /// Object class index.
+    pub object: u32,
+    /// Entries used in `grasps`, 2..=MAX_PLAN_GRASPS.
+    pub grasp_count: u32,
+    /// Grasp ids (1-33), `grasps[..grasp_count]`; none repeats the one before it and
+    /// the last does not appear earlier.
+    pub grasps: [u32; MAX_PLAN_GRASPS],
+    /// 0.
+    pub _reserved: u32,
+}
+
+impl Default for DemonstrationRequest {
+    fn default() -> Self {
+        DemonstrationRequest {
+            header: RequestHeader::new(0),
+            object: 0,
+            grasp_count: 0,
+            grasps: [0; MAX_PLAN_GRASPS],
+            _reserved: 0,
+        }
+    }
+}
+
+/// The demonstration was taken: `header.generation` is the first generation whose
+/// demonstrated policy includes it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[type_name("inhand.DemonstrationResponse.v1")]
+#[repr(C)]
+pub struct DemonstrationResponse {
+    /// Sequence, generation, status.
+    pub header: ResponseHeader,
+    /// Events waiting in the learner's queue when this one was answered.
+    pub queue_depth: u32,
+    /// Transitions counted (grasp_count - 1), 0 if refused.
+    pub transitions: u32,
+}
+
+/// Ask for one object's demonstration counts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[type_name("inhand.DemonstrationsRequest.v1")]
+#[repr(C)]
+pub struct DemonstrationsRequest {
+    /// Version and sequence.
+    pub header: RequestHeader,
+    /// Object class index.
+    pub object: u32,
+    /// 0.
+    pub _reserved: u32,
+}
+
+/// Cells of one object's demonstration counts: tasks x states x actions.
+pub const DEMONSTRATION_CELLS: usize = GRASPS * GRASPS * GRASPS;
+
+/// One object's demonstrated choices and the weight of the policy they update.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("inhand.DemonstrationsResponse.v1")]
+#[repr(C)]
+pub struct DemonstrationsResponse {
+    /// Sequence, generation, status.
+    pub header: ResponseHeader,
+    /// The object class index asked for.
+    pub object: u32,
+    /// [`GRASPS`].
+    pub grasp_count: u32,
+    /// h of eq. 4.23: the Algorithm 1 policy's weight in imaginary demonstrations.
+    pub policy_prior_weight: f64,
+    /// Demonstrated transitions counted for this object.
+    pub transitions: u64,
+    /// counts[(task * GRASPS + state) * GRASPS + action], 0-based grasp indices: how
+    /// often a human in `state`, on the way to `task`, went to `action` (saturating at
+    /// u32::MAX).
+    pub counts: [u32; DEMONSTRATION_CELLS],
+}
+
+impl Default for DemonstrationsResponse {
+    fn default() -> Self {
+        DemonstrationsResponse {
+            header: ResponseHeader::default(),
+            object: 0,
+            grasp_count: 0,
+            policy_prior_weight: 0.0,
+            transitions: 0,
+            counts: [0; DEMONSTRATION_CELLS],
+        }
+    }
+}
+
 /// Ask for statistics, or for the model (same shape).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
 #[type_name("inhand.InfoRequest.v1")]
@@ -569,7 +688,7 @@ pub struct Percentiles {
 
 /// The daemon's statistics.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("inhand.StatsResponse.v1")]
+#[type_name("inhand.StatsResponse.v2")]
 #[repr(C)]
 pub struct StatsResponse {
     /// Sequence, generation, status.
@@ -584,7 +703,7 @@ pub struct StatsResponse {
     pub requests: [[u64; status::COUNT]; kind::COUNT],
     /// Server-side processing time per kind.
     pub latency: [Percentiles; kind::COUNT],
-    /// Outcome events folded into the model since the daemon started.
+    /// Outcome and demonstration events folded since the daemon started.
     pub events_folded: u64,
     /// The sequence number of the last record in the durable log (events and imports
     /// learned over the state directory's whole life).
@@ -695,6 +814,10 @@ plain!(
     ClassifyResponse,
     OutcomeRequest,
     OutcomeResponse,
+    DemonstrationRequest,
+    DemonstrationResponse,
+    DemonstrationsRequest,
+    DemonstrationsResponse,
     InfoRequest,
     Percentiles,
     StatsResponse,
@@ -726,5 +849,5 @@ macro_rules! headed {
     )* };
 }
 
-headed!(Request, RequestHeader: PlanRequest, RankRequest, ClassifyRequest, OutcomeRequest, InfoRequest);
-headed!(Response, ResponseHeader: PlanResponse, RankResponse, ClassifyResponse, OutcomeResponse, StatsResponse, ModelResponse);
+headed!(Request, RequestHeader: PlanRequest, RankRequest, ClassifyRequest, OutcomeRequest, DemonstrationRequest, DemonstrationsRequest, InfoRequest);
+headed!(Response, ResponseHeader: PlanResponse, RankResponse, ClassifyResponse, OutcomeResponse, DemonstrationResponse, DemonstrationsResponse, StatsResponse, ModelResponse);

@@ -80,10 +80,20 @@ fn every_bad_field_gets_its_status() {
             0,
         ),
         (
-            "reserved",
-            Box::new(|r| r._reserved = 9),
+            "policy 2",
+            Box::new(|r| r.policy = 2),
             status::INVALID_FIELD,
-            field::RESERVED,
+            field::POLICY,
+            0,
+        ),
+        (
+            "demonstrated policy with alternatives",
+            Box::new(|r| {
+                r.policy = policy::DEMONSTRATED;
+                r.alternatives = 3;
+            }),
+            status::INVALID_FIELD,
+            field::POLICY,
             0,
         ),
         (
@@ -427,6 +437,71 @@ fn every_bad_field_gets_its_status() {
             &format!("{request:?}"),
         );
     }
+    let demonstration = RawClient::<DemonstrationEndpoint>::open(&daemon.prefix);
+    let d = |object: u32, grasps: &[u32]| {
+        let mut r = DemonstrationRequest {
+            header: RequestHeader::new(83),
+            object,
+            grasp_count: grasps.len() as u32,
+            ..DemonstrationRequest::default()
+        };
+        r.grasps[..grasps.len()].copy_from_slice(grasps);
+        r
+    };
+    let too_long = {
+        let mut r = d(2, &[8, 6]);
+        r.grasp_count = MAX_PLAN_GRASPS as u32 + 1;
+        r
+    };
+    let reserved = {
+        let mut r = d(2, &[8, 6]);
+        r._reserved = 1;
+        r
+    };
+    for (request, status, field, index) in [
+        (d(9, &[8, 6, 15]), status::INVALID_FIELD, field::OBJECT, 0),
+        (d(2, &[]), status::INVALID_FIELD, field::GRASP_COUNT, 0),
+        (d(2, &[8]), status::INVALID_FIELD, field::GRASP_COUNT, 0),
+        (too_long, status::CAPACITY_EXCEEDED, field::GRASP_COUNT, 0),
+        (d(2, &[8, 0, 15]), status::INVALID_FIELD, field::GRASPS, 1),
+        (d(2, &[8, 6, 34]), status::INVALID_FIELD, field::GRASPS, 2),
+        (d(2, &[8, 6, 6, 15]), status::INVALID_FIELD, field::GRASPS, 2),
+        (d(2, &[8, 15, 6, 15]), status::INVALID_FIELD, field::GRASPS, 1),
+        (reserved, status::INVALID_FIELD, field::RESERVED, 0),
+    ] {
+        let response = demonstration.send(request, WAIT).unwrap();
+        expect(
+            &response.header,
+            83,
+            status,
+            field,
+            index,
+            &format!("demonstration {:?}", &request.grasps[..4]),
+        );
+        assert_eq!(response.transitions, 0);
+    }
+    let demonstrations = RawClient::<DemonstrationsEndpoint>::open(&daemon.prefix);
+    for (object, reserved, field) in [
+        (9, 0, field::OBJECT),
+        (u32::MAX, 0, field::OBJECT),
+        (2, 5, field::RESERVED),
+    ] {
+        let request = DemonstrationsRequest {
+            header: RequestHeader::new(84),
+            object,
+            _reserved: reserved,
+        };
+        let response = demonstrations.send(request, WAIT).unwrap();
+        expect(
+            &response.header,
+            84,
+            status::INVALID_FIELD,
+            field,
+            0,
+            "demonstrations",
+        );
+        assert_eq!(response.transitions, 0);
+    }
     let stats = RawClient::<StatsEndpoint>::open(&daemon.prefix);
     let bad_version = InfoRequest {
         header: RequestHeader {
@@ -452,7 +527,7 @@ fn every_bad_field_gets_its_status() {
         0,
         "model",
     );
-    // Nothing was folded by the refused outcomes.
+    // Nothing was folded by the refused outcomes and demonstrations.
     let s = stats
         .send(
             InfoRequest {
@@ -495,6 +570,7 @@ fn arbitrary_bytes_never_crash_or_wedge_the_daemon() {
     let rank = RawClient::<RankEndpoint>::open(&daemon.prefix);
     let classify = RawClient::<ClassifyEndpoint>::open(&daemon.prefix);
     let outcome = RawClient::<OutcomeEndpoint>::open(&daemon.prefix);
+    let demonstration = RawClient::<DemonstrationEndpoint>::open(&daemon.prefix);
     let stats = RawClient::<StatsEndpoint>::open(&daemon.prefix);
     let core = Planner::shipped();
     let mut scratch = core.scratch();
@@ -532,6 +608,7 @@ fn arbitrary_bytes_never_crash_or_wedge_the_daemon() {
         std::mem::size_of::<ClassifyRequest>(),
         std::mem::size_of::<OutcomeRequest>(),
         std::mem::size_of::<InfoRequest>(),
+        std::mem::size_of::<DemonstrationRequest>(),
     );
     runner
         .run(
@@ -541,14 +618,18 @@ fn arbitrary_bytes_never_crash_or_wedge_the_daemon() {
                 payload(sizes.2),
                 payload(sizes.3),
                 payload(sizes.4),
+                payload(sizes.5),
             ),
-            |(p, r, c, o, s)| {
+            |(p, r, c, o, s, d)| {
                 let answers = [
                     plan.send_bytes(&p, WAIT).map(|x| (x.header, sequence_of(&p))),
                     rank.send_bytes(&r, WAIT).map(|x| (x.header, sequence_of(&r))),
                     classify.send_bytes(&c, WAIT).map(|x| (x.header, sequence_of(&c))),
                     outcome.send_bytes(&o, WAIT).map(|x| (x.header, sequence_of(&o))),
                     stats.send_bytes(&s, WAIT).map(|x| (x.header, sequence_of(&s))),
+                    demonstration
+                        .send_bytes(&d, WAIT)
+                        .map(|x| (x.header, sequence_of(&d))),
                 ];
                 for answer in answers {
                     let (header, sequence) = answer.expect("every request is answered");

@@ -58,6 +58,9 @@ pub enum Command {
     Prior(PriorArgs),
     /// Report an executed transition to the daemon's learner.
     Report(ReportArgs),
+    /// Report a human demonstration (a grasp sequence, the last grasp the task) to
+    /// the daemon's learner.
+    Demonstrate(DemonstrateArgs),
     /// The daemon's statistics.
     Stats,
     /// Planning latency over every transport, with baselines from the same run.
@@ -100,9 +103,32 @@ pub struct PlanArgs {
     /// Most transitions in a plan (1-32; default 9, the seed's D).
     #[arg(long, value_name = "D", allow_negative_numbers = true, value_parser = clap::value_parser!(u16).range(1..=32))]
     pub horizon: Option<u16>,
+    /// Which policy to follow: the learned model's optimum, or the greedy walk of the
+    /// policy learned from human demonstrations.
+    #[arg(long, value_enum, default_value = "model")]
+    pub policy: PolicyChoice,
     /// Read one JSON request per stdin line, write one JSON result per line.
-    #[arg(long, conflicts_with_all = ["object", "from", "to", "exclude", "avoid", "alternatives", "horizon"])]
+    #[arg(long, conflicts_with_all = ["object", "from", "to", "exclude", "avoid", "alternatives", "horizon", "policy"])]
     pub batch: bool,
+}
+
+/// The policy a plan follows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum PolicyChoice {
+    /// The optimal policy of the learned transition model.
+    Model,
+    /// The greedy walk of the policy learned from demonstrations (eq. 4.23).
+    Demonstrated,
+}
+
+impl PolicyChoice {
+    /// Its name in JSON documents.
+    pub fn name(self) -> &'static str {
+        match self {
+            PolicyChoice::Model => "model",
+            PolicyChoice::Demonstrated => "demonstrated",
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -159,6 +185,21 @@ pub struct ReportArgs {
     #[arg(long)]
     pub failure: bool,
 }
+
+#[derive(Args, Debug)]
+pub struct DemonstrateArgs {
+    /// Object class or member object.
+    #[arg(long, value_parser = parse_object)]
+    pub object: ObjectId,
+    /// The grasps the human went through, comma-separated ids or names, first to last
+    /// (the last is the task grasp), e.g. 8,6,22,2,15.
+    #[arg(long, value_parser = parse_sequence, value_name = "G,G,...")]
+    pub sequence: Sequence,
+}
+
+/// A grasp sequence given on the command line.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Sequence(pub Vec<GraspId>);
 
 #[derive(Args, Debug)]
 pub struct BenchArgs {
@@ -332,6 +373,25 @@ pub fn catalog() -> &'static ObjectCatalog {
 
 pub fn parse_grasp(text: &str) -> Result<GraspId, String> {
     taxonomy().parse_grasp(text).map_err(|e| e.to_string())
+}
+
+pub fn parse_sequence(text: &str) -> Result<Sequence, String> {
+    let grasps = text
+        .split(',')
+        .enumerate()
+        .map(|(i, g)| parse_grasp(g.trim()).map_err(|e| format!("grasp {} of the sequence: {e}", i + 1)))
+        .collect::<Result<Vec<_>, String>>()?;
+    if grasps.len() < 2 {
+        return Err("a demonstration has at least two grasps (one transition), e.g. 8,6,22,2,15".into());
+    }
+    if grasps.len() > inhand_policies::MAX_PLAN_LEN {
+        return Err(format!(
+            "{} grasps; a demonstration has at most {}",
+            grasps.len(),
+            inhand_policies::MAX_PLAN_LEN
+        ));
+    }
+    Ok(Sequence(grasps))
 }
 
 pub fn parse_object(text: &str) -> Result<ObjectId, String> {

@@ -1,5 +1,6 @@
 //! Where answers come from: this process (`--offline`) or the daemon.
 
+use crate::args::PolicyChoice;
 use inhand_client::report::{ModelView, RankRow};
 use inhand_client::{CallError, ConnectError, PlanQuery};
 use inhand_policies::{
@@ -112,7 +113,24 @@ impl Backend {
         &mut self,
         request: &PlanRequest<'_>,
         alternatives: Option<usize>,
+        policy: PolicyChoice,
     ) -> Result<(Plan, Option<Vec<Plan>>), Failure> {
+        if policy == PolicyChoice::Demonstrated {
+            if alternatives.is_some() {
+                return Err(Failure::input(
+                    "--alternatives ranks the model's sequences; the demonstrated policy gives one walk (use --policy model)",
+                ));
+            }
+            let plan = match self {
+                Backend::Offline(planner, _) => planner
+                    .plan_demonstrated(request, &mut planner.scratch())
+                    .map_err(|e| Failure::input(e.to_string()))?,
+                Backend::Daemon { client, .. } => {
+                    client.plan_demonstrated(request).map_err(call_failure)?.value
+                }
+            };
+            return Ok((plan, None));
+        }
         match self {
             Backend::Offline(planner, _) => {
                 let mut scratch = planner.scratch();
@@ -219,7 +237,19 @@ impl Backend {
                     }
                 }
                 let cells = GRASPS * GRASPS;
+                let mut demonstrations = Vec::with_capacity(m.objects);
+                let mut policy_prior_weight = inhand_policies::DEFAULT_POLICY_PRIOR_WEIGHT;
+                for o in 0..m.objects {
+                    let d = client
+                        .demonstrations(ObjectId(o as u8))
+                        .map_err(call_failure)?
+                        .value;
+                    policy_prior_weight = d.policy_prior_weight;
+                    demonstrations.push(d.counts);
+                }
                 Ok(ModelView {
+                    policy_prior_weight,
+                    demonstrations,
                     horizon: m.horizon,
                     prior_weight: m.prior_weight,
                     table,
@@ -247,6 +277,25 @@ impl Backend {
                 "report needs the daemon: an offline model is rebuilt from the prior on every run",
             )),
             Backend::Daemon { client, .. } => Ok(client.report(outcome).map_err(call_failure)?.generation),
+        }
+    }
+
+    /// Reports a demonstration; returns the first generation that includes it.
+    pub fn demonstrate(&mut self, object: ObjectId, sequence: &[GraspId]) -> Result<u64, Failure> {
+        match self {
+            Backend::Offline(planner, _) => {
+                // Check it anyway, so a bad sequence is named even offline.
+                planner
+                    .check_demonstration(object, sequence)
+                    .map_err(|e| Failure::input(e.to_string()))?;
+                Err(Failure::input(
+                    "demonstrate needs the daemon: an offline model is rebuilt on every run and keeps nothing",
+                ))
+            }
+            Backend::Daemon { client, .. } => Ok(client
+                .demonstrate(object, sequence)
+                .map_err(call_failure)?
+                .generation),
         }
     }
 

@@ -424,6 +424,7 @@ pub fn serve_echo(prefix: &str) -> Result<(), Failure> {
     );
     // Clients open every endpoint at connect, so all must exist.
     let (outcome, model) = (port!(OutcomeEndpoint), port!(ModelEndpoint));
+    let (demonstration, demonstrations) = (port!(DemonstrationEndpoint), port!(DemonstrationsEndpoint));
     let _wake = services::wake_service(&node, prefix, services::Wake::Server, settings);
     let _wake_client = services::wake_service(&node, prefix, services::Wake::Client, settings);
     let catalog = Planner::shipped().catalog_fingerprint();
@@ -444,6 +445,14 @@ pub fn serve_echo(prefix: &str) -> Result<(), Failure> {
         any |= echo::<ClassifyEndpoint>(&classify, |_, out| out.class_count = 9);
         any |= echo::<OutcomeEndpoint>(&outcome, |_, _| {});
         any |= echo::<ModelEndpoint>(&model, |_, out| out.grasp_count = GRASPS as u32);
+        any |= echo::<DemonstrationEndpoint>(&demonstration, |r, out| {
+            out.transitions = r.grasp_count.saturating_sub(1)
+        });
+        any |= echo::<DemonstrationsEndpoint>(&demonstrations, |r, out| {
+            out.object = r.object;
+            out.grasp_count = GRASPS as u32;
+            out.policy_prior_weight = inhand_policies::DEFAULT_POLICY_PRIOR_WEIGHT;
+        });
         any |= echo::<StatsEndpoint>(&stats, |_, out| {
             out.serving_mode = serving_mode::SPIN;
             out.catalog_fingerprint = catalog;

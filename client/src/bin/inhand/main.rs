@@ -6,7 +6,7 @@ mod backend;
 mod bench;
 mod experiment;
 
-use args::{Cli, Command, Method, RankArgs, catalog, parse_grasp, parse_object, taxonomy};
+use args::{Cli, Command, Method, PolicyChoice, RankArgs, catalog, parse_grasp, parse_object, taxonomy};
 use backend::{Backend, Failure};
 use clap::Parser;
 use inhand_client::report::{self, ModelView, RankRow};
@@ -92,6 +92,14 @@ fn load_state(dir: &std::path::Path, planner: &mut Planner) -> Result<report::Le
     planner
         .add_observed(&ledger.observed())
         .map_err(|(i, e)| Failure::other(format!("--state-dir {}: entry {i}: {e}", dir.display())))?;
+    planner
+        .add_demonstrated(&ledger.demonstrated())
+        .map_err(|(i, e)| {
+            Failure::other(format!(
+                "--state-dir {}: demonstration entry {i}: {e}",
+                dir.display()
+            ))
+        })?;
     let n = planner.taxonomy().len();
     let mut own = vec![vec![(0u64, 0u64); n * n]; planner.objects().len()];
     for ((o, f, t), counts) in &ledger.own {
@@ -218,9 +226,10 @@ fn run(cli: Cli) -> Result<u8, Failure> {
                 avoided: &args.avoid,
                 horizon: args.horizon.map(usize::from),
             };
-            let (plan, alternatives) = backend.plan(&request, args.alternatives.map(usize::from))?;
+            let (plan, alternatives) =
+                backend.plan(&request, args.alternatives.map(usize::from), args.policy)?;
             let local = backend.local();
-            let doc = report::plan(
+            let mut doc = report::plan(
                 local.objects(),
                 request.object,
                 request.from,
@@ -228,6 +237,7 @@ fn run(cli: Cli) -> Result<u8, Failure> {
                 &plan,
                 alternatives.as_deref(),
             );
+            doc["policy"] = json!(args.policy.name());
             emit(&cli, doc, || {
                 human_plan(local, &request, &plan, alternatives.as_deref())
             })?;
@@ -324,6 +334,23 @@ fn run(cli: Cli) -> Result<u8, Failure> {
                 format!("accepted: folded into model generation {generation}\n")
             })?;
         }
+        Command::Demonstrate(args) => {
+            let sequence = &args.sequence.0;
+            let generation = backend.demonstrate(args.object, sequence)?;
+            let slug = catalog()
+                .class(args.object)
+                .map(|c| c.slug.clone())
+                .unwrap_or_default();
+            let ids: Vec<u8> = sequence.iter().map(|g| g.0).collect();
+            let doc = json!({"accepted": true, "generation": generation, "object": slug,
+                             "sequence": ids, "transitions": sequence.len() - 1});
+            emit(&cli, doc, || {
+                format!(
+                    "accepted: {} transitions of {slug} counted into generation {generation}\n",
+                    sequence.len() - 1
+                )
+            })?;
+        }
         Command::Stats => {
             let (generation, stats) = backend.stats()?;
             let doc = report::stats(generation, &stats);
@@ -343,44 +370,13 @@ fn run(cli: Cli) -> Result<u8, Failure> {
 
 /// The suggestions of `inhand suggest`, from a model (offline or the daemon's).
 fn suggest(model: &ModelView, args: &args::SuggestArgs) -> Result<Value, Failure> {
-    let n = taxonomy().len();
     let object = args.object;
     let slug = catalog()
         .class(object)
         .map(|c| c.slug.clone())
         .unwrap_or_default();
     // The model as counts on its prior, so posteriors are known.
-    let mut core = Planner::new(
-        taxonomy().clone(),
-        catalog().clone(),
-        model.table.clone(),
-        PlannerConfig {
-            horizon: model.horizon,
-            prior_weight: model.prior_weight,
-            probabilities: model.probabilities,
-        },
-    )
-    .map_err(|e| Failure::other(e.to_string()))?;
-    let observed: Vec<inhand_policies::Observed> = model
-        .observed
-        .get(object.index())
-        .map(|cells| {
-            cells
-                .iter()
-                .enumerate()
-                .filter(|(_, (a, _))| *a > 0)
-                .map(|(k, (a, s))| inhand_policies::Observed {
-                    object,
-                    from: GraspId::from_index(k / n),
-                    to: GraspId::from_index(k % n),
-                    attempts: *a,
-                    successes: *s,
-                })
-                .collect()
-        })
-        .unwrap_or_default();
-    core.add_observed(&observed)
-        .map_err(|(i, e)| Failure::other(format!("entry {i}: {e}")))?;
+    let core = model.planner(taxonomy(), catalog()).map_err(Failure::other)?;
     let count = args.count as usize;
     if args.trials {
         let ranked = inhand_policies::rank_trials(core.model(), object, core.horizon());
@@ -394,19 +390,20 @@ fn suggest(model: &ModelView, args: &args::SuggestArgs) -> Result<Value, Failure
             .collect();
         return Ok(json!({"object": slug, "trials": entries}));
     }
-    let policy = inhand_policies::DemonstratedPolicy::from_model(
-        core.model(),
-        object,
-        core.horizon(),
-        inhand_policies::DEFAULT_POLICY_PRIOR_WEIGHT,
-    )
-    .ok_or_else(|| Failure::other("unknown object"))?;
+    let policy = core
+        .demonstrated_policy(object)
+        .ok_or_else(|| Failure::other("unknown object"))?;
     let entries: Vec<Value> = policy
         .most_uncertain(count)
         .iter()
-        .map(|&(state, task)| json!({"state": state + 1, "task": task + 1, "normalised_entropy": policy.normalised_entropy(state, task)}))
+        .map(|&(state, task)| {
+            json!({"state": state + 1, "task": task + 1,
+                   "normalised_entropy": policy.normalised_entropy(state, task),
+                   "demonstrated": policy.demonstrations().total(state, task)})
+        })
         .collect();
-    Ok(json!({"object": slug, "parent_sets": entries}))
+    Ok(json!({"object": slug, "parent_sets": entries,
+              "demonstrated_transitions": policy.demonstrations().transitions()}))
 }
 
 fn human_suggest(doc: &Value) -> String {
@@ -759,6 +756,8 @@ struct BatchRequest {
     avoid: Vec<GraspRef>,
     alternatives: Option<i64>,
     horizon: Option<i64>,
+    #[serde(default)]
+    policy: Option<String>,
 }
 
 /// One batch line: `Err((code, message))` for a bad line (code 2) or an unreachable
@@ -801,6 +800,11 @@ fn batch_line(backend: &mut Backend, line: &str) -> Result<Value, (u8, String)> 
         })
         .transpose()
         .map_err(bad)?;
+    let policy = match request.policy.as_deref() {
+        None | Some("model") => PolicyChoice::Model,
+        Some("demonstrated") => PolicyChoice::Demonstrated,
+        Some(other) => return Err(bad(format!("policy: '{other}' is not model or demonstrated"))),
+    };
     let plan_request = PlanRequest {
         object,
         from,
@@ -810,16 +814,18 @@ fn batch_line(backend: &mut Backend, line: &str) -> Result<Value, (u8, String)> 
         horizon,
     };
     let (plan, alternatives) = backend
-        .plan(&plan_request, alternatives)
+        .plan(&plan_request, alternatives, policy)
         .map_err(|f| (f.code, f.message))?;
-    Ok(report::plan(
+    let mut doc = report::plan(
         backend.local().objects(),
         object,
         from,
         to,
         &plan,
         alternatives.as_deref(),
-    ))
+    );
+    doc["policy"] = json!(policy.name());
+    Ok(doc)
 }
 
 /// One JSON request per stdin line, one JSON answer per stdout line in the same order;
