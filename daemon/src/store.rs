@@ -1065,6 +1065,83 @@ mod tests {
         assert_eq!(ledger.imports[&77].counts.get(&(2, 8, 6)), Some(&(5, 3)));
     }
 
+    fn demonstration(seq: u64, grasps: &[u8]) -> Record {
+        let mut d = Demonstration {
+            object: ObjectId(2),
+            len: grasps.len(),
+            grasps: [GraspId(0); MAX_PLAN_LEN],
+        };
+        for (slot, &g) in d.grasps.iter_mut().zip(grasps) {
+            *slot = GraspId(g);
+        }
+        Record::Demonstration {
+            seq,
+            demonstration: d,
+        }
+    }
+
+    #[test]
+    fn demonstrations_round_trip_through_the_log_and_snapshots() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut log = LogWriter::open(dir.path(), 1, Durability::Os).unwrap();
+        log.append(&[
+            demonstration(1, &[8, 6, 22, 2, 15]),
+            outcome(2),
+            demonstration(3, &[8, 6, 15]),
+        ])
+        .unwrap();
+        let (ledger, _) = recover(dir.path(), 0, RecoverMode::ReadOnly).unwrap();
+        assert_eq!(ledger.last_seq, 3);
+        assert_eq!(ledger.demonstrations.get(&(2, 8, 15, 6)), Some(&2));
+        assert_eq!(ledger.demonstrations.get(&(2, 22, 15, 2)), Some(&1));
+        assert_eq!(ledger.demonstrations.values().sum::<u64>(), 6);
+        let snapshot = Snapshot {
+            catalog_fingerprint: 9,
+            ledger: ledger.clone(),
+        };
+        assert_eq!(decode_snapshot(&encode_snapshot(&snapshot)).unwrap(), snapshot);
+    }
+
+    #[test]
+    fn snapshots_of_format_1_are_still_read() {
+        let mut ledger = Ledger {
+            last_seq: 4,
+            ..Ledger::default()
+        };
+        ledger.own.insert((1, 9, 8), (4, 3));
+        let snapshot = Snapshot {
+            catalog_fingerprint: 5,
+            ledger,
+        };
+        // Format 1: version, fingerprint, last seq, own counts, imports; nothing after.
+        let mut body = Vec::new();
+        body.extend_from_slice(&1u32.to_le_bytes());
+        body.extend_from_slice(&5u64.to_le_bytes());
+        body.extend_from_slice(&4u64.to_le_bytes());
+        encode_counts(&snapshot.ledger.own, &mut body);
+        body.extend_from_slice(&0u32.to_le_bytes());
+        let mut bytes = SNAPSHOT_MAGIC.to_vec();
+        bytes.extend_from_slice(&(body.len() as u32).to_le_bytes());
+        bytes.extend_from_slice(&crc32c::crc32c(&body).to_le_bytes());
+        bytes.extend_from_slice(&body);
+        assert_eq!(decode_snapshot(&bytes).unwrap(), snapshot);
+    }
+
+    #[test]
+    fn bad_demonstration_records_are_refused() {
+        for grasps in [&[8u8, 8, 15][..], &[8, 15, 6, 15], &[8, 0, 15], &[8, 34], &[8]] {
+            let mut bytes = Vec::new();
+            demonstration(1, grasps).encode(&mut bytes);
+            assert!(Record::decode(&bytes[8..]).is_err(), "{grasps:?}");
+        }
+        let mut bytes = Vec::new();
+        demonstration(1, &[8, 6, 15]).encode(&mut bytes);
+        assert_eq!(
+            Record::decode(&bytes[8..]).unwrap(),
+            demonstration(1, &[8, 6, 15])
+        );
+    }
+
     #[test]
     fn a_failed_append_is_cut_back_so_later_records_stay_readable() {
         let dir = tempfile::tempdir().unwrap();

@@ -124,25 +124,25 @@ pub enum DemonstrationError {
         max: usize,
     },
     /// A grasp is not in the taxonomy.
-    #[error("grasp {grasp} at position {index} is not in the taxonomy")]
+    #[error("grasp {grasp}, number {} of the sequence, is not in the taxonomy", .index + 1)]
     Grasp {
-        /// Position in the sequence.
+        /// Position in the sequence (0-based).
         index: usize,
         /// The grasp given.
         grasp: GraspId,
     },
     /// A grasp repeats the one before it: staying is not a transition.
-    #[error("grasp {grasp} at position {index} repeats the grasp before it")]
+    #[error("grasp {grasp}, number {} of the sequence, repeats the grasp before it: staying is not a transition", .index + 1)]
     Repeated {
-        /// Position in the sequence.
+        /// Position in the sequence (0-based).
         index: usize,
         /// The grasp given.
         grasp: GraspId,
     },
     /// The task grasp (the last) appears earlier: the sequence reached its task there.
-    #[error("grasp {grasp} at position {index} is the task grasp, reached before the end of the sequence")]
+    #[error("grasp {grasp}, number {} of the sequence, is the task grasp (the last), reached before the end", .index + 1)]
     TaskBeforeEnd {
-        /// Position in the sequence.
+        /// Position in the sequence (0-based).
         index: usize,
         /// The grasp given.
         grasp: GraspId,

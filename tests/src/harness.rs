@@ -366,3 +366,37 @@ impl<E: inhand_schemas::Endpoint> RawClient<E> {
         None
     }
 }
+
+/// Runs `inhand` against the daemon at `prefix` (or `--offline` when `None`) with
+/// `args` and optional stdin; returns the exit code, stdout and stderr.
+pub fn inhand(prefix: Option<&str>, args: &[&str], stdin: Option<&str>) -> (i32, String, String) {
+    use std::io::Write;
+    let mut cmd = Command::new(binary("inhand"));
+    match prefix {
+        Some(p) => cmd.args(["--service-prefix", p]),
+        None => cmd.arg("--offline"),
+    };
+    let mut child = cmd
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("starting inhand");
+    if let Some(input) = stdin {
+        child
+            .stdin
+            .take()
+            .expect("stdin")
+            .write_all(input.as_bytes())
+            .expect("writing stdin");
+    } else {
+        drop(child.stdin.take());
+    }
+    let out = child.wait_with_output().expect("inhand's output");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}

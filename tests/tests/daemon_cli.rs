@@ -1,36 +1,8 @@
 //! The `inhand` command in daemon mode: the same JSON documents as offline, plus
 //! report and stats, and exit code 3 when the daemon goes away.
 
-use inhand_tests::harness::{Daemon, binary};
+use inhand_tests::harness::{Daemon, inhand};
 use serde_json::Value;
-use std::io::Write;
-use std::process::{Command, Stdio};
-
-fn inhand(prefix: Option<&str>, args: &[&str], stdin: Option<&str>) -> (i32, String, String) {
-    let mut cmd = Command::new(binary("inhand"));
-    match prefix {
-        Some(p) => cmd.args(["--service-prefix", p]),
-        None => cmd.arg("--offline"),
-    };
-    let mut child = cmd
-        .args(args)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    if let Some(input) = stdin {
-        child.stdin.take().unwrap().write_all(input.as_bytes()).unwrap();
-    } else {
-        drop(child.stdin.take());
-    }
-    let out = child.wait_with_output().unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8(out.stdout).unwrap(),
-        String::from_utf8(out.stderr).unwrap(),
-    )
-}
 
 #[test]
 fn daemon_answers_the_same_documents_as_offline() {

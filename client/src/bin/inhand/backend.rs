@@ -282,16 +282,14 @@ impl Backend {
 
     /// Reports a demonstration; returns the first generation that includes it.
     pub fn demonstrate(&mut self, object: ObjectId, sequence: &[GraspId]) -> Result<u64, Failure> {
+        // Checked here first so a bad sequence is named in words, in either mode.
+        self.local()
+            .check_demonstration(object, sequence)
+            .map_err(|e| Failure::input(format!("--sequence: {e}")))?;
         match self {
-            Backend::Offline(planner, _) => {
-                // Check it anyway, so a bad sequence is named even offline.
-                planner
-                    .check_demonstration(object, sequence)
-                    .map_err(|e| Failure::input(e.to_string()))?;
-                Err(Failure::input(
-                    "demonstrate needs the daemon: an offline model is rebuilt on every run and keeps nothing",
-                ))
-            }
+            Backend::Offline(..) => Err(Failure::input(
+                "demonstrate needs the daemon: an offline model is rebuilt on every run and keeps nothing",
+            )),
             Backend::Daemon { client, .. } => Ok(client
                 .demonstrate(object, sequence)
                 .map_err(call_failure)?

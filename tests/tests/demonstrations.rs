@@ -1,0 +1,323 @@
+//! Human demonstrations over the daemon: `inhand demonstrate` and the client library
+//! teach the demonstrated policy that `plan --policy demonstrated` walks, the counts
+//! survive kill -9 and clean restarts, and `suggest` asks for what is still uncertain.
+
+use inhand_client::{CallError, Planner as Client};
+use inhand_policies::{GraspId, ObjectId, Outcome, PlanRequest, Planner};
+use inhand_tests::harness::{Daemon, inhand};
+use serde_json::Value;
+
+const ROUTE: [u8; 5] = [8, 6, 22, 5, 15];
+
+fn json(prefix: Option<&str>, args: &[&str]) -> Value {
+    let (code, out, err) = inhand(prefix, args, None);
+    assert_eq!(code, 0, "inhand {args:?}: {err}");
+    serde_json::from_str(&out).unwrap_or_else(|e| panic!("inhand {args:?}: {e}: {out}"))
+}
+
+fn sequence(doc: &Value) -> Vec<u64> {
+    doc["sequence"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|g| g.as_u64().unwrap())
+        .collect()
+}
+
+fn route() -> Vec<GraspId> {
+    ROUTE.iter().map(|&g| GraspId(g)).collect()
+}
+
+/// The daemon's demonstrated walks from every grasp to 15 for the pen, as
+/// (grasps, probability bits).
+fn walks_to_15(client: &mut Client, pen: ObjectId) -> Vec<(Vec<u16>, u64)> {
+    (1..=33)
+        .map(|from| {
+            let plan = client
+                .plan_demonstrated(&PlanRequest::new(pen, GraspId(from), GraspId(15)))
+                .unwrap()
+                .value;
+            (plan.states().to_vec(), plan.probability().to_bits())
+        })
+        .collect()
+}
+
+#[test]
+fn demonstrations_teach_the_daemons_policy_and_survive_kill_9_and_restarts() {
+    let mut daemon = Daemon::start("demonstrate", "event", "[storage]\nsnapshot_every = 25\n");
+    let prefix = daemon.prefix.clone();
+    let mut core = Planner::shipped();
+    let pen = core.objects().resolve("pen").unwrap();
+    let can = core.objects().resolve("can").unwrap();
+
+    let before = json(
+        Some(&prefix),
+        &[
+            "--json",
+            "plan",
+            "--object",
+            "pen",
+            "--from",
+            "8",
+            "--to",
+            "15",
+            "--policy",
+            "demonstrated",
+        ],
+    );
+    assert_eq!(before["policy"], "demonstrated");
+    assert_ne!(
+        sequence(&before),
+        ROUTE.map(u64::from).to_vec(),
+        "the prior alone does not take the route"
+    );
+
+    let first = json(
+        Some(&prefix),
+        &[
+            "--json",
+            "demonstrate",
+            "--object",
+            "pen",
+            "--sequence",
+            "8,6,22,5,15",
+        ],
+    );
+    assert_eq!(
+        (first["accepted"].as_bool(), first["transitions"].as_u64()),
+        (Some(true), Some(4))
+    );
+    assert_eq!(first["sequence"], serde_json::json!(ROUTE));
+    core.demonstrate(pen, &route()).unwrap();
+
+    let mut client = Client::connect(&prefix).unwrap();
+    let generation = first["generation"].as_u64().unwrap();
+    let mut last = generation;
+    for k in 0..39 {
+        let answer = client.demonstrate(pen, &route()).unwrap();
+        assert_eq!(answer.value, 4);
+        assert!(
+            answer.generation > last,
+            "each acknowledged demonstration is in a newer generation"
+        );
+        last = answer.generation;
+        core.demonstrate(pen, &route()).unwrap();
+        // Outcomes of another object interleave in the same log.
+        let trial = Outcome {
+            object: can,
+            from: GraspId(9),
+            to: GraspId(8),
+            success: k % 3 != 0,
+        };
+        client.report(trial).unwrap();
+        core.fold_outcome(trial).unwrap();
+    }
+
+    let after = json(
+        Some(&prefix),
+        &[
+            "--json",
+            "plan",
+            "--object",
+            "pen",
+            "--from",
+            "8",
+            "--to",
+            "15",
+            "--policy",
+            "demonstrated",
+        ],
+    );
+    assert_eq!(sequence(&after), ROUTE.map(u64::from).to_vec());
+    let model = json(
+        Some(&prefix),
+        &["--json", "plan", "--object", "pen", "--from", "8", "--to", "15"],
+    );
+    assert_eq!(
+        (sequence(&model), &model["policy"]),
+        (vec![8, 6, 22, 2, 15], &Value::from("model"))
+    );
+
+    let counts = client.demonstrations(pen).unwrap().value;
+    assert_eq!(counts.policy_prior_weight, 30.0);
+    assert_eq!(counts.counts.transitions(), 160);
+    assert_eq!(counts.counts.count(21, 14, 4), 40, "22 -> 5 on the way to 15");
+    assert_eq!(&counts.counts, core.demonstrations(pen).unwrap());
+
+    // Every walk equals the core's with the same demonstrations and outcomes.
+    let mut scratch = core.scratch();
+    let expected: Vec<(Vec<u16>, u64)> = (1..=33)
+        .map(|from| {
+            let plan = core
+                .plan_demonstrated(&PlanRequest::new(pen, GraspId(from), GraspId(15)), &mut scratch)
+                .unwrap();
+            (plan.states().to_vec(), plan.probability().to_bits())
+        })
+        .collect();
+    assert_eq!(walks_to_15(&mut client, pen), expected);
+
+    daemon.kill9();
+    daemon.restart("event");
+    let mut client = Client::connect(&prefix).unwrap();
+    assert_eq!(
+        &client.demonstrations(pen).unwrap().value.counts,
+        core.demonstrations(pen).unwrap()
+    );
+    assert_eq!(
+        walks_to_15(&mut client, pen),
+        expected,
+        "after kill -9: snapshot plus replay"
+    );
+
+    assert!(daemon.terminate().success());
+    let dir = daemon.state_dir();
+    let dir = dir.to_str().unwrap();
+    let offline = json(
+        None,
+        &[
+            "--state-dir",
+            dir,
+            "--json",
+            "plan",
+            "--object",
+            "pen",
+            "--from",
+            "8",
+            "--to",
+            "15",
+            "--policy",
+            "demonstrated",
+        ],
+    );
+    assert_eq!(
+        sequence(&offline),
+        ROUTE.map(u64::from).to_vec(),
+        "offline over the state directory"
+    );
+    daemon.restart("event");
+    let mut client = Client::connect(&prefix).unwrap();
+    assert_eq!(
+        walks_to_15(&mut client, pen),
+        expected,
+        "after a clean restart: the final snapshot"
+    );
+}
+
+#[test]
+fn suggest_asks_for_what_demonstrations_have_not_settled() {
+    let daemon = Daemon::start("suggest-demo", "event", "");
+    let prefix = daemon.prefix.clone();
+    let top = json(
+        Some(&prefix),
+        &["--json", "suggest", "--object", "orange", "--count", "1"],
+    );
+    let entry = &top["parent_sets"][0];
+    let (state, task) = (
+        entry["state"].as_u64().unwrap() as u8,
+        entry["task"].as_u64().unwrap() as u8,
+    );
+    let entropy = entry["normalised_entropy"].as_f64().unwrap();
+    assert_eq!(entry["demonstrated"], 0);
+    assert_eq!(top["demonstrated_transitions"], 0);
+
+    // A human shows the model's own route from that state to that task, many times.
+    let mut client = Client::connect(&prefix).unwrap();
+    let orange = Planner::shipped().objects().resolve("orange").unwrap();
+    let plan = client
+        .plan(&PlanRequest::new(orange, GraspId(state), GraspId(task)))
+        .unwrap()
+        .value;
+    let shown: Vec<GraspId> = plan
+        .states()
+        .iter()
+        .map(|&s| GraspId::from_index(usize::from(s)))
+        .collect();
+    assert!(
+        shown.len() >= 2,
+        "the most uncertain parent set can reach its task"
+    );
+    for _ in 0..20 {
+        client.demonstrate(orange, &shown).unwrap();
+    }
+    let all = json(
+        Some(&prefix),
+        &["--json", "suggest", "--object", "orange", "--count", "10000"],
+    );
+    let sets = all["parent_sets"].as_array().unwrap();
+    let same = sets
+        .iter()
+        .find(|e| e["state"] == u64::from(state) && e["task"] == u64::from(task))
+        .expect("the parent set is still listed");
+    assert_eq!(same["demonstrated"], 20);
+    let now = same["normalised_entropy"].as_f64().unwrap();
+    // h = 30 pseudo-demonstrations keep some uncertainty: 0.997 -> 0.822 on the shipped prior.
+    assert!(
+        now < entropy - 0.1,
+        "entropy {entropy} -> {now} after 20 demonstrations"
+    );
+    let first = &sets[0];
+    assert!(
+        (&first["state"], &first["task"]) != (&same["state"], &same["task"]),
+        "it is no longer the first thing to ask for"
+    );
+    // Offline knows nothing of them.
+    let offline = json(None, &["--json", "suggest", "--object", "orange", "--count", "1"]);
+    assert_eq!(offline["parent_sets"][0], top["parent_sets"][0]);
+}
+
+#[test]
+fn bad_demonstrations_are_refused_with_a_clear_error() {
+    let daemon = Daemon::start("demo-errors", "event", "");
+    let prefix = daemon.prefix.clone();
+    for (sequence, words) in [
+        ("8", "at least two grasps"),
+        ("8,99,15", "grasp 2 of the sequence"),
+        ("8,6,6,15", "repeats the grasp before it"),
+        ("8,15,6,15", "is the task grasp"),
+    ] {
+        let (code, out, err) = inhand(
+            Some(&prefix),
+            &["demonstrate", "--object", "pen", "--sequence", sequence],
+            None,
+        );
+        assert_eq!(code, 2, "{sequence}: {out}{err}");
+        assert!(err.contains(words), "{sequence}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{sequence}: one line: {err}");
+    }
+    let (code, _, err) = inhand(
+        None,
+        &["demonstrate", "--object", "pen", "--sequence", "8,6,15"],
+        None,
+    );
+    assert_eq!(code, 2);
+    assert!(err.contains("needs the daemon"), "{err}");
+    let (code, _, err) = inhand(
+        Some(&prefix),
+        &[
+            "plan",
+            "--object",
+            "pen",
+            "--from",
+            "8",
+            "--to",
+            "15",
+            "--policy",
+            "demonstrated",
+            "--alternatives",
+            "3",
+        ],
+        None,
+    );
+    assert_eq!(code, 2);
+    assert!(err.contains("--policy model"), "{err}");
+    // The library refuses what the daemon refuses, naming the field.
+    let mut client = Client::connect(&prefix).unwrap();
+    let pen = ObjectId(2);
+    match client.demonstrate(pen, &[GraspId(8), GraspId(6), GraspId(6), GraspId(15)]) {
+        Err(CallError::Rejected { field, index, .. }) => {
+            assert_eq!((field, index), (inhand_schemas::field::GRASPS, 2));
+        }
+        other => panic!("expected a rejection, got {other:?}"),
+    }
+    assert_eq!(client.demonstrations(pen).unwrap().value.counts.transitions(), 0);
+}
