@@ -338,17 +338,36 @@ pub struct LearningPoint {
     pub entropy: f64,
 }
 
+/// A teacher experiment: how parent sets are chosen, how many per round, which
+/// transitions of each demonstration are observed, and how many in all.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TeacherSession {
+    /// Batch (random parent sets) or active (highest normalised entropy).
+    pub selection: Selection,
+    /// What is observed of each demonstrated sequence.
+    pub observe: Observe,
+    /// Parent sets asked for per round.
+    pub set_size: usize,
+    /// Stop once this many transitions are observed.
+    pub transitions: u64,
+}
+
 /// Learns from the teacher in rounds of `set_size` parent sets, until `transitions` are
 /// observed; returns the curve (one point per round, the first before any).
+/// `progress` is called after each round with the transitions observed so far.
 pub fn learn_from_teacher(
     learner: &mut DemonstratedPolicy,
     teacher: &Teacher,
-    selection: Selection,
-    observe: Observe,
-    set_size: usize,
-    transitions: u64,
+    session: TeacherSession,
     rng: &mut impl Rng,
+    progress: &mut dyn FnMut(u64),
 ) -> Vec<LearningPoint> {
+    let TeacherSession {
+        selection,
+        observe,
+        set_size,
+        transitions,
+    } = session;
     let point = |l: &DemonstratedPolicy, observed| LearningPoint {
         observed,
         euclidean: euclidean_distance(l, &teacher.policy),
@@ -378,6 +397,7 @@ pub fn learn_from_teacher(
             }
         }
         curve.push(point(learner, observed));
+        progress(observed);
         if observed == before {
             break; // nothing left to learn from these sets
         }
@@ -538,12 +558,14 @@ pub struct TrialRun {
 }
 
 /// Learns from simulated physical trials on `robot` for one object of `model`.
+/// `progress` is called at each measurement with the trials made so far.
 pub fn learn_from_trials(
     model: &TransitionModel,
     object: ObjectId,
     robot: &SimulatedRobot,
     run: TrialRun,
     rng: &mut impl Rng,
+    progress: &mut dyn FnMut(u64),
 ) -> Vec<TrialPoint> {
     let TrialRun {
         strategy,
@@ -635,6 +657,7 @@ pub fn learn_from_trials(
                 trials: trial,
                 relative_success: measure(&learned, &policy, &counts),
             });
+            progress(trial);
         }
     }
     curve

@@ -45,7 +45,7 @@ pub use graph::transition_graph_dot;
 pub use keygrasps::{KeyGraspScore, key_grasps};
 pub use learning::{
     DEFAULT_POLICY_PRIOR_WEIGHT, DemonstratedPolicy, LearningPoint, Observe, Selection, SimulatedRobot,
-    TEACHER_NOISE_VARIANCE, Teacher, TeacherBehaviour, TrialPoint, TrialRun, TrialStrategy,
+    TEACHER_NOISE_VARIANCE, Teacher, TeacherBehaviour, TeacherSession, TrialPoint, TrialRun, TrialStrategy,
     bhattacharyya_distance, euclidean_distance, learn_from_teacher, learn_from_trials, rank_trials,
 };
 pub use model::{DEFAULT_PRIOR_WEIGHT, Fnv1a, ModelError, Observed, Outcome, TransitionModel, eq_4_19};

@@ -28,15 +28,13 @@ fn run(
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
     let teacher = Teacher::new(&s.prior, 33, 9, TEACHER_NOISE_VARIANCE, behaviour, &mut rng);
     let mut learner = DemonstratedPolicy::from_matrix(&s.prior, 33, 9, DEFAULT_POLICY_PRIOR_WEIGHT);
-    learn_from_teacher(
-        &mut learner,
-        &teacher,
+    let session = TeacherSession {
         selection,
         observe,
         set_size,
         transitions,
-        &mut rng,
-    )
+    };
+    learn_from_teacher(&mut learner, &teacher, session, &mut rng, &mut |_| {})
 }
 
 #[test]
@@ -227,6 +225,7 @@ fn trials(strategy: TrialStrategy, n: u64, seed: u64) -> Vec<TrialPoint> {
             horizon: 9,
         },
         &mut rng,
+        &mut |_| {},
     )
 }
 

@@ -722,15 +722,7 @@ pub fn run(options: &BenchOptions, json_out: bool) -> Result<(), Failure> {
         QUERIES.len() + 4
     } + QUERIES.len()
         + 3;
-    let bar = if std::io::IsTerminal::is_terminal(&std::io::stderr()) && !json_out {
-        indicatif::ProgressBar::new(steps as u64)
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
-    bar.set_style(
-        indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
+    let bar = crate::progress_bar(steps as u64, json_out);
     let say = |what: &str| {
         bar.inc(1);
         bar.set_message(what.to_string());

@@ -66,6 +66,7 @@ pub fn teacher(
     let (planner, prior, slug) = shipped_object(object)?;
     let mut docs = Vec::new();
     let mut curves = Vec::new();
+    let bar = crate::progress_bar(transitions * runs.len() as u64, json_out);
     for run in runs {
         // Every configuration meets the same teacher: the teacher is drawn first.
         let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
@@ -80,15 +81,18 @@ pub fn teacher(
         let mut learner =
             DemonstratedPolicy::from_matrix(&prior, 33, planner.horizon(), DEFAULT_POLICY_PRIOR_WEIGHT);
         let parent_sets = learner.parent_sets().len();
-        let curve = learn_from_teacher(
-            &mut learner,
-            &teacher,
-            run.selection,
-            run.observe,
-            run.set_size,
+        let session = TeacherSession {
+            selection: run.selection,
+            observe: run.observe,
+            set_size: run.set_size,
             transitions,
-            &mut rng,
-        );
+        };
+        bar.set_message(label(run));
+        let done = bar.position();
+        let curve = learn_from_teacher(&mut learner, &teacher, session, &mut rng, &mut |observed| {
+            bar.set_position(done + observed.min(transitions))
+        });
+        bar.set_position(done + transitions);
         let first = curve[0];
         docs.push(json!({
             "object": slug, "configuration": label(run), "parent_sets": parent_sets,
@@ -105,6 +109,7 @@ pub fn teacher(
                 .collect::<Vec<_>>(),
         ));
     }
+    bar.finish_and_clear();
     if let Some(path) = plot {
         draw(
             path,
@@ -156,6 +161,7 @@ pub fn self_experience(
     let (planner, prior, slug) = shipped_object(object)?;
     let mut strategies = Vec::new();
     let mut curves = Vec::new();
+    let bar = crate::progress_bar(3 * trials, json_out);
     for (name, strategy) in [
         ("random", TrialStrategy::Random),
         ("active", TrialStrategy::Active),
@@ -169,7 +175,12 @@ pub fn self_experience(
             every: (trials / 24).max(1),
             horizon: planner.horizon(),
         };
-        let curve = learn_from_trials(planner.model(), object, &robot, run, &mut rng);
+        bar.set_message(name);
+        let done = bar.position();
+        let curve = learn_from_trials(planner.model(), object, &robot, run, &mut rng, &mut |made| {
+            bar.set_position(done + made)
+        });
+        bar.set_position(done + trials);
         strategies.push(json!({"strategy": name, "points": curve.iter().map(|p| json!({"trials": p.trials, "relative_success": p.relative_success})).collect::<Vec<_>>()}));
         curves.push((
             name.to_string(),
@@ -179,6 +190,7 @@ pub fn self_experience(
                 .collect::<Vec<_>>(),
         ));
     }
+    bar.finish_and_clear();
     if let Some(path) = plot {
         draw(
             path,

@@ -114,6 +114,19 @@ fn load_state(dir: &std::path::Path, planner: &mut Planner) -> Result<report::Le
     })
 }
 
+/// A progress bar on a terminal's stderr; hidden on a pipe and in --json mode.
+pub(crate) fn progress_bar(len: u64, json_out: bool) -> indicatif::ProgressBar {
+    if !std::io::IsTerminal::is_terminal(&std::io::stderr()) || json_out {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(len);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {msg} ({eta} left)")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar
+}
+
 fn write(text: &str) -> Result<(), Failure> {
     let mut out = std::io::stdout().lock();
     out.write_all(text.as_bytes())
