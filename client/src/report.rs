@@ -338,6 +338,22 @@ pub fn export_model(taxonomy: &Taxonomy, objects: &ObjectCatalog, model: &ModelV
         doc["sequence"] = json!({"first": 1, "last": learned.last_sequence});
     }
     doc["observed"] = Value::Object(observed);
+    // Human demonstrations, as choice counts (not read by `inhandd --import`, which
+    // merges other robots' trials).
+    let mut demonstrations = Map::new();
+    for (class, counts) in objects.classes().iter().zip(&model.demonstrations) {
+        let entries: Vec<Value> = counts
+            .entries()
+            .map(|(state, task, action, count)| {
+                json!({"state": state + 1, "task": task + 1, "action": action + 1, "count": count})
+            })
+            .collect();
+        if !entries.is_empty() {
+            demonstrations.insert(class.slug.clone(), Value::Array(entries));
+        }
+    }
+    doc["demonstrations"] = Value::Object(demonstrations);
+    doc["policy_prior_weight"] = json!(model.policy_prior_weight);
     doc
 }
 

@@ -156,6 +156,13 @@ fn demonstrations_teach_the_daemons_policy_and_survive_kill_9_and_restarts() {
         .collect();
     assert_eq!(walks_to_15(&mut client, pen), expected);
 
+    let export = json(Some(&prefix), &["--json", "export-model"]);
+    let class = after["object"].as_str().unwrap();
+    let listed = export["demonstrations"][class].as_array().unwrap();
+    assert_eq!(listed.len(), 4, "one entry per demonstrated choice: {listed:?}");
+    assert!(listed.contains(&serde_json::json!({"state": 22, "task": 15, "action": 5, "count": 40})));
+    assert_eq!(export["policy_prior_weight"], 30.0);
+
     daemon.kill9();
     daemon.restart("event");
     let mut client = Client::connect(&prefix).unwrap();
