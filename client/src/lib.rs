@@ -2,7 +2,8 @@
 //!
 //! Why it is shaped this way:
 //! - [`Planner`] is what a hand controller links: typed, blocking calls (plan, replan,
-//!   alternatives, rank, classify, report, stats) with a timeout each, answers matched
+//!   alternatives, demonstrated walks, rank, classify, report, demonstrate, stats)
+//!   with a timeout each, answers matched
 //!   to requests by sequence number, and ports rebuilt after the daemon restarts.
 //!   Answers are fixed-size `Copy` values, so a controller's loop does not allocate.
 //! - The `inhand` command is glue over the same library (daemon mode) or over

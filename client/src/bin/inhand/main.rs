@@ -435,13 +435,17 @@ fn human_suggest(doc: &Value) -> String {
             ));
         }
     } else if let Some(sets) = doc["parent_sets"].as_array() {
-        text.push_str("ask a human to demonstrate next (from grasp, task grasp, H'):\n");
+        text.push_str(&format!(
+            "ask a human to demonstrate next (from grasp, task grasp, H', choices already shown; {} demonstrated transitions so far):\n",
+            doc["demonstrated_transitions"]
+        ));
         for s in sets {
             text.push_str(&format!(
-                "  {:>2} -> task {:<2}  {:.3}\n",
+                "  {:>2} -> task {:<2}  {:.3}  {}\n",
                 s["state"],
                 s["task"],
-                s["normalised_entropy"].as_f64().unwrap_or(0.0)
+                s["normalised_entropy"].as_f64().unwrap_or(0.0),
+                s["demonstrated"]
             ));
         }
     }
