@@ -42,6 +42,39 @@ fn shipped(c: &mut Criterion) {
         };
         b.iter(|| black_box(planner.plan(black_box(&request), &mut scratch).unwrap()))
     });
+    let mut taught = planner.clone();
+    for _ in 0..3 {
+        taught
+            .demonstrate(
+                pen,
+                &[GraspId(8), GraspId(6), GraspId(22), GraspId(5), GraspId(15)],
+            )
+            .unwrap();
+    }
+    c.bench_function("demonstrated walk (pen 8 -> 15, 3 demonstrations)", |b| {
+        let request = PlanRequest::new(pen, GraspId(8), GraspId(15));
+        b.iter(|| {
+            black_box(
+                taught
+                    .plan_demonstrated(black_box(&request), &mut scratch)
+                    .unwrap(),
+            )
+        })
+    });
+    c.bench_function("demonstrated walk avoiding grasp 2", |b| {
+        let avoided = [GraspId(2)];
+        let request = PlanRequest {
+            avoided: &avoided,
+            ..PlanRequest::new(pen, GraspId(8), GraspId(15))
+        };
+        b.iter(|| {
+            black_box(
+                taught
+                    .plan_demonstrated(black_box(&request), &mut scratch)
+                    .unwrap(),
+            )
+        })
+    });
     c.bench_function("k-best, k = 3", |b| {
         let request = PlanRequest::new(pen, GraspId(8), GraspId(15));
         let mut out = [Plan::UNREACHABLE; 3];

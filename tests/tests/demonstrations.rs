@@ -156,6 +156,9 @@ fn demonstrations_teach_the_daemons_policy_and_survive_kill_9_and_restarts() {
         .collect();
     assert_eq!(walks_to_15(&mut client, pen), expected);
 
+    // Validating and queueing demonstrations, and walking them, allocate nothing.
+    assert_eq!(client.stats().unwrap().value.hot_path_allocations, 0);
+
     let export = json(Some(&prefix), &["--json", "export-model"]);
     let class = after["object"].as_str().unwrap();
     let listed = export["demonstrations"][class].as_array().unwrap();
