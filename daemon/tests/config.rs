@@ -8,6 +8,14 @@ fn bad_configuration_is_refused_with_the_key() {
     for (config, needle) in [
         ("colour = 1\n", "colour"),
         ("[planner]\nprior_weight = nan\n", "planner.prior_weight"),
+        (
+            "[planner]\npolicy_prior_weight = nan\n",
+            "planner.policy_prior_weight",
+        ),
+        (
+            "[planner]\npolicy_prior_weight = 0.0\n",
+            "planner.policy_prior_weight",
+        ),
         ("[planner]\nhorizon = 0\n", "planner.horizon"),
         ("[serving]\nmode = \"fast\"\n", "fast"),
         ("[learner]\nqueue_capacity = -5\n", "learner.queue_capacity"),
@@ -41,6 +49,7 @@ fn help_config_prints_every_documented_key() {
         "service_prefix",
         "horizon",
         "prior_weight",
+        "policy_prior_weight",
         "mode",
         "spin_window_us",
         "max_clients",

@@ -331,3 +331,23 @@ fn bad_demonstrations_are_refused_with_a_clear_error() {
     }
     assert_eq!(client.demonstrations(pen).unwrap().value.counts.transitions(), 0);
 }
+
+#[test]
+fn the_policy_prior_weight_is_the_daemons_setting() {
+    let daemon = Daemon::start("demo-weight", "spin", "[planner]\npolicy_prior_weight = 0.5\n");
+    let mut client = Client::connect(&daemon.prefix).unwrap();
+    let pen = Planner::shipped().objects().resolve("pen").unwrap();
+    client.demonstrate(pen, &route()).unwrap();
+    assert_eq!(client.demonstrations(pen).unwrap().value.policy_prior_weight, 0.5);
+    // Half an imaginary demonstration: one real one decides the walk.
+    let walk = client
+        .plan_demonstrated(&PlanRequest::new(pen, GraspId(8), GraspId(15)))
+        .unwrap()
+        .value;
+    let grasps: Vec<u8> = walk
+        .states()
+        .iter()
+        .map(|&s| GraspId::from_index(usize::from(s)).0)
+        .collect();
+    assert_eq!(grasps, ROUTE);
+}
