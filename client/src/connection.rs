@@ -752,6 +752,17 @@ impl Planner {
     /// one before it). Answered once the learner counted it, with the transitions
     /// counted; the answer's generation is the first whose demonstrated policy
     /// includes it. A busy learner is retried until the timeout.
+    ///
+    /// ```no_run
+    /// use inhand_client::{Planner, PlanQuery};
+    /// use inhand_policies::{GraspId, ObjectId};
+    /// let mut planner = Planner::connect("inhand").unwrap();
+    /// let pen = ObjectId(2);
+    /// let shown = [GraspId(8), GraspId(6), GraspId(22), GraspId(5), GraspId(15)];
+    /// planner.demonstrate(pen, &shown).unwrap();
+    /// let walk = planner.plan_demonstrated(&PlanQuery::new(pen, GraspId(8), GraspId(15))).unwrap();
+    /// println!("{:?}", walk.value.states());
+    /// ```
     pub fn demonstrate(
         &mut self,
         object: ObjectId,

@@ -9,6 +9,14 @@ use crate::taxonomy::GraspId;
 ///
 /// The table is allocated on the first observation, so objects nobody demonstrated
 /// cost nothing.
+///
+/// ```
+/// use inhand_policies::DemonstrationCounts;
+/// let mut counts = DemonstrationCounts::new(33);
+/// counts.add(7, 14, 5, 2); // twice 8 -> 6 on the way to 15, 0-based
+/// assert_eq!((counts.count(7, 14, 5), counts.total(7, 14), counts.transitions()), (2, 2, 2));
+/// assert_eq!(counts.entries().collect::<Vec<_>>(), vec![(7, 14, 5, 2)]);
+/// ```
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct DemonstrationCounts {
     n: usize,

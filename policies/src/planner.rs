@@ -558,6 +558,14 @@ impl Planner {
     ///
     /// # Real-time
     /// No allocation.
+    ///
+    /// ```
+    /// use inhand_policies::*;
+    /// let planner = Planner::shipped();
+    /// let pen = planner.objects().resolve("pen").unwrap();
+    /// let error = planner.check_demonstration(pen, &[GraspId(8), GraspId(15), GraspId(6), GraspId(15)]);
+    /// assert_eq!(error, Err(DemonstrationError::TaskBeforeEnd { index: 1, grasp: GraspId(15) }));
+    /// ```
     pub fn check_demonstration(
         &self,
         object: ObjectId,
@@ -589,6 +597,15 @@ impl Planner {
 
     /// Adds demonstrated counts (a snapshot being restored). Stops at the first bad
     /// entry, returning its position; the entries before it stay added.
+    ///
+    /// ```
+    /// use inhand_policies::*;
+    /// let mut planner = Planner::shipped();
+    /// let pen = planner.objects().resolve("pen").unwrap();
+    /// let choice = DemonstratedCount { object: pen, state: GraspId(8), task: GraspId(15), action: GraspId(6), count: 3 };
+    /// planner.add_demonstrated(&[choice]).unwrap();
+    /// assert_eq!(planner.demonstrations(pen).unwrap().count(7, 14, 5), 3);
+    /// ```
     pub fn add_demonstrated(
         &mut self,
         counts: &[DemonstratedCount],
