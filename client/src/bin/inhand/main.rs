@@ -720,7 +720,7 @@ fn human_stats(doc: &Value) -> String {
         doc["events_folded"], doc["queue_depth"], doc["queue_capacity"]
     ));
     text.push_str(&format!(
-        "{:<13} {:>9} {:>8} {:>9} {:>9} {:>9}\n",
+        "{:<14} {:>8} {:>8} {:>9} {:>9} {:>9}\n",
         "kind", "ok", "errors", "p50 us", "p99 us", "max us"
     ));
     if let (Some(requests), Some(latency)) = (doc["requests"].as_object(), doc["latency"].as_object()) {
@@ -731,7 +731,7 @@ fn human_stats(doc: &Value) -> String {
                 .map_or(0, |m| m.values().filter_map(Value::as_u64).sum());
             let l = &latency[kind];
             text.push_str(&format!(
-                "{:<13} {:>9} {:>8} {:>9.1} {:>9.1} {:>9.1}\n",
+                "{:<14} {:>8} {:>8} {:>9.1} {:>9.1} {:>9.1}\n",
                 kind,
                 ok,
                 all - ok,
