@@ -3,8 +3,8 @@
 //! daemon answers.
 
 use inhand_policies::{
-    Candidate, CategoryProbabilities, DemonstratedCount, DemonstrationCounts, ExpertTable, GraspId,
-    KeyGraspScore, ObjectCatalog, ObjectId, Observed, Plan, Planner, PlannerConfig, Taxonomy,
+    Candidate, CategoryProbabilities, DemonstrationCounts, ExpertTable, GraspId, KeyGraspScore,
+    ObjectCatalog, ObjectId, Observed, Plan, Planner, PlannerConfig, Taxonomy,
 };
 use inhand_schemas::{StatsResponse, kind, status};
 use serde_json::{Map, Value, json};
@@ -263,17 +263,7 @@ impl ModelView {
                         successes: s,
                     }),
             );
-            demonstrated.extend(
-                demos
-                    .entries()
-                    .map(|(state, task, action, count)| DemonstratedCount {
-                        object,
-                        state: GraspId::from_index(state),
-                        task: GraspId::from_index(task),
-                        action: GraspId::from_index(action),
-                        count,
-                    }),
-            );
+            demonstrated.extend(demos.counted(object));
         }
         planner
             .add_observed(&observed)

@@ -374,6 +374,31 @@ fn prior_prints_explains_and_loads_tables() {
         "8",
     ]);
     assert_eq!(doc["sequence"].as_array().unwrap().len(), 3);
+    // Global flags may follow the subcommand; --prior still needs --offline.
+    let after = json(&[
+        "--offline",
+        "--json",
+        "plan",
+        "--object",
+        "can",
+        "--from",
+        "9",
+        "--to",
+        "8",
+        "--prior",
+        path.to_str().unwrap(),
+    ]);
+    assert_eq!(after["sequence"], doc["sequence"]);
+    invalid(
+        &[
+            "plan", "--object", "can", "--from", "9", "--to", "8", "--prior", "/x",
+        ],
+        &["--prior needs --offline"],
+    );
+    invalid(
+        &["export-model", "--state-dir", "/x"],
+        &["--state-dir needs --offline"],
+    );
     // A malformed one is refused with line and column.
     std::fs::write(&path, "grasps 33\n2 | a\n3 | a q\n").unwrap();
     invalid(

@@ -100,6 +100,19 @@ impl DemonstrationCounts {
             .filter(|(_, c)| **c > 0)
             .map(move |(k, &c)| ((k / n) % n, k / (n * n), k % n, c))
     }
+
+    /// The non-zero counts as [`DemonstratedCount`]s of `object` (what
+    /// [`crate::Planner::add_demonstrated`] takes back).
+    pub fn counted(&self, object: ObjectId) -> impl Iterator<Item = DemonstratedCount> + '_ {
+        self.entries()
+            .map(move |(state, task, action, count)| DemonstratedCount {
+                object,
+                state: GraspId::from_index(state),
+                task: GraspId::from_index(task),
+                action: GraspId::from_index(action),
+                count,
+            })
+    }
 }
 
 /// A count of demonstrated choices, as the daemon's snapshots keep them.

@@ -245,16 +245,7 @@ proptest! {
             live.demonstrate(object, &random_demonstration(&mut rng)).unwrap();
         }
         let counts = live.demonstrations(object).unwrap();
-        let entries: Vec<DemonstratedCount> = counts
-            .entries()
-            .map(|(state, task, action, count)| DemonstratedCount {
-                object,
-                state: GraspId::from_index(state),
-                task: GraspId::from_index(task),
-                action: GraspId::from_index(action),
-                count,
-            })
-            .collect();
+        let entries: Vec<DemonstratedCount> = counts.counted(object).collect();
         let mut restored = Planner::shipped();
         restored.add_demonstrated(&entries).unwrap();
         prop_assert_eq!(restored.demonstrations(object), live.demonstrations(object));

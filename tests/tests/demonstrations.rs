@@ -24,6 +24,24 @@ fn sequence(doc: &Value) -> Vec<u64> {
         .collect()
 }
 
+/// `inhand --json plan --object pen --from 8 --to 15 --policy demonstrated`.
+fn demonstrated_plan(prefix: Option<&str>, extra: &[&str]) -> Value {
+    let mut args = vec![
+        "--json",
+        "plan",
+        "--object",
+        "pen",
+        "--from",
+        "8",
+        "--to",
+        "15",
+        "--policy",
+        "demonstrated",
+    ];
+    args.extend_from_slice(extra);
+    json(prefix, &args)
+}
+
 fn route() -> Vec<GraspId> {
     ROUTE.iter().map(|&g| GraspId(g)).collect()
 }
@@ -50,21 +68,7 @@ fn demonstrations_teach_the_daemons_policy_and_survive_kill_9_and_restarts() {
     let pen = core.objects().resolve("pen").unwrap();
     let can = core.objects().resolve("can").unwrap();
 
-    let before = json(
-        Some(&prefix),
-        &[
-            "--json",
-            "plan",
-            "--object",
-            "pen",
-            "--from",
-            "8",
-            "--to",
-            "15",
-            "--policy",
-            "demonstrated",
-        ],
-    );
+    let before = demonstrated_plan(Some(&prefix), &[]);
     assert_eq!(before["policy"], "demonstrated");
     assert_ne!(
         sequence(&before),
@@ -113,21 +117,7 @@ fn demonstrations_teach_the_daemons_policy_and_survive_kill_9_and_restarts() {
         core.fold_outcome(trial).unwrap();
     }
 
-    let after = json(
-        Some(&prefix),
-        &[
-            "--json",
-            "plan",
-            "--object",
-            "pen",
-            "--from",
-            "8",
-            "--to",
-            "15",
-            "--policy",
-            "demonstrated",
-        ],
-    );
+    let after = demonstrated_plan(Some(&prefix), &[]);
     assert_eq!(sequence(&after), ROUTE.map(u64::from).to_vec());
     let model = json(
         Some(&prefix),
@@ -182,23 +172,7 @@ fn demonstrations_teach_the_daemons_policy_and_survive_kill_9_and_restarts() {
     assert!(daemon.terminate().success());
     let dir = daemon.state_dir();
     let dir = dir.to_str().unwrap();
-    let offline = json(
-        None,
-        &[
-            "--state-dir",
-            dir,
-            "--json",
-            "plan",
-            "--object",
-            "pen",
-            "--from",
-            "8",
-            "--to",
-            "15",
-            "--policy",
-            "demonstrated",
-        ],
-    );
+    let offline = demonstrated_plan(None, &["--state-dir", dir]);
     assert_eq!(
         sequence(&offline),
         ROUTE.map(u64::from).to_vec(),

@@ -20,11 +20,11 @@ pub struct Cli {
     pub json: bool,
     /// Expert prior table to use instead of the shipped one (half-matrix N/a/h form;
     /// see `inhand prior`); with --offline only (a daemon has its own).
-    #[arg(long, global = true, value_name = "FILE", requires = "offline")]
+    #[arg(long, global = true, value_name = "FILE")]
     pub prior: Option<std::path::PathBuf>,
     /// With --offline: read the learned model from this state directory (read-only;
     /// not while a daemon owns it).
-    #[arg(long, global = true, value_name = "DIR", requires = "offline")]
+    #[arg(long, global = true, value_name = "DIR")]
     pub state_dir: Option<std::path::PathBuf>,
     /// The daemon's service prefix (as given to `inhandd --service-prefix`).
     #[arg(long, global = true, value_name = "PREFIX", default_value = inhand_schemas::services::DEFAULT_PREFIX)]

@@ -145,6 +145,20 @@ fn emit(cli: &Cli, doc: Value, human: impl FnOnce() -> String) -> Result<(), Fai
 /// Runs one command; returns the exit code (batch mode may end in 3 after answering
 /// every line).
 fn run(cli: Cli) -> Result<u8, Failure> {
+    // Checked here, not by clap: a global flag given after the subcommand would not
+    // see an --offline given before it.
+    if !cli.offline {
+        if cli.prior.is_some() {
+            return Err(Failure::input(
+                "--prior needs --offline (a daemon uses its planner.prior_file)",
+            ));
+        }
+        if cli.state_dir.is_some() {
+            return Err(Failure::input(
+                "--state-dir needs --offline (a daemon reads its own state directory)",
+            ));
+        }
+    }
     // Listings need no planner at all.
     match &cli.command {
         Command::Grasps => return list_grasps(&cli).map(|_| 0),
