@@ -199,22 +199,20 @@ impl EventEndpoint for DemonstrationEndpoint {
     }
 }
 
-/// Answers an event request: OK with what it counted, or `status` with `mark` naming
-/// the bad field.
+/// Answers an event request with `verdict`: OK (status 0) with what it counted, or
+/// the refusal and the field it names.
 fn respond_event<E: Endpoint<Response: EventResponse<Request = E::Request>>>(
     active: Active<E>,
     generation: u64,
     queue_depth: u32,
-    status: u32,
-    mark: impl FnOnce(&mut ResponseHeader),
+    verdict: decode::Rejection,
 ) {
     let request = *active.payload();
     if let Ok(mut response) = active.loan_uninit() {
         let out = zeroed(response.payload_mut());
         *out.header_mut() = header(request.header().sequence, generation);
-        out.header_mut().status = status;
-        mark(out.header_mut());
-        out.fill(queue_depth, (status == status::OK).then_some(&request));
+        reject(out.header_mut(), verdict);
+        out.fill(queue_depth, (verdict.status == status::OK).then_some(&request));
         // SAFETY: `zeroed` initialised every byte and `fill` writes plain values.
         let _ = unsafe { response.assume_init() }.send();
     }
@@ -604,16 +602,14 @@ impl RequestLoop {
             let generation = snapshot.generation;
             let decoded = E::decode(&request, &snapshot.planner);
             drop(snapshot);
-            let shutting_down = decode::Rejection {
-                status: status::SHUTTING_DOWN,
-                field: field::NONE,
-                index: 0,
-            };
+            let shutting_down = decode::Rejection::status(status::SHUTTING_DOWN);
             let immediate = match decoded {
                 Err(r) => r,
                 Ok(kind) => match &self.events {
                     None => shutting_down,
-                    Some(_) if self.pending.len() == self.pending.capacity() => busy(),
+                    Some(_) if self.pending.len() == self.pending.capacity() => {
+                        decode::Rejection::status(status::BUSY_RETRY)
+                    }
                     Some(events) => {
                         let ticket = self.next_ticket;
                         match events.try_send(Event { ticket, kind }) {
@@ -628,7 +624,7 @@ impl RequestLoop {
                                 n += 1;
                                 continue;
                             }
-                            Err(TrySendError::Full(_)) => busy(),
+                            Err(TrySendError::Full(_)) => decode::Rejection::status(status::BUSY_RETRY),
                             Err(TrySendError::Disconnected(_)) => shutting_down,
                         }
                     }
@@ -636,9 +632,7 @@ impl RequestLoop {
             };
             drop(handling);
             let depth = self.queue_depth();
-            respond_event::<E>(active, generation, depth, immediate.status, |h| {
-                reject(h, immediate)
-            });
+            respond_event::<E>(active, generation, depth, immediate);
             self.finish(E::KIND, immediate.status, started, listener);
             n += 1;
         }
@@ -665,13 +659,14 @@ impl RequestLoop {
         };
         let depth = self.queue_depth();
         let p = self.pending.swap_remove(i);
+        let verdict = decode::Rejection::status(ack.status);
         let kind = match p.request {
             PendingRequest::Outcome(active) => {
-                respond_event::<OutcomeEndpoint>(active, ack.generation, depth, ack.status, |_| {});
+                respond_event::<OutcomeEndpoint>(active, ack.generation, depth, verdict);
                 kind::OUTCOME
             }
             PendingRequest::Demonstration(active) => {
-                respond_event::<DemonstrationEndpoint>(active, ack.generation, depth, ack.status, |_| {});
+                respond_event::<DemonstrationEndpoint>(active, ack.generation, depth, verdict);
                 kind::DEMONSTRATION
             }
         };
@@ -1095,14 +1090,6 @@ fn reject(h: &mut ResponseHeader, r: decode::Rejection) {
     h.status = r.status;
     h.bad_field = r.field;
     h.bad_index = r.index;
-}
-
-fn busy() -> decode::Rejection {
-    decode::Rejection {
-        status: status::BUSY_RETRY,
-        field: field::NONE,
-        index: 0,
-    }
 }
 
 fn plan_rejection(e: inhand_policies::PlanError) -> decode::Rejection {

@@ -29,6 +29,15 @@ impl Rejection {
         }
     }
 
+    /// A verdict about no field in particular: OK, busy, shutting down, storage failed.
+    pub fn status(status: u32) -> Rejection {
+        Rejection {
+            status,
+            field: field::NONE,
+            index: 0,
+        }
+    }
+
     fn capacity(field: u32) -> Rejection {
         Rejection {
             status: status::CAPACITY_EXCEEDED,
