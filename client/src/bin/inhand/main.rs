@@ -266,7 +266,13 @@ fn run(cli: Cli) -> Result<u8, Failure> {
             );
             doc["policy"] = json!(args.policy.name());
             emit(&cli, doc, || {
-                human_plan(local, &request, &plan, alternatives.as_deref())
+                let text = human_plan(local, &request, &plan, alternatives.as_deref());
+                match args.policy {
+                    PolicyChoice::Model => text,
+                    PolicyChoice::Demonstrated => {
+                        format!("{text}(the demonstrated policy's walk; probabilities from the model)\n")
+                    }
+                }
             })?;
         }
         Command::Rank(args) => {
