@@ -196,6 +196,20 @@ fn prior_weight_is_validated() {
             "{ha}"
         );
     }
+    for h in [0.0, -3.0, f64::NAN, f64::INFINITY, 2e9] {
+        let config = PlannerConfig {
+            policy_prior_weight: h,
+            ..PlannerConfig::default()
+        };
+        assert_eq!(
+            Planner::new(t.clone(), objects.clone(), ExpertTable::shipped(), config)
+                .map(|_| ())
+                .map_err(|e| e.to_string()),
+            Err(format!(
+                "policy prior weight {h} is not a finite number in (0, 1e9]"
+            )),
+        );
+    }
     let config = PlannerConfig {
         horizon: 0,
         ..PlannerConfig::default()
