@@ -24,20 +24,23 @@ fn sequence(doc: &Value) -> Vec<u64> {
         .collect()
 }
 
-/// `inhand --json plan --object pen --from 8 --to 15 --policy demonstrated`.
+/// `plan --object pen --from 8 --to 15 --policy demonstrated`.
+const DEMONSTRATED_PLAN: [&str; 9] = [
+    "plan",
+    "--object",
+    "pen",
+    "--from",
+    "8",
+    "--to",
+    "15",
+    "--policy",
+    "demonstrated",
+];
+
+/// `inhand --json` with [`DEMONSTRATED_PLAN`] and `extra`.
 fn demonstrated_plan(prefix: Option<&str>, extra: &[&str]) -> Value {
-    let mut args = vec![
-        "--json",
-        "plan",
-        "--object",
-        "pen",
-        "--from",
-        "8",
-        "--to",
-        "15",
-        "--policy",
-        "demonstrated",
-    ];
+    let mut args = vec!["--json"];
+    args.extend_from_slice(&DEMONSTRATED_PLAN);
     args.extend_from_slice(extra);
     json(prefix, &args)
 }
@@ -275,23 +278,8 @@ fn bad_demonstrations_are_refused_with_a_clear_error() {
     );
     assert_eq!(code, 2);
     assert!(err.contains("needs the daemon"), "{err}");
-    let (code, _, err) = inhand(
-        Some(&prefix),
-        &[
-            "plan",
-            "--object",
-            "pen",
-            "--from",
-            "8",
-            "--to",
-            "15",
-            "--policy",
-            "demonstrated",
-            "--alternatives",
-            "3",
-        ],
-        None,
-    );
+    let with_alternatives = [&DEMONSTRATED_PLAN[..], &["--alternatives", "3"]].concat();
+    let (code, _, err) = inhand(Some(&prefix), &with_alternatives, None);
     assert_eq!(code, 2);
     assert!(err.contains("--policy model"), "{err}");
     // The library refuses what the daemon refuses, naming the field.
