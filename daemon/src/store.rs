@@ -19,7 +19,9 @@
 //! Snapshots of format 2 add the demonstration counts after the imports; format 1
 //! snapshots (written before demonstrations existed) are still read.
 
-use inhand_policies::{DemonstratedCount, GraspId, MAX_PLAN_LEN, ObjectId, Observed, Outcome};
+use inhand_policies::{
+    DemonstratedCount, GraspId, MAX_PLAN_LEN, ObjectId, Observed, Outcome, check_sequence,
+};
 use inhand_schemas::decode::Demonstration;
 use std::collections::BTreeMap;
 use std::fs::{File, OpenOptions};
@@ -275,15 +277,9 @@ impl Record {
                 }
                 let mut grasps = [GraspId(0); MAX_PLAN_LEN];
                 for slot in grasps[..len].iter_mut() {
-                    let [g] = r.bytes::<1>()?;
-                    if g == 0 || g > 33 {
-                        return Err("demonstration record out of range");
-                    }
-                    *slot = GraspId(g);
+                    *slot = GraspId(r.bytes::<1>()?[0]);
                 }
-                let sequence = &grasps[..len];
-                let task = sequence[len - 1];
-                if sequence.windows(2).any(|w| w[0] == w[1]) || sequence[..len - 1].contains(&task) {
+                if check_sequence(&grasps[..len], |g| (1..=33).contains(&g.0)).is_err() {
                     return Err("demonstration record out of range");
                 }
                 Record::Demonstration {

@@ -173,3 +173,45 @@ pub enum DemonstrationError {
     #[error("a demonstrated count names grasps outside the taxonomy or a state equal to its task")]
     Count,
 }
+
+/// The shape rules of a demonstrated sequence, for any taxonomy: 2 to
+/// [`crate::MAX_PLAN_LEN`] grasps, each accepted by `is_grasp`, none repeating the one
+/// before it, the last (the task) not appearing earlier.
+///
+/// # Real-time
+/// No allocation.
+///
+/// ```
+/// use inhand_policies::{DemonstrationError, GraspId, check_sequence};
+/// let in_taxonomy = |g: GraspId| (1..=33).contains(&g.0);
+/// assert_eq!(check_sequence(&[GraspId(8), GraspId(6), GraspId(15)], in_taxonomy), Ok(()));
+/// assert_eq!(
+///     check_sequence(&[GraspId(8), GraspId(6), GraspId(6), GraspId(15)], in_taxonomy),
+///     Err(DemonstrationError::Repeated { index: 2, grasp: GraspId(6) })
+/// );
+/// ```
+pub fn check_sequence(
+    sequence: &[GraspId],
+    is_grasp: impl Fn(GraspId) -> bool,
+) -> Result<(), DemonstrationError> {
+    let max = crate::MAX_PLAN_LEN;
+    if !(2..=max).contains(&sequence.len()) {
+        return Err(DemonstrationError::Length {
+            len: sequence.len(),
+            max,
+        });
+    }
+    let task = sequence[sequence.len() - 1];
+    for (index, &grasp) in sequence.iter().enumerate() {
+        if !is_grasp(grasp) {
+            return Err(DemonstrationError::Grasp { index, grasp });
+        }
+        if index > 0 && sequence[index - 1] == grasp {
+            return Err(DemonstrationError::Repeated { index, grasp });
+        }
+        if grasp == task && index + 1 < sequence.len() {
+            return Err(DemonstrationError::TaskBeforeEnd { index, grasp });
+        }
+    }
+    Ok(())
+}

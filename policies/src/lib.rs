@@ -40,7 +40,7 @@ mod rank;
 mod solver;
 mod taxonomy;
 
-pub use demonstrations::{DemonstratedCount, DemonstrationCounts, DemonstrationError};
+pub use demonstrations::{DemonstratedCount, DemonstrationCounts, DemonstrationError, check_sequence};
 pub use graph::transition_graph_dot;
 pub use keygrasps::{KeyGraspScore, key_grasps};
 pub use learning::{

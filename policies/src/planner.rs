@@ -1,7 +1,7 @@
 //! The planner: taxonomy, objects, prior, learned model and precomputed policies
 //! behind one validated, typed query API (what the daemon and the CLI call).
 
-use crate::demonstrations::{DemonstratedCount, DemonstrationCounts, DemonstrationError};
+use crate::demonstrations::{DemonstratedCount, DemonstrationCounts, DemonstrationError, check_sequence};
 use crate::keygrasps::{KeyGraspScore, key_grasps};
 use crate::learning::{DEFAULT_POLICY_PRIOR_WEIGHT, DemonstratedPolicy};
 use crate::model::{DEFAULT_PRIOR_WEIGHT, ModelError, Outcome, TransitionModel};
@@ -574,25 +574,7 @@ impl Planner {
         if object.index() >= self.demonstrations.len() {
             return Err(DemonstrationError::Object(object));
         }
-        if !(2..=MAX_PLAN_LEN).contains(&sequence.len()) {
-            return Err(DemonstrationError::Length {
-                len: sequence.len(),
-                max: MAX_PLAN_LEN,
-            });
-        }
-        let task = sequence[sequence.len() - 1];
-        for (index, &grasp) in sequence.iter().enumerate() {
-            if !self.check_grasp(grasp) {
-                return Err(DemonstrationError::Grasp { index, grasp });
-            }
-            if index > 0 && sequence[index - 1] == grasp {
-                return Err(DemonstrationError::Repeated { index, grasp });
-            }
-            if grasp == task && index + 1 < sequence.len() {
-                return Err(DemonstrationError::TaskBeforeEnd { index, grasp });
-            }
-        }
-        Ok(())
+        check_sequence(sequence, |g| self.check_grasp(g))
     }
 
     /// Adds demonstrated counts (a snapshot being restored). Stops at the first bad
