@@ -11,7 +11,6 @@
 //!   function per command, so the contract's field names live in one place.
 
 mod connection;
-pub mod report;
 
 pub use connection::{
     Alternatives, Answer, CallError, Classified, ClientOptions, ConnectError, DEFAULT_TIMEOUT,

@@ -82,8 +82,8 @@ impl From<&inhand_policies::RankedCandidate> for RankRow {
     }
 }
 
-impl From<&crate::Ranked> for RankRow {
-    fn from(r: &crate::Ranked) -> RankRow {
+impl From<&inhand_client::Ranked> for RankRow {
+    fn from(r: &inhand_client::Ranked) -> RankRow {
         RankRow {
             candidate: r.candidate,
             relevance: r.relevance,

@@ -5,11 +5,12 @@ mod args;
 mod backend;
 mod bench;
 mod experiment;
+mod report;
 
 use args::{Cli, Command, Method, PolicyChoice, RankArgs, catalog, parse_grasp, parse_object, taxonomy};
 use backend::{Backend, Failure};
 use clap::Parser;
-use inhand_client::report::{self, ModelView, RankRow};
+use report::{ModelView, RankRow};
 use inhand_policies::{
     ExpertTable, GraspId, MAX_ALTERNATIVES, MAX_CANDIDATES, MergeMethod, ObjectId, Outcome, Plan,
     PlanRequest, Planner, PlannerConfig, SHIPPED_PRIOR_HEADER, derive_pair, derive_table, key_grasps,

@@ -1,7 +1,7 @@
 //! Where answers come from: this process (`--offline`) or the daemon.
 
 use crate::args::PolicyChoice;
-use inhand_client::report::{ModelView, RankRow};
+use crate::report::{ModelView, RankRow};
 use inhand_client::{CallError, ConnectError, PlanQuery};
 use inhand_policies::{
     Candidate, Category, ExpertTable, GraspId, MergeMethod, ObjectId, Outcome, Plan, PlanRequest, Planner,
@@ -64,7 +64,7 @@ fn call_failure(e: CallError) -> Failure {
 /// Answers from this process or from `inhandd`.
 pub enum Backend {
     /// In-process (with what a state directory holds, if one was given).
-    Offline(Planner, Option<inhand_client::report::Learned>),
+    Offline(Planner, Option<crate::report::Learned>),
     /// The daemon, with the shipped catalog for names.
     Daemon {
         /// The connection (boxed: it holds the daemon's stats).
@@ -260,7 +260,7 @@ impl Backend {
                     p: m.p.chunks(cells).map(<[f64]>::to_vec).collect(),
                     observed: per_object(&m.attempts, &m.successes, cells),
                     fingerprint: m.model_fingerprint,
-                    learned: Some(inhand_client::report::Learned {
+                    learned: Some(crate::report::Learned {
                         origin: m.origin,
                         last_sequence: m.last_sequence,
                         own: per_object(&m.own_attempts, &m.own_successes, cells),
