@@ -63,17 +63,13 @@ pub enum Command {
     Demonstrate(DemonstrateArgs),
     /// The daemon's statistics.
     Stats,
-    /// Planning latency over every transport, with baselines from the same run.
+    /// Planning latency over every transport, with baselines from the same run (runs
+    /// `inhand-bench`; `inhand bench --help` lists its flags).
+    #[command(disable_help_flag = true)]
     Bench(BenchArgs),
     /// The learning experiments: from a simulated teacher, from a simulated robot.
     #[command(subcommand)]
     Experiment(ExperimentCommand),
-    /// (Used by `inhand bench`.) An echo server or a Unix-socket planning server.
-    #[command(hide = true)]
-    BenchServer(BenchServerArgs),
-    /// (Used by `inhand bench`.) One client process of a load variant.
-    #[command(hide = true)]
-    BenchClient(BenchClientArgs),
     /// The grasp taxonomy.
     Grasps,
     /// The object classes, their members and compatible grasps.
@@ -201,21 +197,12 @@ pub struct DemonstrateArgs {
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Sequence(pub Vec<GraspId>);
 
+/// `inhand bench`'s own flags, passed to the `inhand-bench` harness as they are.
 #[derive(Args, Debug)]
 pub struct BenchArgs {
-    /// Start temporary daemons (each serving mode) and baseline servers; without it,
-    /// measure the daemon at --service-prefix.
-    #[arg(long)]
-    pub spawn: bool,
-    /// A short run (seconds): the smoke test CI runs.
-    #[arg(long)]
-    pub quick: bool,
-    /// Client processes in the load variants.
-    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u64).range(1..=16))]
-    pub clients: u64,
-    /// Outcome events per second in the background-stream variants.
-    #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u64).range(1..=100_000))]
-    pub events_per_s: u64,
+    /// The harness's flags (`--spawn`, `--quick`, `--clients N`, `--events-per-s R`).
+    #[arg(trailing_var_arg = true, allow_hyphen_values = true, value_name = "FLAGS")]
+    pub args: Vec<String>,
 }
 
 #[derive(Subcommand, Debug)]
@@ -298,26 +285,6 @@ pub struct SelfExperienceArgs {
     /// Draw the curves into this PNG file.
     #[arg(long, value_name = "FILE.png")]
     pub plot: Option<String>,
-}
-
-#[derive(Args, Debug)]
-pub struct BenchServerArgs {
-    /// Answer every endpoint at this prefix without planning (the transport floor).
-    #[arg(long, value_name = "PREFIX", conflicts_with = "uds")]
-    pub echo: Option<String>,
-    /// Serve plan, rank and classify over a Unix socket at this path.
-    #[arg(long, value_name = "PATH")]
-    pub uds: Option<String>,
-}
-
-#[derive(Args, Debug)]
-pub struct BenchClientArgs {
-    /// The daemon's prefix.
-    pub prefix: String,
-    /// The query kind.
-    pub query: String,
-    /// Iterations after warm-up.
-    pub iterations: u64,
 }
 
 #[derive(Args, Debug)]

@@ -2,38 +2,13 @@
 
 use crate::args::PolicyChoice;
 use crate::report::{ModelView, RankRow};
+pub use inhand_cli::output::Failure;
 use inhand_client::{CallError, ConnectError, PlanQuery};
 use inhand_policies::{
     Candidate, Category, ExpertTable, GraspId, MergeMethod, ObjectId, Outcome, Plan, PlanRequest, Planner,
     RankedCandidate,
 };
 use inhand_schemas::{GRASPS, StatsResponse, category};
-
-/// An error meant for the user: one line, and the exit code.
-pub struct Failure {
-    /// 1 failure, 2 invalid input, 3 daemon unreachable.
-    pub code: u8,
-    /// The line.
-    pub message: String,
-}
-
-impl Failure {
-    /// Invalid input (exit 2).
-    pub fn input(message: impl Into<String>) -> Failure {
-        Failure {
-            code: 2,
-            message: message.into(),
-        }
-    }
-
-    /// Anything else (exit 1).
-    pub fn other(message: impl Into<String>) -> Failure {
-        Failure {
-            code: 1,
-            message: message.into(),
-        }
-    }
-}
 
 /// Flat (attempts, successes) arrays as per-object rows of `cells` pairs.
 fn per_object(attempts: &[u32], successes: &[u32], cells: usize) -> Vec<Vec<(u64, u64)>> {

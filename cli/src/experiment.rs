@@ -66,7 +66,7 @@ pub fn teacher(
     let (planner, prior, slug) = shipped_object(object)?;
     let mut docs = Vec::new();
     let mut curves = Vec::new();
-    let bar = crate::progress_bar(transitions * runs.len() as u64, json_out);
+    let bar = inhand_cli::output::progress_bar(transitions * runs.len() as u64, json_out);
     for run in runs {
         // Every configuration meets the same teacher: the teacher is drawn first.
         let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
@@ -125,7 +125,7 @@ pub fn teacher(
         json!({"runs": docs})
     };
     if json_out {
-        crate::write(&format!("{doc}\n"))
+        inhand_cli::output::write(&format!("{doc}\n"))
     } else {
         let mut text = String::new();
         for d in doc
@@ -146,7 +146,7 @@ pub fn teacher(
                 last["bhattacharyya"].as_f64().unwrap_or(0.0), last["observed"], last["entropy"].as_f64().unwrap_or(0.0)
             ));
         }
-        crate::write(&text)
+        inhand_cli::output::write(&text)
     }
 }
 
@@ -161,7 +161,7 @@ pub fn self_experience(
     let (planner, prior, slug) = shipped_object(object)?;
     let mut strategies = Vec::new();
     let mut curves = Vec::new();
-    let bar = crate::progress_bar(3 * trials, json_out);
+    let bar = inhand_cli::output::progress_bar(3 * trials, json_out);
     for (name, strategy) in [
         ("random", TrialStrategy::Random),
         ("active", TrialStrategy::Active),
@@ -202,7 +202,7 @@ pub fn self_experience(
     }
     let doc = json!({"object": slug, "trials": trials, "strategies": strategies});
     if json_out {
-        crate::write(&format!("{doc}\n"))
+        inhand_cli::output::write(&format!("{doc}\n"))
     } else {
         let mut text = String::new();
         for (name, c) in &curves {
@@ -211,7 +211,7 @@ pub fn self_experience(
                 "{name}: relative success {first:.3} -> {last:.3} after {trials} trials\n"
             ));
         }
-        crate::write(&text)
+        inhand_cli::output::write(&text)
     }
 }
 

@@ -3,19 +3,19 @@
 
 mod args;
 mod backend;
-mod bench;
 mod experiment;
 mod report;
 
 use args::{Cli, Command, Method, PolicyChoice, RankArgs, catalog, parse_grasp, parse_object, taxonomy};
 use backend::{Backend, Failure};
 use clap::Parser;
-use report::{ModelView, RankRow};
+use inhand_cli::output::write;
 use inhand_policies::{
     ExpertTable, GraspId, MAX_ALTERNATIVES, MAX_CANDIDATES, MergeMethod, ObjectId, Outcome, Plan,
     PlanRequest, Planner, PlannerConfig, SHIPPED_PRIOR_HEADER, derive_pair, derive_table, key_grasps,
     transition_graph_dot,
 };
+use report::{ModelView, RankRow};
 use serde::Deserialize;
 use serde_json::{Value, json};
 use std::io::{BufRead, Write};
@@ -115,26 +115,6 @@ fn load_state(dir: &std::path::Path, planner: &mut Planner) -> Result<report::Le
     })
 }
 
-/// A progress bar on a terminal's stderr; hidden on a pipe and in --json mode.
-pub(crate) fn progress_bar(len: u64, json_out: bool) -> indicatif::ProgressBar {
-    if !std::io::IsTerminal::is_terminal(&std::io::stderr()) || json_out {
-        return indicatif::ProgressBar::hidden();
-    }
-    let bar = indicatif::ProgressBar::new(len);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {msg} ({eta} left)")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    bar
-}
-
-fn write(text: &str) -> Result<(), Failure> {
-    let mut out = std::io::stdout().lock();
-    out.write_all(text.as_bytes())
-        .and_then(|_| out.flush())
-        .map_err(|e| Failure::other(format!("writing output: {e}")))
-}
-
 fn emit(cli: &Cli, doc: Value, human: impl FnOnce() -> String) -> Result<(), Failure> {
     if cli.json {
         write(&format!("{doc}\n"))
@@ -167,27 +147,7 @@ fn run(cli: Cli) -> Result<u8, Failure> {
         Command::Prior(args) if args.derive || args.explain.is_some() => {
             return prior_rules(&cli, args).map(|_| 0);
         }
-        Command::Bench(args) => {
-            let options = bench::BenchOptions {
-                spawn: args.spawn,
-                quick: args.quick,
-                clients: args.clients,
-                events_per_s: args.events_per_s,
-                prefix: cli.service_prefix.clone(),
-            };
-            return bench::run(&options, cli.json).map(|_| 0);
-        }
-        Command::BenchServer(args) => {
-            return match (&args.echo, &args.uds) {
-                (Some(prefix), _) => bench::serve_echo(prefix),
-                (_, Some(path)) => bench::serve_uds(path),
-                _ => Err(Failure::input("bench-server needs --echo PREFIX or --uds PATH")),
-            }
-            .map(|_| 0);
-        }
-        Command::BenchClient(args) => {
-            return bench::bench_client(&args.prefix, &args.query, args.iterations).map(|_| 0);
-        }
+        Command::Bench(args) => return bench(&cli, &args.args),
         Command::Experiment(args::ExperimentCommand::Teacher(a)) => {
             use inhand_policies::{Observe, Selection, TeacherBehaviour};
             let mut runs = Vec::new();
@@ -390,16 +350,39 @@ fn run(cli: Cli) -> Result<u8, Failure> {
             let doc = report::stats(generation, &stats);
             emit(&cli, doc.clone(), || human_stats(&doc))?;
         }
-        Command::Grasps
-        | Command::Objects
-        | Command::Bench(_)
-        | Command::BenchServer(_)
-        | Command::BenchClient(_)
-        | Command::Experiment(_) => {
+        Command::Grasps | Command::Objects | Command::Bench(_) | Command::Experiment(_) => {
             unreachable!("handled above")
         }
     }
     Ok(0)
+}
+
+/// `inhand bench`: runs the `inhand-bench` harness next to this binary with the same
+/// flags (and the global --json and --service-prefix), and exits with its code.
+fn bench(cli: &Cli, args: &[String]) -> Result<u8, Failure> {
+    let harness = std::env::current_exe()
+        .map_err(|e| Failure::other(format!("finding inhand-bench: {e}")))?
+        .with_file_name("inhand-bench");
+    let mut command = std::process::Command::new(&harness);
+    command.args(args);
+    // Global flags given before `bench`; after it they are already in `args`.
+    let given = |flag: &str| {
+        args.iter()
+            .any(|a| a == flag || a.starts_with(&format!("{flag}=")))
+    };
+    if !given("--service-prefix") {
+        command.args(["--service-prefix", &cli.service_prefix]);
+    }
+    if cli.json && !given("--json") {
+        command.arg("--json");
+    }
+    let status = command.status().map_err(|e| {
+        Failure::other(format!(
+            "inhand bench runs {}: {e}; build it with `cargo build -p inhand-benches`",
+            harness.display()
+        ))
+    })?;
+    Ok(status.code().and_then(|c| u8::try_from(c).ok()).unwrap_or(1))
 }
 
 /// The suggestions of `inhand suggest`, from a model (offline or the daemon's).

@@ -1,9 +1,9 @@
 //! `inhand bench`: planning latency over every transport, with its baselines measured
-//! in the same run, and the helper processes it starts (`bench-server`,
-//! `bench-client`).
+//! in the same run, and the helper processes it starts (`inhand-bench server`,
+//! `inhand-bench client`).
 
-use crate::backend::Failure;
 use hdrhistogram::Histogram;
+use inhand_cli::output::Failure;
 use inhand_client::{ClientOptions, PlanQuery, Planner as Client, WaitMode};
 use inhand_policies::{
     Candidate, GraspId, MergeMethod, ObjectId, Outcome, Plan, PlanRequest as CoreRequest, Planner,
@@ -565,7 +565,7 @@ fn wait_for_daemon(prefix: &str) -> Result<(), Failure> {
     Ok(())
 }
 
-/// `inhand bench-client PREFIX QUERY ITERATIONS`: one load-variant client process;
+/// `inhand-bench client PREFIX QUERY ITERATIONS`: one load-variant client process;
 /// prints its histogram as [[value_ns, count], ...].
 pub fn bench_client(prefix: &str, query: &str, iterations: u64) -> Result<(), Failure> {
     let hist = measure_shm(prefix, query, iterations / 10, iterations)?;
@@ -573,7 +573,7 @@ pub fn bench_client(prefix: &str, query: &str, iterations: u64) -> Result<(), Fa
         .iter_recorded()
         .map(|v| [v.value_iterated_to(), v.count_at_value()])
         .collect();
-    crate::write(&format!("{}\n", json!(pairs)))
+    inhand_cli::output::write(&format!("{}\n", json!(pairs)))
 }
 
 fn load_variant(prefix: &str, query: &str, clients: u64, iterations: u64) -> Result<Histogram<u64>, Failure> {
@@ -581,7 +581,7 @@ fn load_variant(prefix: &str, query: &str, clients: u64, iterations: u64) -> Res
     let children: Vec<Child> = (0..clients)
         .map(|_| {
             Command::new(&exe)
-                .args(["bench-client", prefix, query, &iterations.to_string()])
+                .args(["client", prefix, query, &iterations.to_string()])
                 .stdout(Stdio::piped())
                 .stderr(Stdio::piped())
                 .spawn()
@@ -722,7 +722,7 @@ pub fn run(options: &BenchOptions, json_out: bool) -> Result<(), Failure> {
         QUERIES.len() + 4
     } + QUERIES.len()
         + 3;
-    let bar = crate::progress_bar(steps as u64, json_out);
+    let bar = inhand_cli::output::progress_bar(steps as u64, json_out);
     let say = |what: &str| {
         bar.inc(1);
         bar.set_message(what.to_string());
@@ -830,7 +830,7 @@ pub fn run(options: &BenchOptions, json_out: bool) -> Result<(), Failure> {
         let prefix = format!("inhand-bench-{}-echo", std::process::id());
         let _echo = spawn_helper(
             &std::env::current_exe().unwrap_or_default(),
-            &["bench-server", "--echo", &prefix],
+            &["server", "--echo", &prefix],
         )?;
         wait_for_daemon(&prefix)?;
         for query in QUERIES {
@@ -848,7 +848,7 @@ pub fn run(options: &BenchOptions, json_out: bool) -> Result<(), Failure> {
         let socket = socket.to_str().unwrap_or("");
         let _uds = spawn_helper(
             &std::env::current_exe().unwrap_or_default(),
-            &["bench-server", "--uds", socket],
+            &["server", "--uds", socket],
         )?;
         let deadline = Instant::now() + Duration::from_secs(10);
         while UnixStream::connect(socket).is_err() {
@@ -928,9 +928,9 @@ pub fn run(options: &BenchOptions, json_out: bool) -> Result<(), Failure> {
         "notes": notes,
     });
     if json_out {
-        crate::write(&format!("{doc}\n"))
+        inhand_cli::output::write(&format!("{doc}\n"))
     } else {
-        crate::write(&table(&doc))
+        inhand_cli::output::write(&table(&doc))
     }
 }
 
