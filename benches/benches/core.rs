@@ -29,16 +29,16 @@ fn shipped(c: &mut Criterion) {
     let pen = planner.objects().resolve("pen").unwrap();
     let can = planner.objects().resolve("can").unwrap();
     c.bench_function("plan lookup walk (pen 8 -> 15)", |b| {
-        let request = PlanRequest::new(pen, GraspId(8), GraspId(15));
+        let request = PlanRequest::new(pen, grasp_id!(8), grasp_id!(15));
         b.iter(|| black_box(planner.plan(black_box(&request), &mut scratch).unwrap()))
     });
     c.bench_function("replan with 2 exclusions and 1 avoided grasp", |b| {
-        let excluded = [(GraspId(6), GraspId(22)), (GraspId(9), GraspId(22))];
-        let avoided = [GraspId(13)];
+        let excluded = [(grasp_id!(6), grasp_id!(22)), (grasp_id!(9), grasp_id!(22))];
+        let avoided = [grasp_id!(13)];
         let request = PlanRequest {
             excluded: &excluded,
             avoided: &avoided,
-            ..PlanRequest::new(pen, GraspId(8), GraspId(15))
+            ..PlanRequest::new(pen, grasp_id!(8), grasp_id!(15))
         };
         b.iter(|| black_box(planner.plan(black_box(&request), &mut scratch).unwrap()))
     });
@@ -47,12 +47,18 @@ fn shipped(c: &mut Criterion) {
         taught
             .demonstrate(
                 pen,
-                &[GraspId(8), GraspId(6), GraspId(22), GraspId(5), GraspId(15)],
+                &[
+                    grasp_id!(8),
+                    grasp_id!(6),
+                    grasp_id!(22),
+                    grasp_id!(5),
+                    grasp_id!(15),
+                ],
             )
             .unwrap();
     }
     c.bench_function("demonstrated walk (pen 8 -> 15, 3 demonstrations)", |b| {
-        let request = PlanRequest::new(pen, GraspId(8), GraspId(15));
+        let request = PlanRequest::new(pen, grasp_id!(8), grasp_id!(15));
         b.iter(|| {
             black_box(
                 taught
@@ -62,10 +68,10 @@ fn shipped(c: &mut Criterion) {
         })
     });
     c.bench_function("demonstrated walk avoiding grasp 2", |b| {
-        let avoided = [GraspId(2)];
+        let avoided = [grasp_id!(2)];
         let request = PlanRequest {
             avoided: &avoided,
-            ..PlanRequest::new(pen, GraspId(8), GraspId(15))
+            ..PlanRequest::new(pen, grasp_id!(8), grasp_id!(15))
         };
         b.iter(|| {
             black_box(
@@ -76,7 +82,7 @@ fn shipped(c: &mut Criterion) {
         })
     });
     c.bench_function("k-best, k = 3", |b| {
-        let request = PlanRequest::new(pen, GraspId(8), GraspId(15));
+        let request = PlanRequest::new(pen, grasp_id!(8), grasp_id!(15));
         let mut out = [Plan::UNREACHABLE; 3];
         b.iter(|| {
             black_box(
@@ -89,7 +95,7 @@ fn shipped(c: &mut Criterion) {
     for n in [16usize, 64] {
         let candidates: Vec<Candidate> = (0..n)
             .map(|i| Candidate {
-                grasp: GraspId(1 + (i % 33) as u8),
+                grasp: GraspId::new(1 + (i % 33) as u8).unwrap(),
                 quality: Some((i % 10) as f64 / 10.0),
                 id: Some(i as u64),
             })
@@ -100,10 +106,12 @@ fn shipped(c: &mut Criterion) {
                 black_box(
                     planner
                         .rank(
-                            can,
-                            GraspId(8),
-                            black_box(&candidates),
-                            MergeMethod::default(),
+                            &RankRequest {
+                                object: can,
+                                task: grasp_id!(8),
+                                candidates: black_box(&candidates),
+                                method: MergeMethod::default(),
+                            },
                             &mut out,
                         )
                         .unwrap(),
@@ -125,8 +133,8 @@ fn shipped(c: &mut Criterion) {
         let mut model = planner.model().clone();
         let outcome = Outcome {
             object: can,
-            from: GraspId(9),
-            to: GraspId(8),
+            from: grasp_id!(9),
+            to: grasp_id!(8),
             success: true,
         };
         b.iter(|| model.fold_outcome(black_box(outcome)).unwrap())

@@ -56,8 +56,8 @@ fn run(durability: &str, clients: u64, seconds: u64) {
                 while Instant::now() < stop {
                     let outcome = Outcome {
                         object: ObjectId((k % 9) as u8),
-                        from: GraspId(1 + (k % 32) as u8),
-                        to: GraspId(2 + (k % 32) as u8),
+                        from: GraspId::new(1 + (k % 32) as u8).unwrap(),
+                        to: GraspId::new(2 + (k % 32) as u8).unwrap(),
                         success: k % 3 != 0,
                     };
                     let t = Instant::now();

@@ -5,6 +5,7 @@
 use hdrhistogram::Histogram;
 use inhand_cli::output::Failure;
 use inhand_client::{ClientOptions, PlanQuery, Planner as Client, WaitMode};
+use inhand_policies::grasp_id;
 use inhand_policies::{
     Candidate, GraspId, MergeMethod, ObjectId, Outcome, Plan, PlanRequest as CoreRequest, Planner,
     RankedCandidate,
@@ -33,15 +34,15 @@ pub fn mix(n: usize) -> Vec<(ObjectId, GraspId, GraspId)> {
         state
     };
     let mut out: Vec<(ObjectId, GraspId, GraspId)> = vec![
-        (ObjectId(8), GraspId(9), GraspId(8)),  // the coke can: one step
-        (ObjectId(2), GraspId(8), GraspId(15)), // the pipette: four steps
-        (ObjectId(2), GraspId(1), GraspId(15)), // grasp 1 does not fit a pen: unreachable
+        (ObjectId(8), grasp_id!(9), grasp_id!(8)),  // the coke can: one step
+        (ObjectId(2), grasp_id!(8), grasp_id!(15)), // the pipette: four steps
+        (ObjectId(2), grasp_id!(1), grasp_id!(15)), // grasp 1 does not fit a pen: unreachable
     ];
     while out.len() < n {
         out.push((
             ObjectId((next() % 9) as u8),
-            GraspId(1 + (next() % 33) as u8),
-            GraspId(1 + (next() % 33) as u8),
+            GraspId::new(1 + (next() % 33) as u8).unwrap(),
+            GraspId::new(1 + (next() % 33) as u8).unwrap(),
         ));
     }
     out
@@ -50,7 +51,7 @@ pub fn mix(n: usize) -> Vec<(ObjectId, GraspId, GraspId)> {
 fn candidates(n: usize) -> Vec<Candidate> {
     (0..n)
         .map(|i| Candidate {
-            grasp: GraspId(1 + (i * 7 % 33) as u8),
+            grasp: GraspId::new(1 + (i * 7 % 33) as u8).unwrap(),
             quality: Some((i % 10) as f64 / 10.0),
             id: Some(i as u64),
         })
@@ -115,7 +116,7 @@ fn measure_shm(prefix: &str, query: &str, warmup: u64, iterations: u64) -> Resul
     let queries = mix(256);
     let c16 = candidates(16);
     let c64 = candidates(64);
-    let excluded = [(GraspId(6), GraspId(22))];
+    let excluded = [(grasp_id!(6), grasp_id!(22))];
     let mut failure = None;
     let hist = measure(warmup, iterations, |i| {
         let (object, from, to) = queries[(i % 256) as usize];
@@ -154,7 +155,7 @@ fn measure_inproc(query: &str, warmup: u64, iterations: u64) -> Histogram<u64> {
     let (c16, c64) = (candidates(16), candidates(64));
     let mut ranked = vec![RankedCandidate::EMPTY; 64];
     let mut out = [Plan::UNREACHABLE; 3];
-    let excluded = [(GraspId(6), GraspId(22))];
+    let excluded = [(grasp_id!(6), grasp_id!(22))];
     measure(warmup, iterations, |i| {
         let (object, from, to) = queries[(i % 256) as usize];
         match query {
@@ -175,17 +176,21 @@ fn measure_inproc(query: &str, warmup: u64, iterations: u64) -> Histogram<u64> {
                 &mut out,
             ))),
             "rank16" => drop(std::hint::black_box(planner.rank(
-                object,
-                to,
-                &c16,
-                MergeMethod::default(),
+                &inhand_policies::RankRequest {
+                    object,
+                    task: to,
+                    candidates: &c16,
+                    method: MergeMethod::default(),
+                },
                 &mut ranked,
             ))),
             "rank64" => drop(std::hint::black_box(planner.rank(
-                object,
-                to,
-                &c64,
-                MergeMethod::default(),
+                &inhand_policies::RankRequest {
+                    object,
+                    task: to,
+                    candidates: &c64,
+                    method: MergeMethod::default(),
+                },
                 &mut ranked,
             ))),
             _ => drop(std::hint::black_box(
@@ -302,7 +307,7 @@ fn measure_uds(path: &str, query: &str, warmup: u64, iterations: u64) -> Result<
         candidates(n)
             .iter()
             .map(|c| WireCandidate {
-                grasp: u32::from(c.grasp.0),
+                grasp: u32::from(c.grasp.get()),
                 has_quality: u32::from(c.quality.is_some()),
                 quality: c.quality.unwrap_or(0.0),
                 id: c.id.unwrap_or(0),
@@ -321,8 +326,8 @@ fn measure_uds(path: &str, query: &str, warmup: u64, iterations: u64) -> Result<
                 *plan_rq = PlanRequest {
                     header,
                     object: u32::from(object.0),
-                    from: u32::from(from.0),
-                    to: u32::from(to.0),
+                    from: u32::from(from.get()),
+                    to: u32::from(to.get()),
                     ..PlanRequest::default()
                 };
                 if query == "replan" {
@@ -343,7 +348,7 @@ fn measure_uds(path: &str, query: &str, warmup: u64, iterations: u64) -> Result<
                 *rank_rq = RankRequest {
                     header,
                     object: u32::from(object.0),
-                    task: u32::from(to.0),
+                    task: u32::from(to.get()),
                     candidate_count: n as u32,
                     ..RankRequest::default()
                 };
@@ -620,8 +625,8 @@ fn event_stream(prefix: String, rate: u64, stop: Arc<AtomicBool>) -> std::thread
         while !stop.load(Ordering::Relaxed) {
             let o = Outcome {
                 object: ObjectId((sent % 9) as u8),
-                from: GraspId(9),
-                to: GraspId(8),
+                from: grasp_id!(9),
+                to: grasp_id!(8),
                 success: !sent.is_multiple_of(3),
             };
             if client.report(o).is_ok() {
@@ -648,12 +653,12 @@ fn freshness(prefix: &str, samples: u64) -> Result<Histogram<u64>, Failure> {
         message: e.to_string(),
     })?;
     let mut hist = new_histogram();
-    let query = PlanQuery::new(ObjectId(8), GraspId(9), GraspId(8));
+    let query = PlanQuery::new(ObjectId(8), grasp_id!(9), grasp_id!(8));
     for k in 0..samples {
         let o = Outcome {
             object: ObjectId(8),
-            from: GraspId(9),
-            to: GraspId(8),
+            from: grasp_id!(9),
+            to: grasp_id!(8),
             success: k % 2 == 0,
         };
         let ack = reporter.report(o).map_err(|e| Failure::other(e.to_string()))?;

@@ -10,18 +10,28 @@ use inhand_policies::{
 };
 use inhand_schemas::{GRASPS, StatsResponse, category};
 
-/// Flat (attempts, successes) arrays as per-object rows of `cells` pairs.
-fn per_object(attempts: &[u32], successes: &[u32], cells: usize) -> Vec<Vec<(u64, u64)>> {
-    attempts
-        .chunks(cells)
-        .zip(successes.chunks(cells))
-        .map(|(a, s)| {
-            a.iter()
-                .zip(s)
-                .map(|(a, s)| (u64::from(*a), u64::from(*s)))
-                .collect()
-        })
-        .collect()
+/// Flat (attempts, successes) arrays of the wire's transition layout as counts.
+fn counts_of(attempts: &[u32], successes: &[u32], objects: usize) -> inhand_state::Counts {
+    let size = inhand_policies::CatalogSize {
+        grasps: GRASPS,
+        objects,
+    };
+    let mut counts = inhand_state::Counts::default();
+    for (cell, (&a, &s)) in attempts
+        .iter()
+        .zip(successes)
+        .enumerate()
+        .filter(|(_, (a, _))| **a > 0)
+    {
+        if let Some((object, from, to)) = size.transition_at(cell) {
+            let tally = inhand_state::Tally {
+                attempts: u64::from(a),
+                successes: u64::from(s),
+            };
+            counts.add(inhand_state::Transition { object, from, to }, tally);
+        }
+    }
+    counts
 }
 
 fn call_failure(e: CallError) -> Failure {
@@ -152,7 +162,15 @@ impl Backend {
             Backend::Offline(planner, _) => {
                 let mut ranked = vec![RankedCandidate::EMPTY; candidates.len()];
                 let n = planner
-                    .rank(object, task, candidates, method, &mut ranked)
+                    .rank(
+                        &inhand_policies::RankRequest {
+                            object,
+                            task,
+                            candidates,
+                            method,
+                        },
+                        &mut ranked,
+                    )
                     .map_err(|e| Failure::input(e.to_string()))?;
                 Ok(ranked[..n].iter().map(RankRow::from).collect())
             }
@@ -201,14 +219,14 @@ impl Backend {
                     ));
                 }
                 let mut table = ExpertTable::all_impossible(GRASPS);
-                for i in 0..GRASPS {
-                    for j in 0..i {
-                        let c = match m.prior[i * GRASPS + j] {
+                for a in GraspId::all() {
+                    for b in GraspId::all().filter(|b| b < &a) {
+                        let c = match m.prior[a.index() * GRASPS + b.index()] {
                             category::SIMPLE => Category::Simple,
                             category::COMPLEX => Category::Complex,
                             _ => Category::Impossible,
                         };
-                        table.set(GraspId::from_index(i), GraspId::from_index(j), c);
+                        table.set(a, b, c);
                     }
                 }
                 let cells = GRASPS * GRASPS;
@@ -233,12 +251,12 @@ impl Backend {
                         complex: m.complex_p,
                     },
                     p: m.p.chunks(cells).map(<[f64]>::to_vec).collect(),
-                    observed: per_object(&m.attempts, &m.successes, cells),
+                    observed: counts_of(&m.attempts, &m.successes, m.objects),
                     fingerprint: m.model_fingerprint,
                     learned: Some(crate::report::Learned {
-                        origin: m.origin,
+                        origin: inhand_state::Origin(m.origin),
                         last_sequence: m.last_sequence,
-                        own: per_object(&m.own_attempts, &m.own_successes, cells),
+                        own: counts_of(&m.own_attempts, &m.own_successes, m.objects),
                     }),
                 })
             }

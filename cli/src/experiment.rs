@@ -2,6 +2,7 @@
 //! robot's own trials, on simulated teachers and robots, as JSON and PNG plots.
 
 use crate::backend::Failure;
+use inhand_policies::sim::*;
 use inhand_policies::*;
 use plotters::prelude::*;
 use rand::SeedableRng;

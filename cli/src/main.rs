@@ -85,33 +85,29 @@ fn offline_planner(cli: &Cli) -> Result<Planner, Failure> {
 
 /// Reads a state directory (read-only, not while a daemon owns it) into `planner`.
 fn load_state(dir: &std::path::Path, planner: &mut Planner) -> Result<report::Learned, Failure> {
-    use inhand_daemon::store;
-    let at = |e: store::StoreError| Failure::other(format!("--state-dir {}: {e}", dir.display()));
-    let (dir, origin) = store::StateDir::open_read_only(dir).map_err(at)?;
-    let (ledger, _) =
-        store::recover(&dir, planner.catalog_fingerprint(), store::RecoverMode::ReadOnly).map_err(at)?;
+    let at = |e: inhand_state::StoreError| Failure::other(format!("--state-dir {}: {e}", dir.display()));
+    let (dir, origin) = inhand_state::StateDir::open_read_only(dir).map_err(at)?;
+    let (ledger, _) = inhand_state::recover(
+        &dir,
+        planner.catalog_fingerprint(),
+        inhand_state::RecoverMode::ReadOnly,
+    )
+    .map_err(at)?;
     planner
         .add_observed(&ledger.observed())
         .map_err(|(i, e)| Failure::other(format!("--state-dir {}: entry {i}: {e}", dir.display())))?;
     planner
-        .add_demonstrated(&ledger.demonstrated())
+        .add_demonstrated(&ledger.demonstrations.demonstrated())
         .map_err(|(i, e)| {
             Failure::other(format!(
                 "--state-dir {}: demonstration entry {i}: {e}",
                 dir.display()
             ))
         })?;
-    let n = planner.taxonomy().len();
-    let mut own = vec![vec![(0u64, 0u64); n * n]; planner.objects().len()];
-    for ((o, f, t), counts) in &ledger.own {
-        if let Some(m) = own.get_mut(usize::from(*o)) {
-            m[usize::from(f - 1) * n + usize::from(t - 1)] = *counts;
-        }
-    }
     Ok(report::Learned {
         origin,
         last_sequence: ledger.last_seq,
-        own,
+        own: ledger.own,
     })
 }
 
@@ -149,7 +145,7 @@ fn run(cli: Cli) -> Result<u8, Failure> {
         }
         Command::Bench(args) => return bench(&cli, &args.args),
         Command::Experiment(args::ExperimentCommand::Teacher(a)) => {
-            use inhand_policies::{Observe, Selection, TeacherBehaviour};
+            use inhand_policies::sim::{Observe, Selection, TeacherBehaviour};
             let mut runs = Vec::new();
             for selection in &a.selection {
                 for &set_size in &a.set_size {
@@ -270,7 +266,9 @@ fn run(cli: Cli) -> Result<u8, Failure> {
                     "rank", "grasp", "linkability", "frequency", "score"
                 );
                 for (k, s) in ranking.iter().enumerate() {
-                    let g = GraspId::from_index(s.state);
+                    let Some(g) = GraspId::from_index(s.state) else {
+                        continue;
+                    };
                     let name = taxonomy().grasp(g).map(|g| g.name.as_str()).unwrap_or("");
                     text.push_str(&format!(
                         "{:>4}  {:>2} {:<21} {:>11.2} {:>9.2} {:>7.2}\n",
@@ -290,10 +288,12 @@ fn run(cli: Cli) -> Result<u8, Failure> {
             let model = backend.model()?;
             let doc = report::export_model(taxonomy(), catalog(), &model);
             let text = if cli.json {
-                format!("{doc}\n")
+                serde_json::to_string(&doc)
             } else {
-                serde_json::to_string_pretty(&doc).unwrap_or_default() + "\n"
-            };
+                serde_json::to_string_pretty(&doc)
+            }
+            .map_err(|e| Failure::other(format!("writing the model: {e}")))?
+                + "\n";
             write(&text)?;
         }
         Command::Suggest(args) => {
@@ -335,7 +335,7 @@ fn run(cli: Cli) -> Result<u8, Failure> {
                 .class(args.object)
                 .map(|c| c.slug.clone())
                 .unwrap_or_default();
-            let ids: Vec<u8> = sequence.iter().map(|g| g.0).collect();
+            let ids: Vec<u8> = sequence.iter().map(|g| g.get()).collect();
             let doc = json!({"accepted": true, "generation": generation, "object": slug,
                              "sequence": ids, "transitions": sequence.len() - 1});
             emit(&cli, doc, || {
@@ -401,8 +401,12 @@ fn suggest(model: &ModelView, args: &args::SuggestArgs) -> Result<Value, Failure
             .iter()
             .take(count)
             .map(|&(i, j, score)| {
-                let (a, s) = core.model().observed(object, GraspId::from_index(i), GraspId::from_index(j));
-                json!({"from": i + 1, "to": j + 1, "score": score, "p": core.model().probability(object, GraspId::from_index(i), GraspId::from_index(j)), "attempts": a, "successes": s})
+                let (a, s) = core.model().observed_at(object, i, j);
+                let p = core
+                    .model()
+                    .matrix(object)
+                    .map_or(0.0, |m| m[i * core.taxonomy().len() + j]);
+                json!({"from": i + 1, "to": j + 1, "score": score, "p": p, "attempts": a, "successes": s})
             })
             .collect();
         return Ok(json!({"object": slug, "trials": entries}));
@@ -527,7 +531,7 @@ fn prior_rules(cli: &Cli, args: &args::PriorArgs) -> Result<(), Failure> {
     let d = derive_pair(ga, gb);
     emit(
         cli,
-        json!({"a": a.0, "b": b.0, "category": d.category.symbol().to_string(), "actions": d.actions,
+        json!({"a": a.get(), "b": b.get(), "category": d.category.symbol().to_string(), "actions": d.actions,
                "reasons": d.reasons, "in_use": in_use.symbol().to_string()}),
         || {
             let mut text = format!("{} {} <-> {} {}\n", a, ga.name, b, gb.name);
@@ -550,7 +554,7 @@ fn list_grasps(cli: &Cli) -> Result<(), Failure> {
         .grasps()
         .iter()
         .map(|g| {
-            json!({"id": g.id.0, "name": g.name, "slug": g.slug, "type": lower(&g.kind),
+            json!({"id": g.id.get(), "name": g.name, "slug": g.slug, "type": lower(&g.kind),
                 "opposition": lower(&g.opposition), "thumb": lower(&g.thumb),
                 "vf1": g.vf1.to_string(), "vf2": g.vf2.to_string(), "vf3": g.vf3.map(|v| v.to_string())})
         })
@@ -585,7 +589,7 @@ fn list_objects(cli: &Cli) -> Result<(), Failure> {
         .iter()
         .map(|c| {
             json!({"name": c.slug, "title": c.name, "members": c.members,
-                "compatible": c.compatible_grasps().iter().map(|g| g.0).collect::<Vec<_>>(),
+                "compatible": c.compatible_grasps().iter().map(|g| g.get()).collect::<Vec<_>>(),
                 "diameter_mm": {"mean": c.diameter_mm.mean, "variance": c.diameter_mm.variance},
                 "length_mm": {"mean": c.length_mm.mean, "variance": c.length_mm.variance}})
         })
@@ -648,7 +652,7 @@ fn human_plan(
         plan.transitions(),
         if plan.transitions() == 1 { "" } else { "s" }
     ));
-    let grasps = planner.grasps(plan);
+    let grasps = plan.grasps().collect::<Vec<_>>();
     for (k, (w, p)) in grasps.windows(2).zip(plan.step_probabilities()).enumerate() {
         text.push_str(&format!(
             "  {}. {:<26} -> {:<26} p = {:.3}\n",
@@ -661,7 +665,12 @@ fn human_plan(
     if let Some(alternatives) = alternatives {
         text.push_str("alternatives:\n");
         for (k, a) in alternatives.iter().enumerate() {
-            let seq: Vec<String> = planner.grasps(a).iter().map(|g| g.to_string()).collect();
+            let seq: Vec<String> = a
+                .grasps()
+                .collect::<Vec<_>>()
+                .iter()
+                .map(|g| g.to_string())
+                .collect();
             text.push_str(&format!(
                 "  {}. {:.4}  {}\n",
                 k + 1,
@@ -685,7 +694,13 @@ fn human_rank(planner: &Planner, args: &RankArgs, method: &str, ranked: &[RankRo
         "rank", "grasp", "quality", "relevance", "id"
     ));
     for (k, r) in ranked.iter().enumerate() {
-        let seq: Vec<String> = planner.grasps(&r.plan).iter().map(|g| g.to_string()).collect();
+        let seq: Vec<String> = r
+            .plan
+            .grasps()
+            .collect::<Vec<_>>()
+            .iter()
+            .map(|g| g.to_string())
+            .collect();
         text.push_str(&format!(
             "{:>4}  {:<26} {:>7} {:>9.4} {:>6}  {}{}\n",
             k + 1,

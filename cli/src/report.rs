@@ -2,19 +2,18 @@
 //! names of the contract live in one place. The same functions serve offline and
 //! daemon answers.
 
+use indexmap::IndexMap;
 use inhand_policies::{
     Candidate, CategoryProbabilities, DemonstrationCounts, ExpertTable, GraspId, KeyGraspScore,
-    ObjectCatalog, ObjectId, Observed, Plan, Planner, PlannerConfig, Taxonomy,
+    ObjectCatalog, ObjectId, Plan, Planner, PlannerConfig, Taxonomy,
 };
 use inhand_schemas::{StatsResponse, kind, status};
+use inhand_state::{ChoiceEntry, GraspName, ModelDocument, ObjectName, ObservedEntry, SequenceRange};
 use serde_json::{Map, Value, json};
 
 /// A plan's grasp ids.
 pub fn grasp_ids(plan: &Plan) -> Vec<u8> {
-    plan.states()
-        .iter()
-        .map(|&s| GraspId::from_index(usize::from(s)).0)
-        .collect()
+    plan.grasps().map(GraspId::get).collect()
 }
 
 /// `{"sequence": [...], "probability": p}` of one alternative.
@@ -43,8 +42,8 @@ pub fn plan(
         .collect();
     let mut doc = json!({
         "object": slug(objects, object),
-        "from": from.0,
-        "to": to.0,
+        "from": from.get(),
+        "to": to.get(),
         "probability": plan.probability(),
         "sequence": sequence,
         "steps": steps,
@@ -106,7 +105,7 @@ pub fn rank(
         .iter()
         .map(|r| {
             let mut entry = json!({
-                "grasp": r.candidate.grasp.0,
+                "grasp": r.candidate.grasp.get(),
                 "quality": r.candidate.quality,
                 "relevance": r.relevance,
                 "sequence": grasp_ids(&r.plan),
@@ -119,7 +118,7 @@ pub fn rank(
             entry
         })
         .collect();
-    json!({"object": slug(objects, object), "task": task.0, "method": method, "ranked": entries})
+    json!({"object": slug(objects, object), "task": task.get(), "method": method, "ranked": entries})
 }
 
 /// The `classify` document.
@@ -139,15 +138,15 @@ grasp in proportion to p (the seed sampled 10,000 steps); for a symmetric prior 
 pub fn key_grasps(taxonomy: &Taxonomy, ranking: &[KeyGraspScore]) -> Value {
     let entries: Vec<Value> = ranking
         .iter()
-        .map(|s| {
-            let g = GraspId::from_index(s.state);
-            json!({
-                "grasp": g.0,
+        .filter_map(|s| {
+            let g = GraspId::from_index(s.state)?;
+            Some(json!({
+                "grasp": g.get(),
                 "name": taxonomy.grasp(g).map(|g| g.name.as_str()).unwrap_or(""),
                 "linkability": s.linkability,
                 "frequency": s.frequency,
                 "score": s.score,
-            })
+            }))
         })
         .collect();
     json!({"ranking": entries, "frequency_method": FREQUENCY_METHOD})
@@ -166,8 +165,8 @@ pub struct ModelView {
     pub probabilities: CategoryProbabilities,
     /// Per object, row-major n x n.
     pub p: Vec<Vec<f64>>,
-    /// Per object, observed (attempts, successes), row-major n x n.
-    pub observed: Vec<Vec<(u64, u64)>>,
+    /// Every observed count (own and imported).
+    pub observed: inhand_state::Counts,
     /// The model's fingerprint.
     pub fingerprint: u64,
     /// Where the counts come from, when the model has a state directory behind it.
@@ -182,11 +181,11 @@ pub struct ModelView {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Learned {
     /// The robot's origin id.
-    pub origin: u128,
+    pub origin: inhand_state::Origin,
     /// The last sequence number of its log.
     pub last_sequence: u64,
-    /// Its own counts per object, row-major n x n (attempts, successes).
-    pub own: Vec<Vec<(u64, u64)>>,
+    /// Its own trial counts.
+    pub own: inhand_state::Counts,
 }
 
 impl ModelView {
@@ -203,19 +202,7 @@ impl ModelView {
             p: (0..objects)
                 .map(|m| model.matrix(ObjectId(m as u8)).unwrap_or(&[]).to_vec())
                 .collect(),
-            observed: (0..objects)
-                .map(|m| {
-                    (0..n * n)
-                        .map(|k| {
-                            model.observed(
-                                ObjectId(m as u8),
-                                GraspId::from_index(k / n),
-                                GraspId::from_index(k % n),
-                            )
-                        })
-                        .collect()
-                })
-                .collect(),
+            observed: observed_counts(planner),
             fingerprint: model.fingerprint(),
             learned: None,
             policy_prior_weight: planner.config().policy_prior_weight,
@@ -245,28 +232,12 @@ impl ModelView {
             },
         )
         .map_err(|e| e.to_string())?;
-        let n = taxonomy.len();
-        let mut observed = Vec::new();
         let mut demonstrated = Vec::new();
-        for (m, (cells, demos)) in self.observed.iter().zip(&self.demonstrations).enumerate() {
-            let object = ObjectId(m as u8);
-            observed.extend(
-                cells
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, (a, _))| *a > 0)
-                    .map(|(k, &(a, s))| Observed {
-                        object,
-                        from: GraspId::from_index(k / n),
-                        to: GraspId::from_index(k % n),
-                        attempts: a,
-                        successes: s,
-                    }),
-            );
-            demonstrated.extend(demos.counted(object));
+        for (m, demos) in self.demonstrations.iter().enumerate() {
+            demonstrated.extend(demos.counted(ObjectId(m as u8)));
         }
         planner
-            .add_observed(&observed)
+            .add_observed(&self.observed.observed())
             .map_err(|(i, e)| format!("observed entry {i}: {e}"))?;
         planner
             .add_demonstrated(&demonstrated)
@@ -277,74 +248,110 @@ impl ModelView {
     /// The object-independent prior as a row-major matrix (diagonal 1).
     pub fn prior_matrix(&self) -> Vec<f64> {
         let n = self.table.len();
-        (0..n * n)
-            .map(|k| {
-                if k / n == k % n {
+        let grasps: Vec<GraspId> = GraspId::all().take(n).collect();
+        let mut p = vec![0.0; n * n];
+        for &a in &grasps {
+            for &b in &grasps {
+                p[a.index() * n + b.index()] = if a == b {
                     1.0
                 } else {
-                    self.probabilities.of(self
-                        .table
-                        .get(GraspId::from_index(k / n), GraspId::from_index(k % n)))
-                }
-            })
-            .collect()
+                    self.probabilities.of(self.table.get(a, b))
+                };
+            }
+        }
+        p
     }
 }
 
-/// The `export-model` document: row i / column j = p(grasp i+1 -> grasp j+1), diagonal 1.
-pub fn export_model(taxonomy: &Taxonomy, objects: &ObjectCatalog, model: &ModelView) -> Value {
-    let n = taxonomy.len();
-    let grasps: Vec<Value> = taxonomy
-        .grasps()
-        .iter()
-        .map(|g| json!({"id": g.id.0, "name": g.name}))
-        .collect();
-    let classes: Vec<Value> = objects
-        .classes()
-        .iter()
-        .map(|c| json!({"name": c.slug, "members": c.members}))
-        .collect();
-    let mut p = Map::new();
-    for (class, matrix) in objects.classes().iter().zip(&model.p) {
-        let rows: Vec<Value> = matrix.chunks(n).map(|row| json!(row)).collect();
-        p.insert(class.slug.clone(), Value::Array(rows));
-    }
-    let mut doc = json!({"horizon": model.horizon, "grasps": grasps, "objects": classes, "p": p,
-                         "prior_weight": model.prior_weight});
-    let mut observed = Map::new();
-    if let Some(learned) = &model.learned {
-        for (class, counts) in objects.classes().iter().zip(&learned.own) {
-            let entries: Vec<Value> = counts
-                .iter()
-                .enumerate()
-                .filter(|(_, (a, _))| *a > 0)
-                .map(|(k, (a, s))| json!({"from": k / n + 1, "to": k % n + 1, "attempts": a, "successes": s}))
-                .collect();
-            if !entries.is_empty() {
-                observed.insert(class.slug.clone(), Value::Array(entries));
+/// Every count a planner's model holds, own and imported.
+fn observed_counts(planner: &Planner) -> inhand_state::Counts {
+    let mut counts = inhand_state::Counts::default();
+    let model = planner.model();
+    for object in (0..planner.objects().len()).map(|m| ObjectId(m as u8)) {
+        for from in planner.taxonomy().grasps().iter().map(|g| g.id) {
+            for to in planner.taxonomy().grasps().iter().map(|g| g.id) {
+                let (attempts, successes) = model.observed(object, from, to);
+                if attempts > 0 {
+                    let transition = inhand_state::Transition { object, from, to };
+                    counts.add(transition, inhand_state::Tally { attempts, successes });
+                }
             }
         }
-        doc["origin"] = json!(format!("{:032x}", learned.origin));
-        doc["sequence"] = json!({"first": 1, "last": learned.last_sequence});
     }
-    doc["observed"] = Value::Object(observed);
-    // Human demonstrations, as choice counts (not read by `inhandd --import`, which
-    // merges other robots' trials).
-    let mut demonstrations = Map::new();
+    counts
+}
+
+/// The `export-model` document: row i / column j = p(grasp i+1 -> grasp j+1), diagonal 1.
+pub fn export_model(taxonomy: &Taxonomy, objects: &ObjectCatalog, model: &ModelView) -> ModelDocument {
+    let n = taxonomy.len();
+    let slug = |object: ObjectId| objects.class(object).map(|c| c.slug.clone()).unwrap_or_default();
+    let mut observed: IndexMap<String, Vec<ObservedEntry>> = IndexMap::new();
+    if let Some(learned) = &model.learned {
+        for (t, tally) in learned.own.iter().filter(|(_, c)| c.attempts > 0) {
+            observed.entry(slug(t.object)).or_default().push(ObservedEntry {
+                from: u64::from(t.from.get()),
+                to: u64::from(t.to.get()),
+                attempts: tally.attempts,
+                successes: tally.successes,
+            });
+        }
+        // Class order, as the classes are listed.
+        observed.sort_by_cached_key(|class, _| objects.classes().iter().position(|c| &c.slug == class));
+    }
+    let mut demonstrations: IndexMap<String, Vec<ChoiceEntry>> = IndexMap::new();
     for (class, counts) in objects.classes().iter().zip(&model.demonstrations) {
-        let entries: Vec<Value> = counts
+        let entries: Vec<ChoiceEntry> = counts
             .entries()
-            .map(|(state, task, action, count)| {
-                json!({"state": state + 1, "task": task + 1, "action": action + 1, "count": count})
+            .map(|(state, task, action, count)| ChoiceEntry {
+                state: state as u64 + 1,
+                task: task as u64 + 1,
+                action: action as u64 + 1,
+                count,
             })
             .collect();
         if !entries.is_empty() {
-            demonstrations.insert(class.slug.clone(), Value::Array(entries));
+            demonstrations.insert(class.slug.clone(), entries);
         }
     }
-    doc["demonstrations"] = Value::Object(demonstrations);
-    doc["policy_prior_weight"] = json!(model.policy_prior_weight);
-    doc
+    ModelDocument {
+        horizon: model.horizon,
+        grasps: taxonomy
+            .grasps()
+            .iter()
+            .map(|g| GraspName {
+                id: u64::from(g.id.get()),
+                name: g.name.clone(),
+            })
+            .collect(),
+        objects: objects
+            .classes()
+            .iter()
+            .map(|c| ObjectName {
+                name: c.slug.clone(),
+                members: c.members.clone(),
+            })
+            .collect(),
+        p: objects
+            .classes()
+            .iter()
+            .zip(&model.p)
+            .map(|(class, matrix)| {
+                (
+                    class.slug.clone(),
+                    matrix.chunks(n).map(<[f64]>::to_vec).collect(),
+                )
+            })
+            .collect(),
+        prior_weight: model.prior_weight,
+        origin: model.learned.as_ref().map(|l| l.origin.to_string()),
+        sequence: model.learned.as_ref().map(|l| SequenceRange {
+            first: 1,
+            last: l.last_sequence,
+        }),
+        observed,
+        demonstrations,
+        policy_prior_weight: model.policy_prior_weight,
+    }
 }
 
 /// The `stats` document.

@@ -14,6 +14,7 @@
 //! ```
 
 use inhand_client::{CallError, PlanQuery, Planner};
+use inhand_policies::grasp_id;
 use inhand_policies::{GraspId, ObjectId, Outcome, Plan};
 use rand::{Rng, SeedableRng};
 
@@ -69,10 +70,8 @@ impl Robot {
 
     /// Success probability of a plan under the true model.
     fn true_probability(&self, object: ObjectId, plan: &Plan) -> f64 {
-        plan.states()
-            .windows(2)
-            .map(|w| self.p(object, GraspId(w[0] as u8 + 1), GraspId(w[1] as u8 + 1)))
-            .product()
+        let grasps: Vec<GraspId> = plan.grasps().collect();
+        grasps.windows(2).map(|w| self.p(object, w[0], w[1])).product()
     }
 }
 
@@ -95,7 +94,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut robot = Robot::new(&prior, 7);
     let mut tasks = rand::rngs::StdRng::seed_from_u64(11);
     // The task we watch: a test tube from a prismatic 2-finger grasp to a fixed hook.
-    let watched = (ObjectId(2), GraspId(8), GraspId(15));
+    let watched = (ObjectId(2), grasp_id!(8), grasp_id!(15));
     let (mut reached, mut slips, mut infeasible) = (0, 0, 0);
     for episode in 0..episodes {
         if episode % (episodes / 5).max(1) == 0 {
@@ -113,12 +112,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         } else {
             ObjectId(tasks.random_range(0..9))
         };
-        let compatible: Vec<GraspId> = (1..=GRASPS as u8)
-            .map(GraspId)
+        let compatible: Vec<GraspId> = GraspId::all()
             .filter(|g| prior[object.index()][g.index() * GRASPS + g.index()] > 0.0)
             .filter(|g| {
-                (1..=GRASPS as u8)
-                    .any(|h| h != g.0 && prior[object.index()][g.index() * GRASPS + usize::from(h - 1)] > 0.0)
+                (1..=GRASPS as u8).any(|h| {
+                    h != g.get() && prior[object.index()][g.index() * GRASPS + usize::from(h - 1)] > 0.0
+                })
             })
             .collect();
         let (mut at, task) = if object == watched.0 && tasks.random_bool(0.5) {
@@ -145,7 +144,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             if plan.is_unreachable() {
                 break;
             }
-            let next = GraspId(plan.states()[1] as u8 + 1);
+            let Some(next) = plan.grasps().nth(1) else { break };
             if !robot.feasible(object, at, next) {
                 // The low level says no: ask for a path without this transition.
                 infeasible += 1;

@@ -348,9 +348,9 @@ impl Ports {
 ///
 /// ```no_run
 /// use inhand_client::{Planner, PlanQuery};
-/// use inhand_policies::{GraspId, ObjectId};
+/// use inhand_policies::{ObjectId, grasp_id};
 /// let mut planner = Planner::connect("inhand").unwrap();
-/// let answer = planner.plan(&PlanQuery::new(ObjectId(8), GraspId(9), GraspId(8))).unwrap();
+/// let answer = planner.plan(&PlanQuery::new(ObjectId(8), grasp_id!(9), grasp_id!(8))).unwrap();
 /// println!("generation {}: p = {}", answer.generation, answer.value.probability());
 /// ```
 pub struct Planner {
@@ -599,18 +599,18 @@ impl Planner {
             |p| &p.plan,
             |r| {
                 r.object = u32::from(q.object.0);
-                r.from = u32::from(q.from.0);
-                r.to = u32::from(q.to.0);
+                r.from = u32::from(q.from.get());
+                r.to = u32::from(q.to.get());
                 r.horizon = q.horizon.map_or(0, |h| h.min(u32::MAX as usize) as u32);
                 r.alternatives = k as u32;
                 r.policy = policy;
                 r.excluded_count = q.excluded.len() as u32;
                 for (slot, (a, b)) in r.excluded.iter_mut().zip(q.excluded) {
-                    *slot = [u32::from(a.0), u32::from(b.0)];
+                    *slot = [u32::from(a.get()), u32::from(b.get())];
                 }
                 r.avoided_count = q.avoided.len() as u32;
                 for (slot, g) in r.avoided.iter_mut().zip(q.avoided) {
-                    *slot = u32::from(g.0);
+                    *slot = u32::from(g.get());
                 }
             },
             |r| {
@@ -655,13 +655,13 @@ impl Planner {
             |p| &p.rank,
             |r| {
                 r.object = u32::from(object.0);
-                r.task = u32::from(task.0);
+                r.task = u32::from(task.get());
                 r.method = code;
                 r.parameter = parameter;
                 r.candidate_count = count as u32;
                 for (slot, c) in r.candidates.iter_mut().zip(candidates) {
                     *slot = WireCandidate {
-                        grasp: u32::from(c.grasp.0),
+                        grasp: u32::from(c.grasp.get()),
                         has_quality: u32::from(c.quality.is_some()),
                         quality: c.quality.unwrap_or(0.0),
                         id: c.id.unwrap_or(0),
@@ -738,8 +738,8 @@ impl Planner {
                 |p| &p.outcome,
                 |r| {
                     r.object = u32::from(outcome.object.0);
-                    r.from = u32::from(outcome.from.0);
-                    r.to = u32::from(outcome.to.0);
+                    r.from = u32::from(outcome.from.get());
+                    r.to = u32::from(outcome.to.get());
                     r.success = u32::from(outcome.success);
                 },
                 |_| Ok(()),
@@ -755,12 +755,12 @@ impl Planner {
     ///
     /// ```no_run
     /// use inhand_client::{Planner, PlanQuery};
-    /// use inhand_policies::{GraspId, ObjectId};
+    /// use inhand_policies::{ObjectId, grasp_id};
     /// let mut planner = Planner::connect("inhand").unwrap();
     /// let pen = ObjectId(2);
-    /// let shown = [GraspId(8), GraspId(6), GraspId(22), GraspId(5), GraspId(15)];
+    /// let shown = [grasp_id!(8), grasp_id!(6), grasp_id!(22), grasp_id!(5), grasp_id!(15)];
     /// planner.demonstrate(pen, &shown).unwrap();
-    /// let walk = planner.plan_demonstrated(&PlanQuery::new(pen, GraspId(8), GraspId(15))).unwrap();
+    /// let walk = planner.plan_demonstrated(&PlanQuery::new(pen, grasp_id!(8), grasp_id!(15))).unwrap();
     /// println!("{:?}", walk.value.states());
     /// ```
     pub fn demonstrate(
@@ -783,7 +783,7 @@ impl Planner {
                     r.object = u32::from(object.0);
                     r.grasp_count = sequence.len() as u32;
                     for (slot, g) in r.grasps.iter_mut().zip(sequence) {
-                        *slot = u32::from(g.0);
+                        *slot = u32::from(g.get());
                     }
                 },
                 |r| {

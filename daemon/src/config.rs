@@ -96,7 +96,7 @@ pub struct DaemonConfig {
     /// Summary line period; `None` = off.
     pub summary_interval: Option<Duration>,
     /// When an outcome counts as stored.
-    pub durability: crate::store::Durability,
+    pub durability: inhand_state::Durability,
     /// Events between snapshots.
     pub snapshot_every: u64,
     /// Start despite a damaged log or snapshot, moving the damaged files aside.
@@ -155,7 +155,7 @@ struct RawConfig {
 #[derive(Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 struct RawStorage {
-    durability: Option<crate::store::Durability>,
+    durability: Option<inhand_state::Durability>,
     snapshot_every: Option<i64>,
 }
 
@@ -366,7 +366,7 @@ impl DaemonConfig {
                 "1-65536",
             )? as usize,
             summary_interval: (summary > 0).then(|| Duration::from_secs(summary)),
-            durability: raw.storage.durability.unwrap_or(crate::store::Durability::Fsync),
+            durability: raw.storage.durability.unwrap_or(inhand_state::Durability::Fsync),
             snapshot_every: int(
                 "storage.snapshot_every",
                 raw.storage.snapshot_every,

@@ -5,12 +5,12 @@
 //! counts are written every `snapshot_every` events and when it stops.
 
 use crate::server::Snapshot;
-use crate::store::{self, Ledger, LogWriter, Record};
 use arc_swap::ArcSwap;
 use crossbeam_channel::{Receiver, Sender};
+use inhand_policies::Demonstration;
 use inhand_policies::{Outcome, Planner};
-use inhand_schemas::decode::Demonstration;
 use inhand_schemas::status;
+use inhand_state::{Ledger, LogWriter, Record};
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -123,7 +123,7 @@ impl Learner {
                     EventKind::Outcome(outcome) => outcomes.push(outcome),
                     // Validated by the request thread, so counting cannot fail.
                     EventKind::Demonstration(d) => {
-                        if let Err(error) = planner.demonstrate(d.object, d.sequence()) {
+                        if let Err(error) = planner.demonstrate(d.object(), d.sequence()) {
                             tracing::error!(%error, "a logged demonstration was not counted");
                         }
                     }
@@ -160,11 +160,11 @@ impl Learner {
     }
 
     fn snapshot(&mut self) {
-        let snapshot = store::Snapshot {
+        let snapshot = inhand_state::Snapshot {
             catalog_fingerprint: self.catalog_fingerprint,
             ledger: self.ledger.clone(),
         };
-        match store::write_snapshot(&self.state_dir, &snapshot).and_then(|path| {
+        match snapshot.write(&self.state_dir).and_then(|path| {
             self.log.rotate(self.ledger.last_seq)?;
             Ok(path)
         }) {

@@ -19,11 +19,9 @@
 
 mod alloc;
 mod config;
-pub mod export;
 mod learner;
 mod server;
 mod stats;
-pub mod store;
 
 pub use alloc::{CountingAllocator, handling_allocations, transport_allocations};
 pub use config::{ConfigError, DaemonConfig, ServingMode, default_state_dir};

@@ -35,15 +35,15 @@ pub struct Snapshot {
     pub planner: Planner,
     /// The model's fingerprint, computed once when the snapshot is made.
     pub fingerprint: u64,
-    /// This robot's own counts (what an export carries), and its log position.
-    pub own: crate::store::Counts,
+    /// This robot's own counts (what an export carries).
+    pub own: inhand_state::Counts,
     /// The last sequence number logged.
     pub last_seq: u64,
 }
 
 impl Snapshot {
     /// Wraps a planner as generation `generation`, with the ledger it was built from.
-    pub fn new(generation: u64, planner: Planner, ledger: &crate::store::Ledger) -> Snapshot {
+    pub fn new(generation: u64, planner: Planner, ledger: &inhand_state::Ledger) -> Snapshot {
         let fingerprint = planner.model().fingerprint();
         Snapshot {
             generation,
@@ -86,7 +86,7 @@ impl Shutdown {
 pub enum DaemonError {
     /// The state directory could not be opened or recovered.
     #[error(transparent)]
-    Store(#[from] crate::store::StoreError),
+    Store(#[from] inhand_state::StoreError),
     /// The prior file could not be read or parsed.
     #[error("prior file {path}: {message}")]
     Prior {
@@ -245,7 +245,7 @@ struct RequestLoop {
     stats: Stats,
     started: Instant,
     catalog_fingerprint: u64,
-    origin: u128,
+    origin: inhand_state::Origin,
 }
 
 fn build_planner(config: &DaemonConfig) -> Result<Planner, DaemonError> {
@@ -275,7 +275,7 @@ fn build_planner(config: &DaemonConfig) -> Result<Planner, DaemonError> {
 /// * `config` - a validated configuration ([`DaemonConfig::from_toml`]).
 /// * `shutdown` - pulled by a signal handler or a test.
 pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, DaemonError> {
-    let state = crate::store::StateDir::open(&config.state_dir)?;
+    let state = inhand_state::StateDir::open(&config.state_dir)?;
     if let Some(cpu) = config.cpu {
         let cores = core_affinity::get_core_ids().unwrap_or_default();
         if !cores.iter().any(|c| c.id == cpu)
@@ -293,11 +293,11 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
     }
     let catalog_fingerprint = planner.catalog_fingerprint();
     let mode = if config.salvage {
-        crate::store::RecoverMode::Salvage
+        inhand_state::RecoverMode::Salvage
     } else {
-        crate::store::RecoverMode::Repair
+        inhand_state::RecoverMode::Repair
     };
-    let (mut ledger, recovery) = crate::store::recover(state.path(), catalog_fingerprint, mode)?;
+    let (mut ledger, recovery) = inhand_state::recover(state.path(), catalog_fingerprint, mode)?;
     report_recovery(&recovery, &ledger);
     planner
         .add_observed(&ledger.observed())
@@ -306,13 +306,13 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
             detail: format!("entry {index}: {e}"),
         })?;
     planner
-        .add_demonstrated(&ledger.demonstrated())
+        .add_demonstrated(&ledger.demonstrations.demonstrated())
         .map_err(|(index, e)| DaemonError::Transport {
             what: "restoring demonstration counts",
             detail: format!("entry {index}: {e}"),
         })?;
-    let log_start = crate::store::LogWriter::newest_segment(state.path())?.unwrap_or(ledger.last_seq + 1);
-    let mut log = crate::store::LogWriter::open(state.path(), log_start, config.durability)?;
+    let log_start = inhand_state::LogWriter::newest_segment(state.path())?.unwrap_or(ledger.last_seq + 1);
+    let mut log = inhand_state::LogWriter::open(state.path(), log_start, config.durability)?;
     let mut imported = 0;
     for path in &config.imports {
         imported += import(path, &mut planner, &mut ledger, &mut log, state.origin)?;
@@ -706,7 +706,7 @@ struct Info {
     events_folded: u64,
     last_sequence: u64,
     catalog_fingerprint: u64,
-    origin: u128,
+    origin: inhand_state::Origin,
 }
 
 /// Notifies the client listener `listener` (0: the client polls).
@@ -837,10 +837,15 @@ pub fn answer_rank(
 ) -> u32 {
     match decode::rank(request, &snapshot.planner) {
         Err(r) => reject(&mut out.header, r),
-        Ok(q) => match snapshot
-            .planner
-            .rank(q.object, q.task, &q.candidates[..q.count], q.method, ranked)
-        {
+        Ok(q) => match snapshot.planner.rank(
+            &inhand_policies::RankRequest {
+                object: q.object,
+                task: q.task,
+                candidates: &q.candidates[..q.count],
+                method: q.method,
+            },
+            ranked,
+        ) {
             Ok(count) => {
                 for (r, slot) in ranked[..count].iter().zip(out.ranked.iter_mut()) {
                     encode::write_ranked(r, slot);
@@ -949,14 +954,17 @@ fn answer_model(
 
 fn write_model(snapshot: &Snapshot, info: &Info, out: &mut inhand_schemas::ModelResponse) {
     let catalog_fingerprint = info.catalog_fingerprint;
-    out.origin_hi = (info.origin >> 64) as u64;
-    out.origin_lo = info.origin as u64;
+    out.origin_hi = (info.origin.0 >> 64) as u64;
+    out.origin_lo = info.origin.0 as u64;
     out.last_sequence = snapshot.last_seq;
-    for ((o, f, t), (a, s)) in &snapshot.own {
-        if usize::from(*o) < MAX_OBJECTS && (1..=GRASPS as u8).contains(f) && (1..=GRASPS as u8).contains(t) {
-            let cell = (usize::from(*o) * GRASPS + usize::from(f - 1)) * GRASPS + usize::from(t - 1);
-            out.own_attempts[cell] = u32::try_from(*a).unwrap_or(u32::MAX);
-            out.own_successes[cell] = u32::try_from(*s).unwrap_or(u32::MAX);
+    let size = inhand_policies::CatalogSize {
+        grasps: GRASPS,
+        objects: MAX_OBJECTS,
+    };
+    for (t, tally) in snapshot.own.iter() {
+        if let Some(cell) = size.transition_cell(t.object, t.from, t.to) {
+            out.own_attempts[cell] = u32::try_from(tally.attempts).unwrap_or(u32::MAX);
+            out.own_successes[cell] = u32::try_from(tally.successes).unwrap_or(u32::MAX);
         }
     }
     let planner = &snapshot.planner;
@@ -970,13 +978,9 @@ fn write_model(snapshot: &Snapshot, info: &Info, out: &mut inhand_schemas::Model
     let probabilities = planner.config().probabilities;
     out.simple_p = probabilities.simple;
     out.complex_p = probabilities.complex;
-    for i in 0..GRASPS {
-        for j in 0..GRASPS {
-            let (a, b) = (
-                inhand_policies::GraspId::from_index(i),
-                inhand_policies::GraspId::from_index(j),
-            );
-            out.prior[i * GRASPS + j] = match planner.prior_table().get(a, b) {
+    for a in inhand_policies::GraspId::all() {
+        for b in inhand_policies::GraspId::all() {
+            out.prior[a.index() * GRASPS + b.index()] = match planner.prior_table().get(a, b) {
                 inhand_policies::Category::Impossible => inhand_schemas::category::IMPOSSIBLE,
                 inhand_policies::Category::Complex => inhand_schemas::category::COMPLEX,
                 inhand_policies::Category::Simple => inhand_schemas::category::SIMPLE,
@@ -985,13 +989,11 @@ fn write_model(snapshot: &Snapshot, info: &Info, out: &mut inhand_schemas::Model
     }
     for m in 0..planner.objects().len() {
         let object = inhand_policies::ObjectId(m as u8);
-        for i in 0..GRASPS {
-            for j in 0..GRASPS {
-                let (a, b) = (
-                    inhand_policies::GraspId::from_index(i),
-                    inhand_policies::GraspId::from_index(j),
-                );
-                let cell = (m * GRASPS + i) * GRASPS + j;
+        for a in inhand_policies::GraspId::all() {
+            for b in inhand_policies::GraspId::all() {
+                let Some(cell) = size.transition_cell(object, a, b) else {
+                    continue;
+                };
                 out.p[cell] = model.probability(object, a, b);
                 let (attempts, successes) = model.observed(object, a, b);
                 out.attempts[cell] = u32::try_from(attempts).unwrap_or(u32::MAX);
@@ -1006,41 +1008,36 @@ fn write_model(snapshot: &Snapshot, info: &Info, out: &mut inhand_schemas::Model
 fn import(
     path: &std::path::Path,
     planner: &mut Planner,
-    ledger: &mut crate::store::Ledger,
-    log: &mut crate::store::LogWriter,
-    own_origin: u128,
+    ledger: &mut inhand_state::Ledger,
+    log: &mut inhand_state::LogWriter,
+    own_origin: inhand_state::Origin,
 ) -> Result<u64, DaemonError> {
     let refuse = |message: String| DaemonError::Import {
         path: path.to_path_buf(),
         message,
     };
     let text = std::fs::read_to_string(path).map_err(|e| refuse(e.to_string()))?;
-    let export = crate::export::parse(&text, planner).map_err(refuse)?;
-    match crate::store::plan_import(ledger, own_origin, &export).map_err(refuse)? {
-        crate::store::ImportPlan::AlreadyImported { last } => {
-            tracing::warn!(file = %path.display(), origin = format!("{:032x}", export.origin), last, "already imported: nothing added");
+    let document: inhand_state::ModelDocument =
+        serde_json::from_str(&text).map_err(|e| refuse(format!("not a JSON export: {e}")))?;
+    let export = document
+        .export(planner.taxonomy(), planner.objects())
+        .map_err(|e| refuse(e.to_string()))?;
+    match inhand_state::plan_import(ledger, own_origin, &export).map_err(|e| refuse(e.to_string()))? {
+        inhand_state::ImportPlan::AlreadyImported { last } => {
+            tracing::warn!(file = %path.display(), origin = %export.origin, last, "already imported: nothing added");
             Ok(0)
         }
-        crate::store::ImportPlan::Apply(record) => {
+        inhand_state::ImportPlan::Apply(record) => {
             log.append(std::slice::from_ref(&record))?;
             ledger.apply(&record);
-            if let crate::store::Record::Import { counts, .. } = &record {
-                let observed: Vec<inhand_policies::Observed> = counts
-                    .iter()
-                    .map(|((o, f, t), (a, s))| inhand_policies::Observed {
-                        object: inhand_policies::ObjectId(*o),
-                        from: inhand_policies::GraspId(*f),
-                        to: inhand_policies::GraspId(*t),
-                        attempts: *a,
-                        successes: *s,
-                    })
-                    .collect();
+            if let inhand_state::Record::Import { counts, .. } = &record {
+                let observed = counts.observed();
                 planner
                     .add_observed(&observed)
                     .map_err(|(i, e)| refuse(format!("entry {i}: {e}")))?;
                 tracing::info!(
                     file = %path.display(),
-                    origin = format!("{:032x}", export.origin),
+                    origin = %export.origin,
                     first = export.first,
                     last = export.last,
                     transitions = observed.len(),
@@ -1052,7 +1049,7 @@ fn import(
     }
 }
 
-fn report_recovery(recovery: &crate::store::Recovery, ledger: &crate::store::Ledger) {
+fn report_recovery(recovery: &inhand_state::Recovery, ledger: &inhand_state::Ledger) {
     for skipped in &recovery.skipped_snapshots {
         tracing::warn!(snapshot = %skipped, "skipped a damaged snapshot; falling back to the previous one");
     }
@@ -1098,28 +1095,25 @@ fn plan_rejection(e: inhand_policies::PlanError) -> decode::Rejection {
         E::Object(_) => (field::OBJECT, 0),
         E::From(_) => (field::FROM, 0),
         E::To(_) => (field::TO, 0),
-        E::Excluded { index } => (field::EXCLUDED, index),
-        E::Avoided { index } => (field::AVOIDED, index),
+        E::Excluded { index, .. } | E::ExcludedStay { index, .. } => (field::EXCLUDED, index),
+        E::Avoided { index, .. } | E::TaskAvoided { index, .. } => (field::AVOIDED, index),
         E::TooManyExcluded(_) => (field::EXCLUDED_COUNT, 0),
         E::TooManyAvoided(_) => (field::AVOIDED_COUNT, 0),
         E::Horizon(_) => (field::HORIZON, 0),
         E::Alternatives(_) => (field::ALTERNATIVES, 0),
-        E::TaskAvoided => (field::AVOIDED, 0),
         E::Scratch => (field::NONE, 0),
     };
     decode::Rejection::invalid(f, i)
 }
 
-fn rank_rejection(e: inhand_policies::RankOrPlanError) -> decode::Rejection {
-    use inhand_policies::{RankError, RankOrPlanError};
+fn rank_rejection(e: inhand_policies::RankError) -> decode::Rejection {
+    use inhand_policies::RankError;
     match e {
-        RankOrPlanError::Plan(p) => plan_rejection(p),
-        RankOrPlanError::Rank(RankError::Quality { index, .. }) => {
-            decode::Rejection::invalid(field::CANDIDATE_QUALITY, index)
-        }
-        RankOrPlanError::Rank(RankError::Parameter { .. }) => decode::Rejection::invalid(field::PARAMETER, 0),
-        RankOrPlanError::Rank(RankError::TooMany(_) | RankError::Empty) => {
-            decode::Rejection::invalid(field::CANDIDATE_COUNT, 0)
-        }
+        RankError::Object(_) => decode::Rejection::invalid(field::OBJECT, 0),
+        RankError::Task(_) => decode::Rejection::invalid(field::TO, 0),
+        RankError::CandidateGrasp { index, .. } => decode::Rejection::invalid(field::CANDIDATE_GRASP, index),
+        RankError::Quality { index, .. } => decode::Rejection::invalid(field::CANDIDATE_QUALITY, index),
+        RankError::Parameter { .. } => decode::Rejection::invalid(field::PARAMETER, 0),
+        RankError::TooMany(_) | RankError::Empty => decode::Rejection::invalid(field::CANDIDATE_COUNT, 0),
     }
 }

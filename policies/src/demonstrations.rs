@@ -2,6 +2,7 @@
 //! grasp i on the way to task grasp f, chose grasp j next. Kept apart from the
 //! transition model because they teach the policy, not the success probabilities.
 
+use crate::model::CatalogSize;
 use crate::objects::ObjectId;
 use crate::taxonomy::GraspId;
 
@@ -20,7 +21,7 @@ use crate::taxonomy::GraspId;
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct DemonstrationCounts {
     n: usize,
-    /// Per (task, state, action), `(task * n + state) * n + action`; empty until used.
+    /// Per (task, state, action) ([`CatalogSize::choice_cell`]); empty until used.
     counts: Vec<u64>,
     /// Per (task, state); empty until used.
     totals: Vec<u64>,
@@ -43,17 +44,26 @@ impl DemonstrationCounts {
         self.n
     }
 
+    /// The layout of `counts` ([`CatalogSize::choice_cell`]).
+    fn layout(&self) -> CatalogSize {
+        CatalogSize {
+            grasps: self.n,
+            objects: 1,
+        }
+    }
+
+    /// Where (state, task, action) sits in `counts`.
+    fn cell(&self, state: usize, task: usize, action: usize) -> Option<usize> {
+        self.layout().choice_cell(state, task, action)
+    }
+
     /// Choices of `action` in `state` on the way to `task` (0-based indices).
     ///
     /// # Real-time
     /// O(1), no allocation.
     pub fn count(&self, state: usize, task: usize, action: usize) -> u64 {
-        let n = self.n;
-        if state >= n || task >= n || action >= n {
-            return 0;
-        }
-        self.counts
-            .get((task * n + state) * n + action)
+        self.cell(state, task, action)
+            .and_then(|k| self.counts.get(k))
             .copied()
             .unwrap_or(0)
     }
@@ -63,26 +73,27 @@ impl DemonstrationCounts {
     /// # Real-time
     /// O(1), no allocation.
     pub fn total(&self, state: usize, task: usize) -> u64 {
-        if state >= self.n || task >= self.n {
-            return 0;
-        }
-        self.totals.get(task * self.n + state).copied().unwrap_or(0)
+        self.cell(state, task, 0)
+            .and_then(|k| self.totals.get(k / self.n))
+            .copied()
+            .unwrap_or(0)
     }
 
     /// Adds `count` choices of `action` in `state` toward `task`; out-of-range indices
     /// are ignored (callers validate ids first).
     pub fn add(&mut self, state: usize, task: usize, action: usize, count: u64) {
         let n = self.n;
-        if state >= n || task >= n || action >= n || count == 0 {
+        let Some(k) = self.cell(state, task, action).filter(|_| count > 0) else {
             return;
-        }
+        };
         if self.counts.is_empty() {
             self.counts = vec![0; n * n * n];
             self.totals = vec![0; n * n];
         }
-        let k = (task * n + state) * n + action;
         self.counts[k] = self.counts[k].saturating_add(count);
-        self.totals[task * n + state] = self.totals[task * n + state].saturating_add(count);
+        // Totals per (task, state): the choice layout without its action.
+        let total = k / n;
+        self.totals[total] = self.totals[total].saturating_add(count);
         self.transitions = self.transitions.saturating_add(count);
     }
 
@@ -93,25 +104,98 @@ impl DemonstrationCounts {
 
     /// The non-zero counts as `(state, task, action, count)`, 0-based, in table order.
     pub fn entries(&self) -> impl Iterator<Item = (usize, usize, usize, u64)> + '_ {
-        let n = self.n;
         self.counts
             .iter()
             .enumerate()
             .filter(|(_, c)| **c > 0)
-            .map(move |(k, &c)| ((k / n) % n, k / (n * n), k % n, c))
+            .filter_map(move |(k, &c)| {
+                let (state, task, action) = self.layout().choice_at(k)?;
+                Some((state, task, action, c))
+            })
     }
 
     /// The non-zero counts as [`DemonstratedCount`]s of `object` (what
     /// [`crate::Planner::add_demonstrated`] takes back).
     pub fn counted(&self, object: ObjectId) -> impl Iterator<Item = DemonstratedCount> + '_ {
-        self.entries()
-            .map(move |(state, task, action, count)| DemonstratedCount {
+        self.entries().filter_map(move |(state, task, action, count)| {
+            Some(DemonstratedCount {
                 object,
-                state: GraspId::from_index(state),
-                task: GraspId::from_index(task),
-                action: GraspId::from_index(action),
+                state: GraspId::from_index(state)?,
+                task: GraspId::from_index(task)?,
+                action: GraspId::from_index(action)?,
                 count,
             })
+        })
+    }
+}
+
+/// One human demonstration: an object and the grasps a person went through, first to
+/// last (the last is the task grasp). Fixed capacity and `Copy`, so it travels through
+/// the daemon's event queue without allocating; made only by [`Demonstration::new`], so
+/// its shape is always valid.
+///
+/// ```
+/// use inhand_policies::*;
+/// let pen = ObjectId(2);
+/// let d = Demonstration::new(pen, &[grasp_id!(8), grasp_id!(6), grasp_id!(15)]).unwrap();
+/// assert_eq!((d.object(), d.sequence().len(), d.task()), (pen, 3, grasp_id!(15)));
+/// assert!(Demonstration::new(pen, &[grasp_id!(8)]).is_err());
+/// ```
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub struct Demonstration {
+    object: ObjectId,
+    len: u8,
+    grasps: [GraspId; crate::MAX_PLAN_LEN],
+}
+
+impl Demonstration {
+    /// A demonstration of `object`, if `sequence` has the shape [`check_sequence`]
+    /// asks for (whether the object is in a catalog is the planner's to say).
+    ///
+    /// # Real-time
+    /// No allocation.
+    pub fn new(object: ObjectId, sequence: &[GraspId]) -> Result<Demonstration, DemonstrationError> {
+        check_sequence(sequence, |_| true)?;
+        let mut grasps = [sequence[0]; crate::MAX_PLAN_LEN];
+        grasps[..sequence.len()].copy_from_slice(sequence);
+        Ok(Demonstration {
+            object,
+            len: sequence.len() as u8,
+            grasps,
+        })
+    }
+
+    /// The object class handled.
+    pub fn object(&self) -> ObjectId {
+        self.object
+    }
+
+    /// The grasps, first to last.
+    pub fn sequence(&self) -> &[GraspId] {
+        &self.grasps[..usize::from(self.len)]
+    }
+
+    /// The task grasp: the last one.
+    pub fn task(&self) -> GraspId {
+        self.grasps[usize::from(self.len) - 1]
+    }
+
+    /// Checks the demonstration against a catalog's size: what counting it would
+    /// refuse.
+    pub fn check(&self, size: crate::CatalogSize) -> Result<(), DemonstrationError> {
+        if self.object.index() >= size.objects {
+            return Err(DemonstrationError::Object(self.object));
+        }
+        check_sequence(self.sequence(), |g| g.index() < size.grasps)
+    }
+}
+
+impl std::fmt::Debug for Demonstration {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Demonstration")
+            .field("object", &self.object)
+            .field("grasps", &self.sequence())
+            .finish()
     }
 }
 
@@ -182,12 +266,12 @@ pub enum DemonstrationError {
 /// No allocation.
 ///
 /// ```
-/// use inhand_policies::{DemonstrationError, GraspId, check_sequence};
-/// let in_taxonomy = |g: GraspId| (1..=33).contains(&g.0);
-/// assert_eq!(check_sequence(&[GraspId(8), GraspId(6), GraspId(15)], in_taxonomy), Ok(()));
+/// use inhand_policies::{DemonstrationError, GraspId, check_sequence, grasp_id};
+/// let in_taxonomy = |g: GraspId| g.index() < 33;
+/// assert_eq!(check_sequence(&[grasp_id!(8), grasp_id!(6), grasp_id!(15)], in_taxonomy), Ok(()));
 /// assert_eq!(
-///     check_sequence(&[GraspId(8), GraspId(6), GraspId(6), GraspId(15)], in_taxonomy),
-///     Err(DemonstrationError::Repeated { index: 2, grasp: GraspId(6) })
+///     check_sequence(&[grasp_id!(8), grasp_id!(6), grasp_id!(6), grasp_id!(15)], in_taxonomy),
+///     Err(DemonstrationError::Repeated { index: 2, grasp: grasp_id!(6) })
 /// );
 /// ```
 pub fn check_sequence(

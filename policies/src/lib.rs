@@ -21,42 +21,73 @@
 //! use inhand_policies::*;
 //! let planner = Planner::shipped();
 //! let pen = planner.objects().resolve("test tube").unwrap();
-//! let plan = planner.plan(&PlanRequest::new(pen, GraspId(8), GraspId(15)), &mut planner.scratch()).unwrap();
+//! let plan = planner.plan(&PlanRequest::new(pen, grasp_id!(8), grasp_id!(15)), &mut planner.scratch()).unwrap();
 //! assert!((plan.probability() - 0.8f64.powi(4)).abs() < 1e-12); // the seed's pipette plan
 //! ```
 
 #![warn(missing_docs)]
 
+/// A [`GraspId`] from a literal id, checked when compiling: `grasp_id!(8)` is grasp 8,
+/// `grasp_id!(0)` and `grasp_id!(34)` do not compile. For ids known only at run time,
+/// use [`GraspId::new`].
+///
+/// ```
+/// assert_eq!(inhand_policies::grasp_id!(15).get(), 15);
+/// ```
+///
+/// ```compile_fail
+/// let _ = inhand_policies::grasp_id!(34);
+/// ```
+#[macro_export]
+macro_rules! grasp_id {
+    ($id:expr) => {
+        const {
+            match $crate::GraspId::new($id) {
+                Ok(g) => g,
+                Err(_) => panic!("grasp ids are 1 to 33"),
+            }
+        }
+    };
+}
+
+mod cells;
 mod demonstrations;
 mod graph;
 mod keygrasps;
 mod learning;
 mod model;
+mod names;
 mod objects;
+mod plan;
 mod planner;
 mod policy;
 mod prior;
 mod rank;
+mod request;
+pub mod sim;
 mod solver;
 mod taxonomy;
+mod trials;
 
-pub use demonstrations::{DemonstratedCount, DemonstrationCounts, DemonstrationError, check_sequence};
+pub use demonstrations::{
+    DemonstratedCount, Demonstration, DemonstrationCounts, DemonstrationError, check_sequence,
+};
 pub use graph::transition_graph_dot;
 pub use keygrasps::{KeyGraspScore, key_grasps};
 pub use learning::{
-    DEFAULT_POLICY_PRIOR_WEIGHT, DemonstratedPolicy, LearningPoint, Observe, Selection, SimulatedRobot,
-    TEACHER_NOISE_VARIANCE, Teacher, TeacherBehaviour, TeacherSession, TrialPoint, TrialRun, TrialStrategy,
-    bhattacharyya_distance, euclidean_distance, learn_from_teacher, learn_from_trials, rank_trials,
+    DEFAULT_POLICY_PRIOR_WEIGHT, DemonstratedPolicy, bhattacharyya_distance, euclidean_distance,
 };
-pub use model::{DEFAULT_PRIOR_WEIGHT, Fnv1a, ModelError, Observed, Outcome, TransitionModel, eq_4_19};
+pub use model::{
+    CatalogSize, DEFAULT_PRIOR_WEIGHT, Fnv1a, FoldError, ModelError, Observed, Outcome, TransitionModel,
+    eq_4_19,
+};
+pub use names::{GraspKey, grasp_key, object_key, slugify};
 pub use objects::{
     CatalogError, Classification, ClassifyError, Gaussian, MAX_OBJECT_CLASSES, ObjectCatalog, ObjectClass,
     ObjectId, SHIPPED_OBJECTS, UnknownObject,
 };
-pub use planner::{
-    MAX_AVOIDED, MAX_EXCLUDED, PlanError, PlanRequest, Planner, PlannerBuildError, PlannerConfig,
-    RankOrPlanError,
-};
+pub use plan::Plan;
+pub use planner::{Planner, PlannerBuildError, PlannerConfig};
 pub use policy::PolicySet;
 pub use prior::{
     Category, CategoryProbabilities, EXCLUDED_GRASPS, ExpertTable, HOOK_GRASPS, OVERRIDES, PairDerivation,
@@ -64,13 +95,15 @@ pub use prior::{
 };
 pub use rank::{
     Candidate, DEFAULT_QUALITY_THRESHOLD, DEFAULT_QUALITY_WEIGHT, DEFAULT_RELEVANCE_THRESHOLD,
-    MAX_CANDIDATES, MergeMethod, RankError, RankedCandidate, rank_candidates,
+    MAX_CANDIDATES, MergeMethod, RankError, RankRequest, RankedCandidate, rank_candidates,
 };
+pub use request::{MAX_AVOIDED, MAX_EXCLUDED, PlanError, PlanRequest};
 pub use solver::{
-    DEFAULT_HORIZON, MAX_ALTERNATIVES, MAX_HORIZON, MAX_PLAN_LEN, Mask, Plan, ProbMatrix, Query, Scratch,
+    DEFAULT_HORIZON, MAX_ALTERNATIVES, MAX_HORIZON, MAX_PLAN_LEN, Mask, ProbMatrix, Query, Scratch,
     SolveError, TIE_TOLERANCE, ValueTable, k_best, plan_constrained, probability_tie, solve_constrained,
 };
 pub use taxonomy::{
-    Grasp, GraspId, GraspKind, Opposition, SHIPPED_TAXONOMY, State, Taxonomy, TaxonomyError, Thumb,
-    UnknownGrasp, VirtualFinger,
+    Grasp, GraspId, GraspIdError, GraspKind, Opposition, SHIPPED_TAXONOMY, State, Taxonomy, TaxonomyError,
+    Thumb, UnknownGrasp, VirtualFinger,
 };
+pub use trials::rank_trials;

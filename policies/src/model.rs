@@ -28,7 +28,7 @@ pub struct Outcome {
     pub success: bool,
 }
 
-/// Why a model could not be built or an outcome not folded.
+/// Why a model could not be built.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 pub enum ModelError {
     /// The prior weight is not a finite number in (0, 1e9].
@@ -52,13 +52,21 @@ pub enum ModelError {
         /// Grasps in the taxonomy.
         taxonomy: usize,
     },
-    /// An outcome names an object class the model does not have.
+}
+
+/// Why an outcome or observed counts could not be folded into the model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum FoldError {
+    /// The object class is not in the model.
     #[error("object {0} is not a known object class")]
     Object(ObjectId),
-    /// An outcome names a grasp outside the taxonomy.
-    #[error("grasp {0} is not in the taxonomy")]
-    Grasp(GraspId),
-    /// An outcome's from and to are the same grasp: staying is not a trial.
+    /// The grasp before the attempt is outside the taxonomy.
+    #[error("from grasp {0} is not in the taxonomy")]
+    From(GraspId),
+    /// The grasp aimed at is outside the taxonomy.
+    #[error("to grasp {0} is not in the taxonomy")]
+    To(GraspId),
+    /// From and to are the same grasp: staying is not a trial.
     #[error("from and to are both grasp {0}: staying is not a transition")]
     SameGrasp(GraspId),
     /// More successes than attempts.
@@ -69,6 +77,37 @@ pub enum ModelError {
         /// Successes given.
         successes: u64,
     },
+}
+
+/// How many grasp types and object classes a planner (or a daemon) has: what a request
+/// is checked against.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct CatalogSize {
+    /// Grasp types in the taxonomy.
+    pub grasps: usize,
+    /// Object classes.
+    pub objects: usize,
+}
+
+impl Outcome {
+    /// Checks the outcome against a catalog's size: what folding it would refuse.
+    ///
+    /// ```
+    /// use inhand_policies::*;
+    /// let size = CatalogSize { grasps: 33, objects: 9 };
+    /// let trial = Outcome { object: ObjectId(8), from: grasp_id!(9), to: grasp_id!(9), success: true };
+    /// assert_eq!(trial.check(size), Err(FoldError::SameGrasp(grasp_id!(9))));
+    /// ```
+    pub fn check(&self, size: CatalogSize) -> Result<(), FoldError> {
+        Observed {
+            object: self.object,
+            from: self.from,
+            to: self.to,
+            attempts: 1,
+            successes: u64::from(self.success),
+        }
+        .check(size)
+    }
 }
 
 /// Pseudo-counts and observed counts for every transition of every object class.
@@ -97,7 +136,7 @@ impl TransitionModel {
     /// let model = TransitionModel::from_prior(&t, &objects, &ExpertTable::shipped(),
     ///     CategoryProbabilities::default(), DEFAULT_PRIOR_WEIGHT).unwrap();
     /// let can = objects.resolve("can").unwrap();
-    /// assert_eq!(model.probability(can, GraspId(9), GraspId(8)), 0.8);
+    /// assert_eq!(model.probability(can, grasp_id!(9), grasp_id!(8)), 0.8);
     /// ```
     pub fn from_prior(
         taxonomy: &Taxonomy,
@@ -124,10 +163,9 @@ impl TransitionModel {
         let mut initial = Vec::with_capacity(objects.len());
         for class in objects.classes() {
             let mut matrix = vec![0.0; n * n];
-            for i in 0..n {
-                for j in 0..n {
-                    let (gi, gj) = (GraspId::from_index(i), GraspId::from_index(j));
-                    matrix[i * n + j] = if i == j {
+            for gi in taxonomy.grasps().iter().map(|g| g.id) {
+                for gj in taxonomy.grasps().iter().map(|g| g.id) {
+                    matrix[gi.index() * n + gj.index()] = if gi == gj {
                         1.0
                     } else if class.is_compatible(gi) && class.is_compatible(gj) {
                         probabilities.of(table.get(gi, gj))
@@ -190,7 +228,7 @@ impl TransitionModel {
     /// 0 for anything outside the model.
     pub fn probability(&self, object: ObjectId, from: GraspId, to: GraspId) -> f64 {
         let (i, j) = (from.index(), to.index());
-        if from.0 == 0 || to.0 == 0 || i >= self.n || j >= self.n {
+        if i >= self.n || j >= self.n {
             return 0.0;
         }
         self.p.get(object.index()).map_or(0.0, |m| m[i * self.n + j])
@@ -210,8 +248,12 @@ impl TransitionModel {
 
     /// The prior probability p_init of `from -> to` for `object`.
     pub fn initial_probability(&self, object: ObjectId, from: GraspId, to: GraspId) -> f64 {
-        let (i, j) = (from.index(), to.index());
-        if from.0 == 0 || to.0 == 0 || i >= self.n || j >= self.n {
+        self.initial_at(object, from.index(), to.index())
+    }
+
+    /// p_init of the 0-based states `i -> j` (0 outside the model), for models of any size.
+    pub fn initial_at(&self, object: ObjectId, i: usize, j: usize) -> f64 {
+        if i >= self.n || j >= self.n {
             return 0.0;
         }
         self.initial
@@ -221,8 +263,12 @@ impl TransitionModel {
 
     /// Observed (attempts, successes) of `from -> to` for `object`.
     pub fn observed(&self, object: ObjectId, from: GraspId, to: GraspId) -> (u64, u64) {
-        let (i, j) = (from.index(), to.index());
-        if from.0 == 0 || to.0 == 0 || i >= self.n || j >= self.n || object.index() >= self.objects() {
+        self.observed_at(object, from.index(), to.index())
+    }
+
+    /// Observed (attempts, successes) of the 0-based states `i -> j`, for models of any size.
+    pub fn observed_at(&self, object: ObjectId, i: usize, j: usize) -> (u64, u64) {
+        if i >= self.n || j >= self.n || object.index() >= self.objects() {
             return (0, 0);
         }
         let k = i * self.n + j;
@@ -246,10 +292,10 @@ impl TransitionModel {
     /// let mut model = TransitionModel::from_prior(&t, &objects, &ExpertTable::shipped(),
     ///     CategoryProbabilities::default(), 10.0).unwrap();
     /// let can = objects.resolve("can").unwrap();
-    /// model.fold_outcome(Outcome { object: can, from: GraspId(9), to: GraspId(8), success: false }).unwrap();
-    /// assert_eq!(model.probability(can, GraspId(9), GraspId(8)), (10.0 * 0.8 + 0.0) / (10.0 + 1.0));
+    /// model.fold_outcome(Outcome { object: can, from: grasp_id!(9), to: grasp_id!(8), success: false }).unwrap();
+    /// assert_eq!(model.probability(can, grasp_id!(9), grasp_id!(8)), (10.0 * 0.8 + 0.0) / (10.0 + 1.0));
     /// ```
-    pub fn fold_outcome(&mut self, outcome: Outcome) -> Result<(), ModelError> {
+    pub fn fold_outcome(&mut self, outcome: Outcome) -> Result<(), FoldError> {
         self.add_observed(Observed {
             object: outcome.object,
             from: outcome.from,
@@ -271,32 +317,19 @@ impl TransitionModel {
     /// let mut a = Planner::shipped();
     /// let mut b = Planner::shipped();
     /// let can = a.objects().resolve("can").unwrap();
-    /// let (from, to) = (GraspId(9), GraspId(8));
+    /// let (from, to) = (grasp_id!(9), grasp_id!(8));
     /// for success in [true, false, true] {
     ///     a.fold_outcome(Outcome { object: can, from, to, success }).unwrap();
     /// }
     /// b.add_observed(&[Observed { object: can, from, to, attempts: 3, successes: 2 }]).unwrap();
     /// assert_eq!(a.model().fingerprint(), b.model().fingerprint());
     /// ```
-    pub fn add_observed(&mut self, observed: Observed) -> Result<(), ModelError> {
+    pub fn add_observed(&mut self, observed: Observed) -> Result<(), FoldError> {
+        observed.check(CatalogSize {
+            grasps: self.n,
+            objects: self.objects(),
+        })?;
         let m = observed.object.index();
-        if m >= self.objects() {
-            return Err(ModelError::Object(observed.object));
-        }
-        for g in [observed.from, observed.to] {
-            if g.0 == 0 || g.index() >= self.n {
-                return Err(ModelError::Grasp(g));
-            }
-        }
-        if observed.from == observed.to {
-            return Err(ModelError::SameGrasp(observed.from));
-        }
-        if observed.successes > observed.attempts {
-            return Err(ModelError::Counts {
-                attempts: observed.attempts,
-                successes: observed.successes,
-            });
-        }
         let k = observed.from.index() * self.n + observed.to.index();
         self.attempts[m][k] = self.attempts[m][k].saturating_add(observed.attempts);
         self.successes[m][k] = self.successes[m][k].saturating_add(observed.successes);
@@ -325,6 +358,31 @@ pub struct Observed {
     pub successes: u64,
 }
 
+impl Observed {
+    /// Checks the counts against a catalog's size: what folding them would refuse.
+    pub fn check(&self, size: CatalogSize) -> Result<(), FoldError> {
+        if self.object.index() >= size.objects {
+            return Err(FoldError::Object(self.object));
+        }
+        if self.from.index() >= size.grasps {
+            return Err(FoldError::From(self.from));
+        }
+        if self.to.index() >= size.grasps {
+            return Err(FoldError::To(self.to));
+        }
+        if self.from == self.to {
+            return Err(FoldError::SameGrasp(self.from));
+        }
+        if self.successes > self.attempts {
+            return Err(FoldError::Counts {
+                attempts: self.attempts,
+                successes: self.successes,
+            });
+        }
+        Ok(())
+    }
+}
+
 impl TransitionModel {
     /// A 64-bit FNV-1a fingerprint of everything the model holds (size, prior weight,
     /// prior probabilities, counts): equal models have equal fingerprints, so two
@@ -336,7 +394,7 @@ impl TransitionModel {
     /// let b = Planner::shipped();
     /// assert_eq!(a.model().fingerprint(), b.model().fingerprint());
     /// let can = a.objects().resolve("can").unwrap();
-    /// a.fold_outcome(Outcome { object: can, from: GraspId(9), to: GraspId(8), success: true }).unwrap();
+    /// a.fold_outcome(Outcome { object: can, from: grasp_id!(9), to: grasp_id!(8), success: true }).unwrap();
     /// assert_ne!(a.model().fingerprint(), b.model().fingerprint());
     /// ```
     pub fn fingerprint(&self) -> u64 {

@@ -1,7 +1,8 @@
 //! The 9 object classes, their members, compatible grasps and the naive Bayes
 //! classifier over cylinder dimensions (section 4.2 of the seed).
 
-use crate::taxonomy::{GraspId, Taxonomy, slugify};
+use crate::names::{object_key, slugify};
+use crate::taxonomy::{GraspId, Taxonomy};
 use serde::Deserialize;
 use std::fmt;
 
@@ -9,7 +10,8 @@ use std::fmt;
 pub const SHIPPED_OBJECTS: &str = include_str!("../data/objects.toml");
 
 /// Index of an object class in its [`ObjectCatalog`] (0-based, in file order).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(transparent)]
 pub struct ObjectId(pub u8);
 
 impl ObjectId {
@@ -63,15 +65,12 @@ pub struct ObjectClass {
 impl ObjectClass {
     /// True when the grasp type is feasible on this class (Fig. 4.6).
     pub fn is_compatible(&self, grasp: GraspId) -> bool {
-        grasp.0 >= 1 && grasp.0 <= 64 && self.compatible & (1u64 << grasp.index()) != 0
+        self.compatible & (1u64 << grasp.index()) != 0
     }
 
     /// The compatible grasp ids, ascending.
     pub fn compatible_grasps(&self) -> Vec<GraspId> {
-        (1..=64u8)
-            .map(GraspId)
-            .filter(|g| self.is_compatible(*g))
-            .collect()
+        GraspId::all().filter(|g| self.is_compatible(*g)).collect()
     }
 }
 
@@ -184,7 +183,7 @@ impl ObjectCatalog {
             }
             let mut compatible = 0u64;
             for &g in &record.compatible {
-                if g == 0 || g as usize > taxonomy.len() || g > 64 {
+                if g == 0 || g as usize > taxonomy.len() {
                     return Err(invalid(format!("compatible grasp {g} is not in the taxonomy")));
                 }
                 compatible |= 1 << (g - 1);
@@ -253,13 +252,8 @@ impl ObjectCatalog {
     /// assert!(objects.resolve("anvil").is_err());
     /// ```
     pub fn resolve(&self, text: &str) -> Result<ObjectId, UnknownObject> {
-        let key = slugify(text);
-        let plain = text
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || matches!(c, ' ' | '-' | '_' | '\''));
-        self.classes
-            .iter()
-            .position(|c| plain && c.resolves(&key))
+        object_key(text)
+            .and_then(|key| self.classes.iter().position(|c| c.resolves(&key)))
             .map(|i| ObjectId(i as u8))
             .ok_or_else(|| UnknownObject {
                 text: text.to_string(),

@@ -1,25 +1,24 @@
 //! The planner: taxonomy, objects, prior, learned model and precomputed policies
 //! behind one validated, typed query API (what the daemon and the CLI call).
 
-use crate::demonstrations::{DemonstratedCount, DemonstrationCounts, DemonstrationError, check_sequence};
+use crate::demonstrations::{DemonstratedCount, Demonstration, DemonstrationCounts, DemonstrationError};
 use crate::keygrasps::{KeyGraspScore, key_grasps};
-use crate::learning::{DEFAULT_POLICY_PRIOR_WEIGHT, DemonstratedPolicy};
-use crate::model::{DEFAULT_PRIOR_WEIGHT, ModelError, Outcome, TransitionModel};
+use crate::learning::{DEFAULT_POLICY_PRIOR_WEIGHT, DemonstratedChoices, DemonstratedPolicy, greedy_walk};
+use crate::model::{
+    CatalogSize, DEFAULT_PRIOR_WEIGHT, FoldError, ModelError, Observed, Outcome, TransitionModel,
+};
 use crate::objects::{ObjectCatalog, ObjectId};
+use crate::plan::Plan;
 use crate::policy::PolicySet;
 use crate::prior::{CategoryProbabilities, ExpertTable};
-use crate::rank::{Candidate, MergeMethod, RankError, RankedCandidate, rank_candidates};
+use crate::rank::{RankError, RankRequest, RankedCandidate, rank_candidates};
+use crate::request::{MAX_AVOIDED, MAX_EXCLUDED, PlanError, PlanRequest};
 use crate::solver::{
-    DEFAULT_HORIZON, MAX_ALTERNATIVES, MAX_HORIZON, MAX_PLAN_LEN, Plan, ProbMatrix, Query, Scratch,
-    SolveError, k_best, plan_constrained, solve_constrained,
+    DEFAULT_HORIZON, MAX_ALTERNATIVES, MAX_HORIZON, MAX_PLAN_LEN, ProbMatrix, Query, Scratch, SolveError,
+    ValueTable, k_best, plan_constrained, solve_constrained,
 };
 use crate::taxonomy::{GraspId, Taxonomy};
 use std::sync::Arc;
-
-/// Most excluded transitions one request may carry.
-pub const MAX_EXCLUDED: usize = 16;
-/// Most avoided grasps one request may carry.
-pub const MAX_AVOIDED: usize = 16;
 
 /// Settings of a planner.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -58,81 +57,6 @@ pub enum PlannerBuildError {
     /// The model could not be built.
     #[error(transparent)]
     Model(#[from] ModelError),
-}
-
-/// Which field of a query was bad.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
-pub enum PlanError {
-    /// The object class index is unknown.
-    #[error("object {0} is not a known object class")]
-    Object(ObjectId),
-    /// The start grasp is outside the taxonomy.
-    #[error("from grasp {0} is not in the taxonomy")]
-    From(GraspId),
-    /// The task grasp is outside the taxonomy.
-    #[error("to grasp {0} is not in the taxonomy")]
-    To(GraspId),
-    /// An excluded transition names a grasp outside the taxonomy.
-    #[error("excluded transition {index} names a grasp outside the taxonomy")]
-    Excluded {
-        /// Position in the request.
-        index: usize,
-    },
-    /// An avoided grasp is outside the taxonomy.
-    #[error("avoided grasp {index} is not in the taxonomy")]
-    Avoided {
-        /// Position in the request.
-        index: usize,
-    },
-    /// More excluded transitions than [`MAX_EXCLUDED`].
-    #[error("{0} excluded transitions; at most {max} per request", max = MAX_EXCLUDED)]
-    TooManyExcluded(usize),
-    /// More avoided grasps than [`MAX_AVOIDED`].
-    #[error("{0} avoided grasps; at most {max} per request", max = MAX_AVOIDED)]
-    TooManyAvoided(usize),
-    /// Horizon outside 1..=MAX_HORIZON.
-    #[error("horizon {0} is outside 1..={max}", max = MAX_HORIZON)]
-    Horizon(usize),
-    /// Alternatives outside 1..=MAX_ALTERNATIVES.
-    #[error("{0} alternatives asked; between 1 and {max} allowed", max = MAX_ALTERNATIVES)]
-    Alternatives(usize),
-    /// The task grasp is also in the avoid list.
-    #[error("the task grasp is in the avoid list")]
-    TaskAvoided,
-    /// The scratch space was made for a model of another size.
-    #[error("scratch space was made for another model size")]
-    Scratch,
-}
-
-/// A plan query.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PlanRequest<'a> {
-    /// Object class.
-    pub object: ObjectId,
-    /// Current grasp.
-    pub from: GraspId,
-    /// Task grasp.
-    pub to: GraspId,
-    /// Directed transitions not to use (found infeasible by the low level).
-    pub excluded: &'a [(GraspId, GraspId)],
-    /// Grasps not to pass through.
-    pub avoided: &'a [GraspId],
-    /// Most transitions; `None` for the planner's horizon.
-    pub horizon: Option<usize>,
-}
-
-impl<'a> PlanRequest<'a> {
-    /// A request without constraints.
-    pub fn new(object: ObjectId, from: GraspId, to: GraspId) -> PlanRequest<'a> {
-        PlanRequest {
-            object,
-            from,
-            to,
-            excluded: &[],
-            avoided: &[],
-            horizon: None,
-        }
-    }
 }
 
 /// Planner state: everything a query reads.
@@ -199,8 +123,8 @@ impl Planner {
     /// use inhand_policies::*;
     /// let planner = Planner::shipped();
     /// let pen = planner.objects().resolve("pen").unwrap();
-    /// let plan = planner.plan(&PlanRequest::new(pen, GraspId(8), GraspId(15)), &mut planner.scratch()).unwrap();
-    /// assert_eq!(planner.grasps(&plan), vec![GraspId(8), GraspId(6), GraspId(22), GraspId(2), GraspId(15)]);
+    /// let plan = planner.plan(&PlanRequest::new(pen, grasp_id!(8), grasp_id!(15)), &mut planner.scratch()).unwrap();
+    /// assert_eq!(plan.grasps().collect::<Vec<_>>(), vec![grasp_id!(8), grasp_id!(6), grasp_id!(22), grasp_id!(2), grasp_id!(15)]);
     /// ```
     pub fn shipped() -> Planner {
         let taxonomy = Taxonomy::shipped();
@@ -254,26 +178,24 @@ impl Planner {
         &self.policies
     }
 
-    /// A plan's states as grasp ids.
-    pub fn grasps(&self, plan: &Plan) -> Vec<GraspId> {
-        plan.states()
-            .iter()
-            .map(|&s| GraspId::from_index(usize::from(s)))
-            .collect()
+    /// How many grasp types and object classes this planner has.
+    pub fn catalog_size(&self) -> CatalogSize {
+        CatalogSize {
+            grasps: self.taxonomy.len(),
+            objects: self.objects.len(),
+        }
     }
 
     /// The object-independent prior as a row-major n x n matrix (diagonal 1).
     pub fn prior_matrix(&self) -> Vec<f64> {
         let n = self.taxonomy.len();
         let mut p = vec![0.0; n * n];
-        for i in 0..n {
-            for j in 0..n {
-                p[i * n + j] = if i == j {
+        for a in self.taxonomy.grasps().iter().map(|g| g.id) {
+            for b in self.taxonomy.grasps().iter().map(|g| g.id) {
+                p[a.index() * n + b.index()] = if a == b {
                     1.0
                 } else {
-                    self.config
-                        .probabilities
-                        .of(self.table.get(GraspId::from_index(i), GraspId::from_index(j)))
+                    self.config.probabilities.of(self.table.get(a, b))
                 };
             }
         }
@@ -287,50 +209,24 @@ impl Planner {
             .ok_or(PlanError::Object(object))
     }
 
-    fn check_grasp(&self, g: GraspId) -> bool {
-        self.taxonomy.grasp(g).is_some()
-    }
-
-    /// Validates a request and converts its constraints to solver states.
+    /// Checks a request ([`PlanRequest::check`]) and converts its constraints to solver
+    /// states.
     fn prepare(
         &self,
         request: &PlanRequest<'_>,
+        alternatives: usize,
         excluded: &mut [(u16, u16); MAX_EXCLUDED],
         avoided: &mut [u16; MAX_AVOIDED],
     ) -> Result<(ProbMatrix<'_>, usize), PlanError> {
+        request.check(self.catalog_size(), alternatives)?;
         let matrix = self.matrix(request.object)?;
-        if !self.check_grasp(request.from) {
-            return Err(PlanError::From(request.from));
+        for (slot, &(a, b)) in excluded.iter_mut().zip(request.excluded) {
+            *slot = (a.index() as u16, b.index() as u16);
         }
-        if !self.check_grasp(request.to) {
-            return Err(PlanError::To(request.to));
+        for (slot, &g) in avoided.iter_mut().zip(request.avoided) {
+            *slot = g.index() as u16;
         }
-        let horizon = request.horizon.unwrap_or(self.config.horizon);
-        if !(1..=MAX_HORIZON).contains(&horizon) {
-            return Err(PlanError::Horizon(horizon));
-        }
-        if request.excluded.len() > MAX_EXCLUDED {
-            return Err(PlanError::TooManyExcluded(request.excluded.len()));
-        }
-        if request.avoided.len() > MAX_AVOIDED {
-            return Err(PlanError::TooManyAvoided(request.avoided.len()));
-        }
-        for (index, &(a, b)) in request.excluded.iter().enumerate() {
-            if !self.check_grasp(a) || !self.check_grasp(b) {
-                return Err(PlanError::Excluded { index });
-            }
-            excluded[index] = (a.index() as u16, b.index() as u16);
-        }
-        for (index, &g) in request.avoided.iter().enumerate() {
-            if !self.check_grasp(g) {
-                return Err(PlanError::Avoided { index });
-            }
-            avoided[index] = g.index() as u16;
-        }
-        if request.from != request.to && request.avoided.contains(&request.to) {
-            return Err(PlanError::TaskAvoided);
-        }
-        Ok((matrix, horizon))
+        Ok((matrix, request.horizon.unwrap_or(self.config.horizon)))
     }
 
     /// The most likely grasp sequence (`from == to`: one grasp, probability 1; no
@@ -349,13 +245,13 @@ impl Planner {
     /// use inhand_policies::*;
     /// let planner = Planner::shipped();
     /// let can = planner.objects().resolve("can").unwrap();
-    /// let plan = planner.plan(&PlanRequest::new(can, GraspId(9), GraspId(8)), &mut planner.scratch()).unwrap();
+    /// let plan = planner.plan(&PlanRequest::new(can, grasp_id!(9), grasp_id!(8)), &mut planner.scratch()).unwrap();
     /// assert_eq!(plan.probability(), 0.8);
     /// ```
     pub fn plan(&self, request: &PlanRequest<'_>, scratch: &mut Scratch) -> Result<Plan, PlanError> {
         let mut excluded = [(0u16, 0u16); MAX_EXCLUDED];
         let mut avoided = [0u16; MAX_AVOIDED];
-        let (matrix, horizon) = self.prepare(request, &mut excluded, &mut avoided)?;
+        let (matrix, horizon) = self.prepare(request, 0, &mut excluded, &mut avoided)?;
         let (from, to) = (request.from.index(), request.to.index());
         if request.excluded.is_empty() && request.avoided.is_empty() && horizon == self.config.horizon {
             return Ok(self.policies.plan(&self.model, request.object, from, to));
@@ -382,7 +278,7 @@ impl Planner {
     /// let planner = Planner::shipped();
     /// let pen = planner.objects().resolve("pen").unwrap();
     /// let mut out = [Plan::UNREACHABLE; 3];
-    /// let n = planner.alternatives(&PlanRequest::new(pen, GraspId(8), GraspId(15)), 3,
+    /// let n = planner.alternatives(&PlanRequest::new(pen, grasp_id!(8), grasp_id!(15)), 3,
     ///     &mut planner.scratch(), &mut out).unwrap();
     /// assert_eq!(n, 3);
     /// assert!(out[0].probability() >= out[1].probability());
@@ -399,7 +295,7 @@ impl Planner {
         }
         let mut excluded = [(0u16, 0u16); MAX_EXCLUDED];
         let mut avoided = [0u16; MAX_AVOIDED];
-        let (matrix, horizon) = self.prepare(request, &mut excluded, &mut avoided)?;
+        let (matrix, horizon) = self.prepare(request, k, &mut excluded, &mut avoided)?;
         let query = Query {
             matrix,
             from: request.from.index(),
@@ -434,13 +330,13 @@ impl Planner {
     /// use inhand_policies::*;
     /// let mut planner = Planner::shipped();
     /// let pen = planner.objects().resolve("pen").unwrap();
-    /// let demo = [GraspId(8), GraspId(6), GraspId(22), GraspId(5), GraspId(15)];
+    /// let demo = [grasp_id!(8), grasp_id!(6), grasp_id!(22), grasp_id!(5), grasp_id!(15)];
     /// for _ in 0..50 {
     ///     planner.demonstrate(pen, &demo).unwrap();
     /// }
-    /// let request = PlanRequest::new(pen, GraspId(8), GraspId(15));
+    /// let request = PlanRequest::new(pen, grasp_id!(8), grasp_id!(15));
     /// let plan = planner.plan_demonstrated(&request, &mut planner.scratch()).unwrap();
-    /// assert_eq!(planner.grasps(&plan), demo);
+    /// assert_eq!(plan.grasps().collect::<Vec<_>>(), demo);
     /// ```
     pub fn plan_demonstrated(
         &self,
@@ -449,7 +345,7 @@ impl Planner {
     ) -> Result<Plan, PlanError> {
         let mut excluded = [(0u16, 0u16); MAX_EXCLUDED];
         let mut avoided = [0u16; MAX_AVOIDED];
-        let (matrix, horizon) = self.prepare(request, &mut excluded, &mut avoided)?;
+        let (matrix, horizon) = self.prepare(request, 0, &mut excluded, &mut avoided)?;
         let (excluded, avoided) = (
             &excluded[..request.excluded.len()],
             &avoided[..request.avoided.len()],
@@ -475,48 +371,19 @@ impl Planner {
         let Some(table) = table else {
             return Err(PlanError::Object(request.object));
         };
-        let (n, weight) = (self.taxonomy.len(), self.config.policy_prior_weight);
-        let allowed = |s: usize, a: usize| {
-            a != s && !avoided.contains(&(a as u16)) && !excluded.contains(&(s as u16, a as u16))
+        let choices = ConstrainedChoices {
+            table,
+            matrix,
+            steps,
+            demonstrations,
+            weight: self.config.policy_prior_weight,
+            excluded,
+            avoided,
         };
         let mut states = [0u16; MAX_PLAN_LEN];
-        states[0] = from as u16;
-        let mut len = 1;
-        let mut s = from;
-        while s != to {
-            if len > horizon {
-                return Ok(Plan::UNREACHABLE);
-            }
-            // q0 as PolicySet::action_distribution computes it, so unconstrained walks
-            // agree with DemonstratedPolicy bit for bit.
-            let sum: f64 = (0..n)
-                .filter(|&j| allowed(s, j))
-                .map(|j| table.action_value(matrix, s, j, steps))
-                .sum();
-            let total = demonstrations.total(s, to) as f64;
-            let mut best: Option<(usize, f64)> = None;
-            for a in (0..n).filter(|&a| allowed(s, a)) {
-                let q0 = if sum > 0.0 {
-                    table.action_value(matrix, s, a, steps) / sum
-                } else {
-                    0.0
-                };
-                let count = demonstrations.count(s, to, a);
-                if q0 <= 0.0 && count == 0 {
-                    continue;
-                }
-                let q = (weight * q0 + count as f64) / (weight + total);
-                if best.is_none_or(|(_, b)| q > b) {
-                    best = Some((a, q));
-                }
-            }
-            let Some((next, _)) = best else {
-                return Ok(Plan::UNREACHABLE);
-            };
-            states[len] = next as u16;
-            len += 1;
-            s = next;
-        }
+        let Some(len) = greedy_walk(&choices, from, to, horizon, &mut states) else {
+            return Ok(Plan::UNREACHABLE);
+        };
         Ok(Plan::from_states(&states[..len], |i, j| matrix.get(i, j)).unwrap_or(Plan::UNREACHABLE))
     }
 
@@ -534,10 +401,10 @@ impl Planner {
     /// use inhand_policies::*;
     /// let mut planner = Planner::shipped();
     /// let pen = planner.objects().resolve("pen").unwrap();
-    /// assert_eq!(planner.demonstrate(pen, &[GraspId(8), GraspId(6), GraspId(15)]).unwrap(), 2);
+    /// assert_eq!(planner.demonstrate(pen, &[grasp_id!(8), grasp_id!(6), grasp_id!(15)]).unwrap(), 2);
     /// let counts = planner.demonstrations(pen).unwrap();
-    /// assert_eq!(counts.count(GraspId(6).index(), GraspId(15).index(), GraspId(15).index()), 1);
-    /// assert!(planner.demonstrate(pen, &[GraspId(8), GraspId(8)]).is_err());
+    /// assert_eq!(counts.count(grasp_id!(6).index(), grasp_id!(15).index(), grasp_id!(15).index()), 1);
+    /// assert!(planner.demonstrate(pen, &[grasp_id!(8), grasp_id!(8)]).is_err());
     /// ```
     pub fn demonstrate(
         &mut self,
@@ -563,18 +430,15 @@ impl Planner {
     /// use inhand_policies::*;
     /// let planner = Planner::shipped();
     /// let pen = planner.objects().resolve("pen").unwrap();
-    /// let error = planner.check_demonstration(pen, &[GraspId(8), GraspId(15), GraspId(6), GraspId(15)]);
-    /// assert_eq!(error, Err(DemonstrationError::TaskBeforeEnd { index: 1, grasp: GraspId(15) }));
+    /// let error = planner.check_demonstration(pen, &[grasp_id!(8), grasp_id!(15), grasp_id!(6), grasp_id!(15)]);
+    /// assert_eq!(error, Err(DemonstrationError::TaskBeforeEnd { index: 1, grasp: grasp_id!(15) }));
     /// ```
     pub fn check_demonstration(
         &self,
         object: ObjectId,
         sequence: &[GraspId],
     ) -> Result<(), DemonstrationError> {
-        if object.index() >= self.demonstrations.len() {
-            return Err(DemonstrationError::Object(object));
-        }
-        check_sequence(sequence, |g| self.check_grasp(g))
+        Demonstration::new(object, sequence)?.check(self.catalog_size())
     }
 
     /// Adds demonstrated counts (a snapshot being restored). Stops at the first bad
@@ -584,7 +448,7 @@ impl Planner {
     /// use inhand_policies::*;
     /// let mut planner = Planner::shipped();
     /// let pen = planner.objects().resolve("pen").unwrap();
-    /// let choice = DemonstratedCount { object: pen, state: GraspId(8), task: GraspId(15), action: GraspId(6), count: 3 };
+    /// let choice = DemonstratedCount { object: pen, state: grasp_id!(8), task: grasp_id!(15), action: grasp_id!(6), count: 3 };
     /// planner.add_demonstrated(&[choice]).unwrap();
     /// assert_eq!(planner.demonstrations(pen).unwrap().count(7, 14, 5), 3);
     /// ```
@@ -596,7 +460,9 @@ impl Planner {
             if c.object.index() >= self.demonstrations.len() {
                 return Err((index, DemonstrationError::Object(c.object)));
             }
-            if [c.state, c.task, c.action].iter().any(|&g| !self.check_grasp(g))
+            if [c.state, c.task, c.action]
+                .iter()
+                .any(|&g| self.taxonomy.grasp(g).is_none())
                 || c.state == c.task
                 || c.state == c.action
             {
@@ -641,7 +507,7 @@ impl Planner {
         )
     }
 
-    /// Ranks candidate initial grasps for reaching `task` on `object`.
+    /// Ranks candidate initial grasps for reaching the request's task.
     ///
     /// # Real-time
     /// No allocation or locking: one lookup walk per candidate, an in-place sort.
@@ -650,38 +516,25 @@ impl Planner {
     /// use inhand_policies::*;
     /// let planner = Planner::shipped();
     /// let can = planner.objects().resolve("can").unwrap();
-    /// let candidates = [Candidate { grasp: GraspId(9), quality: Some(0.7), id: None },
-    ///                   Candidate { grasp: GraspId(1), quality: Some(0.9), id: Some(7) }];
+    /// let candidates = [Candidate { grasp: grasp_id!(9), quality: Some(0.7), id: None },
+    ///                   Candidate { grasp: grasp_id!(1), quality: Some(0.9), id: Some(7) }];
     /// let mut out = [RankedCandidate::EMPTY; 2];
-    /// planner.rank(can, GraspId(8), &candidates, MergeMethod::default(), &mut out).unwrap();
-    /// assert_eq!(out[0].candidate.grasp, GraspId(9));
+    /// planner.rank(&RankRequest::new(can, grasp_id!(8), &candidates), &mut out).unwrap();
+    /// assert_eq!(out[0].candidate.grasp, grasp_id!(9));
     /// ```
-    pub fn rank(
-        &self,
-        object: ObjectId,
-        task: GraspId,
-        candidates: &[Candidate],
-        method: MergeMethod,
-        out: &mut [RankedCandidate],
-    ) -> Result<usize, RankOrPlanError> {
-        self.matrix(object)?;
-        if !self.check_grasp(task) {
-            return Err(PlanError::To(task).into());
-        }
-        if let Some(c) = candidates.iter().find(|c| !self.check_grasp(c.grasp)) {
-            return Err(PlanError::From(c.grasp).into());
-        }
-        let to = task.index();
-        Ok(rank_candidates(
-            candidates,
+    pub fn rank(&self, request: &RankRequest<'_>, out: &mut [RankedCandidate]) -> Result<usize, RankError> {
+        request.check(self.catalog_size())?;
+        let (object, to) = (request.object, request.task.index());
+        rank_candidates(
+            request.candidates,
             |g| self.policies.plan(&self.model, object, g.index(), to),
-            method,
+            request.method,
             out,
-        )?)
+        )
     }
 
     /// Folds one trial into the model and re-solves that object's tasks.
-    pub fn fold_outcome(&mut self, outcome: Outcome) -> Result<(), ModelError> {
+    pub fn fold_outcome(&mut self, outcome: Outcome) -> Result<(), FoldError> {
         self.model.fold_outcome(outcome)?;
         self.policies.resolve_object(&self.model, outcome.object);
         Ok(())
@@ -695,11 +548,11 @@ impl Planner {
     /// use inhand_policies::*;
     /// let mut planner = Planner::shipped();
     /// let can = planner.objects().resolve("can").unwrap();
-    /// let trial = Outcome { object: can, from: GraspId(9), to: GraspId(8), success: true };
+    /// let trial = Outcome { object: can, from: grasp_id!(9), to: grasp_id!(8), success: true };
     /// planner.fold_outcomes(&[trial, trial]).unwrap();
-    /// assert_eq!(planner.model().observed(can, GraspId(9), GraspId(8)), (2, 2));
+    /// assert_eq!(planner.model().observed(can, grasp_id!(9), grasp_id!(8)), (2, 2));
     /// ```
-    pub fn fold_outcomes(&mut self, outcomes: &[Outcome]) -> Result<(), (usize, ModelError)> {
+    pub fn fold_outcomes(&mut self, outcomes: &[Outcome]) -> Result<(), (usize, FoldError)> {
         let mut touched = 0u64;
         let mut result = Ok(());
         for (index, outcome) in outcomes.iter().enumerate() {
@@ -719,7 +572,7 @@ impl Planner {
         let mut hash = crate::model::Fnv1a::default();
         for g in self.taxonomy.grasps() {
             hash.write(g.slug.as_bytes());
-            hash.write(&[g.id.0, g.vf1.parts, g.vf2.parts, g.vf3.map_or(0, |v| v.parts)]);
+            hash.write(&[g.id.get(), g.vf1.parts, g.vf2.parts, g.vf3.map_or(0, |v| v.parts)]);
         }
         for c in self.objects.classes() {
             hash.write(c.slug.as_bytes());
@@ -727,7 +580,7 @@ impl Planner {
                 hash.write(m.as_bytes());
             }
             for g in c.compatible_grasps() {
-                hash.write(&[g.0]);
+                hash.write(&[g.get()]);
             }
         }
         hash.finish()
@@ -736,7 +589,7 @@ impl Planner {
     /// Adds observed counts (an import, or a snapshot being restored), then re-solves
     /// each object that changed once. Stops at the first bad entry, returning its
     /// position; the entries before it stay added.
-    pub fn add_observed(&mut self, observed: &[crate::model::Observed]) -> Result<(), (usize, ModelError)> {
+    pub fn add_observed(&mut self, observed: &[Observed]) -> Result<(), (usize, FoldError)> {
         let mut touched = 0u64;
         let mut result = Ok(());
         for (index, o) in observed.iter().enumerate() {
@@ -765,38 +618,55 @@ impl Planner {
     }
 }
 
-/// A ranking failed on the request (object, task, a candidate grasp) or its values.
-#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
-pub enum RankOrPlanError {
-    /// Object, task or a candidate's grasp is bad.
-    #[error(transparent)]
-    Plan(#[from] PlanError),
-    /// Qualities, method parameter or count are bad.
-    #[error(transparent)]
-    Rank(#[from] RankError),
+/// The demonstrated policy at one object under a request's constraints, for the greedy
+/// walk: q0 from Algorithm 1 on the solved (or constrained) values, normalised over
+/// the allowed moves, so an unconstrained walk is bit for bit
+/// [`DemonstratedPolicy::greedy_sequence`]'s.
+struct ConstrainedChoices<'a> {
+    table: &'a ValueTable,
+    matrix: ProbMatrix<'a>,
+    steps: usize,
+    demonstrations: &'a DemonstrationCounts,
+    weight: f64,
+    excluded: &'a [(u16, u16)],
+    avoided: &'a [u16],
 }
 
-impl RankedCandidate {
-    /// A placeholder for output arrays.
-    pub const EMPTY: RankedCandidate = RankedCandidate {
-        candidate: Candidate {
-            grasp: GraspId(0),
-            quality: None,
-            id: None,
-        },
-        index: 0,
-        relevance: 0.0,
-        selected: false,
-        score: 0.0,
-        plan: Plan::UNREACHABLE,
-    };
+impl DemonstratedChoices for ConstrainedChoices<'_> {
+    fn states(&self) -> usize {
+        self.matrix.states()
+    }
+    fn weight(&self) -> f64 {
+        self.weight
+    }
+    fn prior(&self, state: usize, _: usize, action: usize) -> f64 {
+        self.table.action_value(self.matrix, state, action, self.steps)
+    }
+    fn prior_sum(&self, state: usize, task: usize) -> f64 {
+        (0..self.states())
+            .filter(|&j| self.allowed(state, j))
+            .map(|j| self.prior(state, task, j))
+            .sum()
+    }
+    fn count(&self, state: usize, task: usize, action: usize) -> u64 {
+        self.demonstrations.count(state, task, action)
+    }
+    fn total(&self, state: usize, task: usize) -> u64 {
+        self.demonstrations.total(state, task)
+    }
+    fn allowed(&self, state: usize, action: usize) -> bool {
+        action != state
+            && !self.avoided.contains(&(action as u16))
+            && !self.excluded.contains(&(state as u16, action as u16))
+    }
 }
 
 fn map_solve_error(e: SolveError) -> PlanError {
     match e {
         SolveError::Horizon(h) => PlanError::Horizon(h),
         SolveError::Alternatives(k) => PlanError::Alternatives(k),
-        SolveError::TaskAvoided => PlanError::TaskAvoided,
+        // Checked before solving (PlanRequest::check), with the grasp and its position.
+        SolveError::TaskAvoided => PlanError::Scratch,
         // States were validated against the taxonomy, so only a scratch made for
         // another model can fail here.
         SolveError::State(_) | SolveError::ScratchSize => PlanError::Scratch,

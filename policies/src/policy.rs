@@ -3,7 +3,8 @@
 
 use crate::model::TransitionModel;
 use crate::objects::ObjectId;
-use crate::solver::{MAX_HORIZON, Plan, ProbMatrix, ValueTable};
+use crate::plan::Plan;
+use crate::solver::{MAX_HORIZON, ProbMatrix, ValueTable};
 
 /// Every (object, task) solved for one horizon.
 #[derive(Clone, Debug)]
@@ -26,7 +27,7 @@ impl PolicySet {
     ///     CategoryProbabilities::default(), DEFAULT_PRIOR_WEIGHT).unwrap();
     /// let policies = PolicySet::solve(&model, DEFAULT_HORIZON);
     /// let can = objects.resolve("can").unwrap();
-    /// let plan = policies.plan(&model, can, GraspId(9).index(), GraspId(8).index());
+    /// let plan = policies.plan(&model, can, grasp_id!(9).index(), grasp_id!(8).index());
     /// assert_eq!(plan.states(), &[8, 7]); // grasps 9 -> 8, as 0-based states
     /// ```
     pub fn solve(model: &TransitionModel, horizon: usize) -> PolicySet {

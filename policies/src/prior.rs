@@ -116,8 +116,12 @@ impl ExpertTable {
     /// A grasp to itself is `Simple` (staying cannot fail, eq. 4.9); ids outside the
     /// table are `Impossible`.
     pub fn get(&self, a: GraspId, b: GraspId) -> Category {
-        let (i, j) = (a.index(), b.index());
-        if a.0 == 0 || b.0 == 0 || i >= self.n || j >= self.n {
+        self.get_at(a.index(), b.index())
+    }
+
+    /// [`ExpertTable::get`] by 0-based indices.
+    fn get_at(&self, i: usize, j: usize) -> Category {
+        if i >= self.n || j >= self.n {
             return Category::Impossible;
         }
         if i == j {
@@ -128,8 +132,12 @@ impl ExpertTable {
 
     /// Sets the class of the transition between `a` and `b`, both ways.
     pub fn set(&mut self, a: GraspId, b: GraspId, category: Category) {
-        let (i, j) = (a.index(), b.index());
-        if a.0 == 0 || b.0 == 0 || i >= self.n || j >= self.n || i == j {
+        self.set_at(a.index(), b.index(), category);
+    }
+
+    /// [`ExpertTable::set`] by 0-based indices.
+    fn set_at(&mut self, i: usize, j: usize, category: Category) {
+        if i >= self.n || j >= self.n || i == j {
             return;
         }
         self.cells[i * self.n + j] = category;
@@ -142,9 +150,9 @@ impl ExpertTable {
     /// grasp j. Errors give the line and column of the fault.
     ///
     /// ```
-    /// use inhand_policies::{ExpertTable, GraspId, Category};
+    /// use inhand_policies::{ExpertTable, Category, grasp_id};
     /// let t = ExpertTable::parse("grasps 3\n2 | a\n3 | N h\n").unwrap();
-    /// assert_eq!(t.get(GraspId(3), GraspId(2)), Category::Complex);
+    /// assert_eq!(t.get(grasp_id!(3), grasp_id!(2)), Category::Complex);
     /// let err = ExpertTable::parse("grasps 3\n2 | a\n3 | N x\n").unwrap_err();
     /// assert_eq!((err.line, err.column), (3, 7));
     /// ```
@@ -172,9 +180,12 @@ impl ExpertTable {
                         let n = count
                             .parse::<usize>()
                             .ok()
-                            .filter(|n| (2..=255).contains(n))
+                            .filter(|n| (2..=usize::from(GraspId::MAX)).contains(n))
                             .ok_or_else(|| {
-                                fail(*column, format!("expected a grasp count 2-255, found '{count}'"))
+                                fail(
+                                    *column,
+                                    format!("expected a grasp count 2-{}, found '{count}'", GraspId::MAX),
+                                )
                             })?;
                         table = Some(ExpertTable::all_impossible(n));
                         continue;
@@ -230,7 +241,7 @@ impl ExpertTable {
                         format!("expected N, a or h for grasps {row}-{}, found '{symbol}'", j + 1),
                     )
                 })?;
-                table.set(GraspId(row as u8), GraspId(j as u8 + 1), category);
+                table.set_at(row - 1, j, category);
             }
             if symbols.len() < row - 1 {
                 let end = raw.split('#').next().unwrap_or("").trim_end().chars().count() + 1;
@@ -276,7 +287,7 @@ impl ExpertTable {
         for i in 2..=self.n {
             let _ = write!(out, "{i:>width$} |");
             for j in 1..i {
-                let _ = write!(out, " {}", self.get(GraspId(i as u8), GraspId(j as u8)).symbol());
+                let _ = write!(out, " {}", self.get_at(i - 1, j - 1).symbol());
             }
             out.push('\n');
         }
@@ -358,14 +369,14 @@ pub struct PairDerivation {
 /// Applies the rules of `policies/data/PRIOR.md` to one pair of grasps.
 ///
 /// ```
-/// use inhand_policies::{Taxonomy, GraspId, derive_pair, Category};
+/// use inhand_policies::{Taxonomy, derive_pair, Category, grasp_id};
 /// let t = Taxonomy::shipped();
-/// let d = derive_pair(t.grasp(GraspId(9)).unwrap(), t.grasp(GraspId(8)).unwrap());
+/// let d = derive_pair(t.grasp(grasp_id!(9)).unwrap(), t.grasp(grasp_id!(8)).unwrap());
 /// assert_eq!(d.category, Category::Simple);
 /// ```
 pub fn derive_pair(a: &Grasp, b: &Grasp) -> PairDerivation {
     let mut reasons = Vec::new();
-    if let Some(g) = [a, b].into_iter().find(|g| EXCLUDED_GRASPS.contains(&g.id.0)) {
+    if let Some(g) = [a, b].into_iter().find(|g| EXCLUDED_GRASPS.contains(&g.id.get())) {
         reasons.push(format!(
             "R1: grasp {} ({}) takes part in no transition (seed 4.3.1)",
             g.id, g.name
@@ -442,7 +453,7 @@ pub fn derive_pair(a: &Grasp, b: &Grasp) -> PairDerivation {
         if actions == 1 { "" } else { "s" },
         category.symbol()
     ));
-    let hook = |g: &Grasp| HOOK_GRASPS.contains(&g.id.0);
+    let hook = |g: &Grasp| HOOK_GRASPS.contains(&g.id.get());
     let entering_hook =
         (hook(a) && b.opposition != Opposition::Palm) || (hook(b) && a.opposition != Opposition::Palm);
     if entering_hook && category == Category::Simple {
@@ -453,9 +464,9 @@ pub fn derive_pair(a: &Grasp, b: &Grasp) -> PairDerivation {
         );
     }
     let (lo, hi) = if a.id < b.id {
-        (a.id.0, b.id.0)
+        (a.id.get(), b.id.get())
     } else {
-        (b.id.0, a.id.0)
+        (b.id.get(), a.id.get())
     };
     if let Some((_, _, c, why)) = OVERRIDES.iter().find(|(x, y, _, _)| (*x, *y) == (lo, hi)) {
         category = *c;

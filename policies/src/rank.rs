@@ -1,6 +1,9 @@
 //! Ranking candidate initial grasps by task relevance and grasp quality (5.2.2).
 
-use crate::solver::{Plan, probability_tie};
+use crate::model::CatalogSize;
+use crate::objects::ObjectId;
+use crate::plan::Plan;
+use crate::solver::probability_tie;
 use crate::taxonomy::GraspId;
 use std::cmp::Ordering;
 
@@ -56,6 +59,20 @@ impl Default for MergeMethod {
 /// Why a ranking was refused.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 pub enum RankError {
+    /// The object class index is unknown.
+    #[error("object {0} is not a known object class")]
+    Object(ObjectId),
+    /// The task grasp is outside the taxonomy.
+    #[error("task grasp {0} is not in the taxonomy")]
+    Task(GraspId),
+    /// A candidate's grasp is outside the taxonomy.
+    #[error("candidate {index}: grasp {grasp} is not in the taxonomy")]
+    CandidateGrasp {
+        /// Position in the request.
+        index: usize,
+        /// The grasp given.
+        grasp: GraspId,
+    },
     /// A candidate's quality is not in [0, 1] (or is NaN).
     #[error("candidate {index}: quality {quality} is not a number in [0, 1]")]
     Quality {
@@ -80,6 +97,85 @@ pub enum RankError {
     Empty,
 }
 
+/// A ranking query: candidate initial grasps for reaching `task` on `object`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RankRequest<'a> {
+    /// Object class.
+    pub object: ObjectId,
+    /// The task grasp.
+    pub task: GraspId,
+    /// The candidates (1 to [`MAX_CANDIDATES`]).
+    pub candidates: &'a [Candidate],
+    /// How quality and relevance merge.
+    pub method: MergeMethod,
+}
+
+impl<'a> RankRequest<'a> {
+    /// A request with the default merge method.
+    pub fn new(object: ObjectId, task: GraspId, candidates: &'a [Candidate]) -> RankRequest<'a> {
+        RankRequest {
+            object,
+            task,
+            candidates,
+            method: MergeMethod::default(),
+        }
+    }
+
+    /// Checks the request against a catalog's size: what a planner refuses, in the
+    /// order it looks (object, task, method, count, then each candidate).
+    ///
+    /// # Real-time
+    /// No allocation.
+    ///
+    /// ```
+    /// use inhand_policies::*;
+    /// let size = CatalogSize { grasps: 33, objects: 9 };
+    /// let candidates = [Candidate { grasp: grasp_id!(9), quality: Some(1.5), id: None }];
+    /// let request = RankRequest::new(ObjectId(8), grasp_id!(8), &candidates);
+    /// assert_eq!(request.check(size), Err(RankError::Quality { index: 0, quality: 1.5 }));
+    /// ```
+    pub fn check(&self, size: CatalogSize) -> Result<(), RankError> {
+        if self.object.index() >= size.objects {
+            return Err(RankError::Object(self.object));
+        }
+        if self.task.index() >= size.grasps {
+            return Err(RankError::Task(self.task));
+        }
+        check_values(self.candidates, self.method)?;
+        match self
+            .candidates
+            .iter()
+            .enumerate()
+            .find(|(_, c)| c.grasp.index() >= size.grasps)
+        {
+            Some((index, c)) => Err(RankError::CandidateGrasp {
+                index,
+                grasp: c.grasp,
+            }),
+            None => Ok(()),
+        }
+    }
+}
+
+/// What [`rank_candidates`] checks: the method's parameter, the count, the qualities.
+fn check_values(candidates: &[Candidate], method: MergeMethod) -> Result<(), RankError> {
+    method.validate()?;
+    if candidates.is_empty() {
+        return Err(RankError::Empty);
+    }
+    if candidates.len() > MAX_CANDIDATES {
+        return Err(RankError::TooMany(candidates.len()));
+    }
+    for (index, c) in candidates.iter().enumerate() {
+        if let Some(q) = c.quality
+            && !(0.0..=1.0).contains(&q)
+        {
+            return Err(RankError::Quality { index, quality: q });
+        }
+    }
+    Ok(())
+}
+
 /// One ranked candidate.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RankedCandidate {
@@ -95,6 +191,22 @@ pub struct RankedCandidate {
     pub score: f64,
     /// The sequence from the candidate grasp to the task grasp.
     pub plan: Plan,
+}
+
+impl RankedCandidate {
+    /// A placeholder for output arrays.
+    pub const EMPTY: RankedCandidate = RankedCandidate {
+        candidate: Candidate {
+            grasp: crate::grasp_id!(1),
+            quality: None,
+            id: None,
+        },
+        index: 0,
+        relevance: 0.0,
+        selected: false,
+        score: 0.0,
+        plan: Plan::UNREACHABLE,
+    };
 }
 
 impl MergeMethod {
@@ -154,13 +266,13 @@ fn quality_desc(a: Option<f64>, b: Option<f64>) -> Ordering {
 /// use inhand_policies::*;
 /// let plan = |g: GraspId| Plan::from_states(&[g.index() as u16], |_, _| 1.0).unwrap();
 /// let candidates = [
-///     Candidate { grasp: GraspId(9), quality: Some(0.7), id: None },
-///     Candidate { grasp: GraspId(6), quality: Some(0.2), id: None },
+///     Candidate { grasp: grasp_id!(9), quality: Some(0.7), id: None },
+///     Candidate { grasp: grasp_id!(6), quality: Some(0.2), id: None },
 /// ];
 /// let mut slots = [RankedCandidate::EMPTY; 2];
 /// let n = rank_candidates(&candidates, plan, MergeMethod::default(), &mut slots).unwrap();
 /// assert_eq!(n, 2);
-/// assert_eq!(slots[0].candidate.grasp, GraspId(9)); // 6 is below the quality threshold
+/// assert_eq!(slots[0].candidate.grasp, grasp_id!(9)); // 6 is below the quality threshold
 /// ```
 pub fn rank_candidates(
     candidates: &[Candidate],
@@ -168,19 +280,9 @@ pub fn rank_candidates(
     method: MergeMethod,
     out: &mut [RankedCandidate],
 ) -> Result<usize, RankError> {
-    method.validate()?;
-    if candidates.is_empty() {
-        return Err(RankError::Empty);
-    }
-    if candidates.len() > MAX_CANDIDATES || candidates.len() > out.len() {
+    check_values(candidates, method)?;
+    if candidates.len() > out.len() {
         return Err(RankError::TooMany(candidates.len()));
-    }
-    for (index, c) in candidates.iter().enumerate() {
-        if let Some(q) = c.quality
-            && !(0.0..=1.0).contains(&q)
-        {
-            return Err(RankError::Quality { index, quality: q });
-        }
     }
     for (index, (c, slot)) in candidates.iter().zip(out.iter_mut()).enumerate() {
         let plan = plan_of(c.grasp);

@@ -1,37 +1,103 @@
 //! The Feix grasp taxonomy (33 canonical grasp types) and the failure state.
 
+use crate::names::{GraspKey, grasp_key, slugify};
 use serde::Deserialize;
 use std::fmt;
 
 /// Text of the shipped taxonomy (Appendix A of the seed thesis).
 pub const SHIPPED_TAXONOMY: &str = include_str!("../data/taxonomy.toml");
 
-/// A grasp type id, 1-based as in the taxonomy (1 = Large Diameter ... 33 = Inferior Pincer).
+/// A grasp type id, 1-based as in the Feix taxonomy (1 = Large Diameter ... 33 =
+/// Inferior Pincer).
 ///
-/// The id is only known to be valid for a taxonomy once [`Taxonomy::grasp`] or
-/// [`Taxonomy::parse_grasp`] accepted it.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub struct GraspId(pub u8);
+/// Only ids 1 to [`GraspId::MAX`] can be made ([`GraspId::new`], [`grasp_id!`](crate::grasp_id),
+/// or resolving a name with [`Taxonomy::parse_grasp`]), so an id out of that range cannot
+/// reach a planner or a daemon. Whether a smaller taxonomy has the grasp is
+/// [`Taxonomy::grasp`]'s to say.
+///
+/// ```
+/// use inhand_policies::{GraspId, grasp_id};
+/// assert_eq!(GraspId::new(8).unwrap(), grasp_id!(8));
+/// assert!(GraspId::new(0).is_err());
+/// assert!(GraspId::new(34).is_err());
+/// assert_eq!(grasp_id!(24).get(), 24);
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(try_from = "u8", into = "u8")]
+pub struct GraspId(u8);
+
+/// A number that is not a grasp id (1 to [`GraspId::MAX`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("{0} is not a grasp id: ids are 1 to {max}", max = GraspId::MAX)]
+pub struct GraspIdError(pub u64);
 
 impl GraspId {
+    /// The largest id: the Feix taxonomy's 33 grasp types.
+    pub const MAX: u8 = 33;
+
+    /// The grasp with this 1-based id, if it is one of the taxonomy's.
+    pub const fn new(id: u8) -> Result<GraspId, GraspIdError> {
+        if id >= 1 && id <= GraspId::MAX {
+            Ok(GraspId(id))
+        } else {
+            Err(GraspIdError(id as u64))
+        }
+    }
+
+    /// The 1-based id.
+    pub const fn get(self) -> u8 {
+        self.0
+    }
+
     /// The 0-based state index the solver uses for this grasp.
     ///
     /// ```
-    /// use inhand_policies::GraspId;
-    /// assert_eq!(GraspId(1).index(), 0);
+    /// assert_eq!(inhand_policies::grasp_id!(1).index(), 0);
     /// ```
-    pub fn index(self) -> usize {
-        usize::from(self.0).saturating_sub(1)
+    pub const fn index(self) -> usize {
+        self.0 as usize - 1
     }
 
-    /// The grasp id of a 0-based state index.
+    /// The grasp of a 0-based state index, if there is one.
     ///
     /// ```
-    /// use inhand_policies::GraspId;
-    /// assert_eq!(GraspId::from_index(32), GraspId(33));
+    /// use inhand_policies::{GraspId, grasp_id};
+    /// assert_eq!(GraspId::from_index(32), Some(grasp_id!(33)));
+    /// assert_eq!(GraspId::from_index(33), None);
     /// ```
-    pub fn from_index(index: usize) -> GraspId {
-        GraspId(u8::try_from(index + 1).unwrap_or(u8::MAX))
+    pub const fn from_index(index: usize) -> Option<GraspId> {
+        if index < GraspId::MAX as usize {
+            Some(GraspId(index as u8 + 1))
+        } else {
+            None
+        }
+    }
+
+    /// Every grasp id, 1 to [`GraspId::MAX`], in order.
+    pub fn all() -> impl Iterator<Item = GraspId> {
+        (1..=GraspId::MAX).map(GraspId)
+    }
+}
+
+impl TryFrom<u8> for GraspId {
+    type Error = GraspIdError;
+    fn try_from(id: u8) -> Result<GraspId, GraspIdError> {
+        GraspId::new(id)
+    }
+}
+
+impl TryFrom<u32> for GraspId {
+    type Error = GraspIdError;
+    fn try_from(id: u32) -> Result<GraspId, GraspIdError> {
+        u8::try_from(id)
+            .map_err(|_| GraspIdError(u64::from(id)))
+            .and_then(GraspId::new)
+    }
+}
+
+impl From<GraspId> for u8 {
+    fn from(g: GraspId) -> u8 {
+        g.0
     }
 }
 
@@ -238,26 +304,13 @@ struct GraspRecord {
     vf3: Option<String>,
 }
 
-/// Lowercase, hyphen-separated form of a name: "Rubik's cube" -> "rubiks-cube".
-pub(crate) fn slugify(name: &str) -> String {
-    let mut slug = String::with_capacity(name.len());
-    for c in name.chars() {
-        if c.is_ascii_alphanumeric() {
-            slug.push(c.to_ascii_lowercase());
-        } else if (c == ' ' || c == '-' || c == '_' || c == ',') && !slug.ends_with('-') {
-            slug.push('-');
-        }
-    }
-    slug.trim_matches('-').to_string()
-}
-
 impl Taxonomy {
     /// The shipped 33-grasp Feix taxonomy.
     ///
     /// ```
     /// let taxonomy = inhand_policies::Taxonomy::shipped();
     /// assert_eq!(taxonomy.len(), 33);
-    /// assert_eq!(taxonomy.grasp(inhand_policies::GraspId(24)).unwrap().slug, "tip-pinch");
+    /// assert_eq!(taxonomy.grasp(inhand_policies::grasp_id!(24)).unwrap().slug, "tip-pinch");
     /// ```
     pub fn shipped() -> Taxonomy {
         Taxonomy::parse(SHIPPED_TAXONOMY).expect("the shipped taxonomy is valid")
@@ -265,7 +318,7 @@ impl Taxonomy {
 
     /// Parses a taxonomy in the TOML shape of `policies/data/taxonomy.toml`.
     ///
-    /// Ids must run 1, 2, ... N in order, N at most 255.
+    /// Ids must run 1, 2, ... N in order, N at most [`GraspId::MAX`].
     pub fn parse(text: &str) -> Result<Taxonomy, TaxonomyError> {
         let file: TaxonomyFile = toml::from_str(text).map_err(|e| TaxonomyError::Syntax(e.to_string()))?;
         let mut grasps = Vec::with_capacity(file.grasp.len());
@@ -274,9 +327,10 @@ impl Taxonomy {
                 id: record.id,
                 message,
             };
-            if record.id as usize != position + 1 || record.id > 255 {
+            if record.id as usize != position + 1 || record.id > u32::from(GraspId::MAX) {
                 return Err(invalid(format!(
-                    "ids must run 1, 2, ... in order; expected {}",
+                    "ids must run 1, 2, ... in order up to {}; expected {}",
+                    GraspId::MAX,
                     position + 1
                 )));
             }
@@ -291,7 +345,7 @@ impl Taxonomy {
                 return Err(invalid(format!("name '{}' is used twice", record.name)));
             }
             grasps.push(Grasp {
-                id: GraspId(record.id as u8),
+                id: GraspId(record.id as u8), // checked against MAX above
                 vf1: vf("vf1", &record.vf1)?,
                 vf2: vf("vf2", &record.vf2)?,
                 vf3: record.vf3.as_deref().map(|t| vf("vf3", t)).transpose()?,
@@ -323,11 +377,8 @@ impl Taxonomy {
         &self.grasps
     }
 
-    /// The grasp with this id, or `None` if the id is outside 1..=len.
+    /// The grasp with this id, or `None` if the id is beyond this taxonomy's.
     pub fn grasp(&self, id: GraspId) -> Option<&Grasp> {
-        if id.0 == 0 {
-            return None;
-        }
         self.grasps.get(id.index())
     }
 
@@ -336,34 +387,23 @@ impl Taxonomy {
     ///
     /// ```
     /// let t = inhand_policies::Taxonomy::shipped();
-    /// assert_eq!(t.parse_grasp("tip-pinch").unwrap().0, 24);
-    /// assert_eq!(t.parse_grasp(" 9 ").unwrap().0, 9);
+    /// assert_eq!(t.parse_grasp("tip-pinch").unwrap().get(), 24);
+    /// assert_eq!(t.parse_grasp(" 9 ").unwrap().get(), 9);
     /// assert!(t.parse_grasp("34").is_err());
     /// assert!(t.parse_grasp("0").is_err());
     /// ```
     pub fn parse_grasp(&self, text: &str) -> Result<GraspId, UnknownGrasp> {
-        let unknown = || UnknownGrasp {
+        let found = match grasp_key(text) {
+            Some(GraspKey::Id(n)) => u8::try_from(n)
+                .ok()
+                .and_then(|id| GraspId::new(id).ok())
+                .filter(|&g| self.grasp(g).is_some()),
+            Some(GraspKey::Slug(slug)) => self.grasps.iter().find(|g| g.slug == slug).map(|g| g.id),
+            None => None,
+        };
+        found.ok_or_else(|| UnknownGrasp {
             text: text.to_string(),
             count: self.len(),
-        };
-        let trimmed = text.trim();
-        if let Ok(n) = trimmed.parse::<u64>() {
-            return match u8::try_from(n) {
-                Ok(id) if self.grasp(GraspId(id)).is_some() => Ok(GraspId(id)),
-                _ => Err(unknown()),
-            };
-        }
-        if !trimmed
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || matches!(c, ' ' | '-' | '_'))
-        {
-            return Err(unknown());
-        }
-        let slug = slugify(trimmed);
-        self.grasps
-            .iter()
-            .find(|g| g.slug == slug)
-            .map(|g| g.id)
-            .ok_or_else(unknown)
+        })
     }
 }

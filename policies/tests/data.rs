@@ -6,7 +6,7 @@ use inhand_policies::*;
 fn taxonomy_has_the_33_feix_grasps() {
     let t = Taxonomy::shipped();
     assert_eq!(t.len(), 33);
-    let tip = t.grasp(GraspId(24)).unwrap();
+    let tip = t.grasp(grasp_id!(24)).unwrap();
     assert_eq!((tip.name.as_str(), tip.slug.as_str()), ("Tip Pinch", "tip-pinch"));
     assert_eq!(
         (tip.kind, tip.opposition, tip.thumb),
@@ -16,10 +16,10 @@ fn taxonomy_has_the_33_feix_grasps() {
         (tip.vf1.to_string(), tip.vf2.to_string()),
         ("1".to_string(), "2".to_string())
     );
-    let tool = t.grasp(GraspId(5)).unwrap();
+    let tool = t.grasp(grasp_id!(5)).unwrap();
     assert_eq!(tool.vf3.unwrap().to_string(), "(1)");
-    assert_eq!(t.grasp(GraspId(17)).unwrap().vf2.to_string(), "3-5");
-    assert_eq!(t.grasp(GraspId(1)).unwrap().vf1.to_string(), "P");
+    assert_eq!(t.grasp(grasp_id!(17)).unwrap().vf2.to_string(), "3-5");
+    assert_eq!(t.grasp(grasp_id!(1)).unwrap().vf1.to_string(), "P");
     for g in t.grasps() {
         assert_eq!(t.parse_grasp(&g.slug).unwrap(), g.id);
         assert_eq!(t.parse_grasp(&g.id.to_string()).unwrap(), g.id);
@@ -29,7 +29,7 @@ fn taxonomy_has_the_33_feix_grasps() {
         let err = t.parse_grasp(bad).unwrap_err();
         assert!(err.to_string().contains("1-33"), "{err}");
     }
-    assert_eq!(t.parse_grasp("tip pinch").unwrap(), GraspId(24));
+    assert_eq!(t.parse_grasp("tip pinch").unwrap(), grasp_id!(24));
 }
 
 #[test]
@@ -95,7 +95,7 @@ fn compatible_grasps_follow_fig_4_6() {
         class(name)
             .compatible_grasps()
             .iter()
-            .map(|g| g.0)
+            .map(|g| g.get())
             .collect::<Vec<_>>()
     };
     assert_eq!(ids("mug handle"), vec![6, 7, 8, 9, 25, 30, 31]);
@@ -213,7 +213,7 @@ fn a_table_of_the_wrong_size_does_not_build_a_planner() {
 fn a_users_table_changes_the_plans() {
     // Make 9 <-> 8 impossible: the coke-can plan must find another way.
     let mut table = ExpertTable::shipped();
-    table.set(GraspId(9), GraspId(8), Category::Impossible);
+    table.set(grasp_id!(9), grasp_id!(8), Category::Impossible);
     let t = Taxonomy::shipped();
     let objects = ObjectCatalog::shipped(&t);
     let planner = Planner::new(
@@ -226,7 +226,7 @@ fn a_users_table_changes_the_plans() {
     let can = planner.objects().resolve("can").unwrap();
     let plan = planner
         .plan(
-            &PlanRequest::new(can, GraspId(9), GraspId(8)),
+            &PlanRequest::new(can, grasp_id!(9), grasp_id!(8)),
             &mut planner.scratch(),
         )
         .unwrap();

@@ -8,7 +8,7 @@ use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
 fn ids(sequence: &[u8]) -> Vec<GraspId> {
-    sequence.iter().map(|&g| GraspId(g)).collect()
+    sequence.iter().map(|&g| GraspId::new(g).unwrap()).collect()
 }
 
 /// A random demonstration between distinct grasps that never revisits its task early.
@@ -18,11 +18,11 @@ fn random_demonstration(rng: &mut StdRng) -> Vec<GraspId> {
     let mut sequence = Vec::with_capacity(len);
     while sequence.len() < len - 1 {
         let g = rng.random_range(1..=33u8);
-        if g != task && sequence.last() != Some(&GraspId(g)) {
-            sequence.push(GraspId(g));
+        if g != task && sequence.last() != Some(&GraspId::new(g).unwrap()) {
+            sequence.push(GraspId::new(g).unwrap());
         }
     }
-    sequence.push(GraspId(task));
+    sequence.push(GraspId::new(task).unwrap());
     sequence
 }
 
@@ -42,7 +42,11 @@ fn the_walk_equals_the_table_policys_greedy_walk() {
     let mut reached = 0;
     for from in 0..33 {
         for to in 0..33 {
-            let request = PlanRequest::new(ball, GraspId::from_index(from), GraspId::from_index(to));
+            let request = PlanRequest::new(
+                ball,
+                GraspId::from_index(from).unwrap(),
+                GraspId::from_index(to).unwrap(),
+            );
             let walk = planner.plan_demonstrated(&request, &mut scratch).unwrap();
             let expected = table.greedy_sequence(from, to, horizon);
             let got: Option<Vec<usize>> =
@@ -68,7 +72,7 @@ fn without_demonstrations_the_walk_is_algorithm_1_on_the_model() {
     for (from, to) in [(8, 15), (9, 8), (1, 33), (17, 2), (2, 8)] {
         let walk = planner
             .plan_demonstrated(
-                &PlanRequest::new(pen, GraspId(from), GraspId(to)),
+                &PlanRequest::new(pen, GraspId::new(from).unwrap(), GraspId::new(to).unwrap()),
                 &mut planner.scratch(),
             )
             .unwrap();
@@ -84,11 +88,11 @@ fn enough_demonstrations_of_a_route_make_the_walk_follow_it_with_the_models_prob
     let mut planner = Planner::shipped();
     let pen = planner.objects().resolve("pen").unwrap();
     let route = ids(&[8, 6, 22, 5, 15]);
-    let request = PlanRequest::new(pen, GraspId(8), GraspId(15));
+    let request = PlanRequest::new(pen, grasp_id!(8), grasp_id!(15));
     let mut scratch = planner.scratch();
     let before = planner.plan_demonstrated(&request, &mut scratch).unwrap();
     assert_ne!(
-        planner.grasps(&before),
+        before.grasps().collect::<Vec<_>>(),
         route,
         "the test needs a route the prior does not take"
     );
@@ -96,7 +100,7 @@ fn enough_demonstrations_of_a_route_make_the_walk_follow_it_with_the_models_prob
     for k in 1..=60 {
         planner.demonstrate(pen, &route).unwrap();
         let walk = planner.plan_demonstrated(&request, &mut scratch).unwrap();
-        if planner.grasps(&walk) == route {
+        if walk.grasps().collect::<Vec<_>>() == route {
             followed_after.get_or_insert(k);
             let p: f64 = route
                 .windows(2)
@@ -110,7 +114,7 @@ fn enough_demonstrations_of_a_route_make_the_walk_follow_it_with_the_models_prob
     assert!(k > 1, "followed after {k}");
     // The model's own plan is unchanged: demonstrations teach the policy, not P.
     let plan = planner.plan(&request, &mut planner.scratch()).unwrap();
-    assert_eq!(planner.grasps(&plan), ids(&[8, 6, 22, 2, 15]));
+    assert_eq!(plan.grasps().collect::<Vec<_>>(), ids(&[8, 6, 22, 2, 15]));
 }
 
 #[test]
@@ -120,28 +124,28 @@ fn the_walk_skips_excluded_transitions_and_avoided_grasps() {
     for _ in 0..50 {
         planner.demonstrate(pen, &ids(&[8, 6, 22, 2, 15])).unwrap();
     }
-    let excluded = [(GraspId(6), GraspId(22))];
-    let avoided = [GraspId(2)];
+    let excluded = [(grasp_id!(6), grasp_id!(22))];
+    let avoided = [grasp_id!(2)];
     let mut scratch = planner.scratch();
     let request = PlanRequest {
         excluded: &excluded,
         avoided: &avoided,
-        ..PlanRequest::new(pen, GraspId(8), GraspId(15))
+        ..PlanRequest::new(pen, grasp_id!(8), grasp_id!(15))
     };
     let walk = planner.plan_demonstrated(&request, &mut scratch).unwrap();
-    let grasps = planner.grasps(&walk);
+    let grasps = walk.grasps().collect::<Vec<_>>();
     assert_eq!(
         (grasps.first(), grasps.last()),
-        (Some(&GraspId(8)), Some(&GraspId(15)))
+        (Some(&grasp_id!(8)), Some(&grasp_id!(15)))
     );
-    assert!(!grasps.contains(&GraspId(2)), "{grasps:?}");
+    assert!(!grasps.contains(&grasp_id!(2)), "{grasps:?}");
     assert!(
         !grasps.windows(2).any(|w| (w[0], w[1]) == excluded[0]),
         "{grasps:?}"
     );
     let short = PlanRequest {
         horizon: Some(1),
-        ..PlanRequest::new(pen, GraspId(8), GraspId(15))
+        ..PlanRequest::new(pen, grasp_id!(8), grasp_id!(15))
     };
     assert!(
         planner
@@ -151,7 +155,7 @@ fn the_walk_skips_excluded_transitions_and_avoided_grasps() {
     );
     assert_eq!(
         planner.plan_demonstrated(
-            &PlanRequest::new(ObjectId(40), GraspId(8), GraspId(15)),
+            &PlanRequest::new(ObjectId(40), grasp_id!(8), grasp_id!(15)),
             &mut scratch
         ),
         Err(PlanError::Object(ObjectId(40)))
@@ -173,26 +177,10 @@ fn bad_demonstrations_are_named_and_count_nothing() {
         ),
         (
             pen,
-            ids(&[8, 0, 15]),
-            DemonstrationError::Grasp {
-                index: 1,
-                grasp: GraspId(0),
-            },
-        ),
-        (
-            pen,
-            ids(&[8, 6, 34]),
-            DemonstrationError::Grasp {
-                index: 2,
-                grasp: GraspId(34),
-            },
-        ),
-        (
-            pen,
             ids(&[8, 6, 6, 15]),
             DemonstrationError::Repeated {
                 index: 2,
-                grasp: GraspId(6),
+                grasp: grasp_id!(6),
             },
         ),
         (
@@ -200,7 +188,7 @@ fn bad_demonstrations_are_named_and_count_nothing() {
             ids(&[8, 15, 6, 15]),
             DemonstrationError::TaskBeforeEnd {
                 index: 1,
-                grasp: GraspId(15),
+                grasp: grasp_id!(15),
             },
         ),
         (
@@ -212,7 +200,20 @@ fn bad_demonstrations_are_named_and_count_nothing() {
     for (object, sequence, error) in cases {
         assert_eq!(planner.demonstrate(object, &sequence), Err(error), "{sequence:?}");
     }
-    let long = [GraspId(1), GraspId(2)].repeat(17);
+    // Grasps outside 1-33 cannot be made; one beyond a smaller taxonomy is named.
+    assert!(GraspId::new(0).is_err() && GraspId::new(34).is_err());
+    let small = CatalogSize {
+        grasps: 30,
+        objects: 9,
+    };
+    assert_eq!(
+        Demonstration::new(pen, &ids(&[8, 6, 31])).unwrap().check(small),
+        Err(DemonstrationError::Grasp {
+            index: 2,
+            grasp: grasp_id!(31)
+        })
+    );
+    let long = [grasp_id!(1), grasp_id!(2)].repeat(17);
     assert!(matches!(
         planner.demonstrate(pen, &long),
         Err(DemonstrationError::Length { len: 34, .. })
@@ -220,9 +221,9 @@ fn bad_demonstrations_are_named_and_count_nothing() {
     assert_eq!(planner.demonstrations(pen).unwrap().transitions(), 0);
     let bad_count = DemonstratedCount {
         object: pen,
-        state: GraspId(8),
-        task: GraspId(8),
-        action: GraspId(6),
+        state: grasp_id!(8),
+        task: grasp_id!(8),
+        action: grasp_id!(6),
         count: 1,
     };
     assert_eq!(

@@ -14,8 +14,8 @@ fn outcomes(seed: u64, count: usize, objects: usize) -> Vec<Outcome> {
             }
             Outcome {
                 object: ObjectId(rng.random_range(0..objects) as u8),
-                from: GraspId(from),
-                to: GraspId(to),
+                from: GraspId::new(from).unwrap(),
+                to: GraspId::new(to).unwrap(),
                 success: rng.random_bool(0.6),
             }
         })
@@ -54,7 +54,11 @@ fn folded_probability_is_eq_4_19_exactly() {
                 if from == to {
                     continue;
                 }
-                let (o, a, b) = (ObjectId(m), GraspId(from), GraspId(to));
+                let (o, a, b) = (
+                    ObjectId(m),
+                    GraspId::new(from).unwrap(),
+                    GraspId::new(to).unwrap(),
+                );
                 let (attempts, successes) = counts.get(&(o, a, b)).copied().unwrap_or((0, 0));
                 assert_eq!(planner.model().observed(o, a, b), (attempts, successes));
                 let p0 = planner.model().initial_probability(o, a, b);
@@ -89,7 +93,11 @@ fn replaying_outcomes_gives_an_identical_model_in_any_order() {
     let mut scratch = first.scratch();
     for m in 0..9u8 {
         for (from, to) in [(8, 15), (9, 8), (1, 33), (24, 16)] {
-            let request = PlanRequest::new(ObjectId(m), GraspId(from), GraspId(to));
+            let request = PlanRequest::new(
+                ObjectId(m),
+                GraspId::new(from).unwrap(),
+                GraspId::new(to).unwrap(),
+            );
             let a = first.plan(&request, &mut scratch).unwrap();
             let b = shuffled.plan(&request, &mut scratch).unwrap();
             assert_eq!(
@@ -104,45 +112,52 @@ fn replaying_outcomes_gives_an_identical_model_in_any_order() {
 fn failures_reroute_the_plan_and_successes_open_new_ways() {
     let mut planner = Planner::shipped();
     let can = planner.objects().resolve("can").unwrap();
-    let request = PlanRequest::new(can, GraspId(9), GraspId(8));
+    let request = PlanRequest::new(can, grasp_id!(9), grasp_id!(8));
     let mut scratch = planner.scratch();
     assert_eq!(
-        planner.grasps(&planner.plan(&request, &mut scratch).unwrap()),
-        [9, 8].map(GraspId)
+        (planner.plan(&request, &mut scratch).unwrap())
+            .grasps()
+            .collect::<Vec<_>>(),
+        [grasp_id!(9), grasp_id!(8)]
     );
     for _ in 0..40 {
         planner
             .fold_outcome(Outcome {
                 object: can,
-                from: GraspId(9),
-                to: GraspId(8),
+                from: grasp_id!(9),
+                to: grasp_id!(8),
                 success: false,
             })
             .unwrap();
     }
-    let p = planner.model().probability(can, GraspId(9), GraspId(8));
+    let p = planner.model().probability(can, grasp_id!(9), grasp_id!(8));
     assert_eq!(p, 8.0 / 50.0);
     let rerouted = planner.plan(&request, &mut scratch).unwrap();
-    assert_eq!(rerouted.transitions(), 2, "{:?}", planner.grasps(&rerouted));
+    assert_eq!(
+        rerouted.transitions(),
+        2,
+        "{:?}",
+        rerouted.grasps().collect::<Vec<_>>()
+    );
     // The reverse direction is its own transition and is unchanged.
-    assert_eq!(planner.model().probability(can, GraspId(8), GraspId(9)), 0.8);
+    assert_eq!(planner.model().probability(can, grasp_id!(8), grasp_id!(9)), 0.8);
     // An impossible transition the robot keeps achieving becomes usable.
     let pen = planner.objects().resolve("pen").unwrap();
-    assert_eq!(planner.model().probability(pen, GraspId(8), GraspId(15)), 0.0);
+    assert_eq!(planner.model().probability(pen, grasp_id!(8), grasp_id!(15)), 0.0);
     for _ in 0..90 {
         planner
             .fold_outcome(Outcome {
                 object: pen,
-                from: GraspId(8),
-                to: GraspId(15),
+                from: grasp_id!(8),
+                to: grasp_id!(15),
                 success: true,
             })
             .unwrap();
     }
     let direct = planner
-        .plan(&PlanRequest::new(pen, GraspId(8), GraspId(15)), &mut scratch)
+        .plan(&PlanRequest::new(pen, grasp_id!(8), grasp_id!(15)), &mut scratch)
         .unwrap();
-    assert_eq!(planner.grasps(&direct), [8, 15].map(GraspId));
+    assert_eq!(direct.grasps().collect::<Vec<_>>(), [grasp_id!(8), grasp_id!(15)]);
     assert_eq!(direct.probability(), 0.9);
 }
 
@@ -153,32 +168,22 @@ fn bad_outcomes_are_refused_and_change_nothing() {
     let bad = [
         Outcome {
             object: ObjectId(9),
-            from: GraspId(1),
-            to: GraspId(2),
+            from: grasp_id!(1),
+            to: grasp_id!(2),
             success: true,
         },
         Outcome {
             object: ObjectId(0),
-            from: GraspId(0),
-            to: GraspId(2),
-            success: true,
-        },
-        Outcome {
-            object: ObjectId(0),
-            from: GraspId(1),
-            to: GraspId(34),
-            success: true,
-        },
-        Outcome {
-            object: ObjectId(0),
-            from: GraspId(5),
-            to: GraspId(5),
+            from: grasp_id!(5),
+            to: grasp_id!(5),
             success: true,
         },
     ];
     for o in bad {
         assert!(planner.fold_outcome(o).is_err(), "{o:?}");
     }
+    // Grasps outside 1-33 cannot be made, so cannot be folded.
+    assert!(GraspId::new(0).is_err() && GraspId::new(34).is_err());
     assert_eq!(before, bits(&planner));
 }
 

@@ -55,14 +55,14 @@ fn queries_do_not_allocate() {
     let mut scratch = planner.scratch();
     let pen = planner.objects().resolve("pen").unwrap();
     let can = planner.objects().resolve("can").unwrap();
-    let excluded = [(GraspId(6), GraspId(22)), (GraspId(9), GraspId(22))];
-    let avoided = [GraspId(13)];
+    let excluded = [(grasp_id!(6), grasp_id!(22)), (grasp_id!(9), grasp_id!(22))];
+    let avoided = [grasp_id!(13)];
     let candidates: Vec<Candidate> = (1..=33)
         .cycle()
         .take(MAX_CANDIDATES)
         .enumerate()
         .map(|(i, g)| Candidate {
-            grasp: GraspId(g),
+            grasp: GraspId::new(g).unwrap(),
             quality: Some((i % 10) as f64 / 10.0),
             id: Some(i as u64),
         })
@@ -75,14 +75,23 @@ fn queries_do_not_allocate() {
     planner
         .demonstrate(
             pen,
-            &[GraspId(8), GraspId(6), GraspId(22), GraspId(5), GraspId(15)],
+            &[
+                grasp_id!(8),
+                grasp_id!(6),
+                grasp_id!(22),
+                grasp_id!(5),
+                grasp_id!(15),
+            ],
         )
         .unwrap();
     let count = allocations_in(|| {
         for from in 1..=33 {
             for to in 1..=33 {
                 let plan = planner
-                    .plan(&PlanRequest::new(pen, GraspId(from), GraspId(to)), &mut scratch)
+                    .plan(
+                        &PlanRequest::new(pen, GraspId::new(from).unwrap(), GraspId::new(to).unwrap()),
+                        &mut scratch,
+                    )
                     .unwrap();
                 checksum += plan.probability();
             }
@@ -90,12 +99,15 @@ fn queries_do_not_allocate() {
         let replan = PlanRequest {
             excluded: &excluded,
             avoided: &avoided,
-            ..PlanRequest::new(pen, GraspId(8), GraspId(15))
+            ..PlanRequest::new(pen, grasp_id!(8), grasp_id!(15))
         };
         checksum += planner.plan(&replan, &mut scratch).unwrap().probability();
         for from in 1..=33 {
             let walk = planner
-                .plan_demonstrated(&PlanRequest::new(pen, GraspId(from), GraspId(15)), &mut scratch)
+                .plan_demonstrated(
+                    &PlanRequest::new(pen, GraspId::new(from).unwrap(), grasp_id!(15)),
+                    &mut scratch,
+                )
                 .unwrap();
             checksum += walk.probability();
         }
@@ -113,7 +125,15 @@ fn queries_do_not_allocate() {
             MergeMethod::Weighted { quality_weight: 0.3 },
         ] {
             let n = planner
-                .rank(can, GraspId(8), &candidates, method, &mut ranked)
+                .rank(
+                    &RankRequest {
+                        object: can,
+                        task: grasp_id!(8),
+                        candidates: &candidates,
+                        method,
+                    },
+                    &mut ranked,
+                )
                 .unwrap();
             checksum += ranked[..n][0].relevance;
         }
@@ -125,8 +145,8 @@ fn queries_do_not_allocate() {
         planner
             .fold_outcome(Outcome {
                 object: can,
-                from: GraspId(9),
-                to: GraspId(8),
+                from: grasp_id!(9),
+                to: grasp_id!(8),
                 success: true,
             })
             .unwrap();

@@ -12,19 +12,19 @@ fn from_equal_to_is_one_grasp_and_unreachable_is_not_an_error() {
     let mut scratch = planner.scratch();
     let pen = pen(&planner);
     let same = planner
-        .plan(&PlanRequest::new(pen, GraspId(8), GraspId(8)), &mut scratch)
+        .plan(&PlanRequest::new(pen, grasp_id!(8), grasp_id!(8)), &mut scratch)
         .unwrap();
     assert_eq!((same.states().len(), same.probability()), (1, 1.0));
     // Grasp 1 (large diameter) is not compatible with a pen: nothing leads from it.
     let none = planner
-        .plan(&PlanRequest::new(pen, GraspId(1), GraspId(15)), &mut scratch)
+        .plan(&PlanRequest::new(pen, grasp_id!(1), grasp_id!(15)), &mut scratch)
         .unwrap();
     assert!(none.is_unreachable());
     assert_eq!((none.probability(), none.states().len()), (0.0, 0));
     // A horizon too short for any sequence.
     let short = PlanRequest {
         horizon: Some(1),
-        ..PlanRequest::new(pen, GraspId(8), GraspId(15))
+        ..PlanRequest::new(pen, grasp_id!(8), grasp_id!(15))
     };
     assert!(planner.plan(&short, &mut scratch).unwrap().is_unreachable());
 }
@@ -34,42 +34,48 @@ fn replanning_respects_exclusions_and_avoided_grasps() {
     let planner = Planner::shipped();
     let mut scratch = planner.scratch();
     let pen = pen(&planner);
-    let excluded = [(GraspId(6), GraspId(22))];
+    let excluded = [(grasp_id!(6), grasp_id!(22))];
     let request = PlanRequest {
         excluded: &excluded,
-        ..PlanRequest::new(pen, GraspId(8), GraspId(15))
+        ..PlanRequest::new(pen, grasp_id!(8), grasp_id!(15))
     };
     let plan = planner.plan(&request, &mut scratch).unwrap();
-    let grasps = planner.grasps(&plan);
+    let grasps = plan.grasps().collect::<Vec<_>>();
     assert!(
         !grasps
             .windows(2)
-            .any(|w| (w[0], w[1]) == (GraspId(6), GraspId(22))),
+            .any(|w| (w[0], w[1]) == (grasp_id!(6), grasp_id!(22))),
         "{grasps:?}"
     );
     assert!(
         (plan.probability() - 0.4096).abs() < 1e-12,
         "another route of four simple steps"
     );
-    let avoided = [GraspId(22)];
+    let avoided = [grasp_id!(22)];
     let request = PlanRequest {
         avoided: &avoided,
-        ..PlanRequest::new(pen, GraspId(8), GraspId(15))
+        ..PlanRequest::new(pen, grasp_id!(8), grasp_id!(15))
     };
     let plan = planner.plan(&request, &mut scratch).unwrap();
-    assert!(!planner.grasps(&plan).contains(&GraspId(22)));
+    assert!(!plan.grasps().collect::<Vec<_>>().contains(&grasp_id!(22)));
     assert!(plan.probability() < 0.4096 && plan.probability() > 0.0);
     // The task itself cannot be avoided; the start may be (the hand is there).
-    let avoided = [GraspId(15)];
+    let avoided = [grasp_id!(15)];
     let request = PlanRequest {
         avoided: &avoided,
-        ..PlanRequest::new(pen, GraspId(8), GraspId(15))
+        ..PlanRequest::new(pen, grasp_id!(8), grasp_id!(15))
     };
-    assert_eq!(planner.plan(&request, &mut scratch), Err(PlanError::TaskAvoided));
-    let avoided = [GraspId(8)];
+    assert_eq!(
+        planner.plan(&request, &mut scratch),
+        Err(PlanError::TaskAvoided {
+            index: 0,
+            grasp: grasp_id!(15)
+        })
+    );
+    let avoided = [grasp_id!(8)];
     let request = PlanRequest {
         avoided: &avoided,
-        ..PlanRequest::new(pen, GraspId(8), GraspId(15))
+        ..PlanRequest::new(pen, grasp_id!(8), grasp_id!(15))
     };
     assert!(!planner.plan(&request, &mut scratch).unwrap().is_unreachable());
 }
@@ -79,7 +85,7 @@ fn bad_requests_name_the_bad_field() {
     let planner = Planner::shipped();
     let mut scratch = planner.scratch();
     let pen = pen(&planner);
-    let base = PlanRequest::new(pen, GraspId(8), GraspId(15));
+    let base = PlanRequest::new(pen, grasp_id!(8), grasp_id!(15));
     let plan = |r: PlanRequest<'_>, s: &mut Scratch| planner.plan(&r, s);
     assert_eq!(
         plan(
@@ -91,25 +97,28 @@ fn bad_requests_name_the_bad_field() {
         ),
         Err(PlanError::Object(ObjectId(9)))
     );
+    // Ids outside 1-33 cannot be made at all; grasps beyond a smaller taxonomy are
+    // named by the check a planner runs.
+    assert!(GraspId::new(0).is_err() && GraspId::new(34).is_err());
+    let small = CatalogSize {
+        grasps: 30,
+        objects: 9,
+    };
     assert_eq!(
-        plan(
-            PlanRequest {
-                from: GraspId(0),
-                ..base
-            },
-            &mut scratch
-        ),
-        Err(PlanError::From(GraspId(0)))
+        PlanRequest {
+            from: grasp_id!(31),
+            ..base
+        }
+        .check(small, 0),
+        Err(PlanError::From(grasp_id!(31)))
     );
     assert_eq!(
-        plan(
-            PlanRequest {
-                to: GraspId(34),
-                ..base
-            },
-            &mut scratch
-        ),
-        Err(PlanError::To(GraspId(34)))
+        PlanRequest {
+            to: grasp_id!(33),
+            ..base
+        }
+        .check(small, 0),
+        Err(PlanError::To(grasp_id!(33)))
     );
     assert_eq!(
         plan(
@@ -131,7 +140,20 @@ fn bad_requests_name_the_bad_field() {
         ),
         Err(PlanError::Horizon(33))
     );
-    let excluded = [(GraspId(1), GraspId(2)), (GraspId(1), GraspId(40))];
+    let excluded = [(grasp_id!(1), grasp_id!(2)), (grasp_id!(1), grasp_id!(31))];
+    assert_eq!(
+        PlanRequest {
+            excluded: &excluded,
+            ..base
+        }
+        .check(small, 0),
+        Err(PlanError::Excluded {
+            index: 1,
+            from: grasp_id!(1),
+            to: grasp_id!(31)
+        })
+    );
+    let excluded = [(grasp_id!(1), grasp_id!(2)), (grasp_id!(5), grasp_id!(5))];
     assert_eq!(
         plan(
             PlanRequest {
@@ -140,9 +162,12 @@ fn bad_requests_name_the_bad_field() {
             },
             &mut scratch
         ),
-        Err(PlanError::Excluded { index: 1 })
+        Err(PlanError::ExcludedStay {
+            index: 1,
+            grasp: grasp_id!(5)
+        })
     );
-    let many = [(GraspId(1), GraspId(2)); MAX_EXCLUDED + 1];
+    let many = [(grasp_id!(1), grasp_id!(2)); MAX_EXCLUDED + 1];
     assert_eq!(
         plan(
             PlanRequest {
@@ -153,16 +178,17 @@ fn bad_requests_name_the_bad_field() {
         ),
         Err(PlanError::TooManyExcluded(MAX_EXCLUDED + 1))
     );
-    let avoided = [GraspId(200)];
+    let avoided = [grasp_id!(32)];
     assert_eq!(
-        plan(
-            PlanRequest {
-                avoided: &avoided,
-                ..base
-            },
-            &mut scratch
-        ),
-        Err(PlanError::Avoided { index: 0 })
+        PlanRequest {
+            avoided: &avoided,
+            ..base
+        }
+        .check(small, 0),
+        Err(PlanError::Avoided {
+            index: 0,
+            grasp: grasp_id!(32)
+        })
     );
     let mut out = [Plan::UNREACHABLE; MAX_ALTERNATIVES + 1];
     for k in [0, MAX_ALTERNATIVES + 1] {
@@ -178,7 +204,7 @@ fn alternatives_are_distinct_ordered_and_start_with_the_plan() {
     let planner = Planner::shipped();
     let mut scratch = planner.scratch();
     let pen = pen(&planner);
-    let request = PlanRequest::new(pen, GraspId(8), GraspId(15));
+    let request = PlanRequest::new(pen, grasp_id!(8), grasp_id!(15));
     let mut out = [Plan::UNREACHABLE; 10];
     let n = planner
         .alternatives(&request, 10, &mut scratch, &mut out)
@@ -197,7 +223,7 @@ fn alternatives_are_distinct_ordered_and_start_with_the_plan() {
         assert_eq!(seen.len(), a.states().len(), "loopless");
     }
     // With an exclusion, no alternative uses it.
-    let excluded = [(GraspId(22), GraspId(2))];
+    let excluded = [(grasp_id!(22), grasp_id!(2))];
     let constrained = PlanRequest {
         excluded: &excluded,
         ..request
@@ -206,8 +232,11 @@ fn alternatives_are_distinct_ordered_and_start_with_the_plan() {
         .alternatives(&constrained, 5, &mut scratch, &mut out)
         .unwrap();
     for a in &out[..n] {
-        let g = planner.grasps(a);
-        assert!(!g.windows(2).any(|w| (w[0], w[1]) == (GraspId(22), GraspId(2))));
+        let g = a.grasps().collect::<Vec<_>>();
+        assert!(
+            !g.windows(2)
+                .any(|w| (w[0], w[1]) == (grasp_id!(22), grasp_id!(2)))
+        );
     }
 }
 
@@ -216,7 +245,7 @@ fn ranking_follows_the_three_merge_methods() {
     let planner = Planner::shipped();
     let can = planner.objects().resolve("can").unwrap();
     let c = |g: u8, q: Option<f64>| Candidate {
-        grasp: GraspId(g),
+        grasp: GraspId::new(g).unwrap(),
         quality: q,
         id: Some(u64::from(g)),
     };
@@ -231,12 +260,20 @@ fn ranking_follows_the_three_merge_methods() {
     let mut out = [RankedCandidate::EMPTY; 5];
     let order = |out: &[RankedCandidate]| {
         out.iter()
-            .map(|r| (r.candidate.grasp.0, r.candidate.quality))
+            .map(|r| (r.candidate.grasp.get(), r.candidate.quality))
             .collect::<Vec<_>>()
     };
 
     planner
-        .rank(can, GraspId(8), &candidates, MergeMethod::default(), &mut out)
+        .rank(
+            &RankRequest {
+                object: can,
+                task: grasp_id!(8),
+                candidates: &candidates,
+                method: MergeMethod::default(),
+            },
+            &mut out,
+        )
         .unwrap();
     // Quality >= 0.5 (or unknown) first, by relevance, ties by quality; then the rest.
     assert_eq!(
@@ -250,14 +287,19 @@ fn ranking_follows_the_three_merge_methods() {
         ]
     );
     assert!(out[..4].iter().all(|r| r.selected) && !out[4].selected);
-    assert_eq!(planner.grasps(&out[0].plan), [9, 8].map(GraspId));
+    assert_eq!(
+        out[0].plan.grasps().collect::<Vec<_>>(),
+        [grasp_id!(9), grasp_id!(8)]
+    );
 
     planner
         .rank(
-            can,
-            GraspId(8),
-            &candidates,
-            MergeMethod::RelevanceFirst { threshold: 0.5 },
+            &RankRequest {
+                object: can,
+                task: grasp_id!(8),
+                candidates: &candidates,
+                method: MergeMethod::RelevanceFirst { threshold: 0.5 },
+            },
             &mut out,
         )
         .unwrap();
@@ -266,43 +308,76 @@ fn ranking_follows_the_three_merge_methods() {
         order(&out)[..3],
         [(9, Some(0.7)), (14, Some(0.6)), (9, Some(0.4))]
     );
-    assert_eq!(out[4].candidate.grasp, GraspId(1));
+    assert_eq!(out[4].candidate.grasp, grasp_id!(1));
 
     planner
         .rank(
-            can,
-            GraspId(8),
-            &candidates,
-            MergeMethod::Weighted { quality_weight: 0.9 },
+            &RankRequest {
+                object: can,
+                task: grasp_id!(8),
+                candidates: &candidates,
+                method: MergeMethod::Weighted { quality_weight: 0.9 },
+            },
             &mut out,
         )
         .unwrap();
     // Quality dominates: 0.9 * 0.95 + 0.1 * 0.16 = 0.871 beats 0.9 * 0.7 + 0.1 * 0.8 = 0.71.
-    assert_eq!(out[0].candidate.grasp, GraspId(1));
+    assert_eq!(out[0].candidate.grasp, grasp_id!(1));
     assert!((out[0].score - (0.9 * 0.95 + 0.1 * out[0].relevance)).abs() < 1e-12);
 
     for bad in [f64::NAN, -0.1, 1.5] {
         let candidates = [c(9, Some(bad))];
         assert!(
             planner
-                .rank(can, GraspId(8), &candidates, MergeMethod::default(), &mut out)
+                .rank(
+                    &RankRequest {
+                        object: can,
+                        task: grasp_id!(8),
+                        candidates: &candidates,
+                        method: MergeMethod::default()
+                    },
+                    &mut out
+                )
                 .is_err()
         );
     }
     assert!(
         planner
-            .rank(can, GraspId(8), &[], MergeMethod::default(), &mut out)
+            .rank(
+                &RankRequest {
+                    object: can,
+                    task: grasp_id!(8),
+                    candidates: &[],
+                    method: MergeMethod::default()
+                },
+                &mut out
+            )
             .is_err()
     );
-    assert!(
-        planner
-            .rank(can, GraspId(8), &[c(34, None)], MergeMethod::default(), &mut out)
-            .is_err()
+    // A candidate grasp beyond the taxonomy is named with its position.
+    let far = [c(9, None), c(32, None)];
+    assert_eq!(
+        RankRequest::new(can, grasp_id!(8), &far).check(CatalogSize {
+            grasps: 30,
+            objects: 9
+        }),
+        Err(RankError::CandidateGrasp {
+            index: 1,
+            grasp: grasp_id!(32)
+        })
     );
     let nan = MergeMethod::QualityFirst { threshold: f64::NAN };
     assert!(
         planner
-            .rank(can, GraspId(8), &[c(9, None)], nan, &mut out)
+            .rank(
+                &RankRequest {
+                    object: can,
+                    task: grasp_id!(8),
+                    candidates: &[c(9, None)],
+                    method: nan
+                },
+                &mut out
+            )
             .is_err()
     );
 }
@@ -313,7 +388,7 @@ fn stochastic_policy_is_normalised_q_star() {
     let pen = pen(&planner);
     let n = 33;
     let mut q = vec![0.0; n];
-    let (state, task) = (GraspId(8).index(), GraspId(15).index());
+    let (state, task) = (grasp_id!(8).index(), grasp_id!(15).index());
     let total = planner
         .policies()
         .action_distribution(planner.model(), pen, state, task, &mut q);

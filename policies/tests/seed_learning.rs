@@ -1,6 +1,7 @@
 //! The seed's learning-from-demonstration observations (5.1.1), with fixed seeds and
 //! sensible margins. Sizes are reduced from the seed's to keep the suite short.
 
+use inhand_policies::sim::*;
 use inhand_policies::*;
 use rand::SeedableRng;
 
@@ -195,7 +196,7 @@ fn the_learned_policy_starts_as_algorithm_1_and_plans_like_the_model() {
     let walk = policy.greedy_sequence(7, 14, 9).unwrap();
     let plan = planner
         .plan(
-            &PlanRequest::new(pen, GraspId(8), GraspId(15)),
+            &PlanRequest::new(pen, grasp_id!(8), grasp_id!(15)),
             &mut planner.scratch(),
         )
         .unwrap();

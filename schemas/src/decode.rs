@@ -5,7 +5,8 @@
 
 use crate::wire::*;
 use inhand_policies::{
-    Candidate, DemonstrationError, GraspId, MAX_HORIZON, MergeMethod, ObjectId, Outcome, Planner,
+    Candidate, Demonstration, DemonstrationError, GraspId, MAX_HORIZON, MergeMethod, ObjectId, Outcome,
+    Planner,
 };
 
 /// Why a request was refused: a status and the field (and list position) at fault.
@@ -71,7 +72,9 @@ fn object(planner: &Planner, value: u32) -> Result<ObjectId, Rejection> {
 
 fn grasp(planner: &Planner, value: u32, field: u32, index: usize) -> Result<GraspId, Rejection> {
     match u8::try_from(value) {
-        Ok(v) if planner.taxonomy().grasp(GraspId(v)).is_some() => Ok(GraspId(v)),
+        Ok(v) if GraspId::new(v).is_ok_and(|g| planner.taxonomy().grasp(g).is_some()) => {
+            GraspId::new(v).map_err(|_| Rejection::invalid(field, index))
+        }
         _ => Err(Rejection::invalid(field, index)),
     }
 }
@@ -136,7 +139,7 @@ pub fn plan(request: &PlanRequest, planner: &Planner) -> Result<PlanQuery, Rejec
     if avoided_count > MAX_AVOIDED {
         return Err(Rejection::capacity(field::AVOIDED_COUNT));
     }
-    let mut excluded = [(GraspId(0), GraspId(0)); MAX_EXCLUDED];
+    let mut excluded = [(inhand_policies::grasp_id!(1), inhand_policies::grasp_id!(1)); MAX_EXCLUDED];
     for (i, [a, b]) in request.excluded[..excluded_count].iter().enumerate() {
         let pair = (
             grasp(planner, *a, field::EXCLUDED, i)?,
@@ -147,7 +150,7 @@ pub fn plan(request: &PlanRequest, planner: &Planner) -> Result<PlanQuery, Rejec
         }
         excluded[i] = pair;
     }
-    let mut avoided = [GraspId(0); MAX_AVOIDED];
+    let mut avoided = [inhand_policies::grasp_id!(1); MAX_AVOIDED];
     for (i, g) in request.avoided[..avoided_count].iter().enumerate() {
         avoided[i] = grasp(planner, *g, field::AVOIDED, i)?;
         if avoided[i] == to && from != to {
@@ -210,7 +213,7 @@ pub fn rank(request: &RankRequest, planner: &Planner) -> Result<RankQuery, Rejec
         return Err(Rejection::invalid(field::CANDIDATE_COUNT, 0));
     }
     let mut candidates = [Candidate {
-        grasp: GraspId(0),
+        grasp: inhand_policies::grasp_id!(1),
         quality: None,
         id: None,
     }; MAX_CANDIDATES];
@@ -278,24 +281,6 @@ pub fn outcome(request: &OutcomeRequest, planner: &Planner) -> Result<Outcome, R
     })
 }
 
-/// A validated demonstration: the object and `grasps[..len]`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Demonstration {
-    /// Object class.
-    pub object: ObjectId,
-    /// Grasps used.
-    pub len: usize,
-    /// The sequence, `grasps[..len]`.
-    pub grasps: [GraspId; MAX_PLAN_GRASPS],
-}
-
-impl Demonstration {
-    /// The sequence.
-    pub fn sequence(&self) -> &[GraspId] {
-        &self.grasps[..self.len]
-    }
-}
-
 /// Validates a demonstration event.
 ///
 /// # Real-time
@@ -313,22 +298,23 @@ pub fn demonstration(request: &DemonstrationRequest, planner: &Planner) -> Resul
     if len < 2 {
         return Err(Rejection::invalid(field::GRASP_COUNT, 0));
     }
-    let mut grasps = [GraspId(0); MAX_PLAN_GRASPS];
+    let mut grasps = [inhand_policies::grasp_id!(1); MAX_PLAN_GRASPS];
     for (i, g) in request.grasps[..len].iter().enumerate() {
         grasps[i] = grasp(planner, *g, field::GRASPS, i)?;
     }
-    let d = Demonstration { object, len, grasps };
+    let rejection = |e: DemonstrationError| match e {
+        DemonstrationError::Grasp { index, .. }
+        | DemonstrationError::Repeated { index, .. }
+        | DemonstrationError::TaskBeforeEnd { index, .. } => Rejection::invalid(field::GRASPS, index),
+        DemonstrationError::Object(_) => Rejection::invalid(field::OBJECT, 0),
+        DemonstrationError::Length { .. } | DemonstrationError::Count => {
+            Rejection::invalid(field::GRASP_COUNT, 0)
+        }
+    };
+    let d = Demonstration::new(object, &grasps[..len]).map_err(rejection)?;
     planner
         .check_demonstration(object, d.sequence())
-        .map_err(|e| match e {
-            DemonstrationError::Grasp { index, .. }
-            | DemonstrationError::Repeated { index, .. }
-            | DemonstrationError::TaskBeforeEnd { index, .. } => Rejection::invalid(field::GRASPS, index),
-            DemonstrationError::Object(_) => Rejection::invalid(field::OBJECT, 0),
-            DemonstrationError::Length { .. } | DemonstrationError::Count => {
-                Rejection::invalid(field::GRASP_COUNT, 0)
-            }
-        })?;
+        .map_err(rejection)?;
     Ok(d)
 }
 

@@ -26,7 +26,7 @@ pub fn write_plan(plan: &Plan, out: &mut WirePlan) {
 /// No allocation.
 pub fn write_ranked(r: &RankedCandidate, out: &mut WireRanked) {
     out.candidate = WireCandidate {
-        grasp: u32::from(r.candidate.grasp.0),
+        grasp: u32::from(r.candidate.grasp.get()),
         has_quality: u32::from(r.candidate.quality.is_some()),
         quality: r.candidate.quality.unwrap_or(0.0),
         id: r.candidate.id.unwrap_or(0),

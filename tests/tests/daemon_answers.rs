@@ -2,6 +2,7 @@
 //! exactly as the core folds them and the next queries see the new generation.
 
 use inhand_client::{CallError, PlanQuery, Planner as Client};
+use inhand_policies::grasp_id;
 use inhand_policies::{Candidate, GraspId, MergeMethod, ObjectId, Outcome, Plan, PlanRequest, Planner};
 use inhand_tests::harness::Daemon;
 
@@ -22,15 +23,19 @@ fn check_answers(mode: &str) {
     let mut client = Client::connect(&daemon.prefix).unwrap();
     for m in 0..9u8 {
         for (from, to) in [(8, 15), (9, 8), (1, 33), (24, 16), (5, 5), (1, 2)] {
-            let (object, from, to) = (ObjectId(m), GraspId(from), GraspId(to));
+            let (object, from, to) = (
+                ObjectId(m),
+                GraspId::new(from).unwrap(),
+                GraspId::new(to).unwrap(),
+            );
             let answer = client.plan(&PlanQuery::new(object, from, to)).unwrap();
             assert_eq!(answer.generation, 1);
             let expected = core
                 .plan(&PlanRequest::new(object, from, to), &mut scratch)
                 .unwrap();
             assert!(same(&answer.value, &expected), "{mode}: {m} {from}->{to}");
-            let excluded = [(GraspId(6), GraspId(22))];
-            let avoided = [GraspId(9)];
+            let excluded = [(grasp_id!(6), grasp_id!(22))];
+            let avoided = [grasp_id!(9)];
             let q = PlanQuery {
                 excluded: &excluded,
                 avoided: &avoided,
@@ -43,7 +48,7 @@ fn check_answers(mode: &str) {
                 horizon: Some(7),
                 ..PlanRequest::new(object, from, to)
             };
-            if to != GraspId(9) {
+            if to != grasp_id!(9) {
                 let answer = client.alternatives(&q, 4).unwrap();
                 let mut expected = [Plan::UNREACHABLE; 4];
                 let n = core.alternatives(&r, 4, &mut scratch, &mut expected).unwrap();
@@ -56,17 +61,17 @@ fn check_answers(mode: &str) {
     }
     let candidates = [
         Candidate {
-            grasp: GraspId(9),
+            grasp: grasp_id!(9),
             quality: Some(0.7),
             id: Some(1),
         },
         Candidate {
-            grasp: GraspId(6),
+            grasp: grasp_id!(6),
             quality: Some(0.9),
             id: None,
         },
         Candidate {
-            grasp: GraspId(1),
+            grasp: grasp_id!(1),
             quality: None,
             id: Some(3),
         },
@@ -77,10 +82,18 @@ fn check_answers(mode: &str) {
         MergeMethod::RelevanceFirst { threshold: 0.3 },
         MergeMethod::Weighted { quality_weight: 0.4 },
     ] {
-        let answer = client.rank(can, GraspId(8), &candidates, method).unwrap();
+        let answer = client.rank(can, grasp_id!(8), &candidates, method).unwrap();
         let mut expected = [inhand_policies::RankedCandidate::EMPTY; 3];
-        core.rank(can, GraspId(8), &candidates, method, &mut expected)
-            .unwrap();
+        core.rank(
+            &inhand_policies::RankRequest {
+                object: can,
+                task: grasp_id!(8),
+                candidates: &candidates,
+                method,
+            },
+            &mut expected,
+        )
+        .unwrap();
         let got: Vec<_> = answer
             .value
             .iter()
@@ -130,8 +143,8 @@ fn outcomes_fold_like_the_core_and_new_generations_are_seen() {
     for k in 0..30 {
         let outcome = Outcome {
             object: can,
-            from: GraspId(9),
-            to: GraspId(8),
+            from: grasp_id!(9),
+            to: grasp_id!(8),
             success: k % 5 == 0,
         };
         let ack = client.report(outcome).unwrap();
@@ -142,10 +155,12 @@ fn outcomes_fold_like_the_core_and_new_generations_are_seen() {
         last_generation = ack.generation;
         core.fold_outcome(outcome).unwrap();
         // The next query sees at least the acknowledged generation, and the core's answer.
-        let answer = client.plan(&PlanQuery::new(can, GraspId(9), GraspId(8))).unwrap();
+        let answer = client
+            .plan(&PlanQuery::new(can, grasp_id!(9), grasp_id!(8)))
+            .unwrap();
         assert!(answer.generation >= ack.generation);
         let expected = core
-            .plan(&PlanRequest::new(can, GraspId(9), GraspId(8)), &mut scratch)
+            .plan(&PlanRequest::new(can, grasp_id!(9), grasp_id!(8)), &mut scratch)
             .unwrap();
         assert!(same(&answer.value, &expected), "after {} events", k + 1);
     }
@@ -155,14 +170,16 @@ fn outcomes_fold_like_the_core_and_new_generations_are_seen() {
     assert_eq!((model.attempts[cell], model.successes[cell]), (30, 6));
     assert_eq!(
         model.p[cell].to_bits(),
-        core.model().probability(can, GraspId(9), GraspId(8)).to_bits()
+        core.model()
+            .probability(can, grasp_id!(9), grasp_id!(8))
+            .to_bits()
     );
     let stats = client.stats().unwrap().value;
     assert_eq!(stats.events_folded, 30);
     assert_eq!(stats.model_fingerprint, core.model().fingerprint());
     // The plan moved away from the failing direct transition.
     let plan = client
-        .plan(&PlanQuery::new(can, GraspId(9), GraspId(8)))
+        .plan(&PlanQuery::new(can, grasp_id!(9), grasp_id!(8)))
         .unwrap()
         .value;
     assert!(plan.transitions() >= 2, "{:?}", plan.states());
@@ -170,22 +187,17 @@ fn outcomes_fold_like_the_core_and_new_generations_are_seen() {
     for bad in [
         Outcome {
             object: can,
-            from: GraspId(9),
-            to: GraspId(9),
+            from: grasp_id!(9),
+            to: grasp_id!(9),
             success: true,
         },
         Outcome {
             object: ObjectId(9),
-            from: GraspId(9),
-            to: GraspId(8),
+            from: grasp_id!(9),
+            to: grasp_id!(8),
             success: true,
         },
-        Outcome {
-            object: can,
-            from: GraspId(0),
-            to: GraspId(8),
-            success: true,
-        },
+        // (A grasp outside 1-33 cannot be made; daemon_bad_input sends one raw.)
     ] {
         assert!(
             matches!(client.report(bad), Err(CallError::Rejected { .. })),
@@ -208,8 +220,8 @@ fn sigterm_folds_what_was_accepted_and_exits_0() {
         for k in 0..10_000u32 {
             let outcome = Outcome {
                 object: ObjectId(8),
-                from: GraspId(9),
-                to: GraspId(8),
+                from: grasp_id!(9),
+                to: grasp_id!(8),
                 success: k % 2 == 0,
             };
             match client.report(outcome) {

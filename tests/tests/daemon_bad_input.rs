@@ -2,7 +2,8 @@
 //! field; arbitrary bytes never crash or wedge the daemon, and valid requests
 //! interleaved with them keep getting correct answers.
 
-use inhand_policies::{GraspId, ObjectId, PlanRequest as CoreRequest, Planner};
+use inhand_policies::grasp_id;
+use inhand_policies::{ObjectId, PlanRequest as CoreRequest, Planner};
 use inhand_schemas::*;
 use inhand_tests::harness::{Daemon, RawClient};
 use proptest::prelude::*;
@@ -576,7 +577,7 @@ fn arbitrary_bytes_never_crash_or_wedge_the_daemon() {
     let mut scratch = core.scratch();
     let expected = core
         .plan(
-            &CoreRequest::new(ObjectId(2), GraspId(8), GraspId(15)),
+            &CoreRequest::new(ObjectId(2), grasp_id!(8), grasp_id!(15)),
             &mut scratch,
         )
         .unwrap();

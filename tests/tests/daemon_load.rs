@@ -22,7 +22,7 @@ fn seq(v: &Value) -> Vec<u64> {
 }
 
 fn grasp(v: &Value) -> GraspId {
-    GraspId(v.as_u64().unwrap() as u8)
+    GraspId::new(v.as_u64().unwrap() as u8).unwrap()
 }
 
 fn check(core: &Planner, line: &Value) {
@@ -70,17 +70,19 @@ fn check(core: &Planner, line: &Value) {
                 .iter()
                 .enumerate()
                 .map(|(k, c)| Candidate {
-                    grasp: GraspId(c[0].as_f64().unwrap() as u8),
+                    grasp: GraspId::new(c[0].as_f64().unwrap() as u8).unwrap(),
                     quality: Some(c[1].as_f64().unwrap()),
                     id: Some(k as u64),
                 })
                 .collect();
             let mut out = vec![RankedCandidate::EMPTY; candidates.len()];
             core.rank(
-                object,
-                grasp(&line["to"]),
-                &candidates,
-                MergeMethod::default(),
+                &inhand_policies::RankRequest {
+                    object,
+                    task: grasp(&line["to"]),
+                    candidates: &candidates,
+                    method: MergeMethod::default(),
+                },
                 &mut out,
             )
             .unwrap();
@@ -130,8 +132,8 @@ fn eight_clients_and_an_event_stream_get_answers_of_the_generation_they_name() {
     while running || k < 20 {
         let outcome = Outcome {
             object: ObjectId((k % 9) as u8),
-            from: GraspId(1 + (k * 7 % 33) as u8),
-            to: GraspId(1 + ((k * 7 + 1 + k % 5) % 33) as u8),
+            from: GraspId::new(1 + (k * 7 % 33) as u8).unwrap(),
+            to: GraspId::new(1 + ((k * 7 + 1 + k % 5) % 33) as u8).unwrap(),
             success: !k.is_multiple_of(3),
         };
         let ack = reporter.report(outcome).unwrap();

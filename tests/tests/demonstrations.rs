@@ -3,6 +3,7 @@
 //! survive kill -9 and clean restarts, and `suggest` asks for what is still uncertain.
 
 use inhand_client::{CallError, Planner as Client};
+use inhand_policies::grasp_id;
 use inhand_policies::{GraspId, ObjectId, Outcome, PlanRequest, Planner};
 use inhand_tests::harness::{Daemon, inhand};
 use serde_json::Value;
@@ -46,7 +47,7 @@ fn demonstrated_plan(prefix: Option<&str>, extra: &[&str]) -> Value {
 }
 
 fn route() -> Vec<GraspId> {
-    ROUTE.iter().map(|&g| GraspId(g)).collect()
+    ROUTE.iter().map(|&g| GraspId::new(g).unwrap()).collect()
 }
 
 /// The daemon's demonstrated walks from every grasp to 15 for the pen, as
@@ -55,7 +56,7 @@ fn walks_to_15(client: &mut Client, pen: ObjectId) -> Vec<(Vec<u16>, u64)> {
     (1..=33)
         .map(|from| {
             let plan = client
-                .plan_demonstrated(&PlanRequest::new(pen, GraspId(from), GraspId(15)))
+                .plan_demonstrated(&PlanRequest::new(pen, GraspId::new(from).unwrap(), grasp_id!(15)))
                 .unwrap()
                 .value;
             (plan.states().to_vec(), plan.probability().to_bits())
@@ -112,8 +113,8 @@ fn demonstrations_teach_the_daemons_policy_and_survive_kill_9_and_restarts() {
         // Outcomes of another object interleave in the same log.
         let trial = Outcome {
             object: can,
-            from: GraspId(9),
-            to: GraspId(8),
+            from: grasp_id!(9),
+            to: grasp_id!(8),
             success: k % 3 != 0,
         };
         client.report(trial).unwrap();
@@ -142,7 +143,10 @@ fn demonstrations_teach_the_daemons_policy_and_survive_kill_9_and_restarts() {
     let expected: Vec<(Vec<u16>, u64)> = (1..=33)
         .map(|from| {
             let plan = core
-                .plan_demonstrated(&PlanRequest::new(pen, GraspId(from), GraspId(15)), &mut scratch)
+                .plan_demonstrated(
+                    &PlanRequest::new(pen, GraspId::new(from).unwrap(), grasp_id!(15)),
+                    &mut scratch,
+                )
                 .unwrap();
             (plan.states().to_vec(), plan.probability().to_bits())
         })
@@ -211,14 +215,14 @@ fn suggest_asks_for_what_demonstrations_have_not_settled() {
     let mut client = Client::connect(&prefix).unwrap();
     let orange = Planner::shipped().objects().resolve("orange").unwrap();
     let plan = client
-        .plan(&PlanRequest::new(orange, GraspId(state), GraspId(task)))
+        .plan(&PlanRequest::new(
+            orange,
+            GraspId::new(state).unwrap(),
+            GraspId::new(task).unwrap(),
+        ))
         .unwrap()
         .value;
-    let shown: Vec<GraspId> = plan
-        .states()
-        .iter()
-        .map(|&s| GraspId::from_index(usize::from(s)))
-        .collect();
+    let shown: Vec<GraspId> = plan.grasps().collect();
     assert!(
         shown.len() >= 2,
         "the most uncertain parent set can reach its task"
@@ -285,7 +289,7 @@ fn bad_demonstrations_are_refused_with_a_clear_error() {
     // The library refuses what the daemon refuses, naming the field.
     let mut client = Client::connect(&prefix).unwrap();
     let pen = ObjectId(2);
-    match client.demonstrate(pen, &[GraspId(8), GraspId(6), GraspId(6), GraspId(15)]) {
+    match client.demonstrate(pen, &[grasp_id!(8), grasp_id!(6), grasp_id!(6), grasp_id!(15)]) {
         Err(CallError::Rejected { field, index, .. }) => {
             assert_eq!((field, index), (inhand_schemas::field::GRASPS, 2));
         }
@@ -303,13 +307,9 @@ fn the_policy_prior_weight_is_the_daemons_setting() {
     assert_eq!(client.demonstrations(pen).unwrap().value.policy_prior_weight, 0.5);
     // Half an imaginary demonstration: one real one decides the walk.
     let walk = client
-        .plan_demonstrated(&PlanRequest::new(pen, GraspId(8), GraspId(15)))
+        .plan_demonstrated(&PlanRequest::new(pen, grasp_id!(8), grasp_id!(15)))
         .unwrap()
         .value;
-    let grasps: Vec<u8> = walk
-        .states()
-        .iter()
-        .map(|&s| GraspId::from_index(usize::from(s)).0)
-        .collect();
+    let grasps: Vec<u8> = walk.grasps().map(GraspId::get).collect();
     assert_eq!(grasps, ROUTE);
 }

@@ -14,8 +14,8 @@ fn outcome(k: u64) -> Outcome {
     let to = 1 + ((k * 5 + 1 + k % 7) % 33) as u8;
     Outcome {
         object: ObjectId((k % 9) as u8),
-        from: GraspId(from),
-        to: GraspId(if to == from { to % 33 + 1 } else { to }),
+        from: GraspId::new(from).unwrap(),
+        to: GraspId::new(if to == from { to % 33 + 1 } else { to }).unwrap(),
         success: k.is_multiple_of(3),
     }
 }

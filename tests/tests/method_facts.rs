@@ -2,7 +2,7 @@
 //! provenance (the shipped file is exactly what the documented rules derive).
 
 use inhand_policies::{
-    Category, ExpertTable, GraspId, OVERRIDES, PlanRequest, Planner, Taxonomy, derive_table,
+    Category, ExpertTable, GraspId, OVERRIDES, PlanRequest, Planner, Taxonomy, derive_table, grasp_id,
 };
 
 const PRIOR_DOC: &str = include_str!("../../policies/data/PRIOR.md");
@@ -17,15 +17,18 @@ fn every_override_is_documented() {
     for (a, b, category, _) in OVERRIDES {
         let taxonomy = Taxonomy::shipped();
         let (ga, gb) = (
-            taxonomy.grasp(GraspId(a)).unwrap(),
-            taxonomy.grasp(GraspId(b)).unwrap(),
+            taxonomy.grasp(GraspId::new(a).unwrap()).unwrap(),
+            taxonomy.grasp(GraspId::new(b).unwrap()).unwrap(),
         );
         let row = format!("| {a} {} <-> {b} {} |", ga.name, gb.name);
         assert!(
             PRIOR_DOC.contains(&row),
             "PRIOR.md lacks an override row starting {row}"
         );
-        assert_eq!(ExpertTable::shipped().get(GraspId(a), GraspId(b)), category);
+        assert_eq!(
+            ExpertTable::shipped().get(GraspId::new(a).unwrap(), GraspId::new(b).unwrap()),
+            category
+        );
     }
     let counts = ExpertTable::shipped().counts();
     let line = format!("{} a, {} h, {} N", counts[0].1, counts[1].1, counts[2].1);
@@ -41,7 +44,10 @@ fn grasps_19_and_21_take_part_in_no_transition() {
     for g in 1..=33 {
         for excluded in [19, 21] {
             if g != excluded {
-                assert_eq!(table.get(GraspId(g), GraspId(excluded)), Category::Impossible);
+                assert_eq!(
+                    table.get(GraspId::new(g).unwrap(), GraspId::new(excluded).unwrap()),
+                    Category::Impossible
+                );
             }
         }
     }
@@ -52,7 +58,7 @@ fn table_and_prior_model_are_symmetric() {
     let planner = Planner::shipped();
     for a in 1..=33 {
         for b in 1..=33 {
-            let (a, b) = (GraspId(a), GraspId(b));
+            let (a, b) = (GraspId::new(a).unwrap(), GraspId::new(b).unwrap());
             assert_eq!(planner.prior_table().get(a, b), planner.prior_table().get(b, a));
             for m in 0..planner.objects().len() {
                 let o = inhand_policies::ObjectId(m as u8);
@@ -71,11 +77,14 @@ fn coke_can_is_one_direct_transition() {
     let can = planner.objects().resolve("can").unwrap();
     let plan = planner
         .plan(
-            &PlanRequest::new(can, GraspId(9), GraspId(8)),
+            &PlanRequest::new(can, grasp_id!(9), grasp_id!(8)),
             &mut planner.scratch(),
         )
         .unwrap();
-    assert_eq!(planner.grasps(&plan), vec![GraspId(9), GraspId(8)]);
+    assert_eq!(
+        plan.grasps().collect::<Vec<_>>(),
+        vec![grasp_id!(9), grasp_id!(8)]
+    );
     assert_eq!(plan.probability(), 0.8);
 }
 
@@ -83,7 +92,7 @@ fn coke_can_is_one_direct_transition() {
 fn pipette_sequence_is_feasible_and_is_the_plan() {
     let planner = Planner::shipped();
     let pen = planner.objects().resolve("test tube").unwrap();
-    let seed_plan = [8, 6, 22, 2, 15].map(GraspId);
+    let seed_plan = [8, 6, 22, 2, 15].map(|g| GraspId::new(g).unwrap());
     for w in seed_plan.windows(2) {
         assert!(
             planner.model().probability(pen, w[0], w[1]) > 0.0,
@@ -94,11 +103,11 @@ fn pipette_sequence_is_feasible_and_is_the_plan() {
     }
     let plan = planner
         .plan(
-            &PlanRequest::new(pen, GraspId(8), GraspId(15)),
+            &PlanRequest::new(pen, grasp_id!(8), grasp_id!(15)),
             &mut planner.scratch(),
         )
         .unwrap();
-    assert_eq!(planner.grasps(&plan), seed_plan.to_vec());
+    assert_eq!(plan.grasps().collect::<Vec<_>>(), seed_plan.to_vec());
 }
 
 #[test]
@@ -107,7 +116,7 @@ fn key_grasps_are_the_seeds() {
     let ranking: Vec<u8> = planner
         .key_grasps()
         .iter()
-        .map(|s| GraspId::from_index(s.state).0)
+        .filter_map(|s| GraspId::from_index(s.state).map(GraspId::get))
         .collect();
     let seed = [9, 22, 24, 31, 33];
     let top10 = &ranking[..10];

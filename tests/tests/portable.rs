@@ -2,7 +2,8 @@
 //! export of another taxonomy or object set.
 
 use inhand_client::Planner as Client;
-use inhand_policies::{GraspId, ObjectId, Outcome};
+use inhand_policies::grasp_id;
+use inhand_policies::{ObjectId, Outcome};
 use inhand_tests::harness::{Daemon, binary};
 use serde_json::Value;
 use std::process::Command;
@@ -20,15 +21,15 @@ fn report(client: &mut Client, n: u64) {
     for k in 0..n {
         let o = Outcome {
             object: ObjectId(8),
-            from: GraspId(9),
-            to: GraspId(8),
+            from: grasp_id!(9),
+            to: grasp_id!(8),
             success: k % 4 != 0,
         };
         client.report(o).unwrap();
         let o = Outcome {
             object: ObjectId(2),
-            from: GraspId(8),
-            to: GraspId(6),
+            from: grasp_id!(8),
+            to: grasp_id!(6),
             success: k % 2 == 0,
         };
         client.report(o).unwrap();

@@ -45,14 +45,15 @@ fn every_shipped_plan_is_a_valid_optimal_chain() {
             for to in 1..=n as u8 {
                 let plan = planner
                     .plan(
-                        &PlanRequest::new(object, GraspId(from), GraspId(to)),
+                        &PlanRequest::new(object, GraspId::new(from).unwrap(), GraspId::new(to).unwrap()),
                         &mut scratch,
                     )
                     .unwrap();
                 let optimum = closure[usize::from(from - 1) * n + usize::from(to - 1)];
                 // The prior links every pair of grasps the class can take.
                 let class = planner.objects().class(object).unwrap();
-                let both_compatible = class.is_compatible(GraspId(from)) && class.is_compatible(GraspId(to));
+                let both_compatible = class.is_compatible(GraspId::new(from).unwrap())
+                    && class.is_compatible(GraspId::new(to).unwrap());
                 assert_eq!(
                     !plan.is_unreachable(),
                     from == to || both_compatible,
@@ -65,9 +66,9 @@ fn every_shipped_plan_is_a_valid_optimal_chain() {
                     continue;
                 }
                 reachable += 1;
-                let grasps = planner.grasps(&plan);
-                assert_eq!(grasps.first(), Some(&GraspId(from)));
-                assert_eq!(grasps.last(), Some(&GraspId(to)));
+                let grasps = plan.grasps().collect::<Vec<_>>();
+                assert_eq!(grasps.first(), Some(&GraspId::new(from).unwrap()));
+                assert_eq!(grasps.last(), Some(&GraspId::new(to).unwrap()));
                 assert!(plan.transitions() <= planner.horizon());
                 let mut product = 1.0;
                 for (w, step) in grasps.windows(2).zip(plan.step_probabilities()) {

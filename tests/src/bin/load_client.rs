@@ -23,7 +23,7 @@ impl Stream {
         self.next() % n
     }
     fn grasp(&mut self) -> GraspId {
-        GraspId(1 + self.below(33) as u8)
+        GraspId::new(1 + self.below(33) as u8).unwrap()
     }
 }
 
@@ -50,7 +50,7 @@ fn main() {
         let line = match rng.below(5) {
             0 => {
                 let a = planner.plan(&PlanQuery::new(object, from, to)).expect("plan");
-                json!({"kind": "plan", "object": object.0, "from": from.0, "to": to.0, "generation": a.generation,
+                json!({"kind": "plan", "object": object.0, "from": from.get(), "to": to.get(), "generation": a.generation,
                        "sequence": states(&a.value), "probability": a.value.probability()})
             }
             1 => {
@@ -61,15 +61,15 @@ fn main() {
                     ..PlanQuery::new(object, from, to)
                 };
                 let a = planner.plan(&q).expect("replan");
-                json!({"kind": "replan", "object": object.0, "from": from.0, "to": to.0,
-                       "excluded": excluded.iter().map(|(a, b)| [a.0, b.0]).collect::<Vec<_>>(),
+                json!({"kind": "replan", "object": object.0, "from": from.get(), "to": to.get(),
+                       "excluded": excluded.iter().map(|(a, b)| [a.get(), b.get()]).collect::<Vec<_>>(),
                        "generation": a.generation, "sequence": states(&a.value), "probability": a.value.probability()})
             }
             2 => {
                 let a = planner
                     .alternatives(&PlanQuery::new(object, from, to), 3)
                     .expect("alternatives");
-                json!({"kind": "alternatives", "object": object.0, "from": from.0, "to": to.0, "generation": a.generation,
+                json!({"kind": "alternatives", "object": object.0, "from": from.get(), "to": to.get(), "generation": a.generation,
                        "plans": a.value.plans().iter().map(|p| json!({"sequence": states(p), "probability": p.probability()})).collect::<Vec<_>>()})
             }
             3 => {
@@ -83,8 +83,8 @@ fn main() {
                 let a = planner
                     .rank(object, to, &candidates, MergeMethod::default())
                     .expect("rank");
-                json!({"kind": "rank", "object": object.0, "to": to.0, "generation": a.generation,
-                       "candidates": candidates.iter().map(|c| [c.grasp.0 as f64, c.quality.unwrap_or(0.0)]).collect::<Vec<_>>(),
+                json!({"kind": "rank", "object": object.0, "to": to.get(), "generation": a.generation,
+                       "candidates": candidates.iter().map(|c| [c.grasp.get() as f64, c.quality.unwrap_or(0.0)]).collect::<Vec<_>>(),
                        "ranked": a.value.iter().map(|r| json!({"index": r.index, "relevance": r.relevance, "sequence": states(&r.plan)})).collect::<Vec<_>>()})
             }
             _ => {

@@ -1,0 +1,188 @@
+//! Backward induction (section 4.1): the optimal value of every state at every number
+//! of remaining steps for one task, and the optimal plan as a walk over the stored
+//! choices.
+
+use super::{MAX_HORIZON, Mask, NONE, ProbMatrix, probability_tie};
+use crate::plan::Plan;
+
+/// The optimal values of every state at every number of remaining steps, for one task.
+#[derive(Clone, Debug)]
+pub struct ValueTable {
+    n: usize,
+    horizon: usize,
+    /// Levels actually stored: once a level equals the one before, every later level
+    /// would too (same inputs), so the induction stops and lookups clamp to it.
+    levels: usize,
+    task: usize,
+    pub(super) value: Vec<f64>,
+    len: Vec<u8>,
+    next: Vec<u16>,
+}
+
+impl ValueTable {
+    /// Storage for `n` states and horizons up to `max_horizon` (allocates; set-up only).
+    pub fn with_capacity(n: usize, max_horizon: usize) -> ValueTable {
+        let cells = (max_horizon.min(MAX_HORIZON) + 1) * n;
+        ValueTable {
+            n,
+            horizon: 0,
+            levels: 0,
+            task: 0,
+            value: vec![0.0; cells],
+            len: vec![0; cells],
+            next: vec![NONE; cells],
+        }
+    }
+
+    /// Solves task `task` with `horizon` transitions by backward induction.
+    ///
+    /// # Arguments
+    /// * `matrix` - success probabilities, n x n, same n as the table.
+    /// * `task` - the goal state (0-based).
+    /// * `horizon` - at most this many transitions; at most the capacity given at creation.
+    /// * `mask` - transitions and states to avoid (`None`: none).
+    ///
+    /// Returns false (and leaves the table unusable) when sizes do not fit.
+    ///
+    /// # Real-time
+    /// No allocation or locking: O(horizon * n^2) over storage reserved at creation.
+    ///
+    /// ```
+    /// use inhand_policies::{ProbMatrix, ValueTable};
+    /// let p = [1.0, 0.5, 0.0, 1.0];
+    /// let mut table = ValueTable::with_capacity(2, 3);
+    /// assert!(table.solve(ProbMatrix::new(2, &p).unwrap(), 1, 3, None));
+    /// assert_eq!(table.value(0, 3), 0.5);
+    /// ```
+    pub fn solve(
+        &mut self,
+        matrix: ProbMatrix<'_>,
+        task: usize,
+        horizon: usize,
+        mask: Option<&Mask>,
+    ) -> bool {
+        let n = self.n;
+        if matrix.states() != n || task >= n || (horizon + 1) * n > self.value.len() {
+            return false;
+        }
+        self.horizon = horizon;
+        self.levels = horizon;
+        self.task = task;
+        for s in 0..n {
+            self.value[s] = if s == task { 1.0 } else { 0.0 };
+            self.len[s] = 0;
+            self.next[s] = NONE;
+        }
+        for k in 1..=horizon {
+            let (before, after) = self.value.split_at_mut(k * n);
+            let prev_v = &before[(k - 1) * n..];
+            let cur_v = &mut after[..n];
+            let (len_before, len_after) = self.len.split_at_mut(k * n);
+            let prev_l = &len_before[(k - 1) * n..];
+            let cur_l = &mut len_after[..n];
+            let (next_before, next_after) = self.next.split_at_mut(k * n);
+            let prev_n = &next_before[(k - 1) * n..];
+            let cur_n = &mut next_after[..n];
+            for s in 0..n {
+                // Staying: the best chain of at most k - 1 transitions.
+                let (mut best_v, mut best_l, mut best_n) = (prev_v[s], prev_l[s], prev_n[s]);
+                if s != task {
+                    for j in 0..n {
+                        if j == s || prev_v[j] <= 0.0 {
+                            continue;
+                        }
+                        let p = matrix.get(s, j);
+                        if p <= 0.0 || mask.is_some_and(|m| !m.allows(s, j)) {
+                            continue;
+                        }
+                        let v = p * prev_v[j];
+                        let l = prev_l[j] + 1;
+                        let better = if probability_tie(v, best_v) {
+                            l < best_l || (l == best_l && (j as u16) < best_n)
+                        } else {
+                            v > best_v
+                        };
+                        if better {
+                            (best_v, best_l, best_n) = (v, l, j as u16);
+                        }
+                    }
+                }
+                cur_v[s] = best_v;
+                cur_l[s] = best_l;
+                cur_n[s] = best_n;
+            }
+            if cur_v == prev_v && cur_l == prev_l && cur_n == prev_n {
+                // A fixed point: level k equals level k - 1, and so would all later ones.
+                self.levels = k - 1;
+                break;
+            }
+        }
+        true
+    }
+
+    /// The stored level for `steps` transitions left.
+    #[inline]
+    fn level(&self, steps: usize) -> usize {
+        steps.min(self.levels)
+    }
+
+    /// Horizon of the last solve.
+    pub fn horizon(&self) -> usize {
+        self.horizon
+    }
+
+    /// Task of the last solve.
+    pub fn task(&self) -> usize {
+        self.task
+    }
+
+    /// V*: best success probability from `state` with `steps` transitions left (0 out of range).
+    pub fn value(&self, state: usize, steps: usize) -> f64 {
+        if state >= self.n || steps > self.horizon {
+            return 0.0;
+        }
+        self.value[self.level(steps) * self.n + state]
+    }
+
+    /// Q*(a_{state,next}) with `steps` transitions left, including the move itself:
+    /// p(state -> next) * V*_{steps-1}(next).
+    pub fn action_value(&self, matrix: ProbMatrix<'_>, state: usize, next: usize, steps: usize) -> f64 {
+        if steps == 0 || state >= self.n || next >= self.n {
+            return 0.0;
+        }
+        if state == next {
+            return self.value(state, steps - 1);
+        }
+        matrix.get(state, next) * self.value(next, steps - 1)
+    }
+
+    /// The optimal plan from `from` with the full horizon: a walk along the stored
+    /// choices, its probability multiplied along the sequence in order.
+    ///
+    /// # Real-time
+    /// No allocation or locking: at most `horizon` steps, writing into a `Copy` plan.
+    pub fn walk(&self, matrix: ProbMatrix<'_>, from: usize) -> Plan {
+        if from >= self.n || self.value(from, self.horizon) <= 0.0 {
+            return Plan::UNREACHABLE;
+        }
+        let mut plan = Plan::UNREACHABLE;
+        plan.probability = 1.0;
+        plan.states[0] = from as u16;
+        plan.len = 1;
+        let (mut s, mut k) = (from, self.horizon);
+        while s != self.task && k > 0 {
+            let next = self.next[self.level(k) * self.n + s];
+            if next == NONE {
+                return Plan::UNREACHABLE;
+            }
+            let p = matrix.get(s, usize::from(next));
+            plan.step_p[usize::from(plan.len) - 1] = p;
+            plan.probability *= p;
+            plan.states[usize::from(plan.len)] = next;
+            plan.len += 1;
+            s = usize::from(next);
+            k -= 1;
+        }
+        if s == self.task { plan } else { Plan::UNREACHABLE }
+    }
+}

@@ -1,0 +1,108 @@
+//! The k best distinct loopless sequences: Yen's algorithm over the backward induction.
+
+use super::{MAX_ALTERNATIVES, MAX_PLAN_LEN, Query, Scratch, SolveError, plan_constrained};
+use crate::plan::Plan;
+
+/// The `k` best distinct loopless sequences from `from` to `to` with at most
+/// `horizon` transitions, best first (Yen's algorithm; each spur path is one
+/// backward induction with the root's states and the used deviations masked).
+/// Writes them to `out[..returned]`; fewer than `k` when fewer sequences exist.
+///
+/// # Arguments
+/// * `query` - as for [`plan_constrained`].
+/// * `k` - how many (1..=[`MAX_ALTERNATIVES`], at most `out.len()`).
+/// * `scratch` - working memory from [`Scratch::new`].
+/// * `out` - receives the sequences.
+///
+/// # Real-time
+/// No allocation or locking: candidates live in `scratch`, reserved at creation;
+/// O(k * horizon) backward inductions.
+///
+/// ```
+/// use inhand_policies::{ProbMatrix, Query, Scratch, Plan, k_best};
+/// let p = [1.0, 0.9, 0.5,  0.0, 1.0, 0.9,  0.0, 0.0, 1.0];
+/// let matrix = ProbMatrix::new(3, &p).unwrap();
+/// let mut scratch = Scratch::new(3, 9);
+/// let mut out = [Plan::UNREACHABLE; 3];
+/// let query = Query { matrix, from: 0, to: 2, horizon: 9, excluded: &[], avoided: &[] };
+/// let found = k_best(&query, 3, &mut scratch, &mut out).unwrap();
+/// assert_eq!(found, 2);
+/// assert_eq!(out[1].states(), &[0, 2]);
+/// ```
+pub fn k_best(
+    query: &Query<'_>,
+    k: usize,
+    scratch: &mut Scratch,
+    out: &mut [Plan],
+) -> Result<usize, SolveError> {
+    if k == 0 || k > MAX_ALTERNATIVES || k > out.len() {
+        return Err(SolveError::Alternatives(k));
+    }
+    let &Query {
+        matrix,
+        from,
+        to,
+        horizon,
+        ..
+    } = query;
+    let first = plan_constrained(query, scratch)?;
+    if first.is_unreachable() {
+        return Ok(0);
+    }
+    out[0] = first;
+    let mut found = 1;
+    if from == to {
+        return Ok(found);
+    }
+    scratch.candidates.clear();
+    while found < k {
+        let last = out[found - 1];
+        let last_states = last.states();
+        for r in 0..last_states.len() - 1 {
+            let spur_node = usize::from(last_states[r]);
+            let root = &last_states[..=r];
+            let budget = horizon - r;
+            let Scratch {
+                table,
+                base,
+                spur,
+                candidates,
+                ..
+            } = &mut *scratch;
+            spur.copy_from(base);
+            for &s in &root[..r] {
+                spur.block_node(usize::from(s));
+            }
+            for plan in &out[..found] {
+                let states = plan.states();
+                if states.len() > r + 1 && &states[..=r] == root {
+                    spur.block_edge(spur_node, usize::from(states[r + 1]));
+                }
+            }
+            table.solve(matrix, to, budget, Some(spur));
+            let spur_plan = table.walk(matrix, spur_node);
+            if spur_plan.is_unreachable() || spur_plan.transitions() == 0 {
+                continue;
+            }
+            let mut states = [0u16; MAX_PLAN_LEN];
+            states[..root.len()].copy_from_slice(root);
+            let total_len = r + spur_plan.states().len();
+            states[root.len()..total_len].copy_from_slice(&spur_plan.states()[1..]);
+            let Some(candidate) = Plan::from_states(&states[..total_len], |i, j| matrix.get(i, j)) else {
+                continue;
+            };
+            let known = candidates.iter().any(|c| c.states() == candidate.states())
+                || out[..found].iter().any(|c| c.states() == candidate.states());
+            if !known && candidates.len() < candidates.capacity() {
+                candidates.push(candidate);
+            }
+        }
+        let candidates = &mut scratch.candidates;
+        let Some(best) = (0..candidates.len()).min_by(|&a, &b| candidates[a].rank_cmp(&candidates[b])) else {
+            break;
+        };
+        out[found] = candidates.swap_remove(best);
+        found += 1;
+    }
+    Ok(found)
+}

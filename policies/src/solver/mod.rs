@@ -1,0 +1,227 @@
+//! The solver of the finite-horizon MDP of section 4.1, one algorithm per file:
+//! [`backward_induction`] (exact values and the plan walk), [`constrained`] (replanning
+//! with excluded transitions and avoided grasps) and [`k_best`] (Yen's algorithm over
+//! the backward induction). This module holds what they share: the probability matrix,
+//! the constraint masks, the scratch space and the query.
+//!
+//! States are 0-based indices into a row-major n x n probability matrix, so the same
+//! code serves the 33-grasp taxonomy and synthetic models of any size.
+//!
+//! Value of a chain = product of its transition probabilities (eq. 4.16). With
+//! staying free and failure absorbing, V_k(s) = max(V_{k-1}(s), max_j p_sj V_{k-1}(j))
+//! is the best success probability of reaching the task within k transitions.
+//! Ties: higher probability, then fewer transitions, then the lexicographically
+//! smaller sequence; probabilities within a relative 1e-12 count as equal, because
+//! the same factors multiplied in another order differ in the last bits.
+
+/// Largest planning horizon (transitions) supported.
+pub const MAX_HORIZON: usize = 32;
+/// Longest plan, in grasps.
+pub const MAX_PLAN_LEN: usize = MAX_HORIZON + 1;
+/// The seed's horizon D (at most 10 grasps, 9 transitions).
+pub const DEFAULT_HORIZON: usize = 9;
+/// Most alternatives one query may ask for.
+pub const MAX_ALTERNATIVES: usize = 16;
+/// Relative tolerance under which two probabilities are a tie.
+pub const TIE_TOLERANCE: f64 = 1e-12;
+
+mod backward_induction;
+mod constrained;
+mod k_best;
+
+pub use backward_induction::ValueTable;
+pub use constrained::{plan_constrained, solve_constrained};
+pub use k_best::k_best;
+
+use crate::plan::Plan;
+
+/// "No next state" in the stored choices.
+const NONE: u16 = u16::MAX;
+
+/// True when `a` and `b` are equal up to [`TIE_TOLERANCE`] (relative).
+pub fn probability_tie(a: f64, b: f64) -> bool {
+    (a - b).abs() <= TIE_TOLERANCE * a.abs().max(b.abs())
+}
+
+/// A row-major n x n matrix of transition success probabilities.
+#[derive(Clone, Copy, Debug)]
+pub struct ProbMatrix<'a> {
+    n: usize,
+    p: &'a [f64],
+}
+
+impl<'a> ProbMatrix<'a> {
+    /// Wraps a row-major slice of n * n probabilities; `None` if the length is wrong
+    /// or n exceeds 65534 states.
+    pub fn new(n: usize, p: &'a [f64]) -> Option<ProbMatrix<'a>> {
+        (p.len() == n * n && n < usize::from(NONE)).then_some(ProbMatrix { n, p })
+    }
+
+    /// Number of states.
+    pub fn states(&self) -> usize {
+        self.n
+    }
+
+    /// p(i -> j).
+    #[inline]
+    pub fn get(&self, i: usize, j: usize) -> f64 {
+        self.p[i * self.n + j]
+    }
+}
+
+/// Transitions and states a plan must not use, as bit masks (built once per query).
+#[derive(Clone, Debug)]
+pub struct Mask {
+    n: usize,
+    words_per_row: usize,
+    edges: Vec<u64>,
+    nodes: Vec<u64>,
+}
+
+impl Mask {
+    /// An empty mask over `n` states (allocates; do it at set-up).
+    pub fn new(n: usize) -> Mask {
+        let words_per_row = n.div_ceil(64);
+        Mask {
+            n,
+            words_per_row,
+            edges: vec![0; n * words_per_row],
+            nodes: vec![0; words_per_row],
+        }
+    }
+
+    /// Clears every bit.
+    pub fn clear(&mut self) {
+        self.edges.fill(0);
+        self.nodes.fill(0);
+    }
+
+    /// Copies another mask of the same size.
+    pub fn copy_from(&mut self, other: &Mask) {
+        self.edges.copy_from_slice(&other.edges);
+        self.nodes.copy_from_slice(&other.nodes);
+    }
+
+    /// Forbids the transition i -> j (ignored when out of range).
+    pub fn block_edge(&mut self, i: usize, j: usize) {
+        if i < self.n && j < self.n {
+            self.edges[i * self.words_per_row + j / 64] |= 1 << (j % 64);
+        }
+    }
+
+    /// Forbids entering state j (ignored when out of range).
+    pub fn block_node(&mut self, j: usize) {
+        if j < self.n {
+            self.nodes[j / 64] |= 1 << (j % 64);
+        }
+    }
+
+    /// True when i -> j may be used.
+    #[inline]
+    pub fn allows(&self, i: usize, j: usize) -> bool {
+        self.nodes[j / 64] & (1 << (j % 64)) == 0
+            && self.edges[i * self.words_per_row + j / 64] & (1 << (j % 64)) == 0
+    }
+
+    /// True when state j may be entered.
+    pub fn allows_node(&self, j: usize) -> bool {
+        self.nodes[j / 64] & (1 << (j % 64)) == 0
+    }
+}
+
+/// Working memory for constrained queries, reserved once so queries do not allocate.
+#[derive(Clone, Debug)]
+pub struct Scratch {
+    n: usize,
+    table: ValueTable,
+    base: Mask,
+    spur: Mask,
+    candidates: Vec<Plan>,
+}
+
+/// Why a constrained query was refused.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum SolveError {
+    /// The horizon is 0 or above the scratch's capacity.
+    #[error("horizon {0} is outside 1..={max}", max = MAX_HORIZON)]
+    Horizon(usize),
+    /// A state index is outside the model.
+    #[error("state {0} is outside the model")]
+    State(usize),
+    /// The scratch was made for another number of states.
+    #[error("scratch space was made for another model size")]
+    ScratchSize,
+    /// More alternatives than [`MAX_ALTERNATIVES`] or than the output can hold.
+    #[error("{0} alternatives asked; at most {max} per query", max = MAX_ALTERNATIVES)]
+    Alternatives(usize),
+    /// The task state is in the avoid list.
+    #[error("the task grasp is in the avoid list")]
+    TaskAvoided,
+}
+
+impl Scratch {
+    /// Working memory for `n` states, horizons up to `max_horizon` (clamped to
+    /// [`MAX_HORIZON`]) and up to [`MAX_ALTERNATIVES`] alternatives.
+    pub fn new(n: usize, max_horizon: usize) -> Scratch {
+        let max_horizon = max_horizon.min(MAX_HORIZON);
+        Scratch {
+            n,
+            table: ValueTable::with_capacity(n, max_horizon),
+            base: Mask::new(n),
+            spur: Mask::new(n),
+            candidates: Vec::with_capacity(MAX_ALTERNATIVES * MAX_HORIZON + 1),
+        }
+    }
+
+    fn horizon_capacity(&self) -> usize {
+        self.table.value.len() / self.n.max(1) - 1
+    }
+
+    fn load_constraints(&mut self, excluded: &[(u16, u16)], avoided: &[u16]) {
+        self.base.clear();
+        for &(i, j) in excluded {
+            self.base.block_edge(usize::from(i), usize::from(j));
+        }
+        for &g in avoided {
+            self.base.block_node(usize::from(g));
+        }
+    }
+
+    fn check(
+        &self,
+        matrix: ProbMatrix<'_>,
+        from: usize,
+        to: usize,
+        horizon: usize,
+    ) -> Result<(), SolveError> {
+        if matrix.states() != self.n {
+            return Err(SolveError::ScratchSize);
+        }
+        if horizon == 0 || horizon > self.horizon_capacity() {
+            return Err(SolveError::Horizon(horizon));
+        }
+        for s in [from, to] {
+            if s >= self.n {
+                return Err(SolveError::State(s));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A constrained query on one model, in solver states.
+#[derive(Clone, Copy, Debug)]
+pub struct Query<'a> {
+    /// The object's success probabilities.
+    pub matrix: ProbMatrix<'a>,
+    /// Start state (0-based).
+    pub from: usize,
+    /// Task state (0-based).
+    pub to: usize,
+    /// Most transitions allowed (1..=the scratch's capacity).
+    pub horizon: usize,
+    /// Directed transitions (i, j) not to use.
+    pub excluded: &'a [(u16, u16)],
+    /// States not to enter (the start may be one: the hand is already there).
+    pub avoided: &'a [u16],
+}

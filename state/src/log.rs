@@ -1,0 +1,125 @@
+//! The event log: segments of framed records, appended with one write and (in
+//! `fsync` mode) one `fdatasync` per batch, rotated after each snapshot.
+
+use crate::dir::{StoreError, io, numbered, sync_dir};
+use crate::record::Record;
+use std::fs::{File, OpenOptions};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// The first bytes of every log segment.
+pub(crate) const LOG_MAGIC: &[u8; 8] = b"INHLOG\0\x01";
+
+/// How outcome records reach the disk before an event is acknowledged.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Durability {
+    /// `fdatasync` before acknowledging: an acknowledged event survives a power cut.
+    Fsync,
+    /// Written to the OS only: survives a crash or `kill -9` of the daemon, but the
+    /// last events may be lost if the machine loses power.
+    Os,
+}
+
+/// The log writer: appends framed records to the current segment.
+pub struct LogWriter {
+    dir: PathBuf,
+    pub(crate) path: PathBuf,
+    pub(crate) file: File,
+    durability: Durability,
+    buffer: Vec<u8>,
+    /// Bytes of whole records in the segment: a failed append is cut back to it, so
+    /// a half-written batch never sits before later good records.
+    pub(crate) len: u64,
+}
+
+impl LogWriter {
+    /// Opens the segment that starts at `first_seq` for appending (creating it with its
+    /// header, durably, if new).
+    pub fn open(dir: &Path, first_seq: u64, durability: Durability) -> Result<LogWriter, StoreError> {
+        let path = dir.join(format!("log-{first_seq:020}.log"));
+        let exists = path.exists();
+        use std::os::unix::fs::OpenOptionsExt;
+        let mut file = OpenOptions::new()
+            .create(true)
+            .append(true)
+            .mode(0o600)
+            .open(&path)
+            .map_err(io(&path))?;
+        if !exists || file.metadata().map_err(io(&path))?.len() == 0 {
+            file.write_all(LOG_MAGIC)
+                .and_then(|_| file.sync_all())
+                .map_err(io(&path))?;
+            sync_dir(dir)?;
+        }
+        let len = file.metadata().map_err(io(&path))?.len();
+        Ok(LogWriter {
+            dir: dir.to_path_buf(),
+            path,
+            file,
+            durability,
+            buffer: Vec::with_capacity(4096),
+            len,
+        })
+    }
+
+    /// Appends records with one write and, in `fsync` mode, one `fdatasync`: the group
+    /// commit of a learner batch.
+    pub fn append(&mut self, records: &[Record]) -> Result<(), StoreError> {
+        self.buffer.clear();
+        for r in records {
+            r.encode(&mut self.buffer)
+                .map_err(|e| StoreError::Encode(e.to_string()))?;
+        }
+        let written = self.file.write_all(&self.buffer).and_then(|_| {
+            if self.durability == Durability::Fsync {
+                self.file.sync_data()
+            } else {
+                Ok(())
+            }
+        });
+        if let Err(error) = written {
+            // Best effort: if even this fails, recovery sees a torn tail or damage.
+            let _ = self.file.set_len(self.len);
+            return Err(io(&self.path)(error));
+        }
+        self.len += self.buffer.len() as u64;
+        Ok(())
+    }
+
+    /// The first sequence number of the newest segment, to append to after recovery
+    /// (`None` when there is no segment yet).
+    pub fn newest_segment(dir: &Path) -> Result<Option<u64>, StoreError> {
+        Ok(numbered(dir, "log-", ".log")?.last().map(|s| s.0))
+    }
+
+    /// Starts a new segment after a snapshot at `last_seq`, and removes what the two
+    /// newest snapshots no longer need.
+    pub fn rotate(&mut self, last_seq: u64) -> Result<(), StoreError> {
+        self.file.sync_all().map_err(io(&self.path))?;
+        *self = LogWriter::open(&self.dir, last_seq + 1, self.durability)?;
+        prune(&self.dir)
+    }
+}
+
+/// Keeps the two newest snapshots and the log segments needed to replay from the
+/// older of them.
+fn prune(dir: &Path) -> Result<(), StoreError> {
+    let snapshots = numbered(dir, "snapshot-", ".bin")?;
+    if snapshots.len() <= 2 {
+        return Ok(());
+    }
+    let keep_from = snapshots[snapshots.len() - 2].0;
+    for (_, path) in &snapshots[..snapshots.len() - 2] {
+        std::fs::remove_file(path).map_err(io(path))?;
+    }
+    let segments = numbered(dir, "log-", ".log")?;
+    // A segment is needed if a later one does not start at or before keep_from + 1.
+    for (i, (_, path)) in segments.iter().enumerate() {
+        let next_start = segments.get(i + 1).map(|s| s.0);
+        if next_start.is_some_and(|n| n <= keep_from + 1) {
+            std::fs::remove_file(path).map_err(io(path))?;
+        }
+    }
+    sync_dir(dir)
+}

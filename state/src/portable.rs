@@ -1,0 +1,372 @@
+//! Portable models: the `inhand export-model --json` document ([`ModelDocument`], one
+//! serde type that the command writes and `inhandd --import` reads), the counts an
+//! import takes from it ([`Export`]), and what importing adds ([`plan_import`]).
+
+use crate::counts::{Counts, Tally, Transition};
+use crate::ledger::{Ledger, Origin};
+use crate::record::Record;
+use indexmap::IndexMap;
+use inhand_policies::{GraspId, ObjectCatalog, ObjectId, Taxonomy};
+use serde::{Deserialize, Serialize};
+
+/// The model document: grasps, object classes, every transition probability, and,
+/// when it comes from a robot's state, whose counts they are. Field order is the JSON
+/// key order.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ModelDocument {
+    /// The planning horizon.
+    pub horizon: usize,
+    /// The taxonomy, in id order.
+    pub grasps: Vec<GraspName>,
+    /// The object classes, in index order.
+    pub objects: Vec<ObjectName>,
+    /// Per class slug, p(grasp i+1 -> grasp j+1) as rows (diagonal 1).
+    pub p: IndexMap<String, Vec<Vec<f64>>>,
+    /// ha: the prior's weight in imaginary attempts.
+    pub prior_weight: f64,
+    /// The robot whose own counts `observed` holds (32 hex digits).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub origin: Option<String>,
+    /// The sequence numbers of its log the counts cover.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sequence: Option<SequenceRange>,
+    /// Per class slug, this robot's own trial counts.
+    #[serde(default)]
+    pub observed: IndexMap<String, Vec<ObservedEntry>>,
+    /// Per class slug, the demonstrated choices (not imported: `inhandd --import`
+    /// merges other robots' trials).
+    #[serde(default)]
+    pub demonstrations: IndexMap<String, Vec<ChoiceEntry>>,
+    /// h of eq. 4.23: the weight of the policy demonstrations update.
+    #[serde(default)]
+    pub policy_prior_weight: f64,
+}
+
+/// A grasp of the document.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct GraspName {
+    /// Its id.
+    pub id: u64,
+    /// Its name, e.g. "Tip Pinch".
+    pub name: String,
+}
+
+/// An object class of the document.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ObjectName {
+    /// Its slug, e.g. "bottle".
+    pub name: String,
+    /// Its member objects.
+    pub members: Vec<String>,
+}
+
+/// A range of log sequence numbers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SequenceRange {
+    /// The first.
+    pub first: u64,
+    /// The last.
+    pub last: u64,
+}
+
+/// Trials of one transition, in the document.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ObservedEntry {
+    /// Grasp id before.
+    pub from: u64,
+    /// Grasp id aimed at.
+    pub to: u64,
+    /// Attempts.
+    pub attempts: u64,
+    /// Successes.
+    pub successes: u64,
+}
+
+/// A demonstrated choice, in the document.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ChoiceEntry {
+    /// The grasp the person was in.
+    pub state: u64,
+    /// The task grasp.
+    pub task: u64,
+    /// The grasp chosen.
+    pub action: u64,
+    /// How often.
+    pub count: u64,
+}
+
+/// Why an export was refused.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ImportError {
+    /// Another number of grasp types.
+    #[error("the export has {export} grasp types, this daemon {ours}")]
+    GraspCount {
+        /// In the export.
+        export: usize,
+        /// Here.
+        ours: usize,
+    },
+    /// A grasp of another name or id.
+    #[error("grasp {id} is '{export}' in the export but '{ours}' here: another taxonomy")]
+    Grasp {
+        /// The id here.
+        id: GraspId,
+        /// Its name in the export.
+        export: String,
+        /// Its name here.
+        ours: String,
+    },
+    /// Another number of object classes.
+    #[error("the export has {export} object classes, this daemon {ours}")]
+    ObjectCount {
+        /// In the export.
+        export: usize,
+        /// Here.
+        ours: usize,
+    },
+    /// An object class of another name or members.
+    #[error("object class '{export}' differs from this daemon's '{ours}': another object set")]
+    Object {
+        /// Its slug in the export.
+        export: String,
+        /// The slug here.
+        ours: String,
+    },
+    /// No origin: the document does not come from a robot's state.
+    #[error("no \"origin\": export it from a daemon or with --state-dir")]
+    NoOrigin,
+    /// The origin is not an id.
+    #[error("origin '{0}' is not 32 hex digits")]
+    Origin(String),
+    /// No sequence range.
+    #[error("no \"sequence\": {{\"first\", \"last\"}}")]
+    NoSequence,
+    /// A sequence range that covers nothing.
+    #[error("sequence range {first}..{last} is empty or reversed")]
+    Sequence {
+        /// Its first.
+        first: u64,
+        /// Its last.
+        last: u64,
+    },
+    /// Counts of a class this daemon does not have.
+    #[error("unknown object class '{0}'")]
+    UnknownClass(String),
+    /// Counts that cannot be: a grasp outside the taxonomy, a stay, more successes
+    /// than attempts.
+    #[error("observed.{class}: entry out of range: from {from} to {to}, {successes} of {attempts}")]
+    Entry {
+        /// The class slug.
+        class: String,
+        /// Grasp id before.
+        from: u64,
+        /// Grasp id aimed at.
+        to: u64,
+        /// Attempts.
+        attempts: u64,
+        /// Successes.
+        successes: u64,
+    },
+    /// A robot's own export.
+    #[error("this export was made by this robot itself")]
+    Own,
+    /// Fewer counts than already imported from the same robot: not a newer export.
+    #[error(
+        "object {object} {from}->{to} has fewer counts ({attempts}/{successes}) than already imported from this robot ({before_attempts}/{before_successes})"
+    )]
+    Fewer {
+        /// The object class.
+        object: ObjectId,
+        /// Grasp before.
+        from: GraspId,
+        /// Grasp aimed at.
+        to: GraspId,
+        /// Attempts in the export.
+        attempts: u64,
+        /// Successes in the export.
+        successes: u64,
+        /// Attempts imported before.
+        before_attempts: u64,
+        /// Successes imported before.
+        before_successes: u64,
+    },
+    /// A transition imported before is missing: not a newer export of that robot.
+    #[error("object {object} {from}->{to} was imported before but is missing from this export")]
+    Missing {
+        /// The object class.
+        object: ObjectId,
+        /// Grasp before.
+        from: GraspId,
+        /// Grasp aimed at.
+        to: GraspId,
+    },
+}
+
+/// The learned counts another robot exported, as `inhandd --import` takes them.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Export {
+    /// The exporting robot.
+    pub origin: Origin,
+    /// The first sequence number its export covers.
+    pub first: u64,
+    /// The last.
+    pub last: u64,
+    /// Its own counts up to `last`.
+    pub counts: Counts,
+}
+
+impl ModelDocument {
+    /// The counts to import, checked against this robot's taxonomy and object classes
+    /// (names and members must match: counts of another catalog mean other things).
+    pub fn export(&self, taxonomy: &Taxonomy, objects: &ObjectCatalog) -> Result<Export, ImportError> {
+        let ours = taxonomy.grasps();
+        if self.grasps.len() != ours.len() {
+            return Err(ImportError::GraspCount {
+                export: self.grasps.len(),
+                ours: ours.len(),
+            });
+        }
+        for (g, mine) in self.grasps.iter().zip(ours) {
+            if g.id != u64::from(mine.id.get()) || g.name != mine.name {
+                return Err(ImportError::Grasp {
+                    id: mine.id,
+                    export: g.name.clone(),
+                    ours: mine.name.clone(),
+                });
+            }
+        }
+        let classes = objects.classes();
+        if self.objects.len() != classes.len() {
+            return Err(ImportError::ObjectCount {
+                export: self.objects.len(),
+                ours: classes.len(),
+            });
+        }
+        for (o, mine) in self.objects.iter().zip(classes) {
+            if o.name != mine.slug || o.members != mine.members {
+                return Err(ImportError::Object {
+                    export: o.name.clone(),
+                    ours: mine.slug.clone(),
+                });
+            }
+        }
+        let origin = self.origin.as_deref().ok_or(ImportError::NoOrigin)?;
+        let origin: Origin = origin
+            .parse()
+            .map_err(|_| ImportError::Origin(origin.to_string()))?;
+        let SequenceRange { first, last } = self.sequence.ok_or(ImportError::NoSequence)?;
+        if first > last.max(1) {
+            return Err(ImportError::Sequence { first, last });
+        }
+        let mut counts = Counts::default();
+        for (slug, entries) in &self.observed {
+            let object = classes
+                .iter()
+                .position(|c| &c.slug == slug)
+                .ok_or_else(|| ImportError::UnknownClass(slug.clone()))?;
+            for e in entries {
+                let grasp = |id: u64| {
+                    u8::try_from(id)
+                        .ok()
+                        .and_then(|id| GraspId::new(id).ok())
+                        .filter(|&g| taxonomy.grasp(g).is_some())
+                };
+                let bad = || ImportError::Entry {
+                    class: slug.clone(),
+                    from: e.from,
+                    to: e.to,
+                    attempts: e.attempts,
+                    successes: e.successes,
+                };
+                let (Some(from), Some(to)) = (grasp(e.from), grasp(e.to)) else {
+                    return Err(bad());
+                };
+                if from == to || e.successes > e.attempts {
+                    return Err(bad());
+                }
+                let transition = Transition {
+                    object: ObjectId(object as u8),
+                    from,
+                    to,
+                };
+                counts.add(
+                    transition,
+                    Tally {
+                        attempts: e.attempts,
+                        successes: e.successes,
+                    },
+                );
+            }
+        }
+        Ok(Export {
+            origin,
+            first,
+            last,
+            counts,
+        })
+    }
+}
+
+/// What importing an export would do.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ImportPlan {
+    /// Nothing: counts up to this sequence number of that robot are already in.
+    AlreadyImported {
+        /// The last sequence number already imported from it.
+        last: u64,
+    },
+    /// Log and apply this record (the counts the export adds to what was imported).
+    Apply(Record),
+}
+
+/// Decides what an import adds: exports are cumulative, so a newer export of the same
+/// robot adds only its difference, and the same export twice adds nothing.
+pub fn plan_import(ledger: &Ledger, own_origin: Origin, export: &Export) -> Result<ImportPlan, ImportError> {
+    if export.origin == own_origin {
+        return Err(ImportError::Own);
+    }
+    let before = ledger.imports.get(&export.origin);
+    if let Some(before) = before
+        && export.last <= before.last
+    {
+        return Ok(ImportPlan::AlreadyImported { last: before.last });
+    }
+    let mut delta = Counts::default();
+    for (t, now) in export.counts.iter() {
+        let was = before.map(|b| b.counts.get(t)).unwrap_or_default();
+        if now.attempts < was.attempts || now.successes < was.successes {
+            return Err(ImportError::Fewer {
+                object: t.object,
+                from: t.from,
+                to: t.to,
+                attempts: now.attempts,
+                successes: now.successes,
+                before_attempts: was.attempts,
+                before_successes: was.successes,
+            });
+        }
+        let added = Tally {
+            attempts: now.attempts - was.attempts,
+            successes: now.successes - was.successes,
+        };
+        if added != Tally::default() {
+            delta.add(t, added);
+        }
+    }
+    if let Some(before) = before
+        && let Some((t, _)) = before.counts.iter().find(|(t, _)| !export.counts.contains(*t))
+    {
+        return Err(ImportError::Missing {
+            object: t.object,
+            from: t.from,
+            to: t.to,
+        });
+    }
+    Ok(ImportPlan::Apply(Record::Import {
+        seq: ledger.last_seq + 1,
+        origin: export.origin,
+        first: export.first,
+        last: export.last,
+        counts: delta,
+    }))
+}

@@ -1,0 +1,227 @@
+//! Log records and their encoding.
+//!
+//! A record on disk is `len: u32 | crc32c(payload): u32 | payload`, little-endian. The
+//! payload starts with `seq: u64, kind: u16, format: u16` in every format, so a reader
+//! learns what follows before reading it. Format 2 (written now) follows with the
+//! record's body in postcard; format 1 bodies (written before) were laid out by hand
+//! and are still read ([`crate::legacy`]).
+
+use crate::counts::Counts;
+use crate::ledger::Origin;
+use inhand_policies::{Demonstration, GraspId, ObjectId, Outcome};
+use serde::{Deserialize, Serialize};
+
+/// The record format written.
+pub const RECORD_FORMAT: u16 = 2;
+pub(crate) const KIND_OUTCOME: u16 = 1;
+pub(crate) const KIND_IMPORT: u16 = 2;
+pub(crate) const KIND_DEMONSTRATION: u16 = 3;
+/// Bytes of `seq`, `kind` and `format` before a record's body.
+pub(crate) const PREFIX: usize = 12;
+/// The largest payload a reader accepts.
+pub(crate) const MAX_RECORD: usize = 1 << 20;
+/// The shortest payload of any format: an outcome, or a two-grasp demonstration.
+pub(crate) const MIN_PAYLOAD: usize = 16;
+
+/// One log record.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Record {
+    /// A trial of this robot.
+    Outcome {
+        /// Sequence number.
+        seq: u64,
+        /// The trial.
+        outcome: Outcome,
+    },
+    /// Counts added from another robot's export.
+    Import {
+        /// Sequence number.
+        seq: u64,
+        /// The exporting robot.
+        origin: Origin,
+        /// The first sequence number the export covers.
+        first: u64,
+        /// Its last sequence number.
+        last: u64,
+        /// The counts this import added (the difference to what was imported before).
+        counts: Counts,
+    },
+    /// A human demonstration.
+    Demonstration {
+        /// Sequence number.
+        seq: u64,
+        /// The object and the grasps.
+        demonstration: Demonstration,
+    },
+}
+
+#[derive(Serialize, Deserialize)]
+struct OutcomeBody {
+    object: ObjectId,
+    from: GraspId,
+    to: GraspId,
+    success: bool,
+}
+
+#[derive(Serialize)]
+struct ImportBodyRef<'a> {
+    origin: Origin,
+    first: u64,
+    last: u64,
+    counts: &'a Counts,
+}
+
+#[derive(Deserialize)]
+struct ImportBody {
+    origin: Origin,
+    first: u64,
+    last: u64,
+    counts: Counts,
+}
+
+#[derive(Serialize)]
+struct DemonstrationBodyRef<'a> {
+    object: ObjectId,
+    grasps: &'a [GraspId],
+}
+
+#[derive(Deserialize)]
+struct DemonstrationBody {
+    object: ObjectId,
+    grasps: Vec<GraspId>,
+}
+
+impl Record {
+    /// Its sequence number.
+    pub fn seq(&self) -> u64 {
+        match self {
+            Record::Outcome { seq, .. } | Record::Import { seq, .. } | Record::Demonstration { seq, .. } => {
+                *seq
+            }
+        }
+    }
+
+    fn kind(&self) -> u16 {
+        match self {
+            Record::Outcome { .. } => KIND_OUTCOME,
+            Record::Import { .. } => KIND_IMPORT,
+            Record::Demonstration { .. } => KIND_DEMONSTRATION,
+        }
+    }
+
+    /// Appends the framed bytes of this record (format [`RECORD_FORMAT`]) to `out`.
+    ///
+    /// ```
+    /// use inhand_policies::{ObjectId, Outcome, grasp_id};
+    /// use inhand_state::Record;
+    /// let outcome = Outcome { object: ObjectId(8), from: grasp_id!(9), to: grasp_id!(8), success: true };
+    /// let mut bytes = Vec::new();
+    /// Record::Outcome { seq: 1, outcome }.encode(&mut bytes).unwrap();
+    /// assert_eq!(bytes.len(), 8 + 16); // frame, then seq, kind, format and four bytes
+    /// ```
+    pub fn encode(&self, out: &mut Vec<u8>) -> Result<(), postcard::Error> {
+        let mut payload = Vec::with_capacity(MIN_PAYLOAD);
+        payload.extend_from_slice(&self.seq().to_le_bytes());
+        payload.extend_from_slice(&self.kind().to_le_bytes());
+        payload.extend_from_slice(&RECORD_FORMAT.to_le_bytes());
+        let payload = match self {
+            Record::Outcome { outcome, .. } => postcard::to_extend(
+                &OutcomeBody {
+                    object: outcome.object,
+                    from: outcome.from,
+                    to: outcome.to,
+                    success: outcome.success,
+                },
+                payload,
+            ),
+            Record::Import {
+                origin,
+                first,
+                last,
+                counts,
+                ..
+            } => postcard::to_extend(
+                &ImportBodyRef {
+                    origin: *origin,
+                    first: *first,
+                    last: *last,
+                    counts,
+                },
+                payload,
+            ),
+            Record::Demonstration { demonstration, .. } => postcard::to_extend(
+                &DemonstrationBodyRef {
+                    object: demonstration.object(),
+                    grasps: demonstration.sequence(),
+                },
+                payload,
+            ),
+        }?;
+        out.extend_from_slice(&(payload.len() as u32).to_le_bytes());
+        out.extend_from_slice(&crc32c::crc32c(&payload).to_le_bytes());
+        out.extend_from_slice(&payload);
+        Ok(())
+    }
+
+    /// Decodes a payload of any format read so far.
+    pub(crate) fn decode(payload: &[u8]) -> Result<Record, &'static str> {
+        if payload.len() < PREFIX {
+            return Err("record too short");
+        }
+        let seq = u64::from_le_bytes(payload[..8].try_into().map_err(|_| "record too short")?);
+        let kind = u16::from_le_bytes([payload[8], payload[9]]);
+        let format = u16::from_le_bytes([payload[10], payload[11]]);
+        let body = &payload[PREFIX..];
+        match format {
+            1 => crate::legacy::record_body(seq, kind, body),
+            RECORD_FORMAT => decode_body(seq, kind, body),
+            _ => Err("unknown record format version"),
+        }
+    }
+}
+
+/// The whole of `bytes` as one `T`.
+fn exactly<'a, T: Deserialize<'a>>(bytes: &'a [u8], what: &'static str) -> Result<T, &'static str> {
+    match postcard::take_from_bytes::<T>(bytes) {
+        Ok((value, [])) => Ok(value),
+        Ok(_) => Err("trailing bytes in a record"),
+        Err(_) => Err(what),
+    }
+}
+
+fn decode_body(seq: u64, kind: u16, body: &[u8]) -> Result<Record, &'static str> {
+    match kind {
+        KIND_OUTCOME => {
+            let b: OutcomeBody = exactly(body, "outcome record out of range")?;
+            if b.from == b.to {
+                return Err("outcome record out of range");
+            }
+            Ok(Record::Outcome {
+                seq,
+                outcome: Outcome {
+                    object: b.object,
+                    from: b.from,
+                    to: b.to,
+                    success: b.success,
+                },
+            })
+        }
+        KIND_IMPORT => {
+            let b: ImportBody = exactly(body, "import record out of range")?;
+            Ok(Record::Import {
+                seq,
+                origin: b.origin,
+                first: b.first,
+                last: b.last,
+                counts: b.counts,
+            })
+        }
+        KIND_DEMONSTRATION => {
+            let b: DemonstrationBody = exactly(body, "demonstration record out of range")?;
+            let demonstration =
+                Demonstration::new(b.object, &b.grasps).map_err(|_| "demonstration record out of range")?;
+            Ok(Record::Demonstration { seq, demonstration })
+        }
+        _ => Err("unknown record kind"),
+    }
+}

@@ -1,0 +1,125 @@
+//! Snapshots of the learned counts: `INHSNAP\x01 | len: u32 | crc32c(body): u32 | body`,
+//! the body starting with its format (u32, little-endian). Format 3 (written now)
+//! follows with the counts in postcard; formats 1 and 2 are read by [`crate::legacy`].
+
+use crate::counts::{Choices, Counts};
+use crate::dir::{StoreError, write_durably};
+use crate::ledger::{Imported, Ledger, Origin};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+pub(crate) const SNAPSHOT_MAGIC: &[u8; 8] = b"INHSNAP\x01";
+/// The snapshot format written (1, 2 and 3 are read).
+pub const SNAPSHOT_FORMAT: u32 = 3;
+
+/// A snapshot's content.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Snapshot {
+    /// The catalog it was written for.
+    pub catalog_fingerprint: u64,
+    /// The learned counts.
+    pub ledger: Ledger,
+}
+
+#[derive(Serialize, Deserialize)]
+struct Body {
+    catalog_fingerprint: u64,
+    last_seq: u64,
+    own: Counts,
+    imports: Vec<ImportedEntry>,
+    demonstrations: Choices,
+}
+
+#[derive(Serialize, Deserialize)]
+struct ImportedEntry {
+    origin: Origin,
+    last: u64,
+    counts: Counts,
+}
+
+impl Snapshot {
+    /// The framed bytes (format [`SNAPSHOT_FORMAT`]).
+    pub fn encode(&self) -> Result<Vec<u8>, postcard::Error> {
+        let ledger = &self.ledger;
+        let body = Body {
+            catalog_fingerprint: self.catalog_fingerprint,
+            last_seq: ledger.last_seq,
+            own: ledger.own.clone(),
+            imports: ledger
+                .imports
+                .iter()
+                .map(|(origin, i)| ImportedEntry {
+                    origin: *origin,
+                    last: i.last,
+                    counts: i.counts.clone(),
+                })
+                .collect(),
+            demonstrations: ledger.demonstrations.clone(),
+        };
+        let body = postcard::to_extend(&body, SNAPSHOT_FORMAT.to_le_bytes().to_vec())?;
+        let mut out = Vec::with_capacity(body.len() + 16);
+        out.extend_from_slice(SNAPSHOT_MAGIC);
+        out.extend_from_slice(&(body.len() as u32).to_le_bytes());
+        out.extend_from_slice(&crc32c::crc32c(&body).to_le_bytes());
+        out.extend_from_slice(&body);
+        Ok(out)
+    }
+
+    /// Reads a snapshot of any format; on damage, the byte offset and why.
+    pub fn decode(bytes: &[u8]) -> Result<Snapshot, (u64, &'static str)> {
+        if bytes.len() < 16 || &bytes[..8] != SNAPSHOT_MAGIC {
+            return Err((0, "not an inhand snapshot (bad magic or too short)"));
+        }
+        let word = |at: usize| u32::from_le_bytes([bytes[at], bytes[at + 1], bytes[at + 2], bytes[at + 3]]);
+        let (len, crc) = (word(8) as usize, word(12));
+        let body = bytes.get(16..16 + len).ok_or((16, "truncated"))?;
+        if bytes.len() != 16 + len {
+            return Err((16 + len as u64, "trailing bytes"));
+        }
+        if crc32c::crc32c(body) != crc {
+            return Err((16, "checksum mismatch"));
+        }
+        if body.len() < 4 {
+            return Err((16, "truncated"));
+        }
+        let version = u32::from_le_bytes([body[0], body[1], body[2], body[3]]);
+        let at = |e| (16, e);
+        match version {
+            1 | 2 => crate::legacy::snapshot_body(version, &body[4..]).map_err(at),
+            SNAPSHOT_FORMAT => match postcard::take_from_bytes::<Body>(&body[4..]) {
+                Ok((b, [])) => Ok(Snapshot {
+                    catalog_fingerprint: b.catalog_fingerprint,
+                    ledger: Ledger {
+                        last_seq: b.last_seq,
+                        own: b.own,
+                        imports: b
+                            .imports
+                            .into_iter()
+                            .map(|i| {
+                                let imported = Imported {
+                                    last: i.last,
+                                    counts: i.counts,
+                                };
+                                (i.origin, imported)
+                            })
+                            .collect::<BTreeMap<_, _>>(),
+                        demonstrations: b.demonstrations,
+                    },
+                }),
+                Ok(_) => Err(at("trailing bytes in the snapshot body")),
+                Err(_) => Err(at("snapshot counts out of range")),
+            },
+            _ => Err(at("unknown snapshot format version")),
+        }
+    }
+
+    /// Writes the snapshot durably as `snapshot-<last seq>.bin` in `dir`: a temporary
+    /// file, fsync, rename, fsync of the directory.
+    pub fn write(&self, dir: &Path) -> Result<PathBuf, StoreError> {
+        let path = dir.join(format!("snapshot-{:020}.bin", self.ledger.last_seq));
+        let bytes = self.encode().map_err(|e| StoreError::Encode(e.to_string()))?;
+        write_durably(dir, "snapshot.tmp", &path, &bytes)?;
+        Ok(path)
+    }
+}

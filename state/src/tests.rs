@@ -1,0 +1,262 @@
+//! Round trips through the log and snapshots, the readers of older formats, refusals
+//! of bad records, the writer's recovery from a failed append, and import deltas.
+
+use crate::counts::{Choice, Counts, Tally, Transition};
+use crate::ledger::{Ledger, Origin};
+use crate::log::{Durability, LogWriter};
+use crate::portable::{Export, ImportError, ImportPlan, plan_import};
+use crate::record::Record;
+use crate::recovery::{RecoverMode, recover};
+use crate::snapshot::{SNAPSHOT_MAGIC, Snapshot};
+use inhand_policies::{Demonstration, GraspId, ObjectId, Outcome, grasp_id};
+use std::io::Write;
+
+fn outcome(seq: u64) -> Record {
+    Record::Outcome {
+        seq,
+        outcome: Outcome {
+            object: ObjectId(1),
+            from: grasp_id!(9),
+            to: grasp_id!(8),
+            success: seq.is_multiple_of(2),
+        },
+    }
+}
+
+fn transition(object: u8, from: GraspId, to: GraspId) -> Transition {
+    Transition {
+        object: ObjectId(object),
+        from,
+        to,
+    }
+}
+
+#[test]
+fn records_round_trip_and_recover_in_order() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut log = LogWriter::open(dir.path(), 1, Durability::Os).unwrap();
+    let mut counts = Counts::default();
+    counts.add(
+        transition(2, grasp_id!(8), grasp_id!(6)),
+        Tally {
+            attempts: 5,
+            successes: 3,
+        },
+    );
+    let import = Record::Import {
+        seq: 3,
+        origin: Origin(77),
+        first: 1,
+        last: 9,
+        counts,
+    };
+    log.append(&[outcome(1), outcome(2), import.clone()]).unwrap();
+    let (ledger, report) = recover(dir.path(), 0, RecoverMode::ReadOnly).unwrap();
+    assert_eq!((ledger.last_seq, report.replayed), (3, 3));
+    assert_eq!(
+        ledger.own.get(transition(1, grasp_id!(9), grasp_id!(8))),
+        Tally {
+            attempts: 2,
+            successes: 1
+        }
+    );
+    assert_eq!(
+        ledger.imports[&Origin(77)]
+            .counts
+            .get(transition(2, grasp_id!(8), grasp_id!(6))),
+        Tally {
+            attempts: 5,
+            successes: 3
+        }
+    );
+}
+
+fn demonstration(seq: u64, grasps: &[u8]) -> Record {
+    let grasps: Vec<GraspId> = grasps.iter().map(|&g| GraspId::new(g).unwrap()).collect();
+    Record::Demonstration {
+        seq,
+        demonstration: Demonstration::new(ObjectId(2), &grasps).unwrap(),
+    }
+}
+
+#[test]
+fn demonstrations_round_trip_through_the_log_and_snapshots() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut log = LogWriter::open(dir.path(), 1, Durability::Os).unwrap();
+    log.append(&[
+        demonstration(1, &[8, 6, 22, 2, 15]),
+        outcome(2),
+        demonstration(3, &[8, 6, 15]),
+    ])
+    .unwrap();
+    let (ledger, _) = recover(dir.path(), 0, RecoverMode::ReadOnly).unwrap();
+    assert_eq!(ledger.last_seq, 3);
+    let choice = |state, task, action| Choice {
+        object: ObjectId(2),
+        state,
+        task,
+        action,
+    };
+    assert_eq!(
+        ledger
+            .demonstrations
+            .get(choice(grasp_id!(8), grasp_id!(15), grasp_id!(6))),
+        2
+    );
+    assert_eq!(
+        ledger
+            .demonstrations
+            .get(choice(grasp_id!(22), grasp_id!(15), grasp_id!(2))),
+        1
+    );
+    assert_eq!(ledger.demonstrations.total(), 6);
+    let snapshot = Snapshot {
+        catalog_fingerprint: 9,
+        ledger: ledger.clone(),
+    };
+    assert_eq!(Snapshot::decode(&snapshot.encode().unwrap()).unwrap(), snapshot);
+}
+
+#[test]
+fn snapshots_of_format_1_are_still_read() {
+    let mut ledger = Ledger {
+        last_seq: 4,
+        ..Ledger::default()
+    };
+    ledger.own.add(
+        transition(1, grasp_id!(9), grasp_id!(8)),
+        Tally {
+            attempts: 4,
+            successes: 3,
+        },
+    );
+    let snapshot = Snapshot {
+        catalog_fingerprint: 5,
+        ledger,
+    };
+    // Format 1: version, fingerprint, last seq, own counts, imports; nothing after.
+    let mut body = Vec::new();
+    body.extend_from_slice(&1u32.to_le_bytes());
+    body.extend_from_slice(&5u64.to_le_bytes());
+    body.extend_from_slice(&4u64.to_le_bytes());
+    body.extend_from_slice(&1u32.to_le_bytes());
+    body.extend_from_slice(&[1, 9, 8, 0]);
+    body.extend_from_slice(&4u64.to_le_bytes());
+    body.extend_from_slice(&3u64.to_le_bytes());
+    body.extend_from_slice(&0u32.to_le_bytes());
+    let mut bytes = SNAPSHOT_MAGIC.to_vec();
+    bytes.extend_from_slice(&(body.len() as u32).to_le_bytes());
+    bytes.extend_from_slice(&crc32c::crc32c(&body).to_le_bytes());
+    bytes.extend_from_slice(&body);
+    assert_eq!(Snapshot::decode(&bytes).unwrap(), snapshot);
+}
+
+#[test]
+fn bad_records_are_refused() {
+    // Demonstrations of a bad shape cannot even be made; written by hand in format 2
+    // (postcard: object, then the grasps as a length and bytes), they are refused.
+    for grasps in [&[8u8, 8, 15][..], &[8, 15, 6, 15], &[8, 0, 15], &[8, 34], &[8]] {
+        let mut payload = 1u64.to_le_bytes().to_vec();
+        payload.extend_from_slice(&3u16.to_le_bytes());
+        payload.extend_from_slice(&2u16.to_le_bytes());
+        payload.extend_from_slice(&[2, grasps.len() as u8]);
+        payload.extend_from_slice(grasps);
+        assert!(Record::decode(&payload).is_err(), "{grasps:?}");
+    }
+    let mut bytes = Vec::new();
+    demonstration(1, &[8, 6, 15]).encode(&mut bytes).unwrap();
+    assert_eq!(
+        Record::decode(&bytes[8..]).unwrap(),
+        demonstration(1, &[8, 6, 15])
+    );
+    // An outcome that stays, a grasp beyond 33, trailing bytes, an unknown format.
+    for body in [
+        &[8u8, 9, 9, 1][..],
+        &[8, 9, 34, 1],
+        &[8, 9, 8, 1, 0],
+        &[8, 9, 8, 2],
+    ] {
+        let mut payload = 1u64.to_le_bytes().to_vec();
+        payload.extend_from_slice(&1u16.to_le_bytes());
+        payload.extend_from_slice(&2u16.to_le_bytes());
+        payload.extend_from_slice(body);
+        assert!(Record::decode(&payload).is_err(), "{body:?}");
+    }
+    let mut bytes = Vec::new();
+    outcome(1).encode(&mut bytes).unwrap();
+    bytes[8 + 10] = 9; // format 9
+    assert_eq!(Record::decode(&bytes[8..]), Err("unknown record format version"));
+}
+
+#[test]
+fn a_failed_append_is_cut_back_so_later_records_stay_readable() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut log = LogWriter::open(dir.path(), 1, Durability::Os).unwrap();
+    log.append(&[outcome(1)]).unwrap();
+    // Simulate a half-written batch: garbage past the last whole record, then the
+    // writer's own recovery from the failed write.
+    std::fs::OpenOptions::new()
+        .append(true)
+        .open(&log.path)
+        .unwrap()
+        .write_all(&[1, 2, 3])
+        .unwrap();
+    log.file.set_len(log.len).unwrap();
+    log.append(&[outcome(2)]).unwrap();
+    let (ledger, report) = recover(dir.path(), 0, RecoverMode::ReadOnly).unwrap();
+    assert_eq!((ledger.last_seq, report.replayed, report.torn), (2, 2, None));
+}
+
+#[test]
+fn imports_add_only_what_is_new() {
+    let mut ledger = Ledger::default();
+    let can = transition(8, grasp_id!(9), grasp_id!(8));
+    let mut counts = Counts::default();
+    counts.add(
+        can,
+        Tally {
+            attempts: 10,
+            successes: 7,
+        },
+    );
+    let export = Export {
+        origin: Origin(5),
+        first: 1,
+        last: 20,
+        counts: counts.clone(),
+    };
+    let ImportPlan::Apply(record) = plan_import(&ledger, Origin(1), &export).unwrap() else {
+        panic!("expected counts")
+    };
+    ledger.apply(&record);
+    assert_eq!(
+        plan_import(&ledger, Origin(1), &export).unwrap(),
+        ImportPlan::AlreadyImported { last: 20 }
+    );
+    counts.add(
+        can,
+        Tally {
+            attempts: 5,
+            successes: 3,
+        },
+    );
+    let newer = Export {
+        origin: Origin(5),
+        first: 1,
+        last: 30,
+        counts,
+    };
+    let ImportPlan::Apply(Record::Import { counts: delta, .. }) =
+        plan_import(&ledger, Origin(1), &newer).unwrap()
+    else {
+        panic!("expected counts")
+    };
+    assert_eq!(
+        delta.get(can),
+        Tally {
+            attempts: 5,
+            successes: 3
+        }
+    );
+    assert_eq!(plan_import(&ledger, Origin(5), &newer), Err(ImportError::Own));
+}

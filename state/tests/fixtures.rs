@@ -1,0 +1,246 @@
+//! State directories written by the old writers (record format 1, snapshot formats 1
+//! and 2; see `fixtures/README.md`) are read after the move to postcard, with the
+//! counts they were made with, and a model rebuilt from them is the one the old daemon
+//! had. What they hold is written out here by hand, from the commands that made them.
+
+use inhand_policies::{GraspId, ObjectId, Planner, grasp_id};
+use inhand_state::*;
+use std::path::{Path, PathBuf};
+
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures")
+        .join(name)
+}
+
+fn t(object: u8, from: GraspId, to: GraspId) -> Transition {
+    Transition {
+        object: ObjectId(object),
+        from,
+        to,
+    }
+}
+
+fn tally(attempts: u64, successes: u64) -> Tally {
+    Tally { attempts, successes }
+}
+
+const BOTTLE: u8 = 8;
+const PEN: u8 = 2;
+const ORANGE: u8 = 6;
+
+/// The (kind, format) of every record framed in a log segment, read off the frames.
+fn kinds_and_formats(segment: &Path) -> Vec<(u16, u16)> {
+    let bytes = std::fs::read(segment).unwrap();
+    let mut out = Vec::new();
+    let mut at = 8; // the segment's magic
+    while at < bytes.len() {
+        let len = u32::from_le_bytes(bytes[at..at + 4].try_into().unwrap()) as usize;
+        let payload = &bytes[at + 8..at + 8 + len];
+        out.push((
+            u16::from_le_bytes([payload[8], payload[9]]),
+            u16::from_le_bytes([payload[10], payload[11]]),
+        ));
+        at += 8 + len;
+    }
+    out
+}
+
+fn catalog() -> u64 {
+    Planner::shipped().catalog_fingerprint()
+}
+
+/// The model a planner rebuilds from a ledger, as the daemon does at start.
+fn model_fingerprint(ledger: &Ledger) -> u64 {
+    let mut planner = Planner::shipped();
+    planner.add_observed(&ledger.observed()).unwrap();
+    planner
+        .add_demonstrated(&ledger.demonstrations.demonstrated())
+        .unwrap();
+    planner.model().fingerprint()
+}
+
+fn v1_ledger() -> Ledger {
+    let mut own = Counts::default();
+    own.add(t(BOTTLE, grasp_id!(9), grasp_id!(8)), tally(4, 3));
+    own.add(t(PEN, grasp_id!(8), grasp_id!(6)), tally(2, 2));
+    Ledger {
+        last_seq: 6,
+        own,
+        ..Ledger::default()
+    }
+}
+
+fn v2_ledger() -> Ledger {
+    let mut own = Counts::default();
+    own.add(t(BOTTLE, grasp_id!(9), grasp_id!(8)), tally(2, 1));
+    own.add(t(PEN, grasp_id!(6), grasp_id!(22)), tally(1, 1));
+    let mut imported = Counts::default();
+    imported.add(t(BOTTLE, grasp_id!(9), grasp_id!(8)), tally(2, 2));
+    imported.add(t(PEN, grasp_id!(22), grasp_id!(2)), tally(1, 0));
+    let mut demonstrations = Choices::default();
+    let choice = |object: u8, state, task, action| Choice {
+        object: ObjectId(object),
+        state,
+        task,
+        action,
+    };
+    for (s, a) in [(8, 6), (6, 22), (22, 5), (5, 15)] {
+        let (s, a) = (GraspId::new(s).unwrap(), GraspId::new(a).unwrap());
+        demonstrations.add(choice(PEN, s, grasp_id!(15), a), 2);
+    }
+    demonstrations.add(choice(ORANGE, grasp_id!(3), grasp_id!(26), grasp_id!(11)), 1);
+    demonstrations.add(choice(ORANGE, grasp_id!(11), grasp_id!(26), grasp_id!(26)), 1);
+    let origin: Origin = "dbfdbeb08cdcf4db1c0cfe583ccd1283".parse().unwrap();
+    Ledger {
+        last_seq: 7,
+        own,
+        imports: [(
+            origin,
+            Imported {
+                last: 3,
+                counts: imported,
+            },
+        )]
+        .into(),
+        demonstrations,
+    }
+}
+
+#[test]
+fn a_format_1_snapshot_is_read_with_its_counts() {
+    let dir = fixture("v1-snapshot");
+    let bytes = std::fs::read(dir.join("snapshot-00000000000000000006.bin")).unwrap();
+    assert_eq!(
+        u32::from_le_bytes(bytes[16..20].try_into().unwrap()),
+        1,
+        "format 1"
+    );
+    let snapshot = Snapshot::decode(&bytes).unwrap();
+    assert_eq!(snapshot.catalog_fingerprint, catalog());
+    assert_eq!(snapshot.ledger, v1_ledger());
+    // As a state directory: the snapshot, nothing left to replay.
+    let (ledger, report) = recover(&dir, catalog(), RecoverMode::ReadOnly).unwrap();
+    assert_eq!((ledger, report.replayed), (v1_ledger(), 0));
+    // Its log of format 1 records alone gives the same counts.
+    let records_only = tempfile::tempdir().unwrap();
+    std::fs::copy(
+        dir.join("log-00000000000000000001.log"),
+        records_only.path().join("log-00000000000000000001.log"),
+    )
+    .unwrap();
+    let (ledger, report) = recover(records_only.path(), catalog(), RecoverMode::ReadOnly).unwrap();
+    assert_eq!((ledger, report.replayed), (v1_ledger(), 6));
+}
+
+#[test]
+fn a_format_1_log_of_every_kind_and_a_format_2_snapshot_are_read_with_their_counts() {
+    let dir = fixture("v2-snapshot");
+    // The log holds an import (kind 2), outcomes (1) and demonstrations (3), all in
+    // record format 1.
+    assert_eq!(
+        kinds_and_formats(&dir.join("log-00000000000000000001.log")),
+        [(2, 1), (1, 1), (1, 1), (1, 1), (3, 1), (3, 1), (3, 1)]
+    );
+    let bytes = std::fs::read(dir.join("snapshot-00000000000000000007.bin")).unwrap();
+    assert_eq!(
+        u32::from_le_bytes(bytes[16..20].try_into().unwrap()),
+        2,
+        "format 2"
+    );
+    let snapshot = Snapshot::decode(&bytes).unwrap();
+    assert_eq!(snapshot.ledger, v2_ledger());
+    // The state directory as the daemon recovers it.
+    let (ledger, _) = recover(&dir, catalog(), RecoverMode::ReadOnly).unwrap();
+    assert_eq!(ledger, v2_ledger());
+    // The log alone, replayed from empty, gives the same counts.
+    let log_only = tempfile::tempdir().unwrap();
+    std::fs::copy(
+        dir.join("log-00000000000000000001.log"),
+        log_only.path().join("log-00000000000000000001.log"),
+    )
+    .unwrap();
+    let (replayed, report) = recover(log_only.path(), catalog(), RecoverMode::ReadOnly).unwrap();
+    assert_eq!((replayed, report.replayed), (v2_ledger(), 7));
+    // And the model rebuilt from them is the old daemon's (`inhand stats` before it
+    // stopped said d47a22edd8e3145f).
+    assert_eq!(format!("{:016x}", model_fingerprint(&ledger)), "d47a22edd8e3145f");
+    let origin = std::fs::read_to_string(dir.join("ORIGIN")).unwrap();
+    assert_eq!(origin.trim(), "bf5901c951f85bf012b22cd558edd5a1");
+}
+
+#[test]
+fn old_state_rewritten_in_the_new_formats_reads_back_the_same() {
+    for (name, expected) in [("v1-snapshot", v1_ledger()), ("v2-snapshot", v2_ledger())] {
+        let (ledger, _) = recover(&fixture(name), catalog(), RecoverMode::ReadOnly).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        // A snapshot of format 3 and a log of format 2 records replaying the same counts.
+        let path = Snapshot {
+            catalog_fingerprint: catalog(),
+            ledger: ledger.clone(),
+        }
+        .write(dir.path())
+        .unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        assert_eq!(
+            u32::from_le_bytes(bytes[16..20].try_into().unwrap()),
+            SNAPSHOT_FORMAT
+        );
+        let (read, _) = recover(dir.path(), catalog(), RecoverMode::ReadOnly).unwrap();
+        assert_eq!(read, expected, "{name}");
+        assert_eq!(model_fingerprint(&read), model_fingerprint(&expected));
+    }
+}
+
+#[test]
+fn the_same_events_logged_in_format_2_give_the_same_counts() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut log = LogWriter::open(dir.path(), 1, Durability::Os).unwrap();
+    let mut imported = Counts::default();
+    imported.add(t(BOTTLE, grasp_id!(9), grasp_id!(8)), tally(2, 2));
+    imported.add(t(PEN, grasp_id!(22), grasp_id!(2)), tally(1, 0));
+    let outcome = |seq, object, from, to, success| Record::Outcome {
+        seq,
+        outcome: inhand_policies::Outcome {
+            object: ObjectId(object),
+            from,
+            to,
+            success,
+        },
+    };
+    let demonstration = |seq, object, grasps: &[u8]| {
+        let grasps: Vec<GraspId> = grasps.iter().map(|&g| GraspId::new(g).unwrap()).collect();
+        Record::Demonstration {
+            seq,
+            demonstration: inhand_policies::Demonstration::new(ObjectId(object), &grasps).unwrap(),
+        }
+    };
+    log.append(&[
+        Record::Import {
+            seq: 1,
+            origin: "dbfdbeb08cdcf4db1c0cfe583ccd1283".parse().unwrap(),
+            first: 1,
+            last: 3,
+            counts: imported,
+        },
+        outcome(2, BOTTLE, grasp_id!(9), grasp_id!(8), true),
+        outcome(3, BOTTLE, grasp_id!(9), grasp_id!(8), false),
+        outcome(4, PEN, grasp_id!(6), grasp_id!(22), true),
+        demonstration(5, PEN, &[8, 6, 22, 5, 15]),
+        demonstration(6, PEN, &[8, 6, 22, 5, 15]),
+        demonstration(7, ORANGE, &[3, 11, 26]),
+    ])
+    .unwrap();
+    let segment = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.extension().is_some_and(|e| e == "log"))
+        .unwrap();
+    assert!(
+        kinds_and_formats(&segment)
+            .iter()
+            .all(|&(_, format)| format == RECORD_FORMAT)
+    );
+    let (ledger, report) = recover(dir.path(), catalog(), RecoverMode::ReadOnly).unwrap();
+    assert_eq!((ledger, report.replayed), (v2_ledger(), 7));
+}
