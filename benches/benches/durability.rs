@@ -8,7 +8,7 @@
 //! acknowledgement before sending its next event, as an executor would.
 
 use hdrhistogram::Histogram;
-use inhand_client::{ClientOptions, Planner as Client};
+use inhand_client::{Client, ClientOptions};
 use inhand_daemon::{DaemonConfig, Shutdown};
 use inhand_policies::{GraspId, ObjectId, Outcome};
 use std::time::{Duration, Instant};

@@ -4,7 +4,15 @@
 //! A binary of its own so the user-facing `inhand` command does not link histograms,
 //! core pinning or the daemon's handlers; `inhand bench` runs it with the same flags.
 
-mod harness;
+mod echo;
+mod inproc;
+mod measure;
+mod pingpong;
+mod processes;
+mod python;
+mod run;
+mod shm;
+mod uds;
 
 use clap::{Args, Parser, Subcommand};
 use inhand_cli::output::Failure;
@@ -87,13 +95,13 @@ fn main() -> ExitCode {
     };
     let result = match &cli.helper {
         Some(Helper::Server(args)) => match (&args.echo, &args.uds) {
-            (Some(prefix), _) => harness::serve_echo(prefix),
-            (_, Some(path)) => harness::serve_uds(path),
+            (Some(prefix), _) => echo::serve_echo(prefix),
+            (_, Some(path)) => uds::serve_uds(path),
             _ => Err(Failure::input("server needs --echo PREFIX or --uds PATH")),
         },
-        Some(Helper::Client(args)) => harness::bench_client(&args.prefix, &args.query, args.iterations),
-        None => harness::run(
-            &harness::BenchOptions {
+        Some(Helper::Client(args)) => shm::bench_client(&args.prefix, &args.query, args.iterations),
+        None => run::run(
+            &run::BenchOptions {
                 spawn: cli.spawn,
                 quick: cli.quick,
                 clients: cli.clients,

@@ -1,5 +1,7 @@
 //! Command-line arguments: parsed by clap into typed values, grasps and objects
-//! resolved while parsing so a bad value fails naming its flag.
+//! resolved while parsing so a bad value fails naming its flag. Every subcommand's
+//! help lists its own flags, then the global ones, and ends with two examples and the
+//! exit codes.
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use inhand_policies::{
@@ -8,84 +10,143 @@ use inhand_policies::{
 };
 use std::sync::OnceLock;
 
-/// Grasp-sequence planner for in-hand manipulation with anthropomorphic robot hands.
+/// The end of a subcommand's help: two examples and the exit codes.
+macro_rules! examples {
+    ($first:literal, $second:literal) => {
+        concat!(
+            "Examples:\n  ",
+            $first,
+            "\n  ",
+            $second,
+            "\n\nExit codes: 0 answered (an unreachable task is an answer), 2 invalid input, 3 the daemon cannot be reached, 1 any other failure."
+        )
+    };
+}
+
+/// The one-line description of inhand, for `inhand --help`.
+const ABOUT: &str =
+    "inhand: plans how a robot hand regrasps an object, from the grasp it holds to the grasp its task needs.";
+
+/// The `inhand` command line.
 #[derive(Parser, Debug)]
-#[command(name = "inhand", version, about, max_term_width = 100)]
+#[command(name = "inhand", version, about = ABOUT, max_term_width = 100,
+          after_help = "Answers come from the inhandd daemon at --service-prefix, or from this process with --offline.\nExit codes: 0 answered (an unreachable task is an answer), 2 invalid input, 3 the daemon cannot be reached, 1 any other failure.")]
 pub struct Cli {
     /// Compute in this process instead of asking the inhandd daemon.
-    #[arg(long, global = true)]
+    #[arg(long, global = true, help_heading = "Global options")]
     pub offline: bool,
     /// Print one JSON document on stdout instead of tables.
-    #[arg(long, global = true)]
+    #[arg(long, global = true, help_heading = "Global options")]
     pub json: bool,
     /// Expert prior table to use instead of the shipped one (half-matrix N/a/h form;
     /// see `inhand prior`); with --offline only (a daemon has its own).
-    #[arg(long, global = true, value_name = "FILE")]
+    #[arg(long, global = true, value_name = "FILE", help_heading = "Global options")]
     pub prior: Option<std::path::PathBuf>,
     /// With --offline: read the learned model from this state directory (read-only;
     /// not while a daemon owns it).
-    #[arg(long, global = true, value_name = "DIR")]
+    #[arg(long, global = true, value_name = "DIR", help_heading = "Global options")]
     pub state_dir: Option<std::path::PathBuf>,
     /// The daemon's service prefix (as given to `inhandd --service-prefix`).
-    #[arg(long, global = true, value_name = "PREFIX", default_value = inhand_schemas::services::DEFAULT_PREFIX)]
+    #[arg(long, global = true, value_name = "PREFIX", default_value = inhand_schemas::services::DEFAULT_PREFIX,
+          help_heading = "Global options")]
     pub service_prefix: String,
     /// How long to wait for each daemon answer, in milliseconds.
     #[arg(long, global = true, value_name = "MS", default_value_t = 2000,
-          value_parser = clap::value_parser!(u64).range(1..=600_000))]
+          value_parser = clap::value_parser!(u64).range(1..=600_000), help_heading = "Global options")]
     pub timeout_ms: u64,
+    /// What to do.
     #[command(subcommand)]
     pub command: Command,
 }
 
+/// The subcommands.
 #[derive(Subcommand, Debug)]
 pub enum Command {
     /// The most likely grasp sequence from the current grasp to the task grasp.
+    #[command(
+        override_usage = "inhand plan --object <OBJECT> --from <GRASP> --to <GRASP> [OPTIONS]\n       inhand plan --batch < requests.jsonl",
+        after_help = examples!(
+            "inhand plan --object \"test tube\" --from 8 --to 15",
+            "inhand plan --object pen --from 8 --to 15 --exclude 6-22 --alternatives 2"
+        )
+    )]
     Plan(PlanArgs),
     /// Rank candidate initial grasps by how likely they lead to the task grasp.
+    #[command(after_help = examples!(
+        "inhand rank --object can --task 8 --candidate 9:0.7 --candidate 6:0.9",
+        "inhand rank --object can --task 8 --candidate 9:0.7:1 --candidate 1:0.95:2 --method weighted"
+    ))]
     Rank(RankArgs),
     /// Classify a cylinder (diameter, length) into an object class (naive Bayes).
+    #[command(after_help = examples!(
+        "inhand classify --diameter-mm 15 --length-mm 130",
+        "inhand --json classify --diameter-mm 66 --length-mm 120"
+    ))]
     Classify(ClassifyArgs),
     /// Key grasps of the object-independent prior: linkability and walk frequency.
+    #[command(after_help = examples!("inhand key-grasps", "inhand --offline --json key-grasps"))]
     KeyGrasps,
     /// The whole model: grasps, object classes and every transition probability.
+    #[command(after_help = examples!(
+        "inhand --json export-model > robot-a.json   (then on robot B: inhandd --import robot-a.json)",
+        "inhand --offline --state-dir ~/.local/state/inhand --json export-model"
+    ))]
     ExportModel,
     /// The transition graph as Graphviz DOT.
+    #[command(after_help = examples!("inhand graph --object pen | dot -Tpng > pen.png", "inhand --offline graph"))]
     Graph(GraphArgs),
     /// What to learn next: the parent sets to ask a human to demonstrate (highest
     /// normalised entropy), or with --trials the transitions to try on the robot.
+    #[command(after_help = examples!("inhand suggest --object orange", "inhand suggest --object can --trials --count 10"))]
     Suggest(SuggestArgs),
     /// The expert prior table: print it, derive it from the rules, explain a pair.
+    #[command(after_help = examples!("inhand prior", "inhand prior --explain 22-2"))]
     Prior(PriorArgs),
     /// Report an executed transition to the daemon's learner.
+    #[command(after_help = examples!(
+        "inhand report --object can --from 9 --to 8 --success",
+        "inhand --json report --object pen --from 6 --to 22 --failure"
+    ))]
     Report(ReportArgs),
     /// Report a human demonstration (a grasp sequence, the last grasp the task) to
     /// the daemon's learner.
+    #[command(after_help = examples!(
+        "inhand demonstrate --object pen --sequence 8,6,22,5,15",
+        "inhand demonstrate --object \"test tube\" --sequence prismatic-2-finger,fixed-hook"
+    ))]
     Demonstrate(DemonstrateArgs),
     /// The daemon's statistics.
+    #[command(after_help = examples!("inhand stats", "inhand --json --service-prefix robot-a stats"))]
     Stats,
     /// Planning latency over every transport, with baselines from the same run (runs
     /// `inhand-bench`; `inhand bench --help` lists its flags).
     #[command(disable_help_flag = true)]
     Bench(BenchArgs),
     /// The learning experiments: from a simulated teacher, from a simulated robot.
-    #[command(subcommand)]
+    #[command(subcommand, after_help = examples!(
+        "inhand experiment teacher --plot teacher.png",
+        "inhand --json experiment self-experience --trials 300"
+    ))]
     Experiment(ExperimentCommand),
     /// The grasp taxonomy.
+    #[command(after_help = examples!("inhand grasps", "inhand --json grasps"))]
     Grasps,
     /// The object classes, their members and compatible grasps.
+    #[command(after_help = examples!("inhand objects", "inhand --json objects"))]
     Objects,
 }
 
+/// Flags of `inhand plan`.
 #[derive(Args, Debug)]
 pub struct PlanArgs {
     /// Object class or member object, e.g. pen, "test tube", can.
     #[arg(long, value_parser = parse_object, required_unless_present = "batch")]
     pub object: Option<ObjectId>,
     /// Current grasp: id 1-33 or name, e.g. 8 or prismatic-2-finger.
-    #[arg(long, value_parser = parse_grasp, required_unless_present = "batch")]
+    #[arg(long, value_parser = parse_grasp, value_name = "GRASP", required_unless_present = "batch")]
     pub from: Option<GraspId>,
     /// Task grasp: id 1-33 or name.
-    #[arg(long, value_parser = parse_grasp, required_unless_present = "batch")]
+    #[arg(long, value_parser = parse_grasp, value_name = "GRASP", required_unless_present = "batch")]
     pub to: Option<GraspId>,
     /// A transition not to use, FROM-TO (e.g. 6-22); repeatable.
     #[arg(long, value_parser = parse_transition, value_name = "FROM-TO")]
@@ -117,6 +178,15 @@ pub enum PolicyChoice {
     Demonstrated,
 }
 
+impl From<PolicyChoice> for inhand_schemas::Policy {
+    fn from(choice: PolicyChoice) -> inhand_schemas::Policy {
+        match choice {
+            PolicyChoice::Model => inhand_schemas::Policy::Model,
+            PolicyChoice::Demonstrated => inhand_schemas::Policy::Demonstrated,
+        }
+    }
+}
+
 impl PolicyChoice {
     /// Its name in JSON documents.
     pub fn name(self) -> &'static str {
@@ -127,6 +197,7 @@ impl PolicyChoice {
     }
 }
 
+/// How quality and relevance merge, on the command line.
 #[derive(Clone, Copy, Debug, ValueEnum)]
 pub enum Method {
     /// Quality threshold, then relevance (the seed's choice).
@@ -137,6 +208,7 @@ pub enum Method {
     Weighted,
 }
 
+/// Flags of `inhand rank`.
 #[derive(Args, Debug)]
 pub struct RankArgs {
     /// Object class or member object.
@@ -162,6 +234,7 @@ pub struct RankArgs {
     pub quality_weight: f64,
 }
 
+/// Flags of `inhand report`.
 #[derive(Args, Debug)]
 #[command(group(clap::ArgGroup::new("result").required(true).args(["success", "failure"])))]
 pub struct ReportArgs {
@@ -182,6 +255,7 @@ pub struct ReportArgs {
     pub failure: bool,
 }
 
+/// Flags of `inhand demonstrate`.
 #[derive(Args, Debug)]
 pub struct DemonstrateArgs {
     /// Object class or member object.
@@ -205,14 +279,24 @@ pub struct BenchArgs {
     pub args: Vec<String>,
 }
 
+/// The experiments.
 #[derive(Subcommand, Debug)]
 pub enum ExperimentCommand {
     /// Learning a policy from a simulated teacher's demonstrations (5.1.1).
+    #[command(after_help = examples!(
+        "inhand experiment teacher --selection batch --selection active --plot teacher.png",
+        "inhand --json experiment teacher --observe first --set-size 1 --set-size 10"
+    ))]
     Teacher(TeacherArgs),
     /// Learning P from a simulated robot's trials: random, active and policy counts.
+    #[command(after_help = examples!(
+        "inhand experiment self-experience --plot self-experience.png",
+        "inhand --json experiment self-experience --object can --trials 300 --seed 7"
+    ))]
     SelfExperience(SelfExperienceArgs),
 }
 
+/// How parent sets are chosen, on the command line.
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
 pub enum SelectionArg {
     /// Parent sets at random.
@@ -221,6 +305,7 @@ pub enum SelectionArg {
     Active,
 }
 
+/// What a demonstration teaches, on the command line.
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
 pub enum ObserveArg {
     /// The first transition of each demonstrated sequence.
@@ -229,6 +314,7 @@ pub enum ObserveArg {
     All,
 }
 
+/// How the simulated teacher chooses, on the command line.
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
 pub enum TeacherArg {
     /// Draws from its policy.
@@ -237,6 +323,7 @@ pub enum TeacherArg {
     Greedy,
 }
 
+/// Flags of `inhand experiment teacher`.
 #[derive(Args, Debug)]
 pub struct TeacherArgs {
     /// Object class.
@@ -268,6 +355,7 @@ pub struct TeacherArgs {
     pub plot: Option<String>,
 }
 
+/// Flags of `inhand experiment self-experience`.
 #[derive(Args, Debug)]
 pub struct SelfExperienceArgs {
     /// Object class.
@@ -287,6 +375,7 @@ pub struct SelfExperienceArgs {
     pub plot: Option<String>,
 }
 
+/// Flags of `inhand classify`.
 #[derive(Args, Debug)]
 pub struct ClassifyArgs {
     /// Cylinder diameter in millimetres.
@@ -297,6 +386,7 @@ pub struct ClassifyArgs {
     pub length_mm: f64,
 }
 
+/// Flags of `inhand suggest`.
 #[derive(Args, Debug)]
 pub struct SuggestArgs {
     /// Object class or member object.
@@ -311,6 +401,7 @@ pub struct SuggestArgs {
     pub trials: bool,
 }
 
+/// Flags of `inhand graph`.
 #[derive(Args, Debug)]
 pub struct GraphArgs {
     /// Object class; without it, the object-independent prior.
@@ -318,6 +409,7 @@ pub struct GraphArgs {
     pub object: Option<ObjectId>,
 }
 
+/// Flags of `inhand prior`.
 #[derive(Args, Debug)]
 pub struct PriorArgs {
     /// Print the table derived from the taxonomy by the rules of PRIOR.md.
@@ -328,20 +420,24 @@ pub struct PriorArgs {
     pub explain: Option<(GraspId, GraspId)>,
 }
 
+/// The shipped taxonomy (what names are resolved against).
 pub fn taxonomy() -> &'static Taxonomy {
     static TAXONOMY: OnceLock<Taxonomy> = OnceLock::new();
     TAXONOMY.get_or_init(Taxonomy::shipped)
 }
 
+/// The shipped object classes.
 pub fn catalog() -> &'static ObjectCatalog {
     static CATALOG: OnceLock<ObjectCatalog> = OnceLock::new();
     CATALOG.get_or_init(|| ObjectCatalog::shipped(taxonomy()))
 }
 
+/// A grasp: its id or its name.
 pub fn parse_grasp(text: &str) -> Result<GraspId, String> {
     taxonomy().parse_grasp(text).map_err(|e| e.to_string())
 }
 
+/// A demonstrated sequence: grasps separated by commas.
 pub fn parse_sequence(text: &str) -> Result<Sequence, String> {
     let grasps = text
         .split(',')
@@ -361,10 +457,12 @@ pub fn parse_sequence(text: &str) -> Result<Sequence, String> {
     Ok(Sequence(grasps))
 }
 
+/// An object: a class or a member object.
 pub fn parse_object(text: &str) -> Result<ObjectId, String> {
     catalog().resolve(text).map_err(|e| e.to_string())
 }
 
+/// A transition FROM-TO of grasp ids.
 pub fn parse_transition(text: &str) -> Result<(GraspId, GraspId), String> {
     let (a, b) = text
         .split_once('-')
@@ -381,6 +479,7 @@ pub fn parse_transition(text: &str) -> Result<(GraspId, GraspId), String> {
     Ok((a, b))
 }
 
+/// A number in [0, 1] (NaN refused).
 pub fn parse_unit(text: &str) -> Result<f64, String> {
     match text.trim().parse::<f64>() {
         Ok(v) if (0.0..=1.0).contains(&v) => Ok(v),
@@ -388,6 +487,7 @@ pub fn parse_unit(text: &str) -> Result<f64, String> {
     }
 }
 
+/// A length in (0, 10000] mm (NaN refused).
 pub fn parse_length(text: &str) -> Result<f64, String> {
     match text.trim().parse::<f64>() {
         Ok(v) if v > 0.0 && v <= 10_000.0 => Ok(v),
@@ -395,6 +495,7 @@ pub fn parse_length(text: &str) -> Result<f64, String> {
     }
 }
 
+/// A candidate GRASP[:QUALITY[:ID]].
 pub fn parse_candidate(text: &str) -> Result<Candidate, String> {
     let mut parts = text.split(':');
     let grasp = parse_grasp(parts.next().unwrap_or(""))?;

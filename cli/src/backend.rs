@@ -1,77 +1,82 @@
-//! Where answers come from: this process (`--offline`) or the daemon.
+//! Where answers come from: this process (`--offline`, optionally over a state
+//! directory) or the daemon. Both answer in the core's types and fail with the core's
+//! errors, so every command prints the same thing either way.
 
-use crate::args::PolicyChoice;
-use crate::report::{ModelView, RankRow};
-pub use inhand_cli::output::Failure;
-use inhand_client::{CallError, ConnectError, PlanQuery};
+use crate::model_view::{Learned, ModelView};
+use crate::output::Failure;
+use inhand_client::{CallError, Client, ClientOptions, ConnectError};
 use inhand_policies::{
-    Candidate, Category, ExpertTable, GraspId, MergeMethod, ObjectId, Outcome, Plan, PlanRequest, Planner,
+    Classification, ExpertTable, GraspId, Outcome, Plan, PlanRequest, Planner, PlannerConfig, RankRequest,
     RankedCandidate,
 };
-use inhand_schemas::{GRASPS, StatsResponse, category};
+use inhand_schemas::{Policy, WireStatsResponse};
+use std::path::Path;
 
-/// Flat (attempts, successes) arrays of the wire's transition layout as counts.
-fn counts_of(attempts: &[u32], successes: &[u32], objects: usize) -> inhand_state::Counts {
-    let size = inhand_policies::CatalogSize {
-        grasps: GRASPS,
-        objects,
-    };
-    let mut counts = inhand_state::Counts::default();
-    for (cell, (&a, &s)) in attempts
-        .iter()
-        .zip(successes)
-        .enumerate()
-        .filter(|(_, (a, _))| **a > 0)
-    {
-        if let Some((object, from, to)) = size.transition_at(cell) {
-            let tally = inhand_state::Tally {
-                attempts: u64::from(a),
-                successes: u64::from(s),
-            };
-            counts.add(inhand_state::Transition { object, from, to }, tally);
-        }
-    }
-    counts
-}
-
-fn call_failure(e: CallError) -> Failure {
-    let code = match e {
-        CallError::Timeout | CallError::Unavailable => 3,
-        CallError::Rejected { .. } => 2,
-        _ => 1,
-    };
-    Failure {
-        code,
-        message: e.to_string(),
+/// A failure of a daemon call, with its exit code.
+pub fn call_failure(e: CallError) -> Failure {
+    match e {
+        CallError::Timeout | CallError::Unavailable => Failure::unreachable(e.to_string()),
+        CallError::Refused(refusal) => Failure::refused(refusal),
+        _ => Failure::other(e.to_string()),
     }
 }
 
 /// Answers from this process or from `inhandd`.
 pub enum Backend {
     /// In-process (with what a state directory holds, if one was given).
-    Offline(Planner, Option<crate::report::Learned>),
+    Offline {
+        /// The planner.
+        planner: Planner,
+        /// The robot the state directory is of.
+        learned: Option<Learned>,
+    },
     /// The daemon, with the shipped catalog for names.
     Daemon {
         /// The connection (boxed: it holds the daemon's stats).
-        client: Box<inhand_client::Planner>,
+        client: Box<Client>,
         /// Taxonomy and objects (checked equal to the daemon's by fingerprint).
         local: Planner,
     },
 }
 
 impl Backend {
+    /// A planner in this process: the shipped catalog and `prior` (or the shipped
+    /// prior), with what `state_dir` learned.
+    pub fn offline(prior: Option<&Path>, state_dir: Option<&Path>) -> Result<Backend, Failure> {
+        let flag = |e: &dyn std::fmt::Display| match prior {
+            Some(p) => Failure::input(format!("--prior {}: {e}", p.display())).about("prior"),
+            None => Failure::input(e.to_string()),
+        };
+        let table = match prior {
+            None => ExpertTable::shipped(),
+            Some(path) => {
+                let text = std::fs::read_to_string(path).map_err(|e| flag(&e))?;
+                ExpertTable::parse(&text).map_err(|e| flag(&e))?
+            }
+        };
+        let mut planner = Planner::new(
+            crate::args::taxonomy().clone(),
+            crate::args::catalog().clone(),
+            table,
+            PlannerConfig::default(),
+        )
+        .map_err(|e| flag(&e))?;
+        let learned = match state_dir {
+            Some(dir) => Some(load_state(dir, &mut planner)?),
+            None => None,
+        };
+        Ok(Backend::Offline { planner, learned })
+    }
+
     /// Connects to the daemon at `prefix`, checking it serves the same grasps and objects.
     pub fn connect(prefix: &str, timeout: std::time::Duration) -> Result<Backend, Failure> {
-        let options = inhand_client::ClientOptions {
+        let options = ClientOptions {
             timeout,
             ..Default::default()
         };
-        let client = inhand_client::Planner::connect_with(prefix, options).map_err(|e| Failure {
-            code: match e {
-                ConnectError::Incompatible { .. } => 1,
-                _ => 3,
-            },
-            message: e.to_string(),
+        let client = Client::connect_with(prefix, options).map_err(|e| match e {
+            ConnectError::Incompatible { .. } => Failure::other(e.to_string()),
+            _ => Failure::unreachable(e.to_string()),
         })?;
         let local = Planner::shipped();
         if client.daemon().catalog_fingerprint != local.catalog_fingerprint() {
@@ -88,177 +93,118 @@ impl Backend {
     /// Taxonomy and objects, for names.
     pub fn local(&self) -> &Planner {
         match self {
-            Backend::Offline(p, _) => p,
+            Backend::Offline { planner, .. } => planner,
             Backend::Daemon { local, .. } => local,
         }
     }
 
-    /// The plan, and the alternatives when asked.
+    /// The plan, and the `alternatives` best sequences when asked.
     pub fn plan(
         &mut self,
         request: &PlanRequest<'_>,
         alternatives: Option<usize>,
-        policy: PolicyChoice,
+        policy: Policy,
     ) -> Result<(Plan, Option<Vec<Plan>>), Failure> {
-        if policy == PolicyChoice::Demonstrated {
-            if alternatives.is_some() {
-                return Err(Failure::input(
-                    "--alternatives ranks the model's sequences; the demonstrated policy gives one walk (use --policy model)",
-                ));
-            }
-            let plan = match self {
-                Backend::Offline(planner, _) => planner
-                    .plan_demonstrated(request, &mut planner.scratch())
-                    .map_err(|e| Failure::input(e.to_string()))?,
-                Backend::Daemon { client, .. } => {
-                    client.plan_demonstrated(request).map_err(call_failure)?.value
-                }
-            };
-            return Ok((plan, None));
+        if policy == Policy::Demonstrated && alternatives.is_some() {
+            return Err(Failure::input(
+                "--alternatives ranks the model's sequences; the demonstrated policy gives one walk (use --policy model)",
+            )
+            .about("alternatives"));
         }
         match self {
-            Backend::Offline(planner, _) => {
+            Backend::Offline { planner, .. } => {
                 let mut scratch = planner.scratch();
-                match alternatives {
-                    None => Ok((
-                        planner
-                            .plan(request, &mut scratch)
-                            .map_err(|e| Failure::input(e.to_string()))?,
+                match (alternatives, policy) {
+                    (None, Policy::Model) => Ok((
+                        planner.plan(request, &mut scratch).map_err(Failure::refused)?,
                         None,
                     )),
-                    Some(k) => {
+                    (None, Policy::Demonstrated) => Ok((
+                        planner
+                            .plan_demonstrated(request, &mut scratch)
+                            .map_err(Failure::refused)?,
+                        None,
+                    )),
+                    (Some(k), _) => {
                         let mut out = vec![Plan::UNREACHABLE; k];
                         let found = planner
                             .alternatives(request, k, &mut scratch, &mut out)
-                            .map_err(|e| Failure::input(e.to_string()))?;
+                            .map_err(Failure::refused)?;
                         out.truncate(found);
                         Ok((out.first().copied().unwrap_or(Plan::UNREACHABLE), Some(out)))
                     }
                 }
             }
-            Backend::Daemon { client, .. } => {
-                let query: &PlanQuery<'_> = request;
-                match alternatives {
-                    None => Ok((client.plan(query).map_err(call_failure)?.value, None)),
-                    Some(k) => {
-                        let answer = client.alternatives(query, k).map_err(call_failure)?;
-                        let plans = answer.value.plans().to_vec();
-                        Ok((plans.first().copied().unwrap_or(Plan::UNREACHABLE), Some(plans)))
-                    }
+            Backend::Daemon { client, .. } => match (alternatives, policy) {
+                (None, Policy::Model) => Ok((client.plan(request).map_err(call_failure)?.value, None)),
+                (None, Policy::Demonstrated) => Ok((
+                    client.plan_demonstrated(request).map_err(call_failure)?.value,
+                    None,
+                )),
+                (Some(k), _) => {
+                    let answer = client.alternatives(request, k).map_err(call_failure)?;
+                    Ok((answer.value.best(), Some(answer.value.plans().to_vec())))
                 }
-            }
+            },
         }
     }
 
     /// The ranking, best first.
-    pub fn rank(
-        &mut self,
-        object: ObjectId,
-        task: GraspId,
-        candidates: &[Candidate],
-        method: MergeMethod,
-    ) -> Result<Vec<RankRow>, Failure> {
+    pub fn rank(&mut self, request: &RankRequest<'_>) -> Result<Vec<RankedCandidate>, Failure> {
         match self {
-            Backend::Offline(planner, _) => {
-                let mut ranked = vec![RankedCandidate::EMPTY; candidates.len()];
-                let n = planner
-                    .rank(
-                        &inhand_policies::RankRequest {
-                            object,
-                            task,
-                            candidates,
-                            method,
-                        },
-                        &mut ranked,
-                    )
-                    .map_err(|e| Failure::input(e.to_string()))?;
-                Ok(ranked[..n].iter().map(RankRow::from).collect())
+            Backend::Offline { planner, .. } => {
+                let mut ranked = vec![RankedCandidate::EMPTY; request.candidates.len()];
+                let n = planner.rank(request, &mut ranked).map_err(Failure::refused)?;
+                ranked.truncate(n);
+                Ok(ranked)
             }
-            Backend::Daemon { client, .. } => {
-                let answer = client
-                    .rank(object, task, candidates, method)
-                    .map_err(call_failure)?;
-                Ok(answer.value.iter().map(RankRow::from).collect())
-            }
+            Backend::Daemon { client, .. } => Ok(client
+                .rank(request)
+                .map_err(call_failure)?
+                .value
+                .ranked()
+                .to_vec()),
         }
     }
 
     /// The class and the posterior.
-    pub fn classify(&mut self, diameter_mm: f64, length_mm: f64) -> Result<(ObjectId, Vec<f64>), Failure> {
+    pub fn classify(&mut self, diameter_mm: f64, length_mm: f64) -> Result<Classification, Failure> {
         match self {
-            Backend::Offline(planner, _) => {
-                let c = planner
-                    .objects()
-                    .classify(diameter_mm, length_mm)
-                    .map_err(|e| Failure::input(e.to_string()))?;
-                Ok((c.class, c.posterior[..c.count].to_vec()))
-            }
-            Backend::Daemon { client, .. } => {
-                let c = client
-                    .classify(diameter_mm, length_mm)
-                    .map_err(call_failure)?
-                    .value;
-                Ok((c.class, c.posterior[..c.count].to_vec()))
-            }
+            Backend::Offline { planner, .. } => planner
+                .objects()
+                .classify(diameter_mm, length_mm)
+                .map_err(Failure::refused),
+            Backend::Daemon { client, .. } => Ok(client
+                .classify(diameter_mm, length_mm)
+                .map_err(call_failure)?
+                .value),
         }
     }
 
-    /// The model: the prior it started from and its current p.
+    /// The model: the prior it started from, its current p and its counts.
     pub fn model(&mut self) -> Result<ModelView, Failure> {
         match self {
-            Backend::Offline(planner, learned) => Ok(ModelView {
+            Backend::Offline { planner, learned } => Ok(ModelView {
                 learned: learned.clone(),
                 ..ModelView::of(planner)
             }),
             Backend::Daemon { client, local } => {
                 let m = client.model().map_err(call_failure)?.value;
-                if m.catalog_fingerprint != local.catalog_fingerprint() || m.objects != local.objects().len()
+                if m.source.catalog_fingerprint != local.catalog_fingerprint()
+                    || m.size().objects != local.objects().len()
                 {
                     return Err(Failure::other(
                         "the daemon's model is for other grasp types or object classes",
                     ));
                 }
-                let mut table = ExpertTable::all_impossible(GRASPS);
-                for a in GraspId::all() {
-                    for b in GraspId::all().filter(|b| b < &a) {
-                        let c = match m.prior[a.index() * GRASPS + b.index()] {
-                            category::SIMPLE => Category::Simple,
-                            category::COMPLEX => Category::Complex,
-                            _ => Category::Impossible,
-                        };
-                        table.set(a, b, c);
-                    }
-                }
-                let cells = GRASPS * GRASPS;
-                let mut demonstrations = Vec::with_capacity(m.objects);
+                let mut demonstrations = Vec::with_capacity(m.size().objects);
                 let mut policy_prior_weight = inhand_policies::DEFAULT_POLICY_PRIOR_WEIGHT;
-                for o in 0..m.objects {
-                    let d = client
-                        .demonstrations(ObjectId(o as u8))
-                        .map_err(call_failure)?
-                        .value;
+                for object in m.catalog.objects.iter().map(|o| o.id) {
+                    let d = client.demonstrations(object).map_err(call_failure)?.value;
                     policy_prior_weight = d.policy_prior_weight;
                     demonstrations.push(d.counts);
                 }
-                Ok(ModelView {
-                    policy_prior_weight,
-                    demonstrations,
-                    horizon: m.horizon,
-                    prior_weight: m.prior_weight,
-                    table,
-                    probabilities: inhand_policies::CategoryProbabilities {
-                        simple: m.simple_p,
-                        complex: m.complex_p,
-                    },
-                    p: m.p.chunks(cells).map(<[f64]>::to_vec).collect(),
-                    observed: counts_of(&m.attempts, &m.successes, m.objects),
-                    fingerprint: m.model_fingerprint,
-                    learned: Some(crate::report::Learned {
-                        origin: inhand_state::Origin(m.origin),
-                        last_sequence: m.last_sequence,
-                        own: counts_of(&m.own_attempts, &m.own_successes, m.objects),
-                    }),
-                })
+                Ok(ModelView::of_export(&m, demonstrations, policy_prior_weight))
             }
         }
     }
@@ -266,7 +212,7 @@ impl Backend {
     /// Reports an outcome; returns the first generation that includes it.
     pub fn report(&mut self, outcome: Outcome) -> Result<u64, Failure> {
         match self {
-            Backend::Offline(..) => Err(Failure::input(
+            Backend::Offline { .. } => Err(Failure::input(
                 "report needs the daemon: an offline model is rebuilt from the prior on every run",
             )),
             Backend::Daemon { client, .. } => Ok(client.report(outcome).map_err(call_failure)?.generation),
@@ -274,13 +220,17 @@ impl Backend {
     }
 
     /// Reports a demonstration; returns the first generation that includes it.
-    pub fn demonstrate(&mut self, object: ObjectId, sequence: &[GraspId]) -> Result<u64, Failure> {
+    pub fn demonstrate(
+        &mut self,
+        object: inhand_policies::ObjectId,
+        sequence: &[GraspId],
+    ) -> Result<u64, Failure> {
         // Checked here first so a bad sequence is named in words, in either mode.
         self.local()
             .check_demonstration(object, sequence)
-            .map_err(|e| Failure::input(format!("--sequence: {e}")))?;
+            .map_err(|e| Failure::input(format!("--sequence: {e}")).about("sequence"))?;
         match self {
-            Backend::Offline(..) => Err(Failure::input(
+            Backend::Offline { .. } => Err(Failure::input(
                 "demonstrate needs the daemon: an offline model is rebuilt on every run and keeps nothing",
             )),
             Backend::Daemon { client, .. } => Ok(client
@@ -291,13 +241,36 @@ impl Backend {
     }
 
     /// The daemon's statistics and current generation.
-    pub fn stats(&mut self) -> Result<(u64, StatsResponse), Failure> {
+    pub fn stats(&mut self) -> Result<(u64, WireStatsResponse), Failure> {
         match self {
-            Backend::Offline(..) => Err(Failure::input("stats are the daemon's: run without --offline")),
+            Backend::Offline { .. } => Err(Failure::input("stats are the daemon's: run without --offline")),
             Backend::Daemon { client, .. } => {
                 let answer = client.stats().map_err(call_failure)?;
                 Ok((answer.generation, answer.value))
             }
         }
     }
+}
+
+/// Reads a state directory (read-only, not while a daemon owns it) into `planner`.
+fn load_state(dir: &Path, planner: &mut Planner) -> Result<Learned, Failure> {
+    let at = |e: &dyn std::fmt::Display| Failure::other(format!("--state-dir {}: {e}", dir.display()));
+    let (dir, origin) = inhand_state::StateDir::open_read_only(dir).map_err(|e| at(&e))?;
+    let (ledger, _) = inhand_state::recover(
+        &dir,
+        planner.catalog_fingerprint(),
+        inhand_state::RecoverMode::ReadOnly,
+    )
+    .map_err(|e| at(&e))?;
+    planner
+        .add_observed(&ledger.observed())
+        .map_err(|(i, e)| at(&format!("entry {i}: {e}")))?;
+    planner
+        .add_demonstrated(&ledger.demonstrations.demonstrated())
+        .map_err(|(i, e)| at(&format!("demonstration entry {i}: {e}")))?;
+    Ok(Learned {
+        origin,
+        last_sequence: ledger.last_seq,
+        own: ledger.own,
+    })
 }

@@ -1,15 +1,26 @@
-//! Failures with their exit codes, writing to stdout, and progress bars.
+//! How results and failures reach the user: a command's result is printed as JSON
+//! (`--json`) or as its table; a failure is one line on stderr, its exit code, and with
+//! `--json` also a JSON document on stdout. Progress bars for long runs.
 
+use inhand_schemas::{Refusal, Rejection};
+use serde::Serialize;
+use std::fmt::Display;
 use std::io::Write;
 
-/// An error meant for the user: one line, and the exit code.
+/// An error meant for the user: one line, the field it is about, and the exit code.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Failure {
     /// 1 failure, 2 invalid input, 3 daemon unreachable.
     pub code: u8,
     /// The line.
     pub message: String,
+    /// The field (a flag's name, or the wire field a daemon named), when the failure
+    /// is about one.
+    pub field: Option<String>,
 }
+
+/// The exit codes, for help texts.
+pub const EXIT_CODES: &str = "Exit codes: 0 answered (an unreachable task is an answer), 2 invalid input, 3 the daemon cannot be reached, 1 any other failure.";
 
 impl Failure {
     /// Invalid input (exit 2).
@@ -17,6 +28,7 @@ impl Failure {
         Failure {
             code: 2,
             message: message.into(),
+            field: None,
         }
     }
 
@@ -25,6 +37,7 @@ impl Failure {
         Failure {
             code: 1,
             message: message.into(),
+            field: None,
         }
     }
 
@@ -33,7 +46,31 @@ impl Failure {
         Failure {
             code: 3,
             message: message.into(),
+            field: None,
         }
+    }
+
+    /// A request the planner refused (exit 2), in its words and naming its field as
+    /// the wire does, whether the planner is in this process or the daemon.
+    pub fn refused(refusal: impl Into<Refusal>) -> Failure {
+        let refusal = refusal.into();
+        let rejection: Rejection = refusal.rejection();
+        Failure {
+            code: 2,
+            message: refusal.to_string(),
+            field: rejection.field_name().map(str::to_string),
+        }
+    }
+
+    /// The same failure, about `field`.
+    pub fn about(mut self, field: &str) -> Failure {
+        self.field = Some(field.to_string());
+        self
+    }
+
+    /// The JSON document of the failure: `{"error", "field", "exit_code"}`.
+    pub fn document(&self) -> serde_json::Value {
+        serde_json::json!({"error": self.message, "field": self.field, "exit_code": self.code})
     }
 }
 
@@ -43,6 +80,17 @@ pub fn write(text: &str) -> Result<(), Failure> {
     out.write_all(text.as_bytes())
         .and_then(|_| out.flush())
         .map_err(|e| Failure::other(format!("writing output: {e}")))
+}
+
+/// Prints a command's result: its JSON document on one line with `json`, else its
+/// table.
+pub fn print(result: &(impl Serialize + Display), json: bool) -> Result<(), Failure> {
+    if json {
+        let text = serde_json::to_string(result).map_err(|e| Failure::other(format!("writing JSON: {e}")))?;
+        write(&format!("{text}\n"))
+    } else {
+        write(&result.to_string())
+    }
 }
 
 /// A progress bar on a terminal's stderr; hidden on a pipe and in --json mode.

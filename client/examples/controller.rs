@@ -1,4 +1,5 @@
-//! A hand controller against a simulated robot, talking to a running `inhandd`.
+//! A hand controller against a simulated robot, talking to a running `inhandd`, with
+//! `inhand-client` as its one inhand dependency.
 //!
 //! The robot's true transition probabilities differ from the expert prior (seeded
 //! noise, and a few transitions its hand cannot do at all). Each episode the
@@ -13,49 +14,47 @@
 //! cargo run -p inhand-client --example controller -- demo 300
 //! ```
 
-use inhand_client::{CallError, PlanQuery, Planner};
-use inhand_policies::grasp_id;
-use inhand_policies::{GraspId, ObjectId, Outcome, Plan};
+use inhand_client::prelude::*;
 use rand::{Rng, SeedableRng};
-
-const GRASPS: usize = 33;
 
 /// The robot as it really is.
 struct Robot {
-    /// p_true[object][from][to].
-    p: Vec<Vec<f64>>,
+    /// The true p of every transition, in the model's layout.
+    p: Vec<f64>,
+    size: CatalogSize,
     rng: rand::rngs::StdRng,
 }
 
 impl Robot {
     /// Noise of 0.15 around the prior, clamped to [0, 0.97]; one transition in eight
     /// that the prior allows is impossible for this hand.
-    fn new(prior: &[Vec<f64>], seed: u64) -> Robot {
+    fn new(prior: &ModelExport, seed: u64) -> Robot {
         let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+        let size = prior.size();
         let p = prior
+            .p
             .iter()
-            .map(|m| {
-                m.iter()
-                    .enumerate()
-                    .map(|(k, &p0)| {
-                        if k / GRASPS == k % GRASPS {
-                            1.0
-                        } else if p0 > 0.0 && rng.random_bool(0.125) {
-                            0.0
-                        } else if p0 > 0.0 {
-                            (p0 + rng.random_range(-0.15..0.15)).clamp(0.0, 0.97)
-                        } else {
-                            0.0
-                        }
-                    })
-                    .collect()
+            .enumerate()
+            .map(|(cell, &p0)| {
+                let stay = size.transition_at(cell).is_some_and(|(_, from, to)| from == to);
+                if stay {
+                    1.0
+                } else if p0 > 0.0 && rng.random_bool(0.125) {
+                    0.0
+                } else if p0 > 0.0 {
+                    (p0 + rng.random_range(-0.15..0.15)).clamp(0.0, 0.97)
+                } else {
+                    0.0
+                }
             })
             .collect();
-        Robot { p, rng }
+        Robot { p, size, rng }
     }
 
     fn p(&self, object: ObjectId, from: GraspId, to: GraspId) -> f64 {
-        self.p[object.index()][from.index() * GRASPS + to.index()]
+        self.size
+            .transition_cell(object, from, to)
+            .map_or(0.0, |cell| self.p[cell])
     }
 
     /// The low level's feasibility check before trying a transition.
@@ -76,11 +75,11 @@ impl Robot {
 }
 
 fn ids(plan: &Plan) -> String {
-    let v: Vec<String> = plan.states().iter().map(|s| (s + 1).to_string()).collect();
-    if v.is_empty() {
+    let ids: Vec<String> = plan.grasps().map(|g| g.to_string()).collect();
+    if ids.is_empty() {
         "unreachable".into()
     } else {
-        v.join(" -> ")
+        ids.join(" -> ")
     }
 }
 
@@ -88,17 +87,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
     let prefix = args.next().unwrap_or_else(|| "inhand".into());
     let episodes: usize = args.next().map(|n| n.parse()).transpose()?.unwrap_or(200);
-    let mut planner = Planner::connect(&prefix)?;
-    let model = planner.model()?.value;
-    let prior: Vec<Vec<f64>> = model.p.chunks(GRASPS * GRASPS).map(<[f64]>::to_vec).collect();
+    let mut client = Client::connect(&prefix)?;
+    let prior = client.model()?.value;
+    let objects: Vec<ObjectId> = prior.catalog.objects.iter().map(|o| o.id).collect();
     let mut robot = Robot::new(&prior, 7);
     let mut tasks = rand::rngs::StdRng::seed_from_u64(11);
     // The task we watch: a test tube from a prismatic 2-finger grasp to a fixed hook.
-    let watched = (ObjectId(2), grasp_id!(8), grasp_id!(15));
+    let watched = (
+        client.object("test tube")?,
+        client.grasp("prismatic-2-finger")?,
+        client.grasp("fixed-hook")?,
+    );
     let (mut reached, mut slips, mut infeasible) = (0, 0, 0);
     for episode in 0..episodes {
         if episode % (episodes / 5).max(1) == 0 {
-            let answer = planner.plan(&PlanQuery::new(watched.0, watched.1, watched.2))?;
+            let answer = client.plan(&PlanRequest::new(watched.0, watched.1, watched.2))?;
             println!(
                 "episode {episode:>4}, generation {:>4}: watched plan {:<28} model p = {:.3}, true p = {:.3}",
                 answer.generation,
@@ -110,14 +113,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let object = if tasks.random_bool(0.5) {
             watched.0
         } else {
-            ObjectId(tasks.random_range(0..9))
+            objects[tasks.random_range(0..objects.len())]
         };
+        // Grasps the prior allows on this object, with somewhere to go.
         let compatible: Vec<GraspId> = GraspId::all()
-            .filter(|g| prior[object.index()][g.index() * GRASPS + g.index()] > 0.0)
-            .filter(|g| {
-                (1..=GRASPS as u8).any(|h| {
-                    h != g.get() && prior[object.index()][g.index() * GRASPS + usize::from(h - 1)] > 0.0
-                })
+            .filter(|&g| {
+                let p = |to| {
+                    robot
+                        .size
+                        .transition_cell(object, g, to)
+                        .map_or(0.0, |c| prior.p[c])
+                };
+                p(g) > 0.0 && GraspId::all().any(|h| h != g && p(h) > 0.0)
             })
             .collect();
         let (mut at, task) = if object == watched.0 && tasks.random_bool(0.5) {
@@ -132,23 +139,23 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let mut steps = 0;
         while at != task && steps < 20 {
             steps += 1;
-            let query = PlanQuery {
+            let query = PlanRequest {
                 excluded: &excluded,
-                ..PlanQuery::new(object, at, task)
+                ..PlanRequest::new(object, at, task)
             };
-            let plan = match planner.plan(&query) {
+            let plan = match client.plan(&query) {
                 Ok(a) => a.value,
-                Err(CallError::Rejected { .. }) => break,
+                Err(CallError::Refused(refusal)) => {
+                    eprintln!("refused: {refusal}");
+                    break;
+                }
                 Err(e) => return Err(e.into()),
             };
-            if plan.is_unreachable() {
-                break;
-            }
             let Some(next) = plan.grasps().nth(1) else { break };
             if !robot.feasible(object, at, next) {
                 // The low level says no: ask for a path without this transition.
                 infeasible += 1;
-                planner.report(Outcome {
+                client.report(Outcome {
                     object,
                     from: at,
                     to: next,
@@ -160,7 +167,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 continue;
             }
             let success = robot.attempt(object, at, next);
-            planner.report(Outcome {
+            client.report(Outcome {
                 object,
                 from: at,
                 to: next,
@@ -177,8 +184,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             reached += 1;
         }
     }
-    let answer = planner.plan(&PlanQuery::new(watched.0, watched.1, watched.2))?;
-    let stats = planner.stats()?.value;
+    let answer = client.plan(&PlanRequest::new(watched.0, watched.1, watched.2))?;
+    let stats = client.stats()?.value;
     println!(
         "after {episodes} episodes (generation {}): watched plan {} model p = {:.3}, true p = {:.3}",
         answer.generation,

@@ -1,18 +1,62 @@
-//! # inhand-client: the client of `inhandd`, and the `inhand` command
+//! # inhand-client: the client of `inhandd`, for hand controllers
+//!
+//! One dependency gives a controller everything it needs: [`Client`] and, in the
+//! [`prelude`], the grasp and object ids, outcomes, candidates, plans and errors.
+//!
+//! ```no_run
+//! use inhand_client::prelude::*;
+//! let mut client = Client::connect("inhand")?;
+//! // Names resolve against the daemon's own catalog: no hard-coded ObjectId(8).
+//! let can = client.object("can")?;
+//! let (start, pour) = (client.grasp("9")?, client.grasp("prismatic-2-finger")?);
+//! let plan = client.plan(&PlanRequest::new(can, start, pour))?.value;
+//! for grasp in plan.grasps() {
+//!     println!("next grasp {grasp}");
+//! }
+//! client.report(Outcome { object: can, from: start, to: pour, success: true })?;
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 //!
 //! Why it is shaped this way:
-//! - [`Planner`] is what a hand controller links: typed, blocking calls (plan, replan,
-//!   alternatives, demonstrated walks, rank, classify, report, demonstrate, stats)
-//!   with a timeout each, answers matched
-//!   to requests by sequence number, and ports rebuilt after the daemon restarts.
-//!   Answers are fixed-size `Copy` values, so a controller's loop does not allocate.
-//! - The `inhand` command is glue over the same library (daemon mode) or over
-//!   `inhand-policies` (`--offline`); its JSON documents are built in [`report`], one
-//!   function per command, so the contract's field names live in one place.
+//! - **The controller library only.** It links iceoryx2, the wire contract, the
+//!   planning core's types and `thiserror`: no CLI, plotting, histograms or daemon, so
+//!   a controller builds in a fraction of the time the whole workspace takes.
+//! - **Typed, blocking calls** (plan, replan, alternatives, demonstrated walks, rank,
+//!   classify, report, demonstrate, stats, model) with a timeout each, answers
+//!   matched to requests by sequence number, and ports rebuilt after the daemon
+//!   restarts. Answers are fixed-size `Copy` values, so a controller's loop does not
+//!   allocate. [`Client::call`] reaches any endpoint of the contract the same way.
+//! - **Ids that cannot be wrong.** [`GraspId`](prelude::GraspId)s are made only for
+//!   ids 1-33, so an out-of-range id cannot reach the daemon; names are resolved by the
+//!   planner's own rules against the daemon's catalog.
+//! - **Refusals in the planner's words.** When the daemon refuses a request, the
+//!   client runs the planner's check on what it asked and returns that error
+//!   ([`CallError::Refused`]): the same sentence, naming the field and the value, that
+//!   `inhand --offline` prints.
+//!
+//! Build figures, a controller crate depending on `inhand-client` alone, from a clean
+//! target directory (see the README's "The client library").
 
-mod connection;
+#![warn(missing_docs)]
 
-pub use connection::{
-    Alternatives, Answer, CallError, Classified, ClientOptions, ConnectError, DEFAULT_TIMEOUT,
-    Demonstrations, ModelExport, PlanQuery, Planner, Ranked, Ranking, WaitMode,
-};
+mod client;
+mod error;
+mod ports;
+
+pub use client::{Answer, Client, ClientOptions, DEFAULT_TIMEOUT, WaitMode};
+pub use error::{CallError, ConnectError};
+pub use ports::{Port, Ports, Reach};
+
+/// What a controller needs, in one `use`.
+pub mod prelude {
+    pub use crate::{Answer, CallError, Client, ClientOptions, ConnectError, WaitMode};
+    pub use inhand_policies::{
+        Candidate, CatalogSize, Classification, ClassifyError, DemonstrationError, FoldError, GraspId,
+        GraspIdError, MergeMethod, ObjectId, Outcome, Plan, PlanError, PlanRequest, RankError, RankRequest,
+        RankedCandidate, UnknownGrasp, UnknownObject, grasp_id,
+    };
+    pub use inhand_schemas::{
+        Alternatives, BadResponse, Catalog, Demonstrations, ModelExport, Ranking, Refusal, Rejection,
+        WireStatsResponse,
+    };
+}

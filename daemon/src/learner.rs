@@ -1,13 +1,13 @@
 //! The learner thread: writes each batch of events (robot outcomes and human
-//! demonstrations) to the log (one write and,
-//! in fsync mode, one fdatasync: group commit), folds them, re-solves the objects they
-//! touch, publishes a new generation, then acknowledges them. Snapshots of the learned
-//! counts are written every `snapshot_every` events and when it stops.
+//! demonstrations) to the log (one write and, in fsync mode, one fdatasync: group
+//! commit), folds them, re-solves the objects they touch, publishes a new generation,
+//! then acknowledges them. Snapshots of the learned counts are written every
+//! `snapshot_every` events and when it stops.
 
-use crate::server::Snapshot;
+use crate::events::{Ack, Event, EventKind};
+use crate::generation::Generation;
 use arc_swap::ArcSwap;
 use crossbeam_channel::{Receiver, Sender};
-use inhand_policies::Demonstration;
 use inhand_policies::{Outcome, Planner};
 use inhand_schemas::status;
 use inhand_state::{Ledger, LogWriter, Record};
@@ -15,39 +15,10 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 
-/// What an event teaches.
-#[derive(Debug, Clone, Copy)]
-pub enum EventKind {
-    /// A trial of the robot: folded into the transition model (eq. 4.19).
-    Outcome(Outcome),
-    /// A human demonstration: counted into the demonstrated policy (eq. 4.23).
-    Demonstration(Demonstration),
-}
-
-/// One accepted event: the ticket the request thread answers it by.
-#[derive(Debug, Clone, Copy)]
-pub struct Event {
-    /// Matches the request thread's pending entry.
-    pub ticket: u64,
-    /// The validated event.
-    pub kind: EventKind,
-}
-
-/// The learner's verdict on an event.
-#[derive(Debug, Clone, Copy)]
-pub struct Ack {
-    /// The event's ticket.
-    pub ticket: u64,
-    /// The first generation that includes it (or the current one, if not taken).
-    pub generation: u64,
-    /// OK, or STORAGE_FAILED when it could not be logged (and was not folded).
-    pub status: u32,
-}
-
 /// State the learner owns or shares with the request thread.
 pub struct Learner {
-    /// Published snapshots.
-    pub shared: Arc<ArcSwap<Snapshot>>,
+    /// Published generations.
+    pub shared: Arc<ArcSwap<Generation>>,
     /// Events folded so far.
     pub folded: Arc<AtomicU64>,
     /// Most events per batch.
@@ -75,10 +46,10 @@ impl Learner {
     /// answers them promptly.
     pub fn run(mut self, events: Receiver<Event>, acks: Sender<Ack>, mut wake: impl FnMut()) {
         let mut planner: Planner = self.shared.load().planner.clone();
-        let mut generation = self.shared.load().generation;
-        // The snapshot before the current one: kept until the next publish, so the
+        let mut generation = self.shared.load().number;
+        // The generation before the current one: kept until the next publish, so the
         // request thread never drops the last reference (and frees it) on its path.
-        let mut retired: Option<Arc<Snapshot>> = None;
+        let mut retired: Option<Arc<Generation>> = None;
         let mut batch: Vec<Event> = Vec::with_capacity(self.max_batch);
         let mut records: Vec<Record> = Vec::with_capacity(self.max_batch);
         let mut outcomes: Vec<Outcome> = Vec::with_capacity(self.max_batch);
@@ -133,9 +104,11 @@ impl Learner {
                 tracing::error!(%error, index, "a logged outcome did not fold");
             }
             generation += 1;
-            let previous =
-                self.shared
-                    .swap(Arc::new(Snapshot::new(generation, planner.clone(), &self.ledger)));
+            let previous = self.shared.swap(Arc::new(Generation::new(
+                generation,
+                planner.clone(),
+                &self.ledger,
+            )));
             drop(retired.replace(previous));
             self.folded.fetch_add(batch.len() as u64, Ordering::Relaxed);
             tracing::debug!(generation, events = batch.len(), "published a new generation");

@@ -1,9 +1,18 @@
 //! # inhand-daemon: `inhandd`, the shared-memory planner daemon
 //!
+//! `main.rs` is glue (flags, the configuration file, signals); the daemon is here, one
+//! job per module:
+//! [`bootstrap`](run) (open the state, build the planner, recover, import, open the
+//! ports, start the learner, serve, stop), `serve` (the request loop over ports
+//! generated from the contract's endpoint list), `events` (event tickets, the queue to
+//! the learner and the requests waiting for acks), [`handlers`] (the answers, free of
+//! the transport), `learner` (the learner thread), [`Generation`] (what queries are
+//! answered from), [`Shutdown`] and [`DaemonError`].
+//!
 //! Why it is shaped this way:
 //! - **One request thread, one learner thread.** The request thread answers every
-//!   service from an immutable [`Snapshot`] of the planner (policies precomputed), so
-//!   queries never wait for learning. The learner owns the only mutable planner: it
+//!   service from an immutable [`Generation`] of the planner (policies precomputed),
+//!   so queries never wait for learning. The learner owns the only mutable planner: it
 //!   folds events from a bounded channel (robot outcomes into the transition model,
 //!   human demonstrations into the demonstrated policy), re-solves the affected
 //!   objects and publishes a new generation by atomic swap (`arc-swap`).
@@ -14,18 +23,37 @@
 //! - **Nothing is dropped silently.** A full learner queue answers "busy, retry"; an
 //!   event is acknowledged only once the learner logged and folded it, with the
 //!   generation that includes it.
+//! - **Dependencies point down.** The daemon links the planning core, the wire
+//!   contract and durable state; nothing links the daemon but its binary and the
+//!   benchmarks. Imports inside it point one way too: the learner and the request loop
+//!   share the event and generation types and know nothing of each other.
 //! - **Testable.** [`run`] takes its shutdown trigger as an argument (mini-redis
 //!   style), so tests and the binary stop it the same way.
+//!
+//! Dependencies: `iceoryx2` (the transport), `arc-swap` (publishing generations),
+//! `crossbeam-channel` (the bounded event queue), `hdrhistogram` (latency
+//! percentiles), `tracing` (logs), `signal-hook` (SIGINT/SIGTERM), `core_affinity`
+//! (pinning the request thread), `serde`/`toml` (the configuration), `serde_json`
+//! (reading exports to import), `clap` (flags), `rand` (none of its own: the state
+//! crate makes origin ids), `thiserror` (errors).
+
+#![warn(missing_docs)]
 
 mod alloc;
+mod bootstrap;
 mod config;
+mod error;
+mod events;
+mod generation;
+pub mod handlers;
 mod learner;
-mod server;
+mod serve;
+mod shutdown;
 mod stats;
 
 pub use alloc::{CountingAllocator, handling_allocations, transport_allocations};
+pub use bootstrap::{RunSummary, run};
 pub use config::{ConfigError, DaemonConfig, ServingMode, default_state_dir};
-pub use server::{
-    DaemonError, RunSummary, Shutdown, Snapshot, answer_classify, answer_plan, answer_rank,
-    header as response_header, run,
-};
+pub use error::DaemonError;
+pub use generation::Generation;
+pub use shutdown::Shutdown;

@@ -1,7 +1,7 @@
 //! Request counters and server-side latency histograms, owned by the request thread.
 
 use hdrhistogram::Histogram;
-use inhand_schemas::{Percentiles, kind, status};
+use inhand_schemas::{WirePercentiles, kind, status};
 
 /// Counters per kind and status, and a latency histogram per kind.
 pub struct Stats {
@@ -46,12 +46,12 @@ impl Stats {
     }
 
     /// Percentiles of one kind.
-    pub fn percentiles(&self, kind: usize) -> Percentiles {
+    pub fn percentiles(&self, kind: usize) -> WirePercentiles {
         let h = &self.latency[kind];
         if h.is_empty() {
-            return Percentiles::default();
+            return WirePercentiles::default();
         }
-        Percentiles {
+        WirePercentiles {
             p50_ns: h.value_at_quantile(0.5),
             p90_ns: h.value_at_quantile(0.9),
             p99_ns: h.value_at_quantile(0.99),

@@ -84,7 +84,7 @@ pub use model::{
 pub use names::{GraspKey, grasp_key, object_key, slugify};
 pub use objects::{
     CatalogError, Classification, ClassifyError, Gaussian, MAX_OBJECT_CLASSES, ObjectCatalog, ObjectClass,
-    ObjectId, SHIPPED_OBJECTS, UnknownObject,
+    ObjectId, SHIPPED_OBJECTS, UnknownObject, check_cylinder,
 };
 pub use plan::Plan;
 pub use planner::{Planner, PlannerBuildError, PlannerConfig};

@@ -284,13 +284,7 @@ impl ObjectCatalog {
     /// assert!(objects.classify(f64::NAN, 1.0).is_err());
     /// ```
     pub fn classify(&self, diameter_mm: f64, length_mm: f64) -> Result<Classification, ClassifyError> {
-        let valid = |x: f64| x > 0.0 && x <= 10_000.0;
-        if !valid(diameter_mm) {
-            return Err(ClassifyError::Diameter(diameter_mm));
-        }
-        if !valid(length_mm) {
-            return Err(ClassifyError::Length(length_mm));
-        }
+        check_cylinder(diameter_mm, length_mm)?;
         let mut posterior = [0.0; MAX_OBJECT_CLASSES];
         let mut best = 0;
         for (i, class) in self.classes.iter().enumerate() {
@@ -314,6 +308,26 @@ impl ObjectCatalog {
             count: self.classes.len(),
         })
     }
+}
+
+/// Checks a cylinder's dimensions: what [`ObjectCatalog::classify`] refuses.
+///
+/// ```
+/// use inhand_policies::{ClassifyError, check_cylinder};
+/// assert_eq!(check_cylinder(15.0, 130.0), Ok(()));
+/// assert_eq!(check_cylinder(15.0, -1.0), Err(ClassifyError::Length(-1.0)));
+/// assert!(check_cylinder(f64::NAN, 1.0).is_err());
+/// ```
+pub fn check_cylinder(diameter_mm: f64, length_mm: f64) -> Result<(), ClassifyError> {
+    // Written so that NaN fails.
+    let valid = |x: f64| x > 0.0 && x <= 10_000.0;
+    if !valid(diameter_mm) {
+        return Err(ClassifyError::Diameter(diameter_mm));
+    }
+    if !valid(length_mm) {
+        return Err(ClassifyError::Length(length_mm));
+    }
+    Ok(())
 }
 
 impl ObjectClass {

@@ -421,7 +421,7 @@ impl Planner {
     }
 
     /// Checks a demonstrated sequence without counting it (what [`Planner::demonstrate`]
-    /// refuses).
+    /// refuses), and returns it as a [`Demonstration`] when it is good.
     ///
     /// # Real-time
     /// No allocation.
@@ -437,8 +437,10 @@ impl Planner {
         &self,
         object: ObjectId,
         sequence: &[GraspId],
-    ) -> Result<(), DemonstrationError> {
-        Demonstration::new(object, sequence)?.check(self.catalog_size())
+    ) -> Result<Demonstration, DemonstrationError> {
+        let demonstration = Demonstration::new(object, sequence)?;
+        demonstration.check(self.catalog_size())?;
+        Ok(demonstration)
     }
 
     /// Adds demonstrated counts (a snapshot being restored). Stops at the first bad

@@ -1,28 +1,70 @@
 //! # inhand-schemas: the wire contract between `inhandd` and its clients
 //!
+//! One module per endpoint ([`endpoint::plan`], [`endpoint::rank`], ...), each holding
+//! everything about it: its payloads, the daemon's structural decoding and response
+//! writing, the client's request filling and response reading, and the mapping from the
+//! core's errors to [`Rejection`]s and back. [`for_each_endpoint!`] lists them once; the
+//! daemon's ports and the client's are generated from it.
+//!
 //! Why it is shaped this way:
-//! - **Plain data only.** Every payload is `#[repr(C)]` with integers and floats and
-//!   explicit `_reserved` padding: shared memory is written by other processes (a
-//!   Python client among them), which can put any bytes anywhere, so there are no Rust
-//!   `enum`s, `bool`s, `char`s or references, and every field is validated on receipt
-//!   by [`decode`] (daemon side) and [`encode`]'s response readers (client side).
-//! - **Stable names.** Each type carries a versioned `#[type_name("inhand.X.v1")]` so a
-//!   client in another language can open the same services; [`SCHEMA_VERSION`] travels
-//!   in every request and a daemon refuses other versions with
+//! - **Plain data only.** Every payload is `#[repr(C)]` integers and floats with
+//!   explicit `_reserved` words, and derives [`bytemuck::Pod`] and
+//!   [`bytemuck::Zeroable`]: the compiler proves there is no padding and that any bytes
+//!   are a value. Shared memory is written by other processes (a Python client among
+//!   them), so there are no Rust `enum`s, `bool`s, `char`s or references on the wire.
+//! - **Structure here, meaning in the planner.** `decode` checks only what the wire
+//!   can get wrong: the version, reserved words, codes, counts within the arrays, ids
+//!   that are grasp ids. Whether the object, the grasps or the constraints make sense is
+//!   the planner's to say, through the same checks it runs offline
+//!   ([`inhand_policies::PlanRequest::check`] and its siblings), so a daemon and
+//!   `inhand --offline` refuse the same things. A client turns a rejection back into the
+//!   planner's error ([`Refusal`]) by running that check on what it asked, so it prints
+//!   the offline planner's sentence.
+//! - **Stable names.** Each type carries a versioned `#[type_name("inhand.X.vN")]` that
+//!   iceoryx2 compares with size and alignment when a service is opened, so a client
+//!   in another language can open the same services; [`SCHEMA_VERSION`] travels in
+//!   every request and a daemon refuses other versions with
 //!   [`status::UNSUPPORTED_VERSION`].
-//! - **Fixed capacities** ([`MAX_EXCLUDED`], [`MAX_CANDIDATES`], ...) as constants;
-//!   a count beyond one is answered with [`status::CAPACITY_EXCEEDED`] naming the field,
+//! - **Fixed capacities** ([`MAX_EXCLUDED`], [`MAX_CANDIDATES`], ...) as constants; a
+//!   count beyond one is answered with [`status::CAPACITY_EXCEEDED`] naming the field,
 //!   never truncated.
 //! - **One place opens services**: [`services`] holds every service's name and
 //!   settings, used by daemon and client alike.
+//!
+//! Dependencies: `iceoryx2` (the transport the payloads are for), `bytemuck` (the
+//! compile-time proof that payloads are plain data), `inhand-policies` (the core types
+//! and checks), `thiserror` (errors).
 
-pub mod decode;
-pub mod encode;
+#![warn(missing_docs)]
+
+mod codes;
+pub mod endpoint;
+mod header;
+mod rejection;
 pub mod services;
-mod wire;
 
-pub use services::{
-    ClassifyEndpoint, DemonstrationEndpoint, DemonstrationsEndpoint, Endpoint, ModelEndpoint,
-    OutcomeEndpoint, PlanEndpoint, RankEndpoint, StatsEndpoint,
+pub use codes::*;
+pub use endpoint::classify::{ClassifyEndpoint, Cylinder, WireClassifyRequest, WireClassifyResponse};
+pub use endpoint::demonstration::{
+    DemonstrationCall, DemonstrationEndpoint, DemonstrationQuery, WireDemonstrationRequest,
+    WireDemonstrationResponse,
 };
-pub use wire::*;
+pub use endpoint::demonstrations::{
+    DEMONSTRATION_CELLS, Demonstrations, DemonstrationsEndpoint, WireDemonstrationsRequest,
+    WireDemonstrationsResponse,
+};
+pub use endpoint::model::{
+    Catalog, CatalogGrasp, CatalogObject, ContractError, MAX_MEMBERS, ModelEndpoint, ModelExport,
+    ModelSource, NAME_BYTES, WireModelResponse,
+};
+pub use endpoint::outcome::{OutcomeEndpoint, WireOutcomeRequest, WireOutcomeResponse};
+pub use endpoint::plan::{
+    Alternatives, PlanCall, PlanEndpoint, PlanQuery, Policy, WirePlan, WirePlanRequest, WirePlanResponse,
+};
+pub use endpoint::rank::{
+    RankEndpoint, RankQuery, Ranking, WireCandidate, WireRankRequest, WireRankResponse, WireRanked,
+};
+pub use endpoint::stats::{StatsEndpoint, WireInfoRequest, WirePercentiles, WireStatsResponse};
+pub use endpoint::{Call, Endpoint, check_header};
+pub use header::{RequestHeader, ResponseHeader, WireRequest, WireResponse, zeroed};
+pub use rejection::{BadResponse, Refusal, Rejection};

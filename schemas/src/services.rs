@@ -1,5 +1,5 @@
 //! Every service's name and settings, and the one place that opens them, used by the
-//! daemon (`open_or_create`, which applies the settings) and clients (`open`, which
+//! daemon ([`open_or_create`], which applies the settings) and clients ([`open`], which
 //! checks the settings the protocol relies on).
 //!
 //! A daemon with prefix `P` serves `P/plan`, `P/rank`, `P/classify`, `P/outcome`,
@@ -8,7 +8,7 @@
 //! listener named in the request's user header (a `u128` listener id, 0 = none) on
 //! `P/wake-client` after answering.
 
-use crate::wire::*;
+use crate::endpoint::Endpoint;
 use iceoryx2::node::Node;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::{event, request_response};
@@ -41,103 +41,23 @@ impl Default for ServiceSettings {
     }
 }
 
-/// A request/response endpoint of the contract.
-pub trait Endpoint {
-    /// The request payload.
-    type Request: Request;
-    /// The response payload.
-    type Response: Response;
-    /// Appended to the prefix: `P/<SUFFIX>`.
-    const SUFFIX: &'static str;
-    /// The [`kind`] this endpoint's requests are counted as (plans with alternatives
-    /// count as [`kind::ALTERNATIVES`]).
-    const KIND: u32;
-    /// In-flight requests per client this endpoint allows, given the daemon's setting.
-    /// The model export is large and rare, so it gets one.
-    fn active_requests(settings: ServiceSettings) -> usize {
-        settings.max_active_requests_per_client
-    }
-}
-
-macro_rules! endpoint {
-    ($(#[$doc:meta])* $name:ident, $req:ty, $resp:ty, $suffix:literal, $kind:expr $(, $active:expr)?) => {
-        $(#[$doc])*
-        #[derive(Debug, Clone, Copy)]
-        pub struct $name;
-        impl Endpoint for $name {
-            type Request = $req;
-            type Response = $resp;
-            const SUFFIX: &'static str = $suffix;
-            const KIND: u32 = $kind;
-            $(fn active_requests(_: ServiceSettings) -> usize { $active })?
-        }
-    };
-}
-
-endpoint!(
-    /// Plans, replans and alternatives.
-    PlanEndpoint, PlanRequest, PlanResponse, "plan", kind::PLAN
-);
-endpoint!(
-    /// Ranking candidate initial grasps.
-    RankEndpoint, RankRequest, RankResponse, "rank", kind::RANK
-);
-endpoint!(
-    /// Object classification.
-    ClassifyEndpoint, ClassifyRequest, ClassifyResponse, "classify", kind::CLASSIFY
-);
-endpoint!(
-    /// Outcome events for the learner.
-    OutcomeEndpoint, OutcomeRequest, OutcomeResponse, "outcome", kind::OUTCOME
-);
-endpoint!(
-    /// Human demonstrations for the learner.
-    DemonstrationEndpoint, DemonstrationRequest, DemonstrationResponse, "demonstration", kind::DEMONSTRATION
-);
-endpoint!(
-    /// One object's demonstration counts (large and rare: one in flight).
-    DemonstrationsEndpoint, DemonstrationsRequest, DemonstrationsResponse, "demonstrations",
-    kind::DEMONSTRATIONS, 1
-);
-endpoint!(
-    /// Statistics.
-    StatsEndpoint, InfoRequest, StatsResponse, "stats", kind::STATS
-);
-endpoint!(
-    /// The learned model.
-    ModelEndpoint, InfoRequest, ModelResponse, "model", kind::MODEL, 1
-);
-
 /// Why a service could not be opened.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
 pub enum ServiceOpenError {
     /// The prefix does not make a valid service name.
+    #[error("the service prefix is not a valid iceoryx2 service name (letters, digits and -_./)")]
     InvalidName,
     /// No such service: no daemon serves this prefix.
+    #[error("no daemon serves this prefix")]
     DoesNotExist,
     /// A service of that name exists with other payload types or settings (another
     /// version of inhand, or another program using the prefix).
+    #[error("the service exists with other payload types or settings (another inhand version?)")]
     Incompatible,
     /// The service exists but cannot be opened now (full, permissions, being created).
+    #[error("the service exists but cannot be opened now (full or no permission)")]
     Unavailable,
 }
-
-impl core::fmt::Display for ServiceOpenError {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        f.write_str(match self {
-            ServiceOpenError::InvalidName => "the service prefix is not a valid iceoryx2 service name",
-            ServiceOpenError::DoesNotExist => "no daemon serves this prefix",
-            ServiceOpenError::Incompatible => {
-                "the service exists with other payload types or settings (another inhand version?)"
-            }
-            ServiceOpenError::Unavailable => {
-                "the service exists but cannot be opened now (full or no permission)"
-            }
-        })
-    }
-}
-
-impl std::error::Error for ServiceOpenError {}
 
 /// The full service name `prefix/suffix`.
 pub fn service_name(prefix: &str, suffix: &str) -> Result<ServiceName, ServiceOpenError> {

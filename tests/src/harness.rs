@@ -171,7 +171,7 @@ impl Daemon {
     fn wait_ready(&mut self) {
         let deadline = Instant::now() + Duration::from_secs(30);
         loop {
-            if inhand_client::Planner::connect(&self.prefix).is_ok() {
+            if inhand_client::Client::connect(&self.prefix).is_ok() {
                 return;
             }
             if let Some(status) = self.child.as_mut().and_then(|c| c.try_wait().ok().flatten()) {

@@ -1,7 +1,7 @@
 //! A real inhandd answers like the core, in every serving mode; outcome events fold
 //! exactly as the core folds them and the next queries see the new generation.
 
-use inhand_client::{CallError, PlanQuery, Planner as Client};
+use inhand_client::{CallError, Client};
 use inhand_policies::grasp_id;
 use inhand_policies::{Candidate, GraspId, MergeMethod, ObjectId, Outcome, Plan, PlanRequest, Planner};
 use inhand_tests::harness::Daemon;
@@ -28,7 +28,7 @@ fn check_answers(mode: &str) {
                 GraspId::new(from).unwrap(),
                 GraspId::new(to).unwrap(),
             );
-            let answer = client.plan(&PlanQuery::new(object, from, to)).unwrap();
+            let answer = client.plan(&PlanRequest::new(object, from, to)).unwrap();
             assert_eq!(answer.generation, 1);
             let expected = core
                 .plan(&PlanRequest::new(object, from, to), &mut scratch)
@@ -36,11 +36,11 @@ fn check_answers(mode: &str) {
             assert!(same(&answer.value, &expected), "{mode}: {m} {from}->{to}");
             let excluded = [(grasp_id!(6), grasp_id!(22))];
             let avoided = [grasp_id!(9)];
-            let q = PlanQuery {
+            let q = PlanRequest {
                 excluded: &excluded,
                 avoided: &avoided,
                 horizon: Some(7),
-                ..PlanQuery::new(object, from, to)
+                ..PlanRequest::new(object, from, to)
             };
             let r = PlanRequest {
                 excluded: &excluded,
@@ -52,7 +52,7 @@ fn check_answers(mode: &str) {
                 let answer = client.alternatives(&q, 4).unwrap();
                 let mut expected = [Plan::UNREACHABLE; 4];
                 let n = core.alternatives(&r, 4, &mut scratch, &mut expected).unwrap();
-                assert_eq!(answer.value.count, n);
+                assert_eq!(answer.value.plans().len(), n);
                 for (a, b) in answer.value.plans().iter().zip(&expected[..n]) {
                     assert!(same(a, b), "{mode}: alternatives {m} {from}->{to}");
                 }
@@ -82,20 +82,18 @@ fn check_answers(mode: &str) {
         MergeMethod::RelevanceFirst { threshold: 0.3 },
         MergeMethod::Weighted { quality_weight: 0.4 },
     ] {
-        let answer = client.rank(can, grasp_id!(8), &candidates, method).unwrap();
+        let request = inhand_policies::RankRequest {
+            object: can,
+            task: grasp_id!(8),
+            candidates: &candidates,
+            method,
+        };
+        let answer = client.rank(&request).unwrap();
         let mut expected = [inhand_policies::RankedCandidate::EMPTY; 3];
-        core.rank(
-            &inhand_policies::RankRequest {
-                object: can,
-                task: grasp_id!(8),
-                candidates: &candidates,
-                method,
-            },
-            &mut expected,
-        )
-        .unwrap();
+        core.rank(&request, &mut expected).unwrap();
         let got: Vec<_> = answer
             .value
+            .ranked()
             .iter()
             .map(|r| (r.candidate, r.relevance.to_bits(), r.selected, r.score.to_bits()))
             .collect();
@@ -156,7 +154,7 @@ fn outcomes_fold_like_the_core_and_new_generations_are_seen() {
         core.fold_outcome(outcome).unwrap();
         // The next query sees at least the acknowledged generation, and the core's answer.
         let answer = client
-            .plan(&PlanQuery::new(can, grasp_id!(9), grasp_id!(8)))
+            .plan(&PlanRequest::new(can, grasp_id!(9), grasp_id!(8)))
             .unwrap();
         assert!(answer.generation >= ack.generation);
         let expected = core
@@ -165,7 +163,7 @@ fn outcomes_fold_like_the_core_and_new_generations_are_seen() {
         assert!(same(&answer.value, &expected), "after {} events", k + 1);
     }
     let model = client.model().unwrap().value;
-    assert_eq!(model.model_fingerprint, core.model().fingerprint());
+    assert_eq!(model.source.model_fingerprint, core.model().fingerprint());
     let cell = (usize::from(can.0) * 33 + 8) * 33 + 7;
     assert_eq!((model.attempts[cell], model.successes[cell]), (30, 6));
     assert_eq!(
@@ -179,7 +177,7 @@ fn outcomes_fold_like_the_core_and_new_generations_are_seen() {
     assert_eq!(stats.model_fingerprint, core.model().fingerprint());
     // The plan moved away from the failing direct transition.
     let plan = client
-        .plan(&PlanQuery::new(can, grasp_id!(9), grasp_id!(8)))
+        .plan(&PlanRequest::new(can, grasp_id!(9), grasp_id!(8)))
         .unwrap()
         .value;
     assert!(plan.transitions() >= 2, "{:?}", plan.states());
@@ -200,7 +198,7 @@ fn outcomes_fold_like_the_core_and_new_generations_are_seen() {
         // (A grasp outside 1-33 cannot be made; daemon_bad_input sends one raw.)
     ] {
         assert!(
-            matches!(client.report(bad), Err(CallError::Rejected { .. })),
+            matches!(client.report(bad), Err(CallError::Refused(_))),
             "{bad:?}"
         );
     }
@@ -251,7 +249,7 @@ fn sigterm_folds_what_was_accepted_and_exits_0() {
 
 #[test]
 fn a_full_learner_queue_answers_busy_and_drops_nothing() {
-    use inhand_schemas::{OutcomeEndpoint, OutcomeRequest, RequestHeader, status};
+    use inhand_schemas::{OutcomeEndpoint, RequestHeader, WireOutcomeRequest as OutcomeRequest, status};
     use inhand_tests::harness::RawClient;
     let daemon = Daemon::start("busy", "spin", "[learner]\nqueue_capacity = 1\nmax_batch = 1\n");
     let barrier = std::sync::Barrier::new(4);

@@ -14,23 +14,23 @@ const WAIT: Duration = Duration::from_secs(5);
 /// A named change to a valid request and the (status, field, index) it must get.
 type Case<R> = (&'static str, Box<dyn Fn(&mut R)>, u32, u32, u32);
 
-fn valid_plan() -> PlanRequest {
-    PlanRequest {
+fn valid_plan() -> WirePlanRequest {
+    WirePlanRequest {
         header: RequestHeader::new(77),
         object: 2,
         from: 8,
         to: 15,
-        ..PlanRequest::default()
+        ..WirePlanRequest::default()
     }
 }
 
-fn valid_rank() -> RankRequest {
-    let mut r = RankRequest {
+fn valid_rank() -> WireRankRequest {
+    let mut r = WireRankRequest {
         header: RequestHeader::new(78),
         object: 8,
         task: 8,
         candidate_count: 3,
-        ..RankRequest::default()
+        ..WireRankRequest::default()
     };
     for (i, g) in [9u32, 6, 1].into_iter().enumerate() {
         r.candidates[i] = WireCandidate {
@@ -58,7 +58,7 @@ fn expect(header: &ResponseHeader, sequence: u64, status: u32, field: u32, index
 fn every_bad_field_gets_its_status() {
     let daemon = Daemon::start("bad-fields", "spin", "");
     let plan = RawClient::<PlanEndpoint>::open(&daemon.prefix);
-    let cases: Vec<Case<PlanRequest>> = vec![
+    let cases: Vec<Case<WirePlanRequest>> = vec![
         (
             "version 2",
             Box::new(|r| r.header.version = 2),
@@ -242,7 +242,7 @@ fn every_bad_field_gets_its_status() {
     assert_eq!(&good.plans[0].grasps[..5], &[8, 6, 22, 2, 15]);
 
     let rank = RawClient::<RankEndpoint>::open(&daemon.prefix);
-    let rank_cases: Vec<Case<RankRequest>> = vec![
+    let rank_cases: Vec<Case<WireRankRequest>> = vec![
         (
             "version",
             Box::new(|r| r.header.version = 99),
@@ -381,7 +381,7 @@ fn every_bad_field_gets_its_status() {
     assert_eq!(good.count, 3);
 
     let classify = RawClient::<ClassifyEndpoint>::open(&daemon.prefix);
-    let c = |d: f64, l: f64| ClassifyRequest {
+    let c = |d: f64, l: f64| WireClassifyRequest {
         header: RequestHeader::new(79),
         diameter_mm: d,
         length_mm: l,
@@ -413,7 +413,7 @@ fn every_bad_field_gets_its_status() {
     );
 
     let outcome = RawClient::<OutcomeEndpoint>::open(&daemon.prefix);
-    let o = |object: u32, from: u32, to: u32, success: u32| OutcomeRequest {
+    let o = |object: u32, from: u32, to: u32, success: u32| WireOutcomeRequest {
         header: RequestHeader::new(80),
         object,
         from,
@@ -440,11 +440,11 @@ fn every_bad_field_gets_its_status() {
     }
     let demonstration = RawClient::<DemonstrationEndpoint>::open(&daemon.prefix);
     let d = |object: u32, grasps: &[u32]| {
-        let mut r = DemonstrationRequest {
+        let mut r = WireDemonstrationRequest {
             header: RequestHeader::new(83),
             object,
             grasp_count: grasps.len() as u32,
-            ..DemonstrationRequest::default()
+            ..WireDemonstrationRequest::default()
         };
         r.grasps[..grasps.len()].copy_from_slice(grasps);
         r
@@ -487,7 +487,7 @@ fn every_bad_field_gets_its_status() {
         (u32::MAX, 0, field::OBJECT),
         (2, 5, field::RESERVED),
     ] {
-        let request = DemonstrationsRequest {
+        let request = WireDemonstrationsRequest {
             header: RequestHeader::new(84),
             object,
             _reserved: reserved,
@@ -504,7 +504,7 @@ fn every_bad_field_gets_its_status() {
         assert_eq!(response.transitions, 0);
     }
     let stats = RawClient::<StatsEndpoint>::open(&daemon.prefix);
-    let bad_version = InfoRequest {
+    let bad_version = WireInfoRequest {
         header: RequestHeader {
             version: 7,
             _reserved: 0,
@@ -531,7 +531,7 @@ fn every_bad_field_gets_its_status() {
     // Nothing was folded by the refused outcomes and demonstrations.
     let s = stats
         .send(
-            InfoRequest {
+            WireInfoRequest {
                 header: RequestHeader::new(82),
             },
             WAIT,
@@ -604,12 +604,12 @@ fn arbitrary_bytes_never_crash_or_wedge_the_daemon() {
     };
     let mut runner = proptest::test_runner::TestRunner::new(config);
     let sizes = (
-        std::mem::size_of::<PlanRequest>(),
-        std::mem::size_of::<RankRequest>(),
-        std::mem::size_of::<ClassifyRequest>(),
-        std::mem::size_of::<OutcomeRequest>(),
-        std::mem::size_of::<InfoRequest>(),
-        std::mem::size_of::<DemonstrationRequest>(),
+        std::mem::size_of::<WirePlanRequest>(),
+        std::mem::size_of::<WireRankRequest>(),
+        std::mem::size_of::<WireClassifyRequest>(),
+        std::mem::size_of::<WireOutcomeRequest>(),
+        std::mem::size_of::<WireInfoRequest>(),
+        std::mem::size_of::<WireDemonstrationRequest>(),
     );
     runner
         .run(
@@ -643,6 +643,9 @@ fn arbitrary_bytes_never_crash_or_wedge_the_daemon() {
         )
         .unwrap();
     // The typed encoding and the raw bytes agree (the fuzzer writes what a peer would).
-    assert_eq!(bytes_of(&valid_plan()).len(), std::mem::size_of::<PlanRequest>());
+    assert_eq!(
+        bytes_of(&valid_plan()).len(),
+        std::mem::size_of::<WirePlanRequest>()
+    );
     check_valid(&plan);
 }

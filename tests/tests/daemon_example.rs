@@ -23,7 +23,7 @@ fn the_example_controller_drives_the_daemon() {
         .and_then(|s| s.trim().parse().ok())
         .unwrap_or_else(|| panic!("no event count in: {text}"));
     assert!(folded >= 40, "every episode reports at least one outcome: {text}");
-    let mut client = inhand_client::Planner::connect(&daemon.prefix).unwrap();
+    let mut client = inhand_client::Client::connect(&daemon.prefix).unwrap();
     let stats = client.stats().unwrap().value;
     assert_eq!(stats.events_folded, folded);
     assert_eq!(

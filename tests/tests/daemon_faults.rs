@@ -1,7 +1,8 @@
 //! Crashed clients and a crashed daemon: slots are reclaimed, other clients keep being
 //! served, and connected clients resume after the daemon restarts.
 
-use inhand_client::{CallError, ClientOptions, PlanQuery, Planner as Client};
+use inhand_client::{CallError, Client, ClientOptions};
+use inhand_policies::PlanRequest;
 use inhand_policies::{ObjectId, grasp_id};
 use inhand_tests::harness::{Daemon, binary, signal};
 use std::io::{BufRead, BufReader};
@@ -61,7 +62,7 @@ fn a_killed_client_frees_its_slot_and_others_keep_being_served() {
     victim.wait().unwrap();
     // The survivor and our client keep being answered.
     assert_eq!(lines_within(&survivor_rx, 20, Duration::from_secs(10)), 20);
-    mine.plan(&PlanQuery::new(ObjectId(2), grasp_id!(8), grasp_id!(15)))
+    mine.plan(&PlanRequest::new(ObjectId(2), grasp_id!(8), grasp_id!(15)))
         .unwrap();
     // The dead client's slot is reclaimed: a new client process can connect and run.
     let deadline = Instant::now() + Duration::from_secs(10);
@@ -93,7 +94,7 @@ fn clients_resume_after_the_daemon_is_killed_and_restarted() {
         ..ClientOptions::default()
     };
     let mut client = Client::connect_with(&daemon.prefix, options).unwrap();
-    let query = PlanQuery::new(ObjectId(8), grasp_id!(9), grasp_id!(8));
+    let query = PlanRequest::new(ObjectId(8), grasp_id!(9), grasp_id!(8));
     assert_eq!(client.plan(&query).unwrap().value.probability(), 0.8);
     let old_pid = daemon.pid();
     daemon.kill9();

@@ -1,7 +1,7 @@
 //! Eight client processes at once issue mixed queries while outcome events stream in:
 //! every answer equals what the core computes for the generation the answer names.
 
-use inhand_client::Planner as Client;
+use inhand_client::Client;
 use inhand_policies::{
     Candidate, GraspId, MergeMethod, ObjectId, Outcome, Plan, PlanRequest, Planner, RankedCandidate,
 };

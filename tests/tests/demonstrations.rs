@@ -2,7 +2,7 @@
 //! teach the demonstrated policy that `plan --policy demonstrated` walks, the counts
 //! survive kill -9 and clean restarts, and `suggest` asks for what is still uncertain.
 
-use inhand_client::{CallError, Planner as Client};
+use inhand_client::{CallError, Client};
 use inhand_policies::grasp_id;
 use inhand_policies::{GraspId, ObjectId, Outcome, PlanRequest, Planner};
 use inhand_tests::harness::{Daemon, inhand};
@@ -290,10 +290,16 @@ fn bad_demonstrations_are_refused_with_a_clear_error() {
     let mut client = Client::connect(&prefix).unwrap();
     let pen = ObjectId(2);
     match client.demonstrate(pen, &[grasp_id!(8), grasp_id!(6), grasp_id!(6), grasp_id!(15)]) {
-        Err(CallError::Rejected { field, index, .. }) => {
-            assert_eq!((field, index), (inhand_schemas::field::GRASPS, 2));
+        Err(e @ CallError::Refused(_)) => {
+            let r = e.rejection().unwrap();
+            assert_eq!((r.field, r.index), (inhand_schemas::field::GRASPS, 2));
+            // In the core's words, as offline.
+            assert_eq!(
+                e.to_string(),
+                "grasp 6, number 3 of the sequence, repeats the grasp before it: staying is not a transition"
+            );
         }
-        other => panic!("expected a rejection, got {other:?}"),
+        other => panic!("expected a refusal, got {other:?}"),
     }
     assert_eq!(client.demonstrations(pen).unwrap().value.counts.transitions(), 0);
 }

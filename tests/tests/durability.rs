@@ -1,7 +1,7 @@
 //! Nothing acknowledged is lost: kill -9 at random moments, torn and damaged files,
 //! two daemons on one state directory.
 
-use inhand_client::{CallError, ClientOptions, Planner as Client};
+use inhand_client::{CallError, Client, ClientOptions};
 use inhand_policies::{GraspId, ObjectId, Outcome, Planner};
 use inhand_tests::harness::Daemon;
 use rand::{Rng, SeedableRng};

@@ -1,7 +1,7 @@
 //! Portable models: export on one robot, import on another, import again; refuse an
 //! export of another taxonomy or object set.
 
-use inhand_client::Planner as Client;
+use inhand_client::Client;
 use inhand_policies::grasp_id;
 use inhand_policies::{ObjectId, Outcome};
 use inhand_tests::harness::{Daemon, binary};

@@ -4,8 +4,9 @@
 //!
 //! `load_client PREFIX SEED COUNT [PAUSE_MS]`
 
-use inhand_client::{PlanQuery, Planner};
-use inhand_policies::{Candidate, GraspId, MergeMethod, ObjectId};
+use inhand_client::Client;
+use inhand_policies::{Candidate, GraspId, ObjectId};
+use inhand_policies::{PlanRequest, RankRequest};
 use serde_json::json;
 use std::io::Write;
 
@@ -38,7 +39,7 @@ fn main() {
     let pause = rest
         .first()
         .map(|p| std::time::Duration::from_millis(p.parse().expect("PAUSE_MS")));
-    let mut planner = Planner::connect(prefix).unwrap_or_else(|e| {
+    let mut planner = Client::connect(prefix).unwrap_or_else(|e| {
         eprintln!("load_client: {e}");
         std::process::exit(3)
     });
@@ -49,16 +50,16 @@ fn main() {
         let (from, to) = (rng.grasp(), rng.grasp());
         let line = match rng.below(5) {
             0 => {
-                let a = planner.plan(&PlanQuery::new(object, from, to)).expect("plan");
+                let a = planner.plan(&PlanRequest::new(object, from, to)).expect("plan");
                 json!({"kind": "plan", "object": object.0, "from": from.get(), "to": to.get(), "generation": a.generation,
                        "sequence": states(&a.value), "probability": a.value.probability()})
             }
             1 => {
                 let excluded = [(rng.grasp(), rng.grasp())];
                 let excluded: Vec<_> = excluded.into_iter().filter(|(a, b)| a != b).collect();
-                let q = PlanQuery {
+                let q = PlanRequest {
                     excluded: &excluded,
-                    ..PlanQuery::new(object, from, to)
+                    ..PlanRequest::new(object, from, to)
                 };
                 let a = planner.plan(&q).expect("replan");
                 json!({"kind": "replan", "object": object.0, "from": from.get(), "to": to.get(),
@@ -67,7 +68,7 @@ fn main() {
             }
             2 => {
                 let a = planner
-                    .alternatives(&PlanQuery::new(object, from, to), 3)
+                    .alternatives(&PlanRequest::new(object, from, to), 3)
                     .expect("alternatives");
                 json!({"kind": "alternatives", "object": object.0, "from": from.get(), "to": to.get(), "generation": a.generation,
                        "plans": a.value.plans().iter().map(|p| json!({"sequence": states(p), "probability": p.probability()})).collect::<Vec<_>>()})
@@ -81,11 +82,11 @@ fn main() {
                     })
                     .collect();
                 let a = planner
-                    .rank(object, to, &candidates, MergeMethod::default())
+                    .rank(&RankRequest::new(object, to, &candidates))
                     .expect("rank");
                 json!({"kind": "rank", "object": object.0, "to": to.get(), "generation": a.generation,
                        "candidates": candidates.iter().map(|c| [c.grasp.get() as f64, c.quality.unwrap_or(0.0)]).collect::<Vec<_>>(),
-                       "ranked": a.value.iter().map(|r| json!({"index": r.index, "relevance": r.relevance, "sequence": states(&r.plan)})).collect::<Vec<_>>()})
+                       "ranked": a.value.ranked().iter().map(|r| json!({"index": r.index, "relevance": r.relevance, "sequence": states(&r.plan)})).collect::<Vec<_>>()})
             }
             _ => {
                 let (d, l) = (1.0 + rng.below(200) as f64, 1.0 + rng.below(300) as f64);

@@ -1,156 +1,16 @@
-//! JSON documents printed by `inhand --json`: one function per command, so the field
-//! names of the contract live in one place. The same functions serve offline and
-//! daemon answers.
+//! A learned model as either backend has it (the planner in this process, or what the
+//! daemon exported), and the portable document `export-model` writes from it.
 
 use indexmap::IndexMap;
 use inhand_policies::{
-    Candidate, CategoryProbabilities, DemonstrationCounts, ExpertTable, GraspId, KeyGraspScore,
-    ObjectCatalog, ObjectId, Plan, Planner, PlannerConfig, Taxonomy,
+    CatalogSize, Category, CategoryProbabilities, DemonstrationCounts, ExpertTable, GraspId, ObjectCatalog,
+    ObjectId, Planner, PlannerConfig, Taxonomy,
 };
-use inhand_schemas::{StatsResponse, kind, status};
-use inhand_state::{ChoiceEntry, GraspName, ModelDocument, ObjectName, ObservedEntry, SequenceRange};
-use serde_json::{Map, Value, json};
-
-/// A plan's grasp ids.
-pub fn grasp_ids(plan: &Plan) -> Vec<u8> {
-    plan.grasps().map(GraspId::get).collect()
-}
-
-/// `{"sequence": [...], "probability": p}` of one alternative.
-pub fn alternative(plan: &Plan) -> Value {
-    json!({"sequence": grasp_ids(plan), "probability": plan.probability()})
-}
-
-fn slug(objects: &ObjectCatalog, object: ObjectId) -> &str {
-    objects.class(object).map(|c| c.slug.as_str()).unwrap_or("")
-}
-
-/// The `plan` document.
-pub fn plan(
-    objects: &ObjectCatalog,
-    object: ObjectId,
-    from: GraspId,
-    to: GraspId,
-    plan: &Plan,
-    alternatives: Option<&[Plan]>,
-) -> Value {
-    let sequence = grasp_ids(plan);
-    let steps: Vec<Value> = sequence
-        .windows(2)
-        .zip(plan.step_probabilities())
-        .map(|(w, p)| json!({"from": w[0], "to": w[1], "p": p}))
-        .collect();
-    let mut doc = json!({
-        "object": slug(objects, object),
-        "from": from.get(),
-        "to": to.get(),
-        "probability": plan.probability(),
-        "sequence": sequence,
-        "steps": steps,
-    });
-    if let Some(alternatives) = alternatives {
-        doc["alternatives"] = alternatives.iter().map(alternative).collect();
-    }
-    doc
-}
-
-/// One ranked candidate, from either backend.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RankRow {
-    /// The candidate as given.
-    pub candidate: Candidate,
-    /// Task relevance.
-    pub relevance: f64,
-    /// Passed the threshold.
-    pub selected: bool,
-    /// The merged score.
-    pub score: f64,
-    /// The sequence to the task grasp.
-    pub plan: Plan,
-}
-
-impl From<&inhand_policies::RankedCandidate> for RankRow {
-    fn from(r: &inhand_policies::RankedCandidate) -> RankRow {
-        RankRow {
-            candidate: r.candidate,
-            relevance: r.relevance,
-            selected: r.selected,
-            score: r.score,
-            plan: r.plan,
-        }
-    }
-}
-
-impl From<&inhand_client::Ranked> for RankRow {
-    fn from(r: &inhand_client::Ranked) -> RankRow {
-        RankRow {
-            candidate: r.candidate,
-            relevance: r.relevance,
-            selected: r.selected,
-            score: r.score,
-            plan: r.plan,
-        }
-    }
-}
-
-/// The `rank` document.
-pub fn rank(
-    objects: &ObjectCatalog,
-    object: ObjectId,
-    task: GraspId,
-    method: &str,
-    ranked: &[RankRow],
-) -> Value {
-    let entries: Vec<Value> = ranked
-        .iter()
-        .map(|r| {
-            let mut entry = json!({
-                "grasp": r.candidate.grasp.get(),
-                "quality": r.candidate.quality,
-                "relevance": r.relevance,
-                "sequence": grasp_ids(&r.plan),
-                "selected": r.selected,
-                "score": r.score,
-            });
-            if let Some(id) = r.candidate.id {
-                entry["id"] = json!(id);
-            }
-            entry
-        })
-        .collect();
-    json!({"object": slug(objects, object), "task": task.get(), "method": method, "ranked": entries})
-}
-
-/// The `classify` document.
-pub fn classify(objects: &ObjectCatalog, class: ObjectId, posterior: &[f64]) -> Value {
-    let mut map = Map::new();
-    for (c, p) in objects.classes().iter().zip(posterior) {
-        map.insert(c.slug.clone(), json!(p));
-    }
-    json!({"class": slug(objects, class), "posterior": map})
-}
-
-/// How the key-grasp frequency is computed, printed with the figures.
-pub const FREQUENCY_METHOD: &str = "exact stationary distribution of the random walk choosing the next \
-grasp in proportion to p (the seed sampled 10,000 steps); for a symmetric prior it is proportional to linkability";
-
-/// The `key-grasps` document.
-pub fn key_grasps(taxonomy: &Taxonomy, ranking: &[KeyGraspScore]) -> Value {
-    let entries: Vec<Value> = ranking
-        .iter()
-        .filter_map(|s| {
-            let g = GraspId::from_index(s.state)?;
-            Some(json!({
-                "grasp": g.get(),
-                "name": taxonomy.grasp(g).map(|g| g.name.as_str()).unwrap_or(""),
-                "linkability": s.linkability,
-                "frequency": s.frequency,
-                "score": s.score,
-            }))
-        })
-        .collect();
-    json!({"ranking": entries, "frequency_method": FREQUENCY_METHOD})
-}
+use inhand_schemas::{GRASPS, ModelExport, category};
+use inhand_state::{
+    ChoiceEntry, Counts, GraspName, ModelDocument, ObjectName, ObservedEntry, Origin, SequenceRange, Tally,
+    Transition,
+};
 
 /// A model as either backend has it: the prior it started from and its current p.
 #[derive(Debug, Clone, PartialEq)]
@@ -166,7 +26,7 @@ pub struct ModelView {
     /// Per object, row-major n x n.
     pub p: Vec<Vec<f64>>,
     /// Every observed count (own and imported).
-    pub observed: inhand_state::Counts,
+    pub observed: Counts,
     /// The model's fingerprint.
     pub fingerprint: u64,
     /// Where the counts come from, when the model has a state directory behind it.
@@ -181,14 +41,54 @@ pub struct ModelView {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Learned {
     /// The robot's origin id.
-    pub origin: inhand_state::Origin,
+    pub origin: Origin,
     /// The last sequence number of its log.
     pub last_sequence: u64,
     /// Its own trial counts.
-    pub own: inhand_state::Counts,
+    pub own: Counts,
 }
 
 impl ModelView {
+    /// The model a daemon exported, with its demonstrations.
+    pub fn of_export(
+        m: &ModelExport,
+        demonstrations: Vec<DemonstrationCounts>,
+        policy_prior_weight: f64,
+    ) -> ModelView {
+        let size = m.size();
+        let mut table = ExpertTable::all_impossible(GRASPS);
+        for a in GraspId::all() {
+            for b in GraspId::all().filter(|b| b < &a) {
+                let c = match m.prior[a.index() * GRASPS + b.index()] {
+                    category::SIMPLE => Category::Simple,
+                    category::COMPLEX => Category::Complex,
+                    _ => Category::Impossible,
+                };
+                table.set(a, b, c);
+            }
+        }
+        let cells = GRASPS * GRASPS;
+        ModelView {
+            policy_prior_weight,
+            demonstrations,
+            horizon: m.horizon,
+            prior_weight: m.prior_weight,
+            table,
+            probabilities: CategoryProbabilities {
+                simple: m.simple_p,
+                complex: m.complex_p,
+            },
+            p: m.p.chunks(cells).map(<[f64]>::to_vec).collect(),
+            observed: counts_of(size, &m.attempts, &m.successes),
+            fingerprint: m.source.model_fingerprint,
+            learned: Some(Learned {
+                origin: Origin(m.source.origin),
+                last_sequence: m.source.last_sequence,
+                own: counts_of(size, &m.own_attempts, &m.own_successes),
+            }),
+        }
+    }
+
     /// The model of an in-process planner.
     pub fn of(planner: &inhand_policies::Planner) -> ModelView {
         let n = planner.taxonomy().len();
@@ -263,17 +163,37 @@ impl ModelView {
     }
 }
 
+/// Attempts and successes in the wire's transition layout, as counts.
+fn counts_of(size: CatalogSize, attempts: &[u32], successes: &[u32]) -> Counts {
+    let mut counts = Counts::default();
+    for (cell, (&a, &s)) in attempts
+        .iter()
+        .zip(successes)
+        .enumerate()
+        .filter(|(_, (a, _))| **a > 0)
+    {
+        if let Some((object, from, to)) = size.transition_at(cell) {
+            let tally = Tally {
+                attempts: u64::from(a),
+                successes: u64::from(s),
+            };
+            counts.add(Transition { object, from, to }, tally);
+        }
+    }
+    counts
+}
+
 /// Every count a planner's model holds, own and imported.
-fn observed_counts(planner: &Planner) -> inhand_state::Counts {
-    let mut counts = inhand_state::Counts::default();
+fn observed_counts(planner: &Planner) -> Counts {
+    let mut counts = Counts::default();
     let model = planner.model();
     for object in (0..planner.objects().len()).map(|m| ObjectId(m as u8)) {
         for from in planner.taxonomy().grasps().iter().map(|g| g.id) {
             for to in planner.taxonomy().grasps().iter().map(|g| g.id) {
                 let (attempts, successes) = model.observed(object, from, to);
                 if attempts > 0 {
-                    let transition = inhand_state::Transition { object, from, to };
-                    counts.add(transition, inhand_state::Tally { attempts, successes });
+                    let transition = Transition { object, from, to };
+                    counts.add(transition, Tally { attempts, successes });
                 }
             }
         }
@@ -282,7 +202,7 @@ fn observed_counts(planner: &Planner) -> inhand_state::Counts {
 }
 
 /// The `export-model` document: row i / column j = p(grasp i+1 -> grasp j+1), diagonal 1.
-pub fn export_model(taxonomy: &Taxonomy, objects: &ObjectCatalog, model: &ModelView) -> ModelDocument {
+pub fn document(taxonomy: &Taxonomy, objects: &ObjectCatalog, model: &ModelView) -> ModelDocument {
     let n = taxonomy.len();
     let slug = |object: ObjectId| objects.class(object).map(|c| c.slug.clone()).unwrap_or_default();
     let mut observed: IndexMap<String, Vec<ObservedEntry>> = IndexMap::new();
@@ -352,47 +272,4 @@ pub fn export_model(taxonomy: &Taxonomy, objects: &ObjectCatalog, model: &ModelV
         demonstrations,
         policy_prior_weight: model.policy_prior_weight,
     }
-}
-
-/// The `stats` document.
-pub fn stats(generation: u64, s: &StatsResponse) -> Value {
-    let mut requests = Map::new();
-    let mut latency = Map::new();
-    for k in 0..kind::COUNT {
-        let mut by_status = Map::new();
-        for (code, count) in s.requests[k].iter().enumerate() {
-            by_status.insert(status::name(code as u32).to_string(), json!(count));
-        }
-        requests.insert(kind::name(k as u32).to_string(), Value::Object(by_status));
-        let l = s.latency[k];
-        let us = |ns: u64| ns as f64 / 1000.0;
-        latency.insert(
-            kind::name(k as u32).to_string(),
-            json!({"p50_us": us(l.p50_ns), "p90_us": us(l.p90_ns), "p99_us": us(l.p99_ns),
-                   "p999_us": us(l.p999_ns), "max_us": us(l.max_ns)}),
-        );
-    }
-    let mode = match s.serving_mode {
-        inhand_schemas::serving_mode::SPIN => "spin",
-        inhand_schemas::serving_mode::EVENT => "event",
-        _ => "adaptive",
-    };
-    json!({
-        "generation": generation,
-        "uptime_s": s.uptime_ns as f64 / 1e9,
-        "pid": s.pid,
-        "serving_mode": mode,
-        "requests": requests,
-        "latency": latency,
-        "events_folded": s.events_folded,
-        "last_sequence": s.last_sequence,
-        "queue_depth": s.queue_depth,
-        "queue_capacity": s.queue_capacity,
-        "model_fingerprint": format!("{:016x}", s.model_fingerprint),
-        "horizon": s.horizon,
-        "objects": s.object_count,
-        "prior_weight": s.prior_weight,
-        "hot_path_allocations": s.hot_path_allocations,
-        "transport_allocations": s.transport_allocations,
-    })
 }

@@ -1,0 +1,55 @@
+//! One command per file: each parses nothing (clap did), does its work on a
+//! [`crate::backend::Backend`] or on the shipped data, and returns a typed result that
+//! is `Serialize` for `--json` and `Display` for the table.
+
+pub mod bench;
+pub mod classify;
+pub mod demonstrate;
+pub mod experiment;
+pub mod export_model;
+pub mod graph;
+pub mod key_grasps;
+pub mod listing;
+pub mod plan;
+#[cfg(feature = "plots")]
+mod plot;
+pub mod prior;
+pub mod rank;
+pub mod report;
+pub mod stats;
+pub mod suggest;
+
+use crate::args::{catalog, taxonomy};
+use inhand_policies::{GraspId, ObjectId, Plan};
+
+/// An object class's slug ("" for an index the catalog does not have).
+pub(crate) fn slug(object: ObjectId) -> String {
+    catalog()
+        .class(object)
+        .map(|c| c.slug.clone())
+        .unwrap_or_default()
+}
+
+/// "8 Prismatic 2 Finger".
+pub(crate) fn grasp_label(g: GraspId) -> String {
+    format!(
+        "{} {}",
+        g,
+        taxonomy().grasp(g).map(|g| g.name.as_str()).unwrap_or("?")
+    )
+}
+
+/// A plan's grasp ids.
+pub(crate) fn grasp_ids(plan: &Plan) -> Vec<u8> {
+    plan.grasps().map(GraspId::get).collect()
+}
+
+/// "8 -> 6 -> 22", or "unreachable".
+pub(crate) fn arrows(plan: &Plan) -> String {
+    let ids: Vec<String> = plan.grasps().map(|g| g.to_string()).collect();
+    if ids.is_empty() {
+        "unreachable".into()
+    } else {
+        ids.join(" -> ")
+    }
+}

@@ -1,0 +1,147 @@
+//! `inhand rank`: candidate initial grasps ranked for a task.
+
+use super::{arrows, grasp_ids, grasp_label, slug};
+use crate::args::{Method, RankArgs};
+use crate::backend::Backend;
+use crate::output::Failure;
+use inhand_policies::{GraspId, MAX_CANDIDATES, MergeMethod, ObjectId, RankRequest, RankedCandidate};
+use serde::Serialize;
+use std::fmt;
+
+/// A ranking, best first.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RankAnswer {
+    object: ObjectId,
+    task: GraspId,
+    method: &'static str,
+    ranked: Vec<RankedCandidate>,
+}
+
+#[derive(Serialize)]
+struct Entry {
+    grasp: GraspId,
+    quality: Option<f64>,
+    relevance: f64,
+    sequence: Vec<u8>,
+    selected: bool,
+    score: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    id: Option<u64>,
+}
+
+#[derive(Serialize)]
+struct RankDocument {
+    object: String,
+    task: GraspId,
+    method: &'static str,
+    ranked: Vec<Entry>,
+}
+
+impl Serialize for RankAnswer {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        RankDocument {
+            object: slug(self.object),
+            task: self.task,
+            method: self.method,
+            ranked: self
+                .ranked
+                .iter()
+                .map(|r| Entry {
+                    grasp: r.candidate.grasp,
+                    quality: r.candidate.quality,
+                    relevance: r.relevance,
+                    sequence: grasp_ids(&r.plan),
+                    selected: r.selected,
+                    score: r.score,
+                    id: r.candidate.id,
+                })
+                .collect(),
+        }
+        .serialize(serializer)
+    }
+}
+
+impl fmt::Display for RankAnswer {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(
+            f,
+            "{}: task {} ({})",
+            slug(self.object),
+            grasp_label(self.task),
+            self.method
+        )?;
+        writeln!(
+            f,
+            "{:>4}  {:<26} {:>7} {:>9} {:>6}  sequence",
+            "rank", "grasp", "quality", "relevance", "id"
+        )?;
+        for (k, r) in self.ranked.iter().enumerate() {
+            writeln!(
+                f,
+                "{:>4}  {:<26} {:>7} {:>9.4} {:>6}  {}{}",
+                k + 1,
+                grasp_label(r.candidate.grasp),
+                r.candidate
+                    .quality
+                    .map(|q| format!("{q:.3}"))
+                    .unwrap_or_else(|| "-".into()),
+                r.relevance,
+                r.candidate
+                    .id
+                    .map(|i| i.to_string())
+                    .unwrap_or_else(|| "-".into()),
+                arrows(&r.plan),
+                if r.selected { "" } else { "  (below threshold)" }
+            )?;
+        }
+        Ok(())
+    }
+}
+
+/// The merge method of the flags, and its name.
+fn merge_method(args: &RankArgs) -> (MergeMethod, &'static str) {
+    match args.method {
+        Method::QualityFirst => (
+            MergeMethod::QualityFirst {
+                threshold: args.quality_threshold,
+            },
+            "quality-first",
+        ),
+        Method::RelevanceFirst => (
+            MergeMethod::RelevanceFirst {
+                threshold: args.relevance_threshold,
+            },
+            "relevance-first",
+        ),
+        Method::Weighted => (
+            MergeMethod::Weighted {
+                quality_weight: args.quality_weight,
+            },
+            "weighted",
+        ),
+    }
+}
+
+/// `inhand rank --object O --task G --candidate ...`.
+pub fn run(args: &RankArgs, backend: &mut Backend) -> Result<RankAnswer, Failure> {
+    if args.candidate.len() > MAX_CANDIDATES {
+        return Err(Failure::input(format!(
+            "--candidate given {} times; at most {MAX_CANDIDATES}",
+            args.candidate.len()
+        ))
+        .about("candidate"));
+    }
+    let (method, name) = merge_method(args);
+    let request = RankRequest {
+        object: args.object,
+        task: args.task,
+        candidates: &args.candidate,
+        method,
+    };
+    Ok(RankAnswer {
+        object: args.object,
+        task: args.task,
+        method: name,
+        ranked: backend.rank(&request)?,
+    })
+}

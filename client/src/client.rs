@@ -1,0 +1,412 @@
+//! The typed, blocking client of `inhandd`.
+
+use crate::error::{CallError, ConnectError};
+use crate::ports::{Ports, Reach};
+use iceoryx2::node::Node;
+use iceoryx2::prelude::*;
+use inhand_policies::{
+    CatalogSize, Classification, GraspId, ObjectId, Outcome, Plan, PlanRequest, RankRequest,
+};
+use inhand_schemas::services::Ipc;
+use inhand_schemas::{
+    Alternatives, Catalog, ClassifyEndpoint, Cylinder, DemonstrationCall, DemonstrationEndpoint,
+    Demonstrations, DemonstrationsEndpoint, GRASPS, ModelEndpoint, ModelExport, OutcomeEndpoint, PlanCall,
+    PlanEndpoint, Policy, RankEndpoint, Ranking, Rejection, RequestHeader, StatsEndpoint, WireRequest as _,
+    WireResponse as _, WireStatsResponse, serving_mode, status, zeroed,
+};
+use std::time::{Duration, Instant};
+
+/// Default time a call waits for its answer.
+pub const DEFAULT_TIMEOUT: Duration = Duration::from_secs(2);
+
+/// How a client waits for answers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum WaitMode {
+    /// Ask the daemon at connect: spin against a spinning daemon, else notify it and
+    /// sleep on our own listener after a short spin.
+    Auto,
+    /// Busy-poll for the answer, never notify (lowest latency against `spin`).
+    Spin,
+    /// Notify the daemon after sending and sleep until it notifies back.
+    Sleep,
+}
+
+/// Settings of a connection.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClientOptions {
+    /// How long one call may wait for its answer.
+    pub timeout: Duration,
+    /// How to wait.
+    pub wait: WaitMode,
+    /// In `Sleep`/`Auto` modes, spin this long before sleeping on the listener.
+    pub spin_before_sleep: Duration,
+}
+
+impl Default for ClientOptions {
+    fn default() -> Self {
+        ClientOptions {
+            timeout: DEFAULT_TIMEOUT,
+            wait: WaitMode::Auto,
+            spin_before_sleep: Duration::from_micros(50),
+        }
+    }
+}
+
+/// Answers carry the model generation they were computed on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Answer<T> {
+    /// The model generation.
+    pub generation: u64,
+    /// The answer.
+    pub value: T,
+}
+
+/// A connection to `inhandd`: typed, blocking calls with timeouts, sequence-number
+/// matching, and reconnection after the daemon restarts. Answers are fixed-size `Copy`
+/// values, so a controller's loop does not allocate (the model export and the name
+/// catalog excepted).
+///
+/// ```no_run
+/// use inhand_client::prelude::*;
+/// let mut client = Client::connect("inhand")?;
+/// let tube = client.object("test tube")?;
+/// let (from, to) = (client.grasp("prismatic-2-finger")?, client.grasp("fixed-hook")?);
+/// let answer = client.plan(&PlanRequest::new(tube, from, to))?;
+/// println!("generation {}: {:?}", answer.generation, answer.value);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub struct Client {
+    prefix: String,
+    node: Node<Ipc>,
+    ports: Option<Ports>,
+    options: ClientOptions,
+    spin_only: bool,
+    sequence: u64,
+    daemon: WireStatsResponse,
+    catalog: Option<Catalog>,
+}
+
+impl std::fmt::Debug for Client {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Client")
+            .field("prefix", &self.prefix)
+            .field("options", &self.options)
+            .finish()
+    }
+}
+
+impl Client {
+    /// Connects to the daemon serving `prefix` with default options.
+    pub fn connect(prefix: &str) -> Result<Client, ConnectError> {
+        Client::connect_with(prefix, ClientOptions::default())
+    }
+
+    /// Connects with explicit options. One stats call checks the daemon answers (and,
+    /// in [`WaitMode::Auto`], learns its serving mode).
+    pub fn connect_with(prefix: &str, options: ClientOptions) -> Result<Client, ConnectError> {
+        let node = NodeBuilder::new()
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<Ipc>()
+            .map_err(|_| ConnectError::Transport("cannot create an iceoryx2 node"))?;
+        let ports = Ports::open(&node, prefix)?;
+        let mut client = Client {
+            prefix: prefix.to_string(),
+            node,
+            ports: Some(ports),
+            options,
+            spin_only: options.wait == WaitMode::Spin,
+            sequence: 0,
+            daemon: WireStatsResponse::default(),
+            catalog: None,
+        };
+        match client.stats() {
+            Ok(stats) => {
+                client.daemon = stats.value;
+                if options.wait == WaitMode::Auto {
+                    client.spin_only = stats.value.serving_mode == serving_mode::SPIN;
+                }
+            }
+            Err(CallError::Timeout | CallError::Unavailable) => {
+                return Err(ConnectError::NoDaemon {
+                    prefix: prefix.to_string(),
+                });
+            }
+            Err(_) => return Err(ConnectError::Transport("the daemon's stats could not be read")),
+        }
+        Ok(client)
+    }
+
+    /// The daemon's statistics as read at connect: its pid, serving mode, horizon,
+    /// object count and catalog fingerprint.
+    pub fn daemon(&self) -> &WireStatsResponse {
+        &self.daemon
+    }
+
+    /// The prefix this client talks to.
+    pub fn prefix(&self) -> &str {
+        &self.prefix
+    }
+
+    /// Changes the per-call timeout.
+    pub fn set_timeout(&mut self, timeout: Duration) {
+        self.options.timeout = timeout;
+    }
+
+    /// The daemon's catalog size, what its refusals are judged against.
+    fn size(&self) -> CatalogSize {
+        CatalogSize {
+            grasps: GRASPS,
+            objects: self.daemon.object_count as usize,
+        }
+    }
+
+    fn ports(&mut self) -> Result<&Ports, CallError> {
+        if self.ports.is_none() {
+            // The daemon went away: open the services again (a restarted daemon
+            // re-creates them), reclaiming what a dead one left behind; its catalog
+            // is read again when a name is next resolved.
+            let _ = self.node.try_cleanup_dead_nodes();
+            self.ports = Some(Ports::open(&self.node, &self.prefix).map_err(|_| CallError::Unavailable)?);
+            self.catalog = None;
+        }
+        self.ports.as_ref().ok_or(CallError::Unavailable)
+    }
+
+    /// One request/response exchange with endpoint `E`: what every typed call below
+    /// does, and what calls an endpoint that has no typed call yet.
+    ///
+    /// A refusal comes back as [`CallError::Refused`] in the planner's words: the
+    /// planner's check is run again on `args` against the daemon's catalog size.
+    pub fn call<E: Reach>(&mut self, args: E::Args<'_>) -> Result<Answer<E::Output>, CallError> {
+        E::precheck(&args, self.size()).map_err(CallError::Refused)?;
+        self.sequence += 1;
+        let sequence = self.sequence;
+        let spin_only = self.spin_only;
+        let options = self.options;
+        let size = self.size();
+        let result = (|| {
+            let ports = self.ports()?;
+            let client = E::port(ports);
+            let mut request = client
+                .loan_uninit()
+                .map_err(|_| CallError::Transport("cannot loan a request"))?;
+            let payload = zeroed(request.payload_mut());
+            E::fill(&args, payload);
+            *payload.header_mut() = RequestHeader::new(sequence);
+            *request.user_header_mut() = if spin_only { 0 } else { ports.wake_me.id().value() };
+            // SAFETY: `zeroed` initialised every byte; `fill` wrote plain values.
+            let request = unsafe { request.assume_init() };
+            let pending = request
+                .send()
+                .map_err(|_| CallError::Transport("cannot send the request"))?;
+            if pending.number_of_server_connections() == 0 {
+                return Err(CallError::Unavailable);
+            }
+            if !spin_only {
+                let _ = ports.wake_daemon.notify();
+            }
+            let started = Instant::now();
+            let mut disconnected = false;
+            loop {
+                while let Some(response) = pending
+                    .receive()
+                    .map_err(|_| CallError::Transport("cannot receive"))?
+                {
+                    let payload = response.payload();
+                    let header = payload.header();
+                    if header.sequence != sequence {
+                        continue; // a late answer to an earlier, timed-out call
+                    }
+                    return match header.status {
+                        status::OK => Ok(Answer {
+                            generation: header.generation,
+                            value: E::read(&args, payload)?,
+                        }),
+                        status::BUSY_RETRY => Err(CallError::Busy),
+                        status::SHUTTING_DOWN => Err(CallError::ShuttingDown),
+                        status::STORAGE_FAILED => Err(CallError::Storage),
+                        _ => Err(CallError::Refused(E::refusal(&args, Rejection::of(header), size))),
+                    };
+                }
+                let waited = started.elapsed();
+                if waited >= options.timeout {
+                    return Err(CallError::Timeout);
+                }
+                if disconnected {
+                    return Err(CallError::Unavailable);
+                }
+                // The server drops its side right after answering: look for the
+                // answer once more before calling the daemon gone.
+                disconnected = !pending.is_connected();
+                if disconnected {
+                    continue;
+                }
+                if spin_only || waited < options.spin_before_sleep {
+                    std::hint::spin_loop();
+                } else {
+                    let left = options.timeout - waited;
+                    let _ = ports
+                        .wake_me
+                        .timed_wait(|_| {}, left.min(Duration::from_millis(10)));
+                }
+            }
+        })();
+        if matches!(result, Err(CallError::Timeout | CallError::Unavailable)) {
+            // Rebuild the ports on the next call: the daemon may have restarted.
+            self.ports = None;
+        }
+        result
+    }
+
+    /// The most likely grasp sequence (replanning when the request has constraints).
+    ///
+    /// # Real-time
+    /// No allocation: a `Copy` plan comes back.
+    pub fn plan(&mut self, request: &PlanRequest<'_>) -> Result<Answer<Plan>, CallError> {
+        self.plan_with(request, 0, Policy::Model)
+    }
+
+    /// The greedy walk of the policy learned from human demonstrations (eq. 4.23),
+    /// with the model's probabilities along it; constraints skip excluded transitions
+    /// and avoided grasps.
+    pub fn plan_demonstrated(&mut self, request: &PlanRequest<'_>) -> Result<Answer<Plan>, CallError> {
+        self.plan_with(request, 0, Policy::Demonstrated)
+    }
+
+    fn plan_with(
+        &mut self,
+        request: &PlanRequest<'_>,
+        k: usize,
+        policy: Policy,
+    ) -> Result<Answer<Plan>, CallError> {
+        let answer = self.call::<PlanEndpoint>(PlanCall {
+            request: *request,
+            alternatives: k,
+            policy,
+        })?;
+        Ok(Answer {
+            generation: answer.generation,
+            value: answer.value.best(),
+        })
+    }
+
+    /// The `k` best distinct sequences (1..=16), best first.
+    pub fn alternatives(
+        &mut self,
+        request: &PlanRequest<'_>,
+        k: usize,
+    ) -> Result<Answer<Alternatives>, CallError> {
+        self.call::<PlanEndpoint>(PlanCall {
+            request: *request,
+            alternatives: k,
+            policy: Policy::Model,
+        })
+    }
+
+    /// Ranks candidate initial grasps (at most 64) for reaching the request's task.
+    pub fn rank(&mut self, request: &RankRequest<'_>) -> Result<Answer<Ranking>, CallError> {
+        self.call::<RankEndpoint>(*request)
+    }
+
+    /// Classifies a cylinder (diameter and length in mm).
+    pub fn classify(
+        &mut self,
+        diameter_mm: f64,
+        length_mm: f64,
+    ) -> Result<Answer<Classification>, CallError> {
+        self.call::<ClassifyEndpoint>(Cylinder {
+            diameter_mm,
+            length_mm,
+        })
+    }
+
+    /// Reports an executed transition. Answered once the learner folded it: the
+    /// answer's generation is the first that includes it. A busy learner is retried
+    /// until the timeout.
+    pub fn report(&mut self, outcome: Outcome) -> Result<Answer<()>, CallError> {
+        self.retry_busy(|client| client.call::<OutcomeEndpoint>(outcome))
+    }
+
+    /// Reports a human demonstration: the grasps a person went through with `object`,
+    /// first to last (the last is the task grasp; 2 to 33 grasps, none repeating the
+    /// one before it). Answered once the learner counted it, with the transitions
+    /// counted; the answer's generation is the first whose demonstrated policy
+    /// includes it. A busy learner is retried until the timeout.
+    ///
+    /// ```no_run
+    /// use inhand_client::prelude::*;
+    /// let mut client = Client::connect("inhand")?;
+    /// let pen = client.object("pen")?;
+    /// let shown = [grasp_id!(8), grasp_id!(6), grasp_id!(22), grasp_id!(5), grasp_id!(15)];
+    /// client.demonstrate(pen, &shown)?;
+    /// let walk = client.plan_demonstrated(&PlanRequest::new(pen, shown[0], shown[4]))?;
+    /// println!("{:?}", walk.value);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    pub fn demonstrate(
+        &mut self,
+        object: ObjectId,
+        sequence: &[GraspId],
+    ) -> Result<Answer<usize>, CallError> {
+        self.retry_busy(|client| client.call::<DemonstrationEndpoint>(DemonstrationCall { object, sequence }))
+    }
+
+    /// One object's demonstrated choices, and the prior weight of the policy they
+    /// update.
+    pub fn demonstrations(&mut self, object: ObjectId) -> Result<Answer<Demonstrations>, CallError> {
+        self.call::<DemonstrationsEndpoint>(object)
+    }
+
+    /// Calls `call` again while the learner is busy, backing off, until the timeout.
+    fn retry_busy<T>(
+        &mut self,
+        mut call: impl FnMut(&mut Client) -> Result<Answer<T>, CallError>,
+    ) -> Result<Answer<T>, CallError> {
+        let started = Instant::now();
+        let mut backoff = Duration::from_micros(100);
+        loop {
+            match call(self) {
+                Err(CallError::Busy) if started.elapsed() + backoff < self.options.timeout => {
+                    std::thread::sleep(backoff);
+                    backoff = (backoff * 2).min(Duration::from_millis(20));
+                }
+                other => return other,
+            }
+        }
+    }
+
+    /// The daemon's statistics.
+    pub fn stats(&mut self) -> Result<Answer<WireStatsResponse>, CallError> {
+        self.call::<StatsEndpoint>(())
+    }
+
+    /// The daemon's learned model, with its catalog of names.
+    pub fn model(&mut self) -> Result<Answer<ModelExport>, CallError> {
+        let answer = self.call::<ModelEndpoint>(())?;
+        self.catalog = Some(answer.value.catalog.clone());
+        Ok(answer)
+    }
+
+    /// The daemon's grasp and object names (read from its model once, and again after
+    /// it restarted).
+    pub fn catalog(&mut self) -> Result<&Catalog, CallError> {
+        if self.catalog.is_none() {
+            self.model()?;
+        }
+        self.catalog
+            .as_ref()
+            .ok_or(CallError::Transport("the daemon's catalog could not be read"))
+    }
+
+    /// The object class a name means to the daemon: a class (`"bottle"`) or a member
+    /// object (`"can"`, `"test tube"`), resolved by the offline planner's rules.
+    pub fn object(&mut self, name: &str) -> Result<ObjectId, CallError> {
+        Ok(self.catalog()?.object(name)?)
+    }
+
+    /// The grasp a name means to the daemon: an id (`"24"`) or a name (`"tip-pinch"`,
+    /// `"Tip Pinch"`).
+    pub fn grasp(&mut self, name: &str) -> Result<GraspId, CallError> {
+        Ok(self.catalog()?.grasp(name)?)
+    }
+}

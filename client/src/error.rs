@@ -1,0 +1,74 @@
+//! Why a connection or a call failed, in words a person can act on.
+
+use inhand_policies::{UnknownGrasp, UnknownObject};
+use inhand_schemas::{BadResponse, Refusal, Rejection};
+
+/// Why a connection could not be made.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ConnectError {
+    /// No daemon serves the prefix.
+    #[error(
+        "no inhandd is serving prefix '{prefix}': start one with `inhandd --service-prefix {prefix}` (or use --offline)"
+    )]
+    NoDaemon {
+        /// The prefix tried.
+        prefix: String,
+    },
+    /// Services exist but do not match this client's contract.
+    #[error("the daemon at prefix '{prefix}' does not speak this client's contract: {what}")]
+    Incompatible {
+        /// The prefix tried.
+        prefix: String,
+        /// What did not match.
+        what: &'static str,
+    },
+    /// The transport failed.
+    #[error("shared-memory transport failed: {0}")]
+    Transport(&'static str),
+}
+
+/// Why a call failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CallError {
+    /// No answer within the timeout.
+    #[error("the daemon did not answer in time")]
+    Timeout,
+    /// The daemon is not there (stopped, crashed or restarting); later calls reconnect.
+    #[error("the daemon is not running or is restarting")]
+    Unavailable,
+    /// The daemon refused the request: the planner's reason, as the offline planner
+    /// words it (with the field and value at fault).
+    #[error(transparent)]
+    Refused(Refusal),
+    /// The learner's queue stayed full for the whole timeout.
+    #[error("the daemon's learner stayed busy; retry later")]
+    Busy,
+    /// The daemon is stopping.
+    #[error("the daemon is shutting down")]
+    ShuttingDown,
+    /// The daemon could not write the event to its log, so it did not take it.
+    #[error("the daemon could not store the event (disk full?); it was not taken")]
+    Storage,
+    /// The daemon's answer broke the contract.
+    #[error(transparent)]
+    Protocol(#[from] BadResponse),
+    /// The transport failed.
+    #[error("shared-memory transport failed: {0}")]
+    Transport(&'static str),
+    /// A grasp name the daemon's catalog does not have.
+    #[error(transparent)]
+    UnknownGrasp(#[from] UnknownGrasp),
+    /// An object name the daemon's catalog does not have.
+    #[error(transparent)]
+    UnknownObject(#[from] UnknownObject),
+}
+
+impl CallError {
+    /// The rejection on the wire, when the daemon refused the request.
+    pub fn rejection(&self) -> Option<Rejection> {
+        match self {
+            CallError::Refused(refusal) => Some(refusal.rejection()),
+            _ => None,
+        }
+    }
+}

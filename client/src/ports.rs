@@ -1,0 +1,94 @@
+//! The client port of every endpoint, generated from the contract's endpoint list, and
+//! the two event ports of the request-with-events pattern.
+
+use crate::error::ConnectError;
+use iceoryx2::node::Node;
+use iceoryx2::port::client::Client as ClientPort;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use inhand_schemas::services::{self, Ipc, ServiceOpenError, Wake};
+use inhand_schemas::{Call, Endpoint};
+
+/// The client port of endpoint `E`.
+pub type Port<E> = ClientPort<Ipc, <E as Endpoint>::Request, u128, <E as Endpoint>::Response, ()>;
+
+/// Requests each client keeps in flight per service (one: calls are blocking).
+const ACTIVE: usize = 1;
+
+/// Endpoints a [`crate::Client`] can call: every endpoint of the contract.
+pub trait Reach: Call + Sized {
+    /// This endpoint's port among the client's.
+    fn port(ports: &Ports) -> &Port<Self>;
+}
+
+fn open_error(prefix: &str, e: ServiceOpenError) -> ConnectError {
+    match e {
+        ServiceOpenError::DoesNotExist => ConnectError::NoDaemon {
+            prefix: prefix.to_string(),
+        },
+        ServiceOpenError::Incompatible => ConnectError::Incompatible {
+            prefix: prefix.to_string(),
+            what: "payload types or service settings differ (another inhand version?)",
+        },
+        ServiceOpenError::InvalidName => ConnectError::Incompatible {
+            prefix: prefix.to_string(),
+            what: "the prefix is not a valid service name (letters, digits and -_./)",
+        },
+        ServiceOpenError::Unavailable => {
+            ConnectError::Transport("a service exists but cannot be opened (full?)")
+        }
+    }
+}
+
+fn client<E: Endpoint>(node: &Node<Ipc>, prefix: &str) -> Result<Port<E>, ConnectError> {
+    services::open::<E>(node, prefix, ACTIVE)
+        .map_err(|e| open_error(prefix, e))?
+        .client_builder()
+        .create()
+        .map_err(|_| ConnectError::Transport("no free client slot (max_clients reached?)"))
+}
+
+macro_rules! client_ports {
+    (queries { $($q:ident $Q:ident $qt:ty),* $(,)? } events { $($e:ident $E:ident $et:ty),* $(,)? }) => {
+        /// The ports of one connection: one client port per endpoint, the notifier that
+        /// wakes the daemon, and this client's own listener.
+        pub struct Ports {
+            $($q: Port<$qt>,)*
+            $($e: Port<$et>,)*
+            pub(crate) wake_daemon: Notifier<Ipc>,
+            pub(crate) wake_me: Listener<Ipc>,
+        }
+
+        impl Ports {
+            /// Opens every endpoint of the daemon at `prefix`.
+            pub(crate) fn open(node: &Node<Ipc>, prefix: &str) -> Result<Ports, ConnectError> {
+                Ok(Ports {
+                    $($q: client::<$qt>(node, prefix)?,)*
+                    $($e: client::<$et>(node, prefix)?,)*
+                    wake_daemon: services::open_wake(node, prefix, Wake::Server)
+                        .map_err(|e| open_error(prefix, e))?
+                        .notifier_builder()
+                        .create()
+                        .map_err(|_| ConnectError::Transport("cannot create a notifier"))?,
+                    wake_me: services::open_wake(node, prefix, Wake::Client)
+                        .map_err(|e| open_error(prefix, e))?
+                        .listener_builder()
+                        .create()
+                        .map_err(|_| ConnectError::Transport("cannot create a listener"))?,
+                })
+            }
+        }
+
+        $(impl Reach for $qt {
+            fn port(ports: &Ports) -> &Port<Self> {
+                &ports.$q
+            }
+        })*
+        $(impl Reach for $et {
+            fn port(ports: &Ports) -> &Port<Self> {
+                &ports.$e
+            }
+        })*
+    };
+}
+inhand_schemas::for_each_endpoint!(client_ports);

@@ -1,0 +1,305 @@
+//! Start and stop: open the state directory, build the planner, recover what was
+//! learned, import other robots' exports, open the ports, start the learner, serve,
+//! and on shutdown let the learner fold and acknowledge what it accepted.
+
+use crate::config::DaemonConfig;
+use crate::error::{DaemonError, transport};
+use crate::events::{Ack, Event, EventQueue};
+use crate::generation::Generation;
+use crate::handlers::Workspace;
+use crate::learner::Learner;
+use crate::serve::{InfoSources, Ports, RequestLoop};
+use crate::shutdown::Shutdown;
+use crate::stats::Stats;
+use arc_swap::ArcSwap;
+use iceoryx2::prelude::*;
+use inhand_policies::{ExpertTable, ObjectCatalog, Planner, Taxonomy};
+use inhand_schemas::services::{self, Ipc, Wake};
+use inhand_state::{ImportPlan, Ledger, LogWriter, ModelDocument, Origin, RecoverMode, Recovery, StateDir};
+use std::path::Path;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
+
+/// What a run did, returned at clean shutdown.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RunSummary {
+    /// Requests answered.
+    pub requests: u64,
+    /// Of those, not OK.
+    pub errors: u64,
+    /// Events folded.
+    pub events_folded: u64,
+    /// The last generation.
+    pub generation: u64,
+}
+
+/// Runs the daemon until `shutdown` is triggered: builds the planner and every
+/// service, serves requests in the configured mode, and on shutdown stops taking
+/// requests, lets the learner fold and acknowledge what it accepted, and returns.
+///
+/// # Arguments
+/// * `config` - a validated configuration ([`DaemonConfig::from_toml`]).
+/// * `shutdown` - pulled by a signal handler or a test.
+pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, DaemonError> {
+    let state = StateDir::open(&config.state_dir)?;
+    if let Some(cpu) = config.cpu {
+        pin(cpu)?;
+    }
+    let mut planner = build_planner(config)?;
+    inhand_schemas::endpoint::model::check_catalog(&planner)?;
+    let catalog_fingerprint = planner.catalog_fingerprint();
+    let mode = if config.salvage {
+        RecoverMode::Salvage
+    } else {
+        RecoverMode::Repair
+    };
+    let (mut ledger, recovery) = inhand_state::recover(state.path(), catalog_fingerprint, mode)?;
+    report_recovery(&recovery, &ledger);
+    restore(&mut planner, &ledger)?;
+    let log_start = LogWriter::newest_segment(state.path())?.unwrap_or(ledger.last_seq + 1);
+    let mut log = LogWriter::open(state.path(), log_start, config.durability)?;
+    let mut imported = 0;
+    for path in &config.imports {
+        imported += import(path, &mut planner, &mut ledger, &mut log, state.origin)?;
+    }
+    let shared = Arc::new(ArcSwap::from_pointee(Generation::new(1, planner, &ledger)));
+    let folded = Arc::new(AtomicU64::new(0));
+    let last_seq = Arc::new(AtomicU64::new(ledger.last_seq));
+    let (event_tx, event_rx) = crossbeam_channel::bounded::<Event>(config.queue_capacity);
+    let pending_capacity = config.services.max_clients * config.services.max_active_requests_per_client;
+    let (ack_tx, ack_rx) = crossbeam_channel::bounded::<Ack>(config.queue_capacity + pending_capacity);
+
+    let node = NodeBuilder::new()
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<Ipc>()
+        .map_err(transport("creating the node"))?;
+    // A daemon that crashed left its node behind: reclaim it before opening services.
+    let _ = node.try_cleanup_dead_nodes();
+    let prefix = config.service_prefix.as_str();
+    let settings = config.services;
+    let ports = Ports::open(&node, prefix, settings)?;
+    let wake = services::wake_service(&node, prefix, Wake::Server, settings)
+        .map_err(|e| open_failed("wake-server", e))?
+        .listener_builder()
+        .create()
+        .map_err(transport("wake listener"))?;
+    let notify_clients = services::wake_service(&node, prefix, Wake::Client, settings)
+        .map_err(|e| open_failed("wake-client", e))?
+        .notifier_builder()
+        .create()
+        .map_err(transport("client notifier"))?;
+
+    let learner = Learner {
+        shared: shared.clone(),
+        folded: folded.clone(),
+        max_batch: config.max_batch,
+        log,
+        ledger,
+        state_dir: state.path().to_path_buf(),
+        catalog_fingerprint,
+        snapshot_every: config.snapshot_every,
+        unsnapshotted: recovery.replayed + imported,
+        last_seq: last_seq.clone(),
+    };
+    let learner = spawn_learner(learner, event_rx, ack_tx, prefix.to_string(), settings)?;
+
+    let mut serving = RequestLoop {
+        config: config.clone(),
+        node,
+        ports,
+        wake,
+        notify_clients,
+        shared,
+        events: EventQueue::new(event_tx, ack_rx, pending_capacity),
+        work: Workspace::new(),
+        stats: Stats::new(),
+        started: Instant::now(),
+        sources: InfoSources {
+            folded,
+            last_seq,
+            catalog_fingerprint,
+            origin: state.origin,
+        },
+    };
+    tracing::info!(
+        prefix,
+        mode = ?config.mode,
+        horizon = config.planner.horizon,
+        prior_weight = config.planner.prior_weight,
+        state_dir = %config.state_dir.display(),
+        "serving"
+    );
+    serving.serve(shutdown);
+    // Stop taking requests; the learner folds what it accepted, we answer those.
+    serving.events.close();
+    serving.drain_acks_until_learner_ends();
+    let _ = learner.join();
+    drop(state);
+    let (requests, errors) = serving.stats.totals();
+    let summary = RunSummary {
+        requests,
+        errors,
+        events_folded: serving.sources.folded.load(Ordering::Relaxed),
+        generation: serving.shared.load().number,
+    };
+    tracing::info!(?summary, "stopped");
+    Ok(summary)
+}
+
+fn open_failed(what: &'static str, e: services::ServiceOpenError) -> DaemonError {
+    DaemonError::Transport {
+        what,
+        detail: e.to_string(),
+    }
+}
+
+/// Pins the request thread (this one) to `cpu`.
+fn pin(cpu: usize) -> Result<(), DaemonError> {
+    let cores = core_affinity::get_core_ids().unwrap_or_default();
+    if !cores.iter().any(|c| c.id == cpu)
+        || !core_affinity::set_for_current(core_affinity::CoreId { id: cpu })
+    {
+        return Err(DaemonError::Cpu {
+            cpu,
+            cores: cores.len(),
+        });
+    }
+    Ok(())
+}
+
+/// The shipped taxonomy and objects, and the configured prior.
+fn build_planner(config: &DaemonConfig) -> Result<Planner, DaemonError> {
+    let taxonomy = Taxonomy::shipped();
+    let objects = ObjectCatalog::shipped(&taxonomy);
+    let table = match &config.prior_file {
+        None => ExpertTable::shipped(),
+        Some(path) => {
+            let prior = |message: String| DaemonError::Prior {
+                path: path.clone(),
+                message,
+            };
+            let text = std::fs::read_to_string(path).map_err(|e| prior(e.to_string()))?;
+            ExpertTable::parse(&text).map_err(|e| prior(e.to_string()))?
+        }
+    };
+    Ok(Planner::new(taxonomy, objects, table, config.planner)?)
+}
+
+/// Adds what the state directory holds to a fresh planner.
+fn restore(planner: &mut Planner, ledger: &Ledger) -> Result<(), DaemonError> {
+    planner
+        .add_observed(&ledger.observed())
+        .map_err(|(index, e)| DaemonError::Restore {
+            what: "trial counts",
+            index,
+            message: e.to_string(),
+        })?;
+    planner
+        .add_demonstrated(&ledger.demonstrations.demonstrated())
+        .map_err(|(index, e)| DaemonError::Restore {
+            what: "demonstration counts",
+            index,
+            message: e.to_string(),
+        })
+}
+
+/// Starts the learner thread; it wakes the request thread through the same event
+/// service clients use.
+fn spawn_learner(
+    learner: Learner,
+    events: crossbeam_channel::Receiver<Event>,
+    acks: crossbeam_channel::Sender<Ack>,
+    prefix: String,
+    settings: services::ServiceSettings,
+) -> Result<std::thread::JoinHandle<()>, DaemonError> {
+    std::thread::Builder::new()
+        .name("inhand-learner".into())
+        .spawn(move || {
+            let notifier = NodeBuilder::new()
+                .signal_handling_mode(SignalHandlingMode::Disabled)
+                .create::<Ipc>()
+                .ok()
+                .and_then(|node| {
+                    let notifier = services::wake_service(&node, &prefix, Wake::Server, settings)
+                        .ok()?
+                        .notifier_builder()
+                        .create()
+                        .ok()?;
+                    Some((node, notifier))
+                });
+            learner.run(events, acks, || {
+                if let Some((_, n)) = &notifier {
+                    let _ = n.notify();
+                }
+            });
+        })
+        .map_err(transport("starting the learner thread"))
+}
+
+/// Imports another robot's export into the state (logged durably like an event) and
+/// the planner. Returns 1 if counts were added, 0 if the export was already in.
+fn import(
+    path: &Path,
+    planner: &mut Planner,
+    ledger: &mut Ledger,
+    log: &mut LogWriter,
+    own_origin: Origin,
+) -> Result<u64, DaemonError> {
+    let refuse = |message: String| DaemonError::Import {
+        path: path.to_path_buf(),
+        message,
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| refuse(e.to_string()))?;
+    let document: ModelDocument =
+        serde_json::from_str(&text).map_err(|e| refuse(format!("not a JSON export: {e}")))?;
+    let export = document
+        .export(planner.taxonomy(), planner.objects())
+        .map_err(|e| refuse(e.to_string()))?;
+    match inhand_state::plan_import(ledger, own_origin, &export).map_err(|e| refuse(e.to_string()))? {
+        ImportPlan::AlreadyImported { last } => {
+            tracing::warn!(file = %path.display(), origin = %export.origin, last, "already imported: nothing added");
+            Ok(0)
+        }
+        ImportPlan::Apply(record) => {
+            log.append(std::slice::from_ref(&record))?;
+            ledger.apply(&record);
+            if let inhand_state::Record::Import { counts, .. } = &record {
+                planner
+                    .add_observed(&counts.observed())
+                    .map_err(|(i, e)| refuse(format!("entry {i}: {e}")))?;
+                tracing::info!(
+                    file = %path.display(),
+                    origin = %export.origin,
+                    first = export.first,
+                    last = export.last,
+                    transitions = counts.len(),
+                    "imported learned counts"
+                );
+            }
+            Ok(1)
+        }
+    }
+}
+
+fn report_recovery(recovery: &Recovery, ledger: &Ledger) {
+    for skipped in &recovery.skipped_snapshots {
+        tracing::warn!(snapshot = %skipped, "skipped a damaged snapshot; falling back to the previous one");
+    }
+    if let Some((path, bytes)) = &recovery.torn {
+        tracing::warn!(file = %path.display(), bytes, "truncated a torn last record (an event that was never acknowledged)");
+    }
+    for path in &recovery.salvaged {
+        tracing::warn!(file = %path.display(), "--salvage: moved a damaged log segment aside");
+    }
+    tracing::info!(
+        snapshot = recovery
+            .snapshot
+            .as_ref()
+            .map(|p| p.display().to_string())
+            .unwrap_or_else(|| "none".into()),
+        replayed = recovery.replayed,
+        last_seq = ledger.last_seq,
+        "recovered the learned model"
+    );
+}

@@ -1,0 +1,67 @@
+//! Why the daemon could not start or run, named after what failed.
+
+use std::path::PathBuf;
+
+/// Why the daemon could not start or run.
+#[derive(Debug, thiserror::Error)]
+pub enum DaemonError {
+    /// The state directory could not be opened, read or written.
+    #[error(transparent)]
+    Storage(#[from] inhand_state::StoreError),
+    /// The prior file could not be read or parsed.
+    #[error("prior file {path}: {message}")]
+    Prior {
+        /// The file.
+        path: PathBuf,
+        /// What failed.
+        message: String,
+    },
+    /// The planner could not be built from the configuration.
+    #[error("planner: {0}")]
+    Planner(#[from] inhand_policies::PlannerBuildError),
+    /// The planner's taxonomy or objects do not fit the wire contract.
+    #[error("the planner does not fit the wire contract: {0}")]
+    Contract(#[from] inhand_schemas::ContractError),
+    /// The learned counts in the state directory do not fit this planner.
+    #[error("restoring the learned {what} from the state directory: entry {index}: {message}")]
+    Restore {
+        /// Trial counts or demonstration counts.
+        what: &'static str,
+        /// Position of the entry refused.
+        index: usize,
+        /// Why.
+        message: String,
+    },
+    /// An export could not be imported.
+    #[error("--import {path}: {message}")]
+    Import {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        message: String,
+    },
+    /// The request thread could not be pinned to the configured CPU.
+    #[error("serving.cpu = {cpu}: cannot pin the request thread to that CPU (this machine has {cores})")]
+    Cpu {
+        /// The CPU configured.
+        cpu: usize,
+        /// How many this machine has.
+        cores: usize,
+    },
+    /// iceoryx2 failed, or a thread could not be started.
+    #[error("transport: {what}: {detail}")]
+    Transport {
+        /// What was being done.
+        what: &'static str,
+        /// The transport's error.
+        detail: String,
+    },
+}
+
+/// A transport error of `what`, for `map_err`.
+pub(crate) fn transport<E: std::fmt::Debug>(what: &'static str) -> impl FnOnce(E) -> DaemonError {
+    move |detail| DaemonError::Transport {
+        what,
+        detail: format!("{detail:?}"),
+    }
+}

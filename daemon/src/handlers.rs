@@ -1,0 +1,320 @@
+//! The answers, free of the transport: each endpoint's request decoded, judged by the
+//! planner and written into its response. The request loop calls them on requests in
+//! shared memory; the benchmark's Unix-socket baseline calls the same functions on
+//! requests read from a socket, so both measure the same work.
+
+use crate::events::EventKind;
+use crate::generation::Generation;
+use crate::stats::Stats;
+use inhand_policies::{MAX_ALTERNATIVES, MAX_CANDIDATES, MAX_HORIZON, Plan, RankedCandidate, Scratch};
+use inhand_schemas::endpoint::{classify, demonstration, demonstrations, model, outcome, plan, rank, stats};
+use inhand_schemas::{
+    ClassifyEndpoint, DemonstrationEndpoint, DemonstrationsEndpoint, Endpoint, GRASPS, ModelEndpoint,
+    OutcomeEndpoint, PlanEndpoint, Policy, RankEndpoint, Rejection, StatsEndpoint, WireClassifyRequest,
+    WireClassifyResponse, WirePlanRequest, WirePlanResponse, WireRankRequest, WireRankResponse, kind,
+};
+use inhand_state::Origin;
+use std::time::Instant;
+
+/// The request thread's working memory, made once at set-up so no answer allocates.
+#[derive(Debug, Clone)]
+pub struct Workspace {
+    scratch: Scratch,
+    alternatives: [Plan; MAX_ALTERNATIVES],
+    ranked: [RankedCandidate; MAX_CANDIDATES],
+}
+
+impl Workspace {
+    /// Working memory for the contract's grasps, horizons, alternatives and candidates.
+    pub fn new() -> Workspace {
+        Workspace {
+            scratch: Scratch::new(GRASPS, MAX_HORIZON),
+            alternatives: [Plan::UNREACHABLE; MAX_ALTERNATIVES],
+            ranked: [RankedCandidate::EMPTY; MAX_CANDIDATES],
+        }
+    }
+}
+
+impl Default for Workspace {
+    fn default() -> Self {
+        Workspace::new()
+    }
+}
+
+/// What the stats and model answers report besides the generation and the counters.
+pub(crate) struct DaemonInfo {
+    pub(crate) started: Instant,
+    pub(crate) mode: u32,
+    pub(crate) queue_depth: u32,
+    pub(crate) queue_capacity: u32,
+    pub(crate) events_folded: u64,
+    pub(crate) last_sequence: u64,
+    pub(crate) catalog_fingerprint: u64,
+    pub(crate) origin: Origin,
+}
+
+/// Query endpoints: answered at once from a generation.
+pub(crate) trait Answer: Endpoint {
+    /// Fills `out` (its header already set) and returns the kind to count it as.
+    ///
+    /// # Real-time
+    /// No allocation.
+    fn answer(
+        request: &Self::Request,
+        generation: &Generation,
+        work: &mut Workspace,
+        info: &DaemonInfo,
+        stats: &Stats,
+        out: &mut Self::Response,
+    ) -> u32;
+}
+
+/// Event endpoints: judged at once, answered when the learner took them.
+pub(crate) trait Judge: Endpoint {
+    /// The event, if the planner accepts it.
+    ///
+    /// # Real-time
+    /// No allocation.
+    fn judge(request: &Self::Request, generation: &Generation) -> Result<EventKind, Rejection>;
+    /// Writes what the answer reports besides its header.
+    fn write_response(queue_depth: u32, taken: Option<&Self::Request>, out: &mut Self::Response);
+}
+
+/// Answers a plan request from a generation into `out` (header already set); returns
+/// the kind to count it as.
+///
+/// # Real-time
+/// No allocation: the workspace was made at set-up.
+pub fn answer_plan(
+    request: &WirePlanRequest,
+    generation: &Generation,
+    work: &mut Workspace,
+    out: &mut WirePlanResponse,
+) -> u32 {
+    let kind = if request.alternatives > 0 {
+        kind::ALTERNATIVES
+    } else {
+        kind::PLAN
+    };
+    let q = match plan::decode(request) {
+        Ok(q) => q,
+        Err(r) => {
+            r.write(&mut out.header);
+            return kind;
+        }
+    };
+    let planner = &generation.planner;
+    let core = q.request();
+    let answer = match (q.alternatives, q.policy) {
+        (0, Policy::Model) => planner.plan(&core, &mut work.scratch).map(|p| {
+            work.alternatives[0] = p;
+            1
+        }),
+        (0, Policy::Demonstrated) => planner.plan_demonstrated(&core, &mut work.scratch).map(|p| {
+            work.alternatives[0] = p;
+            1
+        }),
+        (k, _) => planner.alternatives(&core, k, &mut work.scratch, &mut work.alternatives),
+    };
+    match answer {
+        Ok(found) => plan::write_plans(&work.alternatives[..found], out),
+        Err(e) => Rejection::from(e).write(&mut out.header),
+    }
+    kind
+}
+
+/// Answers a ranking request (see [`answer_plan`]).
+///
+/// # Real-time
+/// No allocation: candidates and results in fixed arrays.
+pub fn answer_rank(
+    request: &WireRankRequest,
+    generation: &Generation,
+    work: &mut Workspace,
+    out: &mut WireRankResponse,
+) -> u32 {
+    match rank::decode(request) {
+        Err(r) => r.write(&mut out.header),
+        Ok(q) => match generation.planner.rank(&q.request(), &mut work.ranked) {
+            Ok(count) => rank::write_ranking(&work.ranked[..count], out),
+            Err(e) => Rejection::from(e).write(&mut out.header),
+        },
+    }
+    kind::RANK
+}
+
+/// Answers a classification request (see [`answer_plan`]).
+///
+/// # Real-time
+/// No allocation: a fixed posterior array.
+pub fn answer_classify(
+    request: &WireClassifyRequest,
+    generation: &Generation,
+    out: &mut WireClassifyResponse,
+) -> u32 {
+    let answer = classify::decode(request).and_then(|(d, l)| {
+        generation
+            .planner
+            .objects()
+            .classify(d, l)
+            .map_err(Rejection::from)
+    });
+    match answer {
+        Ok(c) => classify::write_classification(&c, out),
+        Err(r) => r.write(&mut out.header),
+    }
+    kind::CLASSIFY
+}
+
+impl Answer for PlanEndpoint {
+    fn answer(
+        r: &WirePlanRequest,
+        g: &Generation,
+        work: &mut Workspace,
+        _: &DaemonInfo,
+        _: &Stats,
+        out: &mut WirePlanResponse,
+    ) -> u32 {
+        answer_plan(r, g, work, out)
+    }
+}
+
+impl Answer for RankEndpoint {
+    fn answer(
+        r: &WireRankRequest,
+        g: &Generation,
+        work: &mut Workspace,
+        _: &DaemonInfo,
+        _: &Stats,
+        out: &mut WireRankResponse,
+    ) -> u32 {
+        answer_rank(r, g, work, out)
+    }
+}
+
+impl Answer for ClassifyEndpoint {
+    fn answer(
+        r: &WireClassifyRequest,
+        g: &Generation,
+        _: &mut Workspace,
+        _: &DaemonInfo,
+        _: &Stats,
+        out: &mut WireClassifyResponse,
+    ) -> u32 {
+        answer_classify(r, g, out)
+    }
+}
+
+impl Answer for DemonstrationsEndpoint {
+    fn answer(
+        r: &Self::Request,
+        g: &Generation,
+        _: &mut Workspace,
+        _: &DaemonInfo,
+        _: &Stats,
+        out: &mut Self::Response,
+    ) -> u32 {
+        let planner = &g.planner;
+        let answer = demonstrations::decode(r).and_then(|object| {
+            planner
+                .demonstrations(object)
+                .map(|counts| (object, counts))
+                .ok_or_else(|| inhand_policies::DemonstrationError::Object(object).into())
+        });
+        match answer {
+            Ok((object, counts)) => {
+                demonstrations::write_counts(object, counts, planner.config().policy_prior_weight, out)
+            }
+            Err(rejection) => rejection.write(&mut out.header),
+        }
+        kind::DEMONSTRATIONS
+    }
+}
+
+impl Answer for StatsEndpoint {
+    fn answer(
+        r: &Self::Request,
+        g: &Generation,
+        _: &mut Workspace,
+        info: &DaemonInfo,
+        counters: &Stats,
+        out: &mut Self::Response,
+    ) -> u32 {
+        if let Err(rejection) = stats::decode(r) {
+            rejection.write(&mut out.header);
+            return kind::STATS;
+        }
+        out.uptime_ns = info.started.elapsed().as_nanos() as u64;
+        out.pid = std::process::id();
+        out.serving_mode = info.mode;
+        out.requests = *counters.requests();
+        for (k, slot) in out.latency.iter_mut().enumerate() {
+            *slot = counters.percentiles(k);
+        }
+        out.events_folded = info.events_folded;
+        out.last_sequence = info.last_sequence;
+        out.queue_depth = info.queue_depth;
+        out.queue_capacity = info.queue_capacity;
+        out.model_fingerprint = g.fingerprint;
+        out.catalog_fingerprint = info.catalog_fingerprint;
+        out.horizon = g.planner.horizon() as u32;
+        out.object_count = g.planner.objects().len() as u32;
+        out.prior_weight = g.planner.model().prior_weight();
+        out.hot_path_allocations = crate::alloc::handling_allocations();
+        out.transport_allocations = crate::alloc::transport_allocations();
+        kind::STATS
+    }
+}
+
+impl Answer for ModelEndpoint {
+    fn answer(
+        r: &Self::Request,
+        g: &Generation,
+        _: &mut Workspace,
+        info: &DaemonInfo,
+        _: &Stats,
+        out: &mut Self::Response,
+    ) -> u32 {
+        match stats::decode(r) {
+            Err(rejection) => rejection.write(&mut out.header),
+            Ok(()) => {
+                let own = g
+                    .own
+                    .iter()
+                    .map(|(t, c)| (t.object, t.from, t.to, c.attempts, c.successes));
+                let source = model::ModelSource {
+                    catalog_fingerprint: info.catalog_fingerprint,
+                    model_fingerprint: g.fingerprint,
+                    origin: info.origin.0,
+                    last_sequence: g.last_seq,
+                };
+                model::write_model(&g.planner, own, source, out);
+            }
+        }
+        kind::MODEL
+    }
+}
+
+impl Judge for OutcomeEndpoint {
+    fn judge(r: &Self::Request, g: &Generation) -> Result<EventKind, Rejection> {
+        let o = outcome::decode(r)?;
+        o.check(g.planner.catalog_size())?;
+        Ok(EventKind::Outcome(o))
+    }
+
+    fn write_response(queue_depth: u32, _: Option<&Self::Request>, out: &mut Self::Response) {
+        outcome::write_response(queue_depth, out);
+    }
+}
+
+impl Judge for DemonstrationEndpoint {
+    fn judge(r: &Self::Request, g: &Generation) -> Result<EventKind, Rejection> {
+        let d = demonstration::decode(r)?;
+        let d = g.planner.check_demonstration(d.object, d.sequence())?;
+        Ok(EventKind::Demonstration(d))
+    }
+
+    fn write_response(queue_depth: u32, taken: Option<&Self::Request>, out: &mut Self::Response) {
+        demonstration::write_response(queue_depth, taken, out);
+    }
+}

@@ -1,0 +1,114 @@
+//! `P/stats`: the daemon's statistics (its request carries nothing but a header, as
+//! the model's does).
+
+use super::{Call, Endpoint, check_header};
+use crate::codes::{kind, status};
+use crate::header::{RequestHeader, ResponseHeader, headed};
+use crate::rejection::{BadResponse, Refusal, Rejection};
+use bytemuck::{Pod, Zeroable};
+use iceoryx2::prelude::ZeroCopySend;
+use inhand_policies::CatalogSize;
+
+/// Ask for statistics, or for the model (same shape).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend, Pod, Zeroable)]
+#[type_name("inhand.InfoRequest.v1")]
+#[repr(C)]
+pub struct WireInfoRequest {
+    /// Version and sequence.
+    pub header: RequestHeader,
+}
+
+/// Latency percentiles of server-side processing, nanoseconds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend, Pod, Zeroable)]
+#[type_name("inhand.Percentiles.v1")]
+#[repr(C)]
+pub struct WirePercentiles {
+    /// Median.
+    pub p50_ns: u64,
+    /// 90th.
+    pub p90_ns: u64,
+    /// 99th.
+    pub p99_ns: u64,
+    /// 99.9th.
+    pub p999_ns: u64,
+    /// Largest.
+    pub max_ns: u64,
+}
+
+/// The daemon's statistics.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, Pod, Zeroable)]
+#[type_name("inhand.StatsResponse.v2")]
+#[repr(C)]
+pub struct WireStatsResponse {
+    /// Sequence, generation, status.
+    pub header: ResponseHeader,
+    /// Since start, ns.
+    pub uptime_ns: u64,
+    /// The daemon's process id.
+    pub pid: u32,
+    /// A [`serving_mode`] code.
+    pub serving_mode: u32,
+    /// requests[kind][status]: answered requests.
+    pub requests: [[u64; status::COUNT]; kind::COUNT],
+    /// Server-side processing time per kind.
+    pub latency: [WirePercentiles; kind::COUNT],
+    /// Outcome and demonstration events folded since the daemon started.
+    pub events_folded: u64,
+    /// The sequence number of the last record in the durable log (events and imports
+    /// learned over the state directory's whole life).
+    pub last_sequence: u64,
+    /// Events waiting in the learner's queue.
+    pub queue_depth: u32,
+    /// The queue's capacity.
+    pub queue_capacity: u32,
+    /// Fingerprint of the learned model (equal models, equal fingerprints).
+    pub model_fingerprint: u64,
+    /// Fingerprint of the taxonomy and object classes the daemon serves.
+    pub catalog_fingerprint: u64,
+    /// The default horizon.
+    pub horizon: u32,
+    /// Object classes.
+    pub object_count: u32,
+    /// The prior's weight in imaginary attempts.
+    pub prior_weight: f64,
+    /// Heap allocations counted while handling requests: validation, planning,
+    /// writing answers (expected 0).
+    pub hot_path_allocations: u64,
+    /// Heap allocations counted inside the transport's receive, loan and send
+    /// (iceoryx2 0.10 makes two small reference-counted objects per request).
+    pub transport_allocations: u64,
+}
+
+headed!(WireRequest, RequestHeader: WireInfoRequest);
+headed!(WireResponse, ResponseHeader: WireStatsResponse);
+
+/// Statistics.
+#[derive(Debug, Clone, Copy)]
+pub struct StatsEndpoint;
+
+impl Endpoint for StatsEndpoint {
+    type Request = WireInfoRequest;
+    type Response = WireStatsResponse;
+    const SUFFIX: &'static str = "stats";
+    const KIND: u32 = kind::STATS;
+}
+
+/// Decodes a request for statistics or the model: the header only.
+pub fn decode(request: &WireInfoRequest) -> Result<(), Rejection> {
+    check_header(&request.header)
+}
+
+impl Call for StatsEndpoint {
+    type Args<'a> = ();
+    type Output = WireStatsResponse;
+
+    fn fill(_: &(), _: &mut WireInfoRequest) {}
+
+    fn read(_: &(), r: &WireStatsResponse) -> Result<WireStatsResponse, BadResponse> {
+        Ok(*r)
+    }
+
+    fn refusal(_: &(), rejection: Rejection, _: CatalogSize) -> Refusal {
+        Refusal::Contract(rejection)
+    }
+}

@@ -1,0 +1,57 @@
+//! The payloads keep the sizes and alignment the contract had before they derived
+//! `Pod` (iceoryx2 compares type name, size and alignment when a client opens a
+//! service): every v1 type is byte for byte where it was. `ModelResponse` is v2: it
+//! grew the catalog's names.
+
+use inhand_schemas::*;
+use std::mem::{align_of, size_of};
+
+#[test]
+fn payload_sizes_are_the_contracts() {
+    let sizes = [
+        ("RequestHeader", size_of::<RequestHeader>(), 16),
+        ("ResponseHeader", size_of::<ResponseHeader>(), 32),
+        ("WirePlan", size_of::<WirePlan>(), 408),
+        ("PlanRequest", size_of::<WirePlanRequest>(), 240),
+        ("PlanResponse", size_of::<WirePlanResponse>(), 6568),
+        ("WireCandidate", size_of::<WireCandidate>(), 32),
+        ("RankRequest", size_of::<WireRankRequest>(), 2088),
+        ("WireRanked", size_of::<WireRanked>(), 464),
+        ("RankResponse", size_of::<WireRankResponse>(), 29736),
+        ("ClassifyRequest", size_of::<WireClassifyRequest>(), 32),
+        ("ClassifyResponse", size_of::<WireClassifyResponse>(), 168),
+        ("OutcomeRequest", size_of::<WireOutcomeRequest>(), 32),
+        ("OutcomeResponse", size_of::<WireOutcomeResponse>(), 40),
+        ("DemonstrationRequest", size_of::<WireDemonstrationRequest>(), 160),
+        (
+            "DemonstrationResponse",
+            size_of::<WireDemonstrationResponse>(),
+            40,
+        ),
+        (
+            "DemonstrationsRequest",
+            size_of::<WireDemonstrationsRequest>(),
+            24,
+        ),
+        (
+            "DemonstrationsResponse",
+            size_of::<WireDemonstrationsResponse>(),
+            143808,
+        ),
+        ("InfoRequest", size_of::<WireInfoRequest>(), 16),
+        ("Percentiles", size_of::<WirePercentiles>(), 40),
+        ("StatsResponse", size_of::<WireStatsResponse>(), 984),
+    ];
+    for (name, size, expected) in sizes {
+        assert_eq!(size, expected, "{name}");
+    }
+    assert_eq!(align_of::<WirePlanRequest>(), 8);
+    assert_eq!(align_of::<WireModelResponse>(), 8);
+    // v2: v1's 422,648 bytes plus the names (2 x 33 grasp names, 16 class names, 64
+    // members, 64 member classes, two count words); its padding after `prior` is an
+    // explicit word now.
+    assert_eq!(
+        size_of::<WireModelResponse>(),
+        422_648 + (2 * GRASPS + MAX_OBJECTS + MAX_MEMBERS) * NAME_BYTES + MAX_MEMBERS * 4 + 8
+    );
+}
