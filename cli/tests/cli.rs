@@ -651,3 +651,160 @@ fn suggest_lists_parent_sets_and_trials() {
         &["--count", "'0'"],
     );
 }
+
+/// Every subcommand's help: its own flags, then the global ones, the required flags in
+/// the usage line, and at the end two examples and the exit codes.
+#[test]
+fn every_help_lists_its_flags_first_and_ends_with_examples_and_exit_codes() {
+    let top = String::from_utf8(inhand(&["--help"]).success().get_output().stdout.clone()).unwrap();
+    let first = top.lines().next().unwrap();
+    assert!(first.starts_with("inhand: ") && first.ends_with('.'), "{first}");
+    assert_eq!(first.matches(". ").count(), 0, "one sentence: {first}");
+    let required: &[(&[&str], &[&str])] = &[
+        (
+            &["plan"],
+            &["--object <OBJECT>", "--from <GRASP>", "--to <GRASP>"],
+        ),
+        (&["rank"], &["--object <OBJECT>", "--task <TASK>", "--candidate"]),
+        (&["classify"], &["--diameter-mm", "--length-mm"]),
+        (
+            &["report"],
+            &["--object", "--from", "--to", "<--success|--failure>"],
+        ),
+        (&["demonstrate"], &["--object", "--sequence"]),
+        (&["suggest"], &["--object"]),
+        (&["graph"], &[]),
+        (&["prior"], &[]),
+        (&["key-grasps"], &[]),
+        (&["export-model"], &[]),
+        (&["stats"], &[]),
+        (&["grasps"], &[]),
+        (&["objects"], &[]),
+        (&["experiment"], &[]),
+        (&["experiment", "teacher"], &[]),
+        (&["experiment", "self-experience"], &[]),
+    ];
+    for (command, flags) in required {
+        let mut args = command.to_vec();
+        args.push("--help");
+        let help = String::from_utf8(inhand(&args).success().get_output().stdout.clone()).unwrap();
+        let usage = help.lines().find(|l| l.starts_with("Usage:")).unwrap_or("");
+        for flag in *flags {
+            assert!(
+                usage.contains(flag),
+                "{command:?}: {flag} not in the usage line: {usage}"
+            );
+        }
+        let global = help
+            .find("Global options:")
+            .unwrap_or_else(|| panic!("{command:?}: no global options: {help}"));
+        assert!(help[global..].contains("--offline") && help[global..].contains("--json"));
+        if let Some(own) = help.find("\nOptions:") {
+            assert!(own < global, "{command:?}: its own options come first");
+        }
+        let examples = help
+            .find("Examples:")
+            .unwrap_or_else(|| panic!("{command:?}: no examples: {help}"));
+        assert!(examples > global, "{command:?}: examples at the end");
+        let shown: Vec<&str> = help[examples..]
+            .lines()
+            .filter(|l| l.trim_start().starts_with("inhand "))
+            .collect();
+        assert_eq!(shown.len(), 2, "{command:?}: two examples: {shown:?}");
+        assert!(
+            help.trim_end().ends_with("1 any other failure."),
+            "{command:?}: ends with the exit codes"
+        );
+    }
+}
+
+/// With --json a failure is also a JSON document on stdout, naming the field.
+#[test]
+fn with_json_an_error_is_a_document_on_stdout_too() {
+    let cases: &[(&[&str], &str, Option<&str>, u64)] = &[
+        (
+            &[
+                "--offline",
+                "--json",
+                "plan",
+                "--object",
+                "pen",
+                "--from",
+                "8",
+                "--to",
+                "99",
+            ],
+            "'99'",
+            Some("to"),
+            2,
+        ),
+        (
+            &[
+                "--offline",
+                "--json",
+                "plan",
+                "--object",
+                "anvil",
+                "--from",
+                "8",
+                "--to",
+                "15",
+            ],
+            "anvil",
+            Some("object"),
+            2,
+        ),
+        (
+            &[
+                "--offline",
+                "--json",
+                "plan",
+                "--object",
+                "pen",
+                "--from",
+                "8",
+                "--to",
+                "15",
+                "--avoid",
+                "15",
+            ],
+            "avoided grasp 15 is the task grasp",
+            Some("avoided"),
+            2,
+        ),
+        (
+            &[
+                "--offline",
+                "--json",
+                "rank",
+                "--object",
+                "can",
+                "--task",
+                "8",
+                "--candidate",
+                "9:1.5",
+            ],
+            "quality",
+            Some("candidate"),
+            2,
+        ),
+        (&["--offline", "--json", "stats"], "daemon", None, 2),
+        (
+            &["--json", "--service-prefix", "inhand-cli-json-none", "stats"],
+            "inhandd --service-prefix inhand-cli-json-none",
+            None,
+            3,
+        ),
+    ];
+    for (args, needle, field, code) in cases {
+        let out = inhand(args).code(*code as i32).get_output().clone();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(stderr.lines().count(), 1, "{args:?}: {stderr}");
+        let doc: Value = serde_json::from_slice(&out.stdout).unwrap_or_else(|e| panic!("{args:?}: {e}"));
+        let error = doc["error"].as_str().unwrap();
+        assert!(error.contains(needle), "{args:?}: {error}");
+        assert!(stderr.contains(error), "the same line: {stderr} / {error}");
+        assert_eq!(doc["field"].as_str(), *field, "{args:?}");
+        assert_eq!(doc["exit_code"].as_u64(), Some(*code), "{args:?}");
+    }
+}

@@ -383,17 +383,18 @@ pub fn inhand(prefix: Option<&str>, args: &[&str], stdin: Option<&str>) -> (i32,
         .stderr(Stdio::piped())
         .spawn()
         .expect("starting inhand");
-    if let Some(input) = stdin {
-        child
-            .stdin
-            .take()
-            .expect("stdin")
-            .write_all(input.as_bytes())
-            .expect("writing stdin");
-    } else {
-        drop(child.stdin.take());
-    }
+    // Fed from a thread: a large batch fills both pipes, and writing all of stdin
+    // before reading stdout would wait forever.
+    let writer = child.stdin.take().map(|mut pipe| {
+        let input = stdin.unwrap_or("").to_string();
+        std::thread::spawn(move || {
+            let _ = pipe.write_all(input.as_bytes());
+        })
+    });
     let out = child.wait_with_output().expect("inhand's output");
+    if let Some(writer) = writer {
+        writer.join().expect("the stdin writer");
+    }
     (
         out.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&out.stdout).into_owned(),

@@ -104,6 +104,16 @@ fn daemon_answers_the_same_documents_as_offline() {
         (ack["accepted"].as_bool(), ack["generation"].as_u64()),
         (Some(true), Some(2))
     );
+    // It echoes what it reported, as demonstrate does.
+    assert_eq!(
+        (&ack["object"], &ack["from"], &ack["to"], &ack["success"]),
+        (
+            &Value::from("bottle"),
+            &Value::from(9),
+            &Value::from(8),
+            &Value::from(false)
+        )
+    );
     let (code, out, _) = inhand(Some(&prefix), &["--json", "stats"], None);
     assert_eq!(code, 0);
     let stats: Value = serde_json::from_str(&out).unwrap();
@@ -153,6 +163,24 @@ fn daemon_answers_the_same_documents_as_offline() {
     );
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("avoided"), "{err}");
+    // The daemon's refusal reads as the offline planner's, line and document alike.
+    let avoid = [
+        "--json", "plan", "--object", "pen", "--from", "8", "--to", "15", "--avoid", "9", "--avoid", "15",
+    ];
+    let (code, daemon_out, daemon_err) = inhand(Some(&prefix), &avoid, None);
+    let (offline_code, offline_out, offline_err) = inhand(None, &avoid, None);
+    assert_eq!((code, offline_code), (2, 2));
+    assert_eq!(daemon_err, offline_err);
+    assert_eq!(daemon_out, offline_out);
+    let doc: Value = serde_json::from_str(&daemon_out).unwrap();
+    assert_eq!(
+        doc,
+        serde_json::json!({
+            "error": "avoided grasp 15 is the task grasp: a plan cannot avoid the grasp it must reach",
+            "field": "avoided",
+            "exit_code": 2
+        })
+    );
     let (code, _, err) = inhand(
         Some(&prefix),
         &[

@@ -1,0 +1,122 @@
+//! The house's rules, checked from Cargo's own view of the workspace: dependencies
+//! point down the layout, and a controller that links `inhand-client` compiles no
+//! CLI, plotting stack, benchmark machinery or daemon.
+
+use serde_json::Value;
+use std::collections::BTreeMap;
+use std::process::Command;
+
+fn cargo(args: &[&str]) -> String {
+    let out = Command::new(env!("CARGO"))
+        .args(args)
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+        .output()
+        .expect("running cargo");
+    assert!(
+        out.status.success(),
+        "cargo {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).expect("UTF-8")
+}
+
+#[test]
+fn the_client_links_no_cli_plotting_bench_or_daemon_crate() {
+    let tree = cargo(&[
+        "tree",
+        "--offline",
+        "-p",
+        "inhand-client",
+        "-e",
+        "normal",
+        "--prefix",
+        "none",
+    ]);
+    let crates: Vec<&str> = tree.lines().filter_map(|l| l.split_whitespace().next()).collect();
+    for banned in [
+        "clap",
+        "plotters",
+        "image",
+        "indicatif",
+        "hdrhistogram",
+        "tempfile",
+        "core_affinity",
+        "inhand-daemon",
+        "inhand-cli",
+        "inhand-state",
+    ] {
+        assert!(!crates.contains(&banned), "inhand-client links {banned}:\n{tree}");
+    }
+    assert!(crates.contains(&"iceoryx2") && crates.contains(&"inhand-schemas"));
+}
+
+#[test]
+fn dependencies_point_down_the_layout() {
+    // Each crate and the workspace crates it may depend on (normal and build
+    // dependencies), as the layout in BEST_PRACTICES.md has it.
+    let allowed: BTreeMap<&str, &[&str]> = [
+        ("inhand-policies", &[][..]),
+        ("inhand-schemas", &["inhand-policies"][..]),
+        ("inhand-state", &["inhand-policies"][..]),
+        (
+            "inhand-daemon",
+            &["inhand-policies", "inhand-schemas", "inhand-state"][..],
+        ),
+        ("inhand-client", &["inhand-policies", "inhand-schemas"][..]),
+        (
+            "inhand-cli",
+            &[
+                "inhand-policies",
+                "inhand-schemas",
+                "inhand-state",
+                "inhand-client",
+            ][..],
+        ),
+        (
+            "inhand-benches",
+            &[
+                "inhand-policies",
+                "inhand-schemas",
+                "inhand-state",
+                "inhand-client",
+                "inhand-daemon",
+                "inhand-cli",
+            ][..],
+        ),
+    ]
+    .into_iter()
+    .collect();
+    let metadata: Value = serde_json::from_str(&cargo(&[
+        "metadata",
+        "--offline",
+        "--no-deps",
+        "--format-version",
+        "1",
+    ]))
+    .unwrap();
+    let packages = metadata["packages"].as_array().unwrap();
+    for package in packages {
+        let name = package["name"].as_str().unwrap();
+        if name == "inhand-tests" {
+            continue; // workspace tests may use anything
+        }
+        let may = allowed
+            .get(name)
+            .unwrap_or_else(|| panic!("{name} is not in the layout"));
+        for dep in package["dependencies"].as_array().unwrap() {
+            let dep_name = dep["name"].as_str().unwrap();
+            let kind = dep["kind"].as_str().unwrap_or("normal");
+            if dep_name.starts_with("inhand-") && kind != "dev" {
+                assert!(
+                    may.contains(&dep_name),
+                    "{name} depends on {dep_name}, which is not below it"
+                );
+            }
+        }
+    }
+    assert_eq!(
+        packages.len(),
+        allowed.len() + 1,
+        "every crate of the workspace is in the layout"
+    );
+}
