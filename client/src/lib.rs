@@ -34,8 +34,12 @@
 //!   ([`CallError::Refused`]): the same sentence, naming the field and the value, that
 //!   `inhand --offline` prints.
 //!
-//! Build figures, a controller crate depending on `inhand-client` alone, from a clean
-//! target directory (see the README's "The client library").
+//! Why it is this small: a controller pulls in only iceoryx2, the wire contract
+//! (`inhand-schemas`), the planner without its default features (`inhand-policies`)
+//! and `thiserror` for the error types. A controller crate depending on
+//! `inhand-client` alone builds from a clean target directory in 49 s against 99 s
+//! before this layout (77 crates against 174; debug, 2-core machine, medians of 3,
+//! both in one run; the README's "The client library" has the table).
 
 #![warn(missing_docs)]
 

@@ -13,9 +13,23 @@
 //!   backward induction once; a plan query is a walk over stored choices. Constrained
 //!   replans and k-best run on the fly over a [`Scratch`] reserved at set-up, so no
 //!   query allocates.
-//! - **Typed at the edges.** [`Planner`] validates ids and capacities and answers with
-//!   typed `Copy` errors naming the bad field; the solver underneath works on 0-based
-//!   state indices of any model size (synthetic models in benchmarks).
+//! - **One judge.** [`Planner`] checks a query with [`PlanRequest::check`] (and
+//!   [`RankRequest::check`], [`Outcome::check`], [`Demonstration::check`]) before it
+//!   answers, and answers with typed `Copy` errors that carry the field, the value and
+//!   the reason. The checks are pure functions of a [`CatalogSize`], so a client judges
+//!   a daemon's refusal the same way.
+//! - **Ids that cannot be wrong.** [`GraspId`] is made only for 1-33 ([`GraspId::new`],
+//!   [`grasp_id!`] at compile time); [`Plan::grasps`] reads a plan as grasp ids. Names
+//!   typed by a person are matched by one rule ([`slugify`], [`grasp_key`],
+//!   [`object_key`]).
+//! - **One algorithm per file.** The solver is [`ValueTable`] (backward induction,
+//!   `solver/backward_induction.rs`), [`plan_constrained`] (`solver/constrained.rs`)
+//!   and [`k_best`] (`solver/k_best.rs`); the greedy walk of eq. 4.23 exists once
+//!   (`learning::greedy_walk`), used by the planner, [`DemonstratedPolicy`] and the
+//!   simulations.
+//! - **What a controller does not need is optional.** The simulated teacher and robot
+//!   ([`sim`], with `rand`) and the key-grasp analysis (with `nalgebra`) are the
+//!   default features `sim` and `key-grasps`; the client library builds without them.
 //!
 //! ```
 //! use inhand_policies::*;
@@ -53,6 +67,7 @@ macro_rules! grasp_id {
 mod cells;
 mod demonstrations;
 mod graph;
+#[cfg(feature = "key-grasps")]
 mod keygrasps;
 mod learning;
 mod model;
@@ -64,6 +79,7 @@ mod policy;
 mod prior;
 mod rank;
 mod request;
+#[cfg(feature = "sim")]
 pub mod sim;
 mod solver;
 mod taxonomy;
@@ -73,6 +89,7 @@ pub use demonstrations::{
     DemonstratedCount, Demonstration, DemonstrationCounts, DemonstrationError, check_sequence,
 };
 pub use graph::transition_graph_dot;
+#[cfg(feature = "key-grasps")]
 pub use keygrasps::{KeyGraspScore, key_grasps};
 pub use learning::{
     DEFAULT_POLICY_PRIOR_WEIGHT, DemonstratedPolicy, bhattacharyya_distance, euclidean_distance,

@@ -2,7 +2,6 @@
 //! behind one validated, typed query API (what the daemon and the CLI call).
 
 use crate::demonstrations::{DemonstratedCount, Demonstration, DemonstrationCounts, DemonstrationError};
-use crate::keygrasps::{KeyGraspScore, key_grasps};
 use crate::learning::{DEFAULT_POLICY_PRIOR_WEIGHT, DemonstratedChoices, DemonstratedPolicy, greedy_walk};
 use crate::model::{
     CatalogSize, DEFAULT_PRIOR_WEIGHT, FoldError, ModelError, Observed, Outcome, TransitionModel,
@@ -615,8 +614,9 @@ impl Planner {
     }
 
     /// The key-grasp analysis on the object-independent prior, best first.
-    pub fn key_grasps(&self) -> Vec<KeyGraspScore> {
-        key_grasps(self.taxonomy.len(), &self.prior_matrix())
+    #[cfg(feature = "key-grasps")]
+    pub fn key_grasps(&self) -> Vec<crate::keygrasps::KeyGraspScore> {
+        crate::keygrasps::key_grasps(self.taxonomy.len(), &self.prior_matrix())
     }
 }
 

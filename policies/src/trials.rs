@@ -1,11 +1,10 @@
 //! What to try next on the robot (active learning of P from its own trials): every
 //! feasible transition scored by how many optimal plans use it times how uncertain its
-//! success probability still is, and Thompson samples of the model for the simulation.
+//! success probability still is.
 
 use crate::model::TransitionModel;
 use crate::objects::ObjectId;
 use crate::policy::PolicySet;
-use rand::Rng;
 
 /// The transitions worth trying next, best first: (from, to, score) with score =
 /// (optimal plans using it) x (Beta posterior variance of its p); 0-based states.
@@ -62,23 +61,4 @@ pub(crate) fn beta_posterior(model: &TransitionModel, object: ObjectId, i: usize
     let (na, ns) = model.observed_at(object, i, j);
     let p0 = model.initial_at(object, i, j);
     (ha * p0 + ns as f64, ha * (1.0 - p0) + (na - ns) as f64)
-}
-
-/// Thompson sampling: every feasible p drawn from its Beta posterior.
-pub(crate) fn sample_matrix(model: &TransitionModel, object: ObjectId, rng: &mut impl Rng) -> Vec<f64> {
-    use rand_distr::Distribution;
-    let n = model.states();
-    (0..n * n)
-        .map(|k| {
-            let (i, j) = (k / n, k % n);
-            if i == j {
-                return 1.0;
-            }
-            let (alpha, beta) = beta_posterior(model, object, i, j);
-            if model.initial_at(object, i, j) <= 0.0 && alpha <= 0.0 {
-                return 0.0;
-            }
-            rand_distr::Beta::new(alpha.max(1e-6), beta.max(1e-6)).map_or(0.0, |d| d.sample(rng))
-        })
-        .collect()
 }

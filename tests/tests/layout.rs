@@ -44,6 +44,11 @@ fn the_client_links_no_cli_plotting_bench_or_daemon_crate() {
         "inhand-daemon",
         "inhand-cli",
         "inhand-state",
+        "inhand-benches",
+        // The planner's simulations and key-grasp analysis are default features
+        // the client leaves off.
+        "rand",
+        "nalgebra",
     ] {
         assert!(!crates.contains(&banned), "inhand-client links {banned}:\n{tree}");
     }

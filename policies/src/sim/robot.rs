@@ -8,7 +8,7 @@ use crate::objects::ObjectId;
 use crate::policy::PolicySet;
 use crate::solver::MAX_PLAN_LEN;
 use crate::taxonomy::GraspId;
-use crate::trials::{sample_matrix, trial_scores};
+use crate::trials::{beta_posterior, trial_scores};
 use rand::Rng;
 
 /// A robot whose true transition probabilities differ from the prior: noise of
@@ -246,4 +246,23 @@ fn walk_counts(
     let mut states = [0u16; MAX_PLAN_LEN];
     let len = greedy_walk(&PolicyCounts { policy, counts }, from, to, max_steps, &mut states)?;
     Some(states[..len].iter().map(|&s| usize::from(s)).collect())
+}
+
+/// Thompson sampling: every feasible p drawn from its Beta posterior.
+fn sample_matrix(model: &TransitionModel, object: ObjectId, rng: &mut impl Rng) -> Vec<f64> {
+    use rand_distr::Distribution;
+    let n = model.states();
+    (0..n * n)
+        .map(|k| {
+            let (i, j) = (k / n, k % n);
+            if i == j {
+                return 1.0;
+            }
+            let (alpha, beta) = beta_posterior(model, object, i, j);
+            if model.initial_at(object, i, j) <= 0.0 && alpha <= 0.0 {
+                return 0.0;
+            }
+            rand_distr::Beta::new(alpha.max(1e-6), beta.max(1e-6)).map_or(0.0, |d| d.sample(rng))
+        })
+        .collect()
 }
