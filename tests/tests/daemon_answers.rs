@@ -212,6 +212,9 @@ fn outcomes_fold_like_the_core_and_new_generations_are_seen() {
 fn sigterm_folds_what_was_accepted_and_exits_0() {
     let mut daemon = Daemon::start("sigterm", "event", "[learner]\nmax_batch = 1\n");
     let prefix = daemon.prefix.clone();
+    // The reporter says when its first event is acknowledged, so a slow connect
+    // under a loaded machine cannot meet a daemon that is already shutting down.
+    let (first_ack, acked) = std::sync::mpsc::channel();
     let reporter = std::thread::spawn(move || {
         let mut client = Client::connect(&prefix).unwrap();
         let mut acknowledged = 0u64;
@@ -226,9 +229,15 @@ fn sigterm_folds_what_was_accepted_and_exits_0() {
                 Ok(_) => acknowledged += 1,
                 Err(_) => break,
             }
+            if acknowledged == 1 {
+                let _ = first_ack.send(());
+            }
         }
         acknowledged
     });
+    acked
+        .recv_timeout(std::time::Duration::from_secs(20))
+        .expect("the reporter's first event acknowledged within 20 s");
     std::thread::sleep(std::time::Duration::from_millis(300));
     let status = daemon.terminate();
     assert!(status.success(), "exit status {status}: {}", daemon.log());
