@@ -56,7 +56,13 @@ pub fn serve_echo(prefix: &str) -> Result<(), Failure> {
     let _wake = services::wake_service(&node, prefix, services::Wake::Server, settings);
     let _wake_client = services::wake_service(&node, prefix, services::Wake::Client, settings);
     let catalog = Planner::shipped().catalog_fingerprint();
-    loop {
+    // SIGTERM or SIGINT ends the loop, so the ports and services are dropped.
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(signal, std::sync::Arc::clone(&stop))
+            .map_err(|e| Failure::other(format!("installing the signal handler: {e}")))?;
+    }
+    while !stop.load(std::sync::atomic::Ordering::Relaxed) {
         let mut any = echo::<PlanEndpoint>(&plan, |r, out| {
             out.plan_count = if r.alternatives > 0 {
                 r.alternatives.min(1)
@@ -89,4 +95,5 @@ pub fn serve_echo(prefix: &str) -> Result<(), Failure> {
             std::hint::spin_loop();
         }
     }
+    Ok(())
 }

@@ -1,5 +1,6 @@
 //! The processes a run starts (daemons, the echo and socket servers, load clients):
-//! started next to this binary, killed and reaped when dropped.
+//! started next to this binary, stopped and reaped when dropped: SIGTERM first, so a
+//! daemon or the echo server removes its iceoryx2 services, SIGKILL after 5 s.
 
 use inhand_cli::output::Failure;
 use inhand_client::Client;
@@ -12,6 +13,21 @@ pub struct Helper {
 
 impl Drop for Helper {
     fn drop(&mut self) {
+        if let Ok(Some(_)) = self.child.try_wait() {
+            return;
+        }
+        if let Ok(pid) = libc::pid_t::try_from(self.child.id()) {
+            // SAFETY: kill(2) on our own, not yet reaped child: the pid cannot have
+            // been reused.
+            unsafe { libc::kill(pid, libc::SIGTERM) };
+        }
+        let deadline = Instant::now() + Duration::from_secs(5);
+        while Instant::now() < deadline {
+            if let Ok(Some(_)) = self.child.try_wait() {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
         let _ = self.child.kill();
         let _ = self.child.wait();
     }
