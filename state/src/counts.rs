@@ -52,7 +52,9 @@ impl Tally {
 #[serde(into = "Vec<CountEntry>", try_from = "Vec<CountEntry>")]
 pub struct Counts(BTreeMap<Transition, Tally>);
 
-/// One entry of [`Counts`] as it is encoded.
+/// One entry of [`Counts`] as it is encoded. Its own type, not the core's
+/// [`Observed`] of the same fields: postcard encodes fields in order, so the snapshot
+/// format must not change when a planner type is reordered.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 struct CountEntry {
     object: ObjectId,
@@ -200,7 +202,8 @@ pub struct Choice {
 #[serde(into = "Vec<ChoiceEntry>", try_from = "Vec<ChoiceEntry>")]
 pub struct Choices(BTreeMap<Choice, u64>);
 
-/// One entry of [`Choices`] as it is encoded.
+/// One entry of [`Choices`] as it is encoded; its own type for the same reason as
+/// [`CountEntry`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 struct ChoiceEntry {
     object: ObjectId,
