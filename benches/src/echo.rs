@@ -29,11 +29,7 @@ fn echo<E: Endpoint>(port: &Port<E>, mut fill: impl FnMut(&E::Request, &mut E::R
 /// Serves every endpoint at `prefix` with answers of the right shape and no planning,
 /// busy-polling (it reports serving mode spin, so clients do not wake it).
 pub fn serve_echo(prefix: &str) -> Result<(), Failure> {
-    use iceoryx2::prelude::*;
-    let node = NodeBuilder::new()
-        .signal_handling_mode(SignalHandlingMode::Disabled)
-        .create::<Ipc>()
-        .map_err(|e| Failure::other(format!("node: {e:?}")))?;
+    let node = services::create_node("inhand-echo").map_err(|e| Failure::other(e.to_string()))?;
     let settings = ServiceSettings::default();
     macro_rules! port {
         ($e:ty) => {

@@ -3,11 +3,10 @@
 use crate::error::{CallError, ConnectError};
 use crate::ports::{Ports, Reach};
 use iceoryx2::node::Node;
-use iceoryx2::prelude::*;
 use inhand_policies::{
     CatalogSize, Classification, GraspId, ObjectId, Outcome, Plan, PlanRequest, RankRequest,
 };
-use inhand_schemas::services::Ipc;
+use inhand_schemas::services::{self, Ipc};
 use inhand_schemas::{
     Alternatives, Catalog, ClassifyEndpoint, Cylinder, DemonstrationCall, DemonstrationEndpoint,
     Demonstrations, DemonstrationsEndpoint, GRASPS, ModelEndpoint, ModelExport, OutcomeEndpoint, PlanCall,
@@ -104,10 +103,7 @@ impl Client {
     /// Connects with explicit options. One stats call checks the daemon answers (and,
     /// in [`WaitMode::Auto`], learns its serving mode).
     pub fn connect_with(prefix: &str, options: ClientOptions) -> Result<Client, ConnectError> {
-        let node = NodeBuilder::new()
-            .signal_handling_mode(SignalHandlingMode::Disabled)
-            .create::<Ipc>()
-            .map_err(|_| ConnectError::Transport("cannot create an iceoryx2 node"))?;
+        let node = services::create_node("inhand-client").map_err(ConnectError::Node)?;
         let ports = Ports::open(&node, prefix)?;
         let mut client = Client {
             prefix: prefix.to_string(),

@@ -14,6 +14,27 @@ pub enum ConnectError {
         /// The prefix tried.
         prefix: String,
     },
+    /// The prefix cannot name a service.
+    #[error(
+        "'{prefix}' is not a valid service prefix: use 1 to 200 letters, digits and -_./ (the default is 'inhand')"
+    )]
+    InvalidPrefix {
+        /// The prefix given.
+        prefix: String,
+    },
+    /// This process may not use the daemon's shared memory.
+    #[error(
+        "permission denied: the daemon's services at prefix '{prefix}' belong to user {owner}, who runs the daemon; run clients as that user (see the README, \"Users and permissions\")"
+    )]
+    PermissionDenied {
+        /// The prefix tried.
+        prefix: String,
+        /// The owner of iceoryx2's directory: a user name or `uid N`.
+        owner: String,
+    },
+    /// No iceoryx2 node could be made (iceoryx2's directory is another user's, ...).
+    #[error(transparent)]
+    Node(#[from] inhand_schemas::services::NodeCreateError),
     /// Services exist but do not match this client's contract.
     #[error("the daemon at prefix '{prefix}' does not speak this client's contract: {what}")]
     Incompatible {

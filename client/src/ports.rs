@@ -30,9 +30,12 @@ fn open_error(prefix: &str, e: ServiceOpenError) -> ConnectError {
             prefix: prefix.to_string(),
             what: "payload types or service settings differ (another inhand version?)",
         },
-        ServiceOpenError::InvalidName => ConnectError::Incompatible {
+        ServiceOpenError::InvalidName => ConnectError::InvalidPrefix {
             prefix: prefix.to_string(),
-            what: "the prefix is not a valid service name (letters, digits and -_./)",
+        },
+        ServiceOpenError::PermissionDenied => ConnectError::PermissionDenied {
+            prefix: prefix.to_string(),
+            owner: services::iceoryx2_owner(),
         },
         ServiceOpenError::Unavailable => {
             ConnectError::Transport("a service exists but cannot be opened (full?)")

@@ -12,9 +12,8 @@ use crate::serve::{InfoSources, Ports, RequestLoop};
 use crate::shutdown::Shutdown;
 use crate::stats::Stats;
 use arc_swap::ArcSwap;
-use iceoryx2::prelude::*;
 use inhand_policies::{ExpertTable, ObjectCatalog, Planner, Taxonomy};
-use inhand_schemas::services::{self, Ipc, Wake};
+use inhand_schemas::services::{self, Wake};
 use inhand_state::{ImportPlan, Ledger, LogWriter, ModelDocument, Origin, RecoverMode, Recovery, StateDir};
 use std::path::Path;
 use std::sync::Arc;
@@ -42,6 +41,27 @@ pub struct RunSummary {
 /// * `config` - a validated configuration ([`DaemonConfig::from_toml`]).
 /// * `shutdown` - pulled by a signal handler or a test.
 pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, DaemonError> {
+    let prefix = config.service_prefix.as_str();
+    // A daemon that crashed left its node behind, killed clients theirs: the first
+    // reclaim pass removes them (a dead daemon's server among them) before the
+    // services are opened; from then on it runs away from the request thread.
+    let maintenance = crate::maintenance::Maintenance::start(config.cleanup_interval)
+        .map_err(transport("starting the maintenance threads"))?;
+    let reclaimed = maintenance.wait_first_pass(std::time::Duration::from_secs(10));
+    tracing::debug!(?reclaimed, "reclaimed dead nodes at start");
+    let node = services::create_node(&services::daemon_node_name(std::process::id())).map_err(|e| {
+        DaemonError::Transport {
+            what: "creating the node",
+            detail: e.to_string(),
+        }
+    })?;
+    // Refuse a prefix another daemon serves before touching any state.
+    if let Some(pid) = services::served_by(&node, prefix) {
+        return Err(DaemonError::PrefixServed {
+            prefix: prefix.to_string(),
+            pid,
+        });
+    }
     let state = StateDir::open(&config.state_dir)?;
     if let Some(cpu) = config.cpu {
         pin(cpu)?;
@@ -70,13 +90,6 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
     let pending_capacity = config.services.max_clients * config.services.max_active_requests_per_client;
     let (ack_tx, ack_rx) = crossbeam_channel::bounded::<Ack>(config.queue_capacity + pending_capacity);
 
-    let node = NodeBuilder::new()
-        .signal_handling_mode(SignalHandlingMode::Disabled)
-        .create::<Ipc>()
-        .map_err(transport("creating the node"))?;
-    // A daemon that crashed left its node behind: reclaim it before opening services.
-    let _ = node.try_cleanup_dead_nodes();
-    let prefix = config.service_prefix.as_str();
     let settings = config.services;
     let ports = Ports::open(&node, prefix, settings)?;
     let wake = services::wake_service(&node, prefix, Wake::Server, settings)
@@ -106,7 +119,7 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
 
     let mut serving = RequestLoop {
         config: config.clone(),
-        node,
+        _node: node,
         ports,
         wake,
         notify_clients,
@@ -135,6 +148,7 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
     serving.events.close();
     serving.drain_acks_until_learner_ends();
     let _ = learner.join();
+    maintenance.stop();
     drop(state);
     let (requests, errors) = serving.stats.totals();
     let summary = RunSummary {
@@ -216,18 +230,14 @@ fn spawn_learner(
     std::thread::Builder::new()
         .name("inhand-learner".into())
         .spawn(move || {
-            let notifier = NodeBuilder::new()
-                .signal_handling_mode(SignalHandlingMode::Disabled)
-                .create::<Ipc>()
-                .ok()
-                .and_then(|node| {
-                    let notifier = services::wake_service(&node, &prefix, Wake::Server, settings)
-                        .ok()?
-                        .notifier_builder()
-                        .create()
-                        .ok()?;
-                    Some((node, notifier))
-                });
+            let notifier = services::create_node("inhandd-learner").ok().and_then(|node| {
+                let notifier = services::wake_service(&node, &prefix, Wake::Server, settings)
+                    .ok()?
+                    .notifier_builder()
+                    .create()
+                    .ok()?;
+                Some((node, notifier))
+            });
             learner.run(events, acks, || {
                 if let Some((_, n)) = &notifier {
                     let _ = n.notify();

@@ -48,6 +48,16 @@ pub enum DaemonError {
         /// How many this machine has.
         cores: usize,
     },
+    /// Another daemon already serves the prefix; checked before the state is touched.
+    #[error(
+        "prefix {prefix} is already served by process {pid}: stop it first, or give this daemon another --service-prefix"
+    )]
+    PrefixServed {
+        /// The prefix.
+        prefix: String,
+        /// The serving process (0 when iceoryx2 did not say).
+        pid: u32,
+    },
     /// iceoryx2 failed, or a thread could not be started.
     #[error("transport: {what}: {detail}")]
     Transport {

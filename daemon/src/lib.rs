@@ -47,6 +47,8 @@ mod events;
 mod generation;
 pub mod handlers;
 mod learner;
+mod log_limit;
+mod maintenance;
 mod serve;
 mod shutdown;
 mod stats;

@@ -108,7 +108,8 @@ pub(crate) struct InfoSources {
 /// Everything the request thread owns.
 pub(crate) struct RequestLoop {
     pub(crate) config: DaemonConfig,
-    pub(crate) node: Node<Ipc>,
+    /// Owns the ports' node; not used on the request path.
+    pub(crate) _node: Node<Ipc>,
     pub(crate) ports: Ports,
     pub(crate) wake: Listener<Ipc>,
     pub(crate) notify_clients: Notifier<Ipc>,
@@ -122,22 +123,16 @@ pub(crate) struct RequestLoop {
 
 impl RequestLoop {
     /// Serves until `shutdown`: polls every endpoint, spins or sleeps as the mode
-    /// says, reclaims dead clients' slots and logs a summary now and then.
+    /// says and logs a summary now and then. Dead clients are reclaimed by the
+    /// maintenance thread, never here.
     pub(crate) fn serve(&mut self, shutdown: &crate::Shutdown) {
         let mut last_request = Instant::now();
-        let mut last_cleanup = Instant::now();
         let mut last_summary = Instant::now();
         while !shutdown.is_triggered() {
             let answered = self.poll_once();
             let now = Instant::now();
             if answered > 0 {
                 last_request = now;
-            }
-            if now.duration_since(last_cleanup) >= self.config.cleanup_interval {
-                last_cleanup = now;
-                // Crashed controllers must not hold client slots.
-                let state = self.node.try_cleanup_dead_nodes();
-                tracing::trace!(?state, "dead node cleanup");
             }
             if let Some(every) = self.config.summary_interval
                 && now.duration_since(last_summary) >= every

@@ -54,8 +54,11 @@ pub enum ServiceOpenError {
     /// version of inhand, or another program using the prefix).
     #[error("the service exists with other payload types or settings (another inhand version?)")]
     Incompatible,
-    /// The service exists but cannot be opened now (full, permissions, being created).
-    #[error("the service exists but cannot be opened now (full or no permission)")]
+    /// The service belongs to another user.
+    #[error("the service belongs to another user (permission denied)")]
+    PermissionDenied,
+    /// The service exists but cannot be opened now (full, being created).
+    #[error("the service exists but cannot be opened now (full or being created)")]
     Unavailable,
 }
 
@@ -77,6 +80,149 @@ pub fn validate_prefix(prefix: &str) -> Result<(), ServiceOpenError> {
     } else {
         Err(ServiceOpenError::InvalidName)
     }
+}
+
+/// Why an iceoryx2 node could not be created.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum NodeCreateError {
+    /// iceoryx2's directory (its `root-path`, `/tmp/iceoryx2` by default) or a file in it
+    /// belongs to another user: clients and the daemon must run as the same user.
+    #[error(
+        "permission denied: iceoryx2's directory {root} belongs to user {owner}, who runs the daemon; run clients as that user (see the README, \"Users and permissions\")"
+    )]
+    PermissionDenied {
+        /// iceoryx2's root directory.
+        root: String,
+        /// Its owner: the user name, or `uid N`.
+        owner: String,
+    },
+    /// Any other failure of iceoryx2's node creation.
+    #[error("cannot create an iceoryx2 node ({0})")]
+    Other(&'static str),
+}
+
+/// The iceoryx2 configuration inhand's programs use: the global one (iceoryx2 looks
+/// for `config/iceoryx2.toml`, then the user's and the system's), loaded without its
+/// console noise, with dead-node cleanup taken off node creation, destruction and
+/// service opening.
+///
+/// Quiet: iceoryx2 warns "No config file was loaded" when there is none, the normal
+/// case for inhand. The log level is raised to errors for the lookup only and restored
+/// after, so a program's own iceoryx2 log settings are kept; with `IOX2_LOG_LEVEL` set
+/// in the environment the lookup logs as that says.
+///
+/// No cleanup on the way: iceoryx2 cleans every dead node of the system when a node is
+/// created, and a service's dead nodes when it is opened. That makes a controller's
+/// connect cost a scan of every dead process, and it can hang (a process killed while
+/// creating a shared-memory object leaves one iceoryx2's cleanup waits on forever).
+/// The daemon's maintenance threads do this work for everyone, off every request path.
+pub fn iceoryx2_config() -> &'static Config {
+    static CONFIG: std::sync::OnceLock<Config> = std::sync::OnceLock::new();
+    CONFIG.get_or_init(|| {
+        let global = if std::env::var_os("IOX2_LOG_LEVEL").is_some() {
+            set_log_level_from_env_or(LogLevel::Info);
+            Config::global_config()
+        } else {
+            let before = iceoryx2_log::get_log_level();
+            set_log_level(LogLevel::Error);
+            let global = Config::global_config();
+            set_log_level(match before {
+                0 => LogLevel::Trace,
+                1 => LogLevel::Debug,
+                2 => LogLevel::Info,
+                3 => LogLevel::Warn,
+                4 => LogLevel::Error,
+                _ => LogLevel::Fatal,
+            });
+            global
+        };
+        let mut config = global.clone();
+        config.global.node.cleanup_dead_nodes_on_creation = false;
+        config.global.node.cleanup_dead_nodes_on_destruction = false;
+        config.global.service.cleanup_dead_nodes_on_open = false;
+        config
+    })
+}
+
+/// Creates the iceoryx2 node of an inhand program, named `name` (shown by
+/// `iox2 node list`): quiet ([`iceoryx2_config`]), with iceoryx2's signal handling
+/// off (each program handles its own signals), and a permission failure explained.
+pub fn create_node(name: &str) -> Result<Node<Ipc>, NodeCreateError> {
+    let config = iceoryx2_config();
+    let mut builder = NodeBuilder::new()
+        .config(config)
+        .signal_handling_mode(SignalHandlingMode::Disabled);
+    if let Ok(name) = NodeName::new(name) {
+        builder = builder.name(&name);
+    }
+    builder.create::<Ipc>().map_err(|e| match e {
+        iceoryx2::node::NodeCreationFailure::InsufficientPermissions => permission_denied(config),
+        iceoryx2::node::NodeCreationFailure::InternalError => {
+            // iceoryx2 reports some permission failures as internal errors: look.
+            match permission_denied(config) {
+                NodeCreateError::PermissionDenied { root, owner } => {
+                    NodeCreateError::PermissionDenied { root, owner }
+                }
+                NodeCreateError::Other(_) => NodeCreateError::Other("internal error"),
+            }
+        }
+        iceoryx2::node::NodeCreationFailure::SystemCorrupted => {
+            NodeCreateError::Other("iceoryx2's files were removed while in use")
+        }
+        _ => NodeCreateError::Other("no unique node id"),
+    })
+}
+
+/// The owner of iceoryx2's root directory (the user the daemon runs as, when it
+/// created it): a user name, or `uid N`.
+pub fn iceoryx2_owner() -> String {
+    use std::os::unix::fs::MetadataExt;
+    let root = iceoryx2_config().global.root_path().to_string();
+    std::fs::metadata(&root)
+        .map(|m| user_name(m.uid()))
+        .unwrap_or_else(|_| "unknown".into())
+}
+
+/// The name of user `uid`, or `uid N` when it has none.
+fn user_name(uid: u32) -> String {
+    let mut buf = vec![0 as libc::c_char; 4096];
+    // SAFETY: zeroed `passwd` is a valid out-parameter; getpwuid_r writes at most
+    // `buf.len()` bytes into `buf` and points `result` at `pwd` or null.
+    unsafe {
+        let mut pwd: libc::passwd = std::mem::zeroed();
+        let mut result = std::ptr::null_mut();
+        if libc::getpwuid_r(uid, &mut pwd, buf.as_mut_ptr(), buf.len(), &mut result) == 0
+            && !result.is_null()
+            && !pwd.pw_name.is_null()
+        {
+            return std::ffi::CStr::from_ptr(pwd.pw_name).to_string_lossy().into_owned();
+        }
+    }
+    format!("uid {uid}")
+}
+
+/// The permission failure of iceoryx2's root or node directory, if it is one.
+fn permission_denied(config: &Config) -> NodeCreateError {
+    use std::os::unix::fs::MetadataExt;
+    let root = config.global.root_path().to_string();
+    let nodes = config.global.node_dir().to_string();
+    for dir in [&root, &nodes] {
+        let Ok(meta) = std::fs::metadata(dir) else {
+            continue;
+        };
+        let Ok(path) = std::ffi::CString::new(dir.as_str()) else {
+            continue;
+        };
+        // SAFETY: `path` is a valid C string for the duration of the call.
+        let denied = unsafe { libc::access(path.as_ptr(), libc::W_OK | libc::X_OK) } != 0;
+        if denied {
+            return NodeCreateError::PermissionDenied {
+                root: root.clone(),
+                owner: user_name(meta.uid()),
+            };
+        }
+    }
+    NodeCreateError::Other("insufficient permissions")
 }
 
 fn nodes(settings: ServiceSettings) -> usize {
@@ -125,6 +271,7 @@ fn open_error(e: iceoryx2::service::builder::request_response::RequestResponseOp
         | O::IncompatibleBehaviorForFireAndForgetRequests
         | O::DoesNotSupportRequestedAmountOfActiveRequestsPerClient
         | O::DoesNotSupportRequestedResponseBufferSize => ServiceOpenError::Incompatible,
+        O::InsufficientPermissions => ServiceOpenError::PermissionDenied,
         _ => ServiceOpenError::Unavailable,
     }
 }
@@ -145,6 +292,37 @@ pub fn open<E: Endpoint>(
         .max_active_requests_per_client(active)
         .open()
         .map_err(open_error)
+}
+
+/// The node name of the daemon serving a prefix: `inhandd-<pid>`, so a second daemon
+/// (or an operator running `iox2 node list`) can tell which process serves it.
+pub fn daemon_node_name(pid: u32) -> String {
+    format!("inhandd-{pid}")
+}
+
+/// Whether a daemon serves `prefix` now: `Some(pid)` of the serving process (`0` when
+/// it cannot be told), `None` when no server is attached to the prefix's stats service.
+pub fn served_by(node: &Node<Ipc>, prefix: &str) -> Option<u32> {
+    let service = open::<crate::endpoint::stats::StatsEndpoint>(node, prefix, 1).ok()?;
+    if service.dynamic_config().number_of_servers() == 0 {
+        return None;
+    }
+    let mut pid = 0;
+    let _ = service.nodes(|state| {
+        if let iceoryx2::node::NodeState::Alive(view) = &state
+            && let Some(details) = iceoryx2::node::NodeView::details(view)
+            && let Some(n) = details
+                .name()
+                .as_str()
+                .strip_prefix("inhandd-")
+                .and_then(|p| p.parse().ok())
+        {
+            pid = n;
+            return CallbackProgression::Stop;
+        }
+        CallbackProgression::Continue
+    });
+    Some(pid)
 }
 
 /// Which of the two event services.
@@ -194,6 +372,9 @@ pub fn open_wake(
         .open()
         .map_err(|e| match e {
             iceoryx2::service::builder::event::EventOpenError::DoesNotExist => ServiceOpenError::DoesNotExist,
+            iceoryx2::service::builder::event::EventOpenError::InsufficientPermissions => {
+                ServiceOpenError::PermissionDenied
+            }
             _ => ServiceOpenError::Unavailable,
         })
 }

@@ -246,10 +246,7 @@ pub fn signal(pid: u32, name: &str) {
 
 /// Removes what killed processes left in shared memory.
 pub fn reclaim_dead_nodes() {
-    if let Ok(node) = iceoryx2::prelude::NodeBuilder::new()
-        .signal_handling_mode(iceoryx2::prelude::SignalHandlingMode::Disabled)
-        .create::<iceoryx2::prelude::ipc::Service>()
-    {
+    if let Ok(node) = inhand_schemas::services::create_node("inhand-test") {
         let _ = node.try_cleanup_dead_nodes();
     }
 }
@@ -265,10 +262,7 @@ pub struct RawClient<E: inhand_schemas::Endpoint> {
 impl<E: inhand_schemas::Endpoint> RawClient<E> {
     /// Opens the endpoint of the daemon at `prefix`.
     pub fn open(prefix: &str) -> RawClient<E> {
-        let node = iceoryx2::prelude::NodeBuilder::new()
-            .signal_handling_mode(iceoryx2::prelude::SignalHandlingMode::Disabled)
-            .create::<inhand_schemas::services::Ipc>()
-            .expect("a node");
+        let node = inhand_schemas::services::create_node("inhand-test").expect("a node");
         let client = inhand_schemas::services::open::<E>(&node, prefix, 1)
             .expect("the endpoint")
             .client_builder()
