@@ -297,7 +297,18 @@ fn report_recovery(recovery: &Recovery, ledger: &Ledger) {
         tracing::warn!(snapshot = %skipped, "skipped a damaged snapshot; falling back to the previous one");
     }
     if let Some((path, bytes)) = &recovery.torn {
-        tracing::warn!(file = %path.display(), bytes, "truncated a torn last record (an event that was never acknowledged)");
+        tracing::warn!(file = %path.display(), bytes, "truncated a torn last record (a write cut short, so never acknowledged)");
+    }
+    for path in &recovery.covered_damage {
+        tracing::warn!(file = %path.display(), "moved aside a damaged older log segment; the snapshot covers all its events, so none is lost");
+    }
+    if let Some((lost, aside)) = &recovery.restarted_from_prior {
+        let files: Vec<String> = aside.iter().map(|p| p.display().to_string()).collect();
+        tracing::error!(
+            lost_events = lost,
+            moved_aside = %files.join(", "),
+            "--salvage: NO USABLE SNAPSHOT AND NO FULL LOG. {lost} learned events are LOST; learning restarts from the expert prior. The damaged files were kept aside as *.damaged"
+        );
     }
     for path in &recovery.salvaged {
         tracing::warn!(file = %path.display(), "--salvage: moved a damaged log segment aside");

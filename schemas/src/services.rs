@@ -195,7 +195,9 @@ fn user_name(uid: u32) -> String {
             && !result.is_null()
             && !pwd.pw_name.is_null()
         {
-            return std::ffi::CStr::from_ptr(pwd.pw_name).to_string_lossy().into_owned();
+            return std::ffi::CStr::from_ptr(pwd.pw_name)
+                .to_string_lossy()
+                .into_owned();
         }
     }
     format!("uid {uid}")

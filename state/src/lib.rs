@@ -56,3 +56,5 @@ pub use snapshot::{SNAPSHOT_FORMAT, Snapshot};
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_hardening;

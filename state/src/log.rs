@@ -3,7 +3,7 @@
 
 use crate::dir::{StoreError, io, numbered, sync_dir};
 use crate::record::Record;
-use std::fs::{File, OpenOptions};
+use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -40,7 +40,7 @@ impl LogWriter {
         let path = dir.join(format!("log-{first_seq:020}.log"));
         let exists = path.exists();
         use std::os::unix::fs::OpenOptionsExt;
-        let mut file = OpenOptions::new()
+        let mut file = crate::dir::nofollow()
             .create(true)
             .append(true)
             .mode(0o600)

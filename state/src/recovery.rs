@@ -1,13 +1,22 @@
-//! Recovery at start: the newest valid snapshot, then the log after it. A torn last
-//! record (a write cut short by a crash, never acknowledged) is truncated; damage
-//! anywhere else refuses, naming the file and the byte, unless salvaging.
+//! Recovery at start: the newest valid snapshot, then the log after it.
+//!
+//! - A torn last record (a write cut short by a crash: the tail is shorter than the
+//!   record it starts, and nothing valid follows) was never acknowledged, because a
+//!   record is acknowledged only once it is written whole: it is truncated.
+//! - A complete record that fails its checksum is damage (a bad disk, a power cut
+//!   with the drive's cache on), even as the last record: it may have been
+//!   acknowledged, so it refuses like damage anywhere else, unless salvaging.
+//! - Damage in an older segment whose records the loaded snapshot all covers loses
+//!   nothing: that segment is moved aside with a warning.
+//! - No usable snapshot and a log that does not go back to the first event: refused;
+//!   with `--salvage`, the damaged files are moved aside and learning starts again
+//!   from the prior, the sequence numbers continuing, with the lost count reported.
 
-use crate::dir::{StoreError, io, numbered, sync_dir};
+use crate::dir::{StoreError, io, numbered, read, sync_dir};
 use crate::ledger::Ledger;
 use crate::log::LOG_MAGIC;
 use crate::record::{MAX_RECORD, MIN_PAYLOAD, Record};
 use crate::snapshot::Snapshot;
-use std::fs::{File, OpenOptions};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -24,10 +33,16 @@ pub struct Recovery {
     pub torn: Option<(PathBuf, u64)>,
     /// Files moved aside by `--salvage`.
     pub salvaged: Vec<PathBuf>,
+    /// Damaged older segments the loaded snapshot fully covers, moved aside.
+    pub covered_damage: Vec<PathBuf>,
+    /// `--salvage` with nothing to rebuild from: the events lost (up to this
+    /// sequence number) and the files moved aside; learning restarted from the prior.
+    pub restarted_from_prior: Option<(u64, Vec<PathBuf>)>,
 }
 
 /// A frame at `at` in `bytes`: Ok(Some((record, next offset))), Ok(None) at the end,
-/// Err(reason) if damaged or incomplete.
+/// Err((reason, incomplete)) if damaged, `incomplete` when the bytes end before the
+/// record does (what a write cut short leaves).
 fn frame(bytes: &[u8], at: usize) -> Result<Option<(Record, usize)>, (&'static str, bool)> {
     if at == bytes.len() {
         return Ok(None);
@@ -45,7 +60,8 @@ fn frame(bytes: &[u8], at: usize) -> Result<Option<(Record, usize)>, (&'static s
         return incomplete("record cut short");
     };
     if crc32c::crc32c(payload) != crc {
-        return Err(("checksum mismatch", at + 8 + len == bytes.len()));
+        // Whole but wrong: damage, never a torn write.
+        return Err(("checksum mismatch in a complete record", false));
     }
     let record = Record::decode(payload).map_err(|e| (e, false))?;
     Ok(Some((record, at + 8 + len)))
@@ -83,7 +99,7 @@ pub fn recover(
     let segments = numbered(dir, "log-", ".log")?;
     let mut base: Option<Ledger> = None;
     for (_, path) in snapshots.iter().rev() {
-        let bytes = std::fs::read(path).map_err(io(path))?;
+        let bytes = read(path)?;
         match Snapshot::decode(&bytes) {
             Ok(s) if s.catalog_fingerprint != catalog_fingerprint => {
                 return Err(StoreError::Catalog {
@@ -111,20 +127,34 @@ pub fn recover(
         }
     }
     if base.is_none() && !report.skipped_snapshots.is_empty() && segments.first().is_none_or(|s| s.0 != 1) {
-        let (_, newest) = snapshots.last().expect("snapshots were found");
-        return Err(StoreError::Corrupt {
-            path: newest.clone(),
-            offset: 0,
-            message: format!(
-                "no usable snapshot ({}) and the log does not go back to the first event",
-                report.skipped_snapshots.join("; ")
-            ),
-        });
+        let (newest_seq, newest) = snapshots.last().expect("snapshots were found");
+        let lost = newest_seq.max(&last_logged_seq(&segments)).to_owned();
+        if !salvage {
+            return Err(StoreError::Unrecoverable {
+                path: newest.clone(),
+                why: report.skipped_snapshots.join("; "),
+                lost,
+            });
+        }
+        return restart_from_prior(dir, catalog_fingerprint, lost, &snapshots, &segments, report);
     }
     let mut ledger = base.unwrap_or_default();
     let last_segment = segments.len().saturating_sub(1);
     for (i, (_, path)) in segments.iter().enumerate() {
-        let bytes = std::fs::read(path).map_err(io(path))?;
+        let bytes = read(path)?;
+        // Every record of this segment precedes the next segment's first.
+        let covered = segments
+            .get(i + 1)
+            .is_some_and(|(next, _)| next.saturating_sub(1) <= ledger.last_seq);
+        if covered && segment_damage(&bytes).is_some() {
+            if !read_only {
+                let aside = path.with_extension("log.damaged");
+                std::fs::rename(path, &aside).map_err(io(path))?;
+                sync_dir(dir)?;
+                report.covered_damage.push(aside);
+            }
+            continue;
+        }
         if bytes.len() < LOG_MAGIC.len() || &bytes[..LOG_MAGIC.len()] != LOG_MAGIC {
             if i == last_segment && LOG_MAGIC.starts_with(&bytes) {
                 // A segment whose header write was cut short holds no records.
@@ -162,8 +192,8 @@ pub fn recover(
                     report.replayed += 1;
                     at = next;
                 }
-                Err((why, at_end)) => {
-                    let torn = i == last_segment && (at_end || !valid_record_after(&bytes, at));
+                Err((why, incomplete)) => {
+                    let torn = i == last_segment && incomplete && !valid_record_after(&bytes, at);
                     if torn {
                         if read_only {
                             report.torn = Some((path.clone(), (bytes.len() - at) as u64));
@@ -182,7 +212,7 @@ pub fn recover(
 }
 
 fn truncate(path: &Path, at: u64, report: &mut Recovery, dropped: u64) -> Result<(), StoreError> {
-    let f = OpenOptions::new().write(true).open(path).map_err(io(path))?;
+    let f = crate::dir::nofollow().write(true).open(path).map_err(io(path))?;
     f.set_len(at).and_then(|_| f.sync_all()).map_err(io(path))?;
     report.torn = Some((path.to_path_buf(), dropped));
     Ok(())
@@ -208,12 +238,12 @@ fn damaged(
     for (k, (_, p)) in segments.iter().enumerate() {
         let aside = p.with_extension("log.damaged");
         if k == 0 {
-            let bytes = std::fs::read(p).map_err(io(p))?;
+            let bytes = read(p)?;
             std::fs::rename(p, &aside).map_err(io(p))?;
             let keep = (offset as usize)
                 .min(bytes.len())
                 .max(LOG_MAGIC.len().min(bytes.len()));
-            let mut f = File::create(p).map_err(io(p))?;
+            let mut f = crate::dir::create_new(p)?;
             f.write_all(&bytes[..keep])
                 .and_then(|_| f.sync_all())
                 .map_err(io(p))?;
@@ -226,4 +256,73 @@ fn damaged(
         sync_dir(dir)?;
     }
     Ok(())
+}
+
+/// Where a segment is damaged, if it is (any frame that does not decode).
+fn segment_damage(bytes: &[u8]) -> Option<usize> {
+    if bytes.len() < LOG_MAGIC.len() || &bytes[..LOG_MAGIC.len()] != LOG_MAGIC {
+        return Some(0);
+    }
+    let mut at = LOG_MAGIC.len();
+    loop {
+        match frame(bytes, at) {
+            Ok(None) => return None,
+            Ok(Some((_, next))) => at = next,
+            Err(_) => return Some(at),
+        }
+    }
+}
+
+/// The highest sequence number any readable record of the log holds (0 if none).
+fn last_logged_seq(segments: &[(u64, PathBuf)]) -> u64 {
+    let mut last = 0;
+    for (_, path) in segments {
+        let Ok(bytes) = read(path) else { continue };
+        if bytes.len() < LOG_MAGIC.len() {
+            continue;
+        }
+        let mut at = LOG_MAGIC.len();
+        while let Ok(Some((record, next))) = frame(&bytes, at) {
+            last = last.max(record.seq());
+            at = next;
+        }
+    }
+    last
+}
+
+/// `--salvage` with no snapshot to start from and a log that does not reach back to
+/// the first event: moves every snapshot and segment aside, and writes an empty
+/// snapshot at sequence `lost`, so learning restarts from the prior and sequence
+/// numbers (and the generations derived from them) keep growing.
+fn restart_from_prior(
+    dir: &Path,
+    catalog_fingerprint: u64,
+    lost: u64,
+    snapshots: &[(u64, PathBuf)],
+    segments: &[(u64, PathBuf)],
+    mut report: Recovery,
+) -> Result<(Ledger, Recovery), StoreError> {
+    let mut aside = Vec::new();
+    for (_, path) in snapshots {
+        let to = path.with_extension("bin.damaged");
+        std::fs::rename(path, &to).map_err(io(path))?;
+        aside.push(to);
+    }
+    for (_, path) in segments {
+        let to = path.with_extension("log.damaged");
+        std::fs::rename(path, &to).map_err(io(path))?;
+        aside.push(to);
+    }
+    sync_dir(dir)?;
+    let ledger = Ledger {
+        last_seq: lost,
+        ..Ledger::default()
+    };
+    Snapshot {
+        catalog_fingerprint,
+        ledger: ledger.clone(),
+    }
+    .write(dir)?;
+    report.restarted_from_prior = Some((lost, aside));
+    Ok((ledger, report))
 }
