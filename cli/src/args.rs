@@ -89,7 +89,7 @@ pub enum Command {
     /// The whole model: grasps, object classes and every transition probability.
     #[command(after_help = examples!(
         "inhand --json export-model > robot-a.json   (then on robot B: inhandd --import robot-a.json)",
-        "inhand --offline --state-dir ~/.local/state/inhand --json export-model"
+        "inhand --offline --state-dir ~/.local/state/inhand/inhand --json export-model"
     ))]
     ExportModel,
     /// The transition graph as Graphviz DOT.

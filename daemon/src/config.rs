@@ -5,7 +5,7 @@
 //!
 //! ```toml
 //! service_prefix = "inhand"   # services are <prefix>/plan, <prefix>/rank, ...
-//! state_dir = "..."           # default $XDG_STATE_HOME/inhand or ~/.local/state/inhand
+//! state_dir = "..."           # default $XDG_STATE_HOME/inhand/<prefix> or ~/.local/state/inhand/<prefix>
 //!
 //! [planner]
 //! horizon = 9                 # most transitions in a plan, 1-32
@@ -215,12 +215,38 @@ fn int(
     }
 }
 
-/// The default state directory: `$XDG_STATE_HOME/inhand`, else `~/.local/state/inhand`.
-pub fn default_state_dir() -> Option<PathBuf> {
+/// The default state directory of the daemon serving `prefix`:
+/// `$XDG_STATE_HOME/inhand/<prefix>`, else `~/.local/state/inhand/<prefix>`, so
+/// daemons on different prefixes (a demo beside the robot's) never share state.
+///
+/// ```
+/// // SAFETY of the test: no other thread reads the environment here.
+/// unsafe { std::env::set_var("XDG_STATE_HOME", "/var/lib/robot") };
+/// let dir = inhand_daemon::default_state_dir("demo").unwrap();
+/// assert_eq!(dir, std::path::PathBuf::from("/var/lib/robot/inhand/demo"));
+/// let odd = inhand_daemon::default_state_dir("../x").unwrap();
+/// assert_eq!(odd, std::path::PathBuf::from("/var/lib/robot/inhand/..%2Fx"));
+/// ```
+pub fn default_state_dir(prefix: &str) -> Option<PathBuf> {
     let non_empty = |k: &str| std::env::var_os(k).filter(|v| !v.is_empty()).map(PathBuf::from);
-    non_empty("XDG_STATE_HOME")
+    let base = non_empty("XDG_STATE_HOME")
         .map(|d| d.join("inhand"))
-        .or_else(|| non_empty("HOME").map(|h| h.join(".local/state/inhand")))
+        .or_else(|| non_empty("HOME").map(|h| h.join(".local/state/inhand")))?;
+    // Before state was per prefix, the default prefix's state lived in `inhand/` itself.
+    if prefix == inhand_schemas::services::DEFAULT_PREFIX && base.join("ORIGIN").is_file() {
+        return Some(base);
+    }
+    Some(base.join(prefix_component(prefix)))
+}
+
+/// A prefix as one path component: `/` (allowed in prefixes) and `%` escaped, and
+/// `.`/`..` spelled out, so no prefix can name a directory outside `inhand/`.
+fn prefix_component(prefix: &str) -> String {
+    match prefix {
+        "." => "%2E".into(),
+        ".." => "%2E%2E".into(),
+        _ => prefix.replace('%', "%25").replace('/', "%2F"),
+    }
 }
 
 impl DaemonConfig {
@@ -243,7 +269,7 @@ impl DaemonConfig {
         }
         let state_dir = match raw.state_dir {
             Some(d) => d,
-            None => default_state_dir().ok_or(ConfigError::NoStateDir)?,
+            None => default_state_dir(&service_prefix).ok_or(ConfigError::NoStateDir)?,
         };
         let p = &raw.planner;
         let horizon = int(

@@ -6,6 +6,7 @@
 
 use crate::events::{Ack, Event, EventKind};
 use crate::generation::Generation;
+use crate::log_limit::RepeatLimiter;
 use arc_swap::ArcSwap;
 use crossbeam_channel::{Receiver, Sender};
 use inhand_policies::{Outcome, Planner};
@@ -54,6 +55,7 @@ impl Learner {
         let mut records: Vec<Record> = Vec::with_capacity(self.max_batch);
         let mut outcomes: Vec<Outcome> = Vec::with_capacity(self.max_batch);
         let mut since_snapshot = self.unsnapshotted;
+        let mut storage_errors = RepeatLimiter::new(std::time::Duration::from_secs(10));
         while let Ok(first) = events.recv() {
             batch.clear();
             batch.push(first);
@@ -73,7 +75,11 @@ impl Learner {
             }));
             if let Err(error) = self.log.append(&records) {
                 // Not durable, so not taken: the events are refused, the model unchanged.
-                tracing::error!(%error, events = batch.len(), "could not log events");
+                // A full disk fails every batch a retrying client sends: one line per
+                // interval, with how many failed in between.
+                if let Some(repeats) = storage_errors.allow() {
+                    tracing::error!(%error, events = batch.len(), repeats, "could not log events; refused them (repeats: failures since the last line)");
+                }
                 for e in &batch {
                     let _ = acks.send(Ack {
                         ticket: e.ticket,
@@ -103,7 +109,7 @@ impl Learner {
             if let Err((index, error)) = planner.fold_outcomes(&outcomes) {
                 tracing::error!(%error, index, "a logged outcome did not fold");
             }
-            generation += 1;
+            generation = Generation::number_for(self.ledger.last_seq);
             let previous = self.shared.swap(Arc::new(Generation::new(
                 generation,
                 planner.clone(),

@@ -13,7 +13,10 @@ struct Args {
     /// TOML configuration (every key is documented in `inhandd --help-config`).
     #[arg(long, value_name = "FILE")]
     config: Option<PathBuf>,
-    /// Where durable state lives (overrides the config's state_dir).
+    /// Where durable state lives (overrides the config's state_dir). Default: one
+    /// directory per prefix, $XDG_STATE_HOME/inhand/<prefix> (or
+    /// ~/.local/state/inhand/<prefix>), so a demo on its own prefix never writes into
+    /// the robot's state.
     #[arg(long, value_name = "DIR")]
     state_dir: Option<PathBuf>,
     /// Service name prefix, so several daemons can coexist (overrides the config's).

@@ -163,15 +163,16 @@ pub fn recover(
                 }
                 continue;
             }
-            return damaged(
+            damaged(
                 path,
                 0,
                 "not an inhand log segment (bad magic)",
                 salvage,
                 &mut report,
                 &segments[i..],
-            )
-            .map(|()| (ledger.clone(), report.clone()));
+            )?;
+            skip_past_salvaged(dir, catalog_fingerprint, &mut ledger, &report)?;
+            return Ok((ledger, report));
         }
         let mut at = LOG_MAGIC.len();
         loop {
@@ -186,6 +187,7 @@ pub fn recover(
                     if seq != ledger.last_seq + 1 {
                         let why = "sequence numbers jump: records are missing";
                         damaged(path, at as u64, why, salvage, &mut report, &segments[i..])?;
+                        skip_past_salvaged(dir, catalog_fingerprint, &mut ledger, &report)?;
                         return Ok((ledger, report));
                     }
                     ledger.apply(&record);
@@ -203,6 +205,7 @@ pub fn recover(
                         break;
                     }
                     damaged(path, at as u64, why, salvage, &mut report, &segments[i..])?;
+                    skip_past_salvaged(dir, catalog_fingerprint, &mut ledger, &report)?;
                     return Ok((ledger, report));
                 }
             }
@@ -325,4 +328,33 @@ fn restart_from_prior(
     .write(dir)?;
     report.restarted_from_prior = Some((lost, aside));
     Ok((ledger, report))
+}
+
+/// After `--salvage` moved damaged records aside: sequence numbers continue after
+/// every number the damaged part may have used (the highest readable one in the files
+/// moved aside, and at least one past the last kept), made durable by a snapshot.
+/// So a number is never given to two events: generations derived from it stay
+/// monotonic, and another robot that imported the lost events does not skip new ones.
+fn skip_past_salvaged(
+    dir: &Path,
+    catalog_fingerprint: u64,
+    ledger: &mut Ledger,
+    report: &Recovery,
+) -> Result<(), StoreError> {
+    let mut high = ledger.last_seq + 1;
+    for path in &report.salvaged {
+        let Ok(bytes) = read(path) else { continue };
+        for at in LOG_MAGIC.len().min(bytes.len())..bytes.len() {
+            if let Ok(Some((record, _))) = frame(&bytes, at) {
+                high = high.max(record.seq());
+            }
+        }
+    }
+    ledger.last_seq = high;
+    Snapshot {
+        catalog_fingerprint,
+        ledger: ledger.clone(),
+    }
+    .write(dir)?;
+    Ok(())
 }

@@ -152,9 +152,16 @@ fn a_torn_tail_is_truncated_but_a_complete_bad_last_record_is_damage() {
     assert!(text.contains("--salvage"), "{text}");
     assert!(!text.contains("never acknowledged"), "{text}");
     let (ledger, report) = recover(dir.path(), 7, RecoverMode::Salvage).unwrap();
-    assert_eq!(ledger.last_seq, 4);
+    assert_eq!(report.replayed, 4);
+    assert_eq!(ledger.last_seq, 5, "the damaged record's number is never reused");
     assert_eq!(report.salvaged.len(), 1);
     assert!(report.salvaged[0].exists());
+    // New events continue after it, in the kept segment, and recover cleanly.
+    let mut log = LogWriter::open(dir.path(), 1, Durability::Os).unwrap();
+    log.append(&[outcome(6)]).unwrap();
+    drop(log);
+    let (ledger, report) = recover(dir.path(), 7, RecoverMode::Repair).unwrap();
+    assert_eq!((ledger.last_seq, report.torn), (6, None));
 }
 
 #[test]
