@@ -83,7 +83,11 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
     for path in &config.imports {
         imported += import(path, &mut planner, &mut ledger, &mut log, state.origin)?;
     }
-    let shared = Arc::new(ArcSwap::from_pointee(Generation::new(Generation::number_for(ledger.last_seq), planner, &ledger)));
+    let shared = Arc::new(ArcSwap::from_pointee(Generation::new(
+        Generation::number_for(ledger.last_seq),
+        planner,
+        &ledger,
+    )));
     let folded = Arc::new(AtomicU64::new(0));
     let last_seq = Arc::new(AtomicU64::new(ledger.last_seq));
     let (event_tx, event_rx) = crossbeam_channel::bounded::<Event>(config.queue_capacity);

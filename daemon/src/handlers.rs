@@ -298,7 +298,7 @@ impl Answer for ModelEndpoint {
 impl Judge for OutcomeEndpoint {
     fn judge(r: &Self::Request, g: &Generation) -> Result<EventKind, Rejection> {
         let o = outcome::decode(r)?;
-        o.check(g.planner.catalog_size())?;
+        g.planner.check_outcome(o)?;
         Ok(EventKind::Outcome(o))
     }
 

@@ -236,6 +236,14 @@ pub enum DemonstrationError {
         /// The grasp given.
         grasp: GraspId,
     },
+    /// The object class cannot be held in a grasp of the sequence (Fig. 4.6).
+    #[error("grasp {grasp}, number {} of the sequence, is not a grasp this object class can be held in (its compatible grasps, Fig. 4.6)", .index + 1)]
+    NotHeld {
+        /// Position in the sequence (0-based).
+        index: usize,
+        /// The grasp given.
+        grasp: GraspId,
+    },
     /// A grasp repeats the one before it: staying is not a transition.
     #[error("grasp {grasp}, number {} of the sequence, repeats the grasp before it: staying is not a transition", .index + 1)]
     Repeated {

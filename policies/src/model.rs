@@ -66,6 +66,26 @@ pub enum FoldError {
     /// The grasp aimed at is outside the taxonomy.
     #[error("to grasp {0} is not in the taxonomy")]
     To(GraspId),
+    /// The object class cannot be held in the grasp before the attempt (Fig. 4.6).
+    #[error(
+        "from grasp {grasp} is not a grasp object class {object} can be held in (its compatible grasps, Fig. 4.6)"
+    )]
+    FromNotHeld {
+        /// The object class.
+        object: ObjectId,
+        /// The grasp given.
+        grasp: GraspId,
+    },
+    /// The object class cannot be held in the grasp aimed at (Fig. 4.6).
+    #[error(
+        "to grasp {grasp} is not a grasp object class {object} can be held in (its compatible grasps, Fig. 4.6)"
+    )]
+    ToNotHeld {
+        /// The object class.
+        object: ObjectId,
+        /// The grasp given.
+        grasp: GraspId,
+    },
     /// From and to are the same grasp: staying is not a trial.
     #[error("from and to are both grasp {0}: staying is not a transition")]
     SameGrasp(GraspId),

@@ -439,7 +439,49 @@ impl Planner {
     ) -> Result<Demonstration, DemonstrationError> {
         let demonstration = Demonstration::new(object, sequence)?;
         demonstration.check(self.catalog_size())?;
+        let class = &self.objects().classes()[object.index()];
+        if let Some((index, &grasp)) = sequence
+            .iter()
+            .enumerate()
+            .find(|(_, g)| !class.is_compatible(**g))
+        {
+            return Err(DemonstrationError::NotHeld { index, grasp });
+        }
         Ok(demonstration)
+    }
+
+    /// Checks a trial the robot reports before it is learned from: ids in the catalog,
+    /// a real transition, and both grasps ones the object's class can be held in (a
+    /// typo naming another grasp would otherwise teach the model a transition the
+    /// hand never made).
+    ///
+    /// # Real-time
+    /// No allocation.
+    ///
+    /// ```
+    /// use inhand_policies::*;
+    /// let planner = Planner::shipped();
+    /// let can = planner.objects().resolve("can").unwrap();
+    /// assert!(planner.check_outcome(Outcome { object: can, from: grasp_id!(9), to: grasp_id!(8), success: true }).is_ok());
+    /// let typo = Outcome { object: can, from: grasp_id!(9), to: grasp_id!(30), success: true };
+    /// assert!(matches!(planner.check_outcome(typo), Err(FoldError::ToNotHeld { .. })));
+    /// ```
+    pub fn check_outcome(&self, outcome: Outcome) -> Result<(), FoldError> {
+        outcome.check(self.catalog_size())?;
+        let class = &self.objects().classes()[outcome.object.index()];
+        if !class.is_compatible(outcome.from) {
+            return Err(FoldError::FromNotHeld {
+                object: outcome.object,
+                grasp: outcome.from,
+            });
+        }
+        if !class.is_compatible(outcome.to) {
+            return Err(FoldError::ToNotHeld {
+                object: outcome.object,
+                grasp: outcome.to,
+            });
+        }
+        Ok(())
     }
 
     /// Adds demonstrated counts (a snapshot being restored). Stops at the first bad

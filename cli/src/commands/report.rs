@@ -33,10 +33,9 @@ pub fn run(args: &ReportArgs, backend: &mut Backend) -> Result<Reported, Failure
         to: args.to,
         success: args.success,
     };
-    // Checked here first so a stay is named in words, in either mode.
-    outcome
-        .check(backend.local().catalog_size())
-        .map_err(Failure::refused)?;
+    // Checked here first so a stay or a grasp the class cannot hold is named in words,
+    // in either mode (the daemon refuses both as well).
+    backend.local().check_outcome(outcome).map_err(Failure::refused)?;
     Ok(Reported {
         accepted: true,
         generation: backend.report(outcome)?,

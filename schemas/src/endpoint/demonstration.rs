@@ -113,7 +113,8 @@ impl From<DemonstrationError> for Rejection {
         match e {
             DemonstrationError::Grasp { index, .. }
             | DemonstrationError::Repeated { index, .. }
-            | DemonstrationError::TaskBeforeEnd { index, .. } => Rejection::invalid(field::GRASPS, index),
+            | DemonstrationError::TaskBeforeEnd { index, .. }
+            | DemonstrationError::NotHeld { index, .. } => Rejection::invalid(field::GRASPS, index),
             DemonstrationError::Object(_) => Rejection::invalid(field::OBJECT, 0),
             DemonstrationError::Length { len, .. } if len > MAX_PLAN_GRASPS => {
                 Rejection::capacity(field::GRASP_COUNT)

@@ -77,8 +77,10 @@ impl From<FoldError> for Rejection {
     fn from(e: FoldError) -> Rejection {
         match e {
             FoldError::Object(_) => Rejection::invalid(field::OBJECT, 0),
-            FoldError::From(_) => Rejection::invalid(field::FROM, 0),
-            FoldError::To(_) | FoldError::SameGrasp(_) => Rejection::invalid(field::TO, 0),
+            FoldError::From(_) | FoldError::FromNotHeld { .. } => Rejection::invalid(field::FROM, 0),
+            FoldError::To(_) | FoldError::ToNotHeld { .. } | FoldError::SameGrasp(_) => {
+                Rejection::invalid(field::TO, 0)
+            }
             FoldError::Counts { .. } => Rejection::invalid(field::SUCCESS, 0),
         }
     }

@@ -1,0 +1,197 @@
+//! Faults get the true message, against real daemons: a served prefix is refused
+//! before any state is touched, an unsafe state directory is refused with its fix,
+//! grasps the object's class cannot hold are refused, generations grow across
+//! restarts, the default state is per prefix, and no transport noise reaches users.
+
+use inhand_client::Client;
+use inhand_policies::{Outcome, grasp_id};
+use inhand_schemas::{field, status};
+use inhand_tests::harness::{Daemon, binary, signal, unique_prefix};
+use std::os::unix::fs::PermissionsExt;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn inhand(args: &[&str]) -> std::process::Output {
+    Command::new(binary("inhand"))
+        .args(args)
+        .stdin(Stdio::null())
+        .output()
+        .expect("running inhand")
+}
+
+#[test]
+fn a_second_daemon_on_a_served_prefix_is_refused_before_it_touches_state() {
+    let daemon = Daemon::start("served", "event", "");
+    let other = tempfile::tempdir().unwrap();
+    let state = other.path().join("state");
+    let out = Command::new(binary("inhandd"))
+        .args(["--service-prefix", &daemon.prefix, "--state-dir"])
+        .arg(&state)
+        .stdin(Stdio::null())
+        .output()
+        .expect("running a second inhandd");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains(&format!(
+            "prefix {} is already served by process {}",
+            daemon.prefix,
+            daemon.pid()
+        )),
+        "{stderr}"
+    );
+    assert!(!state.exists(), "the second daemon created its state directory");
+    // The first one still serves.
+    Client::connect(&daemon.prefix).expect("the first daemon still answers");
+}
+
+#[test]
+fn a_state_directory_others_can_write_is_refused_with_the_fix() {
+    let dir = tempfile::tempdir().unwrap();
+    let state = dir.path().join("state");
+    std::fs::create_dir(&state).unwrap();
+    std::fs::set_permissions(&state, std::fs::Permissions::from_mode(0o777)).unwrap();
+    let out = Command::new(binary("inhandd"))
+        .args(["--service-prefix", &unique_prefix("unsafe"), "--state-dir"])
+        .arg(&state)
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("is writable by group or others (mode 0777)"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("chmod go-w"), "{stderr}");
+    assert!(!state.join("LOCK").exists());
+}
+
+#[test]
+fn grasps_the_class_cannot_hold_are_refused_by_the_daemon_and_the_cli() {
+    let daemon = Daemon::start("not-held", "event", "");
+    let mut client = Client::connect(&daemon.prefix).unwrap();
+    let can = client.object("can").unwrap();
+    let typo = Outcome {
+        object: can,
+        from: grasp_id!(9),
+        to: grasp_id!(30),
+        success: true,
+    };
+    let refused = client
+        .report(typo)
+        .expect_err("a grasp the can cannot be held in");
+    let rejection = refused.rejection().expect("a refusal");
+    assert_eq!(
+        (rejection.status, rejection.field, rejection.index),
+        (status::INVALID_FIELD, field::TO, 0)
+    );
+    let refused = client
+        .demonstrate(can, &[grasp_id!(9), grasp_id!(30), grasp_id!(8)])
+        .expect_err("a demonstration through a grasp the can cannot be held in");
+    let rejection = refused.rejection().expect("a refusal");
+    assert_eq!((rejection.field, rejection.index), (field::GRASPS, 1));
+    // The model did not learn it.
+    let stats = client.stats().unwrap();
+    assert_eq!(stats.value.events_folded, 0);
+    // The command says why, the same sentence as offline.
+    let sentence = "to grasp 30 is not a grasp object class";
+    for mode in [
+        &["--service-prefix", daemon.prefix.as_str()][..],
+        &["--offline"][..],
+    ] {
+        let mut args = mode.to_vec();
+        args.extend([
+            "report",
+            "--object",
+            "can",
+            "--from",
+            "9",
+            "--to",
+            "30",
+            "--success",
+        ]);
+        let out = inhand(&args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(sentence), "{args:?}: {stderr}");
+    }
+}
+
+#[test]
+fn generations_grow_across_restarts() {
+    let mut daemon = Daemon::start("generations", "event", "");
+    let mut client = Client::connect(&daemon.prefix).unwrap();
+    let can = client.object("can").unwrap();
+    let outcome = Outcome {
+        object: can,
+        from: grasp_id!(9),
+        to: grasp_id!(8),
+        success: true,
+    };
+    let mut last = 0;
+    for _ in 0..3 {
+        let g = client.report(outcome).unwrap().generation;
+        assert!(g > last, "{g} after {last}");
+        last = g;
+    }
+    drop(client);
+    assert!(daemon.terminate().success());
+    daemon.restart("event");
+    let mut client = Client::connect(&daemon.prefix).unwrap();
+    let now = client.stats().unwrap().generation;
+    assert_eq!(
+        now, last,
+        "the restarted daemon serves the generation it stopped at"
+    );
+    let next = client.report(outcome).unwrap().generation;
+    assert!(next > last, "{next} after a restart at {last}");
+}
+
+#[test]
+fn the_default_state_directory_is_per_prefix() {
+    let home = tempfile::tempdir().unwrap();
+    let prefix = unique_prefix("default-state");
+    let mut child = Command::new(binary("inhandd"))
+        .args(["--service-prefix", &prefix])
+        .env("XDG_STATE_HOME", home.path())
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let expected = home.path().join("inhand").join(&prefix).join("ORIGIN");
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while !expected.exists() && Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    signal(child.id(), "TERM");
+    let out = child.wait_with_output().unwrap();
+    assert!(expected.exists(), "{}", String::from_utf8_lossy(&out.stderr));
+    let help = Command::new(binary("inhandd")).arg("--help").output().unwrap();
+    assert!(String::from_utf8_lossy(&help.stdout).contains("$XDG_STATE_HOME/inhand/<prefix>"));
+}
+
+#[test]
+fn no_transport_noise_reaches_users() {
+    let daemon = Daemon::start("quiet", "event", "");
+    let out = inhand(&[
+        "--service-prefix",
+        &daemon.prefix,
+        "plan",
+        "--object",
+        "can",
+        "--from",
+        "9",
+        "--to",
+        "8",
+    ]);
+    assert!(out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.is_empty(), "the client printed: {stderr}");
+    let missing = inhand(&["--service-prefix", &unique_prefix("nobody"), "stats"]);
+    let stderr = String::from_utf8_lossy(&missing.stderr);
+    assert!(!stderr.contains("config"), "{stderr}");
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(!daemon.log().contains("No config file"), "{}", daemon.log());
+}
