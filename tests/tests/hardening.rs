@@ -152,7 +152,7 @@ fn generations_grow_across_restarts() {
 fn the_default_state_directory_is_per_prefix() {
     let home = tempfile::tempdir().unwrap();
     let prefix = unique_prefix("default-state");
-    let mut child = Command::new(binary("inhandd"))
+    let child = Command::new(binary("inhandd"))
         .args(["--service-prefix", &prefix])
         .env("XDG_STATE_HOME", home.path())
         .stdin(Stdio::null())
