@@ -75,12 +75,12 @@ impl Backend {
             ..Default::default()
         };
         let client = Client::connect_with(prefix, options).map_err(|e| match e {
-            ConnectError::Incompatible { .. } => Failure::other(e.to_string()),
+            ConnectError::InvalidPrefix { .. } => Failure::input(e.to_string()).about("service-prefix"),
             _ => Failure::unreachable(e.to_string()),
         })?;
         let local = Planner::shipped();
         if client.daemon().catalog_fingerprint != local.catalog_fingerprint() {
-            return Err(Failure::other(format!(
+            return Err(Failure::unreachable(format!(
                 "the daemon at prefix '{prefix}' serves other grasp types or object classes than this inhand"
             )));
         }
@@ -254,7 +254,7 @@ impl Backend {
 
 /// Reads a state directory (read-only, not while a daemon owns it) into `planner`.
 fn load_state(dir: &Path, planner: &mut Planner) -> Result<Learned, Failure> {
-    let at = |e: &dyn std::fmt::Display| Failure::other(format!("--state-dir {}: {e}", dir.display()));
+    let at = |e: &dyn std::fmt::Display| Failure::state(format!("--state-dir {}: {e}", dir.display()));
     let (dir, origin) = inhand_state::StateDir::open_read_only(dir).map_err(|e| at(&e))?;
     let (ledger, _) = inhand_state::recover(
         &dir,

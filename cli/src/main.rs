@@ -29,6 +29,9 @@ fn main() -> ExitCode {
 
 /// Prints a failure: one line on stderr, and with `--json` its document on stdout.
 fn fail(f: &Failure, json: bool) -> ExitCode {
+    if f.is_quiet() {
+        return ExitCode::from(f.code);
+    }
     eprintln!("inhand: {}", f.message);
     if json {
         let _ = write(&format!("{}\n", f.document()));

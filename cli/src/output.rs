@@ -10,7 +10,7 @@ use std::io::Write;
 /// An error meant for the user: one line, the field it is about, and the exit code.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Failure {
-    /// 1 failure, 2 invalid input, 3 daemon unreachable.
+    /// The exit code ([`EXIT_CODES`]).
     pub code: u8,
     /// The line.
     pub message: String,
@@ -19,8 +19,11 @@ pub struct Failure {
     pub field: Option<String>,
 }
 
-/// The exit codes, for help texts.
-pub const EXIT_CODES: &str = "Exit codes: 0 answered (an unreachable task is an answer), 2 invalid input, 3 the daemon cannot be reached, 1 any other failure.";
+/// The exit codes, for help texts (the README's table says the same).
+pub const EXIT_CODES: &str = "Exit codes: 0 answered (an unreachable task is an answer; a closed stdout ends quietly), 1 any other failure (writing a file or a plot), 2 invalid input (flags, values, the prefix, a request the planner refuses), 3 the daemon cannot be used (not running, another version or catalog, another user's, full), 4 the --state-dir cannot be used (in use by a daemon, missing, damaged, unsafe).";
+
+/// Exit code of a closed stdout: the reader had what it wanted (`| head`).
+pub const CLOSED_STDOUT: u8 = 0;
 
 impl Failure {
     /// Invalid input (exit 2).
@@ -48,6 +51,29 @@ impl Failure {
             message: message.into(),
             field: None,
         }
+    }
+
+    /// The state directory cannot be used (exit 4).
+    pub fn state(message: impl Into<String>) -> Failure {
+        Failure {
+            code: 4,
+            message: message.into(),
+            field: Some("state-dir".into()),
+        }
+    }
+
+    /// Stdout was closed by its reader: the command ends quietly.
+    pub fn closed_stdout() -> Failure {
+        Failure {
+            code: CLOSED_STDOUT,
+            message: String::new(),
+            field: None,
+        }
+    }
+
+    /// True for [`Failure::closed_stdout`]: nothing to print.
+    pub fn is_quiet(&self) -> bool {
+        self.message.is_empty()
     }
 
     /// A request the planner refused (exit 2), in its words and naming its field as
@@ -79,7 +105,13 @@ pub fn write(text: &str) -> Result<(), Failure> {
     let mut out = std::io::stdout().lock();
     out.write_all(text.as_bytes())
         .and_then(|_| out.flush())
-        .map_err(|e| Failure::other(format!("writing output: {e}")))
+        .map_err(|e| {
+            if e.kind() == std::io::ErrorKind::BrokenPipe {
+                Failure::closed_stdout()
+            } else {
+                Failure::other(format!("writing output: {e}"))
+            }
+        })
 }
 
 /// Prints a command's result: its JSON document on one line with `json`, else its

@@ -9,6 +9,10 @@
 //! from the grasp it is in. Every few episodes it prints how the daemon's plan for a
 //! fixed task changes as the model learns.
 //!
+//! It rides through daemon restarts: a call that finds the daemon gone (stopped,
+//! restarting, busy) is retried until it answers, at most [`PATIENCE`], saying when
+//! the daemon went away and when it came back; the library reconnects by itself.
+//!
 //! ```sh
 //! inhandd --service-prefix demo &
 //! cargo run -p inhand-client --example controller -- demo 300
@@ -16,6 +20,43 @@
 
 use inhand_client::prelude::*;
 use rand::{Rng, SeedableRng};
+use std::time::{Duration, Instant};
+
+/// How long the controller waits for a daemon that went away before giving up.
+const PATIENCE: Duration = Duration::from_secs(60);
+
+/// Calls `call` until the daemon answers it. Unavailable, timeout, shutting down and
+/// busy mean "not now" (a restart, a full queue): waited out, and said once per
+/// outage. Anything else is the answer. A report retried after a timeout may be
+/// counted twice if the daemon took it but its answer was lost: at least once, which
+/// a learner of success rates tolerates better than losing the trial.
+fn ride<T>(what: &str, mut call: impl FnMut() -> Result<T, CallError>) -> Result<T, CallError> {
+    let mut down: Option<Instant> = None;
+    loop {
+        match call() {
+            Ok(value) => {
+                if let Some(since) = down {
+                    println!(
+                        "daemon back after {} ms; {what} answered",
+                        since.elapsed().as_millis()
+                    );
+                }
+                return Ok(value);
+            }
+            Err(e @ (CallError::Unavailable | CallError::Timeout | CallError::ShuttingDown | CallError::Busy)) => {
+                let since = *down.get_or_insert_with(|| {
+                    println!("daemon unavailable during {what} ({e}); waiting for it");
+                    Instant::now()
+                });
+                if since.elapsed() > PATIENCE {
+                    return Err(e);
+                }
+                std::thread::sleep(Duration::from_millis(20));
+            }
+            Err(e) => return Err(e),
+        }
+    }
+}
 
 /// The robot as it really is.
 struct Robot {
@@ -101,7 +142,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (mut reached, mut slips, mut infeasible) = (0, 0, 0);
     for episode in 0..episodes {
         if episode % (episodes / 5).max(1) == 0 {
-            let answer = client.plan(&PlanRequest::new(watched.0, watched.1, watched.2))?;
+            let answer = ride("plan", || client.plan(&PlanRequest::new(watched.0, watched.1, watched.2)))?;
             println!(
                 "episode {episode:>4}, generation {:>4}: watched plan {:<28} model p = {:.3}, true p = {:.3}",
                 answer.generation,
@@ -143,7 +184,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 excluded: &excluded,
                 ..PlanRequest::new(object, at, task)
             };
-            let plan = match client.plan(&query) {
+            let plan = match ride("plan", || client.plan(&query)) {
                 Ok(a) => a.value,
                 Err(CallError::Refused(refusal)) => {
                     eprintln!("refused: {refusal}");
@@ -155,24 +196,26 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             if !robot.feasible(object, at, next) {
                 // The low level says no: ask for a path without this transition.
                 infeasible += 1;
-                client.report(Outcome {
+                let failed = Outcome {
                     object,
                     from: at,
                     to: next,
                     success: false,
-                })?;
+                };
+                ride("report", || client.report(failed))?;
                 if excluded.len() < 16 {
                     excluded.push((at, next));
                 }
                 continue;
             }
             let success = robot.attempt(object, at, next);
-            client.report(Outcome {
+            let outcome = Outcome {
                 object,
                 from: at,
                 to: next,
                 success,
-            })?;
+            };
+            ride("report", || client.report(outcome))?;
             if success {
                 at = next;
             } else {
@@ -184,8 +227,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             reached += 1;
         }
     }
-    let answer = client.plan(&PlanRequest::new(watched.0, watched.1, watched.2))?;
-    let stats = client.stats()?.value;
+    let answer = ride("plan", || client.plan(&PlanRequest::new(watched.0, watched.1, watched.2)))?;
+    let stats = ride("stats", || client.stats())?.value;
     println!(
         "after {episodes} episodes (generation {}): watched plan {} model p = {:.3}, true p = {:.3}",
         answer.generation,

@@ -32,3 +32,33 @@ fn the_example_controller_drives_the_daemon() {
         "one event at a time, one generation each"
     );
 }
+
+#[test]
+fn the_example_controller_rides_through_a_daemon_restart() {
+    let mut daemon = Daemon::start("example-restart", "adaptive", "");
+    let controller = target_dir().join("examples").join("controller");
+    let mut child = std::process::Command::new(controller)
+        .args([daemon.prefix.as_str(), "100000"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Let it run, then restart the daemon under it (SIGKILL: the harshest restart).
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    daemon.kill9();
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    daemon.restart("adaptive");
+    // It keeps going: events reach the new daemon.
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
+    let mut client = inhand_client::Client::connect(&daemon.prefix).unwrap();
+    while client.stats().unwrap().value.events_folded < 20 {
+        assert!(std::time::Instant::now() < deadline, "no events after the restart");
+        assert!(child.try_wait().unwrap().is_none(), "the controller died at the restart");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let _ = child.kill();
+    let out = child.wait_with_output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("daemon unavailable during"), "{text}");
+    assert!(text.contains("daemon back after"), "{text}");
+}
