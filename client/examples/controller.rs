@@ -43,7 +43,9 @@ fn ride<T>(what: &str, mut call: impl FnMut() -> Result<T, CallError>) -> Result
                 }
                 return Ok(value);
             }
-            Err(e @ (CallError::Unavailable | CallError::Timeout | CallError::ShuttingDown | CallError::Busy)) => {
+            Err(
+                e @ (CallError::Unavailable | CallError::Timeout | CallError::ShuttingDown | CallError::Busy),
+            ) => {
                 let since = *down.get_or_insert_with(|| {
                     println!("daemon unavailable during {what} ({e}); waiting for it");
                     Instant::now()
@@ -142,7 +144,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (mut reached, mut slips, mut infeasible) = (0, 0, 0);
     for episode in 0..episodes {
         if episode % (episodes / 5).max(1) == 0 {
-            let answer = ride("plan", || client.plan(&PlanRequest::new(watched.0, watched.1, watched.2)))?;
+            let answer = ride("plan", || {
+                client.plan(&PlanRequest::new(watched.0, watched.1, watched.2))
+            })?;
             println!(
                 "episode {episode:>4}, generation {:>4}: watched plan {:<28} model p = {:.3}, true p = {:.3}",
                 answer.generation,
@@ -227,7 +231,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             reached += 1;
         }
     }
-    let answer = ride("plan", || client.plan(&PlanRequest::new(watched.0, watched.1, watched.2)))?;
+    let answer = ride("plan", || {
+        client.plan(&PlanRequest::new(watched.0, watched.1, watched.2))
+    })?;
     let stats = ride("stats", || client.stats())?.value;
     println!(
         "after {episodes} episodes (generation {}): watched plan {} model p = {:.3}, true p = {:.3}",

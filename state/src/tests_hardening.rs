@@ -84,8 +84,7 @@ fn symlinked_origin_snapshot_and_temporary_files_are_never_followed() {
     // A link in place of ORIGIN is refused.
     std::fs::remove_file(state.join("ORIGIN")).unwrap();
     std::os::unix::fs::symlink(&target, state.join("ORIGIN")).unwrap();
-    let err = StateDir::open(&state)
-        .expect_err("a symlinked ORIGIN is refused");
+    let err = StateDir::open(&state).expect_err("a symlinked ORIGIN is refused");
     assert!(err.to_string().contains("ORIGIN is a symbolic link"), "{err}");
 }
 
@@ -95,8 +94,7 @@ fn a_state_directory_others_can_write_is_refused_with_the_fix() {
     let state = dir.path().join("state");
     std::fs::create_dir(&state).unwrap();
     std::fs::set_permissions(&state, std::fs::Permissions::from_mode(0o777)).unwrap();
-    let err = StateDir::open(&state)
-        .expect_err("a world-writable directory is refused");
+    let err = StateDir::open(&state).expect_err("a world-writable directory is refused");
     let text = err.to_string();
     assert!(text.contains("writable by group or others (mode 0777)"), "{text}");
     assert!(
@@ -118,8 +116,7 @@ fn a_state_directory_of_another_user_is_refused() {
     std::fs::create_dir(&state).unwrap();
     std::fs::set_permissions(&state, std::fs::Permissions::from_mode(0o700)).unwrap();
     std::os::unix::fs::chown(&state, Some(65534), Some(65534)).unwrap();
-    let err = StateDir::open(&state)
-        .expect_err("another user's directory is refused");
+    let err = StateDir::open(&state).expect_err("another user's directory is refused");
     assert!(
         err.to_string()
             .contains("belongs to uid 65534, not to this user (uid 0)"),
@@ -141,8 +138,7 @@ fn a_torn_tail_is_truncated_but_a_complete_bad_last_record_is_damage() {
     // A bit flip in the (complete) last record: refused, and --salvage moves it aside.
     std::fs::write(&segment, &whole).unwrap();
     flip(&segment, 2);
-    let err = recover(dir.path(), 7, RecoverMode::Repair)
-        .expect_err("damage is refused");
+    let err = recover(dir.path(), 7, RecoverMode::Repair).expect_err("damage is refused");
     let text = err.to_string();
     assert!(text.contains("checksum mismatch in a complete record"), "{text}");
     assert!(text.contains("--salvage"), "{text}");
@@ -185,8 +181,7 @@ fn with_both_snapshots_damaged_salvage_restarts_from_the_prior_and_says_what_was
     std::fs::remove_file(dir.path().join(format!("log-{:020}.log", 1))).unwrap();
     flip(&first, 3);
     flip(&second, 3);
-    let err = recover(dir.path(), 7, RecoverMode::Repair)
-        .expect_err("refused without --salvage");
+    let err = recover(dir.path(), 7, RecoverMode::Repair).expect_err("refused without --salvage");
     let text = err.to_string();
     assert!(text.contains("losing the 6 learned events"), "{text}");
     let (ledger, report) = recover(dir.path(), 7, RecoverMode::Salvage).unwrap();

@@ -52,8 +52,14 @@ fn the_example_controller_rides_through_a_daemon_restart() {
     let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
     let mut client = inhand_client::Client::connect(&daemon.prefix).unwrap();
     while client.stats().unwrap().value.events_folded < 20 {
-        assert!(std::time::Instant::now() < deadline, "no events after the restart");
-        assert!(child.try_wait().unwrap().is_none(), "the controller died at the restart");
+        assert!(
+            std::time::Instant::now() < deadline,
+            "no events after the restart"
+        );
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the controller died at the restart"
+        );
         std::thread::sleep(std::time::Duration::from_millis(50));
     }
     let _ = child.kill();
