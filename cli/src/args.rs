@@ -18,7 +18,7 @@ macro_rules! examples {
             $first,
             "\n  ",
             $second,
-            "\n\nExit codes: 0 answered (an unreachable task is an answer), 2 invalid input, 3 the daemon cannot be reached, 1 any other failure."
+            "\n\nExit codes: 0 answered (an unreachable task is an answer; a closed stdout ends quietly), 1 any other failure (writing a file or a plot), 2 invalid input (flags, values, the prefix, a request the planner refuses), 3 the daemon cannot be used (not running, another version or catalog, another user's, full), 4 the --state-dir cannot be used (in use by a daemon, missing, damaged, unsafe)."
         )
     };
 }
@@ -30,7 +30,7 @@ const ABOUT: &str =
 /// The `inhand` command line.
 #[derive(Parser, Debug)]
 #[command(name = "inhand", version, about = ABOUT, max_term_width = 100,
-          after_help = "Answers come from the inhandd daemon at --service-prefix, or from this process with --offline.\nExit codes: 0 answered (an unreachable task is an answer), 2 invalid input, 3 the daemon cannot be reached, 1 any other failure.")]
+          after_help = "Answers come from the inhandd daemon at --service-prefix, or from this process with --offline.\nExit codes: 0 answered (an unreachable task is an answer; a closed stdout ends quietly), 1 any other failure (writing a file or a plot), 2 invalid input (flags, values, the prefix, a request the planner refuses), 3 the daemon cannot be used (not running, another version or catalog, another user's, full), 4 the --state-dir cannot be used (in use by a daemon, missing, damaged, unsafe).")]
 pub struct Cli {
     /// Compute in this process instead of asking the inhandd daemon.
     #[arg(long, global = true, help_heading = "Global options")]

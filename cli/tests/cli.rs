@@ -712,7 +712,8 @@ fn every_help_lists_its_flags_first_and_ends_with_examples_and_exit_codes() {
             .collect();
         assert_eq!(shown.len(), 2, "{command:?}: two examples: {shown:?}");
         assert!(
-            help.trim_end().ends_with("1 any other failure."),
+            help.trim_end()
+                .ends_with("(in use by a daemon, missing, damaged, unsafe)."),
             "{command:?}: ends with the exit codes"
         );
     }

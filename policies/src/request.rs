@@ -99,9 +99,6 @@ impl<'a> PlanRequest<'a> {
             if grasp == self.to && self.from != self.to {
                 return Err(PlanError::TaskAvoided { index, grasp });
             }
-            if grasp == self.from && self.from != self.to {
-                return Err(PlanError::StartAvoided { index, grasp });
-            }
         }
         Ok(())
     }
@@ -163,14 +160,6 @@ pub enum PlanError {
         /// Position in the request.
         index: usize,
         /// The task grasp.
-        grasp: GraspId,
-    },
-    /// An avoided grasp is the start grasp: the hand holds it already.
-    #[error("avoided grasp {grasp} (number {} of the avoided) is the start grasp: the hand already holds it, so no plan can avoid it", .index + 1)]
-    StartAvoided {
-        /// Position in the request.
-        index: usize,
-        /// The grasp.
         grasp: GraspId,
     },
     /// The scratch space was made for a model of another size.

@@ -11,18 +11,21 @@ fn ids(sequence: &[u8]) -> Vec<GraspId> {
     sequence.iter().map(|&g| GraspId::new(g).unwrap()).collect()
 }
 
-/// A random demonstration between distinct grasps that never revisits its task early.
-fn random_demonstration(rng: &mut StdRng) -> Vec<GraspId> {
-    let task = rng.random_range(1..=33u8);
+/// A random demonstration between distinct grasps the object's class can be held in
+/// that never revisits its task early.
+fn random_demonstration(rng: &mut StdRng, planner: &Planner, object: ObjectId) -> Vec<GraspId> {
+    let held = planner.objects().classes()[object.index()].compatible_grasps();
+    let pick = |rng: &mut StdRng| held[rng.random_range(0..held.len())];
+    let task = pick(rng);
     let len = rng.random_range(2..=6usize);
     let mut sequence = Vec::with_capacity(len);
     while sequence.len() < len - 1 {
-        let g = rng.random_range(1..=33u8);
-        if g != task && sequence.last() != Some(&GraspId::new(g).unwrap()) {
-            sequence.push(GraspId::new(g).unwrap());
+        let g = pick(rng);
+        if g != task && sequence.last() != Some(&g) {
+            sequence.push(g);
         }
     }
-    sequence.push(GraspId::new(task).unwrap());
+    sequence.push(task);
     sequence
 }
 
@@ -32,9 +35,8 @@ fn the_walk_equals_the_table_policys_greedy_walk() {
     let ball = planner.objects().resolve("orange").unwrap();
     let mut rng = StdRng::seed_from_u64(7);
     for _ in 0..300 {
-        planner
-            .demonstrate(ball, &random_demonstration(&mut rng))
-            .unwrap();
+        let demonstration = random_demonstration(&mut rng, &planner, ball);
+        planner.demonstrate(ball, &demonstration).unwrap();
     }
     let table = planner.demonstrated_policy(ball).unwrap();
     let mut scratch = planner.scratch();
@@ -55,7 +57,14 @@ fn the_walk_equals_the_table_policys_greedy_walk() {
             reached += usize::from(got.is_some());
         }
     }
-    assert!(reached > 500, "only {reached} walks reached their task");
+    // Demonstrations pass only through grasps the ball can be held in.
+    let held = planner.objects().classes()[ball.index()]
+        .compatible_grasps()
+        .len();
+    assert!(
+        reached >= held * (held - 1) / 2,
+        "only {reached} walks reached their task"
+    );
 }
 
 #[test]
@@ -243,7 +252,8 @@ proptest! {
         let mut rng = StdRng::seed_from_u64(seed);
         let object = ObjectId(rng.random_range(0..9u8));
         for _ in 0..count {
-            live.demonstrate(object, &random_demonstration(&mut rng)).unwrap();
+            let demonstration = random_demonstration(&mut rng, &live, object);
+            live.demonstrate(object, &demonstration).unwrap();
         }
         let counts = live.demonstrations(object).unwrap();
         let entries: Vec<DemonstratedCount> = counts.counted(object).collect();

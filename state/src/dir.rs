@@ -202,6 +202,7 @@ pub(crate) fn sync_dir(dir: &Path) -> Result<(), StoreError> {
 }
 
 /// The open state directory: holds the lock for as long as it lives.
+#[derive(Debug)]
 pub struct StateDir {
     dir: PathBuf,
     _lock: File,

@@ -16,15 +16,19 @@ fn grasp(rng: &mut impl Rng) -> u8 {
 
 /// The learned state: seeded trials and demonstrations.
 fn teach(client: &mut Client, rng: &mut impl Rng) {
+    let shipped = inhand_policies::Planner::shipped();
     for _ in 0..300 {
         let (from, to) = (grasp(rng), grasp(rng));
-        if from == to {
-            continue;
+        let object = ObjectId(rng.random_range(0..9));
+        let class = &shipped.objects().classes()[object.index()];
+        let (from, to) = (GraspId::new(from).unwrap(), GraspId::new(to).unwrap());
+        if from == to || !class.is_compatible(from) || !class.is_compatible(to) {
+            continue; // refused: the class cannot be held in it
         }
         let outcome = Outcome {
-            object: ObjectId(rng.random_range(0..9)),
-            from: GraspId::new(from).unwrap(),
-            to: GraspId::new(to).unwrap(),
+            object,
+            from,
+            to,
             success: rng.random_bool(0.6),
         };
         client.report(outcome).unwrap();
@@ -35,7 +39,8 @@ fn teach(client: &mut Client, rng: &mut impl Rng) {
         client.demonstrate(pen, &route).unwrap();
     }
     let orange = client.object("orange").unwrap();
-    let route: Vec<GraspId> = [3, 11, 26].map(|g| GraspId::new(g).unwrap()).to_vec();
+    // Three grasps an orange can be held in.
+    let route: Vec<GraspId> = shipped.objects().classes()[orange.index()].compatible_grasps()[..3].to_vec();
     client.demonstrate(orange, &route).unwrap();
 }
 

@@ -126,14 +126,25 @@ fn eight_clients_and_an_event_stream_get_answers_of_the_generation_they_name() {
         .collect();
     // Stream outcome events, one at a time: event k (from 0) makes generation k + 2.
     let mut reporter = Client::connect(&daemon.prefix).unwrap();
+    let catalog = Planner::shipped();
     let mut events = Vec::new();
     let mut k = 0u64;
     let mut running = true;
     while running || k < 20 {
+        // Grasps the object's class can be held in (others are refused).
+        let object = ObjectId((k % 9) as u8);
+        let held = catalog.objects().classes()[object.index()].compatible_grasps();
+        let from = held[(k * 7) as usize % held.len()];
+        let to = held[(k * 7 + 1 + k % 5) as usize % held.len()];
+        let to = if to == from {
+            held[(held.iter().position(|g| *g == from).unwrap() + 1) % held.len()]
+        } else {
+            to
+        };
         let outcome = Outcome {
-            object: ObjectId((k % 9) as u8),
-            from: GraspId::new(1 + (k * 7 % 33) as u8).unwrap(),
-            to: GraspId::new(1 + ((k * 7 + 1 + k % 5) % 33) as u8).unwrap(),
+            object,
+            from,
+            to,
             success: !k.is_multiple_of(3),
         };
         let ack = reporter.report(outcome).unwrap();

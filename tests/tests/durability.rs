@@ -9,13 +9,25 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 fn outcome(k: u64) -> Outcome {
-    // Spread over objects and transitions; all valid.
-    let from = 1 + (k * 5 % 33) as u8;
-    let to = 1 + ((k * 5 + 1 + k % 7) % 33) as u8;
+    // Spread over objects and transitions; all valid: grasps each class can be held in.
+    let object = ObjectId((k % 9) as u8);
+    static HELD: std::sync::OnceLock<Vec<Vec<GraspId>>> = std::sync::OnceLock::new();
+    let held = &HELD.get_or_init(|| {
+        let taxonomy = inhand_policies::Taxonomy::shipped();
+        let objects = inhand_policies::ObjectCatalog::shipped(&taxonomy);
+        objects.classes().iter().map(|c| c.compatible_grasps()).collect()
+    })[object.index()];
+    let from = held[(k * 5) as usize % held.len()];
+    let to = held[(k * 5 + 1 + k % 7) as usize % held.len()];
+    let to = if to == from {
+        held[(k * 5 + 1) as usize % held.len()]
+    } else {
+        to
+    };
     Outcome {
-        object: ObjectId((k % 9) as u8),
-        from: GraspId::new(from).unwrap(),
-        to: GraspId::new(if to == from { to % 33 + 1 } else { to }).unwrap(),
+        object,
+        from,
+        to,
         success: k.is_multiple_of(3),
     }
 }

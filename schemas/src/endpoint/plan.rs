@@ -218,9 +218,9 @@ impl From<PlanError> for Rejection {
             PlanError::Excluded { index, .. } | PlanError::ExcludedStay { index, .. } => {
                 Rejection::invalid(field::EXCLUDED, index)
             }
-            PlanError::Avoided { index, .. }
-            | PlanError::TaskAvoided { index, .. }
-            | PlanError::StartAvoided { index, .. } => Rejection::invalid(field::AVOIDED, index),
+            PlanError::Avoided { index, .. } | PlanError::TaskAvoided { index, .. } => {
+                Rejection::invalid(field::AVOIDED, index)
+            }
             PlanError::Scratch => Rejection::invalid(field::NONE, 0),
         }
     }
