@@ -56,12 +56,7 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
         }
     })?;
     // Refuse a prefix another daemon serves before touching any state.
-    if let Some(pid) = services::served_by(&node, prefix) {
-        return Err(DaemonError::PrefixServed {
-            prefix: prefix.to_string(),
-            pid,
-        });
-    }
+    wait_until_unserved(&node, prefix)?;
     let state = StateDir::open(&config.state_dir)?;
     if let Some(cpu) = config.cpu {
         pin(cpu)?;
@@ -163,6 +158,28 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
     };
     tracing::info!(?summary, "stopped");
     Ok(summary)
+}
+
+/// Refuses a prefix a live daemon serves. A server left by a daemon that died (not
+/// cleaned up yet: another process may be cleaning it right now) is waited for, at
+/// most 5 s, while iceoryx2's cleanup runs.
+fn wait_until_unserved(node: &iceoryx2::node::Node<services::Ipc>, prefix: &str) -> Result<(), DaemonError> {
+    let deadline = Instant::now() + std::time::Duration::from_secs(5);
+    loop {
+        let refuse = |pid| DaemonError::PrefixServed {
+            prefix: prefix.to_string(),
+            pid,
+        };
+        match services::served_by(node, prefix) {
+            services::Served::No => return Ok(()),
+            services::Served::By(pid) => return Err(refuse(pid)),
+            services::Served::Unnamed if Instant::now() > deadline => return Err(refuse(0)),
+            services::Served::Unnamed => {
+                let _ = node.try_cleanup_dead_nodes();
+                std::thread::sleep(std::time::Duration::from_millis(50));
+            }
+        }
+    }
 }
 
 fn open_failed(what: &'static str, e: services::ServiceOpenError) -> DaemonError {

@@ -50,12 +50,13 @@ pub enum DaemonError {
     },
     /// Another daemon already serves the prefix; checked before the state is touched.
     #[error(
-        "prefix {prefix} is already served by process {pid}: stop it first, or give this daemon another --service-prefix"
+        "prefix {prefix} is already served by {}: stop it first, or give this daemon another --service-prefix",
+        if *.pid == 0 { "a process iceoryx2 does not name (another program, or another inhand version)".to_string() } else { format!("process {pid}") }
     )]
     PrefixServed {
         /// The prefix.
         prefix: String,
-        /// The serving process (0 when iceoryx2 did not say).
+        /// The serving process (0 when it is not an inhand daemon iceoryx2 names).
         pid: u32,
     },
     /// iceoryx2 failed, or a thread could not be started.

@@ -317,6 +317,7 @@ impl Maintenance {
                 }
             };
             let mut failures = RepeatLimiter::new(Duration::from_secs(60));
+            let mut failing_passes = 0u32;
             let mut first = Some(first_tx);
             loop {
                 let report = reclaim(&node, &dir);
@@ -326,7 +327,10 @@ impl Maintenance {
                 if report.cleaned > 0 || report.removed > 0 {
                     tracing::debug!(cleaned = report.cleaned, removed = report.removed, "reclaimed dead clients");
                 }
-                if report.failed > 0
+                // A failure can be another process cleaning the same node right now:
+                // only one that persists for three passes is worth a line.
+                failing_passes = if report.failed > 0 { failing_passes + 1 } else { 0 };
+                if failing_passes >= 3
                     && let Some(repeats) = failures.allow()
                 {
                     tracing::warn!(

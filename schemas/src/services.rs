@@ -302,29 +302,40 @@ pub fn daemon_node_name(pid: u32) -> String {
     format!("inhandd-{pid}")
 }
 
-/// Whether a daemon serves `prefix` now: `Some(pid)` of the serving process (`0` when
-/// it cannot be told), `None` when no server is attached to the prefix's stats service.
-pub fn served_by(node: &Node<Ipc>, prefix: &str) -> Option<u32> {
-    let service = open::<crate::endpoint::stats::StatsEndpoint>(node, prefix, 1).ok()?;
+/// Who serves a prefix, as far as iceoryx2 can tell.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Served {
+    /// No server is attached to the prefix's stats service.
+    No,
+    /// A live daemon serves it: its process id (from its node name).
+    By(u32),
+    /// A server is attached but no live inhand daemon node: a daemon that died and is
+    /// not cleaned up yet, or another program.
+    Unnamed,
+}
+
+/// Whether a daemon serves `prefix` now ([`Served`]).
+pub fn served_by(node: &Node<Ipc>, prefix: &str) -> Served {
+    let Ok(service) = open::<crate::endpoint::stats::StatsEndpoint>(node, prefix, 1) else {
+        return Served::No;
+    };
     if service.dynamic_config().number_of_servers() == 0 {
-        return None;
+        return Served::No;
     }
-    let mut pid = 0;
+    let mut served = Served::Unnamed;
     let _ = service.nodes(|state| {
         if let iceoryx2::node::NodeState::Alive(view) = &state
             && let Some(details) = iceoryx2::node::NodeView::details(view)
-            && let Some(n) = details
-                .name()
-                .as_str()
-                .strip_prefix("inhandd-")
-                .and_then(|p| p.parse().ok())
+            && let Some(pid) = details.name().as_str().strip_prefix("inhandd-").and_then(|p| p.parse::<u32>().ok())
+            // Opening the service to look attached this process's own node.
+            && pid != std::process::id()
         {
-            pid = n;
+            served = Served::By(pid);
             return CallbackProgression::Stop;
         }
         CallbackProgression::Continue
     });
-    Some(pid)
+    served
 }
 
 /// Which of the two event services.

@@ -195,3 +195,78 @@ fn no_transport_noise_reaches_users() {
     assert_eq!(stderr.lines().count(), 1, "{stderr}");
     assert!(!daemon.log().contains("No config file"), "{}", daemon.log());
 }
+
+#[test]
+fn every_failure_of_the_command_has_its_documented_exit_code() {
+    // A bad prefix is invalid input, said as such.
+    let out = inhand(&["--service-prefix", "", "stats"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("'' is not a valid service prefix"));
+    // No daemon: 3.
+    let out = inhand(&["--service-prefix", &unique_prefix("absent"), "stats"]);
+    assert_eq!(out.status.code(), Some(3));
+    // A state directory a running daemon holds: 4, naming the process.
+    let daemon = Daemon::start("locked", "event", "");
+    let state = daemon.state_dir();
+    let state = state.to_str().unwrap();
+    let out = inhand(&[
+        "--offline",
+        "--state-dir",
+        state,
+        "plan",
+        "--object",
+        "can",
+        "--from",
+        "9",
+        "--to",
+        "8",
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(4), "{stderr}");
+    assert!(
+        stderr.contains(&format!("in use by process {}", daemon.pid())),
+        "{stderr}"
+    );
+    // A missing state directory: 4 as well.
+    let out = inhand(&[
+        "--offline",
+        "--state-dir",
+        "/nonexistent/inhand",
+        "plan",
+        "--object",
+        "can",
+        "--from",
+        "9",
+        "--to",
+        "8",
+    ]);
+    assert_eq!(out.status.code(), Some(4));
+    // A plot that cannot be written: 1, naming the file.
+    let out = inhand(&[
+        "experiment",
+        "teacher",
+        "--quick",
+        "--plot",
+        "/nonexistent/dir/teacher.png",
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("/nonexistent/dir/teacher.png"), "{stderr}");
+}
+
+#[test]
+fn a_closed_stdout_ends_the_command_quietly() {
+    use std::io::Read;
+    let mut child = Command::new(binary("inhand"))
+        .args(["--offline", "export-model"]) // 135 KB: more than a pipe holds
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = [0u8; 16];
+    child.stdout.as_mut().unwrap().read_exact(&mut first).unwrap();
+    drop(child.stdout.take()); // what `| head -c 16` does
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    assert!(out.stderr.is_empty(), "{}", String::from_utf8_lossy(&out.stderr));
+}
