@@ -151,7 +151,8 @@ pub struct PlanArgs {
     /// A transition not to use, FROM-TO (e.g. 6-22); repeatable.
     #[arg(long, value_parser = parse_transition, value_name = "FROM-TO")]
     pub exclude: Vec<(GraspId, GraspId)>,
-    /// A grasp not to pass through; repeatable.
+    /// A grasp not to pass through; repeatable. Avoiding the start grasp means never
+    /// coming back to it (the hand holds it already); the task grasp cannot be avoided.
     #[arg(long, value_parser = parse_grasp, value_name = "GRASP")]
     pub avoid: Vec<GraspId>,
     /// Also list the K best distinct sequences (1-16).

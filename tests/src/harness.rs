@@ -47,6 +47,7 @@ pub struct Daemon {
     pub prefix: String,
     dir: tempfile::TempDir,
     config: String,
+    state: Option<PathBuf>,
 }
 
 impl Daemon {
@@ -58,6 +59,21 @@ impl Daemon {
             prefix: unique_prefix(test),
             dir,
             config: config.to_string(),
+            state: None,
+        };
+        daemon.spawn(mode);
+        daemon
+    }
+
+    /// Like [`Daemon::start`] with no extra config, on the state directory `state`
+    /// (a test's own disk, say).
+    pub fn start_with_state(test: &str, mode: &str, state: &Path) -> Daemon {
+        let mut daemon = Daemon {
+            child: None,
+            prefix: unique_prefix(test),
+            dir: tempfile::tempdir().expect("a temporary directory"),
+            config: String::new(),
+            state: Some(state.to_path_buf()),
         };
         daemon.spawn(mode);
         daemon
@@ -65,6 +81,9 @@ impl Daemon {
 
     /// The state directory.
     pub fn state_dir(&self) -> PathBuf {
+        if let Some(state) = &self.state {
+            return state.clone();
+        }
         self.dir.path().join("state")
     }
 

@@ -270,3 +270,101 @@ fn a_closed_stdout_ends_the_command_quietly() {
     assert_eq!(out.status.code(), Some(0));
     assert!(out.stderr.is_empty(), "{}", String::from_utf8_lossy(&out.stderr));
 }
+
+#[test]
+fn a_client_of_another_user_is_told_why_and_exits_3() {
+    // SAFETY: geteuid has no preconditions.
+    let root = unsafe { libc::geteuid() } == 0;
+    let setpriv = Command::new("setpriv").arg("--version").output().is_ok();
+    if !root || !setpriv {
+        eprintln!("skipped: needs root and setpriv(1) to run a client as another user");
+        return;
+    }
+    let daemon = Daemon::start("other-user", "event", "");
+    // A copy of the client the other user can execute.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::set_permissions(dir.path(), std::fs::Permissions::from_mode(0o755)).unwrap();
+    let client = dir.path().join("inhand");
+    std::fs::copy(binary("inhand"), &client).unwrap();
+    std::fs::set_permissions(&client, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let out = Command::new("setpriv")
+        .args(["--reuid=65534", "--regid=65534", "--clear-groups"])
+        .arg(&client)
+        .args(["--service-prefix", &daemon.prefix, "stats"])
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "{stderr}");
+    assert!(stderr.contains("permission denied"), "{stderr}");
+    assert!(
+        stderr.contains("belongs to user root, who runs the daemon"),
+        "{stderr}"
+    );
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+}
+
+/// A 64 KB tmpfs, unmounted on drop.
+struct TinyDisk {
+    path: std::path::PathBuf,
+    _dir: tempfile::TempDir,
+}
+
+impl TinyDisk {
+    fn mount() -> Option<TinyDisk> {
+        let dir = tempfile::tempdir().ok()?;
+        let path = dir.path().join("disk");
+        std::fs::create_dir(&path).ok()?;
+        let ok = Command::new("mount")
+            .args(["-t", "tmpfs", "-o", "size=64k,mode=0700", "tmpfs"])
+            .arg(&path)
+            .stderr(Stdio::null())
+            .status()
+            .is_ok_and(|s| s.success());
+        ok.then_some(TinyDisk { path, _dir: dir })
+    }
+}
+
+impl Drop for TinyDisk {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg(&self.path).status();
+    }
+}
+
+#[test]
+fn a_full_disk_logs_one_line_per_interval_not_one_per_event() {
+    let Some(disk) = TinyDisk::mount() else {
+        eprintln!("skipped: cannot mount a tmpfs here");
+        return;
+    };
+    let state = disk.path.join("state");
+    let mut daemon = Daemon::start_with_state("full-disk", "event", &state);
+    let mut client = Client::connect(&daemon.prefix).unwrap();
+    let can = client.object("can").unwrap();
+    let outcome = Outcome {
+        object: can,
+        from: grasp_id!(9),
+        to: grasp_id!(8),
+        success: true,
+    };
+    // Fill the disk, then keep retrying like a client that does not give up.
+    let (mut taken, mut refused) = (0u64, 0u64);
+    let started = Instant::now();
+    while refused < 2000 && started.elapsed() < Duration::from_secs(60) {
+        match client.report(outcome) {
+            Ok(_) => taken += 1,
+            Err(inhand_client::CallError::Storage) => refused += 1,
+            Err(e) => panic!("after {taken} taken, {refused} refused: {e}"),
+        }
+    }
+    assert!(taken > 100 && refused == 2000, "taken {taken}, refused {refused}");
+    drop(client);
+    daemon.kill9();
+    let log = daemon.log();
+    let lines = log.lines().filter(|l| l.contains("could not log events")).count();
+    assert!(
+        (1..=7).contains(&lines),
+        "{lines} error lines for {refused} refused events in {:?}:\n{log}",
+        started.elapsed()
+    );
+}

@@ -58,7 +58,11 @@ fn main() {
             let Ok(mut client) = Client::connect(&prefix) else {
                 return vec![format!("client {k}: cannot connect to '{prefix}'")];
             };
-            let request = PlanRequest::new(ObjectId(k % 9), GraspId::new(9).unwrap(), GraspId::new(2).unwrap());
+            let request = PlanRequest::new(
+                ObjectId(k % 9),
+                GraspId::new(9).unwrap(),
+                GraspId::new(2).unwrap(),
+            );
             let (mut lines, mut n, mut worst, mut errors) = (Vec::new(), 0u64, Duration::ZERO, 0u64);
             let mut next = Instant::now();
             while Instant::now() < end {
@@ -104,7 +108,10 @@ fn main() {
         lines.push(format!("reporter: {n} outcomes"));
         lines
     }));
-    let mut lines: Vec<String> = threads.into_iter().flat_map(|t| t.join().unwrap_or_default()).collect();
+    let mut lines: Vec<String> = threads
+        .into_iter()
+        .flat_map(|t| t.join().unwrap_or_default())
+        .collect();
     lines.sort();
     for line in lines {
         println!("{line}");
