@@ -91,6 +91,12 @@ fn grasps_the_class_cannot_hold_are_refused_by_the_daemon_and_the_cli() {
         .expect_err("a demonstration through a grasp the can cannot be held in");
     let rejection = refused.rejection().expect("a refusal");
     assert_eq!((rejection.field, rejection.index), (field::GRASPS, 1));
+    assert!(
+        refused
+            .to_string()
+            .contains("grasp 30, number 2 of the sequence, is not a grasp this object class can be held in"),
+        "{refused}"
+    );
     // The model did not learn it.
     let stats = client.stats().unwrap();
     assert_eq!(stats.value.events_folded, 0);

@@ -185,6 +185,15 @@ impl Call for DemonstrationEndpoint {
     }
 
     fn refusal(args: &DemonstrationCall<'_>, rejection: Rejection, size: CatalogSize) -> Refusal {
-        Refusal::matching(rejection, args.check(size).err())
+        // A grasp refused although it is in the taxonomy and the sequence is well
+        // formed: the only remaining reason is that the class cannot be held in it.
+        let core = args.check(size).err().or_else(|| {
+            let index = rejection.index as usize;
+            (rejection.status == crate::status::INVALID_FIELD && rejection.field == field::GRASPS)
+                .then(|| args.sequence.get(index))
+                .flatten()
+                .map(|&grasp| DemonstrationError::NotHeld { index, grasp })
+        });
+        Refusal::matching(rejection, core)
     }
 }
