@@ -263,10 +263,19 @@ pub fn signal(pid: u32, name: &str) {
     assert!(status.success(), "kill -{name} {pid} failed");
 }
 
-/// Removes what killed processes left in shared memory.
+/// Removes what killed processes left in shared memory. Bounded: iceoryx2's cleanup
+/// can wait on a shared-memory object a killed process never sized (until a daemon's
+/// sweep removes it), so it runs on a thread given 5 s, then left to finish alone.
 pub fn reclaim_dead_nodes() {
-    if let Ok(node) = inhand_schemas::services::create_node("inhand-test") {
-        let _ = node.try_cleanup_dead_nodes();
+    let (done_tx, done_rx) = std::sync::mpsc::channel();
+    let cleaner = std::thread::spawn(move || {
+        if let Ok(node) = inhand_schemas::services::create_node("inhand-test") {
+            let _ = node.try_cleanup_dead_nodes();
+        }
+        let _ = done_tx.send(());
+    });
+    if done_rx.recv_timeout(Duration::from_secs(5)).is_ok() {
+        let _ = cleaner.join();
     }
 }
 

@@ -112,20 +112,18 @@ impl Call for OutcomeEndpoint {
     fn refusal(o: &Outcome, rejection: Rejection, size: CatalogSize) -> Refusal {
         // From or to refused although in the taxonomy and different: the only
         // remaining reason is that the object's class cannot be held in it.
-        let core = o
-            .check(size)
-            .err()
-            .or_else(|| match (rejection.status, rejection.field) {
-                (crate::status::INVALID_FIELD, field::FROM) => Some(FoldError::FromNotHeld {
-                    object: o.object,
-                    grasp: o.from,
-                }),
-                (crate::status::INVALID_FIELD, field::TO) => Some(FoldError::ToNotHeld {
-                    object: o.object,
-                    grasp: o.to,
-                }),
-                _ => None,
-            });
+        let not_held = match (rejection.status, rejection.field) {
+            (crate::status::INVALID_FIELD, field::FROM) => Some(FoldError::FromNotHeld {
+                object: o.object,
+                grasp: o.from,
+            }),
+            (crate::status::INVALID_FIELD, field::TO) => Some(FoldError::ToNotHeld {
+                object: o.object,
+                grasp: o.to,
+            }),
+            _ => None,
+        };
+        let core = o.check(size).err().or(not_held);
         Refusal::matching(rejection, core)
     }
 }
