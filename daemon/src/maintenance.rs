@@ -10,8 +10,10 @@
 //! - a dead node's directory holds a `0600` tag: the cleanup removes everything
 //!   else, cannot remove the non-empty directory, reports a failed cleanup and keeps
 //!   the node, so every later cleanup tries (and fails) again;
-//! - a directory with no monitor (killed between details and monitor), or a monitor
-//!   left in its `0200` initial state: never listed as a node, never removed;
+//! - a directory with no monitor (killed between details and monitor), a monitor
+//!   left in its `0200` initial state, or one whose state file is gone (killed while
+//!   its node was being removed at exit): never listed as a live or dead node iceoryx2
+//!   can clean, never removed;
 //! - worse, a shared-memory object (`/dev/shm/iox2_*`) created but never sized: when
 //!   iceoryx2's cleanup opens it to detach the dead port, its open loop retries a
 //!   zero-size mapping with no timeout, so the cleanup (and whatever thread runs it)
@@ -146,10 +148,11 @@ impl NodeDir {
         for id in ids {
             let files = self.monitor_files(&id);
             let [context, _, state] = &files;
-            let unfinished = match (state.exists(), context.exists()) {
-                (false, false) => true,
-                _ => mode(context) == Some(MONITOR_INIT_MODE) || mode(state) == Some(MONITOR_INIT_MODE),
-            };
+            // No state file: nobody can hold the lock a live node holds on it (a node
+            // torn down halfway by a kill during its own exit, or never finished).
+            let unfinished = !state.exists()
+                || mode(context) == Some(MONITOR_INIT_MODE)
+                || mode(state) == Some(MONITOR_INIT_MODE);
             let dir = self.dir.join(&id);
             let newest_is_old =
                 files.iter().filter(|f| f.exists()).all(|f| old(f)) && (!dir.exists() || old(&dir));
@@ -421,6 +424,9 @@ mod tests {
         fs::create_dir(tmp.path().join("2")).unwrap();
         file(&tmp.path().join("iox2_2.node_monitor"), 0o200);
         file(&tmp.path().join("iox2_2.node_monitor_context"), 0o200);
+        // A monitor torn down halfway: its state file (the one a live node locks) gone.
+        file(&tmp.path().join("iox2_4.node_monitor_context"), 0o400);
+        file(&tmp.path().join("iox2_4.node_monitor_owner_lock"), 0o600);
         // A finished monitor: the node's liveness is iceoryx2's to judge.
         fs::create_dir(tmp.path().join("3")).unwrap();
         file(&tmp.path().join("iox2_3.node_monitor"), 0o600);
@@ -429,7 +435,8 @@ mod tests {
         // Not stale yet: nothing removed.
         assert_eq!(dir.remove_unfinished_nodes(SystemTime::now(), STALE_AFTER), 0);
         let later = SystemTime::now() + STALE_AFTER + Duration::from_secs(1);
-        assert_eq!(dir.remove_unfinished_nodes(later, STALE_AFTER), 2 + 3);
+        assert_eq!(dir.remove_unfinished_nodes(later, STALE_AFTER), 2 + 3 + 2);
+        assert!(!tmp.path().join("iox2_4.node_monitor_context").exists());
         assert!(!tmp.path().join("1").exists());
         assert!(!tmp.path().join("2").exists());
         assert!(!tmp.path().join("iox2_2.node_monitor").exists());

@@ -19,7 +19,7 @@ const CLIENTS: usize = 300;
 /// Load threads measuring plan latency, each at about 1 kHz.
 const LOADERS: usize = 2;
 const WINDOW: Duration = Duration::from_secs(1);
-const WINDOWS: usize = 5;
+const WINDOWS: usize = 7;
 
 /// Plan round trips from `LOADERS` threads for `WINDOW`: the 99.9th percentile in ns.
 fn plan_p999(prefix: &str) -> u64 {
@@ -52,10 +52,13 @@ fn plan_p999(prefix: &str) -> u64 {
     all[(all.len() * 999 / 1000).min(all.len() - 1)]
 }
 
-/// The best of `WINDOWS` windows: a systematic slowdown (work on the request thread
-/// every cleanup interval) shows in every window, a hiccup of the machine in some.
-fn best_p999(prefix: &str) -> u64 {
-    (0..WINDOWS).map(|_| plan_p999(prefix)).min().unwrap()
+/// The median of `WINDOWS` windows: a systematic slowdown (work on the request
+/// thread every cleanup interval) shows in every window; a hiccup of the machine, or
+/// an unusually quiet second, in a few, which the median ignores.
+fn median_p999(prefix: &str) -> u64 {
+    let mut windows: Vec<u64> = (0..WINDOWS).map(|_| plan_p999(prefix)).collect();
+    windows.sort_unstable();
+    windows[WINDOWS / 2]
 }
 
 fn entries(dir: &Path) -> usize {
@@ -89,7 +92,7 @@ fn killed_clients_cost_the_daemon_nothing_and_leave_nothing_behind() {
 
     let daemon = Daemon::start("client-kills", "spin", "[serving]\ncleanup_interval_ms = 500\n");
     let nodes = iox.join("nodes");
-    let before = best_p999(&daemon.prefix);
+    let before = median_p999(&daemon.prefix);
     // The load clients have closed: the directory holds the daemon's nodes only.
     let baseline = entries(&nodes);
     assert!(
@@ -148,13 +151,26 @@ fn killed_clients_cost_the_daemon_nothing_and_leave_nothing_behind() {
         daemon.log()
     );
 
-    let after = best_p999(&daemon.prefix);
+    // Measured again up to three times: this VM stalls now and then for milliseconds
+    // (BENCHMARKS.md, "Whole-daemon stalls"), while the slowdown this guards against
+    // (cleanup work on the request thread, 6-8 ms every second after such kills,
+    // p99.9 over 20x) is in every window of every attempt.
+    let mut afters = Vec::new();
+    for _ in 0..3 {
+        std::thread::sleep(Duration::from_millis(500));
+        let after = median_p999(&daemon.prefix);
+        afters.push(after);
+        if after as f64 <= 1.5 * before as f64 {
+            break;
+        }
+    }
     eprintln!(
-        "plan p99.9 before {before} ns, after {after} ns; node entries {baseline} -> {grown} -> {left}"
+        "plan p99.9 before {before} ns, after {afters:?} ns; node entries {baseline} -> {grown} -> {left}"
     );
+    let after = *afters.last().unwrap();
     assert!(
         after as f64 <= 1.5 * before as f64,
-        "plan p99.9 after {CLIENTS} client kills is {after} ns, before {before} ns (over 1.5x)"
+        "plan p99.9 after {CLIENTS} client kills is {afters:?} ns in three attempts, before {before} ns (over 1.5x)"
     );
     drop(daemon);
     std::env::set_current_dir("/").unwrap();
