@@ -11,7 +11,8 @@ use crate::snapshot::{SNAPSHOT_MAGIC, Snapshot};
 use inhand_policies::{Demonstration, GraspId, ObjectId, Outcome, grasp_id};
 use std::io::Write;
 
-fn outcome(seq: u64) -> Record {
+/// An outcome record of the can's 9 -> 8, succeeding on even sequence numbers.
+pub(crate) fn outcome(seq: u64) -> Record {
     Record::Outcome {
         seq,
         outcome: Outcome {

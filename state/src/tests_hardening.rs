@@ -4,24 +4,11 @@
 
 use crate::dir::{StateDir, StoreError};
 use crate::log::{Durability, LogWriter};
-use crate::record::Record;
 use crate::recovery::{RecoverMode, recover};
 use crate::snapshot::Snapshot;
-use inhand_policies::{ObjectId, Outcome, grasp_id};
+use crate::tests::outcome;
 use std::os::unix::fs::PermissionsExt;
 use std::path::{Path, PathBuf};
-
-fn outcome(seq: u64) -> Record {
-    Record::Outcome {
-        seq,
-        outcome: Outcome {
-            object: ObjectId(1),
-            from: grasp_id!(9),
-            to: grasp_id!(8),
-            success: true,
-        },
-    }
-}
 
 /// Writes events 1..=n to the log in one segment; returns the segment's path.
 fn log_of(dir: &Path, first: u64, n: u64) -> PathBuf {

@@ -11,6 +11,16 @@ use std::os::unix::fs::PermissionsExt;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+/// A trial of the can (its class resolved by the daemon) from `from` to `to`.
+fn can_trial(client: &mut Client, from: u8, to: u8) -> Outcome {
+    Outcome {
+        object: client.object("can").unwrap(),
+        from: inhand_policies::GraspId::new(from).unwrap(),
+        to: inhand_policies::GraspId::new(to).unwrap(),
+        success: true,
+    }
+}
+
 fn inhand(args: &[&str]) -> std::process::Output {
     Command::new(binary("inhand"))
         .args(args)
@@ -72,12 +82,7 @@ fn grasps_the_class_cannot_hold_are_refused_by_the_daemon_and_the_cli() {
     let daemon = Daemon::start("not-held", "event", "");
     let mut client = Client::connect(&daemon.prefix).unwrap();
     let can = client.object("can").unwrap();
-    let typo = Outcome {
-        object: can,
-        from: grasp_id!(9),
-        to: grasp_id!(30),
-        success: true,
-    };
+    let typo = can_trial(&mut client, 9, 30);
     let refused = client
         .report(typo)
         .expect_err("a grasp the can cannot be held in");
@@ -128,13 +133,7 @@ fn grasps_the_class_cannot_hold_are_refused_by_the_daemon_and_the_cli() {
 fn generations_grow_across_restarts() {
     let mut daemon = Daemon::start("generations", "event", "");
     let mut client = Client::connect(&daemon.prefix).unwrap();
-    let can = client.object("can").unwrap();
-    let outcome = Outcome {
-        object: can,
-        from: grasp_id!(9),
-        to: grasp_id!(8),
-        success: true,
-    };
+    let outcome = can_trial(&mut client, 9, 8);
     let mut last = 0;
     for _ in 0..3 {
         let g = client.report(outcome).unwrap().generation;
@@ -346,13 +345,7 @@ fn a_full_disk_logs_one_line_per_interval_not_one_per_event() {
     let state = disk.path.join("state");
     let mut daemon = Daemon::start_with_state("full-disk", "event", &state);
     let mut client = Client::connect(&daemon.prefix).unwrap();
-    let can = client.object("can").unwrap();
-    let outcome = Outcome {
-        object: can,
-        from: grasp_id!(9),
-        to: grasp_id!(8),
-        success: true,
-    };
+    let outcome = can_trial(&mut client, 9, 8);
     // Fill the disk, then keep retrying like a client that does not give up.
     let (mut taken, mut refused) = (0u64, 0u64);
     let started = Instant::now();
