@@ -367,3 +367,23 @@ fn a_full_disk_logs_one_line_per_interval_not_one_per_event() {
         started.elapsed()
     );
 }
+
+#[test]
+fn a_squatted_prefix_is_a_daemon_that_cannot_be_used_exit_3() {
+    // Another program holds `P/plan` with other payload types.
+    let prefix = unique_prefix("squatted");
+    let node = inhand_schemas::services::create_node("inhand-test-squatter").unwrap();
+    let name = iceoryx2::prelude::ServiceName::new(&format!("{prefix}/plan")).unwrap();
+    let _squatter = node
+        .service_builder(&name)
+        .request_response::<u64, u64>()
+        .create()
+        .expect("a squatting service");
+    let out = inhand(&["--service-prefix", &prefix, "stats"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "{stderr}");
+    assert!(
+        stderr.contains("does not speak this client's contract"),
+        "{stderr}"
+    );
+}
