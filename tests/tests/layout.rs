@@ -4,6 +4,7 @@
 
 use serde_json::Value;
 use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn cargo(args: &[&str]) -> String {
@@ -124,4 +125,68 @@ fn dependencies_point_down_the_layout() {
         allowed.len() + 1,
         "every crate of the workspace is in the layout"
     );
+}
+
+/// The `.rs` files under `dir` (recursively), with their text.
+fn sources(dir: &Path) -> Vec<(PathBuf, String)> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for entry in std::fs::read_dir(&d).unwrap().flatten() {
+            let path = entry.path();
+            if path.is_dir() {
+                stack.push(path);
+            } else if path.extension().is_some_and(|e| e == "rs") {
+                let text = std::fs::read_to_string(&path).unwrap();
+                out.push((path, text));
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn every_iceoryx2_node_is_made_by_create_node() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
+    let one_place = root.join("schemas/src/services.rs");
+    for krate in [
+        "policies", "schemas", "state", "daemon", "client", "cli", "benches", "tests",
+    ] {
+        for (path, text) in sources(&root.join(krate)) {
+            if path == one_place || path.ends_with("tests/tests/layout.rs") {
+                continue;
+            }
+            assert!(
+                !text.contains("NodeBuilder"),
+                "{} makes an iceoryx2 node itself: use inhand_schemas::services::create_node",
+                path.display()
+            );
+        }
+    }
+}
+
+#[test]
+fn the_state_directory_is_opened_only_through_dir_rs() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
+    let opening = [
+        "OpenOptions::new()",
+        "File::open(",
+        "File::create(",
+        "fs::read(",
+        "fs::read_to_string(",
+        "fs::write(",
+    ];
+    for (path, text) in sources(&root.join("state/src")) {
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        if name == "dir.rs" || name.starts_with("tests") {
+            continue;
+        }
+        for call in opening {
+            assert!(
+                !text.contains(call),
+                "{} opens a file with {call}: go through state/src/dir.rs (nofollow, read, create_new)",
+                path.display()
+            );
+        }
+    }
 }
