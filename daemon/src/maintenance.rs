@@ -14,10 +14,11 @@
 //!   left in its `0200` initial state, or one whose state file is gone (killed while
 //!   its node was being removed at exit): never listed as a live or dead node iceoryx2
 //!   can clean, never removed;
-//! - worse, a shared-memory object (`/dev/shm/iox2_*`) created but never sized: when
-//!   iceoryx2's cleanup opens it to detach the dead port, its open loop retries a
-//!   zero-size mapping with no timeout, so the cleanup (and whatever thread runs it)
-//!   hangs until someone removes the object.
+//! - worse, a shared-memory object (`/dev/shm/iox2_*`) is created write-only and made
+//!   readable once initialised; one left unfinished stays, and one never even sized
+//!   hangs iceoryx2's cleanup: when it opens it to detach the dead port, its open loop
+//!   retries a zero-size mapping with no timeout, so the cleanup (and whatever thread
+//!   runs it) waits until someone removes the object.
 //!
 //! So the work is split over two threads: `inhand-reclaim` runs iceoryx2's cleanup
 //! (which may block), `inhand-sweep` removes what iceoryx2 cannot (and never calls
@@ -32,8 +33,9 @@
 //!   any service refers to it. After removing those files, iceoryx2's own cleanup
 //!   runs again and does the rest (deregistration, the monitor).
 //! - An entry with no usable monitor belongs to a process that never finished
-//!   creating its node, so it never opened a service or a port; a zero-size
-//!   shared-memory object cannot be mapped, so nobody uses it. Such entries are
+//!   creating its node, so it never opened a service or a port; a shared-memory
+//!   object that is still write-only was never initialised, and iceoryx2 itself never
+//!   uses one (openers wait for it to become readable, then give up). Such entries are
 //!   removed only once [`STALE_AFTER`] old: creating them takes microseconds, so only
 //!   a process killed (or stopped that long) in the middle is affected.
 
@@ -186,8 +188,9 @@ impl NodeDir {
 const SHM_DIR: &str = "/dev/shm";
 
 /// Removes iceoryx2 shared-memory objects named `<prefix>*` in `dir` that were never
-/// sized (zero bytes, not yet readable) and are older than `stale_after`.
-fn remove_unsized_shared_memory(dir: &Path, prefix: &str, now: SystemTime, stale_after: Duration) -> u64 {
+/// initialised (still not readable by their owner: sized or not) and are older than
+/// `stale_after`.
+fn remove_unfinished_shared_memory(dir: &Path, prefix: &str, now: SystemTime, stale_after: Duration) -> u64 {
     let Ok(entries) = std::fs::read_dir(dir) else {
         return 0;
     };
@@ -199,11 +202,11 @@ fn remove_unsized_shared_memory(dir: &Path, prefix: &str, now: SystemTime, stale
         let Ok(meta) = entry.path().symlink_metadata() else {
             continue;
         };
-        let never_sized = meta.is_file() && meta.len() == 0 && meta.permissions().mode() & 0o400 == 0;
+        let unfinished = meta.is_file() && meta.permissions().mode() & 0o400 == 0;
         let stale = meta
             .modified()
             .is_ok_and(|t| now.duration_since(t).is_ok_and(|age| age >= stale_after));
-        if never_sized && stale && std::fs::remove_file(entry.path()).is_ok() {
+        if unfinished && stale && std::fs::remove_file(entry.path()).is_ok() {
             removed += 1;
         }
     }
@@ -259,7 +262,7 @@ pub(crate) fn reclaim(node: &Node<Ipc>, dir: &NodeDir) -> PassReport {
 /// Never calls iceoryx2, so it cannot hang where iceoryx2's cleanup can.
 fn sweep(dir: &NodeDir) -> u64 {
     let now = SystemTime::now();
-    remove_unsized_shared_memory(Path::new(SHM_DIR), &dir.prefix, now, STALE_AFTER)
+    remove_unfinished_shared_memory(Path::new(SHM_DIR), &dir.prefix, now, STALE_AFTER)
         + dir.remove_unfinished_nodes(now, STALE_AFTER)
 }
 
@@ -445,7 +448,7 @@ mod tests {
     }
 
     #[test]
-    fn only_stale_unsized_shared_memory_of_our_prefix_is_removed() {
+    fn only_stale_unfinished_shared_memory_of_our_prefix_is_removed() {
         let tmp = tempfile::tempdir().unwrap();
         let at = |name: &str, mode: u32, bytes: &[u8]| {
             let path = tmp.path().join(name);
@@ -454,20 +457,21 @@ mod tests {
             path
         };
         let never_sized = at("iox2_a.connection", 0o200, b"");
+        let never_finished = at("iox2_e.event_mgmt", 0o200, b"half made");
         let sized = at("iox2_b.connection", 0o600, b"data");
         let readable_empty = at("iox2_c.dynamic", 0o600, b"");
         let other = at("other_d", 0o200, b"");
         let now = SystemTime::now();
         assert_eq!(
-            remove_unsized_shared_memory(tmp.path(), "iox2_", now, STALE_AFTER),
+            remove_unfinished_shared_memory(tmp.path(), "iox2_", now, STALE_AFTER),
             0
         );
         let later = now + STALE_AFTER + Duration::from_secs(1);
         assert_eq!(
-            remove_unsized_shared_memory(tmp.path(), "iox2_", later, STALE_AFTER),
-            1
+            remove_unfinished_shared_memory(tmp.path(), "iox2_", later, STALE_AFTER),
+            2
         );
-        assert!(!never_sized.exists());
+        assert!(!never_sized.exists() && !never_finished.exists());
         assert!(sized.exists() && readable_empty.exists() && other.exists());
     }
 
