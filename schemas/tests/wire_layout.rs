@@ -1,0 +1,383 @@
+//! One source for the wire layout: every payload's iceoryx2 type name, size,
+//! alignment and fields (type, offset, size), read from the Rust types themselves
+//! (`size_of`, `align_of`, `offset_of!`, `ZeroCopySend::type_name`), rendered as the
+//! table in `PROTOCOL.md` and as `schemas/layout.json` for other languages' tests
+//! (the Python package compares its ctypes structures with it). Either file drifting
+//! from the types fails here; `INHAND_BLESS_LAYOUT=1 cargo test -p inhand-schemas
+//! --test wire_layout` rewrites both.
+//!
+//! The field lists below are written by hand, but they cannot fall behind: each
+//! type's fields must tile it exactly (no gap, no overlap, sizes summing to the
+//! type's), so a field added to a struct and not here fails the test.
+
+use iceoryx2::prelude::ZeroCopySend;
+use inhand_schemas::*;
+use std::mem::{align_of, offset_of, size_of};
+use std::path::Path;
+
+struct Field {
+    name: &'static str,
+    rust_type: String,
+    offset: usize,
+    size: usize,
+}
+
+struct Layout {
+    type_name: &'static str,
+    rust: &'static str,
+    size: usize,
+    align: usize,
+    fields: Vec<Field>,
+}
+
+/// `a::b::C` to `C`, inside array types too.
+fn short(path: &str) -> String {
+    let mut out = String::new();
+    let mut word = String::new();
+    let mut chars = path.chars().peekable();
+    while let Some(c) = chars.next() {
+        if c == ':' && chars.peek() == Some(&':') {
+            chars.next();
+            word.clear();
+        } else if c.is_alphanumeric() || c == '_' {
+            word.push(c);
+        } else {
+            out.push_str(&word);
+            word.clear();
+            out.push(c);
+        }
+    }
+    out + &word
+}
+
+fn field_type<T, F>(_: fn(&T) -> &F) -> (String, usize) {
+    (short(std::any::type_name::<F>()), size_of::<F>())
+}
+
+macro_rules! layout {
+    ($t:ty { $($f:ident),* $(,)? }) => {{
+        let fields = vec![$({
+            let (rust_type, size) = field_type(|s: &$t| &s.$f);
+            Field { name: stringify!($f), rust_type, offset: offset_of!($t, $f), size }
+        }),*];
+        // SAFETY: type_name only returns the name the derive wrote.
+        let type_name = unsafe { <$t as ZeroCopySend>::type_name() };
+        Layout { type_name, rust: stringify!($t), size: size_of::<$t>(), align: align_of::<$t>(), fields }
+    }};
+}
+
+fn layouts() -> Vec<Layout> {
+    vec![
+        layout!(RequestHeader {
+            version,
+            _reserved,
+            sequence
+        }),
+        layout!(ResponseHeader {
+            sequence,
+            generation,
+            status,
+            bad_field,
+            bad_index,
+            _reserved
+        }),
+        layout!(WirePlanRequest {
+            header,
+            object,
+            from,
+            to,
+            horizon,
+            alternatives,
+            excluded_count,
+            avoided_count,
+            policy,
+            excluded,
+            avoided
+        }),
+        layout!(WirePlan {
+            probability,
+            grasp_count,
+            _reserved,
+            grasps,
+            _reserved2,
+            step_p
+        }),
+        layout!(WirePlanResponse {
+            header,
+            plan_count,
+            _reserved,
+            plans
+        }),
+        layout!(WireRankRequest {
+            header,
+            object,
+            task,
+            method,
+            candidate_count,
+            parameter,
+            candidates
+        }),
+        layout!(WireCandidate {
+            grasp,
+            has_quality,
+            quality,
+            id,
+            has_id,
+            _reserved
+        }),
+        layout!(WireRankResponse {
+            header,
+            count,
+            _reserved,
+            ranked
+        }),
+        layout!(WireRanked {
+            candidate,
+            request_index,
+            selected,
+            relevance,
+            score,
+            plan
+        }),
+        layout!(WireClassifyRequest {
+            header,
+            diameter_mm,
+            length_mm
+        }),
+        layout!(WireClassifyResponse {
+            header,
+            class,
+            class_count,
+            posterior
+        }),
+        layout!(WireOutcomeRequest {
+            header,
+            object,
+            from,
+            to,
+            success
+        }),
+        layout!(WireOutcomeResponse {
+            header,
+            queue_depth,
+            _reserved
+        }),
+        layout!(WireDemonstrationRequest {
+            header,
+            object,
+            grasp_count,
+            grasps,
+            _reserved
+        }),
+        layout!(WireDemonstrationResponse {
+            header,
+            queue_depth,
+            transitions
+        }),
+        layout!(WireDemonstrationsRequest {
+            header,
+            object,
+            _reserved
+        }),
+        layout!(WireDemonstrationsResponse {
+            header,
+            object,
+            grasp_count,
+            policy_prior_weight,
+            transitions,
+            counts,
+            _reserved
+        }),
+        layout!(WireInfoRequest { header }),
+        layout!(WireStatsResponse {
+            header,
+            uptime_ns,
+            pid,
+            serving_mode,
+            requests,
+            latency,
+            events_folded,
+            last_sequence,
+            queue_depth,
+            queue_capacity,
+            model_fingerprint,
+            catalog_fingerprint,
+            horizon,
+            object_count,
+            prior_weight,
+            hot_path_allocations,
+            transport_allocations
+        }),
+        layout!(WirePercentiles {
+            p50_ns,
+            p90_ns,
+            p99_ns,
+            p999_ns,
+            max_ns
+        }),
+        layout!(WireModelResponse {
+            header,
+            object_count,
+            grasp_count,
+            horizon,
+            _reserved,
+            prior_weight,
+            catalog_fingerprint,
+            model_fingerprint,
+            simple_p,
+            complex_p,
+            prior,
+            _reserved2,
+            p,
+            attempts,
+            successes,
+            own_attempts,
+            own_successes,
+            origin_hi,
+            origin_lo,
+            last_sequence,
+            member_count,
+            _reserved3,
+            member_class,
+            grasp_slugs,
+            grasp_names,
+            object_slugs,
+            members
+        }),
+    ]
+}
+
+/// A field's type as another language reads it: the iceoryx2 type name of a nested
+/// payload, `[T; N]` for arrays.
+fn wire_type(rust_type: &str, names: &[(&str, &str)]) -> String {
+    let mut out = String::new();
+    let mut word = String::new();
+    let mut flush = |word: &mut String, out: &mut String| {
+        let named = names
+            .iter()
+            .find(|(rust, _)| rust == word)
+            .map_or(word.as_str(), |(_, n)| n);
+        out.push_str(named);
+        word.clear();
+    };
+    for c in rust_type.chars() {
+        if c.is_alphanumeric() || c == '_' {
+            word.push(c);
+        } else {
+            flush(&mut word, &mut out);
+            out.push(c);
+        }
+    }
+    flush(&mut word, &mut out);
+    out
+}
+
+fn markdown(layouts: &[Layout]) -> String {
+    let names: Vec<(&str, &str)> = layouts.iter().map(|l| (l.rust, l.type_name)).collect();
+    let mut out = String::from(
+        "Every payload, as the Rust types lay it out (generated by `schemas/tests/wire_layout.rs`, which fails when\n\
+         this table or `schemas/layout.json` drifts from the types). A peer's structure must report the same\n\
+         iceoryx2 type name and have the same size and alignment, or opening the service fails with\n\
+         `IncompatibleRequestOrResponseType`. Offsets and sizes are in bytes; `[T; N]` is an array of N.\n\
+         The request user header is `u128` (16 bytes, alignment 16): the client's `P/wake-client` listener\n\
+         id, or 0.\n",
+    );
+    for l in layouts {
+        out.push_str(&format!(
+            "\n`{}` (Rust `{}`): {} bytes, alignment {}\n\n| field | type | offset | size |\n|---|---|---|---|\n",
+            l.type_name, l.rust, l.size, l.align
+        ));
+        for f in &l.fields {
+            out.push_str(&format!(
+                "| `{}` | `{}` | {} | {} |\n",
+                f.name,
+                wire_type(&f.rust_type, &names),
+                f.offset,
+                f.size
+            ));
+        }
+    }
+    out
+}
+
+fn json(layouts: &[Layout]) -> String {
+    let names: Vec<(&str, &str)> = layouts.iter().map(|l| (l.rust, l.type_name)).collect();
+    let types: Vec<serde_json::Value> = layouts
+        .iter()
+        .map(|l| {
+            serde_json::json!({
+                "type_name": l.type_name,
+                "rust": l.rust,
+                "size": l.size,
+                "align": l.align,
+                "fields": l.fields.iter().map(|f| serde_json::json!({
+                    "name": f.name,
+                    "type": wire_type(&f.rust_type, &names),
+                    "offset": f.offset,
+                    "size": f.size,
+                })).collect::<Vec<_>>(),
+            })
+        })
+        .collect();
+    let doc = serde_json::json!({
+        "schema_version": SCHEMA_VERSION,
+        "user_header": {"type_name": "u128", "size": size_of::<u128>(), "align": align_of::<u128>()},
+        "types": types,
+    });
+    serde_json::to_string_pretty(&doc).unwrap() + "\n"
+}
+
+#[test]
+fn every_type_is_tiled_by_its_listed_fields() {
+    for l in layouts() {
+        let mut at = 0;
+        for f in &l.fields {
+            assert_eq!(
+                f.offset, at,
+                "{}: {} starts at {}, expected {at} (a field missing from the list?)",
+                l.rust, f.name, f.offset
+            );
+            at += f.size;
+        }
+        assert_eq!(
+            at, l.size,
+            "{}: the listed fields cover {at} of {} bytes: a field is missing from the list",
+            l.rust, l.size
+        );
+    }
+}
+
+const BEGIN: &str = "<!-- layout: generated by schemas/tests/wire_layout.rs -->\n";
+const END: &str = "<!-- layout: end -->\n";
+
+#[test]
+fn protocol_md_and_layout_json_match_the_types() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let layouts = layouts();
+    let table = markdown(&layouts);
+    let json = json(&layouts);
+    let protocol_path = root.join("PROTOCOL.md");
+    let protocol = std::fs::read_to_string(&protocol_path).unwrap();
+    let (Some(a), Some(b)) = (protocol.find(BEGIN), protocol.find(END)) else {
+        panic!("PROTOCOL.md has no generated layout section ({BEGIN:?} ... {END:?})");
+    };
+    let current = &protocol[a + BEGIN.len()..b];
+    let json_path = root.join("layout.json");
+    let current_json = std::fs::read_to_string(&json_path).unwrap_or_default();
+    if std::env::var_os("INHAND_BLESS_LAYOUT").is_some() {
+        let updated = format!("{}{BEGIN}{table}{}", &protocol[..a], &protocol[b..]);
+        std::fs::write(&protocol_path, updated).unwrap();
+        std::fs::write(&json_path, &json).unwrap();
+        return;
+    }
+    let bless =
+        "run `INHAND_BLESS_LAYOUT=1 cargo test -p inhand-schemas --test wire_layout` and review the diff";
+    assert!(
+        current == table,
+        "PROTOCOL.md's layout table differs from the Rust types: {bless}"
+    );
+    assert!(
+        current_json == json,
+        "schemas/layout.json differs from the Rust types: {bless}"
+    );
+}
