@@ -252,7 +252,7 @@ fn layouts() -> Vec<Layout> {
 fn wire_type(rust_type: &str, names: &[(&str, &str)]) -> String {
     let mut out = String::new();
     let mut word = String::new();
-    let mut flush = |word: &mut String, out: &mut String| {
+    let flush = |word: &mut String, out: &mut String| {
         let named = names
             .iter()
             .find(|(rust, _)| rust == word)
