@@ -1,0 +1,26 @@
+"""inhand: grasp-sequence planning for robot hands, from Python.
+
+A client of the `inhandd` daemon over iceoryx2 shared memory (the same services the
+Rust client uses)::
+
+    import inhand
+    client = inhand.Client("inhand")
+    plan = client.plan("test tube", "prismatic-2-finger", "fixed-hook").value
+    print(plan.grasps, plan.probability)   # [8, 6, 22, 2, 15] 0.4096...
+"""
+
+from .client import Answer, Classification, Client, Plan, Stats
+from .errors import Busy, InhandError, Rejected, Timeout, Unavailable
+
+__all__ = [
+    "Answer",
+    "Busy",
+    "Classification",
+    "Client",
+    "InhandError",
+    "Plan",
+    "Rejected",
+    "Stats",
+    "Timeout",
+    "Unavailable",
+]

@@ -1,0 +1,318 @@
+"""The client: one iceoryx2 node, one client port per endpoint, requests written in
+place into the loaned shared-memory sample and answers read in place."""
+
+from __future__ import annotations
+
+import ctypes
+import time
+from dataclasses import dataclass, field
+from typing import Sequence, Union
+
+import iceoryx2 as iox
+
+from . import _wire as w
+from .errors import FIELD_NAMES, Busy, InhandError, Rejected, Timeout, Unavailable
+
+# Status codes of the contract (`schemas/src/codes.rs`, `mod status`).
+_OK, _INVALID, _CAPACITY, _VERSION, _BUSY, _SHUTTING_DOWN, _STORAGE = range(7)
+
+GraspLike = Union[int, str]
+ObjectLike = Union[int, str, tuple]
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A grasp sequence and its success probability (an unreachable task: no grasps)."""
+
+    grasps: list[int]
+    probability: float
+    step_probabilities: list[float] = field(default_factory=list)
+
+    @property
+    def reachable(self) -> bool:
+        """Whether the task grasp is reached within the horizon."""
+        return bool(self.grasps)
+
+
+@dataclass(frozen=True)
+class Answer:
+    """A value and the model generation it was computed on."""
+
+    value: object
+    generation: int
+
+
+@dataclass(frozen=True)
+class Classification:
+    """The most probable object class and the posterior of every class."""
+
+    object: int
+    posterior: list[float]
+
+
+@dataclass(frozen=True)
+class Stats:
+    """What the daemon reports about itself."""
+
+    generation: int
+    pid: int
+    uptime_s: float
+    events_folded: int
+    last_sequence: int
+    queue_depth: int
+    object_count: int
+    horizon: int
+
+
+def _text(name: ctypes.Array) -> str:
+    return bytes(name).split(b"\0", 1)[0].decode("utf-8")
+
+
+class Client:
+    """A connection to the `inhandd` serving `prefix`.
+
+    `wait="spin"` polls for each answer (the lowest latency; it keeps a core busy while
+    waiting, like the daemon's spin mode). Calls block until answered or `timeout`
+    seconds pass. After a daemon restart the next call reconnects.
+    """
+
+    _ENDPOINTS = {
+        "plan": (w.WirePlanRequest, w.WirePlanResponse),
+        "classify": (w.WireClassifyRequest, w.WireClassifyResponse),
+        "outcome": (w.WireOutcomeRequest, w.WireOutcomeResponse),
+        "stats": (w.WireInfoRequest, w.WireStatsResponse),
+        "model": (w.WireInfoRequest, w.WireModelResponse),
+    }
+
+    def __init__(self, prefix: str = "inhand", timeout: float = 2.0, wait: str = "spin") -> None:
+        if wait != "spin":
+            raise ValueError(f"wait={wait!r}: this version of the package polls (wait='spin')")
+        if not timeout > 0:
+            raise ValueError(f"timeout={timeout!r}: give a number of seconds above 0")
+        self.prefix = prefix
+        self.timeout = float(timeout)
+        self._sequence = 0
+        self._clients: dict[str, object] | None = None
+        self._node = None
+        self._catalog: tuple[dict[str, int], dict[str, int]] | None = None
+        self._connect()
+
+    def _connect(self) -> None:
+        iox.set_log_level(iox.LogLevel.Error)
+        if self._node is None:
+            self._node = (
+                iox.NodeBuilder.new()
+                .signal_handling_mode(iox.SignalHandlingMode.Disabled)
+                .create(iox.ServiceType.Ipc)
+            )
+        clients = {}
+        for name, (req, resp) in self._ENDPOINTS.items():
+            try:
+                service = (
+                    self._node.service_builder(iox.ServiceName.new(f"{self.prefix}/{name}"))
+                    .request_response(req, resp)
+                    .request_header(w.U128)
+                    .enable_fire_and_forget_requests(False)
+                    .max_active_requests_per_client(1)
+                    .open()
+                )
+                clients[name] = service.client_builder().create()
+            except Exception as e:  # iceoryx2 raises its own error types
+                raise Unavailable(self.prefix, str(e) or type(e).__name__) from None
+        self._clients = clients
+
+    def _call(self, endpoint: str, fill) -> ctypes.Structure:
+        """Sends one request of `endpoint`, filled in place by `fill`, and returns a copy
+        of the answer (status checked by the caller)."""
+        if self._clients is None:
+            self._connect()
+        req_type, resp_type = self._ENDPOINTS[endpoint]
+        self._sequence += 1
+        try:
+            sample = self._clients[endpoint].loan_uninit()
+        except Exception as e:
+            self._clients = None
+            raise Unavailable(self.prefix, str(e)) from None
+        ctypes.memset(sample.payload_ptr, 0, ctypes.sizeof(req_type))
+        request = req_type.from_address(sample.payload_ptr)
+        request.header.version = w.SCHEMA_VERSION
+        request.header.sequence = self._sequence
+        header = w.U128.from_address(sample.user_header_ptr)
+        header.lo = header.hi = 0  # 0: this client polls
+        fill(request)
+        pending = sample.assume_init().send()
+        deadline = time.monotonic() + self.timeout
+        while True:
+            # Connection first, then the answer: a server that answered and let go of
+            # the request has its answer already delivered.
+            connected = pending.is_connected
+            response = pending.receive()
+            if response is not None:
+                answer = resp_type.from_buffer_copy(
+                    (ctypes.c_char * ctypes.sizeof(resp_type)).from_address(response.payload_ptr)
+                )
+                if answer.header.sequence != self._sequence:
+                    raise InhandError("the daemon answered another request (sequence mismatch)")
+                return answer
+            if not connected:
+                self._clients = None
+                raise Unavailable(self.prefix, "the daemon went away")
+            if time.monotonic() > deadline:
+                raise Timeout(f"the daemon at prefix '{self.prefix}' did not answer within {self.timeout} s")
+
+    def _check(self, answer: ctypes.Structure, sent: dict) -> None:
+        status = answer.header.status
+        if status == _OK:
+            return
+        if status in (_INVALID, _CAPACITY, _VERSION):
+            name = FIELD_NAMES.get(answer.header.bad_field, str(answer.header.bad_field))
+            index = answer.header.bad_index
+            value = sent.get(name)
+            if isinstance(value, (list, tuple)) and index < len(value):
+                value = value[index]
+            kind = {_INVALID: "invalid", _CAPACITY: "over capacity", _VERSION: "unsupported version"}[status]
+            raise Rejected(name, index, value, f"the daemon refused the request: {kind} {name} ({value!r})")
+        if status == _BUSY:
+            raise Busy("the daemon's learner is busy; retry later")
+        if status == _SHUTTING_DOWN:
+            self._clients = None
+            raise Unavailable(self.prefix, "the daemon is shutting down")
+        if status == _STORAGE:
+            raise InhandError("the daemon could not store the event (disk full?); it was not taken")
+        raise InhandError(f"the daemon answered status {status}")
+
+    # Names ---------------------------------------------------------------------------
+
+    def _names(self) -> tuple[dict[str, int], dict[str, int]]:
+        if self._catalog is None:
+            model = self._call("model", lambda r: None)
+            self._check(model, {})
+            grasps: dict[str, int] = {}
+            for i in range(model.grasp_count):
+                grasps[_text(model.grasp_slugs[i])] = i + 1
+                grasps[_text(model.grasp_names[i]).lower()] = i + 1
+            objects: dict[str, int] = {}
+            for i in range(model.object_count):
+                objects[_text(model.object_slugs[i])] = i
+            for i in range(model.member_count):
+                objects[_text(model.members[i])] = model.member_class[i]
+            self._catalog = (grasps, objects)
+        return self._catalog
+
+    def grasp(self, grasp: GraspLike) -> int:
+        """A grasp id (1-33) from an id or a name as the daemon's catalog spells it."""
+        if isinstance(grasp, int):
+            return grasp
+        key = str(grasp).strip().lower()
+        if key.isdigit():
+            return int(key)
+        found = self._names()[0].get(key) or self._names()[0].get(key.replace(" ", "-"))
+        if found is None:
+            raise Rejected("grasp", 0, grasp, f"unknown grasp {grasp!r}: give an id 1-33 or a name from `inhand grasps`")
+        return found
+
+    def object(self, obj: ObjectLike) -> int:
+        """An object class index from an index, a class or member name, or
+        `(diameter_mm, length_mm)` (classified by the daemon)."""
+        if isinstance(obj, tuple):
+            return self.classify(*obj).object
+        if isinstance(obj, int):
+            return obj
+        found = self._names()[1].get(str(obj).strip().lower())
+        if found is None:
+            raise Rejected("object", 0, obj, f"unknown object {obj!r}: give a class or member from `inhand objects`")
+        return found
+
+    # Calls ---------------------------------------------------------------------------
+
+    def plan(
+        self,
+        object: ObjectLike,
+        start: GraspLike,
+        task: GraspLike,
+        exclude: Sequence[tuple[GraspLike, GraspLike]] = (),
+        avoid: Sequence[GraspLike] = (),
+        alternatives: int = 0,
+        horizon: int | None = None,
+        policy: str = "model",
+    ) -> Answer:
+        """The most likely grasp sequence from `start` to `task` (with `alternatives` > 0,
+        a list of up to that many plans, best first)."""
+        sent = {
+            "object": self.object(object),
+            "from": self.grasp(start),
+            "to": self.grasp(task),
+            "excluded": [(self.grasp(a), self.grasp(b)) for a, b in exclude],
+            "avoided": [self.grasp(g) for g in avoid],
+            "horizon": horizon or 0,
+            "alternatives": alternatives,
+        }
+        if policy not in ("model", "demonstrated"):
+            raise Rejected("policy", 0, policy, f"policy {policy!r}: 'model' or 'demonstrated'")
+        if len(sent["excluded"]) > 16 or len(sent["avoided"]) > 16:
+            raise Rejected("excluded" if len(sent["excluded"]) > 16 else "avoided", 16, None, "at most 16 per request")
+
+        def fill(r: w.WirePlanRequest) -> None:
+            r.object, r.from_, r.to = sent["object"], sent["from"], sent["to"]
+            r.horizon, r.alternatives = sent["horizon"], alternatives
+            r.policy = 1 if policy == "demonstrated" else 0
+            r.excluded_count, r.avoided_count = len(sent["excluded"]), len(sent["avoided"])
+            for i, (a, b) in enumerate(sent["excluded"]):
+                r.excluded[i][0], r.excluded[i][1] = a, b
+            for i, g in enumerate(sent["avoided"]):
+                r.avoided[i] = g
+
+        answer = self._call("plan", fill)
+        self._check(answer, sent)
+        plans = [
+            Plan(
+                list(p.grasps[: p.grasp_count]),
+                p.probability,
+                list(p.step_p[: max(p.grasp_count - 1, 0)]),
+            )
+            for p in answer.plans[: answer.plan_count]
+        ]
+        value: object = plans if alternatives else plans[0]
+        return Answer(value, answer.header.generation)
+
+    def classify(self, diameter_mm: float, length_mm: float) -> Classification:
+        """The object class of a cylinder (Table 4.4's naive Bayes)."""
+        sent = {"diameter": diameter_mm, "length": length_mm}
+
+        def fill(r: w.WireClassifyRequest) -> None:
+            r.diameter_mm, r.length_mm = float(diameter_mm), float(length_mm)
+
+        answer = self._call("classify", fill)
+        self._check(answer, sent)
+        return Classification(answer.class_, list(answer.posterior[: answer.class_count]))
+
+    def report(self, object: ObjectLike, start: GraspLike, end: GraspLike, success: bool) -> int:
+        """Reports an executed transition; returns the first generation that includes it.
+        A busy learner is retried until the timeout, as the Rust client does."""
+        sent = {"object": self.object(object), "from": self.grasp(start), "to": self.grasp(end), "success": success}
+
+        def fill(r: w.WireOutcomeRequest) -> None:
+            r.object, r.from_, r.to, r.success = sent["object"], sent["from"], sent["to"], 1 if success else 0
+
+        deadline = time.monotonic() + self.timeout
+        while True:
+            answer = self._call("outcome", fill)
+            if answer.header.status != _BUSY or time.monotonic() > deadline:
+                self._check(answer, sent)
+                return answer.header.generation
+            time.sleep(0.001)
+
+    def stats(self) -> Stats:
+        """The daemon's generation, uptime, counters."""
+        answer = self._call("stats", lambda r: None)
+        self._check(answer, {})
+        return Stats(
+            generation=answer.header.generation,
+            pid=answer.pid,
+            uptime_s=answer.uptime_ns / 1e9,
+            events_folded=answer.events_folded,
+            last_sequence=answer.last_sequence,
+            queue_depth=answer.queue_depth,
+            object_count=answer.object_count,
+            horizon=answer.horizon,
+        )

@@ -1,0 +1,416 @@
+"""The wire payloads as ctypes structures, laid out as `schemas/layout.json` says.
+
+Written from that file; `tests/test_layout.py` fails when the two differ (a field
+renamed, moved or resized on the Rust side). Each structure reports its iceoryx2
+type name, which iceoryx2 compares with the daemon's along with size and alignment.
+A field named like a Python keyword gets a trailing underscore (`from_`).
+"""
+
+from __future__ import annotations
+
+import ctypes
+
+SCHEMA_VERSION = 1
+
+
+class U128(ctypes.Structure):
+    """The request user header: a listener id (0: the client polls), as two words."""
+
+    _fields_ = [("lo", ctypes.c_uint64), ("hi", ctypes.c_uint64)]
+
+    @staticmethod
+    def type_name() -> str:
+        return "u128"
+
+
+class RequestHeader(ctypes.Structure):
+    """`inhand.RequestHeader.v1` (16 bytes)."""
+
+    _fields_ = [
+        ("version", ctypes.c_uint32),
+        ("_reserved", ctypes.c_uint32),
+        ("sequence", ctypes.c_uint64),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.RequestHeader.v1"
+
+
+class ResponseHeader(ctypes.Structure):
+    """`inhand.ResponseHeader.v1` (32 bytes)."""
+
+    _fields_ = [
+        ("sequence", ctypes.c_uint64),
+        ("generation", ctypes.c_uint64),
+        ("status", ctypes.c_uint32),
+        ("bad_field", ctypes.c_uint32),
+        ("bad_index", ctypes.c_uint32),
+        ("_reserved", ctypes.c_uint32),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.ResponseHeader.v1"
+
+
+class WirePlanRequest(ctypes.Structure):
+    """`inhand.PlanRequest.v1` (240 bytes)."""
+
+    _fields_ = [
+        ("header", RequestHeader),
+        ("object", ctypes.c_uint32),
+        ("from_", ctypes.c_uint32),
+        ("to", ctypes.c_uint32),
+        ("horizon", ctypes.c_uint32),
+        ("alternatives", ctypes.c_uint32),
+        ("excluded_count", ctypes.c_uint32),
+        ("avoided_count", ctypes.c_uint32),
+        ("policy", ctypes.c_uint32),
+        ("excluded", ((ctypes.c_uint32 * 2) * 16)),
+        ("avoided", (ctypes.c_uint32 * 16)),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.PlanRequest.v1"
+
+
+class WirePlan(ctypes.Structure):
+    """`inhand.WirePlan.v1` (408 bytes)."""
+
+    _fields_ = [
+        ("probability", ctypes.c_double),
+        ("grasp_count", ctypes.c_uint32),
+        ("_reserved", ctypes.c_uint32),
+        ("grasps", (ctypes.c_uint32 * 33)),
+        ("_reserved2", ctypes.c_uint32),
+        ("step_p", (ctypes.c_double * 32)),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.WirePlan.v1"
+
+
+class WirePlanResponse(ctypes.Structure):
+    """`inhand.PlanResponse.v1` (6568 bytes)."""
+
+    _fields_ = [
+        ("header", ResponseHeader),
+        ("plan_count", ctypes.c_uint32),
+        ("_reserved", ctypes.c_uint32),
+        ("plans", (WirePlan * 16)),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.PlanResponse.v1"
+
+
+class WireCandidate(ctypes.Structure):
+    """`inhand.WireCandidate.v1` (32 bytes)."""
+
+    _fields_ = [
+        ("grasp", ctypes.c_uint32),
+        ("has_quality", ctypes.c_uint32),
+        ("quality", ctypes.c_double),
+        ("id", ctypes.c_uint64),
+        ("has_id", ctypes.c_uint32),
+        ("_reserved", ctypes.c_uint32),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.WireCandidate.v1"
+
+
+class WireRankRequest(ctypes.Structure):
+    """`inhand.RankRequest.v1` (2088 bytes)."""
+
+    _fields_ = [
+        ("header", RequestHeader),
+        ("object", ctypes.c_uint32),
+        ("task", ctypes.c_uint32),
+        ("method", ctypes.c_uint32),
+        ("candidate_count", ctypes.c_uint32),
+        ("parameter", ctypes.c_double),
+        ("candidates", (WireCandidate * 64)),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.RankRequest.v1"
+
+
+class WireRanked(ctypes.Structure):
+    """`inhand.WireRanked.v1` (464 bytes)."""
+
+    _fields_ = [
+        ("candidate", WireCandidate),
+        ("request_index", ctypes.c_uint32),
+        ("selected", ctypes.c_uint32),
+        ("relevance", ctypes.c_double),
+        ("score", ctypes.c_double),
+        ("plan", WirePlan),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.WireRanked.v1"
+
+
+class WireRankResponse(ctypes.Structure):
+    """`inhand.RankResponse.v1` (29736 bytes)."""
+
+    _fields_ = [
+        ("header", ResponseHeader),
+        ("count", ctypes.c_uint32),
+        ("_reserved", ctypes.c_uint32),
+        ("ranked", (WireRanked * 64)),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.RankResponse.v1"
+
+
+class WireClassifyRequest(ctypes.Structure):
+    """`inhand.ClassifyRequest.v1` (32 bytes)."""
+
+    _fields_ = [
+        ("header", RequestHeader),
+        ("diameter_mm", ctypes.c_double),
+        ("length_mm", ctypes.c_double),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.ClassifyRequest.v1"
+
+
+class WireClassifyResponse(ctypes.Structure):
+    """`inhand.ClassifyResponse.v1` (168 bytes)."""
+
+    _fields_ = [
+        ("header", ResponseHeader),
+        ("class_", ctypes.c_uint32),
+        ("class_count", ctypes.c_uint32),
+        ("posterior", (ctypes.c_double * 16)),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.ClassifyResponse.v1"
+
+
+class WireOutcomeRequest(ctypes.Structure):
+    """`inhand.OutcomeRequest.v1` (32 bytes)."""
+
+    _fields_ = [
+        ("header", RequestHeader),
+        ("object", ctypes.c_uint32),
+        ("from_", ctypes.c_uint32),
+        ("to", ctypes.c_uint32),
+        ("success", ctypes.c_uint32),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.OutcomeRequest.v1"
+
+
+class WireOutcomeResponse(ctypes.Structure):
+    """`inhand.OutcomeResponse.v1` (40 bytes)."""
+
+    _fields_ = [
+        ("header", ResponseHeader),
+        ("queue_depth", ctypes.c_uint32),
+        ("_reserved", ctypes.c_uint32),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.OutcomeResponse.v1"
+
+
+class WireDemonstrationRequest(ctypes.Structure):
+    """`inhand.DemonstrationRequest.v1` (160 bytes)."""
+
+    _fields_ = [
+        ("header", RequestHeader),
+        ("object", ctypes.c_uint32),
+        ("grasp_count", ctypes.c_uint32),
+        ("grasps", (ctypes.c_uint32 * 33)),
+        ("_reserved", ctypes.c_uint32),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.DemonstrationRequest.v1"
+
+
+class WireDemonstrationResponse(ctypes.Structure):
+    """`inhand.DemonstrationResponse.v1` (40 bytes)."""
+
+    _fields_ = [
+        ("header", ResponseHeader),
+        ("queue_depth", ctypes.c_uint32),
+        ("transitions", ctypes.c_uint32),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.DemonstrationResponse.v1"
+
+
+class WireDemonstrationsRequest(ctypes.Structure):
+    """`inhand.DemonstrationsRequest.v1` (24 bytes)."""
+
+    _fields_ = [
+        ("header", RequestHeader),
+        ("object", ctypes.c_uint32),
+        ("_reserved", ctypes.c_uint32),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.DemonstrationsRequest.v1"
+
+
+class WireDemonstrationsResponse(ctypes.Structure):
+    """`inhand.DemonstrationsResponse.v1` (143808 bytes)."""
+
+    _fields_ = [
+        ("header", ResponseHeader),
+        ("object", ctypes.c_uint32),
+        ("grasp_count", ctypes.c_uint32),
+        ("policy_prior_weight", ctypes.c_double),
+        ("transitions", ctypes.c_uint64),
+        ("counts", (ctypes.c_uint32 * 35937)),
+        ("_reserved", ctypes.c_uint32),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.DemonstrationsResponse.v1"
+
+
+class WireInfoRequest(ctypes.Structure):
+    """`inhand.InfoRequest.v1` (16 bytes)."""
+
+    _fields_ = [
+        ("header", RequestHeader),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.InfoRequest.v1"
+
+
+class WirePercentiles(ctypes.Structure):
+    """`inhand.Percentiles.v1` (40 bytes)."""
+
+    _fields_ = [
+        ("p50_ns", ctypes.c_uint64),
+        ("p90_ns", ctypes.c_uint64),
+        ("p99_ns", ctypes.c_uint64),
+        ("p999_ns", ctypes.c_uint64),
+        ("max_ns", ctypes.c_uint64),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.Percentiles.v1"
+
+
+class WireStatsResponse(ctypes.Structure):
+    """`inhand.StatsResponse.v2` (984 bytes)."""
+
+    _fields_ = [
+        ("header", ResponseHeader),
+        ("uptime_ns", ctypes.c_uint64),
+        ("pid", ctypes.c_uint32),
+        ("serving_mode", ctypes.c_uint32),
+        ("requests", ((ctypes.c_uint64 * 7) * 9)),
+        ("latency", (WirePercentiles * 9)),
+        ("events_folded", ctypes.c_uint64),
+        ("last_sequence", ctypes.c_uint64),
+        ("queue_depth", ctypes.c_uint32),
+        ("queue_capacity", ctypes.c_uint32),
+        ("model_fingerprint", ctypes.c_uint64),
+        ("catalog_fingerprint", ctypes.c_uint64),
+        ("horizon", ctypes.c_uint32),
+        ("object_count", ctypes.c_uint32),
+        ("prior_weight", ctypes.c_double),
+        ("hot_path_allocations", ctypes.c_uint64),
+        ("transport_allocations", ctypes.c_uint64),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.StatsResponse.v2"
+
+
+class WireModelResponse(ctypes.Structure):
+    """`inhand.ModelResponse.v2` (427584 bytes)."""
+
+    _fields_ = [
+        ("header", ResponseHeader),
+        ("object_count", ctypes.c_uint32),
+        ("grasp_count", ctypes.c_uint32),
+        ("horizon", ctypes.c_uint32),
+        ("_reserved", ctypes.c_uint32),
+        ("prior_weight", ctypes.c_double),
+        ("catalog_fingerprint", ctypes.c_uint64),
+        ("model_fingerprint", ctypes.c_uint64),
+        ("simple_p", ctypes.c_double),
+        ("complex_p", ctypes.c_double),
+        ("prior", (ctypes.c_uint32 * 1089)),
+        ("_reserved2", ctypes.c_uint32),
+        ("p", (ctypes.c_double * 17424)),
+        ("attempts", (ctypes.c_uint32 * 17424)),
+        ("successes", (ctypes.c_uint32 * 17424)),
+        ("own_attempts", (ctypes.c_uint32 * 17424)),
+        ("own_successes", (ctypes.c_uint32 * 17424)),
+        ("origin_hi", ctypes.c_uint64),
+        ("origin_lo", ctypes.c_uint64),
+        ("last_sequence", ctypes.c_uint64),
+        ("member_count", ctypes.c_uint32),
+        ("_reserved3", ctypes.c_uint32),
+        ("member_class", (ctypes.c_uint32 * 64)),
+        ("grasp_slugs", ((ctypes.c_uint8 * 32) * 33)),
+        ("grasp_names", ((ctypes.c_uint8 * 32) * 33)),
+        ("object_slugs", ((ctypes.c_uint8 * 32) * 16)),
+        ("members", ((ctypes.c_uint8 * 32) * 64)),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.ModelResponse.v2"
+
+
+#: Every payload structure, by iceoryx2 type name.
+BY_TYPE_NAME: dict[str, type[ctypes.Structure]] = {
+    "inhand.RequestHeader.v1": RequestHeader,
+    "inhand.ResponseHeader.v1": ResponseHeader,
+    "inhand.PlanRequest.v1": WirePlanRequest,
+    "inhand.WirePlan.v1": WirePlan,
+    "inhand.PlanResponse.v1": WirePlanResponse,
+    "inhand.WireCandidate.v1": WireCandidate,
+    "inhand.RankRequest.v1": WireRankRequest,
+    "inhand.WireRanked.v1": WireRanked,
+    "inhand.RankResponse.v1": WireRankResponse,
+    "inhand.ClassifyRequest.v1": WireClassifyRequest,
+    "inhand.ClassifyResponse.v1": WireClassifyResponse,
+    "inhand.OutcomeRequest.v1": WireOutcomeRequest,
+    "inhand.OutcomeResponse.v1": WireOutcomeResponse,
+    "inhand.DemonstrationRequest.v1": WireDemonstrationRequest,
+    "inhand.DemonstrationResponse.v1": WireDemonstrationResponse,
+    "inhand.DemonstrationsRequest.v1": WireDemonstrationsRequest,
+    "inhand.DemonstrationsResponse.v1": WireDemonstrationsResponse,
+    "inhand.InfoRequest.v1": WireInfoRequest,
+    "inhand.Percentiles.v1": WirePercentiles,
+    "inhand.StatsResponse.v2": WireStatsResponse,
+    "inhand.ModelResponse.v2": WireModelResponse,
+}

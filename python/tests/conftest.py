@@ -1,0 +1,73 @@
+"""Starts real `inhandd` processes (the repo's debug build) with unique prefixes and
+state directories, and stops them after each test."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+TARGET = Path(os.environ.get("INHAND_TARGET", REPO / "target" / "debug"))
+_counter = 0
+
+
+def binary(name: str) -> Path:
+    path = TARGET / name
+    if not path.exists():
+        pytest.fail(f"{path} is missing: build it with `cargo build --workspace --bins`")
+    return path
+
+
+class Daemon:
+    """A running inhandd on its own prefix and state directory."""
+
+    def __init__(self, tmp: Path) -> None:
+        global _counter
+        _counter += 1
+        self.prefix = f"inhand-pytest-{os.getpid()}-{_counter}"
+        self.state = tmp / "state"
+        self.log = tmp / "inhandd.log"
+        self.process: subprocess.Popen | None = None
+        self.start()
+
+    def start(self) -> None:
+        with open(self.log, "ab") as log:
+            self.process = subprocess.Popen(
+                [str(binary("inhandd")), "--service-prefix", self.prefix, "--state-dir", str(self.state), "--mode", "adaptive"],
+                stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=log,
+            )
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline:
+            probe = subprocess.run([str(binary("inhand")), "--service-prefix", self.prefix, "stats"], capture_output=True)
+            if probe.returncode == 0:
+                return
+            if self.process.poll() is not None:
+                pytest.fail(f"inhandd exited early: {self.log.read_text()}")
+            time.sleep(0.05)
+        pytest.fail(f"inhandd did not answer within 30 s: {self.log.read_text()}")
+
+    def stop(self) -> None:
+        if self.process and self.process.poll() is None:
+            self.process.send_signal(signal.SIGTERM)
+            try:
+                self.process.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait()
+        self.process = None
+
+
+@pytest.fixture
+def daemon():
+    with tempfile.TemporaryDirectory() as tmp:
+        d = Daemon(Path(tmp))
+        try:
+            yield d
+        finally:
+            d.stop()
