@@ -9,7 +9,7 @@ Rust client uses)::
     print(plan.grasps, plan.probability)   # [8, 6, 22, 2, 15] 0.4096...
 """
 
-from .client import Answer, Classification, Client, Plan, Stats
+from .client import METHODS, Answer, Classification, Client, Plan, Ranked, Stats
 from .errors import Busy, InhandError, Rejected, Timeout, Unavailable
 
 __all__ = [
@@ -18,7 +18,9 @@ __all__ = [
     "Classification",
     "Client",
     "InhandError",
+    "METHODS",
     "Plan",
+    "Ranked",
     "Rejected",
     "Stats",
     "Timeout",

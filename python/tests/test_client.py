@@ -79,3 +79,45 @@ def test_the_client_reconnects_after_a_restart(daemon):
         client.plan("can", 9, 8)
     daemon.start()
     assert client.plan("can", 9, 8).value.reachable
+
+
+def offline_rank(obj: int, task: int, candidates, method: str) -> dict:
+    args = [str(binary("inhand")), "--offline", "--json", "rank", "--object", CLASSES[obj], "--task", str(task), "--method", method]
+    for grasp, quality in candidates:
+        args += ["--candidate", f"{grasp}:{quality}"]
+    return json.loads(subprocess.run(args, capture_output=True, text=True, check=True).stdout)
+
+
+def test_rankings_equal_the_offline_planners(daemon):
+    client = inhand.Client(daemon.prefix)
+    rng = random.Random(11)
+    for k in range(30):
+        obj, task = rng.randrange(9), rng.randint(1, 33)
+        method = list(inhand.METHODS)[k % 3]
+        candidates = [(rng.randint(1, 33), round(rng.random(), 3)) for _ in range(rng.randint(1, 16))]
+        expected = offline_rank(obj, task, candidates, method)["ranked"]
+        got = client.rank(CLASSES[obj], task, candidates, method=method).value
+        assert [(r.grasp, r.quality, r.plan.grasps, r.selected) for r in got] == [
+            (e["grasp"], e["quality"], e["sequence"], e["selected"]) for e in expected
+        ], (obj, task, candidates, method)
+        assert [r.relevance for r in got] == [e["relevance"] for e in expected]
+        assert [r.score for r in got] == [e["score"] for e in expected]
+
+
+def test_candidates_as_objects_keep_their_ids(daemon):
+    class Candidate:
+        def __init__(self, grasp, quality, id):
+            self.grasp, self.quality, self.id = grasp, quality, id
+
+    client = inhand.Client(daemon.prefix)
+    ranked = client.rank("can", 8, [Candidate(9, 0.7, 100), Candidate(6, 0.9, 101), (1, 0.95, 102)]).value
+    assert [r.id for r in ranked] == [101, 100, 102]
+    assert [r.grasp for r in ranked] == [6, 9, 1]
+
+
+def test_demonstrations_are_counted_and_bad_ones_name_the_grasp(daemon):
+    client = inhand.Client(daemon.prefix)
+    assert client.demonstrate("pen", [8, 6, 22, 5, 15]) > 1
+    with pytest.raises(inhand.Rejected) as refused:
+        client.demonstrate("can", [9, 30, 8])
+    assert (refused.value.field, refused.value.index, refused.value.value) == ("grasps", 1, 30)

@@ -43,6 +43,24 @@ class Answer:
 
 
 @dataclass(frozen=True)
+class Ranked:
+    """One ranked candidate: what was sent, its relevance (the success probability of
+    reaching the task from it), its merged score and its plan."""
+
+    grasp: int
+    quality: float | None
+    id: int | None
+    selected: bool
+    relevance: float
+    score: float
+    plan: Plan
+
+
+#: Merge methods (`schemas/src/codes.rs`, `mod method`) and their default parameter.
+METHODS = {"quality-first": (0, 0.5), "relevance-first": (1, 0.1), "weighted": (2, 0.5)}
+
+
+@dataclass(frozen=True)
 class Classification:
     """The most probable object class and the posterior of every class."""
 
@@ -79,7 +97,9 @@ class Client:
     _ENDPOINTS = {
         "plan": (w.WirePlanRequest, w.WirePlanResponse),
         "classify": (w.WireClassifyRequest, w.WireClassifyResponse),
+        "rank": (w.WireRankRequest, w.WireRankResponse),
         "outcome": (w.WireOutcomeRequest, w.WireOutcomeResponse),
+        "demonstration": (w.WireDemonstrationRequest, w.WireDemonstrationResponse),
         "stats": (w.WireInfoRequest, w.WireStatsResponse),
         "model": (w.WireInfoRequest, w.WireModelResponse),
     }
@@ -275,6 +295,84 @@ class Client:
         value: object = plans if alternatives else plans[0]
         return Answer(value, answer.header.generation)
 
+    def rank(
+        self,
+        object: ObjectLike,
+        task: GraspLike,
+        candidates: Sequence[object],
+        method: str = "quality-first",
+        parameter: float | None = None,
+    ) -> Answer:
+        """Ranks candidate initial grasps for `task`, best first. A candidate is a grasp,
+        a `(grasp, quality)` or `(grasp, quality, id)` tuple, or an object with `grasp`,
+        `quality` and `id` attributes (quality and id may be None). `parameter` is the
+        method's threshold (quality-first 0.5, relevance-first 0.1) or quality weight
+        (weighted 0.5)."""
+        if method not in METHODS:
+            raise Rejected("method", 0, method, f"method {method!r}: one of {', '.join(METHODS)}")
+        code, default = METHODS[method]
+        parameter = default if parameter is None else float(parameter)
+        entries = []
+        for c in candidates:
+            if isinstance(c, (int, str)):
+                entries.append((self.grasp(c), None, None))
+            elif isinstance(c, tuple):
+                grasp, quality, ident = (tuple(c) + (None, None))[:3]
+                entries.append((self.grasp(grasp), quality, ident))
+            else:
+                entries.append((self.grasp(c.grasp), getattr(c, "quality", None), getattr(c, "id", None)))
+        if len(entries) > 64:
+            raise Rejected("candidate_count", 0, len(entries), f"{len(entries)} candidates; at most 64 per request")
+        sent = {
+            "object": self.object(object),
+            "task": self.grasp(task),
+            "parameter": parameter,
+            "candidate_grasp": [e[0] for e in entries],
+            "candidate_quality": [e[1] for e in entries],
+            "candidate_id": [e[2] for e in entries],
+        }
+
+        def fill(r: w.WireRankRequest) -> None:
+            r.object, r.task, r.method, r.parameter = sent["object"], sent["task"], code, parameter
+            r.candidate_count = len(entries)
+            for slot, (grasp, quality, ident) in zip(r.candidates, entries):
+                slot.grasp = grasp
+                slot.has_quality, slot.quality = (0, 0.0) if quality is None else (1, float(quality))
+                slot.has_id, slot.id = (0, 0) if ident is None else (1, int(ident))
+
+        answer = self._call("rank", fill)
+        self._check(answer, sent)
+        ranked = []
+        for r in answer.ranked[: answer.count]:
+            c, p = r.candidate, r.plan
+            ranked.append(
+                Ranked(
+                    grasp=c.grasp,
+                    quality=c.quality if c.has_quality else None,
+                    id=c.id if c.has_id else None,
+                    selected=bool(r.selected),
+                    relevance=r.relevance,
+                    score=r.score,
+                    plan=Plan(list(p.grasps[: p.grasp_count]), p.probability, list(p.step_p[: max(p.grasp_count - 1, 0)])),
+                )
+            )
+        return Answer(ranked, answer.header.generation)
+
+    def demonstrate(self, object: ObjectLike, sequence: Sequence[GraspLike]) -> int:
+        """Reports the grasps a person went through (the last is the task grasp);
+        returns the first generation that includes it. A busy learner is retried."""
+        grasps = [self.grasp(g) for g in sequence]
+        if len(grasps) > 33:
+            raise Rejected("grasp_count", 0, len(grasps), f"{len(grasps)} grasps; at most 33")
+        sent = {"object": self.object(object), "grasps": grasps, "grasp_count": len(grasps)}
+
+        def fill(r: w.WireDemonstrationRequest) -> None:
+            r.object, r.grasp_count = sent["object"], len(grasps)
+            for i, g in enumerate(grasps):
+                r.grasps[i] = g
+
+        return self._event("demonstration", fill, sent)
+
     def classify(self, diameter_mm: float, length_mm: float) -> Classification:
         """The object class of a cylinder (Table 4.4's naive Bayes)."""
         sent = {"diameter": diameter_mm, "length": length_mm}
@@ -294,9 +392,13 @@ class Client:
         def fill(r: w.WireOutcomeRequest) -> None:
             r.object, r.from_, r.to, r.success = sent["object"], sent["from"], sent["to"], 1 if success else 0
 
+        return self._event("outcome", fill, sent)
+
+    def _event(self, endpoint: str, fill, sent: dict) -> int:
+        """Sends an event, retrying while the learner is busy, until the timeout."""
         deadline = time.monotonic() + self.timeout
         while True:
-            answer = self._call("outcome", fill)
+            answer = self._call(endpoint, fill)
             if answer.header.status != _BUSY or time.monotonic() > deadline:
                 self._check(answer, sent)
                 return answer.header.generation
