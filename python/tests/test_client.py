@@ -121,3 +121,11 @@ def test_demonstrations_are_counted_and_bad_ones_name_the_grasp(daemon):
     with pytest.raises(inhand.Rejected) as refused:
         client.demonstrate("can", [9, 30, 8])
     assert (refused.value.field, refused.value.index, refused.value.value) == ("grasps", 1, 30)
+
+
+@pytest.mark.parametrize("wait", ["spin", "event", "auto"])
+def test_every_wait_mode_answers(daemon, wait):
+    client = inhand.Client(daemon.prefix, wait=wait)
+    for _ in range(50):
+        assert client.plan("test tube", 8, 15).value.grasps == [8, 6, 22, 2, 15]
+    assert client.report("can", 9, 8, True) > 1

@@ -80,6 +80,7 @@ class Stats:
     queue_depth: int
     object_count: int
     horizon: int
+    serving_mode: int
 
 
 def _text(name: ctypes.Array) -> str:
@@ -90,7 +91,9 @@ class Client:
     """A connection to the `inhandd` serving `prefix`.
 
     `wait="spin"` polls for each answer (the lowest latency; it keeps a core busy while
-    waiting, like the daemon's spin mode). Calls block until answered or `timeout`
+    waiting). `wait="event"` sleeps until the daemon notifies this client's listener
+    (the request-with-events pattern of PROTOCOL.md). `wait="auto"` (the default) polls
+    when the daemon spins and sleeps otherwise. Calls block until answered or `timeout`
     seconds pass. After a daemon restart the next call reconnects.
     """
 
@@ -104,13 +107,19 @@ class Client:
         "model": (w.WireInfoRequest, w.WireModelResponse),
     }
 
-    def __init__(self, prefix: str = "inhand", timeout: float = 2.0, wait: str = "spin") -> None:
-        if wait != "spin":
-            raise ValueError(f"wait={wait!r}: this version of the package polls (wait='spin')")
+    def __init__(self, prefix: str = "inhand", timeout: float = 2.0, wait: str = "auto") -> None:
+        if wait not in ("spin", "event", "auto"):
+            raise ValueError(f"wait={wait!r}: give 'spin', 'event' or 'auto'")
         if not timeout > 0:
             raise ValueError(f"timeout={timeout!r}: give a number of seconds above 0")
         self.prefix = prefix
         self.timeout = float(timeout)
+        self.wait = wait
+        self._sleeps = False  # this client waits on its listener
+        self._daemon_spins = True  # the daemon needs no wake-up notification
+        self._wake_daemon = None
+        self._listener = None
+        self._listener_id = (0, 0)
         self._sequence = 0
         self._clients: dict[str, object] | None = None
         self._node = None
@@ -140,6 +149,26 @@ class Client:
             except Exception as e:  # iceoryx2 raises its own error types
                 raise Unavailable(self.prefix, str(e) or type(e).__name__) from None
         self._clients = clients
+        # Whatever this client's wait, a daemon that does not spin is woken after each
+        # request (PROTOCOL.md, the request-with-events pattern).
+        self._open_events()
+        self._sleeps = False
+        mode = self.stats().serving_mode
+        self._daemon_spins = mode == 0
+        self._sleeps = self.wait == "event" or (self.wait == "auto" and mode != 0)
+
+    def _open_events(self) -> None:
+        """The daemon's wake-up services: notify `P/wake-server` after sending, wait on
+        this client's own `P/wake-client` listener, whose id goes in the user header."""
+        try:
+            wake_server = self._node.service_builder(iox.ServiceName.new(f"{self.prefix}/wake-server")).event().open()
+            wake_client = self._node.service_builder(iox.ServiceName.new(f"{self.prefix}/wake-client")).event().open()
+            self._wake_daemon = wake_server.notifier_builder().create()
+            self._listener = wake_client.listener_builder().create()
+        except Exception as e:
+            raise Unavailable(self.prefix, f"wake-up services: {e}") from None
+        value = self._listener.id.value
+        self._listener_id = (value & (2**64 - 1), value >> 64)
 
     def _call(self, endpoint: str, fill) -> ctypes.Structure:
         """Sends one request of `endpoint`, filled in place by `fill`, and returns a copy
@@ -158,9 +187,12 @@ class Client:
         request.header.version = w.SCHEMA_VERSION
         request.header.sequence = self._sequence
         header = w.U128.from_address(sample.user_header_ptr)
-        header.lo = header.hi = 0  # 0: this client polls
+        # This client's listener, to be notified after the answer; 0: it polls.
+        header.lo, header.hi = self._listener_id if self._sleeps else (0, 0)
         fill(request)
         pending = sample.assume_init().send()
+        if self._wake_daemon is not None and not self._daemon_spins:
+            self._wake_daemon.notify()
         deadline = time.monotonic() + self.timeout
         while True:
             # Connection first, then the answer: a server that answered and let go of
@@ -177,8 +209,13 @@ class Client:
             if not connected:
                 self._clients = None
                 raise Unavailable(self.prefix, "the daemon went away")
-            if time.monotonic() > deadline:
+            left = deadline - time.monotonic()
+            if left <= 0:
                 raise Timeout(f"the daemon at prefix '{self.prefix}' did not answer within {self.timeout} s")
+            if self._sleeps:
+                # Woken by the daemon's notification; a short bound keeps a lost
+                # notification (or a restart) from costing the whole timeout.
+                self._listener.timed_wait(iox.Duration.from_secs_f64(min(left, 0.05)))
 
     def _check(self, answer: ctypes.Structure, sent: dict) -> None:
         status = answer.header.status
@@ -417,4 +454,5 @@ class Client:
             queue_depth=answer.queue_depth,
             object_count=answer.object_count,
             horizon=answer.horizon,
+            serving_mode=answer.serving_mode,
         )
