@@ -9,7 +9,7 @@ Rust client uses)::
     print(plan.grasps, plan.probability)   # [8, 6, 22, 2, 15] 0.4096...
 """
 
-from .client import METHODS, Answer, Classification, Client, Plan, Ranked, Stats
+from .client import METHODS, Answer, Classification, Client, Model, Plan, Ranked, Stats
 from .errors import Busy, InhandError, Rejected, Timeout, Unavailable
 
 __all__ = [
@@ -19,6 +19,7 @@ __all__ = [
     "Client",
     "InhandError",
     "METHODS",
+    "Model",
     "Plan",
     "Ranked",
     "Rejected",

@@ -36,13 +36,29 @@ def test_the_pipette_case_and_names(daemon):
 def test_plans_equal_the_offline_planners(daemon):
     client = inhand.Client(daemon.prefix)
     rng = random.Random(7)
-    for _ in range(60):
-        obj, start, task = rng.randrange(9), rng.randint(1, 33), rng.randint(1, 33)
-        expected = offline_plan(obj, start, task)
+    queries = [(rng.randrange(9), rng.randint(1, 33), rng.randint(1, 33)) for _ in range(300)]
+    lines = "".join(json.dumps({"object": CLASSES[o], "from": a, "to": b}) + "\n" for o, a, b in queries)
+    batch = subprocess.run(
+        [str(binary("inhand")), "--offline", "--json", "plan", "--batch"], input=lines, capture_output=True, text=True, check=True
+    )
+    for (obj, start, task), line in zip(queries, batch.stdout.splitlines(), strict=True):
+        expected = json.loads(line)
         got = client.plan(CLASSES[obj], start, task).value
         assert got == client.plan(obj, start, task).value, "by name and by index alike"
         assert got.grasps == expected["sequence"], (obj, start, task)
         assert got.probability == expected["probability"], (obj, start, task)
+
+
+def test_the_model_is_the_daemons_and_learns(daemon):
+    client = inhand.Client(daemon.prefix)
+    before = client.model().value
+    assert before.objects[:3] == ["key", "mug-handle", "pen"] and len(before.grasps) == 33
+    bottle = before.objects.index("bottle")
+    client.report("can", 9, 8, True)
+    after = client.model().value
+    assert after.generation > before.generation
+    assert after.attempts[bottle][8][7] == before.attempts[bottle][8][7] + 1
+    assert after.successes[bottle][8][7] == before.successes[bottle][8][7] + 1
 
 
 def test_reports_are_counted_and_generations_grow(daemon):

@@ -83,6 +83,36 @@ class Stats:
     serving_mode: int
 
 
+@dataclass(frozen=True)
+class Model:
+    """The learned transition model: `p[object][from - 1][to - 1]` is the success
+    probability of the transition (the prior where nothing was learned), `attempts` and
+    `successes` the trials behind it (this robot's and imported), as nested lists, or
+    numpy arrays of shape (objects, 33, 33) when numpy is installed."""
+
+    generation: int
+    prior_weight: float
+    horizon: int
+    objects: list[str]
+    grasps: list[str]
+    p: object
+    attempts: object
+    successes: object
+
+
+def _cube(flat, objects: int, grasps: int):
+    n = objects * grasps * grasps
+    try:
+        import numpy  # optional
+
+        return numpy.array(flat[:n]).reshape(objects, grasps, grasps)
+    except ImportError:
+        return [
+            [list(flat[(m * grasps + i) * grasps : (m * grasps + i + 1) * grasps]) for i in range(grasps)]
+            for m in range(objects)
+        ]
+
+
 def _text(name: ctypes.Array) -> str:
     return bytes(name).split(b"\0", 1)[0].decode("utf-8")
 
@@ -440,6 +470,23 @@ class Client:
                 self._check(answer, sent)
                 return answer.header.generation
             time.sleep(0.001)
+
+    def model(self) -> Answer:
+        """The learned transition model ([`Model`]) and its generation."""
+        answer = self._call("model", lambda r: None)
+        self._check(answer, {})
+        objects, grasps = answer.object_count, answer.grasp_count
+        model = Model(
+            generation=answer.header.generation,
+            prior_weight=answer.prior_weight,
+            horizon=answer.horizon,
+            objects=[_text(answer.object_slugs[i]) for i in range(objects)],
+            grasps=[_text(answer.grasp_slugs[i]) for i in range(grasps)],
+            p=_cube(answer.p, objects, grasps),
+            attempts=_cube(answer.attempts, objects, grasps),
+            successes=_cube(answer.successes, objects, grasps),
+        )
+        return Answer(model, answer.header.generation)
 
     def stats(self) -> Stats:
         """The daemon's generation, uptime, counters."""
