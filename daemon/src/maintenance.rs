@@ -289,7 +289,7 @@ pub(crate) struct Maintenance {
 
 impl Maintenance {
     /// Starts both threads; each runs a pass at once and then every `interval`. Both
-    /// lower their scheduling priority so they never compete with the request thread.
+    /// run under `SCHED_IDLE`, so they never compete with the request thread or clients.
     pub(crate) fn start(interval: Duration) -> std::io::Result<Maintenance> {
         let dir = NodeDir::of(inhand_schemas::services::iceoryx2_config());
         let (stop_sweep, sweep_stop) = crossbeam_channel::bounded::<()>(0);
@@ -376,12 +376,19 @@ impl Maintenance {
     }
 }
 
-/// Nice 10 for the calling thread (Linux sets nice per thread); best effort.
+/// Puts the calling thread in `SCHED_IDLE`: it runs only on a CPU nothing else wants,
+/// and any woken request thread or client preempts it at once (a niced thread still
+/// gets slices of milliseconds next to a busy request thread's clients). Falls back to
+/// nice 19 where the policy cannot be set; best effort.
 fn lower_priority() {
-    // SAFETY: plain syscalls on the calling thread's id.
+    // SAFETY: plain syscalls on the calling thread (pid 0 = the caller; Linux applies
+    // scheduling policies per thread).
     unsafe {
-        let tid = libc::syscall(libc::SYS_gettid) as libc::id_t;
-        let _ = libc::setpriority(libc::PRIO_PROCESS, tid, 10);
+        let param = libc::sched_param { sched_priority: 0 };
+        if libc::sched_setscheduler(0, libc::SCHED_IDLE, &param) != 0 {
+            let tid = libc::syscall(libc::SYS_gettid) as libc::id_t;
+            let _ = libc::setpriority(libc::PRIO_PROCESS, tid, 19);
+        }
     }
 }
 
