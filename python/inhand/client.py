@@ -113,6 +113,12 @@ def _cube(flat, objects: int, grasps: int):
         ]
 
 
+def _plan(p: w.WirePlan) -> Plan:
+    """A plan as the wire carries it (`grasp_count` grasps, one step probability per
+    transition)."""
+    return Plan(list(p.grasps[: p.grasp_count]), p.probability, list(p.step_p[: max(p.grasp_count - 1, 0)]))
+
+
 def _text(name: ctypes.Array) -> str:
     return bytes(name).split(b"\0", 1)[0].decode("utf-8")
 
@@ -351,14 +357,7 @@ class Client:
 
         answer = self._call("plan", fill)
         self._check(answer, sent)
-        plans = [
-            Plan(
-                list(p.grasps[: p.grasp_count]),
-                p.probability,
-                list(p.step_p[: max(p.grasp_count - 1, 0)]),
-            )
-            for p in answer.plans[: answer.plan_count]
-        ]
+        plans = [_plan(p) for p in answer.plans[: answer.plan_count]]
         value: object = plans if alternatives else plans[0]
         return Answer(value, answer.header.generation)
 
@@ -411,7 +410,7 @@ class Client:
         self._check(answer, sent)
         ranked = []
         for r in answer.ranked[: answer.count]:
-            c, p = r.candidate, r.plan
+            c = r.candidate
             ranked.append(
                 Ranked(
                     grasp=c.grasp,
@@ -420,7 +419,7 @@ class Client:
                     selected=bool(r.selected),
                     relevance=r.relevance,
                     score=r.score,
-                    plan=Plan(list(p.grasps[: p.grasp_count]), p.probability, list(p.step_p[: max(p.grasp_count - 1, 0)])),
+                    plan=_plan(r.plan),
                 )
             )
         return Answer(ranked, answer.header.generation)

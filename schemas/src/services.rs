@@ -160,9 +160,7 @@ pub fn create_node(name: &str) -> Result<Node<Ipc>, NodeCreateError> {
         iceoryx2::node::NodeCreationFailure::InternalError => {
             // iceoryx2 reports some permission failures as internal errors: look.
             match permission_denied(config) {
-                NodeCreateError::PermissionDenied { root, owner } => {
-                    NodeCreateError::PermissionDenied { root, owner }
-                }
+                denied @ NodeCreateError::PermissionDenied { .. } => denied,
                 NodeCreateError::Other(_) => NodeCreateError::Other("internal error"),
             }
         }
