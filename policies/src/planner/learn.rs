@@ -1,0 +1,202 @@
+//! What the planner learns from: robot trials folded into the model (each fold
+//! re-solves the object's policies) and human demonstrations counted for the
+//! demonstrated policy, with the checks an event passes before it is learned from.
+
+use super::Planner;
+use crate::demonstrations::{DemonstratedCount, Demonstration, DemonstrationCounts, DemonstrationError};
+use crate::model::{FoldError, Observed, Outcome};
+use crate::objects::ObjectId;
+use crate::taxonomy::GraspId;
+use std::sync::Arc;
+
+impl Planner {
+    /// Counts a demonstrated sequence (its last grasp is the task): every transition
+    /// in it is one choice N_ij(g_i, g_f, o_m) of eq. 4.23. Returns the transitions
+    /// counted. Nothing is counted if any grasp is bad.
+    ///
+    /// # Arguments
+    /// * `object` - the object class handled.
+    /// * `sequence` - the grasps the human went through, first to last (2 to
+    ///   [`MAX_PLAN_LEN`]), no grasp repeating the one before it, the last one not
+    ///   appearing earlier.
+    ///
+    /// ```
+    /// use inhand_policies::*;
+    /// let mut planner = Planner::shipped();
+    /// let pen = planner.objects().resolve("pen").unwrap();
+    /// assert_eq!(planner.demonstrate(pen, &[grasp_id!(8), grasp_id!(6), grasp_id!(15)]).unwrap(), 2);
+    /// let counts = planner.demonstrations(pen).unwrap();
+    /// assert_eq!(counts.count(grasp_id!(6).index(), grasp_id!(15).index(), grasp_id!(15).index()), 1);
+    /// assert!(planner.demonstrate(pen, &[grasp_id!(8), grasp_id!(8)]).is_err());
+    /// ```
+    pub fn demonstrate(
+        &mut self,
+        object: ObjectId,
+        sequence: &[GraspId],
+    ) -> Result<usize, DemonstrationError> {
+        self.check_demonstration(object, sequence)?;
+        let task = sequence[sequence.len() - 1].index();
+        let counts = Arc::make_mut(&mut self.demonstrations[object.index()]);
+        for pair in sequence.windows(2) {
+            counts.add(pair[0].index(), task, pair[1].index(), 1);
+        }
+        Ok(sequence.len() - 1)
+    }
+
+    /// Checks a demonstrated sequence without counting it (what [`Planner::demonstrate`]
+    /// refuses), and returns it as a [`Demonstration`] when it is good.
+    ///
+    /// # Real-time
+    /// No allocation.
+    ///
+    /// ```
+    /// use inhand_policies::*;
+    /// let planner = Planner::shipped();
+    /// let pen = planner.objects().resolve("pen").unwrap();
+    /// let error = planner.check_demonstration(pen, &[grasp_id!(8), grasp_id!(15), grasp_id!(6), grasp_id!(15)]);
+    /// assert_eq!(error, Err(DemonstrationError::TaskBeforeEnd { index: 1, grasp: grasp_id!(15) }));
+    /// ```
+    pub fn check_demonstration(
+        &self,
+        object: ObjectId,
+        sequence: &[GraspId],
+    ) -> Result<Demonstration, DemonstrationError> {
+        let demonstration = Demonstration::new(object, sequence)?;
+        demonstration.check(self.catalog_size())?;
+        let class = &self.objects().classes()[object.index()];
+        if let Some((index, &grasp)) = sequence
+            .iter()
+            .enumerate()
+            .find(|(_, g)| !class.is_compatible(**g))
+        {
+            return Err(DemonstrationError::NotHeld { index, grasp });
+        }
+        Ok(demonstration)
+    }
+
+    /// Checks a trial the robot reports before it is learned from: ids in the catalog,
+    /// a real transition, and both grasps ones the object's class can be held in (a
+    /// typo naming another grasp would otherwise teach the model a transition the
+    /// hand never made).
+    ///
+    /// # Real-time
+    /// No allocation.
+    ///
+    /// ```
+    /// use inhand_policies::*;
+    /// let planner = Planner::shipped();
+    /// let can = planner.objects().resolve("can").unwrap();
+    /// assert!(planner.check_outcome(Outcome { object: can, from: grasp_id!(9), to: grasp_id!(8), success: true }).is_ok());
+    /// let typo = Outcome { object: can, from: grasp_id!(9), to: grasp_id!(30), success: true };
+    /// assert!(matches!(planner.check_outcome(typo), Err(FoldError::ToNotHeld { .. })));
+    /// ```
+    pub fn check_outcome(&self, outcome: Outcome) -> Result<(), FoldError> {
+        outcome.check(self.catalog_size())?;
+        let class = &self.objects().classes()[outcome.object.index()];
+        if !class.is_compatible(outcome.from) {
+            return Err(FoldError::FromNotHeld {
+                object: outcome.object,
+                grasp: outcome.from,
+            });
+        }
+        if !class.is_compatible(outcome.to) {
+            return Err(FoldError::ToNotHeld {
+                object: outcome.object,
+                grasp: outcome.to,
+            });
+        }
+        Ok(())
+    }
+
+    /// Adds demonstrated counts (a snapshot being restored). Stops at the first bad
+    /// entry, returning its position; the entries before it stay added.
+    ///
+    /// ```
+    /// use inhand_policies::*;
+    /// let mut planner = Planner::shipped();
+    /// let pen = planner.objects().resolve("pen").unwrap();
+    /// let choice = DemonstratedCount { object: pen, state: grasp_id!(8), task: grasp_id!(15), action: grasp_id!(6), count: 3 };
+    /// planner.add_demonstrated(&[choice]).unwrap();
+    /// assert_eq!(planner.demonstrations(pen).unwrap().count(7, 14, 5), 3);
+    /// ```
+    pub fn add_demonstrated(
+        &mut self,
+        counts: &[DemonstratedCount],
+    ) -> Result<(), (usize, DemonstrationError)> {
+        for (index, c) in counts.iter().enumerate() {
+            if c.object.index() >= self.demonstrations.len() {
+                return Err((index, DemonstrationError::Object(c.object)));
+            }
+            if [c.state, c.task, c.action]
+                .iter()
+                .any(|&g| self.taxonomy.grasp(g).is_none())
+                || c.state == c.task
+                || c.state == c.action
+            {
+                return Err((index, DemonstrationError::Count));
+            }
+            Arc::make_mut(&mut self.demonstrations[c.object.index()]).add(
+                c.state.index(),
+                c.task.index(),
+                c.action.index(),
+                c.count,
+            );
+        }
+        Ok(())
+    }
+
+    /// The demonstrated choices of an object.
+    pub fn demonstrations(&self, object: ObjectId) -> Option<&DemonstrationCounts> {
+        self.demonstrations.get(object.index()).map(|c| &**c)
+    }
+
+    /// Folds one trial into the model and re-solves that object's tasks.
+    pub fn fold_outcome(&mut self, outcome: Outcome) -> Result<(), FoldError> {
+        self.model.fold_outcome(outcome)?;
+        self.policies.resolve_object(&self.model, outcome.object);
+        Ok(())
+    }
+
+    /// Folds a batch of trials (a replayed log, say), then re-solves each object that
+    /// changed once. Stops at the first bad outcome, returning its position; the
+    /// outcomes before it stay folded and their objects are re-solved.
+    ///
+    /// ```
+    /// use inhand_policies::*;
+    /// let mut planner = Planner::shipped();
+    /// let can = planner.objects().resolve("can").unwrap();
+    /// let trial = Outcome { object: can, from: grasp_id!(9), to: grasp_id!(8), success: true };
+    /// planner.fold_outcomes(&[trial, trial]).unwrap();
+    /// assert_eq!(planner.model().observed(can, grasp_id!(9), grasp_id!(8)), (2, 2));
+    /// ```
+    pub fn fold_outcomes(&mut self, outcomes: &[Outcome]) -> Result<(), (usize, FoldError)> {
+        let mut touched = 0u64;
+        let mut result = Ok(());
+        for (index, outcome) in outcomes.iter().enumerate() {
+            if let Err(e) = self.model.fold_outcome(*outcome) {
+                result = Err((index, e));
+                break;
+            }
+            touched |= 1 << outcome.object.index();
+        }
+        self.resolve_touched(touched);
+        result
+    }
+
+    /// Adds observed counts (an import, or a snapshot being restored), then re-solves
+    /// each object that changed once. Stops at the first bad entry, returning its
+    /// position; the entries before it stay added.
+    pub fn add_observed(&mut self, observed: &[Observed]) -> Result<(), (usize, FoldError)> {
+        let mut touched = 0u64;
+        let mut result = Ok(());
+        for (index, o) in observed.iter().enumerate() {
+            if let Err(e) = self.model.add_observed(*o) {
+                result = Err((index, e));
+                break;
+            }
+            touched |= 1 << o.object.index();
+        }
+        self.resolve_touched(touched);
+        result
+    }
+}
