@@ -10,11 +10,9 @@ from typing import Sequence, Union
 
 import iceoryx2 as iox
 
+from . import _refusals as r
 from . import _wire as w
-from .errors import FIELD_NAMES, Busy, InhandError, Rejected, Timeout, Unavailable
-
-# Status codes of the contract (`schemas/src/codes.rs`, `mod status`).
-_OK, _INVALID, _CAPACITY, _VERSION, _BUSY, _SHUTTING_DOWN, _STORAGE = range(7)
+from .errors import Busy, InhandError, Rejected, Timeout, Unavailable
 
 GraspLike = Union[int, str]
 ObjectLike = Union[int, str, tuple]
@@ -56,8 +54,12 @@ class Ranked:
     plan: Plan
 
 
-#: Merge methods (`schemas/src/codes.rs`, `mod method`) and their default parameter.
-METHODS = {"quality-first": (0, 0.5), "relevance-first": (1, 0.1), "weighted": (2, 0.5)}
+#: Merge methods (`schemas/src/codes.rs`, `mod method`): wire code, default parameter
+#: and the parameter's name.
+METHODS = r.METHODS
+
+_U32 = 2**32
+_U64 = 2**64
 
 
 @dataclass(frozen=True)
@@ -159,7 +161,9 @@ class Client:
         self._sequence = 0
         self._clients: dict[str, object] | None = None
         self._node = None
-        self._catalog: tuple[dict[str, int], dict[str, int]] | None = None
+        self._catalog: tuple[dict[str, int], dict[str, int], list[str], tuple[int, int]] | None = None
+        #: Events answered busy and sent again by `report` and `demonstrate`.
+        self.busy_retries = 0
         self._connect()
 
     def _connect(self) -> None:
@@ -253,67 +257,90 @@ class Client:
                 # notification (or a restart) from costing the whole timeout.
                 self._listener.timed_wait(iox.Duration.from_secs_f64(min(left, 0.05)))
 
-    def _check(self, answer: ctypes.Structure, sent: dict) -> None:
+    def _check(self, answer: ctypes.Structure, endpoint: str, sent: dict) -> None:
+        """Raises what a refused answer means; the sentence is the Rust client's."""
         status = answer.header.status
-        if status == _OK:
+        if status == r.OK:
             return
-        if status in (_INVALID, _CAPACITY, _VERSION):
-            name = FIELD_NAMES.get(answer.header.bad_field, str(answer.header.bad_field))
-            index = answer.header.bad_index
-            value = sent.get(name)
-            if isinstance(value, (list, tuple)) and index < len(value):
-                value = value[index]
-            kind = {_INVALID: "invalid", _CAPACITY: "over capacity", _VERSION: "unsupported version"}[status]
-            raise Rejected(name, index, value, f"the daemon refused the request: {kind} {name} ({value!r})")
-        if status == _BUSY:
-            raise Busy("the daemon's learner is busy; retry later")
-        if status == _SHUTTING_DOWN:
+        if status in (r.INVALID_FIELD, r.CAPACITY_EXCEEDED, r.UNSUPPORTED_VERSION):
+            rejection = (status, answer.header.bad_field, answer.header.bad_index)
+            raise self._rejected(endpoint, sent, rejection, r.sentence(endpoint, sent, rejection, self._size()))
+        if status == r.BUSY_RETRY:
+            raise Busy("the daemon's learner stayed busy for the whole timeout; retry later")
+        if status == r.SHUTTING_DOWN:
             self._clients = None
             raise Unavailable(self.prefix, "the daemon is shutting down")
-        if status == _STORAGE:
+        if status == r.STORAGE_FAILED:
             raise InhandError("the daemon could not store the event (disk full?); it was not taken")
-        raise InhandError(f"the daemon answered status {status}")
+        raise InhandError(r.bare((status, answer.header.bad_field, answer.header.bad_index)))
+
+    @staticmethod
+    def _rejected(endpoint: str, sent: dict, rejection: r.Rejection, sentence: str) -> Rejected:
+        _, field, index = rejection
+        name = r.FIELD_NAMES[field] if 0 <= field < len(r.FIELD_NAMES) else str(field)
+        return Rejected(name, index, r.value(endpoint, sent, rejection), sentence)
+
+    def _precheck(self, endpoint: str, sent: dict, fits: bool) -> None:
+        """Refuses here what the wire cannot carry (more entries than its arrays, an
+        integer that does not fit its word), with the core's sentence, as the Rust
+        client's `precheck` does; everything else is the daemon's to judge."""
+        if fits:
+            return
+        fault = r._fault(endpoint, sent, self._size())
+        if fault is None:  # fits the core's rules but not a word of the wire
+            raise Rejected("none", 0, None, f"a value of this {endpoint} request does not fit the wire's integers")
+        rejection, sentence = fault
+        raise self._rejected(endpoint, sent, rejection, sentence)
 
     # Names ---------------------------------------------------------------------------
 
-    def _names(self) -> tuple[dict[str, int], dict[str, int]]:
+    def _names(self) -> tuple[dict[str, int], dict[str, int], list[str], tuple[int, int]]:
+        """The daemon's catalog: grasp slugs, object keys (class and member slugs), the
+        class slugs in order, and its size (grasps, objects)."""
         if self._catalog is None:
-            model = self._call("model", lambda r: None)
-            self._check(model, {})
-            grasps: dict[str, int] = {}
-            for i in range(model.grasp_count):
-                grasps[_text(model.grasp_slugs[i])] = i + 1
-                grasps[_text(model.grasp_names[i]).lower()] = i + 1
-            objects: dict[str, int] = {}
-            for i in range(model.object_count):
-                objects[_text(model.object_slugs[i])] = i
+            model = self._call("model", lambda q: None)
+            self._check(model, "model", {})
+            grasps = {_text(model.grasp_slugs[i]): i + 1 for i in range(model.grasp_count)}
+            classes = [_text(model.object_slugs[i]) for i in range(model.object_count)]
+            objects = {slug: i for i, slug in enumerate(classes)}
             for i in range(model.member_count):
-                objects[_text(model.members[i])] = model.member_class[i]
-            self._catalog = (grasps, objects)
+                objects.setdefault(r.slugify(_text(model.members[i])), model.member_class[i])
+            self._catalog = (grasps, objects, classes, (model.grasp_count, model.object_count))
         return self._catalog
 
+    def _size(self) -> tuple[int, int]:
+        return self._names()[3]
+
     def grasp(self, grasp: GraspLike) -> int:
-        """A grasp id (1-33) from an id or a name as the daemon's catalog spells it."""
+        """A grasp id from an id (sent as given; the daemon judges it) or a name or
+        number as text, resolved against the daemon's catalog as `inhand` resolves it."""
+        if isinstance(grasp, bool) or not isinstance(grasp, (int, str)):
+            raise TypeError(f"a grasp is an id (int) or a name (str), not {grasp!r}")
         if isinstance(grasp, int):
             return grasp
-        key = str(grasp).strip().lower()
-        if key.isdigit():
-            return int(key)
-        found = self._names()[0].get(key) or self._names()[0].get(key.replace(" ", "-"))
+        slugs = self._names()[0]
+        key = r.grasp_key(grasp)
+        found = (key if 1 <= key <= len(slugs) else None) if isinstance(key, int) else slugs.get(key)
         if found is None:
-            raise Rejected("grasp", 0, grasp, f"unknown grasp {grasp!r}: give an id 1-33 or a name from `inhand grasps`")
+            raise Rejected("grasp", 0, grasp, r.unknown_grasp(grasp, len(slugs)))
         return found
 
     def object(self, obj: ObjectLike) -> int:
-        """An object class index from an index, a class or member name, or
-        `(diameter_mm, length_mm)` (classified by the daemon)."""
+        """An object class index from an index (sent as given), a class or member name,
+        or `(diameter_mm, length_mm)` (classified by the daemon)."""
         if isinstance(obj, tuple):
+            if len(obj) != 2:
+                raise TypeError(f"an object given by its dimensions is (diameter_mm, length_mm), not {obj!r}")
             return self.classify(*obj).object
+        if isinstance(obj, bool) or not isinstance(obj, (int, str)):
+            raise TypeError(f"an object is a class index (int), a name (str) or (diameter_mm, length_mm), not {obj!r}")
         if isinstance(obj, int):
             return obj
-        found = self._names()[1].get(str(obj).strip().lower())
+        _, objects, classes, _ = self._names()
+        key = r.object_key(obj)
+        found = None if key is None else objects.get(key)
         if found is None:
-            raise Rejected("object", 0, obj, f"unknown object {obj!r}: give a class or member from `inhand objects`")
+            raise Rejected("object", 0, obj, r.unknown_object(obj, classes))
         return found
 
     # Calls ---------------------------------------------------------------------------
@@ -329,34 +356,52 @@ class Client:
         horizon: int | None = None,
         policy: str = "model",
     ) -> Answer:
-        """The most likely grasp sequence from `start` to `task` (with `alternatives` > 0,
-        a list of up to that many plans, best first)."""
+        """The most likely grasp sequence from `start` to `task` (a `Plan`); with
+        `alternatives` k > 0, a list of up to k plans, best first.
+
+        `exclude` lists transitions found infeasible (pairs of grasps), `avoid` grasps
+        not to pass through, `horizon` the most transitions (None: the daemon's),
+        `policy` "model" or "demonstrated" (the policy learned from demonstrations).
+        Raises `Rejected` naming the field at fault.
+
+        >>> client.plan("test tube", 8, "fixed-hook").value.grasps   # doctest: +SKIP
+        [8, 6, 22, 2, 15]
+        """
+        if policy not in ("model", "demonstrated"):
+            raise Rejected("policy", 0, policy, f"policy '{policy}' is not model or demonstrated")
         sent = {
             "object": self.object(object),
             "from": self.grasp(start),
             "to": self.grasp(task),
             "excluded": [(self.grasp(a), self.grasp(b)) for a, b in exclude],
             "avoided": [self.grasp(g) for g in avoid],
-            "horizon": horizon or 0,
+            "horizon": horizon,
             "alternatives": alternatives,
+            "policy": policy,
         }
-        if policy not in ("model", "demonstrated"):
-            raise Rejected("policy", 0, policy, f"policy {policy!r}: 'model' or 'demonstrated'")
-        if len(sent["excluded"]) > 16 or len(sent["avoided"]) > 16:
-            raise Rejected("excluded" if len(sent["excluded"]) > 16 else "avoided", 16, None, "at most 16 per request")
+        words = [sent["object"], sent["from"], sent["to"], horizon or 0, alternatives, *sent["avoided"]]
+        words += [g for pair in sent["excluded"] for g in pair]
+        fits = (
+            len(sent["excluded"]) <= r.MAX_EXCLUDED
+            and len(sent["avoided"]) <= r.MAX_AVOIDED
+            and 0 <= alternatives <= r.MAX_ALTERNATIVES
+            and horizon != 0
+            and all(isinstance(x, int) and 0 <= x < _U32 for x in words)
+        )
+        self._precheck("plan", sent, fits)
 
-        def fill(r: w.WirePlanRequest) -> None:
-            r.object, r.from_, r.to = sent["object"], sent["from"], sent["to"]
-            r.horizon, r.alternatives = sent["horizon"], alternatives
-            r.policy = 1 if policy == "demonstrated" else 0
-            r.excluded_count, r.avoided_count = len(sent["excluded"]), len(sent["avoided"])
+        def fill(q: w.WirePlanRequest) -> None:
+            q.object, q.from_, q.to = sent["object"], sent["from"], sent["to"]
+            q.horizon, q.alternatives = horizon or 0, alternatives
+            q.policy = 1 if policy == "demonstrated" else 0
+            q.excluded_count, q.avoided_count = len(sent["excluded"]), len(sent["avoided"])
             for i, (a, b) in enumerate(sent["excluded"]):
-                r.excluded[i][0], r.excluded[i][1] = a, b
+                q.excluded[i][0], q.excluded[i][1] = a, b
             for i, g in enumerate(sent["avoided"]):
-                r.avoided[i] = g
+                q.avoided[i] = g
 
         answer = self._call("plan", fill)
-        self._check(answer, sent)
+        self._check(answer, "plan", sent)
         plans = [_plan(p) for p in answer.plans[: answer.plan_count]]
         value: object = plans if alternatives else plans[0]
         return Answer(value, answer.header.generation)
@@ -369,94 +414,108 @@ class Client:
         method: str = "quality-first",
         parameter: float | None = None,
     ) -> Answer:
-        """Ranks candidate initial grasps for `task`, best first. A candidate is a grasp,
-        a `(grasp, quality)` or `(grasp, quality, id)` tuple, or an object with `grasp`,
-        `quality` and `id` attributes (quality and id may be None). `parameter` is the
-        method's threshold (quality-first 0.5, relevance-first 0.1) or quality weight
-        (weighted 0.5)."""
+        """Ranks candidate initial grasps for `task`, best first (a list of `Ranked`).
+
+        A candidate is a grasp, a `(grasp, quality)` or `(grasp, quality, id)` tuple, or
+        an object with `grasp`, `quality` and `id` attributes (quality and id may be
+        None; quality in [0, 1], id an unsigned 64-bit integer echoed back).
+        `parameter` is the method's threshold (quality-first 0.5, relevance-first 0.1)
+        or quality weight (weighted 0.5).
+
+        >>> best = client.rank("pen", "tripod", [(8, 0.9, 1), (3, 0.4, 2)]).value[0]  # doctest: +SKIP
+        """
         if method not in METHODS:
-            raise Rejected("method", 0, method, f"method {method!r}: one of {', '.join(METHODS)}")
-        code, default = METHODS[method]
+            raise Rejected("method", 0, method, f"method '{method}' is not one of {', '.join(METHODS)}")
+        code, default, _ = METHODS[method]
         parameter = default if parameter is None else float(parameter)
         entries = []
-        for c in candidates:
+        for i, c in enumerate(candidates):
             if isinstance(c, (int, str)):
-                entries.append((self.grasp(c), None, None))
+                grasp, quality, ident = c, None, None
             elif isinstance(c, tuple):
+                if not 1 <= len(c) <= 3:
+                    raise TypeError(f"candidate {i}: give (grasp, quality, id), not {c!r}")
                 grasp, quality, ident = (tuple(c) + (None, None))[:3]
-                entries.append((self.grasp(grasp), quality, ident))
             else:
-                entries.append((self.grasp(c.grasp), getattr(c, "quality", None), getattr(c, "id", None)))
-        if len(entries) > 64:
-            raise Rejected("candidate_count", 0, len(entries), f"{len(entries)} candidates; at most 64 per request")
+                grasp, quality, ident = c.grasp, getattr(c, "quality", None), getattr(c, "id", None)
+            if ident is not None and not (isinstance(ident, int) and 0 <= ident < _U64):
+                raise Rejected("candidate.has_id", i, ident, f"candidate {i}: id {ident!r} is not an integer in 0..2^64")
+            entries.append((self.grasp(grasp), None if quality is None else float(quality), ident))
         sent = {
             "object": self.object(object),
             "task": self.grasp(task),
+            "method": method,
             "parameter": parameter,
-            "candidate_grasp": [e[0] for e in entries],
-            "candidate_quality": [e[1] for e in entries],
-            "candidate_id": [e[2] for e in entries],
+            "candidates": entries,
         }
+        words = [sent["object"], sent["task"], *(e[0] for e in entries)]
+        fits = len(entries) <= r.MAX_CANDIDATES and all(0 <= x < _U32 for x in words)
+        self._precheck("rank", sent, fits)
 
-        def fill(r: w.WireRankRequest) -> None:
-            r.object, r.task, r.method, r.parameter = sent["object"], sent["task"], code, parameter
-            r.candidate_count = len(entries)
-            for slot, (grasp, quality, ident) in zip(r.candidates, entries):
+        def fill(q: w.WireRankRequest) -> None:
+            q.object, q.task, q.method, q.parameter = sent["object"], sent["task"], code, parameter
+            q.candidate_count = len(entries)
+            for slot, (grasp, quality, ident) in zip(q.candidates, entries):
                 slot.grasp = grasp
-                slot.has_quality, slot.quality = (0, 0.0) if quality is None else (1, float(quality))
-                slot.has_id, slot.id = (0, 0) if ident is None else (1, int(ident))
+                slot.has_quality, slot.quality = (0, 0.0) if quality is None else (1, quality)
+                slot.has_id, slot.id = (0, 0) if ident is None else (1, ident)
 
         answer = self._call("rank", fill)
-        self._check(answer, sent)
+        self._check(answer, "rank", sent)
         ranked = []
-        for r in answer.ranked[: answer.count]:
-            c = r.candidate
+        for e in answer.ranked[: answer.count]:
+            c = e.candidate
             ranked.append(
                 Ranked(
                     grasp=c.grasp,
                     quality=c.quality if c.has_quality else None,
                     id=c.id if c.has_id else None,
-                    selected=bool(r.selected),
-                    relevance=r.relevance,
-                    score=r.score,
-                    plan=_plan(r.plan),
+                    selected=bool(e.selected),
+                    relevance=e.relevance,
+                    score=e.score,
+                    plan=_plan(e.plan),
                 )
             )
         return Answer(ranked, answer.header.generation)
 
     def demonstrate(self, object: ObjectLike, sequence: Sequence[GraspLike]) -> int:
         """Reports the grasps a person went through (the last is the task grasp);
-        returns the first generation that includes it. A busy learner is retried."""
+        returns the first generation that includes it. A busy learner is retried until
+        the timeout, as the Rust client does."""
         grasps = [self.grasp(g) for g in sequence]
-        if len(grasps) > 33:
-            raise Rejected("grasp_count", 0, len(grasps), f"{len(grasps)} grasps; at most 33")
-        sent = {"object": self.object(object), "grasps": grasps, "grasp_count": len(grasps)}
+        sent = {"object": self.object(object), "grasps": grasps}
+        fits = len(grasps) <= r.MAX_PLAN_GRASPS and all(0 <= x < _U32 for x in [sent["object"], *grasps])
+        self._precheck("demonstration", sent, fits)
 
-        def fill(r: w.WireDemonstrationRequest) -> None:
-            r.object, r.grasp_count = sent["object"], len(grasps)
+        def fill(q: w.WireDemonstrationRequest) -> None:
+            q.object, q.grasp_count = sent["object"], len(grasps)
             for i, g in enumerate(grasps):
-                r.grasps[i] = g
+                q.grasps[i] = g
 
         return self._event("demonstration", fill, sent)
 
     def classify(self, diameter_mm: float, length_mm: float) -> Classification:
-        """The object class of a cylinder (Table 4.4's naive Bayes)."""
-        sent = {"diameter": diameter_mm, "length": length_mm}
+        """The object class of a cylinder (Table 4.4's naive Bayes): the most probable
+        class and the posterior of every class."""
+        sent = {"diameter": float(diameter_mm), "length": float(length_mm)}
 
-        def fill(r: w.WireClassifyRequest) -> None:
-            r.diameter_mm, r.length_mm = float(diameter_mm), float(length_mm)
+        def fill(q: w.WireClassifyRequest) -> None:
+            q.diameter_mm, q.length_mm = sent["diameter"], sent["length"]
 
         answer = self._call("classify", fill)
-        self._check(answer, sent)
+        self._check(answer, "classify", sent)
         return Classification(answer.class_, list(answer.posterior[: answer.class_count]))
 
     def report(self, object: ObjectLike, start: GraspLike, end: GraspLike, success: bool) -> int:
-        """Reports an executed transition; returns the first generation that includes it.
-        A busy learner is retried until the timeout, as the Rust client does."""
+        """Reports an executed transition from `start` towards `end`; returns the first
+        generation that includes it. A busy learner is retried until the timeout, as
+        the Rust client does."""
         sent = {"object": self.object(object), "from": self.grasp(start), "to": self.grasp(end), "success": success}
+        fits = all(0 <= sent[k] < _U32 for k in ("object", "from", "to"))
+        self._precheck("outcome", sent, fits)
 
-        def fill(r: w.WireOutcomeRequest) -> None:
-            r.object, r.from_, r.to, r.success = sent["object"], sent["from"], sent["to"], 1 if success else 0
+        def fill(q: w.WireOutcomeRequest) -> None:
+            q.object, q.from_, q.to, q.success = sent["object"], sent["from"], sent["to"], 1 if success else 0
 
         return self._event("outcome", fill, sent)
 
@@ -465,15 +524,16 @@ class Client:
         deadline = time.monotonic() + self.timeout
         while True:
             answer = self._call(endpoint, fill)
-            if answer.header.status != _BUSY or time.monotonic() > deadline:
-                self._check(answer, sent)
+            if answer.header.status != r.BUSY_RETRY or time.monotonic() > deadline:
+                self._check(answer, endpoint, sent)
                 return answer.header.generation
+            self.busy_retries += 1
             time.sleep(0.001)
 
     def model(self) -> Answer:
         """The learned transition model ([`Model`]) and its generation."""
-        answer = self._call("model", lambda r: None)
-        self._check(answer, {})
+        answer = self._call("model", lambda q: None)
+        self._check(answer, "model", {})
         objects, grasps = answer.object_count, answer.grasp_count
         model = Model(
             generation=answer.header.generation,
@@ -489,8 +549,8 @@ class Client:
 
     def stats(self) -> Stats:
         """The daemon's generation, uptime, counters."""
-        answer = self._call("stats", lambda r: None)
-        self._check(answer, {})
+        answer = self._call("stats", lambda q: None)
+        self._check(answer, "stats", {})
         return Stats(
             generation=answer.header.generation,
             pid=answer.pid,

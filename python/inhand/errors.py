@@ -2,15 +2,6 @@
 
 from __future__ import annotations
 
-#: Field codes of the wire contract (`schemas/src/codes.rs`, `mod field`), by name.
-FIELD_NAMES = {
-    0: "none", 1: "version", 2: "object", 3: "from", 4: "to", 5: "horizon", 6: "alternatives",
-    7: "excluded_count", 8: "excluded", 9: "avoided_count", 10: "avoided", 11: "method",
-    12: "parameter", 13: "candidate_count", 14: "candidate_grasp", 15: "candidate_quality",
-    16: "candidate_id", 17: "diameter", 18: "length", 19: "success", 20: "reserved",
-    21: "policy", 22: "grasp_count", 23: "grasps",
-}
-
 
 class InhandError(Exception):
     """Any failure of a call to the daemon."""
@@ -37,7 +28,10 @@ class Busy(InhandError):
 
 
 class Rejected(InhandError):
-    """The daemon refused the request: the field at fault, the value sent, the reason."""
+    """A request refused, by the daemon or before sending: `field` is the wire field at
+    fault (`"to"`, `"candidate.quality"`, `"grasps"`; `"grasp"` or `"object"` for a
+    name that names nothing), `index` its entry in a list field, `value` what was sent
+    there, and the message the Rust client's sentence for the same request."""
 
     def __init__(self, field: str, index: int, value: object, reason: str) -> None:
         self.field = field

@@ -27,19 +27,25 @@ def binary(name: str) -> Path:
 class Daemon:
     """A running inhandd on its own prefix and state directory."""
 
-    def __init__(self, tmp: Path) -> None:
+    def __init__(self, tmp: Path, config: str = "") -> None:
         global _counter
         _counter += 1
         self.prefix = f"inhand-pytest-{os.getpid()}-{_counter}"
+        tmp.mkdir(parents=True, exist_ok=True)
         self.state = tmp / "state"
         self.log = tmp / "inhandd.log"
+        self.config = tmp / "inhandd.toml"
+        self.config.write_text(config)
         self.process: subprocess.Popen | None = None
         self.start()
 
     def start(self) -> None:
         with open(self.log, "ab") as log:
             self.process = subprocess.Popen(
-                [str(binary("inhandd")), "--service-prefix", self.prefix, "--state-dir", str(self.state), "--mode", "adaptive"],
+                [
+                    str(binary("inhandd")), "--config", str(self.config), "--service-prefix", self.prefix,
+                    "--state-dir", str(self.state), "--mode", "adaptive",
+                ],
                 stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=log,
             )
         deadline = time.monotonic() + 30
@@ -69,5 +75,36 @@ def daemon():
         d = Daemon(Path(tmp))
         try:
             yield d
+        finally:
+            d.stop()
+
+
+@pytest.fixture
+def start_daemon():
+    """Starts daemons with a given configuration (TOML text); all stop after the test."""
+    with tempfile.TemporaryDirectory() as tmp:
+        started: list[Daemon] = []
+
+        def start(config: str = "") -> Daemon:
+            d = Daemon(Path(tmp) / str(len(started)), config)
+            started.append(d)
+            return d
+
+        try:
+            yield start
+        finally:
+            for d in started:
+                d.stop()
+
+
+@pytest.fixture(scope="module")
+def daemon_client():
+    """One client of one daemon shared by a module's tests (for many small lookups)."""
+    import inhand
+
+    with tempfile.TemporaryDirectory() as tmp:
+        d = Daemon(Path(tmp))
+        try:
+            yield inhand.Client(d.prefix)
         finally:
             d.stop()

@@ -105,9 +105,11 @@ pub mod field {
     pub const GRASP_COUNT: u32 = 22;
     /// A demonstration's grasp (`bad_index` says which).
     pub const GRASPS: u32 = 23;
+    /// Number of field codes.
+    pub const COUNT: usize = 24;
     /// A short name for a field code.
     pub fn name(code: u32) -> &'static str {
-        const NAMES: [&str; 24] = [
+        const NAMES: [&str; COUNT] = [
             "none",
             "version",
             "object",
