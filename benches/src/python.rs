@@ -1,41 +1,97 @@
-//! The seed's planner in plain Python (`benches/python/seed_planner.py`), timed per
-//! plan by Python itself: how fast the thesis's own implementation answers.
+//! Python, timed per call by Python itself: the seed's planner in plain Python
+//! (`benches/python/seed_planner.py`, how fast the thesis's own implementation
+//! answers), and the `inhand` package over shared memory (`client_bench.py`, the
+//! shm-python rows).
+//!
+//! The interpreter is `$INHAND_PYTHON`, else `python3`; the package is the
+//! repository's own `python/` tree (put first on `PYTHONPATH`), so only its
+//! dependency, PyPI's `iceoryx2`, has to be installed.
 
 use crate::measure::new_histogram;
 use hdrhistogram::Histogram;
+use std::path::PathBuf;
 use std::process::Command;
 
-/// The seed's planner in plain Python, timed per plan by Python itself.
-pub fn python_seed(iterations: u64) -> Result<Histogram<u64>, String> {
-    let script = [
-        "benches/python/seed_planner.py",
-        "../benches/python/seed_planner.py",
-    ]
-    .into_iter()
-    .map(std::path::PathBuf::from)
-    .find(|p| p.exists())
-    .or_else(|| {
-        let exe = std::env::current_exe().ok()?;
-        let root = exe.ancestors().nth(3)?;
-        Some(root.join("benches/python/seed_planner.py")).filter(|p| p.exists())
-    })
-    .ok_or("python-seed skipped: benches/python/seed_planner.py not found (run from the repository)")?;
-    let out = Command::new("python3")
-        .arg(&script)
-        .arg(iterations.to_string())
-        .output()
-        .map_err(|_| "python-seed skipped: no python3 on this machine".to_string())?;
-    if !out.status.success() {
-        return Err(format!(
-            "python-seed failed: {}",
-            String::from_utf8_lossy(&out.stderr).trim()
-        ));
+/// A path of the repository, from the working directory or from the binary's place
+/// in `target/<profile>/`.
+fn repo_path(relative: &str) -> Option<PathBuf> {
+    [PathBuf::from(relative), PathBuf::from("..").join(relative)]
+        .into_iter()
+        .find(|p| p.exists())
+        .or_else(|| {
+            let exe = std::env::current_exe().ok()?;
+            let root = exe.ancestors().nth(3)?;
+            Some(root.join(relative)).filter(|p| p.exists())
+        })
+}
+
+fn interpreter() -> String {
+    std::env::var("INHAND_PYTHON").unwrap_or_else(|_| "python3".into())
+}
+
+/// Runs a bench script that prints its samples (ns) as a JSON list.
+fn samples(row: &str, script: &str, args: &[String]) -> Result<Histogram<u64>, String> {
+    let script = repo_path(script)
+        .ok_or_else(|| format!("{row} skipped: {script} not found (run from the repository)"))?;
+    let python = interpreter();
+    let mut command = Command::new(&python);
+    command.arg(&script).args(args);
+    if let Some(package) = repo_path("python/inhand") {
+        let tree = package.parent().unwrap_or(&package).to_path_buf();
+        let path = std::env::var_os("PYTHONPATH").unwrap_or_default();
+        let joined = std::env::join_paths(std::iter::once(tree).chain(std::env::split_paths(&path)))
+            .map_err(|e| format!("{row}: PYTHONPATH: {e}"))?;
+        command.env("PYTHONPATH", joined);
     }
-    let samples: Vec<u64> =
-        serde_json::from_slice(&out.stdout).map_err(|e| format!("python-seed output: {e}"))?;
+    let out = command
+        .output()
+        .map_err(|_| format!("{row} skipped: no {python} on this machine (set INHAND_PYTHON)"))?;
+    if !out.status.success() {
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        if stderr.contains("No module named 'iceoryx2'") {
+            return Err(format!(
+                "{row} skipped: {python} has no iceoryx2 (`pip install ./python` or \
+                 `pip install iceoryx2==0.10.*`, or set INHAND_PYTHON to a Python that has it)"
+            ));
+        }
+        let last = stderr.trim().lines().last().unwrap_or("").to_string();
+        return Err(format!("{row} failed: {last}"));
+    }
+    let samples: Vec<u64> = serde_json::from_slice(&out.stdout).map_err(|e| format!("{row} output: {e}"))?;
     let mut hist = new_histogram();
     for ns in samples {
         hist.saturating_record(ns);
     }
     Ok(hist)
+}
+
+/// The seed's planner in plain Python, timed per plan by Python itself.
+pub fn python_seed(iterations: u64) -> Result<Histogram<u64>, String> {
+    samples(
+        "python-seed",
+        "benches/python/seed_planner.py",
+        &[iterations.to_string()],
+    )
+}
+
+/// `query` (plan or rank16) from a Python process through the `inhand` package,
+/// against the daemon at `prefix`, waiting for answers as `wait` says (spin or event).
+pub fn python_client(
+    prefix: &str,
+    query: &str,
+    wait: &str,
+    warmup: u64,
+    iterations: u64,
+) -> Result<Histogram<u64>, String> {
+    samples(
+        &format!("shm-python-{wait}"),
+        "benches/python/client_bench.py",
+        &[
+            prefix.to_string(),
+            query.to_string(),
+            wait.to_string(),
+            warmup.to_string(),
+            iterations.to_string(),
+        ],
+    )
 }

@@ -5,7 +5,7 @@ use crate::inproc::measure_inproc;
 use crate::measure::{QUERIES, Row};
 use crate::pingpong::measure_pingpong;
 use crate::processes::{sibling, spawn_helper, wait_for_daemon};
-use crate::python::python_seed;
+use crate::python::{python_client, python_seed};
 use crate::shm::{daemon_figures, event_stream, freshness, load_variant, measure_shm};
 use crate::uds::measure_uds;
 use inhand_cli::output::{Failure, progress_bar, write};
@@ -17,6 +17,14 @@ use std::os::unix::net::UnixStream;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
+
+/// The shm-python rows: query and wait.
+const PYTHON_ROWS: [(&str, &str); 4] = [
+    ("plan", "spin"),
+    ("rank16", "spin"),
+    ("plan", "event"),
+    ("rank16", "event"),
+];
 
 /// Settings of a benchmark run.
 pub struct BenchOptions {
@@ -61,6 +69,7 @@ pub fn run(options: &BenchOptions, json_out: bool) -> Result<(), Failure> {
     } else {
         QUERIES.len() + 4
     } + QUERIES.len()
+        + PYTHON_ROWS.len()
         + 3;
     let bar = progress_bar(steps as u64, json_out);
     let say = |what: &str| {
@@ -118,6 +127,27 @@ pub fn run(options: &BenchOptions, json_out: bool) -> Result<(), Failure> {
                 events_per_s: 0,
                 hist,
             });
+        }
+        // From Python, through the package, against the daemon on its default mode
+        // (the one measured when not spawning).
+        if mode == "adaptive" || !options.spawn {
+            let python_iterations = (iterations / 5).max(1_000);
+            for (query, wait) in PYTHON_ROWS {
+                say(&format!("{query} from Python, {wait} wait"));
+                match python_client(&prefix, query, wait, warmup / 5, python_iterations) {
+                    Ok(hist) => rows.push(Row {
+                        query: query.into(),
+                        transport: format!("shm-python-{wait}"),
+                        clients: 1,
+                        events_per_s: 0,
+                        hist,
+                    }),
+                    Err(note) => {
+                        notes.push(note);
+                        break;
+                    }
+                }
+            }
         }
         // Load variants of the plan query: N client processes, and a background
         // stream of outcome events.
@@ -284,7 +314,7 @@ fn table(doc: &Value) -> String {
             .and_then(|r| r["p50_us"].as_f64())
     };
     let mut out = format!(
-        "machine: {} cpus, {}\n{:<13} {:<14} {:>7} {:>6} {:>8} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>7} {:>7}\n",
+        "machine: {} cpus, {}\n{:<13} {:<16} {:>7} {:>6} {:>8} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>7} {:>7}\n",
         doc["machine"]["cpus"],
         doc["machine"]["model"].as_str().unwrap_or(""),
         "query",
@@ -308,7 +338,7 @@ fn table(doc: &Value) -> String {
             _ => "-".into(),
         };
         out.push_str(&format!(
-            "{:<13} {:<14} {:>7} {:>6} {:>8} {:>9.2} {:>9.2} {:>9.2} {:>9.2} {:>9.2} {:>9.2} {:>7} {:>7}\n",
+            "{:<13} {:<16} {:>7} {:>6} {:>8} {:>9.2} {:>9.2} {:>9.2} {:>9.2} {:>9.2} {:>9.2} {:>7} {:>7}\n",
             q,
             r["transport"].as_str().unwrap_or(""),
             r["clients"].as_u64().unwrap_or(0),

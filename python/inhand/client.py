@@ -4,54 +4,21 @@ place into the loaned shared-memory sample and answers read in place."""
 from __future__ import annotations
 
 import ctypes
+import operator
+import struct
 import time
-from dataclasses import dataclass, field
 from typing import Sequence, Union
 
 import iceoryx2 as iox
 
 from . import _refusals as r
+from . import _views as v
 from . import _wire as w
 from .errors import Busy, InhandError, Rejected, Timeout, Unavailable
+from .results import Answer, Classification, Model, Plan, Ranked, Stats, cube
 
 GraspLike = Union[int, str]
 ObjectLike = Union[int, str, tuple]
-
-
-@dataclass(frozen=True)
-class Plan:
-    """A grasp sequence and its success probability (an unreachable task: no grasps)."""
-
-    grasps: list[int]
-    probability: float
-    step_probabilities: list[float] = field(default_factory=list)
-
-    @property
-    def reachable(self) -> bool:
-        """Whether the task grasp is reached within the horizon."""
-        return bool(self.grasps)
-
-
-@dataclass(frozen=True)
-class Answer:
-    """A value and the model generation it was computed on."""
-
-    value: object
-    generation: int
-
-
-@dataclass(frozen=True)
-class Ranked:
-    """One ranked candidate: what was sent, its relevance (the success probability of
-    reaching the task from it), its merged score and its plan."""
-
-    grasp: int
-    quality: float | None
-    id: int | None
-    selected: bool
-    relevance: float
-    score: float
-    plan: Plan
 
 
 #: Merge methods (`schemas/src/codes.rs`, `mod method`): wire code, default parameter
@@ -60,65 +27,15 @@ METHODS = r.METHODS
 
 _U32 = 2**32
 _U64 = 2**64
+_CANDIDATE_SIZE = v.CANDIDATE.size
 
 
-@dataclass(frozen=True)
-class Classification:
-    """The most probable object class and the posterior of every class."""
-
-    object: int
-    posterior: list[float]
+class _NotPlain(Exception):
+    """A ranking's candidates are not all (grasp id, quality, id) tuples."""
 
 
-@dataclass(frozen=True)
-class Stats:
-    """What the daemon reports about itself."""
-
-    generation: int
-    pid: int
-    uptime_s: float
-    events_folded: int
-    last_sequence: int
-    queue_depth: int
-    object_count: int
-    horizon: int
-    serving_mode: int
-
-
-@dataclass(frozen=True)
-class Model:
-    """The learned transition model: `p[object][from - 1][to - 1]` is the success
-    probability of the transition (the prior where nothing was learned), `attempts` and
-    `successes` the trials behind it (this robot's and imported), as nested lists, or
-    numpy arrays of shape (objects, 33, 33) when numpy is installed."""
-
-    generation: int
-    prior_weight: float
-    horizon: int
-    objects: list[str]
-    grasps: list[str]
-    p: object
-    attempts: object
-    successes: object
-
-
-def _cube(flat, objects: int, grasps: int):
-    n = objects * grasps * grasps
-    try:
-        import numpy  # optional
-
-        return numpy.array(flat[:n]).reshape(objects, grasps, grasps)
-    except ImportError:
-        return [
-            [list(flat[(m * grasps + i) * grasps : (m * grasps + i + 1) * grasps]) for i in range(grasps)]
-            for m in range(objects)
-        ]
-
-
-def _plan(p: w.WirePlan) -> Plan:
-    """A plan as the wire carries it (`grasp_count` grasps, one step probability per
-    transition)."""
-    return Plan(list(p.grasps[: p.grasp_count]), p.probability, list(p.step_p[: max(p.grasp_count - 1, 0)]))
+def _nothing(mem) -> None:
+    """The fill of a request with no fields besides its header."""
 
 
 def _text(name: ctypes.Array) -> str:
@@ -160,6 +77,12 @@ class Client:
         self._listener_id = (0, 0)
         self._sequence = 0
         self._clients: dict[str, object] | None = None
+        # Per endpoint: the request and response as byte arrays (made once; a ctypes
+        # array type per call would cost more than the call) and the response type.
+        self._buffers = {
+            name: (ctypes.c_char * ctypes.sizeof(req), ctypes.c_char * ctypes.sizeof(resp), resp)
+            for name, (req, resp) in self._ENDPOINTS.items()
+        }
         self._node = None
         self._catalog: tuple[dict[str, int], dict[str, int], list[str], tuple[int, int]] | None = None
         #: Events answered busy and sent again by `report` and `demonstrate`.
@@ -210,26 +133,27 @@ class Client:
         value = self._listener.id.value
         self._listener_id = (value & (2**64 - 1), value >> 64)
 
-    def _call(self, endpoint: str, fill) -> ctypes.Structure:
-        """Sends one request of `endpoint`, filled in place by `fill`, and returns a copy
-        of the answer (status checked by the caller)."""
+    def _call(self, endpoint: str, fill, read=None) -> tuple[tuple, object]:
+        """Sends one request of `endpoint`, written in place in the loaned sample by
+        `fill(memory)`, and returns the answer's header (sequence, generation, status,
+        bad_field, bad_index) and, when it is OK, `read(memory)` of the answer in place
+        (by default a copy of the whole response structure)."""
         if self._clients is None:
             self._connect()
-        req_type, resp_type = self._ENDPOINTS[endpoint]
+        request_bytes, response_bytes, response_type = self._buffers[endpoint]
         self._sequence += 1
         try:
             sample = self._clients[endpoint].loan_uninit()
         except Exception as e:
             self._clients = None
             raise Unavailable(self.prefix, str(e)) from None
-        ctypes.memset(sample.payload_ptr, 0, ctypes.sizeof(req_type))
-        request = req_type.from_address(sample.payload_ptr)
-        request.header.version = w.SCHEMA_VERSION
-        request.header.sequence = self._sequence
+        mem = request_bytes.from_address(sample.payload_ptr)
+        ctypes.memset(mem, 0, ctypes.sizeof(mem))
+        v.REQUEST_HEADER.pack_into(mem, 0, w.SCHEMA_VERSION, 0, self._sequence)
         header = w.U128.from_address(sample.user_header_ptr)
         # This client's listener, to be notified after the answer; 0: it polls.
         header.lo, header.hi = self._listener_id if self._sleeps else (0, 0)
-        fill(request)
+        fill(mem)
         pending = sample.assume_init().send()
         if self._wake_daemon is not None and not self._daemon_spins:
             self._wake_daemon.notify()
@@ -240,12 +164,17 @@ class Client:
             connected = pending.is_connected
             response = pending.receive()
             if response is not None:
-                answer = resp_type.from_buffer_copy(
-                    (ctypes.c_char * ctypes.sizeof(resp_type)).from_address(response.payload_ptr)
-                )
-                if answer.header.sequence != self._sequence:
+                # Read in place while `response` holds the sample.
+                answer = response_bytes.from_address(response.payload_ptr)
+                head = v.RESPONSE_HEADER.unpack_from(answer, 0)
+                if head[0] != self._sequence:
                     raise InhandError("the daemon answered another request (sequence mismatch)")
-                return answer
+                if head[2] != r.OK:
+                    return head, None
+                try:
+                    return head, (read(answer) if read else response_type.from_buffer_copy(answer))
+                except v.Malformed as e:
+                    raise InhandError(f"malformed response from the daemon: {e}") from None
             if not connected:
                 self._clients = None
                 raise Unavailable(self.prefix, "the daemon went away")
@@ -257,13 +186,13 @@ class Client:
                 # notification (or a restart) from costing the whole timeout.
                 self._listener.timed_wait(iox.Duration.from_secs_f64(min(left, 0.05)))
 
-    def _check(self, answer: ctypes.Structure, endpoint: str, sent: dict) -> None:
+    def _check(self, head: tuple, endpoint: str, sent: dict) -> None:
         """Raises what a refused answer means; the sentence is the Rust client's."""
-        status = answer.header.status
+        _, _, status, bad_field, bad_index = head
         if status == r.OK:
             return
         if status in (r.INVALID_FIELD, r.CAPACITY_EXCEEDED, r.UNSUPPORTED_VERSION):
-            rejection = (status, answer.header.bad_field, answer.header.bad_index)
+            rejection = (status, bad_field, bad_index)
             raise self._rejected(endpoint, sent, rejection, r.sentence(endpoint, sent, rejection, self._size()))
         if status == r.BUSY_RETRY:
             raise Busy("the daemon's learner stayed busy for the whole timeout; retry later")
@@ -272,7 +201,7 @@ class Client:
             raise Unavailable(self.prefix, "the daemon is shutting down")
         if status == r.STORAGE_FAILED:
             raise InhandError("the daemon could not store the event (disk full?); it was not taken")
-        raise InhandError(r.bare((status, answer.header.bad_field, answer.header.bad_index)))
+        raise InhandError(r.bare((status, bad_field, bad_index)))
 
     @staticmethod
     def _rejected(endpoint: str, sent: dict, rejection: r.Rejection, sentence: str) -> Rejected:
@@ -298,8 +227,8 @@ class Client:
         """The daemon's catalog: grasp slugs, object keys (class and member slugs), the
         class slugs in order, and its size (grasps, objects)."""
         if self._catalog is None:
-            model = self._call("model", lambda q: None)
-            self._check(model, "model", {})
+            head, model = self._call("model", _nothing)
+            self._check(head, "model", {})
             grasps = {_text(model.grasp_slugs[i]): i + 1 for i in range(model.grasp_count)}
             classes = [_text(model.object_slugs[i]) for i in range(model.object_count)]
             objects = {slug: i for i, slug in enumerate(classes)}
@@ -390,21 +319,26 @@ class Client:
         )
         self._precheck("plan", sent, fits)
 
-        def fill(q: w.WirePlanRequest) -> None:
-            q.object, q.from_, q.to = sent["object"], sent["from"], sent["to"]
-            q.horizon, q.alternatives = horizon or 0, alternatives
-            q.policy = 1 if policy == "demonstrated" else 0
-            q.excluded_count, q.avoided_count = len(sent["excluded"]), len(sent["avoided"])
-            for i, (a, b) in enumerate(sent["excluded"]):
-                q.excluded[i][0], q.excluded[i][1] = a, b
-            for i, g in enumerate(sent["avoided"]):
-                q.avoided[i] = g
+        excluded, avoided = sent["excluded"], sent["avoided"]
 
-        answer = self._call("plan", fill)
-        self._check(answer, "plan", sent)
-        plans = [_plan(p) for p in answer.plans[: answer.plan_count]]
-        value: object = plans if alternatives else plans[0]
-        return Answer(value, answer.header.generation)
+        def fill(mem) -> None:
+            v.PLAN_REQUEST.pack_into(
+                mem, v.PLAN_REQUEST_AT, sent["object"], sent["from"], sent["to"], horizon or 0, alternatives,
+                len(excluded), len(avoided), 1 if policy == "demonstrated" else 0,
+            )
+            if excluded or avoided:
+                q = w.WirePlanRequest.from_buffer(mem)
+                for i, (a, b) in enumerate(excluded):
+                    q.excluded[i][0], q.excluded[i][1] = a, b
+                for i, g in enumerate(avoided):
+                    q.avoided[i] = g
+
+        head, found = self._call("plan", fill, v.plans)
+        self._check(head, "plan", sent)
+        plans = found
+        if not alternatives and len(plans) != 1:
+            raise InhandError(f"malformed response from the daemon: {len(plans)} plans for one query")
+        return Answer(plans if alternatives else plans[0], head[1])
 
     def rank(
         self,
@@ -428,55 +362,82 @@ class Client:
             raise Rejected("method", 0, method, f"method '{method}' is not one of {', '.join(METHODS)}")
         code, default, _ = METHODS[method]
         parameter = default if parameter is None else float(parameter)
+        if not isinstance(candidates, (list, tuple)):
+            candidates = list(candidates)
+        obj, task_id = self.object(object), self.grasp(task)
+        n = len(candidates)
+        if n > r.MAX_CANDIDATES or not (0 <= obj < _U32 and 0 <= task_id < _U32):
+            self._rank_slowly(obj, task_id, method, parameter, candidates)  # raises the refusal
+
+        def fill(mem) -> None:
+            v.RANK_REQUEST.pack_into(mem, v.RANK_REQUEST_AT, obj, task_id, code, n, parameter)
+            # The common case, (grasp id, quality, id) tuples, packed as given: struct
+            # refuses what does not fit the wire, and the slow path says why.
+            pack, at = v.CANDIDATE.pack_into, v.CANDIDATES_AT
+            for c in candidates:
+                if type(c) is not tuple or len(c) != 3 or type(c[0]) is not int:
+                    raise _NotPlain
+                grasp, quality, ident = c
+                none_q, none_id = quality is None, ident is None
+                pack(mem, at, grasp, not none_q, 0.0 if none_q else quality, 0 if none_id else ident, not none_id)
+                at += _CANDIDATE_SIZE
+
+        try:
+            head, found = self._call("rank", fill, v.ranked)
+        except (_NotPlain, struct.error, TypeError):
+            head, found = self._rank_slowly(obj, task_id, method, parameter, candidates)
+        if head[2] != r.OK:
+            self._check(head, "rank", self._rank_sent(obj, task_id, method, parameter, candidates))
+        if len(found) != n:
+            raise InhandError("malformed response from the daemon: another number of ranked candidates than sent")
+        return Answer(found, head[1])
+
+    def _rank_sent(self, obj: int, task: int, method: str, parameter: float, candidates: Sequence) -> dict:
+        """What a ranking sends, each candidate as (grasp id, quality, id), checked."""
         entries = []
         for i, c in enumerate(candidates):
-            if isinstance(c, (int, str)):
-                grasp, quality, ident = c, None, None
-            elif isinstance(c, tuple):
-                if not 1 <= len(c) <= 3:
-                    raise TypeError(f"candidate {i}: give (grasp, quality, id), not {c!r}")
-                grasp, quality, ident = (tuple(c) + (None, None))[:3]
-            else:
-                grasp, quality, ident = c.grasp, getattr(c, "quality", None), getattr(c, "id", None)
-            if ident is not None and not (isinstance(ident, int) and 0 <= ident < _U64):
-                raise Rejected("candidate.has_id", i, ident, f"candidate {i}: id {ident!r} is not an integer in 0..2^64")
-            entries.append((self.grasp(grasp), None if quality is None else float(quality), ident))
-        sent = {
-            "object": self.object(object),
-            "task": self.grasp(task),
-            "method": method,
-            "parameter": parameter,
-            "candidates": entries,
-        }
-        words = [sent["object"], sent["task"], *(e[0] for e in entries)]
-        fits = len(entries) <= r.MAX_CANDIDATES and all(0 <= x < _U32 for x in words)
+            grasp, quality, ident = self._candidate(i, c)
+            if ident is not None:
+                try:
+                    ident = operator.index(ident)  # ints, and numpy's
+                except TypeError:
+                    pass
+                if type(ident) is not int or not 0 <= ident < _U64:
+                    raise Rejected(
+                        "candidate.has_id", i, ident, f"candidate {i}: id {ident!r} is not an integer in 0..2^64"
+                    )
+            entries.append((grasp, None if quality is None else float(quality), ident))
+        return {"object": obj, "task": task, "method": method, "parameter": parameter, "candidates": entries}
+
+    def _rank_slowly(self, obj: int, task: int, method: str, parameter: float, candidates: Sequence) -> tuple:
+        """A ranking whose candidates are not all plain tuples, or that the wire cannot
+        carry: each candidate converted and checked, then sent."""
+        sent = self._rank_sent(obj, task, method, parameter, candidates)
+        entries = sent["candidates"]
+        fits = len(entries) <= r.MAX_CANDIDATES and all(0 <= x < _U32 for x in (obj, task, *(e[0] for e in entries)))
         self._precheck("rank", sent, fits)
+        code = METHODS[method][0]
 
-        def fill(q: w.WireRankRequest) -> None:
-            q.object, q.task, q.method, q.parameter = sent["object"], sent["task"], code, parameter
-            q.candidate_count = len(entries)
-            for slot, (grasp, quality, ident) in zip(q.candidates, entries):
-                slot.grasp = grasp
-                slot.has_quality, slot.quality = (0, 0.0) if quality is None else (1, quality)
-                slot.has_id, slot.id = (0, 0) if ident is None else (1, ident)
-
-        answer = self._call("rank", fill)
-        self._check(answer, "rank", sent)
-        ranked = []
-        for e in answer.ranked[: answer.count]:
-            c = e.candidate
-            ranked.append(
-                Ranked(
-                    grasp=c.grasp,
-                    quality=c.quality if c.has_quality else None,
-                    id=c.id if c.has_id else None,
-                    selected=bool(e.selected),
-                    relevance=e.relevance,
-                    score=e.score,
-                    plan=_plan(e.plan),
+        def fill(mem) -> None:
+            v.RANK_REQUEST.pack_into(mem, v.RANK_REQUEST_AT, obj, task, code, len(entries), parameter)
+            for k, (grasp, quality, ident) in enumerate(entries):
+                v.CANDIDATE.pack_into(
+                    mem, v.CANDIDATES_AT + k * _CANDIDATE_SIZE, grasp, quality is not None,
+                    0.0 if quality is None else quality, 0 if ident is None else ident, ident is not None,
                 )
-            )
-        return Answer(ranked, answer.header.generation)
+
+        return self._call("rank", fill, v.ranked)
+
+    def _candidate(self, i: int, c: object) -> tuple:
+        """A candidate as (grasp id, quality, id), from any of the forms `rank` takes."""
+        if isinstance(c, (int, str)):
+            return self.grasp(c), None, None
+        if isinstance(c, tuple):
+            if not 1 <= len(c) <= 3:
+                raise TypeError(f"candidate {i}: give (grasp, quality, id), not {c!r}")
+            grasp, quality, ident = (tuple(c) + (None, None))[:3]
+            return self.grasp(grasp), quality, ident
+        return self.grasp(c.grasp), getattr(c, "quality", None), getattr(c, "id", None)
 
     def demonstrate(self, object: ObjectLike, sequence: Sequence[GraspLike]) -> int:
         """Reports the grasps a person went through (the last is the task grasp);
@@ -487,7 +448,8 @@ class Client:
         fits = len(grasps) <= r.MAX_PLAN_GRASPS and all(0 <= x < _U32 for x in [sent["object"], *grasps])
         self._precheck("demonstration", sent, fits)
 
-        def fill(q: w.WireDemonstrationRequest) -> None:
+        def fill(mem) -> None:
+            q = w.WireDemonstrationRequest.from_buffer(mem)
             q.object, q.grasp_count = sent["object"], len(grasps)
             for i, g in enumerate(grasps):
                 q.grasps[i] = g
@@ -499,11 +461,12 @@ class Client:
         class and the posterior of every class."""
         sent = {"diameter": float(diameter_mm), "length": float(length_mm)}
 
-        def fill(q: w.WireClassifyRequest) -> None:
+        def fill(mem) -> None:
+            q = w.WireClassifyRequest.from_buffer(mem)
             q.diameter_mm, q.length_mm = sent["diameter"], sent["length"]
 
-        answer = self._call("classify", fill)
-        self._check(answer, "classify", sent)
+        head, answer = self._call("classify", fill)
+        self._check(head, "classify", sent)
         return Classification(answer.class_, list(answer.posterior[: answer.class_count]))
 
     def report(self, object: ObjectLike, start: GraspLike, end: GraspLike, success: bool) -> int:
@@ -514,7 +477,8 @@ class Client:
         fits = all(0 <= sent[k] < _U32 for k in ("object", "from", "to"))
         self._precheck("outcome", sent, fits)
 
-        def fill(q: w.WireOutcomeRequest) -> None:
+        def fill(mem) -> None:
+            q = w.WireOutcomeRequest.from_buffer(mem)
             q.object, q.from_, q.to, q.success = sent["object"], sent["from"], sent["to"], 1 if success else 0
 
         return self._event("outcome", fill, sent)
@@ -523,36 +487,36 @@ class Client:
         """Sends an event, retrying while the learner is busy, until the timeout."""
         deadline = time.monotonic() + self.timeout
         while True:
-            answer = self._call(endpoint, fill)
-            if answer.header.status != r.BUSY_RETRY or time.monotonic() > deadline:
-                self._check(answer, endpoint, sent)
-                return answer.header.generation
+            head, _ = self._call(endpoint, fill)
+            if head[2] != r.BUSY_RETRY or time.monotonic() > deadline:
+                self._check(head, endpoint, sent)
+                return head[1]
             self.busy_retries += 1
             time.sleep(0.001)
 
     def model(self) -> Answer:
         """The learned transition model ([`Model`]) and its generation."""
-        answer = self._call("model", lambda q: None)
-        self._check(answer, "model", {})
+        head, answer = self._call("model", _nothing)
+        self._check(head, "model", {})
         objects, grasps = answer.object_count, answer.grasp_count
         model = Model(
-            generation=answer.header.generation,
+            generation=head[1],
             prior_weight=answer.prior_weight,
             horizon=answer.horizon,
             objects=[_text(answer.object_slugs[i]) for i in range(objects)],
             grasps=[_text(answer.grasp_slugs[i]) for i in range(grasps)],
-            p=_cube(answer.p, objects, grasps),
-            attempts=_cube(answer.attempts, objects, grasps),
-            successes=_cube(answer.successes, objects, grasps),
+            p=cube(answer.p, objects, grasps),
+            attempts=cube(answer.attempts, objects, grasps),
+            successes=cube(answer.successes, objects, grasps),
         )
-        return Answer(model, answer.header.generation)
+        return Answer(model, head[1])
 
     def stats(self) -> Stats:
         """The daemon's generation, uptime, counters."""
-        answer = self._call("stats", lambda q: None)
-        self._check(answer, "stats", {})
+        head, answer = self._call("stats", _nothing)
+        self._check(head, "stats", {})
         return Stats(
-            generation=answer.header.generation,
+            generation=head[1],
             pid=answer.pid,
             uptime_s=answer.uptime_ns / 1e9,
             events_folded=answer.events_folded,

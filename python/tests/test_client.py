@@ -118,6 +118,12 @@ def test_rankings_equal_the_offline_planners(daemon):
         ], (obj, task, candidates, method)
         assert [r.relevance for r in got] == [e["relevance"] for e in expected]
         assert [r.score for r in got] == [e["score"] for e in expected]
+        # (grasp id, quality, id) tuples take the fast path and must agree.
+        plain = client.rank(obj, task, [(g, q, i) for i, (g, q) in enumerate(candidates)], method=method).value
+        assert [(r.grasp, r.quality, r.plan, r.relevance, r.score) for r in plain] == [
+            (r.grasp, r.quality, r.plan, r.relevance, r.score) for r in got
+        ]
+        assert [candidates[r.id] for r in plain] == [(r.grasp, r.quality) for r in plain]
 
 
 def test_candidates_as_objects_keep_their_ids(daemon):

@@ -46,6 +46,34 @@ fn the_quick_benchmark_produces_every_row() {
         python,
         "python-seed runs exactly when python3 is there"
     );
+    // The shm-python rows run exactly when the interpreter has iceoryx2 (CI's pytest
+    // runs the bench again with its virtual environment's, which has).
+    let interpreter = std::env::var("INHAND_PYTHON").unwrap_or_else(|_| "python3".into());
+    let iceoryx2 = std::process::Command::new(&interpreter)
+        .args(["-c", "import iceoryx2"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    for (q, t) in [
+        ("plan", "shm-python-spin"),
+        ("rank16", "shm-python-spin"),
+        ("plan", "shm-python-event"),
+        ("rank16", "shm-python-event"),
+    ] {
+        assert_eq!(
+            has(q, t, 1, 0),
+            iceoryx2,
+            "{q} over {t} runs exactly when {interpreter} has iceoryx2"
+        );
+    }
+    if !iceoryx2 {
+        let notes = doc["notes"].as_array().unwrap();
+        assert!(
+            notes
+                .iter()
+                .any(|n| n.as_str().unwrap().starts_with("shm-python-spin skipped")),
+            "a note says why the Python rows are missing: {notes:?}"
+        );
+    }
     for r in runs {
         for key in ["n", "mean_us", "p50_us", "p90_us", "p99_us", "p999_us", "max_us"] {
             assert!(r[key].as_f64().is_some(), "{key} in {r}");

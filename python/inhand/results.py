@@ -1,0 +1,122 @@
+"""What the client's calls return: plain typed records."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass(slots=True)
+class Plan:
+    """A grasp sequence and its success probability (an unreachable task: no grasps)."""
+
+    grasps: list[int]
+    probability: float
+    step_probabilities: list[float] = field(default_factory=list)
+
+    @property
+    def reachable(self) -> bool:
+        """Whether the task grasp is reached within the horizon."""
+        return bool(self.grasps)
+
+
+@dataclass(slots=True)
+class Answer:
+    """A value and the model generation it was computed on."""
+
+    value: object
+    generation: int
+
+
+@dataclass(slots=True, eq=False, repr=False)
+class Ranked:
+    """One ranked candidate: what was sent (grasp, quality, id), whether the method
+    selected it, its relevance (the success probability of reaching the task from it),
+    its merged score and its `plan`.
+
+    The plan is decoded from the answer when first read: most callers read the best
+    candidate's only, and decoding all of them would cost more than the round trip.
+    """
+
+    grasp: int
+    quality: float | None
+    id: int | None
+    selected: bool
+    relevance: float
+    score: float
+    _answer: bytes
+    _at: int
+    _plan: Plan | None = None
+
+    @property
+    def plan(self) -> Plan:
+        """The most likely grasp sequence from this candidate to the task."""
+        if self._plan is None:
+            from ._views import plan_at
+
+            self._plan = plan_at(self._answer, self._at)
+        return self._plan
+
+    def _key(self) -> tuple:
+        return (self.grasp, self.quality, self.id, self.selected, self.relevance, self.score, self.plan)
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Ranked) and self._key() == other._key()
+
+    def __repr__(self) -> str:
+        return (
+            f"Ranked(grasp={self.grasp}, quality={self.quality}, id={self.id}, selected={self.selected}, "
+            f"relevance={self.relevance}, score={self.score}, plan={self.plan})"
+        )
+
+
+@dataclass(frozen=True)
+class Classification:
+    """The most probable object class and the posterior of every class."""
+
+    object: int
+    posterior: list[float]
+
+
+@dataclass(frozen=True)
+class Stats:
+    """What the daemon reports about itself."""
+
+    generation: int
+    pid: int
+    uptime_s: float
+    events_folded: int
+    last_sequence: int
+    queue_depth: int
+    object_count: int
+    horizon: int
+    serving_mode: int
+
+
+@dataclass(frozen=True)
+class Model:
+    """The learned transition model: `p[object][from - 1][to - 1]` is the success
+    probability of the transition (the prior where nothing was learned), `attempts` and
+    `successes` the trials behind it (this robot's and imported), as nested lists, or
+    numpy arrays of shape (objects, 33, 33) when numpy is installed."""
+
+    generation: int
+    prior_weight: float
+    horizon: int
+    objects: list[str]
+    grasps: list[str]
+    p: object
+    attempts: object
+    successes: object
+
+
+def cube(flat, objects: int, grasps: int):
+    n = objects * grasps * grasps
+    try:
+        import numpy  # optional
+
+        return numpy.array(flat[:n]).reshape(objects, grasps, grasps)
+    except ImportError:
+        return [
+            [list(flat[(m * grasps + i) * grasps : (m * grasps + i + 1) * grasps]) for i in range(grasps)]
+            for m in range(objects)
+        ]
