@@ -9,8 +9,9 @@ Rust client uses)::
     print(plan.grasps, plan.probability)   # [8, 6, 22, 2, 15] 0.4096...
 """
 
-from .client import METHODS, Answer, Classification, Client, Model, Plan, Ranked, Stats
+from .client import METHODS, Client
 from .errors import Busy, InhandError, Rejected, Timeout, Unavailable
+from .results import Answer, Classification, Model, Plan, Ranked, Stats
 
 __all__ = [
     "Answer",

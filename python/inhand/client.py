@@ -50,6 +50,13 @@ class Client:
     (the request-with-events pattern of PROTOCOL.md). `wait="auto"` (the default) polls
     when the daemon spins and sleeps otherwise. Calls block until answered or `timeout`
     seconds pass. After a daemon restart the next call reconnects.
+
+    Errors: `Unavailable` (no daemon on the prefix; says how to start one), `Rejected`
+    (the field, entry and value at fault, in the Rust client's words), `Busy` (the
+    learner stayed full for the whole timeout), `Timeout`. `busy_retries` counts the
+    events sent again because the learner was busy.
+
+    One client is one iceoryx2 node; use it from one thread at a time.
     """
 
     _ENDPOINTS = {
