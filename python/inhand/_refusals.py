@@ -95,9 +95,8 @@ def _grasp_ok(grasp: int, grasps: int) -> bool:
     return 1 <= grasp <= grasps
 
 
-def plan_fault(sent: dict, size: tuple[int, int]) -> Fault:
-    """`PlanRequest::check`: object, grasps, horizon, counts, each exclusion, each
-    avoided grasp. `sent["horizon"]` 0 is the planner's horizon."""
+def _ends_fault(sent: dict, size: tuple[int, int]) -> Fault:
+    """The object, then the from and to grasps, as plans and outcomes check them."""
     grasps, objects = size
     fault = _object_fault(sent["object"], objects)
     if fault:
@@ -106,6 +105,16 @@ def plan_fault(sent: dict, size: tuple[int, int]) -> Fault:
         return invalid(F_FROM), f"from grasp {sent['from']} is not in the taxonomy"
     if not _grasp_ok(sent["to"], grasps):
         return invalid(F_TO), f"to grasp {sent['to']} is not in the taxonomy"
+    return None
+
+
+def plan_fault(sent: dict, size: tuple[int, int]) -> Fault:
+    """`PlanRequest::check`: object, grasps, horizon, counts, each exclusion, each
+    avoided grasp. `sent["horizon"]` 0 is the planner's horizon."""
+    fault = _ends_fault(sent, size)
+    if fault:
+        return fault
+    grasps = size[0]
     h = sent["horizon"]
     if h is not None and not 1 <= h <= MAX_HORIZON:
         return invalid(F_HORIZON), f"horizon {h} is outside 1..={MAX_HORIZON}"
@@ -182,14 +191,9 @@ def classify_fault(sent: dict) -> Fault:
 
 def outcome_fault(sent: dict, size: tuple[int, int]) -> Fault:
     """`Outcome::check`: object, from, to, then from and to the same."""
-    grasps, objects = size
-    fault = _object_fault(sent["object"], objects)
+    fault = _ends_fault(sent, size)
     if fault:
         return fault
-    if not _grasp_ok(sent["from"], grasps):
-        return invalid(F_FROM), f"from grasp {sent['from']} is not in the taxonomy"
-    if not _grasp_ok(sent["to"], grasps):
-        return invalid(F_TO), f"to grasp {sent['to']} is not in the taxonomy"
     if sent["from"] == sent["to"]:
         return invalid(F_TO), f"from and to are both grasp {sent['from']}: staying is not a transition"
     return None
