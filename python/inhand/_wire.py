@@ -1,9 +1,9 @@
 """The wire payloads as ctypes structures, laid out as `schemas/layout.json` says.
 
-Written from that file; `tests/test_layout.py` fails when the two differ (a field
-renamed, moved or resized on the Rust side). Each structure reports its iceoryx2
-type name, which iceoryx2 compares with the daemon's along with size and alignment.
-A field named like a Python keyword gets a trailing underscore (`from_`).
+Written from that file by `tools/wire_gen.py`; `tests/test_layout.py` fails when the two
+differ (a field renamed, moved or resized on the Rust side). Each structure reports its
+iceoryx2 type name, which iceoryx2 compares with the daemon's along with size and
+alignment. A field named like a Python keyword gets a trailing underscore (`from_`).
 """
 
 from __future__ import annotations
@@ -397,10 +397,10 @@ BY_TYPE_NAME: dict[str, type[ctypes.Structure]] = {
     "inhand.PlanRequest.v1": WirePlanRequest,
     "inhand.WirePlan.v1": WirePlan,
     "inhand.PlanResponse.v1": WirePlanResponse,
-    "inhand.WireCandidate.v1": WireCandidate,
     "inhand.RankRequest.v1": WireRankRequest,
-    "inhand.WireRanked.v1": WireRanked,
+    "inhand.WireCandidate.v1": WireCandidate,
     "inhand.RankResponse.v1": WireRankResponse,
+    "inhand.WireRanked.v1": WireRanked,
     "inhand.ClassifyRequest.v1": WireClassifyRequest,
     "inhand.ClassifyResponse.v1": WireClassifyResponse,
     "inhand.OutcomeRequest.v1": WireOutcomeRequest,
@@ -410,7 +410,7 @@ BY_TYPE_NAME: dict[str, type[ctypes.Structure]] = {
     "inhand.DemonstrationsRequest.v1": WireDemonstrationsRequest,
     "inhand.DemonstrationsResponse.v1": WireDemonstrationsResponse,
     "inhand.InfoRequest.v1": WireInfoRequest,
-    "inhand.Percentiles.v1": WirePercentiles,
     "inhand.StatsResponse.v2": WireStatsResponse,
+    "inhand.Percentiles.v1": WirePercentiles,
     "inhand.ModelResponse.v2": WireModelResponse,
 }

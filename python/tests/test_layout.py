@@ -100,3 +100,13 @@ def test_a_response_out_of_range_is_malformed_not_a_crash():
     response.count = 65
     with pytest.raises(v.Malformed):
         v.ranked(response)
+
+
+def test_the_ctypes_module_is_what_the_generator_writes_from_layout_json():
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools"))
+    import wire_gen
+
+    installed = Path(_wire.__file__).read_text()
+    assert installed == wire_gen.generate(LAYOUT), "run `python tools/wire_gen.py` after a layout change"
