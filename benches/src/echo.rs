@@ -49,6 +49,7 @@ pub fn serve_echo(prefix: &str) -> Result<(), Failure> {
     // Clients open every endpoint at connect, so all must exist.
     let (outcome, model) = (port!(OutcomeEndpoint), port!(ModelEndpoint));
     let (demonstration, demonstrations) = (port!(DemonstrationEndpoint), port!(DemonstrationsEndpoint));
+    let imports = port!(ImportsEndpoint);
     let _wake = services::wake_service(&node, prefix, services::Wake::Server, settings);
     let _wake_client = services::wake_service(&node, prefix, services::Wake::Client, settings);
     let catalog = Planner::shipped().catalog_fingerprint();
@@ -83,6 +84,7 @@ pub fn serve_echo(prefix: &str) -> Result<(), Failure> {
             out.grasp_count = GRASPS as u32;
             out.policy_prior_weight = inhand_policies::DEFAULT_POLICY_PRIOR_WEIGHT;
         });
+        any |= echo::<ImportsEndpoint>(&imports, |_, _| {});
         any |= echo::<StatsEndpoint>(&stats, |_, out| {
             out.serving_mode = serving_mode::SPIN;
             out.catalog_fingerprint = catalog;

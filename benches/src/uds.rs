@@ -26,7 +26,12 @@ const UDS_CLASSIFY: u8 = 2;
 pub fn serve_uds(path: &str) -> Result<(), Failure> {
     let _ = std::fs::remove_file(path);
     let listener = UnixListener::bind(path).map_err(|e| Failure::other(format!("binding {path}: {e}")))?;
-    let generation = Arc::new(Generation::new(1, Planner::shipped(), &Ledger::default()));
+    let generation = Arc::new(Generation::new(
+        1,
+        Planner::shipped(),
+        &Ledger::default(),
+        &Default::default(),
+    ));
     for stream in listener.incoming() {
         let Ok(mut stream) = stream else { continue };
         let generation = generation.clone();

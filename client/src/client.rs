@@ -9,9 +9,10 @@ use inhand_policies::{
 use inhand_schemas::services::{self, Ipc};
 use inhand_schemas::{
     Alternatives, Catalog, ClassifyEndpoint, Cylinder, DemonstrationCall, DemonstrationEndpoint,
-    Demonstrations, DemonstrationsEndpoint, GRASPS, ModelEndpoint, ModelExport, OutcomeEndpoint, PlanCall,
-    PlanEndpoint, Policy, RankEndpoint, Ranking, Rejection, RequestHeader, StatsEndpoint, WireRequest as _,
-    WireResponse as _, WireStatsResponse, serving_mode, status, zeroed,
+    Demonstrations, DemonstrationsEndpoint, GRASPS, ImportEndpoint, Imports, ImportsEndpoint, ModelEndpoint,
+    ModelExport, OutcomeEndpoint, PlanCall, PlanEndpoint, Policy, RankEndpoint, Ranking, Rejection,
+    RequestHeader, StatsEndpoint, WireImportRequest, WireImportResponse, WireRequest as _, WireResponse as _,
+    WireStatsResponse, serving_mode, status, zeroed,
 };
 use std::time::{Duration, Instant};
 
@@ -181,8 +182,12 @@ impl Client {
         let options = self.options;
         let size = self.size();
         let result = (|| {
+            self.ports()?;
+            if let Some(ports) = self.ports.as_mut() {
+                E::open_on_first_use(ports, &self.node, &self.prefix).map_err(|_| CallError::Unavailable)?;
+            }
             let ports = self.ports()?;
-            let client = E::port(ports);
+            let client = E::port(ports).ok_or(CallError::Unavailable)?;
             let mut request = client
                 .loan_uninit()
                 .map_err(|_| CallError::Transport("cannot loan a request"))?;
@@ -374,6 +379,20 @@ impl Client {
     /// The daemon's statistics.
     pub fn stats(&mut self) -> Result<Answer<WireStatsResponse>, CallError> {
         self.call::<StatsEndpoint>(())
+    }
+
+    /// The other robots whose counts the daemon holds: the last sequence number
+    /// imported from each, and when (during this run of the daemon).
+    pub fn imports(&mut self) -> Result<Answer<Imports>, CallError> {
+        self.call::<ImportsEndpoint>(())
+    }
+
+    /// Merges another robot's counts into the daemon's model while it runs: logged
+    /// durably before the answer, and nothing added for an export already in (the
+    /// same origin with a `last` not beyond the one imported). The request is large:
+    /// build it in a `Box` (`bytemuck::Zeroable::zeroed`). A busy learner is retried.
+    pub fn import(&mut self, request: &WireImportRequest) -> Result<Answer<WireImportResponse>, CallError> {
+        self.retry_busy(|c| c.call::<ImportEndpoint>(request))
     }
 
     /// The daemon's learned model, with its catalog of names.

@@ -60,7 +60,8 @@ pub mod prelude {
         RankedCandidate, UnknownGrasp, UnknownObject, grasp_id,
     };
     pub use inhand_schemas::{
-        Alternatives, BadResponse, Catalog, Demonstrations, ModelExport, Ranking, Refusal, Rejection,
-        WireStatsResponse,
+        Alternatives, BadResponse, Catalog, Demonstrations, ImportFault, ImportedOrigin, Imports,
+        ModelExport, Ranking, Refusal, Rejection, WireImportRequest, WireImportResponse, WireStatsResponse,
+        import_request,
     };
 }

@@ -7,7 +7,7 @@ use iceoryx2::port::client::Client as ClientPort;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use inhand_schemas::services::{self, Ipc, ServiceOpenError, Wake};
-use inhand_schemas::{Call, Endpoint};
+use inhand_schemas::{Call, Endpoint, ImportEndpoint};
 
 /// The client port of endpoint `E`.
 pub type Port<E> = ClientPort<Ipc, <E as Endpoint>::Request, u128, <E as Endpoint>::Response, ()>;
@@ -17,8 +17,26 @@ const ACTIVE: usize = 1;
 
 /// Endpoints a [`crate::Client`] can call: every endpoint of the contract.
 pub trait Reach: Call + Sized {
-    /// This endpoint's port among the client's.
-    fn port(ports: &Ports) -> &Port<Self>;
+    /// This endpoint's port among the client's (`None`: not opened yet).
+    fn port(ports: &Ports) -> Option<&Port<Self>>;
+    /// Opens this endpoint's port if it is opened on first use only.
+    fn open_on_first_use(_ports: &mut Ports, _node: &Node<Ipc>, _prefix: &str) -> Result<(), ConnectError> {
+        Ok(())
+    }
+}
+
+/// Imports are opened on first use: each client port of that service maps a
+/// 272 KiB request, and only a fleet bridge sends them.
+impl Reach for ImportEndpoint {
+    fn port(ports: &Ports) -> Option<&Port<Self>> {
+        ports.import.as_ref()
+    }
+    fn open_on_first_use(ports: &mut Ports, node: &Node<Ipc>, prefix: &str) -> Result<(), ConnectError> {
+        if ports.import.is_none() {
+            ports.import = Some(client::<ImportEndpoint>(node, prefix)?);
+        }
+        Ok(())
+    }
 }
 
 fn open_error(prefix: &str, e: ServiceOpenError) -> ConnectError {
@@ -58,6 +76,7 @@ macro_rules! client_ports {
         pub struct Ports {
             $($q: Port<$qt>,)*
             $($e: Port<$et>,)*
+            import: Option<Port<ImportEndpoint>>,
             pub(crate) wake_daemon: Notifier<Ipc>,
             pub(crate) wake_me: Listener<Ipc>,
         }
@@ -68,6 +87,7 @@ macro_rules! client_ports {
                 Ok(Ports {
                     $($q: client::<$qt>(node, prefix)?,)*
                     $($e: client::<$et>(node, prefix)?,)*
+                    import: None,
                     wake_daemon: services::open_wake(node, prefix, Wake::Server)
                         .map_err(|e| open_error(prefix, e))?
                         .notifier_builder()
@@ -83,13 +103,13 @@ macro_rules! client_ports {
         }
 
         $(impl Reach for $qt {
-            fn port(ports: &Ports) -> &Port<Self> {
-                &ports.$q
+            fn port(ports: &Ports) -> Option<&Port<Self>> {
+                Some(&ports.$q)
             }
         })*
         $(impl Reach for $et {
-            fn port(ports: &Ports) -> &Port<Self> {
-                &ports.$e
+            fn port(ports: &Ports) -> Option<&Port<Self>> {
+                Some(&ports.$e)
             }
         })*
     };

@@ -7,6 +7,7 @@ use crate::error::{DaemonError, transport};
 use crate::events::{Ack, Event, EventQueue};
 use crate::generation::Generation;
 use crate::handlers::Workspace;
+use crate::imports::{ImportJob, ImportService};
 use crate::learner::Learner;
 use crate::serve::{InfoSources, Ports, RequestLoop};
 use crate::shutdown::Shutdown;
@@ -78,10 +79,12 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
     for path in &config.imports {
         imported += import(path, &mut planner, &mut ledger, &mut log, state.origin)?;
     }
+    let catalog_size = planner.catalog_size();
     let shared = Arc::new(ArcSwap::from_pointee(Generation::new(
         Generation::number_for(ledger.last_seq),
         planner,
         &ledger,
+        &Default::default(),
     )));
     let folded = Arc::new(AtomicU64::new(0));
     let last_seq = Arc::new(AtomicU64::new(ledger.last_seq));
@@ -113,8 +116,21 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
         snapshot_every: config.snapshot_every,
         unsnapshotted: recovery.replayed + imported,
         last_seq: last_seq.clone(),
+        origin: state.origin,
+        imported_at: Default::default(),
     };
-    let learner = spawn_learner(learner, event_rx, ack_tx, prefix.to_string(), settings)?;
+    // Imports go to the learner between batches; one waits at a time.
+    let (import_tx, import_rx) = crossbeam_channel::bounded::<ImportJob>(1);
+    let learner = spawn_learner(learner, event_rx, import_rx, ack_tx, prefix.to_string(), settings)?;
+    let stop_imports = Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let importer = ImportService {
+        prefix: prefix.to_string(),
+        settings,
+        own_origin: state.origin,
+        catalog_fingerprint,
+        size: catalog_size,
+    }
+    .spawn(import_tx, stop_imports.clone())?;
 
     let mut serving = RequestLoop {
         config: config.clone(),
@@ -143,7 +159,10 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
         "serving"
     );
     serving.serve(shutdown);
-    // Stop taking requests; the learner folds what it accepted, we answer those.
+    // Stop taking imports (one being merged is answered first), then events; the
+    // learner folds what it accepted, we answer those.
+    stop_imports.store(true, Ordering::Relaxed);
+    let _ = importer.join();
     serving.events.close();
     serving.drain_acks_until_learner_ends();
     let _ = learner.join();
@@ -244,6 +263,7 @@ fn restore(planner: &mut Planner, ledger: &Ledger) -> Result<(), DaemonError> {
 fn spawn_learner(
     learner: Learner,
     events: crossbeam_channel::Receiver<Event>,
+    imports: crossbeam_channel::Receiver<ImportJob>,
     acks: crossbeam_channel::Sender<Ack>,
     prefix: String,
     settings: services::ServiceSettings,
@@ -259,7 +279,7 @@ fn spawn_learner(
                     .ok()?;
                 Some((node, notifier))
             });
-            learner.run(events, acks, || {
+            learner.run(events, imports, acks, || {
                 if let Some((_, n)) = &notifier {
                     let _ = n.notify();
                 }

@@ -3,7 +3,9 @@
 //! (a "snapshot" is only the file of learned counts, in `inhand-state`).
 
 use inhand_policies::Planner;
-use inhand_state::{Counts, Ledger};
+use inhand_schemas::WireImportedOrigin;
+use inhand_state::{Counts, Ledger, Origin};
+use std::collections::BTreeMap;
 
 /// An immutable planner state queries are answered from.
 #[derive(Debug)]
@@ -20,6 +22,8 @@ pub struct Generation {
     pub own: Counts,
     /// The last sequence number logged.
     pub last_seq: u64,
+    /// The robots imported from, by origin id, as the imports endpoint answers.
+    pub imports: Vec<WireImportedOrigin>,
 }
 
 impl Generation {
@@ -31,15 +35,35 @@ impl Generation {
         last_seq + 1
     }
 
-    /// Wraps a planner as generation `number`, with the ledger it was built from.
-    pub fn new(number: u64, planner: Planner, ledger: &Ledger) -> Generation {
+    /// Wraps a planner as generation `number`, with the ledger it was built from and
+    /// when each origin was last imported during this run.
+    pub fn new(
+        number: u64,
+        planner: Planner,
+        ledger: &Ledger,
+        imported_at: &BTreeMap<Origin, u64>,
+    ) -> Generation {
         let fingerprint = planner.model().fingerprint();
+        let imports = ledger
+            .imports
+            .iter()
+            .map(|(origin, imported)| WireImportedOrigin {
+                origin_hi: (origin.0 >> 64) as u64,
+                origin_lo: origin.0 as u64,
+                last: imported.last,
+                imported_unix_ns: imported_at.get(origin).copied().unwrap_or(0),
+                attempts: imported.counts.iter().map(|(_, t)| t.attempts).sum(),
+                transitions: imported.counts.len() as u32,
+                _reserved: 0,
+            })
+            .collect();
         Generation {
             number,
             planner,
             fingerprint,
             own: ledger.own.clone(),
             last_seq: ledger.last_seq,
+            imports,
         }
     }
 }

@@ -9,9 +9,10 @@ use crate::stats::Stats;
 use inhand_policies::{MAX_ALTERNATIVES, MAX_CANDIDATES, MAX_HORIZON, Plan, RankedCandidate, Scratch};
 use inhand_schemas::endpoint::{classify, demonstration, demonstrations, model, outcome, plan, rank, stats};
 use inhand_schemas::{
-    ClassifyEndpoint, DemonstrationEndpoint, DemonstrationsEndpoint, Endpoint, GRASPS, ModelEndpoint,
-    OutcomeEndpoint, PlanEndpoint, Policy, RankEndpoint, Rejection, StatsEndpoint, WireClassifyRequest,
-    WireClassifyResponse, WirePlanRequest, WirePlanResponse, WireRankRequest, WireRankResponse, kind,
+    ClassifyEndpoint, DemonstrationEndpoint, DemonstrationsEndpoint, Endpoint, GRASPS, ImportsEndpoint,
+    ModelEndpoint, OutcomeEndpoint, PlanEndpoint, Policy, RankEndpoint, Rejection, StatsEndpoint,
+    WireClassifyRequest, WireClassifyResponse, WirePlanRequest, WirePlanResponse, WireRankRequest,
+    WireRankResponse, kind,
 };
 use inhand_state::Origin;
 use std::time::Instant;
@@ -228,6 +229,23 @@ impl Answer for DemonstrationsEndpoint {
             Err(rejection) => rejection.write(&mut out.header),
         }
         kind::DEMONSTRATIONS
+    }
+}
+
+impl Answer for ImportsEndpoint {
+    fn answer(
+        r: &Self::Request,
+        g: &Generation,
+        _: &mut Workspace,
+        _: &DaemonInfo,
+        _: &Stats,
+        out: &mut Self::Response,
+    ) -> u32 {
+        match stats::decode(r) {
+            Ok(()) => inhand_schemas::endpoint::imports::write_imports(&g.imports, out),
+            Err(rejection) => rejection.write(&mut out.header),
+        }
+        kind::IMPORTS
     }
 }
 

@@ -6,12 +6,14 @@
 
 use crate::events::{Ack, Event, EventKind};
 use crate::generation::Generation;
+use crate::imports::{ImportJob, ImportVerdict};
 use crate::log_limit::RepeatLimiter;
 use arc_swap::ArcSwap;
 use crossbeam_channel::{Receiver, Sender};
 use inhand_policies::{Outcome, Planner};
-use inhand_schemas::status;
-use inhand_state::{Ledger, LogWriter, Record};
+use inhand_schemas::{ImportFault, Rejection, status};
+use inhand_state::{ImportError, ImportPlan, Ledger, LogWriter, Origin, Record};
+use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -38,25 +40,70 @@ pub struct Learner {
     pub unsnapshotted: u64,
     /// The last sequence number logged, for the stats.
     pub last_seq: Arc<AtomicU64>,
+    /// This robot's origin id (imports of it are refused before they get here).
+    pub origin: Origin,
+    /// When each origin was last imported during this run, ns since the epoch.
+    pub imported_at: BTreeMap<Origin, u64>,
+}
+
+/// What the learner publishes generations with: the planner it folds into, the
+/// current number, and the generation replaced last (kept one publish longer, so the
+/// request thread never drops the last reference to one on its path).
+struct Publishing {
+    planner: Planner,
+    generation: u64,
+    retired: Option<Arc<Generation>>,
 }
 
 impl Learner {
     /// Runs until every sender of `events` is dropped and the queue is empty, so what
     /// was accepted is always logged, folded and acknowledged; then writes a final
-    /// snapshot. `wake` is called after acks are sent so a sleeping request thread
-    /// answers them promptly.
-    pub fn run(mut self, events: Receiver<Event>, acks: Sender<Ack>, mut wake: impl FnMut()) {
-        let mut planner: Planner = self.shared.load().planner.clone();
-        let mut generation = self.shared.load().number;
-        // The generation before the current one: kept until the next publish, so the
-        // request thread never drops the last reference (and frees it) on its path.
-        let mut retired: Option<Arc<Generation>> = None;
+    /// snapshot. Imports are taken between batches (until their senders are gone).
+    /// `wake` is called after acks are sent so a sleeping request thread answers them
+    /// promptly.
+    pub fn run(
+        mut self,
+        events: Receiver<Event>,
+        imports: Receiver<ImportJob>,
+        acks: Sender<Ack>,
+        mut wake: impl FnMut(),
+    ) {
+        let mut publishing = Publishing {
+            planner: self.shared.load().planner.clone(),
+            generation: self.shared.load().number,
+            retired: None,
+        };
         let mut batch: Vec<Event> = Vec::with_capacity(self.max_batch);
         let mut records: Vec<Record> = Vec::with_capacity(self.max_batch);
         let mut outcomes: Vec<Outcome> = Vec::with_capacity(self.max_batch);
         let mut since_snapshot = self.unsnapshotted;
         let mut storage_errors = RepeatLimiter::new(std::time::Duration::from_secs(10));
-        while let Ok(first) = events.recv() {
+        let mut imports = Some(imports);
+        loop {
+            let first = match &imports {
+                Some(jobs) => crossbeam_channel::select! {
+                    recv(events) -> e => match e {
+                        Ok(e) => e,
+                        Err(_) => break,
+                    },
+                    recv(jobs) -> job => {
+                        match job {
+                            Ok(job) => {
+                                let verdict = self.import(&job, &mut publishing);
+                                let _ = job.reply.send(verdict);
+                                since_snapshot += u64::from(matches!(verdict, ImportVerdict::Added { .. }));
+                            }
+                            Err(_) => imports = None,
+                        }
+                        continue;
+                    }
+                },
+                None => match events.recv() {
+                    Ok(e) => e,
+                    Err(_) => break,
+                },
+            };
+            let generation = publishing.generation;
             batch.clear();
             batch.push(first);
             while batch.len() < self.max_batch {
@@ -100,22 +147,17 @@ impl Learner {
                     EventKind::Outcome(outcome) => outcomes.push(outcome),
                     // Validated by the request thread, so counting cannot fail.
                     EventKind::Demonstration(d) => {
-                        if let Err(error) = planner.demonstrate(d.object(), d.sequence()) {
+                        if let Err(error) = publishing.planner.demonstrate(d.object(), d.sequence()) {
                             tracing::error!(%error, "a logged demonstration was not counted");
                         }
                     }
                 }
             }
-            if let Err((index, error)) = planner.fold_outcomes(&outcomes) {
+            if let Err((index, error)) = publishing.planner.fold_outcomes(&outcomes) {
                 tracing::error!(%error, index, "a logged outcome did not fold");
             }
-            generation = Generation::number_for(self.ledger.last_seq);
-            let previous = self.shared.swap(Arc::new(Generation::new(
-                generation,
-                planner.clone(),
-                &self.ledger,
-            )));
-            drop(retired.replace(previous));
+            self.publish(&mut publishing);
+            let generation = publishing.generation;
             self.folded.fetch_add(batch.len() as u64, Ordering::Relaxed);
             tracing::debug!(generation, events = batch.len(), "published a new generation");
             for e in &batch {
@@ -135,6 +177,76 @@ impl Learner {
         }
         if since_snapshot > 0 {
             self.snapshot();
+        }
+    }
+
+    /// Publishes the planner as the generation of the ledger's last sequence number.
+    fn publish(&mut self, p: &mut Publishing) {
+        p.generation = Generation::number_for(self.ledger.last_seq);
+        let previous = self.shared.swap(Arc::new(Generation::new(
+            p.generation,
+            p.planner.clone(),
+            &self.ledger,
+            &self.imported_at,
+        )));
+        drop(p.retired.replace(previous));
+    }
+
+    /// Merges another robot's export: what it adds to what was imported from that
+    /// robot before is logged (one record, synced as events are), folded and published
+    /// before the verdict; an export already in adds nothing.
+    fn import(&mut self, job: &ImportJob, p: &mut Publishing) -> ImportVerdict {
+        let export = &job.export;
+        let refused = |rejection: Rejection| ImportVerdict::Refused {
+            generation: p.generation,
+            rejection,
+        };
+        let record = match inhand_state::plan_import(&self.ledger, self.origin, export) {
+            Ok(ImportPlan::AlreadyImported { last }) => {
+                return ImportVerdict::Already {
+                    generation: p.generation,
+                    last,
+                };
+            }
+            Ok(ImportPlan::Apply(record)) => record,
+            Err(ImportError::Fewer { object, from, to, .. } | ImportError::Missing { object, from, to }) => {
+                tracing::warn!(origin = %export.origin, last = export.last, "refused an import with fewer counts than imported before");
+                return refused(ImportFault::Fewer { object, from, to }.into());
+            }
+            Err(error) => {
+                tracing::warn!(%error, origin = %export.origin, "refused an import");
+                return refused(ImportFault::Own(export.origin.0).into());
+            }
+        };
+        if let Err(error) = self.log.append(std::slice::from_ref(&record)) {
+            tracing::error!(%error, origin = %export.origin, "could not log an import; refused it");
+            return refused(Rejection::status(status::STORAGE_FAILED));
+        }
+        self.ledger.apply(&record);
+        self.last_seq.store(self.ledger.last_seq, Ordering::Relaxed);
+        let Record::Import { counts, .. } = &record else {
+            return refused(Rejection::status(status::STORAGE_FAILED));
+        };
+        if let Err((index, error)) = p.planner.add_observed(&counts.observed()) {
+            tracing::error!(%error, index, "a logged import did not fold");
+        }
+        let now = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(1, |d| d.as_nanos() as u64);
+        self.imported_at.insert(export.origin, now);
+        self.publish(p);
+        tracing::info!(
+            origin = %export.origin,
+            first = export.first,
+            last = export.last,
+            transitions = counts.len(),
+            generation = p.generation,
+            "imported learned counts"
+        );
+        ImportVerdict::Added {
+            generation: p.generation,
+            transitions: counts.len() as u32,
+            last: export.last,
         }
     }
 

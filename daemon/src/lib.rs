@@ -46,6 +46,7 @@ mod error;
 mod events;
 mod generation;
 pub mod handlers;
+mod imports;
 mod learner;
 mod log_limit;
 mod maintenance;

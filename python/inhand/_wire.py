@@ -325,15 +325,15 @@ class WirePercentiles(ctypes.Structure):
 
 
 class WireStatsResponse(ctypes.Structure):
-    """`inhand.StatsResponse.v2` (984 bytes)."""
+    """`inhand.StatsResponse.v3` (1176 bytes)."""
 
     _fields_ = [
         ("header", ResponseHeader),
         ("uptime_ns", ctypes.c_uint64),
         ("pid", ctypes.c_uint32),
         ("serving_mode", ctypes.c_uint32),
-        ("requests", ((ctypes.c_uint64 * 7) * 9)),
-        ("latency", (WirePercentiles * 9)),
+        ("requests", ((ctypes.c_uint64 * 7) * 11)),
+        ("latency", (WirePercentiles * 11)),
         ("events_folded", ctypes.c_uint64),
         ("last_sequence", ctypes.c_uint64),
         ("queue_depth", ctypes.c_uint32),
@@ -349,7 +349,7 @@ class WireStatsResponse(ctypes.Structure):
 
     @staticmethod
     def type_name() -> str:
-        return "inhand.StatsResponse.v2"
+        return "inhand.StatsResponse.v3"
 
 
 class WireModelResponse(ctypes.Structure):
@@ -390,6 +390,75 @@ class WireModelResponse(ctypes.Structure):
         return "inhand.ModelResponse.v2"
 
 
+class WireImportRequest(ctypes.Structure):
+    """`inhand.ImportRequest.v1` (278848 bytes)."""
+
+    _fields_ = [
+        ("header", RequestHeader),
+        ("origin_hi", ctypes.c_uint64),
+        ("origin_lo", ctypes.c_uint64),
+        ("first", ctypes.c_uint64),
+        ("last", ctypes.c_uint64),
+        ("catalog_fingerprint", ctypes.c_uint64),
+        ("object_count", ctypes.c_uint32),
+        ("grasp_count", ctypes.c_uint32),
+        ("attempts", (ctypes.c_uint64 * 17424)),
+        ("successes", (ctypes.c_uint64 * 17424)),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.ImportRequest.v1"
+
+
+class WireImportResponse(ctypes.Structure):
+    """`inhand.ImportResponse.v1` (48 bytes)."""
+
+    _fields_ = [
+        ("header", ResponseHeader),
+        ("added", ctypes.c_uint32),
+        ("transitions", ctypes.c_uint32),
+        ("imported_last", ctypes.c_uint64),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.ImportResponse.v1"
+
+
+class WireImportedOrigin(ctypes.Structure):
+    """`inhand.ImportedOrigin.v1` (48 bytes)."""
+
+    _fields_ = [
+        ("origin_hi", ctypes.c_uint64),
+        ("origin_lo", ctypes.c_uint64),
+        ("last", ctypes.c_uint64),
+        ("imported_unix_ns", ctypes.c_uint64),
+        ("attempts", ctypes.c_uint64),
+        ("transitions", ctypes.c_uint32),
+        ("_reserved", ctypes.c_uint32),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.ImportedOrigin.v1"
+
+
+class WireImportsResponse(ctypes.Structure):
+    """`inhand.ImportsResponse.v1` (3112 bytes)."""
+
+    _fields_ = [
+        ("header", ResponseHeader),
+        ("count", ctypes.c_uint32),
+        ("total", ctypes.c_uint32),
+        ("origins", (WireImportedOrigin * 64)),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.ImportsResponse.v1"
+
+
 #: Every payload structure, by iceoryx2 type name.
 BY_TYPE_NAME: dict[str, type[ctypes.Structure]] = {
     "inhand.RequestHeader.v1": RequestHeader,
@@ -410,7 +479,11 @@ BY_TYPE_NAME: dict[str, type[ctypes.Structure]] = {
     "inhand.DemonstrationsRequest.v1": WireDemonstrationsRequest,
     "inhand.DemonstrationsResponse.v1": WireDemonstrationsResponse,
     "inhand.InfoRequest.v1": WireInfoRequest,
-    "inhand.StatsResponse.v2": WireStatsResponse,
+    "inhand.StatsResponse.v3": WireStatsResponse,
     "inhand.Percentiles.v1": WirePercentiles,
     "inhand.ModelResponse.v2": WireModelResponse,
+    "inhand.ImportRequest.v1": WireImportRequest,
+    "inhand.ImportResponse.v1": WireImportResponse,
+    "inhand.ImportedOrigin.v1": WireImportedOrigin,
+    "inhand.ImportsResponse.v1": WireImportsResponse,
 }

@@ -21,6 +21,8 @@ pub const MAX_OBJECTS: usize = 16;
 pub const GRASPS: usize = inhand_policies::GraspId::MAX as usize;
 /// Cells of a model export: objects x grasps x grasps.
 pub const MODEL_CELLS: usize = MAX_OBJECTS * GRASPS * GRASPS;
+/// Other robots an imports answer lists.
+pub const MAX_ORIGINS: usize = 64;
 
 /// Response status codes.
 pub mod status {
@@ -105,8 +107,16 @@ pub mod field {
     pub const GRASP_COUNT: u32 = 22;
     /// A demonstration's grasp (`bad_index` says which).
     pub const GRASPS: u32 = 23;
+    /// An import's origin id.
+    pub const ORIGIN: u32 = 24;
+    /// An import's sequence range.
+    pub const SEQUENCE: u32 = 25;
+    /// An import's catalog (fingerprint, object and grasp counts).
+    pub const CATALOG: u32 = 26;
+    /// An import's counts (`bad_index` is the cell).
+    pub const COUNTS: u32 = 27;
     /// Number of field codes.
-    pub const COUNT: usize = 24;
+    pub const COUNT: usize = 28;
     /// A short name for a field code.
     pub fn name(code: u32) -> &'static str {
         const NAMES: [&str; COUNT] = [
@@ -134,6 +144,10 @@ pub mod field {
             "policy",
             "grasp_count",
             "grasps",
+            "origin",
+            "sequence",
+            "catalog",
+            "counts",
         ];
         NAMES.get(code as usize).copied().unwrap_or("unknown-field")
     }
@@ -159,8 +173,12 @@ pub mod kind {
     pub const DEMONSTRATION: u32 = 7;
     /// An export of an object's demonstration counts.
     pub const DEMONSTRATIONS: u32 = 8;
+    /// Another robot's counts merged at run time.
+    pub const IMPORT: u32 = 9;
+    /// The list of origins imported.
+    pub const IMPORTS: u32 = 10;
     /// Number of kinds.
-    pub const COUNT: usize = 9;
+    pub const COUNT: usize = 11;
     /// A short name for a kind.
     pub fn name(code: u32) -> &'static str {
         const NAMES: [&str; COUNT] = [
@@ -173,6 +191,8 @@ pub mod kind {
             "model",
             "demonstration",
             "demonstrations",
+            "import",
+            "imports",
         ];
         NAMES.get(code as usize).copied().unwrap_or("unknown-kind")
     }

@@ -53,6 +53,13 @@ pub use endpoint::demonstrations::{
     DEMONSTRATION_CELLS, Demonstrations, DemonstrationsEndpoint, WireDemonstrationsRequest,
     WireDemonstrationsResponse,
 };
+pub use endpoint::import::{
+    DecodedImport, ImportCell, ImportEndpoint, ImportFault, WireImportRequest, WireImportResponse, cell_of,
+    check_import, import_request,
+};
+pub use endpoint::imports::{
+    ImportedOrigin, Imports, ImportsEndpoint, WireImportedOrigin, WireImportsResponse,
+};
 pub use endpoint::model::{
     Catalog, CatalogGrasp, CatalogObject, ContractError, MAX_MEMBERS, ModelEndpoint, ModelExport,
     ModelSource, NAME_BYTES, WireModelResponse,

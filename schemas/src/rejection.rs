@@ -103,6 +103,9 @@ pub enum Refusal {
     /// A demonstration, or a request for an object's demonstrations.
     #[error(transparent)]
     Demonstration(#[from] DemonstrationError),
+    /// Another robot's counts.
+    #[error(transparent)]
+    Import(#[from] crate::endpoint::import::ImportFault),
     /// About the contract, not the query.
     #[error("{0}")]
     Contract(Rejection),
@@ -117,6 +120,7 @@ impl Refusal {
             Refusal::Classify(e) => e.into(),
             Refusal::Outcome(e) => e.into(),
             Refusal::Demonstration(e) => e.into(),
+            Refusal::Import(e) => e.into(),
             Refusal::Contract(r) => r,
         }
     }

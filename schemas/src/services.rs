@@ -242,7 +242,7 @@ pub fn open_or_create<E: Endpoint>(
         .request_response::<E::Request, E::Response>()
         .request_user_header::<u128>()
         .enable_fire_and_forget_requests(false)
-        .max_clients(settings.max_clients)
+        .max_clients(E::max_clients(settings))
         .max_servers(1)
         .max_nodes(nodes(settings))
         .max_active_requests_per_client(E::active_requests(settings))

@@ -1,7 +1,7 @@
 //! The payloads keep the sizes and alignment the contract had before they derived
 //! `Pod` (iceoryx2 compares type name, size and alignment when a client opens a
 //! service): every v1 type is byte for byte where it was. `ModelResponse` is v2: it
-//! grew the catalog's names.
+//! grew the catalog's names; `StatsResponse` is v3: it counts two more request kinds.
 
 use inhand_schemas::*;
 use std::mem::{align_of, size_of};
@@ -40,7 +40,24 @@ fn payload_sizes_are_the_contracts() {
         ),
         ("InfoRequest", size_of::<WireInfoRequest>(), 16),
         ("Percentiles", size_of::<WirePercentiles>(), 40),
-        ("StatsResponse", size_of::<WireStatsResponse>(), 984),
+        // v3: v2's 984 bytes plus two request kinds (import, imports), each a row
+        // of 7 status counters and one percentile block.
+        (
+            "StatsResponse",
+            size_of::<WireStatsResponse>(),
+            984 + 2 * (7 * 8 + 40),
+        ),
+        (
+            "ImportRequest",
+            size_of::<WireImportRequest>(),
+            64 + 2 * MODEL_CELLS * 8,
+        ),
+        ("ImportResponse", size_of::<WireImportResponse>(), 48),
+        (
+            "ImportsResponse",
+            size_of::<WireImportsResponse>(),
+            40 + MAX_ORIGINS * 48,
+        ),
     ];
     for (name, size, expected) in sizes {
         assert_eq!(size, expected, "{name}");

@@ -244,6 +244,39 @@ fn layouts() -> Vec<Layout> {
             object_slugs,
             members
         }),
+        layout!(WireImportRequest {
+            header,
+            origin_hi,
+            origin_lo,
+            first,
+            last,
+            catalog_fingerprint,
+            object_count,
+            grasp_count,
+            attempts,
+            successes
+        }),
+        layout!(WireImportResponse {
+            header,
+            added,
+            transitions,
+            imported_last
+        }),
+        layout!(WireImportedOrigin {
+            origin_hi,
+            origin_lo,
+            last,
+            imported_unix_ns,
+            attempts,
+            transitions,
+            _reserved
+        }),
+        layout!(WireImportsResponse {
+            header,
+            count,
+            total,
+            origins
+        }),
     ]
 }
 

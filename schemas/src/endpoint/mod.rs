@@ -9,6 +9,8 @@
 pub mod classify;
 pub mod demonstration;
 pub mod demonstrations;
+pub mod import;
+pub mod imports;
 pub mod model;
 pub mod outcome;
 pub mod plan;
@@ -35,6 +37,10 @@ pub trait Endpoint {
     fn active_requests(settings: ServiceSettings) -> usize {
         settings.max_active_requests_per_client
     }
+    /// Client ports the service takes, given the daemon's setting.
+    fn max_clients(settings: ServiceSettings) -> usize {
+        settings.max_clients
+    }
 }
 
 /// How a client asks an endpoint and reads its answer.
@@ -60,8 +66,10 @@ pub trait Call: Endpoint {
     fn refusal(args: &Self::Args<'_>, rejection: Rejection, size: CatalogSize) -> Refusal;
 }
 
-/// Calls `$m!` with every endpoint: the query endpoints, answered at once, and the
-/// event endpoints, answered once the learner took the event. Each entry is the field
+/// Calls `$m!` with every endpoint the request thread serves: the query endpoints,
+/// answered at once, and the event endpoints, answered once the learner took the
+/// event. ([`import::ImportEndpoint`] is served by the daemon's import thread and
+/// called through its own client port.) Each entry is the field
 /// name its port goes by, a type-style name, and the endpoint type.
 ///
 /// ```
@@ -71,7 +79,7 @@ pub trait Call: Endpoint {
 ///     };
 /// }
 /// let all = inhand_schemas::for_each_endpoint!(names);
-/// assert_eq!(all, ["plan", "rank", "classify", "demonstrations", "stats", "model", "outcome", "demonstration"]);
+/// assert_eq!(all, ["plan", "rank", "classify", "demonstrations", "stats", "model", "imports", "outcome", "demonstration"]);
 /// ```
 #[macro_export]
 macro_rules! for_each_endpoint {
@@ -84,6 +92,7 @@ macro_rules! for_each_endpoint {
                 demonstrations Demonstrations $crate::endpoint::demonstrations::DemonstrationsEndpoint,
                 stats Stats $crate::endpoint::stats::StatsEndpoint,
                 model Model $crate::endpoint::model::ModelEndpoint,
+                imports Imports $crate::endpoint::imports::ImportsEndpoint,
             }
             events {
                 outcome Outcome $crate::endpoint::outcome::OutcomeEndpoint,
