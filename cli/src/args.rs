@@ -115,9 +115,13 @@ pub enum Command {
         "inhand demonstrate --object \"test tube\" --sequence prismatic-2-finger,fixed-hook"
     ))]
     Demonstrate(DemonstrateArgs),
-    /// The daemon's statistics.
+    /// The daemon's statistics, and the other robots it imported counts from.
     #[command(after_help = examples!("inhand stats", "inhand --json --service-prefix robot-a stats"))]
     Stats,
+    /// The robots the fleet bridge (`inhand-bridge`) beside the daemon sees: present or
+    /// not, their last published sequence, and how far behind this model is of each.
+    #[command(after_help = examples!("inhand fleet", "inhand --json fleet"))]
+    Fleet,
     /// Planning latency over every transport, with baselines from the same run (runs
     /// `inhand-bench`; `inhand bench --help` lists its flags).
     #[command(disable_help_flag = true)]

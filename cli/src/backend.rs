@@ -9,13 +9,15 @@ use inhand_policies::{
     Classification, ExpertTable, GraspId, Outcome, Plan, PlanRequest, Planner, PlannerConfig, RankRequest,
     RankedCandidate,
 };
-use inhand_schemas::{Policy, WireStatsResponse};
+use inhand_schemas::{FleetPeer, ImportedOrigin, Policy, WireStatsResponse};
 use std::path::Path;
 
 /// A failure of a daemon call, with its exit code.
 pub fn call_failure(e: CallError) -> Failure {
     match e {
-        CallError::Timeout | CallError::Unavailable => Failure::unreachable(e.to_string()),
+        CallError::Timeout | CallError::Unavailable | CallError::NoBridge => {
+            Failure::unreachable(e.to_string())
+        }
         CallError::Refused(refusal) => Failure::refused(refusal),
         _ => Failure::other(e.to_string()),
     }
@@ -242,12 +244,28 @@ impl Backend {
 
     /// The daemon's statistics and current generation.
     pub fn stats(&mut self) -> Result<(u64, WireStatsResponse), Failure> {
+        let client = self.daemon("stats are the daemon's")?;
+        let answer = client.stats().map_err(call_failure)?;
+        Ok((answer.generation, answer.value))
+    }
+
+    /// The other robots whose counts the daemon holds.
+    pub fn imports(&mut self) -> Result<Vec<ImportedOrigin>, Failure> {
+        let client = self.daemon("imports are the daemon's")?;
+        Ok(client.imports().map_err(call_failure)?.value.origins().to_vec())
+    }
+
+    /// The fleet as the bridge beside the daemon sees it.
+    pub fn fleet(&mut self) -> Result<Vec<FleetPeer>, Failure> {
+        let client = self.daemon("the fleet is what the bridge beside the daemon sees")?;
+        Ok(client.fleet().map_err(call_failure)?.value)
+    }
+
+    /// The daemon connection, for what only the daemon knows (`why`: what says so).
+    fn daemon(&mut self, why: &str) -> Result<&mut Client, Failure> {
         match self {
-            Backend::Offline { .. } => Err(Failure::input("stats are the daemon's: run without --offline")),
-            Backend::Daemon { client, .. } => {
-                let answer = client.stats().map_err(call_failure)?;
-                Ok((answer.generation, answer.value))
-            }
+            Backend::Offline { .. } => Err(Failure::input(format!("{why}: run without --offline"))),
+            Backend::Daemon { client, .. } => Ok(client),
         }
     }
 }

@@ -6,8 +6,8 @@ use clap::Parser;
 use inhand_cli::args::{Cli, Command, ExperimentCommand};
 use inhand_cli::backend::Backend;
 use inhand_cli::commands::{
-    bench, classify, demonstrate, experiment, export_model, graph, key_grasps, listing, plan, prior, rank,
-    report, stats, suggest,
+    bench, classify, demonstrate, experiment, export_model, fleet, graph, key_grasps, listing, plan, prior,
+    rank, report, stats, suggest,
 };
 use inhand_cli::output::{Failure, print, write};
 use std::process::ExitCode;
@@ -139,6 +139,7 @@ fn run(cli: Cli) -> Result<u8, Failure> {
         Command::Report(args) => print(&report::run(args, &mut backend)?, json)?,
         Command::Demonstrate(args) => print(&demonstrate::run(args, &mut backend)?, json)?,
         Command::Stats => print(&stats::run(&mut backend)?, json)?,
+        Command::Fleet => print(&fleet::run(&mut backend)?, json)?,
         Command::Grasps | Command::Objects | Command::Bench(_) | Command::Experiment(_) => {
             return Err(Failure::other("handled before a backend is made"));
         }

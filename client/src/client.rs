@@ -9,10 +9,10 @@ use inhand_policies::{
 use inhand_schemas::services::{self, Ipc};
 use inhand_schemas::{
     Alternatives, Catalog, ClassifyEndpoint, Cylinder, DemonstrationCall, DemonstrationEndpoint,
-    Demonstrations, DemonstrationsEndpoint, GRASPS, ImportEndpoint, Imports, ImportsEndpoint, ModelEndpoint,
-    ModelExport, OutcomeEndpoint, PlanCall, PlanEndpoint, Policy, RankEndpoint, Ranking, Rejection,
-    RequestHeader, StatsEndpoint, WireImportRequest, WireImportResponse, WireRequest as _, WireResponse as _,
-    WireStatsResponse, serving_mode, status, zeroed,
+    Demonstrations, DemonstrationsEndpoint, FleetEndpoint, FleetPeer, GRASPS, ImportEndpoint, Imports,
+    ImportsEndpoint, ModelEndpoint, ModelExport, OutcomeEndpoint, PlanCall, PlanEndpoint, Policy,
+    RankEndpoint, Ranking, Rejection, RequestHeader, StatsEndpoint, WireImportRequest, WireImportResponse,
+    WireRequest as _, WireResponse as _, WireStatsResponse, serving_mode, status, zeroed,
 };
 use std::time::{Duration, Instant};
 
@@ -393,6 +393,15 @@ impl Client {
     /// build it in a `Box` (`bytemuck::Zeroable::zeroed`). A busy learner is retried.
     pub fn import(&mut self, request: &WireImportRequest) -> Result<Answer<WireImportResponse>, CallError> {
         self.retry_busy(|c| c.call::<ImportEndpoint>(request))
+    }
+
+    /// The robots the fleet bridge beside the daemon sees (this one first). Fails with
+    /// [`CallError::NoBridge`] when no `inhand-bridge` serves the prefix.
+    pub fn fleet(&mut self) -> Result<Answer<Vec<FleetPeer>>, CallError> {
+        self.call::<FleetEndpoint>(()).map_err(|e| match e {
+            CallError::Unavailable => CallError::NoBridge,
+            other => other,
+        })
     }
 
     /// The daemon's learned model, with its catalog of names.

@@ -76,6 +76,11 @@ pub enum CallError {
     /// The transport failed.
     #[error("shared-memory transport failed: {0}")]
     Transport(&'static str),
+    /// No fleet bridge serves the prefix (only [`crate::Client::fleet`] needs one).
+    #[error(
+        "no fleet bridge serves this prefix: start `inhand-bridge --service-prefix <prefix>` beside the daemon"
+    )]
+    NoBridge,
     /// A grasp name the daemon's catalog does not have.
     #[error(transparent)]
     UnknownGrasp(#[from] UnknownGrasp),

@@ -60,7 +60,7 @@ pub mod prelude {
         RankedCandidate, UnknownGrasp, UnknownObject, grasp_id,
     };
     pub use inhand_schemas::{
-        Alternatives, BadResponse, Catalog, Demonstrations, ImportFault, ImportedOrigin, Imports,
+        Alternatives, BadResponse, Catalog, Demonstrations, FleetPeer, ImportFault, ImportedOrigin, Imports,
         ModelExport, Ranking, Refusal, Rejection, WireImportRequest, WireImportResponse, WireStatsResponse,
         import_request,
     };

@@ -7,7 +7,7 @@ use iceoryx2::port::client::Client as ClientPort;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use inhand_schemas::services::{self, Ipc, ServiceOpenError, Wake};
-use inhand_schemas::{Call, Endpoint, ImportEndpoint};
+use inhand_schemas::{Call, Endpoint, FleetEndpoint, ImportEndpoint};
 
 /// The client port of endpoint `E`.
 pub type Port<E> = ClientPort<Ipc, <E as Endpoint>::Request, u128, <E as Endpoint>::Response, ()>;
@@ -21,6 +21,20 @@ pub trait Reach: Call + Sized {
     fn port(ports: &Ports) -> Option<&Port<Self>>;
     /// Opens this endpoint's port if it is opened on first use only.
     fn open_on_first_use(_ports: &mut Ports, _node: &Node<Ipc>, _prefix: &str) -> Result<(), ConnectError> {
+        Ok(())
+    }
+}
+
+/// The fleet is served by a bridge, not the daemon: opened on first use, and absent
+/// when no bridge runs.
+impl Reach for FleetEndpoint {
+    fn port(ports: &Ports) -> Option<&Port<Self>> {
+        ports.fleet.as_ref()
+    }
+    fn open_on_first_use(ports: &mut Ports, node: &Node<Ipc>, prefix: &str) -> Result<(), ConnectError> {
+        if ports.fleet.is_none() {
+            ports.fleet = Some(client::<FleetEndpoint>(node, prefix)?);
+        }
         Ok(())
     }
 }
@@ -77,6 +91,7 @@ macro_rules! client_ports {
             $($q: Port<$qt>,)*
             $($e: Port<$et>,)*
             import: Option<Port<ImportEndpoint>>,
+            fleet: Option<Port<FleetEndpoint>>,
             pub(crate) wake_daemon: Notifier<Ipc>,
             pub(crate) wake_me: Listener<Ipc>,
         }
@@ -88,6 +103,7 @@ macro_rules! client_ports {
                     $($q: client::<$qt>(node, prefix)?,)*
                     $($e: client::<$et>(node, prefix)?,)*
                     import: None,
+                    fleet: None,
                     wake_daemon: services::open_wake(node, prefix, Wake::Server)
                         .map_err(|e| open_error(prefix, e))?
                         .notifier_builder()

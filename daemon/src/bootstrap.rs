@@ -308,6 +308,10 @@ fn import(
         .export(planner.taxonomy(), planner.objects())
         .map_err(|e| refuse(e.to_string()))?;
     match inhand_state::plan_import(ledger, own_origin, &export).map_err(|e| refuse(e.to_string()))? {
+        ImportPlan::NothingNew { last } => {
+            tracing::warn!(file = %path.display(), origin = %export.origin, last, "no counts beyond those imported: nothing added");
+            Ok(0)
+        }
         ImportPlan::AlreadyImported { last } => {
             tracing::warn!(file = %path.display(), origin = %export.origin, last, "already imported: nothing added");
             Ok(0)

@@ -202,7 +202,7 @@ impl Learner {
             rejection,
         };
         let record = match inhand_state::plan_import(&self.ledger, self.origin, export) {
-            Ok(ImportPlan::AlreadyImported { last }) => {
+            Ok(ImportPlan::AlreadyImported { last } | ImportPlan::NothingNew { last }) => {
                 return ImportVerdict::Already {
                     generation: p.generation,
                     last,

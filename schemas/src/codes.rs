@@ -179,6 +179,9 @@ pub mod kind {
     pub const IMPORTS: u32 = 10;
     /// Number of kinds.
     pub const COUNT: usize = 11;
+    /// The fleet as a bridge sees it (served by the bridge, so not counted by the
+    /// daemon: beyond [`COUNT`]).
+    pub const FLEET: u32 = 11;
     /// A short name for a kind.
     pub fn name(code: u32) -> &'static str {
         const NAMES: [&str; COUNT] = [

@@ -53,6 +53,7 @@ pub use endpoint::demonstrations::{
     DEMONSTRATION_CELLS, Demonstrations, DemonstrationsEndpoint, WireDemonstrationsRequest,
     WireDemonstrationsResponse,
 };
+pub use endpoint::fleet::{FleetEndpoint, FleetPeer, WireFleetPeer, WireFleetResponse, write_robot_name};
 pub use endpoint::import::{
     DecodedImport, ImportCell, ImportEndpoint, ImportFault, WireImportRequest, WireImportResponse, cell_of,
     check_import, import_request,

@@ -277,6 +277,21 @@ fn layouts() -> Vec<Layout> {
             total,
             origins
         }),
+        layout!(WireFleetPeer {
+            origin_hi,
+            origin_lo,
+            published_last,
+            seen_unix_ns,
+            present,
+            own,
+            name
+        }),
+        layout!(WireFleetResponse {
+            header,
+            count,
+            total,
+            peers
+        }),
     ]
 }
 

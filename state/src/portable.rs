@@ -315,6 +315,13 @@ pub enum ImportPlan {
         /// The last sequence number already imported from it.
         last: u64,
     },
+    /// Nothing: a newer export, but with no counts beyond those imported (its robot's
+    /// log grew by other records). Not logged, so exchanges of unchanged counts never
+    /// grow a log.
+    NothingNew {
+        /// The last sequence number imported from it (0: none).
+        last: u64,
+    },
     /// Log and apply this record (the counts the export adds to what was imported).
     Apply(Record),
 }
@@ -360,6 +367,11 @@ pub fn plan_import(ledger: &Ledger, own_origin: Origin, export: &Export) -> Resu
             object: t.object,
             from: t.from,
             to: t.to,
+        });
+    }
+    if delta.is_empty() {
+        return Ok(ImportPlan::NothingNew {
+            last: before.map_or(0, |b| b.last),
         });
     }
     Ok(ImportPlan::Apply(Record::Import {

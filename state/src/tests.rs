@@ -260,4 +260,24 @@ fn imports_add_only_what_is_new() {
         }
     );
     assert_eq!(plan_import(&ledger, Origin(5), &newer), Err(ImportError::Own));
+    // A newer export with the same counts (its log grew by other records) and one
+    // from a robot with no counts add nothing and are not logged.
+    let same = Export {
+        last: 25,
+        ..export.clone()
+    };
+    assert_eq!(
+        plan_import(&ledger, Origin(1), &same).unwrap(),
+        ImportPlan::NothingNew { last: 20 }
+    );
+    let empty = Export {
+        origin: Origin(6),
+        first: 1,
+        last: 3,
+        counts: Counts::default(),
+    };
+    assert_eq!(
+        plan_import(&ledger, Origin(1), &empty).unwrap(),
+        ImportPlan::NothingNew { last: 0 }
+    );
 }

@@ -69,6 +69,16 @@ fn dependencies_point_down_the_layout() {
             &["inhand-policies", "inhand-schemas", "inhand-state"][..],
         ),
         ("inhand-client", &["inhand-policies", "inhand-schemas"][..]),
+        // The bridge sits beside the daemon and talks to it as a client does.
+        (
+            "inhand-bridge",
+            &[
+                "inhand-policies",
+                "inhand-schemas",
+                "inhand-state",
+                "inhand-client",
+            ][..],
+        ),
         (
             "inhand-cli",
             &[

@@ -7,6 +7,7 @@ pub mod classify;
 pub mod demonstrate;
 pub mod experiment;
 pub mod export_model;
+pub mod fleet;
 pub mod graph;
 pub mod key_grasps;
 pub mod listing;

@@ -3,15 +3,47 @@
 use crate::backend::Backend;
 use crate::output::Failure;
 use indexmap::IndexMap;
-use inhand_schemas::{WirePercentiles, WireStatsResponse, kind, serving_mode, status};
+use inhand_schemas::{ImportedOrigin, WirePercentiles, WireStatsResponse, kind, serving_mode, status};
 use serde::Serialize;
 use std::fmt;
 
-/// The daemon's statistics and its current generation.
+/// The daemon's statistics, its current generation and the robots it imported from.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Stats {
     generation: u64,
     stats: WireStatsResponse,
+    imports: Vec<ImportedOrigin>,
+}
+
+/// One robot imported from, as printed.
+#[derive(Serialize)]
+struct ImportRow {
+    origin: String,
+    last_sequence: u64,
+    /// ns since the epoch; null when imported before this start of the daemon.
+    imported_unix_ns: Option<u64>,
+    attempts: u64,
+    transitions: u32,
+}
+
+impl From<&ImportedOrigin> for ImportRow {
+    fn from(o: &ImportedOrigin) -> ImportRow {
+        ImportRow {
+            origin: format!("{:032x}", o.origin),
+            last_sequence: o.last,
+            imported_unix_ns: o.imported_unix_ns,
+            attempts: o.attempts,
+            transitions: o.transitions,
+        }
+    }
+}
+
+/// How long ago `unix_ns` was, for people: "12.3 s ago".
+pub fn ago(unix_ns: u64) -> String {
+    let now = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as u64);
+    format!("{:.1} s ago", now.saturating_sub(unix_ns) as f64 / 1e9)
 }
 
 #[derive(Serialize)]
@@ -54,6 +86,7 @@ struct StatsDocument {
     prior_weight: f64,
     hot_path_allocations: u64,
     transport_allocations: u64,
+    imports: Vec<ImportRow>,
 }
 
 impl Stats {
@@ -103,6 +136,7 @@ impl Serialize for Stats {
             prior_weight: s.prior_weight,
             hot_path_allocations: s.hot_path_allocations,
             transport_allocations: s.transport_allocations,
+            imports: self.imports.iter().map(ImportRow::from).collect(),
         }
         .serialize(serializer)
     }
@@ -145,6 +179,25 @@ impl fmt::Display for Stats {
                 l.max_us
             )?;
         }
+        if self.imports.is_empty() {
+            return writeln!(f, "imported from no other robot");
+        }
+        writeln!(f, "imported from {} robots:", self.imports.len())?;
+        writeln!(
+            f,
+            "{:<32} {:>10} {:>10} {:>11}  when",
+            "origin", "last seq", "attempts", "transitions"
+        )?;
+        for o in &self.imports {
+            let when = o
+                .imported_unix_ns
+                .map_or_else(|| "before this start".to_string(), ago);
+            writeln!(
+                f,
+                "{:032x} {:>10} {:>10} {:>11}  {when}",
+                o.origin, o.last, o.attempts, o.transitions
+            )?;
+        }
         Ok(())
     }
 }
@@ -152,5 +205,10 @@ impl fmt::Display for Stats {
 /// `inhand stats`.
 pub fn run(backend: &mut Backend) -> Result<Stats, Failure> {
     let (generation, stats) = backend.stats()?;
-    Ok(Stats { generation, stats })
+    let imports = backend.imports()?;
+    Ok(Stats {
+        generation,
+        stats,
+        imports,
+    })
 }

@@ -9,6 +9,7 @@
 pub mod classify;
 pub mod demonstration;
 pub mod demonstrations;
+pub mod fleet;
 pub mod import;
 pub mod imports;
 pub mod model;

@@ -153,7 +153,7 @@ fn write_name(slot: &mut WireName, name: &str) {
     slot[..n].copy_from_slice(&bytes[..n]);
 }
 
-fn read_name(slot: &WireName) -> Result<String, BadResponse> {
+pub(crate) fn read_name(slot: &WireName) -> Result<String, BadResponse> {
     let end = slot.iter().position(|&b| b == 0).unwrap_or(NAME_BYTES);
     if slot[end..].iter().any(|&b| b != 0) {
         return Err(BadResponse("a name is not padded with zero bytes"));
