@@ -300,9 +300,11 @@ fn three_robots_share_what_they_learn_through_kills_partitions_and_restarts() {
         clients[0].report(outcome(0, 350 + k)).unwrap();
     }
     daemons[1].restart("event");
-    wait_until(Duration::from_secs(30), "B converges after its daemon's restart", || {
-        converged(&mut clients)
-    });
+    wait_until(
+        Duration::from_secs(30),
+        "B converges after its daemon's restart",
+        || converged(&mut clients),
+    );
 
     // Every process restarted (daemons by SIGKILL too): nothing doubled.
     for b in bridges.iter_mut() {
