@@ -54,6 +54,12 @@ fn samples(row: &str, script: &str, args: &[String]) -> Result<Histogram<u64>, S
                  `pip install iceoryx2==0.10.*`, or set INHAND_PYTHON to a Python that has it)"
             ));
         }
+        if stderr.contains("No module named 'zenoh'") || stderr.contains("No module named 'pycdr2'") {
+            return Err(format!(
+                "{row} skipped: {python} has no eclipse-zenoh or pycdr2 (`pip install './python[test]'`, \
+                 or set INHAND_PYTHON to a Python that has them)"
+            ));
+        }
         let last = stderr.trim().lines().last().unwrap_or("").to_string();
         return Err(format!("{row} failed: {last}"));
     }
@@ -93,5 +99,15 @@ pub fn python_client(
             warmup.to_string(),
             iterations.to_string(),
         ],
+    )
+}
+
+/// Plan round trips through the bridge's ROS 2 service (as a ROS 2 client over
+/// rmw_zenoh sends them), the bridge listening on `endpoint`.
+pub fn python_ros2(endpoint: &str, warmup: u64, iterations: u64) -> Result<Histogram<u64>, String> {
+    samples(
+        "zenoh-ros2",
+        "benches/python/ros2_bench.py",
+        &[endpoint.to_string(), warmup.to_string(), iterations.to_string()],
     )
 }

@@ -5,7 +5,7 @@ use crate::inproc::measure_inproc;
 use crate::measure::{QUERIES, Row};
 use crate::pingpong::measure_pingpong;
 use crate::processes::{sibling, spawn_helper, wait_for_daemon};
-use crate::python::{python_client, python_seed};
+use crate::python::{python_client, python_ros2, python_seed};
 use crate::shm::{daemon_figures, event_stream, freshness, load_variant, measure_shm};
 use crate::uds::measure_uds;
 use inhand_cli::output::{Failure, progress_bar, write};
@@ -17,6 +17,35 @@ use std::os::unix::net::UnixStream;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
+
+/// Starts a bridge beside the daemon at `prefix` and times ROS 2 plan calls through it.
+fn ros2_row(
+    prefix: &str,
+    dir: &std::path::Path,
+    warmup: u64,
+    iterations: u64,
+) -> Result<hdrhistogram::Histogram<u64>, String> {
+    let bridge = sibling("inhand-bridge");
+    if !bridge.exists() {
+        return Err(format!("zenoh-ros2 skipped: {} is not built", bridge.display()));
+    }
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .map_err(|e| format!("zenoh-ros2: no free port: {e}"))?
+        .port();
+    let config = dir.join("bridge.toml");
+    std::fs::write(
+        &config,
+        format!(
+            "service_prefix = \"{prefix}\"\nrobot = \"bench\"\n[zenoh]\nlisten = [\"tcp/127.0.0.1:{port}\"]\n\
+             multicast_scouting = false\n[fleet]\nenabled = false\n"
+        ),
+    )
+    .map_err(|e| format!("zenoh-ros2: {e}"))?;
+    let _bridge =
+        spawn_helper(&bridge, &["--config", config.to_str().unwrap_or("")]).map_err(|e| e.message)?;
+    python_ros2(&format!("tcp/127.0.0.1:{port}"), warmup, iterations)
+}
 
 /// The shm-python rows: query and wait.
 const PYTHON_ROWS: [(&str, &str); 4] = [
@@ -70,7 +99,7 @@ pub fn run(options: &BenchOptions, json_out: bool) -> Result<(), Failure> {
         QUERIES.len() + 4
     } + QUERIES.len()
         + PYTHON_ROWS.len()
-        + 3;
+        + 4;
     let bar = progress_bar(steps as u64, json_out);
     let say = |what: &str| {
         bar.inc(1);
@@ -147,6 +176,21 @@ pub fn run(options: &BenchOptions, json_out: bool) -> Result<(), Failure> {
                         break;
                     }
                 }
+            }
+        }
+        // Through a bridge beside the adaptive daemon, as a ROS 2 client over rmw_zenoh
+        // calls it (loopback, multicast scouting off).
+        if mode == "adaptive" && options.spawn {
+            say("plan over ROS 2 through the bridge");
+            match ros2_row(&prefix, dir.path(), warmup / 10, (iterations / 20).max(500)) {
+                Ok(hist) => rows.push(Row {
+                    query: "plan".into(),
+                    transport: "zenoh-ros2".into(),
+                    clients: 1,
+                    events_per_s: 0,
+                    hist,
+                }),
+                Err(note) => notes.push(note),
             }
         }
         // Load variants of the plan query: N client processes, and a background

@@ -28,6 +28,13 @@ publish_interval_s = 1.0      # at most one publish of this robot's counts per i
                               # they changed, 0.05-3600
 resync_interval_s = 30.0      # ask every peer for its latest counts this often (a peer that missed a
                               # publish catches up), 1-86400
+
+[ros]
+enabled = true                # serve the ROS 2 services and topics of ros/inhand_msgs, as rmw_zenoh maps
+                              # them (so ROS 2 nodes with RMW_IMPLEMENTATION=rmw_zenoh_cpp reach them)
+domain_id = 0                 # ROS_DOMAIN_ID, 0-232
+namespace = "/inhand"         # the node's namespace: services are /inhand/plan_grasp_sequence, ...
+node_name = "inhand_bridge"   # the node's name: letters, digits and '_'
 "#;
 
 /// Why a configuration was refused.
@@ -68,6 +75,27 @@ struct File {
     robot: String,
     zenoh: ZenohFile,
     fleet: FleetFile,
+    ros: RosFile,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+struct RosFile {
+    enabled: bool,
+    domain_id: i64,
+    namespace: String,
+    node_name: String,
+}
+
+impl Default for RosFile {
+    fn default() -> RosFile {
+        RosFile {
+            enabled: true,
+            domain_id: 0,
+            namespace: "/inhand".into(),
+            node_name: "inhand_bridge".into(),
+        }
+    }
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -96,6 +124,7 @@ impl Default for File {
             robot: String::new(),
             zenoh: ZenohFile::default(),
             fleet: FleetFile::default(),
+            ros: RosFile::default(),
         }
     }
 }
@@ -162,6 +191,8 @@ pub struct BridgeConfig {
     pub zenoh: ZenohConfig,
     /// The fleet.
     pub fleet: FleetConfig,
+    /// The ROS 2 node.
+    pub ros: crate::ros::node::RosConfig,
 }
 
 fn value(key: &'static str, value: impl ToString, why: &'static str) -> ConfigError {
@@ -275,7 +306,37 @@ impl BridgeConfig {
                 "a key expression without wildcards, such as \"inhand/fleet\"",
             ));
         }
+        let ros = &file.ros;
+        if !(0..=232).contains(&ros.domain_id) {
+            return Err(value("ros.domain_id", ros.domain_id, "a ROS_DOMAIN_ID, 0-232"));
+        }
+        let name_ok = |s: &str| s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+        let ns = ros.namespace.trim_end_matches('/');
+        if !(ns.is_empty() || ns.starts_with('/') && ns[1..].split('/').all(|p| !p.is_empty() && name_ok(p)))
+        {
+            return Err(value(
+                "ros.namespace",
+                format!("{:?}", ros.namespace),
+                "a ROS namespace such as \"/inhand\" (or \"\")",
+            ));
+        }
+        if ros.node_name.is_empty()
+            || !name_ok(&ros.node_name)
+            || ros.node_name.starts_with(|c: char| c.is_ascii_digit())
+        {
+            return Err(value(
+                "ros.node_name",
+                format!("{:?}", ros.node_name),
+                "a ROS node name: letters, digits and '_', not starting with a digit",
+            ));
+        }
         Ok(BridgeConfig {
+            ros: crate::ros::node::RosConfig {
+                enabled: ros.enabled,
+                domain_id: ros.domain_id as u32,
+                namespace: ns.to_string(),
+                node_name: ros.node_name.clone(),
+            },
             service_prefix: file.service_prefix,
             robot,
             zenoh: ZenohConfig {
@@ -336,6 +397,9 @@ mod tests {
                 "fleet.resync_interval_s = 0.5",
             ),
             ("[fleet]\nkey = \"inhand/*\"", "fleet.key = \"inhand/*\""),
+            ("[ros]\ndomain_id = 300", "ros.domain_id = 300"),
+            ("[ros]\nnamespace = \"inhand\"", "ros.namespace = \"inhand\""),
+            ("[ros]\nnode_name = \"in-hand\"", "ros.node_name = \"in-hand\""),
         ];
         for (text, expected) in cases {
             let e = BridgeConfig::from_toml(Path::new("t.toml"), text)

@@ -10,6 +10,9 @@ use std::sync::mpsc;
 use std::time::Duration;
 use tokio::sync::oneshot;
 
+/// Work run on the daemon thread with the client, or with why there is none.
+type Job = Box<dyn FnOnce(Result<&mut Client, String>) + Send>;
+
 /// What the link can ask.
 enum Ask {
     Stats(oneshot::Sender<Result<WireStatsResponse, String>>),
@@ -18,6 +21,9 @@ enum Ask {
         Box<WireImportRequest>,
         oneshot::Sender<Result<(u64, WireImportResponse), String>>,
     ),
+    /// Runs on the daemon thread with the client (a ROS 2 service call); `Err` when
+    /// there is no daemon.
+    With(Job),
 }
 
 /// A handle to the daemon thread; cheap to clone. Dropping every handle ends it.
@@ -59,6 +65,21 @@ impl DaemonLink {
     /// The daemon's model (with this robot's own counts and origin).
     pub async fn model(&self) -> Result<Box<ModelExport>, String> {
         self.ask(Ask::Model).await
+    }
+
+    /// Runs `f` with the client on the daemon thread and returns what it returns.
+    pub async fn with<T: Send + 'static>(
+        &self,
+        f: impl FnOnce(&mut Client) -> T + Send + 'static,
+    ) -> Result<T, String> {
+        let (tx, rx) = oneshot::channel();
+        let job = move |client: Result<&mut Client, String>| {
+            let _ = tx.send(client.map(f));
+        };
+        self.asks
+            .send(Ask::With(Box::new(job)))
+            .map_err(|_| "the daemon link stopped".to_string())?;
+        rx.await.map_err(|_| "the daemon link stopped".to_string())?
     }
 
     /// Merges another robot's counts; the generation and the daemon's answer.
@@ -116,6 +137,11 @@ fn serve(prefix: &str, inbox: &mpsc::Receiver<Ask>) {
                 let _ = tx.send(r.map_err(describe));
                 lost
             }
+            Ask::With(job) => {
+                job(Ok(&mut *c));
+                // The client reconnects by itself after a daemon restart.
+                false
+            }
         };
         if lost {
             tracing::warn!(prefix, "the daemon went away; reconnecting on the next request");
@@ -129,5 +155,6 @@ fn answer_err(ask: Ask, why: String) {
         Ask::Stats(tx) => drop(tx.send(Err(why))),
         Ask::Model(tx) => drop(tx.send(Err(why))),
         Ask::Import(_, tx) => drop(tx.send(Err(why))),
+        Ask::With(job) => job(Err(why)),
     }
 }

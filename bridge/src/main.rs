@@ -1,11 +1,12 @@
-//! `inhand-bridge`: fleet learning (and, next, ROS 2 services) over Zenoh, beside
-//! `inhandd` on each robot.
+//! `inhand-bridge`: fleet learning and ROS 2 services over Zenoh, beside `inhandd` on
+//! each robot.
 //!
 //! Why a process of its own: Zenoh brings an async runtime (tokio) and a network
 //! stack; the daemon's real-time process hosts neither. The bridge talks to its
 //! daemon through the client library over shared memory (one thread owns the client,
 //! [`daemon`]), shares this robot's own learned counts and imports the other robots'
-//! ([`fleet`]), and serves `P/fleet` so `inhand fleet` can list the robots
+//! ([`fleet`]), serves the ROS 2 interface of `ros/inhand_msgs` as rmw_zenoh maps it
+//! ([`ros`]), and serves `P/fleet` so `inhand fleet` can list the robots
 //! ([`fleet_service`]). `main` is glue: flags, the configuration, logging, the
 //! Zenoh session, the tasks, and a clean stop on SIGTERM or SIGINT.
 //!
@@ -13,12 +14,14 @@
 //! access control by its own configuration), `tokio` (zenoh's runtime, and the
 //! signals), `inhand-client`/`inhand-schemas` (the daemon), `serde`/`serde_json`/`toml`
 //! (the fleet document and the configuration), `clap`, `tracing`, `thiserror`,
-//! `bytemuck` (zeroed boxes for the 272 KiB import request).
+//! `bytemuck` (zeroed boxes for the 272 KiB import request), `cdr-encoding` and
+//! `byteorder` (ROS 2 payloads), `sha2` (RIHS01 type hashes).
 
 mod config;
 mod daemon;
 mod fleet;
 mod fleet_service;
+mod ros;
 
 use clap::Parser;
 use config::{BridgeConfig, ZenohConfig};
@@ -105,6 +108,14 @@ async fn run(config: BridgeConfig) -> Result<(), String> {
             config.robot.clone(),
             daemon.clone(),
             view.clone(),
+            stop_rx.clone(),
+        ))
+    });
+    let ros = config.ros.enabled.then(|| {
+        tokio::spawn(ros::node::run(
+            session.clone(),
+            config.ros.clone(),
+            daemon.clone(),
             stop_rx,
         ))
     });
@@ -115,10 +126,11 @@ async fn run(config: BridgeConfig) -> Result<(), String> {
         _ = tokio::signal::ctrl_c() => tracing::info!("SIGINT: stopping"),
     }
     let _ = stop_tx.send(true);
-    if let Some(task) = fleet {
+    for (what, task) in [("fleet", fleet), ("ROS 2", ros)] {
+        let Some(task) = task else { continue };
         match task.await {
-            Ok(Err(e)) => tracing::error!(error = %e, "the fleet task failed"),
-            Err(e) => tracing::error!(error = %e, "the fleet task panicked"),
+            Ok(Err(e)) => tracing::error!(error = %e, "the {what} task failed"),
+            Err(e) => tracing::error!(error = %e, "the {what} task panicked"),
             Ok(Ok(())) => {}
         }
     }

@@ -459,6 +459,39 @@ class WireImportsResponse(ctypes.Structure):
         return "inhand.ImportsResponse.v1"
 
 
+class WireFleetPeer(ctypes.Structure):
+    """`inhand.FleetPeer.v1` (72 bytes)."""
+
+    _fields_ = [
+        ("origin_hi", ctypes.c_uint64),
+        ("origin_lo", ctypes.c_uint64),
+        ("published_last", ctypes.c_uint64),
+        ("seen_unix_ns", ctypes.c_uint64),
+        ("present", ctypes.c_uint32),
+        ("own", ctypes.c_uint32),
+        ("name", (ctypes.c_uint8 * 32)),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.FleetPeer.v1"
+
+
+class WireFleetResponse(ctypes.Structure):
+    """`inhand.FleetResponse.v1` (4648 bytes)."""
+
+    _fields_ = [
+        ("header", ResponseHeader),
+        ("count", ctypes.c_uint32),
+        ("total", ctypes.c_uint32),
+        ("peers", (WireFleetPeer * 64)),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.FleetResponse.v1"
+
+
 #: Every payload structure, by iceoryx2 type name.
 BY_TYPE_NAME: dict[str, type[ctypes.Structure]] = {
     "inhand.RequestHeader.v1": RequestHeader,
@@ -486,4 +519,6 @@ BY_TYPE_NAME: dict[str, type[ctypes.Structure]] = {
     "inhand.ImportResponse.v1": WireImportResponse,
     "inhand.ImportedOrigin.v1": WireImportedOrigin,
     "inhand.ImportsResponse.v1": WireImportsResponse,
+    "inhand.FleetPeer.v1": WireFleetPeer,
+    "inhand.FleetResponse.v1": WireFleetResponse,
 }

@@ -1,5 +1,6 @@
-"""`inhand bench` measures this package over shared memory (the shm-python rows) with
-this interpreter, and prints them in its table."""
+"""`inhand bench` measures this package over shared memory (the shm-python rows) and a
+ROS 2 plan call through a bridge (zenoh-ros2) with this interpreter, and prints them in
+its table."""
 
 import os
 import subprocess
@@ -21,5 +22,7 @@ def test_the_quick_bench_has_the_python_rows():
             assert row is not None, f"{query} over shm-python-{wait} missing:\n{out.stdout}"
             n, p50 = int(row[4]), float(row[6])
             assert n >= 1000 and p50 > 0
+    ros2 = next((r for r in rows if r[:2] == ["plan", "zenoh-ros2"]), None)
+    assert ros2 is not None and int(ros2[4]) >= 500, f"plan over zenoh-ros2 missing:\n{out.stdout}"
     seed = next(r for r in rows if r[:2] == ["plan", "python-seed"])
     assert float(seed[6]) > 0

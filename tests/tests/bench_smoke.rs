@@ -65,6 +65,15 @@ fn the_quick_benchmark_produces_every_row() {
             "{q} over {t} runs exactly when {interpreter} has iceoryx2"
         );
     }
+    let ros2 = std::process::Command::new(&interpreter)
+        .args(["-c", "import zenoh, pycdr2"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    assert_eq!(
+        has("plan", "zenoh-ros2", 1, 0),
+        ros2,
+        "zenoh-ros2 runs exactly when {interpreter} has eclipse-zenoh and pycdr2"
+    );
     if !iceoryx2 {
         let notes = doc["notes"].as_array().unwrap();
         assert!(

@@ -1,0 +1,554 @@
+//! The bridge as a ROS 2 node, mapped onto Zenoh the way rmw_zenoh maps one (its
+//! design document, `docs/design.md` in ros2/rmw_zenoh):
+//! - services are queryables on `<domain>/<fully qualified name>/<DDS type name>/<RIHS01
+//!   type hash>`, declared complete; a request's payload is CDR, and its attachment is
+//!   the sequence number (i64 LE), the source timestamp (ns since the epoch, i64 LE),
+//!   the GID length (one byte, 16) and the client's GID; a reply carries the same
+//!   sequence number and GID with its own timestamp;
+//! - topics are publications and subscriptions on the same form of key, with the same
+//!   attachment (the publisher's GID);
+//! - the node and every entity hold a liveliness token
+//!   `@ros2_lv/<domain>/<session id>/<node id>/<entity id>/<kind>/<enclave>/<namespace>/
+//!   <node>[/<name>/<type>/<hash>/<qos>]`, names mangled (`/` as `%`), so `ros2 node
+//!   list` and `ros2 service list` see them.
+//!
+//! Served: `plan_grasp_sequence`, `rank_initial_grasps`, `classify_object`; the topic
+//! `outcomes` (reported to the daemon's learner) and `model_updates` (published when
+//! the daemon's generation changes), all in the node's namespace.
+
+use super::messages::{self as m, decode, encode};
+use super::types::{catalog, dds_name, type_hash};
+use crate::daemon::DaemonLink;
+use inhand_client::prelude::{
+    CallError, Candidate, Client, GraspId, MergeMethod, ObjectId, Outcome, Plan, PlanRequest, RankRequest,
+};
+use std::time::{Duration, SystemTime};
+use zenoh::Session;
+
+/// The node's settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RosConfig {
+    /// Serve the ROS 2 interface.
+    pub enabled: bool,
+    /// `ROS_DOMAIN_ID`.
+    pub domain_id: u32,
+    /// The node's namespace, e.g. "/inhand" ("" or "/" for none).
+    pub namespace: String,
+    /// The node's name.
+    pub node_name: String,
+}
+
+/// rmw_zenoh's compact QoS of a default service or topic (reliable, volatile, keep
+/// last 10).
+const QOS: &str = "::,10:,:,:,,";
+
+/// One entity: its key expression, its liveliness token and its GID.
+struct Entity {
+    key: String,
+    token: String,
+    gid: [u8; 16],
+}
+
+fn mangle(name: &str) -> String {
+    if name.is_empty() || name == "/" {
+        "%".into()
+    } else {
+        name.replace('/', "%")
+    }
+}
+
+fn now_ns() -> i64 {
+    SystemTime::now()
+        .duration_since(SystemTime::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as i64)
+}
+
+/// The attachment rmw_zenoh sends with every message, request and reply.
+fn attachment(sequence: i64, gid: &[u8; 16]) -> Vec<u8> {
+    let mut a = Vec::with_capacity(33);
+    a.extend_from_slice(&sequence.to_le_bytes());
+    a.extend_from_slice(&now_ns().to_le_bytes());
+    a.push(16);
+    a.extend_from_slice(gid);
+    a
+}
+
+/// A request's sequence number and client GID, from its attachment.
+fn parse_attachment(bytes: &[u8]) -> Option<(i64, [u8; 16])> {
+    if bytes.len() != 33 || bytes[16] != 16 {
+        return None;
+    }
+    let sequence = i64::from_le_bytes(bytes[..8].try_into().ok()?);
+    Some((sequence, bytes[17..33].try_into().ok()?))
+}
+
+struct Graph {
+    domain: u32,
+    zid: String,
+    namespace: String,
+    node: String,
+    next_entity: u32,
+}
+
+impl Graph {
+    fn fqn(&self, name: &str) -> String {
+        let ns = self.namespace.trim_end_matches('/');
+        format!("{ns}/{name}")
+    }
+
+    fn node_token(&self) -> String {
+        format!(
+            "@ros2_lv/{}/{}/0/0/NN/%/{}/{}",
+            self.domain,
+            self.zid,
+            mangle(&self.namespace),
+            self.node
+        )
+    }
+
+    fn entity(&mut self, kind: &str, name: &str, type_name: &str, hash: &str) -> Entity {
+        self.next_entity += 1;
+        let fqn = self.fqn(name);
+        let dds = dds_name(type_name);
+        let mut gid = [0u8; 16];
+        let seed = format!("{}/{}", self.zid, self.next_entity);
+        gid.copy_from_slice(
+            &sha2::Digest::finalize(<sha2::Sha256 as sha2::Digest>::new_with_prefix(seed))[..16],
+        );
+        Entity {
+            key: format!("{}/{}/{dds}/{hash}", self.domain, fqn.trim_start_matches('/')),
+            token: format!(
+                "@ros2_lv/{}/{}/0/{}/{kind}/%/{}/{}/{}/{dds}/{hash}/{QOS}",
+                self.domain,
+                self.zid,
+                self.next_entity,
+                mangle(&self.namespace),
+                self.node,
+                mangle(&fqn)
+            ),
+            gid,
+        }
+    }
+}
+
+/// Runs the node until `stop` fires.
+pub async fn run(
+    session: Session,
+    config: RosConfig,
+    daemon: DaemonLink,
+    mut stop: tokio::sync::watch::Receiver<bool>,
+) -> Result<(), zenoh::Error> {
+    let types = catalog().map_err(|e| zenoh::Error::from(e.to_string()))?;
+    let hash = |t: &str| type_hash(t, &types).unwrap_or_default();
+    let mut graph = Graph {
+        domain: config.domain_id,
+        zid: session.zid().to_string(),
+        namespace: config.namespace.clone(),
+        node: config.node_name.clone(),
+        next_entity: 0,
+    };
+    let mut tokens = vec![session.liveliness().declare_token(graph.node_token()).await?];
+    let services = [
+        (
+            "plan_grasp_sequence",
+            "inhand_msgs/srv/PlanGraspSequence",
+            Service::Plan,
+        ),
+        (
+            "rank_initial_grasps",
+            "inhand_msgs/srv/RankInitialGrasps",
+            Service::Rank,
+        ),
+        (
+            "classify_object",
+            "inhand_msgs/srv/ClassifyObject",
+            Service::Classify,
+        ),
+    ];
+    let mut queryables = Vec::new();
+    for (name, type_name, service) in services {
+        let entity = graph.entity("SS", name, type_name, &hash(type_name));
+        tokens.push(session.liveliness().declare_token(&entity.token).await?);
+        let queryable = session.declare_queryable(&entity.key).complete(true).await?;
+        tracing::info!(
+            service = graph.fqn(name),
+            key = entity.key,
+            "serving a ROS 2 service"
+        );
+        queryables.push((queryable, service));
+    }
+    let outcomes = graph.entity(
+        "MS",
+        "outcomes",
+        "inhand_msgs/msg/Outcome",
+        &hash("inhand_msgs/msg/Outcome"),
+    );
+    tokens.push(session.liveliness().declare_token(&outcomes.token).await?);
+    let outcome_sub = session.declare_subscriber(&outcomes.key).await?;
+    let updates = graph.entity(
+        "MP",
+        "model_updates",
+        "inhand_msgs/msg/ModelUpdate",
+        &hash("inhand_msgs/msg/ModelUpdate"),
+    );
+    tokens.push(session.liveliness().declare_token(&updates.token).await?);
+    let publisher = session.declare_publisher(&updates.key).await?;
+    let mut poll = tokio::time::interval(Duration::from_millis(100));
+    let mut last: Option<(u64, Vec<f64>)> = None;
+    let mut published: i64 = 0;
+    let [plan_q, rank_q, classify_q] =
+        <[_; 3]>::try_from(queryables).map_err(|_| zenoh::Error::from("three services"))?;
+    loop {
+        tokio::select! {
+            _ = stop.changed() => break,
+            q = plan_q.0.recv_async() => { let Ok(q) = q else { break }; tokio::spawn(answer(q, plan_q.1, daemon.clone())); }
+            q = rank_q.0.recv_async() => { let Ok(q) = q else { break }; tokio::spawn(answer(q, rank_q.1, daemon.clone())); }
+            q = classify_q.0.recv_async() => { let Ok(q) = q else { break }; tokio::spawn(answer(q, classify_q.1, daemon.clone())); }
+            sample = outcome_sub.recv_async() => {
+                let Ok(sample) = sample else { break };
+                match decode::<m::Outcome>(&sample.payload().to_bytes()) {
+                    Ok(o) => {
+                        let what = format!("{} {}->{}", o.object, o.start, o.end);
+                        match daemon.with(move |c| report(c, &o)).await {
+                            Ok(Ok(generation)) => tracing::debug!(outcome = what, generation, "reported an outcome from ROS 2"),
+                            Ok(Err(e)) | Err(e) => tracing::warn!(outcome = what, error = %e, "refused an outcome from ROS 2"),
+                        }
+                    }
+                    Err(e) => tracing::warn!(error = %e, "ignored a message on outcomes"),
+                }
+            }
+            _ = poll.tick() => {
+                // A new generation: say which objects' probabilities changed.
+                let Ok(Ok(model)) = daemon.with(|c| c.model().map(|a| (a.generation, a.value))).await else { continue };
+                let (generation, model) = model;
+                if last.as_ref().is_some_and(|(g, _)| *g == generation) {
+                    continue;
+                }
+                let cells = 33 * 33;
+                let changed: Vec<String> = match &last {
+                    None => Vec::new(),
+                    Some((_, before)) => model
+                        .catalog
+                        .objects
+                        .iter()
+                        .enumerate()
+                        .filter(|(i, _)| before.get(i * cells..(i + 1) * cells) != model.p.get(i * cells..(i + 1) * cells))
+                        .map(|(_, o)| o.slug.clone())
+                        .collect(),
+                };
+                let first = last.is_none();
+                last = Some((generation, model.p.clone()));
+                if first {
+                    continue;
+                }
+                published += 1;
+                let update = m::ModelUpdate {
+                    generation,
+                    model_fingerprint: format!("{:016x}", model.source.model_fingerprint),
+                    changed_objects: changed,
+                };
+                publisher.put(encode(&update)).attachment(attachment(published, &updates.gid)).await?;
+            }
+        }
+    }
+    drop(tokens);
+    Ok(())
+}
+
+#[derive(Debug, Clone, Copy)]
+enum Service {
+    Plan,
+    Rank,
+    Classify,
+}
+
+/// Answers one service request: decode, ask the daemon, reply with the request's
+/// sequence number and client GID.
+async fn answer(query: zenoh::query::Query, service: Service, daemon: DaemonLink) {
+    let payload = query
+        .payload()
+        .map(|p| p.to_bytes().into_owned())
+        .unwrap_or_default();
+    let Some((sequence, gid)) = query.attachment().and_then(|a| parse_attachment(&a.to_bytes())) else {
+        tracing::warn!(key = %query.key_expr(), "a service request without rmw_zenoh's attachment; not answered");
+        return;
+    };
+    let reply = match service {
+        Service::Plan => {
+            respond(&daemon, &payload, plan, |error| m::PlanGraspSequenceResponse {
+                error,
+                ..Default::default()
+            })
+            .await
+        }
+        Service::Rank => {
+            respond(&daemon, &payload, rank, |error| m::RankInitialGraspsResponse {
+                error,
+                ..Default::default()
+            })
+            .await
+        }
+        Service::Classify => {
+            respond(&daemon, &payload, classify, |error| m::ClassifyObjectResponse {
+                error,
+                ..Default::default()
+            })
+            .await
+        }
+    };
+    let key = query.key_expr().clone();
+    if let Err(e) = query
+        .reply(key, reply)
+        .attachment(attachment(sequence, &gid))
+        .await
+    {
+        tracing::debug!(error = %e, "could not reply to a ROS 2 request");
+    }
+}
+
+async fn respond<Q, R>(
+    daemon: &DaemonLink,
+    payload: &[u8],
+    handler: fn(&mut Client, Q) -> Result<R, String>,
+    failed: fn(String) -> R,
+) -> Vec<u8>
+where
+    Q: for<'de> serde::Deserialize<'de> + Send + 'static,
+    R: serde::Serialize + Send + 'static,
+{
+    let response = match decode::<Q>(payload) {
+        Err(e) => failed(e),
+        Ok(request) => match daemon.with(move |c| handler(c, request)).await {
+            Ok(Ok(r)) => r,
+            Ok(Err(e)) | Err(e) => failed(e),
+        },
+    };
+    encode(&response)
+}
+
+fn text(e: CallError) -> String {
+    e.to_string()
+}
+
+fn object(c: &mut Client, name: &str, diameter_mm: f64, length_mm: f64) -> Result<ObjectId, String> {
+    if name.is_empty() {
+        return c
+            .classify(diameter_mm, length_mm)
+            .map(|a| a.value.class)
+            .map_err(text);
+    }
+    c.object(name).map_err(text)
+}
+
+fn grasp_id(value: u8, what: &str, index: usize) -> Result<GraspId, String> {
+    GraspId::new(value).map_err(|e| format!("{what} {}: {e}", index + 1))
+}
+
+fn sequence(p: &Plan) -> m::GraspSequence {
+    m::GraspSequence {
+        grasps: p.grasps().map(|g| g.get()).collect(),
+        probability: p.probability(),
+        step_probabilities: p.step_probabilities().to_vec(),
+    }
+}
+
+fn plan(c: &mut Client, r: m::PlanGraspSequenceRequest) -> Result<m::PlanGraspSequenceResponse, String> {
+    let object = object(c, &r.object, r.diameter_mm, r.length_mm)?;
+    let from = c.grasp(&r.start).map_err(text)?;
+    let to = c.grasp(&r.task).map_err(text)?;
+    if r.exclude_from.len() != r.exclude_to.len() {
+        return Err(format!(
+            "exclude_from has {} entries and exclude_to {}: give both ends of every excluded transition",
+            r.exclude_from.len(),
+            r.exclude_to.len()
+        ));
+    }
+    let excluded = r
+        .exclude_from
+        .iter()
+        .zip(&r.exclude_to)
+        .enumerate()
+        .map(|(i, (&a, &b))| {
+            Ok((
+                grasp_id(a, "excluded transition", i)?,
+                grasp_id(b, "excluded transition", i)?,
+            ))
+        })
+        .collect::<Result<Vec<_>, String>>()?;
+    let avoided = r
+        .avoid
+        .iter()
+        .enumerate()
+        .map(|(i, &g)| grasp_id(g, "avoided grasp", i))
+        .collect::<Result<Vec<_>, String>>()?;
+    let request = PlanRequest {
+        excluded: &excluded,
+        avoided: &avoided,
+        horizon: (r.horizon > 0).then_some(usize::from(r.horizon)),
+        ..PlanRequest::new(object, from, to)
+    };
+    let (sequences, generation) = match (r.policy.as_str(), r.alternatives) {
+        ("" | "model", 0) => {
+            let a = c.plan(&request).map_err(text)?;
+            (vec![sequence(&a.value)], a.generation)
+        }
+        ("" | "model", k) => {
+            let a = c.alternatives(&request, usize::from(k)).map_err(text)?;
+            (a.value.plans().iter().map(sequence).collect(), a.generation)
+        }
+        ("demonstrated", 0) => {
+            let a = c.plan_demonstrated(&request).map_err(text)?;
+            (vec![sequence(&a.value)], a.generation)
+        }
+        ("demonstrated", _) => return Err("alternatives are the model's: ask with policy \"model\"".into()),
+        (other, _) => return Err(format!("policy '{other}' is not model or demonstrated")),
+    };
+    Ok(m::PlanGraspSequenceResponse {
+        sequences,
+        generation,
+        error: String::new(),
+    })
+}
+
+fn rank(c: &mut Client, r: m::RankInitialGraspsRequest) -> Result<m::RankInitialGraspsResponse, String> {
+    let object = object(c, &r.object, r.diameter_mm, r.length_mm)?;
+    let task = c.grasp(&r.task).map_err(text)?;
+    let candidates = r
+        .candidates
+        .iter()
+        .enumerate()
+        .map(|(i, k)| {
+            Ok(Candidate {
+                grasp: grasp_id(k.grasp, "candidate", i)?,
+                quality: k.has_quality.then_some(k.quality),
+                id: Some(k.id),
+            })
+        })
+        .collect::<Result<Vec<_>, String>>()?;
+    let p = |default: f64| if r.parameter < 0.0 { default } else { r.parameter };
+    let method = match r.method.as_str() {
+        "" | "quality-first" => MergeMethod::QualityFirst {
+            threshold: p(inhand_policies::DEFAULT_QUALITY_THRESHOLD),
+        },
+        "relevance-first" => MergeMethod::RelevanceFirst {
+            threshold: p(inhand_policies::DEFAULT_RELEVANCE_THRESHOLD),
+        },
+        "weighted" => MergeMethod::Weighted {
+            quality_weight: p(inhand_policies::DEFAULT_QUALITY_WEIGHT),
+        },
+        other => {
+            return Err(format!(
+                "method '{other}' is not quality-first, relevance-first or weighted"
+            ));
+        }
+    };
+    let answer = c
+        .rank(&RankRequest {
+            method,
+            ..RankRequest::new(object, task, &candidates)
+        })
+        .map_err(text)?;
+    let ranked = answer
+        .value
+        .ranked()
+        .iter()
+        .map(|e| m::RankedGrasp {
+            candidate: m::GraspCandidate {
+                grasp: e.candidate.grasp.get(),
+                has_quality: e.candidate.quality.is_some(),
+                quality: e.candidate.quality.unwrap_or(0.0),
+                id: e.candidate.id.unwrap_or(0),
+            },
+            selected: e.selected,
+            relevance: e.relevance,
+            score: e.score,
+            plan: sequence(&e.plan),
+        })
+        .collect();
+    Ok(m::RankInitialGraspsResponse {
+        ranked,
+        generation: answer.generation,
+        error: String::new(),
+    })
+}
+
+fn classify(c: &mut Client, r: m::ClassifyObjectRequest) -> Result<m::ClassifyObjectResponse, String> {
+    let answer = c.classify(r.diameter_mm, r.length_mm).map_err(text)?;
+    let classes: Vec<String> = c
+        .catalog()
+        .map_err(text)?
+        .objects
+        .iter()
+        .map(|o| o.slug.clone())
+        .collect();
+    let k = answer.value;
+    Ok(m::ClassifyObjectResponse {
+        object: classes.get(usize::from(k.class.0)).cloned().unwrap_or_default(),
+        posterior: k.posterior[..k.count].to_vec(),
+        classes,
+        generation: answer.generation,
+        error: String::new(),
+    })
+}
+
+fn report(c: &mut Client, o: &m::Outcome) -> Result<u64, String> {
+    let object = c.object(&o.object).map_err(text)?;
+    let outcome = Outcome {
+        object,
+        from: grasp_id(o.start, "start grasp", 0)?,
+        to: grasp_id(o.end, "end grasp", 0)?,
+        success: o.success,
+    };
+    c.report(outcome).map(|a| a.generation).map_err(text)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn keys_and_tokens_have_rmw_zenohs_form() {
+        let mut g = Graph {
+            domain: 2,
+            zid: "aac3178e146ba6f1fc6e6a4085e77f21".into(),
+            namespace: "/inhand".into(),
+            node: "inhand_bridge".into(),
+            next_entity: 0,
+        };
+        assert_eq!(
+            g.node_token(),
+            "@ros2_lv/2/aac3178e146ba6f1fc6e6a4085e77f21/0/0/NN/%/%inhand/inhand_bridge"
+        );
+        let e = g.entity(
+            "SS",
+            "plan_grasp_sequence",
+            "inhand_msgs/srv/PlanGraspSequence",
+            "RIHS01_x",
+        );
+        assert_eq!(
+            e.key,
+            "2/inhand/plan_grasp_sequence/inhand_msgs::srv::dds_::PlanGraspSequence_/RIHS01_x"
+        );
+        assert_eq!(
+            e.token,
+            "@ros2_lv/2/aac3178e146ba6f1fc6e6a4085e77f21/0/1/SS/%/%inhand/inhand_bridge/%inhand%plan_grasp_sequence/inhand_msgs::srv::dds_::PlanGraspSequence_/RIHS01_x/::,10:,:,:,,"
+        );
+        g.namespace = String::new();
+        assert_eq!(
+            g.entity("MS", "outcomes", "inhand_msgs/msg/Outcome", "h").key,
+            "2/outcomes/inhand_msgs::msg::dds_::Outcome_/h"
+        );
+    }
+
+    #[test]
+    fn the_attachment_round_trips_and_bad_ones_are_refused() {
+        let gid = [7u8; 16];
+        let a = attachment(42, &gid);
+        assert_eq!(a.len(), 33);
+        assert_eq!(parse_attachment(&a), Some((42, gid)));
+        assert_eq!(parse_attachment(&a[..32]), None);
+        let mut b = a.clone();
+        b[16] = 8;
+        assert_eq!(parse_attachment(&b), None);
+    }
+}

@@ -1,0 +1,4 @@
+# A grasp sequence from the start grasp to the task grasp (empty: unreachable).
+uint8[] grasps                 # Feix taxonomy ids, 1-33, start first
+float64 probability            # success probability of the whole sequence
+float64[] step_probabilities   # one per transition
