@@ -281,3 +281,72 @@ fn imports_add_only_what_is_new() {
         ImportPlan::NothingNew { last: 0 }
     );
 }
+
+mod merges {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// A robot's cumulative exports: each adds some trials to the one before.
+    fn history(origin: u128, steps: &[(u8, u64, u64)]) -> Vec<Export> {
+        let mut counts = Counts::default();
+        let mut out = Vec::new();
+        for (i, &(cell, attempts, successes)) in steps.iter().enumerate() {
+            let from = GraspId::from_index(usize::from(cell % 8)).unwrap();
+            let to = GraspId::from_index(usize::from(cell % 8) + 8).unwrap();
+            counts.add(
+                transition(cell % 3, from, to),
+                Tally {
+                    attempts,
+                    successes: successes.min(attempts),
+                },
+            );
+            out.push(Export {
+                origin: Origin(origin),
+                first: 1,
+                last: 10 * (i as u64 + 1),
+                counts: counts.clone(),
+            });
+        }
+        out
+    }
+
+    fn merge(deliveries: &[Export]) -> Ledger {
+        let mut ledger = Ledger::default();
+        for export in deliveries {
+            if let ImportPlan::Apply(record) = plan_import(&ledger, Origin(1), export).unwrap() {
+                ledger.apply(&record);
+            }
+        }
+        ledger
+    }
+
+    proptest! {
+        /// Deliveries in any order, repeated, end with each robot's newest export,
+        /// so every robot that received the same exports holds the same counts.
+        #[test]
+        fn any_order_and_any_repeats_give_the_newest_exports(
+            a in prop::collection::vec((0u8..24, 1u64..5, 0u64..5), 1..6),
+            b in prop::collection::vec((0u8..24, 1u64..5, 0u64..5), 1..6),
+            order in prop::collection::vec(0usize..1000, 1..30),
+        ) {
+            let (ha, hb) = (history(7, &a), history(9, &b));
+            let all: Vec<Export> = ha.iter().chain(&hb).cloned().collect();
+            // Every export at least once, then repeats and reorderings.
+            let mut deliveries = all.clone();
+            deliveries.extend(order.iter().map(|&i| all[i % all.len()].clone()));
+            let mut shuffled = deliveries.clone();
+            shuffled.reverse();
+            let n = shuffled.len();
+            shuffled.rotate_left(order[0] % n);
+            let (x, y) = (merge(&deliveries), merge(&shuffled));
+            for (origin, newest) in [(7, ha.last().unwrap()), (9, hb.last().unwrap())] {
+                for ledger in [&x, &y] {
+                    let imported = &ledger.imports[&Origin(origin)];
+                    prop_assert_eq!(&imported.counts, &newest.counts);
+                    prop_assert_eq!(imported.last, newest.last);
+                }
+            }
+            prop_assert_eq!(x.observed(), y.observed());
+        }
+    }
+}
