@@ -139,6 +139,11 @@ fn dependencies_point_down_the_layout() {
 
 /// The `.rs` files under `dir` (recursively), with their text.
 fn sources(dir: &Path) -> Vec<(PathBuf, String)> {
+    sources_with(dir, &["rs"])
+}
+
+/// The files under `dir` (recursively) with one of `extensions`, with their text.
+fn sources_with(dir: &Path, extensions: &[&str]) -> Vec<(PathBuf, String)> {
     let mut out = Vec::new();
     let mut stack = vec![dir.to_path_buf()];
     while let Some(d) = stack.pop() {
@@ -146,7 +151,10 @@ fn sources(dir: &Path) -> Vec<(PathBuf, String)> {
             let path = entry.path();
             if path.is_dir() {
                 stack.push(path);
-            } else if path.extension().is_some_and(|e| e == "rs") {
+            } else if path
+                .extension()
+                .is_some_and(|e| extensions.iter().any(|x| e == *x))
+            {
                 let text = std::fs::read_to_string(&path).unwrap();
                 out.push((path, text));
             }
@@ -199,4 +207,40 @@ fn the_state_directory_is_opened_only_through_dir_rs() {
             );
         }
     }
+}
+
+#[test]
+fn network_tests_stay_on_loopback_with_multicast_scouting_off() {
+    // Every test or bench that configures Zenoh (a bridge's [zenoh] table or a Zenoh
+    // session of its own) names 127.0.0.1 endpoints and turns multicast scouting off,
+    // so nothing is sent outside 127.0.0.0/8.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
+    let mut checked = 0;
+    for dir in ["tests", "python/tests", "benches"] {
+        for (path, text) in sources_with(&root.join(dir), &["rs", "py"]) {
+            if path.ends_with("tests/layout.rs")
+                || !(text.contains("[zenoh]") || text.contains("zenoh.Config()"))
+            {
+                continue;
+            }
+            checked += 1;
+            let name = path.display();
+            assert!(
+                text.contains("multicast_scouting = false")
+                    || text.contains("\"scouting/multicast/enabled\", \"false\""),
+                "{name} configures Zenoh without turning multicast scouting off"
+            );
+            for endpoint in text.split("tcp/").skip(1) {
+                assert!(
+                    endpoint.starts_with("127.0.0.1") || endpoint.starts_with("{"),
+                    "{name} names a Zenoh endpoint outside loopback: tcp/{}",
+                    &endpoint[..endpoint.len().min(20)]
+                );
+            }
+        }
+    }
+    assert!(
+        checked >= 4,
+        "only {checked} files configure Zenoh: is this check still looking?"
+    );
 }
