@@ -238,7 +238,7 @@ fn trials_to_reach(curve: &[TrialPoint], quality: f64) -> Option<u64> {
 }
 
 #[test]
-fn active_trials_reach_a_plan_quality_sooner_than_random_and_learning_p_beats_policy_counts() {
+fn active_trials_reach_a_plan_quality_sooner_than_random_and_learning_p_beats_the_seeds_policy_counts() {
     for seed in [11, 12] {
         let random = trials(TrialStrategy::Random, 600, seed);
         let active = trials(TrialStrategy::Active, 600, seed);
@@ -255,9 +255,13 @@ fn active_trials_reach_a_plan_quality_sooner_than_random_and_learning_p_beats_po
             random.last().unwrap().relative_success,
             counts.last().unwrap().relative_success,
         );
+        // The seed's primitive method, as section 5.1.2 defines it (its own per-task
+        // counts raised and lowered, floored at 0), does not climb above where it
+        // starts in 600 trials, while learning P does: the seed's own conclusion.
+        let start = counts[0].relative_success;
         assert!(
-            end_random > end_counts + 0.2,
-            "seed {seed}: learning P {end_random} vs policy counts {end_counts}"
+            end_random > end_counts + 0.1 && end_counts < start + 0.05,
+            "seed {seed}: learning P {end_random} vs policy counts {end_counts} (from {start})"
         );
     }
 }

@@ -61,8 +61,11 @@ pub enum TrialStrategy {
     /// from the Beta posteriors (Thompson sampling), times the variance of its
     /// posterior; learning P.
     Active,
-    /// Random trials counted into a demonstrated policy (success +1, failure -1,
-    /// floored at 0), the seed's primitive method; plans are its greedy walks.
+    /// The seed's primitive method (thesis section 5.1.2): the robot carries out its
+    /// policy's greedy walk for random (start, task) pairs, and each transition it
+    /// tries raises (success) or lowers (failure) the policy's own count
+    /// h_ij(g_i, g_f, o_m) = h q0 + N of that state, task and action by one, floored at
+    /// 0; a failure ends the attempt. Plans are the greedy walks of those counts.
     PolicyCounts,
 }
 
@@ -109,7 +112,10 @@ pub fn learn_from_trials(
     let prior = model.matrix(object).map(<[f64]>::to_vec).unwrap_or_default();
     let mut learned = TransitionModel::from_initial(n, model.prior_weight(), vec![prior.clone()]);
     let policy = DemonstratedPolicy::from_matrix(&prior, n, horizon, DEFAULT_POLICY_PRIOR_WEIGHT);
-    let mut counts = vec![0i64; n * n]; // policy-counts: per transition, applied to every task
+    // The policy's full counts h q0 + N per (task, state, action), as the seed raised
+    // and lowered them; the walk the robot is carrying out, if any.
+    let mut counts = FullCounts::of(&policy);
+    let mut episode: Option<Episode> = None;
     let candidates: Vec<(usize, usize)> = (0..n * n)
         .filter(|&k| k / n != k % n && prior[k] > 0.0)
         .map(|k| (k / n, k % n))
@@ -125,7 +131,7 @@ pub fn learn_from_trials(
             (best > 0.0).then_some((s, t, best))
         })
         .collect();
-    let measure = |learned: &TransitionModel, policy: &DemonstratedPolicy, counts: &[i64]| -> f64 {
+    let measure = |learned: &TransitionModel, counts: &FullCounts| -> f64 {
         if pairs.is_empty() {
             return 1.0;
         }
@@ -133,7 +139,7 @@ pub fn learn_from_trials(
             TrialStrategy::PolicyCounts => pairs
                 .iter()
                 .map(|&(s, t, best)| {
-                    let walk = walk_counts(policy, counts, s, t, horizon);
+                    let walk = walk_counts(counts, s, t, horizon);
                     walk.map_or(0.0, |w| robot.probability(&w)) / best
                 })
                 .sum(),
@@ -153,13 +159,58 @@ pub fn learn_from_trials(
     };
     let mut curve = vec![TrialPoint {
         trials: 0,
-        relative_success: measure(&learned, &policy, &counts),
+        relative_success: measure(&learned, &counts),
     }];
+    let tasks: Vec<(usize, usize)> = (0..n)
+        .flat_map(|t| (0..n).map(move |s| (s, t)))
+        .filter(|(s, t)| s != t)
+        .collect();
     for trial in 1..=trials {
         if candidates.is_empty() {
             break;
         }
         let (i, j) = match strategy {
+            TrialStrategy::PolicyCounts => {
+                // The next transition of the walk being carried out (a new walk, for a
+                // random start and task, when there is none or it has no next step).
+                let mut step = None;
+                for _ in 0..tasks.len() {
+                    let e = *episode.get_or_insert_with(|| {
+                        let (start, task) = tasks[rng.random_range(0..tasks.len())];
+                        Episode {
+                            task,
+                            state: start,
+                            steps: 0,
+                        }
+                    });
+                    match (e.steps < horizon)
+                        .then(|| counts.best(e.state, e.task))
+                        .flatten()
+                    {
+                        Some(action) => {
+                            step = Some((e, action));
+                            break;
+                        }
+                        None => episode = None,
+                    }
+                }
+                let Some((e, action)) = step else { break };
+                let success = robot.attempt(e.state, action, rng);
+                counts.add(e.state, e.task, action, if success { 1.0 } else { -1.0 });
+                episode = (success && action != e.task).then_some(Episode {
+                    task: e.task,
+                    state: action,
+                    steps: e.steps + 1,
+                });
+                if trial % every == 0 || trial == trials {
+                    curve.push(TrialPoint {
+                        trials: trial,
+                        relative_success: measure(&learned, &counts),
+                    });
+                    progress(trial);
+                }
+                continue;
+            }
             TrialStrategy::Active => {
                 let sampled = sample_matrix(&learned, ObjectId(0), rng);
                 trial_scores(&learned, ObjectId(0), horizon, &sampled)
@@ -170,26 +221,18 @@ pub fn learn_from_trials(
             _ => candidates[rng.random_range(0..candidates.len())],
         };
         let success = robot.attempt(i, j, rng);
-        match strategy {
-            TrialStrategy::PolicyCounts => {
-                let c = &mut counts[i * n + j];
-                *c = if success { *c + 1 } else { (*c - 1).max(0) };
-            }
-            _ => {
-                if let (Some(from), Some(to)) = (GraspId::from_index(i), GraspId::from_index(j)) {
-                    let _ = learned.fold_outcome(Outcome {
-                        object: ObjectId(0),
-                        from,
-                        to,
-                        success,
-                    });
-                }
-            }
+        if let (Some(from), Some(to)) = (GraspId::from_index(i), GraspId::from_index(j)) {
+            let _ = learned.fold_outcome(Outcome {
+                object: ObjectId(0),
+                from,
+                to,
+                success,
+            });
         }
         if trial % every == 0 || trial == trials {
             curve.push(TrialPoint {
                 trials: trial,
-                relative_success: measure(&learned, &policy, &counts),
+                relative_success: measure(&learned, &counts),
             });
             progress(trial);
         }
@@ -197,38 +240,80 @@ pub fn learn_from_trials(
     curve
 }
 
-/// The seed's policy counts as eq. 4.23 sees them: the Algorithm 1 policy with one
-/// count per transition (the same for every task), raised by a success and lowered by
-/// a failure.
-struct PolicyCounts<'a> {
-    policy: &'a DemonstratedPolicy,
-    /// Per transition `i * n + j`.
-    counts: &'a [i64],
+/// A walk the robot is carrying out, in the seed's primitive method.
+#[derive(Clone, Copy, Debug)]
+struct Episode {
+    task: usize,
+    state: usize,
+    steps: usize,
 }
 
-impl DemonstratedChoices for PolicyCounts<'_> {
+/// The seed's policy counts h_ij(g_i, g_f, o_m) = h q0 + N per (task, state, action),
+/// raised and lowered as a whole by trials and floored at 0 (thesis section 5.1.2): a
+/// failure can take away the prior's pseudo-count too, so a transition the robot
+/// cannot make drops out of that task's policy.
+struct FullCounts {
+    n: usize,
+    counts: Vec<f64>,
+}
+
+impl FullCounts {
+    fn of(policy: &DemonstratedPolicy) -> FullCounts {
+        let n = policy.states();
+        let h = policy.weight();
+        let counts = (0..n * n * n)
+            .map(|k| {
+                let (task, state, action) = (k / (n * n), (k / n) % n, k % n);
+                h * policy.prior_q(state, task, action)
+            })
+            .collect();
+        FullCounts { n, counts }
+    }
+
+    fn cell(&self, state: usize, task: usize, action: usize) -> usize {
+        (task * self.n + state) * self.n + action
+    }
+
+    /// Raises or lowers one count, floored at 0.
+    fn add(&mut self, state: usize, task: usize, action: usize, delta: f64) {
+        let k = self.cell(state, task, action);
+        self.counts[k] = (self.counts[k] + delta).max(0.0);
+    }
+
+    /// The greedy action at (state, task): the highest count (ties: the lowest index),
+    /// none when every count is 0.
+    fn best(&self, state: usize, task: usize) -> Option<usize> {
+        (0..self.n)
+            .filter(|&a| a != state)
+            .map(|a| (a, self.counts[self.cell(state, task, a)]))
+            .filter(|&(_, c)| c > 0.0)
+            .fold(None, |best: Option<(usize, f64)>, (a, c)| match best {
+                Some((_, b)) if b >= c => best,
+                _ => Some((a, c)),
+            })
+            .map(|(a, _)| a)
+    }
+}
+
+/// The counts as eq. 4.23's walk reads them: q = count / sum of the state's counts.
+impl DemonstratedChoices for FullCounts {
     fn states(&self) -> usize {
-        self.policy.states()
+        self.n
     }
     fn weight(&self) -> f64 {
-        self.policy.weight()
-    }
-    fn prior(&self, state: usize, task: usize, action: usize) -> f64 {
-        self.policy.prior_q(state, task, action)
-    }
-    fn prior_sum(&self, _: usize, _: usize) -> f64 {
         1.0
     }
-    fn count(&self, state: usize, _: usize, action: usize) -> u64 {
-        let n = self.policy.states();
-        self.counts
-            .get(state * n + action)
-            .map_or(0, |&c| c.max(0) as u64)
+    fn prior(&self, state: usize, task: usize, action: usize) -> f64 {
+        self.counts[self.cell(state, task, action)]
     }
-    fn total(&self, state: usize, task: usize) -> u64 {
-        (0..self.policy.states())
-            .map(|a| self.count(state, task, a))
-            .sum()
+    fn prior_sum(&self, state: usize, task: usize) -> f64 {
+        (0..self.n).map(|a| self.counts[self.cell(state, task, a)]).sum()
+    }
+    fn count(&self, _: usize, _: usize, _: usize) -> u64 {
+        0
+    }
+    fn total(&self, _: usize, _: usize) -> u64 {
+        0
     }
     fn allowed(&self, state: usize, action: usize) -> bool {
         state != action
@@ -236,15 +321,9 @@ impl DemonstratedChoices for PolicyCounts<'_> {
 }
 
 /// The greedy walk of the policy counts, as states.
-fn walk_counts(
-    policy: &DemonstratedPolicy,
-    counts: &[i64],
-    from: usize,
-    to: usize,
-    max_steps: usize,
-) -> Option<Vec<usize>> {
+fn walk_counts(counts: &FullCounts, from: usize, to: usize, max_steps: usize) -> Option<Vec<usize>> {
     let mut states = [0u16; MAX_PLAN_LEN];
-    let len = greedy_walk(&PolicyCounts { policy, counts }, from, to, max_steps, &mut states)?;
+    let len = greedy_walk(counts, from, to, max_steps, &mut states)?;
     Some(states[..len].iter().map(|&s| usize::from(s)).collect())
 }
 
