@@ -218,12 +218,22 @@ pub async fn run(
                 }
             }
             _ = poll.tick() => {
-                // A new generation: say which objects' probabilities changed.
-                let Ok(Ok(model)) = daemon.with(|c| c.model().map(|a| (a.generation, a.value))).await else { continue };
-                let (generation, model) = model;
-                if last.as_ref().is_some_and(|(g, _)| *g == generation) {
+                // A new generation (the stats say so cheaply): read the model and say
+                // which objects' probabilities changed.
+                let seen = last.as_ref().map(|(g, _)| *g);
+                let Ok(Ok(Some(model))) = daemon
+                    .with(move |c| {
+                        let generation = c.stats()?.generation;
+                        if seen == Some(generation) {
+                            return Ok(None);
+                        }
+                        c.model().map(|a| Some((a.generation, a.value)))
+                    })
+                    .await
+                else {
                     continue;
-                }
+                };
+                let (generation, model) = model;
                 let cells = 33 * 33;
                 let changed: Vec<String> = match &last {
                     None => Vec::new(),
