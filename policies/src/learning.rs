@@ -36,7 +36,9 @@ pub(crate) trait DemonstratedChoices {
 
 /// The greedy walk of a demonstrated policy (eq. 4.23) from `from` to `to`: at each
 /// state, the allowed action of highest q = (h q0 + N_a) / (h + N) among those with
-/// q0 > 0 or N_a > 0 (ties: the lowest index), at most `max_steps` transitions (at most
+/// q0 > 0 or N_a > 0 (ties: the lowest index), never a state the walk has been in (a
+/// deterministic walk that comes back loops for ever, which exact ties, from noise
+/// clamped to 1, would otherwise cause), at most `max_steps` transitions (at most
 /// [`MAX_HORIZON`]). Writes the states into `out` and returns how many, or `None` when
 /// no action is left or the walk is too long.
 ///
@@ -63,7 +65,8 @@ pub(crate) fn greedy_walk(
         let sum = choices.prior_sum(s, to);
         let total = choices.total(s, to) as f64;
         let mut best: Option<(usize, f64)> = None;
-        for a in (0..n).filter(|&a| choices.allowed(s, a)) {
+        let visited = &out[..len];
+        for a in (0..n).filter(|&a| choices.allowed(s, a) && !visited.contains(&(a as u16))) {
             let q0 = if sum > 0.0 {
                 choices.prior(s, to, a) / sum
             } else {
