@@ -9,7 +9,6 @@
 
 use crate::error::{DaemonError, transport};
 use crossbeam_channel::{Receiver, Sender};
-use iceoryx2::port::server::Server;
 use inhand_policies::CatalogSize;
 use inhand_schemas::services::{self, Ipc, ServiceSettings};
 use inhand_schemas::{
@@ -74,8 +73,6 @@ pub struct ImportService {
     pub size: CatalogSize,
 }
 
-type Port = Server<Ipc, WireImportRequest, u128, WireImportResponse, ()>;
-
 impl ImportService {
     /// Creates the service (so a bridge can open it once the daemon serves) and starts
     /// the thread; it stops when `stop` is set, dropping its sender of `jobs`.
@@ -111,7 +108,7 @@ impl ImportService {
                         let (reply_tx, reply_rx) = crossbeam_channel::bounded(1);
                         while !stop.load(Ordering::Relaxed) {
                             while let Ok(Some(active)) = port.receive() {
-                                self.answer(&port, active, &jobs, &reply_tx, &reply_rx);
+                                self.answer(active, &jobs, &reply_tx, &reply_rx);
                             }
                             std::thread::sleep(POLL);
                         }
@@ -134,7 +131,6 @@ impl ImportService {
 
     fn answer(
         &self,
-        _port: &Port,
         active: iceoryx2::active_request::ActiveRequest<Ipc, WireImportRequest, u128, WireImportResponse, ()>,
         jobs: &Sender<ImportJob>,
         reply_tx: &Sender<ImportVerdict>,
