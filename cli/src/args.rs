@@ -84,8 +84,11 @@ pub enum Command {
     ))]
     Classify(ClassifyArgs),
     /// Key grasps of the object-independent prior: linkability and walk frequency.
-    #[command(after_help = examples!("inhand key-grasps", "inhand --offline --json key-grasps"))]
-    KeyGrasps,
+    #[command(after_help = examples!(
+        "inhand key-grasps",
+        "inhand --offline key-grasps --walk-steps 10000 --seed 3   (the seed's sampled walk)"
+    ))]
+    KeyGrasps(KeyGraspsArgs),
     /// The whole model: grasps, object classes and every transition probability.
     #[command(after_help = examples!(
         "inhand --json export-model > robot-a.json   (then on robot B: inhandd --import robot-a.json)",
@@ -352,12 +355,28 @@ pub struct TeacherArgs {
     /// Random seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Seeds to run, from --seed on: the curves are their mean, the plot shows the
+    /// band from the lowest to the highest (1-100).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=100))]
+    pub seeds: u64,
     /// A short run (5,000 transitions).
     #[arg(long)]
     pub quick: bool,
-    /// Draw the curves into this PNG file.
-    #[arg(long, value_name = "FILE.png")]
+    /// Draw the curves into this file (.png or .svg).
+    #[arg(long, value_name = "FILE.png|FILE.svg")]
     pub plot: Option<String>,
+}
+
+/// Flags of `inhand key-grasps`.
+#[derive(Args, Debug)]
+pub struct KeyGraspsArgs {
+    /// Sample the frequency from a random walk of this many steps, as the seed did
+    /// (it ran 10,000), instead of the walk's exact long-run frequency.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=100_000_000))]
+    pub walk_steps: Option<u64>,
+    /// Random seed of the sampled walk (it starts at grasp 9).
+    #[arg(long, default_value_t = 1, requires = "walk_steps")]
+    pub seed: u64,
 }
 
 /// Flags of `inhand experiment self-experience`.
@@ -372,11 +391,15 @@ pub struct SelfExperienceArgs {
     /// Random seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Seeds to run, from --seed on: the curves are their mean, the plot shows the
+    /// band from the lowest to the highest (1-100).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=100))]
+    pub seeds: u64,
     /// A short run (200 trials).
     #[arg(long)]
     pub quick: bool,
-    /// Draw the curves into this PNG file.
-    #[arg(long, value_name = "FILE.png")]
+    /// Draw the curves into this file (.png or .svg).
+    #[arg(long, value_name = "FILE.png|FILE.svg")]
     pub plot: Option<String>,
 }
 
@@ -412,6 +435,16 @@ pub struct GraphArgs {
     /// Object class; without it, the object-independent prior.
     #[arg(long, value_parser = parse_object)]
     pub object: Option<ObjectId>,
+    /// Leave out pairs of grasps whose probability is below this (0-1).
+    #[arg(long, default_value_t = 0.0, value_parser = parse_unit, value_name = "P")]
+    pub min_p: f64,
+    /// Draw the plan from one grasp to another in bold (needs --object).
+    #[arg(long, num_args = 2, value_names = ["FROM", "TO"], value_parser = parse_grasp, requires = "object")]
+    pub plan: Option<Vec<GraspId>>,
+    /// Show where the learned model moved from the prior: colour (blue up, vermillion
+    /// down) and thickness by the change, the prior's value in the label (needs --object).
+    #[arg(long, requires = "object")]
+    pub learned: bool,
 }
 
 /// Flags of `inhand prior`.

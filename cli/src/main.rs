@@ -127,7 +127,7 @@ fn run(cli: Cli) -> Result<u8, Failure> {
         Command::Plan(args) => print(&plan::run(args, &mut backend)?, json)?,
         Command::Rank(args) => print(&rank::run(args, &mut backend)?, json)?,
         Command::Classify(args) => print(&classify::run(args, &mut backend)?, json)?,
-        Command::KeyGrasps => print(&key_grasps::run(&mut backend)?, json)?,
+        Command::KeyGrasps(args) => print(&key_grasps::run(&mut backend, args)?, json)?,
         Command::ExportModel => print(&export_model::run(&mut backend)?, json)?,
         Command::Suggest(args) => print(&suggest::run(args, &mut backend)?, json)?,
         Command::Graph(args) => print(&graph::run(args, &mut backend)?, json)?,

@@ -261,7 +261,31 @@ fn key_grasps_json() {
             "{field} sums to {sum}"
         );
     }
-    assert!(doc["frequency_method"].as_str().unwrap().contains("stationary"));
+    assert!(doc["frequency_method"].as_str().unwrap().contains("long-run"));
+    // The seed's own method: a sampled walk, whose frequencies carry sampling noise.
+    let sampled = json(&[
+        "--offline",
+        "--json",
+        "key-grasps",
+        "--walk-steps",
+        "10000",
+        "--seed",
+        "3",
+    ]);
+    assert!(
+        sampled["frequency_method"]
+            .as_str()
+            .unwrap()
+            .contains("sampled random walk of 10000 steps")
+    );
+    let rows = sampled["ranking"].as_array().unwrap();
+    let sum: f64 = rows.iter().map(|r| r["frequency"].as_f64().unwrap()).sum();
+    assert!((sum - 100.0).abs() < 1e-9, "sampled frequencies sum to {sum}");
+    assert!(
+        rows.iter()
+            .any(|r| (r["frequency"].as_f64().unwrap() - r["linkability"].as_f64().unwrap()).abs() > 0.1),
+        "a 10,000-step walk differs from the exact frequency somewhere"
+    );
 }
 
 #[test]
@@ -308,8 +332,9 @@ fn graph_is_dot() {
         .clone();
     let dot = String::from_utf8(out).unwrap();
     assert!(dot.starts_with("graph \"Pen, Spoon, Test tube\" {"), "{dot}");
-    assert!(dot.contains("g8 -- g9 [label=\"0.8\"]"));
+    assert!(dot.contains("g8 -- g9 [];"));
     assert!(!dot.contains("g1 --"), "grasp 1 is not compatible with a pen");
+    assert!(dot.contains("subgraph cluster_hub"));
     assert!(dot.trim_end().ends_with('}'));
     let prior = inhand(&["--offline", "graph"])
         .success()
@@ -317,6 +342,44 @@ fn graph_is_dot() {
         .stdout
         .clone();
     assert!(String::from_utf8(prior).unwrap().contains("g1 -- g2"));
+    // The pipette plan drawn in: four steps, each in bold.
+    let planned = inhand(&["--offline", "graph", "--object", "pen", "--plan", "8", "15"])
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    let planned = String::from_utf8(planned).unwrap();
+    assert!(planned.contains("plan 8 -> 15, p = 0.4096"), "{planned}");
+    for step in 1..=4 {
+        assert!(planned.contains(&format!("step {step}")), "step {step}");
+    }
+    // Flags checked before anything is drawn.
+    inhand(&["--offline", "graph", "--plan", "8", "15"])
+        .failure()
+        .code(2);
+    inhand(&["--offline", "graph", "--min-p", "NaN"])
+        .failure()
+        .code(2);
+    inhand(&["--offline", "graph", "--learned"]).failure().code(2);
+    let fewer = inhand(&[
+        "--offline",
+        "graph",
+        "--object",
+        "pen",
+        "--min-p",
+        "0.5",
+        "--learned",
+    ])
+    .success()
+    .get_output()
+    .stdout
+    .clone();
+    let fewer = String::from_utf8(fewer).unwrap();
+    assert!(
+        !fewer.contains("style=dashed"),
+        "--min-p 0.5 drops the complex pairs"
+    );
+    assert!(fewer.contains("changes from the prior"));
 }
 
 #[test]
@@ -341,7 +404,7 @@ fn prior_prints_explains_and_loads_tables() {
             .as_array()
             .unwrap()
             .iter()
-            .any(|r| r.as_str().unwrap().contains("override"))
+            .any(|r| r.as_str().unwrap().contains("through grasp 22"))
     );
 
     // A user's table where 9 <-> 8 is impossible: the coke-can plan takes two steps.

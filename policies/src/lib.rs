@@ -88,7 +88,7 @@ mod trials;
 pub use demonstrations::{
     DemonstratedCount, Demonstration, DemonstrationCounts, DemonstrationError, check_sequence,
 };
-pub use graph::transition_graph_dot;
+pub use graph::{GraphStyle, transition_graph_dot};
 #[cfg(feature = "key-grasps")]
 pub use keygrasps::{KeyGraspScore, key_grasps};
 pub use learning::{
@@ -108,7 +108,7 @@ pub use planner::{Planner, PlannerBuildError, PlannerConfig};
 pub use policy::PolicySet;
 pub use prior::{
     Category, CategoryProbabilities, EXCLUDED_GRASPS, ExpertTable, HOOK_GRASPS, OVERRIDES, PairDerivation,
-    PriorParseError, SHIPPED_PRIOR, SHIPPED_PRIOR_HEADER, derive_pair, derive_table,
+    PriorParseError, SHIPPED_PRIOR, SHIPPED_PRIOR_HEADER, derive_pair, derive_table, is_transfer_grasp,
 };
 pub use rank::{
     Candidate, DEFAULT_QUALITY_THRESHOLD, DEFAULT_QUALITY_WEIGHT, DEFAULT_RELEVANCE_THRESHOLD,

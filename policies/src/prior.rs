@@ -3,7 +3,7 @@
 //! of a symmetric table (the seed's Appendix B form), and the rules that derived the
 //! shipped table from the taxonomy's attributes.
 
-use crate::taxonomy::{Grasp, GraspId, Opposition, Taxonomy};
+use crate::taxonomy::{Grasp, GraspId, Opposition, Taxonomy, Thumb};
 use std::fmt::Write as _;
 
 /// Text of the shipped expert table (`policies/data/expert_prior.txt`).
@@ -345,22 +345,33 @@ pub const EXCLUDED_GRASPS: [u8; 2] = [19, 21];
 /// Grasps that carry the object on hooked fingers without the thumb: 15 (fixed hook).
 pub const HOOK_GRASPS: [u8; 1] = [15];
 
-/// Per-pair corrections of the rules, each with the evidence for it.
-pub const OVERRIDES: [(u8, u8, Category, &str); 1] = [(
-    2,
-    22,
-    Category::Simple,
-    "the seed's pipette demonstration (5.2.3) executes 22 -> 2 as one of four simple \
-     transitions; the rules count it complex (pad -> palm plus a thumb change), but the \
-     fingers of a parallel extension close around the object in one synergy",
-)];
+/// Per-pair corrections of the rules, each with the evidence for it. The rules need
+/// none today; the mechanism stays so a robot team's correction is a documented line,
+/// not a silent edit of the table.
+pub const OVERRIDES: [(u8, u8, Category, &str); 0] = [];
+
+/// Whether `g` can hand the object over to another opposition type (PRIOR.md, R2): a
+/// pad grasp between the thumb and a single finger (the other three fingers and the
+/// palm are free to take the object) or a pad grasp with the thumb adducted (the object
+/// lies on extended fingers: flexing them carries it into the palm, and the thumb is
+/// already where the side grasps put it).
+///
+/// ```
+/// use inhand_policies::{Taxonomy, is_transfer_grasp, grasp_id};
+/// let t = Taxonomy::shipped();
+/// let transfer: Vec<u8> = t.grasps().iter().filter(|g| is_transfer_grasp(g)).map(|g| g.id.get()).collect();
+/// assert_eq!(transfer, [9, 22, 24, 31, 33]);
+/// ```
+pub fn is_transfer_grasp(g: &Grasp) -> bool {
+    g.opposition == Opposition::Pad && (g.vf2.digit_count() == 1 || g.thumb == Thumb::Adducted)
+}
 
 /// How the rules classified one pair of grasps, for `inhand prior --explain`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PairDerivation {
     /// The final class.
     pub category: Category,
-    /// Atomic in-hand actions counted (after the free-finger rule).
+    /// Atomic in-hand actions counted (0 when a rule made the pair impossible outright).
     pub actions: u32,
     /// One line per rule that applied.
     pub reasons: Vec<String>,
@@ -373,45 +384,68 @@ pub struct PairDerivation {
 /// let t = Taxonomy::shipped();
 /// let d = derive_pair(t.grasp(grasp_id!(9)).unwrap(), t.grasp(grasp_id!(8)).unwrap());
 /// assert_eq!(d.category, Category::Simple);
+/// // A palm grasp cannot reach a side grasp without a pad grasp in between.
+/// let d = derive_pair(t.grasp(grasp_id!(2)).unwrap(), t.grasp(grasp_id!(16)).unwrap());
+/// assert_eq!(d.category, Category::Impossible);
 /// ```
 pub fn derive_pair(a: &Grasp, b: &Grasp) -> PairDerivation {
     let mut reasons = Vec::new();
+    let impossible = |reasons: Vec<String>| PairDerivation {
+        category: Category::Impossible,
+        actions: 0,
+        reasons,
+    };
     if let Some(g) = [a, b].into_iter().find(|g| EXCLUDED_GRASPS.contains(&g.id.get())) {
         reasons.push(format!(
             "R1: grasp {} ({}) takes part in no transition (seed 4.3.1)",
             g.id, g.name
         ));
-        return PairDerivation {
-            category: Category::Impossible,
-            actions: 0,
-            reasons,
-        };
+        return impossible(reasons);
     }
     let mut actions = 0u32;
-    if a.opposition != b.opposition {
-        let (pad_side, other) = match (a.opposition, b.opposition) {
-            (Opposition::Pad, o) => (Some(a), o),
-            (o, Opposition::Pad) => (Some(b), o),
-            _ => (None, Opposition::Side),
-        };
-        let (n, why) = match (pad_side, other) {
-            (Some(_), Opposition::Side) => (1, "pad <-> side: roll the object onto the finger side"),
-            (Some(pad), Opposition::Palm) if pad.thumb == crate::taxonomy::Thumb::Adducted => (
-                1,
-                "pad <-> palm with the thumb adducted: flex the fingers to carry the object into the palm",
-            ),
-            (Some(_), Opposition::Palm) => (
-                2,
-                "pad <-> palm with the thumb abducted: the object must pass the opposing thumb (release it, translate the object)",
-            ),
-            _ => (2, "palm <-> side: the object passes through a pad contact"),
-        };
-        actions += n;
-        reasons.push(format!("R2 opposition: +{n}, {why}"));
-    }
-    if a.thumb != b.thumb {
-        actions += 1;
-        reasons.push("R2 thumb: +1, abduct or adduct the thumb".into());
+    let same_opposition = a.opposition == b.opposition;
+    if !same_opposition {
+        let pad = [a, b].into_iter().find(|g| g.opposition == Opposition::Pad);
+        match pad {
+            Some(pad) if is_transfer_grasp(pad) => {
+                actions += 1;
+                let how = if pad.vf2.digit_count() == 1 {
+                    "the free fingers and palm take the object from the thumb-and-one-finger pinch"
+                } else {
+                    "the object on the extended fingers is carried over by flexing them"
+                };
+                reasons.push(format!(
+                    "R2 opposition: +1, {} <-> {} through grasp {} ({how}); the thumb moves as part of it",
+                    a.opposition, b.opposition, pad.id
+                ));
+            }
+            Some(pad) => {
+                reasons.push(format!(
+                    "R2 opposition: {} <-> {} needs an intermediate grasp: grasp {} ({}) holds the object with several fingers and cannot hand it over (only a thumb-and-one-finger pad grasp or a pad grasp with the thumb adducted can) -> N",
+                    a.opposition, b.opposition, pad.id, pad.name
+                ));
+                return impossible(reasons);
+            }
+            None => {
+                reasons.push(format!(
+                    "R2 opposition: {} <-> {} needs an intermediate pad grasp (the object passes through a pad contact) -> N",
+                    a.opposition, b.opposition
+                ));
+                return impossible(reasons);
+            }
+        }
+    } else {
+        if a.thumb != b.thumb {
+            actions += 1;
+            reasons.push("R2 thumb: +1, abduct or adduct the thumb".into());
+        }
+        if a.kind != b.kind {
+            actions += 1;
+            reasons.push(format!(
+                "R2 type: +1, {} <-> {}: the object moves between the fingertips and the finger surfaces or palm",
+                a.kind, b.kind
+            ));
+        }
     }
     if a.vf2 != b.vf2 {
         let nested = a.vf2.is_subset_of(b.vf2) || b.vf2.is_subset_of(a.vf2);
@@ -436,20 +470,13 @@ pub fn derive_pair(a: &Grasp, b: &Grasp) -> PairDerivation {
         actions = 1;
         reasons.push("R2 same attributes: +1, one re-shaping of the hand to the object".into());
     }
-    if actions >= 2 && (a.vf2.digit_count() == 1 || b.vf2.digit_count() == 1) {
-        actions -= 1;
-        reasons.push(
-            "R3 free fingers: -1, a thumb-and-one-finger grasp keeps three digits free to hold the object while the grip changes"
-                .into(),
-        );
-    }
     let mut category = match actions {
         0 | 1 => Category::Simple,
         2 => Category::Complex,
         _ => Category::Impossible,
     };
     reasons.push(format!(
-        "R4: {actions} atomic action{} -> {}",
+        "R3: {actions} atomic action{} -> {}",
         if actions == 1 { "" } else { "s" },
         category.symbol()
     ));
@@ -459,7 +486,7 @@ pub fn derive_pair(a: &Grasp, b: &Grasp) -> PairDerivation {
     if entering_hook && category == Category::Simple {
         category = Category::Complex;
         reasons.push(
-            "R5 hook: the object ends resting on hooked fingers without the thumb, unstable for a moment -> h"
+            "R4 hook: the object ends resting on hooked fingers without the thumb, unstable for a moment -> h"
                 .into(),
         );
     }

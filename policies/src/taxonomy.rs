@@ -141,6 +141,26 @@ pub enum Opposition {
     Side,
 }
 
+impl fmt::Display for GraspKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            GraspKind::Power => "power",
+            GraspKind::Intermediate => "intermediate",
+            GraspKind::Precision => "precision",
+        })
+    }
+}
+
+impl fmt::Display for Opposition {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Opposition::Palm => "palm",
+            Opposition::Pad => "pad",
+            Opposition::Side => "side",
+        })
+    }
+}
+
 /// The thumb position.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "lowercase")]

@@ -249,7 +249,7 @@ fn ranking_follows_the_three_merge_methods() {
         quality: q,
         id: Some(u64::from(g)),
     };
-    // Relevance to task 8 on a can: 9 -> 8 is 0.8, 1 -> 6 -> 8 is 0.16, 14 -> 8 0.8.
+    // Relevance to task 8 on a can: 9 -> 8 is 0.8, 1 -> 22 -> 6 -> 8 is 0.512, 14 -> 8 0.8.
     let candidates = [
         c(1, Some(0.95)),
         c(9, Some(0.4)),
@@ -298,12 +298,12 @@ fn ranking_follows_the_three_merge_methods() {
                 object: can,
                 task: grasp_id!(8),
                 candidates: &candidates,
-                method: MergeMethod::RelevanceFirst { threshold: 0.5 },
+                method: MergeMethod::RelevanceFirst { threshold: 0.6 },
             },
             &mut out,
         )
         .unwrap();
-    // Relevance >= 0.5 first, by quality; 1 (0.16) last.
+    // Relevance >= 0.6 first, by quality; 1 (0.512) last.
     assert_eq!(
         order(&out)[..3],
         [(9, Some(0.7)), (14, Some(0.6)), (9, Some(0.4))]
@@ -321,7 +321,7 @@ fn ranking_follows_the_three_merge_methods() {
             &mut out,
         )
         .unwrap();
-    // Quality dominates: 0.9 * 0.95 + 0.1 * 0.16 = 0.871 beats 0.9 * 0.7 + 0.1 * 0.8 = 0.71.
+    // Quality dominates: 0.9 * 0.95 + 0.1 * 0.512 = 0.906 beats 0.9 * 0.7 + 0.1 * 0.8 = 0.71.
     assert_eq!(out[0].candidate.grasp, grasp_id!(1));
     assert!((out[0].score - (0.9 * 0.95 + 0.1 * out[0].relevance)).abs() < 1e-12);
 
@@ -417,14 +417,73 @@ fn stochastic_policy_is_normalised_q_star() {
 }
 
 #[test]
-fn graph_export_labels_edges_and_nodes() {
+fn graph_export_draws_each_pair_once_with_clusters_plan_and_changes() {
     let planner = Planner::shipped();
-    let dot = transition_graph_dot("prior", planner.taxonomy(), &planner.prior_matrix());
+    let prior = planner.prior_matrix();
+    // The seed's key grasps 9, 22, 24, 31, 33 (0-based), which `key-grasps` ranks first.
+    let hub = [8usize, 21, 23, 30, 32];
+    let style = GraphStyle {
+        hub: &hub,
+        ..GraphStyle::default()
+    };
+    let dot = transition_graph_dot("prior", planner.taxonomy(), &prior, &style);
     assert!(dot.starts_with("graph \"prior\" {"));
     assert!(dot.contains("g9 [label=\"9 Palmar Pinch\"]"));
-    assert!(dot.contains("g8 -- g9 [label=\"0.8\"]"));
-    assert!(dot.contains("g19 [label=\"19 Distal Type\", style=filled"));
+    // Simple and complex pairs are drawn by style, not labelled; 19 and 21 not at all.
+    assert!(dot.contains("g8 -- g9 [];"), "{dot}");
+    assert!(dot.contains("style=dashed"));
+    assert!(!dot.contains("g19 [") && dot.contains("not drawn (no transition): 19, 21"));
     let edges = dot.lines().filter(|l| l.contains(" -- ")).count();
     let counts = planner.prior_table().counts();
-    assert_eq!(edges, counts[0].1 + counts[1].1);
+    assert_eq!(edges, counts[0].1 + counts[1].1, "one edge per feasible pair");
+    // The hub and the three groups are clusters.
+    assert!(dot.contains("subgraph cluster_hub"));
+    assert_eq!(dot.matches("subgraph cluster_").count(), 4, "{dot}");
+    // --min-p leaves out the complex pairs.
+    let simple = transition_graph_dot(
+        "prior",
+        planner.taxonomy(),
+        &prior,
+        &GraphStyle { min_p: 0.5, ..style },
+    );
+    assert_eq!(simple.lines().filter(|l| l.contains(" -- ")).count(), counts[0].1);
+
+    // A learned, asymmetric model: the pair is one edge with both values, and
+    // --learned marks it; the plan is drawn step by step.
+    let pen = planner.objects().resolve("pen").unwrap();
+    let object_prior = planner.model().matrix(pen).unwrap().to_vec();
+    let mut learned = object_prior.clone();
+    learned[5 * 33 + 21] = 0.381; // 6 -> 22
+    let plan = [7u16, 5, 21, 1, 14];
+    let dot = transition_graph_dot(
+        "pen",
+        planner.taxonomy(),
+        &learned,
+        &GraphStyle {
+            plan: Some(&plan),
+            prior: Some(&object_prior),
+            ..style
+        },
+    );
+    let line = dot.lines().find(|l| l.contains("g6 -- g22")).unwrap();
+    assert!(line.contains("6>22 0.381, 22>6 0.8 (prior 0.8)"), "{line}");
+    assert!(line.contains("step 2"), "{line}");
+    assert_eq!(
+        dot.matches("g6 -- g22").count() + dot.matches("g22 -- g6").count(),
+        1
+    );
+    let moved = transition_graph_dot(
+        "pen",
+        planner.taxonomy(),
+        &learned,
+        &GraphStyle {
+            prior: Some(&object_prior),
+            ..style
+        },
+    );
+    let line = moved.lines().find(|l| l.contains("g6 -- g22")).unwrap();
+    assert!(
+        line.contains("#D55E00") && line.contains("penwidth=5.7"),
+        "{line}"
+    );
 }

@@ -118,12 +118,13 @@ fn a_greedy_teacher_drives_entropy_down_and_is_not_the_stochastic_teacher() {
 
 #[test]
 fn active_learning_with_set_size_1_plateaus_and_larger_sets_end_closer() {
+    // The seed's setting (5.1.1, Fig. 5.10): the first transition of each demonstration.
     let s = orange();
     let one = run(
         &s,
         TeacherBehaviour::Stochastic,
         Selection::Active,
-        Observe::All,
+        Observe::First,
         1,
         4_000,
         5,
@@ -132,7 +133,7 @@ fn active_learning_with_set_size_1_plateaus_and_larger_sets_end_closer() {
         &s,
         TeacherBehaviour::Stochastic,
         Selection::Active,
-        Observe::All,
+        Observe::First,
         10,
         4_000,
         5,

@@ -3,7 +3,9 @@
 //! counts they were made with, and a model rebuilt from them is the one the old daemon
 //! had. What they hold is written out here by hand, from the commands that made them.
 
-use inhand_policies::{GraspId, ObjectId, Planner, grasp_id};
+use inhand_policies::{
+    ExpertTable, GraspId, ObjectCatalog, ObjectId, Planner, PlannerConfig, Taxonomy, grasp_id,
+};
 use inhand_state::*;
 use std::path::{Path, PathBuf};
 
@@ -50,9 +52,14 @@ fn catalog() -> u64 {
     Planner::shipped().catalog_fingerprint()
 }
 
-/// The model a planner rebuilds from a ledger, as the daemon does at start.
+/// The model a planner rebuilds from a ledger, as the daemon does at start, on the
+/// expert table the fixtures' daemon shipped with (the table has since been rebuilt;
+/// the counts are independent of it, the model's fingerprint is not).
 fn model_fingerprint(ledger: &Ledger) -> u64 {
-    let mut planner = Planner::shipped();
+    let taxonomy = Taxonomy::shipped();
+    let objects = ObjectCatalog::shipped(&taxonomy);
+    let table = ExpertTable::parse(include_str!("fixtures/expert_prior-v1.txt")).unwrap();
+    let mut planner = Planner::new(taxonomy, objects, table, PlannerConfig::default()).unwrap();
     planner.add_observed(&ledger.observed()).unwrap();
     planner
         .add_demonstrated(&ledger.demonstrations.demonstrated())

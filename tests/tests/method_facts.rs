@@ -119,42 +119,77 @@ fn key_grasps_are_the_seeds() {
         .filter_map(|s| GraspId::from_index(s.state).map(GraspId::get))
         .collect();
     let seed = [9, 22, 24, 31, 33];
-    let top10 = &ranking[..10];
-    let top5 = &ranking[..5];
-    assert!(seed.iter().all(|g| top10.contains(g)), "top 10 {top10:?}");
-    assert!(
-        seed.iter().filter(|g| top5.contains(g)).count() >= 3,
-        "top 5 {top5:?}"
+    let mut top5 = ranking[..5].to_vec();
+    top5.sort_unstable();
+    assert_eq!(top5, seed, "ranking {ranking:?}");
+}
+
+/// Fig. 4.12 as section 4.3.2 describes it: a hub (group A) linked to every other
+/// group, one group (B) whose grasps are all linked to each other, and groups that
+/// meet only through the hub.
+#[test]
+fn groups_meet_only_through_the_key_grasp_hub() {
+    let table = ExpertTable::shipped();
+    let hub = [9u8, 22, 24, 31, 33];
+    let linked =
+        |a: u8, b: u8| table.get(GraspId::new(a).unwrap(), GraspId::new(b).unwrap()) != Category::Impossible;
+    // Connected components of the feasible graph without the hub and grasps 19, 21.
+    let rest: Vec<u8> = (1..=33u8)
+        .filter(|g| !hub.contains(g) && ![19, 21].contains(g))
+        .collect();
+    let mut groups: Vec<Vec<u8>> = Vec::new();
+    let mut seen = std::collections::BTreeSet::new();
+    for &start in &rest {
+        if !seen.insert(start) {
+            continue;
+        }
+        let mut group = vec![start];
+        let mut k = 0;
+        while k < group.len() {
+            let g = group[k];
+            for &h in &rest {
+                if linked(g, h) && seen.insert(h) {
+                    group.push(h);
+                }
+            }
+            k += 1;
+        }
+        group.sort_unstable();
+        groups.push(group);
+    }
+    assert_eq!(
+        groups,
+        vec![
+            vec![1, 2, 3, 4, 5, 10, 11, 15, 17, 30],
+            vec![6, 7, 8, 12, 13, 14, 18, 26, 27, 28],
+            vec![16, 20, 23, 25, 29, 32],
+        ],
+        "palm, pad and side groups"
     );
+    let pad = &groups[1];
+    for &a in pad {
+        for &b in pad {
+            assert!(a == b || linked(a, b), "group B (pad) is a clique: {a}-{b}");
+        }
+    }
+    for &h in &hub {
+        for group in &groups {
+            assert!(
+                group.iter().any(|&g| linked(h, g)),
+                "hub grasp {h} reaches group {group:?}"
+            );
+        }
+    }
 }
 
 #[test]
 fn key_grasp_frequency_matches_a_long_random_walk() {
-    use rand::{Rng, SeedableRng};
     let planner = Planner::shipped();
     let p = planner.prior_matrix();
-    let n = 33;
-    let mut rng = rand::rngs::StdRng::seed_from_u64(7);
-    let mut visits = [0u64; 33];
-    let mut s = 8; // grasp 9
     let steps = 400_000;
-    for _ in 0..steps {
-        let weights: Vec<f64> = (0..n).map(|j| if j == s { 0.0 } else { p[s * n + j] }).collect();
-        let total: f64 = weights.iter().sum();
-        let mut x = rng.random::<f64>() * total;
-        let mut next = 0;
-        for (j, w) in weights.iter().enumerate() {
-            if x < *w {
-                next = j;
-                break;
-            }
-            x -= w;
-        }
-        s = next;
-        visits[s] += 1;
-    }
+    let sampled_all = inhand_policies::sim::sampled_walk_frequency(33, &p, steps, 8, 7);
     for score in planner.key_grasps() {
-        let sampled = 100.0 * visits[score.state] as f64 / steps as f64;
+        let sampled = sampled_all[score.state];
         assert!(
             (sampled - score.frequency).abs() < 0.3,
             "grasp {}: exact {} sampled {sampled}",

@@ -50,10 +50,15 @@ fn every_shipped_plan_is_a_valid_optimal_chain() {
                     )
                     .unwrap();
                 let optimum = closure[usize::from(from - 1) * n + usize::from(to - 1)];
-                // The prior links every pair of grasps the class can take.
+                // The prior links every pair of grasps the class can take, except
+                // the one grasp the rules leave isolated in its class (PRIOR.md): 25
+                // Lateral Tripod for the mug handle.
                 let class = planner.objects().class(object).unwrap();
+                let isolated = |g: u8| class.slug == "mug-handle" && g == 25;
                 let both_compatible = class.is_compatible(GraspId::new(from).unwrap())
-                    && class.is_compatible(GraspId::new(to).unwrap());
+                    && class.is_compatible(GraspId::new(to).unwrap())
+                    && !isolated(from)
+                    && !isolated(to);
                 assert_eq!(
                     !plan.is_unreachable(),
                     from == to || both_compatible,

@@ -40,6 +40,142 @@ impl TeacherRun {
             },
         )
     }
+
+    /// The configuration in words, for legends.
+    fn description(&self) -> String {
+        let sets = match (self.selection, self.set_size) {
+            (Selection::Batch, 1) => "random parent set, one per round".to_string(),
+            (Selection::Batch, n) => format!("random parent sets, {n} per round"),
+            (Selection::Active, 1) => "active: the most uncertain parent set".to_string(),
+            (Selection::Active, n) => format!("active: the {n} most uncertain parent sets"),
+        };
+        let observed = match self.observe {
+            Observe::First => "first transition",
+            Observe::All => "every transition",
+        };
+        let teacher = match self.behaviour {
+            TeacherBehaviour::Stochastic => "stochastic teacher",
+            TeacherBehaviour::Greedy => "greedy teacher",
+        };
+        format!("{sets}; {observed}; {teacher}")
+    }
+}
+
+/// The seeds a run uses: `first` and the `count - 1` after it.
+fn seed_list(first: u64, count: u64) -> Vec<u64> {
+    (0..count).map(|k| first.wrapping_add(k)).collect()
+}
+
+/// One run's curve as (x, metrics).
+type Run = Vec<(f64, Vec<f64>)>;
+
+/// One point of the summary over seeds: x and, per metric, mean, lowest and highest.
+struct Summary {
+    x: f64,
+    mean: Vec<f64>,
+    low: Vec<f64>,
+    high: Vec<f64>,
+}
+
+/// The metrics of `run` at `x`, linearly between its points (its last values past it).
+fn at(run: &Run, x: f64) -> Vec<f64> {
+    let k = run.partition_point(|p| p.0 <= x);
+    match (k.checked_sub(1).and_then(|i| run.get(i)), run.get(k)) {
+        (Some(a), Some(b)) if b.0 > a.0 => {
+            let t = (x - a.0) / (b.0 - a.0);
+            a.1.iter().zip(&b.1).map(|(u, v)| u + t * (v - u)).collect()
+        }
+        (Some(a), _) => a.1.clone(),
+        (None, Some(b)) => b.1.clone(),
+        (None, None) => Vec::new(),
+    }
+}
+
+/// One seed: its own points. Several: 101 points from 0 to where the shortest run
+/// ends, each run read there by [`at`], then mean, lowest and highest per metric.
+fn summarise(runs: &[Run]) -> Vec<Summary> {
+    if let [one] = runs {
+        return one
+            .iter()
+            .map(|(x, m)| Summary {
+                x: *x,
+                mean: m.clone(),
+                low: m.clone(),
+                high: m.clone(),
+            })
+            .collect();
+    }
+    let end = runs
+        .iter()
+        .map(|r| r.last().map_or(0.0, |p| p.0))
+        .fold(f64::INFINITY, f64::min);
+    if !end.is_finite() {
+        return Vec::new();
+    }
+    (0..=100)
+        .map(|k| {
+            let x = (end * f64::from(k) / 100.0).round();
+            let values: Vec<Vec<f64>> = runs.iter().map(|r| at(r, x)).collect();
+            let metrics = values.first().map_or(0, Vec::len);
+            let column = |m: usize| values.iter().map(move |v| v[m]);
+            Summary {
+                x,
+                mean: (0..metrics)
+                    .map(|m| column(m).sum::<f64>() / values.len() as f64)
+                    .collect(),
+                low: (0..metrics)
+                    .map(|m| column(m).fold(f64::INFINITY, f64::min))
+                    .collect(),
+                high: (0..metrics)
+                    .map(|m| column(m).fold(f64::NEG_INFINITY, f64::max))
+                    .collect(),
+            }
+        })
+        .collect()
+}
+
+/// A plotted series of metric `m` from a summary: the mean line and, over several
+/// seeds, the band.
+fn series(name: &str, summary: &[Summary], m: usize, seeds: usize) -> Series {
+    Series {
+        name: name.to_string(),
+        points: summary.iter().map(|p| (p.x, p.mean[m])).collect(),
+        band: if seeds > 1 {
+            summary.iter().map(|p| (p.x, p.low[m], p.high[m])).collect()
+        } else {
+            Vec::new()
+        },
+    }
+}
+
+/// One curve of a figure: its legend (words, not flags), its points and, over several
+/// seeds, the band (x, lowest, highest) drawn behind it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Series {
+    /// The legend entry.
+    pub name: String,
+    /// (x, y) of the line: one run, or the mean over seeds.
+    pub points: Vec<(f64, f64)>,
+    /// (x, min, max) over seeds; empty for one run.
+    pub band: Vec<(f64, f64, f64)>,
+}
+
+/// One chart of a figure: its y-axis label and curves.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Panel {
+    /// The y-axis label.
+    pub y_label: String,
+    /// The curves, in legend order.
+    pub series: Vec<Series>,
+}
+
+/// "seed 3" or "mean of seeds 3-7, band: lowest to highest".
+fn seeds_caption(seeds: &[u64]) -> String {
+    match seeds {
+        [one] => format!("seed {one}"),
+        [first, .., last] => format!("mean of seeds {first}-{last}; band: lowest to highest"),
+        [] => String::new(),
+    }
 }
 
 /// The distances a curve starts from.
@@ -49,22 +185,47 @@ pub struct Initial {
     bhattacharyya: f64,
 }
 
-/// One point of a teacher curve.
+/// One point of a teacher curve (over several seeds: their mean, and the ranges).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Point {
     observed: u64,
     euclidean: f64,
     bhattacharyya: f64,
     entropy: f64,
+    /// Demonstrations so far.
+    demonstrations: f64,
+    /// Of them, those longer than the horizon (9 transitions).
+    beyond_horizon: f64,
+    /// Lowest and highest Euclidean distance over the seeds.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    euclidean_range: Option<[f64; 2]>,
+    /// Lowest and highest Bhattacharyya distance over the seeds.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    bhattacharyya_range: Option<[f64; 2]>,
 }
 
-impl From<&LearningPoint> for Point {
-    fn from(p: &LearningPoint) -> Point {
+impl Point {
+    fn metrics(p: &LearningPoint) -> Vec<f64> {
+        vec![
+            p.euclidean,
+            p.bhattacharyya,
+            p.entropy,
+            p.demonstrations as f64,
+            p.beyond_horizon as f64,
+        ]
+    }
+
+    fn from_summary(s: &Summary, seeds: usize) -> Point {
+        let range = |m: usize| (seeds > 1).then(|| [s.low[m], s.high[m]]);
         Point {
-            observed: p.observed,
-            euclidean: p.euclidean,
-            bhattacharyya: p.bhattacharyya,
-            entropy: p.entropy,
+            observed: s.x as u64,
+            euclidean: s.mean[0],
+            bhattacharyya: s.mean[1],
+            entropy: s.mean[2],
+            demonstrations: s.mean[3],
+            beyond_horizon: s.mean[4],
+            euclidean_range: range(0),
+            bhattacharyya_range: range(1),
         }
     }
 }
@@ -74,6 +235,9 @@ impl From<&LearningPoint> for Point {
 pub struct TeacherCurve {
     object: String,
     configuration: String,
+    /// The configuration in words.
+    description: String,
+    seeds: Vec<u64>,
     parent_sets: usize,
     initial: Initial,
     teacher_entropy: f64,
@@ -104,15 +268,18 @@ impl fmt::Display for TeacherResult {
             let Some(last) = c.points.last() else { continue };
             writeln!(
                 f,
-                "{}: {} parent sets; distance {:.3} -> {:.3} (Bhattacharyya {:.2} -> {:.2}) after {} transitions; entropy {:.1}",
+                "{} ({}): {} parent sets; distance {:.3} -> {:.3} (Bhattacharyya {:.2} -> {:.2}) after {} transitions; entropy {:.1}; {:.0} demonstrations, {:.1}% longer than the horizon",
                 c.configuration,
+                seeds_caption(&c.seeds),
                 c.parent_sets,
                 c.initial.euclidean,
                 last.euclidean,
                 c.initial.bhattacharyya,
                 last.bhattacharyya,
                 last.observed,
-                last.entropy
+                last.entropy,
+                last.demonstrations,
+                100.0 * last.beyond_horizon / last.demonstrations.max(1.0)
             )?;
         }
         Ok(())
@@ -163,82 +330,112 @@ pub fn teacher(args: &TeacherArgs, json: bool) -> Result<TeacherResult, Failure>
         args.transitions
     };
     let (planner, prior, slug) = shipped_object(args.object)?;
+    let seeds = seed_list(args.seed, args.seeds);
     let mut curves = Vec::new();
-    let bar = progress_bar(transitions * runs.len() as u64, json);
+    let bar = progress_bar(transitions * (runs.len() * seeds.len()) as u64, json);
     for run in &runs {
-        // Every configuration meets the same teacher: the teacher is drawn first.
-        let mut rng = rand::rngs::StdRng::seed_from_u64(args.seed);
-        let teacher = Teacher::new(
-            &prior,
-            33,
-            planner.horizon(),
-            TEACHER_NOISE_VARIANCE,
-            run.behaviour,
-            &mut rng,
-        );
-        let mut learner =
-            DemonstratedPolicy::from_matrix(&prior, 33, planner.horizon(), DEFAULT_POLICY_PRIOR_WEIGHT);
-        let parent_sets = learner.parent_sets().len();
-        let session = TeacherSession {
-            selection: run.selection,
-            observe: run.observe,
-            set_size: run.set_size,
-            transitions,
-        };
-        bar.set_message(run.label());
-        let done = bar.position();
-        let curve = learn_from_teacher(&mut learner, &teacher, session, &mut rng, &mut |observed| {
-            bar.set_position(done + observed.min(transitions))
-        });
-        bar.set_position(done + transitions);
-        let first = curve[0];
-        curves.push(TeacherCurve {
-            object: slug.clone(),
-            configuration: run.label(),
-            parent_sets,
-            initial: Initial {
-                euclidean: first.euclidean,
-                bhattacharyya: first.bhattacharyya,
+        let (mut per_seed, mut initial, mut teacher_entropy) = (Vec::new(), (0.0, 0.0), 0.0);
+        let mut parent_sets = 0;
+        for &seed in &seeds {
+            // Every configuration meets the same teachers: each seed's is drawn first.
+            let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+            let teacher = Teacher::new(
+                &prior,
+                33,
+                planner.horizon(),
+                TEACHER_NOISE_VARIANCE,
+                run.behaviour,
+                &mut rng,
+            );
+            let mut learner =
+                DemonstratedPolicy::from_matrix(&prior, 33, planner.horizon(), DEFAULT_POLICY_PRIOR_WEIGHT);
+            parent_sets = learner.parent_sets().len();
+            let session = TeacherSession {
+                selection: run.selection,
+                observe: run.observe,
+                set_size: run.set_size,
+                transitions,
+            };
+            bar.set_message(run.label());
+            let done = bar.position();
+            let curve = learn_from_teacher(&mut learner, &teacher, session, &mut rng, &mut |observed| {
+                bar.set_position(done + observed.min(transitions))
+            });
+            bar.set_position(done + transitions);
+            initial.0 += curve[0].euclidean / seeds.len() as f64;
+            initial.1 += curve[0].bhattacharyya / seeds.len() as f64;
+            teacher_entropy += teacher.policy.total_entropy() / seeds.len() as f64;
+            per_seed.push(
+                curve
+                    .iter()
+                    .map(|p| (p.observed as f64, Point::metrics(p)))
+                    .collect::<Run>(),
+            );
+        }
+        let summary = summarise(&per_seed);
+        curves.push((
+            run.description(),
+            (),
+            TeacherCurve {
+                object: slug.clone(),
+                configuration: run.label(),
+                description: run.description(),
+                seeds: seeds.clone(),
+                parent_sets,
+                initial: Initial {
+                    euclidean: initial.0,
+                    bhattacharyya: initial.1,
+                },
+                teacher_entropy,
+                points: summary
+                    .iter()
+                    .map(|p| Point::from_summary(p, seeds.len()))
+                    .collect(),
             },
-            teacher_entropy: teacher.policy.total_entropy(),
-            points: curve.iter().map(Point::from).collect(),
-        });
+            summary,
+        ));
     }
     bar.finish_and_clear();
     if let Some(path) = &args.plot {
-        let lines: Vec<(String, Vec<(f64, f64)>)> = curves
-            .iter()
-            .map(|c| {
-                let points = c
-                    .points
-                    .iter()
-                    .map(|p| (p.observed as f64, p.euclidean))
-                    .collect();
-                (c.configuration.clone(), points)
-            })
-            .collect();
+        let panel = |m: usize, y_label: &str| Panel {
+            y_label: y_label.to_string(),
+            series: curves
+                .iter()
+                .map(|(name, _, _, summary)| series(name, summary, m, seeds.len()))
+                .collect(),
+        };
         plot(
             path,
-            &format!("Learning from a simulated teacher ({slug})"),
+            &format!(
+                "Learning from a simulated teacher ({slug}; {})",
+                seeds_caption(&seeds)
+            ),
             "observed transitions",
-            "Euclidean distance to the teacher",
-            &lines,
+            &[
+                panel(0, "Euclidean distance to the teacher"),
+                panel(1, "Bhattacharyya distance to the teacher"),
+            ],
         )?;
     }
-    Ok(TeacherResult(curves))
+    Ok(TeacherResult(curves.into_iter().map(|c| c.2).collect()))
 }
 
-/// One point of a self-experience curve.
+/// One point of a self-experience curve (over several seeds: their mean and range).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct TrialPoint {
     trials: u64,
     relative_success: f64,
+    /// Lowest and highest over the seeds.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    relative_success_range: Option<[f64; 2]>,
 }
 
 /// One strategy's curve.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct StrategyCurve {
     strategy: &'static str,
+    /// The strategy in words.
+    description: &'static str,
     points: Vec<TrialPoint>,
 }
 
@@ -247,6 +444,7 @@ pub struct StrategyCurve {
 pub struct SelfExperience {
     object: String,
     trials: u64,
+    seeds: Vec<u64>,
     strategies: Vec<StrategyCurve>,
 }
 
@@ -257,8 +455,10 @@ impl fmt::Display for SelfExperience {
             let last = c.points.last().map_or(0.0, |p| p.relative_success);
             writeln!(
                 f,
-                "{}: relative success {first:.3} -> {last:.3} after {} trials",
-                c.strategy, self.trials
+                "{} ({}): relative success {first:.3} -> {last:.3} after {} trials",
+                c.strategy,
+                seeds_caption(&self.seeds),
+                self.trials
             )?;
         }
         Ok(())
@@ -274,81 +474,96 @@ pub fn self_experience(args: &SelfExperienceArgs, json: bool) -> Result<SelfExpe
         args.trials
     };
     let (planner, prior, slug) = shipped_object(args.object)?;
+    let seeds = seed_list(args.seed, args.seeds);
     let mut strategies = Vec::new();
-    let bar = progress_bar(3 * trials, json);
-    for (name, strategy) in [
-        ("random", TrialStrategy::Random),
-        ("active", TrialStrategy::Active),
-        ("policy-counts", TrialStrategy::PolicyCounts),
+    let mut summaries = Vec::new();
+    let bar = progress_bar(3 * trials * seeds.len() as u64, json);
+    for (name, description, strategy) in [
+        ("random", "random transitions", TrialStrategy::Random),
+        (
+            "active",
+            "active: the most uncertain transitions",
+            TrialStrategy::Active,
+        ),
+        (
+            "policy-counts",
+            "the seed's policy counts (success +1, failure -1)",
+            TrialStrategy::PolicyCounts,
+        ),
     ] {
-        let mut rng = rand::rngs::StdRng::seed_from_u64(args.seed);
-        let robot = SimulatedRobot::new(&prior, 33, 0.3, 0.15, &mut rng);
-        let run = TrialRun {
-            strategy,
-            trials,
-            every: (trials / 24).max(1),
-            horizon: planner.horizon(),
-        };
-        bar.set_message(name);
-        let done = bar.position();
-        let curve = learn_from_trials(planner.model(), args.object, &robot, run, &mut rng, &mut |made| {
-            bar.set_position(done + made)
-        });
-        bar.set_position(done + trials);
+        let mut per_seed = Vec::new();
+        for &seed in &seeds {
+            let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+            let robot = SimulatedRobot::new(&prior, 33, 0.3, 0.15, &mut rng);
+            let run = TrialRun {
+                strategy,
+                trials,
+                every: (trials / 24).max(1),
+                horizon: planner.horizon(),
+            };
+            bar.set_message(name);
+            let done = bar.position();
+            let curve = learn_from_trials(planner.model(), args.object, &robot, run, &mut rng, &mut |made| {
+                bar.set_position(done + made)
+            });
+            bar.set_position(done + trials);
+            per_seed.push(
+                curve
+                    .iter()
+                    .map(|p| (p.trials as f64, vec![p.relative_success]))
+                    .collect::<Run>(),
+            );
+        }
+        let summary = summarise(&per_seed);
         strategies.push(StrategyCurve {
             strategy: name,
-            points: curve
+            description,
+            points: summary
                 .iter()
                 .map(|p| TrialPoint {
-                    trials: p.trials,
-                    relative_success: p.relative_success,
+                    trials: p.x as u64,
+                    relative_success: p.mean[0],
+                    relative_success_range: (seeds.len() > 1).then(|| [p.low[0], p.high[0]]),
                 })
                 .collect(),
         });
+        summaries.push((description, summary));
     }
     bar.finish_and_clear();
     if let Some(path) = &args.plot {
-        let lines: Vec<(String, Vec<(f64, f64)>)> = strategies
-            .iter()
-            .map(|c| {
-                let points = c
-                    .points
-                    .iter()
-                    .map(|p| (p.trials as f64, p.relative_success))
-                    .collect();
-                (c.strategy.to_string(), points)
-            })
-            .collect();
         plot(
             path,
-            &format!("Learning from the robot's own trials ({slug})"),
+            &format!(
+                "Learning from the robot's own trials ({slug}; {})",
+                seeds_caption(&seeds)
+            ),
             "physical trials",
-            "success of the plans, relative to the true optimum",
-            &lines,
+            &[Panel {
+                y_label: "success of the plans, relative to the true optimum".into(),
+                series: summaries
+                    .iter()
+                    .map(|(name, summary)| series(name, summary, 0, seeds.len()))
+                    .collect(),
+            }],
         )?;
     }
     Ok(SelfExperience {
         object: slug,
         trials,
+        seeds,
         strategies,
     })
 }
 
-/// Draws the curves into a PNG file.
+/// Draws the panels into a PNG or SVG file.
 #[cfg(feature = "plots")]
-fn plot(
-    path: &str,
-    title: &str,
-    x: &str,
-    y: &str,
-    curves: &[(String, Vec<(f64, f64)>)],
-) -> Result<(), Failure> {
-    super::plot::draw(path, title, x, y, curves)
+fn plot(path: &str, title: &str, x: &str, panels: &[Panel]) -> Result<(), Failure> {
+    super::plot::draw(path, title, x, panels)
 }
 
 /// Without the `plots` feature there is no plotting stack to draw with.
 #[cfg(not(feature = "plots"))]
-fn plot(path: &str, _: &str, _: &str, _: &str, _: &[(String, Vec<(f64, f64)>)]) -> Result<(), Failure> {
+fn plot(path: &str, _: &str, _: &str, _: &[Panel]) -> Result<(), Failure> {
     Err(Failure::input(format!(
         "--plot {path}: this inhand was built without the plots feature; build it with `cargo build -p inhand-cli --features plots`"
     ))

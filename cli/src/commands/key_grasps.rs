@@ -1,21 +1,22 @@
 //! `inhand key-grasps`: linkability and random-walk frequency of every grasp on the
 //! object-independent prior.
 
-use crate::args::taxonomy;
+use crate::args::{KeyGraspsArgs, taxonomy};
 use crate::backend::Backend;
 use crate::output::Failure;
 use inhand_policies::{GraspId, KeyGraspScore, key_grasps};
 use serde::Serialize;
 use std::fmt;
 
-/// How the key-grasp frequency is computed, printed with the figures.
-pub const FREQUENCY_METHOD: &str = "exact stationary distribution of the random walk choosing the next \
-grasp in proportion to p (the seed sampled 10,000 steps); for a symmetric prior it is proportional to linkability";
+/// How the key-grasp frequency is computed by default, printed with the figures.
+pub const EXACT_FREQUENCY: &str = "exact long-run frequency of the seed's random walk (next grasp chosen in \
+proportion to p); on a symmetric prior it equals linkability, so the columns agree (--walk-steps samples the walk as the seed did)";
 
 /// The ranking, best first.
 #[derive(Debug, Clone, PartialEq)]
 pub struct KeyGrasps {
     ranking: Vec<(GraspId, KeyGraspScore)>,
+    frequency_method: String,
 }
 
 #[derive(Serialize)]
@@ -30,7 +31,7 @@ struct Entry<'a> {
 #[derive(Serialize)]
 struct KeyGraspsDocument<'a> {
     ranking: Vec<Entry<'a>>,
-    frequency_method: &'static str,
+    frequency_method: &'a str,
 }
 
 fn name(g: GraspId) -> &'static str {
@@ -51,7 +52,7 @@ impl Serialize for KeyGrasps {
                     score: s.score,
                 })
                 .collect(),
-            frequency_method: FREQUENCY_METHOD,
+            frequency_method: &self.frequency_method,
         }
         .serialize(serializer)
     }
@@ -76,16 +77,38 @@ impl fmt::Display for KeyGrasps {
                 s.score
             )?;
         }
-        writeln!(f, "frequency: {FREQUENCY_METHOD}")
+        writeln!(f, "frequency: {}", self.frequency_method)
     }
 }
 
-/// `inhand key-grasps`: on the prior of the backend's model.
-pub fn run(backend: &mut Backend) -> Result<KeyGrasps, Failure> {
+/// `inhand key-grasps`: on the prior of the backend's model; with `--walk-steps` the
+/// frequency is sampled from a walk of that many steps and the ranking uses it.
+pub fn run(backend: &mut Backend, args: &KeyGraspsArgs) -> Result<KeyGrasps, Failure> {
     let model = backend.model()?;
-    let ranking = key_grasps(model.table.len(), &model.prior_matrix())
+    let (n, p) = (model.table.len(), model.prior_matrix());
+    let mut scores = key_grasps(n, &p);
+    let frequency_method = match args.walk_steps {
+        None => EXACT_FREQUENCY.to_string(),
+        Some(steps) => {
+            let start = GraspId::new(9).map_or(0, GraspId::index).min(n.saturating_sub(1));
+            let sampled = inhand_policies::sim::sampled_walk_frequency(n, &p, steps, start, args.seed);
+            for s in &mut scores {
+                s.frequency = sampled[s.state];
+                s.score = s.linkability + s.frequency;
+            }
+            scores.sort_by(|a, b| b.score.total_cmp(&a.score).then(a.state.cmp(&b.state)));
+            format!(
+                "sampled random walk of {steps} steps from grasp 9, next grasp in proportion to p (seed {})",
+                args.seed
+            )
+        }
+    };
+    let ranking = scores
         .into_iter()
         .filter_map(|s| Some((GraspId::from_index(s.state)?, s)))
         .collect();
-    Ok(KeyGrasps { ranking })
+    Ok(KeyGrasps {
+        ranking,
+        frequency_method,
+    })
 }

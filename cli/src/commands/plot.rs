@@ -1,6 +1,7 @@
 //! Line charts of the learning curves (`--plot FILE.png`), with plotters: behind the
 //! default-on `plots` feature, so an `inhand` built without it links no plotting stack.
 
+use super::experiment::Panel;
 use crate::output::Failure;
 use plotters::prelude::*;
 
@@ -17,42 +18,35 @@ const PALETTE: [RGBColor; 7] = [
     RGBColor(0x00, 0x00, 0x00), // black
 ];
 
-const SIZE: (u32, u32) = (1000, 650);
+const PANEL_SIZE: (u32, u32) = (1000, 560);
 
-/// A titled line chart with labelled axes and a legend, as PNG or SVG by the file's
-/// extension; says on stderr which file it wrote when stderr is a terminal.
-pub fn draw(
-    path: &str,
-    title: &str,
-    x_label: &str,
-    y_label: &str,
-    curves: &[(String, Vec<(f64, f64)>)],
-) -> Result<(), Failure> {
+/// A titled figure of panels stacked vertically, sharing the x label, as PNG or SVG by
+/// the file's extension; says on stderr which file it wrote when stderr is a terminal.
+pub fn draw(path: &str, title: &str, x_label: &str, panels: &[Panel]) -> Result<(), Failure> {
     let fail = |e: String| Failure::other(format!("--plot {path}: {e}"));
     let extension = std::path::Path::new(path)
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
+    let size = (PANEL_SIZE.0, PANEL_SIZE.1 * panels.len().max(1) as u32 + 50);
     match extension.as_deref() {
         Some("png") => {
             load_font()?;
-            chart(
-                BitMapBackend::new(path, SIZE).into_drawing_area(),
+            figure(
+                BitMapBackend::new(path, size).into_drawing_area(),
                 title,
                 x_label,
-                y_label,
-                curves,
+                panels,
             )
             .map_err(fail)?
         }
         Some("svg") => {
             load_font()?;
-            chart(
-                SVGBackend::new(path, SIZE).into_drawing_area(),
+            figure(
+                SVGBackend::new(path, size).into_drawing_area(),
                 title,
                 x_label,
-                y_label,
-                curves,
+                panels,
             )
             .map_err(fail)?
         }
@@ -81,27 +75,35 @@ fn load_font() -> Result<(), Failure> {
         .map_err(|_| Failure::other("the font could not be loaded"))
 }
 
-fn chart<DB: DrawingBackend>(
+fn figure<DB: DrawingBackend>(
     root: DrawingArea<DB, plotters::coord::Shift>,
     title: &str,
     x_label: &str,
-    y_label: &str,
-    curves: &[(String, Vec<(f64, f64)>)],
+    panels: &[Panel],
 ) -> Result<(), String> {
     let fail = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
-    let x_max = curves
-        .iter()
-        .flat_map(|c| c.1.iter().map(|p| p.0))
-        .fold(1.0, f64::max);
-    let y_max = curves
-        .iter()
-        .flat_map(|c| c.1.iter().map(|p| p.1))
-        .fold(0.0, f64::max)
-        * 1.05
-        + 1e-9;
     root.fill(&WHITE).map_err(fail)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 26))
+    let root = root.titled(title, ("sans-serif", 26)).map_err(fail)?;
+    for (panel, area) in panels.iter().zip(root.split_evenly((panels.len().max(1), 1))) {
+        chart(&area, x_label, panel)?;
+    }
+    root.present().map_err(fail)
+}
+
+fn chart<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    x_label: &str,
+    panel: &Panel,
+) -> Result<(), String> {
+    let fail = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let xs = panel.series.iter().flat_map(|c| c.points.iter().map(|p| p.0));
+    let x_max = xs.fold(1.0, f64::max);
+    let ys = panel
+        .series
+        .iter()
+        .flat_map(|c| c.points.iter().map(|p| p.1).chain(c.band.iter().map(|b| b.2)));
+    let y_max = ys.fold(0.0, f64::max) * 1.05 + 1e-9;
+    let mut chart = ChartBuilder::on(area)
         .margin(20)
         .x_label_area_size(50)
         .y_label_area_size(70)
@@ -110,19 +112,34 @@ fn chart<DB: DrawingBackend>(
     chart
         .configure_mesh()
         .x_desc(x_label)
-        .y_desc(y_label)
+        .y_desc(panel.y_label.as_str())
         .x_labels(8)
         // Observation and trial counts are integers: no "80000.0" cut at the edge.
         .x_label_formatter(&|x| format!("{}", x.round() as i64))
         .label_style(("sans-serif", 16))
         .draw()
         .map_err(fail)?;
-    for (i, (name, points)) in curves.iter().enumerate() {
+    for (i, series) in panel.series.iter().enumerate() {
         let color = PALETTE[i % PALETTE.len()].to_rgba();
+        if !series.band.is_empty() {
+            // The band: the upper edge left to right, the lower edge back.
+            let outline: Vec<(f64, f64)> = series
+                .band
+                .iter()
+                .map(|b| (b.0, b.2))
+                .chain(series.band.iter().rev().map(|b| (b.0, b.1)))
+                .collect();
+            chart
+                .draw_series(std::iter::once(Polygon::new(outline, color.mix(0.2).filled())))
+                .map_err(fail)?;
+        }
         chart
-            .draw_series(LineSeries::new(points.iter().copied(), color.stroke_width(2)))
+            .draw_series(LineSeries::new(
+                series.points.iter().copied(),
+                color.stroke_width(2),
+            ))
             .map_err(fail)?
-            .label(name.clone())
+            .label(series.name.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
     }
     chart
@@ -132,5 +149,5 @@ fn chart<DB: DrawingBackend>(
         .label_font(("sans-serif", 16))
         .draw()
         .map_err(fail)?;
-    root.present().map_err(fail)
+    Ok(())
 }

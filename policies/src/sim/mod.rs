@@ -6,9 +6,11 @@
 
 mod robot;
 mod teacher;
+mod walk;
 
 pub use robot::{SimulatedRobot, TrialPoint, TrialRun, TrialStrategy, learn_from_trials};
 pub use teacher::{
-    LearningPoint, Observe, Selection, TEACHER_NOISE_VARIANCE, Teacher, TeacherBehaviour, TeacherSession,
-    learn_from_teacher,
+    LearningPoint, MAX_DEMONSTRATION_STEPS, Observe, Selection, TEACHER_NOISE_VARIANCE, Teacher,
+    TeacherBehaviour, TeacherSession, learn_from_teacher,
 };
+pub use walk::sampled_walk_frequency;

@@ -81,19 +81,37 @@ impl Teacher {
         }
     }
 
-    /// A demonstration from `state` to `task`: the transitions (state, action) the
-    /// teacher takes, at most its horizon of them.
-    pub fn demonstrate(&self, state: usize, task: usize, rng: &mut impl Rng) -> Vec<(usize, usize)> {
+    /// A demonstration from `state` to `task`: the teacher's walk, each step drawn
+    /// from its policy at (state reached, task), until it reaches the task. Every
+    /// transition then follows the teacher's q exactly; a walk stopped at the
+    /// horizon would leave demonstrations that never reach their task (about 40% of
+    /// them), and drawing again until one fits the horizon would teach q given
+    /// success instead of q. A walk may therefore be longer than the horizon (and
+    /// than the daemon accepts from a person); [`LearningPoint::beyond_horizon`]
+    /// counts those. `None` when no action is left or after
+    /// [`MAX_DEMONSTRATION_STEPS`] transitions without reaching the task.
+    pub fn demonstrate(&self, state: usize, task: usize, rng: &mut impl Rng) -> Option<Vec<(usize, usize)>> {
         let mut out = Vec::new();
         let mut s = state;
-        while s != task && out.len() < self.horizon {
-            let Some(a) = self.choose(s, task, rng) else { break };
+        while s != task {
+            if out.len() >= MAX_DEMONSTRATION_STEPS {
+                return None;
+            }
+            let a = self.choose(s, task, rng)?;
             out.push((s, a));
             s = a;
         }
-        out
+        Some(out)
+    }
+
+    /// The horizon of the teacher's policy (its D).
+    pub fn horizon(&self) -> usize {
+        self.horizon
     }
 }
+
+/// Most transitions of one simulated demonstration before it is given up.
+pub const MAX_DEMONSTRATION_STEPS: usize = 1_000;
 
 /// Whether a demonstration teaches its first transition only or all of them.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -124,6 +142,10 @@ pub struct LearningPoint {
     pub bhattacharyya: f64,
     /// The learner's total entropy.
     pub entropy: f64,
+    /// Demonstrations so far.
+    pub demonstrations: u64,
+    /// Of them, those longer than the teacher's horizon ([`Teacher::demonstrate`]).
+    pub beyond_horizon: u64,
 }
 
 /// A teacher experiment: how parent sets are chosen, how many per round, which
@@ -156,15 +178,17 @@ pub fn learn_from_teacher(
         set_size,
         transitions,
     } = session;
-    let point = |l: &DemonstratedPolicy, observed| LearningPoint {
+    let point = |l: &DemonstratedPolicy, observed, (demonstrations, beyond_horizon)| LearningPoint {
         observed,
+        demonstrations,
+        beyond_horizon,
         euclidean: euclidean_distance(l, &teacher.policy),
         bhattacharyya: bhattacharyya_distance(l, &teacher.policy),
         entropy: l.total_entropy(),
     };
     let sets = learner.parent_sets();
-    let mut curve = vec![point(learner, 0)];
-    let mut observed = 0u64;
+    let mut curve = vec![point(learner, 0, (0, 0))];
+    let (mut observed, mut demos) = (0u64, (0u64, 0u64));
     while observed < transitions && !sets.is_empty() {
         let round: Vec<(usize, usize)> = match selection {
             Selection::Batch => (0..set_size)
@@ -174,7 +198,11 @@ pub fn learn_from_teacher(
         };
         let before = observed;
         for (state, task) in round {
-            let demo = teacher.demonstrate(state, task, rng);
+            let Some(demo) = teacher.demonstrate(state, task, rng) else {
+                continue;
+            };
+            demos.0 += 1;
+            demos.1 += u64::from(demo.len() > teacher.horizon());
             let taken = match observe {
                 Observe::First => &demo[..demo.len().min(1)],
                 Observe::All => &demo[..],
@@ -184,7 +212,7 @@ pub fn learn_from_teacher(
                 observed += 1;
             }
         }
-        curve.push(point(learner, observed));
+        curve.push(point(learner, observed, demos));
         progress(observed);
         if observed == before {
             break; // nothing left to learn from these sets
