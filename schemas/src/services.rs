@@ -303,7 +303,7 @@ pub fn daemon_node_name(pid: u32) -> String {
 /// Who serves a prefix, as far as iceoryx2 can tell.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Served {
-    /// No server is attached to the prefix's stats service.
+    /// No server is attached to any of the prefix's services.
     No,
     /// A live daemon serves it: its process id (from its node name).
     By(u32),
@@ -312,9 +312,33 @@ pub enum Served {
     Unnamed,
 }
 
-/// Whether a daemon serves `prefix` now ([`Served`]).
+/// Whether a daemon serves `prefix` now ([`Served`]), judged over every endpoint the
+/// daemon serves: a daemon killed mid-way leaves server ports that iceoryx2's cleanup
+/// (which any process may be running) removes one service at a time, so the stats
+/// service can be free while the plan service still counts the dead server.
 pub fn served_by(node: &Node<Ipc>, prefix: &str) -> Served {
-    let Ok(service) = open::<crate::endpoint::stats::StatsEndpoint>(node, prefix, 1) else {
+    macro_rules! each_endpoint {
+        (queries { $($q:ident $Q:ident $qt:ty),* $(,)? } events { $($e:ident $E:ident $et:ty),* $(,)? }) => {
+            [
+                $(served_at::<$qt>(node, prefix),)*
+                $(served_at::<$et>(node, prefix),)*
+                served_at::<crate::endpoint::import::ImportEndpoint>(node, prefix),
+            ]
+        };
+    }
+    let all = crate::for_each_endpoint!(each_endpoint);
+    if let Some(by) = all.iter().find(|s| matches!(s, Served::By(_))) {
+        return *by;
+    }
+    if all.contains(&Served::Unnamed) {
+        return Served::Unnamed;
+    }
+    Served::No
+}
+
+/// [`served_by`] for one endpoint's service.
+fn served_at<E: Endpoint>(node: &Node<Ipc>, prefix: &str) -> Served {
+    let Ok(service) = open::<E>(node, prefix, 1) else {
         return Served::No;
     };
     if service.dynamic_config().number_of_servers() == 0 {
