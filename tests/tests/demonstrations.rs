@@ -241,7 +241,7 @@ fn suggest_asks_for_what_demonstrations_have_not_settled() {
         .expect("the parent set is still listed");
     assert_eq!(same["demonstrated"], 20);
     let now = same["normalised_entropy"].as_f64().unwrap();
-    // h = 30 pseudo-demonstrations keep some uncertainty: 0.997 -> 0.822 on the shipped prior.
+    // h = 30 pseudo-demonstrations keep some uncertainty: 1.000 -> 0.881 on the shipped prior.
     assert!(
         now < entropy - 0.1,
         "entropy {entropy} -> {now} after 20 demonstrations"

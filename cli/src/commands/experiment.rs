@@ -61,6 +61,10 @@ impl TeacherRun {
     }
 }
 
+/// Mixed into a run's seed for the learner's random stream, so that it is not the
+/// stream the teacher (or robot) of the same seed was drawn from.
+const LEARNER_STREAM: u64 = 0x9E37_79B9_7F4A_7C15;
+
 /// The seeds a run uses: `first` and the `count - 1` after it.
 fn seed_list(first: u64, count: u64) -> Vec<u64> {
     (0..count).map(|k| first.wrapping_add(k)).collect()
@@ -165,15 +169,17 @@ pub struct Series {
 pub struct Panel {
     /// The y-axis label.
     pub y_label: String,
+    /// Whether the y axis starts at 0 (distances) or fits the data (entropy).
+    pub from_zero: bool,
     /// The curves, in legend order.
     pub series: Vec<Series>,
 }
 
-/// "seed 3" or "mean of seeds 3-7, band: lowest to highest".
+/// "seed 3" or "mean of runs with seeds 3-7; band: lowest to highest".
 fn seeds_caption(seeds: &[u64]) -> String {
     match seeds {
         [one] => format!("seed {one}"),
-        [first, .., last] => format!("mean of seeds {first}-{last}; band: lowest to highest"),
+        [first, .., last] => format!("mean of runs {first}-{last}, band: lowest to highest"),
         [] => String::new(),
     }
 }
@@ -337,16 +343,18 @@ pub fn teacher(args: &TeacherArgs, json: bool) -> Result<TeacherResult, Failure>
         let (mut per_seed, mut initial, mut teacher_entropy) = (Vec::new(), (0.0, 0.0), 0.0);
         let mut parent_sets = 0;
         for &seed in &seeds {
-            // Every configuration meets the same teachers: each seed's is drawn first.
-            let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+            // One teacher, drawn with --seed, for every configuration and run (as the
+            // seed had one simulated human); each run's demonstrations come from its
+            // own seed, so the band is the spread of learning, not of teachers.
             let teacher = Teacher::new(
                 &prior,
                 33,
                 planner.horizon(),
                 TEACHER_NOISE_VARIANCE,
                 run.behaviour,
-                &mut rng,
+                &mut rand::rngs::StdRng::seed_from_u64(args.seed),
             );
+            let mut rng = rand::rngs::StdRng::seed_from_u64(seed ^ LEARNER_STREAM);
             let mut learner =
                 DemonstratedPolicy::from_matrix(&prior, 33, planner.horizon(), DEFAULT_POLICY_PRIOR_WEIGHT);
             parent_sets = learner.parent_sets().len();
@@ -399,6 +407,7 @@ pub fn teacher(args: &TeacherArgs, json: bool) -> Result<TeacherResult, Failure>
     if let Some(path) = &args.plot {
         let panel = |m: usize, y_label: &str| Panel {
             y_label: y_label.to_string(),
+            from_zero: m != 2,
             series: curves
                 .iter()
                 .map(|(name, _, _, summary)| series(name, summary, m, seeds.len()))
@@ -407,13 +416,15 @@ pub fn teacher(args: &TeacherArgs, json: bool) -> Result<TeacherResult, Failure>
         plot(
             path,
             &format!(
-                "Learning from a simulated teacher ({slug}; {})",
+                "Simulated teacher, {slug}; teacher seed {}; {}",
+                args.seed,
                 seeds_caption(&seeds)
             ),
             "observed transitions",
             &[
                 panel(0, "Euclidean distance to the teacher"),
                 panel(1, "Bhattacharyya distance to the teacher"),
+                panel(2, "total entropy of the learned policy (nats)"),
             ],
         )?;
     }
@@ -493,8 +504,15 @@ pub fn self_experience(args: &SelfExperienceArgs, json: bool) -> Result<SelfExpe
     ] {
         let mut per_seed = Vec::new();
         for &seed in &seeds {
-            let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
-            let robot = SimulatedRobot::new(&prior, 33, 0.3, 0.15, &mut rng);
+            // One simulated robot, drawn with --seed; each run's trials from its seed.
+            let robot = SimulatedRobot::new(
+                &prior,
+                33,
+                0.3,
+                0.15,
+                &mut rand::rngs::StdRng::seed_from_u64(args.seed),
+            );
+            let mut rng = rand::rngs::StdRng::seed_from_u64(seed ^ LEARNER_STREAM);
             let run = TrialRun {
                 strategy,
                 trials,
@@ -534,12 +552,14 @@ pub fn self_experience(args: &SelfExperienceArgs, json: bool) -> Result<SelfExpe
         plot(
             path,
             &format!(
-                "Learning from the robot's own trials ({slug}; {})",
+                "The robot's own trials, {slug}; robot seed {}; {}",
+                args.seed,
                 seeds_caption(&seeds)
             ),
             "physical trials",
             &[Panel {
                 y_label: "success of the plans, relative to the true optimum".into(),
+                from_zero: true,
                 series: summaries
                     .iter()
                     .map(|(name, summary)| series(name, summary, 0, seeds.len()))

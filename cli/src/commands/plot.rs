@@ -83,7 +83,7 @@ fn figure<DB: DrawingBackend>(
 ) -> Result<(), String> {
     let fail = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     root.fill(&WHITE).map_err(fail)?;
-    let root = root.titled(title, ("sans-serif", 26)).map_err(fail)?;
+    let root = root.titled(title, ("sans-serif", 22)).map_err(fail)?;
     for (panel, area) in panels.iter().zip(root.split_evenly((panels.len().max(1), 1))) {
         chart(&area, x_label, panel)?;
     }
@@ -102,12 +102,20 @@ fn chart<DB: DrawingBackend>(
         .series
         .iter()
         .flat_map(|c| c.points.iter().map(|p| p.1).chain(c.band.iter().map(|b| b.2)));
-    let y_max = ys.fold(0.0, f64::max) * 1.05 + 1e-9;
+    let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| {
+        (a.min(y), b.max(y))
+    });
+    let (y_min, y_max) = if panel.from_zero || !lo.is_finite() {
+        (0.0, hi.max(0.0) * 1.05 + 1e-9)
+    } else {
+        let pad = (hi - lo).max(1e-9) * 0.05;
+        (lo - pad, hi + pad)
+    };
     let mut chart = ChartBuilder::on(area)
         .margin(20)
         .x_label_area_size(50)
         .y_label_area_size(70)
-        .build_cartesian_2d(0.0..x_max, 0.0..y_max)
+        .build_cartesian_2d(0.0..x_max, y_min..y_max)
         .map_err(fail)?;
     chart
         .configure_mesh()
@@ -144,10 +152,42 @@ fn chart<DB: DrawingBackend>(
     }
     chart
         .configure_series_labels()
+        .position(legend_corner(panel, x_max, y_min, y_max))
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .label_font(("sans-serif", 16))
         .draw()
         .map_err(fail)?;
     Ok(())
+}
+
+/// The corner of the panel that the curves pass through least, for the legend.
+fn legend_corner(panel: &Panel, x_max: f64, y_min: f64, y_max: f64) -> SeriesLabelPosition {
+    let corners = [
+        (SeriesLabelPosition::UpperRight, true, true),
+        (SeriesLabelPosition::LowerLeft, false, false),
+        (SeriesLabelPosition::LowerRight, true, false),
+        (SeriesLabelPosition::UpperLeft, false, true),
+    ];
+    let span = (y_max - y_min).max(1e-12);
+    let crowding = |right: bool, upper: bool| {
+        panel
+            .series
+            .iter()
+            .flat_map(|s| {
+                s.points
+                    .iter()
+                    .copied()
+                    .chain(s.band.iter().flat_map(|b| [(b.0, b.1), (b.0, b.2)]))
+            })
+            .filter(|&(x, y)| {
+                let (fx, fy) = (x / x_max, (y - y_min) / span);
+                (if right { fx > 0.45 } else { fx < 0.55 }) && (if upper { fy > 0.55 } else { fy < 0.45 })
+            })
+            .count()
+    };
+    corners
+        .into_iter()
+        .min_by_key(|&(_, right, upper)| crowding(right, upper))
+        .map_or(SeriesLabelPosition::UpperRight, |c| c.0)
 }
