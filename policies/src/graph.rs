@@ -63,7 +63,8 @@ pub fn transition_graph_dot(title: &str, taxonomy: &Taxonomy, p: &[f64], style: 
     let title = title.replace('"', "'");
     let mut out = String::new();
     let _ = writeln!(out, "graph \"{title}\" {{");
-    // About 1600 px wide at 96 dpi; dot scales a larger drawing down to it.
+    // fdp: a force layout that keeps clusters, so the hub sits between its groups (dot's
+    // ranks spread them into one wide row). About 1600 px wide at 96 dpi at most.
     let unlinked: Vec<String> = (0..n)
         .filter(|&i| !linked[i])
         .map(|i| (i + 1).to_string())
@@ -78,10 +79,10 @@ pub fn transition_graph_dot(title: &str, taxonomy: &Taxonomy, p: &[f64], style: 
     }
     let _ = writeln!(
         out,
-        "  label=\"{caption}\"; labelloc=t; fontname=\"Helvetica\"; fontsize=20; size=\"16.6,16.6\"; nodesep=0.3; ranksep=0.5; outputorder=edgesfirst; newrank=true;"
+        "  label=\"{caption}\"; labelloc=t; fontname=\"Helvetica\"; fontsize=20; layout=fdp; size=\"16.6,16.6\"; outputorder=edgesfirst;"
     );
     out.push_str("  node [shape=box, style=\"rounded,filled\", fillcolor=white, fontname=\"Helvetica\", fontsize=14];\n");
-    out.push_str("  edge [fontname=\"Helvetica\", fontsize=11, color=grey45];\n");
+    out.push_str("  edge [fontname=\"Helvetica\", fontsize=13, color=grey45];\n");
     let node = |out: &mut String, i: usize, indent: &str| {
         let Some(g) = taxonomy.grasps().get(i) else { return };
         let _ = writeln!(out, "{indent}g{} [label=\"{} {}\"];", g.id, g.id, g.name);
