@@ -67,6 +67,67 @@ fn teacher_experiment_json_and_plot() {
         "10",
     ]);
     assert_eq!(many["runs"].as_array().unwrap().len(), 2);
+    assert_eq!(
+        many["runs"][1]["description"],
+        "active: the 10 most uncertain parent sets; every transition; stochastic teacher"
+    );
+}
+
+#[test]
+fn several_seeds_give_the_mean_and_the_range_and_an_svg() {
+    let dir = tempfile::tempdir().unwrap();
+    let svg = dir.path().join("teacher.svg");
+    let doc = run(&[
+        "--json",
+        "experiment",
+        "teacher",
+        "--quick",
+        "--seed",
+        "4",
+        "--seeds",
+        "3",
+        "--plot",
+        svg.to_str().unwrap(),
+    ]);
+    assert_eq!(doc["seeds"], serde_json::json!([4, 5, 6]));
+    let points = doc["points"].as_array().unwrap();
+    assert_eq!(points.len(), 101, "a common grid over the runs");
+    for p in points {
+        for key in ["euclidean", "bhattacharyya"] {
+            let range = p[format!("{key}_range")].as_array().unwrap();
+            let (lo, mean, hi) = (
+                range[0].as_f64().unwrap(),
+                p[key].as_f64().unwrap(),
+                range[1].as_f64().unwrap(),
+            );
+            assert!(lo <= mean + 1e-12 && mean <= hi + 1e-12, "{p}");
+        }
+        assert!(p["beyond_horizon"].as_f64() <= p["demonstrations"].as_f64());
+    }
+    // The runs differ (their demonstrations do), the teacher does not: one start.
+    let last = points.last().unwrap();
+    let range = last["euclidean_range"].as_array().unwrap();
+    assert!(range[0].as_f64() < range[1].as_f64(), "{last}");
+    let first = &points[0];
+    assert_eq!(first["euclidean_range"][0], first["euclidean_range"][1]);
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(
+        text.contains("<svg") && text.contains("mean of runs 4-6"),
+        "an SVG with its caption"
+    );
+    assert!(text.contains("Bhattacharyya distance to the teacher"));
+    // Self-experience too.
+    let trials = run(&[
+        "--json",
+        "experiment",
+        "self-experience",
+        "--quick",
+        "--seeds",
+        "2",
+    ]);
+    assert_eq!(trials["seeds"], serde_json::json!([1, 2]));
+    let p = &trials["strategies"][0]["points"].as_array().unwrap()[50];
+    assert!(p["relative_success_range"].as_array().is_some(), "{p}");
 }
 
 #[test]
