@@ -7,6 +7,11 @@ fn inhand(args: &[&str]) -> assert_cmd::assert::Assert {
     Command::cargo_bin("inhand").unwrap().args(args).assert()
 }
 
+/// What a successful command printed.
+fn stdout(args: &[&str]) -> String {
+    String::from_utf8(inhand(args).success().get_output().stdout.clone()).unwrap()
+}
+
 fn json(args: &[&str]) -> Value {
     let out = inhand(args).success().get_output().stdout.clone();
     serde_json::from_slice(&out)
@@ -325,30 +330,16 @@ fn export_model_json() {
 
 #[test]
 fn graph_is_dot() {
-    let out = inhand(&["--offline", "graph", "--object", "pen"])
-        .success()
-        .get_output()
-        .stdout
-        .clone();
-    let dot = String::from_utf8(out).unwrap();
+    let dot = stdout(&["--offline", "graph", "--object", "pen"]);
     assert!(dot.starts_with("graph \"Pen, Spoon, Test tube\" {"), "{dot}");
     assert!(dot.contains("g8 -- g9 [];"));
     assert!(!dot.contains("g1 --"), "grasp 1 is not compatible with a pen");
     assert!(dot.contains("subgraph cluster_hub"));
     assert!(dot.trim_end().ends_with('}'));
-    let prior = inhand(&["--offline", "graph"])
-        .success()
-        .get_output()
-        .stdout
-        .clone();
-    assert!(String::from_utf8(prior).unwrap().contains("g1 -- g2"));
+    let prior = stdout(&["--offline", "graph"]);
+    assert!(prior.contains("g1 -- g2"));
     // The pipette plan drawn in: four steps, each in bold.
-    let planned = inhand(&["--offline", "graph", "--object", "pen", "--plan", "8", "15"])
-        .success()
-        .get_output()
-        .stdout
-        .clone();
-    let planned = String::from_utf8(planned).unwrap();
+    let planned = stdout(&["--offline", "graph", "--object", "pen", "--plan", "8", "15"]);
     assert!(planned.contains("plan 8 -> 15, p = 0.4096"), "{planned}");
     for step in 1..=4 {
         assert!(planned.contains(&format!("step {step}")), "step {step}");
@@ -361,7 +352,7 @@ fn graph_is_dot() {
         .failure()
         .code(2);
     inhand(&["--offline", "graph", "--learned"]).failure().code(2);
-    let fewer = inhand(&[
+    let fewer = stdout(&[
         "--offline",
         "graph",
         "--object",
@@ -369,12 +360,7 @@ fn graph_is_dot() {
         "--min-p",
         "0.5",
         "--learned",
-    ])
-    .success()
-    .get_output()
-    .stdout
-    .clone();
-    let fewer = String::from_utf8(fewer).unwrap();
+    ]);
     assert!(
         !fewer.contains("style=dashed"),
         "--min-p 0.5 drops the complex pairs"
