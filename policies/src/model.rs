@@ -4,6 +4,7 @@
 use crate::objects::{ObjectCatalog, ObjectId};
 use crate::prior::{CategoryProbabilities, ExpertTable};
 use crate::taxonomy::{GraspId, State, Taxonomy};
+use std::sync::Arc;
 
 /// Default weight of the prior in imaginary attempts (ha of eq. 4.18).
 ///
@@ -136,12 +137,12 @@ pub struct TransitionModel {
     n: usize,
     prior_weight: f64,
     /// Per object: p_init (row-major n x n).
-    initial: Vec<Vec<f64>>,
+    initial: Vec<Arc<Vec<f64>>>,
     /// Per object: attempts, successes (row-major n x n).
-    attempts: Vec<Vec<u64>>,
-    successes: Vec<Vec<u64>>,
+    attempts: Vec<Arc<Vec<u64>>>,
+    successes: Vec<Arc<Vec<u64>>>,
     /// Per object: the current p, kept in step with the counts.
-    p: Vec<Vec<f64>>,
+    p: Vec<Arc<Vec<f64>>>,
 }
 
 impl TransitionModel {
@@ -218,14 +219,19 @@ impl TransitionModel {
                 }
             }
         }
+        // Per object behind an Arc: a clone (what the learner publishes) shares every
+        // object, and learning copies only the object it changes.
+        // Every object's vectors are its own (none shared at the start), so a model
+        // no clone shares folds without allocating.
         let objects = initial.len();
+        let zeros = || (0..objects).map(|_| Arc::new(vec![0u64; n * n])).collect();
         TransitionModel {
             n,
             prior_weight,
-            p: initial.clone(),
-            initial,
-            attempts: vec![vec![0; n * n]; objects],
-            successes: vec![vec![0; n * n]; objects],
+            p: initial.iter().map(|m| Arc::new(m.clone())).collect(),
+            initial: initial.into_iter().map(Arc::new).collect(),
+            attempts: zeros(),
+            successes: zeros(),
         }
     }
 
@@ -263,7 +269,7 @@ impl TransitionModel {
 
     /// The row-major n x n probability matrix of an object (what the solver reads).
     pub fn matrix(&self, object: ObjectId) -> Option<&[f64]> {
-        self.p.get(object.index()).map(Vec::as_slice)
+        self.p.get(object.index()).map(|m| m.as_slice())
     }
 
     /// The prior probability p_init of `from -> to` for `object`.
@@ -351,14 +357,12 @@ impl TransitionModel {
         })?;
         let m = observed.object.index();
         let k = observed.from.index() * self.n + observed.to.index();
-        self.attempts[m][k] = self.attempts[m][k].saturating_add(observed.attempts);
-        self.successes[m][k] = self.successes[m][k].saturating_add(observed.successes);
-        self.p[m][k] = eq_4_19(
-            self.prior_weight,
-            self.initial[m][k],
-            self.attempts[m][k],
-            self.successes[m][k],
-        );
+        let attempts = Arc::make_mut(&mut self.attempts[m]);
+        attempts[k] = attempts[k].saturating_add(observed.attempts);
+        let successes = Arc::make_mut(&mut self.successes[m]);
+        successes[k] = successes[k].saturating_add(observed.successes);
+        Arc::make_mut(&mut self.p[m])[k] =
+            eq_4_19(self.prior_weight, self.initial[m][k], attempts[k], successes[k]);
         Ok(())
     }
 }

@@ -4,15 +4,22 @@
 use crate::model::TransitionModel;
 use crate::objects::ObjectId;
 use crate::plan::Plan;
-use crate::solver::{MAX_HORIZON, ProbMatrix, ValueTable};
+use crate::solver::{MAX_HORIZON, ProbMatrix, Successors, ValueTable};
+use std::sync::Arc;
 
 /// Every (object, task) solved for one horizon.
+///
+/// Each table sits behind its own `Arc`: a clone (what the learner publishes) shares
+/// them all, and re-solving copies only the tables it changes, when a published
+/// generation still holds them.
 #[derive(Clone, Debug)]
 pub struct PolicySet {
     n: usize,
     horizon: usize,
-    /// `tables[object * n + task]`.
-    tables: Vec<ValueTable>,
+    /// `objects[object][task]`.
+    objects: Vec<Vec<Arc<ValueTable>>>,
+    /// Working lists for [`PolicySet::resolve_object`].
+    succ: Successors,
 }
 
 impl PolicySet {
@@ -36,9 +43,14 @@ impl PolicySet {
         let mut set = PolicySet {
             n,
             horizon,
-            tables: (0..model.objects() * n)
-                .map(|_| ValueTable::with_capacity(n, horizon))
+            objects: (0..model.objects())
+                .map(|_| {
+                    (0..n)
+                        .map(|_| Arc::new(ValueTable::with_capacity(n, horizon)))
+                        .collect()
+                })
                 .collect(),
+            succ: Successors::with_capacity(n),
         };
         for m in 0..model.objects() {
             set.resolve_object(model, ObjectId(m as u8));
@@ -46,15 +58,42 @@ impl PolicySet {
         set
     }
 
-    /// Re-solves the tasks of one object after its probabilities changed (no allocation).
+    /// Re-solves the tasks of one object after its probabilities changed. Allocates
+    /// only to copy that object's tables when another clone still shares them.
     pub fn resolve_object(&mut self, model: &TransitionModel, object: ObjectId) {
         let Some(matrix) = model.matrix(object).and_then(|p| ProbMatrix::new(self.n, p)) else {
             return;
         };
-        let start = object.index() * self.n;
-        for (task, table) in self.tables[start..start + self.n].iter_mut().enumerate() {
-            table.solve(matrix, task, self.horizon, None);
+        let Some(tables) = self.objects.get_mut(object.index()) else {
+            return;
+        };
+        self.succ.build(matrix, None);
+        for (task, table) in tables.iter_mut().enumerate() {
+            Arc::make_mut(table).solve_sparse(&self.succ, task, self.horizon, None);
         }
+    }
+
+    /// Re-solves the tasks of one object whose tables the changed rows can change:
+    /// after probabilities changed only out of the states in `rows`, a task is solved
+    /// again only when [`ValueTable::unchanged_by`] says its table would differ. The
+    /// result is exactly [`PolicySet::resolve_object`]'s. Returns how many tasks were
+    /// solved again.
+    pub fn resolve_rows(&mut self, model: &TransitionModel, object: ObjectId, rows: &[usize]) -> usize {
+        let Some(matrix) = model.matrix(object).and_then(|p| ProbMatrix::new(self.n, p)) else {
+            return 0;
+        };
+        let Some(tables) = self.objects.get_mut(object.index()) else {
+            return 0;
+        };
+        self.succ.build(matrix, None);
+        let mut solved = 0;
+        for (task, table) in tables.iter_mut().enumerate() {
+            if !table.unchanged_by(&self.succ, rows) {
+                Arc::make_mut(table).solve_sparse(&self.succ, task, self.horizon, None);
+                solved += 1;
+            }
+        }
+        solved
     }
 
     /// The horizon the tables were solved for.
@@ -67,7 +106,7 @@ impl PolicySet {
         if task >= self.n {
             return None;
         }
-        self.tables.get(object.index() * self.n + task)
+        self.objects.get(object.index())?.get(task).map(|t| &**t)
     }
 
     /// The optimal plan: a lookup walk over the precomputed choices.

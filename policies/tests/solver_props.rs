@@ -1,7 +1,10 @@
 //! Backward induction and k-best against brute-force enumeration on random small models.
 #![allow(clippy::too_many_arguments)]
 
-use inhand_policies::{Plan, ProbMatrix, Query, Scratch, TIE_TOLERANCE, k_best, plan_constrained};
+use inhand_policies::{
+    GraspId, Mask, ObjectId, Outcome, Plan, PolicySet, ProbMatrix, Query, Scratch, Successors, TIE_TOLERANCE,
+    TransitionModel, ValueTable, k_best, plan_constrained,
+};
 use proptest::prelude::*;
 
 /// Every chain (revisits allowed) from `from` to `to` with at most `horizon`
@@ -122,6 +125,111 @@ proptest! {
                 prop_assert!((product - plan.probability()).abs() <= TIE_TOLERANCE * product);
                 for chain in &all {
                     prop_assert!(chain.probability() <= plan.probability() * (1.0 + TIE_TOLERANCE));
+                }
+            }
+        }
+    }
+
+    /// The sparse induction (successor lists, constraints left out of them or checked
+    /// on the way) equals the plain dense one exactly: every value, length and choice
+    /// at every level, so every walk, on models up to 40 states with many exact ties.
+    #[test]
+    fn sparse_solve_equals_the_dense_solve(
+        n in 2usize..=40,
+        cells in prop::collection::vec(prop::sample::select(vec![0.0, 0.0, 0.0, 0.0, 0.2, 0.5, 0.8, 0.8, 1.0, 0.64]), 40 * 40),
+        task_seed in any::<u64>(),
+        horizon in 1usize..=12,
+        blocked in prop::collection::vec((0..40usize, 0..40usize), 0..16),
+        avoided in prop::collection::vec(0..40usize, 0..4),
+        mask_in_lists in any::<bool>(),
+    ) {
+        let mut p = cells[..n * n].to_vec();
+        for i in 0..n {
+            p[i * n + i] = 1.0;
+        }
+        let matrix = ProbMatrix::new(n, &p).unwrap();
+        let task = (task_seed % n as u64) as usize;
+        let mut mask = Mask::new(n);
+        for &(i, j) in &blocked {
+            mask.block_edge(i % n, j % n);
+        }
+        for &a in &avoided {
+            if a % n != task {
+                mask.block_node(a % n);
+            }
+        }
+        let mut dense = ValueTable::with_capacity(n, 12);
+        prop_assert!(dense.solve(matrix, task, horizon, Some(&mask)));
+        let mut succ = Successors::with_capacity(n);
+        let mut sparse = ValueTable::with_capacity(n, 12);
+        if mask_in_lists {
+            succ.build(matrix, Some(&mask));
+            prop_assert!(sparse.solve_sparse(&succ, task, horizon, None));
+        } else {
+            succ.build(matrix, None);
+            prop_assert!(sparse.solve_sparse(&succ, task, horizon, Some(&mask)));
+        }
+        for steps in 0..=horizon {
+            for s in 0..n {
+                prop_assert_eq!(sparse.value(s, steps).to_bits(), dense.value(s, steps).to_bits());
+            }
+        }
+        for from in 0..n {
+            let (a, b) = (sparse.walk(matrix, from), dense.walk(matrix, from));
+            prop_assert_eq!(a.states(), b.states());
+            prop_assert_eq!(a.probability().to_bits(), b.probability().to_bits());
+        }
+    }
+
+    /// Re-solving only the tasks whose tables a batch's changed rows can change gives
+    /// exactly the tables of a full solve of the new model: every value, length and
+    /// choice, after each of several batches of random outcomes on random models.
+    #[test]
+    fn resolving_only_changed_tasks_equals_a_full_solve(
+        n in 3usize..=20,
+        cells in prop::collection::vec(prop::sample::select(vec![0.0, 0.0, 0.0, 0.2, 0.5, 0.8, 0.8, 1.0]), 2 * 20 * 20),
+        batches in prop::collection::vec(prop::collection::vec((0..2u8, 0..20usize, 0..20usize, any::<bool>()), 1..6), 1..5),
+        horizon in 1usize..=9,
+    ) {
+        let initial: Vec<Vec<f64>> = (0..2).map(|m| cells[m * 400..m * 400 + n * n].to_vec()).collect();
+        let mut model = TransitionModel::from_initial(n, 3.0, initial);
+        let mut policies = PolicySet::solve(&model, horizon);
+        for batch in &batches {
+            let mut rows: [Vec<usize>; 2] = [Vec::new(), Vec::new()];
+            for &(m, from, to, success) in batch {
+                let (from, to) = (from % n, to % n);
+                if from == to || model.matrix(ObjectId(m)).unwrap()[from * n + to] <= 0.0 {
+                    continue;
+                }
+                let outcome = Outcome {
+                    object: ObjectId(m),
+                    from: GraspId::from_index(from).unwrap(),
+                    to: GraspId::from_index(to).unwrap(),
+                    success,
+                };
+                if model.fold_outcome(outcome).is_ok() {
+                    rows[usize::from(m)].push(from);
+                }
+            }
+            for (m, rows) in rows.iter().enumerate() {
+                if !rows.is_empty() {
+                    policies.resolve_rows(&model, ObjectId(m as u8), rows);
+                }
+            }
+            let full = PolicySet::solve(&model, horizon);
+            for m in 0..2u8 {
+                for task in 0..n {
+                    let (a, b) = (policies.table(ObjectId(m), task).unwrap(), full.table(ObjectId(m), task).unwrap());
+                    for steps in 0..=horizon {
+                        for s in 0..n {
+                            prop_assert_eq!(a.value(s, steps).to_bits(), b.value(s, steps).to_bits());
+                        }
+                    }
+                    let matrix = ProbMatrix::new(n, model.matrix(ObjectId(m)).unwrap()).unwrap();
+                    for from in 0..n {
+                        let (wa, wb) = (a.walk(matrix, from), b.walk(matrix, from));
+                        prop_assert_eq!(wa.states(), wb.states());
+                    }
                 }
             }
         }

@@ -153,7 +153,8 @@ impl Planner {
     /// Folds one trial into the model and re-solves that object's tasks.
     pub fn fold_outcome(&mut self, outcome: Outcome) -> Result<(), FoldError> {
         self.model.fold_outcome(outcome)?;
-        self.policies.resolve_object(&self.model, outcome.object);
+        self.policies
+            .resolve_rows(&self.model, outcome.object, &[outcome.from.index()]);
         Ok(())
     }
 
@@ -170,16 +171,29 @@ impl Planner {
     /// assert_eq!(planner.model().observed(can, grasp_id!(9), grasp_id!(8)), (2, 2));
     /// ```
     pub fn fold_outcomes(&mut self, outcomes: &[Outcome]) -> Result<(), (usize, FoldError)> {
-        let mut touched = 0u64;
         let mut result = Ok(());
+        let mut folded = outcomes.len();
         for (index, outcome) in outcomes.iter().enumerate() {
             if let Err(e) = self.model.fold_outcome(*outcome) {
                 result = Err((index, e));
+                folded = index;
                 break;
             }
-            touched |= 1 << outcome.object.index();
         }
-        self.resolve_touched(touched);
+        // Per object, the states whose outgoing probabilities changed: only tasks
+        // whose tables those rows can change are solved again.
+        let mut rows: Vec<usize> = Vec::with_capacity(folded);
+        for m in 0..self.objects.len() {
+            rows.clear();
+            for o in outcomes[..folded].iter().filter(|o| o.object.index() == m) {
+                if !rows.contains(&o.from.index()) {
+                    rows.push(o.from.index());
+                }
+            }
+            if !rows.is_empty() {
+                self.policies.resolve_rows(&self.model, ObjectId(m as u8), &rows);
+            }
+        }
         result
     }
 

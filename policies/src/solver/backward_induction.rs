@@ -2,7 +2,7 @@
 //! of remaining steps for one task, and the optimal plan as a walk over the stored
 //! choices.
 
-use super::{MAX_HORIZON, Mask, NONE, ProbMatrix, probability_tie};
+use super::{MAX_HORIZON, Mask, NONE, ProbMatrix, Successors, probability_tie};
 use crate::plan::Plan;
 
 /// The optimal values of every state at every number of remaining steps, for one task.
@@ -115,6 +115,139 @@ impl ValueTable {
                 // A fixed point: level k equals level k - 1, and so would all later ones.
                 self.levels = k - 1;
                 break;
+            }
+        }
+        true
+    }
+
+    /// [`ValueTable::solve`] over the successor lists of `succ` (built from the same
+    /// matrix, any constraints already left out), checking `mask` only on those:
+    /// the same values, lengths and choices, in O(horizon * (n + transitions)).
+    /// Returns false (and leaves the table unusable) when sizes do not fit.
+    ///
+    /// # Real-time
+    /// No allocation or locking, over storage reserved at creation.
+    ///
+    /// ```
+    /// use inhand_policies::{ProbMatrix, Successors, ValueTable};
+    /// let p = [1.0, 0.5, 0.0, 1.0];
+    /// let matrix = ProbMatrix::new(2, &p).unwrap();
+    /// let (mut dense, mut sparse) = (ValueTable::with_capacity(2, 3), ValueTable::with_capacity(2, 3));
+    /// assert!(dense.solve(matrix, 1, 3, None));
+    /// assert!(sparse.solve_sparse(&Successors::of(matrix), 1, 3, None));
+    /// assert_eq!(sparse.value(0, 3), dense.value(0, 3));
+    /// ```
+    pub fn solve_sparse(
+        &mut self,
+        succ: &Successors,
+        task: usize,
+        horizon: usize,
+        mask: Option<&Mask>,
+    ) -> bool {
+        let n = self.n;
+        if succ.states() != n || task >= n || (horizon + 1) * n > self.value.len() {
+            return false;
+        }
+        self.horizon = horizon;
+        self.levels = horizon;
+        self.task = task;
+        for s in 0..n {
+            self.value[s] = if s == task { 1.0 } else { 0.0 };
+            self.len[s] = 0;
+            self.next[s] = NONE;
+        }
+        for k in 1..=horizon {
+            let (before, after) = self.value.split_at_mut(k * n);
+            let prev_v = &before[(k - 1) * n..];
+            let cur_v = &mut after[..n];
+            let (len_before, len_after) = self.len.split_at_mut(k * n);
+            let prev_l = &len_before[(k - 1) * n..];
+            let cur_l = &mut len_after[..n];
+            let (next_before, next_after) = self.next.split_at_mut(k * n);
+            let prev_n = &next_before[(k - 1) * n..];
+            let cur_n = &mut next_after[..n];
+            for s in 0..n {
+                let (mut best_v, mut best_l, mut best_n) = (prev_v[s], prev_l[s], prev_n[s]);
+                if s != task {
+                    let range = succ.range(s);
+                    for (&j, &p) in succ.next[range.clone()].iter().zip(&succ.p[range]) {
+                        let j = usize::from(j);
+                        let after_j = prev_v[j];
+                        if after_j <= 0.0 || mask.is_some_and(|m| !m.allows(s, j)) {
+                            continue;
+                        }
+                        let v = p * after_j;
+                        let l = prev_l[j] + 1;
+                        let better = if probability_tie(v, best_v) {
+                            l < best_l || (l == best_l && (j as u16) < best_n)
+                        } else {
+                            v > best_v
+                        };
+                        if better {
+                            (best_v, best_l, best_n) = (v, l, j as u16);
+                        }
+                    }
+                }
+                cur_v[s] = best_v;
+                cur_l[s] = best_l;
+                cur_n[s] = best_n;
+            }
+            if cur_v == prev_v && cur_l == prev_l && cur_n == prev_n {
+                self.levels = k - 1;
+                break;
+            }
+        }
+        true
+    }
+
+    /// Whether solving again with `succ` (the same matrix except in the rows of the
+    /// states listed in `rows`) would give exactly this table. By induction over the
+    /// levels: if every listed row's cell recomputed from the stored level below
+    /// equals the stored cell, at every level up to one past the fixed point, no other
+    /// cell can differ either (only those rows read the changed probabilities), so the
+    /// induction would produce the same values, lengths, choices and fixed point.
+    ///
+    /// # Real-time
+    /// No allocation: O(levels x the listed rows' successors).
+    pub fn unchanged_by(&self, succ: &Successors, rows: &[usize]) -> bool {
+        let n = self.n;
+        if succ.states() != n {
+            return false;
+        }
+        let last = (self.levels + 1).min(self.horizon);
+        for &s in rows {
+            if s >= n || s == self.task {
+                continue;
+            }
+            for k in 1..=last {
+                let prev = (k - 1).min(self.levels) * n;
+                let here = k.min(self.levels) * n;
+                let (mut best_v, mut best_l, mut best_n) =
+                    (self.value[prev + s], self.len[prev + s], self.next[prev + s]);
+                let range = succ.range(s);
+                for (&j, &p) in succ.next[range.clone()].iter().zip(&succ.p[range]) {
+                    let j = usize::from(j);
+                    let after_j = self.value[prev + j];
+                    if after_j <= 0.0 {
+                        continue;
+                    }
+                    let v = p * after_j;
+                    let l = self.len[prev + j] + 1;
+                    let better = if probability_tie(v, best_v) {
+                        l < best_l || (l == best_l && (j as u16) < best_n)
+                    } else {
+                        v > best_v
+                    };
+                    if better {
+                        (best_v, best_l, best_n) = (v, l, j as u16);
+                    }
+                }
+                if best_v.to_bits() != self.value[here + s].to_bits()
+                    || best_l != self.len[here + s]
+                    || best_n != self.next[here + s]
+                {
+                    return false;
+                }
             }
         }
         true

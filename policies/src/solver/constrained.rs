@@ -60,7 +60,11 @@ pub fn solve_constrained<'s>(
         return Err(SolveError::TaskAvoided);
     }
     scratch.load_constraints(excluded, avoided);
-    let Scratch { table, base, .. } = scratch;
-    table.solve(matrix, to, horizon, Some(base));
+    let Scratch {
+        table, base, succ, ..
+    } = scratch;
+    // The constraints are left out of the lists once, not checked at every level.
+    succ.build(matrix, Some(base));
+    table.solve_sparse(succ, to, horizon, None);
     Ok(table)
 }

@@ -67,6 +67,7 @@ pub fn k_best(
                 base,
                 spur,
                 candidates,
+                succ,
                 ..
             } = &mut *scratch;
             spur.copy_from(base);
@@ -79,7 +80,9 @@ pub fn k_best(
                     spur.block_edge(spur_node, usize::from(states[r + 1]));
                 }
             }
-            table.solve(matrix, to, budget, Some(spur));
+            // The lists already leave out the query's own constraints (the first
+            // plan built them); the spur's extra ones are checked on the way.
+            table.solve_sparse(succ, to, budget, Some(spur));
             let spur_plan = table.walk(matrix, spur_node);
             if spur_plan.is_unreachable() || spur_plan.transitions() == 0 {
                 continue;

@@ -69,6 +69,94 @@ impl<'a> ProbMatrix<'a> {
     }
 }
 
+/// The transitions with p > 0 out of every state, in ascending order of the next
+/// state (compressed rows), with any masked transitions left out. The backward
+/// induction walks these lists instead of whole rows: the shipped objects use 2-20%
+/// of the n x n cells, and the order is the dense loop's, so ties break the same way.
+#[derive(Clone, Debug)]
+pub struct Successors {
+    n: usize,
+    /// Row s is `next[start[s]..start[s + 1]]`.
+    start: Vec<u32>,
+    next: Vec<u16>,
+    p: Vec<f64>,
+}
+
+impl Successors {
+    /// Room for `n` states and every transition between them (allocates; set-up only).
+    pub fn with_capacity(n: usize) -> Successors {
+        Successors {
+            n,
+            start: vec![0; n + 1],
+            next: Vec::with_capacity(n * n),
+            p: Vec::with_capacity(n * n),
+        }
+    }
+
+    /// The lists of `matrix`, leaving out what `mask` forbids.
+    ///
+    /// ```
+    /// use inhand_policies::{ProbMatrix, Successors};
+    /// let p = [1.0, 0.9, 0.0,  0.0, 1.0, 0.5,  0.2, 0.0, 1.0];
+    /// let succ = Successors::of(ProbMatrix::new(3, &p).unwrap());
+    /// assert_eq!(succ.of_state(0).collect::<Vec<_>>(), [(1, 0.9)]);
+    /// assert_eq!(succ.of_state(2).collect::<Vec<_>>(), [(0, 0.2)]);
+    /// ```
+    pub fn of(matrix: ProbMatrix<'_>) -> Successors {
+        let mut succ = Successors::with_capacity(matrix.states());
+        succ.build(matrix, None);
+        succ
+    }
+
+    /// Rebuilds the lists for `matrix` (same n as the capacity) without `mask`'s
+    /// transitions and states; false when the sizes differ.
+    ///
+    /// # Real-time
+    /// No allocation (the capacity is n x n): one pass over the n x n cells.
+    pub fn build(&mut self, matrix: ProbMatrix<'_>, mask: Option<&Mask>) -> bool {
+        let n = self.n;
+        if matrix.states() != n {
+            return false;
+        }
+        self.next.clear();
+        self.p.clear();
+        for s in 0..n {
+            self.start[s] = self.next.len() as u32;
+            let row = &matrix.p[s * n..(s + 1) * n];
+            for (j, &p) in row.iter().enumerate() {
+                if j != s && p > 0.0 && mask.is_none_or(|m| m.allows(s, j)) {
+                    self.next.push(j as u16);
+                    self.p.push(p);
+                }
+            }
+        }
+        self.start[n] = self.next.len() as u32;
+        true
+    }
+
+    /// Number of states.
+    pub fn states(&self) -> usize {
+        self.n
+    }
+
+    /// (next state, p) out of `state`, ascending.
+    pub fn of_state(&self, state: usize) -> impl Iterator<Item = (usize, f64)> + '_ {
+        let range = self.range(state);
+        self.next[range.clone()]
+            .iter()
+            .zip(&self.p[range])
+            .map(|(&j, &p)| (usize::from(j), p))
+    }
+
+    #[inline]
+    fn range(&self, state: usize) -> std::ops::Range<usize> {
+        if state >= self.n {
+            return 0..0;
+        }
+        self.start[state] as usize..self.start[state + 1] as usize
+    }
+}
+
 /// Transitions and states a plan must not use, as bit masks (built once per query).
 #[derive(Clone, Debug)]
 pub struct Mask {
@@ -134,6 +222,7 @@ impl Mask {
 pub struct Scratch {
     n: usize,
     table: ValueTable,
+    succ: Successors,
     base: Mask,
     spur: Mask,
     candidates: Vec<Plan>,
@@ -167,6 +256,7 @@ impl Scratch {
         Scratch {
             n,
             table: ValueTable::with_capacity(n, max_horizon),
+            succ: Successors::with_capacity(n),
             base: Mask::new(n),
             spur: Mask::new(n),
             candidates: Vec::with_capacity(MAX_ALTERNATIVES * MAX_HORIZON + 1),
