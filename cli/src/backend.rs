@@ -289,6 +289,6 @@ fn load_state(dir: &Path, planner: &mut Planner) -> Result<Learned, Failure> {
     Ok(Learned {
         origin,
         last_sequence: ledger.last_seq,
-        own: ledger.own,
+        own: std::sync::Arc::unwrap_or_clone(ledger.own),
     })
 }

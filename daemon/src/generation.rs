@@ -19,7 +19,7 @@ pub struct Generation {
     /// The model's fingerprint, computed once when the generation is made.
     pub fingerprint: u64,
     /// This robot's own counts (what an export carries).
-    pub own: Counts,
+    pub own: std::sync::Arc<Counts>,
     /// The last sequence number logged.
     pub last_seq: u64,
     /// The robots imported from, by origin id, as the imports endpoint answers.

@@ -40,8 +40,9 @@ pub struct Imported {
 pub struct Ledger {
     /// The last sequence number applied.
     pub last_seq: u64,
-    /// Counts of this robot's own outcome events.
-    pub own: Counts,
+    /// Counts of this robot's own outcome events, shared with every published
+    /// generation that holds them (applying an outcome copies them only then).
+    pub own: std::sync::Arc<Counts>,
     /// Imports, by origin.
     pub imports: BTreeMap<Origin, Imported>,
     /// Human demonstrations, as choice counts.
@@ -51,7 +52,7 @@ pub struct Ledger {
 impl Ledger {
     /// Every trial count the model holds: own plus imported, as core values.
     pub fn observed(&self) -> Vec<Observed> {
-        let mut all = self.own.clone();
+        let mut all = (*self.own).clone();
         for imported in self.imports.values() {
             all.add_all(&imported.counts);
         }
@@ -62,7 +63,7 @@ impl Ledger {
     pub fn apply(&mut self, record: &Record) {
         self.last_seq = record.seq();
         match record {
-            Record::Outcome { outcome, .. } => self.own.add_outcome(outcome),
+            Record::Outcome { outcome, .. } => std::sync::Arc::make_mut(&mut self.own).add_outcome(outcome),
             Record::Import {
                 origin, last, counts, ..
             } => {

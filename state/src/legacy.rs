@@ -163,7 +163,7 @@ pub(crate) fn snapshot_body(version: u32, body: &[u8]) -> Result<Snapshot, &'sta
         catalog_fingerprint,
         ledger: Ledger {
             last_seq,
-            own,
+            own: own.into(),
             imports,
             demonstrations,
         },

@@ -45,7 +45,7 @@ impl Snapshot {
         let body = Body {
             catalog_fingerprint: self.catalog_fingerprint,
             last_seq: ledger.last_seq,
-            own: ledger.own.clone(),
+            own: (*ledger.own).clone(),
             imports: ledger
                 .imports
                 .iter()
@@ -92,7 +92,7 @@ impl Snapshot {
                     catalog_fingerprint: b.catalog_fingerprint,
                     ledger: Ledger {
                         last_seq: b.last_seq,
-                        own: b.own,
+                        own: std::sync::Arc::new(b.own),
                         imports: b
                             .imports
                             .into_iter()

@@ -124,7 +124,7 @@ fn snapshots_of_format_1_are_still_read() {
         last_seq: 4,
         ..Ledger::default()
     };
-    ledger.own.add(
+    std::sync::Arc::make_mut(&mut ledger.own).add(
         transition(1, grasp_id!(9), grasp_id!(8)),
         Tally {
             attempts: 4,

@@ -73,7 +73,7 @@ fn v1_ledger() -> Ledger {
     own.add(t(PEN, grasp_id!(8), grasp_id!(6)), tally(2, 2));
     Ledger {
         last_seq: 6,
-        own,
+        own: own.into(),
         ..Ledger::default()
     }
 }
@@ -101,7 +101,7 @@ fn v2_ledger() -> Ledger {
     let origin: Origin = "dbfdbeb08cdcf4db1c0cfe583ccd1283".parse().unwrap();
     Ledger {
         last_seq: 7,
-        own,
+        own: own.into(),
         imports: [(
             origin,
             Imported {
