@@ -40,11 +40,32 @@ fn run(durability: &str, clients: u64, seconds: u64) {
         assert!(Instant::now() < deadline, "the daemon did not start");
         std::thread::sleep(Duration::from_millis(10));
     }
+    // Transitions every class can attempt (both grasps held by it), cycled through.
+    let planner = inhand_policies::Planner::shipped();
+    let transitions: std::sync::Arc<Vec<(ObjectId, GraspId, GraspId)>> = std::sync::Arc::new(
+        (0..planner.objects().len())
+            .flat_map(|m| {
+                let class = planner.objects().class(ObjectId(m as u8)).expect("a class");
+                let grasps: Vec<GraspId> = class.compatible_grasps();
+                let pairs: Vec<(ObjectId, GraspId, GraspId)> = grasps
+                    .iter()
+                    .flat_map(|&a| {
+                        grasps
+                            .iter()
+                            .filter(move |&&b| b != a)
+                            .map(move |&b| (ObjectId(m as u8), a, b))
+                    })
+                    .collect();
+                pairs
+            })
+            .collect(),
+    );
     let started = Instant::now();
     let stop = started + Duration::from_secs(seconds);
     let workers: Vec<_> = (0..clients)
         .map(|c| {
             let prefix = prefix.clone();
+            let transitions = transitions.clone();
             std::thread::spawn(move || {
                 let options = ClientOptions {
                     timeout: Duration::from_secs(10),
@@ -54,10 +75,11 @@ fn run(durability: &str, clients: u64, seconds: u64) {
                 let mut latency = Histogram::<u64>::new_with_bounds(1, 60_000_000, 3).expect("bounds");
                 let mut k = c;
                 while Instant::now() < stop {
+                    let (object, from, to) = transitions[(k as usize * 7919) % transitions.len()];
                     let outcome = Outcome {
-                        object: ObjectId((k % 9) as u8),
-                        from: GraspId::new(1 + (k % 32) as u8).unwrap(),
-                        to: GraspId::new(2 + (k % 32) as u8).unwrap(),
+                        object,
+                        from,
+                        to,
                         success: k % 3 != 0,
                     };
                     let t = Instant::now();
