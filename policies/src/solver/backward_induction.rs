@@ -62,62 +62,12 @@ impl ValueTable {
         mask: Option<&Mask>,
     ) -> bool {
         let n = self.n;
-        if matrix.states() != n || task >= n || (horizon + 1) * n > self.value.len() {
+        if matrix.states() != n {
             return false;
         }
-        self.horizon = horizon;
-        self.levels = horizon;
-        self.task = task;
-        for s in 0..n {
-            self.value[s] = if s == task { 1.0 } else { 0.0 };
-            self.len[s] = 0;
-            self.next[s] = NONE;
-        }
-        for k in 1..=horizon {
-            let (before, after) = self.value.split_at_mut(k * n);
-            let prev_v = &before[(k - 1) * n..];
-            let cur_v = &mut after[..n];
-            let (len_before, len_after) = self.len.split_at_mut(k * n);
-            let prev_l = &len_before[(k - 1) * n..];
-            let cur_l = &mut len_after[..n];
-            let (next_before, next_after) = self.next.split_at_mut(k * n);
-            let prev_n = &next_before[(k - 1) * n..];
-            let cur_n = &mut next_after[..n];
-            for s in 0..n {
-                // Staying: the best chain of at most k - 1 transitions.
-                let (mut best_v, mut best_l, mut best_n) = (prev_v[s], prev_l[s], prev_n[s]);
-                if s != task {
-                    for j in 0..n {
-                        if j == s || prev_v[j] <= 0.0 {
-                            continue;
-                        }
-                        let p = matrix.get(s, j);
-                        if p <= 0.0 || mask.is_some_and(|m| !m.allows(s, j)) {
-                            continue;
-                        }
-                        let v = p * prev_v[j];
-                        let l = prev_l[j] + 1;
-                        let better = if probability_tie(v, best_v) {
-                            l < best_l || (l == best_l && (j as u16) < best_n)
-                        } else {
-                            v > best_v
-                        };
-                        if better {
-                            (best_v, best_l, best_n) = (v, l, j as u16);
-                        }
-                    }
-                }
-                cur_v[s] = best_v;
-                cur_l[s] = best_l;
-                cur_n[s] = best_n;
-            }
-            if cur_v == prev_v && cur_l == prev_l && cur_n == prev_n {
-                // A fixed point: level k equals level k - 1, and so would all later ones.
-                self.levels = k - 1;
-                break;
-            }
-        }
-        true
+        self.induct(task, horizon, mask, |s| {
+            (0..n).map(move |j| (j, matrix.get(s, j)))
+        })
     }
 
     /// [`ValueTable::solve`] over the successor lists of `succ` (built from the same
@@ -144,8 +94,24 @@ impl ValueTable {
         horizon: usize,
         mask: Option<&Mask>,
     ) -> bool {
+        if succ.states() != self.n {
+            return false;
+        }
+        self.induct(task, horizon, mask, |s| succ.of_state(s))
+    }
+
+    /// The induction both solves share: level 0 is the task alone, each level k the
+    /// best of staying and every candidate `(j, p)` of `row(s)` over level k - 1
+    /// ([`best_cell`]), stopping at the first level equal to the one before.
+    fn induct<I: Iterator<Item = (usize, f64)>>(
+        &mut self,
+        task: usize,
+        horizon: usize,
+        mask: Option<&Mask>,
+        row: impl Fn(usize) -> I,
+    ) -> bool {
         let n = self.n;
-        if succ.states() != n || task >= n || (horizon + 1) * n > self.value.len() {
+        if task >= n || (horizon + 1) * n > self.value.len() {
             return false;
         }
         self.horizon = horizon;
@@ -157,42 +123,26 @@ impl ValueTable {
             self.next[s] = NONE;
         }
         for k in 1..=horizon {
-            let (before, after) = self.value.split_at_mut(k * n);
-            let prev_v = &before[(k - 1) * n..];
-            let cur_v = &mut after[..n];
+            let (value_before, value_after) = self.value.split_at_mut(k * n);
             let (len_before, len_after) = self.len.split_at_mut(k * n);
-            let prev_l = &len_before[(k - 1) * n..];
-            let cur_l = &mut len_after[..n];
             let (next_before, next_after) = self.next.split_at_mut(k * n);
-            let prev_n = &next_before[(k - 1) * n..];
-            let cur_n = &mut next_after[..n];
+            let prev = Level {
+                value: &value_before[(k - 1) * n..],
+                len: &len_before[(k - 1) * n..],
+                next: &next_before[(k - 1) * n..],
+            };
+            let mut changed = false;
             for s in 0..n {
-                let (mut best_v, mut best_l, mut best_n) = (prev_v[s], prev_l[s], prev_n[s]);
-                if s != task {
-                    let range = succ.range(s);
-                    for (&j, &p) in succ.next[range.clone()].iter().zip(&succ.p[range]) {
-                        let j = usize::from(j);
-                        let after_j = prev_v[j];
-                        if after_j <= 0.0 || mask.is_some_and(|m| !m.allows(s, j)) {
-                            continue;
-                        }
-                        let v = p * after_j;
-                        let l = prev_l[j] + 1;
-                        let better = if probability_tie(v, best_v) {
-                            l < best_l || (l == best_l && (j as u16) < best_n)
-                        } else {
-                            v > best_v
-                        };
-                        if better {
-                            (best_v, best_l, best_n) = (v, l, j as u16);
-                        }
-                    }
-                }
-                cur_v[s] = best_v;
-                cur_l[s] = best_l;
-                cur_n[s] = best_n;
+                let cell = if s == task {
+                    prev.cell(s)
+                } else {
+                    best_cell(&prev, s, row(s), mask)
+                };
+                changed |= cell != prev.cell(s);
+                (value_after[s], len_after[s], next_after[s]) = cell;
             }
-            if cur_v == prev_v && cur_l == prev_l && cur_n == prev_n {
+            if !changed {
+                // A fixed point: level k equals level k - 1, and so would all later ones.
                 self.levels = k - 1;
                 break;
             }
@@ -220,32 +170,15 @@ impl ValueTable {
                 continue;
             }
             for k in 1..=last {
-                let prev = (k - 1).min(self.levels) * n;
-                let here = k.min(self.levels) * n;
-                let (mut best_v, mut best_l, mut best_n) =
-                    (self.value[prev + s], self.len[prev + s], self.next[prev + s]);
-                let range = succ.range(s);
-                for (&j, &p) in succ.next[range.clone()].iter().zip(&succ.p[range]) {
-                    let j = usize::from(j);
-                    let after_j = self.value[prev + j];
-                    if after_j <= 0.0 {
-                        continue;
-                    }
-                    let v = p * after_j;
-                    let l = self.len[prev + j] + 1;
-                    let better = if probability_tie(v, best_v) {
-                        l < best_l || (l == best_l && (j as u16) < best_n)
-                    } else {
-                        v > best_v
-                    };
-                    if better {
-                        (best_v, best_l, best_n) = (v, l, j as u16);
-                    }
-                }
-                if best_v.to_bits() != self.value[here + s].to_bits()
-                    || best_l != self.len[here + s]
-                    || best_n != self.next[here + s]
-                {
+                let (prev, here) = ((k - 1).min(self.levels) * n, k.min(self.levels) * n);
+                let below = Level {
+                    value: &self.value[prev..prev + n],
+                    len: &self.len[prev..prev + n],
+                    next: &self.next[prev..prev + n],
+                };
+                let stored = (self.value[here + s], self.len[here + s], self.next[here + s]);
+                let cell = best_cell(&below, s, succ.of_state(s), None);
+                if cell.0.to_bits() != stored.0.to_bits() || (cell.1, cell.2) != (stored.1, stored.2) {
                     return false;
                 }
             }
@@ -318,4 +251,55 @@ impl ValueTable {
         }
         if s == self.task { plan } else { Plan::UNREACHABLE }
     }
+}
+
+/// One level of a table: value, plan length and next state per state.
+struct Level<'a> {
+    value: &'a [f64],
+    len: &'a [u8],
+    next: &'a [u16],
+}
+
+impl Level<'_> {
+    #[inline]
+    fn cell(&self, s: usize) -> (f64, u8, u16) {
+        (self.value[s], self.len[s], self.next[s])
+    }
+}
+
+/// The cell of state `s` one level above `prev`: staying (the level below), or the
+/// candidate `(j, p)` of highest p * V(j), ties (see [`probability_tie`]) to the
+/// shorter chain, then the lower j, in the order given. Candidates that are `s`
+/// itself, have p <= 0, lead to a state of value 0 or that `mask` forbids are skipped.
+///
+/// # Real-time
+/// No allocation: one pass over the candidates.
+#[inline]
+fn best_cell(
+    prev: &Level<'_>,
+    s: usize,
+    candidates: impl Iterator<Item = (usize, f64)>,
+    mask: Option<&Mask>,
+) -> (f64, u8, u16) {
+    let (mut best_v, mut best_l, mut best_n) = prev.cell(s);
+    for (j, p) in candidates {
+        if j == s || p <= 0.0 {
+            continue;
+        }
+        let after_j = prev.value[j];
+        if after_j <= 0.0 || mask.is_some_and(|m| !m.allows(s, j)) {
+            continue;
+        }
+        let v = p * after_j;
+        let l = prev.len[j] + 1;
+        let better = if probability_tie(v, best_v) {
+            l < best_l || (l == best_l && (j as u16) < best_n)
+        } else {
+            v > best_v
+        };
+        if better {
+            (best_v, best_l, best_n) = (v, l, j as u16);
+        }
+    }
+    (best_v, best_l, best_n)
 }
