@@ -189,6 +189,51 @@ fn scaling(c: &mut Criterion) {
         }
     }
     group.finish();
+    // The constrained solve as replans run it (successor lists), by model size.
+    let mut group = c.benchmark_group("replan (sparse solve), horizon 9");
+    for n in [33usize, 66, 132, 264] {
+        let model = synthetic(n, 11 + n as u64);
+        let matrix = ProbMatrix::new(n, model.matrix(ObjectId(0)).unwrap()).unwrap();
+        let mut scratch = Scratch::new(n, 9);
+        let query = Query {
+            matrix,
+            from: 0,
+            to: n / 2,
+            horizon: 9,
+            excluded: &[(0, 1)],
+            avoided: &[],
+        };
+        group.bench_with_input(BenchmarkId::new("states", n), &n, |b, _| {
+            b.iter(|| black_box(plan_constrained(black_box(&query), &mut scratch).unwrap()))
+        });
+    }
+    group.finish();
+    // And by the number of excluded transitions, on the pen (8 -> 15): the first k
+    // feasible transitions of the pen's model, in row order.
+    let planner = Planner::shipped();
+    let pen = planner.objects().resolve("pen").unwrap();
+    let p = planner.model().matrix(pen).unwrap();
+    let edges: Vec<(u16, u16)> = (0..33 * 33)
+        .filter(|&k| k / 33 != k % 33 && p[k] > 0.0)
+        .map(|k| ((k / 33) as u16, (k % 33) as u16))
+        .collect();
+    let matrix = ProbMatrix::new(33, p).unwrap();
+    let mut scratch = Scratch::new(33, 9);
+    let mut group = c.benchmark_group("replan pen 8 -> 15, exclusions");
+    for k in [0usize, 1, 2, 4, 8, 16] {
+        let query = Query {
+            matrix,
+            from: 7,
+            to: 14,
+            horizon: 9,
+            excluded: &edges[..k],
+            avoided: &[],
+        };
+        group.bench_with_input(BenchmarkId::new("excluded", k), &k, |b, _| {
+            b.iter(|| black_box(plan_constrained(black_box(&query), &mut scratch).unwrap()))
+        });
+    }
+    group.finish();
 }
 
 criterion_group!(benches, shipped, scaling);
