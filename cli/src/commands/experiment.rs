@@ -382,8 +382,6 @@ pub fn teacher(args: &TeacherArgs, json: bool) -> Result<TeacherResult, Failure>
         }
         let summary = summarise(&per_seed);
         curves.push((
-            run.description(),
-            (),
             TeacherCurve {
                 object: slug.clone(),
                 configuration: run.label(),
@@ -410,7 +408,7 @@ pub fn teacher(args: &TeacherArgs, json: bool) -> Result<TeacherResult, Failure>
             from_zero: m != 2,
             series: curves
                 .iter()
-                .map(|(name, _, _, summary)| series(name, summary, m, seeds.len()))
+                .map(|(curve, summary)| series(&curve.description, summary, m, seeds.len()))
                 .collect(),
         };
         plot(
@@ -428,7 +426,9 @@ pub fn teacher(args: &TeacherArgs, json: bool) -> Result<TeacherResult, Failure>
             ],
         )?;
     }
-    Ok(TeacherResult(curves.into_iter().map(|c| c.2).collect()))
+    Ok(TeacherResult(
+        curves.into_iter().map(|(curve, _)| curve).collect(),
+    ))
 }
 
 /// One point of a self-experience curve (over several seeds: their mean and range).
