@@ -172,6 +172,7 @@ fn scaling(c: &mut Criterion) {
         let matrix = ProbMatrix::new(n, model.matrix(ObjectId(0)).unwrap()).unwrap();
         let mut scratch = Scratch::new(n, 17);
         let mut out = [Plan::UNREACHABLE; 3];
+        let policies = PolicySet::solve(&model, 9);
         for horizon in [5usize, 9, 17] {
             let query = Query {
                 matrix,
@@ -180,6 +181,7 @@ fn scaling(c: &mut Criterion) {
                 horizon,
                 excluded: &[],
                 avoided: &[],
+                solved: None,
             };
             group.bench_with_input(
                 BenchmarkId::new(format!("states {n}"), horizon),
@@ -187,13 +189,29 @@ fn scaling(c: &mut Criterion) {
                 |b, _| b.iter(|| black_box(k_best(black_box(&query), 3, &mut scratch, &mut out).unwrap())),
             );
         }
+        // As the planner serves it: every spur a repair of the solved task.
+        let query = Query {
+            matrix,
+            from: 0,
+            to: n / 2,
+            horizon: 9,
+            excluded: &[],
+            avoided: &[],
+            solved: policies.solved(ObjectId(0), n / 2),
+        };
+        group.bench_with_input(BenchmarkId::new(format!("states {n} repaired"), 9), &9, |b, _| {
+            b.iter(|| black_box(k_best(black_box(&query), 3, &mut scratch, &mut out).unwrap()))
+        });
     }
     group.finish();
     // The constrained solve as replans run it (successor lists), by model size.
+    // "states": solved from scratch over successor lists; "repaired": the served
+    // path, the solved task's table repaired where the exclusion reaches.
     let mut group = c.benchmark_group("replan (sparse solve), horizon 9");
     for n in [33usize, 66, 132, 264] {
         let model = synthetic(n, 11 + n as u64);
         let matrix = ProbMatrix::new(n, model.matrix(ObjectId(0)).unwrap()).unwrap();
+        let policies = PolicySet::solve(&model, 9);
         let mut scratch = Scratch::new(n, 9);
         let query = Query {
             matrix,
@@ -202,8 +220,16 @@ fn scaling(c: &mut Criterion) {
             horizon: 9,
             excluded: &[(0, 1)],
             avoided: &[],
+            solved: None,
         };
         group.bench_with_input(BenchmarkId::new("states", n), &n, |b, _| {
+            b.iter(|| black_box(plan_constrained(black_box(&query), &mut scratch).unwrap()))
+        });
+        let query = Query {
+            solved: policies.solved(ObjectId(0), n / 2),
+            ..query
+        };
+        group.bench_with_input(BenchmarkId::new("repaired", n), &n, |b, _| {
             b.iter(|| black_box(plan_constrained(black_box(&query), &mut scratch).unwrap()))
         });
     }
@@ -228,8 +254,16 @@ fn scaling(c: &mut Criterion) {
             horizon: 9,
             excluded: &edges[..k],
             avoided: &[],
+            solved: None,
         };
         group.bench_with_input(BenchmarkId::new("excluded", k), &k, |b, _| {
+            b.iter(|| black_box(plan_constrained(black_box(&query), &mut scratch).unwrap()))
+        });
+        let query = Query {
+            solved: planner.policies().solved(pen, 14),
+            ..query
+        };
+        group.bench_with_input(BenchmarkId::new("excluded, repaired", k), &k, |b, _| {
             b.iter(|| black_box(plan_constrained(black_box(&query), &mut scratch).unwrap()))
         });
     }

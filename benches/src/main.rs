@@ -37,6 +37,10 @@ struct Cli {
     /// A short run (seconds): the smoke test CI runs.
     #[arg(long)]
     quick: bool,
+    /// Only the in-process rows: the planning core's cost without any transport (no
+    /// daemon needed).
+    #[arg(long, conflicts_with = "spawn")]
+    in_process: bool,
     /// Client processes in the load variants.
     #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u64).range(1..=16))]
     clients: u64,
@@ -104,6 +108,7 @@ fn main() -> ExitCode {
             &run::BenchOptions {
                 spawn: cli.spawn,
                 quick: cli.quick,
+                in_process: cli.in_process,
                 clients: cli.clients,
                 events_per_s: cli.events_per_s,
                 prefix: cli.service_prefix.clone(),

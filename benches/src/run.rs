@@ -61,6 +61,8 @@ pub struct BenchOptions {
     pub spawn: bool,
     /// A short run (seconds), as CI's smoke test.
     pub quick: bool,
+    /// Only the in-process rows.
+    pub in_process: bool,
     /// Client processes in the load variant.
     pub clients: u64,
     /// Rate of the background outcome stream in the event variant.
@@ -107,7 +109,9 @@ pub fn run(options: &BenchOptions, json_out: bool) -> Result<(), Failure> {
     };
     let dir = tempfile::tempdir().map_err(|e| Failure::other(e.to_string()))?;
     let mut extra = json!({});
-    let modes: Vec<String> = if options.spawn {
+    let modes: Vec<String> = if options.in_process {
+        Vec::new()
+    } else if options.spawn {
         vec!["spin".into(), "event".into(), "adaptive".into()]
     } else {
         vec![String::new()]
@@ -279,7 +283,7 @@ pub fn run(options: &BenchOptions, json_out: bool) -> Result<(), Failure> {
                 hist,
             });
         }
-    } else {
+    } else if !options.in_process {
         notes.push("shm-echo and uds need --spawn; not measured".into());
     }
     for query in QUERIES {
@@ -291,6 +295,15 @@ pub fn run(options: &BenchOptions, json_out: bool) -> Result<(), Failure> {
             events_per_s: 0,
             hist: measure_inproc(query, warmup, iterations),
         });
+    }
+    if options.in_process {
+        bar.finish_and_clear();
+        let doc = json!({"machine": machine(), "runs": rows.iter().map(Row::json).collect::<Vec<_>>(), "notes": notes});
+        return if json_out {
+            write(&format!("{doc}\n"))
+        } else {
+            write(&table(&doc))
+        };
     }
     say("core ping-pong");
     rows.push(Row {
@@ -405,10 +418,12 @@ fn table(doc: &Value) -> String {
         (Some(p50), Some(p99)) => format!("p50 {p50} us, p99 {p99} us"),
         _ => "not measured".to_string(),
     };
-    out.push_str(&format!(
-        "freshness: {freshness}; re-solve one object {} us, all {} us; daemon RSS {} KiB; hot-path allocations {}\n",
-        doc["resolve_us"]["object"], doc["resolve_us"]["all"], doc["rss_kib"], doc["hot_path_allocations"]
-    ));
+    if !doc["resolve_us"].is_null() {
+        out.push_str(&format!(
+            "freshness: {freshness}; re-solve one object {} us, all {} us; daemon RSS {} KiB; hot-path allocations {}\n",
+            doc["resolve_us"]["object"], doc["resolve_us"]["all"], doc["rss_kib"], doc["hot_path_allocations"]
+        ));
+    }
     for note in doc["notes"].as_array().cloned().unwrap_or_default() {
         out.push_str(&format!("note: {}\n", note.as_str().unwrap_or("")));
     }

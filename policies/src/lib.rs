@@ -117,7 +117,7 @@ pub use rank::{
 pub use request::{MAX_AVOIDED, MAX_EXCLUDED, PlanError, PlanRequest};
 pub use solver::{
     DEFAULT_HORIZON, MAX_ALTERNATIVES, MAX_HORIZON, MAX_PLAN_LEN, Mask, ProbMatrix, Query, Scratch,
-    SolveError, Successors, TIE_TOLERANCE, ValueTable, k_best, plan_constrained, probability_tie,
+    SolveError, Solved, Successors, TIE_TOLERANCE, ValueTable, k_best, plan_constrained, probability_tie,
     solve_constrained,
 };
 pub use taxonomy::{

@@ -264,6 +264,7 @@ impl Planner {
             horizon,
             excluded: &excluded[..request.excluded.len()],
             avoided: &avoided[..request.avoided.len()],
+            solved: self.policies.solved(request.object, request.to.index()),
         };
         plan_constrained(&query, scratch).map_err(map_solve_error)
     }
@@ -304,6 +305,7 @@ impl Planner {
             horizon,
             excluded: &excluded[..request.excluded.len()],
             avoided: &avoided[..request.avoided.len()],
+            solved: self.policies.solved(request.object, request.to.index()),
         };
         k_best(&query, k, scratch, out).map_err(map_solve_error)
     }
@@ -366,6 +368,7 @@ impl Planner {
                 horizon: steps,
                 excluded,
                 avoided,
+                solved: self.policies.solved(request.object, to),
             };
             Some(solve_constrained(&query, scratch).map_err(map_solve_error)?)
         };

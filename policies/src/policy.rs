@@ -4,7 +4,7 @@
 use crate::model::TransitionModel;
 use crate::objects::ObjectId;
 use crate::plan::Plan;
-use crate::solver::{MAX_HORIZON, ProbMatrix, Successors, ValueTable};
+use crate::solver::{MAX_HORIZON, ProbMatrix, Solved, Successors, ValueTable};
 use std::sync::Arc;
 
 /// Every (object, task) solved for one horizon.
@@ -18,8 +18,9 @@ pub struct PolicySet {
     horizon: usize,
     /// `objects[object][task]`.
     objects: Vec<Vec<Arc<ValueTable>>>,
-    /// Working lists for [`PolicySet::resolve_object`].
-    succ: Successors,
+    /// Each object's successor lists, as its tables were solved over: a constrained
+    /// query repairs a table over them ([`PolicySet::solved`]).
+    succ: Vec<Arc<Successors>>,
 }
 
 impl PolicySet {
@@ -50,7 +51,9 @@ impl PolicySet {
                         .collect()
                 })
                 .collect(),
-            succ: Successors::with_capacity(n),
+            succ: (0..model.objects())
+                .map(|_| Arc::new(Successors::with_capacity(n)))
+                .collect(),
         };
         for m in 0..model.objects() {
             set.resolve_object(model, ObjectId(m as u8));
@@ -64,12 +67,15 @@ impl PolicySet {
         let Some(matrix) = model.matrix(object).and_then(|p| ProbMatrix::new(self.n, p)) else {
             return;
         };
-        let Some(tables) = self.objects.get_mut(object.index()) else {
+        let (Some(tables), Some(succ)) = (
+            self.objects.get_mut(object.index()),
+            self.succ.get_mut(object.index()),
+        ) else {
             return;
         };
-        self.succ.build(matrix, None);
+        Arc::make_mut(succ).build(matrix, None);
         for (task, table) in tables.iter_mut().enumerate() {
-            Arc::make_mut(table).solve_sparse(&self.succ, task, self.horizon, None);
+            Arc::make_mut(table).solve_sparse(succ, task, self.horizon, None);
         }
     }
 
@@ -82,14 +88,17 @@ impl PolicySet {
         let Some(matrix) = model.matrix(object).and_then(|p| ProbMatrix::new(self.n, p)) else {
             return 0;
         };
-        let Some(tables) = self.objects.get_mut(object.index()) else {
+        let (Some(tables), Some(succ)) = (
+            self.objects.get_mut(object.index()),
+            self.succ.get_mut(object.index()),
+        ) else {
             return 0;
         };
-        self.succ.build(matrix, None);
+        Arc::make_mut(succ).build(matrix, None);
         let mut solved = 0;
         for (task, table) in tables.iter_mut().enumerate() {
-            if !table.unchanged_by(&self.succ, rows) {
-                Arc::make_mut(table).solve_sparse(&self.succ, task, self.horizon, None);
+            if !table.unchanged_by(succ, rows) {
+                Arc::make_mut(table).solve_sparse(succ, task, self.horizon, None);
                 solved += 1;
             }
         }
@@ -107,6 +116,15 @@ impl PolicySet {
             return None;
         }
         self.objects.get(object.index())?.get(task).map(|t| &**t)
+    }
+
+    /// The solved table of (object, task) with the lists it was solved over: what a
+    /// constrained query on this object starts from ([`crate::Query::solved`]).
+    pub fn solved(&self, object: ObjectId, task: usize) -> Option<Solved<'_>> {
+        Some(Solved {
+            table: self.table(object, task)?,
+            succ: self.succ.get(object.index())?,
+        })
     }
 
     /// The optimal plan: a lookup walk over the precomputed choices.

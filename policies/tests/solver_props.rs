@@ -2,8 +2,8 @@
 #![allow(clippy::too_many_arguments)]
 
 use inhand_policies::{
-    GraspId, Mask, ObjectId, Outcome, Plan, PolicySet, ProbMatrix, Query, Scratch, Successors, TIE_TOLERANCE,
-    TransitionModel, ValueTable, k_best, plan_constrained,
+    GraspId, Mask, ObjectId, Outcome, Plan, PolicySet, ProbMatrix, Query, Scratch, Solved, Successors,
+    TIE_TOLERANCE, TransitionModel, ValueTable, k_best, plan_constrained, solve_constrained,
 };
 use proptest::prelude::*;
 
@@ -97,6 +97,14 @@ fn endpoints(
     (from, to, excluded, avoided)
 }
 
+/// The successor lists of `p` and task `to` solved over them without constraints.
+fn solved_task(n: usize, p: &[f64], to: usize, horizon: usize) -> (Successors, ValueTable) {
+    let succ = Successors::of(ProbMatrix::new(n, p).unwrap());
+    let mut table = ValueTable::with_capacity(n, horizon);
+    assert!(table.solve_sparse(&succ, to, horizon, None));
+    (succ, table)
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 400, failure_persistence: None, ..ProptestConfig::default() })]
 
@@ -112,9 +120,12 @@ proptest! {
         (excluded, avoided) in constraints(6),
     ) {
         let (from, to, excluded, avoided) = endpoints(n, seed, excluded, avoided);
-        let query = Query { matrix: ProbMatrix::new(n, &p).unwrap(), from, to, horizon, excluded: &excluded, avoided: &avoided };
+        let (succ, base) = solved_task(n, &p, to, horizon + (seed % 3) as usize);
+        let query = Query { matrix: ProbMatrix::new(n, &p).unwrap(), from, to, horizon, excluded: &excluded, avoided: &avoided, solved: None };
         let mut scratch = Scratch::new(n, 9);
         let plan = plan_constrained(&query, &mut scratch).unwrap();
+        let repaired = Query { solved: Some(Solved { table: &base, succ: &succ }), ..query };
+        prop_assert_eq!(plan_constrained(&repaired, &mut scratch).unwrap(), plan);
         let all = enumerate(n, &p, from, to, horizon, &excluded, &avoided, false);
         let best = all.iter().min_by(|a, b| a.rank_cmp(b));
         match best {
@@ -235,6 +246,47 @@ proptest! {
         }
     }
 
+    /// Repairing the unconstrained table (only the cells the constraints can change
+    /// recomputed) equals solving under the constraints from scratch: every value at
+    /// every level and every walk, bit for bit, on models of 2-80 states (more than
+    /// one word of bits), with many exact ties, random exclusions and avoided states
+    /// (the start among them), and horizons up to the table's.
+    #[test]
+    fn repairing_the_solved_table_equals_a_constrained_solve(
+        n in 2usize..=80,
+        cells in prop::collection::vec(prop::sample::select(vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.2, 0.5, 0.8, 0.8, 1.0, 0.64]), 80 * 80),
+        seed in any::<u64>(),
+        horizon in 1usize..=12,
+        extra in 0usize..=3,
+        excluded in prop::collection::vec((0..80u16, 0..80u16), 0..16),
+        avoided in prop::collection::vec(0..80u16, 0..4),
+    ) {
+        let mut p = cells[..n * n].to_vec();
+        for i in 0..n {
+            p[i * n + i] = 1.0;
+        }
+        let matrix = ProbMatrix::new(n, &p).unwrap();
+        let (from, to) = ((seed % n as u64) as usize, ((seed >> 16) % n as u64) as usize);
+        let excluded: Vec<(u16, u16)> = excluded.iter().map(|&(i, j)| (i % n as u16, j % n as u16)).collect();
+        let avoided: Vec<u16> = avoided.iter().map(|&a| a % n as u16).filter(|&a| usize::from(a) != to).collect();
+        let (succ, base) = solved_task(n, &p, to, (horizon + extra).min(12));
+        let plain = Query { matrix, from, to, horizon, excluded: &excluded, avoided: &avoided, solved: None };
+        let repaired = Query { solved: Some(Solved { table: &base, succ: &succ }), ..plain };
+        let (mut a, mut b) = (Scratch::new(n, 12), Scratch::new(n, 12));
+        let full = solve_constrained(&plain, &mut a).unwrap();
+        let fixed = solve_constrained(&repaired, &mut b).unwrap();
+        for steps in 0..=horizon {
+            for s in 0..n {
+                prop_assert_eq!(fixed.value(s, steps).to_bits(), full.value(s, steps).to_bits());
+            }
+        }
+        for from in 0..n {
+            let (x, y) = (fixed.walk(matrix, from), full.walk(matrix, from));
+            prop_assert_eq!(x.states(), y.states());
+            prop_assert_eq!(x.probability().to_bits(), y.probability().to_bits());
+        }
+    }
+
     /// k-best equals all loopless chains sorted by the same order.
     #[test]
     fn k_best_equals_sorted_enumeration(
@@ -245,10 +297,16 @@ proptest! {
         (excluded, avoided) in constraints(6),
     ) {
         let (from, to, excluded, avoided) = endpoints(n, seed, excluded, avoided);
-        let query = Query { matrix: ProbMatrix::new(n, &p).unwrap(), from, to, horizon, excluded: &excluded, avoided: &avoided };
+        let (succ, base) = solved_task(n, &p, to, horizon + (seed % 3) as usize);
+        let query = Query { matrix: ProbMatrix::new(n, &p).unwrap(), from, to, horizon, excluded: &excluded, avoided: &avoided, solved: None };
         let mut scratch = Scratch::new(n, 9);
         let mut out = [Plan::UNREACHABLE; 8];
         let found = k_best(&query, k, &mut scratch, &mut out).unwrap();
+        // The same sequences, bit for bit, when every spur repairs the solved table.
+        let repaired = Query { solved: Some(Solved { table: &base, succ: &succ }), ..query };
+        let mut again = [Plan::UNREACHABLE; 8];
+        prop_assert_eq!(k_best(&repaired, k, &mut scratch, &mut again).unwrap(), found);
+        prop_assert_eq!(&again[..found], &out[..found]);
         let mut all = enumerate(n, &p, from, to, horizon, &excluded, &avoided, true);
         all.sort_by(|a, b| a.rank_cmp(b));
         prop_assert_eq!(found, all.len().min(k));

@@ -8,15 +8,15 @@ use crate::plan::Plan;
 /// The optimal values of every state at every number of remaining steps, for one task.
 #[derive(Clone, Debug)]
 pub struct ValueTable {
-    n: usize,
-    horizon: usize,
+    pub(super) n: usize,
+    pub(super) horizon: usize,
     /// Levels actually stored: once a level equals the one before, every later level
     /// would too (same inputs), so the induction stops and lookups clamp to it.
-    levels: usize,
-    task: usize,
+    pub(super) levels: usize,
+    pub(super) task: usize,
     pub(super) value: Vec<f64>,
-    len: Vec<u8>,
-    next: Vec<u16>,
+    pub(super) len: Vec<u8>,
+    pub(super) next: Vec<u16>,
 }
 
 impl ValueTable {
@@ -188,7 +188,7 @@ impl ValueTable {
 
     /// The stored level for `steps` transitions left.
     #[inline]
-    fn level(&self, steps: usize) -> usize {
+    pub(super) fn level(&self, steps: usize) -> usize {
         steps.min(self.levels)
     }
 
@@ -254,15 +254,15 @@ impl ValueTable {
 }
 
 /// One level of a table: value, plan length and next state per state.
-struct Level<'a> {
-    value: &'a [f64],
-    len: &'a [u8],
-    next: &'a [u16],
+pub(super) struct Level<'a> {
+    pub(super) value: &'a [f64],
+    pub(super) len: &'a [u8],
+    pub(super) next: &'a [u16],
 }
 
 impl Level<'_> {
     #[inline]
-    fn cell(&self, s: usize) -> (f64, u8, u16) {
+    pub(super) fn cell(&self, s: usize) -> (f64, u8, u16) {
         (self.value[s], self.len[s], self.next[s])
     }
 }
@@ -275,7 +275,7 @@ impl Level<'_> {
 /// # Real-time
 /// No allocation: one pass over the candidates.
 #[inline]
-fn best_cell(
+pub(super) fn best_cell(
     prev: &Level<'_>,
     s: usize,
     candidates: impl Iterator<Item = (usize, f64)>,
@@ -291,6 +291,11 @@ fn best_cell(
             continue;
         }
         let v = p * after_j;
+        // Far below the best (by much more than the tie tolerance): neither better
+        // nor a tie. The common case, decided by one comparison.
+        if v < best_v * (1.0 - 1e-9) {
+            continue;
+        }
         let l = prev.len[j] + 1;
         let better = if probability_tie(v, best_v) {
             l < best_l || (l == best_l && (j as u16) < best_n)

@@ -1,7 +1,7 @@
 //! Replanning under constraints: excluded transitions and avoided grasps, solved on the
 //! fly by one backward induction over reserved scratch space.
 
-use super::{Query, Scratch, SolveError, ValueTable};
+use super::{Query, Scratch, SolveError, ValueTable, mark_sources};
 use crate::plan::Plan;
 
 /// The best plan under constraints, solved on the fly.
@@ -19,7 +19,7 @@ use crate::plan::Plan;
 /// let p = [1.0, 0.9, 0.5,  0.0, 1.0, 0.9,  0.0, 0.0, 1.0];
 /// let matrix = ProbMatrix::new(3, &p).unwrap();
 /// let mut scratch = Scratch::new(3, 9);
-/// let query = Query { matrix, from: 0, to: 2, horizon: 9, excluded: &[], avoided: &[] };
+/// let query = Query { matrix, from: 0, to: 2, horizon: 9, excluded: &[], avoided: &[], solved: None };
 /// assert_eq!(plan_constrained(&query, &mut scratch).unwrap().states(), &[0, 1, 2]);
 /// let query = Query { excluded: &[(1, 2)], ..query };
 /// assert_eq!(plan_constrained(&query, &mut scratch).unwrap().states(), &[0, 2]);
@@ -39,7 +39,7 @@ pub fn plan_constrained(query: &Query<'_>, scratch: &mut Scratch) -> Result<Plan
 /// let p = [1.0, 0.9, 0.5,  0.0, 1.0, 0.9,  0.0, 0.0, 1.0];
 /// let matrix = ProbMatrix::new(3, &p).unwrap();
 /// let mut scratch = Scratch::new(3, 9);
-/// let query = Query { matrix, from: 0, to: 2, horizon: 9, excluded: &[], avoided: &[1] };
+/// let query = Query { matrix, from: 0, to: 2, horizon: 9, excluded: &[], avoided: &[1], solved: None };
 /// let table = solve_constrained(&query, &mut scratch).unwrap();
 /// assert_eq!(table.value(0, 9), 0.5); // only 0 -> 2 is left
 /// ```
@@ -54,12 +54,27 @@ pub fn solve_constrained<'s>(
         horizon,
         excluded,
         avoided,
+        ..
     } = query;
     scratch.check(matrix, from, to, horizon)?;
     if avoided.iter().any(|&a| usize::from(a) == to) && from != to {
         return Err(SolveError::TaskAvoided);
     }
     scratch.load_constraints(excluded, avoided);
+    if let Some(solved) = scratch.usable(query) {
+        let Scratch {
+            table,
+            base,
+            bits,
+            words,
+            ..
+        } = scratch;
+        let (sources, rest) = bits.split_at_mut(*words);
+        let work = &mut rest[*words..];
+        mark_sources(sources, solved.succ, excluded, avoided);
+        table.solve_from(solved.table, solved.succ, base, sources, horizon, work);
+        return Ok(table);
+    }
     let Scratch {
         table, base, succ, ..
     } = scratch;

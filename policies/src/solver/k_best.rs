@@ -24,7 +24,7 @@ use crate::plan::Plan;
 /// let matrix = ProbMatrix::new(3, &p).unwrap();
 /// let mut scratch = Scratch::new(3, 9);
 /// let mut out = [Plan::UNREACHABLE; 3];
-/// let query = Query { matrix, from: 0, to: 2, horizon: 9, excluded: &[], avoided: &[] };
+/// let query = Query { matrix, from: 0, to: 2, horizon: 9, excluded: &[], avoided: &[], solved: None };
 /// let found = k_best(&query, 3, &mut scratch, &mut out).unwrap();
 /// assert_eq!(found, 2);
 /// assert_eq!(out[1].states(), &[0, 2]);
@@ -46,6 +46,7 @@ pub fn k_best(
         ..
     } = query;
     let first = plan_constrained(query, scratch)?;
+    let solved = scratch.usable(query);
     if first.is_unreachable() {
         return Ok(0);
     }
@@ -68,6 +69,8 @@ pub fn k_best(
                 spur,
                 candidates,
                 succ,
+                bits,
+                words,
                 ..
             } = &mut *scratch;
             spur.copy_from(base);
@@ -80,9 +83,30 @@ pub fn k_best(
                     spur.block_edge(spur_node, usize::from(states[r + 1]));
                 }
             }
-            // The lists already leave out the query's own constraints (the first
-            // plan built them); the spur's extra ones are checked on the way.
-            table.solve_sparse(succ, to, budget, Some(spur));
+            match solved {
+                // A repair of the task's solved table: the query's sources (from
+                // the first plan) plus the root's predecessors and the spur node.
+                Some(solved) => {
+                    let (sources, rest) = bits.split_at_mut(*words);
+                    let (spur_sources, work) = rest.split_at_mut(*words);
+                    spur_sources.copy_from_slice(sources);
+                    for &s in &root[..r] {
+                        for (x, p) in spur_sources
+                            .iter_mut()
+                            .zip(solved.succ.predecessors(usize::from(s)))
+                        {
+                            *x |= p;
+                        }
+                    }
+                    spur_sources[spur_node / 64] |= 1 << (spur_node % 64);
+                    table.solve_from(solved.table, solved.succ, spur, spur_sources, budget, work);
+                }
+                // The lists already leave out the query's own constraints (the first
+                // plan built them); the spur's extra ones are checked on the way.
+                None => {
+                    table.solve_sparse(succ, to, budget, Some(spur));
+                }
+            }
             let spur_plan = table.walk(matrix, spur_node);
             if spur_plan.is_unreachable() || spur_plan.transitions() == 0 {
                 continue;

@@ -27,6 +27,7 @@ pub const TIE_TOLERANCE: f64 = 1e-12;
 
 mod backward_induction;
 mod constrained;
+mod incremental;
 mod k_best;
 
 pub use backward_induction::ValueTable;
@@ -80,16 +81,23 @@ pub struct Successors {
     start: Vec<u32>,
     next: Vec<u16>,
     p: Vec<f64>,
+    /// The predecessors of each state as a bit set: row j (`words` u64s) has bit s
+    /// when s -> j is in the lists. The incremental solve spreads changes with these.
+    before: Vec<u64>,
+    words: usize,
 }
 
 impl Successors {
     /// Room for `n` states and every transition between them (allocates; set-up only).
     pub fn with_capacity(n: usize) -> Successors {
+        let words = n.div_ceil(64);
         Successors {
             n,
             start: vec![0; n + 1],
             next: Vec::with_capacity(n * n),
             p: Vec::with_capacity(n * n),
+            before: vec![0; n * words],
+            words,
         }
     }
 
@@ -120,6 +128,7 @@ impl Successors {
         }
         self.next.clear();
         self.p.clear();
+        self.before.fill(0);
         for s in 0..n {
             self.start[s] = self.next.len() as u32;
             let row = &matrix.p[s * n..(s + 1) * n];
@@ -127,6 +136,7 @@ impl Successors {
                 if j != s && p > 0.0 && mask.is_none_or(|m| m.allows(s, j)) {
                     self.next.push(j as u16);
                     self.p.push(p);
+                    self.before[j * self.words + s / 64] |= 1 << (s % 64);
                 }
             }
         }
@@ -146,6 +156,16 @@ impl Successors {
             .iter()
             .zip(&self.p[range])
             .map(|(&j, &p)| (usize::from(j), p))
+    }
+
+    /// The states with a listed transition into `state`, as a bit set of
+    /// `n.div_ceil(64)` words (bit s of word s / 64); empty out of range.
+    #[inline]
+    pub fn predecessors(&self, state: usize) -> &[u64] {
+        if state >= self.n {
+            return &[];
+        }
+        &self.before[state * self.words..(state + 1) * self.words]
     }
 
     #[inline]
@@ -226,6 +246,10 @@ pub struct Scratch {
     base: Mask,
     spur: Mask,
     candidates: Vec<Plan>,
+    /// Bit sets of the incremental solve: the query's sources, a spur's sources and
+    /// three working sets, `words` u64s each.
+    bits: Vec<u64>,
+    words: usize,
 }
 
 /// Why a constrained query was refused.
@@ -260,7 +284,20 @@ impl Scratch {
             base: Mask::new(n),
             spur: Mask::new(n),
             candidates: Vec::with_capacity(MAX_ALTERNATIVES * MAX_HORIZON + 1),
+            bits: vec![0; 5 * n.div_ceil(64)],
+            words: n.div_ceil(64),
         }
+    }
+
+    /// The query's `solved` table, when it fits the query (same task and size,
+    /// horizon at least the query's); `None` means solving from scratch.
+    fn usable<'a>(&self, query: &Query<'a>) -> Option<Solved<'a>> {
+        query.solved.filter(|s| {
+            s.table.n == self.n
+                && s.succ.states() == self.n
+                && s.table.task() == query.to
+                && s.table.horizon() >= query.horizon
+        })
     }
 
     fn horizon_capacity(&self) -> usize {
@@ -299,6 +336,34 @@ impl Scratch {
     }
 }
 
+/// The unconstrained solve of a query's task, which a constrained query can repair
+/// instead of solving from scratch (see [`ValueTable::solve_from`]).
+#[derive(Clone, Copy, Debug)]
+pub struct Solved<'a> {
+    /// The task's table, solved without constraints over `succ`.
+    pub table: &'a ValueTable,
+    /// The model's successor lists, no constraint left out.
+    pub succ: &'a Successors,
+}
+
+/// Marks in `sources` (cleared first) every state with a listed transition that
+/// `excluded` or `avoided` forbids: the tail of each excluded transition and each
+/// predecessor of an avoided state.
+fn mark_sources(sources: &mut [u64], succ: &Successors, excluded: &[(u16, u16)], avoided: &[u16]) {
+    sources.fill(0);
+    for &(i, _) in excluded {
+        let i = usize::from(i);
+        if i < succ.states() {
+            sources[i / 64] |= 1 << (i % 64);
+        }
+    }
+    for &a in avoided {
+        for (s, p) in sources.iter_mut().zip(succ.predecessors(usize::from(a))) {
+            *s |= p;
+        }
+    }
+}
+
 /// A constrained query on one model, in solver states.
 #[derive(Clone, Copy, Debug)]
 pub struct Query<'a> {
@@ -314,4 +379,7 @@ pub struct Query<'a> {
     pub excluded: &'a [(u16, u16)],
     /// States not to enter (the start may be one: the hand is already there).
     pub avoided: &'a [u16],
+    /// The task's unconstrained solve, if the caller holds one: the constrained solve
+    /// then recomputes only what the constraints change. The answers are the same.
+    pub solved: Option<Solved<'a>>,
 }
