@@ -106,7 +106,7 @@ fn solved_task(n: usize, p: &[f64], to: usize, horizon: usize) -> (Successors, V
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 400, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 1500, failure_persistence: None, ..ProptestConfig::default() })]
 
     /// The DP's plan is the best chain by (probability, fewer transitions,
     /// lexicographically smaller), over all chains including ones that revisit grasps,

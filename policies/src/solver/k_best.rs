@@ -5,7 +5,10 @@ use crate::plan::Plan;
 
 /// The `k` best distinct loopless sequences from `from` to `to` with at most
 /// `horizon` transitions, best first (Yen's algorithm; each spur path is one
-/// backward induction with the root's states and the used deviations masked).
+/// backward induction with the root's states and the used deviations masked, a
+/// repair of the task's solved table when the query carries it; with Lawler's
+/// refinement, a path's spurs start where it left its parent, since the spurs
+/// before that share the parent's roots and were searched from it).
 /// Writes them to `out[..returned]`; fewer than `k` when fewer sequences exist.
 ///
 /// # Arguments
@@ -56,10 +59,11 @@ pub fn k_best(
         return Ok(found);
     }
     scratch.candidates.clear();
+    let mut deviation = [0u8; MAX_ALTERNATIVES];
     while found < k {
         let last = out[found - 1];
         let last_states = last.states();
-        for r in 0..last_states.len() - 1 {
+        for r in usize::from(deviation[found - 1])..last_states.len() - 1 {
             let spur_node = usize::from(last_states[r]);
             let root = &last_states[..=r];
             let budget = horizon - r;
@@ -118,17 +122,18 @@ pub fn k_best(
             let Some(candidate) = Plan::from_states(&states[..total_len], |i, j| matrix.get(i, j)) else {
                 continue;
             };
-            let known = candidates.iter().any(|c| c.states() == candidate.states())
+            let known = candidates.iter().any(|c| c.0.states() == candidate.states())
                 || out[..found].iter().any(|c| c.states() == candidate.states());
             if !known && candidates.len() < candidates.capacity() {
-                candidates.push(candidate);
+                candidates.push((candidate, r as u8));
             }
         }
         let candidates = &mut scratch.candidates;
-        let Some(best) = (0..candidates.len()).min_by(|&a, &b| candidates[a].rank_cmp(&candidates[b])) else {
+        let Some(best) = (0..candidates.len()).min_by(|&a, &b| candidates[a].0.rank_cmp(&candidates[b].0))
+        else {
             break;
         };
-        out[found] = candidates.swap_remove(best);
+        (out[found], deviation[found]) = candidates.swap_remove(best);
         found += 1;
     }
     Ok(found)

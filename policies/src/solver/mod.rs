@@ -245,7 +245,8 @@ pub struct Scratch {
     succ: Successors,
     base: Mask,
     spur: Mask,
-    candidates: Vec<Plan>,
+    /// Yen's candidates, each with the index of the grasp where it leaves its parent.
+    candidates: Vec<(Plan, u8)>,
     /// Bit sets of the incremental solve: the query's sources, a spur's sources and
     /// three working sets, `words` u64s each.
     bits: Vec<u64>,
