@@ -151,21 +151,27 @@ impl Backend {
         }
     }
 
-    /// The ranking, best first.
-    pub fn rank(&mut self, request: &RankRequest<'_>) -> Result<Vec<RankedCandidate>, Failure> {
+    /// The ranking, best first, each candidate with its sequence to the task.
+    pub fn rank(&mut self, request: &RankRequest<'_>) -> Result<Vec<(RankedCandidate, Plan)>, Failure> {
         match self {
             Backend::Offline { planner, .. } => {
                 let mut ranked = vec![RankedCandidate::EMPTY; request.candidates.len()];
                 let n = planner.rank(request, &mut ranked).map_err(Failure::refused)?;
                 ranked.truncate(n);
-                Ok(ranked)
+                Ok(ranked
+                    .into_iter()
+                    .map(|r| (r, planner.ranked_plan(request, &r)))
+                    .collect())
             }
-            Backend::Daemon { client, .. } => Ok(client
-                .rank(request)
-                .map_err(call_failure)?
-                .value
-                .ranked()
-                .to_vec()),
+            Backend::Daemon { client, .. } => {
+                let ranking = client.rank(request).map_err(call_failure)?.value;
+                Ok(ranking
+                    .ranked()
+                    .iter()
+                    .copied()
+                    .zip(ranking.plans().iter().copied())
+                    .collect())
+            }
         }
     }
 

@@ -137,7 +137,11 @@ pub fn answer_rank(
     match rank::decode(request) {
         Err(r) => r.write(&mut out.header),
         Ok(q) => match generation.planner.rank(&q.request(), &mut work.ranked) {
-            Ok(count) => rank::write_ranking(&work.ranked[..count], out),
+            Ok(count) => rank::write_ranking(
+                &work.ranked[..count],
+                |r| generation.planner.ranked_plan(&q.request(), r),
+                out,
+            ),
             Err(e) => Rejection::from(e).write(&mut out.header),
         },
     }

@@ -415,10 +415,13 @@ impl Planner {
         )
     }
 
-    /// Ranks candidate initial grasps for reaching the request's task.
+    /// Ranks candidate initial grasps for reaching the request's task. A candidate's
+    /// relevance is V* of its grasp for the task ([`PolicySet::relevance`]), a value
+    /// lookup; its sequence is [`Planner::ranked_plan`], built only for the entries
+    /// a caller reads.
     ///
     /// # Real-time
-    /// No allocation or locking: one lookup walk per candidate, an in-place sort.
+    /// No allocation or locking: one lookup per candidate, sorts of integer keys.
     ///
     /// ```
     /// use inhand_policies::*;
@@ -435,9 +438,37 @@ impl Planner {
         let (object, to) = (request.object, request.task.index());
         rank_candidates(
             request.candidates,
-            |g| self.policies.plan(&self.model, object, g.index(), to),
+            |g| self.policies.relevance(object, g.index(), to),
             request.method,
             out,
+        )
+    }
+
+    /// The sequence from a ranked candidate's grasp to the request's task: the plan
+    /// whose probability is its relevance (up to rounding in the last bits, see
+    /// [`PolicySet::relevance`]).
+    ///
+    /// # Real-time
+    /// No allocation or locking: one lookup walk.
+    ///
+    /// ```
+    /// use inhand_policies::*;
+    /// let planner = Planner::shipped();
+    /// let can = planner.objects().resolve("can").unwrap();
+    /// let candidates = [Candidate { grasp: grasp_id!(9), quality: None, id: None }];
+    /// let request = RankRequest::new(can, grasp_id!(8), &candidates);
+    /// let mut out = [RankedCandidate::EMPTY; 1];
+    /// planner.rank(&request, &mut out).unwrap();
+    /// let plan = planner.ranked_plan(&request, &out[0]);
+    /// assert!(probability_tie(plan.probability(), out[0].relevance));
+    /// assert_eq!(plan.grasps().collect::<Vec<_>>(), [grasp_id!(9), grasp_id!(8)]);
+    /// ```
+    pub fn ranked_plan(&self, request: &RankRequest<'_>, ranked: &RankedCandidate) -> Plan {
+        self.policies.plan(
+            &self.model,
+            request.object,
+            ranked.candidate.grasp.index(),
+            request.task.index(),
         )
     }
 

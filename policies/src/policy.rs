@@ -142,6 +142,19 @@ impl PolicySet {
         }
     }
 
+    /// The task relevance of grasp `from`: V*, the best success probability of
+    /// reaching `to` within the horizon (0 out of range). It is [`PolicySet::plan`]'s
+    /// probability up to rounding: the plan multiplies its steps first to last, the
+    /// induction last to first, so the two may differ in the last bits (well within
+    /// [`crate::TIE_TOLERANCE`]).
+    ///
+    /// # Real-time
+    /// No allocation, no locking, no solving: one table lookup.
+    pub fn relevance(&self, object: ObjectId, from: usize, to: usize) -> f64 {
+        self.table(object, to)
+            .map_or(0.0, |t| t.value(from, self.horizon))
+    }
+
     /// The stochastic policy of Algorithm 1 at `state` for `task`: q_j proportional to
     /// Q*(a_{state,j}) = p(state -> j) * V*_{D-1}(j) over moves j != state, normalised.
     /// Writes q into `out[..n]` and returns the sum of Q* before normalising (0 when no

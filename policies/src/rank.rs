@@ -2,10 +2,8 @@
 
 use crate::model::CatalogSize;
 use crate::objects::ObjectId;
-use crate::plan::Plan;
 use crate::solver::probability_tie;
 use crate::taxonomy::GraspId;
-use std::cmp::Ordering;
 
 /// Most candidates one ranking may hold.
 pub const MAX_CANDIDATES: usize = 64;
@@ -189,8 +187,6 @@ pub struct RankedCandidate {
     pub selected: bool,
     /// The merged score for `Weighted`; the relevance otherwise.
     pub score: f64,
-    /// The sequence from the candidate grasp to the task grasp.
-    pub plan: Plan,
 }
 
 impl RankedCandidate {
@@ -205,7 +201,6 @@ impl RankedCandidate {
         relevance: 0.0,
         selected: false,
         score: 0.0,
-        plan: Plan::UNREACHABLE,
     };
 }
 
@@ -225,34 +220,70 @@ impl MergeMethod {
     }
 }
 
-/// Gives every run of near-equal values (by `value`, descending) the run's first value
-/// as its key: `keys[i]` for entry `i`. Sorts `order` by value on the way.
-fn snap_ties(order: &mut [u8], value: impl Fn(usize) -> f64, keys: &mut [f64; MAX_CANDIDATES]) {
-    order.sort_unstable_by(|&a, &b| value(usize::from(b)).total_cmp(&value(usize::from(a))));
-    let mut head = f64::NAN;
-    for &i in order.iter() {
-        let v = value(usize::from(i));
-        if !probability_tie(v, head) {
-            head = v;
+/// The dense rank of every value among runs of near-equal values, highest first:
+/// `ranks[i]` for entry `i` of `values` is 0 for the run of the highest value, 1 for
+/// the next run, and so on, each run starting a new rank when a value is not a tie
+/// (see [`probability_tie`]) of the run's first. Sorts (value bits, entry) pairs,
+/// which order as the values do since every value is >= 0.
+fn tie_ranks(values: &[f64], ranks: &mut [u8; MAX_CANDIDATES]) {
+    let mut order = [0u128; MAX_CANDIDATES];
+    for (i, (o, v)) in order.iter_mut().zip(values).enumerate() {
+        *o = (u128::from((v + 0.0).to_bits()) << 64) | i as u128;
+    }
+    let order = &mut order[..values.len()];
+    order.sort_unstable_by(|a, b| b.cmp(a));
+    let (mut head, mut rank) = (f64::NAN, 0u8);
+    for (k, &o) in order.iter().enumerate() {
+        let i = o as u64 as usize;
+        if !probability_tie(values[i], head) {
+            head = values[i];
+            rank = k as u8;
         }
-        keys[usize::from(i)] = head;
+        ranks[i] = rank;
     }
 }
 
-fn quality_desc(a: Option<f64>, b: Option<f64>) -> Ordering {
-    match (a, b) {
-        (Some(x), Some(y)) => y.partial_cmp(&x).unwrap_or(Ordering::Equal),
-        (Some(_), None) => Ordering::Less,
-        (None, Some(_)) => Ordering::Greater,
-        (None, None) => Ordering::Equal,
+/// Sorts `keys` (at most [`MAX_CANDIDATES`], each below 2^(shift + 8)) ascending:
+/// a counting sort on the 8 bits from `shift` up (the selected flag and a rank),
+/// then each bucket, usually a few entries, sorted on its own.
+fn bucket_sort(keys: &mut [u128], shift: u32) {
+    let mut start = [0u8; 257];
+    for &k in keys.iter() {
+        start[(k >> shift) as usize + 1] += 1;
     }
+    for b in 0..256 {
+        start[b + 1] += start[b];
+    }
+    let mut next = start;
+    let mut sorted = [0u128; MAX_CANDIDATES];
+    for &k in keys.iter() {
+        let b = (k >> shift) as usize;
+        sorted[usize::from(next[b])] = k;
+        next[b] += 1;
+    }
+    for b in 0..256 {
+        let (lo, hi) = (usize::from(start[b]), usize::from(start[b + 1]));
+        if hi - lo > 1 {
+            sorted[lo..hi].sort_unstable();
+        }
+    }
+    keys.copy_from_slice(&sorted[..keys.len()]);
 }
 
-/// Ranks candidates given their plans to the task.
+/// Quality, best first and a missing one last, as an ascending key below 2^63
+/// (qualities are in [0, 1], so their bits are below those of 2.0).
+#[inline]
+fn quality_key(q: Option<f64>) -> u128 {
+    const TWO: u64 = 0x4000_0000_0000_0000;
+    u128::from(q.map_or(TWO + 1, |q| TWO - (q + 0.0).to_bits()))
+}
+
+/// Ranks candidates given their task relevance.
 ///
 /// # Arguments
 /// * `candidates` - up to [`MAX_CANDIDATES`], qualities in [0, 1].
-/// * `plan_of` - the plan from a grasp to the task (the relevance is its probability).
+/// * `relevance_of` - the success probability of reaching the task from a grasp
+///   (the probability of its plan: [`crate::Planner::rank`] gives the lookup walk's).
 /// * `method` - how quality and relevance merge.
 /// * `out` - receives the ranking, best first, in `out[..candidates.len()]`.
 ///
@@ -260,23 +291,22 @@ fn quality_desc(a: Option<f64>, b: Option<f64>) -> Ordering {
 /// id, then by request position, so the ranking is deterministic.
 ///
 /// # Real-time
-/// No allocation: an in-place unstable sort over `out`.
+/// No allocation: sorts of integer keys on the stack.
 ///
 /// ```
 /// use inhand_policies::*;
-/// let plan = |g: GraspId| Plan::from_states(&[g.index() as u16], |_, _| 1.0).unwrap();
 /// let candidates = [
 ///     Candidate { grasp: grasp_id!(9), quality: Some(0.7), id: None },
 ///     Candidate { grasp: grasp_id!(6), quality: Some(0.2), id: None },
 /// ];
 /// let mut slots = [RankedCandidate::EMPTY; 2];
-/// let n = rank_candidates(&candidates, plan, MergeMethod::default(), &mut slots).unwrap();
+/// let n = rank_candidates(&candidates, |_| 1.0, MergeMethod::default(), &mut slots).unwrap();
 /// assert_eq!(n, 2);
 /// assert_eq!(slots[0].candidate.grasp, grasp_id!(9)); // 6 is below the quality threshold
 /// ```
 pub fn rank_candidates(
     candidates: &[Candidate],
-    mut plan_of: impl FnMut(GraspId) -> Plan,
+    mut relevance_of: impl FnMut(GraspId) -> f64,
     method: MergeMethod,
     out: &mut [RankedCandidate],
 ) -> Result<usize, RankError> {
@@ -284,75 +314,78 @@ pub fn rank_candidates(
     if candidates.len() > out.len() {
         return Err(RankError::TooMany(candidates.len()));
     }
-    for (index, (c, slot)) in candidates.iter().zip(out.iter_mut()).enumerate() {
-        let plan = plan_of(c.grasp);
-        let relevance = plan.probability();
-        let (selected, score) = match method {
-            MergeMethod::QualityFirst { threshold } => (c.quality.is_none_or(|q| q >= threshold), relevance),
-            MergeMethod::RelevanceFirst { threshold } => (relevance >= threshold, relevance),
+    let n = candidates.len();
+    let mut relevance = [0.0f64; MAX_CANDIDATES];
+    let mut score = [0.0f64; MAX_CANDIDATES];
+    let mut selected = [false; MAX_CANDIDATES];
+    // Relevance is a function of the grasp: looked up, and ranked, once per grasp.
+    let mut seen = [0u64; 4];
+    let mut grasp_relevance = [0.0f64; MAX_CANDIDATES];
+    let mut distinct = 0;
+    let mut slot_of = [0u8; 256];
+    for (i, c) in candidates.iter().enumerate() {
+        let g = c.grasp.get();
+        let (word, bit) = (usize::from(g / 64), 1u64 << (g % 64));
+        if seen[word] & bit == 0 {
+            seen[word] |= bit;
+            grasp_relevance[distinct] = relevance_of(c.grasp);
+            slot_of[usize::from(g)] = distinct as u8;
+            distinct += 1;
+        }
+        let r = grasp_relevance[usize::from(slot_of[usize::from(g)])];
+        (selected[i], score[i]) = match method {
+            MergeMethod::QualityFirst { threshold } => (c.quality.is_none_or(|q| q >= threshold), r),
+            MergeMethod::RelevanceFirst { threshold } => (r >= threshold, r),
             MergeMethod::Weighted { quality_weight } => (
                 true,
-                quality_weight * c.quality.unwrap_or(0.0) + (1.0 - quality_weight) * relevance,
+                quality_weight * c.quality.unwrap_or(0.0) + (1.0 - quality_weight) * r,
             ),
         };
-        *slot = RankedCandidate {
-            candidate: *c,
-            index,
-            relevance,
-            selected,
-            score,
-            plan,
+        relevance[i] = r;
+    }
+    // Near-ties (see [`probability_tie`]) share one rank, so the final comparison is
+    // exact and its order total; then an entry's whole order fits in one integer:
+    // selected flag, the method's ranks and quality, grasp id, position.
+    // Runs of near-ties over the candidates' values are the runs over their distinct
+    // values: a repeated value joins or starts a run exactly as its first copy does.
+    let mut grasp_rank = [0u8; MAX_CANDIDATES];
+    tie_ranks(&grasp_relevance[..distinct], &mut grasp_rank);
+    let mut score_rank = [0u8; MAX_CANDIDATES];
+    if matches!(method, MergeMethod::Weighted { .. }) {
+        tie_ranks(&score[..n], &mut score_rank);
+    }
+    let mut keys = [0u128; MAX_CANDIDATES];
+    for (i, (key, c)) in keys.iter_mut().zip(candidates).enumerate() {
+        let unselected = u128::from(!selected[i]);
+        let rank = grasp_rank[usize::from(slot_of[usize::from(c.grasp.get())])];
+        let (r, q) = (u128::from(rank), quality_key(c.quality));
+        let tail = (u128::from(c.grasp.get()) << 6) | i as u128;
+        // Field widths: flag 1, ranks 6 each (at most 64 entries), quality 63, grasp
+        // 8, position 6: at most 91 bits.
+        *key = match method {
+            MergeMethod::QualityFirst { .. } => (unselected << 84) | (r << 77) | (q << 14) | tail,
+            MergeMethod::RelevanceFirst { .. } => (unselected << 84) | (q << 21) | (r << 14) | tail,
+            MergeMethod::Weighted { .. } => {
+                (unselected << 90) | (u128::from(score_rank[i]) << 84) | (r << 77) | (q << 14) | tail
+            }
         };
     }
-    // Sort indices, not the (large) entries, then move each entry once. Near-ties
-    // (see [`probability_tie`]) are snapped to one key first, so the final comparison
-    // is exact and its order total.
-    let n = candidates.len();
-    let ranked = &mut out[..n];
-    let mut order = [0u8; MAX_CANDIDATES];
-    for (i, o) in order.iter_mut().enumerate().take(n) {
-        *o = i as u8;
+    let keys = &mut keys[..n];
+    // Up to 32 keys the standard small sort is faster than the buckets' fixed cost.
+    match method {
+        MergeMethod::QualityFirst { .. } if n > 32 => bucket_sort(keys, 77),
+        MergeMethod::Weighted { .. } if n > 32 => bucket_sort(keys, 84),
+        _ => keys.sort_unstable(),
     }
-    let order = &mut order[..n];
-    let mut relevance_key = [0.0f64; MAX_CANDIDATES];
-    let mut score_key = [0.0f64; MAX_CANDIDATES];
-    snap_ties(order, |i| ranked[i].relevance, &mut relevance_key);
-    snap_ties(order, |i| ranked[i].score, &mut score_key);
-    let desc = |a: f64, b: f64| b.total_cmp(&a);
-    order.sort_unstable_by(|&x, &y| {
-        let (a, b) = (&ranked[usize::from(x)], &ranked[usize::from(y)]);
-        let (ra, rb) = (relevance_key[usize::from(x)], relevance_key[usize::from(y)]);
-        let (sa, sb) = (score_key[usize::from(x)], score_key[usize::from(y)]);
-        let primary = b.selected.cmp(&a.selected).then_with(|| match method {
-            MergeMethod::QualityFirst { .. } => desc(ra, rb),
-            MergeMethod::RelevanceFirst { .. } => {
-                quality_desc(a.candidate.quality, b.candidate.quality).then_with(|| desc(ra, rb))
-            }
-            MergeMethod::Weighted { .. } => desc(sa, sb).then_with(|| desc(ra, rb)),
-        });
-        primary
-            .then_with(|| quality_desc(a.candidate.quality, b.candidate.quality))
-            .then_with(|| a.candidate.grasp.cmp(&b.candidate.grasp))
-            .then_with(|| a.index.cmp(&b.index))
-    });
-    // Apply the permutation in place, cycle by cycle: entry k becomes old entry order[k].
-    let mut done = 0u64;
-    for start in 0..n {
-        if done & (1 << start) != 0 {
-            continue;
-        }
-        let first = ranked[start];
-        let mut k = start;
-        loop {
-            done |= 1 << k;
-            let source = usize::from(order[k]);
-            if source == start {
-                ranked[k] = first;
-                break;
-            }
-            ranked[k] = ranked[source];
-            k = source;
-        }
+    for (slot, &key) in out.iter_mut().zip(keys.iter()) {
+        let i = (key & 63) as usize;
+        *slot = RankedCandidate {
+            candidate: candidates[i],
+            index: i,
+            relevance: relevance[i],
+            selected: selected[i],
+            score: score[i],
+        };
     }
-    Ok(candidates.len())
+    Ok(n)
 }

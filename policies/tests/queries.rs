@@ -287,10 +287,13 @@ fn ranking_follows_the_three_merge_methods() {
         ]
     );
     assert!(out[..4].iter().all(|r| r.selected) && !out[4].selected);
-    assert_eq!(
-        out[0].plan.grasps().collect::<Vec<_>>(),
-        [grasp_id!(9), grasp_id!(8)]
-    );
+    let request = RankRequest::new(can, grasp_id!(8), &candidates);
+    let plan = planner.ranked_plan(&request, &out[0]);
+    assert_eq!(plan.grasps().collect::<Vec<_>>(), [grasp_id!(9), grasp_id!(8)]);
+    for r in &out {
+        let p = planner.ranked_plan(&request, r).probability();
+        assert!(probability_tie(p, r.relevance), "{p} against {}", r.relevance);
+    }
 
     planner
         .rank(

@@ -102,6 +102,11 @@ fn check_answers(mode: &str) {
             .map(|r| (r.candidate, r.relevance.to_bits(), r.selected, r.score.to_bits()))
             .collect();
         assert_eq!(got, want, "{mode}: {method:?}");
+        // Each entry's sequence, built by the daemon into the answer, is the core's.
+        for (plan, r) in answer.value.plans().iter().zip(&expected) {
+            assert_eq!(*plan, core.ranked_plan(&request, r), "{mode}: {method:?}");
+            assert!(inhand_policies::probability_tie(plan.probability(), r.relevance));
+        }
     }
     let c = client.classify(15.0, 130.0).unwrap().value;
     let e = core.objects().classify(15.0, 130.0).unwrap();

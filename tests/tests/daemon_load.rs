@@ -76,16 +76,13 @@ fn check(core: &Planner, line: &Value) {
                 })
                 .collect();
             let mut out = vec![RankedCandidate::EMPTY; candidates.len()];
-            core.rank(
-                &inhand_policies::RankRequest {
-                    object,
-                    task: grasp(&line["to"]),
-                    candidates: &candidates,
-                    method: MergeMethod::default(),
-                },
-                &mut out,
-            )
-            .unwrap();
+            let request = inhand_policies::RankRequest {
+                object,
+                task: grasp(&line["to"]),
+                candidates: &candidates,
+                method: MergeMethod::default(),
+            };
+            core.rank(&request, &mut out).unwrap();
             let ranked = line["ranked"].as_array().unwrap();
             for (r, e) in ranked.iter().zip(&out) {
                 assert_eq!(r["index"].as_u64().unwrap() as usize, e.index, "{line}");
@@ -94,7 +91,11 @@ fn check(core: &Planner, line: &Value) {
                     e.relevance.to_bits(),
                     "{line}"
                 );
-                assert_eq!(seq(&r["sequence"]), states(&e.plan), "{line}");
+                assert_eq!(
+                    seq(&r["sequence"]),
+                    states(&core.ranked_plan(&request, e)),
+                    "{line}"
+                );
             }
         }
         "classify" => {

@@ -462,7 +462,8 @@ fn rank(c: &mut Client, r: m::RankInitialGraspsRequest) -> Result<m::RankInitial
         .value
         .ranked()
         .iter()
-        .map(|e| m::RankedGrasp {
+        .zip(answer.value.plans())
+        .map(|(e, plan)| m::RankedGrasp {
             candidate: m::GraspCandidate {
                 grasp: e.candidate.grasp.get(),
                 has_quality: e.candidate.quality.is_some(),
@@ -472,7 +473,7 @@ fn rank(c: &mut Client, r: m::RankInitialGraspsRequest) -> Result<m::RankInitial
             selected: e.selected,
             relevance: e.relevance,
             score: e.score,
-            plan: sequence(&e.plan),
+            plan: sequence(plan),
         })
         .collect();
     Ok(m::RankInitialGraspsResponse {

@@ -4,7 +4,7 @@ use super::{arrows, grasp_ids, grasp_label, slug};
 use crate::args::{Method, RankArgs};
 use crate::backend::Backend;
 use crate::output::Failure;
-use inhand_policies::{GraspId, MAX_CANDIDATES, MergeMethod, ObjectId, RankRequest, RankedCandidate};
+use inhand_policies::{GraspId, MAX_CANDIDATES, MergeMethod, ObjectId, Plan, RankRequest, RankedCandidate};
 use serde::Serialize;
 use std::fmt;
 
@@ -14,7 +14,7 @@ pub struct RankAnswer {
     object: ObjectId,
     task: GraspId,
     method: &'static str,
-    ranked: Vec<RankedCandidate>,
+    ranked: Vec<(RankedCandidate, Plan)>,
 }
 
 #[derive(Serialize)]
@@ -46,11 +46,11 @@ impl Serialize for RankAnswer {
             ranked: self
                 .ranked
                 .iter()
-                .map(|r| Entry {
+                .map(|(r, plan)| Entry {
                     grasp: r.candidate.grasp,
                     quality: r.candidate.quality,
                     relevance: r.relevance,
-                    sequence: grasp_ids(&r.plan),
+                    sequence: grasp_ids(plan),
                     selected: r.selected,
                     score: r.score,
                     id: r.candidate.id,
@@ -75,7 +75,7 @@ impl fmt::Display for RankAnswer {
             "{:>4}  {:<26} {:>7} {:>9} {:>6}  sequence",
             "rank", "grasp", "quality", "relevance", "id"
         )?;
-        for (k, r) in self.ranked.iter().enumerate() {
+        for (k, (r, plan)) in self.ranked.iter().enumerate() {
             writeln!(
                 f,
                 "{:>4}  {:<26} {:>7} {:>9.4} {:>6}  {}{}",
@@ -90,7 +90,7 @@ impl fmt::Display for RankAnswer {
                     .id
                     .map(|i| i.to_string())
                     .unwrap_or_else(|| "-".into()),
-                arrows(&r.plan),
+                arrows(plan),
                 if r.selected { "" } else { "  (below threshold)" }
             )?;
         }

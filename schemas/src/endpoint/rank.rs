@@ -8,7 +8,7 @@ use crate::rejection::{BadResponse, Refusal, Rejection, probability};
 use bytemuck::{Pod, Zeroable};
 use iceoryx2::prelude::ZeroCopySend;
 use inhand_policies::{
-    Candidate, CatalogSize, DEFAULT_QUALITY_THRESHOLD, GraspId, MergeMethod, ObjectId, RankError,
+    Candidate, CatalogSize, DEFAULT_QUALITY_THRESHOLD, GraspId, MergeMethod, ObjectId, Plan, RankError,
     RankRequest, RankedCandidate,
 };
 
@@ -216,33 +216,45 @@ impl From<RankError> for Rejection {
     }
 }
 
-/// Writes a ranking, best first.
+/// Writes a ranking, best first, with each entry's sequence from `plan_of` (the
+/// planner's [`inhand_policies::Planner::ranked_plan`]).
 ///
 /// # Real-time
-/// No allocation.
-pub fn write_ranking(ranked: &[RankedCandidate], out: &mut WireRankResponse) {
+/// No allocation: each plan built once, on the stack, and written in place.
+pub fn write_ranking(
+    ranked: &[RankedCandidate],
+    mut plan_of: impl FnMut(&RankedCandidate) -> Plan,
+    out: &mut WireRankResponse,
+) {
     for (r, slot) in ranked.iter().zip(out.ranked.iter_mut()) {
         slot.candidate = WireCandidate::from(&r.candidate);
         slot.request_index = r.index as u32;
         slot.selected = u32::from(r.selected);
         slot.relevance = r.relevance;
         slot.score = r.score;
-        write_plan(&r.plan, &mut slot.plan);
+        write_plan(&plan_of(r), &mut slot.plan);
     }
     out.count = ranked.len().min(MAX_CANDIDATES) as u32;
 }
 
-/// A ranking, best first.
+/// A ranking, best first, with each candidate's sequence to the task.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Ranking {
     count: usize,
     ranked: [RankedCandidate; MAX_CANDIDATES],
+    plans: [Plan; MAX_CANDIDATES],
 }
 
 impl Ranking {
     /// The ranked candidates, best first.
     pub fn ranked(&self) -> &[RankedCandidate] {
         &self.ranked[..self.count]
+    }
+
+    /// The sequence from each ranked candidate's grasp to the task, in the order of
+    /// [`Ranking::ranked`]: its probability is the candidate's relevance.
+    pub fn plans(&self) -> &[Plan] {
+        &self.plans[..self.count]
     }
 }
 
@@ -283,8 +295,14 @@ impl Call for RankEndpoint {
         let mut out = Ranking {
             count: n,
             ranked: [RankedCandidate::EMPTY; MAX_CANDIDATES],
+            plans: [Plan::UNREACHABLE; MAX_CANDIDATES],
         };
-        for (slot, w) in out.ranked.iter_mut().zip(&r.ranked[..n]) {
+        for ((slot, plan), w) in out
+            .ranked
+            .iter_mut()
+            .zip(out.plans.iter_mut())
+            .zip(&r.ranked[..n])
+        {
             let index = w.request_index as usize;
             if index >= n || w.selected > 1 || !probability(w.relevance) || !w.score.is_finite() {
                 return Err(BadResponse("ranked entry out of range"));
@@ -295,8 +313,8 @@ impl Call for RankEndpoint {
                 relevance: w.relevance,
                 selected: w.selected == 1,
                 score: w.score,
-                plan: read_plan(&w.plan)?,
             };
+            *plan = read_plan(&w.plan)?;
         }
         Ok(out)
     }

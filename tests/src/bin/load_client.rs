@@ -86,7 +86,7 @@ fn main() {
                     .expect("rank");
                 json!({"kind": "rank", "object": object.0, "to": to.get(), "generation": a.generation,
                        "candidates": candidates.iter().map(|c| [c.grasp.get() as f64, c.quality.unwrap_or(0.0)]).collect::<Vec<_>>(),
-                       "ranked": a.value.ranked().iter().map(|r| json!({"index": r.index, "relevance": r.relevance, "sequence": states(&r.plan)})).collect::<Vec<_>>()})
+                       "ranked": a.value.ranked().iter().zip(a.value.plans()).map(|(r, plan)| json!({"index": r.index, "relevance": r.relevance, "sequence": states(plan)})).collect::<Vec<_>>()})
             }
             _ => {
                 let (d, l) = (1.0 + rng.below(200) as f64, 1.0 + rng.below(300) as f64);
