@@ -1,6 +1,6 @@
 //! The k best distinct loopless sequences: Yen's algorithm over the backward induction.
 
-use super::{MAX_ALTERNATIVES, MAX_PLAN_LEN, Query, Scratch, SolveError, plan_constrained};
+use super::{MAX_ALTERNATIVES, MAX_PLAN_LEN, Mask, Query, Scratch, SolveError, Solved, plan_constrained};
 use crate::plan::Plan;
 
 /// The `k` best distinct loopless sequences from `from` to `to` with at most
@@ -8,7 +8,9 @@ use crate::plan::Plan;
 /// backward induction with the root's states and the used deviations masked, a
 /// repair of the task's solved table when the query carries it; with Lawler's
 /// refinement, a path's spurs start where it left its parent, since the spurs
-/// before that share the parent's roots and were searched from it).
+/// before that share the parent's roots and were searched from it; and a spur whose
+/// bound, from the solved table, is below enough candidates already found is not
+/// searched, since its path could not be among the `k`).
 /// Writes them to `out[..returned]`; fewer than `k` when fewer sequences exist.
 ///
 /// # Arguments
@@ -63,7 +65,23 @@ pub fn k_best(
     while found < k {
         let last = out[found - 1];
         let last_states = last.states();
+        // Each spur's bound first (see [`spur_bound`]), then the spurs searched
+        // best bound first: the pool fills with good paths early, and a spur whose
+        // bound is below enough of them is not searched.
+        let mut order = [(0.0f64, 0u8); MAX_PLAN_LEN];
+        let mut spurs = 0;
         for r in usize::from(deviation[found - 1])..last_states.len() - 1 {
+            spur_mask(&mut scratch.spur, &scratch.base, &out[..found], last_states, r);
+            let bound = match solved {
+                Some(solved) => spur_bound(&scratch.spur, solved, &last, r, horizon - r),
+                None => f64::INFINITY,
+            };
+            order[spurs] = (bound, r as u8);
+            spurs += 1;
+        }
+        order[..spurs].sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        for &(bound, r) in &order[..spurs] {
+            let r = usize::from(r);
             let spur_node = usize::from(last_states[r]);
             let root = &last_states[..=r];
             let budget = horizon - r;
@@ -77,16 +95,16 @@ pub fn k_best(
                 words,
                 ..
             } = &mut *scratch;
-            spur.copy_from(base);
-            for &s in &root[..r] {
-                spur.block_node(usize::from(s));
+            // When the pool already holds enough paths clearly better than the bound
+            // to fill the answer, this spur's path could never be picked.
+            let better = candidates
+                .iter()
+                .filter(|c| c.0.probability() > bound * (1.0 + 1e-9))
+                .count();
+            if better >= k - found {
+                continue;
             }
-            for plan in &out[..found] {
-                let states = plan.states();
-                if states.len() > r + 1 && &states[..=r] == root {
-                    spur.block_edge(spur_node, usize::from(states[r + 1]));
-                }
-            }
+            spur_mask(spur, base, &out[..found], last_states, r);
             match solved {
                 // A repair of the task's solved table: the query's sources (from
                 // the first plan) plus the root's predecessors and the spur node.
@@ -137,4 +155,36 @@ pub fn k_best(
         found += 1;
     }
     Ok(found)
+}
+
+/// The mask of the spur at position `r` of `path`: the query's constraints, the
+/// root's grasps before the spur node, and every found path's next step from the
+/// same root.
+fn spur_mask(spur: &mut Mask, base: &Mask, found: &[Plan], path: &[u16], r: usize) {
+    spur.copy_from(base);
+    let (root, spur_node) = (&path[..=r], usize::from(path[r]));
+    for &s in &root[..r] {
+        spur.block_node(usize::from(s));
+    }
+    for plan in found {
+        let states = plan.states();
+        if states.len() > r + 1 && &states[..=r] == root {
+            spur.block_edge(spur_node, usize::from(states[r + 1]));
+        }
+    }
+}
+
+/// An upper bound on the probability of any path the spur at position `r` of
+/// `path` can add: the root's probability times the best first move `spur` allows
+/// out of the spur node, valued by the unconstrained table with `budget - 1` steps
+/// left (constraints only lower values, and fewer steps never raise them).
+fn spur_bound(spur: &Mask, solved: Solved<'_>, path: &Plan, r: usize, budget: usize) -> f64 {
+    let spur_node = usize::from(path.states()[r]);
+    let mut best_move = 0.0f64;
+    for (j, p) in solved.succ.of_state(spur_node) {
+        if spur.allows(spur_node, j) {
+            best_move = best_move.max(p * solved.table.value(j, budget - 1));
+        }
+    }
+    path.step_probabilities()[..r].iter().product::<f64>() * best_move
 }
