@@ -139,6 +139,34 @@ fn shipped(c: &mut Criterion) {
         };
         b.iter(|| model.fold_outcome(black_box(outcome)).unwrap())
     });
+    // What the learner does per batch: fold a few outcomes and re-solve what they
+    // change, while the published generation still shares every table.
+    c.bench_function("fold 4 outcomes and re-solve (a learner batch)", |b| {
+        let mut learner = planner.clone();
+        let outcome = |object, from, to| Outcome {
+            object,
+            from: GraspId::new(from).unwrap(),
+            to: GraspId::new(to).unwrap(),
+            success: true,
+        };
+        let batch = [
+            outcome(can, 9, 8),
+            outcome(pen, 8, 6),
+            outcome(pen, 6, 22),
+            outcome(pen, 22, 2),
+        ];
+        let mut flip = false;
+        b.iter(|| {
+            let published = learner.clone();
+            flip = !flip;
+            let outcomes = batch.map(|o| Outcome {
+                success: o.success ^ flip,
+                ..o
+            });
+            learner.fold_outcomes(&outcomes).unwrap();
+            black_box(published)
+        })
+    });
     c.bench_function("re-solve one object (33 tasks)", |b| {
         let mut policies = planner.policies().clone();
         b.iter(|| policies.resolve_object(planner.model(), black_box(can)))

@@ -4,7 +4,7 @@
 use crate::model::TransitionModel;
 use crate::objects::ObjectId;
 use crate::plan::Plan;
-use crate::solver::{MAX_HORIZON, ProbMatrix, Solved, Successors, ValueTable};
+use crate::solver::{MAX_HORIZON, Mask, ProbMatrix, Solved, Successors, ValueTable};
 use std::sync::Arc;
 
 /// Every (object, task) solved for one horizon.
@@ -81,7 +81,9 @@ impl PolicySet {
 
     /// Re-solves the tasks of one object whose tables the changed rows can change:
     /// after probabilities changed only out of the states in `rows`, a task is solved
-    /// again only when [`ValueTable::unchanged_by`] says its table would differ. The
+    /// again only when [`ValueTable::unchanged_by`] says its table would differ, and
+    /// then as a repair of its old table ([`ValueTable::solve_from`], the changed
+    /// rows as the sources): only cells the change reaches are recomputed. The
     /// result is exactly [`PolicySet::resolve_object`]'s. Returns how many tasks were
     /// solved again.
     pub fn resolve_rows(&mut self, model: &TransitionModel, object: ObjectId, rows: &[usize]) -> usize {
@@ -95,10 +97,20 @@ impl PolicySet {
             return 0;
         };
         Arc::make_mut(succ).build(matrix, None);
+        let words = self.n.div_ceil(64);
+        let mut sources = vec![0u64; words];
+        for &r in rows.iter().filter(|&&r| r < self.n) {
+            sources[r / 64] |= 1 << (r % 64);
+        }
+        let (mut work, unconstrained) = (vec![0u64; 3 * words], Mask::new(self.n));
         let mut solved = 0;
         for (task, table) in tables.iter_mut().enumerate() {
             if !table.unchanged_by(succ, rows) {
-                Arc::make_mut(table).solve_sparse(succ, task, self.horizon, None);
+                let mut fresh = ValueTable::with_capacity(self.n, self.horizon);
+                if !fresh.solve_from(table, succ, &unconstrained, &sources, self.horizon, &mut work) {
+                    fresh.solve_sparse(succ, task, self.horizon, None);
+                }
+                *table = Arc::new(fresh);
                 solved += 1;
             }
         }
