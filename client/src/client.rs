@@ -242,7 +242,14 @@ impl Client {
                 if disconnected {
                     continue;
                 }
-                if spin_only || waited < options.spin_before_sleep {
+                // Event answers wait for the log: spinning for them only takes the
+                // CPU the learner needs.
+                let spin_for = if E::AFTER_THE_LOG {
+                    Duration::ZERO
+                } else {
+                    options.spin_before_sleep
+                };
+                if spin_only || waited < spin_for {
                     std::hint::spin_loop();
                 } else {
                     let left = options.timeout - waited;

@@ -16,8 +16,9 @@ pub struct Generation {
     pub number: u64,
     /// Taxonomy, objects, model and solved policies of this generation.
     pub planner: Planner,
-    /// The model's fingerprint, computed once when the generation is made.
-    pub fingerprint: u64,
+    /// The model's fingerprint ([`Generation::fingerprint`]): a hash of every count,
+    /// about 50 us, so it is not on the way to the acknowledgements.
+    fingerprint: std::sync::OnceLock<u64>,
     /// This robot's own counts (what an export carries).
     pub own: std::sync::Arc<Counts>,
     /// The last sequence number logged.
@@ -27,6 +28,15 @@ pub struct Generation {
 }
 
 impl Generation {
+    /// The model's fingerprint, computed once per generation: by the learner right
+    /// after it has acknowledged the batch, or by the first stats or model call that
+    /// comes before that.
+    pub fn fingerprint(&self) -> u64 {
+        *self
+            .fingerprint
+            .get_or_init(|| self.planner.model().fingerprint())
+    }
+
     /// The number of the generation that includes every event up to `last_seq`: 1 for
     /// the prior alone, then one past the last sequence number folded. Sequence
     /// numbers are durable and never reused (not even by `--salvage`), so numbers only
@@ -43,7 +53,6 @@ impl Generation {
         ledger: &Ledger,
         imported_at: &BTreeMap<Origin, u64>,
     ) -> Generation {
-        let fingerprint = planner.model().fingerprint();
         let imports = ledger
             .imports
             .iter()
@@ -60,7 +69,7 @@ impl Generation {
         Generation {
             number,
             planner,
-            fingerprint,
+            fingerprint: std::sync::OnceLock::new(),
             own: ledger.own.clone(),
             last_seq: ledger.last_seq,
             imports,

@@ -277,7 +277,7 @@ impl Answer for StatsEndpoint {
         out.last_sequence = info.last_sequence;
         out.queue_depth = info.queue_depth;
         out.queue_capacity = info.queue_capacity;
-        out.model_fingerprint = g.fingerprint;
+        out.model_fingerprint = g.fingerprint();
         out.catalog_fingerprint = info.catalog_fingerprint;
         out.horizon = g.planner.horizon() as u32;
         out.object_count = g.planner.objects().len() as u32;
@@ -306,7 +306,7 @@ impl Answer for ModelEndpoint {
                     .map(|(t, c)| (t.object, t.from, t.to, c.attempts, c.successes));
                 let source = model::ModelSource {
                     catalog_fingerprint: info.catalog_fingerprint,
-                    model_fingerprint: g.fingerprint,
+                    model_fingerprint: g.fingerprint(),
                     origin: info.origin.0,
                     last_sequence: g.last_seq,
                 };

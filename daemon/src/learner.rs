@@ -169,6 +169,12 @@ impl Learner {
                 });
             }
             wake();
+            // Off the way to the acknowledgements, and only when no batch waits: under
+            // load a generation is soon replaced, and a stats or model call that asks
+            // for one the learner skipped computes it then (once).
+            if events.is_empty() {
+                self.shared.load().fingerprint();
+            }
             since_snapshot += batch.len() as u64;
             if since_snapshot >= self.snapshot_every {
                 since_snapshot = 0;

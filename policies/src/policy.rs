@@ -21,6 +21,18 @@ pub struct PolicySet {
     /// Each object's successor lists, as its tables were solved over: a constrained
     /// query repairs a table over them ([`PolicySet::solved`]).
     succ: Vec<Arc<Successors>>,
+    /// Working memory of [`PolicySet::resolve_rows`], so folding allocates nothing.
+    repair: Repair,
+}
+
+/// What re-solving by repair works in: the changed rows, the bit sets, an empty
+/// mask and the table the repair is written to (swapped with the old one).
+#[derive(Clone, Debug)]
+struct Repair {
+    sources: Vec<u64>,
+    work: Vec<u64>,
+    unconstrained: Mask,
+    spare: ValueTable,
 }
 
 impl PolicySet {
@@ -54,6 +66,12 @@ impl PolicySet {
             succ: (0..model.objects())
                 .map(|_| Arc::new(Successors::with_capacity(n)))
                 .collect(),
+            repair: Repair {
+                sources: vec![0; n.div_ceil(64)],
+                work: vec![0; 3 * n.div_ceil(64)],
+                unconstrained: Mask::new(n),
+                spare: ValueTable::with_capacity(n, horizon),
+            },
         };
         for m in 0..model.objects() {
             set.resolve_object(model, ObjectId(m as u8));
@@ -97,20 +115,25 @@ impl PolicySet {
             return 0;
         };
         Arc::make_mut(succ).build(matrix, None);
-        let words = self.n.div_ceil(64);
-        let mut sources = vec![0u64; words];
+        let Repair {
+            sources,
+            work,
+            unconstrained,
+            spare,
+        } = &mut self.repair;
+        sources.fill(0);
         for &r in rows.iter().filter(|&&r| r < self.n) {
             sources[r / 64] |= 1 << (r % 64);
         }
-        let (mut work, unconstrained) = (vec![0u64; 3 * words], Mask::new(self.n));
         let mut solved = 0;
         for (task, table) in tables.iter_mut().enumerate() {
             if !table.unchanged_by(succ, rows) {
-                let mut fresh = ValueTable::with_capacity(self.n, self.horizon);
-                if !fresh.solve_from(table, succ, &unconstrained, &sources, self.horizon, &mut work) {
-                    fresh.solve_sparse(succ, task, self.horizon, None);
+                if !spare.solve_from(table, succ, unconstrained, sources, self.horizon, work) {
+                    spare.solve_sparse(succ, task, self.horizon, None);
                 }
-                *table = Arc::new(fresh);
+                // The old table becomes the next spare (copied first only while a
+                // published generation still holds it).
+                std::mem::swap(Arc::make_mut(table), spare);
                 solved += 1;
             }
         }

@@ -6,6 +6,7 @@
 use inhand_policies::{DemonstratedCount, Demonstration, GraspId, ObjectId, Observed, Outcome};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
+use std::sync::Arc;
 
 /// A transition of one object class.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -48,9 +49,21 @@ impl Tally {
 /// counts.add(can, Tally::of(false));
 /// assert_eq!(counts.get(can), Tally { attempts: 2, successes: 1 });
 /// ```
-#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
+///
+/// One map per object class, each behind its own `Arc`: a clone (what every
+/// published generation of the daemon holds) shares them, and adding to one copies
+/// only that class's map when a clone still holds it.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
 #[serde(into = "Vec<CountEntry>", try_from = "Vec<CountEntry>")]
-pub struct Counts(BTreeMap<Transition, Tally>);
+pub struct Counts(Vec<Arc<BTreeMap<(GraspId, GraspId), Tally>>>);
+
+impl PartialEq for Counts {
+    fn eq(&self, other: &Counts) -> bool {
+        self.iter().eq(other.iter())
+    }
+}
+
+impl Eq for Counts {}
 
 /// One entry of [`Counts`] as it is encoded. Its own type, not the core's
 /// [`Observed`] of the same fields: postcard encodes fields in order, so the snapshot
@@ -67,7 +80,13 @@ struct CountEntry {
 impl Counts {
     /// Adds a tally to a transition (saturating).
     pub fn add(&mut self, transition: Transition, tally: Tally) {
-        let e = self.0.entry(transition).or_default();
+        let m = transition.object.index();
+        if self.0.len() <= m {
+            self.0.resize_with(m + 1, Default::default);
+        }
+        let e = Arc::make_mut(&mut self.0[m])
+            .entry((transition.from, transition.to))
+            .or_default();
         e.attempts = e.attempts.saturating_add(tally.attempts);
         e.successes = e.successes.saturating_add(tally.successes);
     }
@@ -91,27 +110,38 @@ impl Counts {
 
     /// The tally of a transition (zero if never tried).
     pub fn get(&self, transition: Transition) -> Tally {
-        self.0.get(&transition).copied().unwrap_or_default()
+        self.0
+            .get(transition.object.index())
+            .and_then(|m| m.get(&(transition.from, transition.to)))
+            .copied()
+            .unwrap_or_default()
     }
 
     /// True when the transition has a tally (even one of zero attempts).
     pub fn contains(&self, transition: Transition) -> bool {
-        self.0.contains_key(&transition)
+        self.0
+            .get(transition.object.index())
+            .is_some_and(|m| m.contains_key(&(transition.from, transition.to)))
     }
 
-    /// Every transition tried, in order.
+    /// Every transition tried, in order (object, then grasp before, then after).
     pub fn iter(&self) -> impl Iterator<Item = (Transition, Tally)> + '_ {
-        self.0.iter().map(|(t, c)| (*t, *c))
+        self.0.iter().enumerate().flat_map(|(m, map)| {
+            map.iter().map(move |(&(from, to), &c)| {
+                let object = ObjectId(m as u8);
+                (Transition { object, from, to }, c)
+            })
+        })
     }
 
     /// Transitions with a tally.
     pub fn len(&self) -> usize {
-        self.0.len()
+        self.0.iter().map(|m| m.len()).sum()
     }
 
     /// True when nothing was counted.
     pub fn is_empty(&self) -> bool {
-        self.0.is_empty()
+        self.0.iter().all(|m| m.is_empty())
     }
 
     /// The counts as the core's observations (what a planner adds).
@@ -156,19 +186,16 @@ impl TryFrom<Vec<CountEntry>> for Counts {
                 from: e.from,
                 to: e.to,
             };
-            if counts
-                .0
-                .insert(
-                    t,
-                    Tally {
-                        attempts: e.attempts,
-                        successes: e.successes,
-                    },
-                )
-                .is_some()
-            {
+            if counts.contains(t) {
                 return Err("a transition counted twice");
             }
+            counts.add(
+                t,
+                Tally {
+                    attempts: e.attempts,
+                    successes: e.successes,
+                },
+            );
         }
         Ok(counts)
     }

@@ -160,6 +160,7 @@ impl Call for DemonstrationEndpoint {
     type Args<'a> = DemonstrationCall<'a>;
     /// The transitions counted.
     type Output = usize;
+    const AFTER_THE_LOG: bool = true;
 
     fn precheck(args: &DemonstrationCall<'_>, size: CatalogSize) -> Result<(), Refusal> {
         if args.sequence.len() > MAX_PLAN_GRASPS {

@@ -324,6 +324,7 @@ impl Call for ImportEndpoint {
     /// The request, filled by the caller (a 272 KiB value: build it in a `Box`).
     type Args<'a> = &'a WireImportRequest;
     type Output = WireImportResponse;
+    const AFTER_THE_LOG: bool = true;
 
     fn fill(args: &&WireImportRequest, r: &mut WireImportRequest) {
         let header = r.header;

@@ -50,6 +50,10 @@ pub trait Call: Endpoint {
     type Args<'a>: Copy;
     /// What the caller gets.
     type Output;
+    /// Answered only once the learner has logged (and, in `fsync` mode, synced) the
+    /// event: hundreds of microseconds, so a client sleeps at once instead of first
+    /// spinning for an answer that cannot come that soon.
+    const AFTER_THE_LOG: bool = false;
     /// Refuses, before anything is sent, what the request cannot carry (a list longer
     /// than its array), in the core's words.
     fn precheck(_args: &Self::Args<'_>, _size: CatalogSize) -> Result<(), Refusal> {

@@ -97,6 +97,7 @@ pub fn write_response(queue_depth: u32, out: &mut WireOutcomeResponse) {
 impl Call for OutcomeEndpoint {
     type Args<'a> = Outcome;
     type Output = ();
+    const AFTER_THE_LOG: bool = true;
 
     fn fill(o: &Outcome, r: &mut WireOutcomeRequest) {
         r.object = u32::from(o.object.0);
