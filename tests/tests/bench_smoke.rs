@@ -98,3 +98,25 @@ fn the_quick_benchmark_produces_every_row() {
     assert!(doc["rss_kib"].as_u64().unwrap() > 0);
     assert_eq!(doc["hot_path_allocations"], 0);
 }
+
+/// `inhand bench --in-process` measures the core alone: every query in process, no
+/// daemon started or needed, nothing else.
+#[test]
+fn the_in_process_benchmark_runs_without_a_daemon() {
+    let out = std::process::Command::new(binary("inhand"))
+        .args(["bench", "--in-process", "--quick", "--json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let doc: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let runs = doc["runs"].as_array().unwrap();
+    let queries: Vec<&str> = runs.iter().map(|r| r["query"].as_str().unwrap()).collect();
+    assert_eq!(
+        queries,
+        ["plan", "replan", "alternatives", "rank16", "rank64", "classify"]
+    );
+    assert!(
+        runs.iter()
+            .all(|r| r["transport"] == "inproc" && r["n"].as_u64().unwrap() > 0)
+    );
+}
