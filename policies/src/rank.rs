@@ -181,7 +181,8 @@ pub struct RankedCandidate {
     pub candidate: Candidate,
     /// Position in the request.
     pub index: usize,
-    /// Task relevance: success probability of reaching the task grasp.
+    /// Task relevance: V*, the best success probability of reaching the task grasp
+    /// from this one within the horizon (its plan's probability, up to rounding).
     pub relevance: f64,
     /// Passed the method's threshold (always true for `Weighted`).
     pub selected: bool,

@@ -252,7 +252,9 @@ impl Ranking {
     }
 
     /// The sequence from each ranked candidate's grasp to the task, in the order of
-    /// [`Ranking::ranked`]: its probability is the candidate's relevance.
+    /// [`Ranking::ranked`]: its probability is the candidate's relevance (up to
+    /// rounding in the last bits: the relevance is V*, the plan's product is taken
+    /// first step to last).
     pub fn plans(&self) -> &[Plan] {
         &self.plans[..self.count]
     }
