@@ -1,7 +1,8 @@
 //! The learner thread: writes each batch of events (robot outcomes and human
 //! demonstrations) to the log (one write and, in fsync mode, one fdatasync: group
-//! commit), folds them, re-solves the objects they touch, publishes a new generation,
-//! then acknowledges them. Snapshots of the learned counts are written every
+//! commit, gathering a little longer when other clients are reporting too), folds
+//! them, re-solves the objects they touch, publishes a new generation, then
+//! acknowledges them. Snapshots of the learned counts are written every
 //! `snapshot_every` events and when it stops.
 
 use crate::events::{Ack, Event, EventKind};
@@ -17,6 +18,9 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Longest group-commit window (see [`Learner::run`]).
+const GATHER: std::time::Duration = std::time::Duration::from_micros(100);
 
 /// State the learner owns or shares with the request thread.
 pub struct Learner {
@@ -79,6 +83,8 @@ impl Learner {
         let mut since_snapshot = self.unsnapshotted;
         let mut storage_errors = RepeatLimiter::new(std::time::Duration::from_secs(10));
         let mut imports = Some(imports);
+        let mut concurrent = false;
+        let mut last_append = std::time::Duration::ZERO;
         loop {
             let first = match &imports {
                 Some(jobs) => crossbeam_channel::select! {
@@ -112,6 +118,21 @@ impl Learner {
                     Err(_) => break,
                 }
             }
+            // Group commit: when events were already waiting as the last batch was
+            // acknowledged, other clients are reporting too, and the ones just
+            // acknowledged are about to send their next event. With syncing, waiting
+            // for them (up to the last sync's time, at most 100 us) lets one sync
+            // carry both halves instead of each half waiting for the other's sync. A
+            // lone client never waits: nothing is queued when its event is acked.
+            if concurrent && self.log.syncs() {
+                let deadline = std::time::Instant::now() + last_append.min(GATHER);
+                while batch.len() < self.max_batch {
+                    match events.recv_deadline(deadline) {
+                        Ok(e) => batch.push(e),
+                        Err(_) => break,
+                    }
+                }
+            }
             records.clear();
             records.extend(batch.iter().enumerate().map(|(i, e)| {
                 let seq = self.ledger.last_seq + 1 + i as u64;
@@ -120,7 +141,10 @@ impl Learner {
                     EventKind::Demonstration(demonstration) => Record::Demonstration { seq, demonstration },
                 }
             }));
-            if let Err(error) = self.log.append(&records) {
+            let appending = std::time::Instant::now();
+            let appended = self.log.append(&records);
+            last_append = appending.elapsed();
+            if let Err(error) = appended {
                 // Not durable, so not taken: the events are refused, the model unchanged.
                 // A full disk fails every batch a retrying client sends: one line per
                 // interval, with how many failed in between.
@@ -169,6 +193,7 @@ impl Learner {
                 });
             }
             wake();
+            concurrent = !events.is_empty();
             // Off the way to the acknowledgements, and only when no batch waits: under
             // load a generation is soon replaced, and a stats or model call that asks
             // for one the learner skipped computes it then (once).

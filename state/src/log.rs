@@ -87,6 +87,11 @@ impl LogWriter {
         Ok(())
     }
 
+    /// Whether each append ends with an `fdatasync` (`durability = "fsync"`).
+    pub fn syncs(&self) -> bool {
+        self.durability == Durability::Fsync
+    }
+
     /// The first sequence number of the newest segment, to append to after recovery
     /// (`None` when there is no segment yet).
     pub fn newest_segment(dir: &Path) -> Result<Option<u64>, StoreError> {
