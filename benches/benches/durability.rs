@@ -3,6 +3,9 @@
 //!
 //! `cargo bench -p inhand-benches --bench durability [-- --clients 8 --seconds 3]`
 //!
+//! Each durability mode runs against the daemon in two serving modes: `adaptive`
+//! (its default) and `event` (the one that never spins, which this bench used before).
+//!
 //! The daemon runs in this process (`inhand_daemon::run` with its shutdown trigger);
 //! clients are threads talking to it over shared memory, each waiting for every
 //! acknowledgement before sending its next event, as an executor would.
@@ -22,11 +25,11 @@ fn arg(name: &str, default: u64) -> u64 {
         .unwrap_or(default)
 }
 
-fn run(durability: &str, clients: u64, seconds: u64) {
+fn run(mode: &str, durability: &str, clients: u64, seconds: u64) {
     let dir = tempfile::tempdir().expect("a temporary directory");
-    let prefix = format!("inhand-bench-{}-{durability}", std::process::id());
+    let prefix = format!("inhand-bench-{}-{mode}-{durability}", std::process::id());
     let config = DaemonConfig::from_toml(&format!(
-        "service_prefix = \"{prefix}\"\nstate_dir = \"{}\"\n[serving]\nmode = \"event\"\n[storage]\ndurability = \"{durability}\"\n",
+        "service_prefix = \"{prefix}\"\nstate_dir = \"{}\"\n[serving]\nmode = \"{mode}\"\n[storage]\ndurability = \"{durability}\"\n",
         dir.path().join("state").display()
     ))
     .expect("a valid configuration");
@@ -99,7 +102,7 @@ fn run(durability: &str, clients: u64, seconds: u64) {
     shutdown.trigger();
     let summary = daemon.join().expect("the daemon thread");
     println!(
-        "durability={durability:<5} clients={clients} events={:>7} events/s={:>9.0} ack p50={:>6} us p90={:>6} us p99={:>6} us p99.9={:>6} us max={:>7} us (generations {})",
+        "mode={mode:<8} durability={durability:<5} clients={clients} events={:>7} events/s={:>9.0} ack p50={:>6} us p90={:>6} us p99={:>6} us p99.9={:>6} us max={:>7} us (generations {})",
         all.len(),
         all.len() as f64 / elapsed,
         all.value_at_quantile(0.5),
@@ -115,7 +118,9 @@ fn main() {
     let clients = arg("--clients", 8);
     let seconds = arg("--seconds", 3);
     println!("acknowledged outcome events with group commit, {clients} clients, {seconds} s per mode");
-    for durability in ["fsync", "os"] {
-        run(durability, clients, seconds);
+    for mode in ["adaptive", "event"] {
+        for durability in ["fsync", "os"] {
+            run(mode, durability, clients, seconds);
+        }
     }
 }
