@@ -10,7 +10,7 @@ use crate::objects::{ObjectCatalog, ObjectId};
 use crate::plan::Plan;
 use crate::policy::PolicySet;
 use crate::prior::{CategoryProbabilities, ExpertTable};
-use crate::rank::{RankError, RankRequest, RankedCandidate, rank_candidates};
+use crate::rank::{RankError, RankRequest, RankedCandidate, rank_checked};
 use crate::request::{MAX_AVOIDED, MAX_EXCLUDED, PlanError, PlanRequest};
 use crate::solver::{
     DEFAULT_HORIZON, MAX_ALTERNATIVES, MAX_HORIZON, MAX_PLAN_LEN, ProbMatrix, Query, Scratch, SolveError,
@@ -436,7 +436,7 @@ impl Planner {
     pub fn rank(&self, request: &RankRequest<'_>, out: &mut [RankedCandidate]) -> Result<usize, RankError> {
         request.check(self.catalog_size())?;
         let (object, to) = (request.object, request.task.index());
-        rank_candidates(
+        rank_checked(
             request.candidates,
             |g| self.policies.relevance(object, g.index(), to),
             request.method,

@@ -221,21 +221,34 @@ impl MergeMethod {
     }
 }
 
-/// The dense rank of every value among runs of near-equal values, highest first:
-/// `ranks[i]` for entry `i` of `values` is 0 for the run of the highest value, 1 for
-/// the next run, and so on, each run starting a new rank when a value is not a tie
-/// (see [`probability_tie`]) of the run's first. Sorts (value bits, entry) pairs,
-/// which order as the values do since every value is >= 0.
+/// The rank of every value among runs of near-equal values, highest first:
+/// `ranks[i]` for entry `i` of `values` is 0 for the run of the highest value, and a
+/// later run's rank is its first entry's place in the order, each run starting when a
+/// value is not a tie (see [`probability_tie`]) of the run's first.
+///
+/// Sorts one u64 per entry: the value's bits (in value order, every value being >= 0)
+/// with the entry in their lowest 6 bits, half the cost of sorting (bits, entry)
+/// pairs. Values within 64 ulps of each other may then be out of order, and a run's
+/// first must be its largest: when two such neighbours differ, the pairs are sorted
+/// exactly instead (rare: values that close are ties anyway).
 fn tie_ranks(values: &[f64], ranks: &mut [u8; MAX_CANDIDATES]) {
-    let mut order = [0u128; MAX_CANDIDATES];
-    for (i, (o, v)) in order.iter_mut().zip(values).enumerate() {
-        *o = (u128::from((v + 0.0).to_bits()) << 64) | i as u128;
+    let bits = |i: usize| (values[i] + 0.0).to_bits();
+    let mut order = [0u64; MAX_CANDIDATES];
+    for (i, o) in order.iter_mut().enumerate().take(values.len()) {
+        *o = (bits(i) & !63) | i as u64;
     }
     let order = &mut order[..values.len()];
     order.sort_unstable_by(|a, b| b.cmp(a));
+    let at = |o: u64| (o & 63) as usize;
+    if order
+        .windows(2)
+        .any(|w| w[0] >> 6 == w[1] >> 6 && bits(at(w[0])) != bits(at(w[1])))
+    {
+        order.sort_unstable_by_key(|&o| std::cmp::Reverse((bits(at(o)), o & 63)));
+    }
     let (mut head, mut rank) = (f64::NAN, 0u8);
     for (k, &o) in order.iter().enumerate() {
-        let i = o as u64 as usize;
+        let i = at(o);
         if !probability_tie(values[i], head) {
             head = values[i];
             rank = k as u8;
@@ -244,39 +257,144 @@ fn tie_ranks(values: &[f64], ranks: &mut [u8; MAX_CANDIDATES]) {
     }
 }
 
-/// Sorts `keys` (at most [`MAX_CANDIDATES`], each below 2^(shift + 8)) ascending:
-/// a counting sort on the 8 bits from `shift` up (the selected flag and a rank),
-/// then each bucket, usually a few entries, sorted on its own.
-fn bucket_sort(keys: &mut [u128], shift: u32) {
-    let mut start = [0u8; 257];
-    for &k in keys.iter() {
-        start[(k >> shift) as usize + 1] += 1;
-    }
-    for b in 0..256 {
-        start[b + 1] += start[b];
-    }
-    let mut next = start;
-    let mut sorted = [0u128; MAX_CANDIDATES];
-    for &k in keys.iter() {
-        let b = (k >> shift) as usize;
-        sorted[usize::from(next[b])] = k;
-        next[b] += 1;
-    }
-    for b in 0..256 {
-        let (lo, hi) = (usize::from(start[b]), usize::from(start[b + 1]));
-        if hi - lo > 1 {
-            sorted[lo..hi].sort_unstable();
-        }
-    }
-    keys.copy_from_slice(&sorted[..keys.len()]);
-}
-
 /// Quality, best first and a missing one last, as an ascending key below 2^63
 /// (qualities are in [0, 1], so their bits are below those of 2.0).
 #[inline]
-fn quality_key(q: Option<f64>) -> u128 {
+fn quality_key(q: Option<f64>) -> u64 {
     const TWO: u64 = 0x4000_0000_0000_0000;
-    u128::from(q.map_or(TWO + 1, |q| TWO - (q + 0.0).to_bits()))
+    q.map_or(TWO + 1, |q| TWO - (q + 0.0).to_bits())
+}
+
+/// One entry's place in the order, as integer fields: the selected flag (0 first),
+/// the method's ranks, the quality key, and the tail (grasp id and position).
+#[derive(Clone, Copy)]
+struct OrderFields {
+    unselected: u64,
+    score_rank: u64,
+    rank: u64,
+    quality: u64,
+    tail: u64,
+}
+
+impl OrderFields {
+    /// The whole order in one integer. Field widths: flag 1, ranks 6 each (at most 64
+    /// entries), quality 63, grasp 8, position 6: at most 91 bits.
+    fn exact(self, method: MergeMethod) -> u128 {
+        let (f, s, r, q, t) = (
+            u128::from(self.unselected),
+            u128::from(self.score_rank),
+            u128::from(self.rank),
+            u128::from(self.quality),
+            u128::from(self.tail),
+        );
+        match method {
+            MergeMethod::QualityFirst { .. } => (f << 84) | (r << 77) | (q << 14) | t,
+            MergeMethod::RelevanceFirst { .. } => (f << 84) | (q << 21) | (r << 14) | t,
+            MergeMethod::Weighted { .. } => (f << 90) | (s << 84) | (r << 77) | (q << 14) | t,
+        }
+    }
+
+    /// The order in 64 bits, every field exact but the quality, cut to its top 43
+    /// bits (37 with the score rank); returns the key and the lowest bit of the cut
+    /// quality: two keys equal from that bit up have equal leading fields and may
+    /// differ in quality below the cut.
+    fn short(self, method: MergeMethod) -> (u64, u32) {
+        let (f, s, r, q, t) = (
+            self.unselected,
+            self.score_rank,
+            self.rank,
+            self.quality,
+            self.tail,
+        );
+        match method {
+            MergeMethod::QualityFirst { .. } => ((f << 63) | (r << 57) | ((q >> 20) << 14) | t, 14),
+            MergeMethod::RelevanceFirst { .. } => ((f << 63) | ((q >> 20) << 20) | (r << 14) | t, 20),
+            MergeMethod::Weighted { .. } => ((f << 63) | (s << 57) | (r << 51) | ((q >> 26) << 14) | t, 14),
+        }
+    }
+}
+
+/// Sorts positions `0..fields.len()` into `order` by [`OrderFields::exact`]: sorts
+/// the 64-bit [`OrderFields::short`] keys (half the cost of 128-bit ones), and only
+/// when two neighbours share a cut quality that differs in full, the exact keys.
+fn sort_positions(fields: &[OrderFields], method: MergeMethod, order: &mut [u64; MAX_CANDIDATES]) {
+    let n = fields.len();
+    let mut cut = 0;
+    for (key, f) in order.iter_mut().zip(fields) {
+        (*key, cut) = f.short(method);
+    }
+    let keys = &mut order[..n];
+    keys.sort_unstable();
+    let quality = |k: u64| fields[(k & 63) as usize].quality;
+    if keys
+        .windows(2)
+        .any(|w| w[0] >> cut == w[1] >> cut && quality(w[0]) != quality(w[1]))
+    {
+        keys.sort_unstable_by_key(|&k| fields[(k & 63) as usize].exact(method));
+    }
+}
+
+/// The order in one sort when no near-ties need snapping, which is usually so:
+/// quality-first and relevance-first entries then order by exact relevance, and one
+/// u64 per entry holds the selected flag, the relevance and the quality (each cut to
+/// its top bits), grasp id and position. Returns false (and the caller takes the
+/// general path) when it cannot tell: a relevance outside [0, 1], the weighted
+/// method, or two neighbours in the sorted order whose values differ below a cut or
+/// are distinct near-ties.
+///
+/// Within entries of one flag (and, relevance-first, one quality) two relevances
+/// share a snapped rank only if the smaller is a tie of its run's first, and then of
+/// every value between: of its neighbour. So checking neighbours is enough.
+fn order_without_ties(
+    candidates: &[Candidate],
+    relevance: &[f64],
+    selected: &[bool],
+    method: MergeMethod,
+    order: &mut [u64; MAX_CANDIDATES],
+) -> bool {
+    /// The bits of 1.0: `ONE - bits` orders relevances in [0, 1] highest first.
+    const ONE: u64 = 0x3FF0_0000_0000_0000;
+    let relevance_first = match method {
+        MergeMethod::QualityFirst { .. } => false,
+        MergeMethod::RelevanceFirst { .. } => true,
+        MergeMethod::Weighted { .. } => return false,
+    };
+    let n = candidates.len();
+    let mut quality = [0u64; MAX_CANDIDATES];
+    for (i, ((key, c), &r)) in order.iter_mut().zip(candidates).zip(relevance).enumerate() {
+        if !(0.0..=1.0).contains(&r) {
+            return false;
+        }
+        // Cuts: relevance to 25 of its 62 bits, quality to 24 of its 63.
+        let (r, q) = ((ONE - (r + 0.0).to_bits()) >> 37, quality_key(c.quality));
+        quality[i] = q;
+        let tail = (u64::from(c.grasp.get()) << 6) | i as u64;
+        let flag = u64::from(!selected[i]) << 63;
+        *key = if relevance_first {
+            flag | ((q >> 39) << 39) | (r << 14) | tail
+        } else {
+            flag | (r << 38) | ((q >> 39) << 14) | tail
+        };
+    }
+    let keys = &mut order[..n];
+    keys.sort_unstable();
+    let at = |k: u64| (k & 63) as usize;
+    // The lowest bit of each cut field: keys equal from there up agree in every field
+    // before it and in its cut.
+    let (quality_cut, relevance_cut) = if relevance_first { (39, 14) } else { (14, 38) };
+    keys.windows(2).all(|w| {
+        let (a, b) = (at(w[0]), at(w[1]));
+        let same_quality = quality[a] == quality[b];
+        let same_relevance = relevance[a].to_bits() == relevance[b].to_bits();
+        let uncut_quality = same_quality || w[0] >> quality_cut != w[1] >> quality_cut;
+        // Relevance order matters among entries of one flag (and quality).
+        let group = selected[a] == selected[b] && (!relevance_first || same_quality);
+        let uncut_relevance = same_relevance
+            || !group
+            || (w[0] >> relevance_cut != w[1] >> relevance_cut
+                && !probability_tie(relevance[a], relevance[b]));
+        uncut_quality && uncut_relevance
+    })
 }
 
 /// Ranks candidates given their task relevance.
@@ -307,11 +425,22 @@ fn quality_key(q: Option<f64>) -> u128 {
 /// ```
 pub fn rank_candidates(
     candidates: &[Candidate],
-    mut relevance_of: impl FnMut(GraspId) -> f64,
+    relevance_of: impl FnMut(GraspId) -> f64,
     method: MergeMethod,
     out: &mut [RankedCandidate],
 ) -> Result<usize, RankError> {
     check_values(candidates, method)?;
+    rank_checked(candidates, relevance_of, method, out)
+}
+
+/// [`rank_candidates`] once the candidates and the method are checked (by
+/// [`RankRequest::check`] or `check_values`): the planner checks its request once.
+pub(crate) fn rank_checked(
+    candidates: &[Candidate],
+    mut relevance_of: impl FnMut(GraspId) -> f64,
+    method: MergeMethod,
+    out: &mut [RankedCandidate],
+) -> Result<usize, RankError> {
     if candidates.len() > out.len() {
         return Err(RankError::TooMany(candidates.len()));
     }
@@ -344,41 +473,38 @@ pub fn rank_candidates(
         };
         relevance[i] = r;
     }
-    // Near-ties (see [`probability_tie`]) share one rank, so the final comparison is
-    // exact and its order total; then an entry's whole order fits in one integer:
-    // selected flag, the method's ranks and quality, grasp id, position.
-    // Runs of near-ties over the candidates' values are the runs over their distinct
-    // values: a repeated value joins or starts a run exactly as its first copy does.
-    let mut grasp_rank = [0u8; MAX_CANDIDATES];
-    tie_ranks(&grasp_relevance[..distinct], &mut grasp_rank);
-    let mut score_rank = [0u8; MAX_CANDIDATES];
-    if matches!(method, MergeMethod::Weighted { .. }) {
-        tie_ranks(&score[..n], &mut score_rank);
+    let mut order = [0u64; MAX_CANDIDATES];
+    if !order_without_ties(candidates, &relevance[..n], &selected[..n], method, &mut order) {
+        // Near-ties (see [`probability_tie`]) share one rank, so the final comparison is
+        // exact and its order total; then an entry's whole order is a few integers
+        // (`OrderFields`): selected flag, the method's ranks and quality, grasp id, position.
+        // Runs of near-ties over the candidates' values are the runs over their distinct
+        // values: a repeated value joins or starts a run exactly as its first copy does.
+        let mut grasp_rank = [0u8; MAX_CANDIDATES];
+        tie_ranks(&grasp_relevance[..distinct], &mut grasp_rank);
+        let mut score_rank = [0u8; MAX_CANDIDATES];
+        if matches!(method, MergeMethod::Weighted { .. }) {
+            tie_ranks(&score[..n], &mut score_rank);
+        }
+        let mut fields = [OrderFields {
+            unselected: 0,
+            score_rank: 0,
+            rank: 0,
+            quality: 0,
+            tail: 0,
+        }; MAX_CANDIDATES];
+        for (i, (f, c)) in fields.iter_mut().zip(candidates).enumerate() {
+            *f = OrderFields {
+                unselected: u64::from(!selected[i]),
+                score_rank: u64::from(score_rank[i]),
+                rank: u64::from(grasp_rank[usize::from(slot_of[usize::from(c.grasp.get())])]),
+                quality: quality_key(c.quality),
+                tail: (u64::from(c.grasp.get()) << 6) | i as u64,
+            };
+        }
+        sort_positions(&fields[..n], method, &mut order);
     }
-    let mut keys = [0u128; MAX_CANDIDATES];
-    for (i, (key, c)) in keys.iter_mut().zip(candidates).enumerate() {
-        let unselected = u128::from(!selected[i]);
-        let rank = grasp_rank[usize::from(slot_of[usize::from(c.grasp.get())])];
-        let (r, q) = (u128::from(rank), quality_key(c.quality));
-        let tail = (u128::from(c.grasp.get()) << 6) | i as u128;
-        // Field widths: flag 1, ranks 6 each (at most 64 entries), quality 63, grasp
-        // 8, position 6: at most 91 bits.
-        *key = match method {
-            MergeMethod::QualityFirst { .. } => (unselected << 84) | (r << 77) | (q << 14) | tail,
-            MergeMethod::RelevanceFirst { .. } => (unselected << 84) | (q << 21) | (r << 14) | tail,
-            MergeMethod::Weighted { .. } => {
-                (unselected << 90) | (u128::from(score_rank[i]) << 84) | (r << 77) | (q << 14) | tail
-            }
-        };
-    }
-    let keys = &mut keys[..n];
-    // Up to 32 keys the standard small sort is faster than the buckets' fixed cost.
-    match method {
-        MergeMethod::QualityFirst { .. } if n > 32 => bucket_sort(keys, 77),
-        MergeMethod::Weighted { .. } if n > 32 => bucket_sort(keys, 84),
-        _ => keys.sort_unstable(),
-    }
-    for (slot, &key) in out.iter_mut().zip(keys.iter()) {
+    for (slot, &key) in out.iter_mut().zip(&order[..n]) {
         let i = (key & 63) as usize;
         *slot = RankedCandidate {
             candidate: candidates[i],

@@ -1,6 +1,7 @@
 //! The ranking's integer-key sort against the plain comparator it replaced, on random
-//! candidates with exact ties, near-ties (within the tie tolerance), missing
-//! qualities and every merge method.
+//! candidates with exact ties, near-ties (within the tie tolerance), values that differ
+//! only below the 64-bit keys' cuts or are near-ties across a cut (0.75 and 100 ulps
+//! above), missing qualities and every merge method.
 
 use inhand_policies::{
     Candidate, GraspId, MAX_CANDIDATES, MergeMethod, RankedCandidate, probability_tie, rank_candidates,
@@ -74,8 +75,8 @@ proptest! {
 
     #[test]
     fn integer_key_ranking_equals_the_comparator(
-        raw in prop::collection::vec((1u8..=12, prop::option::of(prop::sample::select(vec![0.0, -0.0, 0.2, 0.5, 0.5, 0.7, 1.0, 0.3 + 1e-14]))), 1..=MAX_CANDIDATES),
-        relevances in prop::collection::vec(prop::sample::select(vec![0.0, 0.8, 0.64, 0.512, 0.8 * (1.0 + 5e-13), 0.8 * (1.0 + 9e-13), 0.1, 1.0]), 12),
+        raw in prop::collection::vec((1u8..=12, prop::option::of(prop::sample::select(vec![0.0, -0.0, 0.2, 0.5, 0.5, 0.7, 1.0, 0.3 + 1e-14, 0.7 + 1e-16, 0.7 + 3e-16, 0.7 * (1.0 + 1e-6)]))), 1..=MAX_CANDIDATES),
+        relevances in prop::collection::vec(prop::sample::select(vec![0.0, 0.8, 0.64, 0.512, 0.8 * (1.0 + 5e-13), 0.8 * (1.0 + 9e-13), 0.8 + 1e-16, 0.8 + 2e-16, 0.8 * (1.0 + 1e-6), 0.75, f64::from_bits(0.75f64.to_bits() + 100), 0.1, 1.0]), 12),
         method in 0u8..3,
         parameter in prop::sample::select(vec![0.0, 0.1, 0.5, 0.64, 0.9, 1.0]),
     ) {
