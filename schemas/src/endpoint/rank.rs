@@ -217,7 +217,9 @@ impl From<RankError> for Rejection {
 }
 
 /// Writes a ranking, best first, with each entry's sequence from `plan_of` (the
-/// planner's [`inhand_policies::Planner::ranked_plan`]).
+/// planner's [`inhand_policies::Planner::ranked_plan`]). A plan is a function of the
+/// candidate's grasp (the sequence from it to the task), so `plan_of` is called once
+/// per distinct grasp and its wire plan copied to the other candidates of that grasp.
 ///
 /// # Real-time
 /// No allocation: each plan built once, on the stack, and written in place.
@@ -226,13 +228,22 @@ pub fn write_ranking(
     mut plan_of: impl FnMut(&RankedCandidate) -> Plan,
     out: &mut WireRankResponse,
 ) {
-    for (r, slot) in ranked.iter().zip(out.ranked.iter_mut()) {
+    // The entry holding each grasp's wire plan (u8::MAX: none yet).
+    let mut written = [u8::MAX; 256];
+    for (k, r) in ranked.iter().enumerate().take(MAX_CANDIDATES) {
+        let slot = &mut out.ranked[k];
         slot.candidate = WireCandidate::from(&r.candidate);
         slot.request_index = r.index as u32;
         slot.selected = u32::from(r.selected);
         slot.relevance = r.relevance;
         slot.score = r.score;
-        write_plan(&plan_of(r), &mut slot.plan);
+        let first = &mut written[usize::from(r.candidate.grasp.get())];
+        if *first == u8::MAX {
+            *first = k as u8;
+            write_plan(&plan_of(r), &mut slot.plan);
+        } else {
+            out.ranked[k].plan = out.ranked[usize::from(*first)].plan;
+        }
     }
     out.count = ranked.len().min(MAX_CANDIDATES) as u32;
 }
@@ -299,24 +310,30 @@ impl Call for RankEndpoint {
             ranked: [RankedCandidate::EMPTY; MAX_CANDIDATES],
             plans: [Plan::UNREACHABLE; MAX_CANDIDATES],
         };
-        for ((slot, plan), w) in out
-            .ranked
-            .iter_mut()
-            .zip(out.plans.iter_mut())
-            .zip(&r.ranked[..n])
-        {
+        // Candidates of one grasp carry the same plan (see `write_ranking`): a wire plan
+        // byte for byte the one decoded before for that grasp is not decoded again.
+        let mut decoded = [u8::MAX; 256];
+        for (k, w) in r.ranked[..n].iter().enumerate() {
             let index = w.request_index as usize;
             if index >= n || w.selected > 1 || !probability(w.relevance) || !w.score.is_finite() {
                 return Err(BadResponse("ranked entry out of range"));
             }
-            *slot = RankedCandidate {
-                candidate: args.candidates[index],
+            let candidate = args.candidates[index];
+            out.ranked[k] = RankedCandidate {
+                candidate,
                 index,
                 relevance: w.relevance,
                 selected: w.selected == 1,
                 score: w.score,
             };
-            *plan = read_plan(&w.plan)?;
+            let earlier = &mut decoded[usize::from(candidate.grasp.get())];
+            let j = usize::from(*earlier);
+            out.plans[k] = if j < k && bytemuck::bytes_of(&r.ranked[j].plan) == bytemuck::bytes_of(&w.plan) {
+                out.plans[j]
+            } else {
+                *earlier = k as u8;
+                read_plan(&w.plan)?
+            };
         }
         Ok(out)
     }
