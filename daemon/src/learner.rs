@@ -84,6 +84,8 @@ impl Learner {
         let mut storage_errors = RepeatLimiter::new(std::time::Duration::from_secs(10));
         let mut imports = Some(imports);
         let mut concurrent = false;
+        // Events expected in the next batch when gathering (see below).
+        let mut expected = 0;
         let mut last_append = std::time::Duration::ZERO;
         loop {
             let first = match &imports {
@@ -124,9 +126,11 @@ impl Learner {
             // for them (up to the last sync's time, at most 100 us) lets one sync
             // carry both halves instead of each half waiting for the other's sync. A
             // lone client never waits: nothing is queued when its event is acked.
+            // It stops early once every client it expects is in: those waiting at the
+            // last acknowledgement and those it acknowledged.
             if concurrent && self.log.syncs() {
                 let deadline = std::time::Instant::now() + last_append.min(GATHER);
-                while batch.len() < self.max_batch {
+                while batch.len() < self.max_batch.min(expected) {
                     match events.recv_deadline(deadline) {
                         Ok(e) => batch.push(e),
                         Err(_) => break,
@@ -194,6 +198,7 @@ impl Learner {
             }
             wake();
             concurrent = !events.is_empty();
+            expected = batch.len() + events.len();
             // Off the way to the acknowledgements, and only when no batch waits: under
             // load a generation is soon replaced, and a stats or model call that asks
             // for one the learner skipped computes it then (once).
