@@ -192,6 +192,13 @@ impl ValueTable {
         steps.min(self.levels)
     }
 
+    /// Every state's value with `steps` transitions left (`steps` at most the horizon).
+    #[inline]
+    pub(super) fn level_values(&self, steps: usize) -> &[f64] {
+        let at = self.level(steps) * self.n;
+        &self.value[at..at + self.n]
+    }
+
     /// Horizon of the last solve.
     pub fn horizon(&self) -> usize {
         self.horizon
@@ -297,12 +304,59 @@ pub(super) fn best_cell(
             continue;
         }
         let l = prev.len[j] + 1;
-        let better = if probability_tie(v, best_v) {
-            l < best_l || (l == best_l && (j as u16) < best_n)
-        } else {
-            v > best_v
+        if better(v, l, j, (best_v, best_l, best_n)) {
+            (best_v, best_l, best_n) = (v, l, j as u16);
+        }
+    }
+    (best_v, best_l, best_n)
+}
+
+/// Whether candidate `j`, of value `v` and plan length `l`, replaces `best`: a higher
+/// value, or on a tie (see [`probability_tie`]) the shorter chain, then the lower j.
+#[inline(always)]
+fn better(v: f64, l: u8, j: usize, (best_v, best_l, best_n): (f64, u8, u16)) -> bool {
+    if probability_tie(v, best_v) {
+        l < best_l || (l == best_l && (j as u16) < best_n)
+    } else {
+        v > best_v
+    }
+}
+
+/// [`best_cell`]'s rule from `stay` (the cell of `s` one level below), with each
+/// candidate's (value, plan length) one level below from `below(j, p, threshold)`,
+/// asked only for candidates the mask allows (a separate loop: the closure costs the
+/// induction's hot loop about 6%). `below` may answer `None` when it knows
+/// `p * V(j) < threshold` (then the candidate is far below the best and skipped, as
+/// it would be with its value): the lazy spur solve bounds a candidate instead of
+/// solving it.
+#[inline(always)]
+pub(super) fn best_of(
+    stay: (f64, u8, u16),
+    s: usize,
+    candidates: impl Iterator<Item = (usize, f64)>,
+    mask: Option<&Mask>,
+    mut below: impl FnMut(usize, f64, f64) -> Option<(f64, u8)>,
+) -> (f64, u8, u16) {
+    let (mut best_v, mut best_l, mut best_n) = stay;
+    for (j, p) in candidates {
+        if j == s || p <= 0.0 || mask.is_some_and(|m| !m.allows(s, j)) {
+            continue;
+        }
+        // Far below the best (by much more than the tie tolerance): neither better
+        // nor a tie. The common case, decided by one comparison.
+        let threshold = best_v * (1.0 - 1e-9);
+        let Some((after_j, len_j)) = below(j, p, threshold) else {
+            continue;
         };
-        if better {
+        if after_j <= 0.0 {
+            continue;
+        }
+        let v = p * after_j;
+        if v < threshold {
+            continue;
+        }
+        let l = len_j + 1;
+        if better(v, l, j, (best_v, best_l, best_n)) {
             (best_v, best_l, best_n) = (v, l, j as u16);
         }
     }

@@ -91,6 +91,7 @@ pub fn k_best(
                 spur,
                 candidates,
                 succ,
+                memo,
                 bits,
                 words,
                 ..
@@ -106,22 +107,26 @@ pub fn k_best(
             }
             spur_mask(spur, base, &out[..found], last_states, r);
             match solved {
-                // A repair of the task's solved table: the query's sources (from
-                // the first plan) plus the root's predecessors and the spur node.
+                // Only the cells the spur's walk reads, each the plain solve's; when
+                // that is much of the table, a repair of the task's solved table: the
+                // query's sources (from the first plan) plus the root's predecessors
+                // and the spur node.
                 Some(solved) => {
-                    let (sources, rest) = bits.split_at_mut(*words);
-                    let (spur_sources, work) = rest.split_at_mut(*words);
-                    spur_sources.copy_from_slice(sources);
-                    for &s in &root[..r] {
-                        for (x, p) in spur_sources
-                            .iter_mut()
-                            .zip(solved.succ.predecessors(usize::from(s)))
-                        {
-                            *x |= p;
+                    if !table.solve_spur(solved, spur, spur_node, budget, memo) {
+                        let (sources, rest) = bits.split_at_mut(*words);
+                        let (spur_sources, work) = rest.split_at_mut(*words);
+                        spur_sources.copy_from_slice(sources);
+                        for &s in &root[..r] {
+                            for (x, p) in spur_sources
+                                .iter_mut()
+                                .zip(solved.succ.predecessors(usize::from(s)))
+                            {
+                                *x |= p;
+                            }
                         }
+                        spur_sources[spur_node / 64] |= 1 << (spur_node % 64);
+                        table.solve_from(solved.table, solved.succ, spur, spur_sources, budget, work);
                     }
-                    spur_sources[spur_node / 64] |= 1 << (spur_node % 64);
-                    table.solve_from(solved.table, solved.succ, spur, spur_sources, budget, work);
                 }
                 // The lists already leave out the query's own constraints (the first
                 // plan built them); the spur's extra ones are checked on the way.

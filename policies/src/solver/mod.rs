@@ -29,6 +29,7 @@ mod backward_induction;
 mod constrained;
 mod incremental;
 mod k_best;
+mod spur;
 
 pub use backward_induction::ValueTable;
 pub use constrained::{plan_constrained, solve_constrained};
@@ -247,6 +248,8 @@ pub struct Scratch {
     spur: Mask,
     /// Yen's candidates, each with the index of the grasp where it leaves its parent.
     candidates: Vec<(Plan, u8)>,
+    /// The cells a lazy spur solve has evaluated.
+    memo: spur::SpurMemo,
     /// Bit sets of the incremental solve: the query's sources, a spur's sources and
     /// three working sets, `words` u64s each.
     bits: Vec<u64>,
@@ -285,6 +288,7 @@ impl Scratch {
             base: Mask::new(n),
             spur: Mask::new(n),
             candidates: Vec::with_capacity(MAX_ALTERNATIVES * MAX_HORIZON + 1),
+            memo: spur::SpurMemo::new((max_horizon + 1) * n),
             bits: vec![0; 5 * n.div_ceil(64)],
             words: n.div_ceil(64),
         }
