@@ -5,12 +5,14 @@ use crate::plan::Plan;
 
 /// The `k` best distinct loopless sequences from `from` to `to` with at most
 /// `horizon` transitions, best first (Yen's algorithm; each spur path is one
-/// backward induction with the root's states and the used deviations masked, a
-/// repair of the task's solved table when the query carries it; with Lawler's
-/// refinement, a path's spurs start where it left its parent, since the spurs
-/// before that share the parent's roots and were searched from it; and a spur whose
-/// bound, from the solved table, is below enough candidates already found is not
-/// searched, since its path could not be among the `k`).
+/// backward induction with the root's states and the used deviations masked, when
+/// the query carries the task's solved table only the cells the spur's walk needs
+/// (`ValueTable::solve_spur`), or a repair of that table where they are more than a
+/// third of it; with Lawler's refinement, a path's spurs start where it left its
+/// parent, since the spurs before that share the parent's roots and were searched
+/// from it; and a spur whose bound, from the solved table, is below enough
+/// candidates already found is not searched, since its path could not be among the
+/// `k`).
 /// Writes them to `out[..returned]`; fewer than `k` when fewer sequences exist.
 ///
 /// # Arguments

@@ -8,8 +8,8 @@
 //! each evaluated cell is bit for bit the plain solve's; a candidate is not evaluated
 //! when the task's unconstrained table bounds it far below the best so far (a mask
 //! only removes moves, so a constrained value is at most the unconstrained one, up to
-//! the tie rule's slack, allowed for with a wide margin), exactly the candidates the
-//! plain solve skips as far below the best. Memoised per spur by a stamp per cell.
+//! the tie rule's slack, allowed for with a wide margin): only candidates the plain
+//! solve skips too, as far below the best. Memoised per spur by a stamp per cell.
 
 use super::backward_induction::best_of;
 use super::{Mask, NONE, Solved, ValueTable};
