@@ -217,7 +217,8 @@ fn scaling(c: &mut Criterion) {
                 |b, _| b.iter(|| black_box(k_best(black_box(&query), 3, &mut scratch, &mut out).unwrap())),
             );
         }
-        // As the planner serves it: every spur a repair of the solved task.
+        // As the planner serves it: spurs over the solved task (each a lazy walk, or a
+        // repair where the walk needs much of the table).
         let query = Query {
             matrix,
             from: 0,
@@ -229,6 +230,37 @@ fn scaling(c: &mut Criterion) {
         };
         group.bench_with_input(BenchmarkId::new(format!("states {n} repaired"), 9), &9, |b, _| {
             b.iter(|| black_box(k_best(black_box(&query), 3, &mut scratch, &mut out).unwrap()))
+        });
+    }
+    group.finish();
+    // The served lookups by model size: a plan is a walk of the solved table, a
+    // ranking one value per distinct grasp (candidates among the states a grasp id
+    // can name).
+    let mut group = c.benchmark_group("lookups, horizon 9");
+    for n in [33usize, 66, 132, 264] {
+        let model = synthetic(n, 13 + n as u64);
+        let policies = PolicySet::solve(&model, 9);
+        let (object, to) = (ObjectId(0), n / 2);
+        group.bench_with_input(BenchmarkId::new("plan walk", n), &n, |b, _| {
+            b.iter(|| black_box(policies.plan(&model, object, black_box(0), to)))
+        });
+        let candidates: Vec<Candidate> = (0..64)
+            .map(|i| Candidate {
+                grasp: GraspId::from_index(i * 7 % n.min(usize::from(GraspId::MAX))).unwrap(),
+                quality: Some((i % 10) as f64 / 10.0),
+                id: Some(i as u64),
+            })
+            .collect();
+        let mut out = vec![RankedCandidate::EMPTY; 64];
+        group.bench_with_input(BenchmarkId::new("rank 64", n), &n, |b, _| {
+            b.iter(|| {
+                black_box(rank_candidates(
+                    black_box(&candidates),
+                    |g| policies.relevance(object, g.index(), to),
+                    MergeMethod::default(),
+                    &mut out,
+                ))
+            })
         });
     }
     group.finish();
