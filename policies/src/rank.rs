@@ -295,10 +295,8 @@ impl OrderFields {
     }
 
     /// The order in 64 bits, every field exact but the quality, cut to its top 43
-    /// bits (37 with the score rank); returns the key and the lowest bit of the cut
-    /// quality: two keys equal from that bit up have equal leading fields and may
-    /// differ in quality below the cut.
-    fn short(self, method: MergeMethod) -> (u64, u32) {
+    /// bits (37 with the score rank).
+    fn short(self, method: MergeMethod) -> u64 {
         let (f, s, r, q, t) = (
             self.unselected,
             self.score_rank,
@@ -307,9 +305,18 @@ impl OrderFields {
             self.tail,
         );
         match method {
-            MergeMethod::QualityFirst { .. } => ((f << 63) | (r << 57) | ((q >> 20) << 14) | t, 14),
-            MergeMethod::RelevanceFirst { .. } => ((f << 63) | ((q >> 20) << 20) | (r << 14) | t, 20),
-            MergeMethod::Weighted { .. } => ((f << 63) | (s << 57) | (r << 51) | ((q >> 26) << 14) | t, 14),
+            MergeMethod::QualityFirst { .. } => (f << 63) | (r << 57) | ((q >> 20) << 14) | t,
+            MergeMethod::RelevanceFirst { .. } => (f << 63) | ((q >> 20) << 20) | (r << 14) | t,
+            MergeMethod::Weighted { .. } => (f << 63) | (s << 57) | (r << 51) | ((q >> 26) << 14) | t,
+        }
+    }
+
+    /// The lowest bit of the cut quality in [`OrderFields::short`]: two keys equal from
+    /// that bit up have equal leading fields and may differ in quality below the cut.
+    fn quality_cut(method: MergeMethod) -> u32 {
+        match method {
+            MergeMethod::RelevanceFirst { .. } => 20,
+            MergeMethod::QualityFirst { .. } | MergeMethod::Weighted { .. } => 14,
         }
     }
 }
@@ -318,12 +325,11 @@ impl OrderFields {
 /// the 64-bit [`OrderFields::short`] keys (half the cost of 128-bit ones), and only
 /// when two neighbours share a cut quality that differs in full, the exact keys.
 fn sort_positions(fields: &[OrderFields], method: MergeMethod, order: &mut [u64; MAX_CANDIDATES]) {
-    let n = fields.len();
-    let mut cut = 0;
     for (key, f) in order.iter_mut().zip(fields) {
-        (*key, cut) = f.short(method);
+        *key = f.short(method);
     }
-    let keys = &mut order[..n];
+    let keys = &mut order[..fields.len()];
+    let cut = OrderFields::quality_cut(method);
     keys.sort_unstable();
     let quality = |k: u64| fields[(k & 63) as usize].quality;
     if keys
