@@ -45,7 +45,7 @@ mod snapshot;
 pub use counts::{Choice, Choices, Counts, Tally, Transition};
 pub use dir::{StateDir, StoreError};
 pub use ledger::{Imported, Ledger, Origin};
-pub use log::{Durability, LogWriter};
+pub use log::{Durability, LogWriter, Written};
 pub use portable::{
     ChoiceEntry, Export, GraspName, ImportError, ImportPlan, ModelDocument, ObjectName, ObservedEntry,
     SequenceRange, plan_import,

@@ -25,12 +25,23 @@ pub enum Durability {
 pub struct LogWriter {
     dir: PathBuf,
     pub(crate) path: PathBuf,
-    pub(crate) file: File,
+    /// Shared with a thread that syncs it ([`LogWriter::sync_target`]).
+    pub(crate) file: std::sync::Arc<File>,
     durability: Durability,
     buffer: Vec<u8>,
     /// Bytes of whole records in the segment: a failed append is cut back to it, so
     /// a half-written batch never sits before later good records.
     pub(crate) len: u64,
+    /// Where the batch written but not yet committed ends.
+    written: Option<u64>,
+}
+
+/// A batch [`LogWriter::write`] put in the segment, waiting for
+/// [`LogWriter::commit`].
+#[derive(Debug)]
+#[must_use = "a written batch is part of the log only once committed"]
+pub struct Written {
+    end: u64,
 }
 
 impl LogWriter {
@@ -56,35 +67,77 @@ impl LogWriter {
         Ok(LogWriter {
             dir: dir.to_path_buf(),
             path,
-            file,
             durability,
+            file: std::sync::Arc::new(file),
             buffer: Vec::with_capacity(4096),
             len,
+            written: None,
         })
     }
 
     /// Appends records with one write and, in `fsync` mode, one `fdatasync`: the group
-    /// commit of a learner batch.
+    /// commit of a learner batch. The same as [`LogWriter::write`], then the sync, then
+    /// [`LogWriter::commit`].
     pub fn append(&mut self, records: &[Record]) -> Result<(), StoreError> {
+        let written = self.write(records)?;
+        let synced = match self.sync_target() {
+            Some(file) => file.sync_data(),
+            None => Ok(()),
+        };
+        self.commit(written, synced)
+    }
+
+    /// Writes records to the segment with one write, without syncing: the first half of
+    /// an append whose sync runs elsewhere (the daemon folds the batch meanwhile). The
+    /// batch is not part of the log until [`LogWriter::commit`] settles it, and nothing
+    /// may be written before then (one batch at a time). A failed write is cut back.
+    pub fn write(&mut self, records: &[Record]) -> Result<Written, StoreError> {
+        debug_assert!(
+            self.written.is_none(),
+            "a batch was written while another waited for its commit"
+        );
         self.buffer.clear();
         for r in records {
             r.encode(&mut self.buffer)
                 .map_err(|e| StoreError::Encode(e.to_string()))?;
         }
-        let written = self.file.write_all(&self.buffer).and_then(|_| {
-            if self.durability == Durability::Fsync {
-                self.file.sync_data()
-            } else {
-                Ok(())
-            }
-        });
-        if let Err(error) = written {
-            // Best effort: if even this fails, recovery sees a torn tail or damage.
-            let _ = self.file.set_len(self.len);
+        if let Err(error) = (&*self.file).write_all(&self.buffer) {
+            self.cut_back();
             return Err(io(&self.path)(error));
         }
-        self.len += self.buffer.len() as u64;
-        Ok(())
+        let end = self.len + self.buffer.len() as u64;
+        self.written = Some(end);
+        Ok(Written { end })
+    }
+
+    /// The segment's file, to `fdatasync` a written batch with (from any thread), in
+    /// `fsync` mode; `None` with `os`, where a written batch is committed as it is.
+    pub fn sync_target(&self) -> Option<std::sync::Arc<File>> {
+        self.syncs().then(|| self.file.clone())
+    }
+
+    /// Settles a written batch with how its sync went (`Ok(())` when nothing syncs): it
+    /// becomes part of the log, or, if the sync failed, is cut back so a batch that was
+    /// never acknowledged does not sit before later good records.
+    pub fn commit(&mut self, written: Written, synced: std::io::Result<()>) -> Result<(), StoreError> {
+        debug_assert_eq!(self.written, Some(written.end), "a commit of another batch");
+        self.written = None;
+        match synced {
+            Ok(()) => {
+                self.len = written.end;
+                Ok(())
+            }
+            Err(error) => {
+                self.cut_back();
+                Err(io(&self.path)(error))
+            }
+        }
+    }
+
+    /// Cuts the segment back to its whole records. Best effort: if even this fails,
+    /// recovery sees a torn tail or damage.
+    fn cut_back(&mut self) {
+        let _ = self.file.set_len(self.len);
     }
 
     /// Whether each append ends with an `fdatasync` (`durability = "fsync"`).

@@ -209,6 +209,42 @@ fn a_failed_append_is_cut_back_so_later_records_stay_readable() {
 }
 
 #[test]
+fn a_batch_whose_sync_failed_is_cut_back_and_the_next_takes_its_place() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut log = LogWriter::open(dir.path(), 1, Durability::Fsync).unwrap();
+    log.append(&[outcome(1)]).unwrap();
+    let committed = std::fs::metadata(&log.path).unwrap().len();
+    // Written, then synced on another thread, which fails: the batch is not in the log.
+    let written = log.write(&[outcome(2), outcome(3)]).unwrap();
+    assert!(std::fs::metadata(&log.path).unwrap().len() > committed);
+    let target = log.sync_target().expect("fsync mode syncs");
+    std::thread::spawn(move || target.sync_data())
+        .join()
+        .unwrap()
+        .unwrap();
+    let error = log
+        .commit(written, Err(std::io::Error::other("injected sync failure")))
+        .unwrap_err();
+    assert!(error.to_string().contains("injected sync failure"), "{error}");
+    assert_eq!(std::fs::metadata(&log.path).unwrap().len(), committed);
+    // The retried events get the same sequence numbers; a good commit keeps them.
+    let written = log.write(&[outcome(2)]).unwrap();
+    log.commit(written, Ok(())).unwrap();
+    let (ledger, report) = recover(dir.path(), 0, RecoverMode::ReadOnly).unwrap();
+    assert_eq!((ledger.last_seq, report.replayed, report.torn), (2, 2, None));
+}
+
+#[test]
+fn only_fsync_mode_has_a_sync_target() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("os")).unwrap();
+    let os = LogWriter::open(&dir.path().join("os"), 1, Durability::Os).unwrap();
+    assert!(os.sync_target().is_none());
+    let fsync = LogWriter::open(dir.path(), 1, Durability::Fsync).unwrap();
+    assert!(fsync.sync_target().is_some());
+}
+
+#[test]
 fn imports_add_only_what_is_new() {
     let mut ledger = Ledger::default();
     let can = transition(8, grasp_id!(9), grasp_id!(8));
