@@ -118,6 +118,7 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
         last_seq: last_seq.clone(),
         origin: state.origin,
         imported_at: Default::default(),
+        sync_data: std::fs::File::sync_data,
     };
     // Imports go to the learner between batches; one waits at a time.
     let (import_tx, import_rx) = crossbeam_channel::bounded::<ImportJob>(1);

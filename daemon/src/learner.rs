@@ -1,14 +1,15 @@
 //! The learner thread: writes each batch of events (robot outcomes and human
 //! demonstrations) to the log (one write and, in fsync mode, one fdatasync: group
 //! commit, gathering a little longer when other clients are reporting too), folds
-//! them, re-solves the objects they touch, publishes a new generation, then
-//! acknowledges them. Snapshots of the learned counts are written every
-//! `snapshot_every` events and when it stops.
+//! them and re-solves the objects they touch while the sync thread makes the batch
+//! durable, then publishes a new generation and acknowledges them. Snapshots of the
+//! learned counts are written every `snapshot_every` events and when it stops.
 
 use crate::events::{Ack, Event, EventKind};
 use crate::generation::Generation;
 use crate::imports::{ImportJob, ImportVerdict};
 use crate::log_limit::RepeatLimiter;
+use crate::syncer::{SyncData, Syncer};
 use arc_swap::ArcSwap;
 use crossbeam_channel::{Receiver, Sender};
 use inhand_policies::{Outcome, Planner};
@@ -21,6 +22,10 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Longest group-commit window (see [`Learner::run`]).
 const GATHER: std::time::Duration = std::time::Duration::from_micros(100);
+
+/// How long no event must come before the learner computes the published
+/// generation's fingerprint (see [`Learner::run`]).
+const IDLE: std::time::Duration = std::time::Duration::from_millis(1);
 
 /// State the learner owns or shares with the request thread.
 pub struct Learner {
@@ -48,6 +53,9 @@ pub struct Learner {
     pub origin: Origin,
     /// When each origin was last imported during this run, ns since the epoch.
     pub imported_at: BTreeMap<Origin, u64>,
+    /// How a batch is synced in `fsync` mode ([`std::fs::File::sync_data`]; a fault
+    /// in tests).
+    pub sync_data: SyncData,
 }
 
 /// What the learner publishes generations with: the planner it folds into, the
@@ -86,29 +94,59 @@ impl Learner {
         let mut concurrent = false;
         // Events expected in the next batch when gathering (see below).
         let mut expected = 0;
-        let mut last_append = std::time::Duration::ZERO;
+        let mut last_commit = std::time::Duration::ZERO;
+        // In fsync mode the sync runs beside the fold (inline if no thread can start).
+        let syncer = if self.log.syncs() {
+            Syncer::spawn(self.sync_data)
+                .inspect_err(
+                    |error| tracing::warn!(%error, "could not start the sync thread; syncing on the learner"),
+                )
+                .ok()
+        } else {
+            None
+        };
+        // Whether the published generation's fingerprint is still to be computed.
+        let mut fingerprint_due = false;
         loop {
-            let first = match &imports {
-                Some(jobs) => crossbeam_channel::select! {
-                    recv(events) -> e => match e {
+            // The fingerprint (about 50 us) is computed once no event has come for
+            // IDLE: under load the next batch's clients are only microseconds away.
+            let waiting = if fingerprint_due {
+                match events.recv_timeout(IDLE) {
+                    Ok(e) => Some(e),
+                    Err(crossbeam_channel::RecvTimeoutError::Timeout) => {
+                        self.shared.load().fingerprint();
+                        fingerprint_due = false;
+                        None
+                    }
+                    Err(crossbeam_channel::RecvTimeoutError::Disconnected) => break,
+                }
+            } else {
+                None
+            };
+            let first = match waiting {
+                Some(e) => e,
+                None => match &imports {
+                    Some(jobs) => crossbeam_channel::select! {
+                        recv(events) -> e => match e {
+                            Ok(e) => e,
+                            Err(_) => break,
+                        },
+                        recv(jobs) -> job => {
+                            match job {
+                                Ok(job) => {
+                                    let verdict = self.import(&job, &mut publishing);
+                                    let _ = job.reply.send(verdict);
+                                    since_snapshot += u64::from(matches!(verdict, ImportVerdict::Added { .. }));
+                                }
+                                Err(_) => imports = None,
+                            }
+                            continue;
+                        }
+                    },
+                    None => match events.recv() {
                         Ok(e) => e,
                         Err(_) => break,
                     },
-                    recv(jobs) -> job => {
-                        match job {
-                            Ok(job) => {
-                                let verdict = self.import(&job, &mut publishing);
-                                let _ = job.reply.send(verdict);
-                                since_snapshot += u64::from(matches!(verdict, ImportVerdict::Added { .. }));
-                            }
-                            Err(_) => imports = None,
-                        }
-                        continue;
-                    }
-                },
-                None => match events.recv() {
-                    Ok(e) => e,
-                    Err(_) => break,
                 },
             };
             let generation = publishing.generation;
@@ -123,13 +161,13 @@ impl Learner {
             // Group commit: when events were already waiting as the last batch was
             // acknowledged, other clients are reporting too, and the ones just
             // acknowledged are about to send their next event. With syncing, waiting
-            // for them (up to the last sync's time, at most 100 us) lets one sync
+            // for them (up to the last batch's write, sync and fold, at most 100 us) lets one sync
             // carry both halves instead of each half waiting for the other's sync. A
             // lone client never waits: nothing is queued when its event is acked.
             // It stops early once every client it expects is in: those waiting at the
             // last acknowledgement and those it acknowledged.
             if concurrent && self.log.syncs() {
-                let deadline = std::time::Instant::now() + last_append.min(GATHER);
+                let deadline = std::time::Instant::now() + last_commit.min(GATHER);
                 while batch.len() < self.max_batch.min(expected) {
                     match events.recv_deadline(deadline) {
                         Ok(e) => batch.push(e),
@@ -146,29 +184,20 @@ impl Learner {
                 }
             }));
             let appending = std::time::Instant::now();
-            let appended = self.log.append(&records);
-            last_append = appending.elapsed();
-            if let Err(error) = appended {
-                // Not durable, so not taken: the events are refused, the model unchanged.
-                // A full disk fails every batch a retrying client sends: one line per
-                // interval, with how many failed in between.
-                if let Some(repeats) = storage_errors.allow() {
-                    tracing::error!(%error, events = batch.len(), repeats, "could not log events; refused them (repeats: failures since the last line)");
+            let written = match self.log.write(&records) {
+                Ok(written) => written,
+                Err(error) => {
+                    refuse(&batch, generation, &error, &mut storage_errors, &acks);
+                    wake();
+                    continue;
                 }
-                for e in &batch {
-                    let _ = acks.send(Ack {
-                        ticket: e.ticket,
-                        generation,
-                        status: status::STORAGE_FAILED,
-                    });
-                }
-                wake();
-                continue;
+            };
+            let target = self.log.sync_target();
+            if let (Some(syncer), Some(file)) = (&syncer, &target) {
+                syncer.start(file.clone());
             }
-            for r in &records {
-                self.ledger.apply(r);
-            }
-            self.last_seq.store(self.ledger.last_seq, Ordering::Relaxed);
+            // Folded while the disk syncs, into the learner's planner only: nothing is
+            // published or acknowledged before the commit, and a failed one resets it.
             outcomes.clear();
             for e in &batch {
                 match e.kind {
@@ -184,6 +213,24 @@ impl Learner {
             if let Err((index, error)) = publishing.planner.fold_outcomes(&outcomes) {
                 tracing::error!(%error, index, "a logged outcome did not fold");
             }
+            let synced = match (&syncer, &target) {
+                (_, None) => Ok(()),
+                (Some(syncer), Some(_)) => syncer.finish(),
+                (None, Some(file)) => (self.sync_data)(file),
+            };
+            last_commit = appending.elapsed();
+            if let Err(error) = self.log.commit(written, synced) {
+                // Not durable, so not taken: the events are refused, the model unchanged
+                // (the published planner is the learner's before this batch).
+                publishing.planner = self.shared.load().planner.clone();
+                refuse(&batch, generation, &error, &mut storage_errors, &acks);
+                wake();
+                continue;
+            }
+            for r in &records {
+                self.ledger.apply(r);
+            }
+            self.last_seq.store(self.ledger.last_seq, Ordering::Relaxed);
             self.publish(&mut publishing);
             let generation = publishing.generation;
             self.folded.fetch_add(batch.len() as u64, Ordering::Relaxed);
@@ -199,12 +246,10 @@ impl Learner {
             wake();
             concurrent = !events.is_empty();
             expected = batch.len() + events.len();
-            // Off the way to the acknowledgements, and only when no batch waits: under
-            // load a generation is soon replaced, and a stats or model call that asks
-            // for one the learner skipped computes it then (once).
-            if events.is_empty() {
-                self.shared.load().fingerprint();
-            }
+            // Off the way to the acknowledgements, and only once the learner is idle
+            // (above): under load a generation is soon replaced, and a stats or model
+            // call that asks for one the learner skipped computes it then (once).
+            fingerprint_due = true;
             since_snapshot += batch.len() as u64;
             if since_snapshot >= self.snapshot_every {
                 since_snapshot = 0;
@@ -301,5 +346,137 @@ impl Learner {
             // The log still holds everything: a failed snapshot costs replay time only.
             Err(error) => tracing::warn!(%error, "could not write a snapshot"),
         }
+    }
+}
+
+/// Refuses a batch that could not be logged: "storage failed" for each event. A full
+/// disk fails every batch a retrying client sends: one line per interval, with how
+/// many failed in between.
+fn refuse(
+    batch: &[Event],
+    generation: u64,
+    error: &inhand_state::StoreError,
+    storage_errors: &mut RepeatLimiter,
+    acks: &Sender<Ack>,
+) {
+    if let Some(repeats) = storage_errors.allow() {
+        tracing::error!(%error, events = batch.len(), repeats, "could not log events; refused them (repeats: failures since the last line)");
+    }
+    for e in batch {
+        let _ = acks.send(Ack {
+            ticket: e.ticket,
+            generation,
+            status: status::STORAGE_FAILED,
+        });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use inhand_policies::{GraspId, ObjectId};
+    use inhand_state::{Durability, RecoverMode};
+    use std::sync::atomic::AtomicUsize;
+
+    static SYNCS: AtomicUsize = AtomicUsize::new(0);
+
+    /// Syncs, except the second time.
+    fn second_sync_fails(file: &std::fs::File) -> std::io::Result<()> {
+        match SYNCS.fetch_add(1, Ordering::SeqCst) {
+            1 => Err(std::io::Error::other("injected sync failure")),
+            _ => file.sync_data(),
+        }
+    }
+
+    /// Three transitions the first object class can attempt.
+    fn outcomes(planner: &Planner) -> [Outcome; 3] {
+        let grasps = planner.objects().class(ObjectId(0)).unwrap().compatible_grasps();
+        let outcome = |from: GraspId, to: GraspId, success| Outcome {
+            object: ObjectId(0),
+            from,
+            to,
+            success,
+        };
+        [
+            outcome(grasps[0], grasps[1], false),
+            outcome(grasps[1], grasps[2], false),
+            outcome(grasps[2], grasps[0], true),
+        ]
+    }
+
+    #[test]
+    fn a_batch_whose_sync_fails_is_refused_and_leaves_log_and_model_as_they_were() {
+        let dir = tempfile::tempdir().unwrap();
+        let planner = Planner::shipped();
+        let [first, failed, third] = outcomes(&planner);
+        let ledger = Ledger::default();
+        let shared = Arc::new(ArcSwap::from_pointee(Generation::new(
+            1,
+            planner.clone(),
+            &ledger,
+            &BTreeMap::new(),
+        )));
+        let learner = Learner {
+            shared: shared.clone(),
+            folded: Arc::default(),
+            max_batch: 16,
+            log: LogWriter::open(dir.path(), 1, Durability::Fsync).unwrap(),
+            ledger,
+            state_dir: dir.path().to_path_buf(),
+            catalog_fingerprint: planner.catalog_fingerprint(),
+            snapshot_every: 1_000,
+            unsnapshotted: 0,
+            last_seq: Arc::default(),
+            origin: Origin(1),
+            imported_at: BTreeMap::new(),
+            sync_data: second_sync_fails,
+        };
+        let (events, event_rx) = crossbeam_channel::bounded(4);
+        let (_, import_rx) = crossbeam_channel::bounded(1);
+        let (ack_tx, acks) = crossbeam_channel::unbounded();
+        let thread = std::thread::spawn(move || learner.run(event_rx, import_rx, ack_tx, || {}));
+        let report = |ticket, outcome| {
+            events
+                .send(Event {
+                    ticket,
+                    kind: EventKind::Outcome(outcome),
+                })
+                .unwrap();
+            let ack = acks.recv_timeout(std::time::Duration::from_secs(10)).unwrap();
+            assert_eq!(ack.ticket, ticket);
+            (ack.status, ack.generation)
+        };
+        assert_eq!(report(1, first), (status::OK, 2));
+        let after_first = shared.load().planner.model().fingerprint();
+        assert_eq!(report(2, failed), (status::STORAGE_FAILED, 2));
+        assert_eq!(shared.load().number, 2);
+        assert_eq!(shared.load().planner.model().fingerprint(), after_first);
+        // The next event takes the refused one's sequence number.
+        assert_eq!(report(3, third), (status::OK, 3));
+        drop(events);
+        thread.join().unwrap();
+
+        // Published and logged (and snapshotted at the stop): the first and third
+        // outcomes only, model and policies.
+        let mut expected = planner.clone();
+        expected.fold_outcomes(&[first, third]).unwrap();
+        let published = shared.load();
+        assert_eq!(
+            published.planner.model().fingerprint(),
+            expected.model().fingerprint()
+        );
+        let n = planner.taxonomy().len();
+        for from in 0..n {
+            for to in 0..n {
+                let plan = |p: &Planner| format!("{:?}", p.policies().plan(p.model(), ObjectId(0), from, to));
+                assert_eq!(plan(&published.planner), plan(&expected), "{from} -> {to}");
+            }
+        }
+        let (recovered, replay) =
+            inhand_state::recover(dir.path(), planner.catalog_fingerprint(), RecoverMode::ReadOnly).unwrap();
+        assert_eq!((recovered.last_seq, replay.torn), (2, None));
+        let mut replayed = planner.clone();
+        replayed.add_observed(&recovered.observed()).unwrap();
+        assert_eq!(replayed.model().fingerprint(), expected.model().fingerprint());
     }
 }

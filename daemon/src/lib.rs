@@ -53,6 +53,7 @@ mod maintenance;
 mod serve;
 mod shutdown;
 mod stats;
+mod syncer;
 
 pub use alloc::{CountingAllocator, handling_allocations, transport_allocations};
 pub use bootstrap::{RunSummary, run};
