@@ -69,8 +69,8 @@ macro_rules! daemon_ports {
         }
 
         impl RequestLoop {
-            /// One pass over every endpoint and the learner's acks; returns answers sent.
-            fn poll_services(&mut self) -> usize {
+            /// One pass over every endpoint and the learner's acks.
+            fn poll_services(&mut self) -> Polled {
                 let depth = self.events.depth();
                 let RequestLoop { ports, shared, stats, notify_clients, work, config, started, sources, events, .. } = self;
                 let info = DaemonInfo {
@@ -83,15 +83,25 @@ macro_rules! daemon_ports {
                     catalog_fingerprint: sources.catalog_fingerprint,
                     origin: sources.origin,
                 };
-                let mut answered = 0;
-                $(answered += answer_queries::<$qt>(&ports.$q, shared, work, &info, stats, notify_clients);)*
-                $(answered += judge_events::<$et>(&ports.$e, shared, events, stats, notify_clients);)*
-                answered + self.answer_acks()
+                let mut queries = 0;
+                $(queries += answer_queries::<$qt>(&ports.$q, shared, work, &info, stats, notify_clients);)*
+                let mut events_handled = 0;
+                $(events_handled += judge_events::<$et>(&ports.$e, shared, events, stats, notify_clients);)*
+                Polled { queries, events: events_handled + self.answer_acks() }
             }
         }
     };
 }
 inhand_schemas::for_each_endpoint!(daemon_ports);
+
+/// What one pass over the endpoints handled.
+#[derive(Debug, Clone, Copy)]
+struct Polled {
+    /// Queries answered.
+    queries: usize,
+    /// Event requests judged and acknowledged events answered.
+    events: usize,
+}
 
 /// Where the stats and model answers read what the learner updates.
 pub(crate) struct InfoSources {
@@ -125,14 +135,20 @@ impl RequestLoop {
     /// Serves until `shutdown`: polls every endpoint, spins or sleeps as the mode
     /// says and logs a summary now and then. Dead clients are reclaimed by the
     /// maintenance thread, never here.
+    ///
+    /// `adaptive` spins for its window after the last query only: an event's answer
+    /// waits for the learner (the log's sync, the fold), which wakes this thread when
+    /// it acknowledges, so spinning meanwhile would only take the CPU the learner,
+    /// the disk's journal and the clients need (with 8 clients reporting under
+    /// `fsync`, spinning through events cost about a fifth of the events per second).
     pub(crate) fn serve(&mut self, shutdown: &crate::Shutdown) {
-        let mut last_request = Instant::now();
+        let mut last_query = Instant::now();
         let mut last_summary = Instant::now();
         while !shutdown.is_triggered() {
-            let answered = self.poll_once();
+            let polled = self.poll_once();
             let now = Instant::now();
-            if answered > 0 {
-                last_request = now;
+            if polled.queries > 0 {
+                last_query = now;
             }
             if let Some(every) = self.config.summary_interval
                 && now.duration_since(last_summary) >= every
@@ -140,13 +156,13 @@ impl RequestLoop {
                 last_summary = now;
                 self.log_summary();
             }
-            if answered > 0 {
+            if polled.queries + polled.events > 0 {
                 continue;
             }
             let spin = match self.config.mode {
                 ServingMode::Spin => true,
                 ServingMode::Event => false,
-                ServingMode::Adaptive => now.duration_since(last_request) < self.config.spin_window,
+                ServingMode::Adaptive => now.duration_since(last_query) < self.config.spin_window,
             };
             if spin {
                 std::hint::spin_loop();
@@ -173,9 +189,9 @@ impl RequestLoop {
         );
     }
 
-    /// One pass over every service and the learner's acks; returns answers sent.
+    /// One pass over every service and the learner's acks.
     /// Allocations are counted (see `alloc`): none expected while handling.
-    fn poll_once(&mut self) -> usize {
+    fn poll_once(&mut self) -> Polled {
         let _serving = crate::alloc::Serving::enter();
         self.poll_services()
     }
