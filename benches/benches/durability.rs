@@ -2,6 +2,7 @@
 //! commit, for both durability modes. Not a test: it reports, it does not assert.
 //!
 //! `cargo bench -p inhand-benches --bench durability [-- --clients 8 --seconds 3]`
+//! (`--mode adaptive|event`, `--durability fsync|os`: only those)
 //!
 //! Each durability mode runs against the daemon in two serving modes: `adaptive`
 //! (its default) and `event` (the one that never spins, which this bench used before).
@@ -114,13 +115,29 @@ fn run(mode: &str, durability: &str, clients: u64, seconds: u64) {
     );
 }
 
+/// The value after `name` on the command line, if given.
+fn text_arg(name: &str) -> Option<String> {
+    let args: Vec<String> = std::env::args().collect();
+    args.iter()
+        .position(|a| a == name)
+        .and_then(|i| args.get(i + 1))
+        .cloned()
+}
+
 fn main() {
     let clients = arg("--clients", 8);
     let seconds = arg("--seconds", 3);
+    // `--mode adaptive|event` and `--durability fsync|os` run one of the four (to profile it).
+    let modes = text_arg("--mode");
+    let durabilities = text_arg("--durability");
     println!("acknowledged outcome events with group commit, {clients} clients, {seconds} s per mode");
     for mode in ["adaptive", "event"] {
         for durability in ["fsync", "os"] {
-            run(mode, durability, clients, seconds);
+            if modes.as_deref().is_none_or(|m| m == mode)
+                && durabilities.as_deref().is_none_or(|d| d == durability)
+            {
+                run(mode, durability, clients, seconds);
+            }
         }
     }
 }
