@@ -139,8 +139,9 @@ impl RequestLoop {
     /// `adaptive` spins for its window after the last query only: an event's answer
     /// waits for the learner (the log's sync, the fold), which wakes this thread when
     /// it acknowledges, so spinning meanwhile would only take the CPU the learner,
-    /// the disk's journal and the clients need (with 8 clients reporting under
-    /// `fsync`, spinning through events cost about a fifth of the events per second).
+    /// the disk's journal and the clients need (8 clients reporting under `fsync`,
+    /// four alternating runs: 10.7-13.0k events/s and ack p99 2.6-3.2 ms when it
+    /// spun through events, 12.9-13.8k and 1.0-1.4 ms now).
     pub(crate) fn serve(&mut self, shutdown: &crate::Shutdown) {
         let mut last_query = Instant::now();
         let mut last_summary = Instant::now();
