@@ -136,20 +136,23 @@ impl RequestLoop {
     /// says and logs a summary now and then. Dead clients are reclaimed by the
     /// maintenance thread, never here.
     ///
-    /// `adaptive` spins for its window after the last query only: an event's answer
-    /// waits for the learner (the log's sync, the fold), which wakes this thread when
-    /// it acknowledges, so spinning meanwhile would only take the CPU the learner,
-    /// the disk's journal and the clients need (8 clients reporting under `fsync`,
-    /// four alternating runs: 10.7-13.0k events/s and ack p99 2.6-3.2 ms when it
-    /// spun through events, 12.9-13.8k and 1.0-1.4 ms now).
+    /// `adaptive` spins for its window after the last query. After an event it spins
+    /// only when the log does not sync (`durability = "os"`): there the answer comes
+    /// as soon as the batch is folded, sooner than this VM wakes a sleeping thread;
+    /// with `fsync` it waits for the disk, the learner wakes this thread when it
+    /// acknowledges, and spinning meanwhile takes the CPU the disk's journal, the
+    /// learner and the clients need. Measured with 8 clients (alternating runs): with
+    /// `fsync` 10.7-13.0k events/s and ack p99 2.6-3.2 ms when it spun through events,
+    /// 12.9-13.8k and 1.0-1.4 ms without; with `os` the spin is the faster.
     pub(crate) fn serve(&mut self, shutdown: &crate::Shutdown) {
-        let mut last_query = Instant::now();
+        let mut last_spun_for = Instant::now();
+        let spin_after_events = self.config.durability == inhand_state::Durability::Os;
         let mut last_summary = Instant::now();
         while !shutdown.is_triggered() {
             let polled = self.poll_once();
             let now = Instant::now();
-            if polled.queries > 0 {
-                last_query = now;
+            if polled.queries > 0 || (spin_after_events && polled.events > 0) {
+                last_spun_for = now;
             }
             if let Some(every) = self.config.summary_interval
                 && now.duration_since(last_summary) >= every
@@ -163,7 +166,7 @@ impl RequestLoop {
             let spin = match self.config.mode {
                 ServingMode::Spin => true,
                 ServingMode::Event => false,
-                ServingMode::Adaptive => now.duration_since(last_query) < self.config.spin_window,
+                ServingMode::Adaptive => now.duration_since(last_spun_for) < self.config.spin_window,
             };
             if spin {
                 std::hint::spin_loop();
