@@ -18,7 +18,7 @@
 //!
 //! [serving]
 //! mode = "adaptive"           # "spin" | "event" | "adaptive"
-//! spin_window_us = 2000       # adaptive: spin this long after the last request, 0-1000000
+//! spin_window_us = 2000       # adaptive: spin this long after the last query, 0-1000000
 //! idle_wake_ms = 50           # longest sleep between housekeeping rounds, 1-10000
 //! max_clients = 32            # client ports per service, 1-1024
 //! max_active_requests = 4     # requests in flight per client and service, 1-64
@@ -51,7 +51,8 @@ pub enum ServingMode {
     Spin,
     /// Sleep until a client's notification.
     Event,
-    /// Spin for `spin_window` after the last request, then sleep.
+    /// Spin for `spin_window` after the last query, then sleep (answering events does
+    /// not extend it: their answers wait for the learner, which wakes the thread).
     Adaptive,
 }
 

@@ -235,6 +235,7 @@ pub mod serving_mode {
     pub const SPIN: u32 = 0;
     /// Sleeps until a client's notification.
     pub const EVENT: u32 = 1;
-    /// Spins for a window after the last request, then sleeps.
+    /// Spins for a window after the last query, then sleeps (events do not extend
+    /// the window: their answers wait for the learner, which wakes the daemon).
     pub const ADAPTIVE: u32 = 2;
 }
