@@ -6,8 +6,8 @@
 //! ports, start the learner, serve, stop), `serve` (the request loop over ports
 //! generated from the contract's endpoint list), `events` (event tickets, the queue to
 //! the learner and the requests waiting for acks), [`handlers`] (the answers, free of
-//! the transport), `learner` (the learner thread), [`Generation`] (what queries are
-//! answered from), [`Shutdown`] and [`DaemonError`].
+//! the transport), `learner` (the learner thread), `syncer` (its sync thread),
+//! [`Generation`] (what queries are answered from), [`Shutdown`] and [`DaemonError`].
 //!
 //! Why it is shaped this way:
 //! - **One request thread, one learner thread.** The request thread answers every
@@ -15,7 +15,8 @@
 //!   so queries never wait for learning. The learner owns the only mutable planner: it
 //!   folds events from a bounded channel (robot outcomes into the transition model,
 //!   human demonstrations into the demonstrated policy), re-solves the affected
-//!   objects and publishes a new generation by atomic swap (`arc-swap`).
+//!   objects and publishes a new generation by atomic swap (`arc-swap`). With
+//!   `fsync`, a sync thread makes each batch durable while the learner folds it.
 //! - **The hot path does only its work.** Ports, scratch space, histograms and result
 //!   buffers are made before the loop; a query copies the request out of shared
 //!   memory, validates it, answers in place in shared memory, and records a counter
