@@ -161,9 +161,10 @@ impl Learner {
             // Group commit: when events were already waiting as the last batch was
             // acknowledged, other clients are reporting too, and the ones just
             // acknowledged are about to send their next event. With syncing, waiting
-            // for them (up to the last batch's write, sync and fold, at most 100 us) lets one sync
-            // carry both halves instead of each half waiting for the other's sync. A
-            // lone client never waits: nothing is queued when its event is acked.
+            // for them (up to the last batch's write, sync and fold, at most 100 us)
+            // lets one sync carry both halves instead of each half waiting for the
+            // other's sync. A lone client never waits: nothing is queued when its
+            // event is acked.
             // It stops early once every client it expects is in: those waiting at the
             // last acknowledgement and those it acknowledged.
             if concurrent && self.log.syncs() {

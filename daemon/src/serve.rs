@@ -143,7 +143,8 @@ impl RequestLoop {
     /// acknowledges, and spinning meanwhile takes the CPU the disk's journal, the
     /// learner and the clients need. Measured with 8 clients (alternating runs): with
     /// `fsync` 10.7-13.0k events/s and ack p99 2.6-3.2 ms when it spun through events,
-    /// 12.9-13.8k and 1.0-1.4 ms without; with `os` the spin is the faster.
+    /// 12.9-13.8k and 1.0-1.4 ms without; with `os` spinning was as fast or faster
+    /// (18.2-24.6k against 16.9-22.9k).
     pub(crate) fn serve(&mut self, shutdown: &crate::Shutdown) {
         let mut last_spun_for = Instant::now();
         let spin_after_events = self.config.durability == inhand_state::Durability::Os;
