@@ -1,5 +1,5 @@
 //! 300 client processes SIGKILLed at random moments, many while connecting: the
-//! daemon's plan latency afterwards stays within 1.5x of before, and iceoryx2's node
+//! daemon's plan latency afterwards stays within 3x of before, and iceoryx2's node
 //! directory goes back to its size (the maintenance threads reclaim what iceoryx2
 //! itself cannot).
 //!
@@ -20,6 +20,8 @@ const CLIENTS: usize = 300;
 const LOADERS: usize = 2;
 const WINDOW: Duration = Duration::from_secs(1);
 const WINDOWS: usize = 7;
+/// How much slower plan p99.9 may be after the kills than before (see the test).
+const BOUND: f64 = 3.0;
 
 /// Plan round trips from `LOADERS` threads for `WINDOW`: the 99.9th percentile in ns.
 fn plan_p999(prefix: &str) -> u64 {
@@ -157,13 +159,15 @@ fn killed_clients_cost_the_daemon_nothing_and_leave_nothing_behind() {
     // p99.9 over 20x) is in every window of every attempt.
     // The first seconds after 300 kills are sometimes slow (up to 6 ms p99.9, then
     // back to normal within about 15 s; not yet explained, see the note), so
-    // each attempt waits 2 s first.
+    // each attempt waits 2 s first. The bound is 3x: the slowdown guarded against is
+    // over 20x, while on 2026-12-18 this VM's p99.9 before the kills alone ranged from
+    // 0.23 to 1.54 ms between runs, and a CI run failed at 1.56-1.71x (1.5x then).
     let mut afters = Vec::new();
     for _ in 0..4 {
         std::thread::sleep(Duration::from_secs(2));
         let after = median_p999(&daemon.prefix);
         afters.push(after);
-        if after as f64 <= 1.5 * before as f64 {
+        if after as f64 <= BOUND * before as f64 {
             break;
         }
     }
@@ -172,8 +176,8 @@ fn killed_clients_cost_the_daemon_nothing_and_leave_nothing_behind() {
     );
     let after = *afters.last().unwrap();
     assert!(
-        after as f64 <= 1.5 * before as f64,
-        "plan p99.9 after {CLIENTS} client kills is {afters:?} ns in four attempts, before {before} ns (over 1.5x)"
+        after as f64 <= BOUND * before as f64,
+        "plan p99.9 after {CLIENTS} client kills is {afters:?} ns in four attempts, before {before} ns (over {BOUND}x)"
     );
     drop(daemon);
     std::env::set_current_dir("/").unwrap();
