@@ -18,12 +18,7 @@ use inhand_policies::{GraspId, ObjectId, Outcome};
 use std::time::{Duration, Instant};
 
 fn arg(name: &str, default: u64) -> u64 {
-    let args: Vec<String> = std::env::args().collect();
-    args.iter()
-        .position(|a| a == name)
-        .and_then(|i| args.get(i + 1))
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(default)
+    text_arg(name).and_then(|v| v.parse().ok()).unwrap_or(default)
 }
 
 fn run(mode: &str, durability: &str, clients: u64, seconds: u64) {
