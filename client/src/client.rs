@@ -133,6 +133,12 @@ impl Client {
         Ok(client)
     }
 
+    /// A view of the daemon's policy tables ([`crate::Policies`]), for plans without
+    /// a round trip; waits at most this client's timeout for the current tables.
+    pub fn policies(&self) -> Result<crate::Policies, ConnectError> {
+        crate::Policies::subscribe_with(&self.prefix, self.options.timeout)
+    }
+
     /// The daemon's statistics as read at connect: its pid, serving mode, horizon,
     /// object count and catalog fingerprint.
     pub fn daemon(&self) -> &WireStatsResponse {

@@ -43,6 +43,15 @@ pub enum ConnectError {
         /// What did not match.
         what: &'static str,
     },
+    /// The daemon publishes no policy tables (`serving.policy_tables = false`, or a
+    /// daemon older than the tables), or published none in time.
+    #[error(
+        "no policy tables at prefix '{prefix}': the daemon serving it does not publish them (set serving.policy_tables = true) or is not running"
+    )]
+    NoTables {
+        /// The prefix tried.
+        prefix: String,
+    },
     /// The transport failed.
     #[error("shared-memory transport failed: {0}")]
     Transport(&'static str),

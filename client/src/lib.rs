@@ -29,6 +29,9 @@
 //! - **Ids that cannot be wrong.** [`GraspId`](prelude::GraspId)s are made only for
 //!   ids 1-33, so an out-of-range id cannot reach the daemon; names are resolved by the
 //!   planner's own rules against the daemon's catalog.
+//! - **Plans without a round trip.** [`Policies`] reads the daemon's policy tables
+//!   where the daemon published them, in shared memory: the plan a controller asks
+//!   for each time its grasp changes is a walk of a few lookups, no request.
 //! - **Refusals in the planner's words.** When the daemon refuses a request, the
 //!   client runs the planner's check on what it asked and returns that error
 //!   ([`CallError::Refused`]): the same sentence, naming the field and the value, that
@@ -45,15 +48,17 @@
 
 mod client;
 mod error;
+mod policies;
 mod ports;
 
 pub use client::{Answer, Client, ClientOptions, DEFAULT_TIMEOUT, WaitMode};
 pub use error::{CallError, ConnectError};
+pub use policies::Policies;
 pub use ports::{Port, Ports, Reach};
 
 /// What a controller needs, in one `use`.
 pub mod prelude {
-    pub use crate::{Answer, CallError, Client, ClientOptions, ConnectError, WaitMode};
+    pub use crate::{Answer, CallError, Client, ClientOptions, ConnectError, Policies, WaitMode};
     pub use inhand_policies::{
         Candidate, CatalogSize, Classification, ClassifyError, DemonstrationError, FoldError, GraspId,
         GraspIdError, MergeMethod, ObjectId, Outcome, Plan, PlanError, PlanRequest, RankError, RankRequest,

@@ -105,6 +105,25 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
         .create()
         .map_err(transport("client notifier"))?;
 
+    let tables =
+        if config.policy_tables {
+            let layout = inhand_schemas::PoliciesLayout::new(catalog_size, config.planner.horizon)
+                .ok_or_else(|| DaemonError::Transport {
+                    what: "policy tables",
+                    detail: "the catalog is larger than the contract's tables allow".into(),
+                })?;
+            let publisher = crate::policy_tables::TablePublisher {
+                prefix: prefix.to_string(),
+                settings: config.services,
+                shared: shared.clone(),
+                layout,
+                catalog_fingerprint,
+            };
+            Some(publisher.spawn()?)
+        } else {
+            None
+        };
+    let (tables_thread, tables_wake) = tables.unzip();
     let learner = Learner {
         shared: shared.clone(),
         folded: folded.clone(),
@@ -119,6 +138,7 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
         origin: state.origin,
         imported_at: Default::default(),
         sync_data: std::fs::File::sync_data,
+        tables: tables_wake,
     };
     // Imports go to the learner between batches; one waits at a time.
     let (import_tx, import_rx) = crossbeam_channel::bounded::<ImportJob>(1);
@@ -167,6 +187,10 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
     serving.events.close();
     serving.drain_acks_until_learner_ends();
     let _ = learner.join();
+    // The learner's end dropped the publisher's wake sender, which ends it.
+    if let Some(thread) = tables_thread {
+        let _ = thread.join();
+    }
     maintenance.stop();
     drop(state);
     let (requests, errors) = serving.stats.totals();

@@ -24,6 +24,8 @@
 //! max_active_requests = 4     # requests in flight per client and service, 1-64
 //! cleanup_interval_ms = 1000  # how often dead clients' slots are reclaimed, 10-600000
 //! # cpu = 1                   # pin the request thread to this CPU (for spin mode), 0-1023
+//! policy_tables = true        # publish every generation's policy tables on <prefix>/policies,
+//!                             # for clients' in-place plan views (about 1 MB per sample)
 //!
 //! [learner]
 //! queue_capacity = 1024       # outcome events waiting to be folded, 1-1000000
@@ -100,6 +102,8 @@ pub struct DaemonConfig {
     pub durability: inhand_state::Durability,
     /// Events between snapshots.
     pub snapshot_every: u64,
+    /// Publish every generation's policy tables on `P/policies`.
+    pub policy_tables: bool,
     /// Start despite a damaged log or snapshot, moving the damaged files aside.
     pub salvage: bool,
     /// Other robots' exports to merge in at start (`--import`).
@@ -181,6 +185,7 @@ struct RawServing {
     max_active_requests: Option<i64>,
     cleanup_interval_ms: Option<i64>,
     cpu: Option<i64>,
+    policy_tables: Option<bool>,
 }
 
 #[derive(Deserialize, Default)]
@@ -402,6 +407,7 @@ impl DaemonConfig {
                 100_000_000,
                 "1-100000000",
             )?,
+            policy_tables: s.policy_tables.unwrap_or(true),
             salvage: false,
             imports: Vec::new(),
         })

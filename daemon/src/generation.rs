@@ -25,6 +25,10 @@ pub struct Generation {
     pub last_seq: u64,
     /// The robots imported from, by origin id, as the imports endpoint answers.
     pub imports: Vec<WireImportedOrigin>,
+    /// When it was made (published by the learner), ns since the Unix epoch: the
+    /// policy tables carry it, so a reader can tell how long a generation took to
+    /// reach it.
+    pub made_unix_ns: u64,
 }
 
 impl Generation {
@@ -73,6 +77,14 @@ impl Generation {
             own: ledger.own.clone(),
             last_seq: ledger.last_seq,
             imports,
+            made_unix_ns: unix_ns(),
         }
     }
+}
+
+/// Now, in ns since the Unix epoch (0 before it).
+pub fn unix_ns() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as u64)
 }

@@ -56,6 +56,9 @@ pub struct Learner {
     /// How a batch is synced in `fsync` mode ([`std::fs::File::sync_data`]; a fault
     /// in tests).
     pub sync_data: SyncData,
+    /// Wakes the policy-table publisher after each new generation (`None`: tables
+    /// not published).
+    pub tables: Option<Sender<()>>,
 }
 
 /// What the learner publishes generations with: the planner it folds into, the
@@ -272,6 +275,10 @@ impl Learner {
             &self.imported_at,
         )));
         drop(p.retired.replace(previous));
+        if let Some(tables) = &self.tables {
+            // Full: the publisher has a wake pending and publishes the newest then.
+            let _ = tables.try_send(());
+        }
     }
 
     /// Merges another robot's export: what it adds to what was imported from that
@@ -431,6 +438,7 @@ mod tests {
             origin: Origin(1),
             imported_at: BTreeMap::new(),
             sync_data: second_sync_fails,
+            tables: None,
         };
         let (events, event_rx) = crossbeam_channel::bounded(4);
         let (_, import_rx) = crossbeam_channel::bounded(1);

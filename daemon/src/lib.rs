@@ -6,7 +6,8 @@
 //! ports, start the learner, serve, stop), `serve` (the request loop over ports
 //! generated from the contract's endpoint list), `events` (event tickets, the queue to
 //! the learner and the requests waiting for acks), [`handlers`] (the answers, free of
-//! the transport), `learner` (the learner thread), `syncer` (its sync thread),
+//! the transport), `learner` (the learner thread), `syncer` (its sync thread), `policy_tables` (publishing each generation's
+//! tables in shared memory),
 //! [`Generation`] (what queries are answered from), [`Shutdown`] and [`DaemonError`].
 //!
 //! Why it is shaped this way:
@@ -51,6 +52,7 @@ mod imports;
 mod learner;
 mod log_limit;
 mod maintenance;
+mod policy_tables;
 mod serve;
 mod shutdown;
 mod stats;

@@ -40,6 +40,7 @@
 mod codes;
 pub mod endpoint;
 mod header;
+pub mod policies;
 mod rejection;
 pub mod services;
 
@@ -75,4 +76,8 @@ pub use endpoint::rank::{
 pub use endpoint::stats::{StatsEndpoint, WireInfoRequest, WirePercentiles, WireStatsResponse};
 pub use endpoint::{Call, Endpoint, check_header};
 pub use header::{RequestHeader, ResponseHeader, WireRequest, WireResponse, zeroed};
+pub use policies::{
+    POLICIES_SUFFIX, PlanLookupError, PoliciesLayout, PoliciesStamp, PolicyTables, WirePoliciesHeader,
+    write_tables,
+};
 pub use rejection::{BadResponse, Refusal, Rejection};

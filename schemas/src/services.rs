@@ -413,3 +413,74 @@ pub fn open_wake(
             _ => ServiceOpenError::Unavailable,
         })
 }
+
+/// The policy tables' publish-subscribe service ([`crate::policies`]).
+pub type PoliciesService =
+    iceoryx2::service::port_factory::publish_subscribe::PortFactory<Ipc, [u64], crate::WirePoliciesHeader>;
+
+/// Samples a subscriber of `P/policies` may hold at once: the one it reads and the
+/// newer one it takes before letting the old one go.
+pub const POLICIES_BORROWED: usize = 2;
+
+/// Daemon side: opens or creates `P/policies` with the daemon's limits: one
+/// publisher, a subscriber per client, history 1 (a late subscriber gets the current
+/// tables at once), a buffer of 1 that the newest sample overwrites (only the
+/// latest generation matters).
+pub fn policies_service(
+    node: &Node<Ipc>,
+    prefix: &str,
+    settings: ServiceSettings,
+) -> Result<PoliciesService, ServiceOpenError> {
+    validate_prefix(prefix)?;
+    node.service_builder(&service_name(prefix, crate::POLICIES_SUFFIX)?)
+        .publish_subscribe::<[u64]>()
+        .user_header::<crate::WirePoliciesHeader>()
+        .max_publishers(1)
+        .max_subscribers(settings.max_clients)
+        .max_nodes(nodes(settings))
+        .history_size(1)
+        .subscriber_max_buffer_size(1)
+        .subscriber_max_borrowed_samples(POLICIES_BORROWED)
+        .enable_safe_overflow(true)
+        .open_or_create()
+        .map_err(|e| {
+            use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenOrCreateError as E;
+            match e {
+                E::PublishSubscribeOpenError(o) => policies_open_error(o),
+                _ => ServiceOpenError::Unavailable,
+            }
+        })
+}
+
+/// Client side: opens `P/policies`, requiring what a view relies on (the payload
+/// types, history, two borrowed samples, overwriting of the oldest).
+pub fn open_policies(node: &Node<Ipc>, prefix: &str) -> Result<PoliciesService, ServiceOpenError> {
+    validate_prefix(prefix)?;
+    node.service_builder(&service_name(prefix, crate::POLICIES_SUFFIX)?)
+        .publish_subscribe::<[u64]>()
+        .user_header::<crate::WirePoliciesHeader>()
+        .history_size(1)
+        .subscriber_max_buffer_size(1)
+        .subscriber_max_borrowed_samples(POLICIES_BORROWED)
+        .enable_safe_overflow(true)
+        .open()
+        .map_err(policies_open_error)
+}
+
+fn policies_open_error(
+    e: iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError,
+) -> ServiceOpenError {
+    use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError as O;
+    match e {
+        O::DoesNotExist => ServiceOpenError::DoesNotExist,
+        O::IncompatibleTypes
+        | O::IncompatibleMessagingPattern
+        | O::IncompatibleAttributes
+        | O::DoesNotSupportRequestedMinBufferSize
+        | O::DoesNotSupportRequestedMinHistorySize
+        | O::DoesNotSupportRequestedMinSubscriberBorrowedSamples
+        | O::IncompatibleOverflowBehavior => ServiceOpenError::Incompatible,
+        O::InsufficientPermissions => ServiceOpenError::PermissionDenied,
+        _ => ServiceOpenError::Unavailable,
+    }
+}

@@ -2,6 +2,7 @@
 //! of remaining steps for one task, and the optimal plan as a walk over the stored
 //! choices.
 
+use super::walk::{Choices, walk_choices};
 use super::{MAX_HORIZON, Mask, NONE, ProbMatrix, Successors, probability_tie};
 use crate::plan::Plan;
 
@@ -230,33 +231,77 @@ impl ValueTable {
     }
 
     /// The optimal plan from `from` with the full horizon: a walk along the stored
-    /// choices, its probability multiplied along the sequence in order.
+    /// choices ([`walk_choices`]), its probability multiplied along the sequence in
+    /// order.
     ///
     /// # Real-time
     /// No allocation or locking: at most `horizon` steps, writing into a `Copy` plan.
     pub fn walk(&self, matrix: ProbMatrix<'_>, from: usize) -> Plan {
-        if from >= self.n || self.value(from, self.horizon) <= 0.0 {
+        if from >= self.n || self.task >= self.n {
             return Plan::UNREACHABLE;
         }
-        let mut plan = Plan::UNREACHABLE;
-        plan.probability = 1.0;
-        plan.states[0] = from as u16;
-        plan.len = 1;
-        let (mut s, mut k) = (from, self.horizon);
-        while s != self.task && k > 0 {
-            let next = self.next[self.level(k) * self.n + s];
-            if next == NONE {
-                return Plan::UNREACHABLE;
-            }
-            let p = matrix.get(s, usize::from(next));
-            plan.step_p[usize::from(plan.len) - 1] = p;
-            plan.probability *= p;
-            plan.states[usize::from(plan.len)] = next;
-            plan.len += 1;
-            s = usize::from(next);
-            k -= 1;
+        match walk_choices(&Walked { table: self, matrix }, from, self.task, self.horizon) {
+            Ok(plan) => plan,
+            Err(never) => match never {},
         }
-        if s == self.task { plan } else { Plan::UNREACHABLE }
+    }
+
+    /// Every state's V* with `steps` transitions left, indexed by state (a level
+    /// past the fixed point is the fixed point's: see [`ValueTable::levels`]).
+    ///
+    /// ```
+    /// use inhand_policies::{ProbMatrix, ValueTable};
+    /// let p = [1.0, 0.5, 0.0, 1.0];
+    /// let mut table = ValueTable::with_capacity(2, 3);
+    /// table.solve(ProbMatrix::new(2, &p).unwrap(), 1, 3, None);
+    /// assert_eq!(table.values_at(0), &[0.0, 1.0]);
+    /// assert_eq!(table.values_at(3), &[0.5, 1.0]);
+    /// ```
+    pub fn values_at(&self, steps: usize) -> &[f64] {
+        self.level_values(steps.min(self.horizon))
+    }
+
+    /// Every state's stored next state with `steps` transitions left, indexed by
+    /// state: `u16::MAX` where there is none (the task, or no way to it).
+    ///
+    /// ```
+    /// use inhand_policies::{ProbMatrix, ValueTable};
+    /// let p = [1.0, 0.5, 0.0, 1.0];
+    /// let mut table = ValueTable::with_capacity(2, 3);
+    /// table.solve(ProbMatrix::new(2, &p).unwrap(), 1, 3, None);
+    /// assert_eq!(table.choices_at(3), &[1, u16::MAX]);
+    /// ```
+    pub fn choices_at(&self, steps: usize) -> &[u16] {
+        let at = self.level(steps.min(self.horizon)) * self.n;
+        &self.next[at..at + self.n]
+    }
+
+    /// Levels stored: the induction stopped at the first level equal to the one
+    /// before, so every level from this one to the horizon is the same.
+    pub fn levels(&self) -> usize {
+        self.levels
+    }
+}
+
+/// A solved table and the matrix it was solved over, as a walk reads them.
+struct Walked<'a> {
+    table: &'a ValueTable,
+    matrix: ProbMatrix<'a>,
+}
+
+impl Choices for Walked<'_> {
+    type Error = std::convert::Infallible;
+    #[inline]
+    fn value(&self, state: usize, steps: usize) -> Result<f64, Self::Error> {
+        Ok(self.table.value(state, steps))
+    }
+    #[inline]
+    fn next(&self, state: usize, steps: usize) -> Result<u16, Self::Error> {
+        Ok(self.table.next[self.table.level(steps) * self.table.n + state])
+    }
+    #[inline]
+    fn probability(&self, from: usize, to: usize) -> Result<f64, Self::Error> {
+        Ok(self.matrix.get(from, to))
     }
 }
 

@@ -30,10 +30,12 @@ mod constrained;
 mod incremental;
 mod k_best;
 mod spur;
+mod walk;
 
 pub use backward_induction::ValueTable;
 pub use constrained::{plan_constrained, solve_constrained};
 pub use k_best::k_best;
+pub use walk::{Choices, walk_choices};
 
 use crate::plan::Plan;
 

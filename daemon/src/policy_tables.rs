@@ -1,0 +1,158 @@
+//! The policy-table publisher thread (`inhand-tables`): every generation's tables as
+//! one sample on `P/policies`, for clients' in-place views
+//! ([`inhand_schemas::policies`]).
+//!
+//! Why a thread of its own: writing a sample is a pass over about 1 MB (9 objects at
+//! horizon 9), several times the learner's fold of a batch, so the learner only
+//! wakes this thread after each swap (a `try_send` on a channel of one) and goes on.
+//! The thread publishes the newest generation when it wakes; generations swapped
+//! while it was writing are skipped, so under load its work is bounded by its own
+//! pace, not by the learner's. It also lets iceoryx2 deliver the current sample to
+//! subscribers that connected since (iceoryx2 hands a late subscriber its history
+//! only when the publisher updates its connections), at most [`CONNECT_POLL`] late.
+//! Dropping the last sender (the learner's, when it ends) ends the thread.
+
+use crate::error::{DaemonError, transport};
+use crate::generation::Generation;
+use crate::log_limit::RepeatLimiter;
+use arc_swap::ArcSwap;
+use crossbeam_channel::{Receiver, RecvTimeoutError, Sender};
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::update_connections::UpdateConnections;
+use iceoryx2::prelude::*;
+use inhand_schemas::services::{self, Ipc, ServiceSettings};
+use inhand_schemas::{PoliciesLayout, PoliciesStamp, WirePoliciesHeader, write_tables};
+use std::sync::Arc;
+use std::time::Duration;
+
+/// The publisher port of `P/policies`.
+type TablesPublisher = Publisher<Ipc, [u64], WirePoliciesHeader>;
+
+/// How often the thread lets a newly connected subscriber have the current sample.
+pub const CONNECT_POLL: Duration = Duration::from_millis(5);
+
+/// What the publisher thread needs.
+pub struct TablePublisher {
+    /// The daemon's prefix.
+    pub prefix: String,
+    /// The daemon's service limits (a subscriber per client).
+    pub settings: ServiceSettings,
+    /// The published generations.
+    pub shared: Arc<ArcSwap<Generation>>,
+    /// The sample's layout (the catalog and horizon never change while running).
+    pub layout: PoliciesLayout,
+    /// The catalog's fingerprint, written into every sample.
+    pub catalog_fingerprint: u64,
+}
+
+impl TablePublisher {
+    /// Opens `P/policies`, publishes the current generation and starts the thread.
+    /// Returns it and the sender that wakes it (one pending wake is enough: the
+    /// thread publishes the newest generation, whatever woke it).
+    pub fn spawn(self) -> Result<(std::thread::JoinHandle<()>, Sender<()>), DaemonError> {
+        let (wake_tx, wake_rx) = crossbeam_channel::bounded::<()>(1);
+        let (ready_tx, ready_rx) = crossbeam_channel::bounded::<Result<(), DaemonError>>(1);
+        let handle = std::thread::Builder::new()
+            .name("inhand-tables".into())
+            .spawn(move || {
+                let opened = self.open();
+                match opened {
+                    Ok((_node, publisher)) => {
+                        let mut last = 0;
+                        let mut failures = RepeatLimiter::new(Duration::from_secs(10));
+                        self.publish_newest(&publisher, &mut last, &mut failures);
+                        let _ = ready_tx.send(Ok(()));
+                        self.run(&publisher, &wake_rx, last, &mut failures);
+                    }
+                    Err(e) => {
+                        let _ = ready_tx.send(Err(e));
+                    }
+                }
+            })
+            .map_err(transport("starting the policy-table thread"))?;
+        match ready_rx.recv() {
+            Ok(Ok(())) => Ok((handle, wake_tx)),
+            Ok(Err(e)) => {
+                let _ = handle.join();
+                Err(e)
+            }
+            Err(_) => Err(DaemonError::Transport {
+                what: "policy tables",
+                detail: "the policy-table thread ended while starting".into(),
+            }),
+        }
+    }
+
+    fn open(&self) -> Result<(Node<Ipc>, TablesPublisher), DaemonError> {
+        let failed = |what: &'static str| move |detail: String| DaemonError::Transport { what, detail };
+        let node = services::create_node(&format!("inhandd-{}-tables", std::process::id()))
+            .map_err(|e| failed("policy-table node")(e.to_string()))?;
+        let publisher = services::policies_service(&node, &self.prefix, self.settings)
+            .map_err(|e| failed("policies")(e.to_string()))?
+            .publisher_builder()
+            .initial_max_slice_len(self.layout.words())
+            .max_loaned_samples(1)
+            .create()
+            .map_err(|e| failed("policies publisher")(format!("{e:?}")))?;
+        Ok((node, publisher))
+    }
+
+    fn run(
+        &self,
+        publisher: &TablesPublisher,
+        wake: &Receiver<()>,
+        mut last: u64,
+        failures: &mut RepeatLimiter,
+    ) {
+        loop {
+            match wake.recv_timeout(CONNECT_POLL) {
+                Ok(()) | Err(RecvTimeoutError::Timeout) => {}
+                Err(RecvTimeoutError::Disconnected) => return,
+            }
+            let _ = publisher.update_connections();
+            self.publish_newest(publisher, &mut last, failures);
+        }
+    }
+
+    /// Publishes the newest generation if it is not `last` already.
+    fn publish_newest(&self, publisher: &TablesPublisher, last: &mut u64, failures: &mut RepeatLimiter) {
+        let generation = self.shared.load_full();
+        if generation.number == *last {
+            return;
+        }
+        match self.publish(publisher, &generation) {
+            Ok(()) => *last = generation.number,
+            Err(error) => {
+                if let Some(repeats) = failures.allow() {
+                    tracing::warn!(%error, generation = generation.number, repeats, "could not publish the policy tables");
+                }
+            }
+        }
+    }
+
+    fn publish(&self, publisher: &TablesPublisher, generation: &Generation) -> Result<(), String> {
+        let mut sample = publisher
+            .loan_slice_uninit(self.layout.words())
+            .map_err(|e| format!("loan: {e:?}"))?;
+        let stamp = PoliciesStamp {
+            generation: generation.number,
+            fingerprint: generation.fingerprint(),
+            catalog_fingerprint: self.catalog_fingerprint,
+            published_unix_ns: generation.made_unix_ns,
+        };
+        let mut header = WirePoliciesHeader::default();
+        if !write_tables(
+            &generation.planner,
+            self.layout,
+            stamp,
+            &mut header,
+            sample.payload_mut(),
+        ) {
+            return Err("the planner does not have the layout's sizes".into());
+        }
+        *sample.user_header_mut() = header;
+        // SAFETY: write_tables wrote every word of the payload (it returned true).
+        let sample = unsafe { sample.assume_init() };
+        sample.send().map(|_| ()).map_err(|e| format!("send: {e:?}"))
+    }
+}
