@@ -177,6 +177,46 @@ fn shipped(c: &mut Criterion) {
     c.bench_function("clone the planner (what a publish copies)", |b| {
         b.iter(|| black_box(planner.clone()))
     });
+    policy_tables(c, &planner);
+}
+
+/// The policy tables a daemon publishes: encoding them (all, or only what a fold
+/// changed), copying the image into a sample (the publisher thread's work per
+/// generation) and a plan read from one (what a client's view does).
+fn policy_tables(c: &mut Criterion, planner: &Planner) {
+    use inhand_schemas::{PoliciesLayout, PoliciesStamp, PolicyTables, TablesImage};
+    let layout = PoliciesLayout::new(planner.catalog_size(), planner.horizon()).unwrap();
+    let mut image = TablesImage::new(layout);
+    c.bench_function("encode the policy tables (all 9 objects)", |b| {
+        b.iter(|| black_box(image.update(black_box(planner), None)))
+    });
+    let pen = planner.objects().resolve("pen").unwrap();
+    let mut folded = planner.clone();
+    let outcome = Outcome {
+        object: pen,
+        from: grasp_id!(8),
+        to: grasp_id!(6),
+        success: false,
+    };
+    folded.fold_outcomes(&[outcome; 4]).unwrap();
+    let changed = image.update(&folded, Some(planner)).unwrap();
+    c.bench_function(
+        &format!("encode the policy tables after a fold ({changed} tables changed)"),
+        |b| b.iter(|| black_box(image.update(black_box(&folded), Some(planner)))),
+    );
+    let mut sample = vec![std::mem::MaybeUninit::<u64>::uninit(); layout.words()];
+    c.bench_function("copy the policy tables into a sample", |b| {
+        b.iter(|| black_box(image.write_to(black_box(&mut sample))))
+    });
+    c.bench_function("model fingerprint (written into every sample)", |b| {
+        b.iter(|| black_box(planner.model().fingerprint()))
+    });
+    image.update(planner, None).unwrap();
+    let header = image.header(PoliciesStamp::default());
+    let tables = PolicyTables::new(&header, image.words()).unwrap();
+    c.bench_function("plan through the policy tables (pen 8 -> 15)", |b| {
+        b.iter(|| black_box(tables.plan(black_box(pen), grasp_id!(8), grasp_id!(15)).unwrap()))
+    });
 }
 
 fn scaling(c: &mut Criterion) {

@@ -2,9 +2,12 @@
 //! one sample on `P/policies`, for clients' in-place views
 //! ([`inhand_schemas::policies`]).
 //!
-//! Why a thread of its own: writing a sample is a pass over about 1 MB (9 objects at
-//! horizon 9), several times the learner's fold of a batch, so the learner only
-//! wakes this thread after each swap (a `try_send` on a channel of one) and goes on.
+//! Why a thread of its own: a sample is about 1 MB (9 objects at horizon 9). The
+//! thread keeps an image of the last published tables and re-encodes only the
+//! (object, task) tables a new generation does not share with it, then copies the
+//! image into the loaned sample; even so that copy is as long as the learner's fold
+//! of a batch, so the learner only wakes this thread after each swap (a `try_send`
+//! on a channel of one) and goes on.
 //! The thread publishes the newest generation when it wakes; generations swapped
 //! while it was writing are skipped, so under load its work is bounded by its own
 //! pace, not by the learner's. It also lets iceoryx2 deliver the current sample to
@@ -21,7 +24,7 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
 use inhand_schemas::services::{self, Ipc, ServiceSettings};
-use inhand_schemas::{PoliciesLayout, PoliciesStamp, WirePoliciesHeader, write_tables};
+use inhand_schemas::{PoliciesLayout, PoliciesStamp, TablesImage, WirePoliciesHeader};
 use std::sync::Arc;
 use std::time::Duration;
 
@@ -58,11 +61,15 @@ impl TablePublisher {
                 let opened = self.open();
                 match opened {
                     Ok((_node, publisher)) => {
-                        let mut last = 0;
-                        let mut failures = RepeatLimiter::new(Duration::from_secs(10));
-                        self.publish_newest(&publisher, &mut last, &mut failures);
+                        let mut encoder = Encoder {
+                            image: TablesImage::new(self.layout),
+                            encoded: None,
+                            published: None,
+                            failures: RepeatLimiter::new(Duration::from_secs(10)),
+                        };
+                        self.publish_newest(&publisher, &mut encoder);
                         let _ = ready_tx.send(Ok(()));
-                        self.run(&publisher, &wake_rx, last, &mut failures);
+                        self.run(&publisher, &wake_rx, &mut encoder);
                     }
                     Err(e) => {
                         let _ = ready_tx.send(Err(e));
@@ -97,40 +104,45 @@ impl TablePublisher {
         Ok((node, publisher))
     }
 
-    fn run(
-        &self,
-        publisher: &TablesPublisher,
-        wake: &Receiver<()>,
-        mut last: u64,
-        failures: &mut RepeatLimiter,
-    ) {
+    fn run(&self, publisher: &TablesPublisher, wake: &Receiver<()>, encoder: &mut Encoder) {
         loop {
             match wake.recv_timeout(CONNECT_POLL) {
                 Ok(()) | Err(RecvTimeoutError::Timeout) => {}
                 Err(RecvTimeoutError::Disconnected) => return,
             }
             let _ = publisher.update_connections();
-            self.publish_newest(publisher, &mut last, failures);
+            self.publish_newest(publisher, encoder);
         }
     }
 
-    /// Publishes the newest generation if it is not `last` already.
-    fn publish_newest(&self, publisher: &TablesPublisher, last: &mut u64, failures: &mut RepeatLimiter) {
+    /// Publishes the newest generation if it is not the last one published.
+    fn publish_newest(&self, publisher: &TablesPublisher, encoder: &mut Encoder) {
         let generation = self.shared.load_full();
-        if generation.number == *last {
+        if encoder.published == Some(generation.number) {
             return;
         }
-        match self.publish(publisher, &generation) {
-            Ok(()) => *last = generation.number,
+        match self.publish(publisher, encoder, &generation) {
+            Ok(()) => encoder.published = Some(generation.number),
             Err(error) => {
-                if let Some(repeats) = failures.allow() {
+                if let Some(repeats) = encoder.failures.allow() {
                     tracing::warn!(%error, generation = generation.number, repeats, "could not publish the policy tables");
                 }
             }
         }
     }
 
-    fn publish(&self, publisher: &TablesPublisher, generation: &Generation) -> Result<(), String> {
+    fn publish(
+        &self,
+        publisher: &TablesPublisher,
+        encoder: &mut Encoder,
+        generation: &Arc<Generation>,
+    ) -> Result<(), String> {
+        let since = encoder.encoded.as_ref().map(|encoded| &encoded.planner);
+        if encoder.image.update(&generation.planner, since).is_none() {
+            return Err("the planner does not have the layout's sizes".into());
+        }
+        // The image is this generation's now, whether or not the send below works.
+        encoder.encoded = Some(Arc::clone(generation));
         let mut sample = publisher
             .loan_slice_uninit(self.layout.words())
             .map_err(|e| format!("loan: {e:?}"))?;
@@ -140,19 +152,22 @@ impl TablePublisher {
             catalog_fingerprint: self.catalog_fingerprint,
             published_unix_ns: generation.made_unix_ns,
         };
-        let mut header = WirePoliciesHeader::default();
-        if !write_tables(
-            &generation.planner,
-            self.layout,
-            stamp,
-            &mut header,
-            sample.payload_mut(),
-        ) {
-            return Err("the planner does not have the layout's sizes".into());
+        *sample.user_header_mut() = encoder.image.header(stamp);
+        if !encoder.image.write_to(sample.payload_mut()) {
+            return Err("the sample does not have the layout's size".into());
         }
-        *sample.user_header_mut() = header;
-        // SAFETY: write_tables wrote every word of the payload (it returned true).
+        // SAFETY: write_to wrote every word of the payload (it returned true).
         let sample = unsafe { sample.assume_init() };
         sample.send().map(|_| ()).map_err(|e| format!("send: {e:?}"))
     }
+}
+
+/// The thread's own state: the image and the generation it encodes, held so that a
+/// table the next generation shares with it is known unchanged (the same allocation,
+/// [`inhand_policies::PolicySet::shares_table`]), and the generation last sent.
+struct Encoder {
+    image: TablesImage,
+    encoded: Option<Arc<Generation>>,
+    published: Option<u64>,
+    failures: RepeatLimiter,
 }

@@ -153,6 +153,31 @@ impl PolicySet {
         self.objects.get(object.index())?.get(task).map(|t| &**t)
     }
 
+    /// Whether this set and `other` hold the very same table of (object, task), one
+    /// allocation shared between clones: then it is unchanged between them (a
+    /// re-solve copies a table that a clone still shares before writing it). False
+    /// when either has no such table.
+    ///
+    /// ```
+    /// use inhand_policies::*;
+    /// let mut planner = Planner::shipped();
+    /// let before = planner.policies().clone();
+    /// let pen = planner.objects().resolve("pen").unwrap();
+    /// planner.fold_outcomes(&[Outcome { object: pen, from: grasp_id!(8), to: grasp_id!(6), success: false }]).unwrap();
+    /// let task = grasp_id!(15).index();
+    /// assert!(!planner.policies().shares_table(&before, pen, task));
+    /// assert!(planner.policies().shares_table(&before, ObjectId(4), task));
+    /// ```
+    pub fn shares_table(&self, other: &PolicySet, object: ObjectId, task: usize) -> bool {
+        fn get(set: &PolicySet, object: ObjectId, task: usize) -> Option<&Arc<ValueTable>> {
+            set.objects.get(object.index())?.get(task)
+        }
+        match (get(self, object, task), get(other, object, task)) {
+            (Some(a), Some(b)) => Arc::ptr_eq(a, b),
+            _ => false,
+        }
+    }
+
     /// The solved table of (object, task) with the lists it was solved over: what a
     /// constrained query on this object starts from ([`crate::Query::solved`]).
     pub fn solved(&self, object: ObjectId, task: usize) -> Option<Solved<'_>> {

@@ -492,6 +492,29 @@ class WireFleetResponse(ctypes.Structure):
         return "inhand.FleetResponse.v1"
 
 
+class WirePoliciesHeader(ctypes.Structure):
+    """`inhand.PoliciesHeader.v1` (80 bytes)."""
+
+    _fields_ = [
+        ("version", ctypes.c_uint32),
+        ("grasps", ctypes.c_uint32),
+        ("objects", ctypes.c_uint32),
+        ("horizon", ctypes.c_uint32),
+        ("generation", ctypes.c_uint64),
+        ("fingerprint", ctypes.c_uint64),
+        ("catalog_fingerprint", ctypes.c_uint64),
+        ("published_unix_ns", ctypes.c_uint64),
+        ("words", ctypes.c_uint64),
+        ("probabilities_at", ctypes.c_uint64),
+        ("values_at", ctypes.c_uint64),
+        ("next_at", ctypes.c_uint64),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.PoliciesHeader.v1"
+
+
 #: Every payload structure, by iceoryx2 type name.
 BY_TYPE_NAME: dict[str, type[ctypes.Structure]] = {
     "inhand.RequestHeader.v1": RequestHeader,
@@ -521,4 +544,5 @@ BY_TYPE_NAME: dict[str, type[ctypes.Structure]] = {
     "inhand.ImportsResponse.v1": WireImportsResponse,
     "inhand.FleetPeer.v1": WireFleetPeer,
     "inhand.FleetResponse.v1": WireFleetResponse,
+    "inhand.PoliciesHeader.v1": WirePoliciesHeader,
 }

@@ -29,7 +29,7 @@ use crate::rejection::{BadResponse, probability};
 use bytemuck::{Pod, Zeroable};
 use iceoryx2::prelude::ZeroCopySend;
 use inhand_policies::{
-    CatalogSize, Choices, GraspId, MAX_HORIZON, ObjectId, Plan, PlanError, PlanRequest, Planner,
+    CatalogSize, Choices, GraspId, MAX_HORIZON, ObjectId, Plan, PlanError, PlanRequest, Planner, ProbMatrix,
 };
 use std::mem::MaybeUninit;
 
@@ -165,79 +165,134 @@ impl PoliciesLayout {
     }
 }
 
-/// Writes a generation's tables into a loaned sample: the header and every word.
-/// Returns false, writing nothing, when `words` is not the layout's size or the
-/// planner has other sizes than the layout.
-///
-/// # Real-time
-/// No allocation: one pass over the planner's tables (the daemon's publisher thread,
-/// off the learner and the request thread).
-pub fn write_tables(
-    planner: &Planner,
+/// A generation's tables as a sample holds them, kept by the daemon's publisher
+/// between generations: a new generation re-encodes only the tables it does not
+/// share with the one encoded before (a fold re-solves a few tasks of one object),
+/// then the whole image is copied into the loaned sample.
+#[derive(Debug, Clone)]
+pub struct TablesImage {
     layout: PoliciesLayout,
-    stamp: PoliciesStamp,
-    header: &mut WirePoliciesHeader,
-    words: &mut [MaybeUninit<u64>],
-) -> bool {
-    let (n, m, h) = (layout.grasps, layout.objects, layout.horizon);
-    if words.len() != layout.words()
-        || planner.catalog_size() != layout.size()
-        || planner.policies().horizon() != h
-    {
-        return false;
-    }
-    let model = planner.model();
-    let (probabilities, rest) = words.split_at_mut(layout.values_at());
-    let (values, next) = rest.split_at_mut(layout.cells());
-    for object in 0..m {
-        let row = model.matrix(ObjectId(object as u8)).unwrap_or(&[]);
-        let at = object * n * n;
-        for (i, slot) in probabilities[at..at + n * n].iter_mut().enumerate() {
-            slot.write(row.get(i).copied().unwrap_or(0.0).to_bits());
+    words: Vec<u64>,
+}
+
+impl TablesImage {
+    /// An image of `layout`'s size, every table still to be written (allocates;
+    /// set-up only).
+    pub fn new(layout: PoliciesLayout) -> TablesImage {
+        TablesImage {
+            layout,
+            words: vec![0; layout.words()],
         }
     }
-    // The next grasps, four to a word in memory order.
-    let mut packed = [0u8; 8];
-    let mut filled = 0;
-    let mut word = 0;
-    for object in 0..m {
-        for task in 0..n {
-            let table = planner.policies().table(ObjectId(object as u8), task);
-            for steps in 0..=h {
-                let at = layout.cell(object, task, steps, 0);
-                let (v, c) = table.map_or((&[][..], &[][..]), |t| (t.values_at(steps), t.choices_at(steps)));
-                for state in 0..n {
-                    values[at + state].write(v.get(state).copied().unwrap_or(0.0).to_bits());
-                    let choice = c.get(state).copied().unwrap_or(u16::MAX);
-                    let id = if usize::from(choice) < n { choice + 1 } else { 0 };
-                    packed[filled * 2..filled * 2 + 2].copy_from_slice(&id.to_ne_bytes());
-                    filled += 1;
-                    if filled == 4 {
-                        next[word].write(u64::from_ne_bytes(packed));
-                        (word, filled, packed) = (word + 1, 0, [0; 8]);
+
+    /// Encodes `planner`'s tables. `since` is the planner of the last update (still
+    /// alive, so a table it shares with `planner` is the same allocation, unchanged):
+    /// only the tables it does not share are written, and every probability. `None`
+    /// writes everything. Returns how many (object, task) tables were written, or
+    /// `None`, writing nothing, when the planner's sizes are not the layout's.
+    ///
+    /// # Real-time
+    /// No allocation: a pass over the tables that changed and the probabilities.
+    ///
+    /// ```
+    /// use inhand_policies::*;
+    /// use inhand_schemas::{PoliciesLayout, TablesImage};
+    /// let mut planner = Planner::shipped();
+    /// let layout = PoliciesLayout::new(planner.catalog_size(), planner.horizon()).unwrap();
+    /// let mut image = TablesImage::new(layout);
+    /// assert_eq!(image.update(&planner, None), Some(9 * 33));
+    /// let before = planner.clone();
+    /// let pen = planner.objects().resolve("pen").unwrap();
+    /// planner.fold_outcomes(&[Outcome { object: pen, from: grasp_id!(8), to: grasp_id!(6), success: false }]).unwrap();
+    /// let written = image.update(&planner, Some(&before)).unwrap();
+    /// assert!(written > 0 && written < 33);
+    /// ```
+    pub fn update(&mut self, planner: &Planner, since: Option<&Planner>) -> Option<usize> {
+        let layout = self.layout;
+        let (n, m, h) = (layout.grasps, layout.objects, layout.horizon);
+        if planner.catalog_size() != layout.size() || planner.policies().horizon() != h {
+            return None;
+        }
+        let since = since.filter(|s| s.catalog_size() == layout.size() && s.policies().horizon() == h);
+        let (probabilities, rest) = self.words.split_at_mut(layout.values_at());
+        let (values, next) = rest.split_at_mut(layout.cells());
+        let probabilities: &mut [f64] = bytemuck::cast_slice_mut(probabilities);
+        let values: &mut [f64] = bytemuck::cast_slice_mut(values);
+        let next: &mut [u16] = &mut bytemuck::cast_slice_mut(next)[..layout.cells()];
+        for object in 0..m {
+            let at = object * n * n;
+            let row = planner.model().matrix(ObjectId(object as u8));
+            match row {
+                Some(row) if row.len() == n * n => probabilities[at..at + n * n].copy_from_slice(row),
+                _ => probabilities[at..at + n * n].fill(0.0),
+            }
+        }
+        let mut written = 0;
+        for object in 0..m {
+            let id = ObjectId(object as u8);
+            for task in 0..n {
+                if since.is_some_and(|s| planner.policies().shares_table(s.policies(), id, task)) {
+                    continue;
+                }
+                written += 1;
+                let table = planner.policies().table(id, task);
+                for steps in 0..=h {
+                    let at = layout.cell(object, task, steps, 0);
+                    let (v, c) =
+                        table.map_or((&[][..], &[][..]), |t| (t.values_at(steps), t.choices_at(steps)));
+                    if v.len() == n && c.len() == n {
+                        values[at..at + n].copy_from_slice(v);
+                        for (slot, &choice) in next[at..at + n].iter_mut().zip(c) {
+                            // Grasp ids on the wire; u16::MAX (none) and anything else
+                            // out of range become 0.
+                            *slot = if usize::from(choice) < n { choice + 1 } else { 0 };
+                        }
+                    } else {
+                        values[at..at + n].fill(0.0);
+                        next[at..at + n].fill(0);
                     }
                 }
             }
         }
+        Some(written)
     }
-    if filled > 0 {
-        next[word].write(u64::from_ne_bytes(packed));
+
+    /// The header of a sample of this image.
+    pub fn header(&self, stamp: PoliciesStamp) -> WirePoliciesHeader {
+        let layout = self.layout;
+        WirePoliciesHeader {
+            version: SCHEMA_VERSION,
+            grasps: layout.grasps as u32,
+            objects: layout.objects as u32,
+            horizon: layout.horizon as u32,
+            generation: stamp.generation,
+            fingerprint: stamp.fingerprint,
+            catalog_fingerprint: stamp.catalog_fingerprint,
+            published_unix_ns: stamp.published_unix_ns,
+            words: layout.words() as u64,
+            probabilities_at: 0,
+            values_at: layout.values_at() as u64,
+            next_at: layout.next_at() as u64,
+        }
     }
-    *header = WirePoliciesHeader {
-        version: SCHEMA_VERSION,
-        grasps: n as u32,
-        objects: m as u32,
-        horizon: h as u32,
-        generation: stamp.generation,
-        fingerprint: stamp.fingerprint,
-        catalog_fingerprint: stamp.catalog_fingerprint,
-        published_unix_ns: stamp.published_unix_ns,
-        words: layout.words() as u64,
-        probabilities_at: 0,
-        values_at: layout.values_at() as u64,
-        next_at: layout.next_at() as u64,
-    };
-    true
+
+    /// Copies the image into a loaned sample's words; false, writing nothing, when
+    /// the sizes differ. After true, every word is written.
+    ///
+    /// # Real-time
+    /// No allocation: one copy.
+    pub fn write_to(&self, words: &mut [MaybeUninit<u64>]) -> bool {
+        if words.len() != self.words.len() {
+            return false;
+        }
+        words.write_copy_of_slice(&self.words);
+        true
+    }
+
+    /// The image's words, as a sample holds them.
+    pub fn words(&self) -> &[u64] {
+        &self.words
+    }
 }
 
 /// What a sample says about the generation its tables are of.
@@ -379,6 +434,16 @@ impl<'a> PolicyTables<'a> {
         let n = self.layout.grasps;
         let at = (object.index() * n + from.index()) * n + to.index();
         self.probabilities.get(at).copied().unwrap_or(0.0)
+    }
+
+    /// The object's success probabilities as the core's solver takes them: what a
+    /// client solves a constrained query over in process
+    /// ([`inhand_policies::plan_constrained`]), answering what the daemon would for
+    /// this generation. `None` for an object outside the catalog.
+    pub fn matrix(&self, object: ObjectId) -> Option<ProbMatrix<'a>> {
+        let n = self.layout.grasps;
+        let at = object.index().checked_mul(n * n)?;
+        ProbMatrix::new(n, self.probabilities.get(at..at + n * n)?)
     }
 
     /// The arrays as they lie in the sample (see the module's table for indexing).

@@ -19,6 +19,7 @@ fn payload_sizes_are_the_contracts() {
         ("WireRanked", size_of::<WireRanked>(), 464),
         ("RankResponse", size_of::<WireRankResponse>(), 29736),
         ("ClassifyRequest", size_of::<WireClassifyRequest>(), 32),
+        ("PoliciesHeader", size_of::<WirePoliciesHeader>(), 80),
         ("ClassifyResponse", size_of::<WireClassifyResponse>(), 168),
         ("OutcomeRequest", size_of::<WireOutcomeRequest>(), 32),
         ("OutcomeResponse", size_of::<WireOutcomeResponse>(), 40),

@@ -292,6 +292,20 @@ fn layouts() -> Vec<Layout> {
             total,
             peers
         }),
+        layout!(WirePoliciesHeader {
+            version,
+            grasps,
+            objects,
+            horizon,
+            generation,
+            fingerprint,
+            catalog_fingerprint,
+            published_unix_ns,
+            words,
+            probabilities_at,
+            values_at,
+            next_at
+        }),
     ]
 }
 

@@ -162,6 +162,39 @@ fn the_view_plans_what_the_plan_service_answers_before_and_after_learning() {
         client.stats().unwrap().value.model_fingerprint
     );
     assert_view_matches_service(&mut client, &mut view, generation);
+
+    // What the tables cannot answer, a client solves in process over the shared
+    // probabilities: the daemon's replan, bit for bit.
+    let mut scratch = core.scratch();
+    let excluded = [(grasp(6), grasp(22)), (grasp(8), grasp(6))];
+    let avoided = [grasp(2)];
+    for m in 0..9u8 {
+        for (from, to) in [(8, 15), (9, 8), (24, 16), (1, 33)] {
+            let request = inhand_policies::PlanRequest {
+                excluded: &excluded,
+                avoided: &avoided,
+                ..inhand_policies::PlanRequest::new(ObjectId(m), grasp(from), grasp(to))
+            };
+            let served = client.plan(&request).unwrap().value;
+            let wire = |e: &[(GraspId, GraspId)]| {
+                e.iter()
+                    .map(|(a, b)| (a.index() as u16, b.index() as u16))
+                    .collect::<Vec<_>>()
+            };
+            let avoided: Vec<u16> = avoided.iter().map(|g| g.index() as u16).collect();
+            let query = inhand_policies::Query {
+                matrix: view.tables().matrix(ObjectId(m)).unwrap(),
+                from: grasp(from).index(),
+                to: grasp(to).index(),
+                horizon: core.horizon(),
+                excluded: &wire(&excluded),
+                avoided: &avoided,
+                solved: None,
+            };
+            let solved = inhand_policies::plan_constrained(&query, &mut scratch).unwrap();
+            assert_eq!(served, solved, "object {m}, {from} -> {to} with constraints");
+        }
+    }
 }
 
 #[test]
