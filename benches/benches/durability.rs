@@ -2,10 +2,13 @@
 //! commit, for both durability modes. Not a test: it reports, it does not assert.
 //!
 //! `cargo bench -p inhand-benches --bench durability [-- --clients 8 --seconds 3]`
-//! (`--mode adaptive|event`, `--durability fsync|os`: only those)
+//! (`--mode adaptive|event`, `--durability fsync|os`, `--tables on|off`: only those)
 //!
 //! Each durability mode runs against the daemon in two serving modes: `adaptive`
-//! (its default) and `event` (the one that never spins, which this bench used before).
+//! (its default) and `event` (the one that never spins, which this bench used before),
+//! each with the policy tables published (`serving.policy_tables`, the default) and
+//! without, one after the other, so that what publishing every generation's tables
+//! costs the learner shows as a ratio within one run.
 //!
 //! The daemon runs in this process (`inhand_daemon::run` with its shutdown trigger);
 //! clients are threads talking to it over shared memory, each waiting for every
@@ -21,12 +24,13 @@ fn arg(name: &str, default: u64) -> u64 {
     text_arg(name).and_then(|v| v.parse().ok()).unwrap_or(default)
 }
 
-fn run(mode: &str, durability: &str, clients: u64, seconds: u64) {
+fn run(mode: &str, durability: &str, tables: &str, clients: u64, seconds: u64) {
     let dir = tempfile::tempdir().expect("a temporary directory");
-    let prefix = format!("inhand-bench-{}-{mode}-{durability}", std::process::id());
+    let prefix = format!("inhand-bench-{}-{mode}-{durability}-{tables}", std::process::id());
     let config = DaemonConfig::from_toml(&format!(
-        "service_prefix = \"{prefix}\"\nstate_dir = \"{}\"\n[serving]\nmode = \"{mode}\"\n[storage]\ndurability = \"{durability}\"\n",
-        dir.path().join("state").display()
+        "service_prefix = \"{prefix}\"\nstate_dir = \"{}\"\n[serving]\nmode = \"{mode}\"\npolicy_tables = {}\n[storage]\ndurability = \"{durability}\"\n",
+        dir.path().join("state").display(),
+        tables == "on",
     ))
     .expect("a valid configuration");
     let shutdown = Shutdown::new();
@@ -98,7 +102,7 @@ fn run(mode: &str, durability: &str, clients: u64, seconds: u64) {
     shutdown.trigger();
     let summary = daemon.join().expect("the daemon thread");
     println!(
-        "mode={mode:<8} durability={durability:<5} clients={clients} events={:>7} events/s={:>9.0} ack p50={:>6} us p90={:>6} us p99={:>6} us p99.9={:>6} us max={:>7} us (generations {})",
+        "mode={mode:<8} durability={durability:<5} tables={tables:<3} clients={clients} events={:>7} events/s={:>9.0} ack p50={:>6} us p90={:>6} us p99={:>6} us p99.9={:>6} us max={:>7} us, learner {:>6.1} us per batch of {:.1}",
         all.len(),
         all.len() as f64 / elapsed,
         all.value_at_quantile(0.5),
@@ -106,7 +110,8 @@ fn run(mode: &str, durability: &str, clients: u64, seconds: u64) {
         all.value_at_quantile(0.99),
         all.value_at_quantile(0.999),
         all.max(),
-        summary.generation - 1,
+        summary.learner_busy_ns as f64 / 1e3 / summary.learner_batches.max(1) as f64,
+        summary.events_folded as f64 / summary.learner_batches.max(1) as f64,
     );
 }
 
@@ -125,13 +130,17 @@ fn main() {
     // `--mode adaptive|event` and `--durability fsync|os` run one of the four (to profile it).
     let modes = text_arg("--mode");
     let durabilities = text_arg("--durability");
+    let tables = text_arg("--tables");
     println!("acknowledged outcome events with group commit, {clients} clients, {seconds} s per mode");
     for mode in ["adaptive", "event"] {
         for durability in ["fsync", "os"] {
-            if modes.as_deref().is_none_or(|m| m == mode)
-                && durabilities.as_deref().is_none_or(|d| d == durability)
-            {
-                run(mode, durability, clients, seconds);
+            for published in ["on", "off"] {
+                if modes.as_deref().is_none_or(|m| m == mode)
+                    && durabilities.as_deref().is_none_or(|d| d == durability)
+                    && tables.as_deref().is_none_or(|t| t == published)
+                {
+                    run(mode, durability, published, clients, seconds);
+                }
             }
         }
     }

@@ -32,6 +32,10 @@ pub struct RunSummary {
     pub events_folded: u64,
     /// The last generation.
     pub generation: u64,
+    /// Batches the learner committed.
+    pub learner_batches: u64,
+    /// The learner's time on them, ns: from a batch gathered to its acknowledgements.
+    pub learner_busy_ns: u64,
 }
 
 /// Runs the daemon until `shutdown` is triggered: builds the planner and every
@@ -87,6 +91,7 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
         &Default::default(),
     )));
     let folded = Arc::new(AtomicU64::new(0));
+    let learner_time = Arc::new(crate::learner::LearnerTime::default());
     let last_seq = Arc::new(AtomicU64::new(ledger.last_seq));
     let (event_tx, event_rx) = crossbeam_channel::bounded::<Event>(config.queue_capacity);
     let pending_capacity = config.services.max_clients * config.services.max_active_requests_per_client;
@@ -127,6 +132,7 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
     let learner = Learner {
         shared: shared.clone(),
         folded: folded.clone(),
+        time: learner_time.clone(),
         max_batch: config.max_batch,
         log,
         ledger,
@@ -199,6 +205,8 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
         errors,
         events_folded: serving.sources.folded.load(Ordering::Relaxed),
         generation: serving.shared.load().number,
+        learner_batches: learner_time.batches.load(Ordering::Relaxed),
+        learner_busy_ns: learner_time.busy_ns.load(Ordering::Relaxed),
     };
     tracing::info!(?summary, "stopped");
     Ok(summary)

@@ -33,6 +33,8 @@ pub struct Learner {
     pub shared: Arc<ArcSwap<Generation>>,
     /// Events folded so far.
     pub folded: Arc<AtomicU64>,
+    /// The learner's own time over the committed batches.
+    pub time: Arc<LearnerTime>,
     /// Most events per batch.
     pub max_batch: usize,
     /// The log.
@@ -59,6 +61,17 @@ pub struct Learner {
     /// Wakes the policy-table publisher after each new generation (`None`: tables
     /// not published).
     pub tables: Option<Sender<()>>,
+}
+
+/// The batches the learner committed and the time it spent on them, from the batch
+/// gathered to its acknowledgements sent: what a publish of the policy tables on
+/// another thread must not slow by more than 10% (`cargo bench --bench durability`).
+#[derive(Debug, Default)]
+pub struct LearnerTime {
+    /// Batches committed.
+    pub batches: AtomicU64,
+    /// Their time, ns.
+    pub busy_ns: AtomicU64,
 }
 
 /// What the learner publishes generations with: the planner it folds into, the
@@ -179,6 +192,7 @@ impl Learner {
                     }
                 }
             }
+            let began = std::time::Instant::now();
             records.clear();
             records.extend(batch.iter().enumerate().map(|(i, e)| {
                 let seq = self.ledger.last_seq + 1 + i as u64;
@@ -248,6 +262,10 @@ impl Learner {
                 });
             }
             wake();
+            self.time.batches.fetch_add(1, Ordering::Relaxed);
+            self.time
+                .busy_ns
+                .fetch_add(began.elapsed().as_nanos() as u64, Ordering::Relaxed);
             concurrent = !events.is_empty();
             expected = batch.len() + events.len();
             // Off the way to the acknowledgements, and only once the learner is idle
@@ -427,6 +445,7 @@ mod tests {
         let learner = Learner {
             shared: shared.clone(),
             folded: Arc::default(),
+            time: Arc::default(),
             max_batch: 16,
             log: LogWriter::open(dir.path(), 1, Durability::Fsync).unwrap(),
             ledger,

@@ -9,8 +9,13 @@
 //! of a batch, so the learner only wakes this thread after each swap (a `try_send`
 //! on a channel of one) and goes on.
 //! The thread publishes the newest generation when it wakes; generations swapped
-//! while it was writing are skipped, so under load its work is bounded by its own
-//! pace, not by the learner's. It also lets iceoryx2 deliver the current sample to
+//! while it was writing are skipped. On a machine of few cores that alone would let
+//! it take a core's time from the learner under a stream of outcomes, so it also
+//! keeps its duty cycle at most 1 in [`DUTY`]: after a publish that took `t` it
+//! publishes again no sooner than `DUTY * t` after that publish began. An outcome
+//! after a quiet spell is published at once; under load a controller sees the
+//! newest generation at most about `DUTY` publishes' time (0.4-0.8 ms here) late.
+//! It also lets iceoryx2 deliver the current sample to
 //! subscribers that connected since (iceoryx2 hands a late subscriber its history
 //! only when the publisher updates its connections), at most [`CONNECT_POLL`] late.
 //! Dropping the last sender (the learner's, when it ends) ends the thread.
@@ -26,13 +31,16 @@ use iceoryx2::prelude::*;
 use inhand_schemas::services::{self, Ipc, ServiceSettings};
 use inhand_schemas::{PoliciesLayout, PoliciesStamp, TablesImage, WirePoliciesHeader};
 use std::sync::Arc;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 /// The publisher port of `P/policies`.
 type TablesPublisher = Publisher<Ipc, [u64], WirePoliciesHeader>;
 
 /// How often the thread lets a newly connected subscriber have the current sample.
 pub const CONNECT_POLL: Duration = Duration::from_millis(5);
+
+/// The thread publishes at most one `DUTY`th of the time (see the module doc).
+pub const DUTY: u32 = 10;
 
 /// What the publisher thread needs.
 pub struct TablePublisher {
@@ -105,21 +113,34 @@ impl TablePublisher {
     }
 
     fn run(&self, publisher: &TablesPublisher, wake: &Receiver<()>, encoder: &mut Encoder) {
+        // No publish before this (the duty cycle): a wake before it waits for it.
+        let mut not_before = Instant::now();
         loop {
-            match wake.recv_timeout(CONNECT_POLL) {
+            let holdoff = not_before.saturating_duration_since(Instant::now());
+            let timeout = if holdoff.is_zero() {
+                CONNECT_POLL
+            } else {
+                holdoff.min(CONNECT_POLL)
+            };
+            match wake.recv_timeout(timeout) {
                 Ok(()) | Err(RecvTimeoutError::Timeout) => {}
                 Err(RecvTimeoutError::Disconnected) => return,
             }
             let _ = publisher.update_connections();
-            self.publish_newest(publisher, encoder);
+            let began = Instant::now();
+            if began >= not_before && self.publish_newest(publisher, encoder) {
+                // At most CONNECT_POLL: a publish the scheduler stretched is no measure.
+                not_before = began + (began.elapsed() * DUTY).min(CONNECT_POLL);
+            }
         }
     }
 
-    /// Publishes the newest generation if it is not the last one published.
-    fn publish_newest(&self, publisher: &TablesPublisher, encoder: &mut Encoder) {
+    /// Publishes the newest generation if it is not the last one published; returns
+    /// whether it tried.
+    fn publish_newest(&self, publisher: &TablesPublisher, encoder: &mut Encoder) -> bool {
         let generation = self.shared.load_full();
         if encoder.published == Some(generation.number) {
-            return;
+            return false;
         }
         match self.publish(publisher, encoder, &generation) {
             Ok(()) => encoder.published = Some(generation.number),
@@ -129,6 +150,7 @@ impl TablePublisher {
                 }
             }
         }
+        true
     }
 
     fn publish(

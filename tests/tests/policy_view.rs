@@ -198,6 +198,35 @@ fn the_view_plans_what_the_plan_service_answers_before_and_after_learning() {
 }
 
 #[test]
+fn after_a_burst_of_outcomes_the_view_holds_the_last_generation() {
+    // Reports faster than the publisher's duty cycle lets it publish each
+    // generation: the ones in between may be skipped, the last one never is.
+    let daemon = Daemon::start("view-burst", "spin", "");
+    let mut client = Client::connect(&daemon.prefix).unwrap();
+    let mut view = client.policies().unwrap();
+    let core = Planner::shipped();
+    let can = core.objects().resolve("can").unwrap();
+    let mut generation = 1;
+    for k in 0..300u64 {
+        let outcome = Outcome {
+            object: can,
+            from: grasp(9),
+            to: grasp(8),
+            success: k % 4 == 0,
+        };
+        generation = client.report(outcome).unwrap().generation;
+        let _ = view.plan(can, grasp(9), grasp(8)).unwrap();
+    }
+    assert_eq!(generation, 301);
+    wait_for(&mut view, generation);
+    assert_eq!(
+        view.header().fingerprint,
+        client.stats().unwrap().value.model_fingerprint
+    );
+    assert_view_matches_service(&mut client, &mut view, generation);
+}
+
+#[test]
 fn the_view_refuses_what_the_plan_service_refuses_in_the_same_words() {
     let daemon = Daemon::start("view-refusals", "spin", "");
     let mut client = Client::connect(&daemon.prefix).unwrap();
