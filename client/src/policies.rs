@@ -4,11 +4,14 @@
 use crate::client::{Answer, DEFAULT_TIMEOUT};
 use crate::error::{CallError, ConnectError};
 use iceoryx2::node::Node;
+use iceoryx2::port::reader::{EntryHandle, Reader};
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::sample::Sample;
 use inhand_policies::{GraspId, ObjectId, Plan};
 use inhand_schemas::services::{self, Ipc, ServiceOpenError};
-use inhand_schemas::{PlanLookupError, PoliciesLayout, PolicyTables, Refusal, WirePoliciesHeader};
+use inhand_schemas::{
+    POLICIES_GENERATION_KEY, PlanLookupError, PoliciesLayout, PolicyTables, Refusal, WirePoliciesHeader,
+};
 use std::time::{Duration, Instant};
 
 type TablesSample = Sample<Ipc, [u64], WirePoliciesHeader>;
@@ -22,8 +25,10 @@ type TablesSample = Sample<Ipc, [u64], WirePoliciesHeader>;
 ///
 /// The view holds one sample, the tables of one generation: the daemon never writes
 /// a sample it has sent, so what the view reads cannot change under it.
-/// [`Policies::plan`] first takes a newer generation if one was published (a check
-/// of the subscriber's queue); [`Policies::plan_held`] reads the held one only.
+/// [`Policies::plan`] first takes a newer generation if one was published (one read
+/// of the newest generation's number, which the daemon writes to the blackboard
+/// `P/policies-generation` after each sample); [`Policies::plan_held`] reads the
+/// held one only.
 ///
 /// Memory: the view maps the daemon's sample pool (its size is in the README,
 /// "Plans in shared memory"); what it reads of it is resident, at most one sample
@@ -40,6 +45,9 @@ type TablesSample = Sample<Ipc, [u64], WirePoliciesHeader>;
 /// ```
 pub struct Policies {
     prefix: String,
+    // The newest generation's number, which the daemon writes after each send.
+    newest: EntryHandle<Ipc, u64, u64>,
+    _reader: Reader<Ipc, u64>,
     subscriber: Subscriber<Ipc, [u64], WirePoliciesHeader>,
     sample: TablesSample,
     layout: PoliciesLayout,
@@ -111,8 +119,25 @@ impl Policies {
                 what: e.0,
             }
         })?;
+        // The daemon made it before it sent the first sample.
+        let reader = services::open_policies_generation(&node, prefix)
+            .map_err(opened)?
+            .reader_builder()
+            .create()
+            .map_err(|_| {
+                ConnectError::Transport("no reader port for the policy tables' generation (all in use?)")
+            })?;
+        let newest =
+            reader
+                .entry::<u64>(&POLICIES_GENERATION_KEY)
+                .map_err(|_| ConnectError::Incompatible {
+                    prefix: prefix.into(),
+                    what: "the policy tables' generation blackboard has no entry 0 of u64",
+                })?;
         Ok(Policies {
             prefix: prefix.into(),
+            newest,
+            _reader: reader,
             subscriber,
             sample,
             layout,
@@ -125,9 +150,19 @@ impl Policies {
     /// one kept.
     ///
     /// # Real-time
-    /// No allocation or lock of ours: a check of the subscriber's queue, and once
-    /// per new sample a check of its header.
+    /// No allocation or lock: one read of the newest generation's number in shared
+    /// memory; only when it is not the held one, a look at the subscriber's queue and
+    /// a check of the new sample's header.
+    #[inline]
     pub fn refresh(&mut self) -> Result<bool, CallError> {
+        if *self.newest.get() == self.generation() {
+            return Ok(false);
+        }
+        self.take_newest()
+    }
+
+    #[cold]
+    fn take_newest(&mut self) -> Result<bool, CallError> {
         let mut taken = false;
         loop {
             match self.subscriber.receive() {
@@ -148,8 +183,9 @@ impl Policies {
     /// refused with the planner's error, as the plan service refuses them.
     ///
     /// # Real-time
-    /// No allocation, no request, no copy of the tables: a queue check and at most
-    /// `horizon` steps over the sample.
+    /// No allocation, no request, no copy of the tables: a read of the newest
+    /// generation's number and at most `horizon` steps over the sample.
+    #[inline]
     pub fn plan(&mut self, object: ObjectId, from: GraspId, to: GraspId) -> Result<Answer<Plan>, CallError> {
         self.refresh()?;
         self.plan_held(object, from, to)
@@ -159,6 +195,7 @@ impl Policies {
     ///
     /// # Real-time
     /// No allocation: at most `horizon` steps over the sample.
+    #[inline]
     pub fn plan_held(&self, object: ObjectId, from: GraspId, to: GraspId) -> Result<Answer<Plan>, CallError> {
         let tables = self.tables();
         match tables.plan(object, from, to) {
@@ -172,11 +209,13 @@ impl Policies {
     }
 
     /// The held tables: values, next grasps and probabilities, read in place.
+    #[inline]
     pub fn tables(&self) -> PolicyTables<'_> {
         PolicyTables::checked(self.layout, self.sample.user_header(), self.sample.payload())
     }
 
     /// The generation of the held tables.
+    #[inline]
     pub fn generation(&self) -> u64 {
         self.sample.user_header().generation
     }

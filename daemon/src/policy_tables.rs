@@ -11,13 +11,16 @@
 //! The thread publishes the newest generation when it wakes; generations swapped
 //! while it was writing are skipped. On a machine of few cores that alone would let
 //! it take a core's time from the learner under a stream of outcomes, so it also
-//! keeps its duty cycle at most 1 in [`DUTY`]: after a publish that took `t` it
-//! publishes again no sooner than `DUTY * t` after that publish began. An outcome
-//! after a quiet spell is published at once; under load a controller sees the
-//! newest generation at most about `DUTY` publishes' time (0.4-0.8 ms here) late.
+//! keeps its duty cycle at most 1 in [`DUTY`] over time, allowing bursts of up to
+//! [`BURST`] of publishing (a token bucket of publish time). Generations that come
+//! at most every few hundred microseconds are each published at once; under a
+//! sustained stream a controller sees the newest generation at most about `DUTY`
+//! publishes' time (0.4-1 ms here) late.
 //! It also lets iceoryx2 deliver the current sample to
 //! subscribers that connected since (iceoryx2 hands a late subscriber its history
 //! only when the publisher updates its connections), at most [`CONNECT_POLL`] late.
+//! After each send it writes the generation's number to `P/policies-generation`, a
+//! blackboard, where a view checks for new tables with one read.
 //! Dropping the last sender (the learner's, when it ends) ends the thread.
 
 use crate::error::{DaemonError, transport};
@@ -27,9 +30,12 @@ use arc_swap::ArcSwap;
 use crossbeam_channel::{Receiver, RecvTimeoutError, Sender};
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::update_connections::UpdateConnections;
+use iceoryx2::port::writer::{EntryHandleMut, Writer};
 use iceoryx2::prelude::*;
 use inhand_schemas::services::{self, Ipc, ServiceSettings};
-use inhand_schemas::{PoliciesLayout, PoliciesStamp, TablesImage, WirePoliciesHeader};
+use inhand_schemas::{
+    POLICIES_GENERATION_KEY, PoliciesLayout, PoliciesStamp, TablesImage, WirePoliciesHeader,
+};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -41,6 +47,46 @@ pub const CONNECT_POLL: Duration = Duration::from_millis(5);
 
 /// The thread publishes at most one `DUTY`th of the time (see the module doc).
 pub const DUTY: u32 = 10;
+
+/// The publish time the thread may spend at once before the duty cycle holds it off.
+pub const BURST: Duration = Duration::from_millis(1);
+
+/// A token bucket of publish time: it fills at one [`DUTY`]th of the time passed,
+/// up to [`BURST`], and each publish spends what it took. Publishing waits while it
+/// is empty.
+#[derive(Debug, Clone, Copy)]
+struct DutyCycle {
+    /// Publish time allowed, ns (negative: owed).
+    credit_ns: i64,
+    filled_at: Instant,
+}
+
+impl DutyCycle {
+    fn new(now: Instant) -> DutyCycle {
+        DutyCycle {
+            credit_ns: BURST.as_nanos() as i64,
+            filled_at: now,
+        }
+    }
+
+    /// How long to wait before the next publish (zero: publish now).
+    fn wait(&mut self, now: Instant) -> Duration {
+        let passed = now.saturating_duration_since(self.filled_at).as_nanos() as i64;
+        self.credit_ns = (self.credit_ns + passed / i64::from(DUTY)).min(BURST.as_nanos() as i64);
+        self.filled_at = now;
+        if self.credit_ns > 0 {
+            Duration::ZERO
+        } else {
+            Duration::from_nanos((1 - self.credit_ns) as u64 * u64::from(DUTY))
+        }
+    }
+
+    /// A publish took `took` (at most [`CONNECT_POLL`] counted: a publish the
+    /// scheduler stretched is no measure of the work).
+    fn spend(&mut self, took: Duration) {
+        self.credit_ns -= took.min(CONNECT_POLL).as_nanos() as i64;
+    }
+}
 
 /// What the publisher thread needs.
 pub struct TablePublisher {
@@ -68,16 +114,16 @@ impl TablePublisher {
             .spawn(move || {
                 let opened = self.open();
                 match opened {
-                    Ok((_node, publisher)) => {
+                    Ok(ports) => {
                         let mut encoder = Encoder {
                             image: TablesImage::new(self.layout),
                             encoded: None,
                             published: None,
                             failures: RepeatLimiter::new(Duration::from_secs(10)),
                         };
-                        self.publish_newest(&publisher, &mut encoder);
+                        self.publish_newest(&ports, &mut encoder);
                         let _ = ready_tx.send(Ok(()));
-                        self.run(&publisher, &wake_rx, &mut encoder);
+                        self.run(&ports, &wake_rx, &mut encoder);
                     }
                     Err(e) => {
                         let _ = ready_tx.send(Err(e));
@@ -98,7 +144,7 @@ impl TablePublisher {
         }
     }
 
-    fn open(&self) -> Result<(Node<Ipc>, TablesPublisher), DaemonError> {
+    fn open(&self) -> Result<Ports, DaemonError> {
         let failed = |what: &'static str| move |detail: String| DaemonError::Transport { what, detail };
         let node = services::create_node(&format!("inhandd-{}-tables", std::process::id()))
             .map_err(|e| failed("policy-table node")(e.to_string()))?;
@@ -109,14 +155,26 @@ impl TablePublisher {
             .max_loaned_samples(1)
             .create()
             .map_err(|e| failed("policies publisher")(format!("{e:?}")))?;
-        Ok((node, publisher))
+        let writer = services::policies_generation_service(&node, &self.prefix, self.settings)
+            .map_err(|e| failed("policies-generation")(e.to_string()))?
+            .writer_builder()
+            .create()
+            .map_err(|e| failed("policies-generation writer")(format!("{e:?}")))?;
+        let newest = writer
+            .entry::<u64>(&POLICIES_GENERATION_KEY)
+            .map_err(|e| failed("policies-generation entry")(format!("{e:?}")))?;
+        Ok(Ports {
+            publisher,
+            newest,
+            _writer: writer,
+            _node: node,
+        })
     }
 
-    fn run(&self, publisher: &TablesPublisher, wake: &Receiver<()>, encoder: &mut Encoder) {
-        // No publish before this (the duty cycle): a wake before it waits for it.
-        let mut not_before = Instant::now();
+    fn run(&self, ports: &Ports, wake: &Receiver<()>, encoder: &mut Encoder) {
+        let mut duty = DutyCycle::new(Instant::now());
         loop {
-            let holdoff = not_before.saturating_duration_since(Instant::now());
+            let holdoff = duty.wait(Instant::now());
             let timeout = if holdoff.is_zero() {
                 CONNECT_POLL
             } else {
@@ -126,24 +184,27 @@ impl TablePublisher {
                 Ok(()) | Err(RecvTimeoutError::Timeout) => {}
                 Err(RecvTimeoutError::Disconnected) => return,
             }
-            let _ = publisher.update_connections();
+            let _ = ports.publisher.update_connections();
             let began = Instant::now();
-            if began >= not_before && self.publish_newest(publisher, encoder) {
-                // At most CONNECT_POLL: a publish the scheduler stretched is no measure.
-                not_before = began + (began.elapsed() * DUTY).min(CONNECT_POLL);
+            if duty.wait(began).is_zero() && self.publish_newest(ports, encoder) {
+                duty.spend(began.elapsed());
             }
         }
     }
 
     /// Publishes the newest generation if it is not the last one published; returns
     /// whether it tried.
-    fn publish_newest(&self, publisher: &TablesPublisher, encoder: &mut Encoder) -> bool {
+    fn publish_newest(&self, ports: &Ports, encoder: &mut Encoder) -> bool {
         let generation = self.shared.load_full();
         if encoder.published == Some(generation.number) {
             return false;
         }
-        match self.publish(publisher, encoder, &generation) {
-            Ok(()) => encoder.published = Some(generation.number),
+        match self.publish(&ports.publisher, encoder, &generation) {
+            Ok(()) => {
+                // After the send: a view that reads this number finds the sample.
+                ports.newest.update_with_copy(generation.number);
+                encoder.published = Some(generation.number);
+            }
             Err(error) => {
                 if let Some(repeats) = encoder.failures.allow() {
                     tracing::warn!(%error, generation = generation.number, repeats, "could not publish the policy tables");
@@ -182,6 +243,64 @@ impl TablePublisher {
         let sample = unsafe { sample.assume_init() };
         sample.send().map(|_| ()).map_err(|e| format!("send: {e:?}"))
     }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_duty_cycle_allows_a_burst_then_one_tenth_of_the_time() {
+        let start = Instant::now();
+        let mut duty = DutyCycle::new(start);
+        let publish = Duration::from_micros(100);
+        // A burst of about BURST / publish back-to-back publishes goes at once (the
+        // bucket fills a little meanwhile).
+        let mut now = start;
+        let mut burst = 0;
+        while duty.wait(now).is_zero() && burst < 100 {
+            duty.spend(publish);
+            now += publish;
+            burst += 1;
+        }
+        assert!((10..=12).contains(&burst), "{burst}");
+        // Then it waits at most DUTY times what it owes, and over a long stream
+        // publishes one DUTYth of the time.
+        let wait = duty.wait(now);
+        assert!(wait > Duration::ZERO && wait <= publish * DUTY, "{wait:?}");
+        let (mut busy, began) = (Duration::ZERO, now);
+        for _ in 0..1_000 {
+            now += duty.wait(now);
+            assert_eq!(duty.wait(now), Duration::ZERO);
+            duty.spend(publish);
+            busy += publish;
+            now += publish;
+        }
+        let share = busy.as_secs_f64() / (now - began).as_secs_f64();
+        assert!(share <= 1.0 / f64::from(DUTY) * 1.02, "{share}");
+        assert!(share >= 1.0 / f64::from(DUTY) * 0.9, "{share}");
+        // Publishes a millisecond apart never wait.
+        let mut duty = DutyCycle::new(start);
+        for k in 1..100u32 {
+            assert_eq!(
+                duty.wait(start + Duration::from_millis(u64::from(k))),
+                Duration::ZERO
+            );
+            duty.spend(publish);
+        }
+        // A stretched publish counts as CONNECT_POLL at most.
+        let mut duty = DutyCycle::new(start);
+        duty.spend(Duration::from_secs(1));
+        assert!(duty.wait(start) <= (CONNECT_POLL - BURST) * DUTY + Duration::from_micros(1));
+    }
+}
+
+/// The thread's ports, dropped in this order.
+struct Ports {
+    publisher: TablesPublisher,
+    newest: EntryHandleMut<Ipc, u64, u64>,
+    _writer: Writer<Ipc, u64>,
+    _node: Node<Ipc>,
 }
 
 /// The thread's own state: the image and the generation it encodes, held so that a
