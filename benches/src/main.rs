@@ -13,6 +13,7 @@ mod python;
 mod run;
 mod shm;
 mod uds;
+mod view;
 
 use clap::{Args, Parser, Subcommand};
 use inhand_cli::output::Failure;
@@ -65,6 +66,19 @@ enum Helper {
     /// (Started by the harness.) One client process of a load variant.
     #[command(hide = true)]
     Client(ClientArgs),
+    /// (Started by the harness.) Plans through the policy-table view.
+    #[command(hide = true)]
+    View(ViewArgs),
+}
+
+#[derive(Args, Debug)]
+struct ViewArgs {
+    /// The daemon's prefix.
+    prefix: String,
+    /// Plans after warm-up.
+    iterations: u64,
+    /// Generations whose first use to time (0: none; the daemon learns outcomes).
+    first_use: u64,
 }
 
 #[derive(Args, Debug)]
@@ -104,6 +118,7 @@ fn main() -> ExitCode {
             _ => Err(Failure::input("server needs --echo PREFIX or --uds PATH")),
         },
         Some(Helper::Client(args)) => shm::bench_client(&args.prefix, &args.query, args.iterations),
+        Some(Helper::View(args)) => view::bench_view(&args.prefix, args.iterations, args.first_use),
         None => run::run(
             &run::BenchOptions {
                 spawn: cli.spawn,

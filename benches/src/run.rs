@@ -8,6 +8,7 @@ use crate::processes::{sibling, spawn_helper, wait_for_daemon};
 use crate::python::{python_client, python_ros2, python_seed};
 use crate::shm::{daemon_figures, event_stream, freshness, load_variant, measure_shm};
 use crate::uds::measure_uds;
+use crate::view::view_rows;
 use inhand_cli::output::{Failure, progress_bar, write};
 use inhand_client::Client;
 use inhand_policies::{ObjectId, Planner};
@@ -101,7 +102,7 @@ pub fn run(options: &BenchOptions, json_out: bool) -> Result<(), Failure> {
         QUERIES.len() + 4
     } + QUERIES.len()
         + PYTHON_ROWS.len()
-        + 4;
+        + 5;
     let bar = progress_bar(steps as u64, json_out);
     let say = |what: &str| {
         bar.inc(1);
@@ -230,6 +231,33 @@ pub fn run(options: &BenchOptions, json_out: bool) -> Result<(), Failure> {
                 hist,
             });
         }
+        // Plans through the policy tables in shared memory, from a process of their own.
+        if mode == "adaptive" || !options.spawn {
+            say("plan through the policy-table view");
+            let first_use = match (options.spawn, options.quick) {
+                (false, _) => 0,
+                (true, true) => 50,
+                (true, false) => 1_000,
+            };
+            let view = view_rows(&prefix, iterations, first_use)?;
+            rows.push(Row {
+                query: "plan".into(),
+                transport: "shm-view".into(),
+                clients: 1,
+                events_per_s: 0,
+                hist: view.plan,
+            });
+            if !view.first_use.is_empty() {
+                rows.push(Row {
+                    query: "first-use".into(),
+                    transport: "shm-view".into(),
+                    clients: 1,
+                    events_per_s: 0,
+                    hist: view.first_use,
+                });
+            }
+            extra["view_memory_kib"] = view.memory;
+        }
         if !options.spawn {
             notes.push("freshness and the event-stream variants need --spawn: they would add outcome events to this daemon's model".into());
             daemon_figures(&prefix, &mut extra)?;
@@ -348,6 +376,7 @@ pub fn run(options: &BenchOptions, json_out: bool) -> Result<(), Failure> {
         "freshness_us": extra["freshness_us"],
         "resolve_us": extra["resolve_us"],
         "rss_kib": extra["rss_kib"],
+        "view_memory_kib": extra["view_memory_kib"],
         "hot_path_allocations": extra["hot_path_allocations"],
         "notes": notes,
     });
@@ -422,6 +451,18 @@ fn table(doc: &Value) -> String {
         out.push_str(&format!(
             "freshness: {freshness}; re-solve one object {} us, all {} us; daemon RSS {} KiB; hot-path allocations {}\n",
             doc["resolve_us"]["object"], doc["resolve_us"]["all"], doc["rss_kib"], doc["hot_path_allocations"]
+        ));
+    }
+    let view = &doc["view_memory_kib"];
+    if !view.is_null() {
+        out.push_str(&format!(
+            "policy-table view: sample {} KiB; view process RSS {} KiB before subscribing, {} KiB after the plans, {} KiB after reading every array (mapped {} -> {} KiB)\n",
+            view["sample_kib"],
+            view["rss"]["before"],
+            view["rss"]["after_plans"],
+            view["rss"]["after_reading_all"],
+            view["mapped"]["before"],
+            view["mapped"]["after_reading_all"],
         ));
     }
     for note in doc["notes"].as_array().cloned().unwrap_or_default() {

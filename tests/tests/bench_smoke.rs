@@ -37,6 +37,13 @@ fn the_quick_benchmark_produces_every_row() {
         );
     }
     assert!(has("pingpong", "core-pingpong", 1, 0));
+    assert!(
+        has("plan", "shm-view", 1, 0) && has("first-use", "shm-view", 1, 0),
+        "the policy-table view's rows"
+    );
+    let view = &doc["view_memory_kib"];
+    assert_eq!(view["sample_kib"], 1033, "9 objects at horizon 9: 132,314 words");
+    assert!(view["rss"]["after_reading_all"].as_u64() >= view["rss"]["before"].as_u64());
     let python = std::process::Command::new("python3")
         .arg("--version")
         .output()
