@@ -1,7 +1,9 @@
 """Times queries from Python through the `inhand` package: `inhand bench`'s shm-python
 rows. Prints the latency of each timed call in ns, as a JSON list.
 
-    python3 client_bench.py PREFIX plan|rank16 spin|event WARMUP ITERATIONS
+    python3 client_bench.py PREFIX plan|rank16 spin|event|view WARMUP ITERATIONS
+
+`view` plans through the policy-table view (`Client.policies()`): no request.
 
 The queries are the Rust bench's (`benches/src/measure.rs`: the same seeded mix of
 object, start and task, the same 16 candidates), so the rows compare with its rows.
@@ -43,10 +45,18 @@ def candidates(n: int) -> list[tuple[int, float, int]]:
 def main() -> None:
     prefix, query, wait = sys.argv[1], sys.argv[2], sys.argv[3]
     warmup, iterations = int(sys.argv[4]), int(sys.argv[5])
-    client = inhand.Client(prefix, timeout=5.0, wait=wait)
+    client = inhand.Client(prefix, timeout=5.0, wait="auto" if wait == "view" else wait)
     queries = mix(256)
     c16 = candidates(16)
-    if query == "plan":
+    if wait == "view":
+        if query != "plan":
+            raise SystemExit(f"query '{query}' through the view: only plan")
+        view = client.policies()
+
+        def call(i: int) -> None:
+            o, a, b = queries[i % 256]
+            view.plan(o, a, b)
+    elif query == "plan":
         def call(i: int) -> None:
             o, a, b = queries[i % 256]
             client.plan(o, a, b)

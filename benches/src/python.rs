@@ -81,7 +81,8 @@ pub fn python_seed(iterations: u64) -> Result<Histogram<u64>, String> {
 }
 
 /// `query` (plan or rank16) from a Python process through the `inhand` package,
-/// against the daemon at `prefix`, waiting for answers as `wait` says (spin or event).
+/// against the daemon at `prefix`, waiting for answers as `wait` says (spin or event),
+/// or through the policy-table view (`view`, plan only).
 pub fn python_client(
     prefix: &str,
     query: &str,

@@ -48,12 +48,13 @@ fn ros2_row(
     python_ros2(&format!("tcp/127.0.0.1:{port}"), warmup, iterations)
 }
 
-/// The shm-python rows: query and wait.
-const PYTHON_ROWS: [(&str, &str); 4] = [
+/// The shm-python rows: query and wait (`view`: through the policy-table view).
+const PYTHON_ROWS: [(&str, &str); 5] = [
     ("plan", "spin"),
     ("rank16", "spin"),
     ("plan", "event"),
     ("rank16", "event"),
+    ("plan", "view"),
 ];
 
 /// Settings of a benchmark run.

@@ -11,6 +11,7 @@ Rust client uses)::
 
 from .client import METHODS, Client
 from .errors import Busy, InhandError, Rejected, Timeout, Unavailable
+from .policies import Policies, Tables
 from .results import Answer, Classification, Model, Plan, Ranked, Stats
 
 __all__ = [
@@ -22,9 +23,11 @@ __all__ = [
     "METHODS",
     "Model",
     "Plan",
+    "Policies",
     "Ranked",
     "Rejected",
     "Stats",
+    "Tables",
     "Timeout",
     "Unavailable",
 ]

@@ -15,6 +15,7 @@ from . import _refusals as r
 from . import _views as v
 from . import _wire as w
 from .errors import Busy, InhandError, Rejected, Timeout, Unavailable
+from .policies import Policies
 from .results import Answer, Classification, Model, Plan, Ranked, Stats, cube
 
 GraspLike = Union[int, str]
@@ -280,6 +281,13 @@ class Client:
         return found
 
     # Calls ---------------------------------------------------------------------------
+
+    def policies(self, timeout: float | None = None) -> Policies:
+        """A view of the daemon's policy tables in shared memory: `view.plan(object,
+        start, task)` answers what `plan` answers without a request (`Policies`)."""
+        if self._clients is None:
+            self._connect()
+        return Policies(self, self.timeout if timeout is None else timeout)
 
     def plan(
         self,

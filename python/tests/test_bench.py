@@ -22,6 +22,8 @@ def test_the_quick_bench_has_the_python_rows():
             assert row is not None, f"{query} over shm-python-{wait} missing:\n{out.stdout}"
             n, p50 = int(row[4]), float(row[6])
             assert n >= 1000 and p50 > 0
+    view = next((r for r in rows if r[:2] == ["plan", "shm-python-view"]), None)
+    assert view is not None and int(view[4]) >= 1000, f"plan over shm-python-view missing:\n{out.stdout}"
     ros2 = next((r for r in rows if r[:2] == ["plan", "zenoh-ros2"]), None)
     assert ros2 is not None and int(ros2[4]) >= 500, f"plan over zenoh-ros2 missing:\n{out.stdout}"
     seed = next(r for r in rows if r[:2] == ["plan", "python-seed"])

@@ -65,6 +65,7 @@ fn the_quick_benchmark_produces_every_row() {
         ("rank16", "shm-python-spin"),
         ("plan", "shm-python-event"),
         ("rank16", "shm-python-event"),
+        ("plan", "shm-python-view"),
     ] {
         assert_eq!(
             has(q, t, 1, 0),

@@ -198,6 +198,16 @@ fn the_view_plans_what_the_plan_service_answers_before_and_after_learning() {
 }
 
 #[test]
+fn the_view_walks_at_the_daemons_horizon() {
+    // A short horizon, where many plans need every step of it.
+    let daemon = Daemon::start("view-horizon", "spin", "[planner]\nhorizon = 3\n");
+    let mut client = Client::connect(&daemon.prefix).unwrap();
+    let mut view = client.policies().unwrap();
+    assert_eq!(view.tables().horizon(), 3);
+    assert_view_matches_service(&mut client, &mut view, 1);
+}
+
+#[test]
 fn after_a_burst_of_outcomes_the_view_holds_the_last_generation() {
     // Reports faster than the publisher's duty cycle lets it publish each
     // generation: the ones in between may be skipped, the last one never is.
