@@ -119,7 +119,7 @@ fn first_uses(prefix: &str, view: &mut Policies, samples: u64) -> Result<Histogr
                     object: ObjectId((k % 9) as u8),
                     from: grasp_id!(9),
                     to: grasp_id!(8),
-                    success: k % 3 != 0,
+                    success: !k.is_multiple_of(3),
                 };
                 let _ = client.report(outcome);
                 k += 1;

@@ -245,6 +245,24 @@ impl TablePublisher {
     }
 }
 
+/// The thread's ports, dropped in this order.
+struct Ports {
+    publisher: TablesPublisher,
+    newest: EntryHandleMut<Ipc, u64, u64>,
+    _writer: Writer<Ipc, u64>,
+    _node: Node<Ipc>,
+}
+
+/// The thread's own state: the image and the generation it encodes, held so that a
+/// table the next generation shares with it is known unchanged (the same allocation,
+/// [`inhand_policies::PolicySet::shares_table`]), and the generation last sent.
+struct Encoder {
+    image: TablesImage,
+    encoded: Option<Arc<Generation>>,
+    published: Option<u64>,
+    failures: RepeatLimiter,
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -293,22 +311,4 @@ mod tests {
         duty.spend(Duration::from_secs(1));
         assert!(duty.wait(start) <= (CONNECT_POLL - BURST) * DUTY + Duration::from_micros(1));
     }
-}
-
-/// The thread's ports, dropped in this order.
-struct Ports {
-    publisher: TablesPublisher,
-    newest: EntryHandleMut<Ipc, u64, u64>,
-    _writer: Writer<Ipc, u64>,
-    _node: Node<Ipc>,
-}
-
-/// The thread's own state: the image and the generation it encodes, held so that a
-/// table the next generation shares with it is known unchanged (the same allocation,
-/// [`inhand_policies::PolicySet::shares_table`]), and the generation last sent.
-struct Encoder {
-    image: TablesImage,
-    encoded: Option<Arc<Generation>>,
-    published: Option<u64>,
-    failures: RepeatLimiter,
 }

@@ -294,7 +294,10 @@ impl TablesImage {
         if words.len() != self.words.len() {
             return false;
         }
-        words.write_copy_of_slice(&self.words);
+        // (`write_copy_of_slice` is newer than the MSRV; this compiles to one copy.)
+        for (slot, &word) in words.iter_mut().zip(&self.words) {
+            slot.write(word);
+        }
         true
     }
 

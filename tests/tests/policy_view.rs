@@ -222,7 +222,7 @@ fn after_a_burst_of_outcomes_the_view_holds_the_last_generation() {
             object: can,
             from: grasp(9),
             to: grasp(8),
-            success: k % 4 == 0,
+            success: k.is_multiple_of(4),
         };
         generation = client.report(outcome).unwrap().generation;
         let _ = view.plan(can, grasp(9), grasp(8)).unwrap();
