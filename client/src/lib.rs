@@ -53,7 +53,7 @@ mod ports;
 
 pub use client::{Answer, Client, ClientOptions, DEFAULT_TIMEOUT, WaitMode};
 pub use error::{CallError, ConnectError};
-pub use policies::Policies;
+pub use policies::{Policies, REFRESH_EVERY};
 pub use ports::{Port, Ports, Reach};
 
 /// What a controller needs, in one `use`.

@@ -4,17 +4,19 @@
 use crate::client::{Answer, DEFAULT_TIMEOUT};
 use crate::error::{CallError, ConnectError};
 use iceoryx2::node::Node;
-use iceoryx2::port::reader::{EntryHandle, Reader};
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::sample::Sample;
 use inhand_policies::{GraspId, ObjectId, Plan};
 use inhand_schemas::services::{self, Ipc, ServiceOpenError};
-use inhand_schemas::{
-    POLICIES_GENERATION_KEY, PlanLookupError, PoliciesLayout, PolicyTables, Refusal, WirePoliciesHeader,
-};
+use inhand_schemas::{PlanLookupError, PoliciesLayout, PolicyTables, Refusal, WirePoliciesHeader};
 use std::time::{Duration, Instant};
 
 type TablesSample = Sample<Ipc, [u64], WirePoliciesHeader>;
+
+/// How often [`Policies::plan`] looks for newer tables, at most. The daemon takes
+/// tens of microseconds to publish a generation, so this adds little to when a view
+/// first uses one.
+pub const REFRESH_EVERY: Duration = Duration::from_micros(10);
 
 /// A view of the policy tables the daemon publishes: [`Policies::plan`] walks them
 /// in place, with no request, no copy and no allocation, and answers what the
@@ -25,10 +27,12 @@ type TablesSample = Sample<Ipc, [u64], WirePoliciesHeader>;
 ///
 /// The view holds one sample, the tables of one generation: the daemon never writes
 /// a sample it has sent, so what the view reads cannot change under it.
-/// [`Policies::plan`] first takes a newer generation if one was published (one read
-/// of the newest generation's number, which the daemon writes to the blackboard
-/// `P/policies-generation` after each sample); [`Policies::plan_held`] reads the
-/// held one only.
+/// [`Policies::plan`] first takes a newer generation if one was published: it reads
+/// the clock, and looks at the subscriber's queue when [`REFRESH_EVERY`] has passed
+/// since it last did (a look costs about 60 ns, the clock about 20). So a plan is
+/// never answered from tables older than the newest delivered more than
+/// `REFRESH_EVERY` before. [`Policies::refresh`] looks every time;
+/// [`Policies::plan_held`] reads the held tables only.
 ///
 /// Memory: the view maps the daemon's sample pool (its size is in the README,
 /// "Plans in shared memory"); what it reads of it is resident, at most one sample
@@ -45,9 +49,8 @@ type TablesSample = Sample<Ipc, [u64], WirePoliciesHeader>;
 /// ```
 pub struct Policies {
     prefix: String,
-    // The newest generation's number, which the daemon writes after each send.
-    newest: EntryHandle<Ipc, u64, u64>,
-    _reader: Reader<Ipc, u64>,
+    // When `plan` last looked at the subscriber's queue.
+    looked_at: Instant,
     subscriber: Subscriber<Ipc, [u64], WirePoliciesHeader>,
     sample: TablesSample,
     layout: PoliciesLayout,
@@ -119,25 +122,9 @@ impl Policies {
                 what: e.0,
             }
         })?;
-        // The daemon made it before it sent the first sample.
-        let reader = services::open_policies_generation(&node, prefix)
-            .map_err(opened)?
-            .reader_builder()
-            .create()
-            .map_err(|_| {
-                ConnectError::Transport("no reader port for the policy tables' generation (all in use?)")
-            })?;
-        let newest =
-            reader
-                .entry::<u64>(&POLICIES_GENERATION_KEY)
-                .map_err(|_| ConnectError::Incompatible {
-                    prefix: prefix.into(),
-                    what: "the policy tables' generation blackboard has no entry 0 of u64",
-                })?;
         Ok(Policies {
             prefix: prefix.into(),
-            newest,
-            _reader: reader,
+            looked_at: Instant::now(),
             subscriber,
             sample,
             layout,
@@ -150,19 +137,9 @@ impl Policies {
     /// one kept.
     ///
     /// # Real-time
-    /// No allocation or lock: one read of the newest generation's number in shared
-    /// memory; only when it is not the held one, a look at the subscriber's queue and
-    /// a check of the new sample's header.
-    #[inline]
+    /// No allocation or lock of ours: a look at the subscriber's queue, and once per
+    /// new sample a check of its header.
     pub fn refresh(&mut self) -> Result<bool, CallError> {
-        if *self.newest.get() == self.generation() {
-            return Ok(false);
-        }
-        self.take_newest()
-    }
-
-    #[cold]
-    fn take_newest(&mut self) -> Result<bool, CallError> {
         let mut taken = false;
         loop {
             match self.subscriber.receive() {
@@ -183,11 +160,16 @@ impl Policies {
     /// refused with the planner's error, as the plan service refuses them.
     ///
     /// # Real-time
-    /// No allocation, no request, no copy of the tables: a read of the newest
-    /// generation's number and at most `horizon` steps over the sample.
+    /// No allocation, no request, no copy of the tables: a clock read, at most every
+    /// [`REFRESH_EVERY`] a look at the queue, and at most `horizon` steps over the
+    /// sample.
     #[inline]
     pub fn plan(&mut self, object: ObjectId, from: GraspId, to: GraspId) -> Result<Answer<Plan>, CallError> {
-        self.refresh()?;
+        let now = Instant::now();
+        if now.saturating_duration_since(self.looked_at) >= REFRESH_EVERY {
+            self.looked_at = now;
+            self.refresh()?;
+        }
         self.plan_held(object, from, to)
     }
 

@@ -19,8 +19,6 @@
 //! It also lets iceoryx2 deliver the current sample to
 //! subscribers that connected since (iceoryx2 hands a late subscriber its history
 //! only when the publisher updates its connections), at most [`CONNECT_POLL`] late.
-//! After each send it writes the generation's number to `P/policies-generation`, a
-//! blackboard, where a view checks for new tables with one read.
 //! Dropping the last sender (the learner's, when it ends) ends the thread.
 
 use crate::error::{DaemonError, transport};
@@ -30,12 +28,9 @@ use arc_swap::ArcSwap;
 use crossbeam_channel::{Receiver, RecvTimeoutError, Sender};
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::update_connections::UpdateConnections;
-use iceoryx2::port::writer::{EntryHandleMut, Writer};
 use iceoryx2::prelude::*;
 use inhand_schemas::services::{self, Ipc, ServiceSettings};
-use inhand_schemas::{
-    POLICIES_GENERATION_KEY, PoliciesLayout, PoliciesStamp, TablesImage, WirePoliciesHeader,
-};
+use inhand_schemas::{PoliciesLayout, PoliciesStamp, TablesImage, WirePoliciesHeader};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -155,18 +150,8 @@ impl TablePublisher {
             .max_loaned_samples(1)
             .create()
             .map_err(|e| failed("policies publisher")(format!("{e:?}")))?;
-        let writer = services::policies_generation_service(&node, &self.prefix, self.settings)
-            .map_err(|e| failed("policies-generation")(e.to_string()))?
-            .writer_builder()
-            .create()
-            .map_err(|e| failed("policies-generation writer")(format!("{e:?}")))?;
-        let newest = writer
-            .entry::<u64>(&POLICIES_GENERATION_KEY)
-            .map_err(|e| failed("policies-generation entry")(format!("{e:?}")))?;
         Ok(Ports {
             publisher,
-            newest,
-            _writer: writer,
             _node: node,
         })
     }
@@ -200,11 +185,7 @@ impl TablePublisher {
             return false;
         }
         match self.publish(&ports.publisher, encoder, &generation) {
-            Ok(()) => {
-                // After the send: a view that reads this number finds the sample.
-                ports.newest.update_with_copy(generation.number);
-                encoder.published = Some(generation.number);
-            }
+            Ok(()) => encoder.published = Some(generation.number),
             Err(error) => {
                 if let Some(repeats) = encoder.failures.allow() {
                     tracing::warn!(%error, generation = generation.number, repeats, "could not publish the policy tables");
@@ -248,8 +229,6 @@ impl TablePublisher {
 /// The thread's ports, dropped in this order.
 struct Ports {
     publisher: TablesPublisher,
-    newest: EntryHandleMut<Ipc, u64, u64>,
-    _writer: Writer<Ipc, u64>,
     _node: Node<Ipc>,
 }
 

@@ -105,3 +105,14 @@ def test_the_view_walks_at_the_daemons_horizon(start_daemon):
     view = client.policies()
     assert view.tables().layout.horizon == 3
     assert_view_matches_service(client, view, 1)
+
+
+def test_the_view_follows_the_daemon_through_a_restart(daemon):
+    client = inhand.Client(daemon.prefix)
+    view = client.policies()
+    assert view.generation == 1
+    daemon.stop()
+    daemon.start()
+    generation = client.report("can", 9, 8, False)
+    wait_for(view, generation)
+    assert view.plan("can", 9, 8).value == client.plan("can", 9, 8).value

@@ -77,7 +77,7 @@ pub use endpoint::stats::{StatsEndpoint, WireInfoRequest, WirePercentiles, WireS
 pub use endpoint::{Call, Endpoint, check_header};
 pub use header::{RequestHeader, ResponseHeader, WireRequest, WireResponse, zeroed};
 pub use policies::{
-    POLICIES_GENERATION_KEY, POLICIES_GENERATION_SUFFIX, POLICIES_SUFFIX, PlanLookupError, PoliciesLayout,
-    PoliciesStamp, PolicyTables, TablesImage, WirePoliciesHeader,
+    POLICIES_SUFFIX, PlanLookupError, PoliciesLayout, PoliciesStamp, PolicyTables, TablesImage,
+    WirePoliciesHeader,
 };
 pub use rejection::{BadResponse, Refusal, Rejection};

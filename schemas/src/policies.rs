@@ -36,15 +36,6 @@ use std::mem::MaybeUninit;
 /// Appended to the prefix: `P/policies`.
 pub const POLICIES_SUFFIX: &str = "policies";
 
-/// The service name suffix of the newest published generation's number: an iceoryx2
-/// blackboard (`P/policies-generation`, key [`POLICIES_GENERATION_KEY`], value
-/// `u64`) the daemon updates right after each sample is sent, so that a view checks
-/// for new tables with one read of shared memory instead of a look at its queue.
-pub const POLICIES_GENERATION_SUFFIX: &str = "policies-generation";
-
-/// The blackboard key of the newest generation's number.
-pub const POLICIES_GENERATION_KEY: u64 = 0;
-
 /// The user header of a `P/policies` sample: what the tables are of, and where each
 /// array starts in the sample's words.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend, Pod, Zeroable)]

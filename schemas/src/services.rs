@@ -467,56 +467,6 @@ pub fn open_policies(node: &Node<Ipc>, prefix: &str) -> Result<PoliciesService, 
         .map_err(policies_open_error)
 }
 
-/// The newest generation's number of `P/policies` (a blackboard,
-/// [`crate::POLICIES_GENERATION_SUFFIX`]).
-pub type PoliciesGenerationService = iceoryx2::service::port_factory::blackboard::PortFactory<Ipc, u64>;
-
-/// Daemon side: creates `P/policies-generation` (its one entry 0 until the first
-/// sample is sent), or opens the one a daemon of this prefix left (its writer is
-/// gone: the daemon's reclaim pass has run).
-pub fn policies_generation_service(
-    node: &Node<Ipc>,
-    prefix: &str,
-    settings: ServiceSettings,
-) -> Result<PoliciesGenerationService, ServiceOpenError> {
-    use iceoryx2::service::builder::blackboard::BlackboardCreateError as C;
-    validate_prefix(prefix)?;
-    let name = service_name(prefix, crate::POLICIES_GENERATION_SUFFIX)?;
-    let created = node
-        .service_builder(&name)
-        .blackboard_creator::<u64>()
-        .max_readers(settings.max_clients)
-        .max_nodes(nodes(settings))
-        .add::<u64>(crate::POLICIES_GENERATION_KEY, 0)
-        .create();
-    match created {
-        Ok(service) => Ok(service),
-        Err(C::AlreadyExists) => open_policies_generation(node, prefix),
-        Err(C::InsufficientPermissions) => Err(ServiceOpenError::PermissionDenied),
-        Err(_) => Err(ServiceOpenError::Unavailable),
-    }
-}
-
-/// Client side: opens `P/policies-generation`.
-pub fn open_policies_generation(
-    node: &Node<Ipc>,
-    prefix: &str,
-) -> Result<PoliciesGenerationService, ServiceOpenError> {
-    use iceoryx2::service::builder::blackboard::BlackboardOpenError as O;
-    validate_prefix(prefix)?;
-    node.service_builder(&service_name(prefix, crate::POLICIES_GENERATION_SUFFIX)?)
-        .blackboard_opener::<u64>()
-        .open()
-        .map_err(|e| match e {
-            O::DoesNotExist => ServiceOpenError::DoesNotExist,
-            O::IncompatibleKeys | O::IncompatibleMessagingPattern | O::IncompatibleAttributes => {
-                ServiceOpenError::Incompatible
-            }
-            O::InsufficientPermissions => ServiceOpenError::PermissionDenied,
-            _ => ServiceOpenError::Unavailable,
-        })
-}
-
 fn policies_open_error(
     e: iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError,
 ) -> ServiceOpenError {

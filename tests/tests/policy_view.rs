@@ -208,6 +208,33 @@ fn the_view_walks_at_the_daemons_horizon() {
 }
 
 #[test]
+fn a_view_follows_the_daemon_through_a_restart() {
+    // The view keeps the services open, so the restarted daemon publishes into them.
+    for stop in ["terminate", "kill"] {
+        let mut daemon = Daemon::start("view-restart", "spin", "");
+        let mut view = Policies::subscribe(&daemon.prefix).unwrap();
+        assert_eq!(view.generation(), 1);
+        if stop == "kill" {
+            daemon.kill9();
+        } else {
+            assert!(daemon.terminate().success());
+        }
+        daemon.restart_with("spin", &[]);
+        let mut client = Client::connect(&daemon.prefix).unwrap();
+        let can = client.object("can").unwrap();
+        let outcome = Outcome {
+            object: can,
+            from: grasp(9),
+            to: grasp(8),
+            success: false,
+        };
+        let generation = client.report(outcome).unwrap().generation;
+        wait_for(&mut view, generation);
+        assert_view_matches_service(&mut client, &mut view, generation);
+    }
+}
+
+#[test]
 fn after_a_burst_of_outcomes_the_view_holds_the_last_generation() {
     // Reports faster than the publisher's duty cycle lets it publish each
     // generation: the ones in between may be skipped, the last one never is.
