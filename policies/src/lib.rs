@@ -67,6 +67,7 @@ macro_rules! grasp_id {
 mod cells;
 mod demonstrations;
 mod graph;
+mod hand;
 #[cfg(feature = "key-grasps")]
 mod keygrasps;
 mod learning;
@@ -89,6 +90,7 @@ pub use demonstrations::{
     DemonstratedCount, Demonstration, DemonstrationCounts, DemonstrationError, check_sequence,
 };
 pub use graph::{GraphStyle, transition_graph_dot};
+pub use hand::{HAND_PARTS, HandError, HandProfile, SHIPPED_HANDS};
 #[cfg(feature = "key-grasps")]
 pub use keygrasps::{KeyGraspScore, key_grasps};
 pub use learning::{

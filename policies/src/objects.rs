@@ -161,6 +161,28 @@ impl ObjectCatalog {
         ObjectCatalog::parse(SHIPPED_OBJECTS, taxonomy).expect("the shipped objects are valid")
     }
 
+    /// These classes as `hand` can hold them: each class keeps the compatible grasps
+    /// the hand can hold (the planner then treats the others as Fig. 4.6's
+    /// incompatible grasps: every transition from or to them is impossible).
+    ///
+    /// ```
+    /// use inhand_policies::*;
+    /// let t = Taxonomy::shipped();
+    /// let objects = ObjectCatalog::shipped(&t);
+    /// let shadow = objects.for_hand(&HandProfile::shipped("shadow", &t).unwrap());
+    /// assert_eq!(shadow, objects);
+    /// let allegro = objects.for_hand(&HandProfile::shipped("allegro", &t).unwrap());
+    /// let pen = objects.resolve("pen").unwrap();
+    /// assert!(!allegro.class(pen).unwrap().is_compatible(grasp_id!(6)));
+    /// ```
+    pub fn for_hand(&self, hand: &crate::HandProfile) -> ObjectCatalog {
+        let mut out = self.clone();
+        for class in &mut out.classes {
+            class.compatible &= hand.holdable_mask();
+        }
+        out
+    }
+
     /// Parses classes in the TOML shape of `policies/data/objects.toml`, checking grasp
     /// ids against `taxonomy`, that names resolve to one class only, and that the
     /// classifier parameters are finite with positive variances.
