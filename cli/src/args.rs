@@ -42,6 +42,15 @@ pub struct Cli {
     /// see `inhand prior`); with --offline only (a daemon has its own).
     #[arg(long, global = true, value_name = "FILE", help_heading = "Global options")]
     pub prior: Option<std::path::PathBuf>,
+    /// The hand to plan for: a shipped profile (shadow, the default; allegro; see
+    /// `inhand hands`) or a profile file; with --offline only.
+    #[arg(
+        long,
+        global = true,
+        value_name = "NAME|FILE",
+        help_heading = "Global options"
+    )]
+    pub hand: Option<String>,
     /// With --offline: read the learned model from this state directory (read-only;
     /// not while a daemon owns it).
     #[arg(long, global = true, value_name = "DIR", help_heading = "Global options")]
@@ -141,6 +150,9 @@ pub enum Command {
     /// The object classes, their members and compatible grasps.
     #[command(after_help = examples!("inhand objects", "inhand --json objects"))]
     Objects,
+    /// The shipped hand profiles: their parts, the grasps each holds and why not the rest.
+    #[command(after_help = examples!("inhand hands", "inhand --offline --hand allegro plan --object pen --from 8 --to 15"))]
+    Hands,
 }
 
 /// Flags of `inhand plan`.

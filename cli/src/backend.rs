@@ -42,9 +42,14 @@ pub enum Backend {
 }
 
 impl Backend {
-    /// A planner in this process: the shipped catalog and `prior` (or the shipped
-    /// prior), with what `state_dir` learned.
-    pub fn offline(prior: Option<&Path>, state_dir: Option<&Path>) -> Result<Backend, Failure> {
+    /// A planner in this process: the shipped catalog as `hand` holds it (the Shadow
+    /// hand: all of it) and `prior` (or the shipped prior), with what `state_dir`
+    /// learned.
+    pub fn offline(
+        prior: Option<&Path>,
+        hand: Option<&inhand_policies::HandProfile>,
+        state_dir: Option<&Path>,
+    ) -> Result<Backend, Failure> {
         let flag = |e: &dyn std::fmt::Display| match prior {
             Some(p) => Failure::input(format!("--prior {}: {e}", p.display())).about("prior"),
             None => Failure::input(e.to_string()),
@@ -56,9 +61,13 @@ impl Backend {
                 ExpertTable::parse(&text).map_err(|e| flag(&e))?
             }
         };
+        let objects = match hand {
+            Some(hand) => crate::args::catalog().for_hand(hand),
+            None => crate::args::catalog().clone(),
+        };
         let mut planner = Planner::new(
             crate::args::taxonomy().clone(),
-            crate::args::catalog().clone(),
+            objects,
             table,
             PlannerConfig::default(),
         )

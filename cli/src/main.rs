@@ -6,8 +6,8 @@ use clap::Parser;
 use inhand_cli::args::{Cli, Command, ExperimentCommand};
 use inhand_cli::backend::Backend;
 use inhand_cli::commands::{
-    bench, classify, demonstrate, experiment, export_model, fleet, graph, key_grasps, listing, plan, prior,
-    rank, report, stats, suggest,
+    bench, classify, demonstrate, experiment, export_model, fleet, graph, hands, key_grasps, listing, plan,
+    prior, rank, report, stats, suggest,
 };
 use inhand_cli::output::{Failure, print, write};
 use std::process::ExitCode;
@@ -87,6 +87,11 @@ fn run(cli: Cli) -> Result<u8, Failure> {
                     .about("prior"),
             );
         }
+        if cli.hand.is_some() {
+            return Err(
+                Failure::input("--hand needs --offline (a daemon plans for its own hand)").about("hand"),
+            );
+        }
         if cli.state_dir.is_some() {
             return Err(Failure::input(
                 "--state-dir needs --offline (a daemon reads its own state directory)",
@@ -99,6 +104,7 @@ fn run(cli: Cli) -> Result<u8, Failure> {
     match &cli.command {
         Command::Grasps => return print(&listing::Grasps, json).map(|_| 0),
         Command::Objects => return print(&listing::Objects, json).map(|_| 0),
+        Command::Hands => return print(&hands::Hands::shipped(), json).map(|_| 0),
         Command::Prior(args) if args.derive => return print(&prior::derived(), json).map(|_| 0),
         Command::Bench(args) => return bench::run(&args.args, json, &cli.service_prefix),
         Command::Experiment(ExperimentCommand::Teacher(a)) => {
@@ -110,12 +116,13 @@ fn run(cli: Cli) -> Result<u8, Failure> {
         _ => {}
     }
     let mut backend = if cli.offline {
-        Backend::offline(cli.prior.as_deref(), cli.state_dir.as_deref())?
+        let hand = cli.hand.as_deref().map(hands::resolve).transpose()?;
+        Backend::offline(cli.prior.as_deref(), hand.as_ref(), cli.state_dir.as_deref())?
     } else if let Command::Prior(args) = &cli.command
         && args.explain.is_some()
     {
         // --explain compares with the table in use: the shipped one, without --offline.
-        Backend::offline(None, None)?
+        Backend::offline(None, None, None)?
     } else {
         Backend::connect(
             &cli.service_prefix,
@@ -140,7 +147,7 @@ fn run(cli: Cli) -> Result<u8, Failure> {
         Command::Demonstrate(args) => print(&demonstrate::run(args, &mut backend)?, json)?,
         Command::Stats => print(&stats::run(&mut backend)?, json)?,
         Command::Fleet => print(&fleet::run(&mut backend)?, json)?,
-        Command::Grasps | Command::Objects | Command::Bench(_) | Command::Experiment(_) => {
+        Command::Grasps | Command::Objects | Command::Hands | Command::Bench(_) | Command::Experiment(_) => {
             return Err(Failure::other("handled before a backend is made"));
         }
     }

@@ -240,6 +240,12 @@ impl HandProfile {
         GraspId::all().filter(|g| self.can_hold(*g))
     }
 
+    /// Its parts as a bit set (bit 0 the palm, bit d digit d), as [`HandProfile::rule`]
+    /// takes them.
+    pub fn parts_mask(&self) -> u8 {
+        self.parts
+    }
+
     /// The holdable grasps as a bit set (bit g - 1 for grasp g).
     pub fn holdable_mask(&self) -> u64 {
         self.holdable

@@ -9,6 +9,7 @@ pub mod experiment;
 pub mod export_model;
 pub mod fleet;
 pub mod graph;
+pub mod hands;
 pub mod key_grasps;
 pub mod listing;
 pub mod plan;
