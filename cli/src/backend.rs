@@ -89,12 +89,26 @@ impl Backend {
             ConnectError::InvalidPrefix { .. } => Failure::input(e.to_string()).about("service-prefix"),
             _ => Failure::unreachable(e.to_string()),
         })?;
-        let local = Planner::shipped();
-        if client.daemon().catalog_fingerprint != local.catalog_fingerprint() {
-            return Err(Failure::unreachable(format!(
-                "the daemon at prefix '{prefix}' serves other grasp types or object classes than this inhand"
-            )));
-        }
+        // The daemon's catalog is the shipped one as one of the shipped hands holds it.
+        let served = client.daemon().catalog_fingerprint;
+        let local = inhand_policies::SHIPPED_HANDS
+            .iter()
+            .filter_map(|(name, _)| inhand_policies::HandProfile::shipped(name, crate::args::taxonomy()).ok())
+            .map(|hand| {
+                Planner::new(
+                    crate::args::taxonomy().clone(),
+                    crate::args::catalog().for_hand(&hand),
+                    ExpertTable::shipped(),
+                    PlannerConfig::default(),
+                )
+            })
+            .find_map(|planner| planner.ok().filter(|p| p.catalog_fingerprint() == served))
+            .ok_or_else(|| {
+                Failure::unreachable(format!(
+                    "the daemon at prefix '{prefix}' serves other grasp types, object classes or a hand \
+                     (a profile file of its own) than this inhand knows"
+                ))
+            })?;
         Ok(Backend::Daemon {
             client: Box::new(client),
             local,

@@ -88,9 +88,10 @@ fn run(cli: Cli) -> Result<u8, Failure> {
             );
         }
         if cli.hand.is_some() {
-            return Err(
-                Failure::input("--hand needs --offline (a daemon plans for its own hand)").about("hand"),
-            );
+            return Err(Failure::input(
+                "--hand needs --offline (a daemon plans for its own hand: inhandd --hand)",
+            )
+            .about("hand"));
         }
         if cli.state_dir.is_some() {
             return Err(Failure::input(

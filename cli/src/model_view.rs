@@ -234,6 +234,7 @@ pub fn document(taxonomy: &Taxonomy, objects: &ObjectCatalog, model: &ModelView)
         }
     }
     ModelDocument {
+        hand: Some(objects.hand().to_string()),
         horizon: model.horizon,
         grasps: taxonomy
             .grasps()

@@ -13,7 +13,7 @@ use crate::serve::{InfoSources, Ports, RequestLoop};
 use crate::shutdown::Shutdown;
 use crate::stats::Stats;
 use arc_swap::ArcSwap;
-use inhand_policies::{ExpertTable, ObjectCatalog, Planner, Taxonomy};
+use inhand_policies::{ExpertTable, HandProfile, ObjectCatalog, Planner, Taxonomy};
 use inhand_schemas::services::{self, Wake};
 use inhand_state::{ImportPlan, Ledger, LogWriter, ModelDocument, Origin, RecoverMode, Recovery, StateDir};
 use std::path::Path;
@@ -255,10 +255,30 @@ fn pin(cpu: usize) -> Result<(), DaemonError> {
     Ok(())
 }
 
-/// The shipped taxonomy and objects, and the configured prior.
+/// The shipped taxonomy and objects as the configured hand holds them, and the
+/// configured prior.
 fn build_planner(config: &DaemonConfig) -> Result<Planner, DaemonError> {
     let taxonomy = Taxonomy::shipped();
-    let objects = ObjectCatalog::shipped(&taxonomy);
+    let mut objects = ObjectCatalog::shipped(&taxonomy);
+    if let Some(name) = &config.hand {
+        let failed = |message: String| DaemonError::Hand {
+            hand: name.clone(),
+            message,
+        };
+        let hand = if HandProfile::names_a_file(name) {
+            let text = std::fs::read_to_string(name).map_err(|e| failed(e.to_string()))?;
+            HandProfile::parse(&text, &taxonomy)
+        } else {
+            HandProfile::shipped(name, &taxonomy)
+        }
+        .map_err(|e| failed(e.to_string()))?;
+        tracing::info!(
+            hand = hand.name(),
+            grasps = hand.grasps().count(),
+            "planning for a hand"
+        );
+        objects = objects.for_hand(&hand);
+    }
     let table = match &config.prior_file {
         None => ExpertTable::shipped(),
         Some(path) => {

@@ -15,6 +15,8 @@
 //! simple_p = 0.8              # p of an "a" transition, [0, 1]
 //! complex_p = 0.2             # p of an "h" transition, [0, simple_p]
 //! # prior_file = "my_prior.txt"   # an expert table instead of the shipped one
+//! # hand = "shadow"           # the hand planned for: a shipped profile (shadow, the
+//!                             # default; allegro; `inhand hands`) or a profile file
 //!
 //! [serving]
 //! mode = "adaptive"           # "spin" | "event" | "adaptive"
@@ -80,6 +82,9 @@ pub struct DaemonConfig {
     pub planner: inhand_policies::PlannerConfig,
     /// An expert table file, instead of the shipped prior.
     pub prior_file: Option<PathBuf>,
+    /// The hand planned for: a shipped profile's name or a profile file (`None`: the
+    /// Shadow hand).
+    pub hand: Option<String>,
     /// Serving mode.
     pub mode: ServingMode,
     /// Adaptive mode's spin window.
@@ -173,6 +178,7 @@ struct RawPlanner {
     simple_p: Option<f64>,
     complex_p: Option<f64>,
     prior_file: Option<PathBuf>,
+    hand: Option<String>,
 }
 
 #[derive(Deserialize, Default)]
@@ -350,6 +356,7 @@ impl DaemonConfig {
                 policy_prior_weight,
             },
             prior_file: raw.planner.prior_file,
+            hand: raw.planner.hand,
             mode: s.mode.unwrap_or(ServingMode::Adaptive),
             spin_window: Duration::from_micros(int(
                 "serving.spin_window_us",

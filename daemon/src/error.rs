@@ -16,6 +16,14 @@ pub enum DaemonError {
         /// What failed.
         message: String,
     },
+    /// The hand profile is unknown, unreadable or invalid.
+    #[error("hand {hand}: {message}")]
+    Hand {
+        /// As configured (`planner.hand` or `--hand`).
+        hand: String,
+        /// What failed.
+        message: String,
+    },
     /// The planner could not be built from the configuration.
     #[error("planner: {0}")]
     Planner(#[from] inhand_policies::PlannerBuildError),

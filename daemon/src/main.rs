@@ -33,6 +33,10 @@ struct Args {
     /// (counts add; the same export twice adds nothing); repeatable.
     #[arg(long, value_name = "FILE")]
     import: Vec<PathBuf>,
+    /// The hand planned for (overrides the config's planner.hand): a shipped profile
+    /// (shadow, the default; allegro; see `inhand hands`) or a profile file.
+    #[arg(long, value_name = "NAME|FILE")]
+    hand: Option<String>,
     /// Print the documented configuration with its defaults and exit.
     #[arg(long)]
     help_config: bool,
@@ -109,6 +113,9 @@ fn main() -> ExitCode {
     let config = DaemonConfig::from_toml(&merge(&text, &overrides)).and_then(|mut c| {
         c.salvage = args.salvage;
         c.imports = args.import.clone();
+        if let Some(hand) = &args.hand {
+            c.hand = Some(hand.clone());
+        }
         if let Some(mode) = &args.mode {
             c.mode = DaemonConfig::from_toml(&format!("[serving]\nmode = {}\n", toml_string(mode)))?.mode;
         }

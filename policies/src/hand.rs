@@ -99,6 +99,17 @@ impl HandProfile {
         HandProfile::parse(text, taxonomy)
     }
 
+    /// Whether `arg` (of `--hand` or `planner.hand`) names a profile file rather than
+    /// a shipped profile: it has a `/` or ends in `.toml`.
+    ///
+    /// ```
+    /// use inhand_policies::HandProfile;
+    /// assert!(HandProfile::names_a_file("hands/mine.toml") && !HandProfile::names_a_file("allegro"));
+    /// ```
+    pub fn names_a_file(arg: &str) -> bool {
+        arg.contains('/') || arg.ends_with(".toml")
+    }
+
     /// The default hand, the thesis's Shadow hand: it holds every grasp.
     pub fn default_hand(taxonomy: &Taxonomy) -> HandProfile {
         HandProfile::shipped("shadow", taxonomy).expect("the shipped shadow profile parses")

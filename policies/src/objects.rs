@@ -130,6 +130,9 @@ pub const MAX_OBJECT_CLASSES: usize = 32;
 #[derive(Clone, Debug, PartialEq)]
 pub struct ObjectCatalog {
     classes: Vec<ObjectClass>,
+    /// The hand whose grasps the classes were restricted to (`None`: the Shadow
+    /// hand's, every grasp).
+    hand: Option<String>,
 }
 
 #[derive(Deserialize)]
@@ -170,7 +173,8 @@ impl ObjectCatalog {
     /// let t = Taxonomy::shipped();
     /// let objects = ObjectCatalog::shipped(&t);
     /// let shadow = objects.for_hand(&HandProfile::shipped("shadow", &t).unwrap());
-    /// assert_eq!(shadow, objects);
+    /// assert_eq!(shadow.classes(), objects.classes());
+    /// assert_eq!((objects.hand(), shadow.hand()), ("shadow", "shadow"));
     /// let allegro = objects.for_hand(&HandProfile::shipped("allegro", &t).unwrap());
     /// let pen = objects.resolve("pen").unwrap();
     /// assert!(!allegro.class(pen).unwrap().is_compatible(grasp_id!(6)));
@@ -180,7 +184,14 @@ impl ObjectCatalog {
         for class in &mut out.classes {
             class.compatible &= hand.holdable_mask();
         }
+        out.hand = Some(hand.name().to_string());
         out
+    }
+
+    /// The name of the hand these classes are for ([`ObjectCatalog::for_hand`]):
+    /// `shadow`, the default, unless restricted to another.
+    pub fn hand(&self) -> &str {
+        self.hand.as_deref().unwrap_or("shadow")
     }
 
     /// Parses classes in the TOML shape of `policies/data/objects.toml`, checking grasp
@@ -240,7 +251,7 @@ impl ObjectCatalog {
             }
             classes.push(class);
         }
-        Ok(ObjectCatalog { classes })
+        Ok(ObjectCatalog { classes, hand: None })
     }
 
     /// Number of classes.

@@ -25,6 +25,7 @@ fn the_shadow_hand_holds_every_grasp_and_changes_no_answer() {
     assert_eq!(shadow.parts().collect::<Vec<_>>(), HAND_PARTS);
     let (today, with_hand) = (Planner::shipped(), planner_for(&shadow));
     assert_eq!(today.catalog_fingerprint(), with_hand.catalog_fingerprint());
+    assert_eq!(with_hand.objects().hand(), "shadow");
     let mut scratch = today.scratch();
     for m in 0..9u8 {
         for a in GraspId::all() {

@@ -81,7 +81,7 @@ pub enum StoreError {
     Encode(String),
     /// The state was made for another taxonomy or object set.
     #[error(
-        "{path} was written for other grasp types or object classes (catalog fingerprint {found:016x}, this daemon's {expected:016x}); use another --state-dir"
+        "{path} was written for other grasp types, object classes or another hand (catalog fingerprint {found:016x}, this daemon's {expected:016x}); use another --state-dir, or the hand it was written for"
     )]
     Catalog {
         /// The snapshot.

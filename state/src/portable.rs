@@ -40,6 +40,10 @@ pub struct ModelDocument {
     /// h of eq. 4.23: the weight of the policy demonstrations update.
     #[serde(default)]
     pub policy_prior_weight: f64,
+    /// The hand the robot plans for (`inhand hands`); absent in exports made before
+    /// hand profiles, which were all the Shadow hand's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hand: Option<String>,
 }
 
 /// A grasp of the document.
@@ -132,6 +136,14 @@ pub enum ImportError {
         /// The slug here.
         ours: String,
     },
+    /// Counts of another hand: its transitions are other actions, some impossible here.
+    #[error("the export is of hand '{export}', this daemon plans for hand '{ours}': another hand")]
+    Hand {
+        /// The export's hand.
+        export: String,
+        /// This daemon's.
+        ours: String,
+    },
     /// No origin: the document does not come from a robot's state.
     #[error("no \"origin\": export it from a daemon or with --state-dir")]
     NoOrigin,
@@ -216,9 +228,17 @@ pub struct Export {
 }
 
 impl ModelDocument {
-    /// The counts to import, checked against this robot's taxonomy and object classes
-    /// (names and members must match: counts of another catalog mean other things).
+    /// The counts to import, checked against this robot's taxonomy, object classes and
+    /// hand (names and members must match: counts of another catalog mean other
+    /// things; an export without a hand is the Shadow hand's).
     pub fn export(&self, taxonomy: &Taxonomy, objects: &ObjectCatalog) -> Result<Export, ImportError> {
+        let hand = self.hand.as_deref().unwrap_or("shadow");
+        if hand != objects.hand() {
+            return Err(ImportError::Hand {
+                export: hand.to_string(),
+                ours: objects.hand().to_string(),
+            });
+        }
         let ours = taxonomy.grasps();
         if self.grasps.len() != ours.len() {
             return Err(ImportError::GraspCount {

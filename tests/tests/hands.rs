@@ -2,7 +2,7 @@
 //! and why not the rest; an offline plan for the four-fingered hand avoids what it
 //! cannot hold; a profile file works; a bad hand is refused naming it.
 
-use inhand_tests::harness::inhand;
+use inhand_tests::harness::{Daemon, inhand};
 use serde_json::Value;
 
 #[test]
@@ -108,4 +108,103 @@ fn a_bad_hand_is_refused_naming_it() {
         assert_eq!(code, 2, "{args:?}: {err}");
         assert!(err.contains(says), "{args:?}: {err}");
     }
+}
+
+#[test]
+fn a_daemon_plans_for_its_configured_hand() {
+    let offline = |hand: &str| {
+        let (code, out, err) = inhand(
+            None,
+            &[
+                "--json", "--hand", hand, "plan", "--object", "pen", "--from", "8", "--to", "15",
+            ],
+            None,
+        );
+        assert_eq!(code, 0, "{err}");
+        serde_json::from_str::<Value>(&out).unwrap()["sequence"].clone()
+    };
+    let daemon = Daemon::start("hand-daemon", "spin", "[planner]\nhand = \"allegro\"\n");
+    let (code, out, err) = inhand(
+        Some(&daemon.prefix),
+        &["--json", "plan", "--object", "pen", "--from", "8", "--to", "15"],
+        None,
+    );
+    assert_eq!(code, 0, "{err}");
+    let served: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(served["sequence"], offline("allegro"));
+    assert_ne!(served["sequence"], offline("shadow"));
+    // An outcome on a grasp the hand cannot hold is refused, naming it.
+    let (code, _, err) = inhand(
+        Some(&daemon.prefix),
+        &[
+            "report",
+            "--object",
+            "pen",
+            "--from",
+            "8",
+            "--to",
+            "6",
+            "--success",
+        ],
+        None,
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains('6'), "{err}");
+    // An unknown hand stops a daemon before it serves (exit 1, as a bad prior file).
+    let (status, log) = daemon.run_once_on_copy(&["--hand", "barrett"]);
+    assert_eq!(status.code(), Some(1), "{log}");
+    assert!(log.contains("hand barrett: unknown hand 'barrett'"), "{log}");
+}
+
+#[test]
+fn an_export_records_its_hand_and_another_hand_refuses_it() {
+    let a = Daemon::start("hand-export", "spin", "[planner]\nhand = \"allegro\"\n");
+    let (code, _, err) = inhand(
+        Some(&a.prefix),
+        &[
+            "report",
+            "--object",
+            "can",
+            "--from",
+            "9",
+            "--to",
+            "8",
+            "--success",
+        ],
+        None,
+    );
+    assert_eq!(code, 0, "{err}");
+    let (code, out, err) = inhand(Some(&a.prefix), &["--json", "export-model"], None);
+    assert_eq!(code, 0, "{err}");
+    let doc: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(doc["hand"], "allegro");
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("allegro.json");
+    std::fs::write(&file, &out).unwrap();
+    // A Shadow-hand robot refuses it, naming both hands; another allegro takes it.
+    let shadow = Daemon::start("hand-import-shadow", "spin", "");
+    let (status, log) = shadow.run_once_on_copy(&["--import", file.to_str().unwrap()]);
+    assert!(!status.success(), "{log}");
+    assert!(
+        log.contains("the export is of hand 'allegro', this daemon plans for hand 'shadow': another hand"),
+        "{log}"
+    );
+    let mut other = Daemon::start("hand-import-allegro", "spin", "[planner]\nhand = \"allegro\"\n");
+    assert!(other.terminate().success());
+    other.restart_with("spin", &["--import", file.to_str().unwrap()]);
+    let (code, out, err) = inhand(Some(&other.prefix), &["--json", "export-model"], None);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(serde_json::from_str::<Value>(&out).unwrap()["hand"], "allegro");
+    // An export without a hand (made before hand profiles) is the Shadow hand's.
+    let mut old: Value = doc.clone();
+    old.as_object_mut().unwrap().remove("hand");
+    let old_file = dir.path().join("old.json");
+    std::fs::write(&old_file, old.to_string()).unwrap();
+    // (The copy runs without the config file: the hand is given again.)
+    let (status, log) =
+        other.run_once_on_copy(&["--hand", "allegro", "--import", old_file.to_str().unwrap()]);
+    assert!(
+        !status.success() && log.contains("the export is of hand 'shadow'"),
+        "{log}"
+    );
 }

@@ -2,7 +2,7 @@
 //! probability, and, from a robot's state, its own counts), which another robot imports
 //! with `inhandd --import`.
 
-use crate::args::{catalog, taxonomy};
+use crate::args::taxonomy;
 use crate::backend::Backend;
 use crate::model_view::document;
 use crate::output::Failure;
@@ -24,5 +24,6 @@ impl fmt::Display for Export {
 
 /// `inhand export-model`.
 pub fn run(backend: &mut Backend) -> Result<Export, Failure> {
-    Ok(Export(document(taxonomy(), catalog(), &backend.model()?)))
+    let model = backend.model()?;
+    Ok(Export(document(taxonomy(), backend.local().objects(), &model)))
 }

@@ -11,7 +11,7 @@ use std::path::Path;
 /// with a `/` or ending in `.toml`).
 pub fn resolve(hand: &str) -> Result<HandProfile, Failure> {
     let refused = |e: &dyn fmt::Display| Failure::input(format!("--hand {hand}: {e}")).about("hand");
-    if hand.contains('/') || hand.ends_with(".toml") {
+    if HandProfile::names_a_file(hand) {
         let text = std::fs::read_to_string(Path::new(hand)).map_err(|e| refused(&e))?;
         HandProfile::parse(&text, taxonomy()).map_err(|e| refused(&e))
     } else {
