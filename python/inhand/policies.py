@@ -17,13 +17,14 @@ from dataclasses import dataclass
 import iceoryx2 as iox
 
 from . import _wire as w
+from ._refusals import GRASP_ID_MAX as MAX_GRASPS
+from ._refusals import MAX_HORIZON
 from .errors import InhandError, Unavailable
 from .results import Answer, Plan
 
-#: The contract's limits on a sample's sizes (`schemas/src/codes.rs`).
-MAX_GRASPS = 33
+#: The contract's limit on a sample's object classes (`schemas/src/codes.rs`); the
+#: grasp and horizon limits are the refusals' own.
 MAX_OBJECTS = 16
-MAX_HORIZON = 32
 #: Samples a subscriber may hold at once: the one it reads and the newer one.
 BORROWED = 2
 
