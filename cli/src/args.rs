@@ -273,6 +273,16 @@ pub struct ReportArgs {
     /// The transition failed.
     #[arg(long)]
     pub failure: bool,
+    /// The action sequence the executor ran, comma-separated action names (one of the
+    /// sequences the hand offers for the transition, e.g. synergy-gait); without it the
+    /// trial counts for the sequence the plan named.
+    #[arg(long, value_parser = parse_actions, value_name = "A,B,...")]
+    pub actions: Option<inhand_policies::ActionSequence>,
+}
+
+/// Parses `--actions`: names of the shipped action library.
+fn parse_actions(text: &str) -> Result<inhand_policies::ActionSequence, String> {
+    inhand_policies::ActionLibrary::shipped().parse_sequence(text)
 }
 
 /// Flags of `inhand demonstrate`.

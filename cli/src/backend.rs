@@ -55,7 +55,9 @@ impl Backend {
             None => Failure::input(e.to_string()),
         };
         let table = match prior {
-            None => ExpertTable::shipped(),
+            None => hand.map_or_else(ExpertTable::shipped, |hand| {
+                hand.default_table(crate::args::taxonomy())
+            }),
             Some(path) => {
                 let text = std::fs::read_to_string(path).map_err(|e| flag(&e))?;
                 ExpertTable::parse(&text).map_err(|e| flag(&e))?
@@ -72,6 +74,9 @@ impl Backend {
             PlannerConfig::default(),
         )
         .map_err(|e| flag(&e))?;
+        if let Some(hand) = hand {
+            planner = planner.with_hand(hand);
+        }
         let learned = match state_dir {
             Some(dir) => Some(load_state(dir, &mut planner)?),
             None => None,
@@ -98,7 +103,7 @@ impl Backend {
                 Planner::new(
                     crate::args::taxonomy().clone(),
                     crate::args::catalog().for_hand(&hand),
-                    ExpertTable::shipped(),
+                    hand.default_table(crate::args::taxonomy()),
                     PlannerConfig::default(),
                 )
             })
@@ -241,12 +246,21 @@ impl Backend {
     }
 
     /// Reports an outcome; returns the first generation that includes it.
-    pub fn report(&mut self, outcome: Outcome) -> Result<u64, Failure> {
+    pub fn report(
+        &mut self,
+        outcome: Outcome,
+        actions: Option<inhand_policies::ActionSequence>,
+    ) -> Result<u64, Failure> {
         match self {
             Backend::Offline { .. } => Err(Failure::input(
                 "report needs the daemon: an offline model is rebuilt from the prior on every run",
             )),
-            Backend::Daemon { client, .. } => Ok(client.report(outcome).map_err(call_failure)?.generation),
+            Backend::Daemon { client, .. } => Ok(match actions {
+                None => client.report(outcome),
+                Some(actions) => client.report_actions(outcome, actions),
+            }
+            .map_err(call_failure)?
+            .generation),
         }
     }
 
@@ -310,7 +324,7 @@ fn load_state(dir: &Path, planner: &mut Planner) -> Result<Learned, Failure> {
     )
     .map_err(|e| at(&e))?;
     planner
-        .add_observed(&ledger.observed())
+        .add_observed_sequences(&ledger.observed_by_sequence())
         .map_err(|(i, e)| at(&format!("entry {i}: {e}")))?;
     planner
         .add_demonstrated(&ledger.demonstrations.demonstrated())

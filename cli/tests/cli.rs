@@ -48,7 +48,10 @@ fn plan_json_is_the_pipette_sequence() {
     assert!((doc["probability"].as_f64().unwrap() - 0.4096).abs() < 1e-12);
     let steps = doc["steps"].as_array().unwrap();
     assert_eq!(steps.len(), 4);
-    assert_eq!(steps[0], serde_json::json!({"from": 8, "to": 6, "p": 0.8}));
+    assert_eq!(
+        steps[0],
+        serde_json::json!({"from": 8, "to": 6, "p": 0.8, "actions": ["synergy-gait"]})
+    );
     assert!(doc.get("alternatives").is_none());
 }
 

@@ -4,15 +4,15 @@ use crate::error::{CallError, ConnectError};
 use crate::ports::{Ports, Reach};
 use iceoryx2::node::Node;
 use inhand_policies::{
-    CatalogSize, Classification, GraspId, ObjectId, Outcome, Plan, PlanRequest, RankRequest,
+    ActionSequence, CatalogSize, Classification, GraspId, ObjectId, Outcome, Plan, PlanRequest, RankRequest,
 };
 use inhand_schemas::services::{self, Ipc};
 use inhand_schemas::{
     Alternatives, Catalog, ClassifyEndpoint, Cylinder, DemonstrationCall, DemonstrationEndpoint,
     Demonstrations, DemonstrationsEndpoint, FleetEndpoint, FleetPeer, GRASPS, ImportEndpoint, Imports,
     ImportsEndpoint, ModelEndpoint, ModelExport, OutcomeEndpoint, PlanCall, PlanEndpoint, Policy,
-    RankEndpoint, Ranking, Rejection, RequestHeader, StatsEndpoint, WireImportRequest, WireImportResponse,
-    WireRequest as _, WireResponse as _, WireStatsResponse, serving_mode, status, zeroed,
+    RankEndpoint, Ranking, Rejection, ReportedOutcome, RequestHeader, StatsEndpoint, WireImportRequest,
+    WireImportResponse, WireRequest as _, WireResponse as _, WireStatsResponse, serving_mode, status, zeroed,
 };
 use std::time::{Duration, Instant};
 
@@ -338,7 +338,35 @@ impl Client {
     /// answer's generation is the first that includes it. A busy learner is retried
     /// until the timeout.
     pub fn report(&mut self, outcome: Outcome) -> Result<Answer<()>, CallError> {
-        self.retry_busy(|client| client.call::<OutcomeEndpoint>(outcome))
+        self.retry_busy(|client| client.call::<OutcomeEndpoint>(outcome.into()))
+    }
+
+    /// Reports an executed transition and the action sequence the executor ran (one
+    /// of the candidates the daemon's hand offers for it; [`Client::report`] counts
+    /// for the one the plan named). The model learns each sequence's success; a
+    /// transition is worth its best sequence, and plans name that one
+    /// ([`inhand_policies::Plan::steps`]).
+    ///
+    /// ```no_run
+    /// use inhand_client::prelude::*;
+    /// let mut client = Client::connect("inhand")?;
+    /// let pen = client.object("pen")?;
+    /// let library = ActionLibrary::shipped();
+    /// let fingers = library.parse_sequence("finger-gait-ring,finger-gait-little")?;
+    /// let trial = Outcome { object: pen, from: grasp_id!(8), to: grasp_id!(6), success: true };
+    /// client.report_actions(trial, fingers)?;
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    pub fn report_actions(
+        &mut self,
+        outcome: Outcome,
+        actions: ActionSequence,
+    ) -> Result<Answer<()>, CallError> {
+        let reported = ReportedOutcome {
+            outcome,
+            actions: Some(actions),
+        };
+        self.retry_busy(|client| client.call::<OutcomeEndpoint>(reported))
     }
 
     /// Reports a human demonstration: the grasps a person went through with `object`,

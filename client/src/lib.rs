@@ -60,13 +60,14 @@ pub use ports::{Port, Ports, Reach};
 pub mod prelude {
     pub use crate::{Answer, CallError, Client, ClientOptions, ConnectError, Policies, WaitMode};
     pub use inhand_policies::{
-        Candidate, CatalogSize, Classification, ClassifyError, DemonstrationError, FoldError, GraspId,
-        GraspIdError, MergeMethod, ObjectId, Outcome, Plan, PlanError, PlanRequest, RankError, RankRequest,
-        RankedCandidate, UnknownGrasp, UnknownObject, grasp_id,
+        ActionLibrary, ActionSequence, Candidate, CatalogSize, Classification, ClassifyError,
+        DemonstrationError, FoldError, GraspId, GraspIdError, MergeMethod, ObjectId, Outcome, Plan,
+        PlanError, PlanRequest, RankError, RankRequest, RankedCandidate, Step, UnknownGrasp, UnknownObject,
+        grasp_id,
     };
     pub use inhand_schemas::{
         Alternatives, BadResponse, Catalog, Demonstrations, FleetPeer, ImportFault, ImportedOrigin, Imports,
-        ModelExport, Ranking, Refusal, Rejection, WireImportRequest, WireImportResponse, WireStatsResponse,
-        import_request,
+        ModelExport, Ranking, Refusal, Rejection, ReportedOutcome, WireImportRequest, WireImportResponse,
+        WireStatsResponse, import_request,
     };
 }

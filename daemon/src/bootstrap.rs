@@ -260,6 +260,7 @@ fn pin(cpu: usize) -> Result<(), DaemonError> {
 fn build_planner(config: &DaemonConfig) -> Result<Planner, DaemonError> {
     let taxonomy = Taxonomy::shipped();
     let mut objects = ObjectCatalog::shipped(&taxonomy);
+    let mut profile = None;
     if let Some(name) = &config.hand {
         let failed = |message: String| DaemonError::Hand {
             hand: name.clone(),
@@ -278,9 +279,12 @@ fn build_planner(config: &DaemonConfig) -> Result<Planner, DaemonError> {
             "planning for a hand"
         );
         objects = objects.for_hand(&hand);
+        profile = Some(hand);
     }
     let table = match &config.prior_file {
-        None => ExpertTable::shipped(),
+        None => profile
+            .as_ref()
+            .map_or_else(ExpertTable::shipped, |hand| hand.default_table(&taxonomy)),
         Some(path) => {
             let prior = |message: String| DaemonError::Prior {
                 path: path.clone(),
@@ -290,13 +294,17 @@ fn build_planner(config: &DaemonConfig) -> Result<Planner, DaemonError> {
             ExpertTable::parse(&text).map_err(|e| prior(e.to_string()))?
         }
     };
-    Ok(Planner::new(taxonomy, objects, table, config.planner)?)
+    let planner = Planner::new(taxonomy, objects, table, config.planner)?;
+    Ok(match &profile {
+        Some(hand) => planner.with_hand(hand),
+        None => planner,
+    })
 }
 
 /// Adds what the state directory holds to a fresh planner.
 fn restore(planner: &mut Planner, ledger: &Ledger) -> Result<(), DaemonError> {
     planner
-        .add_observed(&ledger.observed())
+        .add_observed_sequences(&ledger.observed_by_sequence())
         .map_err(|(index, e)| DaemonError::Restore {
             what: "trial counts",
             index,

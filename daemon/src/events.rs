@@ -8,7 +8,8 @@
 
 use crate::serve::Active;
 use crossbeam_channel::{Receiver, Sender, TrySendError};
-use inhand_policies::{Demonstration, Outcome};
+use inhand_policies::Demonstration;
+use inhand_schemas::ReportedOutcome;
 use inhand_schemas::{Endpoint, Rejection, status};
 use std::time::Instant;
 
@@ -16,7 +17,7 @@ use std::time::Instant;
 #[derive(Debug, Clone, Copy)]
 pub enum EventKind {
     /// A trial of the robot: folded into the transition model (eq. 4.19).
-    Outcome(Outcome),
+    Outcome(ReportedOutcome),
     /// A human demonstration: counted into the demonstrated policy (eq. 4.23).
     Demonstration(Demonstration),
 }

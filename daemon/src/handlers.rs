@@ -6,7 +6,9 @@
 use crate::events::EventKind;
 use crate::generation::Generation;
 use crate::stats::Stats;
-use inhand_policies::{MAX_ALTERNATIVES, MAX_CANDIDATES, MAX_HORIZON, Plan, RankedCandidate, Scratch};
+use inhand_policies::{
+    FoldError, MAX_ALTERNATIVES, MAX_CANDIDATES, MAX_HORIZON, Plan, RankedCandidate, Scratch,
+};
 use inhand_schemas::endpoint::{classify, demonstration, demonstrations, model, outcome, plan, rank, stats};
 use inhand_schemas::{
     ClassifyEndpoint, DemonstrationEndpoint, DemonstrationsEndpoint, Endpoint, GRASPS, ImportsEndpoint,
@@ -319,9 +321,25 @@ impl Answer for ModelEndpoint {
 
 impl Judge for OutcomeEndpoint {
     fn judge(r: &Self::Request, g: &Generation) -> Result<EventKind, Rejection> {
-        let o = outcome::decode(r)?;
+        let reported = outcome::decode(r)?;
+        let o = reported.outcome;
         g.planner.check_outcome(o)?;
-        Ok(EventKind::Outcome(o))
+        if let Some(actions) = &reported.actions {
+            // The candidates are the hand's, the same in every generation.
+            if g.planner
+                .model()
+                .actions()
+                .find(o.from.index(), o.to.index(), actions)
+                .is_none()
+            {
+                return Err(FoldError::Sequence {
+                    from: o.from,
+                    to: o.to,
+                }
+                .into());
+            }
+        }
+        Ok(EventKind::Outcome(reported))
     }
 
     fn write_response(queue_depth: u32, _: Option<&Self::Request>, out: &mut Self::Response) {

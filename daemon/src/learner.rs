@@ -12,7 +12,7 @@ use crate::log_limit::RepeatLimiter;
 use crate::syncer::{SyncData, Syncer};
 use arc_swap::ArcSwap;
 use crossbeam_channel::{Receiver, Sender};
-use inhand_policies::{Outcome, Planner};
+use inhand_policies::{ActionSequence, Outcome, Planner};
 use inhand_schemas::{ImportFault, Rejection, status};
 use inhand_state::{ImportError, ImportPlan, Ledger, LogWriter, Origin, Record};
 use std::collections::BTreeMap;
@@ -103,7 +103,8 @@ impl Learner {
         };
         let mut batch: Vec<Event> = Vec::with_capacity(self.max_batch);
         let mut records: Vec<Record> = Vec::with_capacity(self.max_batch);
-        let mut outcomes: Vec<Outcome> = Vec::with_capacity(self.max_batch);
+        let mut reported: Vec<(Outcome, Option<ActionSequence>)> = Vec::with_capacity(self.max_batch);
+        let mut candidates: Vec<usize> = Vec::with_capacity(self.max_batch);
         let mut since_snapshot = self.unsnapshotted;
         let mut storage_errors = RepeatLimiter::new(std::time::Duration::from_secs(10));
         let mut imports = Some(imports);
@@ -193,14 +194,45 @@ impl Learner {
                 }
             }
             let began = std::time::Instant::now();
-            records.clear();
-            records.extend(batch.iter().enumerate().map(|(i, e)| {
-                let seq = self.ledger.last_seq + 1 + i as u64;
-                match e.kind {
-                    EventKind::Outcome(outcome) => Record::Outcome { seq, outcome },
-                    EventKind::Demonstration(demonstration) => Record::Demonstration { seq, demonstration },
-                }
+            // Trials fold into the model first, in order, because one without actions
+            // counts for the sequence the model names at that moment, and the log
+            // records which one that was. Nothing is published before the commit, and
+            // a failed one resets the learner's planner.
+            reported.clear();
+            reported.extend(batch.iter().filter_map(|e| match e.kind {
+                EventKind::Outcome(r) => Some((r.outcome, r.actions)),
+                EventKind::Demonstration(_) => None,
             }));
+            if let Err((index, error)) = publishing.planner.fold_reported(&reported, &mut candidates) {
+                // Validated by the request thread, so this cannot happen.
+                tracing::error!(%error, index, "a reported outcome did not fold");
+            }
+            records.clear();
+            let mut trial = 0;
+            for (i, e) in batch.iter().enumerate() {
+                let seq = self.ledger.last_seq + 1 + i as u64;
+                records.push(match e.kind {
+                    EventKind::Outcome(r) => {
+                        let o = r.outcome;
+                        let candidate = candidates.get(trial).copied().unwrap_or(0);
+                        trial += 1;
+                        let actions = publishing
+                            .planner
+                            .model()
+                            .actions()
+                            .candidates(o.from.index(), o.to.index());
+                        match actions.get(candidate) {
+                            Some(actions) if candidate > 0 => Record::SequenceOutcome {
+                                seq,
+                                outcome: o,
+                                actions: *actions,
+                            },
+                            _ => Record::Outcome { seq, outcome: o },
+                        }
+                    }
+                    EventKind::Demonstration(demonstration) => Record::Demonstration { seq, demonstration },
+                });
+            }
             let appending = std::time::Instant::now();
             let written = match self.log.write(&records) {
                 Ok(written) => written,
@@ -214,23 +246,18 @@ impl Learner {
             if let (Some(syncer), Some(file)) = (&syncer, &target) {
                 syncer.start(file.clone());
             }
-            // Folded while the disk syncs, into the learner's planner only: nothing is
-            // published or acknowledged before the commit, and a failed one resets it.
-            outcomes.clear();
+            // Solved and counted while the disk syncs, into the learner's planner only:
+            // nothing is published or acknowledged before the commit, and a failed one
+            // resets it.
             for e in &batch {
-                match e.kind {
-                    EventKind::Outcome(outcome) => outcomes.push(outcome),
-                    // Validated by the request thread, so counting cannot fail.
-                    EventKind::Demonstration(d) => {
-                        if let Err(error) = publishing.planner.demonstrate(d.object(), d.sequence()) {
-                            tracing::error!(%error, "a logged demonstration was not counted");
-                        }
-                    }
+                // Validated by the request thread, so counting cannot fail.
+                if let EventKind::Demonstration(d) = e.kind
+                    && let Err(error) = publishing.planner.demonstrate(d.object(), d.sequence())
+                {
+                    tracing::error!(%error, "a logged demonstration was not counted");
                 }
             }
-            if let Err((index, error)) = publishing.planner.fold_outcomes(&outcomes) {
-                tracing::error!(%error, index, "a logged outcome did not fold");
-            }
+            publishing.planner.resolve_outcomes(reported.iter().map(|r| r.0));
             let synced = match (&syncer, &target) {
                 (_, None) => Ok(()),
                 (Some(syncer), Some(_)) => syncer.finish(),
@@ -463,11 +490,11 @@ mod tests {
         let (_, import_rx) = crossbeam_channel::bounded(1);
         let (ack_tx, acks) = crossbeam_channel::unbounded();
         let thread = std::thread::spawn(move || learner.run(event_rx, import_rx, ack_tx, || {}));
-        let report = |ticket, outcome| {
+        let report = |ticket, outcome: Outcome| {
             events
                 .send(Event {
                     ticket,
-                    kind: EventKind::Outcome(outcome),
+                    kind: EventKind::Outcome(outcome.into()),
                 })
                 .unwrap();
             let ack = acks.recv_timeout(std::time::Duration::from_secs(10)).unwrap();

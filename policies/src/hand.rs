@@ -3,21 +3,28 @@
 //! another hand has other feasible grasps (and, later, other atomic actions).
 //!
 //! A profile (TOML, embedded defaults in `policies/data/hands/`) names the hand, its
-//! parts (`palm`, `thumb`, `index`, `middle`, `ring`, `little`) and, optionally,
-//! grasps to add to or remove from what the digit rule derives ([`HandProfile::rule`]):
+//! parts (`palm`, `thumb`, `index`, `middle`, `ring`, `little`), optionally grasps to
+//! add to or remove from what the digit rule derives ([`HandProfile::rule`]), the
+//! atomic actions of `policies/data/actions.toml` its low level lacks, and the
+//! longest sequence it runs in one transition:
 //!
 //! ```toml
 //! name = "allegro"
 //! description = "four-fingered hand"
 //! parts = ["palm", "thumb", "index", "middle", "ring"]
+//! prior = "derived"   # or "shipped": the Shadow hand's expert table
 //! [grasps]
 //! add = []        # grasp ids or names the rule refuses but the hand holds
 //! remove = [22]   # grasps the rule allows but the hand does not hold
+//! [actions]
+//! remove = ["gravity-rotate"]   # default: every action whose digit the hand has
+//! max = 2                       # actions in one transition (default 2, at most 4)
 //! ```
 //!
 //! The planner treats a grasp the hand cannot hold as it treats one an object class
 //! cannot take (Fig. 4.6): every transition from or to it has probability 0.
 
+use crate::actions::{ActionLibrary, MAX_SEQUENCE_ACTIONS, TransitionActions};
 use crate::taxonomy::{Grasp, GraspId, Opposition, Taxonomy};
 use serde::Deserialize;
 
@@ -31,7 +38,8 @@ pub const SHIPPED_HANDS: [(&str, &str); 2] = [
 /// bit d digit d: 1 the thumb ... 5 the little finger).
 pub const HAND_PARTS: [&str; 6] = ["palm", "thumb", "index", "middle", "ring", "little"];
 
-/// A hand: its name, its parts and the grasps it can hold.
+/// A hand: its name, its parts, the grasps it can hold and the atomic actions its
+/// low level runs.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct HandProfile {
     name: String,
@@ -40,6 +48,22 @@ pub struct HandProfile {
     parts: u8,
     /// Bit g - 1: grasp g can be held.
     holdable: u64,
+    /// Bit c: the action of code c is offered.
+    offered: u64,
+    /// The most actions one transition's sequence may have.
+    max_actions: u8,
+    /// Which expert prior the hand plans with.
+    prior: HandPrior,
+}
+
+/// Which expert prior a hand plans with when no `--prior` file is given.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum HandPrior {
+    /// The shipped table (`expert_prior.txt`), the Shadow hand's.
+    Shipped,
+    /// The table its action sequences imply
+    /// ([`crate::TransitionActions::derived_table`]).
+    Derived,
 }
 
 /// Why a hand profile was refused.
@@ -69,8 +93,26 @@ struct RawHand {
     description: String,
     parts: Vec<String>,
     #[serde(default)]
+    prior: Option<String>,
+    #[serde(default)]
     grasps: RawOverrides,
+    #[serde(default)]
+    actions: RawActions,
 }
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawActions {
+    #[serde(default)]
+    max: Option<i64>,
+    #[serde(default)]
+    remove: Vec<String>,
+}
+
+/// The longest direct sequence a hand runs unless its profile says otherwise: by the
+/// prior's R3, a transition of three or more actions goes through an intermediate
+/// grasp.
+pub const DEFAULT_MAX_ACTIONS: u8 = 2;
 
 #[derive(Deserialize, Default)]
 #[serde(deny_unknown_fields)]
@@ -175,11 +217,43 @@ impl HandProfile {
         for value in &raw.grasps.remove {
             holdable &= !(1 << grasp(value, "grasps.remove")?.index());
         }
+        let library = ActionLibrary::shipped();
+        let mut offered = 0u64;
+        for action in library.actions() {
+            if action.digit.is_none_or(|d| parts & (1 << d) != 0) {
+                offered |= 1 << action.code;
+            }
+        }
+        for name in &raw.actions.remove {
+            let code = library
+                .code(name)
+                .map_err(|e| invalid(format!("actions.remove: {e}")))?;
+            offered &= !(1 << code);
+        }
+        let max_actions = match raw.actions.max {
+            None => DEFAULT_MAX_ACTIONS,
+            Some(m @ 1..=4) => m as u8,
+            Some(m) => {
+                return Err(invalid(format!(
+                    "actions.max {m} is not in 1..={MAX_SEQUENCE_ACTIONS}"
+                )));
+            }
+        };
+        let prior = match raw.prior.as_deref() {
+            None | Some("derived") => HandPrior::Derived,
+            Some("shipped") => HandPrior::Shipped,
+            Some(other) => {
+                return Err(invalid(format!("prior '{other}' is not 'shipped' or 'derived'")));
+            }
+        };
         Ok(HandProfile {
             name: raw.name.trim().to_string(),
             description: raw.description,
             parts,
             holdable,
+            offered,
+            max_actions,
+            prior,
         })
     }
 
@@ -270,6 +344,68 @@ impl HandProfile {
     /// What the profile says of itself.
     pub fn description(&self) -> &str {
         &self.description
+    }
+
+    /// The actions its low level offers, as a bit set (bit c for code c).
+    pub fn offered_mask(&self) -> u64 {
+        self.offered
+    }
+
+    /// Whether it offers the action of `code`.
+    pub fn offers(&self, code: u8) -> bool {
+        code < 64 && self.offered & (1 << code) != 0
+    }
+
+    /// The most actions one transition's sequence may have.
+    pub fn max_actions(&self) -> usize {
+        usize::from(self.max_actions)
+    }
+
+    /// Which prior it plans with when no `--prior` file is given.
+    pub fn prior(&self) -> HandPrior {
+        self.prior
+    }
+
+    /// The candidate action sequences of every transition for this hand: those of
+    /// [`derive_sequences`](crate::derive_sequences) using only offered actions, at
+    /// most [`HandProfile::max_actions`] long, between grasps it can hold.
+    ///
+    /// ```
+    /// use inhand_policies::*;
+    /// let t = Taxonomy::shipped();
+    /// let allegro = HandProfile::shipped("allegro", &t).unwrap();
+    /// let actions = allegro.transition_actions(&t, &ActionLibrary::shipped());
+    /// // 9 -> 8 (place the middle finger) is one action on either hand.
+    /// assert_eq!(actions.candidates(8, 7)[0].len(), 1);
+    /// // Grasp 6 needs the little finger: nothing leads to it.
+    /// assert!(actions.candidates(7, 5).is_empty());
+    /// ```
+    pub fn transition_actions(&self, taxonomy: &Taxonomy, library: &ActionLibrary) -> TransitionActions {
+        let mut actions = TransitionActions::derive(taxonomy, library, self.offered, self.max_actions());
+        actions.restrict(|i| i < 64 && self.holdable & (1 << i) != 0);
+        actions
+    }
+
+    /// The expert table the hand plans with when no `--prior` file is given: the
+    /// shipped one, or the one its action sequences imply ([`HandPrior`]).
+    ///
+    /// ```
+    /// use inhand_policies::*;
+    /// let t = Taxonomy::shipped();
+    /// let shadow = HandProfile::default_hand(&t);
+    /// assert_eq!(shadow.default_table(&t), ExpertTable::shipped());
+    /// let allegro = HandProfile::shipped("allegro", &t).unwrap().default_table(&t);
+    /// // Its pinches cannot hand an object to the hook in two actions (PRIOR.md).
+    /// assert_eq!(allegro.get(grasp_id!(9), grasp_id!(15)), Category::Impossible);
+    /// assert_eq!(allegro.get(grasp_id!(9), grasp_id!(8)), Category::Simple);
+    /// ```
+    pub fn default_table(&self, taxonomy: &Taxonomy) -> crate::ExpertTable {
+        match self.prior {
+            HandPrior::Shipped => crate::ExpertTable::shipped(),
+            HandPrior::Derived => self
+                .transition_actions(taxonomy, &ActionLibrary::shipped())
+                .derived_table(),
+        }
     }
 
     /// Its parts, by the names of [`HAND_PARTS`].

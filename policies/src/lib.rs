@@ -64,6 +64,7 @@ macro_rules! grasp_id {
     };
 }
 
+mod actions;
 mod cells;
 mod demonstrations;
 mod graph;
@@ -86,11 +87,15 @@ mod solver;
 mod taxonomy;
 mod trials;
 
+pub use actions::{
+    Action, ActionLibrary, ActionSequence, MAX_CANDIDATE_SEQUENCES, MAX_SEQUENCE_ACTIONS, SHIPPED_ACTIONS,
+    TransitionActions, UnknownAction, category_of_shortest, derive_sequences,
+};
 pub use demonstrations::{
     DemonstratedCount, Demonstration, DemonstrationCounts, DemonstrationError, check_sequence,
 };
 pub use graph::{GraphStyle, transition_graph_dot};
-pub use hand::{HAND_PARTS, HandError, HandProfile, SHIPPED_HANDS};
+pub use hand::{DEFAULT_MAX_ACTIONS, HAND_PARTS, HandError, HandPrior, HandProfile, SHIPPED_HANDS};
 #[cfg(feature = "key-grasps")]
 pub use keygrasps::{KeyGraspScore, key_grasps};
 pub use learning::{
@@ -105,7 +110,7 @@ pub use objects::{
     CatalogError, Classification, ClassifyError, Gaussian, MAX_OBJECT_CLASSES, ObjectCatalog, ObjectClass,
     ObjectId, SHIPPED_OBJECTS, UnknownObject, check_cylinder,
 };
-pub use plan::Plan;
+pub use plan::{Plan, Step};
 pub use planner::{Planner, PlannerBuildError, PlannerConfig};
 pub use policy::PolicySet;
 pub use prior::{

@@ -1,6 +1,7 @@
 //! The learned transition model: per object class, the success probability of every
 //! transition as the expert prior held as pseudo-counts plus observed trials (eq. 4.19).
 
+use crate::actions::{ActionSequence, TransitionActions, category_of_shortest};
 use crate::objects::{ObjectCatalog, ObjectId};
 use crate::prior::{CategoryProbabilities, ExpertTable};
 use crate::taxonomy::{GraspId, State, Taxonomy};
@@ -98,6 +99,28 @@ pub enum FoldError {
         /// Successes given.
         successes: u64,
     },
+    /// The hand offers no such action sequence for the transition.
+    #[error("the hand offers no such action sequence for {from}->{to}")]
+    Sequence {
+        /// Grasp before.
+        from: GraspId,
+        /// Grasp aimed at.
+        to: GraspId,
+    },
+    /// The transition has no candidate action sequence of that index.
+    #[error(
+        "transition {from}->{to} has {candidates} candidate action sequences; there is no candidate {candidate}"
+    )]
+    Candidate {
+        /// Grasp before.
+        from: GraspId,
+        /// Grasp aimed at.
+        to: GraspId,
+        /// The index given.
+        candidate: usize,
+        /// How many the hand offers.
+        candidates: usize,
+    },
 }
 
 /// How many grasp types and object classes a planner (or a daemon) has: what a request
@@ -143,6 +166,16 @@ pub struct TransitionModel {
     successes: Vec<Arc<Vec<u64>>>,
     /// Per object: the current p, kept in step with the counts.
     p: Vec<Arc<Vec<f64>>>,
+    /// The candidate action sequences of every transition.
+    actions: Arc<TransitionActions>,
+    /// What the categories are worth: the prior of a candidate longer than its
+    /// transition's shortest is its own length's category.
+    probabilities: CategoryProbabilities,
+    /// Per object: (attempts, successes) of every candidate, by
+    /// [`TransitionActions`]' global slot.
+    sequence_counts: Vec<Arc<Vec<[u64; 2]>>>,
+    /// Per object: the candidate each transition's probability is that of (the best).
+    named: Vec<Arc<Vec<u8>>>,
 }
 
 impl TransitionModel {
@@ -197,7 +230,9 @@ impl TransitionModel {
             }
             initial.push(matrix);
         }
-        Ok(TransitionModel::from_initial(n, prior_weight, initial))
+        let mut model = TransitionModel::from_initial(n, prior_weight, initial);
+        model.probabilities = probabilities;
+        Ok(model)
     }
 
     /// A model over `n` states from explicit initial probabilities (one row-major
@@ -232,7 +267,174 @@ impl TransitionModel {
             initial: initial.into_iter().map(Arc::new).collect(),
             attempts: zeros(),
             successes: zeros(),
+            actions: Arc::new(TransitionActions::none(n)),
+            probabilities: CategoryProbabilities::default(),
+            sequence_counts: (0..objects).map(|_| Arc::new(Vec::new())).collect(),
+            named: (0..objects).map(|_| Arc::new(vec![0u8; n * n])).collect(),
         }
+    }
+
+    /// Puts action sequences behind the transitions: each candidate learns its own
+    /// success (eq. 4.19 with its own counts), a transition's probability is its best
+    /// candidate's, and counts already held go to each transition's first candidate.
+    /// A candidate as long as the transition's shortest starts from p_init; a longer
+    /// one from its own length's category, never above p_init. With one candidate per
+    /// transition nothing changes: its counts are the transition's.
+    ///
+    /// ```
+    /// use inhand_policies::*;
+    /// let t = Taxonomy::shipped();
+    /// let mut planner = Planner::shipped();
+    /// let pen = planner.objects().resolve("pen").unwrap();
+    /// // 8 -> 6: one synergy gait, or the ring and the little finger one by one.
+    /// let (from, to) = (grasp_id!(8), grasp_id!(6));
+    /// let model = planner.model();
+    /// assert_eq!(model.actions().candidates(7, 5).len(), 2);
+    /// assert_eq!(model.named_candidate(pen, from, to), 0);
+    /// assert_eq!(model.sequence_probability(pen, from, to, 1), 0.2);
+    /// ```
+    pub fn with_actions(mut self, actions: TransitionActions) -> TransitionModel {
+        assert_eq!(
+            actions.states(),
+            self.n,
+            "action sequences for a model of another size"
+        );
+        self.actions = Arc::new(actions);
+        for m in 0..self.objects() {
+            let mut counts = vec![[0u64; 2]; self.actions.total()];
+            for k in 0..self.n * self.n {
+                if !self.actions.candidates(k / self.n, k % self.n).is_empty() {
+                    counts[self.actions.offset(k)] = [self.attempts[m][k], self.successes[m][k]];
+                }
+            }
+            self.sequence_counts[m] = Arc::new(counts);
+            for k in 0..self.n * self.n {
+                self.update_cell(m, k);
+            }
+        }
+        self
+    }
+
+    /// The candidate action sequences of every transition.
+    pub fn actions(&self) -> &TransitionActions {
+        &self.actions
+    }
+
+    /// The prior of candidate `c` of cell `k` of object `m`.
+    fn candidate_prior(&self, m: usize, k: usize, c: usize) -> f64 {
+        let (i, j) = (k / self.n, k % self.n);
+        let candidates = self.actions.candidates(i, j);
+        let initial = self.initial[m][k];
+        match (candidates.first(), candidates.get(c)) {
+            (Some(first), Some(this)) if this.len() > first.len() => {
+                initial.min(self.probabilities.of(category_of_shortest(Some(this.len()))))
+            }
+            _ => initial,
+        }
+    }
+
+    /// Recomputes p and the named candidate of one cell from its counts.
+    fn update_cell(&mut self, m: usize, k: usize) {
+        let (i, j) = (k / self.n, k % self.n);
+        let count = self.actions.candidates(i, j).len();
+        if i == j {
+            return;
+        }
+        let (p, named) = if count == 0 {
+            let p = eq_4_19(
+                self.prior_weight,
+                self.initial[m][k],
+                self.attempts[m][k],
+                self.successes[m][k],
+            );
+            (p, 0)
+        } else {
+            let base = self.actions.offset(k);
+            let mut best = (f64::NEG_INFINITY, 0usize);
+            for c in 0..count {
+                let [a, s] = self.sequence_counts[m][base + c];
+                let p = eq_4_19(self.prior_weight, self.candidate_prior(m, k, c), a, s);
+                if p > best.0 {
+                    best = (p, c);
+                }
+            }
+            best
+        };
+        Arc::make_mut(&mut self.p[m])[k] = p;
+        if self.named[m][k] != named as u8 {
+            Arc::make_mut(&mut self.named[m])[k] = named as u8;
+        }
+    }
+
+    /// Which candidate of `from -> to` the model names (its best; 0 when there is none).
+    pub fn named_candidate(&self, object: ObjectId, from: GraspId, to: GraspId) -> usize {
+        self.named_candidate_at(object, from.index(), to.index())
+    }
+
+    /// [`TransitionModel::named_candidate`] by 0-based states.
+    pub fn named_candidate_at(&self, object: ObjectId, i: usize, j: usize) -> usize {
+        if i >= self.n || j >= self.n {
+            return 0;
+        }
+        self.named
+            .get(object.index())
+            .map_or(0, |m| usize::from(m[i * self.n + j]))
+    }
+
+    /// The action sequence a plan step `i -> j` carries: the named candidate, empty when
+    /// the hand offers none.
+    ///
+    /// # Real-time
+    /// O(1), no allocation.
+    pub fn named_sequence_at(&self, object: ObjectId, i: usize, j: usize) -> ActionSequence {
+        let c = self.named_candidate_at(object, i, j);
+        self.actions
+            .candidates(i, j)
+            .get(c)
+            .copied()
+            .unwrap_or(ActionSequence::EMPTY)
+    }
+
+    /// Candidate `candidate`'s current success probability on `from -> to` (0 when the
+    /// transition has no such candidate).
+    pub fn sequence_probability(
+        &self,
+        object: ObjectId,
+        from: GraspId,
+        to: GraspId,
+        candidate: usize,
+    ) -> f64 {
+        let (i, j, m) = (from.index(), to.index(), object.index());
+        if i >= self.n
+            || j >= self.n
+            || m >= self.objects()
+            || candidate >= self.actions.candidates(i, j).len()
+        {
+            return 0.0;
+        }
+        let k = i * self.n + j;
+        let [a, s] = self.sequence_counts[m][self.actions.offset(k) + candidate];
+        eq_4_19(self.prior_weight, self.candidate_prior(m, k, candidate), a, s)
+    }
+
+    /// Observed (attempts, successes) of one candidate of `from -> to`.
+    pub fn sequence_observed(
+        &self,
+        object: ObjectId,
+        from: GraspId,
+        to: GraspId,
+        candidate: usize,
+    ) -> (u64, u64) {
+        let (i, j, m) = (from.index(), to.index(), object.index());
+        if i >= self.n
+            || j >= self.n
+            || m >= self.objects()
+            || candidate >= self.actions.candidates(i, j).len()
+        {
+            return (0, 0);
+        }
+        let [a, s] = self.sequence_counts[m][self.actions.offset(i * self.n + j) + candidate];
+        (a, s)
     }
 
     /// Number of states (grasp types).
@@ -322,13 +524,43 @@ impl TransitionModel {
     /// assert_eq!(model.probability(can, grasp_id!(9), grasp_id!(8)), (10.0 * 0.8 + 0.0) / (10.0 + 1.0));
     /// ```
     pub fn fold_outcome(&mut self, outcome: Outcome) -> Result<(), FoldError> {
-        self.add_observed(Observed {
-            object: outcome.object,
-            from: outcome.from,
-            to: outcome.to,
-            attempts: 1,
-            successes: u64::from(outcome.success),
-        })
+        self.fold_sequence_outcome(outcome, 0)
+    }
+
+    /// Folds one trial of candidate action sequence `candidate` of the transition
+    /// ([`TransitionModel::fold_outcome`] is candidate 0, the shortest): its counts and
+    /// the transition's grow, and the transition's probability becomes its best
+    /// candidate's. A transition the hand offers no sequence for takes only candidate 0.
+    ///
+    /// # Real-time
+    /// O(candidates), no allocation in a model no clone shares.
+    ///
+    /// ```
+    /// use inhand_policies::*;
+    /// let mut planner = Planner::shipped();
+    /// let pen = planner.objects().resolve("pen").unwrap();
+    /// let (from, to) = (grasp_id!(8), grasp_id!(6));
+    /// // The finger-by-finger way keeps working; the synergy gait keeps failing.
+    /// for _ in 0..40 {
+    ///     planner.fold_sequence_outcome(Outcome { object: pen, from, to, success: false }, 0).unwrap();
+    ///     planner.fold_sequence_outcome(Outcome { object: pen, from, to, success: true }, 1).unwrap();
+    /// }
+    /// let model = planner.model();
+    /// assert_eq!(model.named_candidate(pen, from, to), 1);
+    /// assert_eq!(model.probability(pen, from, to), model.sequence_probability(pen, from, to, 1));
+    /// assert_eq!(model.observed(pen, from, to), (80, 40));
+    /// ```
+    pub fn fold_sequence_outcome(&mut self, outcome: Outcome, candidate: usize) -> Result<(), FoldError> {
+        self.add_observed_sequence(
+            Observed {
+                object: outcome.object,
+                from: outcome.from,
+                to: outcome.to,
+                attempts: 1,
+                successes: u64::from(outcome.success),
+            },
+            candidate,
+        )
     }
 
     /// Adds observed counts to one transition (what an import of another robot's
@@ -351,18 +583,49 @@ impl TransitionModel {
     /// assert_eq!(a.model().fingerprint(), b.model().fingerprint());
     /// ```
     pub fn add_observed(&mut self, observed: Observed) -> Result<(), FoldError> {
-        observed.check(CatalogSize {
-            grasps: self.n,
-            objects: self.objects(),
-        })?;
+        self.add_observed_sequence(observed, 0)
+    }
+
+    /// [`TransitionModel::add_observed`] for candidate `candidate` of the transition.
+    ///
+    /// # Real-time
+    /// O(candidates), no allocation in a model no clone shares.
+    pub fn add_observed_sequence(&mut self, observed: Observed, candidate: usize) -> Result<(), FoldError> {
+        self.check_candidate(observed, candidate)?;
         let m = observed.object.index();
         let k = observed.from.index() * self.n + observed.to.index();
         let attempts = Arc::make_mut(&mut self.attempts[m]);
         attempts[k] = attempts[k].saturating_add(observed.attempts);
         let successes = Arc::make_mut(&mut self.successes[m]);
         successes[k] = successes[k].saturating_add(observed.successes);
-        Arc::make_mut(&mut self.p[m])[k] =
-            eq_4_19(self.prior_weight, self.initial[m][k], attempts[k], successes[k]);
+        if !self.actions.candidates(k / self.n, k % self.n).is_empty() {
+            let slot = self.actions.offset(k) + candidate;
+            let counts = &mut Arc::make_mut(&mut self.sequence_counts[m])[slot];
+            counts[0] = counts[0].saturating_add(observed.attempts);
+            counts[1] = counts[1].saturating_add(observed.successes);
+        }
+        self.update_cell(m, k);
+        Ok(())
+    }
+
+    /// What [`TransitionModel::add_observed_sequence`] would refuse.
+    pub fn check_candidate(&self, observed: Observed, candidate: usize) -> Result<(), FoldError> {
+        observed.check(CatalogSize {
+            grasps: self.n,
+            objects: self.objects(),
+        })?;
+        let candidates = self
+            .actions
+            .candidates(observed.from.index(), observed.to.index())
+            .len();
+        if candidate > 0 && candidate >= candidates {
+            return Err(FoldError::Candidate {
+                from: observed.from,
+                to: observed.to,
+                candidate,
+                candidates,
+            });
+        }
         Ok(())
     }
 }
@@ -431,6 +694,19 @@ impl TransitionModel {
                 hash.write_u64(self.initial[m][k].to_bits());
                 hash.write_u64(self.attempts[m][k]);
                 hash.write_u64(self.successes[m][k]);
+            }
+            // Counts of later candidates only: a model whose trials all went to each
+            // transition's first candidate hashes as it did before action sequences.
+            for k in 0..self.n * self.n {
+                let candidates = self.actions.candidates(k / self.n, k % self.n).len();
+                for c in 1..candidates {
+                    let [a, s] = self.sequence_counts[m][self.actions.offset(k) + c];
+                    if a > 0 {
+                        hash.write_u64((k * 256 + c) as u64);
+                        hash.write_u64(a);
+                        hash.write_u64(s);
+                    }
+                }
             }
         }
         hash.finish()

@@ -1,5 +1,6 @@
 //! A grasp sequence with its success probability: what every planning query answers.
 
+use crate::actions::ActionSequence;
 use crate::solver::{MAX_HORIZON, MAX_PLAN_LEN, probability_tie};
 use crate::taxonomy::GraspId;
 
@@ -25,6 +26,8 @@ pub struct Plan {
     pub(crate) len: u8,
     pub(crate) states: [u16; MAX_PLAN_LEN],
     pub(crate) step_p: [f64; MAX_HORIZON],
+    /// Each transition's action sequence (empty where none is known).
+    pub(crate) actions: [ActionSequence; MAX_HORIZON],
 }
 
 impl std::fmt::Debug for Plan {
@@ -45,6 +48,7 @@ impl Plan {
         len: 0,
         states: [0; MAX_PLAN_LEN],
         step_p: [0.0; MAX_HORIZON],
+        actions: [ActionSequence::EMPTY; MAX_HORIZON],
     };
 
     /// Builds a plan from a state sequence, multiplying `p(i, j)` along it in order.
@@ -130,6 +134,62 @@ impl Plan {
         &self.step_p[..self.transitions()]
     }
 
+    /// Each transition's action sequence, in order: what the low level executes. Plans
+    /// from a [`crate::Planner`] carry the sequence the model names for each step
+    /// ([`crate::TransitionModel::named_sequence_at`]); a step the hand offers no
+    /// sequence for, and plans built from states alone, carry empty ones.
+    ///
+    /// ```
+    /// use inhand_policies::*;
+    /// let planner = Planner::shipped();
+    /// let pen = planner.objects().resolve("pen").unwrap();
+    /// let plan = planner.plan(&PlanRequest::new(pen, grasp_id!(8), grasp_id!(15)), &mut planner.scratch()).unwrap();
+    /// let library = ActionLibrary::shipped();
+    /// let steps: Vec<String> = plan.step_actions().iter().map(|s| library.describe(s)).collect();
+    /// assert_eq!(steps, ["synergy-gait", "finger-gait-thumb", "open-close", "finger-gait-thumb"]);
+    /// ```
+    pub fn step_actions(&self) -> &[ActionSequence] {
+        &self.actions[..self.transitions()]
+    }
+
+    /// The transitions in order, each with its grasps, probability and actions.
+    ///
+    /// ```
+    /// use inhand_policies::*;
+    /// let planner = Planner::shipped();
+    /// let can = planner.objects().resolve("can").unwrap();
+    /// let plan = planner.plan(&PlanRequest::new(can, grasp_id!(9), grasp_id!(8)), &mut planner.scratch()).unwrap();
+    /// let step = plan.steps().next().unwrap();
+    /// assert_eq!((step.from(), step.to(), step.probability()), (Some(grasp_id!(9)), Some(grasp_id!(8)), 0.8));
+    /// assert_eq!(ActionLibrary::shipped().describe(step.actions()), "finger-gait-middle");
+    /// ```
+    pub fn steps(&self) -> impl Iterator<Item = Step> + '_ {
+        (0..self.transitions()).map(|k| Step {
+            from: self.states[k],
+            to: self.states[k + 1],
+            probability: self.step_p[k],
+            actions: self.actions[k],
+        })
+    }
+
+    /// This plan with step k's actions `sequence(state k, state k + 1)`.
+    ///
+    /// # Real-time
+    /// No allocation.
+    pub fn with_actions(mut self, sequence: impl Fn(usize, usize) -> ActionSequence) -> Plan {
+        for k in 0..self.transitions() {
+            self.actions[k] = sequence(usize::from(self.states[k]), usize::from(self.states[k + 1]));
+        }
+        self
+    }
+
+    /// Sets one step's actions (a plan read from the wire); ignored past the last step.
+    pub fn set_step_actions(&mut self, step: usize, sequence: ActionSequence) {
+        if step < self.transitions() {
+            self.actions[step] = sequence;
+        }
+    }
+
     /// The tie-breaking order: `Less` means `self` is the better plan.
     pub fn rank_cmp(&self, other: &Plan) -> std::cmp::Ordering {
         use std::cmp::Ordering;
@@ -142,5 +202,42 @@ impl Plan {
         self.len
             .cmp(&other.len)
             .then_with(|| self.states().cmp(other.states()))
+    }
+}
+
+/// One transition of a [`Plan`]: [`Plan::steps`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Step {
+    from: u16,
+    to: u16,
+    probability: f64,
+    actions: ActionSequence,
+}
+
+impl Step {
+    /// The grasp before (`None` for a state beyond the taxonomy).
+    pub fn from(&self) -> Option<GraspId> {
+        GraspId::from_index(usize::from(self.from))
+    }
+
+    /// The grasp aimed at.
+    pub fn to(&self) -> Option<GraspId> {
+        GraspId::from_index(usize::from(self.to))
+    }
+
+    /// The 0-based states (before, after).
+    pub fn states(&self) -> (u16, u16) {
+        (self.from, self.to)
+    }
+
+    /// Its success probability.
+    pub fn probability(&self) -> f64 {
+        self.probability
+    }
+
+    /// The action sequence to execute (names: [`crate::ActionLibrary::describe`]);
+    /// empty when the hand offers none for this transition.
+    pub fn actions(&self) -> &ActionSequence {
+        &self.actions
     }
 }

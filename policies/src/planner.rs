@@ -3,7 +3,9 @@
 //! learns from (folding trials, counting demonstrations, and the checks before) is in
 //! `planner/learn.rs`.
 
+use crate::actions::ActionLibrary;
 use crate::demonstrations::DemonstrationCounts;
+use crate::hand::HandProfile;
 use crate::learning::{DEFAULT_POLICY_PRIOR_WEIGHT, DemonstratedChoices, DemonstratedPolicy, greedy_walk};
 use crate::model::{CatalogSize, DEFAULT_PRIOR_WEIGHT, ModelError, TransitionModel};
 use crate::objects::{ObjectCatalog, ObjectId};
@@ -96,13 +98,19 @@ impl Planner {
         if !(config.policy_prior_weight > 0.0 && config.policy_prior_weight <= 1e9) {
             return Err(PlannerBuildError::PolicyPriorWeight(config.policy_prior_weight));
         }
+        // The hand the classes were restricted to, so its action sequences; a profile
+        // read from a file is given with `Planner::with_hand`.
+        let hand = HandProfile::shipped(objects.hand(), &taxonomy)
+            .unwrap_or_else(|_| HandProfile::default_hand(&taxonomy));
+        let actions = hand.transition_actions(&taxonomy, &ActionLibrary::shipped());
         let model = TransitionModel::from_prior(
             &taxonomy,
             &objects,
             &table,
             config.probabilities,
             config.prior_weight,
-        )?;
+        )?
+        .with_actions(actions);
         let policies = PolicySet::solve(&model, config.horizon);
         // Shared until an object's first demonstration (make_mut copies then).
         let empty = Arc::new(DemonstrationCounts::new(taxonomy.len()));
@@ -116,6 +124,17 @@ impl Planner {
             policies,
             demonstrations,
         })
+    }
+
+    /// This planner with `hand`'s action sequences behind its transitions (the classes
+    /// are restricted with [`ObjectCatalog::for_hand`] before [`Planner::new`]; this
+    /// is for a profile read from a file, which `new` cannot look up by name). Counts
+    /// already held go to each transition's first candidate.
+    pub fn with_hand(mut self, hand: &HandProfile) -> Planner {
+        let actions = hand.transition_actions(&self.taxonomy, &ActionLibrary::shipped());
+        self.model = self.model.with_actions(actions);
+        self.policies = PolicySet::solve(&self.model, self.config.horizon);
+        self
     }
 
     /// The shipped taxonomy, objects and prior with default settings.
@@ -255,7 +274,10 @@ impl Planner {
         let (matrix, horizon) = self.prepare(request, 0, &mut excluded, &mut avoided)?;
         let (from, to) = (request.from.index(), request.to.index());
         if request.excluded.is_empty() && request.avoided.is_empty() && horizon == self.config.horizon {
-            return Ok(self.policies.plan(&self.model, request.object, from, to));
+            return Ok(self.with_actions(
+                request.object,
+                self.policies.plan(&self.model, request.object, from, to),
+            ));
         }
         let query = Query {
             matrix,
@@ -266,7 +288,14 @@ impl Planner {
             avoided: &avoided[..request.avoided.len()],
             solved: self.policies.solved(request.object, request.to.index()),
         };
-        plan_constrained(&query, scratch).map_err(map_solve_error)
+        plan_constrained(&query, scratch)
+            .map(|plan| self.with_actions(request.object, plan))
+            .map_err(map_solve_error)
+    }
+
+    /// `plan` with the action sequence the model names for each step.
+    fn with_actions(&self, object: ObjectId, plan: Plan) -> Plan {
+        plan.with_actions(|i, j| self.model.named_sequence_at(object, i, j))
     }
 
     /// The `k` best distinct sequences under the request's constraints, best first,
@@ -307,7 +336,11 @@ impl Planner {
             avoided: &avoided[..request.avoided.len()],
             solved: self.policies.solved(request.object, request.to.index()),
         };
-        k_best(&query, k, scratch, out).map_err(map_solve_error)
+        let found = k_best(&query, k, scratch, out).map_err(map_solve_error)?;
+        for plan in &mut out[..found] {
+            *plan = self.with_actions(request.object, *plan);
+        }
+        Ok(found)
     }
 
     /// The greedy walk of the demonstrated policy of eq. 4.23: at each grasp, the next
@@ -388,7 +421,8 @@ impl Planner {
         let Some(len) = greedy_walk(&choices, from, to, horizon, &mut states) else {
             return Ok(Plan::UNREACHABLE);
         };
-        Ok(Plan::from_states(&states[..len], |i, j| matrix.get(i, j)).unwrap_or(Plan::UNREACHABLE))
+        let plan = Plan::from_states(&states[..len], |i, j| matrix.get(i, j)).unwrap_or(Plan::UNREACHABLE);
+        Ok(self.with_actions(request.object, plan))
     }
 
     /// The demonstrated policy of an object as a table (q0 from this planner's solved
@@ -464,12 +498,13 @@ impl Planner {
     /// assert_eq!(plan.grasps().collect::<Vec<_>>(), [grasp_id!(9), grasp_id!(8)]);
     /// ```
     pub fn ranked_plan(&self, request: &RankRequest<'_>, ranked: &RankedCandidate) -> Plan {
-        self.policies.plan(
+        let plan = self.policies.plan(
             &self.model,
             request.object,
             ranked.candidate.grasp.index(),
             request.task.index(),
-        )
+        );
+        self.with_actions(request.object, plan)
     }
 
     /// Fingerprint of the taxonomy and object classes (their parsed content), so a

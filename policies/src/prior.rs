@@ -136,7 +136,7 @@ impl ExpertTable {
     }
 
     /// [`ExpertTable::set`] by 0-based indices.
-    fn set_at(&mut self, i: usize, j: usize, category: Category) {
+    pub(crate) fn set_at(&mut self, i: usize, j: usize, category: Category) {
         if i >= self.n || j >= self.n || i == j {
             return;
         }

@@ -62,7 +62,19 @@ fn folded_probability_is_eq_4_19_exactly() {
                 let (attempts, successes) = counts.get(&(o, a, b)).copied().unwrap_or((0, 0));
                 assert_eq!(planner.model().observed(o, a, b), (attempts, successes));
                 let p0 = planner.model().initial_probability(o, a, b);
-                let expected = (ha * p0 + successes as f64) / (ha + attempts as f64);
+                let mut expected = (ha * p0 + successes as f64) / (ha + attempts as f64);
+                // Every trial went to the first candidate action sequence; a later,
+                // untried one keeps its prior (p0, or 0.2 when it is longer), and the
+                // transition is worth its best candidate.
+                let candidates = planner.model().actions().candidates(a.index(), b.index());
+                for later in candidates.iter().skip(1) {
+                    let prior = if later.len() > candidates[0].len() {
+                        p0.min(0.2)
+                    } else {
+                        p0
+                    };
+                    expected = expected.max(prior);
+                }
                 assert_eq!(planner.model().probability(o, a, b).to_bits(), expected.to_bits());
                 checked += usize::from(attempts > 0);
             }

@@ -7,14 +7,17 @@ Rust client uses)::
     client = inhand.Client("inhand")
     plan = client.plan("test tube", "prismatic-2-finger", "fixed-hook").value
     print(plan.grasps, plan.probability)   # [8, 6, 22, 2, 15] 0.4096...
+    print(plan.actions)   # [['synergy-gait'], ['finger-gait-thumb'], ['open-close'], ...]
 """
 
+from .actions import ACTION_NAMES
 from .client import METHODS, Client
 from .errors import Busy, InhandError, Rejected, Timeout, Unavailable
 from .policies import Policies, Tables
 from .results import Answer, Classification, Model, Plan, Ranked, Stats
 
 __all__ = [
+    "ACTION_NAMES",
     "Answer",
     "Busy",
     "Classification",

@@ -12,6 +12,7 @@ import ctypes
 import struct
 
 from . import _wire as w
+from .actions import ACTION_NAMES
 from .results import Plan, Ranked
 
 #: `RequestHeader`: version, reserved, sequence.
@@ -33,7 +34,8 @@ CANDIDATES_AT = w.WireRankRequest.candidates.offset
 PLAN_HEAD = struct.Struct("<dI")
 PLAN_GRASPS_AT = w.WirePlan.grasps.offset
 PLAN_STEPS_AT = w.WirePlan.step_p.offset
-PLAN_SIZE = struct.calcsize("<dII33II32d")
+PLAN_ACTIONS_AT = w.WirePlan.actions.offset
+PLAN_SIZE = ctypes.sizeof(w.WirePlan)
 #: `WireRanked` before its plan: the candidate (as `CANDIDATE`), request_index,
 #: selected, relevance, score.
 RANKED_HEAD = struct.Struct("<IIdQI4xIIdd")
@@ -53,10 +55,20 @@ MAX_PLANS = 16
 MAX_RANKED = 64
 _U32S = [struct.Struct(f"<{n}I") for n in range(MAX_GRASPS + 1)]
 _F64S = [struct.Struct(f"<{n}d") for n in range(MAX_GRASPS)]
+_ACTION_CODES = struct.Struct("<4B")
 
 
 class Malformed(Exception):
     """A response out of the contract's ranges (raised as InhandError by the client)."""
+
+
+def action_names(codes: bytes) -> list[str]:
+    """One step's action codes (codes, then zeros) as names (`#code` for a code this
+    package's library does not have, from a newer daemon)."""
+    used = codes.split(b"\0", 1)[0]
+    if any(codes[len(used):]):
+        raise Malformed("an action code follows a 0")
+    return [ACTION_NAMES[c - 1] if c <= len(ACTION_NAMES) else f"#{c}" for c in used]
 
 
 def plan_at(mem, at: int) -> Plan:
@@ -66,7 +78,11 @@ def plan_at(mem, at: int) -> Plan:
         raise Malformed(f"a plan of {count} grasps (at most {MAX_GRASPS})")
     grasps = list(_U32S[count].unpack_from(mem, at + PLAN_GRASPS_AT))
     steps = list(_F64S[count - 1].unpack_from(mem, at + PLAN_STEPS_AT)) if count > 1 else []
-    return Plan(grasps, probability, steps)
+    actions = []
+    for k in range(max(count - 1, 0)):
+        codes = bytes(_ACTION_CODES.unpack_from(mem, at + PLAN_ACTIONS_AT + 4 * k))
+        actions.append(action_names(codes))
+    return Plan(grasps, probability, steps, actions)
 
 
 def plans(mem) -> list[Plan]:

@@ -77,7 +77,7 @@ class WirePlanRequest(ctypes.Structure):
 
 
 class WirePlan(ctypes.Structure):
-    """`inhand.WirePlan.v1` (408 bytes)."""
+    """`inhand.WirePlan.v2` (536 bytes)."""
 
     _fields_ = [
         ("probability", ctypes.c_double),
@@ -86,15 +86,16 @@ class WirePlan(ctypes.Structure):
         ("grasps", (ctypes.c_uint32 * 33)),
         ("_reserved2", ctypes.c_uint32),
         ("step_p", (ctypes.c_double * 32)),
+        ("actions", ((ctypes.c_uint8 * 4) * 32)),
     ]
 
     @staticmethod
     def type_name() -> str:
-        return "inhand.WirePlan.v1"
+        return "inhand.WirePlan.v2"
 
 
 class WirePlanResponse(ctypes.Structure):
-    """`inhand.PlanResponse.v1` (6568 bytes)."""
+    """`inhand.PlanResponse.v2` (8616 bytes)."""
 
     _fields_ = [
         ("header", ResponseHeader),
@@ -105,7 +106,7 @@ class WirePlanResponse(ctypes.Structure):
 
     @staticmethod
     def type_name() -> str:
-        return "inhand.PlanResponse.v1"
+        return "inhand.PlanResponse.v2"
 
 
 class WireCandidate(ctypes.Structure):
@@ -144,7 +145,7 @@ class WireRankRequest(ctypes.Structure):
 
 
 class WireRanked(ctypes.Structure):
-    """`inhand.WireRanked.v1` (464 bytes)."""
+    """`inhand.WireRanked.v2` (592 bytes)."""
 
     _fields_ = [
         ("candidate", WireCandidate),
@@ -157,11 +158,11 @@ class WireRanked(ctypes.Structure):
 
     @staticmethod
     def type_name() -> str:
-        return "inhand.WireRanked.v1"
+        return "inhand.WireRanked.v2"
 
 
 class WireRankResponse(ctypes.Structure):
-    """`inhand.RankResponse.v1` (29736 bytes)."""
+    """`inhand.RankResponse.v2` (37928 bytes)."""
 
     _fields_ = [
         ("header", ResponseHeader),
@@ -172,7 +173,7 @@ class WireRankResponse(ctypes.Structure):
 
     @staticmethod
     def type_name() -> str:
-        return "inhand.RankResponse.v1"
+        return "inhand.RankResponse.v2"
 
 
 class WireClassifyRequest(ctypes.Structure):
@@ -205,7 +206,7 @@ class WireClassifyResponse(ctypes.Structure):
 
 
 class WireOutcomeRequest(ctypes.Structure):
-    """`inhand.OutcomeRequest.v1` (32 bytes)."""
+    """`inhand.OutcomeRequest.v2` (40 bytes)."""
 
     _fields_ = [
         ("header", RequestHeader),
@@ -213,11 +214,13 @@ class WireOutcomeRequest(ctypes.Structure):
         ("from_", ctypes.c_uint32),
         ("to", ctypes.c_uint32),
         ("success", ctypes.c_uint32),
+        ("actions", (ctypes.c_uint8 * 4)),
+        ("_reserved", ctypes.c_uint32),
     ]
 
     @staticmethod
     def type_name() -> str:
-        return "inhand.OutcomeRequest.v1"
+        return "inhand.OutcomeRequest.v2"
 
 
 class WireOutcomeResponse(ctypes.Structure):
@@ -520,15 +523,15 @@ BY_TYPE_NAME: dict[str, type[ctypes.Structure]] = {
     "inhand.RequestHeader.v1": RequestHeader,
     "inhand.ResponseHeader.v1": ResponseHeader,
     "inhand.PlanRequest.v1": WirePlanRequest,
-    "inhand.WirePlan.v1": WirePlan,
-    "inhand.PlanResponse.v1": WirePlanResponse,
+    "inhand.WirePlan.v2": WirePlan,
+    "inhand.PlanResponse.v2": WirePlanResponse,
     "inhand.RankRequest.v1": WireRankRequest,
     "inhand.WireCandidate.v1": WireCandidate,
-    "inhand.RankResponse.v1": WireRankResponse,
-    "inhand.WireRanked.v1": WireRanked,
+    "inhand.RankResponse.v2": WireRankResponse,
+    "inhand.WireRanked.v2": WireRanked,
     "inhand.ClassifyRequest.v1": WireClassifyRequest,
     "inhand.ClassifyResponse.v1": WireClassifyResponse,
-    "inhand.OutcomeRequest.v1": WireOutcomeRequest,
+    "inhand.OutcomeRequest.v2": WireOutcomeRequest,
     "inhand.OutcomeResponse.v1": WireOutcomeResponse,
     "inhand.DemonstrationRequest.v1": WireDemonstrationRequest,
     "inhand.DemonstrationResponse.v1": WireDemonstrationResponse,

@@ -7,13 +7,14 @@ import ctypes
 import operator
 import struct
 import time
-from typing import Sequence, Union
+from typing import Optional, Sequence, Union
 
 import iceoryx2 as iox
 
 from . import _refusals as r
 from . import _views as v
 from . import _wire as w
+from .actions import MAX_SEQUENCE_ACTIONS, action_codes
 from .errors import Busy, InhandError, Rejected, Timeout, Unavailable
 from .policies import Policies
 from .results import Answer, Classification, Model, Plan, Ranked, Stats, cube
@@ -484,17 +485,29 @@ class Client:
         self._check(head, "classify", sent)
         return Classification(answer.class_, list(answer.posterior[: answer.class_count]))
 
-    def report(self, object: ObjectLike, start: GraspLike, end: GraspLike, success: bool) -> int:
+    def report(
+        self,
+        object: ObjectLike,
+        start: GraspLike,
+        end: GraspLike,
+        success: bool,
+        actions: Optional[Sequence[str]] = None,
+    ) -> int:
         """Reports an executed transition from `start` towards `end`; returns the first
-        generation that includes it. A busy learner is retried until the timeout, as
-        the Rust client does."""
+        generation that includes it. `actions` names the action sequence the executor
+        ran (one the daemon's hand offers for the transition, e.g. `["synergy-gait"]`);
+        without it the trial counts for the sequence the plan named. A busy learner is
+        retried until the timeout, as the Rust client does."""
         sent = {"object": self.object(object), "from": self.grasp(start), "to": self.grasp(end), "success": success}
+        codes = action_codes(actions) if actions is not None else bytes(MAX_SEQUENCE_ACTIONS)
         fits = all(0 <= sent[k] < _U32 for k in ("object", "from", "to"))
         self._precheck("outcome", sent, fits)
 
         def fill(mem) -> None:
             q = w.WireOutcomeRequest.from_buffer(mem)
             q.object, q.from_, q.to, q.success = sent["object"], sent["from"], sent["to"], 1 if success else 0
+            for k, c in enumerate(codes):
+                q.actions[k] = c
 
         return self._event("outcome", fill, sent)
 

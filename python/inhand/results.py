@@ -12,6 +12,8 @@ class Plan:
     grasps: list[int]
     probability: float
     step_probabilities: list[float] = field(default_factory=list)
+    #: Each step's action sequence, by action name (empty where the hand offers none).
+    actions: list[list[str]] = field(default_factory=list)
 
     @property
     def reachable(self) -> bool:

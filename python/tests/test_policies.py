@@ -20,6 +20,9 @@ def assert_view_matches_service(client, view, generation):
         served = client.plan(m, a, b)
         viewed = view.plan(m, a, b)
         assert (served.generation, viewed.generation) == (generation, generation)
+        # The tables hold no action sequences: the view's plans carry none.
+        assert viewed.value.actions == []
+        served.value.actions = []
         assert viewed.value == served.value, (m, a, b)
 
 
@@ -115,4 +118,7 @@ def test_the_view_follows_the_daemon_through_a_restart(daemon):
     daemon.start()
     generation = client.report("can", 9, 8, False)
     wait_for(view, generation)
-    assert view.plan("can", 9, 8).value == client.plan("can", 9, 8).value
+    served = client.plan("can", 9, 8).value
+    assert served.actions == [["finger-gait-middle"]]
+    served.actions = []  # the tables hold no action sequences
+    assert view.plan("can", 9, 8).value == served

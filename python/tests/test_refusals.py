@@ -40,6 +40,7 @@ def test_the_code_tables_and_limits_are_the_rust_ones():
         limits["grasp_id_max"], limits["max_horizon"], limits["max_alternatives"], limits["max_excluded"], limits["max_avoided"],
     )
     assert (r.MAX_CANDIDATES, r.MAX_PLAN_GRASPS) == (limits["max_candidates"], limits["max_plan_grasps"])
+    assert list(inhand.ACTION_NAMES) == REFUSALS["action_names"]
 
 
 @pytest.mark.parametrize("case", REFUSALS["cases"], ids=lambda c: f"{c['endpoint']}: {c['sentence'][:60]}")

@@ -115,8 +115,10 @@ pub mod field {
     pub const CATALOG: u32 = 26;
     /// An import's counts (`bad_index` is the cell).
     pub const COUNTS: u32 = 27;
+    /// An outcome's action sequence.
+    pub const ACTIONS: u32 = 28;
     /// Number of field codes.
-    pub const COUNT: usize = 28;
+    pub const COUNT: usize = 29;
     /// A short name for a field code.
     pub fn name(code: u32) -> &'static str {
         const NAMES: [&str; COUNT] = [
@@ -148,6 +150,7 @@ pub mod field {
             "sequence",
             "catalog",
             "counts",
+            "actions",
         ];
         NAMES.get(code as usize).copied().unwrap_or("unknown-field")
     }

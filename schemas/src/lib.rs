@@ -66,7 +66,7 @@ pub use endpoint::model::{
     Catalog, CatalogGrasp, CatalogObject, ContractError, MAX_MEMBERS, ModelEndpoint, ModelExport,
     ModelSource, NAME_BYTES, WireModelResponse,
 };
-pub use endpoint::outcome::{OutcomeEndpoint, WireOutcomeRequest, WireOutcomeResponse};
+pub use endpoint::outcome::{OutcomeEndpoint, ReportedOutcome, WireOutcomeRequest, WireOutcomeResponse};
 pub use endpoint::plan::{
     Alternatives, PlanCall, PlanEndpoint, PlanQuery, Policy, WirePlan, WirePlanRequest, WirePlanResponse,
 };

@@ -2,6 +2,9 @@
 //! `Pod` (iceoryx2 compares type name, size and alignment when a client opens a
 //! service): every v1 type is byte for byte where it was. `ModelResponse` is v2: it
 //! grew the catalog's names; `StatsResponse` is v3: it counts two more request kinds.
+//! `WirePlan` v2 carries each step's action codes (4 per step, 128 bytes), and so
+//! `PlanResponse`, `WireRanked` and `RankResponse` are v2; `OutcomeRequest` v2 carries
+//! the executed action sequence and a reserved word.
 
 use inhand_schemas::*;
 use std::mem::{align_of, size_of};
@@ -11,17 +14,17 @@ fn payload_sizes_are_the_contracts() {
     let sizes = [
         ("RequestHeader", size_of::<RequestHeader>(), 16),
         ("ResponseHeader", size_of::<ResponseHeader>(), 32),
-        ("WirePlan", size_of::<WirePlan>(), 408),
+        ("WirePlan", size_of::<WirePlan>(), 408 + 128),
         ("PlanRequest", size_of::<WirePlanRequest>(), 240),
-        ("PlanResponse", size_of::<WirePlanResponse>(), 6568),
+        ("PlanResponse", size_of::<WirePlanResponse>(), 6568 + 16 * 128),
         ("WireCandidate", size_of::<WireCandidate>(), 32),
         ("RankRequest", size_of::<WireRankRequest>(), 2088),
-        ("WireRanked", size_of::<WireRanked>(), 464),
-        ("RankResponse", size_of::<WireRankResponse>(), 29736),
+        ("WireRanked", size_of::<WireRanked>(), 464 + 128),
+        ("RankResponse", size_of::<WireRankResponse>(), 29736 + 64 * 128),
         ("ClassifyRequest", size_of::<WireClassifyRequest>(), 32),
         ("PoliciesHeader", size_of::<WirePoliciesHeader>(), 80),
         ("ClassifyResponse", size_of::<WireClassifyResponse>(), 168),
-        ("OutcomeRequest", size_of::<WireOutcomeRequest>(), 32),
+        ("OutcomeRequest", size_of::<WireOutcomeRequest>(), 32 + 8),
         ("OutcomeResponse", size_of::<WireOutcomeResponse>(), 40),
         ("DemonstrationRequest", size_of::<WireDemonstrationRequest>(), 160),
         (

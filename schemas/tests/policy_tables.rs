@@ -68,9 +68,11 @@ fn tables_read_back_to_the_planners_plans_and_values() {
             for from in 1..=33 {
                 for to in 1..=33 {
                     let (object, from, to) = (ObjectId(m), grasp(from), grasp(to));
+                    // The tables hold no action sequences: their plans carry none.
                     let expected = planner
                         .plan(&PlanRequest::new(object, from, to), &mut scratch)
-                        .unwrap();
+                        .unwrap()
+                        .with_actions(|_, _| inhand_policies::ActionSequence::EMPTY);
                     assert_eq!(
                         tables.plan(object, from, to).unwrap(),
                         expected,

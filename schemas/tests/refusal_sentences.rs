@@ -110,7 +110,7 @@ impl Cases {
         // As the daemon judges: the planner's check, which knows what a class can hold.
         let r = planner.check_outcome(o).unwrap_err().into();
         let sent = json!({"object": object, "from": from, "to": to, "success": success});
-        self.push::<OutcomeEndpoint>("outcome", sent, &o, r);
+        self.push::<OutcomeEndpoint>("outcome", sent, &o.into(), r);
     }
 
     fn demonstration(&mut self, object: u8, grasps: &[u8], r: Option<Rejection>) {
@@ -336,6 +336,11 @@ fn document() -> String {
         },
         "cases": cases(),
         "names": names(),
+        "action_names": inhand_policies::ActionLibrary::shipped()
+            .actions()
+            .iter()
+            .map(|a| a.name.clone())
+            .collect::<Vec<_>>(),
     });
     serde_json::to_string_pretty(&doc).unwrap() + "\n"
 }

@@ -63,7 +63,7 @@ proptest! {
         if let [from, to, ..] = grasps[..] {
             let outcome = Outcome { object: ObjectId(object), from, to, success };
             if let Err(e) = outcome.check(size) {
-                prop_assert_eq!(OutcomeEndpoint::refusal(&outcome, Rejection::from(e), size), Refusal::Outcome(e));
+                prop_assert_eq!(OutcomeEndpoint::refusal(&outcome.into(), Rejection::from(e), size), Refusal::Outcome(e));
             }
         }
         let call = DemonstrationCall { object: ObjectId(object), sequence: &grasps };

@@ -100,7 +100,8 @@ fn layouts() -> Vec<Layout> {
             _reserved,
             grasps,
             _reserved2,
-            step_p
+            step_p,
+            actions
         }),
         layout!(WirePlanResponse {
             header,
@@ -155,7 +156,9 @@ fn layouts() -> Vec<Layout> {
             object,
             from,
             to,
-            success
+            success,
+            actions,
+            _reserved
         }),
         layout!(WireOutcomeResponse {
             header,

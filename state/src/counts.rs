@@ -3,7 +3,9 @@
 //! computes an index by hand. Both encode as lists of entries and are checked when
 //! decoded: a file cannot put a success without an attempt, or a stay, into them.
 
-use inhand_policies::{DemonstratedCount, Demonstration, GraspId, ObjectId, Observed, Outcome};
+use inhand_policies::{
+    ActionSequence, DemonstratedCount, Demonstration, GraspId, ObjectId, Observed, Outcome,
+};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -324,5 +326,103 @@ impl TryFrom<Vec<ChoiceEntry>> for Choices {
             }
         }
         Ok(choices)
+    }
+}
+
+/// Trial counts of the action sequences executed where a transition has several
+/// (thesis 4.1.3): only trials of a sequence other than a transition's first
+/// candidate are here, by the sequence's action codes, so a hand whose candidates are
+/// re-derived still finds them; the transition's totals in [`Counts`] include them.
+///
+/// ```
+/// use inhand_policies::{ActionLibrary, ObjectId, grasp_id};
+/// use inhand_state::{SequenceCounts, Tally, Transition};
+/// let fingers = ActionLibrary::shipped().parse_sequence("finger-gait-ring,finger-gait-little").unwrap();
+/// let t = Transition { object: ObjectId(3), from: grasp_id!(8), to: grasp_id!(6) };
+/// let mut counts = SequenceCounts::default();
+/// counts.add(t, fingers, Tally::of(true));
+/// assert_eq!(counts.iter().next(), Some((t, fingers, Tally { attempts: 1, successes: 1 })));
+/// ```
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(into = "Vec<SequenceEntry>", try_from = "Vec<SequenceEntry>")]
+pub struct SequenceCounts(Arc<BTreeMap<(Transition, ActionSequence), Tally>>);
+
+/// One entry of [`SequenceCounts`] as it is encoded.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+struct SequenceEntry {
+    object: ObjectId,
+    from: GraspId,
+    to: GraspId,
+    actions: Vec<u8>,
+    attempts: u64,
+    successes: u64,
+}
+
+impl SequenceCounts {
+    /// Adds a tally of one sequence of a transition (saturating).
+    pub fn add(&mut self, transition: Transition, actions: ActionSequence, tally: Tally) {
+        let e = Arc::make_mut(&mut self.0)
+            .entry((transition, actions))
+            .or_default();
+        e.attempts = e.attempts.saturating_add(tally.attempts);
+        e.successes = e.successes.saturating_add(tally.successes);
+    }
+
+    /// Every sequence tried, in order.
+    pub fn iter(&self) -> impl Iterator<Item = (Transition, ActionSequence, Tally)> + '_ {
+        self.0.iter().map(|(&(t, s), &c)| (t, s, c))
+    }
+
+    /// True when nothing was counted.
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+}
+
+impl From<SequenceCounts> for Vec<SequenceEntry> {
+    fn from(counts: SequenceCounts) -> Vec<SequenceEntry> {
+        counts
+            .iter()
+            .map(|(t, s, c)| SequenceEntry {
+                object: t.object,
+                from: t.from,
+                to: t.to,
+                actions: s.codes().to_vec(),
+                attempts: c.attempts,
+                successes: c.successes,
+            })
+            .collect()
+    }
+}
+
+impl TryFrom<Vec<SequenceEntry>> for SequenceCounts {
+    type Error = &'static str;
+    fn try_from(entries: Vec<SequenceEntry>) -> Result<SequenceCounts, &'static str> {
+        let mut counts = SequenceCounts::default();
+        for e in entries {
+            let actions = ActionSequence::new(&e.actions)
+                .filter(|s| !s.is_empty())
+                .ok_or("an action sequence out of range")?;
+            if e.from == e.to || e.successes > e.attempts {
+                return Err("counts out of range");
+            }
+            let t = Transition {
+                object: e.object,
+                from: e.from,
+                to: e.to,
+            };
+            if counts.0.contains_key(&(t, actions)) {
+                return Err("a sequence counted twice");
+            }
+            counts.add(
+                t,
+                actions,
+                Tally {
+                    attempts: e.attempts,
+                    successes: e.successes,
+                },
+            );
+        }
+        Ok(counts)
     }
 }

@@ -1,9 +1,9 @@
 //! Everything learned, as counts, in step with the log: this robot's own trials,
 //! other robots' imported trials by origin, and human demonstrations.
 
-use crate::counts::{Choices, Counts};
+use crate::counts::{Choices, Counts, SequenceCounts, Tally, Transition};
 use crate::record::Record;
-use inhand_policies::Observed;
+use inhand_policies::{ActionSequence, Observed};
 use std::collections::BTreeMap;
 use std::fmt;
 
@@ -47,6 +47,9 @@ pub struct Ledger {
     pub imports: BTreeMap<Origin, Imported>,
     /// Human demonstrations, as choice counts.
     pub demonstrations: Choices,
+    /// Of `own`, the trials of action sequences other than a transition's first
+    /// candidate.
+    pub own_sequences: SequenceCounts,
 }
 
 impl Ledger {
@@ -59,11 +62,50 @@ impl Ledger {
         all.observed()
     }
 
+    /// [`Ledger::observed`] split by action sequence, for a planner to add with
+    /// [`inhand_policies::Planner::add_observed_sequences`]: each transition's counts of
+    /// sequences other than the first candidate, by their actions, then the rest of
+    /// its counts (`None`: the first candidate).
+    pub fn observed_by_sequence(&self) -> Vec<(Observed, Option<ActionSequence>)> {
+        let mut rest = (*self.own).clone();
+        for imported in self.imports.values() {
+            rest.add_all(&imported.counts);
+        }
+        let mut out = Vec::new();
+        let mut taken: BTreeMap<Transition, Tally> = BTreeMap::new();
+        for (t, actions, tally) in self.own_sequences.iter() {
+            let e = taken.entry(t).or_default();
+            e.attempts += tally.attempts;
+            e.successes += tally.successes;
+            out.push((observed(t, tally), Some(actions)));
+        }
+        for (t, total) in rest.iter() {
+            let other = taken.get(&t).copied().unwrap_or_default();
+            let first = Tally {
+                attempts: total.attempts.saturating_sub(other.attempts),
+                successes: total.successes.saturating_sub(other.successes),
+            };
+            if first.attempts > 0 || other.attempts == 0 {
+                out.push((observed(t, first), None));
+            }
+        }
+        out
+    }
+
     /// Applies one record (in sequence order).
     pub fn apply(&mut self, record: &Record) {
         self.last_seq = record.seq();
         match record {
             Record::Outcome { outcome, .. } => std::sync::Arc::make_mut(&mut self.own).add_outcome(outcome),
+            Record::SequenceOutcome { outcome, actions, .. } => {
+                std::sync::Arc::make_mut(&mut self.own).add_outcome(outcome);
+                let t = Transition {
+                    object: outcome.object,
+                    from: outcome.from,
+                    to: outcome.to,
+                };
+                self.own_sequences.add(t, *actions, Tally::of(outcome.success));
+            }
             Record::Import {
                 origin, last, counts, ..
             } => {
@@ -75,5 +117,15 @@ impl Ledger {
                 self.demonstrations.add_demonstration(demonstration)
             }
         }
+    }
+}
+
+fn observed(t: Transition, tally: Tally) -> Observed {
+    Observed {
+        object: t.object,
+        from: t.from,
+        to: t.to,
+        attempts: tally.attempts,
+        successes: tally.successes,
     }
 }

@@ -166,6 +166,7 @@ pub(crate) fn snapshot_body(version: u32, body: &[u8]) -> Result<Snapshot, &'sta
             own: own.into(),
             imports,
             demonstrations,
+            own_sequences: Default::default(),
         },
     })
 }

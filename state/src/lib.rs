@@ -42,7 +42,7 @@ mod record;
 mod recovery;
 mod snapshot;
 
-pub use counts::{Choice, Choices, Counts, Tally, Transition};
+pub use counts::{Choice, Choices, Counts, SequenceCounts, Tally, Transition};
 pub use dir::{StateDir, StoreError};
 pub use ledger::{Imported, Ledger, Origin};
 pub use log::{Durability, LogWriter, Written};

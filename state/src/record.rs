@@ -8,7 +8,7 @@
 
 use crate::counts::Counts;
 use crate::ledger::Origin;
-use inhand_policies::{Demonstration, GraspId, ObjectId, Outcome};
+use inhand_policies::{ActionSequence, Demonstration, GraspId, ObjectId, Outcome};
 use serde::{Deserialize, Serialize};
 
 /// The record format written.
@@ -16,6 +16,7 @@ pub const RECORD_FORMAT: u16 = 2;
 pub(crate) const KIND_OUTCOME: u16 = 1;
 pub(crate) const KIND_IMPORT: u16 = 2;
 pub(crate) const KIND_DEMONSTRATION: u16 = 3;
+pub(crate) const KIND_SEQUENCE_OUTCOME: u16 = 4;
 /// Bytes of `seq`, `kind` and `format` before a record's body.
 pub(crate) const PREFIX: usize = 12;
 /// The largest payload a reader accepts.
@@ -46,6 +47,16 @@ pub enum Record {
         /// The counts this import added (the difference to what was imported before).
         counts: Counts,
     },
+    /// A trial of this robot that executed an action sequence other than its
+    /// transition's first candidate (kind 4; a trial of the first is an `Outcome`).
+    SequenceOutcome {
+        /// Sequence number.
+        seq: u64,
+        /// The trial.
+        outcome: Outcome,
+        /// The actions executed (not empty).
+        actions: ActionSequence,
+    },
     /// A human demonstration.
     Demonstration {
         /// Sequence number.
@@ -61,6 +72,15 @@ struct OutcomeBody {
     from: GraspId,
     to: GraspId,
     success: bool,
+}
+
+#[derive(Serialize, Deserialize)]
+struct SequenceOutcomeBody {
+    object: ObjectId,
+    from: GraspId,
+    to: GraspId,
+    success: bool,
+    actions: Vec<u8>,
 }
 
 #[derive(Serialize)]
@@ -95,15 +115,17 @@ impl Record {
     /// Its sequence number.
     pub fn seq(&self) -> u64 {
         match self {
-            Record::Outcome { seq, .. } | Record::Import { seq, .. } | Record::Demonstration { seq, .. } => {
-                *seq
-            }
+            Record::Outcome { seq, .. }
+            | Record::SequenceOutcome { seq, .. }
+            | Record::Import { seq, .. }
+            | Record::Demonstration { seq, .. } => *seq,
         }
     }
 
     fn kind(&self) -> u16 {
         match self {
             Record::Outcome { .. } => KIND_OUTCOME,
+            Record::SequenceOutcome { .. } => KIND_SEQUENCE_OUTCOME,
             Record::Import { .. } => KIND_IMPORT,
             Record::Demonstration { .. } => KIND_DEMONSTRATION,
         }
@@ -131,6 +153,16 @@ impl Record {
                     from: outcome.from,
                     to: outcome.to,
                     success: outcome.success,
+                },
+                payload,
+            ),
+            Record::SequenceOutcome { outcome, actions, .. } => postcard::to_extend(
+                &SequenceOutcomeBody {
+                    object: outcome.object,
+                    from: outcome.from,
+                    to: outcome.to,
+                    success: outcome.success,
+                    actions: actions.codes().to_vec(),
                 },
                 payload,
             ),
@@ -204,6 +236,25 @@ fn decode_body(seq: u64, kind: u16, body: &[u8]) -> Result<Record, &'static str>
                     to: b.to,
                     success: b.success,
                 },
+            })
+        }
+        KIND_SEQUENCE_OUTCOME => {
+            let b: SequenceOutcomeBody = exactly(body, "outcome record out of range")?;
+            let actions = ActionSequence::new(&b.actions)
+                .filter(|s| !s.is_empty())
+                .ok_or("outcome record's action sequence out of range")?;
+            if b.from == b.to {
+                return Err("outcome record out of range");
+            }
+            Ok(Record::SequenceOutcome {
+                seq,
+                outcome: Outcome {
+                    object: b.object,
+                    from: b.from,
+                    to: b.to,
+                    success: b.success,
+                },
+                actions,
             })
         }
         KIND_IMPORT => {

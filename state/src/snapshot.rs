@@ -2,7 +2,7 @@
 //! the body starting with its format (u32, little-endian). Format 3 (written now)
 //! follows with the counts in postcard; formats 1 and 2 are read by [`crate::legacy`].
 
-use crate::counts::{Choices, Counts};
+use crate::counts::{Choices, Counts, SequenceCounts};
 use crate::dir::{StoreError, write_durably};
 use crate::ledger::{Imported, Ledger, Origin};
 use serde::{Deserialize, Serialize};
@@ -10,8 +10,9 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 pub(crate) const SNAPSHOT_MAGIC: &[u8; 8] = b"INHSNAP\x01";
-/// The snapshot format written (1, 2 and 3 are read).
-pub const SNAPSHOT_FORMAT: u32 = 3;
+/// The snapshot format written (1 to 4 are read). Format 4 adds the counts of
+/// action sequences other than a transition's first candidate.
+pub const SNAPSHOT_FORMAT: u32 = 4;
 
 /// A snapshot's content.
 #[derive(Debug, Clone, PartialEq)]
@@ -29,6 +30,30 @@ struct Body {
     own: Counts,
     imports: Vec<ImportedEntry>,
     demonstrations: Choices,
+    own_sequences: SequenceCounts,
+}
+
+/// Format 3: format 4 without the sequence counts.
+#[derive(Deserialize)]
+struct Body3 {
+    catalog_fingerprint: u64,
+    last_seq: u64,
+    own: Counts,
+    imports: Vec<ImportedEntry>,
+    demonstrations: Choices,
+}
+
+impl From<Body3> for Body {
+    fn from(b: Body3) -> Body {
+        Body {
+            catalog_fingerprint: b.catalog_fingerprint,
+            last_seq: b.last_seq,
+            own: b.own,
+            imports: b.imports,
+            demonstrations: b.demonstrations,
+            own_sequences: SequenceCounts::default(),
+        }
+    }
 }
 
 #[derive(Serialize, Deserialize)]
@@ -56,6 +81,7 @@ impl Snapshot {
                 })
                 .collect(),
             demonstrations: ledger.demonstrations.clone(),
+            own_sequences: ledger.own_sequences.clone(),
         };
         let body = postcard::to_extend(&body, SNAPSHOT_FORMAT.to_le_bytes().to_vec())?;
         let mut out = Vec::with_capacity(body.len() + 16);
@@ -87,7 +113,11 @@ impl Snapshot {
         let at = |e| (16, e);
         match version {
             1 | 2 => crate::legacy::snapshot_body(version, &body[4..]).map_err(at),
-            SNAPSHOT_FORMAT => match postcard::take_from_bytes::<Body>(&body[4..]) {
+            3 | SNAPSHOT_FORMAT => match if version == 3 {
+                postcard::take_from_bytes::<Body3>(&body[4..]).map(|(b, rest)| (Body::from(b), rest))
+            } else {
+                postcard::take_from_bytes::<Body>(&body[4..])
+            } {
                 Ok((b, [])) => Ok(Snapshot {
                     catalog_fingerprint: b.catalog_fingerprint,
                     ledger: Ledger {
@@ -105,6 +135,7 @@ impl Snapshot {
                             })
                             .collect::<BTreeMap<_, _>>(),
                         demonstrations: b.demonstrations,
+                        own_sequences: b.own_sequences,
                     },
                 }),
                 Ok(_) => Err(at("trailing bytes in the snapshot body")),

@@ -386,3 +386,118 @@ mod merges {
         }
     }
 }
+
+#[test]
+fn sequence_outcomes_round_trip_through_the_log_and_a_format_4_snapshot() {
+    use crate::counts::SequenceCounts;
+    use inhand_policies::ActionLibrary;
+    let fingers = ActionLibrary::shipped()
+        .parse_sequence("finger-gait-ring,finger-gait-little")
+        .unwrap();
+    let pen = transition(3, grasp_id!(8), grasp_id!(6));
+    let trial = |seq: u64, success: bool| Record::SequenceOutcome {
+        seq,
+        outcome: Outcome {
+            object: pen.object,
+            from: pen.from,
+            to: pen.to,
+            success,
+        },
+        actions: fingers,
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let mut log = LogWriter::open(dir.path(), 1, Durability::Os).unwrap();
+    let plain = Record::Outcome {
+        seq: 3,
+        outcome: Outcome {
+            object: pen.object,
+            from: pen.from,
+            to: pen.to,
+            success: false,
+        },
+    };
+    log.append(&[trial(1, true), trial(2, false), plain]).unwrap();
+    let (ledger, report) = recover(dir.path(), 0, RecoverMode::ReadOnly).unwrap();
+    assert_eq!(report.replayed, 3);
+    // The transition's totals hold all three; the sequence's, its two.
+    assert_eq!(
+        ledger.own.get(pen),
+        Tally {
+            attempts: 3,
+            successes: 1
+        }
+    );
+    let mut expected = SequenceCounts::default();
+    expected.add(
+        pen,
+        fingers,
+        Tally {
+            attempts: 1,
+            successes: 1,
+        },
+    );
+    expected.add(
+        pen,
+        fingers,
+        Tally {
+            attempts: 1,
+            successes: 0,
+        },
+    );
+    assert_eq!(ledger.own_sequences, expected);
+    // Split for a planner: the other sequence's two, then the first candidate's one.
+    let split = ledger.observed_by_sequence();
+    assert_eq!(split.len(), 2);
+    assert_eq!(
+        (split[0].0.attempts, split[0].0.successes, split[0].1),
+        (2, 1, Some(fingers))
+    );
+    assert_eq!(
+        (split[1].0.attempts, split[1].0.successes, split[1].1),
+        (1, 0, None)
+    );
+
+    let snapshot = Snapshot {
+        catalog_fingerprint: 5,
+        ledger: ledger.clone(),
+    };
+    let bytes = snapshot.encode().unwrap();
+    assert_eq!(Snapshot::decode(&bytes).unwrap(), snapshot);
+    // Format 3 is format 4 without the trailing sequence counts (an empty list is one
+    // 0 byte in postcard): read with none.
+    let mut old = ledger.clone();
+    old.own_sequences = SequenceCounts::default();
+    let v4 = Snapshot {
+        catalog_fingerprint: 5,
+        ledger: old.clone(),
+    }
+    .encode()
+    .unwrap();
+    let mut body = v4[16..v4.len() - 1].to_vec();
+    body[..4].copy_from_slice(&3u32.to_le_bytes());
+    let mut v3 = SNAPSHOT_MAGIC.to_vec();
+    v3.extend_from_slice(&(body.len() as u32).to_le_bytes());
+    v3.extend_from_slice(&crc32c::crc32c(&body).to_le_bytes());
+    v3.extend_from_slice(&body);
+    assert_eq!(Snapshot::decode(&v3).unwrap().ledger, old);
+}
+
+#[test]
+fn a_sequence_outcome_with_a_bad_action_list_is_refused() {
+    // Kind 4, format 2, with an empty action list.
+    let mut payload = 7u64.to_le_bytes().to_vec();
+    payload.extend_from_slice(&4u16.to_le_bytes());
+    payload.extend_from_slice(&2u16.to_le_bytes());
+    payload.extend_from_slice(&[3, 8, 6, 1, 0]);
+    assert_eq!(
+        Record::decode(&payload).unwrap_err(),
+        "outcome record's action sequence out of range"
+    );
+    // Five actions are more than a sequence holds.
+    payload.truncate(payload.len() - 1);
+    payload.extend_from_slice(&[5, 1, 2, 3, 4, 5]);
+    assert_eq!(
+        Record::decode(&payload).unwrap_err(),
+        "outcome record's action sequence out of range"
+    );
+}

@@ -111,6 +111,7 @@ fn v2_ledger() -> Ledger {
         )]
         .into(),
         demonstrations,
+        own_sequences: Default::default(),
     }
 }
 

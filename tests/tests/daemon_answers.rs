@@ -284,6 +284,7 @@ fn a_full_learner_queue_answers_busy_and_drops_nothing() {
                                 from: 9,
                                 to: 8,
                                 success: u32::from(i % 2 == 0),
+                                ..Default::default()
                             })
                             .collect();
                         barrier.wait();

@@ -419,8 +419,20 @@ fn every_bad_field_gets_its_status() {
         from,
         to,
         success,
+        ..Default::default()
+    };
+    let with_actions = |actions: [u8; 4], reserved: u32| WireOutcomeRequest {
+        actions,
+        _reserved: reserved,
+        ..o(8, 9, 8, 1)
     };
     for (request, field) in [
+        // A code after a 0, a sequence the hand does not offer for 9 -> 8 (it offers
+        // finger-gait-middle, code 10), codes outside the library, the reserved word.
+        (with_actions([10, 0, 3, 0], 0), field::ACTIONS),
+        (with_actions([6, 0, 0, 0], 0), field::ACTIONS),
+        (with_actions([200, 0, 0, 0], 0), field::ACTIONS),
+        (with_actions([0, 0, 0, 0], 7), field::RESERVED),
         (o(8, 9, 8, 2), field::SUCCESS),
         (o(8, 9, 8, u32::MAX), field::SUCCESS),
         (o(8, 9, 9, 1), field::TO),

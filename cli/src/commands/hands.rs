@@ -2,7 +2,7 @@
 
 use crate::args::taxonomy;
 use crate::output::Failure;
-use inhand_policies::{GraspId, HandProfile, SHIPPED_HANDS};
+use inhand_policies::{ActionLibrary, GraspId, HandPrior, HandProfile, SHIPPED_HANDS};
 use serde::Serialize;
 use std::fmt;
 use std::path::Path;
@@ -51,6 +51,20 @@ struct HandEntry<'a> {
     parts: Vec<&'static str>,
     holds: Vec<GraspId>,
     does_not_hold: Vec<NotHeld>,
+    /// The atomic actions its low level offers.
+    actions: Vec<String>,
+    /// The most actions in one transition.
+    max_actions: usize,
+    /// `shipped` or `derived`.
+    prior: &'static str,
+}
+
+#[derive(Serialize)]
+struct ActionEntry<'a> {
+    code: u8,
+    name: &'a str,
+    node: &'a str,
+    description: &'a str,
 }
 
 fn entry(hand: &HandProfile, default: bool) -> HandEntry<'_> {
@@ -74,6 +88,17 @@ fn entry(hand: &HandProfile, default: bool) -> HandEntry<'_> {
         parts: hand.parts().collect(),
         holds: hand.grasps().collect(),
         does_not_hold,
+        actions: ActionLibrary::shipped()
+            .actions()
+            .iter()
+            .filter(|a| hand.offers(a.code))
+            .map(|a| a.name.clone())
+            .collect(),
+        max_actions: hand.max_actions(),
+        prior: match hand.prior() {
+            HandPrior::Shipped => "shipped",
+            HandPrior::Derived => "derived",
+        },
     }
 }
 
@@ -82,13 +107,25 @@ impl Serialize for Hands {
         #[derive(Serialize)]
         struct Document<'a> {
             hands: Vec<HandEntry<'a>>,
+            actions: Vec<ActionEntry<'a>>,
         }
+        let library = ActionLibrary::shipped();
         Document {
             hands: self
                 .hands
                 .iter()
                 .enumerate()
                 .map(|(i, h)| entry(h, i == 0))
+                .collect(),
+            actions: library
+                .actions()
+                .iter()
+                .map(|a| ActionEntry {
+                    code: a.code,
+                    name: &a.name,
+                    node: &a.node,
+                    description: &a.description,
+                })
                 .collect(),
         }
         .serialize(serializer)
@@ -106,6 +143,21 @@ impl fmt::Display for Hands {
             for not in &e.does_not_hold {
                 writeln!(f, "  not {:>2} {:<24} {}", not.grasp, not.slug, not.why)?;
             }
+            writeln!(
+                f,
+                "  prior: {}; at most {} actions per transition; actions: {}",
+                e.prior,
+                e.max_actions,
+                e.actions.join(", ")
+            )?;
+        }
+        writeln!(f, "atomic actions (policies/data/actions.toml):")?;
+        for a in ActionLibrary::shipped().actions() {
+            writeln!(
+                f,
+                "  {:>2} {:<20} {:<12} {}",
+                a.code, a.name, a.node, a.description
+            )?;
         }
         writeln!(
             f,

@@ -5,7 +5,7 @@ use super::{arrows, grasp_ids, grasp_label, slug};
 use crate::args::{PlanArgs, PolicyChoice, parse_grasp, parse_object};
 use crate::backend::Backend;
 use crate::output::Failure;
-use inhand_policies::{GraspId, MAX_ALTERNATIVES, MAX_HORIZON, ObjectId, Plan, PlanRequest};
+use inhand_policies::{ActionLibrary, GraspId, MAX_ALTERNATIVES, MAX_HORIZON, ObjectId, Plan, PlanRequest};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::io::{BufRead, Write};
@@ -28,6 +28,8 @@ struct Step {
     from: u8,
     to: u8,
     p: f64,
+    /// The action sequence to execute (empty where the hand offers none).
+    actions: Vec<String>,
 }
 
 #[derive(Serialize)]
@@ -52,13 +54,15 @@ struct PlanDocument<'a> {
 impl Serialize for PlanAnswer {
     fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
         let sequence = grasp_ids(&self.plan);
+        let library = ActionLibrary::shipped();
         let steps = sequence
             .windows(2)
-            .zip(self.plan.step_probabilities())
-            .map(|(w, &p)| Step {
+            .zip(self.plan.steps())
+            .map(|(w, step)| Step {
                 from: w[0],
                 to: w[1],
-                p,
+                p: step.probability(),
+                actions: library.names(step.actions()).collect(),
             })
             .collect();
         PlanDocument {
@@ -107,14 +111,21 @@ impl fmt::Display for PlanAnswer {
             if n == 1 { "" } else { "s" }
         )?;
         let grasps: Vec<GraspId> = self.plan.grasps().collect();
-        for (k, (w, p)) in grasps.windows(2).zip(self.plan.step_probabilities()).enumerate() {
+        let library = ActionLibrary::shipped();
+        for (k, (w, step)) in grasps.windows(2).zip(self.plan.steps()).enumerate() {
+            let actions = library.describe(step.actions());
             writeln!(
                 f,
-                "  {}. {:<26} -> {:<26} p = {:.3}",
+                "  {}. {:<26} -> {:<26} p = {:.3}  {}",
                 k + 1,
                 grasp_label(w[0]),
                 grasp_label(w[1]),
-                p
+                step.probability(),
+                if actions.is_empty() {
+                    "(no action sequence)"
+                } else {
+                    &actions
+                }
             )?;
         }
         if let Some(alternatives) = &self.alternatives {

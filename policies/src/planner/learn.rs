@@ -3,6 +3,7 @@
 //! demonstrated policy, with the checks an event passes before it is learned from.
 
 use super::Planner;
+use crate::actions::{ActionLibrary, ActionSequence};
 use crate::demonstrations::{DemonstratedCount, Demonstration, DemonstrationCounts, DemonstrationError};
 use crate::model::{FoldError, Observed, Outcome};
 use crate::objects::ObjectId;
@@ -152,10 +153,50 @@ impl Planner {
 
     /// Folds one trial into the model and re-solves that object's tasks.
     pub fn fold_outcome(&mut self, outcome: Outcome) -> Result<(), FoldError> {
-        self.model.fold_outcome(outcome)?;
+        self.fold_sequence_outcome(outcome, 0)
+    }
+
+    /// Folds one trial of candidate action sequence `candidate` of its transition
+    /// ([`TransitionModel::fold_sequence_outcome`]) and re-solves that object's tasks.
+    pub fn fold_sequence_outcome(&mut self, outcome: Outcome, candidate: usize) -> Result<(), FoldError> {
+        self.model.fold_sequence_outcome(outcome, candidate)?;
         self.policies
             .resolve_rows(&self.model, outcome.object, &[outcome.from.index()]);
         Ok(())
+    }
+
+    /// Which candidate a report without actions counts for: the one the model names
+    /// now, which is what a plan of the current generation named.
+    pub fn named_candidate(&self, outcome: Outcome) -> usize {
+        self.model
+            .named_candidate(outcome.object, outcome.from, outcome.to)
+    }
+
+    /// The candidate of `outcome`'s transition that is `sequence`, or why none is:
+    /// the sentence names the transition, the sequence and what the hand offers.
+    pub fn find_candidate(&self, outcome: Outcome, sequence: &ActionSequence) -> Result<usize, String> {
+        let (i, j) = (outcome.from.index(), outcome.to.index());
+        self.model.actions().find(i, j, sequence).ok_or_else(|| {
+            let library = ActionLibrary::shipped();
+            let offered: Vec<String> = self
+                .model
+                .actions()
+                .candidates(i, j)
+                .iter()
+                .map(|s| library.describe(s))
+                .collect();
+            format!(
+                "the hand offers no action sequence '{}' for {}->{}: it offers {}",
+                library.describe(sequence),
+                outcome.from,
+                outcome.to,
+                if offered.is_empty() {
+                    "none".to_string()
+                } else {
+                    offered.join(" or ")
+                }
+            )
+        })
     }
 
     /// Folds a batch of trials (a replayed log, say), then re-solves each object that
@@ -171,10 +212,26 @@ impl Planner {
     /// assert_eq!(planner.model().observed(can, grasp_id!(9), grasp_id!(8)), (2, 2));
     /// ```
     pub fn fold_outcomes(&mut self, outcomes: &[Outcome]) -> Result<(), (usize, FoldError)> {
+        self.fold_batch(outcomes, |_| 0)
+    }
+
+    /// [`Planner::fold_outcomes`] for trials of named candidates: `(trial, candidate)`.
+    pub fn fold_sequence_outcomes(
+        &mut self,
+        outcomes: &[(Outcome, usize)],
+    ) -> Result<(), (usize, FoldError)> {
+        self.fold_batch(outcomes, |k| outcomes[k].1)
+    }
+
+    fn fold_batch<T: AsOutcome>(
+        &mut self,
+        outcomes: &[T],
+        candidate: impl Fn(usize) -> usize,
+    ) -> Result<(), (usize, FoldError)> {
         let mut result = Ok(());
         let mut folded = outcomes.len();
-        for (index, outcome) in outcomes.iter().enumerate() {
-            if let Err(e) = self.model.fold_outcome(*outcome) {
+        for (index, outcome) in outcomes.iter().map(AsOutcome::outcome).enumerate() {
+            if let Err(e) = self.model.fold_sequence_outcome(outcome, candidate(index)) {
                 result = Err((index, e));
                 folded = index;
                 break;
@@ -185,7 +242,11 @@ impl Planner {
         let mut rows: Vec<usize> = Vec::with_capacity(folded);
         for m in 0..self.objects.len() {
             rows.clear();
-            for o in outcomes[..folded].iter().filter(|o| o.object.index() == m) {
+            for o in outcomes[..folded]
+                .iter()
+                .map(AsOutcome::outcome)
+                .filter(|o| o.object.index() == m)
+            {
                 if !rows.contains(&o.from.index()) {
                     rows.push(o.from.index());
                 }
@@ -195,6 +256,84 @@ impl Planner {
             }
         }
         result
+    }
+
+    /// Adds observed counts by action sequence (a snapshot being restored): each entry
+    /// counts for the candidate whose actions it names, or for the first candidate
+    /// (`None`). Stops at the first bad entry, returning its position.
+    pub fn add_observed_sequences(
+        &mut self,
+        observed: &[(Observed, Option<ActionSequence>)],
+    ) -> Result<(), (usize, FoldError)> {
+        let mut touched = 0u64;
+        let mut result = Ok(());
+        for (index, (o, actions)) in observed.iter().enumerate() {
+            let candidate =
+                match actions {
+                    None => Ok(0),
+                    Some(s) => self.model.actions().find(o.from.index(), o.to.index(), s).ok_or(
+                        FoldError::Sequence {
+                            from: o.from,
+                            to: o.to,
+                        },
+                    ),
+                };
+            if let Err(e) = candidate.and_then(|c| self.model.add_observed_sequence(*o, c)) {
+                result = Err((index, e));
+                break;
+            }
+            touched |= 1 << o.object.index();
+        }
+        self.resolve_touched(touched);
+        result
+    }
+
+    /// Folds reported trials into the model in order, each for the candidate whose
+    /// actions it names or, without actions, for the one the model names at that
+    /// moment (what a plan of the current model named), and writes which candidate
+    /// each went to into `candidates`. The policies are not re-solved:
+    /// [`Planner::resolve_outcomes`] does that (the daemon's learner folds, logs, then
+    /// re-solves while the disk syncs). Stops at the first bad trial.
+    pub fn fold_reported(
+        &mut self,
+        reported: &[(Outcome, Option<ActionSequence>)],
+        candidates: &mut Vec<usize>,
+    ) -> Result<(), (usize, FoldError)> {
+        candidates.clear();
+        for (index, (o, actions)) in reported.iter().enumerate() {
+            let candidate =
+                match actions {
+                    None => Ok(self.named_candidate(*o)),
+                    Some(s) => self.model.actions().find(o.from.index(), o.to.index(), s).ok_or(
+                        FoldError::Sequence {
+                            from: o.from,
+                            to: o.to,
+                        },
+                    ),
+                };
+            candidate
+                .and_then(|c| self.model.fold_sequence_outcome(*o, c).map(|()| c))
+                .map(|c| candidates.push(c))
+                .map_err(|e| (index, e))?;
+        }
+        Ok(())
+    }
+
+    /// Re-solves, once per object, the tasks trials of `outcomes` can change (after
+    /// [`Planner::fold_reported`]).
+    pub fn resolve_outcomes(&mut self, outcomes: impl Iterator<Item = Outcome> + Clone) {
+        let mut rows: Vec<usize> = Vec::new();
+        for m in 0..self.objects.len() {
+            rows.clear();
+            for o in outcomes.clone().filter(|o| o.object.index() == m) {
+                if !rows.contains(&o.from.index()) {
+                    rows.push(o.from.index());
+                }
+            }
+            if !rows.is_empty() {
+                self.policies.resolve_rows(&self.model, ObjectId(m as u8), &rows);
+            }
+        }
     }
 
     /// Adds observed counts (an import, or a snapshot being restored), then re-solves
@@ -212,5 +351,22 @@ impl Planner {
         }
         self.resolve_touched(touched);
         result
+    }
+}
+
+/// A batch entry that is, or carries, a trial.
+trait AsOutcome {
+    fn outcome(&self) -> Outcome;
+}
+
+impl AsOutcome for Outcome {
+    fn outcome(&self) -> Outcome {
+        *self
+    }
+}
+
+impl AsOutcome for (Outcome, usize) {
+    fn outcome(&self) -> Outcome {
+        self.0
     }
 }

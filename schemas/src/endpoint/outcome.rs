@@ -6,11 +6,30 @@ use crate::header::{RequestHeader, ResponseHeader, headed};
 use crate::rejection::{BadResponse, Refusal, Rejection};
 use bytemuck::{Pod, Zeroable};
 use iceoryx2::prelude::ZeroCopySend;
-use inhand_policies::{CatalogSize, FoldError, Outcome};
+use inhand_policies::{ActionSequence, CatalogSize, FoldError, MAX_SEQUENCE_ACTIONS, Outcome};
+
+/// An outcome as a client reports it: the trial and, optionally, the action sequence
+/// it executed (`None`: the one the plan named).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ReportedOutcome {
+    /// The trial.
+    pub outcome: Outcome,
+    /// The actions executed, if the executor says.
+    pub actions: Option<ActionSequence>,
+}
+
+impl From<Outcome> for ReportedOutcome {
+    fn from(outcome: Outcome) -> ReportedOutcome {
+        ReportedOutcome {
+            outcome,
+            actions: None,
+        }
+    }
+}
 
 /// An executed transition attempt.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend, Pod, Zeroable)]
-#[type_name("inhand.OutcomeRequest.v1")]
+#[type_name("inhand.OutcomeRequest.v2")]
 #[repr(C)]
 pub struct WireOutcomeRequest {
     /// Version and sequence.
@@ -23,6 +42,11 @@ pub struct WireOutcomeRequest {
     pub to: u32,
     /// 1 = reached `to`, 0 = failed; anything else is invalid.
     pub success: u32,
+    /// The action sequence executed: action codes (PROTOCOL.md "Actions"), then
+    /// zeros; all zeros = the sequence the plan named.
+    pub actions: [u8; MAX_SEQUENCE_ACTIONS],
+    /// 0.
+    pub _reserved: u32,
 }
 
 /// The event was taken: `header.generation` is the first generation that includes it.
@@ -58,18 +82,27 @@ impl Endpoint for OutcomeEndpoint {
 ///
 /// # Real-time
 /// No allocation.
-pub fn decode(request: &WireOutcomeRequest) -> Result<Outcome, Rejection> {
+pub fn decode(request: &WireOutcomeRequest) -> Result<ReportedOutcome, Rejection> {
     check_header(&request.header)?;
     let success = match request.success {
         0 => false,
         1 => true,
         _ => return Err(Rejection::invalid(field::SUCCESS, 0)),
     };
-    Ok(Outcome {
+    if request._reserved != 0 {
+        return Err(Rejection::invalid(field::RESERVED, 0));
+    }
+    let outcome = Outcome {
         object: object(request.object)?,
         from: grasp(request.from, field::FROM, 0)?,
         to: grasp(request.to, field::TO, 0)?,
         success,
+    };
+    let actions =
+        super::plan::read_actions(&request.actions).map_err(|_| Rejection::invalid(field::ACTIONS, 0))?;
+    Ok(ReportedOutcome {
+        outcome,
+        actions: (!actions.is_empty()).then_some(actions),
     })
 }
 
@@ -82,6 +115,7 @@ impl From<FoldError> for Rejection {
                 Rejection::invalid(field::TO, 0)
             }
             FoldError::Counts { .. } => Rejection::invalid(field::SUCCESS, 0),
+            FoldError::Candidate { .. } | FoldError::Sequence { .. } => Rejection::invalid(field::ACTIONS, 0),
         }
     }
 }
@@ -95,22 +129,25 @@ pub fn write_response(queue_depth: u32, out: &mut WireOutcomeResponse) {
 }
 
 impl Call for OutcomeEndpoint {
-    type Args<'a> = Outcome;
+    type Args<'a> = ReportedOutcome;
     type Output = ();
     const AFTER_THE_LOG: bool = true;
 
-    fn fill(o: &Outcome, r: &mut WireOutcomeRequest) {
+    fn fill(reported: &ReportedOutcome, r: &mut WireOutcomeRequest) {
+        let o = &reported.outcome;
         r.object = u32::from(o.object.0);
         r.from = u32::from(o.from.get());
         r.to = u32::from(o.to.get());
         r.success = u32::from(o.success);
+        r.actions = reported.actions.unwrap_or(ActionSequence::EMPTY).padded();
     }
 
-    fn read(_: &Outcome, _: &WireOutcomeResponse) -> Result<(), BadResponse> {
+    fn read(_: &ReportedOutcome, _: &WireOutcomeResponse) -> Result<(), BadResponse> {
         Ok(())
     }
 
-    fn refusal(o: &Outcome, rejection: Rejection, size: CatalogSize) -> Refusal {
+    fn refusal(reported: &ReportedOutcome, rejection: Rejection, size: CatalogSize) -> Refusal {
+        let o = &reported.outcome;
         // From or to refused although in the taxonomy and different: the only
         // remaining reason is that the object's class cannot be held in it.
         let not_held = match (rejection.status, rejection.field) {

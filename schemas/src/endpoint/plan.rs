@@ -9,11 +9,13 @@ use crate::header::{RequestHeader, ResponseHeader, headed};
 use crate::rejection::{BadResponse, Refusal, Rejection, probability};
 use bytemuck::{Pod, Zeroable};
 use iceoryx2::prelude::ZeroCopySend;
-use inhand_policies::{CatalogSize, GraspId, ObjectId, Plan, PlanError, PlanRequest};
+use inhand_policies::{
+    ActionSequence, CatalogSize, GraspId, MAX_SEQUENCE_ACTIONS, ObjectId, Plan, PlanError, PlanRequest,
+};
 
 /// One grasp sequence.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Pod, Zeroable)]
-#[type_name("inhand.WirePlan.v1")]
+#[type_name("inhand.WirePlan.v2")]
 #[repr(C)]
 pub struct WirePlan {
     /// Success probability (0 and `grasp_count` 0 when unreachable).
@@ -28,6 +30,9 @@ pub struct WirePlan {
     pub _reserved2: u32,
     /// Each transition's success probability, `step_p[..grasp_count - 1]`.
     pub step_p: [f64; MAX_TRANSITIONS],
+    /// Each transition's action sequence, `actions[..grasp_count - 1]`: action codes
+    /// (PROTOCOL.md "Actions"), then zeros; all zeros where the hand offers none.
+    pub actions: [[u8; MAX_SEQUENCE_ACTIONS]; MAX_TRANSITIONS],
 }
 
 /// Plan, replan with constraints, or alternatives.
@@ -71,7 +76,7 @@ impl Default for WirePlanRequest {
 
 /// The plan (`plans[0]`) and any alternatives.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Pod, Zeroable)]
-#[type_name("inhand.PlanResponse.v1")]
+#[type_name("inhand.PlanResponse.v2")]
 #[repr(C)]
 pub struct WirePlanResponse {
     /// Sequence, generation, status.
@@ -238,6 +243,18 @@ pub fn write_plan(plan: &Plan, out: &mut WirePlan) {
         *slot = u32::from(g.get());
     }
     out.step_p[..plan.transitions()].copy_from_slice(plan.step_probabilities());
+    for (slot, sequence) in out.actions.iter_mut().zip(plan.step_actions()) {
+        *slot = sequence.padded();
+    }
+}
+
+/// Reads one step's action codes: codes, then zeros.
+pub fn read_actions(codes: &[u8; MAX_SEQUENCE_ACTIONS]) -> Result<ActionSequence, BadResponse> {
+    let len = codes.iter().position(|&c| c == 0).unwrap_or(MAX_SEQUENCE_ACTIONS);
+    if codes[len..].iter().any(|&c| c != 0) {
+        return Err(BadResponse("an action code follows a 0"));
+    }
+    ActionSequence::new(&codes[..len]).ok_or(BadResponse("action sequence too long"))
 }
 
 /// Writes the plans of an answer, best first.
@@ -272,8 +289,15 @@ pub fn read_plan(wire: &WirePlan) -> Result<Plan, BadResponse> {
     if !steps.iter().all(|p| probability(*p)) {
         return Err(BadResponse("step probability outside [0, 1]"));
     }
-    Plan::from_parts(&states[..count], steps, wire.probability)
-        .ok_or(BadResponse("plan probability is not the product of its steps"))
+    let mut plan = Plan::from_parts(&states[..count], steps, wire.probability)
+        .ok_or(BadResponse("plan probability is not the product of its steps"))?;
+    for (k, codes) in wire.actions[..count - 1].iter().enumerate() {
+        plan.set_step_actions(k, read_actions(codes)?);
+    }
+    if wire.actions[count - 1..].iter().flatten().any(|&c| c != 0) {
+        return Err(BadResponse("action codes past the plan's last step"));
+    }
+    Ok(plan)
 }
 
 /// What a client asks of `P/plan`.

@@ -78,7 +78,7 @@ impl Default for WireRankRequest {
 
 /// One ranked candidate.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Pod, Zeroable)]
-#[type_name("inhand.WireRanked.v1")]
+#[type_name("inhand.WireRanked.v2")]
 #[repr(C)]
 pub struct WireRanked {
     /// The candidate as sent.
@@ -97,7 +97,7 @@ pub struct WireRanked {
 
 /// The ranking, best first.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Pod, Zeroable)]
-#[type_name("inhand.RankResponse.v1")]
+#[type_name("inhand.RankResponse.v2")]
 #[repr(C)]
 pub struct WireRankResponse {
     /// Sequence, generation, status.
