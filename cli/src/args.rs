@@ -161,12 +161,13 @@ pub struct PlanArgs {
     /// Object class or member object, e.g. pen, "test tube", can.
     #[arg(long, value_parser = parse_object, required_unless_present = "batch")]
     pub object: Option<ObjectId>,
-    /// Current grasp: id 1-33 or name, e.g. 8 or prismatic-2-finger.
-    #[arg(long, value_parser = parse_grasp, value_name = "GRASP", required_unless_present = "batch")]
-    pub from: Option<GraspId>,
-    /// Task grasp: id 1-33 or name.
-    #[arg(long, value_parser = parse_grasp, value_name = "GRASP", required_unless_present = "batch")]
-    pub to: Option<GraspId>,
+    /// Current grasp: id 1-33 or name, e.g. 8 or prismatic-2-finger; GRASP@POSE names
+    /// its pose class too (8@across+; without one, the object's default pose).
+    #[arg(long, value_parser = parse_posed_grasp, value_name = "GRASP[@POSE]", required_unless_present = "batch")]
+    pub from: Option<PosedGrasp>,
+    /// Task grasp: id 1-33 or name; GRASP@POSE for one pose class (without one, any).
+    #[arg(long, value_parser = parse_posed_grasp, value_name = "GRASP[@POSE]", required_unless_present = "batch")]
+    pub to: Option<PosedGrasp>,
     /// A transition not to use, FROM-TO (e.g. 6-22); repeatable.
     #[arg(long, value_parser = parse_transition, value_name = "FROM-TO")]
     pub exclude: Vec<(GraspId, GraspId)>,
@@ -495,6 +496,31 @@ pub fn catalog() -> &'static ObjectCatalog {
 /// A grasp: its id or its name.
 pub fn parse_grasp(text: &str) -> Result<GraspId, String> {
     taxonomy().parse_grasp(text).map_err(|e| e.to_string())
+}
+
+/// A grasp and, after `@`, a pose class name (checked against the object's classes
+/// once the object is known).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct PosedGrasp {
+    /// The grasp.
+    pub grasp: GraspId,
+    /// The pose class as written, if any.
+    pub pose: Option<String>,
+}
+
+/// Parses `GRASP[@POSE]`.
+pub fn parse_posed_grasp(text: &str) -> Result<PosedGrasp, String> {
+    match text.split_once('@') {
+        None => Ok(PosedGrasp {
+            grasp: parse_grasp(text)?,
+            pose: None,
+        }),
+        Some((grasp, pose)) if !pose.trim().is_empty() => Ok(PosedGrasp {
+            grasp: parse_grasp(grasp)?,
+            pose: Some(pose.trim().to_string()),
+        }),
+        Some(_) => Err(format!("'{text}': a pose class name follows '@', e.g. 8@across+")),
+    }
 }
 
 /// A demonstrated sequence: grasps separated by commas.

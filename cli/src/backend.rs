@@ -120,6 +120,11 @@ impl Backend {
         })
     }
 
+    /// Whether it plans in this process.
+    pub fn is_offline(&self) -> bool {
+        matches!(self, Backend::Offline { .. })
+    }
+
     /// Taxonomy and objects, for names.
     pub fn local(&self) -> &Planner {
         match self {

@@ -78,6 +78,7 @@ mod objects;
 mod plan;
 mod planner;
 mod policy;
+mod poses;
 mod prior;
 mod rank;
 mod request;
@@ -113,6 +114,9 @@ pub use objects::{
 pub use plan::{Plan, Step};
 pub use planner::{Planner, PlannerBuildError, PlannerConfig};
 pub use policy::PolicySet;
+pub use poses::{
+    PoseCatalog, PoseKind, PoseSet, PosedError, PosedModel, PosedPlan, PosedState, PosedTask, SHIPPED_POSES,
+};
 pub use prior::{
     Category, CategoryProbabilities, EXCLUDED_GRASPS, ExpertTable, HOOK_GRASPS, OVERRIDES, PairDerivation,
     PriorParseError, SHIPPED_PRIOR, SHIPPED_PRIOR_HEADER, derive_pair, derive_table, is_transfer_grasp,

@@ -101,10 +101,16 @@ def inhand_types() -> dict:
 # --- The messages, as pycdr2 structures written from the interface files ------------
 
 @dataclass
+class StepActions(IdlStruct, typename="inhand_msgs/msg/StepActions"):
+    actions: sequence[str]
+
+
+@dataclass
 class GraspSequence(IdlStruct, typename="inhand_msgs/msg/GraspSequence"):
     grasps: sequence[uint8]
     probability: float64
     step_probabilities: sequence[float64]
+    step_actions: sequence[StepActions]
 
 
 @dataclass
@@ -130,6 +136,7 @@ class Outcome(IdlStruct, typename="inhand_msgs/msg/Outcome"):
     start: uint8
     end: uint8
     success: bool
+    actions: sequence[str]
 
 
 @dataclass

@@ -108,6 +108,8 @@ def test_plan_rank_and_classify_answer_as_the_offline_planner(ros_bridge):
         expected = offline("plan", "--object", obj, "--from", start, "--to", task)
         assert list(got.sequences[0].grasps) == expected["sequence"], (obj, start, task)
         assert got.sequences[0].probability == expected["probability"]
+        assert [list(s.actions) for s in got.sequences[0].step_actions] == [
+            step["actions"] for step in expected["steps"]], (obj, start, task)
     # Replanning: an excluded transition and alternatives.
     got = call(session, "plan_grasp_sequence", plan_type, types,
                plan_request("pen", "8", "15", exclude_from=[6], exclude_to=[22], alternatives=3), PlanResponse)
@@ -170,7 +172,8 @@ def test_an_outcome_published_is_learned_and_announced(ros_bridge):
     n = 0
     while update is None and time.monotonic() < deadline:
         n += 1
-        publisher.put(Outcome("can", 9, 8, True).serialize(), attachment=attachment(n, gid))
+        actions = ["finger-gait-middle"] if n % 2 else []
+        publisher.put(Outcome("can", 9, 8, True, actions).serialize(), attachment=attachment(n, gid))
         sample = updates.try_recv()
         for _ in range(20):
             if sample is not None:

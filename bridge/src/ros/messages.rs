@@ -4,12 +4,19 @@
 
 use serde::{Deserialize, Serialize};
 
+/// `inhand_msgs/msg/StepActions`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct StepActions {
+    pub actions: Vec<String>,
+}
+
 /// `inhand_msgs/msg/GraspSequence`.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct GraspSequence {
     pub grasps: Vec<u8>,
     pub probability: f64,
     pub step_probabilities: Vec<f64>,
+    pub step_actions: Vec<StepActions>,
 }
 
 /// `inhand_msgs/msg/GraspCandidate`.
@@ -38,6 +45,7 @@ pub struct Outcome {
     pub start: u8,
     pub end: u8,
     pub success: bool,
+    pub actions: Vec<String>,
 }
 
 /// `inhand_msgs/msg/ModelUpdate`.
@@ -151,6 +159,7 @@ mod tests {
         let all = catalog().unwrap();
         let field_names = |t: &str| all[t].fields.iter().map(|f| f.name.clone()).collect::<Vec<_>>();
         let cases: Vec<(&str, Vec<String>)> = vec![
+            ("inhand_msgs/msg/StepActions", names::<StepActions>()),
             ("inhand_msgs/msg/GraspSequence", names::<GraspSequence>()),
             ("inhand_msgs/msg/GraspCandidate", names::<GraspCandidate>()),
             ("inhand_msgs/msg/RankedGrasp", names::<RankedGrasp>()),

@@ -20,7 +20,8 @@ use super::messages::{self as m, decode, encode};
 use super::types::{catalog, dds_name, type_hash};
 use crate::daemon::DaemonLink;
 use inhand_client::prelude::{
-    CallError, Candidate, Client, GraspId, MergeMethod, ObjectId, Outcome, Plan, PlanRequest, RankRequest,
+    ActionLibrary, CallError, Candidate, Client, GraspId, MergeMethod, ObjectId, Outcome, Plan, PlanRequest,
+    RankRequest,
 };
 use std::time::{Duration, SystemTime};
 use zenoh::Session;
@@ -355,10 +356,18 @@ fn grasp_id(value: u8, what: &str, index: usize) -> Result<GraspId, String> {
 }
 
 fn sequence(p: &Plan) -> m::GraspSequence {
+    let library = ActionLibrary::shipped();
     m::GraspSequence {
         grasps: p.grasps().map(|g| g.get()).collect(),
         probability: p.probability(),
         step_probabilities: p.step_probabilities().to_vec(),
+        step_actions: p
+            .step_actions()
+            .iter()
+            .map(|s| m::StepActions {
+                actions: library.names(s).collect(),
+            })
+            .collect(),
     }
 }
 
@@ -510,7 +519,15 @@ fn report(c: &mut Client, o: &m::Outcome) -> Result<u64, String> {
         to: grasp_id(o.end, "end grasp", 0)?,
         success: o.success,
     };
-    c.report(outcome).map(|a| a.generation).map_err(text)
+    if o.actions.is_empty() {
+        return c.report(outcome).map(|a| a.generation).map_err(text);
+    }
+    let actions = ActionLibrary::shipped()
+        .parse_sequence(&o.actions.join(","))
+        .map_err(|e| format!("actions: {e}"))?;
+    c.report_actions(outcome, actions)
+        .map(|a| a.generation)
+        .map_err(text)
 }
 
 #[cfg(test)]

@@ -8,7 +8,11 @@ use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
 
 /// The package's interface files, by type name.
-pub const INTERFACES: [(&str, &str); 8] = [
+pub const INTERFACES: [(&str, &str); 9] = [
+    (
+        "inhand_msgs/msg/StepActions",
+        include_str!("../../../ros/inhand_msgs/msg/StepActions.msg"),
+    ),
     (
         "inhand_msgs/msg/GraspSequence",
         include_str!("../../../ros/inhand_msgs/msg/GraspSequence.msg"),

@@ -15,6 +15,7 @@ pub mod listing;
 pub mod plan;
 #[cfg(feature = "plots")]
 mod plot;
+pub mod posed;
 pub mod prior;
 pub mod rank;
 pub mod report;

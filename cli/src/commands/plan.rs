@@ -163,18 +163,52 @@ fn answer(
     })
 }
 
-/// `inhand plan --object O --from G --to G ...`.
-pub fn run(args: &PlanArgs, backend: &mut Backend) -> Result<PlanAnswer, Failure> {
+/// What `inhand plan` answers: a plan over grasps, or over posed states.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PlanOutput {
+    /// Grasps only.
+    Plan(Box<PlanAnswer>),
+    /// Some `GRASP@POSE`.
+    Posed(super::posed::PosedAnswer),
+}
+
+impl Serialize for PlanOutput {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        match self {
+            PlanOutput::Plan(p) => p.serialize(serializer),
+            PlanOutput::Posed(p) => p.serialize(serializer),
+        }
+    }
+}
+
+impl fmt::Display for PlanOutput {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            PlanOutput::Plan(p) => p.fmt(f),
+            PlanOutput::Posed(p) => p.fmt(f),
+        }
+    }
+}
+
+/// `inhand plan --object O --from G[@POSE] --to G[@POSE] ...`.
+pub fn run(args: &PlanArgs, backend: &mut Backend) -> Result<PlanOutput, Failure> {
     let missing = |flag: &str| Failure::input(format!("--{flag} is required")).about(flag);
+    let object = args.object.ok_or_else(|| missing("object"))?;
+    let from = args.from.clone().ok_or_else(|| missing("from"))?;
+    let to = args.to.clone().ok_or_else(|| missing("to"))?;
+    if from.pose.is_some() || to.pose.is_some() {
+        return super::posed::run(args, object, &from, &to, backend).map(PlanOutput::Posed);
+    }
     let request = PlanRequest {
-        object: args.object.ok_or_else(|| missing("object"))?,
-        from: args.from.ok_or_else(|| missing("from"))?,
-        to: args.to.ok_or_else(|| missing("to"))?,
+        object,
+        from: from.grasp,
+        to: to.grasp,
         excluded: &args.exclude,
         avoided: &args.avoid,
         horizon: args.horizon.map(usize::from),
     };
     answer(backend, &request, args.alternatives.map(usize::from), args.policy)
+        .map(|a| PlanOutput::Plan(Box::new(a)))
 }
 
 /// A grasp in a batch request: an id or a name.

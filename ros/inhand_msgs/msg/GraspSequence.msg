@@ -2,3 +2,4 @@
 uint8[] grasps                 # Feix taxonomy ids, 1-33, start first
 float64 probability            # success probability of the whole sequence
 float64[] step_probabilities   # one per transition
+StepActions[] step_actions     # one per transition: the actions to execute

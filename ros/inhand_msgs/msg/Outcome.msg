@@ -3,3 +3,4 @@ string object                  # object class or member, e.g. "bottle" or "can"
 uint8 start                    # grasp before the attempt, 1-33
 uint8 end                      # grasp aimed at, 1-33
 bool success                   # end was reached
+string[] actions               # the action sequence run (empty: the one the plan named)

@@ -1,0 +1,245 @@
+//! Poses in the state: with no pose anywhere the augmented model answers exactly as
+//! the grasp model over all 9 x 33 x 33 queries; its plans are the best sequences an
+//! independent brute-force enumeration finds; and its pose transitions follow the
+//! documented rule.
+
+use inhand_policies::*;
+
+fn models(planner: &Planner) -> Vec<PosedModel> {
+    let poses = PoseCatalog::shipped(planner.objects());
+    let hand = HandProfile::default_hand(planner.taxonomy());
+    (0..planner.objects().len())
+        .map(|m| PosedModel::build(planner, ObjectId(m as u8), poses.of(ObjectId(m as u8)), &hand))
+        .collect()
+}
+
+#[test]
+fn without_poses_every_answer_is_the_grasp_models() {
+    let mut planner = Planner::shipped();
+    // Learned a little, so the probabilities are not the prior's round numbers.
+    let pen = planner.objects().resolve("pen").unwrap();
+    for (from, to, success) in [(8, 6, false), (6, 22, true), (22, 2, false), (9, 8, true)] {
+        let o = Outcome {
+            object: pen,
+            from: GraspId::new(from).unwrap(),
+            to: GraspId::new(to).unwrap(),
+            success,
+        };
+        planner.fold_outcome(o).unwrap();
+    }
+    let mut scratch = planner.scratch();
+    let models = models(&planner);
+    let mut compared = 0;
+    for (m, model) in models.iter().enumerate() {
+        let object = ObjectId(m as u8);
+        let default = model.poses().default_pose();
+        for to in GraspId::all() {
+            let task = model.solve(to, None, 9).unwrap();
+            for from in GraspId::all() {
+                let expected = planner
+                    .plan(&PlanRequest::new(object, from, to), &mut scratch)
+                    .unwrap();
+                let got = task
+                    .plan_from(
+                        model,
+                        PosedState {
+                            grasp: from,
+                            pose: default,
+                        },
+                    )
+                    .unwrap();
+                let grasps: Vec<GraspId> = got.states.iter().map(|s| s.grasp).collect();
+                assert_eq!(
+                    grasps,
+                    expected.grasps().collect::<Vec<_>>(),
+                    "object {m}: {from} -> {to}"
+                );
+                assert!(
+                    got.states.iter().all(|s| s.pose == default),
+                    "object {m}: {from} -> {to} turned"
+                );
+                assert_eq!(
+                    got.probability.to_bits(),
+                    expected.probability().to_bits(),
+                    "object {m}: {from} -> {to}"
+                );
+                assert_eq!(got.step_p, expected.step_probabilities());
+                assert_eq!(got.actions, expected.step_actions());
+                compared += 1;
+            }
+        }
+    }
+    assert_eq!(compared, 9 * 33 * 33);
+}
+
+/// The best product over every sequence of at most `horizon` transitions with p > 0
+/// from `start` into `goals`, by depth-first enumeration (no solver).
+fn brute_force(matrix: &[f64], n: usize, start: usize, goals: &[usize], horizon: usize) -> f64 {
+    fn go(matrix: &[f64], n: usize, s: usize, goals: &[usize], left: usize, p: f64, best: &mut f64) {
+        if goals.contains(&s) {
+            *best = best.max(p);
+            return;
+        }
+        if left == 0 || p <= *best {
+            return;
+        }
+        for j in 0..n {
+            let q = matrix[s * n + j];
+            if j != s && q > 0.0 {
+                go(matrix, n, j, goals, left - 1, p * q, best);
+            }
+        }
+    }
+    let mut best = 0.0;
+    go(matrix, n, start, goals, horizon, 1.0, &mut best);
+    best
+}
+
+#[test]
+fn posed_plans_are_the_best_sequences_a_brute_force_enumeration_finds() {
+    let planner = Planner::shipped();
+    let models = models(&planner);
+    // Small cases: horizons up to 3 over the pen's 198 states and the phone's 792.
+    let cases = [
+        ("pen", (14, "along+"), (14, Some("across-"))),
+        ("pen", (8, "across+"), (9, Some("along-"))),
+        ("pen", (9, "normal+"), (8, None)),
+        ("pen", (1, "along+"), (2, Some("across+"))),
+        ("phone", (8, "normal+.along+"), (9, Some("along+.normal+"))),
+        ("phone", (9, "across+.along+"), (9, Some("across-.along-"))),
+        ("bottle", (2, "normal+"), (1, None)),
+        ("orange", (9, "any"), (8, None)),
+    ];
+    let mut reachable = 0;
+    for (object, (from, from_pose), (to, to_pose)) in cases {
+        let id = planner.objects().resolve(object).unwrap();
+        let model = &models[id.index()];
+        let set = model.poses();
+        let start = PosedState {
+            grasp: GraspId::new(from).unwrap(),
+            pose: set.parse(from_pose).unwrap(),
+        };
+        let target = to_pose.map(|p| set.parse(p).unwrap());
+        let to = GraspId::new(to).unwrap();
+        let goals: Vec<usize> = (0..set.len())
+            .filter(|&k| target.is_none_or(|t| t == k))
+            .map(|k| model.index(PosedState { grasp: to, pose: k }))
+            .collect();
+        for horizon in 1..=3 {
+            let plan = model.plan(start, to, target, horizon).unwrap();
+            let best = brute_force(
+                model.matrix(),
+                model.states(),
+                model.index(start),
+                &goals,
+                horizon,
+            );
+            assert!(
+                probability_tie(plan.probability, best),
+                "{object} {from}@{from_pose} -> {to} within {horizon}: solver {} brute force {best}",
+                plan.probability
+            );
+            if plan.states.is_empty() {
+                assert_eq!(best, 0.0);
+                continue;
+            }
+            reachable += 1;
+            // The plan is a real sequence: it starts and ends where asked, within the
+            // horizon, each step changes the grasp or the pose (not both) with the
+            // model's probability, and the product is the plan's.
+            assert_eq!(plan.states[0], start);
+            assert!(goals.contains(&model.index(*plan.states.last().unwrap())));
+            assert!(plan.states.len() <= horizon + 1);
+            let mut product = 1.0;
+            for (w, &p) in plan.states.windows(2).zip(&plan.step_p) {
+                assert!((w[0].grasp == w[1].grasp) != (w[0].pose == w[1].pose), "{w:?}");
+                assert_eq!(
+                    p,
+                    model.matrix()[model.index(w[0]) * model.states() + model.index(w[1])]
+                );
+                product *= p;
+            }
+            assert_eq!(product.to_bits(), plan.probability.to_bits());
+        }
+    }
+    assert!(reachable >= 12, "only {reachable} reachable cases");
+}
+
+#[test]
+fn pose_transitions_follow_the_rule() {
+    let planner = Planner::shipped();
+    let models = models(&planner);
+    let pen = planner.objects().resolve("pen").unwrap();
+    let model = &models[pen.index()];
+    let set = model.poses();
+    let library = ActionLibrary::shipped();
+    let at = |g: u8, pose: &str| {
+        model.index(PosedState {
+            grasp: GraspId::new(g).unwrap(),
+            pose: set.parse(pose).unwrap(),
+        })
+    };
+    let p = |a: usize, b: usize| model.matrix()[a * model.states() + b];
+    // A precision grasp turns the object a quarter in one action, half in two.
+    assert_eq!(p(at(14, "along+"), at(14, "across+")), 0.8);
+    assert_eq!(p(at(14, "along+"), at(14, "along-")), 0.2);
+    // A power grasp does not (the geometry planner's rotations are for precision
+    // grasps): the pen must be moved to one first.
+    assert_eq!(p(at(1, "along+"), at(1, "across+")), 0.0);
+    // Grasp and pose do not change in one transition.
+    assert_eq!(p(at(8, "along+"), at(6, "across+")), 0.0);
+    // A grasp change keeps the pose, at the grasp model's probability.
+    assert_eq!(
+        p(at(8, "across+"), at(6, "across+")),
+        planner.model().probability(pen, grasp_id!(8), grasp_id!(6))
+    );
+    // In the palmar pinch gravity turns the object about x as well: two ways.
+    let plan = model
+        .plan(
+            PosedState {
+                grasp: grasp_id!(9),
+                pose: set.parse("along+").unwrap(),
+            },
+            grasp_id!(9),
+            Some(set.parse("normal+").unwrap()),
+            9,
+        )
+        .unwrap();
+    assert_eq!(plan.states.len(), 2);
+    assert_eq!(library.describe(&plan.actions[0]), "rotate-x");
+    // The orange has no poses: one state per grasp, the grasp model itself.
+    let orange = planner.objects().resolve("orange").unwrap();
+    assert_eq!(models[orange.index()].states(), 33);
+    // Pose names are checked, with the classes listed.
+    let err = set.parse("sideways").unwrap_err();
+    assert!(
+        err.contains("unknown pose 'sideways'") && err.contains("along+"),
+        "{err}"
+    );
+    let err = model
+        .plan(
+            PosedState {
+                grasp: grasp_id!(8),
+                pose: 99,
+            },
+            grasp_id!(8),
+            None,
+            9,
+        )
+        .unwrap_err();
+    assert_eq!(err, PosedError::Pose(99));
+    assert_eq!(
+        model
+            .plan(
+                PosedState {
+                    grasp: grasp_id!(8),
+                    pose: 0
+                },
+                grasp_id!(8),
+                None,
+                32
+            )
+            .unwrap_err(),
+        PosedError::Horizon(32)
+    );
+}
