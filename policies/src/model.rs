@@ -176,6 +176,9 @@ pub struct TransitionModel {
     sequence_counts: Vec<Arc<Vec<[u64; 2]>>>,
     /// Per object: the candidate each transition's probability is that of (the best).
     named: Vec<Arc<Vec<u8>>>,
+    /// Per object: the named candidate's actions, what each plan step carries (kept
+    /// so a plan reads one cell per step).
+    named_actions: Vec<Arc<Vec<ActionSequence>>>,
 }
 
 impl TransitionModel {
@@ -271,6 +274,9 @@ impl TransitionModel {
             probabilities: CategoryProbabilities::default(),
             sequence_counts: (0..objects).map(|_| Arc::new(Vec::new())).collect(),
             named: (0..objects).map(|_| Arc::new(vec![0u8; n * n])).collect(),
+            named_actions: (0..objects)
+                .map(|_| Arc::new(vec![ActionSequence::EMPTY; n * n]))
+                .collect(),
         }
     }
 
@@ -364,6 +370,15 @@ impl TransitionModel {
         if self.named[m][k] != named as u8 {
             Arc::make_mut(&mut self.named[m])[k] = named as u8;
         }
+        let sequence = self
+            .actions
+            .candidates(i, j)
+            .get(named)
+            .copied()
+            .unwrap_or(ActionSequence::EMPTY);
+        if self.named_actions[m][k] != sequence {
+            Arc::make_mut(&mut self.named_actions[m])[k] = sequence;
+        }
     }
 
     /// Which candidate of `from -> to` the model names (its best; 0 when there is none).
@@ -387,12 +402,12 @@ impl TransitionModel {
     /// # Real-time
     /// O(1), no allocation.
     pub fn named_sequence_at(&self, object: ObjectId, i: usize, j: usize) -> ActionSequence {
-        let c = self.named_candidate_at(object, i, j);
-        self.actions
-            .candidates(i, j)
-            .get(c)
-            .copied()
-            .unwrap_or(ActionSequence::EMPTY)
+        if i >= self.n || j >= self.n {
+            return ActionSequence::EMPTY;
+        }
+        self.named_actions
+            .get(object.index())
+            .map_or(ActionSequence::EMPTY, |m| m[i * self.n + j])
     }
 
     /// Candidate `candidate`'s current success probability on `from -> to` (0 when the

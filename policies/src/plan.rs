@@ -176,6 +176,7 @@ impl Plan {
     ///
     /// # Real-time
     /// No allocation.
+    #[inline]
     pub fn with_actions(mut self, sequence: impl Fn(usize, usize) -> ActionSequence) -> Plan {
         for k in 0..self.transitions() {
             self.actions[k] = sequence(usize::from(self.states[k]), usize::from(self.states[k + 1]));

@@ -294,6 +294,7 @@ impl Planner {
     }
 
     /// `plan` with the action sequence the model names for each step.
+    #[inline]
     fn with_actions(&self, object: ObjectId, plan: Plan) -> Plan {
         plan.with_actions(|i, j| self.model.named_sequence_at(object, i, j))
     }

@@ -19,12 +19,12 @@
 //!   the action aims, so the best policy is a single path; "any pose of g" is a goal
 //!   state reached with probability 1 from every pose of g, one step past the horizon.
 
-use crate::actions::{ActionLibrary, ActionSequence, MAX_CANDIDATE_SEQUENCES, category_of_shortest};
+use crate::actions::{ActionLibrary, ActionSequence, category_of_shortest};
 use crate::hand::HandProfile;
 use crate::objects::{ObjectCatalog, ObjectId};
 use crate::plan::Plan;
 use crate::planner::Planner;
-use crate::solver::{MAX_HORIZON, ProbMatrix, Successors, ValueTable};
+use crate::solver::{MAX_HORIZON, Successors, ValueTable};
 use crate::taxonomy::{GraspId, GraspKind};
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -38,6 +38,9 @@ const PALMAR_PINCH: u8 = 9;
 /// An orientation: column c is where object axis c points, as a signed hand axis
 /// (1 = x, 2 = y, 3 = z; negative for the minus direction).
 type Orientation = [i8; 3];
+
+/// Per pair of poses (row-major), the shortest turn sequence between them.
+type TurnTable = Vec<Option<ActionSequence>>;
 
 /// Which pose classes an object class has.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -177,29 +180,43 @@ impl PoseSet {
         })
     }
 
-    /// The rotation sequences (by axis, 1-3) that take pose `from` to pose `to`, at
-    /// most `max` turns, shortest first: each turn is 90 degrees either way about
-    /// one axis, so a sequence names axes only.
-    fn rotations(&self, from: usize, to: usize, max: usize, axes: &[i8]) -> Vec<Vec<i8>> {
-        let mut out = Vec::new();
-        let mut frontier: Vec<(usize, Vec<i8>)> = vec![(from, Vec::new())];
-        for _ in 0..max {
-            let mut next = Vec::new();
-            for (pose, path) in &frontier {
-                for &about in axes {
-                    for side in 0..2 {
-                        let reached =
-                            usize::from(self.turns[*pose][usize::from(about.unsigned_abs()) - 1][side]);
-                        let mut p = path.clone();
-                        p.push(about);
-                        if reached == to && !out.contains(&p) {
-                            out.push(p.clone());
+    /// For every pair of poses (row-major `from * len + to`), the shortest sequence
+    /// of 90-degree turns from one to the other, each turn about axis `a` performed by
+    /// the first action `turns` lists for `a`, at most `max` turns: one breadth-first
+    /// search per pose.
+    fn shortest_turns(&self, turns: &[(i8, u8)], max: usize) -> TurnTable {
+        let p = self.len();
+        let mut out = vec![None; p * p];
+        let mut axes: Vec<(i8, u8)> = Vec::new();
+        for &(a, c) in turns {
+            if !axes.iter().any(|x| x.0 == a) {
+                axes.push((a, c));
+            }
+        }
+        for from in 0..p {
+            let mut frontier: Vec<(usize, Vec<u8>)> = vec![(from, Vec::new())];
+            let mut seen = vec![false; p];
+            seen[from] = true;
+            for _ in 0..max.min(crate::actions::MAX_SEQUENCE_ACTIONS) {
+                let mut next = Vec::new();
+                for (pose, path) in &frontier {
+                    for &(about, code) in &axes {
+                        for side in 0..2 {
+                            let reached =
+                                usize::from(self.turns[*pose][usize::from(about.unsigned_abs()) - 1][side]);
+                            if seen[reached] {
+                                continue;
+                            }
+                            seen[reached] = true;
+                            let mut codes = path.clone();
+                            codes.push(code);
+                            out[from * p + reached] = ActionSequence::new(&codes);
+                            next.push((reached, codes));
                         }
-                        next.push((reached, p));
                     }
                 }
+                frontier = next;
             }
-            frontier = next;
         }
         out
     }
@@ -276,6 +293,17 @@ impl PoseCatalog {
     }
 }
 
+/// What a replan over the augmented model must not use.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Avoid {
+    /// Grasp-to-grasp transitions, excluded in every pose.
+    pub transitions: Vec<(GraspId, GraspId)>,
+    /// Grasps not to pass through, in any pose.
+    pub grasps: Vec<GraspId>,
+    /// Posed states not to pass through.
+    pub states: Vec<PosedState>,
+}
+
 /// A state of the augmented model: a grasp in a pose class.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct PosedState {
@@ -305,8 +333,11 @@ pub struct PosedModel {
     poses: PoseSet,
     grasps: usize,
     n: usize,
-    matrix: Vec<f64>,
-    /// Per cell, the action sequence the step carries.
+    /// The transitions with p > 0 out of each state (each links to its grasp's
+    /// neighbours and its own rotations: a few percent of the cells), held only as
+    /// these lists.
+    succ: Successors,
+    /// The action sequence of each listed transition, in listing order.
     actions: Vec<ActionSequence>,
 }
 
@@ -354,93 +385,182 @@ impl PosedModel {
         let rotate = [code("rotate-x"), code("rotate-y"), code("rotate-z")];
         let gravity = code("gravity-rotate");
         let probabilities = planner.config().probabilities;
-        for k in 0..p {
-            for i in 0..g {
-                let s = k * g + i;
-                matrix[s * n + s] = 1.0;
-                for j in (0..g).filter(|&j| j != i) {
-                    let t = k * g + j;
-                    matrix[s * n + t] = grasp_model.matrix(object).map_or(0.0, |m| m[i * g + j]);
-                    actions[s * n + t] = grasp_model.named_sequence_at(object, i, j);
-                }
-                let Some(grasp) = GraspId::from_index(i).and_then(|id| planner.taxonomy().grasp(id)) else {
-                    continue;
-                };
-                let held = planner
+        // The turns a grasp allows, with the action performing each: the geometry
+        // planner's rotations in precision grasps, and gravity about x in the palmar
+        // pinch. Each distinct set's table of shortest turn sequences between poses is
+        // computed once.
+        let mut tables: Vec<(Vec<(i8, u8)>, TurnTable)> = Vec::new();
+        let held = |i: usize| {
+            GraspId::from_index(i).is_some_and(|id| {
+                planner
                     .objects()
                     .classes()
                     .get(object.index())
-                    .is_some_and(|c| c.is_compatible(grasp.id));
-                if !held || p == 1 {
-                    continue;
+                    .is_some_and(|c| c.is_compatible(id))
+            })
+        };
+        for i in 0..g {
+            let Some(grasp) = GraspId::from_index(i).and_then(|id| planner.taxonomy().grasp(id)) else {
+                continue;
+            };
+            let row = |k: usize, j: usize| (k * g + i) * n + k * g + j;
+            for k in 0..p {
+                matrix[row(k, i)] = 1.0;
+                for j in (0..g).filter(|&j| j != i) {
+                    matrix[row(k, j)] = grasp_model.matrix(object).map_or(0.0, |m| m[i * g + j]);
+                    actions[row(k, j)] = grasp_model.named_sequence_at(object, i, j);
                 }
-                // The turns this grasp allows, with the action that performs each.
-                let mut axes: Vec<(i8, u8)> = Vec::new();
-                if grasp.kind == GraspKind::Precision {
-                    for (a, c) in rotate.iter().enumerate() {
-                        if let Some(c) = c {
-                            axes.push((a as i8 + 1, *c));
-                        }
+            }
+            if !held(i) || p == 1 {
+                continue;
+            }
+            let mut axes: Vec<(i8, u8)> = Vec::new();
+            if grasp.kind == GraspKind::Precision {
+                for (a, c) in rotate.iter().enumerate() {
+                    if let Some(c) = c {
+                        axes.push((a as i8 + 1, *c));
                     }
                 }
-                if grasp.id.get() == PALMAR_PINCH
-                    && let Some(c) = gravity
-                {
-                    axes.push((1, c));
+            }
+            if grasp.id.get() == PALMAR_PINCH
+                && let Some(c) = gravity
+            {
+                axes.push((1, c));
+            }
+            if axes.is_empty() {
+                continue;
+            }
+            let table = match tables.iter().position(|(a, _)| *a == axes) {
+                Some(t) => t,
+                None => {
+                    tables.push((axes.clone(), poses.shortest_turns(&axes, hand.max_actions())));
+                    tables.len() - 1
                 }
-                if axes.is_empty() {
-                    continue;
-                }
-                let about: Vec<i8> = {
-                    let mut a: Vec<i8> = axes.iter().map(|x| x.0).collect();
-                    a.dedup();
-                    a
-                };
+            };
+            let shortest = &tables[table].1;
+            for k in 0..p {
                 for k2 in (0..p).filter(|&k2| k2 != k) {
-                    let turns = poses.rotations(k, k2, hand.max_actions(), &about);
-                    let mut sequences: Vec<ActionSequence> = Vec::new();
-                    for path in &turns {
-                        // Every way to perform each turn with the actions offered.
-                        let mut partial: Vec<Vec<u8>> = vec![Vec::new()];
-                        for a in path {
-                            let ways: Vec<u8> = axes.iter().filter(|x| x.0 == *a).map(|x| x.1).collect();
-                            partial = partial
-                                .iter()
-                                .flat_map(|pre| {
-                                    ways.iter().map(move |w| {
-                                        let mut s = pre.clone();
-                                        s.push(*w);
-                                        s
-                                    })
-                                })
-                                .collect();
-                        }
-                        for codes in partial {
-                            if let Some(s) = ActionSequence::new(&codes)
-                                && !sequences.contains(&s)
-                            {
-                                sequences.push(s);
-                            }
-                        }
-                    }
-                    sequences.sort_by_key(ActionSequence::len);
-                    sequences.truncate(MAX_CANDIDATE_SEQUENCES);
-                    if let Some(first) = sequences.first() {
-                        let t = k2 * g + i;
-                        matrix[s * n + t] = probabilities.of(category_of_shortest(Some(first.len())));
-                        actions[s * n + t] = *first;
+                    if let Some(first) = shortest[k * p + k2] {
+                        let cell = (k * g + i) * n + k2 * g + i;
+                        matrix[cell] = probabilities.of(category_of_shortest(Some(first.len())));
+                        actions[cell] = first;
                     }
                 }
             }
         }
+        // Kept as lists: at 792 states the dense matrix alone would be 5 MB an object.
+        let rows: Vec<Vec<(usize, f64)>> = (0..n)
+            .map(|s| {
+                (0..n)
+                    .filter(|&j| j != s && matrix[s * n + j] > 0.0)
+                    .map(|j| (j, matrix[s * n + j]))
+                    .collect()
+            })
+            .collect();
+        let succ = Successors::from_rows(n, &rows);
+        let listed = rows
+            .iter()
+            .enumerate()
+            .flat_map(|(s, row)| row.iter().map(move |&(j, _)| s * n + j));
+        let actions = listed.map(|cell| actions[cell]).collect();
         PosedModel {
             object,
             poses: poses.clone(),
             grasps: g,
             n,
-            matrix,
+            succ,
             actions,
         }
+    }
+
+    /// The success probability of the transition between two states (1 for a stay).
+    pub fn probability(&self, from: usize, to: usize) -> f64 {
+        self.succ.probability(from, to)
+    }
+
+    /// The action sequence of the transition between two states (empty if none).
+    pub fn actions_of(&self, from: usize, to: usize) -> ActionSequence {
+        self.succ
+            .position(from, to)
+            .map_or(ActionSequence::EMPTY, |k| self.actions[k])
+    }
+
+    /// The row-major n x n probability matrix (state `pose * 33 + grasp`), built for
+    /// the caller (allocates n x n: for checks and brute-force comparisons).
+    pub fn dense_matrix(&self) -> Vec<f64> {
+        let n = self.n;
+        let mut m = vec![0.0; n * n];
+        for s in 0..n {
+            m[s * n + s] = 1.0;
+            for (j, p) in self.succ.of_state(s) {
+                m[s * n + j] = p;
+            }
+        }
+        m
+    }
+
+    /// Follows the grasp model after trials from grasp `from` (what one outcome can
+    /// change): the grasp transitions out of `from` in every pose take `planner`'s
+    /// current probabilities and actions, and the sparse lists are rebuilt. Tasks
+    /// solved before are stale: solve again those still wanted.
+    ///
+    /// ```
+    /// use inhand_policies::*;
+    /// let mut planner = Planner::shipped();
+    /// let pen = planner.objects().resolve("pen").unwrap();
+    /// let poses = PoseCatalog::shipped(planner.objects());
+    /// let hand = HandProfile::default_hand(planner.taxonomy());
+    /// let mut model = PosedModel::build(&planner, pen, poses.of(pen), &hand);
+    /// planner.fold_outcome(Outcome { object: pen, from: grasp_id!(8), to: grasp_id!(6), success: false }).unwrap();
+    /// model.update_from(&planner, grasp_id!(8));
+    /// let rebuilt = PosedModel::build(&planner, pen, poses.of(pen), &hand);
+    /// assert_eq!(model.dense_matrix(), rebuilt.dense_matrix());
+    /// ```
+    pub fn update_from(&mut self, planner: &Planner, from: GraspId) {
+        let (g, n, i) = (self.grasps, self.n, from.index());
+        if i >= g {
+            return;
+        }
+        let grasp_model = planner.model();
+        let mut rows: Vec<Vec<(usize, f64, ActionSequence)>> = (0..n)
+            .map(|s| {
+                self.succ
+                    .of_state(s)
+                    .map(|(j, p)| (j, p, self.actions_of(s, j)))
+                    .collect()
+            })
+            .collect();
+        for k in 0..self.poses.len() {
+            let s = k * g + i;
+            // Its rotations stay; its grasp transitions follow the grasp model.
+            rows[s].retain(|&(j, _, _)| j / g != k);
+            for j in (0..g).filter(|&j| j != i) {
+                let p = grasp_model.matrix(self.object).map_or(0.0, |m| m[i * g + j]);
+                if p > 0.0 {
+                    rows[s].push((k * g + j, p, grasp_model.named_sequence_at(self.object, i, j)));
+                }
+            }
+            rows[s].sort_by_key(|&(j, _, _)| j);
+        }
+        let lists: Vec<Vec<(usize, f64)>> = rows
+            .iter()
+            .map(|r| r.iter().map(|&(j, p, _)| (j, p)).collect())
+            .collect();
+        self.succ = Successors::from_rows(n, &lists);
+        self.actions = rows.into_iter().flatten().map(|(_, _, a)| a).collect();
+    }
+
+    /// Transitions with p > 0 (not counting stays).
+    pub fn transitions(&self) -> usize {
+        self.succ.transitions()
+    }
+
+    /// Bytes the model holds on the heap: the sparse lists the solver reads (next
+    /// state, p, predecessor bits) and each listed transition's actions.
+    pub fn heap_bytes(&self) -> usize {
+        self.succ.transitions() * (2 + 8 + std::mem::size_of::<ActionSequence>())
+            + (self.n + 1) * 4
+            + self.n * self.n.div_ceil(64) * 8
     }
 
     /// Number of states (33 x pose classes).
@@ -456,11 +576,6 @@ impl PosedModel {
     /// Its pose classes.
     pub fn poses(&self) -> &PoseSet {
         &self.poses
-    }
-
-    /// The row-major n x n probability matrix (state `pose * 33 + grasp`).
-    pub fn matrix(&self) -> &[f64] {
-        &self.matrix
     }
 
     /// The state index of a posed state.
@@ -509,75 +624,174 @@ impl PosedModel {
     }
 
     /// Solves one task (grasp `to` in pose `pose`, or any pose) once, for plans from
-    /// any start ([`PosedTask::plan_from`]): a task is solved on its first query and
-    /// its table kept.
+    /// any start ([`PosedTask::walk`], [`PosedTask::plan_from`]): a task is solved on
+    /// its first query and its table kept by the caller.
+    ///
+    /// Allocates the task's table, O(horizon x states); the induction is
+    /// O(horizon x transitions) over the sparse lists.
     pub fn solve(&self, to: GraspId, pose: Option<usize>, horizon: usize) -> Result<PosedTask, PosedError> {
+        self.solve_avoiding(to, pose, horizon, &Avoid::default())
+    }
+
+    /// [`PosedModel::solve`] without the transitions and states `avoid` names (a
+    /// replan after a transition turned out infeasible): a grasp-to-grasp transition
+    /// excluded in every pose, a grasp avoided in every pose, posed states avoided.
+    ///
+    /// ```
+    /// use inhand_policies::*;
+    /// let planner = Planner::shipped();
+    /// let pen = planner.objects().resolve("pen").unwrap();
+    /// let poses = PoseCatalog::shipped(planner.objects());
+    /// let model = PosedModel::build(&planner, pen, poses.of(pen), &HandProfile::default_hand(planner.taxonomy()));
+    /// let start = PosedState { grasp: grasp_id!(8), pose: poses.of(pen).default_pose() };
+    /// let avoid = Avoid { transitions: vec![(grasp_id!(6), grasp_id!(22))], ..Avoid::default() };
+    /// let plan = model.solve_avoiding(grasp_id!(15), None, 9, &avoid).unwrap().plan_from(&model, start).unwrap();
+    /// assert!(plan.states.windows(2).all(|w| (w[0].grasp, w[1].grasp) != (grasp_id!(6), grasp_id!(22))));
+    /// ```
+    pub fn solve_avoiding(
+        &self,
+        to: GraspId,
+        pose: Option<usize>,
+        horizon: usize,
+        avoid: &Avoid,
+    ) -> Result<PosedTask, PosedError> {
         if !(1..=MAX_HORIZON).contains(&horizon) {
             return Err(PosedError::Horizon(horizon));
         }
         if let Some(k) = pose.filter(|&k| k >= self.poses.len()) {
             return Err(PosedError::Pose(k));
         }
-        let (matrix, n, task, steps) = match pose {
-            Some(k) => (
-                self.matrix.clone(),
-                self.n,
-                self.index(PosedState { grasp: to, pose: k }),
-                horizon,
-            ),
-            None if self.poses.len() == 1 => (
-                self.matrix.clone(),
-                self.n,
-                self.index(PosedState { grasp: to, pose: 0 }),
-                horizon,
-            ),
-            None => {
-                // One more state, entered with p = 1 from every pose of the task grasp.
-                let m = self.n + 1;
-                let mut bigger = vec![0.0; m * m];
-                for i in 0..self.n {
-                    bigger[i * m..i * m + self.n].copy_from_slice(&self.matrix[i * self.n..(i + 1) * self.n]);
-                }
-                bigger[self.n * m + self.n] = 1.0;
-                for k in 0..self.poses.len() {
-                    let goal = self.index(PosedState { grasp: to, pose: k });
-                    bigger[goal * m + self.n] = 1.0;
-                }
-                (bigger, m, self.n, horizon + 1)
-            }
+        // "Any pose" (of an object with several): one more state, entered with p = 1
+        // from every pose of the task grasp, one step past the horizon.
+        let any = pose.is_none() && self.poses.len() > 1;
+        let (states, task, steps) = if any {
+            (self.n + 1, self.n, horizon + 1)
+        } else {
+            let k = pose.unwrap_or(0);
+            (self.n, self.index(PosedState { grasp: to, pose: k }), horizon)
         };
         if steps > MAX_HORIZON {
             return Err(PosedError::Horizon(horizon));
         }
-        let probabilities = ProbMatrix::new(n, &matrix).expect("an n x n matrix");
-        let succ = Successors::of(probabilities);
-        let mut table = ValueTable::with_capacity(n, steps);
-        table.solve_sparse(&succ, task, steps, None);
-        Ok(PosedTask { matrix, n, table })
+        let mut table = ValueTable::with_capacity(states, steps);
+        if let Some(bad) = avoid.states.iter().find(|s| s.pose >= self.poses.len()) {
+            return Err(PosedError::Pose(bad.pose));
+        }
+        let (g, goal, extra) = (self.grasps, to.index(), self.n);
+        let blocked_state = |j: usize| {
+            j < extra
+                && (avoid.grasps.iter().any(|a| a.index() == j % g)
+                    || avoid.states.iter().any(|a| self.index(*a) == j))
+        };
+        let allowed = |s: usize, j: usize| {
+            !blocked_state(j)
+                && !avoid
+                    .transitions
+                    .iter()
+                    .any(|(a, b)| a.index() == s % g && b.index() == j % g && s / g == j / g)
+        };
+        let solved = table.solve_rows(task, steps, |s| {
+            let into_goal = (any && s < extra && s % g == goal).then_some((extra, 1.0));
+            self.succ
+                .of_state(s)
+                .filter(move |&(j, _)| allowed(s, j))
+                .chain(into_goal)
+        });
+        debug_assert!(solved, "the table was made for these sizes");
+        Ok(PosedTask {
+            table,
+            task,
+            horizon: steps,
+            extra: any.then_some(extra),
+        })
     }
 }
 
-/// One solved task of a [`PosedModel`].
+/// One solved task of a [`PosedModel`]: its value table (about
+/// 11 x horizon x states bytes).
 #[derive(Clone, Debug)]
 pub struct PosedTask {
-    matrix: Vec<f64>,
-    n: usize,
     table: ValueTable,
+    task: usize,
+    horizon: usize,
+    /// The goal state "any pose" adds.
+    extra: Option<usize>,
+}
+
+/// A solved task and its model, as the walk reads them.
+struct PosedChoices<'a> {
+    task: &'a PosedTask,
+    model: &'a PosedModel,
+}
+
+impl crate::solver::Choices for PosedChoices<'_> {
+    type Error = std::convert::Infallible;
+    fn value(&self, state: usize, steps: usize) -> Result<f64, Self::Error> {
+        Ok(self.task.table.value(state, steps))
+    }
+    fn next(&self, state: usize, steps: usize) -> Result<u16, Self::Error> {
+        Ok(self
+            .task
+            .table
+            .choices_at(steps)
+            .get(state)
+            .copied()
+            .unwrap_or(u16::MAX))
+    }
+    fn probability(&self, from: usize, to: usize) -> Result<f64, Self::Error> {
+        Ok(if Some(to) == self.task.extra {
+            1.0
+        } else {
+            self.model.probability(from, to)
+        })
+    }
 }
 
 impl PosedTask {
-    /// The most likely sequence from `from` (of `model`, the model it was solved on).
+    /// V*: the success probability of the best sequence from `from` (what ranking
+    /// candidate initial grasps reads).
+    pub fn value(&self, model: &PosedModel, from: PosedState) -> f64 {
+        if from.pose >= model.poses.len() {
+            return 0.0;
+        }
+        self.table.value(model.index(from), self.horizon)
+    }
+
+    /// The plan from `from` as the solver's states (`pose * 33 + grasp`), the added
+    /// goal state left out; a `Copy` plan.
+    ///
+    /// # Real-time
+    /// No allocation or locking: at most horizon lookups.
+    pub fn walk(&self, model: &PosedModel, from: PosedState) -> Plan {
+        if from.pose >= model.poses.len() {
+            return Plan::UNREACHABLE;
+        }
+        let choices = PosedChoices { task: self, model };
+        let Ok(plan) = crate::solver::walk_choices(&choices, model.index(from), self.task, self.horizon);
+        match self.extra {
+            // The last step into the added state has p = 1: the product is unchanged.
+            Some(_) if !plan.is_unreachable() => {
+                let states = &plan.states()[..plan.states().len() - 1];
+                Plan::from_parts(
+                    states,
+                    &plan.step_probabilities()[..states.len() - 1],
+                    plan.probability(),
+                )
+                .unwrap_or(Plan::UNREACHABLE)
+            }
+            _ => plan,
+        }
+    }
+
+    /// The most likely sequence from `from` (of `model`, the model it was solved on),
+    /// as posed states with each step's actions.
     pub fn plan_from(&self, model: &PosedModel, from: PosedState) -> Result<PosedPlan, PosedError> {
         if from.pose >= model.poses.len() {
             return Err(PosedError::Pose(from.pose));
         }
-        let probabilities = ProbMatrix::new(self.n, &self.matrix).expect("an n x n matrix");
-        let walked: Plan = self.table.walk(probabilities, model.index(from));
-        let mut states: Vec<usize> = walked.states().iter().map(|&s| usize::from(s)).collect();
-        if states.last() == Some(&model.n) {
-            states.pop();
-        }
-        if walked.is_unreachable() || states.is_empty() {
+        let walked = self.walk(model, from);
+        let states: Vec<usize> = walked.states().iter().map(|&s| usize::from(s)).collect();
+        if walked.is_unreachable() {
             return Ok(PosedPlan {
                 states: Vec::new(),
                 step_p: Vec::new(),
@@ -585,13 +799,9 @@ impl PosedTask {
                 probability: 0.0,
             });
         }
-        let n = model.n;
         Ok(PosedPlan {
-            step_p: states.windows(2).map(|w| model.matrix[w[0] * n + w[1]]).collect(),
-            actions: states
-                .windows(2)
-                .map(|w| model.actions[w[0] * n + w[1]])
-                .collect(),
+            step_p: walked.step_probabilities().to_vec(),
+            actions: states.windows(2).map(|w| model.actions_of(w[0], w[1])).collect(),
             probability: walked.probability(),
             states: states.iter().filter_map(|&s| model.state(s)).collect(),
         })

@@ -128,7 +128,7 @@ fn posed_plans_are_the_best_sequences_a_brute_force_enumeration_finds() {
         for horizon in 1..=3 {
             let plan = model.plan(start, to, target, horizon).unwrap();
             let best = brute_force(
-                model.matrix(),
+                &model.dense_matrix(),
                 model.states(),
                 model.index(start),
                 &goals,
@@ -153,10 +153,7 @@ fn posed_plans_are_the_best_sequences_a_brute_force_enumeration_finds() {
             let mut product = 1.0;
             for (w, &p) in plan.states.windows(2).zip(&plan.step_p) {
                 assert!((w[0].grasp == w[1].grasp) != (w[0].pose == w[1].pose), "{w:?}");
-                assert_eq!(
-                    p,
-                    model.matrix()[model.index(w[0]) * model.states() + model.index(w[1])]
-                );
+                assert_eq!(p, model.probability(model.index(w[0]), model.index(w[1])));
                 product *= p;
             }
             assert_eq!(product.to_bits(), plan.probability.to_bits());
@@ -179,7 +176,7 @@ fn pose_transitions_follow_the_rule() {
             pose: set.parse(pose).unwrap(),
         })
     };
-    let p = |a: usize, b: usize| model.matrix()[a * model.states() + b];
+    let p = |a: usize, b: usize| model.probability(a, b);
     // A precision grasp turns the object a quarter in one action, half in two.
     assert_eq!(p(at(14, "along+"), at(14, "across+")), 0.8);
     assert_eq!(p(at(14, "along+"), at(14, "along-")), 0.2);
@@ -242,4 +239,91 @@ fn pose_transitions_follow_the_rule() {
             .unwrap_err(),
         PosedError::Horizon(32)
     );
+}
+
+#[test]
+fn posed_replans_match_a_brute_force_enumeration_without_what_they_avoid() {
+    let planner = Planner::shipped();
+    let models = models(&planner);
+    let pen = planner.objects().resolve("pen").unwrap();
+    let model = &models[pen.index()];
+    let set = model.poses();
+    let n = model.states();
+    let cases = [
+        (
+            Avoid {
+                transitions: vec![(grasp_id!(14), grasp_id!(9))],
+                ..Avoid::default()
+            },
+            (14, "along+"),
+            9,
+        ),
+        (
+            Avoid {
+                grasps: vec![grasp_id!(6)],
+                ..Avoid::default()
+            },
+            (8, "across+"),
+            22,
+        ),
+        (
+            Avoid {
+                states: vec![PosedState {
+                    grasp: grasp_id!(14),
+                    pose: set.parse("across+").unwrap(),
+                }],
+                ..Avoid::default()
+            },
+            (14, "along+"),
+            14,
+        ),
+    ];
+    for (avoid, (from, pose), to) in cases {
+        let start = PosedState {
+            grasp: GraspId::new(from).unwrap(),
+            pose: set.parse(pose).unwrap(),
+        };
+        let to = GraspId::new(to).unwrap();
+        // The matrix without what is avoided, by hand.
+        let mut masked = model.dense_matrix();
+        for s in 0..n {
+            for j in 0..n {
+                let (a, b) = (model.state(s).unwrap(), model.state(j).unwrap());
+                let blocked = avoid.grasps.contains(&b.grasp)
+                    || avoid.states.contains(&b)
+                    || (a.pose == b.pose && avoid.transitions.contains(&(a.grasp, b.grasp)));
+                if s != j && blocked {
+                    masked[s * n + j] = 0.0;
+                }
+            }
+        }
+        let target = if from == to.get() {
+            Some(set.parse("across-").unwrap())
+        } else {
+            None
+        };
+        let goals: Vec<usize> = (0..set.len())
+            .filter(|&k| target.is_none_or(|t| t == k))
+            .map(|k| model.index(PosedState { grasp: to, pose: k }))
+            .collect();
+        for horizon in 1..=3 {
+            let plan = model
+                .solve_avoiding(to, target, horizon, &avoid)
+                .unwrap()
+                .plan_from(model, start)
+                .unwrap();
+            let best = brute_force(&masked, n, model.index(start), &goals, horizon);
+            assert!(
+                probability_tie(plan.probability, best),
+                "{avoid:?} within {horizon}: {} vs {best}",
+                plan.probability
+            );
+            for w in plan.states.windows(2) {
+                assert!(
+                    masked[model.index(w[0]) * n + model.index(w[1])] > 0.0,
+                    "{w:?} is avoided"
+                );
+            }
+        }
+    }
 }

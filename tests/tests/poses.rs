@@ -79,6 +79,41 @@ fn a_posed_plan_names_poses_and_actions() {
 }
 
 #[test]
+fn a_posed_replan_avoids_what_it_is_told_in_every_pose() {
+    let (code, doc, err) = json(
+        None,
+        &[
+            "plan",
+            "--object",
+            "pen",
+            "--from",
+            "8@across+",
+            "--to",
+            "15@along+",
+            "--exclude",
+            "6-22",
+            "--avoid",
+            "5",
+        ],
+    );
+    assert_eq!(code, 0, "{err}");
+    let grasps: Vec<String> = doc["sequence"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s.as_str().unwrap().split('@').next().unwrap().to_string())
+        .collect();
+    assert!(!grasps.is_empty());
+    assert!(!grasps.contains(&"5".to_string()), "{grasps:?}");
+    assert!(
+        grasps
+            .windows(2)
+            .all(|w| (w[0].as_str(), w[1].as_str()) != ("6", "22")),
+        "{grasps:?}"
+    );
+}
+
+#[test]
 fn bad_poses_and_unserved_combinations_are_refused() {
     let (code, doc, err) = json(
         None,
@@ -103,12 +138,21 @@ fn bad_poses_and_unserved_combinations_are_refused() {
             "8@along+",
             "--to",
             "15",
-            "--exclude",
-            "6-22",
+            "--alternatives",
+            "2",
         ],
     );
     assert_eq!(code, 2);
-    assert!(err.contains("--exclude with GRASP@POSE"), "{err}");
+    assert!(err.contains("--alternatives with GRASP@POSE"), "{err}");
+    // An avoided task grasp is refused in the planner's words, as without poses.
+    let (code, _, err) = json(
+        None,
+        &[
+            "plan", "--object", "pen", "--from", "8@along+", "--to", "15", "--avoid", "15",
+        ],
+    );
+    assert_eq!(code, 2);
+    assert!(err.contains("avoided grasp 15 is the task grasp"), "{err}");
     // As without poses, a grasp the class cannot be held in is unreachable, and a
     // horizon out of range is refused in the planner's words.
     let (code, doc, _) = json(

@@ -1,12 +1,13 @@
 //! `inhand plan` with `GRASP@POSE`: a plan over the augmented model whose states are
-//! (grasp type, hand-object pose class), offline.
+//! (grasp type, hand-object pose class), offline; `--exclude` and `--avoid` apply to
+//! the grasps in every pose.
 
 use super::{grasp_label, slug};
 use crate::args::{PlanArgs, PolicyChoice, PosedGrasp};
 use crate::backend::Backend;
 use crate::output::Failure;
 use inhand_policies::{
-    ActionLibrary, HandProfile, ObjectId, PlanRequest, PoseCatalog, PosedModel, PosedPlan, PosedState,
+    ActionLibrary, Avoid, HandProfile, ObjectId, PlanRequest, PoseCatalog, PosedModel, PosedPlan, PosedState,
 };
 use serde::Serialize;
 use std::fmt;
@@ -132,16 +133,10 @@ pub fn run(
 ) -> Result<PosedAnswer, Failure> {
     let unsupported = |flag: &str| {
         Failure::input(format!(
-            "--{flag} with GRASP@POSE: replanning, alternatives and the demonstrated policy over poses are not served yet; plan without --{flag}"
+            "--{flag} with GRASP@POSE: alternatives and the demonstrated policy over poses are not served yet; plan without --{flag}"
         ))
         .about(flag)
     };
-    if !args.exclude.is_empty() {
-        return Err(unsupported("exclude"));
-    }
-    if !args.avoid.is_empty() {
-        return Err(unsupported("avoid"));
-    }
     if args.alternatives.is_some() {
         return Err(unsupported("alternatives"));
     }
@@ -162,8 +157,8 @@ pub fn run(
         object,
         from: from.grasp,
         to: to.grasp,
-        excluded: &[],
-        avoided: &[],
+        excluded: &args.exclude,
+        avoided: &args.avoid,
         horizon: Some(horizon),
     };
     planner
@@ -188,8 +183,14 @@ pub fn run(
     let hand = HandProfile::shipped(planner.objects().hand(), planner.taxonomy())
         .unwrap_or_else(|_| HandProfile::default_hand(planner.taxonomy()));
     let model = PosedModel::build(planner, object, set, &hand);
+    let avoid = Avoid {
+        transitions: args.exclude.clone(),
+        grasps: args.avoid.clone(),
+        states: Vec::new(),
+    };
     let plan = model
-        .plan(start, to.grasp, target, horizon)
+        .solve_avoiding(to.grasp, target, horizon, &avoid)
+        .and_then(|task| task.plan_from(&model, start))
         .map_err(|e| Failure::input(format!("--horizon {horizon}: {e}")).about("horizon"))?;
     let names = set.names().to_vec();
     Ok(PosedAnswer {

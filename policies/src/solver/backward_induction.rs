@@ -101,6 +101,22 @@ impl ValueTable {
         self.induct(task, horizon, mask, |s| succ.of_state(s))
     }
 
+    /// [`ValueTable::solve_sparse`] over rows `row(s)` given by the caller: (next state,
+    /// p) pairs with p > 0, no stay, in ascending order of the next state (the order
+    /// ties break in). For models whose rows are computed, such as the augmented
+    /// model's extra goal state.
+    ///
+    /// # Real-time
+    /// No allocation or locking, over storage reserved at creation.
+    pub(crate) fn solve_rows<I: Iterator<Item = (usize, f64)>>(
+        &mut self,
+        task: usize,
+        horizon: usize,
+        row: impl Fn(usize) -> I,
+    ) -> bool {
+        self.induct(task, horizon, None, row)
+    }
+
     /// The induction both solves share: level 0 is the task alone, each level k the
     /// best of staying and every candidate `(j, p)` of `row(s)` over level k - 1
     /// ([`best_cell`]), stopping at the first level equal to the one before.

@@ -147,6 +147,68 @@ impl Successors {
         true
     }
 
+    /// Lists given row by row: `rows[s]` is (next state, p) with p > 0, no stay,
+    /// ascending in the next state (for models whose rows are built directly, too
+    /// large to be read from a dense matrix).
+    ///
+    /// ```
+    /// use inhand_policies::Successors;
+    /// let succ = Successors::from_rows(3, &[vec![(1, 0.9)], vec![(0, 0.5), (2, 0.5)], vec![]]);
+    /// assert_eq!(succ.probability(1, 2), 0.5);
+    /// assert_eq!(succ.probability(2, 0), 0.0);
+    /// assert_eq!(succ.probability(2, 2), 1.0);
+    /// ```
+    pub fn from_rows(n: usize, rows: &[Vec<(usize, f64)>]) -> Successors {
+        let words = n.div_ceil(64);
+        let total = rows.iter().take(n).map(Vec::len).sum();
+        let mut succ = Successors {
+            n,
+            start: vec![0; n + 1],
+            next: Vec::with_capacity(total),
+            p: Vec::with_capacity(total),
+            before: vec![0; n * words],
+            words,
+        };
+        for s in 0..n {
+            succ.start[s] = succ.next.len() as u32;
+            for &(j, p) in rows.get(s).map_or(&[][..], Vec::as_slice) {
+                if j < n && j != s && p > 0.0 {
+                    succ.next.push(j as u16);
+                    succ.p.push(p);
+                    succ.before[j * words + s / 64] |= 1 << (s % 64);
+                }
+            }
+        }
+        succ.start[n] = succ.next.len() as u32;
+        succ
+    }
+
+    /// The listed probability of `i -> j`: 1 for a stay, 0 when not listed.
+    pub fn probability(&self, i: usize, j: usize) -> f64 {
+        if i == j && i < self.n {
+            return 1.0;
+        }
+        let range = self.range(i);
+        match self.next[range.clone()].binary_search(&(j as u16)) {
+            Ok(k) => self.p[range.start + k],
+            Err(_) => 0.0,
+        }
+    }
+
+    /// Where `i -> j` is among all listed transitions (its index in listing order).
+    pub fn position(&self, i: usize, j: usize) -> Option<usize> {
+        let range = self.range(i);
+        self.next[range.clone()]
+            .binary_search(&(j as u16))
+            .ok()
+            .map(|k| range.start + k)
+    }
+
+    /// Transitions listed.
+    pub fn transitions(&self) -> usize {
+        self.next.len()
+    }
+
     /// Number of states.
     pub fn states(&self) -> usize {
         self.n
