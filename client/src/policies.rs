@@ -36,7 +36,7 @@ pub const REFRESH_EVERY: Duration = Duration::from_micros(10);
 ///
 /// Memory: the view maps the daemon's sample pool (its size is in the README,
 /// "Plans in shared memory"); what it reads of it is resident, at most one sample
-/// (1.06 MB for 9 objects at horizon 9) plus the next while it takes it.
+/// (1.10 MB for 9 objects at horizon 9) plus the next while it takes it.
 ///
 /// ```no_run
 /// use inhand_client::prelude::*;

@@ -496,7 +496,7 @@ class WireFleetResponse(ctypes.Structure):
 
 
 class WirePoliciesHeader(ctypes.Structure):
-    """`inhand.PoliciesHeader.v1` (80 bytes)."""
+    """`inhand.PoliciesHeader.v2` (88 bytes)."""
 
     _fields_ = [
         ("version", ctypes.c_uint32),
@@ -511,11 +511,12 @@ class WirePoliciesHeader(ctypes.Structure):
         ("probabilities_at", ctypes.c_uint64),
         ("values_at", ctypes.c_uint64),
         ("next_at", ctypes.c_uint64),
+        ("actions_at", ctypes.c_uint64),
     ]
 
     @staticmethod
     def type_name() -> str:
-        return "inhand.PoliciesHeader.v1"
+        return "inhand.PoliciesHeader.v2"
 
 
 #: Every payload structure, by iceoryx2 type name.
@@ -547,5 +548,5 @@ BY_TYPE_NAME: dict[str, type[ctypes.Structure]] = {
     "inhand.ImportsResponse.v1": WireImportsResponse,
     "inhand.FleetPeer.v1": WireFleetPeer,
     "inhand.FleetResponse.v1": WireFleetResponse,
-    "inhand.PoliciesHeader.v1": WirePoliciesHeader,
+    "inhand.PoliciesHeader.v2": WirePoliciesHeader,
 }

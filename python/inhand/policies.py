@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import iceoryx2 as iox
 
 from . import _wire as w
+from ._views import Malformed, action_names
 from ._refusals import GRASP_ID_MAX as MAX_GRASPS
 from ._refusals import MAX_HORIZON
 from .errors import InhandError, Unavailable
@@ -50,8 +51,16 @@ class Layout:
         return self.values_at + self.cells
 
     @property
-    def words(self) -> int:
+    def actions_at(self) -> int:
         return self.next_at + (self.cells + 3) // 4
+
+    @property
+    def transitions(self) -> int:
+        return self.objects * self.grasps * self.grasps
+
+    @property
+    def words(self) -> int:
+        return self.actions_at + (self.transitions + 1) // 2
 
     @classmethod
     def of(cls, header: w.WirePoliciesHeader, length: int) -> "Layout":
@@ -67,8 +76,8 @@ class Layout:
         if not fits:
             raise InhandError("malformed response from the daemon: policy tables larger than the contract allows")
         layout = cls(header.grasps, header.objects, header.horizon)
-        expected = (layout.words, 0, layout.values_at, layout.next_at, layout.words)
-        given = (header.words, header.probabilities_at, header.values_at, header.next_at, length)
+        expected = (layout.words, 0, layout.values_at, layout.next_at, layout.actions_at, layout.words)
+        given = (header.words, header.probabilities_at, header.values_at, header.next_at, header.actions_at, length)
         if expected != given:
             raise InhandError("malformed response from the daemon: policy tables whose sizes do not match their header")
         return layout
@@ -80,10 +89,12 @@ class Tables:
 
     `probabilities[(object * n + from) * n + to]`, `values` and `next` at
     `((object * n + task) * (horizon + 1) + steps) * n + state` (0-based grasps;
-    `next` holds grasp ids 1..n, 0 for none), as PROTOCOL.md lays them out.
+    `next` holds grasp ids 1..n, 0 for none), and each transition's named action
+    codes at `actions[4 * ((object * n + from) * n + to)]`, 4 bytes, as PROTOCOL.md
+    lays them out.
     """
 
-    __slots__ = ("_sample", "header", "layout", "probabilities", "values", "next", "generation")
+    __slots__ = ("_sample", "header", "layout", "probabilities", "values", "next", "actions", "generation")
 
     def __init__(self, sample, header: w.WirePoliciesHeader, layout: Layout, words: memoryview) -> None:
         self._sample = sample
@@ -93,12 +104,13 @@ class Tables:
         raw = words.cast("B").toreadonly()
         self.probabilities = raw[: layout.values_at * 8].cast("d")
         self.values = raw[layout.values_at * 8 : layout.next_at * 8].cast("d")
-        self.next = raw[layout.next_at * 8 :].cast("H")[: layout.cells]
+        self.next = raw[layout.next_at * 8 : layout.actions_at * 8].cast("H")[: layout.cells]
+        self.actions = raw[layout.actions_at * 8 : layout.actions_at * 8 + 4 * layout.transitions]
         self.generation = header.generation
 
     def release(self) -> None:
         """Lets the sample go (the views become unusable)."""
-        for view in (self.next, self.values, self.probabilities):
+        for view in (self.actions, self.next, self.values, self.probabilities):
             view.release()
         self._sample = None
 
@@ -114,7 +126,7 @@ class Tables:
             raise InhandError("malformed response from the daemon: policy value outside [0, 1]")
         if value <= 0.0:
             return Plan([], 0.0, [])
-        grasps, steps, probability = [start], [], 1.0
+        grasps, steps, actions, probability = [start], [], [], 1.0
         k = h
         while s != t and k > 0:
             g = nxt[base + k * n + s]
@@ -126,13 +138,18 @@ class Tables:
             if not 0.0 <= p <= 1.0:
                 raise InhandError("malformed response from the daemon: step probability outside [0, 1]")
             steps.append(p)
+            at = 4 * ((obj * n + s) * n + g - 1)
+            try:
+                actions.append(action_names(bytes(self.actions[at : at + 4])))
+            except Malformed as e:
+                raise InhandError(f"malformed response from the daemon: {e}") from None
             probability *= p
             grasps.append(g)
             s = g - 1
             k -= 1
         if s != t:
             return Plan([], 0.0, [])
-        return Plan(grasps, probability, steps)
+        return Plan(grasps, probability, steps, actions)
 
     def value(self, obj: int, start: int, task: int) -> float:
         """V*: the best success probability of reaching `task` from `start` within the

@@ -20,9 +20,6 @@ def assert_view_matches_service(client, view, generation):
         served = client.plan(m, a, b)
         viewed = view.plan(m, a, b)
         assert (served.generation, viewed.generation) == (generation, generation)
-        # The tables hold no action sequences: the view's plans carry none.
-        assert viewed.value.actions == []
-        served.value.actions = []
         assert viewed.value == served.value, (m, a, b)
 
 
@@ -78,9 +75,10 @@ def test_the_arrays_are_the_shared_sample_read_only(daemon):
     tables = view.tables()
     layout = tables.layout
     assert (layout.grasps, layout.objects, layout.horizon) == (33, 9, 9)
-    assert tables.header.words == 132_314
+    assert tables.header.words == 132_314 + 4_901
     assert len(tables.probabilities) == 9 * 33 * 33
     assert len(tables.values) == len(tables.next) == 9 * 33 * 10 * 33
+    assert len(tables.actions) == 4 * 9 * 33 * 33 and tables.actions.readonly
     # No copy: every array's memory is the sample's.
     base = tables._sample.payload_ptr
     assert ctypes.addressof(tables.values.obj) == base
@@ -120,5 +118,4 @@ def test_the_view_follows_the_daemon_through_a_restart(daemon):
     wait_for(view, generation)
     served = client.plan("can", 9, 8).value
     assert served.actions == [["finger-gait-middle"]]
-    served.actions = []  # the tables hold no action sequences
     assert view.plan("can", 9, 8).value == served

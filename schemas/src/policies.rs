@@ -2,13 +2,17 @@
 //! read-only sample, read in place by clients: a plan without a round trip.
 //!
 //! A sample is a [`WirePoliciesHeader`] (the iceoryx2 user header) and a slice of
-//! `u64` words holding three arrays, at the word offsets the header gives:
+//! `u64` words holding four arrays, at the word offsets the header gives:
 //!
 //! | array | element | index | count |
 //! |---|---|---|---|
 //! | probabilities | `f64` | `(object * n + from) * n + to` | objects x n x n |
 //! | values | `f64` | `((object * n + task) * (horizon + 1) + steps) * n + state` | objects x n x (horizon + 1) x n |
 //! | next | `u16` | as values | the same, padded to whole words |
+//! | actions | `[u8; 4]` | as probabilities | objects x n x n, padded to whole words |
+//!
+//! `actions` holds each transition's named action sequence: its action codes
+//! (PROTOCOL.md "Actions"), then zeros; what a plan step carries.
 //!
 //! `n` is the taxonomy's grasp count, `horizon` the daemon's. A value is V*, the best
 //! success probability of reaching `task` from `state` within `steps` transitions;
@@ -20,7 +24,7 @@
 //! Why it is shaped this way: one sample per generation, so a reader never sees a
 //! table half replaced (iceoryx2 samples are immutable once sent, and a reader holds
 //! the one it reads); a slice sized when the daemon starts, so a catalog of 9 objects
-//! at horizon 9 takes 1.06 MB instead of the 6 MB of fixed arrays at the contract's
+//! at horizon 9 takes 1.10 MB instead of the 6 MB of fixed arrays at the contract's
 //! maxima; plain `u64` words, so any language maps them as arrays of doubles and
 //! 16-bit integers.
 
@@ -29,7 +33,8 @@ use crate::rejection::{BadResponse, probability};
 use bytemuck::{Pod, Zeroable};
 use iceoryx2::prelude::ZeroCopySend;
 use inhand_policies::{
-    CatalogSize, Choices, GraspId, MAX_HORIZON, ObjectId, Plan, PlanError, PlanRequest, Planner, ProbMatrix,
+    CatalogSize, Choices, GraspId, MAX_HORIZON, MAX_SEQUENCE_ACTIONS, ObjectId, Plan, PlanError, PlanRequest,
+    Planner, ProbMatrix,
 };
 use std::mem::MaybeUninit;
 
@@ -39,7 +44,7 @@ pub const POLICIES_SUFFIX: &str = "policies";
 /// The user header of a `P/policies` sample: what the tables are of, and where each
 /// array starts in the sample's words.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend, Pod, Zeroable)]
-#[type_name("inhand.PoliciesHeader.v1")]
+#[type_name("inhand.PoliciesHeader.v2")]
 #[repr(C)]
 pub struct WirePoliciesHeader {
     /// [`SCHEMA_VERSION`].
@@ -66,6 +71,8 @@ pub struct WirePoliciesHeader {
     pub values_at: u64,
     /// Word offset of the next grasps.
     pub next_at: u64,
+    /// Word offset of the named action sequences (v2).
+    pub actions_at: u64,
 }
 
 /// The sizes and offsets of a sample's arrays, from the catalog and horizon.
@@ -84,7 +91,7 @@ impl PoliciesLayout {
     /// use inhand_policies::CatalogSize;
     /// use inhand_schemas::PoliciesLayout;
     /// let layout = PoliciesLayout::new(CatalogSize { grasps: 33, objects: 9 }, 9).unwrap();
-    /// assert_eq!(layout.words(), 9_801 + 98_010 + 24_503);
+    /// assert_eq!(layout.words(), 9_801 + 98_010 + 24_503 + 4_901);
     /// assert!(PoliciesLayout::new(CatalogSize { grasps: 33, objects: 17 }, 9).is_none());
     /// ```
     pub fn new(size: CatalogSize, horizon: usize) -> Option<PoliciesLayout> {
@@ -111,12 +118,19 @@ impl PoliciesLayout {
         };
         let layout = PoliciesLayout::new(size, header.horizon as usize)
             .ok_or(BadResponse("policy tables larger than the contract allows"))?;
-        let expected = [layout.words(), 0, layout.values_at(), layout.next_at()];
+        let expected = [
+            layout.words(),
+            0,
+            layout.values_at(),
+            layout.next_at(),
+            layout.actions_at(),
+        ];
         let given = [
             header.words,
             header.probabilities_at,
             header.values_at,
             header.next_at,
+            header.actions_at,
         ];
         if expected.iter().zip(given).any(|(&e, g)| e as u64 != g) || len != layout.words() {
             return Err(BadResponse("policy tables whose sizes do not match their header"));
@@ -152,9 +166,19 @@ impl PoliciesLayout {
         self.values_at() + self.cells()
     }
 
+    /// Word offset of the named action sequences.
+    pub fn actions_at(&self) -> usize {
+        self.next_at() + self.cells().div_ceil(4)
+    }
+
+    /// Entries of the actions (one per transition, as the probabilities).
+    fn transitions(&self) -> usize {
+        self.objects * self.grasps * self.grasps
+    }
+
     /// Words in a sample.
     pub fn words(&self) -> usize {
-        self.next_at() + self.cells().div_ceil(4)
+        self.actions_at() + self.transitions().div_ceil(2)
     }
 
     /// Index of the value and next grasp of `state` toward `task` with `steps`
@@ -215,16 +239,23 @@ impl TablesImage {
         }
         let since = since.filter(|s| s.catalog_size() == layout.size() && s.policies().horizon() == h);
         let (probabilities, rest) = self.words.split_at_mut(layout.values_at());
-        let (values, next) = rest.split_at_mut(layout.cells());
+        let (values, rest) = rest.split_at_mut(layout.cells());
+        let (next, actions) = rest.split_at_mut(layout.actions_at() - layout.next_at());
         let probabilities: &mut [f64] = bytemuck::cast_slice_mut(probabilities);
         let values: &mut [f64] = bytemuck::cast_slice_mut(values);
         let next: &mut [u16] = &mut bytemuck::cast_slice_mut(next)[..layout.cells()];
+        let actions: &mut [[u8; MAX_SEQUENCE_ACTIONS]] =
+            &mut bytemuck::cast_slice_mut(actions)[..layout.transitions()];
         for object in 0..m {
             let at = object * n * n;
-            let row = planner.model().matrix(ObjectId(object as u8));
+            let id = ObjectId(object as u8);
+            let row = planner.model().matrix(id);
             match row {
                 Some(row) if row.len() == n * n => probabilities[at..at + n * n].copy_from_slice(row),
                 _ => probabilities[at..at + n * n].fill(0.0),
+            }
+            for (k, slot) in actions[at..at + n * n].iter_mut().enumerate() {
+                *slot = planner.model().named_sequence_at(id, k / n, k % n).padded();
             }
         }
         let mut written = 0;
@@ -273,6 +304,7 @@ impl TablesImage {
             probabilities_at: 0,
             values_at: layout.values_at() as u64,
             next_at: layout.next_at() as u64,
+            actions_at: layout.actions_at() as u64,
         }
     }
 
@@ -319,6 +351,7 @@ pub struct PolicyTables<'a> {
     probabilities: &'a [f64],
     values: &'a [f64],
     next: &'a [u16],
+    actions: &'a [[u8; MAX_SEQUENCE_ACTIONS]],
 }
 
 impl<'a> PolicyTables<'a> {
@@ -343,13 +376,15 @@ impl<'a> PolicyTables<'a> {
     ) -> PolicyTables<'a> {
         let words = &words[..layout.words().min(words.len())];
         let (probabilities, rest) = words.split_at(layout.values_at().min(words.len()));
-        let (values, next) = rest.split_at(layout.cells().min(rest.len()));
+        let (values, rest) = rest.split_at(layout.cells().min(rest.len()));
+        let (next, actions) = rest.split_at((layout.actions_at() - layout.next_at()).min(rest.len()));
         PolicyTables {
             layout,
             header,
             probabilities: bytemuck::cast_slice(probabilities),
             values: bytemuck::cast_slice(values),
             next: bytemuck::cast_slice(next),
+            actions: bytemuck::cast_slice(actions),
         }
     }
 
@@ -390,8 +425,22 @@ impl<'a> PolicyTables<'a> {
             object: object.index(),
             task: to.index(),
         };
-        inhand_policies::walk_choices(&table, from.index(), to.index(), self.layout.horizon)
-            .map_err(PlanLookupError::Malformed)
+        let mut plan = inhand_policies::walk_choices(&table, from.index(), to.index(), self.layout.horizon)
+            .map_err(PlanLookupError::Malformed)?;
+        // Each step's named actions, checked as a response's are.
+        let n = self.layout.grasps;
+        for k in 0..plan.transitions() {
+            let (i, j) = (usize::from(plan.states()[k]), usize::from(plan.states()[k + 1]));
+            let codes =
+                self.actions
+                    .get((object.index() * n + i) * n + j)
+                    .ok_or(PlanLookupError::Malformed(BadResponse(
+                        "policy tables shorter than their header",
+                    )))?;
+            let sequence = crate::endpoint::plan::read_actions(codes).map_err(PlanLookupError::Malformed)?;
+            plan.set_step_actions(k, sequence);
+        }
+        Ok(plan)
     }
 
     /// V*: the best success probability of reaching `to` from `from` within the
@@ -454,6 +503,12 @@ impl<'a> PolicyTables<'a> {
     /// The arrays as they lie in the sample (see the module's table for indexing).
     pub fn arrays(&self) -> (&'a [f64], &'a [f64], &'a [u16]) {
         (self.probabilities, self.values, self.next)
+    }
+
+    /// The named action sequences as they lie in the sample, indexed as the
+    /// probabilities.
+    pub fn actions(&self) -> &'a [[u8; MAX_SEQUENCE_ACTIONS]] {
+        self.actions
     }
 
     fn contains(&self, object: ObjectId, a: GraspId, b: GraspId) -> bool {

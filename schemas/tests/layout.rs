@@ -22,7 +22,7 @@ fn payload_sizes_are_the_contracts() {
         ("WireRanked", size_of::<WireRanked>(), 464 + 128),
         ("RankResponse", size_of::<WireRankResponse>(), 29736 + 64 * 128),
         ("ClassifyRequest", size_of::<WireClassifyRequest>(), 32),
-        ("PoliciesHeader", size_of::<WirePoliciesHeader>(), 80),
+        ("PoliciesHeader", size_of::<WirePoliciesHeader>(), 80 + 8),
         ("ClassifyResponse", size_of::<WireClassifyResponse>(), 168),
         ("OutcomeRequest", size_of::<WireOutcomeRequest>(), 32 + 8),
         ("OutcomeResponse", size_of::<WireOutcomeResponse>(), 40),

@@ -60,7 +60,7 @@ fn learned() -> Planner {
 fn tables_read_back_to_the_planners_plans_and_values() {
     for planner in [Planner::shipped(), learned()] {
         let (header, words) = encode(&planner);
-        assert_eq!(header.words, 132_314);
+        assert_eq!(header.words, 132_314 + 4_901);
         let tables = PolicyTables::new(&header, &words).unwrap();
         assert_eq!((tables.generation(), tables.horizon()), (7, 9));
         let mut scratch = planner.scratch();
@@ -68,11 +68,9 @@ fn tables_read_back_to_the_planners_plans_and_values() {
             for from in 1..=33 {
                 for to in 1..=33 {
                     let (object, from, to) = (ObjectId(m), grasp(from), grasp(to));
-                    // The tables hold no action sequences: their plans carry none.
                     let expected = planner
                         .plan(&PlanRequest::new(object, from, to), &mut scratch)
-                        .unwrap()
-                        .with_actions(|_, _| inhand_policies::ActionSequence::EMPTY);
+                        .unwrap();
                     assert_eq!(
                         tables.plan(object, from, to).unwrap(),
                         expected,

@@ -307,7 +307,8 @@ fn layouts() -> Vec<Layout> {
             words,
             probabilities_at,
             values_at,
-            next_at
+            next_at,
+            actions_at
         }),
     ]
 }

@@ -70,12 +70,8 @@ fn assert_view_matches_service(client: &mut Client, view: &mut Policies, generat
                     .unwrap();
                 let viewed = view.plan(object, from, to).unwrap();
                 assert_eq!((served.generation, viewed.generation), (generation, generation));
-                // The tables hold no action sequences: the view's plans carry none.
-                assert!(viewed.value.step_actions().iter().all(|s| s.is_empty()));
-                let served_grasps = served
-                    .value
-                    .with_actions(|_, _| inhand_policies::ActionSequence::EMPTY);
-                assert_eq!(served_grasps, viewed.value, "object {m}, {from} -> {to}");
+                // Grasps, probabilities and each step's named actions, bit for bit.
+                assert_eq!(served.value, viewed.value, "object {m}, {from} -> {to}");
                 assert_eq!(
                     served.value.probability().to_bits(),
                     viewed.value.probability().to_bits(),
@@ -197,6 +193,8 @@ fn the_view_plans_what_the_plan_service_answers_before_and_after_learning() {
                 solved: None,
             };
             let solved = inhand_policies::plan_constrained(&query, &mut scratch).unwrap();
+            // The core's constrained solve gives grasps and probabilities; actions are
+            // the planner's to attach.
             let served = served.with_actions(|_, _| inhand_policies::ActionSequence::EMPTY);
             assert_eq!(served, solved, "object {m}, {from} -> {to} with constraints");
         }
