@@ -50,6 +50,7 @@ pub fn serve_echo(prefix: &str) -> Result<(), Failure> {
     let (outcome, model) = (port!(OutcomeEndpoint), port!(ModelEndpoint));
     let (demonstration, demonstrations) = (port!(DemonstrationEndpoint), port!(DemonstrationsEndpoint));
     let imports = port!(ImportsEndpoint);
+    let posed = port!(PosedPlanEndpoint);
     let _wake = services::wake_service(&node, prefix, services::Wake::Server, settings);
     let _wake_client = services::wake_service(&node, prefix, services::Wake::Client, settings);
     let catalog = Planner::shipped().catalog_fingerprint();
@@ -85,6 +86,10 @@ pub fn serve_echo(prefix: &str) -> Result<(), Failure> {
             out.policy_prior_weight = inhand_policies::DEFAULT_POLICY_PRIOR_WEIGHT;
         });
         any |= echo::<ImportsEndpoint>(&imports, |_, _| {});
+        any |= echo::<PosedPlanEndpoint>(&posed, |_, out| {
+            out.pose_classes = 1;
+            out.from_pose = 1;
+        });
         any |= echo::<StatsEndpoint>(&stats, |_, out| {
             out.serving_mode = serving_mode::SPIN;
             out.catalog_fingerprint = catalog;

@@ -26,9 +26,16 @@ const UDS_CLASSIFY: u8 = 2;
 pub fn serve_uds(path: &str) -> Result<(), Failure> {
     let _ = std::fs::remove_file(path);
     let listener = UnixListener::bind(path).map_err(|e| Failure::other(format!("binding {path}: {e}")))?;
+    let planner = Planner::shipped();
+    let posed = inhand_policies::PosedModels::build(
+        &planner,
+        inhand_policies::PoseCatalog::shipped(planner.objects()),
+        inhand_policies::HandProfile::default_hand(planner.taxonomy()),
+    );
     let generation = Arc::new(Generation::new(
         1,
-        Planner::shipped(),
+        planner,
+        posed,
         &Ledger::default(),
         &Default::default(),
     ));

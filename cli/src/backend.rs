@@ -6,8 +6,8 @@ use crate::model_view::{Learned, ModelView};
 use crate::output::Failure;
 use inhand_client::{CallError, Client, ClientOptions, ConnectError};
 use inhand_policies::{
-    Classification, ExpertTable, GraspId, Outcome, Plan, PlanRequest, Planner, PlannerConfig, RankRequest,
-    RankedCandidate,
+    Classification, ExpertTable, GraspId, HandProfile, Outcome, Plan, PlanRequest, Planner, PlannerConfig,
+    PoseCatalog, PosedModel, PosedPlan, PosedRequest, PosedState, RankRequest, RankedCandidate,
 };
 use inhand_schemas::{FleetPeer, ImportedOrigin, Policy, WireStatsResponse};
 use std::path::Path;
@@ -123,6 +123,75 @@ impl Backend {
     /// Whether it plans in this process.
     pub fn is_offline(&self) -> bool {
         matches!(self, Backend::Offline { .. })
+    }
+
+    /// The horizon plans take when none is asked: the local planner's, or the daemon's.
+    pub fn horizon(&self) -> usize {
+        match self {
+            Backend::Offline { planner, .. } => planner.horizon(),
+            Backend::Daemon { client, .. } => client.daemon().horizon as usize,
+        }
+    }
+
+    /// A plan over grasps and poses (the augmented model) and the state it starts
+    /// from: built and solved here offline (the object's model from the learned grasp
+    /// model, for the hand of the catalog), or the daemon's `posed-plan` answer.
+    pub fn plan_posed(&mut self, request: &PosedRequest<'_>) -> Result<(PosedState, PosedPlan), Failure> {
+        match self {
+            Backend::Offline { planner, .. } => {
+                let object = request.grasps.object;
+                // The grasp part first, so its refusals read as a grasp plan's.
+                request
+                    .grasps
+                    .check(planner.catalog_size(), 0)
+                    .map_err(Failure::refused)?;
+                let poses = PoseCatalog::shipped(planner.objects());
+                let set = poses.of(object);
+                request
+                    .check(planner.catalog_size(), set.len())
+                    .map_err(Failure::refused)?;
+                let hand = HandProfile::shipped(planner.objects().hand(), planner.taxonomy())
+                    .unwrap_or_else(|_| HandProfile::default_hand(planner.taxonomy()));
+                let model = PosedModel::build(planner, object, set, &hand);
+                let start = request.start(set.default_pose());
+                let plan = model
+                    .solve_avoiding(
+                        request.grasps.to,
+                        request.to_pose,
+                        request.horizon_or(planner.horizon()),
+                        &request.avoid(),
+                    )
+                    .and_then(|task| task.plan_from(&model, start))
+                    .map_err(Failure::refused)?;
+                Ok((start, plan))
+            }
+            Backend::Daemon { client, local } => {
+                let route = client.plan_posed(request).map_err(call_failure)?.value;
+                let known = PoseCatalog::shipped(local.objects())
+                    .of(request.grasps.object)
+                    .len();
+                if route.pose_classes() != known {
+                    return Err(Failure::unreachable(format!(
+                        "the daemon at prefix '{}' serves {} pose classes for this object, this inhand knows {known} \
+                         (policies/data/poses.toml): the daemon has a poses_file of its own",
+                        client.prefix(),
+                        route.pose_classes()
+                    )));
+                }
+                let states: Vec<PosedState> = route.states().collect();
+                let plan = PosedPlan {
+                    step_p: route.step_probabilities().to_vec(),
+                    actions: route.step_actions().to_vec(),
+                    probability: route.probability(),
+                    states,
+                };
+                let start = PosedState {
+                    grasp: request.grasps.from,
+                    pose: route.from_pose(),
+                };
+                Ok((start, plan))
+            }
+        }
     }
 
     /// Taxonomy and objects, for names.

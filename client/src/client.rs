@@ -4,15 +4,17 @@ use crate::error::{CallError, ConnectError};
 use crate::ports::{Ports, Reach};
 use iceoryx2::node::Node;
 use inhand_policies::{
-    ActionSequence, CatalogSize, Classification, GraspId, ObjectId, Outcome, Plan, PlanRequest, RankRequest,
+    ActionSequence, CatalogSize, Classification, GraspId, ObjectId, Outcome, Plan, PlanRequest, PosedRequest,
+    RankRequest,
 };
 use inhand_schemas::services::{self, Ipc};
 use inhand_schemas::{
     Alternatives, Catalog, ClassifyEndpoint, Cylinder, DemonstrationCall, DemonstrationEndpoint,
     Demonstrations, DemonstrationsEndpoint, FleetEndpoint, FleetPeer, GRASPS, ImportEndpoint, Imports,
     ImportsEndpoint, ModelEndpoint, ModelExport, OutcomeEndpoint, PlanCall, PlanEndpoint, Policy,
-    RankEndpoint, Ranking, Rejection, ReportedOutcome, RequestHeader, StatsEndpoint, WireImportRequest,
-    WireImportResponse, WireRequest as _, WireResponse as _, WireStatsResponse, serving_mode, status, zeroed,
+    PosedPlanEndpoint, PosedRoute, RankEndpoint, Ranking, Rejection, ReportedOutcome, RequestHeader,
+    StatsEndpoint, WireImportRequest, WireImportResponse, WireRequest as _, WireResponse as _,
+    WireStatsResponse, serving_mode, status, zeroed,
 };
 use std::time::{Duration, Instant};
 
@@ -315,6 +317,17 @@ impl Client {
             alternatives: k,
             policy: Policy::Model,
         })
+    }
+
+    /// The most likely sequence over grasps and hand-object poses (the augmented model,
+    /// issue 17): from the request's grasp in its pose (or the object class's default
+    /// pose) to its task grasp in a pose (or any). The daemon solves a task on its first
+    /// query (under 1 ms at 792 states) and keeps it; later queries are lookups.
+    ///
+    /// # Real-time
+    /// No allocation on this side: the answer is `Copy`.
+    pub fn plan_posed(&mut self, request: &PosedRequest<'_>) -> Result<Answer<PosedRoute>, CallError> {
+        self.call::<PosedPlanEndpoint>(*request)
     }
 
     /// Ranks candidate initial grasps (at most 64) for reaching the request's task.

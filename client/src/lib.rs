@@ -62,12 +62,12 @@ pub mod prelude {
     pub use inhand_policies::{
         ActionLibrary, ActionSequence, Candidate, CatalogSize, Classification, ClassifyError,
         DemonstrationError, FoldError, GraspId, GraspIdError, MergeMethod, ObjectId, Outcome, Plan,
-        PlanError, PlanRequest, RankError, RankRequest, RankedCandidate, Step, UnknownGrasp, UnknownObject,
-        grasp_id,
+        PlanError, PlanRequest, PosedError, PosedRequest, PosedState, RankError, RankRequest,
+        RankedCandidate, Step, UnknownGrasp, UnknownObject, grasp_id,
     };
     pub use inhand_schemas::{
         Alternatives, BadResponse, Catalog, Demonstrations, FleetPeer, ImportFault, ImportedOrigin, Imports,
-        ModelExport, Ranking, Refusal, Rejection, ReportedOutcome, WireImportRequest, WireImportResponse,
-        WireStatsResponse, import_request,
+        ModelExport, PosedRoute, Ranking, Refusal, Rejection, ReportedOutcome, WireImportRequest,
+        WireImportResponse, WireStatsResponse, import_request,
     };
 }

@@ -66,7 +66,7 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
     if let Some(cpu) = config.cpu {
         pin(cpu)?;
     }
-    let mut planner = build_planner(config)?;
+    let (mut planner, hand) = build_planner(config)?;
     inhand_schemas::endpoint::model::check_catalog(&planner)?;
     let catalog_fingerprint = planner.catalog_fingerprint();
     let mode = if config.salvage {
@@ -84,9 +84,18 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
         imported += import(path, &mut planner, &mut ledger, &mut log, state.origin)?;
     }
     let catalog_size = planner.catalog_size();
+    let poses = crate::generation::pose_catalog(&planner, config.poses_file.as_deref())?;
+    let posed = inhand_policies::PosedModels::build(&planner, poses, hand);
+    tracing::debug!(
+        bytes = posed.heap_bytes(),
+        largest = posed.max_states(),
+        "built the augmented models"
+    );
+    let work = Workspace::with_posed_tasks(config.posed_tasks, posed.max_states());
     let shared = Arc::new(ArcSwap::from_pointee(Generation::new(
         Generation::number_for(ledger.last_seq),
         planner,
+        posed,
         &ledger,
         &Default::default(),
     )));
@@ -167,7 +176,7 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
         notify_clients,
         shared,
         events: EventQueue::new(event_tx, ack_rx, pending_capacity),
-        work: Workspace::new(),
+        work,
         stats: Stats::new(),
         started: Instant::now(),
         sources: InfoSources {
@@ -256,8 +265,8 @@ fn pin(cpu: usize) -> Result<(), DaemonError> {
 }
 
 /// The shipped taxonomy and objects as the configured hand holds them, and the
-/// configured prior.
-fn build_planner(config: &DaemonConfig) -> Result<Planner, DaemonError> {
+/// configured prior; and the hand (the Shadow hand's rule when none is configured).
+fn build_planner(config: &DaemonConfig) -> Result<(Planner, HandProfile), DaemonError> {
     let taxonomy = Taxonomy::shipped();
     let mut objects = ObjectCatalog::shipped(&taxonomy);
     let mut profile = None;
@@ -295,9 +304,12 @@ fn build_planner(config: &DaemonConfig) -> Result<Planner, DaemonError> {
         }
     };
     let planner = Planner::new(taxonomy, objects, table, config.planner)?;
-    Ok(match &profile {
-        Some(hand) => planner.with_hand(hand),
-        None => planner,
+    Ok(match profile {
+        Some(hand) => (planner.with_hand(&hand), hand),
+        None => {
+            let hand = HandProfile::default_hand(planner.taxonomy());
+            (planner, hand)
+        }
     })
 }
 

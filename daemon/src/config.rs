@@ -15,6 +15,9 @@
 //! simple_p = 0.8              # p of an "a" transition, [0, 1]
 //! complex_p = 0.2             # p of an "h" transition, [0, simple_p]
 //! # prior_file = "my_prior.txt"   # an expert table instead of the shipped one
+//! # poses_file = "poses.toml" # pose classes per object class instead of the shipped
+//!                             # policies/data/poses.toml (`inhand` names poses by the
+//!                             # shipped file, and refuses a daemon with others)
 //! # hand = "shadow"           # the hand planned for: a shipped profile (shadow, the
 //!                             # default; allegro; `inhand hands`) or a profile file
 //!
@@ -28,6 +31,10 @@
 //! # cpu = 1                   # pin the request thread to this CPU (for spin mode), 0-1023
 //! policy_tables = true        # publish every generation's policy tables on <prefix>/policies,
 //!                             # for clients' in-place plan views (about 1 MB per sample)
+//! posed_tasks = 64            # posed plan tasks (grasp and pose) kept solved, 1-4096:
+//!                             # each takes 11 x 33 x (states + 1) bytes (288 KB for an
+//!                             # object of 792 states), made at start; a task not kept is
+//!                             # solved on its query (under 1 ms at 792 states)
 //!
 //! [learner]
 //! queue_capacity = 1024       # outcome events waiting to be folded, 1-1000000
@@ -82,6 +89,8 @@ pub struct DaemonConfig {
     pub planner: inhand_policies::PlannerConfig,
     /// An expert table file, instead of the shipped prior.
     pub prior_file: Option<PathBuf>,
+    /// A pose file, instead of the shipped pose classes.
+    pub poses_file: Option<PathBuf>,
     /// The hand planned for: a shipped profile's name or a profile file (`None`: the
     /// Shadow hand).
     pub hand: Option<String>,
@@ -109,6 +118,8 @@ pub struct DaemonConfig {
     pub snapshot_every: u64,
     /// Publish every generation's policy tables on `P/policies`.
     pub policy_tables: bool,
+    /// Posed plan tasks kept solved.
+    pub posed_tasks: usize,
     /// Start despite a damaged log or snapshot, moving the damaged files aside.
     pub salvage: bool,
     /// Other robots' exports to merge in at start (`--import`).
@@ -178,6 +189,7 @@ struct RawPlanner {
     simple_p: Option<f64>,
     complex_p: Option<f64>,
     prior_file: Option<PathBuf>,
+    poses_file: Option<PathBuf>,
     hand: Option<String>,
 }
 
@@ -192,6 +204,7 @@ struct RawServing {
     cleanup_interval_ms: Option<i64>,
     cpu: Option<i64>,
     policy_tables: Option<bool>,
+    posed_tasks: Option<i64>,
 }
 
 #[derive(Deserialize, Default)]
@@ -356,6 +369,7 @@ impl DaemonConfig {
                 policy_prior_weight,
             },
             prior_file: raw.planner.prior_file,
+            poses_file: raw.planner.poses_file,
             hand: raw.planner.hand,
             mode: s.mode.unwrap_or(ServingMode::Adaptive),
             spin_window: Duration::from_micros(int(
@@ -415,6 +429,7 @@ impl DaemonConfig {
                 "1-100000000",
             )?,
             policy_tables: s.policy_tables.unwrap_or(true),
+            posed_tasks: int("serving.posed_tasks", s.posed_tasks, 64, 1, 4096, "1-4096")? as usize,
             salvage: false,
             imports: Vec::new(),
         })

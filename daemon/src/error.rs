@@ -16,6 +16,14 @@ pub enum DaemonError {
         /// What failed.
         message: String,
     },
+    /// The pose file could not be read or parsed.
+    #[error("pose file {path}: {message}")]
+    Poses {
+        /// The file.
+        path: PathBuf,
+        /// What failed.
+        message: String,
+    },
     /// The hand profile is unknown, unreadable or invalid.
     #[error("hand {hand}: {message}")]
     Hand {

@@ -2,7 +2,7 @@
 //! The learner makes a new one per batch of events and publishes it by atomic swap
 //! (a "snapshot" is only the file of learned counts, in `inhand-state`).
 
-use inhand_policies::Planner;
+use inhand_policies::{Planner, PoseCatalog, PosedModels};
 use inhand_schemas::WireImportedOrigin;
 use inhand_state::{Counts, Ledger, Origin};
 use std::collections::BTreeMap;
@@ -16,6 +16,9 @@ pub struct Generation {
     pub number: u64,
     /// Taxonomy, objects, model and solved policies of this generation.
     pub planner: Planner,
+    /// Every object's augmented model (grasp and pose), following `planner`'s: each
+    /// shared with the generations before until an outcome changes it.
+    pub posed: PosedModels,
     /// The model's fingerprint ([`Generation::fingerprint`]): a hash of every count,
     /// about 50 us, so it is not on the way to the acknowledgements.
     fingerprint: std::sync::OnceLock<u64>,
@@ -54,6 +57,7 @@ impl Generation {
     pub fn new(
         number: u64,
         planner: Planner,
+        posed: PosedModels,
         ledger: &Ledger,
         imported_at: &BTreeMap<Origin, u64>,
     ) -> Generation {
@@ -73,6 +77,7 @@ impl Generation {
         Generation {
             number,
             planner,
+            posed,
             fingerprint: std::sync::OnceLock::new(),
             own: ledger.own.clone(),
             last_seq: ledger.last_seq,
@@ -87,4 +92,20 @@ pub fn unix_ns() -> u64 {
     std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_nanos() as u64)
+}
+
+/// The pose classes of `poses_file` (`planner.poses_file`), or the shipped ones.
+pub fn pose_catalog(
+    planner: &Planner,
+    poses_file: Option<&std::path::Path>,
+) -> Result<PoseCatalog, crate::DaemonError> {
+    let Some(path) = poses_file else {
+        return Ok(PoseCatalog::shipped(planner.objects()));
+    };
+    let failed = |message: String| crate::DaemonError::Poses {
+        path: path.to_path_buf(),
+        message,
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| failed(e.to_string()))?;
+    PoseCatalog::parse(&text, planner.objects()).map_err(failed)
 }

@@ -7,14 +7,17 @@ use crate::events::EventKind;
 use crate::generation::Generation;
 use crate::stats::Stats;
 use inhand_policies::{
-    FoldError, MAX_ALTERNATIVES, MAX_CANDIDATES, MAX_HORIZON, Plan, RankedCandidate, Scratch,
+    FoldError, MAX_ALTERNATIVES, MAX_CANDIDATES, MAX_HORIZON, Plan, PlanError, PosedTaskCache,
+    RankedCandidate, Scratch,
 };
-use inhand_schemas::endpoint::{classify, demonstration, demonstrations, model, outcome, plan, rank, stats};
+use inhand_schemas::endpoint::{
+    classify, demonstration, demonstrations, model, outcome, plan, posed, rank, stats,
+};
 use inhand_schemas::{
     ClassifyEndpoint, DemonstrationEndpoint, DemonstrationsEndpoint, Endpoint, GRASPS, ImportsEndpoint,
-    ModelEndpoint, OutcomeEndpoint, PlanEndpoint, Policy, RankEndpoint, Rejection, StatsEndpoint,
-    WireClassifyRequest, WireClassifyResponse, WirePlanRequest, WirePlanResponse, WireRankRequest,
-    WireRankResponse, kind,
+    ModelEndpoint, OutcomeEndpoint, PlanEndpoint, Policy, PosedPlanEndpoint, RankEndpoint, Rejection,
+    StatsEndpoint, WireClassifyRequest, WireClassifyResponse, WirePlanRequest, WirePlanResponse,
+    WirePosedPlanRequest, WirePosedPlanResponse, WireRankRequest, WireRankResponse, kind,
 };
 use inhand_state::Origin;
 use std::time::Instant;
@@ -25,16 +28,31 @@ pub struct Workspace {
     scratch: Scratch,
     alternatives: [Plan; MAX_ALTERNATIVES],
     ranked: [RankedCandidate; MAX_CANDIDATES],
+    /// Posed tasks solved on their first query, kept until replaced or stale.
+    posed: PosedTaskCache,
 }
 
 impl Workspace {
-    /// Working memory for the contract's grasps, horizons, alternatives and candidates.
+    /// Working memory for the contract's grasps, horizons, alternatives and candidates,
+    /// and room for 4 posed tasks of up to 792 states.
     pub fn new() -> Workspace {
+        Workspace::with_posed_tasks(4, 33 * 24)
+    }
+
+    /// [`Workspace::new`] keeping up to `posed_tasks` posed tasks of models of up to
+    /// `max_states` states (`serving.posed_tasks`).
+    pub fn with_posed_tasks(posed_tasks: usize, max_states: usize) -> Workspace {
         Workspace {
             scratch: Scratch::new(GRASPS, MAX_HORIZON),
             alternatives: [Plan::UNREACHABLE; MAX_ALTERNATIVES],
             ranked: [RankedCandidate::EMPTY; MAX_CANDIDATES],
+            posed: PosedTaskCache::new(posed_tasks, max_states),
         }
+    }
+
+    /// Posed tasks solved (first queries and replans) and answered from the cache.
+    pub fn posed_solves_and_hits(&self) -> (u64, u64) {
+        (self.posed.solves(), self.posed.hits())
     }
 }
 
@@ -126,6 +144,42 @@ pub fn answer_plan(
     kind
 }
 
+/// Answers a posed plan request from a generation into `out` (header already set): the
+/// task is looked up in the workspace's cache, or solved into it on its first query.
+///
+/// # Real-time
+/// No allocation: a first query solves into storage made at set-up (at most 0.87 ms
+/// at 792 states, BENCHMARKS.md); a lookup walks the solved task.
+pub fn answer_posed_plan(
+    request: &WirePosedPlanRequest,
+    generation: &Generation,
+    work: &mut Workspace,
+    out: &mut WirePosedPlanResponse,
+) -> u32 {
+    let answer = posed::decode(request).and_then(|q| {
+        let core = q.request();
+        let planner = &generation.planner;
+        let object = core.grasps.object;
+        let Some((model, version)) = generation.posed.get(object) else {
+            return Err(Rejection::from(PlanError::Object(object)));
+        };
+        let classes = model.poses().len();
+        core.check(planner.catalog_size(), classes)?;
+        let start = core.start(model.poses().default_pose());
+        let task = work.posed.task(model, version, &core, planner.horizon())?;
+        out.pose_classes = classes as u32;
+        out.from_pose = start.pose as u32 + 1;
+        posed::write_posed_plan(&task.walk(model, start), model, &mut out.plan);
+        Ok(())
+    });
+    if let Err(r) = answer {
+        out.pose_classes = 0;
+        out.from_pose = 0;
+        r.write(&mut out.header);
+    }
+    kind::POSED_PLAN
+}
+
 /// Answers a ranking request (see [`answer_plan`]).
 ///
 /// # Real-time
@@ -183,6 +237,19 @@ impl Answer for PlanEndpoint {
         out: &mut WirePlanResponse,
     ) -> u32 {
         answer_plan(r, g, work, out)
+    }
+}
+
+impl Answer for PosedPlanEndpoint {
+    fn answer(
+        r: &WirePosedPlanRequest,
+        g: &Generation,
+        work: &mut Workspace,
+        _: &DaemonInfo,
+        _: &Stats,
+        out: &mut WirePosedPlanResponse,
+    ) -> u32 {
+        answer_posed_plan(r, g, work, out)
     }
 }
 

@@ -12,7 +12,7 @@ use crate::log_limit::RepeatLimiter;
 use crate::syncer::{SyncData, Syncer};
 use arc_swap::ArcSwap;
 use crossbeam_channel::{Receiver, Sender};
-use inhand_policies::{ActionSequence, Outcome, Planner};
+use inhand_policies::{ActionSequence, GraspId, ObjectId, Outcome, Planner, PosedModels};
 use inhand_schemas::{ImportFault, Rejection, status};
 use inhand_state::{ImportError, ImportPlan, Ledger, LogWriter, Origin, Record};
 use std::collections::BTreeMap;
@@ -79,6 +79,7 @@ pub struct LearnerTime {
 /// request thread never drops the last reference to one on its path).
 struct Publishing {
     planner: Planner,
+    posed: PosedModels,
     generation: u64,
     retired: Option<Arc<Generation>>,
 }
@@ -98,6 +99,7 @@ impl Learner {
     ) {
         let mut publishing = Publishing {
             planner: self.shared.load().planner.clone(),
+            posed: self.shared.load().posed.clone(),
             generation: self.shared.load().number,
             retired: None,
         };
@@ -105,6 +107,7 @@ impl Learner {
         let mut records: Vec<Record> = Vec::with_capacity(self.max_batch);
         let mut reported: Vec<(Outcome, Option<ActionSequence>)> = Vec::with_capacity(self.max_batch);
         let mut candidates: Vec<usize> = Vec::with_capacity(self.max_batch);
+        let mut touched: Vec<(ObjectId, GraspId)> = Vec::with_capacity(self.max_batch);
         let mut since_snapshot = self.unsnapshotted;
         let mut storage_errors = RepeatLimiter::new(std::time::Duration::from_secs(10));
         let mut imports = Some(imports);
@@ -258,6 +261,14 @@ impl Learner {
                 }
             }
             publishing.planner.resolve_outcomes(reported.iter().map(|r| r.0));
+            // The augmented models follow, each object's rows out of each grasp tried.
+            touched.clear();
+            touched.extend(reported.iter().map(|(o, _)| (o.object, o.from)));
+            touched.sort_unstable_by_key(|&(o, g)| (o.0, g.get()));
+            touched.dedup();
+            for &(object, from) in &touched {
+                publishing.posed.follow_outcome(&publishing.planner, object, from);
+            }
             let synced = match (&syncer, &target) {
                 (_, None) => Ok(()),
                 (Some(syncer), Some(_)) => syncer.finish(),
@@ -268,6 +279,7 @@ impl Learner {
                 // Not durable, so not taken: the events are refused, the model unchanged
                 // (the published planner is the learner's before this batch).
                 publishing.planner = self.shared.load().planner.clone();
+                publishing.posed = self.shared.load().posed.clone();
                 refuse(&batch, generation, &error, &mut storage_errors, &acks);
                 wake();
                 continue;
@@ -316,6 +328,7 @@ impl Learner {
         let previous = self.shared.swap(Arc::new(Generation::new(
             p.generation,
             p.planner.clone(),
+            p.posed.clone(),
             &self.ledger,
             &self.imported_at,
         )));
@@ -364,6 +377,7 @@ impl Learner {
         if let Err((index, error)) = p.planner.add_observed(&counts.observed()) {
             tracing::error!(%error, index, "a logged import did not fold");
         }
+        p.posed.rebuild(&p.planner);
         let now = std::time::SystemTime::now()
             .duration_since(std::time::UNIX_EPOCH)
             .map_or(1, |d| d.as_nanos() as u64);
@@ -427,7 +441,7 @@ fn refuse(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use inhand_policies::{GraspId, ObjectId};
+    use inhand_policies::HandProfile;
     use inhand_state::{Durability, RecoverMode};
     use std::sync::atomic::AtomicUsize;
 
@@ -466,6 +480,11 @@ mod tests {
         let shared = Arc::new(ArcSwap::from_pointee(Generation::new(
             1,
             planner.clone(),
+            PosedModels::build(
+                &planner,
+                inhand_policies::PoseCatalog::shipped(planner.objects()),
+                HandProfile::default_hand(planner.taxonomy()),
+            ),
             &ledger,
             &BTreeMap::new(),
         )));

@@ -115,8 +115,8 @@ pub use plan::{Plan, Step};
 pub use planner::{Planner, PlannerBuildError, PlannerConfig};
 pub use policy::PolicySet;
 pub use poses::{
-    Avoid, PoseCatalog, PoseKind, PoseSet, PosedError, PosedModel, PosedPlan, PosedState, PosedTask,
-    SHIPPED_POSES,
+    Avoid, PoseCatalog, PoseKind, PoseSet, PosedError, PosedModel, PosedModels, PosedPlan, PosedRequest,
+    PosedState, PosedTask, PosedTaskCache, SHIPPED_POSES,
 };
 pub use prior::{
     Category, CategoryProbabilities, EXCLUDED_GRASPS, ExpertTable, HOOK_GRASPS, OVERRIDES, PairDerivation,

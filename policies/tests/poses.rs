@@ -252,7 +252,7 @@ fn posed_replans_match_a_brute_force_enumeration_without_what_they_avoid() {
     let cases = [
         (
             Avoid {
-                transitions: vec![(grasp_id!(14), grasp_id!(9))],
+                transitions: &[(grasp_id!(14), grasp_id!(9))],
                 ..Avoid::default()
             },
             (14, "along+"),
@@ -260,7 +260,7 @@ fn posed_replans_match_a_brute_force_enumeration_without_what_they_avoid() {
         ),
         (
             Avoid {
-                grasps: vec![grasp_id!(6)],
+                grasps: &[grasp_id!(6)],
                 ..Avoid::default()
             },
             (8, "across+"),
@@ -268,7 +268,7 @@ fn posed_replans_match_a_brute_force_enumeration_without_what_they_avoid() {
         ),
         (
             Avoid {
-                states: vec![PosedState {
+                states: &[PosedState {
                     grasp: grasp_id!(14),
                     pose: set.parse("across+").unwrap(),
                 }],

@@ -109,6 +109,64 @@ class WirePlanResponse(ctypes.Structure):
         return "inhand.PlanResponse.v2"
 
 
+class WirePosedPlanRequest(ctypes.Structure):
+    """`inhand.PosedPlanRequest.v1` (376 bytes)."""
+
+    _fields_ = [
+        ("header", RequestHeader),
+        ("object", ctypes.c_uint32),
+        ("from_", ctypes.c_uint32),
+        ("from_pose", ctypes.c_uint32),
+        ("to", ctypes.c_uint32),
+        ("to_pose", ctypes.c_uint32),
+        ("horizon", ctypes.c_uint32),
+        ("excluded_count", ctypes.c_uint32),
+        ("avoided_count", ctypes.c_uint32),
+        ("avoided_state_count", ctypes.c_uint32),
+        ("_reserved", ctypes.c_uint32),
+        ("excluded", ((ctypes.c_uint32 * 2) * 16)),
+        ("avoided", (ctypes.c_uint32 * 16)),
+        ("avoided_states", ((ctypes.c_uint32 * 2) * 16)),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.PosedPlanRequest.v1"
+
+
+class WirePosedPlan(ctypes.Structure):
+    """`inhand.WirePosedPlan.v1` (664 bytes)."""
+
+    _fields_ = [
+        ("probability", ctypes.c_double),
+        ("state_count", ctypes.c_uint32),
+        ("_reserved", ctypes.c_uint32),
+        ("grasps", (ctypes.c_uint32 * 33)),
+        ("poses", (ctypes.c_uint32 * 33)),
+        ("step_p", (ctypes.c_double * 32)),
+        ("actions", ((ctypes.c_uint8 * 4) * 32)),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.WirePosedPlan.v1"
+
+
+class WirePosedPlanResponse(ctypes.Structure):
+    """`inhand.PosedPlanResponse.v1` (704 bytes)."""
+
+    _fields_ = [
+        ("header", ResponseHeader),
+        ("pose_classes", ctypes.c_uint32),
+        ("from_pose", ctypes.c_uint32),
+        ("plan", WirePosedPlan),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.PosedPlanResponse.v1"
+
+
 class WireCandidate(ctypes.Structure):
     """`inhand.WireCandidate.v1` (32 bytes)."""
 
@@ -328,15 +386,15 @@ class WirePercentiles(ctypes.Structure):
 
 
 class WireStatsResponse(ctypes.Structure):
-    """`inhand.StatsResponse.v3` (1176 bytes)."""
+    """`inhand.StatsResponse.v4` (1272 bytes)."""
 
     _fields_ = [
         ("header", ResponseHeader),
         ("uptime_ns", ctypes.c_uint64),
         ("pid", ctypes.c_uint32),
         ("serving_mode", ctypes.c_uint32),
-        ("requests", ((ctypes.c_uint64 * 7) * 11)),
-        ("latency", (WirePercentiles * 11)),
+        ("requests", ((ctypes.c_uint64 * 7) * 12)),
+        ("latency", (WirePercentiles * 12)),
         ("events_folded", ctypes.c_uint64),
         ("last_sequence", ctypes.c_uint64),
         ("queue_depth", ctypes.c_uint32),
@@ -352,7 +410,7 @@ class WireStatsResponse(ctypes.Structure):
 
     @staticmethod
     def type_name() -> str:
-        return "inhand.StatsResponse.v3"
+        return "inhand.StatsResponse.v4"
 
 
 class WireModelResponse(ctypes.Structure):
@@ -526,6 +584,9 @@ BY_TYPE_NAME: dict[str, type[ctypes.Structure]] = {
     "inhand.PlanRequest.v1": WirePlanRequest,
     "inhand.WirePlan.v2": WirePlan,
     "inhand.PlanResponse.v2": WirePlanResponse,
+    "inhand.PosedPlanRequest.v1": WirePosedPlanRequest,
+    "inhand.WirePosedPlan.v1": WirePosedPlan,
+    "inhand.PosedPlanResponse.v1": WirePosedPlanResponse,
     "inhand.RankRequest.v1": WireRankRequest,
     "inhand.WireCandidate.v1": WireCandidate,
     "inhand.RankResponse.v2": WireRankResponse,
@@ -539,7 +600,7 @@ BY_TYPE_NAME: dict[str, type[ctypes.Structure]] = {
     "inhand.DemonstrationsRequest.v1": WireDemonstrationsRequest,
     "inhand.DemonstrationsResponse.v1": WireDemonstrationsResponse,
     "inhand.InfoRequest.v1": WireInfoRequest,
-    "inhand.StatsResponse.v3": WireStatsResponse,
+    "inhand.StatsResponse.v4": WireStatsResponse,
     "inhand.Percentiles.v1": WirePercentiles,
     "inhand.ModelResponse.v2": WireModelResponse,
     "inhand.ImportRequest.v1": WireImportRequest,

@@ -117,8 +117,16 @@ pub mod field {
     pub const COUNTS: u32 = 27;
     /// An outcome's action sequence.
     pub const ACTIONS: u32 = 28;
+    /// The start's pose class of a posed plan.
+    pub const FROM_POSE: u32 = 29;
+    /// The task's pose class of a posed plan.
+    pub const TO_POSE: u32 = 30;
+    /// The number of avoided posed states.
+    pub const AVOIDED_STATE_COUNT: u32 = 31;
+    /// The avoided posed states.
+    pub const AVOIDED_STATES: u32 = 32;
     /// Number of field codes.
-    pub const COUNT: usize = 29;
+    pub const COUNT: usize = 33;
     /// A short name for a field code.
     pub fn name(code: u32) -> &'static str {
         const NAMES: [&str; COUNT] = [
@@ -151,6 +159,10 @@ pub mod field {
             "catalog",
             "counts",
             "actions",
+            "from_pose",
+            "to_pose",
+            "avoided_state_count",
+            "avoided_states",
         ];
         NAMES.get(code as usize).copied().unwrap_or("unknown-field")
     }
@@ -180,11 +192,13 @@ pub mod kind {
     pub const IMPORT: u32 = 9;
     /// The list of origins imported.
     pub const IMPORTS: u32 = 10;
+    /// A plan over the augmented model (grasp and pose).
+    pub const POSED_PLAN: u32 = 11;
     /// Number of kinds.
-    pub const COUNT: usize = 11;
+    pub const COUNT: usize = 12;
     /// The fleet as a bridge sees it (served by the bridge, so not counted by the
     /// daemon: beyond [`COUNT`]).
-    pub const FLEET: u32 = 11;
+    pub const FLEET: u32 = 12;
     /// A short name for a kind.
     pub fn name(code: u32) -> &'static str {
         const NAMES: [&str; COUNT] = [
@@ -199,6 +213,7 @@ pub mod kind {
             "demonstrations",
             "import",
             "imports",
+            "posed-plan",
         ];
         NAMES.get(code as usize).copied().unwrap_or("unknown-kind")
     }

@@ -4,7 +4,7 @@
 
 use crate::codes::{field, status};
 use crate::header::ResponseHeader;
-use inhand_policies::{ClassifyError, DemonstrationError, FoldError, PlanError, RankError};
+use inhand_policies::{ClassifyError, DemonstrationError, FoldError, PlanError, PosedError, RankError};
 
 /// Why a request was refused: a status and the field (and list position) at fault.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -91,6 +91,9 @@ pub enum Refusal {
     /// A plan, replan or alternatives query.
     #[error(transparent)]
     Plan(#[from] PlanError),
+    /// A plan over grasps and poses.
+    #[error(transparent)]
+    Posed(#[from] PosedError),
     /// A ranking.
     #[error(transparent)]
     Rank(#[from] RankError),
@@ -116,6 +119,7 @@ impl Refusal {
     pub fn rejection(&self) -> Rejection {
         match *self {
             Refusal::Plan(e) => e.into(),
+            Refusal::Posed(e) => e.into(),
             Refusal::Rank(e) => e.into(),
             Refusal::Classify(e) => e.into(),
             Refusal::Outcome(e) => e.into(),

@@ -4,7 +4,8 @@
 //! grew the catalog's names; `StatsResponse` is v3: it counts two more request kinds.
 //! `WirePlan` v2 carries each step's action codes (4 per step, 128 bytes), and so
 //! `PlanResponse`, `WireRanked` and `RankResponse` are v2; `OutcomeRequest` v2 carries
-//! the executed action sequence and a reserved word.
+//! the executed action sequence and a reserved word. `StatsResponse` v4 counts posed
+//! plans, a new kind; the posed plan's payloads are new (v1).
 
 use inhand_schemas::*;
 use std::mem::{align_of, size_of};
@@ -45,11 +46,28 @@ fn payload_sizes_are_the_contracts() {
         ("InfoRequest", size_of::<WireInfoRequest>(), 16),
         ("Percentiles", size_of::<WirePercentiles>(), 40),
         // v3: v2's 984 bytes plus two request kinds (import, imports), each a row
-        // of 7 status counters and one percentile block.
+        // of 7 status counters and one percentile block; v4 one more (posed-plan).
         (
             "StatsResponse",
             size_of::<WireStatsResponse>(),
-            984 + 2 * (7 * 8 + 40),
+            984 + 3 * (7 * 8 + 40),
+        ),
+        // Header, 10 words, 16 transitions, 16 grasps, 16 posed states.
+        (
+            "PosedPlanRequest",
+            size_of::<WirePosedPlanRequest>(),
+            16 + 40 + 128 + 64 + 128,
+        ),
+        // p, count, reserved, 33 grasps, 33 poses, 32 step p, 32 x 4 action codes.
+        (
+            "WirePosedPlan",
+            size_of::<WirePosedPlan>(),
+            16 + 2 * 132 + 256 + 128,
+        ),
+        (
+            "PosedPlanResponse",
+            size_of::<WirePosedPlanResponse>(),
+            32 + 8 + 664,
         ),
         (
             "ImportRequest",

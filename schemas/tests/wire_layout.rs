@@ -109,6 +109,37 @@ fn layouts() -> Vec<Layout> {
             _reserved,
             plans
         }),
+        layout!(WirePosedPlanRequest {
+            header,
+            object,
+            from,
+            from_pose,
+            to,
+            to_pose,
+            horizon,
+            excluded_count,
+            avoided_count,
+            avoided_state_count,
+            _reserved,
+            excluded,
+            avoided,
+            avoided_states
+        }),
+        layout!(WirePosedPlan {
+            probability,
+            state_count,
+            _reserved,
+            grasps,
+            poses,
+            step_p,
+            actions
+        }),
+        layout!(WirePosedPlanResponse {
+            header,
+            pose_classes,
+            from_pose,
+            plan
+        }),
         layout!(WireRankRequest {
             header,
             object,

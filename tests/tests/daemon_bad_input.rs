@@ -585,6 +585,7 @@ fn arbitrary_bytes_never_crash_or_wedge_the_daemon() {
     let outcome = RawClient::<OutcomeEndpoint>::open(&daemon.prefix);
     let demonstration = RawClient::<DemonstrationEndpoint>::open(&daemon.prefix);
     let stats = RawClient::<StatsEndpoint>::open(&daemon.prefix);
+    let posed = RawClient::<PosedPlanEndpoint>::open(&daemon.prefix);
     let core = Planner::shipped();
     let mut scratch = core.scratch();
     let expected = core
@@ -622,6 +623,7 @@ fn arbitrary_bytes_never_crash_or_wedge_the_daemon() {
         std::mem::size_of::<WireOutcomeRequest>(),
         std::mem::size_of::<WireInfoRequest>(),
         std::mem::size_of::<WireDemonstrationRequest>(),
+        std::mem::size_of::<WirePosedPlanRequest>(),
     );
     runner
         .run(
@@ -632,8 +634,9 @@ fn arbitrary_bytes_never_crash_or_wedge_the_daemon() {
                 payload(sizes.3),
                 payload(sizes.4),
                 payload(sizes.5),
+                payload(sizes.6),
             ),
-            |(p, r, c, o, s, d)| {
+            |(p, r, c, o, s, d, q)| {
                 let answers = [
                     plan.send_bytes(&p, WAIT).map(|x| (x.header, sequence_of(&p))),
                     rank.send_bytes(&r, WAIT).map(|x| (x.header, sequence_of(&r))),
@@ -643,6 +646,7 @@ fn arbitrary_bytes_never_crash_or_wedge_the_daemon() {
                     demonstration
                         .send_bytes(&d, WAIT)
                         .map(|x| (x.header, sequence_of(&d))),
+                    posed.send_bytes(&q, WAIT).map(|x| (x.header, sequence_of(&q))),
                 ];
                 for answer in answers {
                     let (header, sequence) = answer.expect("every request is answered");
@@ -660,4 +664,174 @@ fn arbitrary_bytes_never_crash_or_wedge_the_daemon() {
         std::mem::size_of::<WirePlanRequest>()
     );
     check_valid(&plan);
+}
+
+fn valid_posed() -> WirePosedPlanRequest {
+    WirePosedPlanRequest {
+        header: RequestHeader::new(79),
+        object: 2,
+        from: 14,
+        from_pose: 3,
+        to: 15,
+        to_pose: 1,
+        ..WirePosedPlanRequest::default()
+    }
+}
+
+#[test]
+fn every_bad_posed_field_gets_its_status() {
+    let daemon = Daemon::start("bad-posed", "spin", "");
+    let posed = RawClient::<PosedPlanEndpoint>::open(&daemon.prefix);
+    let good = posed.send(valid_posed(), WAIT).expect("answered");
+    expect(&good.header, 79, status::OK, field::NONE, 0, "valid");
+    // The pen has 6 pose classes; the start is the one asked, the plan ends in pose 1.
+    assert_eq!((good.pose_classes, good.from_pose), (6, 3));
+    let n = good.plan.state_count as usize;
+    assert!(n >= 2);
+    assert_eq!((good.plan.grasps[0], good.plan.poses[0]), (14, 3));
+    assert_eq!((good.plan.grasps[n - 1], good.plan.poses[n - 1]), (15, 1));
+    let cases: Vec<Case<WirePosedPlanRequest>> = vec![
+        (
+            "version 2",
+            Box::new(|r| r.header.version = 2),
+            status::UNSUPPORTED_VERSION,
+            field::VERSION,
+            0,
+        ),
+        (
+            "reserved",
+            Box::new(|r| r._reserved = 1),
+            status::INVALID_FIELD,
+            field::RESERVED,
+            0,
+        ),
+        (
+            "object 9",
+            Box::new(|r| r.object = 9),
+            status::INVALID_FIELD,
+            field::OBJECT,
+            0,
+        ),
+        (
+            "from 34",
+            Box::new(|r| r.from = 34),
+            status::INVALID_FIELD,
+            field::FROM,
+            0,
+        ),
+        (
+            "to 0",
+            Box::new(|r| r.to = 0),
+            status::INVALID_FIELD,
+            field::TO,
+            0,
+        ),
+        (
+            "from pose 7",
+            Box::new(|r| r.from_pose = 7),
+            status::INVALID_FIELD,
+            field::FROM_POSE,
+            0,
+        ),
+        (
+            "to pose max",
+            Box::new(|r| r.to_pose = u32::MAX),
+            status::INVALID_FIELD,
+            field::TO_POSE,
+            0,
+        ),
+        (
+            "horizon 33",
+            Box::new(|r| r.horizon = 33),
+            status::INVALID_FIELD,
+            field::HORIZON,
+            0,
+        ),
+        (
+            "horizon 32 to any pose",
+            Box::new(|r| {
+                r.horizon = 32;
+                r.to_pose = 0;
+            }),
+            status::INVALID_FIELD,
+            field::HORIZON,
+            0,
+        ),
+        (
+            "17 exclusions",
+            Box::new(|r| r.excluded_count = 17),
+            status::CAPACITY_EXCEEDED,
+            field::EXCLUDED_COUNT,
+            0,
+        ),
+        (
+            "17 avoided states",
+            Box::new(|r| r.avoided_state_count = 17),
+            status::CAPACITY_EXCEEDED,
+            field::AVOIDED_STATE_COUNT,
+            0,
+        ),
+        (
+            "excluded stay",
+            Box::new(|r| {
+                r.excluded_count = 2;
+                r.excluded[0] = [6, 22];
+                r.excluded[1] = [6, 6];
+            }),
+            status::INVALID_FIELD,
+            field::EXCLUDED,
+            1,
+        ),
+        (
+            "avoided state without a pose",
+            Box::new(|r| {
+                r.avoided_state_count = 1;
+                r.avoided_states[0] = [6, 0];
+            }),
+            status::INVALID_FIELD,
+            field::AVOIDED_STATES,
+            0,
+        ),
+        (
+            "avoided state in pose 7",
+            Box::new(|r| {
+                r.avoided_state_count = 2;
+                r.avoided_states[0] = [6, 1];
+                r.avoided_states[1] = [6, 7];
+            }),
+            status::INVALID_FIELD,
+            field::AVOIDED_STATES,
+            1,
+        ),
+        (
+            "the task state avoided",
+            Box::new(|r| {
+                r.avoided_state_count = 1;
+                r.avoided_states[0] = [15, 1];
+            }),
+            status::INVALID_FIELD,
+            field::AVOIDED_STATES,
+            0,
+        ),
+    ];
+    for (what, change, status, field, index) in cases {
+        let mut r = valid_posed();
+        change(&mut r);
+        let answer = posed.send(r, WAIT).unwrap_or_else(|| panic!("{what}: answered"));
+        expect(&answer.header, 79, status, field, index, what);
+        assert_eq!(answer.plan.state_count, 0, "{what}: no plan in a refusal");
+    }
+    // Avoiding a posed state on the way is a replan that goes around it.
+    let mut r = valid_posed();
+    let second = (good.plan.grasps[1], good.plan.poses[1]);
+    r.avoided_state_count = 1;
+    r.avoided_states[0] = [second.0, second.1];
+    let around = posed.send(r, WAIT).expect("answered");
+    expect(&around.header, 79, status::OK, field::NONE, 0, "avoiding a state");
+    let m = around.plan.state_count as usize;
+    assert!(m >= 2);
+    assert!(
+        (0..m).all(|k| (around.plan.grasps[k], around.plan.poses[k]) != second),
+        "{around:?}"
+    );
 }

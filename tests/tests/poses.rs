@@ -1,7 +1,8 @@
 //! `GRASP@POSE` from the command line: a plan over the augmented model names each
 //! state's pose class and each step's actions; without a pose the answer is the grasp
-//! plan's; a pose the object does not have, a flag not served over poses yet, and a
-//! daemon (which does not serve poses yet) are refused naming what to do.
+//! plan's; a pose the object does not have and a flag not served over poses yet are
+//! refused naming what to do; the daemon's `posed-plan` service answers as offline,
+//! refuses in the same words and learns from outcomes.
 
 use inhand_tests::harness::{Daemon, inhand};
 use serde_json::Value;
@@ -177,11 +178,151 @@ fn bad_poses_and_unserved_combinations_are_refused() {
     );
     assert_eq!(code, 2);
     assert!(err.contains("40"), "{err}");
-    let daemon = Daemon::start("poses-daemon", "spin", "");
-    let (code, _, err) = json(
-        Some(&daemon.prefix),
-        &["plan", "--object", "pen", "--from", "8@along+", "--to", "15"],
-    );
-    assert_eq!(code, 2);
-    assert!(err.contains("GRASP@POSE needs --offline"), "{err}");
+}
+
+/// The daemon's answer and the offline one.
+fn both(prefix: &str, args: &[&str]) -> ((i32, Value, String), (i32, Value, String)) {
+    (json(Some(prefix), args), json(None, args))
+}
+
+#[test]
+fn the_daemon_serves_posed_plans_as_offline_learns_them_and_refuses_in_the_same_words() {
+    let mut daemon = Daemon::start("poses-served", "spin", "");
+    let prefix = daemon.prefix.clone();
+    let queries: [&[&str]; 6] = [
+        &[
+            "plan",
+            "--object",
+            "pen",
+            "--from",
+            "14@along+",
+            "--to",
+            "15@across-",
+        ],
+        &["plan", "--object", "pen", "--from", "8", "--to", "15"],
+        &[
+            "plan",
+            "--object",
+            "phone",
+            "--from",
+            "8@normal-.along+",
+            "--to",
+            "14@normal+.across-",
+        ],
+        &["plan", "--object", "orange", "--from", "8@any", "--to", "15"],
+        &[
+            "plan",
+            "--object",
+            "pen",
+            "--from",
+            "8@across+",
+            "--to",
+            "15@along+",
+            "--exclude",
+            "6-22",
+            "--avoid",
+            "5",
+            "--horizon",
+            "12",
+        ],
+        &["plan", "--object", "can", "--from", "8@normal+", "--to", "30"],
+    ];
+    for args in queries {
+        let ((dc, daemon_doc, de), (oc, offline_doc, oe)) = both(&prefix, args);
+        assert_eq!((dc, oc), (0, 0), "{args:?}: {de} {oe}");
+        assert_eq!(daemon_doc, offline_doc, "{args:?}");
+    }
+    // The same task again is answered from the daemon's cache: the same plan.
+    let again = json(Some(&prefix), queries[0]);
+    assert_eq!(again.1, json(None, queries[0]).1);
+
+    // Refused in the same words through the daemon and offline.
+    let refused: [(&[&str], &str); 3] = [
+        (
+            &[
+                "plan",
+                "--object",
+                "pen",
+                "--from",
+                "8@along+",
+                "--to",
+                "15",
+                "--horizon",
+                "32",
+            ],
+            "horizon 32 is outside 1..=32",
+        ),
+        (
+            &[
+                "plan", "--object", "pen", "--from", "8@along+", "--to", "15", "--avoid", "15",
+            ],
+            "avoided grasp 15 is the task grasp",
+        ),
+        (
+            &[
+                "plan",
+                "--object",
+                "pen",
+                "--from",
+                "8@along+",
+                "--to",
+                "15",
+                "--exclude",
+                "6-6",
+            ],
+            "goes from a grasp to itself",
+        ),
+    ];
+    for (args, words) in refused {
+        let ((dc, _, de), (oc, _, oe)) = both(&prefix, args);
+        assert_eq!((dc, oc), (2, 2), "{args:?}");
+        assert_eq!(de, oe, "{args:?}");
+        assert!(de.contains(words), "{args:?}: {de}");
+    }
+
+    // Outcomes change the daemon's posed plans as they change its grasp plans.
+    let task = [
+        "plan",
+        "--object",
+        "pen",
+        "--from",
+        "8@along+",
+        "--to",
+        "15@along+",
+    ];
+    let (_, before, _) = json(Some(&prefix), &task);
+    let first = before["steps"][0].clone();
+    let grasp = |label: &Value| label.as_str().unwrap().split('@').next().unwrap().to_string();
+    let (from, to) = (grasp(&first["from"]), grasp(&first["to"]));
+    assert_ne!(from, to, "the pen's plan starts with a grasp change: {before}");
+    for _ in 0..12 {
+        let (code, _, err) = inhand(
+            Some(&prefix),
+            &[
+                "report",
+                "--object",
+                "pen",
+                "--from",
+                &from,
+                "--to",
+                &to,
+                "--failure",
+            ],
+            None,
+        );
+        assert_eq!(code, 0, "{err}");
+    }
+    let (_, after, _) = json(Some(&prefix), &task);
+    // The failed step is left for an equally likely one (the prior has many ties) or
+    // a worse one.
+    assert_ne!(after["steps"][0]["to"], first["to"], "{before} -> {after}");
+    assert!(after["probability"].as_f64().unwrap() <= before["probability"].as_f64().unwrap());
+    let (_, stats, _) = json(Some(&prefix), &["stats"]);
+    assert_eq!(stats["hot_path_allocations"], 0, "{stats}");
+    // Stopped, its state gives the same posed plan offline.
+    assert!(daemon.terminate().success());
+    let state = daemon.state_dir();
+    let mut offline = vec!["--state-dir", state.to_str().unwrap()];
+    offline.extend_from_slice(&task);
+    assert_eq!(json(None, &offline).1, after);
 }

@@ -1,13 +1,13 @@
 //! `inhand plan` with `GRASP@POSE`: a plan over the augmented model whose states are
-//! (grasp type, hand-object pose class), offline; `--exclude` and `--avoid` apply to
-//! the grasps in every pose.
+//! (grasp type, hand-object pose class), offline or from the daemon's `posed-plan`
+//! service; `--exclude` and `--avoid` apply to the grasps in every pose.
 
 use super::{grasp_label, slug};
 use crate::args::{PlanArgs, PolicyChoice, PosedGrasp};
 use crate::backend::Backend;
 use crate::output::Failure;
 use inhand_policies::{
-    ActionLibrary, Avoid, HandProfile, ObjectId, PlanRequest, PoseCatalog, PosedModel, PosedPlan, PosedState,
+    ActionLibrary, ObjectId, PlanRequest, PoseCatalog, PosedPlan, PosedRequest, PosedState,
 };
 use serde::Serialize;
 use std::fmt;
@@ -143,29 +143,9 @@ pub fn run(
     if args.policy == PolicyChoice::Demonstrated {
         return Err(unsupported("policy"));
     }
-    if !backend.is_offline() {
-        return Err(Failure::input(
-            "GRASP@POSE needs --offline: the daemon does not serve poses yet (plan by grasps, or add --offline)",
-        )
-        .about("from"));
-    }
-    let planner = backend.local();
-    let horizon = args.horizon.map_or(planner.horizon(), usize::from);
-    // The planner's own checks first (a grasp the class cannot be held in, a horizon
-    // out of range), in its words.
-    let request = PlanRequest {
-        object,
-        from: from.grasp,
-        to: to.grasp,
-        excluded: &args.exclude,
-        avoided: &args.avoid,
-        horizon: Some(horizon),
-    };
-    planner
-        .plan(&request, &mut planner.scratch())
-        .map_err(Failure::refused)?;
-    let poses = PoseCatalog::shipped(planner.objects());
-    let set = poses.of(object);
+    let horizon = args.horizon.map_or(backend.horizon(), usize::from);
+    let poses = PoseCatalog::shipped(backend.local().objects());
+    let set = poses.of(object).clone();
     let pose = |g: &PosedGrasp, flag: &str| {
         g.pose
             .as_deref()
@@ -175,23 +155,21 @@ pub fn run(
             })
             .transpose()
     };
-    let start = PosedState {
-        grasp: from.grasp,
-        pose: pose(from, "from")?.unwrap_or(set.default_pose()),
-    };
+    let from_pose = pose(from, "from")?;
     let target = pose(to, "to")?;
-    let hand = HandProfile::shipped(planner.objects().hand(), planner.taxonomy())
-        .unwrap_or_else(|_| HandProfile::default_hand(planner.taxonomy()));
-    let model = PosedModel::build(planner, object, set, &hand);
-    let avoid = Avoid {
-        transitions: args.exclude.clone(),
-        grasps: args.avoid.clone(),
-        states: Vec::new(),
-    };
-    let plan = model
-        .solve_avoiding(to.grasp, target, horizon, &avoid)
-        .and_then(|task| task.plan_from(&model, start))
-        .map_err(|e| Failure::input(format!("--horizon {horizon}: {e}")).about("horizon"))?;
+    let request = PosedRequest::new(
+        PlanRequest {
+            object,
+            from: from.grasp,
+            to: to.grasp,
+            excluded: &args.exclude,
+            avoided: &args.avoid,
+            horizon: args.horizon.map(usize::from),
+        },
+        from_pose,
+        target,
+    );
+    let (start, plan) = backend.plan_posed(&request)?;
     let names = set.names().to_vec();
     Ok(PosedAnswer {
         object,

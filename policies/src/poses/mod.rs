@@ -19,8 +19,12 @@
 //!   the action aims, so the best policy is a single path; "any pose of g" is a goal
 //!   state reached with probability 1 from every pose of g, one step past the horizon.
 
+mod cache;
 mod classes;
 mod model;
+mod request;
 
+pub use cache::{PosedModels, PosedTaskCache};
 pub use classes::{PoseCatalog, PoseKind, PoseSet, SHIPPED_POSES};
 pub use model::{Avoid, PosedError, PosedModel, PosedPlan, PosedState, PosedTask};
+pub use request::PosedRequest;

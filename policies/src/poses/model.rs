@@ -13,15 +13,23 @@ use crate::taxonomy::{GraspId, GraspKind};
 /// The palmar pinch, where gravity turns the object about its two contacts.
 const PALMAR_PINCH: u8 = 9;
 
-/// What a replan over the augmented model must not use.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
-pub struct Avoid {
+/// What a replan over the augmented model must not use (borrowed, so a request in
+/// fixed arrays names it without allocating).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Avoid<'a> {
     /// Grasp-to-grasp transitions, excluded in every pose.
-    pub transitions: Vec<(GraspId, GraspId)>,
+    pub transitions: &'a [(GraspId, GraspId)],
     /// Grasps not to pass through, in any pose.
-    pub grasps: Vec<GraspId>,
+    pub grasps: &'a [GraspId],
     /// Posed states not to pass through.
-    pub states: Vec<PosedState>,
+    pub states: &'a [PosedState],
+}
+
+impl Avoid<'_> {
+    /// True when it names nothing.
+    pub fn is_empty(&self) -> bool {
+        self.transitions.is_empty() && self.grasps.is_empty() && self.states.is_empty()
+    }
 }
 
 /// A state of the augmented model: a grasp in a pose class.
@@ -62,7 +70,7 @@ pub struct PosedModel {
 }
 
 /// Why a posed query was refused.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
 pub enum PosedError {
     /// The horizon is outside 1..=MAX_HORIZON.
     #[error("horizon {0} is outside 1..={max}", max = MAX_HORIZON)]
@@ -70,6 +78,39 @@ pub enum PosedError {
     /// A pose index outside the object's classes.
     #[error("pose {0} is not one of this object's pose classes")]
     Pose(usize),
+    /// The grasp part of the request, as the grasp planner judges it.
+    #[error(transparent)]
+    Plan(#[from] crate::request::PlanError),
+    /// The start's pose class is not one of the object's (the wire and the JSON
+    /// number pose classes from 1, as the object's `poses` list them).
+    #[error("from pose {} is not one of this object's pose classes", .0 + 1)]
+    FromPose(usize),
+    /// The task's pose class is not one of the object's.
+    #[error("to pose {} is not one of this object's pose classes", .0 + 1)]
+    ToPose(usize),
+    /// More avoided posed states than [`MAX_AVOIDED`](crate::MAX_AVOIDED).
+    #[error("{0} avoided posed states; at most {max} per request", max = crate::request::MAX_AVOIDED)]
+    TooManyAvoidedStates(usize),
+    /// An avoided posed state is not one of the object's states.
+    #[error("avoided state {grasp}@{} (number {} of the avoided states) names a grasp outside the taxonomy or a pose that is not one of this object's pose classes", .pose + 1, .index + 1)]
+    AvoidedState {
+        /// Position in the request.
+        index: usize,
+        /// Its grasp.
+        grasp: GraspId,
+        /// Its pose index (0-based).
+        pose: usize,
+    },
+    /// The avoided posed state is the task state.
+    #[error("avoided state {grasp}@{} is the task state: a plan cannot avoid the state it must reach", .pose + 1)]
+    TaskStateAvoided {
+        /// Position in the request.
+        index: usize,
+        /// The task grasp.
+        grasp: GraspId,
+        /// Its pose index (0-based).
+        pose: usize,
+    },
 }
 
 impl PosedModel {
@@ -364,7 +405,7 @@ impl PosedModel {
     /// let poses = PoseCatalog::shipped(planner.objects());
     /// let model = PosedModel::build(&planner, pen, poses.of(pen), &HandProfile::default_hand(planner.taxonomy()));
     /// let start = PosedState { grasp: grasp_id!(8), pose: poses.of(pen).default_pose() };
-    /// let avoid = Avoid { transitions: vec![(grasp_id!(6), grasp_id!(22))], ..Avoid::default() };
+    /// let avoid = Avoid { transitions: &[(grasp_id!(6), grasp_id!(22))], ..Avoid::default() };
     /// let plan = model.solve_avoiding(grasp_id!(15), None, 9, &avoid).unwrap().plan_from(&model, start).unwrap();
     /// assert!(plan.states.windows(2).all(|w| (w[0].grasp, w[1].grasp) != (grasp_id!(6), grasp_id!(22))));
     /// ```
@@ -373,13 +414,37 @@ impl PosedModel {
         to: GraspId,
         pose: Option<usize>,
         horizon: usize,
-        avoid: &Avoid,
+        avoid: &Avoid<'_>,
     ) -> Result<PosedTask, PosedError> {
+        let mut task = PosedTask::with_capacity(self.n + 1, horizon + 1);
+        self.solve_into(to, pose, horizon, avoid, &mut task)?;
+        Ok(task)
+    }
+
+    /// [`PosedModel::solve_avoiding`] into storage made before
+    /// ([`PosedTask::with_capacity`]): what a server solving a task on its first query
+    /// uses, so that query does not allocate either.
+    ///
+    /// # Real-time
+    /// No allocation or locking: O(horizon x transitions), bounded (0.87 ms at 792
+    /// states, BENCHMARKS.md), over storage reserved at set-up. Refuses with
+    /// [`PosedError::Horizon`] a task larger than the storage.
+    pub fn solve_into(
+        &self,
+        to: GraspId,
+        pose: Option<usize>,
+        horizon: usize,
+        avoid: &Avoid<'_>,
+        out: &mut PosedTask,
+    ) -> Result<(), PosedError> {
         if !(1..=MAX_HORIZON).contains(&horizon) {
             return Err(PosedError::Horizon(horizon));
         }
         if let Some(k) = pose.filter(|&k| k >= self.poses.len()) {
             return Err(PosedError::Pose(k));
+        }
+        if let Some(bad) = avoid.states.iter().find(|s| s.pose >= self.poses.len()) {
+            return Err(PosedError::Pose(bad.pose));
         }
         // "Any pose" (of an object with several): one more state, entered with p = 1
         // from every pose of the task grasp, one step past the horizon.
@@ -390,12 +455,8 @@ impl PosedModel {
             let k = pose.unwrap_or(0);
             (self.n, self.index(PosedState { grasp: to, pose: k }), horizon)
         };
-        if steps > MAX_HORIZON {
+        if steps > MAX_HORIZON || !out.table.resize(states, steps) {
             return Err(PosedError::Horizon(horizon));
-        }
-        let mut table = ValueTable::with_capacity(states, steps);
-        if let Some(bad) = avoid.states.iter().find(|s| s.pose >= self.poses.len()) {
-            return Err(PosedError::Pose(bad.pose));
         }
         let (g, goal, extra) = (self.grasps, to.index(), self.n);
         let blocked_state = |j: usize| {
@@ -410,20 +471,18 @@ impl PosedModel {
                     .iter()
                     .any(|(a, b)| a.index() == s % g && b.index() == j % g && s / g == j / g)
         };
-        let solved = table.solve_rows(task, steps, |s| {
+        let solved = out.table.solve_rows(task, steps, |s| {
             let into_goal = (any && s < extra && s % g == goal).then_some((extra, 1.0));
             self.succ
                 .of_state(s)
                 .filter(move |&(j, _)| allowed(s, j))
                 .chain(into_goal)
         });
-        debug_assert!(solved, "the table was made for these sizes");
-        Ok(PosedTask {
-            table,
-            task,
-            horizon: steps,
-            extra: any.then_some(extra),
-        })
+        debug_assert!(solved, "the table was sized for this task");
+        out.task = task;
+        out.horizon = steps;
+        out.extra = any.then_some(extra);
+        Ok(())
     }
 }
 
@@ -468,6 +527,18 @@ impl crate::solver::Choices for PosedChoices<'_> {
 }
 
 impl PosedTask {
+    /// Storage for tasks of up to `states` states (an object's 33 x P, plus one for
+    /// "any pose") and `horizon` steps (plus one for "any pose"): about 11 x (horizon
+    /// + 1) x states bytes. Allocates: set-up only.
+    pub fn with_capacity(states: usize, horizon: usize) -> PosedTask {
+        PosedTask {
+            table: ValueTable::with_capacity(states, horizon),
+            task: 0,
+            horizon: 0,
+            extra: None,
+        }
+    }
+
     /// V*: the success probability of the best sequence from `from` (what ranking
     /// candidate initial grasps reads).
     pub fn value(&self, model: &PosedModel, from: PosedState) -> f64 {

@@ -35,6 +35,19 @@ impl ValueTable {
         }
     }
 
+    /// Uses the storage for `n` states and up to `horizon` steps, if it holds them
+    /// (false, and nothing changed, if not): one table serves models of several sizes.
+    ///
+    /// # Real-time
+    /// No allocation.
+    pub(crate) fn resize(&mut self, n: usize, horizon: usize) -> bool {
+        if (horizon + 1) * n > self.value.len() || n > usize::from(NONE) {
+            return false;
+        }
+        self.n = n;
+        true
+    }
+
     /// Solves task `task` with `horizon` transitions by backward induction.
     ///
     /// # Arguments

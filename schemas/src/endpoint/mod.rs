@@ -15,6 +15,7 @@ pub mod imports;
 pub mod model;
 pub mod outcome;
 pub mod plan;
+pub mod posed;
 pub mod rank;
 pub mod stats;
 
@@ -84,7 +85,7 @@ pub trait Call: Endpoint {
 ///     };
 /// }
 /// let all = inhand_schemas::for_each_endpoint!(names);
-/// assert_eq!(all, ["plan", "rank", "classify", "demonstrations", "stats", "model", "imports", "outcome", "demonstration"]);
+/// assert_eq!(all, ["plan", "posed_plan", "rank", "classify", "demonstrations", "stats", "model", "imports", "outcome", "demonstration"]);
 /// ```
 #[macro_export]
 macro_rules! for_each_endpoint {
@@ -92,6 +93,7 @@ macro_rules! for_each_endpoint {
         $m! {
             queries {
                 plan Plan $crate::endpoint::plan::PlanEndpoint,
+                posed_plan PosedPlan $crate::endpoint::posed::PosedPlanEndpoint,
                 rank Rank $crate::endpoint::rank::RankEndpoint,
                 classify Classify $crate::endpoint::classify::ClassifyEndpoint,
                 demonstrations Demonstrations $crate::endpoint::demonstrations::DemonstrationsEndpoint,

@@ -37,7 +37,7 @@ pub struct WirePercentiles {
 
 /// The daemon's statistics.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, Pod, Zeroable)]
-#[type_name("inhand.StatsResponse.v3")]
+#[type_name("inhand.StatsResponse.v4")]
 #[repr(C)]
 pub struct WireStatsResponse {
     /// Sequence, generation, status.
