@@ -14,7 +14,7 @@ from .actions import ACTION_NAMES
 from .client import METHODS, Client
 from .errors import Busy, InhandError, Rejected, Timeout, Unavailable
 from .policies import Policies, Tables
-from .results import Answer, Classification, Model, Plan, Ranked, Stats
+from .results import Answer, Classification, Model, Plan, PosedPlan, Ranked, Stats
 
 __all__ = [
     "ACTION_NAMES",
@@ -27,6 +27,7 @@ __all__ = [
     "Model",
     "Plan",
     "Policies",
+    "PosedPlan",
     "Ranked",
     "Rejected",
     "Stats",

@@ -148,6 +148,51 @@ def plan_fault(sent: dict, size: tuple[int, int]) -> Fault:
     return None
 
 
+def _avoided_state(index: int, grasp: int, pose: int) -> str:
+    return (
+        f"avoided state {grasp}@{pose} (number {index + 1} of the avoided states) names a grasp outside the "
+        "taxonomy or a pose that is not one of this object's pose classes"
+    )
+
+
+def posed_fault(sent: dict, size: tuple[int, int]) -> Fault:
+    """`PosedRequest::check` as far as a client can judge it without the object's
+    pose classes: the plan's checks, the horizon a task in any pose leaves, the
+    avoided states' count and grasps. Poses are numbered from 1."""
+    fault = plan_fault({**sent, "alternatives": 0}, size)
+    if fault:
+        return fault
+    h = sent["horizon"]
+    if h is not None and sent["to_pose"] is None and h >= MAX_HORIZON:
+        return invalid(F_HORIZON), f"horizon {h} is outside 1..={MAX_HORIZON}"
+    states = sent["avoided_states"]
+    if len(states) > MAX_AVOIDED:
+        return capacity(F_AVOIDED_STATE_COUNT), f"{len(states)} avoided posed states; at most {MAX_AVOIDED} per request"
+    for i, (g, p) in enumerate(states):
+        if not _grasp_ok(g, size[0]) or p < 1:
+            return invalid(F_AVOIDED_STATES, i), _avoided_state(i, g, p)
+    return None
+
+
+def _pose_sentence(sent: dict, rejection: Rejection) -> Optional[str]:
+    """A refusal in a pose field, in the core's words, from what was sent alone (the
+    Rust client's `pose_refusal`)."""
+    status, field, index = rejection
+    if status != INVALID_FIELD:
+        return None
+    if field == F_FROM_POSE and sent.get("from_pose") is not None:
+        return f"from pose {sent['from_pose']} is not one of this object's pose classes"
+    if field == F_TO_POSE and sent.get("to_pose") is not None:
+        return f"to pose {sent['to_pose']} is not one of this object's pose classes"
+    states = sent.get("avoided_states", [])
+    if field == F_AVOIDED_STATES and index < len(states):
+        g, p = states[index]
+        if g == sent["to"] and sent.get("to_pose") == p:
+            return f"avoided state {g}@{p} is the task state: a plan cannot avoid the state it must reach"
+        return _avoided_state(index, g, p)
+    return None
+
+
 #: Merge methods: wire code, default parameter and the parameter's name.
 METHODS = {
     "quality-first": (0, 0.5, "quality threshold"),
@@ -234,6 +279,8 @@ def demonstration_fault(sent: dict, size: tuple[int, int]) -> Fault:
 def _fault(endpoint: str, sent: dict, size: tuple[int, int]) -> Fault:
     if endpoint == "plan":
         return plan_fault(sent, size)
+    if endpoint == "posed-plan":
+        return posed_fault(sent, size)
     if endpoint == "rank":
         return rank_fault(sent, size)
     if endpoint == "classify":
@@ -264,6 +311,10 @@ def _not_held(endpoint: str, sent: dict, rejection: Rejection) -> Optional[str]:
 def sentence(endpoint: str, sent: dict, rejection: Rejection, size: tuple[int, int]) -> str:
     """What the Rust client says about `rejection`, the daemon's answer to `sent`
     (`size`: the catalog's (grasps, objects))."""
+    if endpoint == "posed-plan":
+        text = _pose_sentence(sent, rejection)
+        if text:
+            return text
     fault = _fault(endpoint, sent, size)
     if fault is not None:
         found, text = fault
@@ -302,6 +353,10 @@ def value(endpoint: str, sent: dict, rejection: Rejection) -> object:
         F_POLICY: lambda: sent.get("policy"),
         F_GRASP_COUNT: lambda: len(sent["grasps"]),
         F_GRASPS: lambda: entry(sent["grasps"]),
+        F_FROM_POSE: lambda: sent.get("from_pose"),
+        F_TO_POSE: lambda: sent.get("to_pose"),
+        F_AVOIDED_STATE_COUNT: lambda: len(sent["avoided_states"]),
+        F_AVOIDED_STATES: lambda: entry(sent["avoided_states"]),
     }
     try:
         return by_field[field]()

@@ -13,7 +13,7 @@ import struct
 
 from . import _wire as w
 from .actions import ACTION_NAMES
-from .results import Plan, Ranked
+from .results import PosedPlan, Plan, Ranked
 
 #: `RequestHeader`: version, reserved, sequence.
 REQUEST_HEADER = struct.Struct("<IIQ")
@@ -83,6 +83,24 @@ def plan_at(mem, at: int) -> Plan:
         codes = bytes(_ACTION_CODES.unpack_from(mem, at + PLAN_ACTIONS_AT + 4 * k))
         actions.append(action_names(codes))
     return Plan(grasps, probability, steps, actions)
+
+
+def posed_plan(mem) -> PosedPlan:
+    """The plan of a `WirePosedPlanResponse`, every field checked."""
+    answer = w.WirePosedPlanResponse.from_buffer_copy(mem)
+    classes, start = answer.pose_classes, answer.from_pose
+    if classes < 1 or not 1 <= start <= classes:
+        raise Malformed(f"start pose {start} of {classes} pose classes")
+    plan = answer.plan
+    count = plan.state_count
+    if count > MAX_GRASPS:
+        raise Malformed(f"a plan of {count} states (at most {MAX_GRASPS})")
+    states = [(plan.grasps[k], plan.poses[k]) for k in range(count)]
+    if any(not 1 <= g <= MAX_GRASPS or not 1 <= p <= classes for g, p in states):
+        raise Malformed("a state outside the taxonomy or the object's pose classes")
+    steps = [plan.step_p[k] for k in range(max(count - 1, 0))]
+    actions = [action_names(bytes(plan.actions[k])) for k in range(max(count - 1, 0))]
+    return PosedPlan(states, plan.probability, steps, actions, classes, start)
 
 
 def plans(mem) -> list[Plan]:

@@ -63,6 +63,7 @@ class Client:
 
     _ENDPOINTS = {
         "plan": (w.WirePlanRequest, w.WirePlanResponse),
+        "posed-plan": (w.WirePosedPlanRequest, w.WirePosedPlanResponse),
         "classify": (w.WireClassifyRequest, w.WireClassifyResponse),
         "rank": (w.WireRankRequest, w.WireRankResponse),
         "outcome": (w.WireOutcomeRequest, w.WireOutcomeResponse),
@@ -355,6 +356,80 @@ class Client:
         if not alternatives and len(plans) != 1:
             raise InhandError(f"malformed response from the daemon: {len(plans)} plans for one query")
         return Answer(plans if alternatives else plans[0], head[1])
+
+    def plan_posed(
+        self,
+        object: ObjectLike,
+        start: GraspLike,
+        task: GraspLike,
+        start_pose: int | None = None,
+        task_pose: int | None = None,
+        exclude: Sequence[tuple[GraspLike, GraspLike]] = (),
+        avoid: Sequence[GraspLike] = (),
+        avoid_states: Sequence[tuple[GraspLike, int]] = (),
+        horizon: int | None = None,
+    ) -> Answer:
+        """The most likely sequence over grasps and hand-object poses (a `PosedPlan`)
+        from `start` in `start_pose` (None: the object class's default pose) to `task`
+        in `task_pose` (None: any pose).
+
+        Poses are numbered from 1 in the order the object's pose classes are listed
+        (for a cylinder: 1 across+, 2 across-, 3 along+, 4 along-, 5 normal+, 6
+        normal-; `inhand --json plan --from 8@along+ ...` prints the list as
+        `"poses"`). `exclude` and `avoid` apply to grasps in every pose;
+        `avoid_states` lists `(grasp, pose)` states not to pass through. The daemon
+        solves a task on its first query and keeps it. Raises `Rejected` naming the
+        field at fault, in the Rust client's words.
+
+        >>> client.plan_posed("pen", 14, 14, start_pose=3, task_pose=1).value.actions   # doctest: +SKIP
+        [['rotate-y']]
+        """
+        sent = {
+            "object": self.object(object),
+            "from": self.grasp(start),
+            "to": self.grasp(task),
+            "from_pose": start_pose,
+            "to_pose": task_pose,
+            "excluded": [(self.grasp(a), self.grasp(b)) for a, b in exclude],
+            "avoided": [self.grasp(g) for g in avoid],
+            "avoided_states": [(self.grasp(g), p) for g, p in avoid_states],
+            "horizon": horizon,
+        }
+        poses = [p for p in (start_pose, task_pose) if p is not None]
+        words = [sent["object"], sent["from"], sent["to"], horizon or 0, *sent["avoided"], *poses]
+        words += [g for pair in sent["excluded"] for g in pair]
+        words += [x for pair in sent["avoided_states"] for x in pair]
+        fits = (
+            len(sent["excluded"]) <= r.MAX_EXCLUDED
+            and len(sent["avoided"]) <= r.MAX_AVOIDED
+            and len(sent["avoided_states"]) <= r.MAX_AVOIDED
+            and horizon != 0
+            and all(isinstance(p, int) and p >= 1 for p in poses)
+            and all(isinstance(p, int) and p >= 1 for _, p in sent["avoided_states"])
+            and all(isinstance(x, int) and 0 <= x < _U32 for x in words)
+        )
+        if not fits:
+            for name, p in (("from_pose", start_pose), ("to_pose", task_pose)):
+                if p is not None and not (isinstance(p, int) and 1 <= p < _U32):
+                    raise Rejected(name, 0, p, f"{name} {p!r}: pose classes are numbered from 1")
+        self._precheck("posed-plan", sent, fits)
+
+        def fill(mem) -> None:
+            q = w.WirePosedPlanRequest.from_buffer(mem)
+            q.object, q.from_, q.to, q.horizon = sent["object"], sent["from"], sent["to"], horizon or 0
+            q.from_pose, q.to_pose = start_pose or 0, task_pose or 0
+            q.excluded_count, q.avoided_count = len(sent["excluded"]), len(sent["avoided"])
+            q.avoided_state_count = len(sent["avoided_states"])
+            for i, (a, b) in enumerate(sent["excluded"]):
+                q.excluded[i][0], q.excluded[i][1] = a, b
+            for i, g in enumerate(sent["avoided"]):
+                q.avoided[i] = g
+            for i, (g, p) in enumerate(sent["avoided_states"]):
+                q.avoided_states[i][0], q.avoided_states[i][1] = g, p
+
+        head, found = self._call("posed-plan", fill, v.posed_plan)
+        self._check(head, "posed-plan", sent)
+        return Answer(found, head[1])
 
     def rank(
         self,

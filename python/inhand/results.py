@@ -22,6 +22,30 @@ class Plan:
 
 
 @dataclass(slots=True)
+class PosedPlan:
+    """A sequence over grasps and hand-object poses (an unreachable task: no states).
+
+    Each state is `(grasp id, pose number)`, pose numbers counting from 1 in the order
+    the object's pose classes are listed (`inhand --json plan --from 8@... ` prints
+    them as `"poses"`)."""
+
+    states: list[tuple[int, int]]
+    probability: float
+    step_probabilities: list[float] = field(default_factory=list)
+    #: Each step's action sequence, by action name: a rotation for a pose change.
+    actions: list[list[str]] = field(default_factory=list)
+    #: The object class's number of pose classes.
+    pose_classes: int = 1
+    #: The pose the start was taken in (the one asked, or the class's default).
+    start_pose: int = 1
+
+    @property
+    def reachable(self) -> bool:
+        """Whether the task is reached within the horizon."""
+        return bool(self.states)
+
+
+@dataclass(slots=True)
 class Answer:
     """A value and the model generation it was computed on."""
 

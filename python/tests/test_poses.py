@@ -1,0 +1,78 @@
+"""Posed plans from Python: the daemon's answer is the one `inhand --offline` prints
+for the same request (states, probabilities, actions), poses numbered from 1; a pose
+the object does not have, or an avoided task state, is refused in the Rust client's
+words."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+
+import pytest
+
+import inhand
+
+from conftest import binary
+
+
+def offline(*args: str) -> dict:
+    out = subprocess.run(
+        [str(binary("inhand")), "--offline", "--json", "plan", *args], capture_output=True, text=True, check=True
+    )
+    return json.loads(out.stdout)
+
+
+def label(doc: dict, state: tuple[int, int]) -> str:
+    grasp, pose = state
+    return f"{grasp}@{doc['poses'][pose - 1]}"
+
+
+@pytest.mark.parametrize(
+    "args, call",
+    [
+        (["--object", "pen", "--from", "14@along+", "--to", "15@across-"], dict(start_pose=3, task_pose=2)),
+        # The class's default pose for the start, any pose for the task.
+        (["--object", "pen", "--from", "8@along+", "--to", "15"], {}),
+        (["--object", "phone", "--from", "8@normal+.along+", "--to", "14"], {}),
+        (
+            ["--object", "pen", "--from", "8@across+", "--to", "15@along+", "--exclude", "6-22", "--avoid", "5"],
+            dict(start_pose=1, task_pose=3, exclude=[(6, 22)], avoid=[5]),
+        ),
+    ],
+)
+def test_a_posed_plan_is_the_offline_one(daemon, args, call):
+    client = inhand.Client(daemon.prefix)
+    grasps = [a for a in args[3::2]][:2]
+    start, task = (int(g.split("@")[0]) for g in grasps)
+    plan = client.plan_posed(args[1], start, task, **call).value
+    doc = offline(*args)
+    assert isinstance(plan, inhand.PosedPlan)
+    assert plan.pose_classes == len(doc["poses"])
+    assert [label(doc, s) for s in plan.states] == doc["sequence"]
+    assert plan.step_probabilities == [s["p"] for s in doc["steps"]]
+    assert plan.actions == [s["actions"] for s in doc["steps"]]
+    assert plan.probability == doc["probability"]
+    assert label(doc, (start, plan.start_pose)) == doc["from"]
+
+
+def test_bad_poses_are_refused_in_the_rust_words(daemon):
+    client = inhand.Client(daemon.prefix)
+    with pytest.raises(inhand.Rejected) as refused:
+        client.plan_posed("pen", 8, 15, start_pose=7)
+    assert refused.value.field == "from_pose"
+    assert "from pose 7 is not one of this object's pose classes" in str(refused.value)
+    with pytest.raises(inhand.Rejected) as refused:
+        client.plan_posed("pen", 8, 15, task_pose=1, avoid_states=[(6, 3), (15, 1)])
+    assert refused.value.field == "avoided_states"
+    assert refused.value.index == 1
+    assert "avoided state 15@1 is the task state: a plan cannot avoid the state it must reach" in str(refused.value)
+    with pytest.raises(inhand.Rejected) as refused:
+        client.plan_posed("pen", 8, 15, horizon=32)
+    assert "horizon 32 is outside 1..=32" in str(refused.value)
+    with pytest.raises(inhand.Rejected) as refused:
+        client.plan_posed("pen", 8, 15, start_pose=0)
+    assert refused.value.field == "from_pose"
+    # Avoiding a state on the way is a replan around it.
+    plan = client.plan_posed("pen", 14, 15, start_pose=3, task_pose=1).value
+    around = client.plan_posed("pen", 14, 15, start_pose=3, task_pose=1, avoid_states=[plan.states[1]]).value
+    assert around.reachable and plan.states[1] not in around.states
