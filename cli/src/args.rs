@@ -235,12 +235,14 @@ pub struct RankArgs {
     /// Object class or member object.
     #[arg(long, value_parser = parse_object)]
     pub object: ObjectId,
-    /// Task grasp: id 1-33 or name.
-    #[arg(long, value_parser = parse_grasp)]
-    pub task: GraspId,
-    /// A candidate: GRASP[:QUALITY[:ID]], quality in [0, 1], id a whole number; repeatable.
-    #[arg(long, value_parser = parse_candidate, value_name = "GRASP[:QUALITY[:ID]]", required = true)]
-    pub candidate: Vec<Candidate>,
+    /// Task grasp: id 1-33 or name; GRASP@POSE for one pose class (without one, any).
+    #[arg(long, value_parser = parse_posed_grasp, value_name = "GRASP[@POSE]")]
+    pub task: PosedGrasp,
+    /// A candidate: GRASP[@POSE][:QUALITY[:ID]], quality in [0, 1], id a whole number;
+    /// repeatable. A pose anywhere ranks over grasps and poses (a candidate without
+    /// one is in the class's default pose).
+    #[arg(long, value_parser = parse_posed_candidate, value_name = "GRASP[@POSE][:QUALITY[:ID]]", required = true)]
+    pub candidate: Vec<PosedCandidate>,
     /// How quality and relevance merge.
     #[arg(long, value_enum, default_value = "quality-first")]
     pub method: Method,
@@ -521,6 +523,32 @@ pub fn parse_posed_grasp(text: &str) -> Result<PosedGrasp, String> {
         }),
         Some(_) => Err(format!("'{text}': a pose class name follows '@', e.g. 8@across+")),
     }
+}
+
+/// A rank candidate, perhaps in a pose.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PosedCandidate {
+    /// The candidate.
+    pub candidate: Candidate,
+    /// The pose class as written, if any.
+    pub pose: Option<String>,
+}
+
+/// Parses `GRASP[@POSE][:QUALITY[:ID]]`.
+pub fn parse_posed_candidate(text: &str) -> Result<PosedCandidate, String> {
+    let (head, rest) = match text.split_once(':') {
+        Some((h, r)) => (h, Some(r)),
+        None => (text, None),
+    };
+    let posed = parse_posed_grasp(head)?;
+    let plain = match rest {
+        Some(r) => format!("{}:{r}", posed.grasp.get()),
+        None => posed.grasp.get().to_string(),
+    };
+    Ok(PosedCandidate {
+        candidate: parse_candidate(&plain)?,
+        pose: posed.pose,
+    })
 }
 
 /// A demonstrated sequence: grasps separated by commas.

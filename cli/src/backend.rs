@@ -194,6 +194,52 @@ impl Backend {
         }
     }
 
+    /// Posed candidates ranked for a posed task (`poses[i]` the pose of candidate `i`,
+    /// `to_pose` the task's, `None` any), each with its plan: the relevance of a
+    /// candidate is its posed plan's probability, from this process or one posed-plan
+    /// call per distinct candidate state (the daemon keeps the task solved).
+    pub fn rank_posed(
+        &mut self,
+        request: &RankRequest<'_>,
+        poses: &[usize],
+        to_pose: Option<usize>,
+    ) -> Result<Vec<(RankedCandidate, PosedPlan)>, Failure> {
+        request
+            .check(self.local().catalog_size())
+            .map_err(Failure::refused)?;
+        let mut plans: Vec<PosedPlan> = Vec::with_capacity(poses.len());
+        for (c, &pose) in request.candidates.iter().zip(poses) {
+            let known = request
+                .candidates
+                .iter()
+                .zip(poses)
+                .take(plans.len())
+                .position(|(d, &p)| d.grasp == c.grasp && p == pose);
+            let plan = match known {
+                Some(k) => plans[k].clone(),
+                None => {
+                    let asked = PosedRequest::new(
+                        PlanRequest::new(request.object, c.grasp, request.task),
+                        Some(pose),
+                        to_pose,
+                    );
+                    self.plan_posed(&asked)?.1
+                }
+            };
+            plans.push(plan);
+        }
+        let mut out = [RankedCandidate::EMPTY; inhand_policies::MAX_CANDIDATES];
+        let n = inhand_policies::rank_posed(
+            request.candidates,
+            |i| poses[i],
+            |i| plans[i].probability,
+            request.method,
+            &mut out,
+        )
+        .map_err(Failure::refused)?;
+        Ok(out[..n].iter().map(|r| (*r, plans[r.index].clone())).collect())
+    }
+
     /// Taxonomy and objects, for names.
     pub fn local(&self) -> &Planner {
         match self {

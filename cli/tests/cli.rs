@@ -717,7 +717,10 @@ fn every_help_lists_its_flags_first_and_ends_with_examples_and_exit_codes() {
             &["plan"],
             &["--object <OBJECT>", "--from <GRASP>", "--to <GRASP>"],
         ),
-        (&["rank"], &["--object <OBJECT>", "--task <TASK>", "--candidate"]),
+        (
+            &["rank"],
+            &["--object <OBJECT>", "--task <GRASP[@POSE]>", "--candidate"],
+        ),
         (&["classify"], &["--diameter-mm", "--length-mm"]),
         (
             &["report"],

@@ -156,7 +156,7 @@ impl<'a> RankRequest<'a> {
 }
 
 /// What [`rank_candidates`] checks: the method's parameter, the count, the qualities.
-fn check_values(candidates: &[Candidate], method: MergeMethod) -> Result<(), RankError> {
+pub(crate) fn check_values(candidates: &[Candidate], method: MergeMethod) -> Result<(), RankError> {
     method.validate()?;
     if candidates.is_empty() {
         return Err(RankError::Empty);
@@ -266,7 +266,7 @@ fn quality_key(q: Option<f64>) -> u64 {
 }
 
 /// One entry's place in the order, as integer fields: the selected flag (0 first),
-/// the method's ranks, the quality key, and the tail (grasp id and position).
+/// the method's ranks, the quality key, and the tail (key and position: 16 bits).
 #[derive(Clone, Copy)]
 struct OrderFields {
     unselected: u64,
@@ -278,7 +278,8 @@ struct OrderFields {
 
 impl OrderFields {
     /// The whole order in one integer. Field widths: flag 1, ranks 6 each (at most 64
-    /// entries), quality 63, grasp 8, position 6: at most 91 bits.
+    /// entries), quality 63, key 10 (a grasp id or a posed state), position 6: at
+    /// most 93 bits.
     fn exact(self, method: MergeMethod) -> u128 {
         let (f, s, r, q, t) = (
             u128::from(self.unselected),
@@ -288,14 +289,14 @@ impl OrderFields {
             u128::from(self.tail),
         );
         match method {
-            MergeMethod::QualityFirst { .. } => (f << 84) | (r << 77) | (q << 14) | t,
-            MergeMethod::RelevanceFirst { .. } => (f << 84) | (q << 21) | (r << 14) | t,
-            MergeMethod::Weighted { .. } => (f << 90) | (s << 84) | (r << 77) | (q << 14) | t,
+            MergeMethod::QualityFirst { .. } => (f << 86) | (r << 79) | (q << 16) | t,
+            MergeMethod::RelevanceFirst { .. } => (f << 86) | (q << 23) | (r << 16) | t,
+            MergeMethod::Weighted { .. } => (f << 92) | (s << 86) | (r << 79) | (q << 16) | t,
         }
     }
 
-    /// The order in 64 bits, every field exact but the quality, cut to its top 43
-    /// bits (37 with the score rank).
+    /// The order in 64 bits, every field exact but the quality, cut to its top 41
+    /// bits (35 with the score rank).
     fn short(self, method: MergeMethod) -> u64 {
         let (f, s, r, q, t) = (
             self.unselected,
@@ -305,9 +306,9 @@ impl OrderFields {
             self.tail,
         );
         match method {
-            MergeMethod::QualityFirst { .. } => (f << 63) | (r << 57) | ((q >> 20) << 14) | t,
-            MergeMethod::RelevanceFirst { .. } => (f << 63) | ((q >> 20) << 20) | (r << 14) | t,
-            MergeMethod::Weighted { .. } => (f << 63) | (s << 57) | (r << 51) | ((q >> 26) << 14) | t,
+            MergeMethod::QualityFirst { .. } => (f << 63) | (r << 57) | ((q >> 22) << 16) | t,
+            MergeMethod::RelevanceFirst { .. } => (f << 63) | ((q >> 22) << 22) | (r << 16) | t,
+            MergeMethod::Weighted { .. } => (f << 63) | (s << 57) | (r << 51) | ((q >> 28) << 16) | t,
         }
     }
 
@@ -315,8 +316,8 @@ impl OrderFields {
     /// that bit up have equal leading fields and may differ in quality below the cut.
     fn quality_cut(method: MergeMethod) -> u32 {
         match method {
-            MergeMethod::RelevanceFirst { .. } => 20,
-            MergeMethod::QualityFirst { .. } | MergeMethod::Weighted { .. } => 14,
+            MergeMethod::RelevanceFirst { .. } => 22,
+            MergeMethod::QualityFirst { .. } | MergeMethod::Weighted { .. } => 16,
         }
     }
 }
@@ -353,6 +354,7 @@ fn sort_positions(fields: &[OrderFields], method: MergeMethod, order: &mut [u64;
 /// every value between: of its neighbour. So checking neighbours is enough.
 fn order_without_ties(
     candidates: &[Candidate],
+    keys: &[u16],
     relevance: &[f64],
     selected: &[bool],
     method: MergeMethod,
@@ -366,6 +368,10 @@ fn order_without_ties(
         MergeMethod::Weighted { .. } => return false,
     };
     let n = candidates.len();
+    if keys.iter().any(|&k| k > 255) {
+        // A posed state's key does not fit the 8 bits the packed keys leave it.
+        return false;
+    }
     let mut quality = [0u64; MAX_CANDIDATES];
     for (i, ((key, c), &r)) in order.iter_mut().zip(candidates).zip(relevance).enumerate() {
         if !(0.0..=1.0).contains(&r) {
@@ -374,7 +380,7 @@ fn order_without_ties(
         // Cuts: relevance to 25 of its 62 bits, quality to 24 of its 63.
         let (r, q) = ((ONE - (r + 0.0).to_bits()) >> 37, quality_key(c.quality));
         quality[i] = q;
-        let tail = (u64::from(c.grasp.get()) << 6) | i as u64;
+        let tail = (u64::from(keys[i]) << 6) | i as u64;
         let flag = u64::from(!selected[i]) << 63;
         *key = if relevance_first {
             flag | ((q >> 39) << 39) | (r << 14) | tail
@@ -447,24 +453,52 @@ pub(crate) fn rank_checked(
     method: MergeMethod,
     out: &mut [RankedCandidate],
 ) -> Result<usize, RankError> {
-    if candidates.len() > out.len() {
+    rank_keyed(
+        candidates,
+        |i| u16::from(candidates[i].grasp.get()),
+        |i| relevance_of(candidates[i].grasp),
+        method,
+        out,
+    )
+}
+
+/// Keys a candidate's relevance is a function of, at most this (a grasp id; a posed
+/// state's index + 1 at up to 24 x 33 states).
+const MAX_KEY: usize = 1023;
+
+/// [`rank_checked`] with the candidates' identity given by `key_of(i)` (1..=1023):
+/// candidates of one key share a relevance (`relevance_of` is asked once per key,
+/// with the position of its first candidate), and ties end in key order, then
+/// position. Grasp rankings key by grasp id; posed rankings by state.
+pub(crate) fn rank_keyed(
+    candidates: &[Candidate],
+    key_of: impl Fn(usize) -> u16,
+    mut relevance_of: impl FnMut(usize) -> f64,
+    method: MergeMethod,
+    out: &mut [RankedCandidate],
+) -> Result<usize, RankError> {
+    if candidates.len() > out.len() || candidates.len() > MAX_CANDIDATES {
         return Err(RankError::TooMany(candidates.len()));
     }
     let n = candidates.len();
+    let mut keys = [0u16; MAX_CANDIDATES];
+    for (i, k) in keys[..n].iter_mut().enumerate() {
+        *k = key_of(i).min(MAX_KEY as u16);
+    }
     let mut relevance = [0.0f64; MAX_CANDIDATES];
     let mut score = [0.0f64; MAX_CANDIDATES];
     let mut selected = [false; MAX_CANDIDATES];
-    // Relevance is a function of the grasp: looked up, and ranked, once per grasp.
-    let mut seen = [0u64; 4];
+    // Relevance is a function of the key: looked up, and ranked, once per key.
+    let mut seen = [0u64; MAX_KEY.div_ceil(64)];
     let mut grasp_relevance = [0.0f64; MAX_CANDIDATES];
     let mut distinct = 0;
-    let mut slot_of = [0u8; 256];
+    let mut slot_of = [0u8; MAX_KEY + 1];
     for (i, c) in candidates.iter().enumerate() {
-        let g = c.grasp.get();
+        let g = keys[i];
         let (word, bit) = (usize::from(g / 64), 1u64 << (g % 64));
         if seen[word] & bit == 0 {
             seen[word] |= bit;
-            grasp_relevance[distinct] = relevance_of(c.grasp);
+            grasp_relevance[distinct] = relevance_of(i);
             slot_of[usize::from(g)] = distinct as u8;
             distinct += 1;
         }
@@ -480,7 +514,14 @@ pub(crate) fn rank_checked(
         relevance[i] = r;
     }
     let mut order = [0u64; MAX_CANDIDATES];
-    if !order_without_ties(candidates, &relevance[..n], &selected[..n], method, &mut order) {
+    if !order_without_ties(
+        candidates,
+        &keys[..n],
+        &relevance[..n],
+        &selected[..n],
+        method,
+        &mut order,
+    ) {
         // Near-ties (see [`probability_tie`]) share one rank, so the final comparison is
         // exact and its order total; then an entry's whole order is a few integers
         // (`OrderFields`): selected flag, the method's ranks and quality, grasp id, position.
@@ -503,9 +544,9 @@ pub(crate) fn rank_checked(
             *f = OrderFields {
                 unselected: u64::from(!selected[i]),
                 score_rank: u64::from(score_rank[i]),
-                rank: u64::from(grasp_rank[usize::from(slot_of[usize::from(c.grasp.get())])]),
+                rank: u64::from(grasp_rank[usize::from(slot_of[usize::from(keys[i])])]),
                 quality: quality_key(c.quality),
-                tail: (u64::from(c.grasp.get()) << 6) | i as u64,
+                tail: (u64::from(keys[i]) << 6) | i as u64,
             };
         }
         sort_positions(&fields[..n], method, &mut order);

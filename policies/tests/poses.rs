@@ -327,3 +327,101 @@ fn posed_replans_match_a_brute_force_enumeration_without_what_they_avoid() {
         }
     }
 }
+
+#[test]
+fn a_posed_ranking_without_poses_is_the_grasp_ranking_and_with_poses_orders_by_the_brute_force_value() {
+    let planner = Planner::shipped();
+    let models = models(&planner);
+    let methods = [
+        MergeMethod::default(),
+        MergeMethod::RelevanceFirst { threshold: 0.3 },
+        MergeMethod::Weighted { quality_weight: 0.4 },
+    ];
+    let mut compared = 0;
+    for (m, model) in models.iter().enumerate() {
+        let object = ObjectId(m as u8);
+        let default = model.poses().default_pose();
+        // Every grasp once, with qualities that make thresholds and weights matter.
+        let candidates: Vec<Candidate> = GraspId::all()
+            .enumerate()
+            .map(|(i, g)| Candidate {
+                grasp: g,
+                quality: (i % 3 != 0).then_some((i % 7) as f64 / 7.0),
+                id: Some(i as u64),
+            })
+            .collect();
+        let poses = vec![default; candidates.len()];
+        for to in [grasp_id!(15), grasp_id!(9), grasp_id!(22)] {
+            let task = model.solve(to, None, 9).unwrap();
+            for method in methods {
+                let mut expected = [RankedCandidate::EMPTY; 64];
+                let n = planner
+                    .rank(
+                        &RankRequest {
+                            method,
+                            ..RankRequest::new(object, to, &candidates)
+                        },
+                        &mut expected,
+                    )
+                    .unwrap();
+                let mut got = [RankedCandidate::EMPTY; 64];
+                let k = model
+                    .rank(&candidates, &poses, |s| task.value(model, s), method, &mut got)
+                    .unwrap();
+                assert_eq!(got[..k], expected[..n], "object {m}, task {to}, {method:?}");
+                compared += 1;
+            }
+        }
+    }
+    assert_eq!(compared, 9 * 3 * 3);
+
+    // With poses: the pen's candidates in every pose of grasp 14 and 8, ranked for
+    // 14 across+, each relevance the brute-force best product.
+    let pen = planner.objects().resolve("pen").unwrap();
+    let model = &models[pen.index()];
+    let set = model.poses();
+    let across = set.parse("across+").unwrap();
+    let n = model.states();
+    let matrix = model.dense_matrix();
+    let task = model.solve(grasp_id!(14), Some(across), 3).unwrap();
+    let mut candidates = Vec::new();
+    let mut poses = Vec::new();
+    for grasp in [grasp_id!(14), grasp_id!(8)] {
+        for pose in 0..set.len() {
+            candidates.push(Candidate {
+                grasp,
+                quality: None,
+                id: None,
+            });
+            poses.push(pose);
+        }
+    }
+    let mut out = [RankedCandidate::EMPTY; 64];
+    let k = model
+        .rank(
+            &candidates,
+            &poses,
+            |s| task.walk(model, s).probability(),
+            MergeMethod::default(),
+            &mut out,
+        )
+        .unwrap();
+    assert_eq!(k, candidates.len());
+    let goal = model.index(PosedState {
+        grasp: grasp_id!(14),
+        pose: across,
+    });
+    for r in &out[..k] {
+        let start = model.index(PosedState {
+            grasp: r.candidate.grasp,
+            pose: poses[r.index],
+        });
+        let best = brute_force(&matrix, n, start, &[goal], 3);
+        assert!((r.relevance - best).abs() < 1e-12, "{r:?}: brute force {best}");
+    }
+    assert!(out[..k].windows(2).all(|w| w[0].relevance >= w[1].relevance));
+    assert_eq!(
+        (out[0].candidate.grasp, poses[out[0].index]),
+        (grasp_id!(14), across)
+    );
+}

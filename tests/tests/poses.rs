@@ -326,3 +326,88 @@ fn the_daemon_serves_posed_plans_as_offline_learns_them_and_refuses_in_the_same_
     offline.extend_from_slice(&task);
     assert_eq!(json(None, &offline).1, after);
 }
+
+#[test]
+fn posed_candidates_rank_by_their_posed_plans_offline_and_through_the_daemon() {
+    let daemon = Daemon::start("poses-rank", "spin", "");
+    let args = [
+        "rank",
+        "--object",
+        "pen",
+        "--task",
+        "14@across+",
+        "--candidate",
+        "14@along+:0.9:1",
+        "--candidate",
+        "14@across+:0.2:2",
+        "--candidate",
+        "8:0.7",
+        "--candidate",
+        "2@normal+",
+        "--candidate",
+        "14@along+:0.6:5",
+    ];
+    let ((dc, daemon_doc, de), (oc, offline_doc, oe)) = both(&daemon.prefix, &args);
+    assert_eq!((dc, oc), (0, 0), "{de} {oe}");
+    assert_eq!(daemon_doc, offline_doc);
+    let ranked = offline_doc["ranked"].as_array().unwrap();
+    let order: Vec<&str> = ranked.iter().map(|r| r["candidate"].as_str().unwrap()).collect();
+    // Quality first: 14@across+ (quality 0.2) is below the threshold although already
+    // there; among the others, relevance decides (one rotation, 0.8, before two
+    // steps); the same state twice shares its relevance, the better quality first.
+    assert_eq!(
+        order,
+        ["14@along+", "14@along+", "8@along+", "2@normal+", "14@across+"]
+    );
+    assert_eq!(ranked[0]["id"], 1);
+    assert_eq!(ranked[1]["id"], 5);
+    assert_eq!(ranked[0]["relevance"], ranked[1]["relevance"]);
+    assert_eq!(ranked[4]["selected"], false);
+    assert_eq!(ranked[4]["relevance"], 1.0);
+    for r in ranked {
+        let sequence = r["sequence"].as_array().unwrap();
+        assert_eq!(sequence.first().unwrap(), &r["candidate"]);
+        assert_eq!(sequence.last().unwrap(), "14@across+");
+    }
+    // The ranking of the same candidates without poses is today's.
+    let (code, plain, _) = json(
+        Some(&daemon.prefix),
+        &[
+            "rank",
+            "--object",
+            "pen",
+            "--task",
+            "15",
+            "--candidate",
+            "8:0.7",
+            "--candidate",
+            "2",
+        ],
+    );
+    assert_eq!(code, 0);
+    assert!(plain.get("poses").is_none());
+    // Refused in the same words either way.
+    for (bad, words) in [
+        (
+            vec!["rank", "--object", "pen", "--task", "15@up", "--candidate", "8"],
+            "--task 15: unknown pose 'up'",
+        ),
+        (
+            vec![
+                "rank",
+                "--object",
+                "pen",
+                "--task",
+                "15@along+",
+                "--candidate",
+                "8@sideways",
+            ],
+            "--candidate 8: unknown pose 'sideways'",
+        ),
+    ] {
+        let ((dc, _, de), (oc, _, oe)) = both(&daemon.prefix, &bad);
+        assert_eq!((dc, oc), (2, 2));
+        assert_eq!(de, oe);
+        assert!(de.contains(words), "{de}");
+    }
+}

@@ -1,13 +1,15 @@
-//! `inhand plan` with `GRASP@POSE`: a plan over the augmented model whose states are
-//! (grasp type, hand-object pose class), offline or from the daemon's `posed-plan`
-//! service; `--exclude` and `--avoid` apply to the grasps in every pose.
+//! `inhand plan` and `inhand rank` with `GRASP@POSE`: a plan over the augmented model
+//! whose states are (grasp type, hand-object pose class), offline or from the
+//! daemon's `posed-plan` service (`--exclude` and `--avoid` apply to the grasps in
+//! every pose), and candidates in poses ranked by their posed plans.
 
 use super::{grasp_label, slug};
-use crate::args::{PlanArgs, PolicyChoice, PosedGrasp};
+use crate::args::{PlanArgs, PolicyChoice, PosedGrasp, RankArgs};
 use crate::backend::Backend;
 use crate::output::Failure;
 use inhand_policies::{
-    ActionLibrary, ObjectId, PlanRequest, PoseCatalog, PosedPlan, PosedRequest, PosedState,
+    ActionLibrary, ObjectId, PlanRequest, PoseCatalog, PosedPlan, PosedRequest, PosedState, RankRequest,
+    RankedCandidate,
 };
 use serde::Serialize;
 use std::fmt;
@@ -181,5 +183,166 @@ pub fn run(
         plan,
         names,
         horizon,
+    })
+}
+
+/// Candidates in poses ranked for a task in a pose (or any), best first.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PosedRanking {
+    object: ObjectId,
+    task: String,
+    method: &'static str,
+    names: Vec<String>,
+    ranked: Vec<(RankedCandidate, PosedState, PosedPlan)>,
+}
+
+#[derive(Serialize)]
+struct RankEntry {
+    candidate: String,
+    grasp: u8,
+    pose: String,
+    quality: Option<f64>,
+    relevance: f64,
+    sequence: Vec<String>,
+    selected: bool,
+    score: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    id: Option<u64>,
+}
+
+#[derive(Serialize)]
+struct RankDocument<'a> {
+    object: String,
+    task: &'a str,
+    method: &'static str,
+    poses: &'a [String],
+    ranked: Vec<RankEntry>,
+}
+
+impl PosedRanking {
+    fn label(&self, s: &PosedState) -> String {
+        format!("{}@{}", s.grasp.get(), self.names[s.pose])
+    }
+}
+
+impl Serialize for PosedRanking {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        RankDocument {
+            object: slug(self.object),
+            task: &self.task,
+            method: self.method,
+            poses: &self.names,
+            ranked: self
+                .ranked
+                .iter()
+                .map(|(r, s, plan)| RankEntry {
+                    candidate: self.label(s),
+                    grasp: s.grasp.get(),
+                    pose: self.names[s.pose].clone(),
+                    quality: r.candidate.quality,
+                    relevance: r.relevance,
+                    sequence: plan.states.iter().map(|s| self.label(s)).collect(),
+                    selected: r.selected,
+                    score: r.score,
+                    id: r.candidate.id,
+                })
+                .collect(),
+        }
+        .serialize(serializer)
+    }
+}
+
+impl fmt::Display for PosedRanking {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(
+            f,
+            "{}: task {} ({}; pose classes: {})",
+            slug(self.object),
+            self.task,
+            self.method,
+            self.names.join(", ")
+        )?;
+        writeln!(
+            f,
+            "{:>4}  {:<20} {:>7} {:>9} {:>6}  sequence",
+            "rank", "candidate", "quality", "relevance", "id"
+        )?;
+        for (k, (r, s, plan)) in self.ranked.iter().enumerate() {
+            let sequence: Vec<String> = plan.states.iter().map(|s| self.label(s)).collect();
+            writeln!(
+                f,
+                "{:>4}  {:<20} {:>7} {:>9.4} {:>6}  {}{}",
+                k + 1,
+                self.label(s),
+                r.candidate
+                    .quality
+                    .map(|q| format!("{q:.3}"))
+                    .unwrap_or_else(|| "-".into()),
+                r.relevance,
+                r.candidate
+                    .id
+                    .map(|i| i.to_string())
+                    .unwrap_or_else(|| "-".into()),
+                if sequence.is_empty() {
+                    "unreachable".to_string()
+                } else {
+                    sequence.join(" -> ")
+                },
+                if r.selected { "" } else { "  (below threshold)" }
+            )?;
+        }
+        Ok(())
+    }
+}
+
+/// `inhand rank` with a pose on the task or a candidate: the candidates' relevance is
+/// their posed plan's probability (`Backend::rank_posed`), merged with quality as
+/// without poses.
+pub fn rank(
+    args: &RankArgs,
+    request: &RankRequest<'_>,
+    method: &'static str,
+    backend: &mut Backend,
+) -> Result<PosedRanking, Failure> {
+    let poses = PoseCatalog::shipped(backend.local().objects());
+    let set = poses.of(request.object).clone();
+    let parse = |name: &str, flag: &str, grasp: u8| {
+        set.parse(name)
+            .map_err(|e| Failure::input(format!("--{flag} {grasp}: {e}")).about(flag))
+    };
+    let to_pose = args
+        .task
+        .pose
+        .as_deref()
+        .map(|p| parse(p, "task", args.task.grasp.get()))
+        .transpose()?;
+    let candidate_poses = args
+        .candidate
+        .iter()
+        .map(|c| match &c.pose {
+            Some(p) => parse(p, "candidate", c.candidate.grasp.get()),
+            None => Ok(set.default_pose()),
+        })
+        .collect::<Result<Vec<usize>, Failure>>()?;
+    let ranked = backend.rank_posed(request, &candidate_poses, to_pose)?;
+    let names = set.names().to_vec();
+    Ok(PosedRanking {
+        object: request.object,
+        task: match to_pose {
+            Some(k) => format!("{}@{}", request.task.get(), names[k]),
+            None => request.task.get().to_string(),
+        },
+        method,
+        names,
+        ranked: ranked
+            .into_iter()
+            .map(|(r, plan)| {
+                let state = PosedState {
+                    grasp: r.candidate.grasp,
+                    pose: candidate_poses[r.index],
+                };
+                (r, state, plan)
+            })
+            .collect(),
     })
 }

@@ -4,7 +4,9 @@ use super::{arrows, grasp_ids, grasp_label, slug};
 use crate::args::{Method, RankArgs};
 use crate::backend::Backend;
 use crate::output::Failure;
-use inhand_policies::{GraspId, MAX_CANDIDATES, MergeMethod, ObjectId, Plan, RankRequest, RankedCandidate};
+use inhand_policies::{
+    Candidate, GraspId, MAX_CANDIDATES, MergeMethod, ObjectId, Plan, RankRequest, RankedCandidate,
+};
 use serde::Serialize;
 use std::fmt;
 
@@ -123,7 +125,7 @@ fn merge_method(args: &RankArgs) -> (MergeMethod, &'static str) {
 }
 
 /// `inhand rank --object O --task G --candidate ...`.
-pub fn run(args: &RankArgs, backend: &mut Backend) -> Result<RankAnswer, Failure> {
+pub fn run(args: &RankArgs, backend: &mut Backend) -> Result<RankOutput, Failure> {
     if args.candidate.len() > MAX_CANDIDATES {
         return Err(Failure::input(format!(
             "--candidate given {} times; at most {MAX_CANDIDATES}",
@@ -132,16 +134,47 @@ pub fn run(args: &RankArgs, backend: &mut Backend) -> Result<RankAnswer, Failure
         .about("candidate"));
     }
     let (method, name) = merge_method(args);
+    let candidates: Vec<Candidate> = args.candidate.iter().map(|c| c.candidate).collect();
     let request = RankRequest {
         object: args.object,
-        task: args.task,
-        candidates: &args.candidate,
+        task: args.task.grasp,
+        candidates: &candidates,
         method,
     };
-    Ok(RankAnswer {
+    if args.task.pose.is_some() || args.candidate.iter().any(|c| c.pose.is_some()) {
+        return super::posed::rank(args, &request, name, backend).map(RankOutput::Posed);
+    }
+    Ok(RankOutput::Grasps(RankAnswer {
         object: args.object,
-        task: args.task,
+        task: args.task.grasp,
         method: name,
         ranked: backend.rank(&request)?,
-    })
+    }))
+}
+
+/// A ranking over grasps, or over grasps and poses.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RankOutput {
+    /// Candidates without poses.
+    Grasps(RankAnswer),
+    /// Candidates or a task with a pose.
+    Posed(super::posed::PosedRanking),
+}
+
+impl Serialize for RankOutput {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        match self {
+            RankOutput::Grasps(r) => r.serialize(serializer),
+            RankOutput::Posed(r) => r.serialize(serializer),
+        }
+    }
+}
+
+impl fmt::Display for RankOutput {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            RankOutput::Grasps(r) => r.fmt(f),
+            RankOutput::Posed(r) => r.fmt(f),
+        }
+    }
 }

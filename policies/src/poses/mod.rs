@@ -22,9 +22,11 @@
 mod cache;
 mod classes;
 mod model;
+mod rank;
 mod request;
 
 pub use cache::{PosedModels, PosedTaskCache};
 pub use classes::{PoseCatalog, PoseKind, PoseSet, SHIPPED_POSES};
 pub use model::{Avoid, PosedError, PosedModel, PosedPlan, PosedState, PosedTask};
+pub use rank::rank_posed;
 pub use request::PosedRequest;
