@@ -194,6 +194,38 @@ impl Backend {
         }
     }
 
+    /// The k best distinct posed sequences, computed in this process (offline only:
+    /// the daemon serves one posed plan a query). The request passed
+    /// [`Backend::plan_posed`] first.
+    pub fn posed_alternatives(
+        &mut self,
+        request: &PosedRequest<'_>,
+        k: usize,
+    ) -> Result<Vec<PosedPlan>, Failure> {
+        let Backend::Offline { planner, .. } = self else {
+            return Err(
+                Failure::input("alternatives over poses are computed offline: add --offline")
+                    .about("alternatives"),
+            );
+        };
+        let object = request.grasps.object;
+        let poses = PoseCatalog::shipped(planner.objects());
+        let set = poses.of(object);
+        let hand = HandProfile::shipped(planner.objects().hand(), planner.taxonomy())
+            .unwrap_or_else(|_| HandProfile::default_hand(planner.taxonomy()));
+        let model = PosedModel::build(planner, object, set, &hand);
+        model
+            .alternatives(
+                request.start(set.default_pose()),
+                request.grasps.to,
+                request.to_pose,
+                request.horizon_or(planner.horizon()),
+                &request.avoid(),
+                k,
+            )
+            .map_err(Failure::refused)
+    }
+
     /// Posed candidates ranked for a posed task (`poses[i]` the pose of candidate `i`,
     /// `to_pose` the task's, `None` any), each with its plan: the relevance of a
     /// candidate is its posed plan's probability, from this process or one posed-plan

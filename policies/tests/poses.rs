@@ -425,3 +425,133 @@ fn a_posed_ranking_without_poses_is_the_grasp_ranking_and_with_poses_orders_by_t
         (grasp_id!(14), across)
     );
 }
+
+/// Every loopless sequence's product from `start` to `goal` within `horizon`, by
+/// depth-first enumeration, highest first.
+fn all_products(
+    matrix: &[f64],
+    n: usize,
+    start: usize,
+    goal: usize,
+    horizon: usize,
+    blocked: &dyn Fn(usize, usize) -> bool,
+) -> Vec<f64> {
+    struct Search<'a> {
+        m: &'a [f64],
+        n: usize,
+        goal: usize,
+        blocked: &'a dyn Fn(usize, usize) -> bool,
+        out: Vec<f64>,
+    }
+    impl Search<'_> {
+        fn walk(&mut self, path: &mut Vec<usize>, p: f64, left: usize) {
+            let s = *path.last().unwrap();
+            if s == self.goal {
+                self.out.push(p);
+                return;
+            }
+            if left == 0 {
+                return;
+            }
+            for j in 0..self.n {
+                let q = self.m[s * self.n + j];
+                if j != s && q > 0.0 && !path.contains(&j) && !(self.blocked)(s, j) {
+                    path.push(j);
+                    self.walk(path, p * q, left - 1);
+                    path.pop();
+                }
+            }
+        }
+    }
+    let mut search = Search {
+        m: matrix,
+        n,
+        goal,
+        blocked,
+        out: Vec::new(),
+    };
+    search.walk(&mut vec![start], 1.0, horizon);
+    let mut out = search.out;
+    out.sort_by(|a, b| b.total_cmp(a));
+    out
+}
+
+#[test]
+fn posed_alternatives_are_the_best_sequences_a_brute_force_enumeration_finds() {
+    let planner = Planner::shipped();
+    let models = models(&planner);
+    let pen = planner.objects().resolve("pen").unwrap();
+    let model = &models[pen.index()];
+    let set = model.poses();
+    let n = model.states();
+    let matrix = model.dense_matrix();
+    let state = |g: u8, pose: &str| PosedState {
+        grasp: GraspId::new(g).unwrap(),
+        pose: set.parse(pose).unwrap(),
+    };
+    for (from, to, horizon) in [
+        (state(14, "along+"), state(14, "across+"), 3),
+        (state(8, "along+"), state(2, "normal+"), 3),
+        (state(9, "across+"), state(14, "along-"), 3),
+    ] {
+        let k = 8;
+        let plans = model
+            .alternatives(from, to.grasp, Some(to.pose), horizon, &Avoid::default(), k)
+            .unwrap();
+        let products = all_products(
+            &matrix,
+            n,
+            model.index(from),
+            model.index(to),
+            horizon,
+            &|_, _| false,
+        );
+        assert_eq!(plans.len(), k.min(products.len()), "{from:?} -> {to:?}");
+        for (plan, best) in plans.iter().zip(&products) {
+            assert!(
+                (plan.probability - best).abs() < 1e-12,
+                "{from:?} -> {to:?}: {} vs {best}",
+                plan.probability
+            );
+            assert_eq!(plan.states.first(), Some(&from));
+            assert_eq!(plan.states.last(), Some(&to));
+            let product: f64 = plan.step_p.iter().product();
+            assert!((product - plan.probability).abs() < 1e-12);
+        }
+        // Distinct sequences.
+        for (i, a) in plans.iter().enumerate() {
+            assert!(plans[..i].iter().all(|b| b.states != a.states));
+        }
+    }
+    // Without what a replan avoids: the grasp 6 in every pose.
+    let from = state(8, "along+");
+    let to = state(2, "along+");
+    let avoid = Avoid {
+        grasps: &[grasp_id!(6)],
+        ..Avoid::default()
+    };
+    let plans = model
+        .alternatives(from, to.grasp, Some(to.pose), 3, &avoid, 5)
+        .unwrap();
+    let g = n / set.len();
+    let products = all_products(&matrix, n, model.index(from), model.index(to), 3, &|_, j| {
+        j % g == 5
+    });
+    assert_eq!(plans.len(), 5.min(products.len()));
+    for (plan, best) in plans.iter().zip(&products) {
+        assert!((plan.probability - best).abs() < 1e-12);
+        assert!(plan.states.iter().all(|s| s.grasp != grasp_id!(6)));
+    }
+    // Any pose: the first is the posed plan's, and without poses the grasp plan's.
+    let any = model
+        .alternatives(from, grasp_id!(15), None, 9, &Avoid::default(), 4)
+        .unwrap();
+    assert_eq!(
+        any[0].probability,
+        model.plan(from, grasp_id!(15), None, 9).unwrap().probability
+    );
+    assert!(
+        any.iter()
+            .all(|p| p.states.last().unwrap().grasp == grasp_id!(15))
+    );
+}

@@ -118,6 +118,29 @@ fn a_posed_replan_avoids_what_it_is_told_in_every_pose() {
 fn bad_poses_and_unserved_combinations_are_refused() {
     let (code, doc, err) = json(
         None,
+        &[
+            "plan",
+            "--object",
+            "pen",
+            "--from",
+            "14@along+",
+            "--to",
+            "14@across+",
+            "--alternatives",
+            "4",
+        ],
+    );
+    assert_eq!(code, 0, "{err}");
+    let alternatives = doc["alternatives"].as_array().unwrap();
+    assert_eq!(alternatives.len(), 4);
+    assert_eq!(alternatives[0]["sequence"], doc["sequence"]);
+    assert!(
+        alternatives
+            .windows(2)
+            .all(|w| w[0]["probability"].as_f64() >= w[1]["probability"].as_f64())
+    );
+    let (code, doc, err) = json(
+        None,
         &["plan", "--object", "pen", "--from", "8@sideways", "--to", "15"],
     );
     assert_eq!(code, 2);
@@ -143,8 +166,9 @@ fn bad_poses_and_unserved_combinations_are_refused() {
             "2",
         ],
     );
-    assert_eq!(code, 2);
-    assert!(err.contains("--alternatives with GRASP@POSE"), "{err}");
+    // Offline, the k best posed sequences come with the plan (the daemon refuses them
+    // below).
+    assert_eq!(code, 0, "{err}");
     // An avoided task grasp is refused in the planner's words, as without poses.
     let (code, _, err) = json(
         None,
@@ -232,6 +256,25 @@ fn the_daemon_serves_posed_plans_as_offline_learns_them_and_refuses_in_the_same_
         assert_eq!((dc, oc), (0, 0), "{args:?}: {de} {oe}");
         assert_eq!(daemon_doc, offline_doc, "{args:?}");
     }
+    let (code, _, err) = json(
+        Some(&prefix),
+        &[
+            "plan",
+            "--object",
+            "pen",
+            "--from",
+            "8@along+",
+            "--to",
+            "15",
+            "--alternatives",
+            "2",
+        ],
+    );
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("--alternatives with GRASP@POSE is computed in this process"),
+        "{err}"
+    );
     // The same task again is answered from the daemon's cache: the same plan.
     let again = json(Some(&prefix), queries[0]);
     assert_eq!(again.1, json(None, queries[0]).1);

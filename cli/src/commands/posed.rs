@@ -23,6 +23,14 @@ pub struct PosedAnswer {
     plan: PosedPlan,
     names: Vec<String>,
     horizon: usize,
+    /// The k best distinct sequences, when asked.
+    alternatives: Option<Vec<PosedPlan>>,
+}
+
+#[derive(Serialize)]
+struct Alternative {
+    sequence: Vec<String>,
+    probability: f64,
 }
 
 #[derive(Serialize)]
@@ -41,6 +49,8 @@ struct Document<'a> {
     probability: f64,
     sequence: Vec<String>,
     steps: Vec<Step>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    alternatives: Option<Vec<Alternative>>,
     poses: &'a [String],
     policy: &'a str,
 }
@@ -71,6 +81,15 @@ impl Serialize for PosedAnswer {
                     actions: library.names(a).collect(),
                 })
                 .collect(),
+            alternatives: self.alternatives.as_ref().map(|plans| {
+                plans
+                    .iter()
+                    .map(|p| Alternative {
+                        sequence: p.states.iter().map(|s| self.label(s)).collect(),
+                        probability: p.probability,
+                    })
+                    .collect()
+            }),
             poses: &self.names,
             policy: "model",
         }
@@ -121,6 +140,13 @@ impl fmt::Display for PosedAnswer {
                 library.describe(a)
             )?;
         }
+        if let Some(alternatives) = &self.alternatives {
+            writeln!(f, "alternatives:")?;
+            for (k, p) in alternatives.iter().enumerate() {
+                let sequence: Vec<String> = p.states.iter().map(|s| self.label(s)).collect();
+                writeln!(f, "  {}. {:.4}  {}", k + 1, p.probability, sequence.join(" -> "))?;
+            }
+        }
         Ok(())
     }
 }
@@ -135,12 +161,15 @@ pub fn run(
 ) -> Result<PosedAnswer, Failure> {
     let unsupported = |flag: &str| {
         Failure::input(format!(
-            "--{flag} with GRASP@POSE: alternatives and the demonstrated policy over poses are not served yet; plan without --{flag}"
+            "--{flag} with GRASP@POSE: the demonstrated policy over poses is not served yet; plan without --{flag}"
         ))
         .about(flag)
     };
-    if args.alternatives.is_some() {
-        return Err(unsupported("alternatives"));
+    if args.alternatives.is_some() && !backend.is_offline() {
+        return Err(Failure::input(
+            "--alternatives with GRASP@POSE is computed in this process (the daemon serves one posed plan a query): add --offline",
+        )
+        .about("alternatives"));
     }
     if args.policy == PolicyChoice::Demonstrated {
         return Err(unsupported("policy"));
@@ -172,6 +201,10 @@ pub fn run(
         target,
     );
     let (start, plan) = backend.plan_posed(&request)?;
+    let alternatives = match args.alternatives {
+        Some(k) => Some(backend.posed_alternatives(&request, usize::from(k))?),
+        None => None,
+    };
     let names = set.names().to_vec();
     Ok(PosedAnswer {
         object,
@@ -183,6 +216,7 @@ pub fn run(
         plan,
         names,
         horizon,
+        alternatives,
     })
 }
 

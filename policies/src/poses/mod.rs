@@ -19,6 +19,7 @@
 //!   the action aims, so the best policy is a single path; "any pose of g" is a goal
 //!   state reached with probability 1 from every pose of g, one step past the horizon.
 
+mod alternatives;
 mod cache;
 mod classes;
 mod model;
