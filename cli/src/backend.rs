@@ -31,6 +31,8 @@ pub enum Backend {
         planner: Planner,
         /// The robot the state directory is of.
         learned: Option<Learned>,
+        /// The hand planned for (its rotations make the pose transitions).
+        hand: Box<HandProfile>,
     },
     /// The daemon, with the shipped catalog for names.
     Daemon {
@@ -81,7 +83,15 @@ impl Backend {
             Some(dir) => Some(load_state(dir, &mut planner)?),
             None => None,
         };
-        Ok(Backend::Offline { planner, learned })
+        let hand = Box::new(
+            hand.cloned()
+                .unwrap_or_else(|| HandProfile::default_hand(planner.taxonomy())),
+        );
+        Ok(Backend::Offline {
+            planner,
+            learned,
+            hand,
+        })
     }
 
     /// Connects to the daemon at `prefix`, checking it serves the same grasps and objects.
@@ -138,7 +148,7 @@ impl Backend {
     /// model, for the hand of the catalog), or the daemon's `posed-plan` answer.
     pub fn plan_posed(&mut self, request: &PosedRequest<'_>) -> Result<(PosedState, PosedPlan), Failure> {
         match self {
-            Backend::Offline { planner, .. } => {
+            Backend::Offline { planner, hand, .. } => {
                 let object = request.grasps.object;
                 // The grasp part first, so its refusals read as a grasp plan's.
                 request
@@ -150,9 +160,7 @@ impl Backend {
                 request
                     .check(planner.catalog_size(), set.len())
                     .map_err(Failure::refused)?;
-                let hand = HandProfile::shipped(planner.objects().hand(), planner.taxonomy())
-                    .unwrap_or_else(|_| HandProfile::default_hand(planner.taxonomy()));
-                let model = PosedModel::build(planner, object, set, &hand);
+                let model = PosedModel::build(planner, object, set, hand);
                 let start = request.start(set.default_pose());
                 let plan = model
                     .solve_avoiding(
@@ -202,7 +210,7 @@ impl Backend {
         request: &PosedRequest<'_>,
         k: usize,
     ) -> Result<Vec<PosedPlan>, Failure> {
-        let Backend::Offline { planner, .. } = self else {
+        let Backend::Offline { planner, hand, .. } = self else {
             return Err(
                 Failure::input("alternatives over poses are computed offline: add --offline")
                     .about("alternatives"),
@@ -211,9 +219,7 @@ impl Backend {
         let object = request.grasps.object;
         let poses = PoseCatalog::shipped(planner.objects());
         let set = poses.of(object);
-        let hand = HandProfile::shipped(planner.objects().hand(), planner.taxonomy())
-            .unwrap_or_else(|_| HandProfile::default_hand(planner.taxonomy()));
-        let model = PosedModel::build(planner, object, set, &hand);
+        let model = PosedModel::build(planner, object, set, hand);
         model
             .alternatives(
                 request.start(set.default_pose()),
@@ -372,7 +378,7 @@ impl Backend {
     /// The model: the prior it started from, its current p and its counts.
     pub fn model(&mut self) -> Result<ModelView, Failure> {
         match self {
-            Backend::Offline { planner, learned } => Ok(ModelView {
+            Backend::Offline { planner, learned, .. } => Ok(ModelView {
                 learned: learned.clone(),
                 ..ModelView::of(planner)
             }),

@@ -454,3 +454,43 @@ fn posed_candidates_rank_by_their_posed_plans_offline_and_through_the_daemon() {
         assert!(de.contains(words), "{de}");
     }
 }
+
+#[test]
+fn an_offline_posed_plan_turns_the_object_with_the_rotations_its_hand_offers() {
+    let turn = |hand: &[&str]| {
+        let mut args = hand.to_vec();
+        args.extend([
+            "plan",
+            "--object",
+            "pen",
+            "--from",
+            "14@along+",
+            "--to",
+            "14@across+",
+        ]);
+        let (code, doc, err) = json(None, &args);
+        assert_eq!(code, 0, "{err}");
+        doc["steps"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .flat_map(|s| s["actions"].as_array().unwrap().clone())
+            .map(|a| a.as_str().unwrap().to_string())
+            .collect::<Vec<String>>()
+    };
+    assert_eq!(turn(&[]), ["rotate-y"]);
+    // A hand of one's own without rotation about y turns the pen about the others.
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("no-y.toml");
+    std::fs::write(
+        &file,
+        "name = \"no-y\"\nparts = [\"palm\", \"thumb\", \"index\", \"middle\", \"ring\", \"little\"]\nprior = \"shipped\"\n[actions]\nremove = [\"rotate-y\"]\nmax = 3\n",
+    )
+    .unwrap();
+    let actions = turn(&["--hand", file.to_str().unwrap()]);
+    assert!(
+        !actions.is_empty() && !actions.iter().any(|a| a == "rotate-y"),
+        "{actions:?}"
+    );
+    assert!(actions.iter().all(|a| a.starts_with("rotate-")), "{actions:?}");
+}
