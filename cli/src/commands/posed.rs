@@ -303,27 +303,12 @@ impl fmt::Display for PosedRanking {
         )?;
         for (k, (r, s, plan)) in self.ranked.iter().enumerate() {
             let sequence: Vec<String> = plan.states.iter().map(|s| self.label(s)).collect();
-            writeln!(
-                f,
-                "{:>4}  {:<20} {:>7} {:>9.4} {:>6}  {}{}",
-                k + 1,
-                self.label(s),
-                r.candidate
-                    .quality
-                    .map(|q| format!("{q:.3}"))
-                    .unwrap_or_else(|| "-".into()),
-                r.relevance,
-                r.candidate
-                    .id
-                    .map(|i| i.to_string())
-                    .unwrap_or_else(|| "-".into()),
-                if sequence.is_empty() {
-                    "unreachable".to_string()
-                } else {
-                    sequence.join(" -> ")
-                },
-                if r.selected { "" } else { "  (below threshold)" }
-            )?;
+            let sequence = if sequence.is_empty() {
+                "unreachable".to_string()
+            } else {
+                sequence.join(" -> ")
+            };
+            super::rank::write_row(f, k, &self.label(s), 20, r, &sequence)?;
         }
         Ok(())
     }

@@ -78,26 +78,39 @@ impl fmt::Display for RankAnswer {
             "rank", "grasp", "quality", "relevance", "id"
         )?;
         for (k, (r, plan)) in self.ranked.iter().enumerate() {
-            writeln!(
-                f,
-                "{:>4}  {:<26} {:>7} {:>9.4} {:>6}  {}{}",
-                k + 1,
-                grasp_label(r.candidate.grasp),
-                r.candidate
-                    .quality
-                    .map(|q| format!("{q:.3}"))
-                    .unwrap_or_else(|| "-".into()),
-                r.relevance,
-                r.candidate
-                    .id
-                    .map(|i| i.to_string())
-                    .unwrap_or_else(|| "-".into()),
-                arrows(plan),
-                if r.selected { "" } else { "  (below threshold)" }
-            )?;
+            write_row(f, k, &grasp_label(r.candidate.grasp), 26, r, &arrows(plan))?;
         }
         Ok(())
     }
+}
+
+/// One row of a ranking table: rank, the candidate's label in a column of `width`,
+/// quality, relevance, id, sequence, and whether it passed the method's threshold.
+pub(crate) fn write_row(
+    f: &mut fmt::Formatter<'_>,
+    k: usize,
+    label: &str,
+    width: usize,
+    r: &RankedCandidate,
+    sequence: &str,
+) -> fmt::Result {
+    writeln!(
+        f,
+        "{:>4}  {:<width$} {:>7} {:>9.4} {:>6}  {}{}",
+        k + 1,
+        label,
+        r.candidate
+            .quality
+            .map(|q| format!("{q:.3}"))
+            .unwrap_or_else(|| "-".into()),
+        r.relevance,
+        r.candidate
+            .id
+            .map(|i| i.to_string())
+            .unwrap_or_else(|| "-".into()),
+        sequence,
+        if r.selected { "" } else { "  (below threshold)" }
+    )
 }
 
 /// The merge method of the flags, and its name.

@@ -136,6 +136,28 @@ pub(crate) fn object(value: u32) -> Result<inhand_policies::ObjectId, Rejection>
         .map_err(|_| Rejection::invalid(crate::codes::field::OBJECT, 0))
 }
 
+/// Reads the excluded transitions and avoided grasps of a plan or posed plan request
+/// (their counts already checked against the arrays), each entry a grasp id or the
+/// entry's field invalid.
+///
+/// # Real-time
+/// No allocation.
+pub(crate) fn read_grasp_lists(
+    wire_excluded: &[[u32; 2]],
+    wire_avoided: &[u32],
+    excluded: &mut [(inhand_policies::GraspId, inhand_policies::GraspId)],
+    avoided: &mut [inhand_policies::GraspId],
+) -> Result<(), Rejection> {
+    use crate::codes::field;
+    for (i, ([a, b], slot)) in wire_excluded.iter().zip(excluded).enumerate() {
+        *slot = (grasp(*a, field::EXCLUDED, i)?, grasp(*b, field::EXCLUDED, i)?);
+    }
+    for (i, (g, slot)) in wire_avoided.iter().zip(avoided).enumerate() {
+        *slot = grasp(*g, field::AVOIDED, i)?;
+    }
+    Ok(())
+}
+
 /// A u32 grasp id off the wire: 1 to 33, or the field at `index` is invalid.
 pub(crate) fn grasp(value: u32, field: u32, index: usize) -> Result<inhand_policies::GraspId, Rejection> {
     inhand_policies::GraspId::try_from(value).map_err(|_| Rejection::invalid(field, index))

@@ -1,7 +1,7 @@
 //! `P/plan`: a plan, a replan under constraints, the k best alternatives, or the walk
 //! of the demonstrated policy.
 
-use super::{Call, Endpoint, check_header, grasp, object};
+use super::{Call, Endpoint, check_header, grasp, object, read_grasp_lists};
 use crate::codes::{
     MAX_ALTERNATIVES, MAX_AVOIDED, MAX_EXCLUDED, MAX_PLAN_GRASPS, MAX_TRANSITIONS, field, kind, policy,
 };
@@ -201,12 +201,12 @@ pub fn decode(request: &WirePlanRequest) -> Result<PlanQuery, Rejection> {
         avoided: [from; MAX_AVOIDED],
         avoided_count,
     };
-    for (i, [a, b]) in request.excluded[..excluded_count].iter().enumerate() {
-        query.excluded[i] = (grasp(*a, field::EXCLUDED, i)?, grasp(*b, field::EXCLUDED, i)?);
-    }
-    for (i, g) in request.avoided[..avoided_count].iter().enumerate() {
-        query.avoided[i] = grasp(*g, field::AVOIDED, i)?;
-    }
+    read_grasp_lists(
+        &request.excluded[..excluded_count],
+        &request.avoided[..avoided_count],
+        &mut query.excluded,
+        &mut query.avoided,
+    )?;
     Ok(query)
 }
 

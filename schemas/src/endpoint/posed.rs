@@ -7,7 +7,7 @@
 //! list them (`inhand plan --json`, PROTOCOL.md "Poses"); 0 means none given: the
 //! class's default pose for the start, any pose for the task.
 
-use super::{Call, Endpoint, check_header, grasp, object};
+use super::{Call, Endpoint, check_header, grasp, object, read_grasp_lists};
 use crate::codes::{GRASPS, MAX_AVOIDED, MAX_EXCLUDED, MAX_PLAN_GRASPS, MAX_TRANSITIONS, field, kind};
 use crate::endpoint::plan::read_actions;
 use crate::header::{RequestHeader, ResponseHeader, headed};
@@ -193,12 +193,12 @@ pub fn decode(request: &WirePosedPlanRequest) -> Result<PosedQuery, Rejection> {
         avoided_states: [PosedState { grasp: from, pose: 0 }; MAX_AVOIDED],
         avoided_state_count,
     };
-    for (i, [a, b]) in request.excluded[..excluded_count].iter().enumerate() {
-        query.excluded[i] = (grasp(*a, field::EXCLUDED, i)?, grasp(*b, field::EXCLUDED, i)?);
-    }
-    for (i, g) in request.avoided[..avoided_count].iter().enumerate() {
-        query.avoided[i] = grasp(*g, field::AVOIDED, i)?;
-    }
+    read_grasp_lists(
+        &request.excluded[..excluded_count],
+        &request.avoided[..avoided_count],
+        &mut query.excluded,
+        &mut query.avoided,
+    )?;
     for (i, [g, k]) in request.avoided_states[..avoided_state_count].iter().enumerate() {
         query.avoided_states[i] = PosedState {
             grasp: grasp(*g, field::AVOIDED_STATES, i)?,
