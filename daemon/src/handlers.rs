@@ -49,11 +49,6 @@ impl Workspace {
             posed: PosedTaskCache::new(posed_tasks, max_states),
         }
     }
-
-    /// Posed tasks solved (first queries and replans) and answered from the cache.
-    pub fn posed_solves_and_hits(&self) -> (u64, u64) {
-        (self.posed.solves(), self.posed.hits())
-    }
 }
 
 impl Default for Workspace {
