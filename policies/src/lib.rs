@@ -116,7 +116,7 @@ pub use planner::{Planner, PlannerBuildError, PlannerConfig};
 pub use policy::PolicySet;
 pub use poses::{
     Avoid, PoseCatalog, PoseKind, PoseSet, PosedError, PosedModel, PosedModels, PosedPlan, PosedRequest,
-    PosedState, PosedTask, PosedTaskCache, SHIPPED_POSES, rank_posed,
+    PosedState, PosedTask, PosedTaskCache, Rotation, RotationOutcome, SHIPPED_POSES, rank_posed,
 };
 pub use prior::{
     Category, CategoryProbabilities, EXCLUDED_GRASPS, ExpertTable, HOOK_GRASPS, OVERRIDES, PairDerivation,

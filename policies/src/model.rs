@@ -121,6 +121,40 @@ pub enum FoldError {
         /// How many the hand offers.
         candidates: usize,
     },
+    /// The pose class before the attempt is not one of the object's (numbered from 1,
+    /// as requests name them).
+    #[error("from pose {} is not one of this object's pose classes", .0 + 1)]
+    FromPose(usize),
+    /// The pose class aimed at is not one of the object's.
+    #[error("to pose {} is not one of this object's pose classes", .0 + 1)]
+    ToPose(usize),
+    /// A rotation names no pose class or the same one twice: staying is not a trial.
+    #[error("from and to are both {grasp}@{}: a trial changes the grasp or the pose class", .pose + 1)]
+    SamePose {
+        /// The grasp.
+        grasp: GraspId,
+        /// The pose class (0-based).
+        pose: usize,
+    },
+    /// A trial that changes both the grasp and the pose class (one transition of the
+    /// augmented model changes one of them).
+    #[error(
+        "from {from}@{} to {to}@{} changes both the grasp and the pose class; one transition changes one of them",
+        .from_pose + 1, .to_pose + 1
+    )]
+    GraspAndPose {
+        /// Grasp before.
+        from: GraspId,
+        /// Its pose class (0-based).
+        from_pose: usize,
+        /// Grasp aimed at.
+        to: GraspId,
+        /// Its pose class (0-based).
+        to_pose: usize,
+    },
+    /// A rotation needs both pose classes named.
+    #[error("from and to are both grasp {0}: a rotation names the pose class before and after (GRASP@POSE)")]
+    RotationPoses(GraspId),
 }
 
 /// How many grasp types and object classes a planner (or a daemon) has: what a request

@@ -555,3 +555,207 @@ fn posed_alternatives_are_the_best_sequences_a_brute_force_enumeration_finds() {
             .all(|p| p.states.last().unwrap().grasp == grasp_id!(15))
     );
 }
+
+#[test]
+fn rotation_trials_move_their_cell_by_eq_4_19_and_plans_turn_away_from_a_failing_rotation() {
+    let planner = Planner::shipped();
+    let hand = HandProfile::default_hand(planner.taxonomy());
+    let mut models = PosedModels::build(&planner, PoseCatalog::shipped(planner.objects()), hand.clone());
+    let pen = planner.objects().resolve("pen").unwrap();
+    let set = models.poses().of(pen).clone();
+    let (along, across) = (set.parse("along+").unwrap(), set.parse("across+").unwrap());
+    let tripod = GraspId::new(14).unwrap();
+    let state = |pose| PosedState { grasp: tripod, pose };
+    let before = models.get(pen).unwrap().0.clone();
+    let direct = before.plan(state(along), tripod, Some(across), 9).unwrap();
+    assert_eq!(direct.states, [state(along), state(across)]);
+    // Twenty failed quarter turns: the cell follows eq. 4.19 and nothing else moves.
+    let rotation = Rotation {
+        grasp: tripod,
+        from: along,
+        to: across,
+    };
+    for _ in 0..20 {
+        models
+            .fold_rotation(RotationOutcome {
+                object: pen,
+                rotation,
+                success: false,
+            })
+            .unwrap();
+    }
+    let after = models.get(pen).unwrap().0;
+    let (a, b) = (after.index(state(along)), after.index(state(across)));
+    let prior = before.probability(a, b);
+    assert_eq!(
+        after.probability(a, b),
+        eq_4_19(planner.model().prior_weight(), prior, 20, 0)
+    );
+    let (m0, m1) = (before.dense_matrix(), after.dense_matrix());
+    let n = after.states();
+    let changed: Vec<usize> = (0..n * n).filter(|&k| m0[k] != m1[k]).collect();
+    assert_eq!(changed, [a * n + b]);
+    // The best way now avoids that turn, and it is what a brute force finds.
+    let replanned = after.plan(state(along), tripod, Some(across), 9).unwrap();
+    assert!(replanned.states.len() > 2, "{:?}", replanned.states);
+    for horizon in 1..=3 {
+        let plan = after.plan(state(along), tripod, Some(across), horizon).unwrap();
+        let best = brute_force(&m1, n, a, &[b], horizon);
+        assert!(
+            probability_tie(plan.probability, best),
+            "{horizon}: {} vs {best}",
+            plan.probability
+        );
+    }
+    // An import rebuilds every model and keeps what rotations taught.
+    let mut rebuilt = models.clone();
+    rebuilt.rebuild(&planner);
+    assert_eq!(rebuilt.get(pen).unwrap().0.dense_matrix(), m1);
+    assert_eq!(
+        rebuilt.rotation_trials().collect::<Vec<_>>(),
+        [(pen, rotation, 20, 0)]
+    );
+}
+
+#[test]
+fn a_rotation_the_prior_calls_impossible_is_learned_from_its_successes_and_bad_rotations_are_refused() {
+    let planner = Planner::shipped();
+    let hand = HandProfile::default_hand(planner.taxonomy());
+    let mut models = PosedModels::build(&planner, PoseCatalog::shipped(planner.objects()), hand);
+    let pen = planner.objects().resolve("pen").unwrap();
+    let set = models.poses().of(pen).clone();
+    let (along, across) = (set.parse("along+").unwrap(), set.parse("across+").unwrap());
+    // A power grasp the pen can be held in: the prior offers it no turn.
+    let model = models.get(pen).unwrap().0.clone();
+    let power = (1..=33)
+        .filter_map(|g| GraspId::new(g).ok())
+        .find(|&g| {
+            let (a, b) = (
+                model.index(PosedState {
+                    grasp: g,
+                    pose: along,
+                }),
+                model.index(PosedState {
+                    grasp: g,
+                    pose: across,
+                }),
+            );
+            model
+                .check_rotation(Rotation {
+                    grasp: g,
+                    from: along,
+                    to: across,
+                })
+                .is_ok()
+                && model.probability(a, b) == 0.0
+        })
+        .expect("a held grasp without rotations");
+    let rotation = Rotation {
+        grasp: power,
+        from: along,
+        to: across,
+    };
+    models.add_rotation_trials(pen, rotation, 4, 3).unwrap();
+    let learned = models.get(pen).unwrap().0;
+    let (a, b) = (
+        learned.index(PosedState {
+            grasp: power,
+            pose: along,
+        }),
+        learned.index(PosedState {
+            grasp: power,
+            pose: across,
+        }),
+    );
+    assert_eq!(
+        learned.probability(a, b),
+        eq_4_19(planner.model().prior_weight(), 0.0, 4, 3)
+    );
+    assert!(learned.actions_of(a, b).is_empty());
+    let plan = learned
+        .plan(
+            PosedState {
+                grasp: power,
+                pose: along,
+            },
+            power,
+            Some(across),
+            1,
+        )
+        .unwrap();
+    assert_eq!(plan.states.len(), 2);
+
+    let check = |rotation| {
+        models.check_rotation(&RotationOutcome {
+            object: pen,
+            rotation,
+            success: true,
+        })
+    };
+    let poses = set.len();
+    assert_eq!(
+        check(Rotation {
+            grasp: power,
+            from: poses,
+            to: 0
+        }),
+        Err(FoldError::FromPose(poses))
+    );
+    assert_eq!(
+        check(Rotation {
+            grasp: power,
+            from: 0,
+            to: poses + 3
+        }),
+        Err(FoldError::ToPose(poses + 3))
+    );
+    assert_eq!(
+        check(Rotation {
+            grasp: power,
+            from: 1,
+            to: 1
+        }),
+        Err(FoldError::SamePose {
+            grasp: power,
+            pose: 1
+        })
+    );
+    let not_held = (1..=33)
+        .filter_map(|g| GraspId::new(g).ok())
+        .find(|&g| !planner.objects().class(pen).unwrap().is_compatible(g))
+        .unwrap();
+    assert_eq!(
+        check(Rotation {
+            grasp: not_held,
+            from: 0,
+            to: 1
+        }),
+        Err(FoldError::FromNotHeld {
+            object: pen,
+            grasp: not_held
+        })
+    );
+    assert_eq!(
+        models.check_rotation(&RotationOutcome {
+            object: ObjectId(200),
+            rotation,
+            success: true
+        }),
+        Err(FoldError::Object(ObjectId(200)))
+    );
+    assert_eq!(
+        models.add_rotation_trials(pen, rotation, 1, 2),
+        Err(FoldError::Counts {
+            attempts: 1,
+            successes: 2
+        })
+    );
+    assert_eq!(
+        FoldError::SamePose {
+            grasp: power,
+            pose: 1
+        }
+        .to_string(),
+        format!("from and to are both {power}@2: a trial changes the grasp or the pose class")
+    );
+}

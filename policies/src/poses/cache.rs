@@ -6,7 +6,9 @@
 use super::classes::PoseCatalog;
 use super::model::{PosedError, PosedModel, PosedTask};
 use super::request::PosedRequest;
+use super::rotations::{Rotation, RotationOutcome};
 use crate::hand::HandProfile;
+use crate::model::FoldError;
 use crate::objects::ObjectId;
 use crate::planner::Planner;
 use crate::taxonomy::GraspId;
@@ -90,18 +92,72 @@ impl PosedModels {
     }
 
     /// Builds every object's model again from `planner` (after an import, which can
-    /// change any transition); every version changes.
+    /// change any grasp transition), keeping the rotations learned; every version
+    /// changes.
     pub fn rebuild(&mut self, planner: &Planner) {
         for i in 0..self.models.len() {
             let object = ObjectId(i as u8);
-            self.models[i] = Arc::new(PosedModel::build(
-                planner,
-                object,
-                self.poses.of(object),
-                &self.hand,
-            ));
+            let mut model = PosedModel::build(planner, object, self.poses.of(object), &self.hand);
+            model.keep_rotations_of(&self.models[i]);
+            self.models[i] = Arc::new(model);
             self.bump(i);
         }
+    }
+
+    /// Checks a rotation outcome: what [`PosedModels::fold_rotation`] would refuse.
+    ///
+    /// # Real-time
+    /// No allocation.
+    pub fn check_rotation(&self, outcome: &RotationOutcome) -> Result<(), FoldError> {
+        self.models
+            .get(outcome.object.index())
+            .ok_or(FoldError::Object(outcome.object))?
+            .check_rotation(outcome.rotation)
+    }
+
+    /// Folds one rotation trial into its object's model (copied if another generation
+    /// still holds it); its version changes.
+    ///
+    /// ```
+    /// use inhand_policies::*;
+    /// let planner = Planner::shipped();
+    /// let hand = HandProfile::default_hand(planner.taxonomy());
+    /// let mut models = PosedModels::build(&planner, PoseCatalog::shipped(planner.objects()), hand);
+    /// let pen = planner.objects().resolve("pen").unwrap();
+    /// let (_, version) = models.get(pen).unwrap();
+    /// let rotation = Rotation { grasp: grasp_id!(14), from: 0, to: 1 };
+    /// models.fold_rotation(RotationOutcome { object: pen, rotation, success: false }).unwrap();
+    /// assert_ne!(models.get(pen).unwrap().1, version);
+    /// assert_eq!(models.rotation_trials().collect::<Vec<_>>(), [(pen, rotation, 1, 0)]);
+    /// ```
+    pub fn fold_rotation(&mut self, outcome: RotationOutcome) -> Result<(), FoldError> {
+        let success = u64::from(outcome.success);
+        self.add_rotation_trials(outcome.object, outcome.rotation, 1, success)
+    }
+
+    /// Adds trials of a rotation of `object` (a replay of the log or a snapshot's
+    /// counts); its version changes.
+    pub fn add_rotation_trials(
+        &mut self,
+        object: ObjectId,
+        rotation: Rotation,
+        attempts: u64,
+        successes: u64,
+    ) -> Result<(), FoldError> {
+        let i = object.index();
+        let model = self.models.get_mut(i).ok_or(FoldError::Object(object))?;
+        model.check_rotation(rotation)?;
+        Arc::make_mut(model).add_rotation_trials(rotation, attempts, successes)?;
+        self.bump(i);
+        Ok(())
+    }
+
+    /// Every rotation tried, by object, with attempts and successes.
+    pub fn rotation_trials(&self) -> impl Iterator<Item = (ObjectId, Rotation, u64, u64)> + '_ {
+        self.models.iter().enumerate().flat_map(|(i, m)| {
+            m.rotation_trials()
+                .map(move |(r, a, s)| (ObjectId(i as u8), r, a, s))
+        })
     }
 }
 

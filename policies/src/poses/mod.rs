@@ -15,6 +15,10 @@
 //!   category of its shortest rotation sequence; changing both at once is not a
 //!   transition. A plan that never changes pose is then worth exactly what it is worth
 //!   without poses, so with no pose anywhere the answers are today's.
+//! - **Rotations learn as grasp transitions do.** A trial of a rotation (grasp kept,
+//!   pose class changed) counts for that (grasp, pose, pose') of its object and its
+//!   probability follows eq. 4.19 over the rotation's prior; a trial that changes the
+//!   grasp counts for the grasp transition, in every pose.
 //! - **A task in any pose is one solve.** Failure is absorbing and success goes where
 //!   the action aims, so the best policy is a single path; "any pose of g" is a goal
 //!   state reached with probability 1 from every pose of g, one step past the horizon.
@@ -25,9 +29,11 @@ mod classes;
 mod model;
 mod rank;
 mod request;
+mod rotations;
 
 pub use cache::{PosedModels, PosedTaskCache};
 pub use classes::{PoseCatalog, PoseKind, PoseSet, SHIPPED_POSES};
 pub use model::{Avoid, PosedError, PosedModel, PosedPlan, PosedState, PosedTask};
 pub use rank::rank_posed;
 pub use request::PosedRequest;
+pub use rotations::{Rotation, RotationOutcome};

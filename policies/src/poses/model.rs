@@ -67,6 +67,12 @@ pub struct PosedModel {
     succ: Successors,
     /// The action sequence of each listed transition, in listing order.
     actions: Vec<ActionSequence>,
+    /// Bit g: the object can be held in grasp g + 1 (Fig. 4.6).
+    pub(super) held: u64,
+    /// ha of eq. 4.19, the planner's.
+    pub(super) prior_weight: f64,
+    /// The rotations tried, by (state before, state after): their prior and counts.
+    pub(super) learned: std::collections::BTreeMap<(u16, u16), super::rotations::RotationTrials>,
 }
 
 /// Why a posed query was refused.
@@ -231,6 +237,11 @@ impl PosedModel {
             n,
             succ,
             actions,
+            held: (0..g.min(64))
+                .filter(|&i| held(i))
+                .fold(0, |bits, i| bits | 1 << i),
+            prior_weight: grasp_model.prior_weight(),
+            learned: std::collections::BTreeMap::new(),
         }
     }
 
@@ -283,6 +294,29 @@ impl PosedModel {
             return;
         }
         let grasp_model = planner.model();
+        let (poses, object) = (self.poses.len(), self.object);
+        self.edit_rows(|s, row| {
+            let k = s / g;
+            if s % g != i || k >= poses {
+                return;
+            }
+            // Its rotations stay; its grasp transitions follow the grasp model.
+            row.retain(|&(j, _, _)| j / g != k);
+            for j in (0..g).filter(|&j| j != i) {
+                let p = grasp_model.matrix(object).map_or(0.0, |m| m[i * g + j]);
+                if p > 0.0 {
+                    row.push((k * g + j, p, grasp_model.named_sequence_at(object, i, j)));
+                }
+            }
+            row.sort_by_key(|&(j, _, _)| j);
+        });
+        debug_assert_eq!(n, self.n);
+    }
+
+    /// Rebuilds the sparse lists after `edit` changed rows (next state, p, actions; a
+    /// row left ascending): allocates the model's lists anew.
+    pub(super) fn edit_rows(&mut self, mut edit: impl FnMut(usize, &mut Vec<(usize, f64, ActionSequence)>)) {
+        let n = self.n;
         let mut rows: Vec<Vec<(usize, f64, ActionSequence)>> = (0..n)
             .map(|s| {
                 self.succ
@@ -291,24 +325,43 @@ impl PosedModel {
                     .collect()
             })
             .collect();
-        for k in 0..self.poses.len() {
-            let s = k * g + i;
-            // Its rotations stay; its grasp transitions follow the grasp model.
-            rows[s].retain(|&(j, _, _)| j / g != k);
-            for j in (0..g).filter(|&j| j != i) {
-                let p = grasp_model.matrix(self.object).map_or(0.0, |m| m[i * g + j]);
-                if p > 0.0 {
-                    rows[s].push((k * g + j, p, grasp_model.named_sequence_at(self.object, i, j)));
-                }
-            }
-            rows[s].sort_by_key(|&(j, _, _)| j);
+        for (s, row) in rows.iter_mut().enumerate() {
+            edit(s, row);
         }
         let lists: Vec<Vec<(usize, f64)>> = rows
             .iter()
             .map(|r| r.iter().map(|&(j, p, _)| (j, p)).collect())
             .collect();
         self.succ = Successors::from_rows(n, &lists);
-        self.actions = rows.into_iter().flatten().map(|(_, _, a)| a).collect();
+        self.actions = rows
+            .into_iter()
+            .flatten()
+            .filter(|&(_, p, _)| p > 0.0)
+            .map(|(_, _, a)| a)
+            .collect();
+    }
+
+    /// Sets the probability of a transition between two states (inserting it, with no
+    /// actions, when it was not listed).
+    pub(super) fn set_probability(&mut self, from: usize, to: usize, p: f64) {
+        if self.succ.set_listed(from, to, p) {
+            return;
+        }
+        let listed = self.succ.position(from, to).is_some();
+        if !listed && p <= 0.0 {
+            return;
+        }
+        self.edit_rows(|s, row| {
+            if s == from {
+                match row.binary_search_by_key(&to, |&(j, _, _)| j) {
+                    Ok(k) if p > 0.0 => row[k].1 = p,
+                    Ok(k) => {
+                        row.remove(k);
+                    }
+                    Err(k) => row.insert(k, (to, p, ActionSequence::EMPTY)),
+                }
+            }
+        });
     }
 
     /// Transitions with p > 0 (not counting stays).
@@ -322,6 +375,11 @@ impl PosedModel {
         self.succ.transitions() * (2 + 8 + std::mem::size_of::<ActionSequence>())
             + (self.n + 1) * 4
             + self.n * self.n.div_ceil(64) * 8
+    }
+
+    /// Grasp types of the model's taxonomy.
+    pub(super) fn grasps(&self) -> usize {
+        self.grasps
     }
 
     /// Number of states (33 x pose classes).

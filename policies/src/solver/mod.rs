@@ -195,6 +195,26 @@ impl Successors {
         }
     }
 
+    /// Sets the probability of a listed transition `i -> j` to `p` (> 0) in place;
+    /// false (nothing changed) when it is not listed or `p` is not positive.
+    ///
+    /// ```
+    /// use inhand_policies::Successors;
+    /// let mut succ = Successors::from_rows(2, &[vec![(1, 0.9)], vec![]]);
+    /// assert!(succ.set_listed(0, 1, 0.5));
+    /// assert_eq!(succ.probability(0, 1), 0.5);
+    /// assert!(!succ.set_listed(1, 0, 0.5));
+    /// ```
+    pub fn set_listed(&mut self, i: usize, j: usize, p: f64) -> bool {
+        match self.position(i, j) {
+            Some(k) if p > 0.0 => {
+                self.p[k] = p;
+                true
+            }
+            _ => false,
+        }
+    }
+
     /// Where `i -> j` is among all listed transitions (its index in listing order).
     pub fn position(&self, i: usize, j: usize) -> Option<usize> {
         let range = self.range(i);
