@@ -3,6 +3,7 @@
 
 use crate::counts::{Choices, Counts, SequenceCounts, Tally, Transition};
 use crate::record::Record;
+use crate::rotations::RotationCounts;
 use inhand_policies::{ActionSequence, Observed};
 use std::collections::BTreeMap;
 use std::fmt;
@@ -50,6 +51,8 @@ pub struct Ledger {
     /// Of `own`, the trials of action sequences other than a transition's first
     /// candidate.
     pub own_sequences: SequenceCounts,
+    /// This robot's rotation trials (grasp kept, pose class changed).
+    pub own_rotations: RotationCounts,
 }
 
 impl Ledger {
@@ -106,6 +109,9 @@ impl Ledger {
                 };
                 self.own_sequences.add(t, *actions, Tally::of(outcome.success));
             }
+            Record::RotationOutcome {
+                rotation, success, ..
+            } => self.own_rotations.add(rotation.clone(), Tally::of(*success)),
             Record::Import {
                 origin, last, counts, ..
             } => {

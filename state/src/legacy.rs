@@ -167,6 +167,7 @@ pub(crate) fn snapshot_body(version: u32, body: &[u8]) -> Result<Snapshot, &'sta
             imports,
             demonstrations,
             own_sequences: Default::default(),
+            own_rotations: Default::default(),
         },
     })
 }

@@ -40,6 +40,7 @@ mod log;
 mod portable;
 mod record;
 mod recovery;
+mod rotations;
 mod snapshot;
 
 pub use counts::{Choice, Choices, Counts, SequenceCounts, Tally, Transition};
@@ -52,6 +53,7 @@ pub use portable::{
 };
 pub use record::{RECORD_FORMAT, Record};
 pub use recovery::{RecoverMode, Recovery, recover};
+pub use rotations::{MAX_POSE_NAME, NamedRotation, RotationCounts};
 pub use snapshot::{SNAPSHOT_FORMAT, Snapshot};
 
 #[cfg(test)]

@@ -8,6 +8,7 @@
 
 use crate::counts::Counts;
 use crate::ledger::Origin;
+use crate::rotations::NamedRotation;
 use inhand_policies::{ActionSequence, Demonstration, GraspId, ObjectId, Outcome};
 use serde::{Deserialize, Serialize};
 
@@ -17,6 +18,7 @@ pub(crate) const KIND_OUTCOME: u16 = 1;
 pub(crate) const KIND_IMPORT: u16 = 2;
 pub(crate) const KIND_DEMONSTRATION: u16 = 3;
 pub(crate) const KIND_SEQUENCE_OUTCOME: u16 = 4;
+pub(crate) const KIND_ROTATION_OUTCOME: u16 = 5;
 /// Bytes of `seq`, `kind` and `format` before a record's body.
 pub(crate) const PREFIX: usize = 12;
 /// The largest payload a reader accepts.
@@ -57,6 +59,16 @@ pub enum Record {
         /// The actions executed (not empty).
         actions: ActionSequence,
     },
+    /// A trial of this robot that kept the grasp and turned the object to another
+    /// pose class (kind 5).
+    RotationOutcome {
+        /// Sequence number.
+        seq: u64,
+        /// The rotation, its pose classes by name.
+        rotation: NamedRotation,
+        /// Whether it reached the pose class aimed at.
+        success: bool,
+    },
     /// A human demonstration.
     Demonstration {
         /// Sequence number.
@@ -81,6 +93,24 @@ struct SequenceOutcomeBody {
     to: GraspId,
     success: bool,
     actions: Vec<u8>,
+}
+
+#[derive(Serialize)]
+struct RotationOutcomeBodyRef<'a> {
+    object: ObjectId,
+    grasp: GraspId,
+    from: &'a str,
+    to: &'a str,
+    success: bool,
+}
+
+#[derive(Deserialize)]
+struct RotationOutcomeBody {
+    object: ObjectId,
+    grasp: GraspId,
+    from: String,
+    to: String,
+    success: bool,
 }
 
 #[derive(Serialize)]
@@ -117,6 +147,7 @@ impl Record {
         match self {
             Record::Outcome { seq, .. }
             | Record::SequenceOutcome { seq, .. }
+            | Record::RotationOutcome { seq, .. }
             | Record::Import { seq, .. }
             | Record::Demonstration { seq, .. } => *seq,
         }
@@ -126,6 +157,7 @@ impl Record {
         match self {
             Record::Outcome { .. } => KIND_OUTCOME,
             Record::SequenceOutcome { .. } => KIND_SEQUENCE_OUTCOME,
+            Record::RotationOutcome { .. } => KIND_ROTATION_OUTCOME,
             Record::Import { .. } => KIND_IMPORT,
             Record::Demonstration { .. } => KIND_DEMONSTRATION,
         }
@@ -163,6 +195,18 @@ impl Record {
                     to: outcome.to,
                     success: outcome.success,
                     actions: actions.codes().to_vec(),
+                },
+                payload,
+            ),
+            Record::RotationOutcome {
+                rotation, success, ..
+            } => postcard::to_extend(
+                &RotationOutcomeBodyRef {
+                    object: rotation.object,
+                    grasp: rotation.grasp,
+                    from: &rotation.from,
+                    to: &rotation.to,
+                    success: *success,
                 },
                 payload,
             ),
@@ -255,6 +299,23 @@ fn decode_body(seq: u64, kind: u16, body: &[u8]) -> Result<Record, &'static str>
                     success: b.success,
                 },
                 actions,
+            })
+        }
+        KIND_ROTATION_OUTCOME => {
+            let b: RotationOutcomeBody = exactly(body, "rotation record out of range")?;
+            let rotation = NamedRotation {
+                object: b.object,
+                grasp: b.grasp,
+                from: b.from,
+                to: b.to,
+            };
+            if !rotation.is_valid() {
+                return Err("rotation record out of range");
+            }
+            Ok(Record::RotationOutcome {
+                seq,
+                rotation,
+                success: b.success,
             })
         }
         KIND_IMPORT => {

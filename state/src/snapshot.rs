@@ -5,14 +5,16 @@
 use crate::counts::{Choices, Counts, SequenceCounts};
 use crate::dir::{StoreError, write_durably};
 use crate::ledger::{Imported, Ledger, Origin};
+use crate::rotations::RotationCounts;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 pub(crate) const SNAPSHOT_MAGIC: &[u8; 8] = b"INHSNAP\x01";
-/// The snapshot format written (1 to 4 are read). Format 4 adds the counts of
-/// action sequences other than a transition's first candidate.
-pub const SNAPSHOT_FORMAT: u32 = 4;
+/// The snapshot format written (1 to 5 are read). Format 4 added the counts of
+/// action sequences other than a transition's first candidate; format 5 adds the
+/// rotation trials.
+pub const SNAPSHOT_FORMAT: u32 = 5;
 
 /// A snapshot's content.
 #[derive(Debug, Clone, PartialEq)]
@@ -31,6 +33,18 @@ struct Body {
     imports: Vec<ImportedEntry>,
     demonstrations: Choices,
     own_sequences: SequenceCounts,
+    own_rotations: RotationCounts,
+}
+
+/// Format 4: format 5 without the rotation trials.
+#[derive(Deserialize)]
+struct Body4 {
+    catalog_fingerprint: u64,
+    last_seq: u64,
+    own: Counts,
+    imports: Vec<ImportedEntry>,
+    demonstrations: Choices,
+    own_sequences: SequenceCounts,
 }
 
 /// Format 3: format 4 without the sequence counts.
@@ -43,16 +57,30 @@ struct Body3 {
     demonstrations: Choices,
 }
 
-impl From<Body3> for Body {
-    fn from(b: Body3) -> Body {
+impl From<Body4> for Body {
+    fn from(b: Body4) -> Body {
         Body {
             catalog_fingerprint: b.catalog_fingerprint,
             last_seq: b.last_seq,
             own: b.own,
             imports: b.imports,
             demonstrations: b.demonstrations,
-            own_sequences: SequenceCounts::default(),
+            own_sequences: b.own_sequences,
+            own_rotations: RotationCounts::default(),
         }
+    }
+}
+
+impl From<Body3> for Body {
+    fn from(b: Body3) -> Body {
+        Body::from(Body4 {
+            catalog_fingerprint: b.catalog_fingerprint,
+            last_seq: b.last_seq,
+            own: b.own,
+            imports: b.imports,
+            demonstrations: b.demonstrations,
+            own_sequences: SequenceCounts::default(),
+        })
     }
 }
 
@@ -82,6 +110,7 @@ impl Snapshot {
                 .collect(),
             demonstrations: ledger.demonstrations.clone(),
             own_sequences: ledger.own_sequences.clone(),
+            own_rotations: ledger.own_rotations.clone(),
         };
         let body = postcard::to_extend(&body, SNAPSHOT_FORMAT.to_le_bytes().to_vec())?;
         let mut out = Vec::with_capacity(body.len() + 16);
@@ -113,10 +142,10 @@ impl Snapshot {
         let at = |e| (16, e);
         match version {
             1 | 2 => crate::legacy::snapshot_body(version, &body[4..]).map_err(at),
-            3 | SNAPSHOT_FORMAT => match if version == 3 {
-                postcard::take_from_bytes::<Body3>(&body[4..]).map(|(b, rest)| (Body::from(b), rest))
-            } else {
-                postcard::take_from_bytes::<Body>(&body[4..])
+            3..=SNAPSHOT_FORMAT => match match version {
+                3 => postcard::take_from_bytes::<Body3>(&body[4..]).map(|(b, rest)| (Body::from(b), rest)),
+                4 => postcard::take_from_bytes::<Body4>(&body[4..]).map(|(b, rest)| (Body::from(b), rest)),
+                _ => postcard::take_from_bytes::<Body>(&body[4..]),
             } {
                 Ok((b, [])) => Ok(Snapshot {
                     catalog_fingerprint: b.catalog_fingerprint,
@@ -136,6 +165,7 @@ impl Snapshot {
                             .collect::<BTreeMap<_, _>>(),
                         demonstrations: b.demonstrations,
                         own_sequences: b.own_sequences,
+                        own_rotations: b.own_rotations,
                     },
                 }),
                 Ok(_) => Err(at("trailing bytes in the snapshot body")),

@@ -463,8 +463,8 @@ fn sequence_outcomes_round_trip_through_the_log_and_a_format_4_snapshot() {
     };
     let bytes = snapshot.encode().unwrap();
     assert_eq!(Snapshot::decode(&bytes).unwrap(), snapshot);
-    // Format 3 is format 4 without the trailing sequence counts (an empty list is one
-    // 0 byte in postcard): read with none.
+    // Format 3 is format 5 without the trailing sequence and rotation counts (an
+    // empty list is one 0 byte in postcard): read with none.
     let mut old = ledger.clone();
     old.own_sequences = SequenceCounts::default();
     let v4 = Snapshot {
@@ -473,7 +473,7 @@ fn sequence_outcomes_round_trip_through_the_log_and_a_format_4_snapshot() {
     }
     .encode()
     .unwrap();
-    let mut body = v4[16..v4.len() - 1].to_vec();
+    let mut body = v4[16..v4.len() - 2].to_vec();
     body[..4].copy_from_slice(&3u32.to_le_bytes());
     let mut v3 = SNAPSHOT_MAGIC.to_vec();
     v3.extend_from_slice(&(body.len() as u32).to_le_bytes());
@@ -500,4 +500,115 @@ fn a_sequence_outcome_with_a_bad_action_list_is_refused() {
         Record::decode(&payload).unwrap_err(),
         "outcome record's action sequence out of range"
     );
+}
+
+#[test]
+fn rotation_outcomes_are_logged_replayed_and_snapshotted_by_pose_name() {
+    use crate::rotations::{NamedRotation, RotationCounts};
+    let dir = tempfile::tempdir().unwrap();
+    let turn = |from: &str, to: &str| NamedRotation {
+        object: ObjectId(2),
+        grasp: grasp_id!(14),
+        from: from.into(),
+        to: to.into(),
+    };
+    let rotation = |seq, from, to, success| Record::RotationOutcome {
+        seq,
+        rotation: turn(from, to),
+        success,
+    };
+    let records = [
+        rotation(1, "along+", "across+", false),
+        outcome(2),
+        rotation(3, "along+", "across+", true),
+        rotation(4, "across+", "normal-", false),
+    ];
+    for r in &records {
+        let mut bytes = Vec::new();
+        r.encode(&mut bytes).unwrap();
+        assert_eq!(&Record::decode(&bytes[8..]).unwrap(), r);
+    }
+    let mut log = LogWriter::open(dir.path(), 1, Durability::Os).unwrap();
+    log.append(&records).unwrap();
+    drop(log);
+    let (ledger, _) = recover(dir.path(), 0, RecoverMode::ReadOnly).unwrap();
+    let mut expected = RotationCounts::default();
+    expected.add(
+        turn("along+", "across+"),
+        Tally {
+            attempts: 2,
+            successes: 1,
+        },
+    );
+    expected.add(turn("across+", "normal-"), Tally::of(false));
+    assert_eq!(ledger.own_rotations, expected);
+    assert_eq!(ledger.own.len(), 1, "the grasp outcome counts apart");
+
+    // Resolved against the shipped pose classes by name; a name the poses file does
+    // not have is set aside, not moved to another pose.
+    let planner = inhand_policies::Planner::shipped();
+    let poses = inhand_policies::PoseCatalog::shipped(planner.objects());
+    let mut odd = expected.clone();
+    odd.add(turn("along+", "sideways"), Tally::of(true));
+    let (known, unknown) = odd.resolve(&poses);
+    assert_eq!(known.len(), 2);
+    let set = poses.of(ObjectId(2));
+    assert_eq!(
+        (known[0].1.from, known[0].1.to, known[0].2),
+        (
+            set.parse("across+").unwrap(),
+            set.parse("normal-").unwrap(),
+            Tally::of(false)
+        )
+    );
+    assert_eq!(unknown, [turn("along+", "sideways")]);
+
+    // Format 5 snapshots carry them; format 4 (without the trailing list, one 0 byte
+    // when empty) is read with none.
+    let snapshot = Snapshot {
+        catalog_fingerprint: 5,
+        ledger: ledger.clone(),
+    };
+    assert_eq!(Snapshot::decode(&snapshot.encode().unwrap()).unwrap(), snapshot);
+    let mut old = ledger.clone();
+    old.own_rotations = RotationCounts::default();
+    let v5 = Snapshot {
+        catalog_fingerprint: 5,
+        ledger: old.clone(),
+    }
+    .encode()
+    .unwrap();
+    let mut body = v5[16..v5.len() - 1].to_vec();
+    body[..4].copy_from_slice(&4u32.to_le_bytes());
+    let mut v4 = SNAPSHOT_MAGIC.to_vec();
+    v4.extend_from_slice(&(body.len() as u32).to_le_bytes());
+    v4.extend_from_slice(&crc32c::crc32c(&body).to_le_bytes());
+    v4.extend_from_slice(&body);
+    assert_eq!(Snapshot::decode(&v4).unwrap().ledger, old);
+}
+
+#[test]
+fn a_rotation_record_with_the_same_or_an_empty_pose_is_refused() {
+    // Kind 5, format 2: object 2, grasp 14, "a" -> "a".
+    let payload = |from: &[u8], to: &[u8]| {
+        let mut p = 9u64.to_le_bytes().to_vec();
+        p.extend_from_slice(&5u16.to_le_bytes());
+        p.extend_from_slice(&2u16.to_le_bytes());
+        p.extend_from_slice(&[2, 14, from.len() as u8]);
+        p.extend_from_slice(from);
+        p.push(to.len() as u8);
+        p.extend_from_slice(to);
+        p.push(1);
+        p
+    };
+    assert!(matches!(
+        Record::decode(&payload(b"a", b"b")).unwrap(),
+        Record::RotationOutcome { success: true, .. }
+    ));
+    for (from, to) in [(&b"a"[..], &b"a"[..]), (b"", b"b"), (b"a", b"")] {
+        assert_eq!(
+            Record::decode(&payload(from, to)).unwrap_err(),
+            "rotation record out of range"
+        );
+    }
 }

@@ -112,6 +112,7 @@ fn v2_ledger() -> Ledger {
         .into(),
         demonstrations,
         own_sequences: Default::default(),
+        own_rotations: Default::default(),
     }
 }
 
