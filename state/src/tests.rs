@@ -467,19 +467,25 @@ fn sequence_outcomes_round_trip_through_the_log_and_a_format_4_snapshot() {
     // empty list is one 0 byte in postcard): read with none.
     let mut old = ledger.clone();
     old.own_sequences = SequenceCounts::default();
-    let v4 = Snapshot {
+    assert_eq!(Snapshot::decode(&older_snapshot(&old, 3, 2)).unwrap().ledger, old);
+}
+
+/// `ledger`'s snapshot written as format `version`: today's format without its last
+/// `dropped` lists (each empty, one 0 byte in postcard), framed again.
+fn older_snapshot(ledger: &Ledger, version: u32, dropped: usize) -> Vec<u8> {
+    let current = Snapshot {
         catalog_fingerprint: 5,
-        ledger: old.clone(),
+        ledger: ledger.clone(),
     }
     .encode()
     .unwrap();
-    let mut body = v4[16..v4.len() - 2].to_vec();
-    body[..4].copy_from_slice(&3u32.to_le_bytes());
-    let mut v3 = SNAPSHOT_MAGIC.to_vec();
-    v3.extend_from_slice(&(body.len() as u32).to_le_bytes());
-    v3.extend_from_slice(&crc32c::crc32c(&body).to_le_bytes());
-    v3.extend_from_slice(&body);
-    assert_eq!(Snapshot::decode(&v3).unwrap().ledger, old);
+    let mut body = current[16..current.len() - dropped].to_vec();
+    body[..4].copy_from_slice(&version.to_le_bytes());
+    let mut out = SNAPSHOT_MAGIC.to_vec();
+    out.extend_from_slice(&(body.len() as u32).to_le_bytes());
+    out.extend_from_slice(&crc32c::crc32c(&body).to_le_bytes());
+    out.extend_from_slice(&body);
+    out
 }
 
 #[test]
@@ -572,19 +578,7 @@ fn rotation_outcomes_are_logged_replayed_and_snapshotted_by_pose_name() {
     assert_eq!(Snapshot::decode(&snapshot.encode().unwrap()).unwrap(), snapshot);
     let mut old = ledger.clone();
     old.own_rotations = RotationCounts::default();
-    let v5 = Snapshot {
-        catalog_fingerprint: 5,
-        ledger: old.clone(),
-    }
-    .encode()
-    .unwrap();
-    let mut body = v5[16..v5.len() - 1].to_vec();
-    body[..4].copy_from_slice(&4u32.to_le_bytes());
-    let mut v4 = SNAPSHOT_MAGIC.to_vec();
-    v4.extend_from_slice(&(body.len() as u32).to_le_bytes());
-    v4.extend_from_slice(&crc32c::crc32c(&body).to_le_bytes());
-    v4.extend_from_slice(&body);
-    assert_eq!(Snapshot::decode(&v4).unwrap().ledger, old);
+    assert_eq!(Snapshot::decode(&older_snapshot(&old, 4, 1)).unwrap().ledger, old);
 }
 
 #[test]
