@@ -264,12 +264,14 @@ pub struct ReportArgs {
     /// Object class or member object.
     #[arg(long, value_parser = parse_object)]
     pub object: ObjectId,
-    /// Grasp before the attempt.
-    #[arg(long, value_parser = parse_grasp)]
-    pub from: GraspId,
-    /// Grasp aimed at.
-    #[arg(long, value_parser = parse_grasp)]
-    pub to: GraspId,
+    /// Grasp before the attempt; GRASP@POSE names its pose class too (14@along+).
+    #[arg(long, value_parser = parse_posed_grasp, value_name = "GRASP[@POSE]")]
+    pub from: PosedGrasp,
+    /// Grasp aimed at; GRASP@POSE for its pose class. The same grasp in another pose
+    /// class is an in-hand rotation (--from 14@along+ --to 14@across+); a grasp change
+    /// keeps its pose class.
+    #[arg(long, value_parser = parse_posed_grasp, value_name = "GRASP[@POSE]")]
+    pub to: PosedGrasp,
     /// The transition reached its grasp.
     #[arg(long)]
     pub success: bool,

@@ -6,7 +6,7 @@ use crate::model_view::{Learned, ModelView};
 use crate::output::Failure;
 use inhand_client::{CallError, Client, ClientOptions, ConnectError};
 use inhand_policies::{
-    Classification, ExpertTable, GraspId, HandProfile, Outcome, Plan, PlanRequest, Planner, PlannerConfig,
+    Classification, ExpertTable, GraspId, HandProfile, Plan, PlanRequest, Planner, PlannerConfig,
     PoseCatalog, PosedModel, PosedPlan, PosedRequest, PosedState, RankRequest, RankedCandidate,
 };
 use inhand_schemas::{FleetPeer, ImportedOrigin, Policy, WireStatsResponse};
@@ -148,7 +148,11 @@ impl Backend {
     /// model, for the hand of the catalog), or the daemon's `posed-plan` answer.
     pub fn plan_posed(&mut self, request: &PosedRequest<'_>) -> Result<(PosedState, PosedPlan), Failure> {
         match self {
-            Backend::Offline { planner, hand, .. } => {
+            Backend::Offline {
+                planner,
+                hand,
+                learned,
+            } => {
                 let object = request.grasps.object;
                 // The grasp part first, so its refusals read as a grasp plan's.
                 request
@@ -160,7 +164,7 @@ impl Backend {
                 request
                     .check(planner.catalog_size(), set.len())
                     .map_err(Failure::refused)?;
-                let model = PosedModel::build(planner, object, set, hand);
+                let model = offline_posed_model(planner, learned.as_ref(), hand, &poses, object);
                 let start = request.start(set.default_pose());
                 let plan = model
                     .solve_avoiding(
@@ -210,7 +214,12 @@ impl Backend {
         request: &PosedRequest<'_>,
         k: usize,
     ) -> Result<Vec<PosedPlan>, Failure> {
-        let Backend::Offline { planner, hand, .. } = self else {
+        let Backend::Offline {
+            planner,
+            hand,
+            learned,
+        } = self
+        else {
             return Err(
                 Failure::input("alternatives over poses are computed offline: add --offline")
                     .about("alternatives"),
@@ -219,7 +228,7 @@ impl Backend {
         let object = request.grasps.object;
         let poses = PoseCatalog::shipped(planner.objects());
         let set = poses.of(object);
-        let model = PosedModel::build(planner, object, set, hand);
+        let model = offline_posed_model(planner, learned.as_ref(), hand, &poses, object);
         model
             .alternatives(
                 request.start(set.default_pose()),
@@ -404,18 +413,27 @@ impl Backend {
     }
 
     /// Reports an outcome; returns the first generation that includes it.
-    pub fn report(
-        &mut self,
-        outcome: Outcome,
-        actions: Option<inhand_policies::ActionSequence>,
-    ) -> Result<u64, Failure> {
+    pub fn report(&mut self, reported: inhand_schemas::ReportedOutcome) -> Result<u64, Failure> {
         match self {
             Backend::Offline { .. } => Err(Failure::input(
                 "report needs the daemon: an offline model is rebuilt from the prior on every run",
             )),
-            Backend::Daemon { client, .. } => Ok(match actions {
-                None => client.report(outcome),
-                Some(actions) => client.report_actions(outcome, actions),
+            Backend::Daemon { client, .. } => Ok(match reported {
+                inhand_schemas::ReportedOutcome {
+                    outcome,
+                    actions,
+                    poses: Some((from_pose, to_pose)),
+                } => client.report_posed(outcome, from_pose, to_pose, actions),
+                inhand_schemas::ReportedOutcome {
+                    outcome,
+                    actions: None,
+                    ..
+                } => client.report(outcome),
+                inhand_schemas::ReportedOutcome {
+                    outcome,
+                    actions: Some(actions),
+                    ..
+                } => client.report_actions(outcome, actions),
             }
             .map_err(call_failure)?
             .generation),
@@ -491,5 +509,27 @@ fn load_state(dir: &Path, planner: &mut Planner) -> Result<Learned, Failure> {
         origin,
         last_sequence: ledger.last_seq,
         own: std::sync::Arc::unwrap_or_clone(ledger.own),
+        rotations: ledger.own_rotations,
     })
+}
+
+/// The augmented model of `object` from the offline planner, with the rotation trials
+/// a state directory holds (those whose pose classes the shipped file names).
+fn offline_posed_model(
+    planner: &Planner,
+    learned: Option<&Learned>,
+    hand: &HandProfile,
+    poses: &PoseCatalog,
+    object: inhand_policies::ObjectId,
+) -> PosedModel {
+    let mut model = PosedModel::build(planner, object, poses.of(object), hand);
+    if let Some(learned) = learned {
+        for (o, rotation, tally) in learned.rotations.resolve(poses).0 {
+            if o == object {
+                // Checked when logged, against these pose classes.
+                let _ = model.add_rotation_trials(rotation, tally.attempts, tally.successes);
+            }
+        }
+    }
+    model
 }

@@ -46,6 +46,8 @@ pub struct Learned {
     pub last_sequence: u64,
     /// Its own trial counts.
     pub own: Counts,
+    /// Its rotation trials (pose classes by name).
+    pub rotations: inhand_state::RotationCounts,
 }
 
 impl ModelView {
@@ -85,6 +87,8 @@ impl ModelView {
                 origin: Origin(m.source.origin),
                 last_sequence: m.source.last_sequence,
                 own: counts_of(size, &m.own_attempts, &m.own_successes),
+                // The model endpoint carries grasp transitions only.
+                rotations: Default::default(),
             }),
         }
     }

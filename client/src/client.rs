@@ -378,6 +378,40 @@ impl Client {
         let reported = ReportedOutcome {
             outcome,
             actions: Some(actions),
+            poses: None,
+        };
+        self.retry_busy(|client| client.call::<OutcomeEndpoint>(reported))
+    }
+
+    /// Reports an executed transition of the augmented model, naming the pose
+    /// classes before and after (0-based, as [`PosedRoute::states`] gives them). With
+    /// `outcome.from == outcome.to` it is a rotation (the grasp kept, the object turned
+    /// into pose class `to_pose`): the daemon learns its success for that object,
+    /// grasp and pair of poses (eq. 4.19) and posed plans follow. A grasp change keeps
+    /// its pose class (`from_pose == to_pose`) and counts as [`Client::report`] does.
+    /// `actions`, when given, are the ones executed (for a rotation, the ones its plan
+    /// step named).
+    ///
+    /// ```no_run
+    /// use inhand_client::prelude::*;
+    /// let mut client = Client::connect("inhand")?;
+    /// let pen = client.object("pen")?;
+    /// // The tripod grasp (14) failed to turn the pen from pose class 3 to 1.
+    /// let trial = Outcome { object: pen, from: grasp_id!(14), to: grasp_id!(14), success: false };
+    /// client.report_posed(trial, 2, 0, None)?;
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    pub fn report_posed(
+        &mut self,
+        outcome: Outcome,
+        from_pose: usize,
+        to_pose: usize,
+        actions: Option<ActionSequence>,
+    ) -> Result<Answer<()>, CallError> {
+        let reported = ReportedOutcome {
+            outcome,
+            actions,
+            poses: Some((from_pose, to_pose)),
         };
         self.retry_busy(|client| client.call::<OutcomeEndpoint>(reported))
     }

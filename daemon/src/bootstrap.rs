@@ -85,7 +85,8 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
     }
     let catalog_size = planner.catalog_size();
     let poses = crate::generation::pose_catalog(&planner, config.poses_file.as_deref())?;
-    let posed = inhand_policies::PosedModels::build(&planner, poses, hand);
+    let mut posed = inhand_policies::PosedModels::build(&planner, poses, hand);
+    crate::generation::restore_rotations(&mut posed, &ledger);
     tracing::debug!(
         bytes = posed.heap_bytes(),
         largest = posed.max_states(),

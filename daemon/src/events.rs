@@ -8,7 +8,7 @@
 
 use crate::serve::Active;
 use crossbeam_channel::{Receiver, Sender, TrySendError};
-use inhand_policies::Demonstration;
+use inhand_policies::{Demonstration, RotationOutcome};
 use inhand_schemas::ReportedOutcome;
 use inhand_schemas::{Endpoint, Rejection, status};
 use std::time::Instant;
@@ -20,6 +20,8 @@ pub enum EventKind {
     Outcome(ReportedOutcome),
     /// A human demonstration: counted into the demonstrated policy (eq. 4.23).
     Demonstration(Demonstration),
+    /// A trial of an in-hand rotation: folded into its object's augmented model.
+    Rotation(RotationOutcome),
 }
 
 /// One accepted event: the ticket the request thread answers it by.

@@ -109,3 +109,24 @@ pub fn pose_catalog(
     let text = std::fs::read_to_string(path).map_err(|e| failed(e.to_string()))?;
     PoseCatalog::parse(&text, planner.objects()).map_err(failed)
 }
+
+/// Adds the rotation trials `ledger` holds to `posed` (at start, after the log's
+/// replay). A trial whose pose classes the current poses file does not name was
+/// counted under another one: it is set aside, and said, not moved to another pose.
+pub fn restore_rotations(posed: &mut PosedModels, ledger: &Ledger) {
+    let (known, unknown) = ledger.own_rotations.resolve(posed.poses());
+    for (object, rotation, tally) in known {
+        if let Err(error) = posed.add_rotation_trials(object, rotation, tally.attempts, tally.successes) {
+            tracing::warn!(%error, object = object.0, "set aside logged rotation trials this model refuses");
+        }
+    }
+    for named in &unknown {
+        tracing::warn!(
+            object = named.object.0,
+            grasp = named.grasp.get(),
+            from = %named.from,
+            to = %named.to,
+            "set aside logged rotation trials: the poses file has no such pose class"
+        );
+    }
+}

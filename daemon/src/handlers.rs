@@ -7,7 +7,7 @@ use crate::events::EventKind;
 use crate::generation::Generation;
 use crate::stats::Stats;
 use inhand_policies::{
-    FoldError, MAX_ALTERNATIVES, MAX_CANDIDATES, MAX_HORIZON, Plan, PlanError, PosedTaskCache,
+    FoldError, MAX_ALTERNATIVES, MAX_CANDIDATES, MAX_HORIZON, Plan, PlanError, PosedState, PosedTaskCache,
     RankedCandidate, Scratch,
 };
 use inhand_schemas::endpoint::{
@@ -385,7 +385,27 @@ impl Judge for OutcomeEndpoint {
     fn judge(r: &Self::Request, g: &Generation) -> Result<EventKind, Rejection> {
         let reported = outcome::decode(r)?;
         let o = reported.outcome;
+        if let Some(rotation) = reported.rotation() {
+            g.posed.check_rotation(&rotation)?;
+            let model = g.posed.get(o.object).map(|(m, _)| m);
+            let cell = |pose| model.map_or(0, |m| m.index(PosedState { grasp: o.from, pose }));
+            let named = model.map(|m| m.actions_of(cell(rotation.rotation.from), cell(rotation.rotation.to)));
+            if reported.actions.is_some_and(|a| Some(a) != named) {
+                return Err(FoldError::Sequence {
+                    from: o.from,
+                    to: o.to,
+                }
+                .into());
+            }
+            return Ok(EventKind::Rotation(rotation));
+        }
+        reported.check(g.planner.catalog_size())?;
         g.planner.check_outcome(o)?;
+        if let Some((pose, _)) = reported.poses
+            && pose >= g.posed.poses().of(o.object).len()
+        {
+            return Err(FoldError::FromPose(pose).into());
+        }
         if let Some(actions) = &reported.actions {
             // The candidates are the hand's, the same in every generation.
             if g.planner

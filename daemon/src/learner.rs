@@ -14,7 +14,7 @@ use arc_swap::ArcSwap;
 use crossbeam_channel::{Receiver, Sender};
 use inhand_policies::{ActionSequence, GraspId, ObjectId, Outcome, Planner, PosedModels};
 use inhand_schemas::{ImportFault, Rejection, status};
-use inhand_state::{ImportError, ImportPlan, Ledger, LogWriter, Origin, Record};
+use inhand_state::{ImportError, ImportPlan, Ledger, LogWriter, NamedRotation, Origin, Record};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -204,7 +204,7 @@ impl Learner {
             reported.clear();
             reported.extend(batch.iter().filter_map(|e| match e.kind {
                 EventKind::Outcome(r) => Some((r.outcome, r.actions)),
-                EventKind::Demonstration(_) => None,
+                EventKind::Demonstration(_) | EventKind::Rotation(_) => None,
             }));
             if let Err((index, error)) = publishing.planner.fold_reported(&reported, &mut candidates) {
                 // Validated by the request thread, so this cannot happen.
@@ -234,6 +234,22 @@ impl Learner {
                         }
                     }
                     EventKind::Demonstration(demonstration) => Record::Demonstration { seq, demonstration },
+                    EventKind::Rotation(r) => {
+                        // Checked against these pose classes by the request thread, so
+                        // both have names; a number would be set aside on replay.
+                        let rotation = NamedRotation::of(publishing.posed.poses(), r.object, r.rotation)
+                            .unwrap_or_else(|| NamedRotation {
+                                object: r.object,
+                                grasp: r.rotation.grasp,
+                                from: format!("#{}", r.rotation.from + 1),
+                                to: format!("#{}", r.rotation.to + 1),
+                            });
+                        Record::RotationOutcome {
+                            seq,
+                            rotation,
+                            success: r.success,
+                        }
+                    }
                 });
             }
             let appending = std::time::Instant::now();
@@ -261,6 +277,13 @@ impl Learner {
                 }
             }
             publishing.planner.resolve_outcomes(reported.iter().map(|r| r.0));
+            for e in &batch {
+                if let EventKind::Rotation(r) = e.kind
+                    && let Err(error) = publishing.posed.fold_rotation(r)
+                {
+                    tracing::error!(%error, "a logged rotation was not folded");
+                }
+            }
             // The augmented models follow, each object's rows out of each grasp tried.
             touched.clear();
             touched.extend(reported.iter().map(|(o, _)| (o.object, o.from)));

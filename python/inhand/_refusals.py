@@ -237,12 +237,27 @@ def classify_fault(sent: dict) -> Fault:
 
 
 def outcome_fault(sent: dict, size: tuple[int, int]) -> Fault:
-    """`Outcome::check`: object, from, to, then from and to the same."""
+    """`ReportedOutcome::check`: object, from, to; then, without poses, from and to the
+    same; with poses (numbered from 1), a rotation to the same pose class or a grasp
+    change between two pose classes."""
     fault = _ends_fault(sent, size)
     if fault:
         return fault
-    if sent["from"] == sent["to"]:
-        return invalid(F_TO), f"from and to are both grasp {sent['from']}: staying is not a transition"
+    a, b = sent.get("from_pose"), sent.get("to_pose")
+    g, h = sent["from"], sent["to"]
+    if a is None:
+        if g == h:
+            return invalid(F_TO), f"from and to are both grasp {g}: staying is not a transition"
+        return None
+    for field, end, pose in ((F_FROM_POSE, "from", a), (F_TO_POSE, "to", b)):
+        if pose < 1:  # the wire's 0 is "not named"; no pose class is numbered below 1
+            return invalid(field), f"{end} pose {pose} is not one of this object's pose classes"
+    if g == h and a == b:
+        return invalid(F_TO_POSE), f"from and to are both {g}@{a}: a trial changes the grasp or the pose class"
+    if g != h and a != b:
+        return invalid(F_TO_POSE), (
+            f"from {g}@{a} to {h}@{b} changes both the grasp and the pose class; one transition changes one of them"
+        )
     return None
 
 
@@ -319,7 +334,8 @@ def sentence(endpoint: str, sent: dict, rejection: Rejection, size: tuple[int, i
     if fault is not None:
         found, text = fault
         return text if found == rejection else bare(rejection)
-    return _not_held(endpoint, sent, rejection) or bare(rejection)
+    posed = _pose_sentence(sent, rejection) if endpoint == "outcome" else None
+    return _not_held(endpoint, sent, rejection) or posed or bare(rejection)
 
 
 def value(endpoint: str, sent: dict, rejection: Rejection) -> object:

@@ -264,7 +264,7 @@ class WireClassifyResponse(ctypes.Structure):
 
 
 class WireOutcomeRequest(ctypes.Structure):
-    """`inhand.OutcomeRequest.v2` (40 bytes)."""
+    """`inhand.OutcomeRequest.v3` (40 bytes)."""
 
     _fields_ = [
         ("header", RequestHeader),
@@ -273,12 +273,13 @@ class WireOutcomeRequest(ctypes.Structure):
         ("to", ctypes.c_uint32),
         ("success", ctypes.c_uint32),
         ("actions", (ctypes.c_uint8 * 4)),
-        ("_reserved", ctypes.c_uint32),
+        ("from_pose", ctypes.c_uint16),
+        ("to_pose", ctypes.c_uint16),
     ]
 
     @staticmethod
     def type_name() -> str:
-        return "inhand.OutcomeRequest.v2"
+        return "inhand.OutcomeRequest.v3"
 
 
 class WireOutcomeResponse(ctypes.Structure):
@@ -593,7 +594,7 @@ BY_TYPE_NAME: dict[str, type[ctypes.Structure]] = {
     "inhand.WireRanked.v2": WireRanked,
     "inhand.ClassifyRequest.v1": WireClassifyRequest,
     "inhand.ClassifyResponse.v1": WireClassifyResponse,
-    "inhand.OutcomeRequest.v2": WireOutcomeRequest,
+    "inhand.OutcomeRequest.v3": WireOutcomeRequest,
     "inhand.OutcomeResponse.v1": WireOutcomeResponse,
     "inhand.DemonstrationRequest.v1": WireDemonstrationRequest,
     "inhand.DemonstrationResponse.v1": WireDemonstrationResponse,

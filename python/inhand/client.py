@@ -567,15 +567,34 @@ class Client:
         end: GraspLike,
         success: bool,
         actions: Optional[Sequence[str]] = None,
+        start_pose: int | None = None,
+        end_pose: int | None = None,
     ) -> int:
         """Reports an executed transition from `start` towards `end`; returns the first
         generation that includes it. `actions` names the action sequence the executor
         ran (one the daemon's hand offers for the transition, e.g. `["synergy-gait"]`);
         without it the trial counts for the sequence the plan named. A busy learner is
-        retried until the timeout, as the Rust client does."""
+        retried until the timeout, as the Rust client does.
+
+        `start_pose` and `end_pose` (numbered from 1, as `plan_posed` takes them) name
+        the pose classes before and after: with `start == end` the trial is an in-hand
+        rotation, and the daemon learns its success for that object, grasp and pair of
+        poses; a grasp change keeps its pose class (`end_pose` defaults to `start_pose`).
+
+        >>> client.report("pen", 14, 14, False, start_pose=3, end_pose=1)   # doctest: +SKIP
+        """
+        if start_pose is not None and end_pose is None and start != end:
+            end_pose = start_pose
+        if (start_pose is None) != (end_pose is None):
+            raise ValueError(
+                "start_pose and end_pose: name both pose classes (numbered from 1), or neither"
+            )
         sent = {"object": self.object(object), "from": self.grasp(start), "to": self.grasp(end), "success": success}
+        if start_pose is not None:
+            sent["from_pose"], sent["to_pose"] = start_pose, end_pose
         codes = action_codes(actions) if actions is not None else bytes(MAX_SEQUENCE_ACTIONS)
         fits = all(0 <= sent[k] < _U32 for k in ("object", "from", "to"))
+        fits = fits and all(sent.get(k, 1) >= 1 for k in ("from_pose", "to_pose"))
         self._precheck("outcome", sent, fits)
 
         def fill(mem) -> None:
@@ -583,6 +602,9 @@ class Client:
             q.object, q.from_, q.to, q.success = sent["object"], sent["from"], sent["to"], 1 if success else 0
             for k, c in enumerate(codes):
                 q.actions[k] = c
+            # A number past the wire's word goes as its largest, which no object has: the
+            # daemon refuses it in the core's words, as the Rust client's does.
+            q.from_pose, q.to_pose = (min(sent.get(k, 0), 0xFFFF) for k in ("from_pose", "to_pose"))
 
         return self._event("outcome", fill, sent)
 

@@ -76,3 +76,32 @@ def test_bad_poses_are_refused_in_the_rust_words(daemon):
     plan = client.plan_posed("pen", 14, 15, start_pose=3, task_pose=1).value
     around = client.plan_posed("pen", 14, 15, start_pose=3, task_pose=1, avoid_states=[plan.states[1]]).value
     assert around.reachable and plan.states[1] not in around.states
+
+
+def test_a_reported_rotation_teaches_the_daemon_and_bad_ones_are_refused_in_the_rust_words(daemon):
+    client = inhand.Client(daemon.prefix)
+    # Pen poses: 1 across+, 2 across-, 3 along+; within one transition the plan is the
+    # tripod's quarter turn itself (rotate-y, simple: 0.8).
+    def turn() -> float:
+        return client.plan_posed("pen", 14, 14, start_pose=3, task_pose=1, horizon=1).value.probability
+
+    assert turn() == 0.8
+    generations = [client.report("pen", 14, 14, False, start_pose=3, end_pose=1) for _ in range(4)]
+    assert generations == sorted(generations) and len(set(generations)) == 4
+    weight = 10.0  # DEFAULT_PRIOR_WEIGHT, eq. 4.19
+    assert turn() == pytest.approx(weight * 0.8 / (weight + 4), abs=1e-12)
+    # A grasp change naming its pose counts for the grasp transition.
+    client.report("pen", 8, 6, True, start_pose=3)
+    cases = [
+        (dict(start_pose=3, end_pose=3), (14, 14), "to_pose", "from and to are both 14@3: a trial changes the grasp or the pose class"),
+        (dict(start_pose=3, end_pose=9), (14, 14), "to_pose", "to pose 9 is not one of this object's pose classes"),
+        (dict(start_pose=0, end_pose=1), (14, 14), "from_pose", "from pose 0 is not one of this object's pose classes"),
+        (dict(start_pose=3, end_pose=1), (8, 6), "to_pose", "from 8@3 to 6@1 changes both the grasp and the pose class"),
+    ]
+    for poses, (start, end), field, words in cases:
+        with pytest.raises(inhand.Rejected) as refused:
+            client.report("pen", start, end, True, **poses)
+        assert refused.value.field == field, poses
+        assert words in str(refused.value), str(refused.value)
+    with pytest.raises(ValueError, match="name both pose classes"):
+        client.report("pen", 14, 14, True, start_pose=3)

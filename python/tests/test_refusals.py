@@ -69,7 +69,8 @@ def send(client: inhand.Client, endpoint: str, sent: dict) -> None:
     elif endpoint == "classify":
         client.classify(s["diameter"], s["length"])
     elif endpoint == "outcome":
-        client.report(s["object"], s["from"], s["to"], s["success"])
+        client.report(s["object"], s["from"], s["to"], s["success"],
+                      start_pose=s.get("from_pose"), end_pose=s.get("to_pose"))
     elif endpoint == "demonstration":
         client.demonstrate(s["object"], s["grasps"])
     else:

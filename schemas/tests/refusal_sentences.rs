@@ -11,12 +11,13 @@
 use std::path::Path;
 
 use inhand_policies::{
-    Candidate, CatalogSize, GraspId, MAX_ALTERNATIVES, MAX_AVOIDED, MAX_CANDIDATES, MAX_EXCLUDED,
-    MAX_HORIZON, MergeMethod, ObjectId, Outcome, PlanRequest, Planner, RankRequest,
+    Candidate, CatalogSize, FoldError, GraspId, HandProfile, MAX_ALTERNATIVES, MAX_AVOIDED, MAX_CANDIDATES,
+    MAX_EXCLUDED, MAX_HORIZON, MergeMethod, ObjectId, Outcome, PlanRequest, Planner, PoseCatalog,
+    PosedModels, RankRequest,
 };
 use inhand_schemas::{
     Call, ClassifyEndpoint, Cylinder, DemonstrationCall, DemonstrationEndpoint, MAX_PLAN_GRASPS,
-    OutcomeEndpoint, PlanCall, PlanEndpoint, Policy, RankEndpoint, Rejection, field, status,
+    OutcomeEndpoint, PlanCall, PlanEndpoint, Policy, RankEndpoint, Rejection, ReportedOutcome, field, status,
 };
 use serde_json::{Value, json};
 
@@ -111,6 +112,42 @@ impl Cases {
         let r = planner.check_outcome(o).unwrap_err().into();
         let sent = json!({"object": object, "from": from, "to": to, "success": success});
         self.push::<OutcomeEndpoint>("outcome", sent, &o.into(), r);
+    }
+
+    /// An outcome naming pose classes (numbered from 1), refused as the daemon judges
+    /// it: the client-side check, then the object's pose classes.
+    fn posed_outcome(&mut self, planner: &Planner, object: u8, (from, to): (u8, u8), (a, b): (u16, u16)) {
+        let o = Outcome {
+            object: ObjectId(object),
+            from: g(from),
+            to: g(to),
+            success: false,
+        };
+        let reported = ReportedOutcome {
+            outcome: o,
+            actions: None,
+            poses: Some((usize::from(a) - 1, usize::from(b) - 1)),
+        };
+        let posed = PosedModels::build(
+            planner,
+            PoseCatalog::shipped(planner.objects()),
+            HandProfile::default_hand(planner.taxonomy()),
+        );
+        let poses = posed.poses().of(o.object).len();
+        let judged = match reported.rotation() {
+            Some(rotation) => posed.check_rotation(&rotation),
+            None => reported
+                .check(self.size)
+                .and_then(|()| planner.check_outcome(o))
+                .and_then(|()| match usize::from(a) - 1 {
+                    k if k >= poses => Err(FoldError::FromPose(k)),
+                    _ => Ok(()),
+                }),
+        };
+        let r = judged.unwrap_err().into();
+        let sent =
+            json!({"object": object, "from": from, "to": to, "success": false, "from_pose": a, "to_pose": b});
+        self.push::<OutcomeEndpoint>("outcome", sent, &reported, r);
     }
 
     fn demonstration(&mut self, object: u8, grasps: &[u8], r: Option<Rejection>) {
@@ -258,6 +295,16 @@ fn cases() -> Vec<Value> {
     c.outcome(&planner, orange, not_held(&planner, orange), 15, false);
     let held = planner.objects().classes()[usize::from(pen)].compatible_grasps()[0].get();
     c.outcome(&planner, pen, held, not_held(&planner, pen), true);
+    // With pose classes (the pen has 6; its tripod grasp, 14, turns it): a rotation to
+    // the same class or outside them, in a grasp it cannot be held in; a grasp change
+    // between two classes or in one it does not have.
+    c.posed_outcome(&planner, pen, (14, 14), (1, 1));
+    c.posed_outcome(&planner, pen, (14, 14), (1, 7));
+    c.posed_outcome(&planner, pen, (14, 14), (9, 2));
+    let unheld = not_held(&planner, pen);
+    c.posed_outcome(&planner, pen, (unheld, unheld), (1, 2));
+    c.posed_outcome(&planner, pen, (8, 6), (1, 2));
+    c.posed_outcome(&planner, pen, (8, 6), (7, 7));
 
     // Demonstration.
     c.demonstration(9, &[8, 6, 15], None);

@@ -189,7 +189,8 @@ fn layouts() -> Vec<Layout> {
             to,
             success,
             actions,
-            _reserved
+            from_pose,
+            to_pose
         }),
         layout!(WireOutcomeResponse {
             header,

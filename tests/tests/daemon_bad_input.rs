@@ -421,18 +421,42 @@ fn every_bad_field_gets_its_status() {
         success,
         ..Default::default()
     };
-    let with_actions = |actions: [u8; 4], reserved: u32| WireOutcomeRequest {
+    let with_actions = |actions: [u8; 4]| WireOutcomeRequest {
         actions,
-        _reserved: reserved,
         ..o(8, 9, 8, 1)
+    };
+    // Pose classes are numbered from 1; the pen (object 2) has 6, its tripod grasp
+    // (14) turns it.
+    let posed = |object: u32, from: u32, to: u32, from_pose: u16, to_pose: u16| WireOutcomeRequest {
+        from_pose,
+        to_pose,
+        ..o(object, from, to, 0)
     };
     for (request, field) in [
         // A code after a 0, a sequence the hand does not offer for 9 -> 8 (it offers
-        // finger-gait-middle, code 10), codes outside the library, the reserved word.
-        (with_actions([10, 0, 3, 0], 0), field::ACTIONS),
-        (with_actions([6, 0, 0, 0], 0), field::ACTIONS),
-        (with_actions([200, 0, 0, 0], 0), field::ACTIONS),
-        (with_actions([0, 0, 0, 0], 7), field::RESERVED),
+        // finger-gait-middle, code 10), codes outside the library.
+        (with_actions([10, 0, 3, 0]), field::ACTIONS),
+        (with_actions([6, 0, 0, 0]), field::ACTIONS),
+        (with_actions([200, 0, 0, 0]), field::ACTIONS),
+        // One pose named without the other; a grasp change between two pose classes
+        // or in one the object does not have; a rotation to the same class, out of the
+        // classes, or with actions its step does not name.
+        (posed(2, 14, 14, 0, 3), field::FROM_POSE),
+        (posed(2, 14, 14, 3, 0), field::TO_POSE),
+        (posed(2, 8, 6, 1, 2), field::TO_POSE),
+        (posed(2, 8, 6, 7, 7), field::FROM_POSE),
+        (posed(2, 8, 6, u16::MAX, u16::MAX), field::FROM_POSE),
+        (posed(2, 14, 14, 1, 1), field::TO_POSE),
+        (posed(2, 14, 14, 1, 7), field::TO_POSE),
+        (posed(2, 14, 14, 7, 1), field::FROM_POSE),
+        (posed(9, 14, 14, 1, 2), field::OBJECT),
+        (
+            WireOutcomeRequest {
+                actions: [6, 0, 0, 0],
+                ..posed(2, 14, 14, 1, 2)
+            },
+            field::ACTIONS,
+        ),
         (o(8, 9, 8, 2), field::SUCCESS),
         (o(8, 9, 8, u32::MAX), field::SUCCESS),
         (o(8, 9, 9, 1), field::TO),

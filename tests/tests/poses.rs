@@ -4,6 +4,7 @@
 //! refused naming what to do; the daemon's `posed-plan` service answers as offline,
 //! refuses in the same words and learns from outcomes.
 
+use inhand_policies::{DEFAULT_PRIOR_WEIGHT, eq_4_19};
 use inhand_tests::harness::{Daemon, inhand};
 use serde_json::Value;
 
@@ -493,4 +494,141 @@ fn an_offline_posed_plan_turns_the_object_with_the_rotations_its_hand_offers() {
         "{actions:?}"
     );
     assert!(actions.iter().all(|a| a.starts_with("rotate-")), "{actions:?}");
+}
+
+#[test]
+fn reported_rotations_teach_the_daemon_survive_a_crash_and_a_restart_and_read_the_same_offline() {
+    let mut daemon = Daemon::start("poses-rotations", "spin", "");
+    let prefix = daemon.prefix.clone();
+    let task = [
+        "plan",
+        "--object",
+        "pen",
+        "--from",
+        "14@along+",
+        "--to",
+        "14@across+",
+    ];
+    let (code, before, err) = json(Some(&prefix), &task);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(
+        before["sequence"],
+        serde_json::json!(["14@along+", "14@across+"]),
+        "{before}"
+    );
+    assert_eq!(before["steps"][0]["actions"], serde_json::json!(["rotate-y"]));
+    let report = |prefix: &str, extra: &[&str]| {
+        let mut args = vec![
+            "report",
+            "--object",
+            "pen",
+            "--from",
+            "14@along+",
+            "--to",
+            "14@across+",
+        ];
+        args.extend_from_slice(extra);
+        json(Some(prefix), &args)
+    };
+    // The JSON echoes the poses; the rotation's named actions are accepted, others
+    // refused by the daemon in the core's words.
+    let (code, echoed, err) = report(&prefix, &["--failure", "--actions", "rotate-y"]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(
+        (echoed["from_pose"].as_str(), echoed["to_pose"].as_str()),
+        (Some("along+"), Some("across+"))
+    );
+    let (code, _, err) = report(&prefix, &["--failure", "--actions", "rotate-x"]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("the hand offers no such action sequence for 14->14"),
+        "{err}"
+    );
+    for _ in 0..5 {
+        let (code, _, err) = report(&prefix, &["--failure"]);
+        assert_eq!(code, 0, "{err}");
+    }
+    // Killed: the log replays the six.
+    daemon.kill9();
+    daemon.restart("spin");
+    // Within one transition the plan is the turn itself: its probability is eq. 4.19
+    // over the turn's prior (simple, 0.8) and the failures counted.
+    let mut direct = task.to_vec();
+    direct.extend_from_slice(&["--horizon", "1"]);
+    let p = |doc: &Value| doc["probability"].as_f64().unwrap();
+    let expected = |failures| eq_4_19(DEFAULT_PRIOR_WEIGHT, 0.8, failures, 0);
+    let (_, replayed, _) = json(Some(&prefix), &direct);
+    assert!((p(&replayed) - expected(6)).abs() < 1e-12, "{replayed}");
+    for _ in 0..6 {
+        let (code, _, err) = report(&prefix, &["--failure"]);
+        assert_eq!(code, 0, "{err}");
+    }
+    let (_, turned, _) = json(Some(&prefix), &direct);
+    assert!((p(&turned) - expected(12)).abs() < 1e-12, "{turned}");
+    let (_, after, _) = json(Some(&prefix), &task);
+    assert!(p(&after) < p(&before), "{before} -> {after}");
+    // Twelve failed quarter turns: the plan no longer tries that turn.
+    let steps = after["steps"].as_array().unwrap();
+    assert!(
+        !steps
+            .iter()
+            .any(|s| s["from"] == "14@along+" && s["to"] == "14@across+"),
+        "{after}"
+    );
+    // A grasp change with poses counts for the grasp transition (pose kept).
+    let (code, changed, err) = json(
+        Some(&prefix),
+        &[
+            "report",
+            "--object",
+            "pen",
+            "--from",
+            "8@along+",
+            "--to",
+            "6",
+            "--success",
+        ],
+    );
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(changed["to_pose"], "along+");
+    let (_, after, _) = json(Some(&prefix), &task);
+    let (_, stats, _) = json(Some(&prefix), &["stats"]);
+    assert_eq!(stats["hot_path_allocations"], 0, "{stats}");
+    // Stopped (a snapshot), restarted: the same plan; and offline from its state.
+    assert!(daemon.terminate().success());
+    daemon.restart("spin");
+    assert_eq!(json(Some(&prefix), &task).1, after);
+    assert!(daemon.terminate().success());
+    let state = daemon.state_dir();
+    let mut offline = vec!["--state-dir", state.to_str().unwrap()];
+    offline.extend_from_slice(&task);
+    assert_eq!(json(None, &offline).1, after);
+}
+
+#[test]
+fn a_rotation_report_is_refused_in_words_before_it_is_sent() {
+    let refused: [(&[&str], &str); 4] = [
+        (
+            &["--from", "14@along+", "--to", "14@along+"],
+            "from and to are both 14@3: a trial changes the grasp or the pose class",
+        ),
+        (
+            &["--from", "14@along+", "--to", "14"],
+            "a rotation names the pose class before and after (GRASP@POSE)",
+        ),
+        (
+            &["--from", "8@along+", "--to", "6@across+"],
+            "changes both the grasp and the pose class",
+        ),
+        (&["--from", "14@sideways", "--to", "14@along+"], "--from 14:"),
+    ];
+    for (ends, words) in refused {
+        let mut args = vec!["report", "--object", "pen"];
+        args.extend_from_slice(ends);
+        args.push("--success");
+        // Offline: refused for what it says before "report needs the daemon".
+        let (code, _, err) = inhand(None, &args, None);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains(words), "{args:?}: {err}");
+    }
 }

@@ -8,11 +8,22 @@ use crate::args::{PlanArgs, PolicyChoice, PosedGrasp, RankArgs};
 use crate::backend::Backend;
 use crate::output::Failure;
 use inhand_policies::{
-    ActionLibrary, ObjectId, PlanRequest, PoseCatalog, PosedPlan, PosedRequest, PosedState, RankRequest,
-    RankedCandidate,
+    ActionLibrary, ObjectId, PlanRequest, PoseCatalog, PoseSet, PosedPlan, PosedRequest, PosedState,
+    RankRequest, RankedCandidate,
 };
 use serde::Serialize;
 use std::fmt;
+
+/// The pose class `g` names (`--flag GRASP@POSE`) among `set`'s, if it names one.
+pub(crate) fn pose_of(set: &PoseSet, g: &PosedGrasp, flag: &str) -> Result<Option<usize>, Failure> {
+    g.pose
+        .as_deref()
+        .map(|name| {
+            set.parse(name)
+                .map_err(|e| Failure::input(format!("--{flag} {}: {e}", g.grasp.get())).about(flag))
+        })
+        .transpose()
+}
 
 /// A posed plan, with the names it was asked in.
 #[derive(Debug, Clone, PartialEq)]
@@ -177,17 +188,8 @@ pub fn run(
     let horizon = args.horizon.map_or(backend.horizon(), usize::from);
     let poses = PoseCatalog::shipped(backend.local().objects());
     let set = poses.of(object).clone();
-    let pose = |g: &PosedGrasp, flag: &str| {
-        g.pose
-            .as_deref()
-            .map(|name| {
-                set.parse(name)
-                    .map_err(|e| Failure::input(format!("--{flag} {}: {e}", g.grasp.get())).about(flag))
-            })
-            .transpose()
-    };
-    let from_pose = pose(from, "from")?;
-    let target = pose(to, "to")?;
+    let from_pose = pose_of(&set, from, "from")?;
+    let target = pose_of(&set, to, "to")?;
     let request = PosedRequest::new(
         PlanRequest {
             object,
