@@ -92,10 +92,12 @@ pub enum Command {
         "inhand --json classify --diameter-mm 66 --length-mm 120"
     ))]
     Classify(ClassifyArgs),
-    /// Key grasps of the object-independent prior: linkability and walk frequency.
+    /// Key grasps of the object-independent prior: linkability and walk frequency;
+    /// with --object, key states (grasp@pose) of that object's augmented model.
     #[command(after_help = examples!(
         "inhand key-grasps",
-        "inhand --offline key-grasps --walk-steps 10000 --seed 3   (the seed's sampled walk)"
+        "inhand --offline key-grasps --walk-steps 10000 --seed 3   (the seed's sampled walk)\n  \
+         inhand --offline key-grasps --object pen   (states of the pen's grasps and poses)"
     ))]
     KeyGrasps(KeyGraspsArgs),
     /// The whole model: grasps, object classes and every transition probability.
@@ -404,6 +406,11 @@ pub struct KeyGraspsArgs {
     /// Random seed of the sampled walk (it starts at grasp 9).
     #[arg(long, default_value_t = 1, requires = "walk_steps")]
     pub seed: u64,
+    /// Rank the states (grasp@pose) of this object class's augmented model, as this
+    /// process has it (the hand's rotations, a --state-dir's counts), instead of the
+    /// grasps of the object-independent prior. Offline only.
+    #[arg(long, value_parser = parse_object)]
+    pub object: Option<ObjectId>,
 }
 
 /// Flags of `inhand experiment self-experience`.

@@ -206,6 +206,36 @@ impl Backend {
         }
     }
 
+    /// The augmented model of `object` as this process has it (offline only: built
+    /// from the local planner, the hand's rotations and a state directory's trials),
+    /// with its pose classes. `what` names the command for the daemon's refusal.
+    pub fn offline_posed(
+        &self,
+        object: inhand_policies::ObjectId,
+        what: &str,
+    ) -> Result<PosedModel, Failure> {
+        let Backend::Offline {
+            planner,
+            hand,
+            learned,
+        } = self
+        else {
+            return Err(Failure::input(format!(
+                "{what} over an object's grasps and poses is computed in this process: add --offline \
+                 (with --state-dir for what a robot learned)"
+            ))
+            .about("object"));
+        };
+        let poses = PoseCatalog::shipped(planner.objects());
+        Ok(offline_posed_model(
+            planner,
+            learned.as_ref(),
+            hand,
+            &poses,
+            object,
+        ))
+    }
+
     /// The k best distinct posed sequences, computed in this process (offline only:
     /// the daemon serves one posed plan a query). The request passed
     /// [`Backend::plan_posed`] first.

@@ -759,3 +759,22 @@ fn a_rotation_the_prior_calls_impossible_is_learned_from_its_successes_and_bad_r
         format!("from and to are both {power}@2: a trial changes the grasp or the pose class")
     );
 }
+
+#[test]
+fn key_states_of_a_one_pose_model_are_the_key_grasps_of_its_grasp_model() {
+    let planner = Planner::shipped();
+    let models = models(&planner);
+    let orange = planner.objects().resolve("orange").unwrap();
+    let model = &models[orange.index()];
+    assert_eq!(model.states(), 33);
+    let grasp = key_grasps(33, planner.model().matrix(orange).unwrap());
+    let posed = key_grasps(model.states(), &model.dense_matrix());
+    assert_eq!(grasp, posed);
+    // With poses, every state is ranked and each figure sums to 100.
+    let pen = &models[planner.objects().resolve("pen").unwrap().index()];
+    let ranked = key_grasps(pen.states(), &pen.dense_matrix());
+    assert_eq!(ranked.len(), 198);
+    let total = |f: fn(&KeyGraspScore) -> f64| ranked.iter().map(f).sum::<f64>();
+    assert!((total(|s| s.linkability) - 100.0).abs() < 1e-9);
+    assert!((total(|s| s.frequency) - 100.0).abs() < 1e-9);
+}

@@ -632,3 +632,48 @@ fn a_rotation_report_is_refused_in_words_before_it_is_sent() {
         assert!(err.contains(words), "{args:?}: {err}");
     }
 }
+
+#[test]
+fn key_states_rank_an_objects_grasps_in_its_poses_offline() {
+    let (code, doc, err) = json(None, &["key-grasps", "--object", "pen"]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(doc["object"], "pen");
+    let ranking = doc["ranking"].as_array().unwrap();
+    assert_eq!(ranking.len(), 33 * 6);
+    let first = &ranking[0];
+    assert_eq!(
+        first["state"].as_str().unwrap(),
+        format!("{}@{}", first["grasp"], first["pose"].as_str().unwrap())
+    );
+    let sum = |key: &str| ranking.iter().map(|e| e[key].as_f64().unwrap()).sum::<f64>();
+    assert!((sum("linkability") - 100.0).abs() < 1e-6 && (sum("frequency") - 100.0).abs() < 1e-6);
+    let scores: Vec<f64> = ranking.iter().map(|e| e["score"].as_f64().unwrap()).collect();
+    assert!(
+        scores.windows(2).all(|w| w[0] >= w[1] - 1e-9),
+        "best first (near ties by state)"
+    );
+    // The sampled walk works over states too; the daemon says to compute it here.
+    let (code, sampled, err) = json(
+        None,
+        &[
+            "key-grasps",
+            "--object",
+            "pen",
+            "--walk-steps",
+            "2000",
+            "--seed",
+            "4",
+        ],
+    );
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        sampled["frequency_method"]
+            .as_str()
+            .unwrap()
+            .contains("2000 steps")
+    );
+    let daemon = Daemon::start("poses-key-states", "spin", "");
+    let (code, _, err) = inhand(Some(&daemon.prefix), &["key-grasps", "--object", "pen"], None);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("add --offline"), "{err}");
+}

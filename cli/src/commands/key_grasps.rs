@@ -15,13 +15,20 @@ proportion to p); on a symmetric prior it equals linkability, so the columns agr
 /// The ranking, best first.
 #[derive(Debug, Clone, PartialEq)]
 pub struct KeyGrasps {
-    ranking: Vec<(GraspId, KeyGraspScore)>,
+    /// Each state's grasp, its pose class name (with `--object`) and figures.
+    ranking: Vec<(GraspId, Option<String>, KeyGraspScore)>,
     frequency_method: String,
+    /// The object class whose augmented model was ranked.
+    object: Option<String>,
 }
 
 #[derive(Serialize)]
 struct Entry<'a> {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    state: Option<String>,
     grasp: GraspId,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pose: Option<&'a str>,
     name: &'a str,
     linkability: f64,
     frequency: f64,
@@ -30,6 +37,8 @@ struct Entry<'a> {
 
 #[derive(Serialize)]
 struct KeyGraspsDocument<'a> {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    object: Option<&'a str>,
     ranking: Vec<Entry<'a>>,
     frequency_method: &'a str,
 }
@@ -41,11 +50,14 @@ fn name(g: GraspId) -> &'static str {
 impl Serialize for KeyGrasps {
     fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
         KeyGraspsDocument {
+            object: self.object.as_deref(),
             ranking: self
                 .ranking
                 .iter()
-                .map(|(g, s)| Entry {
+                .map(|(g, pose, s)| Entry {
+                    state: pose.as_ref().map(|p| format!("{}@{p}", g.get())),
                     grasp: *g,
+                    pose: pose.as_deref(),
                     name: name(*g),
                     linkability: s.linkability,
                     frequency: s.frequency,
@@ -60,18 +72,25 @@ impl Serialize for KeyGrasps {
 
 impl fmt::Display for KeyGrasps {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if let Some(object) = &self.object {
+            writeln!(f, "key states of the {object}'s grasps and poses")?;
+        }
+        let width = if self.object.is_some() { 36 } else { 24 };
         writeln!(
             f,
-            "{:>4}  {:<24} {:>11} {:>9} {:>7}",
+            "{:>4}  {:<width$} {:>11} {:>9} {:>7}",
             "rank", "grasp", "linkability", "frequency", "score"
         )?;
-        for (k, (g, s)) in self.ranking.iter().enumerate() {
+        for (k, (g, pose, s)) in self.ranking.iter().enumerate() {
+            let label = match pose {
+                Some(p) => format!("{:>2} {} @{p}", g, name(*g)),
+                None => format!("{:>2} {}", g, name(*g)),
+            };
             writeln!(
                 f,
-                "{:>4}  {:>2} {:<21} {:>11.2} {:>9.2} {:>7.2}",
+                "{:>4}  {:<width$} {:>11.2} {:>9.2} {:>7.2}",
                 k + 1,
-                g,
-                name(*g),
+                label,
                 s.linkability,
                 s.frequency,
                 s.score
@@ -83,14 +102,39 @@ impl fmt::Display for KeyGrasps {
 
 /// `inhand key-grasps`: on the prior of the backend's model; with `--walk-steps` the
 /// frequency is sampled from a walk of that many steps and the ranking uses it.
+///
+/// With `--object`, the states of that object's augmented model (grasp@pose, as
+/// offline planning has it) take the grasps' place: the same two figures on its
+/// matrix (section 4.3.2's key grasps, each in the pose where it links most).
 pub fn run(backend: &mut Backend, args: &KeyGraspsArgs) -> Result<KeyGrasps, Failure> {
-    let model = backend.model()?;
-    let (n, p) = (model.table.len(), model.prior_matrix());
+    let (n, p, poses, start, object) = match args.object {
+        None => {
+            let model = backend.model()?;
+            let n = model.table.len();
+            let start = GraspId::new(9).map_or(0, GraspId::index).min(n.saturating_sub(1));
+            (n, model.prior_matrix(), None, start, None)
+        }
+        Some(object) => {
+            let model = backend.offline_posed(object, "key-grasps --object")?;
+            let set = model.poses().clone();
+            let start = model.index(inhand_policies::PosedState {
+                grasp: GraspId::new(9).map_err(|e| Failure::other(e.to_string()))?,
+                pose: set.default_pose(),
+            });
+            let names = set.names().to_vec();
+            (
+                model.states(),
+                model.dense_matrix(),
+                Some((model, names)),
+                start,
+                Some(super::slug(object)),
+            )
+        }
+    };
     let mut scores = key_grasps(n, &p);
     let frequency_method = match args.walk_steps {
         None => EXACT_FREQUENCY.to_string(),
         Some(steps) => {
-            let start = GraspId::new(9).map_or(0, GraspId::index).min(n.saturating_sub(1));
             let sampled = inhand_policies::sim::sampled_walk_frequency(n, &p, steps, start, args.seed);
             for s in &mut scores {
                 s.frequency = sampled[s.state];
@@ -105,10 +149,17 @@ pub fn run(backend: &mut Backend, args: &KeyGraspsArgs) -> Result<KeyGrasps, Fai
     };
     let ranking = scores
         .into_iter()
-        .filter_map(|s| Some((GraspId::from_index(s.state)?, s)))
+        .filter_map(|s| match &poses {
+            None => Some((GraspId::from_index(s.state)?, None, s)),
+            Some((model, names)) => {
+                let state = model.state(s.state)?;
+                Some((state.grasp, Some(names.get(state.pose)?.clone()), s))
+            }
+        })
         .collect();
     Ok(KeyGrasps {
         ranking,
         frequency_method,
+        object,
     })
 }
