@@ -236,6 +236,29 @@ impl Backend {
         ))
     }
 
+    /// The demonstrated policy's walk over the object's grasps and poses, in this
+    /// process (offline only; the request passed [`Backend::plan_posed`] first):
+    /// q0 from the augmented model, the grasp demonstrations counted in every pose.
+    pub fn posed_demonstrated(&self, request: &PosedRequest<'_>) -> Result<PosedPlan, Failure> {
+        let object = request.grasps.object;
+        let model = self.offline_posed(object, "--policy demonstrated")?;
+        let planner = self.local();
+        let demonstrations = planner
+            .demonstrations(object)
+            .ok_or_else(|| Failure::refused(inhand_policies::PlanError::Object(object)))?;
+        model
+            .plan_demonstrated(
+                request.start(model.poses().default_pose()),
+                request.grasps.to,
+                request.to_pose,
+                request.horizon_or(planner.horizon()),
+                &request.avoid(),
+                demonstrations,
+                planner.config().policy_prior_weight,
+            )
+            .map_err(Failure::refused)
+    }
+
     /// The k best distinct posed sequences, computed in this process (offline only:
     /// the daemon serves one posed plan a query). The request passed
     /// [`Backend::plan_posed`] first.

@@ -778,3 +778,111 @@ fn key_states_of_a_one_pose_model_are_the_key_grasps_of_its_grasp_model() {
     assert!((total(|s| s.linkability) - 100.0).abs() < 1e-9);
     assert!((total(|s| s.frequency) - 100.0).abs() < 1e-9);
 }
+
+#[test]
+fn the_demonstrated_walk_over_one_pose_class_is_the_grasp_planners_and_with_poses_follows_the_demonstrations()
+{
+    let mut planner = Planner::shipped();
+    let orange = planner.objects().resolve("orange").unwrap();
+    let pen = planner.objects().resolve("pen").unwrap();
+    let g = |id| GraspId::new(id).unwrap();
+    // Demonstrations that leave the model's best way, for both objects.
+    let held = planner.objects().class(orange).unwrap().compatible_grasps();
+    let ball_demo = vec![held[1], held[4], held[2]];
+    for (object, shown) in [(pen, vec![g(8), g(6), g(22), g(5), g(15)]), (orange, ball_demo)] {
+        for _ in 0..6 {
+            planner.demonstrate(object, &shown).unwrap();
+        }
+    }
+    let weight = planner.config().policy_prior_weight;
+    let models = models(&planner);
+    let model = &models[orange.index()];
+    let grasps = planner.objects().class(orange).unwrap().compatible_grasps();
+    let mut compared = 0;
+    for &from in grasps.iter().step_by(2) {
+        for &to in grasps.iter().step_by(3).filter(|&&t| t != from) {
+            let request = PlanRequest::new(orange, from, to);
+            let grasp_walk = planner
+                .plan_demonstrated(&request, &mut planner.scratch())
+                .unwrap();
+            let start = PosedState { grasp: from, pose: 0 };
+            let posed = model
+                .plan_demonstrated(
+                    start,
+                    to,
+                    None,
+                    planner.horizon(),
+                    &Avoid::default(),
+                    planner.demonstrations(orange).unwrap(),
+                    weight,
+                )
+                .unwrap();
+            let posed_grasps: Vec<GraspId> = posed.states.iter().map(|s| s.grasp).collect();
+            assert_eq!(
+                posed_grasps,
+                grasp_walk.grasps().collect::<Vec<_>>(),
+                "{from} -> {to}"
+            );
+            assert!(probability_tie(posed.probability, grasp_walk.probability()));
+            compared += 1;
+        }
+    }
+    assert!(compared > 20, "{compared}");
+
+    // Over the pen's poses: the demonstrated grasps, in the start's pose; avoiding a
+    // state on the way leaves it out, and each step is a transition of the model.
+    let model = &models[pen.index()];
+    let set = model.poses();
+    let start = PosedState {
+        grasp: g(8),
+        pose: set.parse("along+").unwrap(),
+    };
+    let counts = planner.demonstrations(pen).unwrap();
+    let walk = model
+        .plan_demonstrated(start, g(15), None, 9, &Avoid::default(), counts, weight)
+        .unwrap();
+    assert_eq!(
+        walk.states.iter().map(|s| s.grasp).collect::<Vec<_>>(),
+        [g(8), g(6), g(22), g(5), g(15)]
+    );
+    assert!(walk.states.iter().all(|s| s.pose == start.pose));
+    let avoided = [walk.states[2]];
+    let around = model
+        .plan_demonstrated(
+            start,
+            g(15),
+            None,
+            9,
+            &Avoid {
+                states: &avoided,
+                ..Avoid::default()
+            },
+            counts,
+            weight,
+        )
+        .unwrap();
+    assert!(
+        !around.states.is_empty() && !around.states.contains(&avoided[0]),
+        "{:?}",
+        around.states
+    );
+    for w in around.states.windows(2) {
+        assert!(
+            model.probability(model.index(w[0]), model.index(w[1])) > 0.0,
+            "{w:?}"
+        );
+    }
+    // A task in a pose the demonstrations never name: they bring it to grasp 15, the
+    // rotations the rest of the way.
+    let across = set.parse("across-").unwrap();
+    let posed = model
+        .plan_demonstrated(start, g(15), Some(across), 12, &Avoid::default(), counts, weight)
+        .unwrap();
+    assert_eq!(
+        *posed.states.last().unwrap(),
+        PosedState {
+            grasp: g(15),
+            pose: across
+        }
+    );
+}

@@ -677,3 +677,61 @@ fn key_states_rank_an_objects_grasps_in_its_poses_offline() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("add --offline"), "{err}");
 }
+
+#[test]
+fn the_demonstrated_policy_walks_over_poses_offline_from_a_robots_demonstrations() {
+    let mut daemon = Daemon::start("poses-demonstrated", "spin", "");
+    let prefix = daemon.prefix.clone();
+    for _ in 0..6 {
+        let (code, _, err) = inhand(
+            Some(&prefix),
+            &["demonstrate", "--object", "pen", "--sequence", "8,6,22,5,15"],
+            None,
+        );
+        assert_eq!(code, 0, "{err}");
+    }
+    let walk = [
+        "plan",
+        "--object",
+        "pen",
+        "--from",
+        "8@along+",
+        "--to",
+        "15",
+        "--policy",
+        "demonstrated",
+    ];
+    // The daemon answers the model's posed plan only: the walk is computed here.
+    let (code, _, err) = json(Some(&prefix), &walk);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("add --offline"), "{err}");
+    assert!(daemon.terminate().success());
+    let state = daemon.state_dir();
+    let mut offline = vec!["--state-dir", state.to_str().unwrap()];
+    offline.extend_from_slice(&walk);
+    let (code, doc, err) = json(None, &offline);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(doc["policy"], "demonstrated");
+    assert_eq!(
+        doc["sequence"],
+        serde_json::json!(["8@along+", "6@along+", "22@along+", "5@along+", "15@along+"]),
+        "{doc}"
+    );
+    let product: f64 = doc["steps"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["p"].as_f64().unwrap())
+        .product();
+    assert_eq!(product, doc["probability"].as_f64().unwrap());
+    // Without the demonstrations (no state) the walk is the prior's; alternatives are
+    // the model's, not a walk's.
+    let (code, prior, err) = json(None, &walk);
+    assert_eq!(code, 0, "{err}");
+    assert_ne!(prior["sequence"], doc["sequence"]);
+    let mut both = walk.to_vec();
+    both.extend_from_slice(&["--alternatives", "2"]);
+    let (code, _, err) = json(None, &both);
+    assert_eq!(code, 2);
+    assert!(err.contains("the demonstrated policy gives one walk"), "{err}");
+}

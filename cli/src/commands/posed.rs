@@ -36,6 +36,8 @@ pub struct PosedAnswer {
     horizon: usize,
     /// The k best distinct sequences, when asked.
     alternatives: Option<Vec<PosedPlan>>,
+    /// Whose plan it is: the model's best sequence or the demonstrated policy's walk.
+    policy: PolicyChoice,
 }
 
 #[derive(Serialize)]
@@ -102,7 +104,10 @@ impl Serialize for PosedAnswer {
                     .collect()
             }),
             poses: &self.names,
-            policy: "model",
+            policy: match self.policy {
+                PolicyChoice::Model => "model",
+                PolicyChoice::Demonstrated => "demonstrated",
+            },
         }
         .serialize(serializer)
     }
@@ -158,6 +163,12 @@ impl fmt::Display for PosedAnswer {
                 writeln!(f, "  {}. {:.4}  {}", k + 1, p.probability, sequence.join(" -> "))?;
             }
         }
+        if self.policy == PolicyChoice::Demonstrated {
+            writeln!(
+                f,
+                "(the demonstrated policy's walk over grasps and poses; probabilities from the model)"
+            )?;
+        }
         Ok(())
     }
 }
@@ -170,20 +181,25 @@ pub fn run(
     to: &PosedGrasp,
     backend: &mut Backend,
 ) -> Result<PosedAnswer, Failure> {
-    let unsupported = |flag: &str| {
-        Failure::input(format!(
-            "--{flag} with GRASP@POSE: the demonstrated policy over poses is not served yet; plan without --{flag}"
-        ))
-        .about(flag)
-    };
     if args.alternatives.is_some() && !backend.is_offline() {
         return Err(Failure::input(
             "--alternatives with GRASP@POSE is computed in this process (the daemon serves one posed plan a query): add --offline",
         )
         .about("alternatives"));
     }
-    if args.policy == PolicyChoice::Demonstrated {
-        return Err(unsupported("policy"));
+    let demonstrated = args.policy == PolicyChoice::Demonstrated;
+    if demonstrated && args.alternatives.is_some() {
+        return Err(Failure::input(
+            "--alternatives ranks the model's sequences; the demonstrated policy gives one walk (use --policy model)",
+        )
+        .about("alternatives"));
+    }
+    if demonstrated && !backend.is_offline() {
+        return Err(Failure::input(
+            "--policy demonstrated with GRASP@POSE is walked in this process (the daemon's posed-plan service answers \
+             the model's plan): add --offline (with --state-dir for what a robot learned)",
+        )
+        .about("policy"));
     }
     let horizon = args.horizon.map_or(backend.horizon(), usize::from);
     let poses = PoseCatalog::shipped(backend.local().objects());
@@ -202,7 +218,10 @@ pub fn run(
         from_pose,
         target,
     );
-    let (start, plan) = backend.plan_posed(&request)?;
+    let (start, mut plan) = backend.plan_posed(&request)?;
+    if demonstrated {
+        plan = backend.posed_demonstrated(&request)?;
+    }
     let alternatives = match args.alternatives {
         Some(k) => Some(backend.posed_alternatives(&request, usize::from(k))?),
         None => None,
@@ -219,6 +238,7 @@ pub fn run(
         names,
         horizon,
         alternatives,
+        policy: args.policy,
     })
 }
 

@@ -26,6 +26,7 @@
 mod alternatives;
 mod cache;
 mod classes;
+mod demonstrated;
 mod model;
 mod rank;
 mod request;

@@ -250,6 +250,11 @@ impl PosedModel {
         self.succ.probability(from, to)
     }
 
+    /// The states `from` links to (p > 0), ascending.
+    pub(super) fn successors(&self, from: usize) -> impl Iterator<Item = usize> + '_ {
+        self.succ.of_state(from).map(|(j, _)| j)
+    }
+
     /// The action sequence of the transition between two states (empty if none).
     pub fn actions_of(&self, from: usize, to: usize) -> ActionSequence {
         self.succ
@@ -548,11 +553,11 @@ impl PosedModel {
 /// 11 x horizon x states bytes).
 #[derive(Clone, Debug)]
 pub struct PosedTask {
-    table: ValueTable,
-    task: usize,
-    horizon: usize,
+    pub(super) table: ValueTable,
+    pub(super) task: usize,
+    pub(super) horizon: usize,
     /// The goal state "any pose" adds.
-    extra: Option<usize>,
+    pub(super) extra: Option<usize>,
 }
 
 /// A solved task and its model, as the walk reads them.
