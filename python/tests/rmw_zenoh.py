@@ -111,6 +111,7 @@ class GraspSequence(IdlStruct, typename="inhand_msgs/msg/GraspSequence"):
     probability: float64
     step_probabilities: sequence[float64]
     step_actions: sequence[StepActions]
+    poses: sequence[str]
 
 
 @dataclass
@@ -137,6 +138,8 @@ class Outcome(IdlStruct, typename="inhand_msgs/msg/Outcome"):
     end: uint8
     success: bool
     actions: sequence[str]
+    start_pose: str = ""
+    end_pose: str = ""
 
 
 @dataclass

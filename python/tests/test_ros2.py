@@ -188,3 +188,40 @@ def test_an_outcome_published_is_learned_and_announced(ros_bridge):
     stats = subprocess.run([str(binary("inhand")), "--service-prefix", daemon.prefix, "--json", "stats"],
                            capture_output=True, text=True, check=True)
     assert json.loads(stats.stdout)["events_folded"] >= 1
+
+
+def test_grasp_at_pose_plans_over_poses_and_a_rotation_outcome_is_learned(ros_bridge):
+    daemon, session, types, _ = ros_bridge
+    plan_type = "inhand_msgs/srv/PlanGraspSequence"
+    got = call(session, "plan_grasp_sequence", plan_type, types, plan_request("pen", "14@along+", "15@across-"),
+               PlanResponse)
+    expected = offline("plan", "--object", "pen", "--from", "14@along+", "--to", "15@across-")
+    assert got.error == "", got.error
+    sequence = got.sequences[0]
+    assert [f"{g}@{p}" for g, p in zip(sequence.grasps, sequence.poses)] == expected["sequence"]
+    assert sequence.probability == expected["probability"]
+    assert [list(s.actions) for s in sequence.step_actions] == [s["actions"] for s in expected["steps"]]
+    # A plan over grasps alone carries no poses; a pose the object does not have, and
+    # what is computed offline only, are refused in words.
+    got = call(session, "plan_grasp_sequence", plan_type, types, plan_request("pen", "8", "15"), PlanResponse)
+    assert list(got.sequences[0].poses) == []
+    got = call(session, "plan_grasp_sequence", plan_type, types, plan_request("pen", "8@sideways", "15"), PlanResponse)
+    assert got.sequences == [] and got.error.startswith("start '8@sideways': "), got.error
+    got = call(session, "plan_grasp_sequence", plan_type, types,
+               plan_request("pen", "8@along+", "15", alternatives=2), PlanResponse)
+    assert "computed offline" in got.error
+
+    # Failed quarter turns, published as outcomes with poses: the one-transition plan
+    # of that turn loses probability (eq. 4.19).
+    turn = plan_request("pen", "14@along+", "14@across+", horizon=1)
+    before = call(session, "plan_grasp_sequence", plan_type, types, turn, PlanResponse).sequences[0].probability
+    publisher = session.declare_publisher(key(0, "/inhand/outcomes", "inhand_msgs/msg/Outcome", types))
+    gid = os.urandom(16)
+    deadline = time.monotonic() + 30
+    after, n = before, 0
+    while after >= before and time.monotonic() < deadline:
+        n += 1
+        publisher.put(Outcome("pen", 14, 14, False, [], "along+", "across+").serialize(), attachment=attachment(n, gid))
+        time.sleep(0.05)
+        after = call(session, "plan_grasp_sequence", plan_type, types, turn, PlanResponse, seq=n + 1).sequences[0].probability
+    assert before == 0.8 and after < before, (before, after)

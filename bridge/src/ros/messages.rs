@@ -17,6 +17,7 @@ pub struct GraspSequence {
     pub probability: f64,
     pub step_probabilities: Vec<f64>,
     pub step_actions: Vec<StepActions>,
+    pub poses: Vec<String>,
 }
 
 /// `inhand_msgs/msg/GraspCandidate`.
@@ -46,6 +47,8 @@ pub struct Outcome {
     pub end: u8,
     pub success: bool,
     pub actions: Vec<String>,
+    pub start_pose: String,
+    pub end_pose: String,
 }
 
 /// `inhand_msgs/msg/ModelUpdate`.

@@ -20,9 +20,10 @@ use super::messages::{self as m, decode, encode};
 use super::types::{catalog, dds_name, type_hash};
 use crate::daemon::DaemonLink;
 use inhand_client::prelude::{
-    ActionLibrary, CallError, Candidate, Client, GraspId, MergeMethod, ObjectId, Outcome, Plan, PlanRequest,
-    RankRequest,
+    ActionLibrary, ActionSequence, CallError, Candidate, Client, GraspId, MergeMethod, ObjectId, Outcome,
+    Plan, PlanRequest, PosedRequest, RankRequest,
 };
+use inhand_policies::{ObjectCatalog, PoseCatalog, Taxonomy};
 use std::time::{Duration, SystemTime};
 use zenoh::Session;
 
@@ -355,26 +356,85 @@ fn grasp_id(value: u8, what: &str, index: usize) -> Result<GraspId, String> {
     GraspId::new(value).map_err(|e| format!("{what} {}: {e}", index + 1))
 }
 
-fn sequence(p: &Plan) -> m::GraspSequence {
+fn step_actions(steps: &[ActionSequence]) -> Vec<m::StepActions> {
     let library = ActionLibrary::shipped();
+    steps
+        .iter()
+        .map(|s| m::StepActions {
+            actions: library.names(s).collect(),
+        })
+        .collect()
+}
+
+fn sequence(p: &Plan) -> m::GraspSequence {
     m::GraspSequence {
         grasps: p.grasps().map(|g| g.get()).collect(),
         probability: p.probability(),
         step_probabilities: p.step_probabilities().to_vec(),
-        step_actions: p
-            .step_actions()
-            .iter()
-            .map(|s| m::StepActions {
-                actions: library.names(s).collect(),
-            })
-            .collect(),
+        step_actions: step_actions(p.step_actions()),
+        poses: Vec::new(),
     }
+}
+
+/// The shipped pose classes (what `GRASP@POSE` names), checked against the daemon's
+/// count for the object when it answers.
+fn pose_classes() -> &'static PoseCatalog {
+    static POSES: std::sync::OnceLock<PoseCatalog> = std::sync::OnceLock::new();
+    POSES.get_or_init(|| PoseCatalog::shipped(&ObjectCatalog::shipped(&Taxonomy::shipped())))
+}
+
+/// A grasp and the pose class after its `@`, if any: `"8@along+"`.
+fn posed_grasp(
+    c: &mut Client,
+    text: &str,
+    object: ObjectId,
+    what: &str,
+) -> Result<(GraspId, Option<usize>), String> {
+    match text.split_once('@') {
+        None => Ok((c.grasp(text).map_err(self::text)?, None)),
+        Some((grasp, pose)) => {
+            let grasp = c.grasp(grasp.trim()).map_err(self::text)?;
+            let pose = pose_classes()
+                .of(object)
+                .parse(pose.trim())
+                .map_err(|e| format!("{what} '{text}': {e}"))?;
+            Ok((grasp, Some(pose)))
+        }
+    }
+}
+
+/// A plan over grasps and poses: the daemon's `posed-plan`, pose classes by name.
+fn posed(c: &mut Client, request: &PosedRequest<'_>) -> Result<m::PlanGraspSequenceResponse, String> {
+    let answer = c.plan_posed(request).map_err(text)?;
+    let route = answer.value;
+    let names = pose_classes().of(request.grasps.object).names();
+    if route.pose_classes() != names.len() {
+        return Err(format!(
+            "the daemon serves {} pose classes for this object, the bridge knows {} (policies/data/poses.toml): \
+             the daemon has a poses_file of its own",
+            route.pose_classes(),
+            names.len()
+        ));
+    }
+    let states: Vec<_> = route.states().collect();
+    let sequence = m::GraspSequence {
+        grasps: states.iter().map(|s| s.grasp.get()).collect(),
+        probability: route.probability(),
+        step_probabilities: route.step_probabilities().to_vec(),
+        step_actions: step_actions(route.step_actions()),
+        poses: states.iter().map(|s| names[s.pose].clone()).collect(),
+    };
+    Ok(m::PlanGraspSequenceResponse {
+        sequences: vec![sequence],
+        generation: answer.generation,
+        error: String::new(),
+    })
 }
 
 fn plan(c: &mut Client, r: m::PlanGraspSequenceRequest) -> Result<m::PlanGraspSequenceResponse, String> {
     let object = object(c, &r.object, r.diameter_mm, r.length_mm)?;
-    let from = c.grasp(&r.start).map_err(text)?;
-    let to = c.grasp(&r.task).map_err(text)?;
+    let (from, from_pose) = posed_grasp(c, &r.start, object, "start")?;
+    let (to, to_pose) = posed_grasp(c, &r.task, object, "task")?;
     if r.exclude_from.len() != r.exclude_to.len() {
         return Err(format!(
             "exclude_from has {} entries and exclude_to {}: give both ends of every excluded transition",
@@ -406,6 +466,22 @@ fn plan(c: &mut Client, r: m::PlanGraspSequenceRequest) -> Result<m::PlanGraspSe
         horizon: (r.horizon > 0).then_some(usize::from(r.horizon)),
         ..PlanRequest::new(object, from, to)
     };
+    if from_pose.is_some() || to_pose.is_some() {
+        return match (r.policy.as_str(), r.alternatives) {
+            ("" | "model", 0) => posed(c, &PosedRequest::new(request, from_pose, to_pose)),
+            ("" | "model", _) => Err(
+                "alternatives over grasps and poses are computed offline (inhand --offline plan ... --alternatives K): \
+                 ask for one sequence (alternatives 0)"
+                    .into(),
+            ),
+            ("demonstrated", _) => Err(
+                "the demonstrated policy over grasps and poses is walked offline (inhand --offline plan ... --policy \
+                 demonstrated): ask with policy \"model\""
+                    .into(),
+            ),
+            (other, _) => Err(format!("policy '{other}' is not model or demonstrated")),
+        };
+    }
     let (sequences, generation) = match (r.policy.as_str(), r.alternatives) {
         ("" | "model", 0) => {
             let a = c.plan(&request).map_err(text)?;
@@ -519,15 +595,39 @@ fn report(c: &mut Client, o: &m::Outcome) -> Result<u64, String> {
         to: grasp_id(o.end, "end grasp", 0)?,
         success: o.success,
     };
-    if o.actions.is_empty() {
-        return c.report(outcome).map(|a| a.generation).map_err(text);
+    let actions = if o.actions.is_empty() {
+        None
+    } else {
+        let parsed = ActionLibrary::shipped()
+            .parse_sequence(&o.actions.join(","))
+            .map_err(|e| format!("actions: {e}"))?;
+        Some(parsed)
+    };
+    let set = pose_classes().of(object);
+    let pose = |name: &str, what: &str| -> Result<Option<usize>, String> {
+        (!name.is_empty())
+            .then(|| set.parse(name).map_err(|e| format!("{what} '{name}': {e}")))
+            .transpose()
+    };
+    let poses = match (pose(&o.start_pose, "start_pose")?, pose(&o.end_pose, "end_pose")?) {
+        (None, None) => None,
+        (Some(a), Some(b)) => Some((a, b)),
+        // A grasp change keeps its pose class.
+        (Some(a), None) | (None, Some(a)) if o.start != o.end => Some((a, a)),
+        _ => {
+            return Err(format!(
+                "start and end are both grasp {}: a rotation names start_pose and end_pose",
+                o.start
+            ));
+        }
+    };
+    match (poses, actions) {
+        (Some((a, b)), actions) => c.report_posed(outcome, a, b, actions),
+        (None, None) => c.report(outcome),
+        (None, Some(actions)) => c.report_actions(outcome, actions),
     }
-    let actions = ActionLibrary::shipped()
-        .parse_sequence(&o.actions.join(","))
-        .map_err(|e| format!("actions: {e}"))?;
-    c.report_actions(outcome, actions)
-        .map(|a| a.generation)
-        .map_err(text)
+    .map(|a| a.generation)
+    .map_err(text)
 }
 
 #[cfg(test)]
