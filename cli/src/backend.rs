@@ -558,11 +558,14 @@ fn load_state(dir: &Path, planner: &mut Planner) -> Result<Learned, Failure> {
     planner
         .add_demonstrated(&ledger.demonstrations.demonstrated())
         .map_err(|(i, e)| at(&format!("demonstration entry {i}: {e}")))?;
+    let all_rotations = ledger.rotations();
     Ok(Learned {
         origin,
         last_sequence: ledger.last_seq,
         own: std::sync::Arc::unwrap_or_clone(ledger.own),
+        all_rotations,
         rotations: ledger.own_rotations,
+        sequences: ledger.own_sequences,
     })
 }
 
@@ -577,7 +580,7 @@ fn offline_posed_model(
 ) -> PosedModel {
     let mut model = PosedModel::build(planner, object, poses.of(object), hand);
     if let Some(learned) = learned {
-        for (o, rotation, tally) in learned.rotations.resolve(poses).0 {
+        for (o, rotation, tally) in learned.all_rotations.resolve(poses).0 {
             if o == object {
                 // Checked when logged, against these pose classes.
                 let _ = model.add_rotation_trials(rotation, tally.attempts, tally.successes);

@@ -46,8 +46,12 @@ pub struct Learned {
     pub last_sequence: u64,
     /// Its own trial counts.
     pub own: Counts,
-    /// Its rotation trials (pose classes by name).
+    /// Its own rotation trials (pose classes by name): what an export carries.
     pub rotations: inhand_state::RotationCounts,
+    /// Its own and imported rotation trials: what its posed models hold.
+    pub all_rotations: inhand_state::RotationCounts,
+    /// Its trials of action sequences other than a transition's first candidate.
+    pub sequences: inhand_state::SequenceCounts,
 }
 
 impl ModelView {
@@ -87,8 +91,10 @@ impl ModelView {
                 origin: Origin(m.source.origin),
                 last_sequence: m.source.last_sequence,
                 own: counts_of(size, &m.own_attempts, &m.own_successes),
-                // The model endpoint carries grasp transitions only.
+                // The model endpoint carries transition totals only.
                 rotations: Default::default(),
+                all_rotations: Default::default(),
+                sequences: Default::default(),
             }),
         }
     }
@@ -222,6 +228,32 @@ pub fn document(taxonomy: &Taxonomy, objects: &ObjectCatalog, model: &ModelView)
         // Class order, as the classes are listed.
         observed.sort_by_cached_key(|class, _| objects.classes().iter().position(|c| &c.slug == class));
     }
+    let (mut sequences, mut rotations) = (IndexMap::new(), IndexMap::new());
+    if let Some(learned) = &model.learned {
+        let library = inhand_policies::ActionLibrary::shipped();
+        for (t, actions, tally) in learned.sequences.iter() {
+            let entries: &mut Vec<inhand_state::ObservedSequenceEntry> =
+                sequences.entry(slug(t.object)).or_default();
+            entries.push(inhand_state::ObservedSequenceEntry {
+                from: u64::from(t.from.get()),
+                to: u64::from(t.to.get()),
+                actions: library.names(&actions).collect(),
+                attempts: tally.attempts,
+                successes: tally.successes,
+            });
+        }
+        for (r, tally) in learned.rotations.iter() {
+            let entries: &mut Vec<inhand_state::ObservedRotationEntry> =
+                rotations.entry(slug(r.object)).or_default();
+            entries.push(inhand_state::ObservedRotationEntry {
+                grasp: u64::from(r.grasp.get()),
+                from: r.from.clone(),
+                to: r.to.clone(),
+                attempts: tally.attempts,
+                successes: tally.successes,
+            });
+        }
+    }
     let mut demonstrations: IndexMap<String, Vec<ChoiceEntry>> = IndexMap::new();
     for (class, counts) in objects.classes().iter().zip(&model.demonstrations) {
         let entries: Vec<ChoiceEntry> = counts
@@ -276,5 +308,7 @@ pub fn document(taxonomy: &Taxonomy, objects: &ObjectCatalog, model: &ModelView)
         observed,
         demonstrations,
         policy_prior_weight: model.policy_prior_weight,
+        sequences,
+        rotations,
     }
 }

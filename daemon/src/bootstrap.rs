@@ -86,7 +86,7 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
     let catalog_size = planner.catalog_size();
     let poses = crate::generation::pose_catalog(&planner, config.poses_file.as_deref())?;
     let mut posed = inhand_policies::PosedModels::build(&planner, poses, hand);
-    crate::generation::restore_rotations(&mut posed, &ledger);
+    crate::generation::restore_rotations(&mut posed, &ledger.rotations());
     tracing::debug!(
         bytes = posed.heap_bytes(),
         largest = posed.max_states(),
@@ -391,21 +391,29 @@ fn import(
             Ok(0)
         }
         ImportPlan::Apply(record) => {
+            let inhand_state::Record::Import { counts, detail, .. } = &record else {
+                return Ok(0);
+            };
+            // Checked on a copy before it is logged: a logged import every restart
+            // replays must fold (its sequences are ones this hand offers).
+            let split = inhand_state::split_by_sequence(counts, &detail.sequences);
+            let mut trial = planner.clone();
+            trial
+                .add_observed_sequences(&split)
+                .map_err(|(i, e)| refuse(format!("entry {i}: {e}")))?;
             log.append(std::slice::from_ref(&record))?;
             ledger.apply(&record);
-            if let inhand_state::Record::Import { counts, .. } = &record {
-                planner
-                    .add_observed(&counts.observed())
-                    .map_err(|(i, e)| refuse(format!("entry {i}: {e}")))?;
-                tracing::info!(
-                    file = %path.display(),
-                    origin = %export.origin,
-                    first = export.first,
-                    last = export.last,
-                    transitions = counts.len(),
-                    "imported learned counts"
-                );
-            }
+            *planner = trial;
+            tracing::info!(
+                file = %path.display(),
+                origin = %export.origin,
+                first = export.first,
+                last = export.last,
+                transitions = counts.len(),
+                sequences = detail.sequences.iter().count(),
+                rotations = detail.rotations.len(),
+                "imported learned counts"
+            );
             Ok(1)
         }
     }

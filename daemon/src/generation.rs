@@ -110,11 +110,12 @@ pub fn pose_catalog(
     PoseCatalog::parse(&text, planner.objects()).map_err(failed)
 }
 
-/// Adds the rotation trials `ledger` holds to `posed` (at start, after the log's
-/// replay). A trial whose pose classes the current poses file does not name was
-/// counted under another one: it is set aside, and said, not moved to another pose.
-pub fn restore_rotations(posed: &mut PosedModels, ledger: &Ledger) {
-    let (known, unknown) = ledger.own_rotations.resolve(posed.poses());
+/// Adds rotation trials (a ledger's own and imported, [`Ledger::rotations`]) to
+/// `posed` (at start, after the log's replay). A trial whose pose classes the current
+/// poses file does not name was counted under another one: it is set aside, and said,
+/// not moved to another pose.
+pub fn restore_rotations(posed: &mut PosedModels, rotations: &inhand_state::RotationCounts) {
+    let (known, unknown) = rotations.resolve(posed.poses());
     for (object, rotation, tally) in known {
         if let Err(error) = posed.add_rotation_trials(object, rotation, tally.attempts, tally.successes) {
             tracing::warn!(%error, object = object.0, "set aside logged rotation trials this model refuses");

@@ -168,6 +168,8 @@ impl ImportService {
                     first: decoded.first,
                     last: decoded.last,
                     counts,
+                    // The wire carries transition totals only.
+                    detail: Default::default(),
                 };
                 let job = ImportJob {
                     export,

@@ -368,6 +368,11 @@ impl SequenceCounts {
         e.successes = e.successes.saturating_add(tally.successes);
     }
 
+    /// The tally of one sequence of a transition (zero if never tried).
+    pub fn get(&self, transition: Transition, actions: ActionSequence) -> Tally {
+        self.0.get(&(transition, actions)).copied().unwrap_or_default()
+    }
+
     /// Every sequence tried, in order.
     pub fn iter(&self) -> impl Iterator<Item = (Transition, ActionSequence, Tally)> + '_ {
         self.0.iter().map(|(&(t, s), &c)| (t, s, c))

@@ -27,6 +27,35 @@ impl std::str::FromStr for Origin {
     }
 }
 
+/// What an import carries besides the transitions' totals: the trials of action
+/// sequences other than a transition's first candidate (part of the totals) and of
+/// rotations. Empty when the exporter sent totals only (the runtime import service,
+/// a fleet bridge, an export of a daemon's model endpoint).
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct ImportDetail {
+    /// Per (transition, action sequence), of the transitions' counts.
+    pub sequences: SequenceCounts,
+    /// Per rotation, pose classes by name.
+    pub rotations: RotationCounts,
+}
+
+impl ImportDetail {
+    /// True when it carries nothing.
+    pub fn is_empty(&self) -> bool {
+        self.sequences.is_empty() && self.rotations.is_empty()
+    }
+
+    /// Adds every count of `other`.
+    pub fn add_all(&mut self, other: &ImportDetail) {
+        for (t, actions, tally) in other.sequences.iter() {
+            self.sequences.add(t, actions, tally);
+        }
+        for (r, tally) in other.rotations.iter() {
+            self.rotations.add(r.clone(), tally);
+        }
+    }
+}
+
 /// What another robot's imports added.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct Imported {
@@ -34,6 +63,8 @@ pub struct Imported {
     pub last: u64,
     /// The counts imported from it, in total.
     pub counts: Counts,
+    /// Its per-sequence and rotation counts imported, in total.
+    pub detail: ImportDetail,
 }
 
 /// Everything learned, as counts.
@@ -70,29 +101,26 @@ impl Ledger {
     /// sequences other than the first candidate, by their actions, then the rest of
     /// its counts (`None`: the first candidate).
     pub fn observed_by_sequence(&self) -> Vec<(Observed, Option<ActionSequence>)> {
-        let mut rest = (*self.own).clone();
+        let mut totals = (*self.own).clone();
+        let mut sequences = self.own_sequences.clone();
         for imported in self.imports.values() {
-            rest.add_all(&imported.counts);
-        }
-        let mut out = Vec::new();
-        let mut taken: BTreeMap<Transition, Tally> = BTreeMap::new();
-        for (t, actions, tally) in self.own_sequences.iter() {
-            let e = taken.entry(t).or_default();
-            e.attempts += tally.attempts;
-            e.successes += tally.successes;
-            out.push((observed(t, tally), Some(actions)));
-        }
-        for (t, total) in rest.iter() {
-            let other = taken.get(&t).copied().unwrap_or_default();
-            let first = Tally {
-                attempts: total.attempts.saturating_sub(other.attempts),
-                successes: total.successes.saturating_sub(other.successes),
-            };
-            if first.attempts > 0 || other.attempts == 0 {
-                out.push((observed(t, first), None));
+            totals.add_all(&imported.counts);
+            for (t, actions, tally) in imported.detail.sequences.iter() {
+                sequences.add(t, actions, tally);
             }
         }
-        out
+        split_by_sequence(&totals, &sequences)
+    }
+
+    /// Every rotation trial the model holds: own plus imported.
+    pub fn rotations(&self) -> RotationCounts {
+        let mut all = self.own_rotations.clone();
+        for imported in self.imports.values() {
+            for (r, tally) in imported.detail.rotations.iter() {
+                all.add(r.clone(), tally);
+            }
+        }
+        all
     }
 
     /// Applies one record (in sequence order).
@@ -113,17 +141,51 @@ impl Ledger {
                 rotation, success, ..
             } => self.own_rotations.add(rotation.clone(), Tally::of(*success)),
             Record::Import {
-                origin, last, counts, ..
+                origin,
+                last,
+                counts,
+                detail,
+                ..
             } => {
                 let imported = self.imports.entry(*origin).or_default();
                 imported.last = imported.last.max(*last);
                 imported.counts.add_all(counts);
+                imported.detail.add_all(detail);
             }
             Record::Demonstration { demonstration, .. } => {
                 self.demonstrations.add_demonstration(demonstration)
             }
         }
     }
+}
+
+/// Transition totals split by action sequence, for a planner to add with
+/// [`inhand_policies::Planner::add_observed_sequences`]: each transition's counts of
+/// sequences other than the first candidate, by their actions, then the rest of its
+/// counts (`None`: the first candidate).
+pub fn split_by_sequence(
+    totals: &Counts,
+    sequences: &SequenceCounts,
+) -> Vec<(Observed, Option<ActionSequence>)> {
+    let mut out = Vec::new();
+    let mut taken: BTreeMap<Transition, Tally> = BTreeMap::new();
+    for (t, actions, tally) in sequences.iter() {
+        let e = taken.entry(t).or_default();
+        e.attempts += tally.attempts;
+        e.successes += tally.successes;
+        out.push((observed(t, tally), Some(actions)));
+    }
+    for (t, total) in totals.iter() {
+        let other = taken.get(&t).copied().unwrap_or_default();
+        let first = Tally {
+            attempts: total.attempts.saturating_sub(other.attempts),
+            successes: total.successes.saturating_sub(other.successes),
+        };
+        if first.attempts > 0 || other.attempts == 0 {
+            out.push((observed(t, first), None));
+        }
+    }
+    out
 }
 
 fn observed(t: Transition, tally: Tally) -> Observed {

@@ -68,6 +68,7 @@ pub(crate) fn record_body(seq: u64, kind: u16, body: &[u8]) -> Result<Record, &'
             first: r.u64()?,
             last: r.u64()?,
             counts: counts(&mut r)?,
+            detail: Default::default(),
         },
         KIND_DEMONSTRATION => {
             let [object, len] = r.bytes::<2>()?;
@@ -130,6 +131,7 @@ pub(crate) fn snapshot_body(version: u32, body: &[u8]) -> Result<Snapshot, &'sta
             Imported {
                 last,
                 counts: counts(&mut r)?,
+                detail: Default::default(),
             },
         );
     }

@@ -45,11 +45,11 @@ mod snapshot;
 
 pub use counts::{Choice, Choices, Counts, SequenceCounts, Tally, Transition};
 pub use dir::{StateDir, StoreError};
-pub use ledger::{Imported, Ledger, Origin};
+pub use ledger::{ImportDetail, Imported, Ledger, Origin, split_by_sequence};
 pub use log::{Durability, LogWriter, Written};
 pub use portable::{
     ChoiceEntry, Export, GraspName, ImportError, ImportPlan, ModelDocument, ObjectName, ObservedEntry,
-    SequenceRange, plan_import,
+    ObservedRotationEntry, ObservedSequenceEntry, SequenceRange, plan_import,
 };
 pub use record::{RECORD_FORMAT, Record};
 pub use recovery::{RecoverMode, Recovery, recover};

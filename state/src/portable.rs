@@ -3,8 +3,9 @@
 //! import takes from it ([`Export`]), and what importing adds ([`plan_import`]).
 
 use crate::counts::{Counts, Tally, Transition};
-use crate::ledger::{Ledger, Origin};
+use crate::ledger::{ImportDetail, Ledger, Origin};
 use crate::record::Record;
+use crate::rotations::NamedRotation;
 use indexmap::IndexMap;
 use inhand_policies::{GraspId, ObjectCatalog, ObjectId, Taxonomy};
 use serde::{Deserialize, Serialize};
@@ -44,6 +45,45 @@ pub struct ModelDocument {
     /// hand profiles, which were all the Shadow hand's.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub hand: Option<String>,
+    /// Per class slug, this robot's own trials of action sequences other than a
+    /// transition's first candidate (part of `observed`'s counts), by action names.
+    /// Absent from exports that carry totals only (a daemon's model endpoint).
+    #[serde(default, skip_serializing_if = "IndexMap::is_empty")]
+    pub sequences: IndexMap<String, Vec<ObservedSequenceEntry>>,
+    /// Per class slug, this robot's own rotation trials (grasp kept, pose class
+    /// changed), pose classes by name.
+    #[serde(default, skip_serializing_if = "IndexMap::is_empty")]
+    pub rotations: IndexMap<String, Vec<ObservedRotationEntry>>,
+}
+
+/// Trials of one action sequence of a transition, in the document.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ObservedSequenceEntry {
+    /// Grasp id before.
+    pub from: u64,
+    /// Grasp id aimed at.
+    pub to: u64,
+    /// The actions, by name (`policies/data/actions.toml`).
+    pub actions: Vec<String>,
+    /// Attempts.
+    pub attempts: u64,
+    /// Successes.
+    pub successes: u64,
+}
+
+/// Trials of one rotation, in the document.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ObservedRotationEntry {
+    /// The grasp held.
+    pub grasp: u64,
+    /// The pose class before, by name.
+    pub from: String,
+    /// The pose class after.
+    pub to: String,
+    /// Attempts.
+    pub attempts: u64,
+    /// Successes.
+    pub successes: u64,
 }
 
 /// A grasp of the document.
@@ -179,6 +219,41 @@ pub enum ImportError {
         /// Successes.
         successes: u64,
     },
+    /// Sequence counts that cannot be: a grasp outside the taxonomy, a stay, actions
+    /// outside the library, more successes than attempts, or more trials than the
+    /// transition's total.
+    #[error("sequences.{class}: entry from {from} to {to} ({actions}): {reason}")]
+    SequenceEntry {
+        /// The class slug.
+        class: String,
+        /// Grasp id before.
+        from: u64,
+        /// Grasp id aimed at.
+        to: u64,
+        /// The actions as written.
+        actions: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// Rotation counts that cannot be: a grasp outside the taxonomy, a pose class name
+    /// empty or the same twice, more successes than attempts.
+    #[error(
+        "rotations.{class}: entry out of range: grasp {grasp} from '{from}' to '{to}', {successes} of {attempts}"
+    )]
+    RotationEntry {
+        /// The class slug.
+        class: String,
+        /// The grasp id.
+        grasp: u64,
+        /// Pose class before.
+        from: String,
+        /// Pose class after.
+        to: String,
+        /// Attempts.
+        attempts: u64,
+        /// Successes.
+        successes: u64,
+    },
     /// A robot's own export.
     #[error("this export was made by this robot itself")]
     Own,
@@ -225,6 +300,9 @@ pub struct Export {
     pub last: u64,
     /// Its own counts up to `last`.
     pub counts: Counts,
+    /// Its own per-sequence and rotation counts up to `last`, cumulative like
+    /// `counts` (empty when the export carries totals only).
+    pub detail: ImportDetail,
 }
 
 impl ModelDocument {
@@ -318,12 +396,116 @@ impl ModelDocument {
                 );
             }
         }
+        let detail = self.detail(taxonomy, objects, &counts)?;
         Ok(Export {
             origin,
             first,
             last,
             counts,
+            detail,
         })
+    }
+
+    /// The sequence and rotation counts, checked (the catalog was checked before).
+    fn detail(
+        &self,
+        taxonomy: &Taxonomy,
+        objects: &ObjectCatalog,
+        counts: &Counts,
+    ) -> Result<ImportDetail, ImportError> {
+        let classes = objects.classes();
+        let class_of = |slug: &String| {
+            classes
+                .iter()
+                .position(|c| &c.slug == slug)
+                .map(|i| ObjectId(i as u8))
+                .ok_or_else(|| ImportError::UnknownClass(slug.clone()))
+        };
+        let grasp = |id: u64| {
+            u8::try_from(id)
+                .ok()
+                .and_then(|id| GraspId::new(id).ok())
+                .filter(|&g| taxonomy.grasp(g).is_some())
+        };
+        let mut detail = ImportDetail::default();
+        let library = inhand_policies::ActionLibrary::shipped();
+        for (slug, entries) in &self.sequences {
+            let object = class_of(slug)?;
+            for e in entries {
+                let bad = |reason: String| ImportError::SequenceEntry {
+                    class: slug.clone(),
+                    from: e.from,
+                    to: e.to,
+                    actions: e.actions.join(","),
+                    reason,
+                };
+                let (Some(from), Some(to)) = (grasp(e.from), grasp(e.to)) else {
+                    return Err(bad("a grasp outside the taxonomy".into()));
+                };
+                if from == to {
+                    return Err(bad("a stay is not a transition".into()));
+                }
+                let actions = library.parse_sequence(&e.actions.join(",")).map_err(bad)?;
+                if actions.is_empty() {
+                    return Err(bad("no actions".into()));
+                }
+                if e.successes > e.attempts {
+                    return Err(bad(format!(
+                        "{} successes of {} attempts",
+                        e.successes, e.attempts
+                    )));
+                }
+                let t = Transition { object, from, to };
+                let tally = Tally {
+                    attempts: e.attempts,
+                    successes: e.successes,
+                };
+                detail.sequences.add(t, actions, tally);
+                let counted: u64 = detail
+                    .sequences
+                    .iter()
+                    .filter(|(u, _, _)| *u == t)
+                    .map(|(_, _, c)| c.attempts)
+                    .sum();
+                if counted > counts.get(t).attempts {
+                    return Err(bad(format!(
+                        "{counted} trials of other sequences, more than the transition's {} in \"observed\"",
+                        counts.get(t).attempts
+                    )));
+                }
+            }
+        }
+        for (slug, entries) in &self.rotations {
+            let object = class_of(slug)?;
+            for e in entries {
+                let named = grasp(e.grasp).map(|grasp| NamedRotation {
+                    object,
+                    grasp,
+                    from: e.from.clone(),
+                    to: e.to.clone(),
+                });
+                match named {
+                    Some(r) if r.is_valid() && e.successes <= e.attempts => detail.rotations.add(
+                        r,
+                        Tally {
+                            attempts: e.attempts,
+                            successes: e.successes,
+                        },
+                    ),
+                    _ => {
+                        return Err(ImportError::RotationEntry {
+                            class: slug.clone(),
+                            grasp: e.grasp,
+                            from: e.from.clone(),
+                            to: e.to.clone(),
+                            attempts: e.attempts,
+                            successes: e.successes,
+                        });
+                    }
+                }
+            }
+        }
+        Ok(detail)
     }
 }
 
@@ -389,7 +571,30 @@ pub fn plan_import(ledger: &Ledger, own_origin: Origin, export: &Export) -> Resu
             to: t.to,
         });
     }
-    if delta.is_empty() {
+    // The detail grows as the totals do, but an export may not carry it (the runtime
+    // import, a daemon's model endpoint): what it carries beyond what was imported is
+    // added, and what it lacks is not taken as fewer.
+    let mut detail = ImportDetail::default();
+    let was = before.map(|b| &b.detail);
+    let grown = |now: Tally, was: Tally| Tally {
+        attempts: now.attempts.saturating_sub(was.attempts),
+        successes: now.successes.saturating_sub(was.successes),
+    };
+    for (t, actions, now) in export.detail.sequences.iter() {
+        let before = was.map(|w| w.sequences.get(t, actions)).unwrap_or_default();
+        let added = grown(now, before);
+        if added.attempts > 0 {
+            detail.sequences.add(t, actions, added);
+        }
+    }
+    for (r, now) in export.detail.rotations.iter() {
+        let before = was.map(|w| w.rotations.get(r)).unwrap_or_default();
+        let added = grown(now, before);
+        if added.attempts > 0 {
+            detail.rotations.add(r.clone(), added);
+        }
+    }
+    if delta.is_empty() && detail.is_empty() {
         return Ok(ImportPlan::NothingNew {
             last: before.map_or(0, |b| b.last),
         });
@@ -400,5 +605,6 @@ pub fn plan_import(ledger: &Ledger, own_origin: Origin, export: &Export) -> Resu
         first: export.first,
         last: export.last,
         counts: delta,
+        detail,
     }))
 }

@@ -6,9 +6,10 @@
 //! record's body in postcard; format 1 bodies (written before) were laid out by hand
 //! and are still read ([`crate::legacy`]).
 
-use crate::counts::Counts;
-use crate::ledger::Origin;
+use crate::counts::{Counts, SequenceCounts};
+use crate::ledger::{ImportDetail, Origin};
 use crate::rotations::NamedRotation;
+use crate::rotations::RotationCounts;
 use inhand_policies::{ActionSequence, Demonstration, GraspId, ObjectId, Outcome};
 use serde::{Deserialize, Serialize};
 
@@ -19,6 +20,7 @@ pub(crate) const KIND_IMPORT: u16 = 2;
 pub(crate) const KIND_DEMONSTRATION: u16 = 3;
 pub(crate) const KIND_SEQUENCE_OUTCOME: u16 = 4;
 pub(crate) const KIND_ROTATION_OUTCOME: u16 = 5;
+pub(crate) const KIND_DETAILED_IMPORT: u16 = 6;
 /// Bytes of `seq`, `kind` and `format` before a record's body.
 pub(crate) const PREFIX: usize = 12;
 /// The largest payload a reader accepts.
@@ -48,6 +50,9 @@ pub enum Record {
         last: u64,
         /// The counts this import added (the difference to what was imported before).
         counts: Counts,
+        /// The per-sequence and rotation counts it added (kind 6 when not empty; kind
+        /// 2, as before, when empty).
+        detail: ImportDetail,
     },
     /// A trial of this robot that executed an action sequence other than its
     /// transition's first candidate (kind 4; a trial of the first is an `Outcome`).
@@ -130,6 +135,26 @@ struct ImportBody {
 }
 
 #[derive(Serialize)]
+struct DetailedImportBodyRef<'a> {
+    origin: Origin,
+    first: u64,
+    last: u64,
+    counts: &'a Counts,
+    sequences: &'a SequenceCounts,
+    rotations: &'a RotationCounts,
+}
+
+#[derive(Deserialize)]
+struct DetailedImportBody {
+    origin: Origin,
+    first: u64,
+    last: u64,
+    counts: Counts,
+    sequences: SequenceCounts,
+    rotations: RotationCounts,
+}
+
+#[derive(Serialize)]
 struct DemonstrationBodyRef<'a> {
     object: ObjectId,
     grasps: &'a [GraspId],
@@ -158,6 +183,7 @@ impl Record {
             Record::Outcome { .. } => KIND_OUTCOME,
             Record::SequenceOutcome { .. } => KIND_SEQUENCE_OUTCOME,
             Record::RotationOutcome { .. } => KIND_ROTATION_OUTCOME,
+            Record::Import { detail, .. } if !detail.is_empty() => KIND_DETAILED_IMPORT,
             Record::Import { .. } => KIND_IMPORT,
             Record::Demonstration { .. } => KIND_DEMONSTRATION,
         }
@@ -207,6 +233,24 @@ impl Record {
                     from: &rotation.from,
                     to: &rotation.to,
                     success: *success,
+                },
+                payload,
+            ),
+            Record::Import {
+                origin,
+                first,
+                last,
+                counts,
+                detail,
+                ..
+            } if !detail.is_empty() => postcard::to_extend(
+                &DetailedImportBodyRef {
+                    origin: *origin,
+                    first: *first,
+                    last: *last,
+                    counts,
+                    sequences: &detail.sequences,
+                    rotations: &detail.rotations,
                 },
                 payload,
             ),
@@ -326,6 +370,21 @@ fn decode_body(seq: u64, kind: u16, body: &[u8]) -> Result<Record, &'static str>
                 first: b.first,
                 last: b.last,
                 counts: b.counts,
+                detail: ImportDetail::default(),
+            })
+        }
+        KIND_DETAILED_IMPORT => {
+            let b: DetailedImportBody = exactly(body, "import record out of range")?;
+            Ok(Record::Import {
+                seq,
+                origin: b.origin,
+                first: b.first,
+                last: b.last,
+                counts: b.counts,
+                detail: ImportDetail {
+                    sequences: b.sequences,
+                    rotations: b.rotations,
+                },
             })
         }
         KIND_DEMONSTRATION => {

@@ -4,7 +4,7 @@
 
 use crate::counts::{Choices, Counts, SequenceCounts};
 use crate::dir::{StoreError, write_durably};
-use crate::ledger::{Imported, Ledger, Origin};
+use crate::ledger::{ImportDetail, Imported, Ledger, Origin};
 use crate::rotations::RotationCounts;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 pub(crate) const SNAPSHOT_MAGIC: &[u8; 8] = b"INHSNAP\x01";
 /// The snapshot format written (1 to 5 are read). Format 4 added the counts of
 /// action sequences other than a transition's first candidate; format 5 adds the
-/// rotation trials.
+/// rotation trials, own and imported (with imported sequence counts).
 pub const SNAPSHOT_FORMAT: u32 = 5;
 
 /// A snapshot's content.
@@ -30,10 +30,32 @@ struct Body {
     catalog_fingerprint: u64,
     last_seq: u64,
     own: Counts,
-    imports: Vec<ImportedEntry>,
+    imports: Vec<DetailedImportedEntry>,
     demonstrations: Choices,
     own_sequences: SequenceCounts,
     own_rotations: RotationCounts,
+}
+
+/// An origin's imports in format 5: with the sequence and rotation counts.
+#[derive(Serialize, Deserialize)]
+struct DetailedImportedEntry {
+    origin: Origin,
+    last: u64,
+    counts: Counts,
+    sequences: SequenceCounts,
+    rotations: RotationCounts,
+}
+
+impl From<ImportedEntry> for DetailedImportedEntry {
+    fn from(e: ImportedEntry) -> DetailedImportedEntry {
+        DetailedImportedEntry {
+            origin: e.origin,
+            last: e.last,
+            counts: e.counts,
+            sequences: SequenceCounts::default(),
+            rotations: RotationCounts::default(),
+        }
+    }
 }
 
 /// Format 4: format 5 without the rotation trials.
@@ -63,7 +85,7 @@ impl From<Body4> for Body {
             catalog_fingerprint: b.catalog_fingerprint,
             last_seq: b.last_seq,
             own: b.own,
-            imports: b.imports,
+            imports: b.imports.into_iter().map(DetailedImportedEntry::from).collect(),
             demonstrations: b.demonstrations,
             own_sequences: b.own_sequences,
             own_rotations: RotationCounts::default(),
@@ -102,10 +124,12 @@ impl Snapshot {
             imports: ledger
                 .imports
                 .iter()
-                .map(|(origin, i)| ImportedEntry {
+                .map(|(origin, i)| DetailedImportedEntry {
                     origin: *origin,
                     last: i.last,
                     counts: i.counts.clone(),
+                    sequences: i.detail.sequences.clone(),
+                    rotations: i.detail.rotations.clone(),
                 })
                 .collect(),
             demonstrations: ledger.demonstrations.clone(),
@@ -159,6 +183,10 @@ impl Snapshot {
                                 let imported = Imported {
                                     last: i.last,
                                     counts: i.counts,
+                                    detail: ImportDetail {
+                                        sequences: i.sequences,
+                                        rotations: i.rotations,
+                                    },
                                 };
                                 (i.origin, imported)
                             })

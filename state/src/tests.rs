@@ -50,6 +50,7 @@ fn records_round_trip_and_recover_in_order() {
         first: 1,
         last: 9,
         counts,
+        detail: Default::default(),
     };
     log.append(&[outcome(1), outcome(2), import.clone()]).unwrap();
     let (ledger, report) = recover(dir.path(), 0, RecoverMode::ReadOnly).unwrap();
@@ -261,6 +262,7 @@ fn imports_add_only_what_is_new() {
         first: 1,
         last: 20,
         counts: counts.clone(),
+        detail: Default::default(),
     };
     let ImportPlan::Apply(record) = plan_import(&ledger, Origin(1), &export).unwrap() else {
         panic!("expected counts")
@@ -282,6 +284,7 @@ fn imports_add_only_what_is_new() {
         first: 1,
         last: 30,
         counts,
+        detail: Default::default(),
     };
     let ImportPlan::Apply(Record::Import { counts: delta, .. }) =
         plan_import(&ledger, Origin(1), &newer).unwrap()
@@ -311,6 +314,7 @@ fn imports_add_only_what_is_new() {
         first: 1,
         last: 3,
         counts: Counts::default(),
+        detail: Default::default(),
     };
     assert_eq!(
         plan_import(&ledger, Origin(1), &empty).unwrap(),
@@ -341,6 +345,7 @@ mod merges {
                 first: 1,
                 last: 10 * (i as u64 + 1),
                 counts: counts.clone(),
+                detail: Default::default(),
             });
         }
         out
@@ -605,4 +610,113 @@ fn a_rotation_record_with_the_same_or_an_empty_pose_is_refused() {
             "rotation record out of range"
         );
     }
+}
+
+#[test]
+fn imports_carry_sequence_and_rotation_trials_add_only_their_growth_and_survive_log_and_snapshot() {
+    use crate::ledger::ImportDetail;
+    use crate::rotations::NamedRotation;
+    let fingers = inhand_policies::ActionLibrary::shipped()
+        .parse_sequence("finger-gait-ring,finger-gait-little")
+        .unwrap();
+    let t = transition(2, grasp_id!(8), grasp_id!(6));
+    let turn = NamedRotation {
+        object: ObjectId(2),
+        grasp: grasp_id!(14),
+        from: "along+".into(),
+        to: "across+".into(),
+    };
+    let export = |last, total: u64, of_fingers: u64, turns: u64| {
+        let mut counts = Counts::default();
+        counts.add(
+            t,
+            Tally {
+                attempts: total,
+                successes: of_fingers,
+            },
+        );
+        let mut detail = ImportDetail::default();
+        detail.sequences.add(
+            t,
+            fingers,
+            Tally {
+                attempts: of_fingers,
+                successes: of_fingers,
+            },
+        );
+        detail.rotations.add(
+            turn.clone(),
+            Tally {
+                attempts: turns,
+                successes: 1,
+            },
+        );
+        Export {
+            origin: Origin(5),
+            first: 1,
+            last,
+            counts,
+            detail,
+        }
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let mut ledger = Ledger::default();
+    let mut log = LogWriter::open(dir.path(), 1, Durability::Os).unwrap();
+    let ImportPlan::Apply(first) = plan_import(&ledger, Origin(1), &export(10, 8, 3, 4)).unwrap() else {
+        panic!("expected counts")
+    };
+    log.append(std::slice::from_ref(&first)).unwrap();
+    ledger.apply(&first);
+    // A newer export adds its growth; one without the detail (the runtime import
+    // service) adds its totals' growth and takes nothing from the detail.
+    let ImportPlan::Apply(Record::Import { detail, .. }) =
+        plan_import(&ledger, Origin(1), &export(20, 12, 5, 4)).unwrap()
+    else {
+        panic!("expected counts")
+    };
+    assert_eq!(
+        detail.sequences.get(t, fingers),
+        Tally {
+            attempts: 2,
+            successes: 2
+        }
+    );
+    assert!(detail.rotations.is_empty());
+    let totals_only = Export {
+        detail: ImportDetail::default(),
+        ..export(30, 15, 5, 4)
+    };
+    let ImportPlan::Apply(second) = plan_import(&ledger, Origin(1), &totals_only).unwrap() else {
+        panic!("expected counts")
+    };
+    log.append(std::slice::from_ref(&second)).unwrap();
+    ledger.apply(&second);
+    let imported = &ledger.imports[&Origin(5)];
+    assert_eq!(imported.counts.get(t).attempts, 15);
+    assert_eq!(imported.detail.sequences.get(t, fingers).attempts, 3);
+    assert_eq!(
+        ledger.rotations().get(&turn),
+        Tally {
+            attempts: 4,
+            successes: 1
+        }
+    );
+    // The planner's split: 3 of the fingers, the other 12 (2 successes) of the first.
+    let split = ledger.observed_by_sequence();
+    let of = |actions: Option<inhand_policies::ActionSequence>| {
+        split
+            .iter()
+            .find(|(_, a)| *a == actions)
+            .map(|(o, _)| (o.attempts, o.successes))
+    };
+    assert_eq!((of(Some(fingers)), of(None)), (Some((3, 3)), Some((12, 2))));
+    // Replayed from the log (kind 6, then kind 2), and through a snapshot.
+    drop(log);
+    let (replayed, _) = recover(dir.path(), 0, RecoverMode::ReadOnly).unwrap();
+    assert_eq!(replayed, ledger);
+    let snapshot = Snapshot {
+        catalog_fingerprint: 5,
+        ledger: ledger.clone(),
+    };
+    assert_eq!(Snapshot::decode(&snapshot.encode().unwrap()).unwrap(), snapshot);
 }

@@ -107,6 +107,7 @@ fn v2_ledger() -> Ledger {
             Imported {
                 last: 3,
                 counts: imported,
+                detail: Default::default(),
             },
         )]
         .into(),
@@ -231,6 +232,7 @@ fn the_same_events_logged_in_format_2_give_the_same_counts() {
             first: 1,
             last: 3,
             counts: imported,
+            detail: Default::default(),
         },
         outcome(2, BOTTLE, grasp_id!(9), grasp_id!(8), true),
         outcome(3, BOTTLE, grasp_id!(9), grasp_id!(8), false),
