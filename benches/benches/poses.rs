@@ -84,6 +84,24 @@ fn poses(c: &mut Criterion) {
                 })
             },
         );
+        if poses.of(pen).len() > 1 {
+            // A failed quarter turn in the tripod grasp: one cell, in place.
+            let rotation = Rotation {
+                grasp: grasp_id!(14),
+                from: 0,
+                to: 1,
+            };
+            group.bench_with_input(
+                BenchmarkId::new("one rotation outcome: fold into the object", states),
+                &states,
+                |b, _| {
+                    b.iter(|| {
+                        updated.add_rotation_trials(black_box(rotation), 1, 0).unwrap();
+                        black_box(&updated);
+                    })
+                },
+            );
+        }
     }
     group.finish();
 }

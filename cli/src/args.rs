@@ -43,7 +43,9 @@ pub struct Cli {
     #[arg(long, global = true, value_name = "FILE", help_heading = "Global options")]
     pub prior: Option<std::path::PathBuf>,
     /// The hand to plan for: a shipped profile (shadow, the default; allegro; see
-    /// `inhand hands`) or a profile file; with --offline only.
+    /// `inhand hands`) or a profile file. With a daemon, the hand it was started with
+    /// when that is a profile file of its own (checked against the daemon's catalog;
+    /// the shipped hands are recognised without it).
     #[arg(
         long,
         global = true,
@@ -96,8 +98,7 @@ pub enum Command {
     /// with --object, key states (grasp@pose) of that object's augmented model.
     #[command(after_help = examples!(
         "inhand key-grasps",
-        "inhand --offline key-grasps --walk-steps 10000 --seed 3   (the seed's sampled walk)\n  \
-         inhand --offline key-grasps --object pen   (states of the pen's grasps and poses)"
+        "inhand --offline key-grasps --object pen --walk-steps 10000   (the pen's states, the seed's sampled walk)"
     ))]
     KeyGrasps(KeyGraspsArgs),
     /// The whole model: grasps, object classes and every transition probability.

@@ -94,8 +94,14 @@ impl Backend {
         })
     }
 
-    /// Connects to the daemon at `prefix`, checking it serves the same grasps and objects.
-    pub fn connect(prefix: &str, timeout: std::time::Duration) -> Result<Backend, Failure> {
+    /// Connects to the daemon at `prefix`, checking it serves the same grasps and
+    /// objects: as one of the shipped hands holds them, or as `hand` does (a daemon
+    /// started with a profile file of its own).
+    pub fn connect(
+        prefix: &str,
+        timeout: std::time::Duration,
+        hand: Option<&HandProfile>,
+    ) -> Result<Backend, Failure> {
         let options = ClientOptions {
             timeout,
             ..Default::default()
@@ -104,25 +110,37 @@ impl Backend {
             ConnectError::InvalidPrefix { .. } => Failure::input(e.to_string()).about("service-prefix"),
             _ => Failure::unreachable(e.to_string()),
         })?;
-        // The daemon's catalog is the shipped one as one of the shipped hands holds it.
+        // The daemon's catalog is the shipped one as one of the shipped hands (or the
+        // hand given) holds it.
         let served = client.daemon().catalog_fingerprint;
-        let local = inhand_policies::SHIPPED_HANDS
+        let candidates: Vec<HandProfile> = match hand {
+            Some(hand) => vec![hand.clone()],
+            None => inhand_policies::SHIPPED_HANDS
+                .iter()
+                .filter_map(|(name, _)| HandProfile::shipped(name, crate::args::taxonomy()).ok())
+                .collect(),
+        };
+        let local = candidates
             .iter()
-            .filter_map(|(name, _)| inhand_policies::HandProfile::shipped(name, crate::args::taxonomy()).ok())
             .map(|hand| {
                 Planner::new(
                     crate::args::taxonomy().clone(),
-                    crate::args::catalog().for_hand(&hand),
+                    crate::args::catalog().for_hand(hand),
                     hand.default_table(crate::args::taxonomy()),
                     PlannerConfig::default(),
                 )
             })
             .find_map(|planner| planner.ok().filter(|p| p.catalog_fingerprint() == served))
-            .ok_or_else(|| {
-                Failure::unreachable(format!(
+            .ok_or_else(|| match hand {
+                Some(hand) => Failure::unreachable(format!(
+                    "the daemon at prefix '{prefix}' does not serve the grasps and object classes of hand '{}' \
+                     (--hand): it was started with another hand",
+                    hand.name()
+                )),
+                None => Failure::unreachable(format!(
                     "the daemon at prefix '{prefix}' serves other grasp types, object classes or a hand \
-                     (a profile file of its own) than this inhand knows"
-                ))
+                     (a profile file of its own: give it with --hand FILE) than this inhand knows"
+                )),
             })?;
         Ok(Backend::Daemon {
             client: Box::new(client),

@@ -87,12 +87,6 @@ fn run(cli: Cli) -> Result<u8, Failure> {
                     .about("prior"),
             );
         }
-        if cli.hand.is_some() {
-            return Err(Failure::input(
-                "--hand needs --offline (a daemon plans for its own hand: inhandd --hand)",
-            )
-            .about("hand"));
-        }
         if cli.state_dir.is_some() {
             return Err(Failure::input(
                 "--state-dir needs --offline (a daemon reads its own state directory)",
@@ -125,9 +119,13 @@ fn run(cli: Cli) -> Result<u8, Failure> {
         // --explain compares with the table in use: the shipped one, without --offline.
         Backend::offline(None, None, None)?
     } else {
+        // With a daemon, --hand names the hand it was started with (a profile file
+        // of its own; the shipped hands are found without it).
+        let hand = cli.hand.as_deref().map(hands::resolve).transpose()?;
         Backend::connect(
             &cli.service_prefix,
             std::time::Duration::from_millis(cli.timeout_ms),
+            hand.as_ref(),
         )?
     };
     match &cli.command {

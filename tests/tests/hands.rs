@@ -96,15 +96,8 @@ fn a_bad_hand_is_refused_naming_it() {
             ],
             "--hand /no/such/hand.toml:",
         ),
-        (
-            vec![
-                "--hand", "allegro", "plan", "--object", "pen", "--from", "8", "--to", "15",
-            ],
-            "--hand needs --offline",
-        ),
     ] {
-        let offline = !args.contains(&"allegro");
-        let (code, _, err) = inhand((!offline).then_some("inhand-test-hands-none"), &args, None);
+        let (code, _, err) = inhand(None, &args, None);
         assert_eq!(code, 2, "{args:?}: {err}");
         assert!(err.contains(says), "{args:?}: {err}");
     }
@@ -206,5 +199,47 @@ fn an_export_records_its_hand_and_another_hand_refuses_it() {
     assert!(
         !status.success() && log.contains("the export is of hand 'shadow'"),
         "{log}"
+    );
+}
+
+#[test]
+fn a_daemon_on_a_hand_file_of_its_own_is_used_with_that_file_and_refused_without_it() {
+    // A thumb and two fingers: another catalog than any shipped hand's.
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("three.toml");
+    std::fs::write(
+        &file,
+        "name = \"three\"\nparts = [\"palm\", \"thumb\", \"index\", \"middle\"]\nprior = \"derived\"\n",
+    )
+    .unwrap();
+    let hand = file.to_str().unwrap();
+    let config = format!("[planner]\nhand = \"{hand}\"\n");
+    let daemon = Daemon::start("hand-file-daemon", "spin", &config);
+    let task = ["--json", "plan", "--object", "pen", "--from", "8", "--to", "15"];
+    let (code, _, err) = inhand(Some(&daemon.prefix), &task, None);
+    assert_eq!(code, 3, "{err}");
+    assert!(err.contains("give it with --hand FILE"), "{err}");
+    let mut with_hand = vec!["--hand", hand];
+    with_hand.extend_from_slice(&task);
+    let (code, served, err) = inhand(Some(&daemon.prefix), &with_hand, None);
+    assert_eq!(code, 0, "{err}");
+    let (code, offline, err) = inhand(None, &with_hand, None);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(
+        serde_json::from_str::<Value>(&served).unwrap(),
+        serde_json::from_str::<Value>(&offline).unwrap()
+    );
+    // Another hand than the daemon's is refused, naming it.
+    let (code, _, err) = inhand(
+        Some(&daemon.prefix),
+        &[
+            "--hand", "allegro", "plan", "--object", "pen", "--from", "8", "--to", "15",
+        ],
+        None,
+    );
+    assert_eq!(code, 3, "{err}");
+    assert!(
+        err.contains("of hand 'allegro' (--hand): it was started with another hand"),
+        "{err}"
     );
 }
