@@ -14,6 +14,7 @@ from .actions import ACTION_NAMES
 from .client import METHODS, Client
 from .errors import Busy, InhandError, Rejected, Timeout, Unavailable
 from .policies import Policies, Tables
+from .poses import POSE_CLASSES
 from .results import Answer, Classification, Model, Plan, PosedPlan, Ranked, Stats
 
 __all__ = [
@@ -27,6 +28,7 @@ __all__ = [
     "Model",
     "Plan",
     "Policies",
+    "POSE_CLASSES",
     "PosedPlan",
     "Ranked",
     "Rejected",

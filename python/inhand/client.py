@@ -15,6 +15,7 @@ from . import _refusals as r
 from . import _views as v
 from . import _wire as w
 from .actions import MAX_SEQUENCE_ACTIONS, action_codes
+from .poses import POSE_CLASSES, pose_number
 from .errors import Busy, InhandError, Rejected, Timeout, Unavailable
 from .policies import Policies
 from .results import Answer, Classification, Model, Plan, Ranked, Stats, cube
@@ -384,15 +385,21 @@ class Client:
         >>> client.plan_posed("pen", 14, 14, start_pose=3, task_pose=1).value.actions   # doctest: +SKIP
         [['rotate-y']]
         """
+        obj = self.object(object)
+        slug = self._class_slug(obj)
+        if start_pose is not None:
+            start_pose = pose_number(slug, start_pose, "start_pose")
+        if task_pose is not None:
+            task_pose = pose_number(slug, task_pose, "task_pose")
         sent = {
-            "object": self.object(object),
+            "object": obj,
             "from": self.grasp(start),
             "to": self.grasp(task),
             "from_pose": start_pose,
             "to_pose": task_pose,
             "excluded": [(self.grasp(a), self.grasp(b)) for a, b in exclude],
             "avoided": [self.grasp(g) for g in avoid],
-            "avoided_states": [(self.grasp(g), p) for g, p in avoid_states],
+            "avoided_states": [(self.grasp(g), pose_number(slug, p, "avoided state")) for g, p in avoid_states],
             "horizon": horizon,
         }
         poses = [p for p in (start_pose, task_pose) if p is not None]
@@ -429,7 +436,15 @@ class Client:
 
         head, found = self._call("posed-plan", fill, v.posed_plan)
         self._check(head, "posed-plan", sent)
+        names = POSE_CLASSES.get(slug, ())
+        if len(names) == found.pose_classes:
+            found.pose_names = list(names)
         return Answer(found, head[1])
+
+    def _class_slug(self, index: int) -> str:
+        """The slug of object class `index` ("" outside the daemon's classes)."""
+        classes = self._names()[2]
+        return classes[index] if 0 <= index < len(classes) else ""
 
     def rank(
         self,
@@ -583,13 +598,19 @@ class Client:
 
         >>> client.report("pen", 14, 14, False, start_pose=3, end_pose=1)   # doctest: +SKIP
         """
-        if start_pose is not None and end_pose is None and start != end:
-            end_pose = start_pose
+        obj, from_id, to_id = self.object(object), self.grasp(start), self.grasp(end)
+        if start_pose is not None or end_pose is not None:
+            slug = self._class_slug(obj)
+            start_pose = None if start_pose is None else pose_number(slug, start_pose, "start_pose")
+            end_pose = None if end_pose is None else pose_number(slug, end_pose, "end_pose")
+        if (start_pose is None) != (end_pose is None) and from_id != to_id:
+            # A grasp change keeps its pose class.
+            start_pose = end_pose = start_pose if end_pose is None else end_pose
         if (start_pose is None) != (end_pose is None):
             raise ValueError(
-                "start_pose and end_pose: name both pose classes (numbered from 1), or neither"
+                "start_pose and end_pose: a rotation names both pose classes (numbered from 1, or by name)"
             )
-        sent = {"object": self.object(object), "from": self.grasp(start), "to": self.grasp(end), "success": success}
+        sent = {"object": obj, "from": from_id, "to": to_id, "success": success}
         if start_pose is not None:
             sent["from_pose"], sent["to_pose"] = start_pose, end_pose
         codes = action_codes(actions) if actions is not None else bytes(MAX_SEQUENCE_ACTIONS)

@@ -38,11 +38,22 @@ class PosedPlan:
     pose_classes: int = 1
     #: The pose the start was taken in (the one asked, or the class's default).
     start_pose: int = 1
+    #: The object class's pose class names, in number order (`inhand.POSE_CLASSES`);
+    #: empty when the daemon serves other classes (a `poses_file` of its own).
+    pose_names: list[str] = field(default_factory=list)
 
     @property
     def reachable(self) -> bool:
         """Whether the task is reached within the horizon."""
         return bool(self.states)
+
+    @property
+    def labels(self) -> list[str]:
+        """The states as `inhand` prints them, `"14@along+"` (`"14@3"` without names)."""
+        def pose(p: int) -> str:
+            return self.pose_names[p - 1] if 0 < p <= len(self.pose_names) else str(p)
+
+        return [f"{g}@{pose(p)}" for g, p in self.states]
 
 
 @dataclass(slots=True)

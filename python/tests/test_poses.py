@@ -103,5 +103,24 @@ def test_a_reported_rotation_teaches_the_daemon_and_bad_ones_are_refused_in_the_
             client.report("pen", start, end, True, **poses)
         assert refused.value.field == field, poses
         assert words in str(refused.value), str(refused.value)
-    with pytest.raises(ValueError, match="name both pose classes"):
+    with pytest.raises(ValueError, match="a rotation names both pose classes"):
         client.report("pen", 14, 14, True, start_pose=3)
+
+
+def test_pose_classes_by_name_and_plans_labelled_as_the_command_line_prints_them(daemon):
+    client = inhand.Client(daemon.prefix)
+    doc = offline("--object", "pen", "--from", "14@along+", "--to", "15@across-")
+    plan = client.plan_posed("pen", 14, 15, start_pose="along+", task_pose="across-").value
+    assert plan.pose_names == doc["poses"] == list(inhand.POSE_CLASSES["pen"])
+    assert plan.labels == doc["sequence"]
+    # Names and numbers are the same request; a name the class lacks says which it has.
+    by_number = client.plan_posed("pen", 14, 15, start_pose=3, task_pose=2).value
+    assert by_number.states == plan.states
+    with pytest.raises(ValueError, match=r"'sideways' is not one of the pen's pose classes \(across\+, across-"):
+        client.plan_posed("pen", 14, 15, start_pose="sideways")
+    phone = client.plan_posed("phone", 8, 14, start_pose="normal+.along+").value
+    assert phone.labels[0] == "8@normal+.along+"
+    assert client.plan_posed("orange", 9, 8).value.pose_names == ["any"]
+    # A report by name is a report by number.
+    client.report("pen", 14, 14, False, start_pose="along+", end_pose="across+")
+    assert client.plan_posed("pen", 14, 14, start_pose=3, task_pose=1, horizon=1).value.probability < 0.8

@@ -41,6 +41,7 @@ def test_the_code_tables_and_limits_are_the_rust_ones():
     )
     assert (r.MAX_CANDIDATES, r.MAX_PLAN_GRASPS) == (limits["max_candidates"], limits["max_plan_grasps"])
     assert list(inhand.ACTION_NAMES) == REFUSALS["action_names"]
+    assert {k: list(v) for k, v in inhand.POSE_CLASSES.items()} == REFUSALS["pose_classes"]
 
 
 @pytest.mark.parametrize("case", REFUSALS["cases"], ids=lambda c: f"{c['endpoint']}: {c['sentence'][:60]}")

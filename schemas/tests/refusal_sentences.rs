@@ -388,8 +388,20 @@ fn document() -> String {
             .iter()
             .map(|a| a.name.clone())
             .collect::<Vec<_>>(),
+        "pose_classes": pose_classes(),
     });
     serde_json::to_string_pretty(&doc).unwrap() + "\n"
+}
+
+/// Per object class slug, its shipped pose classes in order (number k + 1 on the wire).
+fn pose_classes() -> Value {
+    let planner = Planner::shipped();
+    let poses = PoseCatalog::shipped(planner.objects());
+    let mut out = serde_json::Map::new();
+    for (i, class) in planner.objects().classes().iter().enumerate() {
+        out.insert(class.slug.clone(), json!(poses.of(ObjectId(i as u8)).names()));
+    }
+    Value::Object(out)
 }
 
 #[test]
