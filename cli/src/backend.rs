@@ -226,11 +226,13 @@ impl Backend {
 
     /// The augmented model of `object` as this process has it (offline only: built
     /// from the local planner, the hand's rotations and a state directory's trials),
-    /// with its pose classes. `what` names the command for the daemon's refusal.
+    /// with its pose classes. `what` and `flag` name the request for the daemon's
+    /// refusal.
     pub fn offline_posed(
         &self,
         object: inhand_policies::ObjectId,
         what: &str,
+        flag: &str,
     ) -> Result<PosedModel, Failure> {
         let Backend::Offline {
             planner,
@@ -242,7 +244,7 @@ impl Backend {
                 "{what} over an object's grasps and poses is computed in this process: add --offline \
                  (with --state-dir for what a robot learned)"
             ))
-            .about("object"));
+            .about(flag));
         };
         let poses = PoseCatalog::shipped(planner.objects());
         Ok(offline_posed_model(
@@ -259,7 +261,7 @@ impl Backend {
     /// q0 from the augmented model, the grasp demonstrations counted in every pose.
     pub fn posed_demonstrated(&self, request: &PosedRequest<'_>) -> Result<PosedPlan, Failure> {
         let object = request.grasps.object;
-        let model = self.offline_posed(object, "--policy demonstrated")?;
+        let model = self.offline_posed(object, "--policy demonstrated", "policy")?;
         let planner = self.local();
         let demonstrations = planner
             .demonstrations(object)
@@ -285,27 +287,14 @@ impl Backend {
         request: &PosedRequest<'_>,
         k: usize,
     ) -> Result<Vec<PosedPlan>, Failure> {
-        let Backend::Offline {
-            planner,
-            hand,
-            learned,
-        } = self
-        else {
-            return Err(
-                Failure::input("alternatives over poses are computed offline: add --offline")
-                    .about("alternatives"),
-            );
-        };
-        let object = request.grasps.object;
-        let poses = PoseCatalog::shipped(planner.objects());
-        let set = poses.of(object);
-        let model = offline_posed_model(planner, learned.as_ref(), hand, &poses, object);
+        let model = self.offline_posed(request.grasps.object, "--alternatives", "alternatives")?;
+        let horizon = self.local().horizon();
         model
             .alternatives(
-                request.start(set.default_pose()),
+                request.start(model.poses().default_pose()),
                 request.grasps.to,
                 request.to_pose,
-                request.horizon_or(planner.horizon()),
+                request.horizon_or(horizon),
                 &request.avoid(),
                 k,
             )

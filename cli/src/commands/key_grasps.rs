@@ -115,7 +115,7 @@ pub fn run(backend: &mut Backend, args: &KeyGraspsArgs) -> Result<KeyGrasps, Fai
             (n, model.prior_matrix(), None, start, None)
         }
         Some(object) => {
-            let model = backend.offline_posed(object, "key-grasps --object")?;
+            let model = backend.offline_posed(object, "key-grasps --object", "object")?;
             let set = model.poses().clone();
             let start = model.index(inhand_policies::PosedState {
                 grasp: GraspId::new(9).map_err(|e| Failure::other(e.to_string()))?,
