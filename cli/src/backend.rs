@@ -163,8 +163,13 @@ impl Backend {
 
     /// A plan over grasps and poses (the augmented model) and the state it starts
     /// from: built and solved here offline (the object's model from the learned grasp
-    /// model, for the hand of the catalog), or the daemon's `posed-plan` answer.
-    pub fn plan_posed(&mut self, request: &PosedRequest<'_>) -> Result<(PosedState, PosedPlan), Failure> {
+    /// model, for the hand of the catalog), or the daemon's `posed-plan` answer; the
+    /// model's best sequence or, with `demonstrated`, the demonstrated policy's walk.
+    pub fn plan_posed(
+        &mut self,
+        request: &PosedRequest<'_>,
+        demonstrated: bool,
+    ) -> Result<(PosedState, PosedPlan), Failure> {
         match self {
             Backend::Offline {
                 planner,
@@ -184,19 +189,32 @@ impl Backend {
                     .map_err(Failure::refused)?;
                 let model = offline_posed_model(planner, learned.as_ref(), hand, &poses, object);
                 let start = request.start(set.default_pose());
-                let plan = model
+                let avoid = request.avoid();
+                let task = model
                     .solve_avoiding(
                         request.grasps.to,
                         request.to_pose,
                         request.horizon_or(planner.horizon()),
-                        &request.avoid(),
+                        &avoid,
                     )
-                    .and_then(|task| task.plan_from(&model, start))
                     .map_err(Failure::refused)?;
-                Ok((start, plan))
+                let walk = match planner.demonstrations(object).filter(|_| demonstrated) {
+                    Some(counts) => {
+                        let weight = planner.config().policy_prior_weight;
+                        task.walk_demonstrated(&model, start, &avoid, counts, weight)
+                    }
+                    None => task.walk(&model, start),
+                };
+                Ok((start, model.posed_plan(&walk)))
             }
             Backend::Daemon { client, local } => {
-                let route = client.plan_posed(request).map_err(call_failure)?.value;
+                let route = if demonstrated {
+                    client.plan_posed_demonstrated(request)
+                } else {
+                    client.plan_posed(request)
+                }
+                .map_err(call_failure)?
+                .value;
                 let known = PoseCatalog::shipped(local.objects())
                     .of(request.grasps.object)
                     .len();
@@ -256,29 +274,6 @@ impl Backend {
         ))
     }
 
-    /// The demonstrated policy's walk over the object's grasps and poses, in this
-    /// process (offline only; the request passed [`Backend::plan_posed`] first):
-    /// q0 from the augmented model, the grasp demonstrations counted in every pose.
-    pub fn posed_demonstrated(&self, request: &PosedRequest<'_>) -> Result<PosedPlan, Failure> {
-        let object = request.grasps.object;
-        let model = self.offline_posed(object, "--policy demonstrated", "policy")?;
-        let planner = self.local();
-        let demonstrations = planner
-            .demonstrations(object)
-            .ok_or_else(|| Failure::refused(inhand_policies::PlanError::Object(object)))?;
-        model
-            .plan_demonstrated(
-                request.start(model.poses().default_pose()),
-                request.grasps.to,
-                request.to_pose,
-                request.horizon_or(planner.horizon()),
-                &request.avoid(),
-                demonstrations,
-                planner.config().policy_prior_weight,
-            )
-            .map_err(Failure::refused)
-    }
-
     /// The k best distinct posed sequences, computed in this process (offline only:
     /// the daemon serves one posed plan a query). The request passed
     /// [`Backend::plan_posed`] first.
@@ -330,7 +325,7 @@ impl Backend {
                         Some(pose),
                         to_pose,
                     );
-                    self.plan_posed(&asked)?.1
+                    self.plan_posed(&asked, false)?.1
                 }
             };
             plans.push(plan);

@@ -11,7 +11,7 @@ use inhand_schemas::services::{self, Ipc};
 use inhand_schemas::{
     Alternatives, Catalog, ClassifyEndpoint, Cylinder, DemonstrationCall, DemonstrationEndpoint,
     Demonstrations, DemonstrationsEndpoint, FleetEndpoint, FleetPeer, GRASPS, ImportEndpoint, Imports,
-    ImportsEndpoint, ModelEndpoint, ModelExport, OutcomeEndpoint, PlanCall, PlanEndpoint, Policy,
+    ImportsEndpoint, ModelEndpoint, ModelExport, OutcomeEndpoint, PlanCall, PlanEndpoint, Policy, PosedCall,
     PosedPlanEndpoint, PosedRoute, RankEndpoint, Ranking, Rejection, ReportedOutcome, RequestHeader,
     StatsEndpoint, WireImportRequest, WireImportResponse, WireRequest as _, WireResponse as _,
     WireStatsResponse, serving_mode, status, zeroed,
@@ -327,7 +327,24 @@ impl Client {
     /// # Real-time
     /// No allocation on this side: the answer is `Copy`.
     pub fn plan_posed(&mut self, request: &PosedRequest<'_>) -> Result<Answer<PosedRoute>, CallError> {
-        self.call::<PosedPlanEndpoint>(*request)
+        self.call::<PosedPlanEndpoint>(PosedCall {
+            request: *request,
+            policy: Policy::Model,
+        })
+    }
+
+    /// The demonstrated policy's walk over grasps and poses (eq. 4.23 on the
+    /// augmented model: q0 from the model's solved task, the grasp demonstrations
+    /// counted in every pose), for the same request as [`Client::plan_posed`]; its
+    /// probability is the model's for the sequence walked.
+    pub fn plan_posed_demonstrated(
+        &mut self,
+        request: &PosedRequest<'_>,
+    ) -> Result<Answer<PosedRoute>, CallError> {
+        self.call::<PosedPlanEndpoint>(PosedCall {
+            request: *request,
+            policy: Policy::Demonstrated,
+        })
     }
 
     /// Ranks candidate initial grasps (at most 64) for reaching the request's task.

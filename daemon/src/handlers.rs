@@ -162,9 +162,19 @@ pub fn answer_posed_plan(
         core.check(planner.catalog_size(), classes)?;
         let start = core.start(model.poses().default_pose());
         let task = work.posed.task(model, version, &core, planner.horizon())?;
+        let walk = match q.policy() {
+            Policy::Model => task.walk(model, start),
+            Policy::Demonstrated => {
+                let Some(demonstrations) = planner.demonstrations(object) else {
+                    return Err(Rejection::from(PlanError::Object(object)));
+                };
+                let weight = planner.config().policy_prior_weight;
+                task.walk_demonstrated(model, start, &core.avoid(), demonstrations, weight)
+            }
+        };
         out.pose_classes = classes as u32;
         out.from_pose = start.pose as u32 + 1;
-        posed::write_posed_plan(&task.walk(model, start), model, &mut out.plan);
+        posed::write_posed_plan(&walk, model, &mut out.plan);
         Ok(())
     });
     if let Err(r) = answer {

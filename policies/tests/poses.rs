@@ -760,6 +760,7 @@ fn a_rotation_the_prior_calls_impossible_is_learned_from_its_successes_and_bad_r
     );
 }
 
+#[cfg(feature = "key-grasps")]
 #[test]
 fn key_states_of_a_one_pose_model_are_the_key_grasps_of_its_grasp_model() {
     let planner = Planner::shipped();

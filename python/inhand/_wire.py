@@ -110,7 +110,7 @@ class WirePlanResponse(ctypes.Structure):
 
 
 class WirePosedPlanRequest(ctypes.Structure):
-    """`inhand.PosedPlanRequest.v1` (376 bytes)."""
+    """`inhand.PosedPlanRequest.v2` (376 bytes)."""
 
     _fields_ = [
         ("header", RequestHeader),
@@ -123,7 +123,7 @@ class WirePosedPlanRequest(ctypes.Structure):
         ("excluded_count", ctypes.c_uint32),
         ("avoided_count", ctypes.c_uint32),
         ("avoided_state_count", ctypes.c_uint32),
-        ("_reserved", ctypes.c_uint32),
+        ("policy", ctypes.c_uint32),
         ("excluded", ((ctypes.c_uint32 * 2) * 16)),
         ("avoided", (ctypes.c_uint32 * 16)),
         ("avoided_states", ((ctypes.c_uint32 * 2) * 16)),
@@ -131,7 +131,7 @@ class WirePosedPlanRequest(ctypes.Structure):
 
     @staticmethod
     def type_name() -> str:
-        return "inhand.PosedPlanRequest.v1"
+        return "inhand.PosedPlanRequest.v2"
 
 
 class WirePosedPlan(ctypes.Structure):
@@ -585,7 +585,7 @@ BY_TYPE_NAME: dict[str, type[ctypes.Structure]] = {
     "inhand.PlanRequest.v1": WirePlanRequest,
     "inhand.WirePlan.v2": WirePlan,
     "inhand.PlanResponse.v2": WirePlanResponse,
-    "inhand.PosedPlanRequest.v1": WirePosedPlanRequest,
+    "inhand.PosedPlanRequest.v2": WirePosedPlanRequest,
     "inhand.WirePosedPlan.v1": WirePosedPlan,
     "inhand.PosedPlanResponse.v1": WirePosedPlanResponse,
     "inhand.RankRequest.v1": WireRankRequest,

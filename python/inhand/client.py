@@ -369,10 +369,12 @@ class Client:
         avoid: Sequence[GraspLike] = (),
         avoid_states: Sequence[tuple[GraspLike, int]] = (),
         horizon: int | None = None,
+        policy: str = "model",
     ) -> Answer:
         """The most likely sequence over grasps and hand-object poses (a `PosedPlan`)
         from `start` in `start_pose` (None: the object class's default pose) to `task`
-        in `task_pose` (None: any pose).
+        in `task_pose` (None: any pose); with `policy="demonstrated"`, the demonstrated
+        policy's walk (the grasp demonstrations counted in every pose).
 
         Poses are numbered from 1 in the order the object's pose classes are listed
         (for a cylinder: 1 across+, 2 across-, 3 along+, 4 along-, 5 normal+, 6
@@ -385,6 +387,8 @@ class Client:
         >>> client.plan_posed("pen", 14, 14, start_pose=3, task_pose=1).value.actions   # doctest: +SKIP
         [['rotate-y']]
         """
+        if policy not in ("model", "demonstrated"):
+            raise Rejected("policy", 0, policy, f"policy '{policy}' is not model or demonstrated")
         obj = self.object(object)
         slug = self._class_slug(obj)
         if start_pose is not None:
@@ -425,6 +429,7 @@ class Client:
             q = w.WirePosedPlanRequest.from_buffer(mem)
             q.object, q.from_, q.to, q.horizon = sent["object"], sent["from"], sent["to"], horizon or 0
             q.from_pose, q.to_pose = start_pose or 0, task_pose or 0
+            q.policy = 1 if policy == "demonstrated" else 0
             q.excluded_count, q.avoided_count = len(sent["excluded"]), len(sent["avoided"])
             q.avoided_state_count = len(sent["avoided_states"])
             for i, (a, b) in enumerate(sent["excluded"]):

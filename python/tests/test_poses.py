@@ -124,3 +124,15 @@ def test_pose_classes_by_name_and_plans_labelled_as_the_command_line_prints_them
     # A report by name is a report by number.
     client.report("pen", 14, 14, False, start_pose="along+", end_pose="across+")
     assert client.plan_posed("pen", 14, 14, start_pose=3, task_pose=1, horizon=1).value.probability < 0.8
+
+
+def test_the_demonstrated_walk_over_poses_follows_demonstrations_as_the_offline_cli_does(daemon):
+    client = inhand.Client(daemon.prefix)
+    for _ in range(6):
+        client.demonstrate("pen", [8, 6, 22, 5, 15])
+    walk = client.plan_posed("pen", 8, 15, start_pose="along+", policy="demonstrated").value
+    assert walk.labels == ["8@along+", "6@along+", "22@along+", "5@along+", "15@along+"]
+    model = client.plan_posed("pen", 8, 15, start_pose="along+").value
+    assert model.labels != walk.labels
+    with pytest.raises(inhand.Rejected, match="policy 'greedy' is not model or demonstrated"):
+        client.plan_posed("pen", 8, 15, policy="greedy")

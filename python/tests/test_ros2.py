@@ -210,6 +210,10 @@ def test_grasp_at_pose_plans_over_poses_and_a_rotation_outcome_is_learned(ros_br
     got = call(session, "plan_grasp_sequence", plan_type, types,
                plan_request("pen", "8@along+", "15", alternatives=2), PlanResponse)
     assert "computed offline" in got.error
+    got = call(session, "plan_grasp_sequence", plan_type, types,
+               plan_request("pen", "8@along+", "15", policy="demonstrated"), PlanResponse)
+    expected = offline("plan", "--object", "pen", "--from", "8@along+", "--to", "15", "--policy", "demonstrated")
+    assert got.error == "" and [f"{g}@{p}" for g, p in zip(got.sequences[0].grasps, got.sequences[0].poses)] == expected["sequence"]
 
     # Failed quarter turns, published as outcomes with poses: the one-transition plan
     # of that turn loses probability (eq. 4.19).

@@ -71,7 +71,8 @@ pub use endpoint::plan::{
     Alternatives, PlanCall, PlanEndpoint, PlanQuery, Policy, WirePlan, WirePlanRequest, WirePlanResponse,
 };
 pub use endpoint::posed::{
-    PosedPlanEndpoint, PosedQuery, PosedRoute, WirePosedPlan, WirePosedPlanRequest, WirePosedPlanResponse,
+    PosedCall, PosedPlanEndpoint, PosedQuery, PosedRoute, WirePosedPlan, WirePosedPlanRequest,
+    WirePosedPlanResponse,
 };
 pub use endpoint::rank::{
     RankEndpoint, RankQuery, Ranking, WireCandidate, WireRankRequest, WireRankResponse, WireRanked,

@@ -120,7 +120,7 @@ fn layouts() -> Vec<Layout> {
             excluded_count,
             avoided_count,
             avoided_state_count,
-            _reserved,
+            policy,
             excluded,
             avoided,
             avoided_states

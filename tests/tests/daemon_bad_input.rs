@@ -723,10 +723,10 @@ fn every_bad_posed_field_gets_its_status() {
             0,
         ),
         (
-            "reserved",
-            Box::new(|r| r._reserved = 1),
+            "policy 2",
+            Box::new(|r| r.policy = 2),
             status::INVALID_FIELD,
-            field::RESERVED,
+            field::POLICY,
             0,
         ),
         (

@@ -701,10 +701,11 @@ fn the_demonstrated_policy_walks_over_poses_offline_from_a_robots_demonstrations
         "--policy",
         "demonstrated",
     ];
-    // The daemon answers the model's posed plan only: the walk is computed here.
-    let (code, _, err) = json(Some(&prefix), &walk);
-    assert_eq!(code, 2, "{err}");
-    assert!(err.contains("add --offline"), "{err}");
+    // The daemon walks it from its cached task; stopped, its state gives the same.
+    let (code, served, err) = json(Some(&prefix), &walk);
+    assert_eq!(code, 0, "{err}");
+    let (_, stats, _) = json(Some(&prefix), &["stats"]);
+    assert_eq!(stats["hot_path_allocations"], 0, "{stats}");
     assert!(daemon.terminate().success());
     let state = daemon.state_dir();
     let mut offline = vec!["--state-dir", state.to_str().unwrap()];
@@ -712,6 +713,7 @@ fn the_demonstrated_policy_walks_over_poses_offline_from_a_robots_demonstrations
     let (code, doc, err) = json(None, &offline);
     assert_eq!(code, 0, "{err}");
     assert_eq!(doc["policy"], "demonstrated");
+    assert_eq!(served, doc);
     assert_eq!(
         doc["sequence"],
         serde_json::json!(["8@along+", "6@along+", "22@along+", "5@along+", "15@along+"]),

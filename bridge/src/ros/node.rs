@@ -403,9 +403,19 @@ fn posed_grasp(
     }
 }
 
-/// A plan over grasps and poses: the daemon's `posed-plan`, pose classes by name.
-fn posed(c: &mut Client, request: &PosedRequest<'_>) -> Result<m::PlanGraspSequenceResponse, String> {
-    let answer = c.plan_posed(request).map_err(text)?;
+/// A plan over grasps and poses: the daemon's `posed-plan` (the model's sequence or
+/// the demonstrated walk), pose classes by name.
+fn posed(
+    c: &mut Client,
+    request: &PosedRequest<'_>,
+    demonstrated: bool,
+) -> Result<m::PlanGraspSequenceResponse, String> {
+    let answer = if demonstrated {
+        c.plan_posed_demonstrated(request)
+    } else {
+        c.plan_posed(request)
+    }
+    .map_err(text)?;
     let route = answer.value;
     let names = pose_classes().of(request.grasps.object).names();
     if route.pose_classes() != names.len() {
@@ -468,17 +478,14 @@ fn plan(c: &mut Client, r: m::PlanGraspSequenceRequest) -> Result<m::PlanGraspSe
     };
     if from_pose.is_some() || to_pose.is_some() {
         return match (r.policy.as_str(), r.alternatives) {
-            ("" | "model", 0) => posed(c, &PosedRequest::new(request, from_pose, to_pose)),
+            ("" | "model", 0) => posed(c, &PosedRequest::new(request, from_pose, to_pose), false),
+            ("demonstrated", 0) => posed(c, &PosedRequest::new(request, from_pose, to_pose), true),
             ("" | "model", _) => Err(
                 "alternatives over grasps and poses are computed offline (inhand --offline plan ... --alternatives K): \
                  ask for one sequence (alternatives 0)"
                     .into(),
             ),
-            ("demonstrated", _) => Err(
-                "the demonstrated policy over grasps and poses is walked offline (inhand --offline plan ... --policy \
-                 demonstrated): ask with policy \"model\""
-                    .into(),
-            ),
+            ("demonstrated", _) => Err("alternatives are the model's: ask with policy \"model\"".into()),
             (other, _) => Err(format!("policy '{other}' is not model or demonstrated")),
         };
     }

@@ -194,13 +194,6 @@ pub fn run(
         )
         .about("alternatives"));
     }
-    if demonstrated && !backend.is_offline() {
-        return Err(Failure::input(
-            "--policy demonstrated with GRASP@POSE is walked in this process (the daemon's posed-plan service answers \
-             the model's plan): add --offline (with --state-dir for what a robot learned)",
-        )
-        .about("policy"));
-    }
     let horizon = args.horizon.map_or(backend.horizon(), usize::from);
     let poses = PoseCatalog::shipped(backend.local().objects());
     let set = poses.of(object).clone();
@@ -218,10 +211,7 @@ pub fn run(
         from_pose,
         target,
     );
-    let (start, mut plan) = backend.plan_posed(&request)?;
-    if demonstrated {
-        plan = backend.posed_demonstrated(&request)?;
-    }
+    let (start, plan) = backend.plan_posed(&request, demonstrated)?;
     let alternatives = match args.alternatives {
         Some(k) => Some(backend.posed_alternatives(&request, usize::from(k))?),
         None => None,

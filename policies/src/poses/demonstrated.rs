@@ -12,6 +12,7 @@
 use super::model::{Avoid, PosedError, PosedModel, PosedPlan, PosedState, PosedTask};
 use crate::demonstrations::DemonstrationCounts;
 use crate::learning::{DemonstratedChoices, greedy_walk};
+use crate::plan::Plan;
 use crate::solver::MAX_PLAN_LEN;
 use crate::taxonomy::GraspId;
 
@@ -139,35 +140,53 @@ impl PosedModel {
             return Err(PosedError::Pose(from.pose));
         }
         let task = self.solve_avoiding(to, pose, horizon, avoid)?;
+        let walked = task.walk_demonstrated(self, from, avoid, demonstrations, weight);
+        Ok(self.posed_plan(&walked))
+    }
+}
+
+impl PosedTask {
+    /// The demonstrated policy's greedy walk from `from` towards this task (solved on
+    /// `model` without what `avoid` names, and walked without it too), as the
+    /// solver's states ([`PosedTask::walk`]'s form): what a server that keeps solved
+    /// tasks answers with ([`PosedModel::plan_demonstrated`] solves one first).
+    ///
+    /// # Real-time
+    /// No allocation or locking: at most horizon steps over each state's successors.
+    pub fn walk_demonstrated(
+        &self,
+        model: &PosedModel,
+        from: PosedState,
+        avoid: &Avoid<'_>,
+        demonstrations: &DemonstrationCounts,
+        weight: f64,
+    ) -> Plan {
+        if from.pose >= model.poses().len() {
+            return Plan::UNREACHABLE;
+        }
         let choices = PosedDemonstrated {
-            model: self,
-            task: &task,
+            model,
+            task: self,
             demonstrations,
             weight,
             avoid,
-            goal: to.index(),
+            goal: self.goal_grasp,
         };
         let mut states = [0u16; MAX_PLAN_LEN];
-        let unreachable = PosedPlan {
-            states: Vec::new(),
-            step_p: Vec::new(),
-            actions: Vec::new(),
-            probability: 0.0,
+        let Some(mut len) = greedy_walk(&choices, model.index(from), self.task, self.horizon, &mut states)
+        else {
+            return Plan::UNREACHABLE;
         };
-        let Some(len) = greedy_walk(&choices, self.index(from), task.task, task.horizon, &mut states) else {
-            return Ok(unreachable);
-        };
-        let walked: Vec<usize> = states[..len]
-            .iter()
-            .map(|&s| usize::from(s))
-            .filter(|&s| Some(s) != task.extra)
-            .collect();
-        let step_p: Vec<f64> = walked.windows(2).map(|w| self.probability(w[0], w[1])).collect();
-        Ok(PosedPlan {
-            probability: step_p.iter().product(),
-            actions: walked.windows(2).map(|w| self.actions_of(w[0], w[1])).collect(),
-            step_p,
-            states: walked.iter().filter_map(|&s| self.state(s)).collect(),
-        })
+        if self.extra.is_some() {
+            len -= 1;
+        }
+        let mut step_p = [0.0; MAX_PLAN_LEN];
+        let mut product = 1.0;
+        for (k, w) in states[..len].windows(2).enumerate() {
+            step_p[k] = model.probability(usize::from(w[0]), usize::from(w[1]));
+            product *= step_p[k];
+        }
+        Plan::from_parts(&states[..len], &step_p[..len.saturating_sub(1)], product)
+            .unwrap_or(Plan::UNREACHABLE)
     }
 }

@@ -382,6 +382,26 @@ impl PosedModel {
             + self.n * self.n.div_ceil(64) * 8
     }
 
+    /// A walk of one of this model's tasks (its states the model's indices) as posed
+    /// states with each step's actions (allocates).
+    pub fn posed_plan(&self, walked: &Plan) -> PosedPlan {
+        if walked.is_unreachable() {
+            return PosedPlan {
+                states: Vec::new(),
+                step_p: Vec::new(),
+                actions: Vec::new(),
+                probability: 0.0,
+            };
+        }
+        let states: Vec<usize> = walked.states().iter().map(|&s| usize::from(s)).collect();
+        PosedPlan {
+            step_p: walked.step_probabilities().to_vec(),
+            actions: states.windows(2).map(|w| self.actions_of(w[0], w[1])).collect(),
+            probability: walked.probability(),
+            states: states.iter().filter_map(|&s| self.state(s)).collect(),
+        }
+    }
+
     /// Grasp types of the model's taxonomy.
     pub(super) fn grasps(&self) -> usize {
         self.grasps
@@ -545,6 +565,7 @@ impl PosedModel {
         out.task = task;
         out.horizon = steps;
         out.extra = any.then_some(extra);
+        out.goal_grasp = goal;
         Ok(())
     }
 }
@@ -558,6 +579,8 @@ pub struct PosedTask {
     pub(super) horizon: usize,
     /// The goal state "any pose" adds.
     pub(super) extra: Option<usize>,
+    /// The task grasp's index.
+    pub(super) goal_grasp: usize,
 }
 
 /// A solved task and its model, as the walk reads them.
@@ -599,6 +622,7 @@ impl PosedTask {
             task: 0,
             horizon: 0,
             extra: None,
+            goal_grasp: 0,
         }
     }
 
@@ -643,21 +667,6 @@ impl PosedTask {
         if from.pose >= model.poses.len() {
             return Err(PosedError::Pose(from.pose));
         }
-        let walked = self.walk(model, from);
-        let states: Vec<usize> = walked.states().iter().map(|&s| usize::from(s)).collect();
-        if walked.is_unreachable() {
-            return Ok(PosedPlan {
-                states: Vec::new(),
-                step_p: Vec::new(),
-                actions: Vec::new(),
-                probability: 0.0,
-            });
-        }
-        Ok(PosedPlan {
-            step_p: walked.step_probabilities().to_vec(),
-            actions: states.windows(2).map(|w| model.actions_of(w[0], w[1])).collect(),
-            probability: walked.probability(),
-            states: states.iter().filter_map(|&s| model.state(s)).collect(),
-        })
+        Ok(model.posed_plan(&self.walk(model, from)))
     }
 }

@@ -8,8 +8,10 @@
 //! class's default pose for the start, any pose for the task.
 
 use super::{Call, Endpoint, check_header, grasp, object, read_grasp_lists};
-use crate::codes::{GRASPS, MAX_AVOIDED, MAX_EXCLUDED, MAX_PLAN_GRASPS, MAX_TRANSITIONS, field, kind};
-use crate::endpoint::plan::read_actions;
+use crate::codes::{
+    GRASPS, MAX_AVOIDED, MAX_EXCLUDED, MAX_PLAN_GRASPS, MAX_TRANSITIONS, field, kind, policy,
+};
+use crate::endpoint::plan::{Policy, read_actions};
 use crate::header::{RequestHeader, ResponseHeader, headed};
 use crate::rejection::{BadResponse, Refusal, Rejection, probability};
 use bytemuck::{Pod, Zeroable};
@@ -21,7 +23,7 @@ use inhand_policies::{
 
 /// A posed plan request.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend, Pod, Zeroable)]
-#[type_name("inhand.PosedPlanRequest.v1")]
+#[type_name("inhand.PosedPlanRequest.v2")]
 #[repr(C)]
 pub struct WirePosedPlanRequest {
     /// Version and sequence.
@@ -44,8 +46,10 @@ pub struct WirePosedPlanRequest {
     pub avoided_count: u32,
     /// Entries used in `avoided_states`.
     pub avoided_state_count: u32,
-    /// 0.
-    pub _reserved: u32,
+    /// A [`policy`] code: 0 the model's best sequence, 1 the demonstrated policy's
+    /// walk over grasps and poses (eq. 4.23; the grasp demonstrations counted in every
+    /// pose).
+    pub policy: u32,
     /// Directed grasp transitions [from, to] not to use, in any pose.
     pub excluded: [[u32; 2]; MAX_EXCLUDED],
     /// Grasps not to pass through, in any pose.
@@ -130,9 +134,15 @@ pub struct PosedQuery {
     avoided_count: usize,
     avoided_states: [PosedState; MAX_AVOIDED],
     avoided_state_count: usize,
+    policy: Policy,
 }
 
 impl PosedQuery {
+    /// The policy the plan follows.
+    pub fn policy(&self) -> Policy {
+        self.policy
+    }
+
     /// The core's request.
     pub fn request(&self) -> PosedRequest<'_> {
         PosedRequest {
@@ -163,9 +173,11 @@ fn pose_code(code: u32) -> Option<usize> {
 /// No allocation: fixed arrays.
 pub fn decode(request: &WirePosedPlanRequest) -> Result<PosedQuery, Rejection> {
     check_header(&request.header)?;
-    if request._reserved != 0 {
-        return Err(Rejection::invalid(field::RESERVED, 0));
-    }
+    let policy = match request.policy {
+        policy::MODEL => Policy::Model,
+        policy::DEMONSTRATED => Policy::Demonstrated,
+        _ => return Err(Rejection::invalid(field::POLICY, 0)),
+    };
     let excluded_count = request.excluded_count as usize;
     if excluded_count > MAX_EXCLUDED {
         return Err(Rejection::capacity(field::EXCLUDED_COUNT));
@@ -192,6 +204,7 @@ pub fn decode(request: &WirePosedPlanRequest) -> Result<PosedQuery, Rejection> {
         avoided_count,
         avoided_states: [PosedState { grasp: from, pose: 0 }; MAX_AVOIDED],
         avoided_state_count,
+        policy,
     };
     read_grasp_lists(
         &request.excluded[..excluded_count],
@@ -384,11 +397,21 @@ fn pose_refusal(args: &PosedRequest<'_>, rejection: Rejection) -> Option<PosedEr
     }
 }
 
+/// A posed plan call: the request and the policy to follow.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PosedCall<'a> {
+    /// The query.
+    pub request: PosedRequest<'a>,
+    /// The model's best sequence or the demonstrated policy's walk.
+    pub policy: Policy,
+}
+
 impl Call for PosedPlanEndpoint {
-    type Args<'a> = PosedRequest<'a>;
+    type Args<'a> = PosedCall<'a>;
     type Output = PosedRoute;
 
-    fn precheck(args: &PosedRequest<'_>, size: CatalogSize) -> Result<(), Refusal> {
+    fn precheck(call: &PosedCall<'_>, size: CatalogSize) -> Result<(), Refusal> {
+        let args = &call.request;
         let g = &args.grasps;
         if g.excluded.len() > MAX_EXCLUDED
             || g.avoided.len() > MAX_AVOIDED
@@ -399,7 +422,9 @@ impl Call for PosedPlanEndpoint {
         Ok(())
     }
 
-    fn fill(args: &PosedRequest<'_>, r: &mut WirePosedPlanRequest) {
+    fn fill(call: &PosedCall<'_>, r: &mut WirePosedPlanRequest) {
+        let args = &call.request;
+        r.policy = call.policy.code();
         let q = &args.grasps;
         let code = |k: Option<usize>| k.map_or(0, |k| u32::try_from(k + 1).unwrap_or(u32::MAX));
         r.object = u32::from(q.object.0);
@@ -422,11 +447,12 @@ impl Call for PosedPlanEndpoint {
         }
     }
 
-    fn read(_: &PosedRequest<'_>, r: &WirePosedPlanResponse) -> Result<PosedRoute, BadResponse> {
+    fn read(_: &PosedCall<'_>, r: &WirePosedPlanResponse) -> Result<PosedRoute, BadResponse> {
         read_posed_plan(r)
     }
 
-    fn refusal(args: &PosedRequest<'_>, rejection: Rejection, size: CatalogSize) -> Refusal {
+    fn refusal(call: &PosedCall<'_>, rejection: Rejection, size: CatalogSize) -> Refusal {
+        let args = &call.request;
         let core = pose_refusal(args, rejection).or_else(|| args.check(size, usize::MAX).err());
         Refusal::matching(rejection, core)
     }
