@@ -397,9 +397,11 @@ impl Judge for OutcomeEndpoint {
         let o = reported.outcome;
         if let Some(rotation) = reported.rotation() {
             g.posed.check_rotation(&rotation)?;
-            let model = g.posed.get(o.object).map(|(m, _)| m);
-            let cell = |pose| model.map_or(0, |m| m.index(PosedState { grasp: o.from, pose }));
-            let named = model.map(|m| m.actions_of(cell(rotation.rotation.from), cell(rotation.rotation.to)));
+            // The actions its plan step names, if the executor says which it ran.
+            let named = g.posed.get(o.object).map(|(m, _)| {
+                let cell = |pose| m.index(PosedState { grasp: o.from, pose });
+                m.actions_of(cell(rotation.rotation.from), cell(rotation.rotation.to))
+            });
             if reported.actions.is_some_and(|a| Some(a) != named) {
                 return Err(FoldError::Sequence {
                     from: o.from,
