@@ -4,7 +4,7 @@
 //! (its solve), a plan lookup in a solved task, and what one outcome costs (folded
 //! into the grasp model, whose own policies are re-solved, then the object's
 //! augmented rows updated; each task still wanted is then solved again, at the cost of
-//! a first query).
+//! a first query), and the k best sequences (3 and 16) to a task in any pose.
 //! The memory each holds is printed once per size.
 //!
 //! `cargo bench -p inhand-benches --bench poses`
@@ -84,6 +84,32 @@ fn poses(c: &mut Criterion) {
                 })
             },
         );
+        // The k best sequences to a task in any pose, over storage made before (what
+        // the daemon's alternatives thread runs).
+        let mut scratch = PosedAlternativesScratch::for_model(model);
+        let mut out = [Plan::UNREACHABLE; MAX_ALTERNATIVES];
+        for k in [3, MAX_ALTERNATIVES] {
+            group.bench_with_input(
+                BenchmarkId::new(format!("alternatives k={k}"), states),
+                &states,
+                |b, _| {
+                    b.iter(|| {
+                        let found = model
+                            .alternatives_into(
+                                black_box(start),
+                                grasp_id!(15),
+                                None,
+                                9,
+                                &Avoid::default(),
+                                &mut scratch,
+                                &mut out[..k],
+                            )
+                            .unwrap();
+                        black_box(found)
+                    })
+                },
+            );
+        }
         if poses.of(pen).len() > 1 {
             // A failed quarter turn in the tripod grasp: one cell, in place.
             let rotation = Rotation {

@@ -115,8 +115,9 @@ pub use plan::{Plan, Step};
 pub use planner::{Planner, PlannerBuildError, PlannerConfig};
 pub use policy::PolicySet;
 pub use poses::{
-    Avoid, PoseCatalog, PoseKind, PoseSet, PosedError, PosedModel, PosedModels, PosedPlan, PosedRequest,
-    PosedState, PosedTask, PosedTaskCache, Rotation, RotationOutcome, SHIPPED_POSES, rank_posed,
+    Avoid, PoseCatalog, PoseKind, PoseSet, PosedAlternativesScratch, PosedError, PosedModel, PosedModels,
+    PosedPlan, PosedRequest, PosedState, PosedTask, PosedTaskCache, Rotation, RotationOutcome, SHIPPED_POSES,
+    rank_posed,
 };
 pub use prior::{
     Category, CategoryProbabilities, EXCLUDED_GRASPS, ExpertTable, HOOK_GRASPS, OVERRIDES, PairDerivation,

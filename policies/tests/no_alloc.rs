@@ -154,3 +154,71 @@ fn queries_do_not_allocate() {
     assert!(checksum > 0.0);
     assert_eq!(count, 0, "the hot path allocated {count} times");
 }
+
+#[test]
+fn posed_alternatives_into_storage_made_before_do_not_allocate() {
+    let planner = Planner::shipped();
+    let hand = HandProfile::default_hand(planner.taxonomy());
+    let models = PosedModels::build(&planner, PoseCatalog::shipped(planner.objects()), hand);
+    let mut scratch = PosedAlternativesScratch::for_models(&models);
+    let mut out = [Plan::UNREACHABLE; MAX_ALTERNATIVES];
+    // The wire's limits: every exclusion, avoided grasp and avoided state it carries.
+    let excluded: Vec<(GraspId, GraspId)> = (1..=MAX_EXCLUDED as u8)
+        .map(|g| (GraspId::new(g).unwrap(), GraspId::new(g + 1).unwrap()))
+        .collect();
+    let grasps: Vec<GraspId> = (20..20 + MAX_AVOIDED as u8)
+        .map(|g| GraspId::new(g % 33 + 1).unwrap())
+        .collect();
+    for name in ["pen", "phone", "orange"] {
+        let object = planner.objects().resolve(name).unwrap();
+        let (model, _) = models.get(object).unwrap();
+        let states: Vec<PosedState> = (0..MAX_AVOIDED)
+            .map(|i| PosedState {
+                grasp: GraspId::new(3 + i as u8).unwrap(),
+                pose: i % model.poses().len(),
+            })
+            .collect();
+        let start = PosedState {
+            grasp: grasp_id!(8),
+            pose: model.poses().default_pose(),
+        };
+        let full = Avoid {
+            transitions: &excluded,
+            grasps: &grasps[..2],
+            states: &states[..1],
+        };
+        let wide = Avoid {
+            transitions: &excluded,
+            grasps: &grasps,
+            states: &states,
+        };
+        for (avoid, pose) in [
+            (Avoid::default(), None),
+            (Avoid::default(), Some(0)),
+            (full, None),
+            (wide, Some(0)),
+        ] {
+            let mut found = 0;
+            let allocations = allocations_in(|| {
+                found = model
+                    .alternatives_into(start, grasp_id!(15), pose, 9, &avoid, &mut scratch, &mut out)
+                    .unwrap();
+            });
+            assert_eq!(
+                allocations,
+                0,
+                "{name}, task pose {pose:?}, {} avoided",
+                avoid.grasps.len()
+            );
+            // The same plans as the allocating call, which makes its own storage.
+            let expected = model
+                .alternatives(start, grasp_id!(15), pose, 9, &avoid, MAX_ALTERNATIVES)
+                .unwrap();
+            let got: Vec<PosedPlan> = out[..found].iter().map(|p| model.posed_plan(p)).collect();
+            assert_eq!(got, expected, "{name}, task pose {pose:?}");
+            if avoid.is_empty() && name != "orange" {
+                assert_eq!(found, MAX_ALTERNATIVES, "{name}");
+            }
+        }
+    }
+}

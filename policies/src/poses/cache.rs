@@ -60,6 +60,11 @@ impl PosedModels {
         Some((self.models.get(i)?.as_ref(), self.versions[i]))
     }
 
+    /// Every object class's model, in object order.
+    pub fn iter(&self) -> impl ExactSizeIterator<Item = &PosedModel> + '_ {
+        self.models.iter().map(|m| m.as_ref())
+    }
+
     /// The pose classes.
     pub fn poses(&self) -> &PoseCatalog {
         &self.poses

@@ -32,6 +32,7 @@ mod rank;
 mod request;
 mod rotations;
 
+pub use alternatives::PosedAlternativesScratch;
 pub use cache::{PosedModels, PosedTaskCache};
 pub use classes::{PoseCatalog, PoseKind, PoseSet, SHIPPED_POSES};
 pub use model::{Avoid, PosedError, PosedModel, PosedPlan, PosedState, PosedTask};

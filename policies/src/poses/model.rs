@@ -265,15 +265,25 @@ impl PosedModel {
     /// The row-major n x n probability matrix (state `pose * 33 + grasp`), built for
     /// the caller (allocates n x n: for checks and brute-force comparisons).
     pub fn dense_matrix(&self) -> Vec<f64> {
-        let n = self.n;
-        let mut m = vec![0.0; n * n];
-        for s in 0..n {
-            m[s * n + s] = 1.0;
+        let mut m = vec![0.0; self.n * self.n];
+        self.dense_into(&mut m, self.n);
+        m
+    }
+
+    /// Writes the model's probabilities into the row-major `size` x `size` matrix
+    /// `m` (`size` at least the model's states; the rows and columns past them are
+    /// zero): what [`PosedModel::dense_matrix`] returns, into storage made before.
+    ///
+    /// # Real-time
+    /// No allocation: one pass over the `size` x `size` cells.
+    pub(super) fn dense_into(&self, m: &mut [f64], size: usize) {
+        m.fill(0.0);
+        for s in 0..self.n.min(size) {
+            m[s * size + s] = 1.0;
             for (j, p) in self.succ.of_state(s) {
-                m[s * n + j] = p;
+                m[s * size + j] = p;
             }
         }
-        m
     }
 
     /// Follows the grasp model after trials from grasp `from` (what one outcome can
