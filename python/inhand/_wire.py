@@ -167,6 +167,37 @@ class WirePosedPlanResponse(ctypes.Structure):
         return "inhand.PosedPlanResponse.v1"
 
 
+class WirePosedAlternativesRequest(ctypes.Structure):
+    """`inhand.PosedAlternativesRequest.v1` (384 bytes)."""
+
+    _fields_ = [
+        ("query", WirePosedPlanRequest),
+        ("alternatives", ctypes.c_uint32),
+        ("_reserved", ctypes.c_uint32),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.PosedAlternativesRequest.v1"
+
+
+class WirePosedAlternativesResponse(ctypes.Structure):
+    """`inhand.PosedAlternativesResponse.v1` (10672 bytes)."""
+
+    _fields_ = [
+        ("header", ResponseHeader),
+        ("pose_classes", ctypes.c_uint32),
+        ("from_pose", ctypes.c_uint32),
+        ("plan_count", ctypes.c_uint32),
+        ("_reserved", ctypes.c_uint32),
+        ("plans", (WirePosedPlan * 16)),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.PosedAlternativesResponse.v1"
+
+
 class WireCandidate(ctypes.Structure):
     """`inhand.WireCandidate.v1` (32 bytes)."""
 
@@ -588,6 +619,8 @@ BY_TYPE_NAME: dict[str, type[ctypes.Structure]] = {
     "inhand.PosedPlanRequest.v2": WirePosedPlanRequest,
     "inhand.WirePosedPlan.v1": WirePosedPlan,
     "inhand.PosedPlanResponse.v1": WirePosedPlanResponse,
+    "inhand.PosedAlternativesRequest.v1": WirePosedAlternativesRequest,
+    "inhand.PosedAlternativesResponse.v1": WirePosedAlternativesResponse,
     "inhand.RankRequest.v1": WireRankRequest,
     "inhand.WireCandidate.v1": WireCandidate,
     "inhand.RankResponse.v2": WireRankResponse,

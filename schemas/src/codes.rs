@@ -199,6 +199,9 @@ pub mod kind {
     /// The fleet as a bridge sees it (served by the bridge, so not counted by the
     /// daemon: beyond [`COUNT`]).
     pub const FLEET: u32 = 12;
+    /// The k best posed sequences (served by the daemon's alternatives thread, not
+    /// counted in the request thread's statistics: beyond [`COUNT`]).
+    pub const POSED_ALTERNATIVES: u32 = 13;
     /// A short name for a kind.
     pub fn name(code: u32) -> &'static str {
         const NAMES: [&str; COUNT] = [

@@ -74,6 +74,10 @@ pub use endpoint::posed::{
     PosedCall, PosedPlanEndpoint, PosedQuery, PosedRoute, WirePosedPlan, WirePosedPlanRequest,
     WirePosedPlanResponse,
 };
+pub use endpoint::posed_alternatives::{
+    PosedAlternatives, PosedAlternativesCall, PosedAlternativesEndpoint, WirePosedAlternativesRequest,
+    WirePosedAlternativesResponse,
+};
 pub use endpoint::rank::{
     RankEndpoint, RankQuery, Ranking, WireCandidate, WireRankRequest, WireRankResponse, WireRanked,
 };

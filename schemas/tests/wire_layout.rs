@@ -140,6 +140,19 @@ fn layouts() -> Vec<Layout> {
             from_pose,
             plan
         }),
+        layout!(WirePosedAlternativesRequest {
+            query,
+            alternatives,
+            _reserved
+        }),
+        layout!(WirePosedAlternativesResponse {
+            header,
+            pose_classes,
+            from_pose,
+            plan_count,
+            _reserved,
+            plans
+        }),
         layout!(WireRankRequest {
             header,
             object,

@@ -16,6 +16,7 @@ pub mod model;
 pub mod outcome;
 pub mod plan;
 pub mod posed;
+pub mod posed_alternatives;
 pub mod rank;
 pub mod stats;
 
@@ -74,8 +75,9 @@ pub trait Call: Endpoint {
 
 /// Calls `$m!` with every endpoint the request thread serves: the query endpoints,
 /// answered at once, and the event endpoints, answered once the learner took the
-/// event. ([`import::ImportEndpoint`] is served by the daemon's import thread and
-/// called through its own client port.) Each entry is the field
+/// event. ([`import::ImportEndpoint`] and
+/// [`posed_alternatives::PosedAlternativesEndpoint`] are served by threads of their
+/// own and called through client ports opened on first use.) Each entry is the field
 /// name its port goes by, a type-style name, and the endpoint type.
 ///
 /// ```

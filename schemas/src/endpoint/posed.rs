@@ -311,14 +311,23 @@ impl PosedRoute {
 
 /// Reads a posed plan the daemon wrote, checking every field.
 pub fn read_posed_plan(r: &WirePosedPlanResponse) -> Result<PosedRoute, BadResponse> {
-    let classes = r.pose_classes as usize;
+    read_posed_route(r.pose_classes, r.from_pose, &r.plan)
+}
+
+/// Reads one posed sequence of an object with `pose_classes` classes whose start was
+/// taken in `from_pose` (both as the response carries them), checking every field.
+pub(crate) fn read_posed_route(
+    pose_classes: u32,
+    from_pose: u32,
+    wire: &WirePosedPlan,
+) -> Result<PosedRoute, BadResponse> {
+    let classes = pose_classes as usize;
     if classes == 0 || classes * GRASPS > usize::from(u16::MAX) {
         return Err(BadResponse("pose class count outside the contract"));
     }
-    if r.from_pose == 0 || r.from_pose as usize > classes {
+    if from_pose == 0 || from_pose as usize > classes {
         return Err(BadResponse("start pose outside the object's pose classes"));
     }
-    let wire = &r.plan;
     let count = wire.state_count as usize;
     if count > MAX_PLAN_GRASPS {
         return Err(BadResponse("plan longer than the contract allows"));
@@ -326,7 +335,7 @@ pub fn read_posed_plan(r: &WirePosedPlanResponse) -> Result<PosedRoute, BadRespo
     if !probability(wire.probability) {
         return Err(BadResponse("plan probability outside [0, 1]"));
     }
-    let from_pose = r.from_pose as usize - 1;
+    let from_pose = from_pose as usize - 1;
     if count == 0 {
         return Ok(PosedRoute {
             plan: Plan::UNREACHABLE,
@@ -406,45 +415,62 @@ pub struct PosedCall<'a> {
     pub policy: Policy,
 }
 
+/// Refuses, before anything is sent, a posed request longer than the wire's arrays.
+pub(crate) fn precheck_posed(args: &PosedRequest<'_>, size: CatalogSize) -> Result<(), Refusal> {
+    let g = &args.grasps;
+    if g.excluded.len() > MAX_EXCLUDED
+        || g.avoided.len() > MAX_AVOIDED
+        || args.avoided_states.len() > MAX_AVOIDED
+    {
+        return args.check(size, usize::MAX).map_err(Refusal::Posed);
+    }
+    Ok(())
+}
+
+/// Writes a posed request's fields and `policy` (the client writes the header).
+///
+/// # Real-time
+/// No allocation.
+pub(crate) fn fill_posed(args: &PosedRequest<'_>, policy: Policy, r: &mut WirePosedPlanRequest) {
+    r.policy = policy.code();
+    let q = &args.grasps;
+    let code = |k: Option<usize>| k.map_or(0, |k| u32::try_from(k + 1).unwrap_or(u32::MAX));
+    r.object = u32::from(q.object.0);
+    r.from = u32::from(q.from.get());
+    r.from_pose = code(args.from_pose);
+    r.to = u32::from(q.to.get());
+    r.to_pose = code(args.to_pose);
+    r.horizon = q.horizon.map_or(0, |h| u32::try_from(h).unwrap_or(u32::MAX));
+    r.excluded_count = q.excluded.len() as u32;
+    for (slot, (a, b)) in r.excluded.iter_mut().zip(q.excluded) {
+        *slot = [u32::from(a.get()), u32::from(b.get())];
+    }
+    r.avoided_count = q.avoided.len() as u32;
+    for (slot, g) in r.avoided.iter_mut().zip(q.avoided) {
+        *slot = u32::from(g.get());
+    }
+    r.avoided_state_count = args.avoided_states.len() as u32;
+    for (slot, s) in r.avoided_states.iter_mut().zip(args.avoided_states) {
+        *slot = [u32::from(s.grasp.get()), code(Some(s.pose))];
+    }
+}
+
+/// The daemon's refusal of a posed request in the core's words.
+pub(crate) fn posed_refusal(args: &PosedRequest<'_>, rejection: Rejection, size: CatalogSize) -> Refusal {
+    let core = pose_refusal(args, rejection).or_else(|| args.check(size, usize::MAX).err());
+    Refusal::matching(rejection, core)
+}
+
 impl Call for PosedPlanEndpoint {
     type Args<'a> = PosedCall<'a>;
     type Output = PosedRoute;
 
     fn precheck(call: &PosedCall<'_>, size: CatalogSize) -> Result<(), Refusal> {
-        let args = &call.request;
-        let g = &args.grasps;
-        if g.excluded.len() > MAX_EXCLUDED
-            || g.avoided.len() > MAX_AVOIDED
-            || args.avoided_states.len() > MAX_AVOIDED
-        {
-            return args.check(size, usize::MAX).map_err(Refusal::Posed);
-        }
-        Ok(())
+        precheck_posed(&call.request, size)
     }
 
     fn fill(call: &PosedCall<'_>, r: &mut WirePosedPlanRequest) {
-        let args = &call.request;
-        r.policy = call.policy.code();
-        let q = &args.grasps;
-        let code = |k: Option<usize>| k.map_or(0, |k| u32::try_from(k + 1).unwrap_or(u32::MAX));
-        r.object = u32::from(q.object.0);
-        r.from = u32::from(q.from.get());
-        r.from_pose = code(args.from_pose);
-        r.to = u32::from(q.to.get());
-        r.to_pose = code(args.to_pose);
-        r.horizon = q.horizon.map_or(0, |h| u32::try_from(h).unwrap_or(u32::MAX));
-        r.excluded_count = q.excluded.len() as u32;
-        for (slot, (a, b)) in r.excluded.iter_mut().zip(q.excluded) {
-            *slot = [u32::from(a.get()), u32::from(b.get())];
-        }
-        r.avoided_count = q.avoided.len() as u32;
-        for (slot, g) in r.avoided.iter_mut().zip(q.avoided) {
-            *slot = u32::from(g.get());
-        }
-        r.avoided_state_count = args.avoided_states.len() as u32;
-        for (slot, s) in r.avoided_states.iter_mut().zip(args.avoided_states) {
-            *slot = [u32::from(s.grasp.get()), code(Some(s.pose))];
-        }
+        fill_posed(&call.request, call.policy, r)
     }
 
     fn read(_: &PosedCall<'_>, r: &WirePosedPlanResponse) -> Result<PosedRoute, BadResponse> {
@@ -452,8 +478,6 @@ impl Call for PosedPlanEndpoint {
     }
 
     fn refusal(call: &PosedCall<'_>, rejection: Rejection, size: CatalogSize) -> Refusal {
-        let args = &call.request;
-        let core = pose_refusal(args, rejection).or_else(|| args.check(size, usize::MAX).err());
-        Refusal::matching(rejection, core)
+        posed_refusal(&call.request, rejection, size)
     }
 }
