@@ -215,24 +215,7 @@ impl Backend {
                 }
                 .map_err(call_failure)?
                 .value;
-                let known = PoseCatalog::shipped(local.objects())
-                    .of(request.grasps.object)
-                    .len();
-                if route.pose_classes() != known {
-                    return Err(Failure::unreachable(format!(
-                        "the daemon at prefix '{}' serves {} pose classes for this object, this inhand knows {known} \
-                         (policies/data/poses.toml): the daemon has a poses_file of its own",
-                        client.prefix(),
-                        route.pose_classes()
-                    )));
-                }
-                let states: Vec<PosedState> = route.states().collect();
-                let plan = PosedPlan {
-                    step_p: route.step_probabilities().to_vec(),
-                    actions: route.step_actions().to_vec(),
-                    probability: route.probability(),
-                    states,
-                };
+                let plan = posed_plan_of(&route, request, client.prefix(), local)?;
                 let start = PosedState {
                     grasp: request.grasps.from,
                     pose: route.from_pose(),
@@ -274,14 +257,21 @@ impl Backend {
         ))
     }
 
-    /// The k best distinct posed sequences, computed in this process (offline only:
-    /// the daemon serves one posed plan a query). The request passed
-    /// [`Backend::plan_posed`] first.
+    /// The k best distinct posed sequences, from this process or the daemon's
+    /// alternatives service. The request passed [`Backend::plan_posed`] first.
     pub fn posed_alternatives(
         &mut self,
         request: &PosedRequest<'_>,
         k: usize,
     ) -> Result<Vec<PosedPlan>, Failure> {
+        if let Backend::Daemon { client, local } = self {
+            let found = client.posed_alternatives(request, k).map_err(call_failure)?.value;
+            return found
+                .routes()
+                .iter()
+                .map(|route| posed_plan_of(route, request, client.prefix(), local))
+                .collect();
+        }
         let model = self.offline_posed(request.grasps.object, "--alternatives", "alternatives")?;
         let horizon = self.local().horizon();
         model
@@ -590,4 +580,31 @@ fn offline_posed_model(
         }
     }
     model
+}
+
+/// A posed sequence the daemon at `prefix` sent, as this process prints it; refused
+/// when the daemon numbers the object's pose classes otherwise than this inhand (a
+/// `poses_file` of its own), since the names printed would not be its.
+fn posed_plan_of(
+    route: &inhand_client::prelude::PosedRoute,
+    request: &PosedRequest<'_>,
+    prefix: &str,
+    local: &Planner,
+) -> Result<PosedPlan, Failure> {
+    let known = PoseCatalog::shipped(local.objects())
+        .of(request.grasps.object)
+        .len();
+    if route.pose_classes() != known {
+        return Err(Failure::unreachable(format!(
+            "the daemon at prefix '{prefix}' serves {} pose classes for this object, this inhand knows {known} \
+             (policies/data/poses.toml): the daemon has a poses_file of its own",
+            route.pose_classes()
+        )));
+    }
+    Ok(PosedPlan {
+        step_p: route.step_probabilities().to_vec(),
+        actions: route.step_actions().to_vec(),
+        probability: route.probability(),
+        states: route.states().collect(),
+    })
 }

@@ -11,10 +11,11 @@ use inhand_schemas::services::{self, Ipc};
 use inhand_schemas::{
     Alternatives, Catalog, ClassifyEndpoint, Cylinder, DemonstrationCall, DemonstrationEndpoint,
     Demonstrations, DemonstrationsEndpoint, FleetEndpoint, FleetPeer, GRASPS, ImportEndpoint, Imports,
-    ImportsEndpoint, ModelEndpoint, ModelExport, OutcomeEndpoint, PlanCall, PlanEndpoint, Policy, PosedCall,
-    PosedPlanEndpoint, PosedRoute, RankEndpoint, Ranking, Rejection, ReportedOutcome, RequestHeader,
-    StatsEndpoint, WireImportRequest, WireImportResponse, WireRequest as _, WireResponse as _,
-    WireStatsResponse, serving_mode, status, zeroed,
+    ImportsEndpoint, ModelEndpoint, ModelExport, OutcomeEndpoint, PlanCall, PlanEndpoint, Policy,
+    PosedAlternatives, PosedAlternativesCall, PosedAlternativesEndpoint, PosedCall, PosedPlanEndpoint,
+    PosedRoute, RankEndpoint, Ranking, Rejection, ReportedOutcome, RequestHeader, StatsEndpoint,
+    WireImportRequest, WireImportResponse, WireRequest as _, WireResponse as _, WireStatsResponse,
+    serving_mode, status, zeroed,
 };
 use std::time::{Duration, Instant};
 
@@ -344,6 +345,26 @@ impl Client {
         self.call::<PosedPlanEndpoint>(PosedCall {
             request: *request,
             policy: Policy::Demonstrated,
+        })
+    }
+
+    /// The `k` best distinct sequences (1..=16) over grasps and hand-object poses, best
+    /// first (two sequences are distinct when their states differ, so one grasp
+    /// sequence may come back in two poses). The daemon searches them on a thread of
+    /// its own, off the request thread: milliseconds at 792 states (about 6 ms for
+    /// 16), plus up to 1 ms before it looks.
+    ///
+    /// # Real-time
+    /// No allocation on this side (the answer is `Copy`), but not for a control loop:
+    /// the search takes milliseconds.
+    pub fn posed_alternatives(
+        &mut self,
+        request: &PosedRequest<'_>,
+        k: usize,
+    ) -> Result<Answer<PosedAlternatives>, CallError> {
+        self.call::<PosedAlternativesEndpoint>(PosedAlternativesCall {
+            request: *request,
+            alternatives: k,
         })
     }
 

@@ -67,7 +67,7 @@ pub mod prelude {
     };
     pub use inhand_schemas::{
         Alternatives, BadResponse, Catalog, Demonstrations, FleetPeer, ImportFault, ImportedOrigin, Imports,
-        ModelExport, PosedRoute, Ranking, Refusal, Rejection, ReportedOutcome, WireImportRequest,
-        WireImportResponse, WireStatsResponse, import_request,
+        ModelExport, PosedAlternatives, PosedRoute, Ranking, Refusal, Rejection, ReportedOutcome,
+        WireImportRequest, WireImportResponse, WireStatsResponse, import_request,
     };
 }

@@ -7,7 +7,7 @@ use iceoryx2::port::client::Client as ClientPort;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use inhand_schemas::services::{self, Ipc, ServiceOpenError, Wake};
-use inhand_schemas::{Call, Endpoint, FleetEndpoint, ImportEndpoint};
+use inhand_schemas::{Call, Endpoint, FleetEndpoint, ImportEndpoint, PosedAlternativesEndpoint};
 
 /// The client port of endpoint `E`.
 pub type Port<E> = ClientPort<Ipc, <E as Endpoint>::Request, u128, <E as Endpoint>::Response, ()>;
@@ -53,6 +53,20 @@ impl Reach for ImportEndpoint {
     }
 }
 
+/// Posed alternatives are served by the daemon's alternatives thread: opened on first
+/// use, so a client that never asks maps none of its 11 KiB responses.
+impl Reach for PosedAlternativesEndpoint {
+    fn port(ports: &Ports) -> Option<&Port<Self>> {
+        ports.posed_alternatives.as_ref()
+    }
+    fn open_on_first_use(ports: &mut Ports, node: &Node<Ipc>, prefix: &str) -> Result<(), ConnectError> {
+        if ports.posed_alternatives.is_none() {
+            ports.posed_alternatives = Some(client::<PosedAlternativesEndpoint>(node, prefix)?);
+        }
+        Ok(())
+    }
+}
+
 fn open_error(prefix: &str, e: ServiceOpenError) -> ConnectError {
     match e {
         ServiceOpenError::DoesNotExist => ConnectError::NoDaemon {
@@ -92,6 +106,7 @@ macro_rules! client_ports {
             $($e: Port<$et>,)*
             import: Option<Port<ImportEndpoint>>,
             fleet: Option<Port<FleetEndpoint>>,
+            posed_alternatives: Option<Port<PosedAlternativesEndpoint>>,
             pub(crate) wake_daemon: Notifier<Ipc>,
             pub(crate) wake_me: Listener<Ipc>,
         }
@@ -104,6 +119,7 @@ macro_rules! client_ports {
                     $($e: client::<$et>(node, prefix)?,)*
                     import: None,
                     fleet: None,
+                    posed_alternatives: None,
                     wake_daemon: services::open_wake(node, prefix, Wake::Server)
                         .map_err(|e| open_error(prefix, e))?
                         .notifier_builder()

@@ -159,7 +159,7 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
     // Imports go to the learner between batches; one waits at a time.
     let (import_tx, import_rx) = crossbeam_channel::bounded::<ImportJob>(1);
     let learner = spawn_learner(learner, event_rx, import_rx, ack_tx, prefix.to_string(), settings)?;
-    let stop_imports = Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let stop_side_threads = Arc::new(std::sync::atomic::AtomicBool::new(false));
     let importer = ImportService {
         prefix: prefix.to_string(),
         settings,
@@ -167,7 +167,13 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
         catalog_fingerprint,
         size: catalog_size,
     }
-    .spawn(import_tx, stop_imports.clone())?;
+    .spawn(import_tx, stop_side_threads.clone())?;
+    let alternatives = crate::alternatives::AlternativesService {
+        prefix: prefix.to_string(),
+        settings,
+        shared: shared.clone(),
+    }
+    .spawn(stop_side_threads.clone())?;
 
     let mut serving = RequestLoop {
         config: config.clone(),
@@ -196,10 +202,12 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
         "serving"
     );
     serving.serve(shutdown);
-    // Stop taking imports (one being merged is answered first), then events; the
-    // learner folds what it accepted, we answer those.
-    stop_imports.store(true, Ordering::Relaxed);
+    // Stop taking imports (one being merged is answered first) and alternatives (the
+    // one being searched is answered), then events; the learner folds what it
+    // accepted, we answer those.
+    stop_side_threads.store(true, Ordering::Relaxed);
     let _ = importer.join();
+    let _ = alternatives.join();
     serving.events.close();
     serving.drain_acks_until_learner_ends();
     let _ = learner.join();

@@ -7,17 +7,18 @@ use crate::events::EventKind;
 use crate::generation::Generation;
 use crate::stats::Stats;
 use inhand_policies::{
-    FoldError, MAX_ALTERNATIVES, MAX_CANDIDATES, MAX_HORIZON, Plan, PlanError, PosedState, PosedTaskCache,
-    RankedCandidate, Scratch,
+    FoldError, MAX_ALTERNATIVES, MAX_CANDIDATES, MAX_HORIZON, Plan, PlanError, PosedAlternativesScratch,
+    PosedModels, PosedState, PosedTaskCache, RankedCandidate, Scratch,
 };
 use inhand_schemas::endpoint::{
-    classify, demonstration, demonstrations, model, outcome, plan, posed, rank, stats,
+    classify, demonstration, demonstrations, model, outcome, plan, posed, posed_alternatives, rank, stats,
 };
 use inhand_schemas::{
     ClassifyEndpoint, DemonstrationEndpoint, DemonstrationsEndpoint, Endpoint, GRASPS, ImportsEndpoint,
     ModelEndpoint, OutcomeEndpoint, PlanEndpoint, Policy, PosedPlanEndpoint, RankEndpoint, Rejection,
     StatsEndpoint, WireClassifyRequest, WireClassifyResponse, WirePlanRequest, WirePlanResponse,
-    WirePosedPlanRequest, WirePosedPlanResponse, WireRankRequest, WireRankResponse, kind,
+    WirePosedAlternativesRequest, WirePosedAlternativesResponse, WirePosedPlanRequest, WirePosedPlanResponse,
+    WireRankRequest, WireRankResponse, kind,
 };
 use inhand_state::Origin;
 use std::time::Instant;
@@ -183,6 +184,71 @@ pub fn answer_posed_plan(
         r.write(&mut out.header);
     }
     kind::POSED_PLAN
+}
+
+/// Working memory of the alternatives thread: Yen's search storage for every model
+/// size served and the plans it finds, made once at set-up.
+#[derive(Debug, Clone)]
+pub struct AlternativesWork {
+    scratch: PosedAlternativesScratch,
+    plans: [Plan; MAX_ALTERNATIVES],
+}
+
+impl AlternativesWork {
+    /// Room for queries on every model of `models` (allocates: set-up only).
+    pub fn for_models(models: &PosedModels) -> AlternativesWork {
+        AlternativesWork {
+            scratch: PosedAlternativesScratch::for_models(models),
+            plans: [Plan::UNREACHABLE; MAX_ALTERNATIVES],
+        }
+    }
+}
+
+/// Answers a posed alternatives request from a generation into `out` (header already
+/// set): the k best sequences of the object's augmented model under the request's
+/// constraints, best first.
+///
+/// # Real-time
+/// No allocation (storage made at set-up), but O(k x horizon) solves of the augmented
+/// model (about 6 ms for 16 at 792 states, BENCHMARKS.md): the alternatives thread
+/// runs it, never the request thread.
+pub fn answer_posed_alternatives(
+    request: &WirePosedAlternativesRequest,
+    generation: &Generation,
+    work: &mut AlternativesWork,
+    out: &mut WirePosedAlternativesResponse,
+) -> u32 {
+    let answer = posed_alternatives::decode(request).and_then(|(q, k)| {
+        let core = q.request();
+        let planner = &generation.planner;
+        let object = core.grasps.object;
+        let Some((model, _)) = generation.posed.get(object) else {
+            return Err(Rejection::from(PlanError::Object(object)));
+        };
+        let classes = model.poses().len();
+        core.check(planner.catalog_size(), classes)?;
+        let start = core.start(model.poses().default_pose());
+        let found = model.alternatives_into(
+            start,
+            core.grasps.to,
+            core.to_pose,
+            core.horizon_or(planner.horizon()),
+            &core.avoid(),
+            &mut work.scratch,
+            &mut work.plans[..k],
+        )?;
+        out.pose_classes = classes as u32;
+        out.from_pose = start.pose as u32 + 1;
+        posed_alternatives::write_posed_alternatives(&work.plans[..found], model, out);
+        Ok(())
+    });
+    if let Err(r) = answer {
+        out.pose_classes = 0;
+        out.from_pose = 0;
+        out.plan_count = 0;
+        r.write(&mut out.header);
+    }
+    kind::POSED_ALTERNATIVES
 }
 
 /// Answers a ranking request (see [`answer_plan`]).

@@ -6,7 +6,8 @@
 //! ports, start the learner, serve, stop), `serve` (the request loop over ports
 //! generated from the contract's endpoint list), `events` (event tickets, the queue to
 //! the learner and the requests waiting for acks), [`handlers`] (the answers, free of
-//! the transport), `learner` (the learner thread), `syncer` (its sync thread), `policy_tables` (publishing each generation's
+//! the transport), `learner` (the learner thread), `alternatives` (the thread that
+//! answers posed alternatives, milliseconds of search each, off the request thread), `syncer` (its sync thread), `policy_tables` (publishing each generation's
 //! tables in shared memory),
 //! [`Generation`] (what queries are answered from), [`Shutdown`] and [`DaemonError`].
 //!
@@ -42,6 +43,7 @@
 #![warn(missing_docs)]
 
 mod alloc;
+mod alternatives;
 mod bootstrap;
 mod config;
 mod error;

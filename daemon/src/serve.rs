@@ -335,7 +335,7 @@ pub(crate) fn respond_event<E: Judge>(
 }
 
 /// Notifies the client listener `listener` (0: the client polls).
-fn notify(notifier: &Notifier<Ipc>, listener: u128) {
+pub(crate) fn notify(notifier: &Notifier<Ipc>, listener: u128) {
     if listener == 0 {
         return;
     }

@@ -610,6 +610,7 @@ fn arbitrary_bytes_never_crash_or_wedge_the_daemon() {
     let demonstration = RawClient::<DemonstrationEndpoint>::open(&daemon.prefix);
     let stats = RawClient::<StatsEndpoint>::open(&daemon.prefix);
     let posed = RawClient::<PosedPlanEndpoint>::open(&daemon.prefix);
+    let alternatives = RawClient::<PosedAlternativesEndpoint>::open(&daemon.prefix);
     let core = Planner::shipped();
     let mut scratch = core.scratch();
     let expected = core
@@ -648,6 +649,7 @@ fn arbitrary_bytes_never_crash_or_wedge_the_daemon() {
         std::mem::size_of::<WireInfoRequest>(),
         std::mem::size_of::<WireDemonstrationRequest>(),
         std::mem::size_of::<WirePosedPlanRequest>(),
+        std::mem::size_of::<WirePosedAlternativesRequest>(),
     );
     runner
         .run(
@@ -659,8 +661,9 @@ fn arbitrary_bytes_never_crash_or_wedge_the_daemon() {
                 payload(sizes.4),
                 payload(sizes.5),
                 payload(sizes.6),
+                payload(sizes.7),
             ),
-            |(p, r, c, o, s, d, q)| {
+            |(p, r, c, o, s, d, q, k)| {
                 let answers = [
                     plan.send_bytes(&p, WAIT).map(|x| (x.header, sequence_of(&p))),
                     rank.send_bytes(&r, WAIT).map(|x| (x.header, sequence_of(&r))),
@@ -671,6 +674,9 @@ fn arbitrary_bytes_never_crash_or_wedge_the_daemon() {
                         .send_bytes(&d, WAIT)
                         .map(|x| (x.header, sequence_of(&d))),
                     posed.send_bytes(&q, WAIT).map(|x| (x.header, sequence_of(&q))),
+                    alternatives
+                        .send_bytes(&k, WAIT)
+                        .map(|x| (x.header, sequence_of(&k))),
                 ];
                 for answer in answers {
                     let (header, sequence) = answer.expect("every request is answered");
@@ -702,19 +708,10 @@ fn valid_posed() -> WirePosedPlanRequest {
     }
 }
 
-#[test]
-fn every_bad_posed_field_gets_its_status() {
-    let daemon = Daemon::start("bad-posed", "spin", "");
-    let posed = RawClient::<PosedPlanEndpoint>::open(&daemon.prefix);
-    let good = posed.send(valid_posed(), WAIT).expect("answered");
-    expect(&good.header, 79, status::OK, field::NONE, 0, "valid");
-    // The pen has 6 pose classes; the start is the one asked, the plan ends in pose 1.
-    assert_eq!((good.pose_classes, good.from_pose), (6, 3));
-    let n = good.plan.state_count as usize;
-    assert!(n >= 2);
-    assert_eq!((good.plan.grasps[0], good.plan.poses[0]), (14, 3));
-    assert_eq!((good.plan.grasps[n - 1], good.plan.poses[n - 1]), (15, 1));
-    let cases: Vec<Case<WirePosedPlanRequest>> = vec![
+/// Bad fields of a posed request, each with the refusal it must get (the posed plan
+/// and posed alternatives endpoints decode them alike).
+fn posed_cases() -> Vec<Case<WirePosedPlanRequest>> {
+    vec![
         (
             "version 2",
             Box::new(|r| r.header.version = 2),
@@ -837,8 +834,22 @@ fn every_bad_posed_field_gets_its_status() {
             field::AVOIDED_STATES,
             0,
         ),
-    ];
-    for (what, change, status, field, index) in cases {
+    ]
+}
+
+#[test]
+fn every_bad_posed_field_gets_its_status() {
+    let daemon = Daemon::start("bad-posed", "spin", "");
+    let posed = RawClient::<PosedPlanEndpoint>::open(&daemon.prefix);
+    let good = posed.send(valid_posed(), WAIT).expect("answered");
+    expect(&good.header, 79, status::OK, field::NONE, 0, "valid");
+    // The pen has 6 pose classes; the start is the one asked, the plan ends in pose 1.
+    assert_eq!((good.pose_classes, good.from_pose), (6, 3));
+    let n = good.plan.state_count as usize;
+    assert!(n >= 2);
+    assert_eq!((good.plan.grasps[0], good.plan.poses[0]), (14, 3));
+    assert_eq!((good.plan.grasps[n - 1], good.plan.poses[n - 1]), (15, 1));
+    for (what, change, status, field, index) in posed_cases() {
         let mut r = valid_posed();
         change(&mut r);
         let answer = posed.send(r, WAIT).unwrap_or_else(|| panic!("{what}: answered"));
@@ -858,4 +869,83 @@ fn every_bad_posed_field_gets_its_status() {
         (0..m).all(|k| (around.plan.grasps[k], around.plan.poses[k]) != second),
         "{around:?}"
     );
+}
+
+#[test]
+fn every_bad_posed_alternatives_field_gets_its_status() {
+    let daemon = Daemon::start("bad-posed-k", "spin", "");
+    let alternatives = RawClient::<PosedAlternativesEndpoint>::open(&daemon.prefix);
+    let valid = |k: u32| WirePosedAlternativesRequest {
+        query: valid_posed(),
+        alternatives: k,
+        _reserved: 0,
+    };
+    let good = alternatives.send(valid(4), WAIT).expect("answered");
+    expect(&good.header, 79, status::OK, field::NONE, 0, "valid");
+    assert_eq!((good.pose_classes, good.from_pose, good.plan_count), (6, 3, 4));
+    for plan in &good.plans[..4] {
+        let n = plan.state_count as usize;
+        assert_eq!((plan.grasps[0], plan.poses[0]), (14, 3));
+        assert_eq!((plan.grasps[n - 1], plan.poses[n - 1]), (15, 1));
+    }
+    assert!(
+        good.plans[..4]
+            .windows(2)
+            .all(|w| w[0].probability >= w[1].probability)
+    );
+    assert_eq!(good.plans[4].state_count, 0);
+    let own: Vec<Case<WirePosedAlternativesRequest>> = vec![
+        (
+            "0 alternatives",
+            Box::new(|r| r.alternatives = 0),
+            status::CAPACITY_EXCEEDED,
+            field::ALTERNATIVES,
+            0,
+        ),
+        (
+            "17 alternatives",
+            Box::new(|r| r.alternatives = 17),
+            status::CAPACITY_EXCEEDED,
+            field::ALTERNATIVES,
+            0,
+        ),
+        (
+            "reserved 1",
+            Box::new(|r| r._reserved = 1),
+            status::INVALID_FIELD,
+            field::RESERVED,
+            0,
+        ),
+        (
+            "the demonstrated policy",
+            Box::new(|r| r.query.policy = 1),
+            status::INVALID_FIELD,
+            field::POLICY,
+            0,
+        ),
+    ];
+    let shared = posed_cases()
+        .into_iter()
+        .map(|(what, change, status, field, index)| {
+            let change: Box<dyn Fn(&mut WirePosedAlternativesRequest)> =
+                Box::new(move |r| change(&mut r.query));
+            (what, change, status, field, index)
+        });
+    for (what, change, status, field, index) in own.into_iter().chain(shared) {
+        let mut r = valid(4);
+        change(&mut r);
+        let answer = alternatives
+            .send(r, WAIT)
+            .unwrap_or_else(|| panic!("{what}: answered"));
+        expect(&answer.header, 79, status, field, index, what);
+        assert_eq!(answer.plan_count, 0, "{what}: no plans in a refusal");
+        assert!(answer.plans.iter().all(|p| p.state_count == 0), "{what}");
+    }
+    // Still answering after every refusal, and the request thread's plans too.
+    let again = alternatives.send(valid(16), WAIT).expect("answered");
+    expect(&again.header, 79, status::OK, field::NONE, 0, "valid again");
+    assert_eq!(again.plans[..4], good.plans[..4]);
+    let posed = RawClient::<PosedPlanEndpoint>::open(&daemon.prefix);
+    let plan = posed.send(valid_posed(), WAIT).expect("answered");
+    assert_eq!(plan.plan, good.plans[0]);
 }

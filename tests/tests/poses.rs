@@ -1,8 +1,8 @@
 //! `GRASP@POSE` from the command line: a plan over the augmented model names each
 //! state's pose class and each step's actions; without a pose the answer is the grasp
 //! plan's; a pose the object does not have and a flag not served over poses yet are
-//! refused naming what to do; the daemon's `posed-plan` service answers as offline,
-//! refuses in the same words and learns from outcomes.
+//! refused naming what to do; the daemon's `posed-plan` and `posed-alternatives`
+//! services answer as offline, refuse in the same words and learn from outcomes.
 
 use inhand_policies::{DEFAULT_PRIOR_WEIGHT, eq_4_19};
 use inhand_tests::harness::{Daemon, inhand};
@@ -167,7 +167,7 @@ fn bad_poses_and_unserved_combinations_are_refused() {
             "2",
         ],
     );
-    // Offline, the k best posed sequences come with the plan (the daemon refuses them
+    // Offline, the k best posed sequences come with the plan (through the daemon
     // below).
     assert_eq!(code, 0, "{err}");
     // An avoided task grasp is refused in the planner's words, as without poses.
@@ -257,8 +257,9 @@ fn the_daemon_serves_posed_plans_as_offline_learns_them_and_refuses_in_the_same_
         assert_eq!((dc, oc), (0, 0), "{args:?}: {de} {oe}");
         assert_eq!(daemon_doc, offline_doc, "{args:?}");
     }
-    let (code, _, err) = json(
-        Some(&prefix),
+    // The k best posed sequences, from the daemon's alternatives thread, are the
+    // offline ones: in any pose or one, at 198 and 792 states, with constraints.
+    let alternatives: [&[&str]; 5] = [
         &[
             "plan",
             "--object",
@@ -270,12 +271,69 @@ fn the_daemon_serves_posed_plans_as_offline_learns_them_and_refuses_in_the_same_
             "--alternatives",
             "2",
         ],
-    );
-    assert_eq!(code, 2);
-    assert!(
-        err.contains("--alternatives with GRASP@POSE is computed in this process"),
-        "{err}"
-    );
+        &[
+            "plan",
+            "--object",
+            "pen",
+            "--from",
+            "14@along+",
+            "--to",
+            "14@across+",
+            "--alternatives",
+            "16",
+        ],
+        &[
+            "plan",
+            "--object",
+            "phone",
+            "--from",
+            "8@normal-.along+",
+            "--to",
+            "14",
+            "--alternatives",
+            "16",
+        ],
+        &[
+            "plan",
+            "--object",
+            "pen",
+            "--from",
+            "8@across+",
+            "--to",
+            "15@along+",
+            "--exclude",
+            "6-22",
+            "--avoid",
+            "5",
+            "--horizon",
+            "12",
+            "--alternatives",
+            "5",
+        ],
+        &[
+            "plan",
+            "--object",
+            "orange",
+            "--from",
+            "8",
+            "--to",
+            "15",
+            "--alternatives",
+            "3",
+        ],
+    ];
+    for args in alternatives {
+        let ((dc, daemon_doc, de), (oc, offline_doc, oe)) = both(&prefix, args);
+        assert_eq!((dc, oc), (0, 0), "{args:?}: {de} {oe}");
+        assert_eq!(daemon_doc, offline_doc, "{args:?}");
+        let k: usize = args.last().unwrap().parse().unwrap();
+        let found = daemon_doc["alternatives"].as_array().unwrap();
+        assert!(found.len() <= k, "{args:?}");
+        if daemon_doc["probability"].as_f64() > Some(0.0) {
+            assert!(!found.is_empty(), "{args:?}");
+            assert_eq!(found[0]["sequence"], daemon_doc["sequence"], "{args:?}");
+        }
+    }
     // The same task again is answered from the daemon's cache: the same plan.
     let again = json(Some(&prefix), queries[0]);
     assert_eq!(again.1, json(None, queries[0]).1);
@@ -361,14 +419,24 @@ fn the_daemon_serves_posed_plans_as_offline_learns_them_and_refuses_in_the_same_
     // a worse one.
     assert_ne!(after["steps"][0]["to"], first["to"], "{before} -> {after}");
     assert!(after["probability"].as_f64().unwrap() <= before["probability"].as_f64().unwrap());
+    // Its alternatives follow what it learned.
+    let mut task_alternatives = task.to_vec();
+    task_alternatives.extend_from_slice(&["--alternatives", "6"]);
+    let (code, learned_alternatives, err) = json(Some(&prefix), &task_alternatives);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(learned_alternatives["sequence"], after["sequence"]);
     let (_, stats, _) = json(Some(&prefix), &["stats"]);
+    // The alternatives thread's handling is counted with the request thread's.
     assert_eq!(stats["hot_path_allocations"], 0, "{stats}");
-    // Stopped, its state gives the same posed plan offline.
+    // Stopped, its state gives the same posed plan and alternatives offline.
     assert!(daemon.terminate().success());
     let state = daemon.state_dir();
     let mut offline = vec!["--state-dir", state.to_str().unwrap()];
     offline.extend_from_slice(&task);
     assert_eq!(json(None, &offline).1, after);
+    let mut offline = vec!["--state-dir", state.to_str().unwrap()];
+    offline.extend_from_slice(&task_alternatives);
+    assert_eq!(json(None, &offline).1, learned_alternatives);
 }
 
 #[test]
@@ -736,4 +804,71 @@ fn the_demonstrated_policy_walks_over_poses_offline_from_a_robots_demonstrations
     let (code, _, err) = json(None, &both);
     assert_eq!(code, 2);
     assert!(err.contains("the demonstrated policy gives one walk"), "{err}");
+}
+
+#[test]
+fn posed_alternatives_through_the_client_are_the_cores_and_refused_in_its_words() {
+    use inhand_client::prelude::*;
+    use inhand_policies::{HandProfile, PoseCatalog, PosedModel};
+    let daemon = Daemon::start("poses-k", "spin", "");
+    let mut client = Client::connect(&daemon.prefix).unwrap();
+    let planner = inhand_policies::Planner::shipped();
+    let poses = PoseCatalog::shipped(planner.objects());
+    let hand = HandProfile::default_hand(planner.taxonomy());
+    for (name, from_pose, to_pose) in [
+        ("pen", Some(2), None),
+        ("phone", None, Some(5)),
+        ("bottle", Some(4), Some(1)),
+    ] {
+        let object = planner.objects().resolve(name).unwrap();
+        let model = PosedModel::build(&planner, object, poses.of(object), &hand);
+        let excluded = [(grasp_id!(6), grasp_id!(22))];
+        let avoided = [grasp_id!(13)];
+        let grasps = PlanRequest {
+            excluded: &excluded,
+            avoided: &avoided,
+            ..PlanRequest::new(object, grasp_id!(8), grasp_id!(14))
+        };
+        let request = PosedRequest::new(grasps, from_pose, to_pose);
+        let start = request.start(model.poses().default_pose());
+        let expected = model
+            .alternatives(start, grasp_id!(14), to_pose, 9, &request.avoid(), 16)
+            .unwrap();
+        let answer = client.posed_alternatives(&request, 16).unwrap().value;
+        let routes = answer.routes();
+        assert_eq!(routes.len(), expected.len(), "{name}");
+        assert!(!routes.is_empty(), "{name}");
+        for (route, plan) in routes.iter().zip(&expected) {
+            assert_eq!(route.states().collect::<Vec<_>>(), plan.states, "{name}");
+            assert_eq!(route.step_probabilities(), plan.step_p.as_slice(), "{name}");
+            assert_eq!(route.step_actions(), plan.actions.as_slice(), "{name}");
+            assert_eq!(route.probability(), plan.probability, "{name}");
+            assert_eq!(route.from_pose(), start.pose, "{name}");
+        }
+        // Without constraints, the best is the posed plan the request thread serves.
+        let plain = PosedRequest::new(
+            PlanRequest::new(object, grasp_id!(8), grasp_id!(14)),
+            from_pose,
+            to_pose,
+        );
+        let best = client.plan_posed(&plain).unwrap().value;
+        let first = client.posed_alternatives(&plain, 1).unwrap().value;
+        assert_eq!(first.routes()[0], best, "{name}");
+    }
+    // Refused before sending or by the daemon, in the core's words.
+    let pen = planner.objects().resolve("pen").unwrap();
+    let request = PosedRequest::new(PlanRequest::new(pen, grasp_id!(8), grasp_id!(15)), None, None);
+    for k in [0, 17] {
+        match client.posed_alternatives(&request, k) {
+            Err(CallError::Refused(r)) => assert_eq!(r.to_string(), PlanError::Alternatives(k).to_string()),
+            other => panic!("{k} alternatives: {other:?}"),
+        }
+    }
+    let bad_pose = PosedRequest::new(PlanRequest::new(pen, grasp_id!(8), grasp_id!(15)), Some(6), None);
+    let words = bad_pose.check(planner.catalog_size(), 6).unwrap_err().to_string();
+    match client.posed_alternatives(&bad_pose, 3) {
+        Err(CallError::Refused(r)) => assert_eq!(r.to_string(), words),
+        other => panic!("pose 7 of 6: {other:?}"),
+    }
+    assert_eq!(client.stats().unwrap().value.hot_path_allocations, 0);
 }

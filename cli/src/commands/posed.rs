@@ -181,12 +181,6 @@ pub fn run(
     to: &PosedGrasp,
     backend: &mut Backend,
 ) -> Result<PosedAnswer, Failure> {
-    if args.alternatives.is_some() && !backend.is_offline() {
-        return Err(Failure::input(
-            "--alternatives with GRASP@POSE is computed in this process (the daemon serves one posed plan a query): add --offline",
-        )
-        .about("alternatives"));
-    }
     let demonstrated = args.policy == PolicyChoice::Demonstrated;
     if demonstrated && args.alternatives.is_some() {
         return Err(Failure::input(
