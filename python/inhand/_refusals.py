@@ -174,6 +174,15 @@ def posed_fault(sent: dict, size: tuple[int, int]) -> Fault:
     return None
 
 
+def posed_alternatives_fault(sent: dict, size: tuple[int, int]) -> Fault:
+    """The posed alternatives call's `precheck`: the count first, then the posed
+    request's checks."""
+    k = sent["alternatives"]
+    if not 1 <= k <= MAX_ALTERNATIVES:
+        return capacity(F_ALTERNATIVES), f"{k} alternatives asked; between 1 and {MAX_ALTERNATIVES} allowed"
+    return posed_fault(sent, size)
+
+
 def _pose_sentence(sent: dict, rejection: Rejection) -> Optional[str]:
     """A refusal in a pose field, in the core's words, from what was sent alone (the
     Rust client's `pose_refusal`)."""
@@ -296,6 +305,8 @@ def _fault(endpoint: str, sent: dict, size: tuple[int, int]) -> Fault:
         return plan_fault(sent, size)
     if endpoint == "posed-plan":
         return posed_fault(sent, size)
+    if endpoint == "posed-alternatives":
+        return posed_alternatives_fault(sent, size)
     if endpoint == "rank":
         return rank_fault(sent, size)
     if endpoint == "classify":
@@ -326,7 +337,7 @@ def _not_held(endpoint: str, sent: dict, rejection: Rejection) -> Optional[str]:
 def sentence(endpoint: str, sent: dict, rejection: Rejection, size: tuple[int, int]) -> str:
     """What the Rust client says about `rejection`, the daemon's answer to `sent`
     (`size`: the catalog's (grasps, objects))."""
-    if endpoint == "posed-plan":
+    if endpoint in ("posed-plan", "posed-alternatives"):
         text = _pose_sentence(sent, rejection)
         if text:
             return text

@@ -88,10 +88,27 @@ def plan_at(mem, at: int) -> Plan:
 def posed_plan(mem) -> PosedPlan:
     """The plan of a `WirePosedPlanResponse`, every field checked."""
     answer = w.WirePosedPlanResponse.from_buffer_copy(mem)
-    classes, start = answer.pose_classes, answer.from_pose
+    return _posed_route(answer.pose_classes, answer.from_pose, answer.plan)
+
+
+def posed_alternatives(mem) -> list[PosedPlan]:
+    """The sequences of a `WirePosedAlternativesResponse`, best first, every field
+    checked."""
+    answer = w.WirePosedAlternativesResponse.from_buffer_copy(mem)
+    count = answer.plan_count
+    if count > MAX_PLANS:
+        raise Malformed(f"{count} alternatives (at most {MAX_PLANS})")
+    found = [_posed_route(answer.pose_classes, answer.from_pose, answer.plans[k]) for k in range(count)]
+    if not all(p.reachable for p in found):
+        raise Malformed("an unreachable alternative")
+    return found
+
+
+def _posed_route(classes: int, start: int, plan) -> PosedPlan:
+    """One `WirePosedPlan` of an object with `classes` pose classes, started in pose
+    `start`."""
     if classes < 1 or not 1 <= start <= classes:
         raise Malformed(f"start pose {start} of {classes} pose classes")
-    plan = answer.plan
     count = plan.state_count
     if count > MAX_GRASPS:
         raise Malformed(f"a plan of {count} states (at most {MAX_GRASPS})")

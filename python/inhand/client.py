@@ -65,6 +65,7 @@ class Client:
     _ENDPOINTS = {
         "plan": (w.WirePlanRequest, w.WirePlanResponse),
         "posed-plan": (w.WirePosedPlanRequest, w.WirePosedPlanResponse),
+        "posed-alternatives": (w.WirePosedAlternativesRequest, w.WirePosedAlternativesResponse),
         "classify": (w.WireClassifyRequest, w.WireClassifyResponse),
         "rank": (w.WireRankRequest, w.WireRankResponse),
         "outcome": (w.WireOutcomeRequest, w.WireOutcomeResponse),
@@ -370,11 +371,14 @@ class Client:
         avoid_states: Sequence[tuple[GraspLike, int]] = (),
         horizon: int | None = None,
         policy: str = "model",
+        alternatives: int = 0,
     ) -> Answer:
         """The most likely sequence over grasps and hand-object poses (a `PosedPlan`)
         from `start` in `start_pose` (None: the object class's default pose) to `task`
         in `task_pose` (None: any pose); with `policy="demonstrated"`, the demonstrated
-        policy's walk (the grasp demonstrations counted in every pose).
+        policy's walk (the grasp demonstrations counted in every pose); with
+        `alternatives` k > 0, a list of up to k distinct posed sequences, best first
+        (the daemon searches them on a thread of its own: milliseconds at 792 states).
 
         Poses are numbered from 1 in the order the object's pose classes are listed
         (for a cylinder: 1 across+, 2 across-, 3 along+, 4 along-, 5 normal+, 6
@@ -389,6 +393,11 @@ class Client:
         """
         if policy not in ("model", "demonstrated"):
             raise Rejected("policy", 0, policy, f"policy '{policy}' is not model or demonstrated")
+        if alternatives and policy == "demonstrated":
+            raise Rejected(
+                "alternatives", 0, alternatives,
+                "alternatives rank the model's sequences; the demonstrated policy gives one walk (use policy=\"model\")",
+            )
         obj = self.object(object)
         slug = self._class_slug(obj)
         if start_pose is not None:
@@ -405,15 +414,18 @@ class Client:
             "avoided": [self.grasp(g) for g in avoid],
             "avoided_states": [(self.grasp(g), pose_number(slug, p, "avoided state")) for g, p in avoid_states],
             "horizon": horizon,
+            "alternatives": alternatives,
         }
+        endpoint = "posed-alternatives" if alternatives else "posed-plan"
         poses = [p for p in (start_pose, task_pose) if p is not None]
-        words = [sent["object"], sent["from"], sent["to"], horizon or 0, *sent["avoided"], *poses]
+        words = [sent["object"], sent["from"], sent["to"], horizon or 0, alternatives, *sent["avoided"], *poses]
         words += [g for pair in sent["excluded"] for g in pair]
         words += [x for pair in sent["avoided_states"] for x in pair]
         fits = (
             len(sent["excluded"]) <= r.MAX_EXCLUDED
             and len(sent["avoided"]) <= r.MAX_AVOIDED
             and len(sent["avoided_states"]) <= r.MAX_AVOIDED
+            and 0 <= alternatives <= r.MAX_ALTERNATIVES
             and horizon != 0
             and all(isinstance(p, int) and p >= 1 for p in poses)
             and all(isinstance(p, int) and p >= 1 for _, p in sent["avoided_states"])
@@ -423,10 +435,15 @@ class Client:
             for name, p in (("from_pose", start_pose), ("to_pose", task_pose)):
                 if p is not None and not (isinstance(p, int) and 1 <= p < _U32):
                     raise Rejected(name, 0, p, f"{name} {p!r}: pose classes are numbered from 1")
-        self._precheck("posed-plan", sent, fits)
+        self._precheck(endpoint, sent, fits)
 
         def fill(mem) -> None:
-            q = w.WirePosedPlanRequest.from_buffer(mem)
+            if alternatives:
+                k = w.WirePosedAlternativesRequest.from_buffer(mem)
+                k.alternatives = alternatives
+                q = k.query
+            else:
+                q = w.WirePosedPlanRequest.from_buffer(mem)
             q.object, q.from_, q.to, q.horizon = sent["object"], sent["from"], sent["to"], horizon or 0
             q.from_pose, q.to_pose = start_pose or 0, task_pose or 0
             q.policy = 1 if policy == "demonstrated" else 0
@@ -439,11 +456,12 @@ class Client:
             for i, (g, p) in enumerate(sent["avoided_states"]):
                 q.avoided_states[i][0], q.avoided_states[i][1] = g, p
 
-        head, found = self._call("posed-plan", fill, v.posed_plan)
-        self._check(head, "posed-plan", sent)
+        head, found = self._call(endpoint, fill, v.posed_alternatives if alternatives else v.posed_plan)
+        self._check(head, endpoint, sent)
         names = POSE_CLASSES.get(slug, ())
-        if len(names) == found.pose_classes:
-            found.pose_names = list(names)
+        for plan in found if alternatives else [found]:
+            if len(names) == plan.pose_classes:
+                plan.pose_names = list(names)
         return Answer(found, head[1])
 
     def _class_slug(self, index: int) -> str:

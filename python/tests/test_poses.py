@@ -55,6 +55,48 @@ def test_a_posed_plan_is_the_offline_one(daemon, args, call):
     assert label(doc, (start, plan.start_pose)) == doc["from"]
 
 
+@pytest.mark.parametrize(
+    "args, call",
+    [
+        (["--object", "pen", "--from", "14@along+", "--to", "14@across+"], dict(start_pose=3, task_pose=1)),
+        (["--object", "phone", "--from", "8@normal-.along+", "--to", "14"], dict(start_pose="normal-.along+")),
+        (
+            ["--object", "pen", "--from", "8@across+", "--to", "15@along+", "--exclude", "6-22", "--avoid", "5"],
+            dict(start_pose=1, task_pose=3, exclude=[(6, 22)], avoid=[5]),
+        ),
+    ],
+)
+def test_posed_alternatives_are_the_offline_ones(daemon, args, call):
+    client = inhand.Client(daemon.prefix)
+    grasps = [a for a in args[3::2]][:2]
+    start, task = (int(g.split("@")[0]) for g in grasps)
+    plans = client.plan_posed(args[1], start, task, alternatives=16, **call).value
+    doc = offline(*args, "--alternatives", "16")
+    assert [p.labels for p in plans] == [a["sequence"] for a in doc["alternatives"]]
+    assert [p.probability for p in plans] == [a["probability"] for a in doc["alternatives"]]
+    assert plans[0].labels == doc["sequence"]
+    assert all(len(p.actions) == len(p.states) - 1 for p in plans)
+    assert 1 < len(plans) <= 16
+    best = client.plan_posed(args[1], start, task, **call).value
+    assert plans[0] == best
+
+
+def test_posed_alternatives_are_refused_in_the_rust_words(daemon):
+    client = inhand.Client(daemon.prefix)
+    with pytest.raises(inhand.Rejected) as refused:
+        client.plan_posed("pen", 8, 15, alternatives=17)
+    assert refused.value.field == "alternatives"
+    assert "17 alternatives asked; between 1 and 16 allowed" in str(refused.value)
+    with pytest.raises(inhand.Rejected) as refused:
+        client.plan_posed("pen", 8, 15, start_pose=7, alternatives=3)
+    assert refused.value.field == "from_pose"
+    assert "from pose 7 is not one of this object's pose classes" in str(refused.value)
+    with pytest.raises(inhand.Rejected) as refused:
+        client.plan_posed("pen", 8, 15, policy="demonstrated", alternatives=3)
+    assert refused.value.field == "alternatives"
+    assert "use policy=\"model\"" in str(refused.value)
+
+
 def test_bad_poses_are_refused_in_the_rust_words(daemon):
     client = inhand.Client(daemon.prefix)
     with pytest.raises(inhand.Rejected) as refused:

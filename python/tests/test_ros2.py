@@ -201,15 +201,20 @@ def test_grasp_at_pose_plans_over_poses_and_a_rotation_outcome_is_learned(ros_br
     assert [f"{g}@{p}" for g, p in zip(sequence.grasps, sequence.poses)] == expected["sequence"]
     assert sequence.probability == expected["probability"]
     assert [list(s.actions) for s in sequence.step_actions] == [s["actions"] for s in expected["steps"]]
-    # A plan over grasps alone carries no poses; a pose the object does not have, and
-    # what is computed offline only, are refused in words.
+    # A plan over grasps alone carries no poses; a pose the object does not have is
+    # refused in words; posed alternatives are the offline ones.
     got = call(session, "plan_grasp_sequence", plan_type, types, plan_request("pen", "8", "15"), PlanResponse)
     assert list(got.sequences[0].poses) == []
     got = call(session, "plan_grasp_sequence", plan_type, types, plan_request("pen", "8@sideways", "15"), PlanResponse)
     assert got.sequences == [] and got.error.startswith("start '8@sideways': "), got.error
     got = call(session, "plan_grasp_sequence", plan_type, types,
-               plan_request("pen", "8@along+", "15", alternatives=2), PlanResponse)
-    assert "computed offline" in got.error
+               plan_request("pen", "8@along+", "15", alternatives=5), PlanResponse)
+    expected = offline("plan", "--object", "pen", "--from", "8@along+", "--to", "15", "--alternatives", "5")
+    assert got.error == "", got.error
+    assert [[f"{g}@{p}" for g, p in zip(s.grasps, s.poses)] for s in got.sequences] == [
+        a["sequence"] for a in expected["alternatives"]
+    ]
+    assert [s.probability for s in got.sequences] == [a["probability"] for a in expected["alternatives"]]
     got = call(session, "plan_grasp_sequence", plan_type, types,
                plan_request("pen", "8@along+", "15", policy="demonstrated"), PlanResponse)
     expected = offline("plan", "--object", "pen", "--from", "8@along+", "--to", "15", "--policy", "demonstrated")

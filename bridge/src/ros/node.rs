@@ -404,39 +404,49 @@ fn posed_grasp(
 }
 
 /// A plan over grasps and poses: the daemon's `posed-plan` (the model's sequence or
-/// the demonstrated walk), pose classes by name.
+/// the demonstrated walk, `k` 0) or its `posed-alternatives` (the `k` best), pose
+/// classes by name.
 fn posed(
     c: &mut Client,
     request: &PosedRequest<'_>,
     demonstrated: bool,
+    k: usize,
 ) -> Result<m::PlanGraspSequenceResponse, String> {
-    let answer = if demonstrated {
-        c.plan_posed_demonstrated(request)
+    let (routes, generation) = if k > 0 {
+        let answer = c.posed_alternatives(request, k).map_err(text)?;
+        (answer.value.routes().to_vec(), answer.generation)
+    } else if demonstrated {
+        let answer = c.plan_posed_demonstrated(request).map_err(text)?;
+        (vec![answer.value], answer.generation)
     } else {
-        c.plan_posed(request)
-    }
-    .map_err(text)?;
-    let route = answer.value;
-    let names = pose_classes().of(request.grasps.object).names();
-    if route.pose_classes() != names.len() {
-        return Err(format!(
-            "the daemon serves {} pose classes for this object, the bridge knows {} (policies/data/poses.toml): \
-             the daemon has a poses_file of its own",
-            route.pose_classes(),
-            names.len()
-        ));
-    }
-    let states: Vec<_> = route.states().collect();
-    let sequence = m::GraspSequence {
-        grasps: states.iter().map(|s| s.grasp.get()).collect(),
-        probability: route.probability(),
-        step_probabilities: route.step_probabilities().to_vec(),
-        step_actions: step_actions(route.step_actions()),
-        poses: states.iter().map(|s| names[s.pose].clone()).collect(),
+        let answer = c.plan_posed(request).map_err(text)?;
+        (vec![answer.value], answer.generation)
     };
+    let names = pose_classes().of(request.grasps.object).names();
+    let sequences = routes
+        .iter()
+        .map(|route| {
+            if route.pose_classes() != names.len() {
+                return Err(format!(
+                    "the daemon serves {} pose classes for this object, the bridge knows {} \
+                     (policies/data/poses.toml): the daemon has a poses_file of its own",
+                    route.pose_classes(),
+                    names.len()
+                ));
+            }
+            let states: Vec<_> = route.states().collect();
+            Ok(m::GraspSequence {
+                grasps: states.iter().map(|s| s.grasp.get()).collect(),
+                probability: route.probability(),
+                step_probabilities: route.step_probabilities().to_vec(),
+                step_actions: step_actions(route.step_actions()),
+                poses: states.iter().map(|s| names[s.pose].clone()).collect(),
+            })
+        })
+        .collect::<Result<Vec<_>, String>>()?;
     Ok(m::PlanGraspSequenceResponse {
-        sequences: vec![sequence],
-        generation: answer.generation,
+        sequences,
+        generation,
         error: String::new(),
     })
 }
@@ -477,14 +487,10 @@ fn plan(c: &mut Client, r: m::PlanGraspSequenceRequest) -> Result<m::PlanGraspSe
         ..PlanRequest::new(object, from, to)
     };
     if from_pose.is_some() || to_pose.is_some() {
+        let posed_request = PosedRequest::new(request, from_pose, to_pose);
         return match (r.policy.as_str(), r.alternatives) {
-            ("" | "model", 0) => posed(c, &PosedRequest::new(request, from_pose, to_pose), false),
-            ("demonstrated", 0) => posed(c, &PosedRequest::new(request, from_pose, to_pose), true),
-            ("" | "model", _) => Err(
-                "alternatives over grasps and poses are computed offline (inhand --offline plan ... --alternatives K): \
-                 ask for one sequence (alternatives 0)"
-                    .into(),
-            ),
+            ("" | "model", k) => posed(c, &posed_request, false, usize::from(k)),
+            ("demonstrated", 0) => posed(c, &posed_request, true, 0),
             ("demonstrated", _) => Err("alternatives are the model's: ask with policy \"model\"".into()),
             (other, _) => Err(format!("policy '{other}' is not model or demonstrated")),
         };
