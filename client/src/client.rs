@@ -212,7 +212,7 @@ impl Client {
             if pending.number_of_server_connections() == 0 {
                 return Err(CallError::Unavailable);
             }
-            if !spin_only {
+            if !E::wake_server(ports) && !spin_only {
                 let _ = ports.wake_daemon.notify();
             }
             let started = Instant::now();
@@ -352,7 +352,7 @@ impl Client {
     /// first (two sequences are distinct when their states differ, so one grasp
     /// sequence may come back in two poses). The daemon searches them on a thread of
     /// its own, off the request thread: milliseconds at 792 states (about 6 ms for
-    /// 16), plus up to 1 ms before it looks.
+    /// 16).
     ///
     /// # Real-time
     /// No allocation on this side (the answer is `Copy`), but not for a control loop:

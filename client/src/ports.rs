@@ -23,6 +23,11 @@ pub trait Reach: Call + Sized {
     fn open_on_first_use(_ports: &mut Ports, _node: &Node<Ipc>, _prefix: &str) -> Result<(), ConnectError> {
         Ok(())
     }
+    /// Wakes the thread that serves this endpoint after a request was sent; false when
+    /// it is the request thread, woken (or not) by the serving mode.
+    fn wake_server(_ports: &Ports) -> bool {
+        false
+    }
 }
 
 /// The fleet is served by a bridge, not the daemon: opened on first use, and absent
@@ -57,13 +62,24 @@ impl Reach for ImportEndpoint {
 /// use, so a client that never asks maps none of its 11 KiB responses.
 impl Reach for PosedAlternativesEndpoint {
     fn port(ports: &Ports) -> Option<&Port<Self>> {
-        ports.posed_alternatives.as_ref()
+        ports.posed_alternatives.as_ref().map(|(port, _)| port)
     }
     fn open_on_first_use(ports: &mut Ports, node: &Node<Ipc>, prefix: &str) -> Result<(), ConnectError> {
         if ports.posed_alternatives.is_none() {
-            ports.posed_alternatives = Some(client::<PosedAlternativesEndpoint>(node, prefix)?);
+            let wake = services::open_wake(node, prefix, Wake::Alternatives)
+                .map_err(|e| open_error(prefix, e))?
+                .notifier_builder()
+                .create()
+                .map_err(|_| ConnectError::Transport("cannot create a notifier"))?;
+            ports.posed_alternatives = Some((client::<PosedAlternativesEndpoint>(node, prefix)?, wake));
         }
         Ok(())
+    }
+    fn wake_server(ports: &Ports) -> bool {
+        ports
+            .posed_alternatives
+            .as_ref()
+            .is_some_and(|(_, wake)| wake.notify().is_ok())
     }
 }
 
@@ -106,7 +122,7 @@ macro_rules! client_ports {
             $($e: Port<$et>,)*
             import: Option<Port<ImportEndpoint>>,
             fleet: Option<Port<FleetEndpoint>>,
-            posed_alternatives: Option<Port<PosedAlternativesEndpoint>>,
+            posed_alternatives: Option<(Port<PosedAlternativesEndpoint>, Notifier<Ipc>)>,
             pub(crate) wake_daemon: Notifier<Ipc>,
             pub(crate) wake_me: Listener<Ipc>,
         }

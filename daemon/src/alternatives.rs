@@ -4,10 +4,11 @@
 //! thread it would hold up every plan behind it; here it reads the same published
 //! generations (`arc-swap`) and answers into shared memory from storage made at start.
 //!
-//! Alternatives are asked by people and planners choosing among sequences, not by a
-//! control loop, so the thread polls every [`POLL`] instead of waiting on an event (a
-//! listener on the daemon's wake service would be woken by every plan request too);
-//! it wakes the asking client when it has answered.
+//! The thread sleeps on an event service of its own (`P/wake-alternatives`), which a
+//! client notifies after sending it a request whatever the serving mode (a listener
+//! on the daemon's wake service would be woken by every plan request, and clients of
+//! a spinning daemon notify nobody); it looks anyway every [`POLL`] (a lost
+//! notification, shutdown), and wakes the asking client when it has answered.
 
 use crate::error::{DaemonError, transport};
 use crate::generation::Generation;
@@ -21,8 +22,8 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-/// How often the thread looks for requests.
-pub(crate) const POLL: Duration = Duration::from_millis(1);
+/// How often the thread looks for requests without being notified.
+pub(crate) const POLL: Duration = Duration::from_millis(10);
 
 /// What the alternatives thread serves from.
 pub(crate) struct AlternativesService {
@@ -69,9 +70,18 @@ impl AlternativesService {
                                 .notifier_builder()
                                 .create()
                                 .map_err(transport("alternatives notifier"))?;
-                        Ok((node, port, notify_clients))
+                        let wake =
+                            services::wake_service(&node, &self.prefix, Wake::Alternatives, self.settings)
+                                .map_err(|e| DaemonError::Transport {
+                                    what: "wake-alternatives",
+                                    detail: e.to_string(),
+                                })?
+                                .listener_builder()
+                                .create()
+                                .map_err(transport("alternatives listener"))?;
+                        Ok((node, port, notify_clients, wake))
                     });
-                let (_node, port, notify_clients) = match opened {
+                let (_node, port, notify_clients, wake) = match opened {
                     Ok(opened) => opened,
                     Err(e) => {
                         let _ = ready_tx.send(Err(e));
@@ -103,7 +113,7 @@ impl AlternativesService {
                         crate::serve::notify(&notify_clients, listener);
                     }
                     if !answered {
-                        std::thread::sleep(POLL);
+                        let _ = wake.timed_wait(|_| {}, POLL);
                     }
                 }
             })

@@ -85,6 +85,7 @@ class Client:
         self._sleeps = False  # this client waits on its listener
         self._daemon_spins = True  # the daemon needs no wake-up notification
         self._wake_daemon = None
+        self._wake_alternatives = None
         self._listener = None
         self._listener_id = (0, 0)
         self._sequence = 0
@@ -133,12 +134,17 @@ class Client:
         self._sleeps = self.wait == "event" or (self.wait == "auto" and mode != 0)
 
     def _open_events(self) -> None:
-        """The daemon's wake-up services: notify `P/wake-server` after sending, wait on
-        this client's own `P/wake-client` listener, whose id goes in the user header."""
+        """The daemon's wake-up services: notify `P/wake-server` after sending (and
+        `P/wake-alternatives` after a posed alternatives request), wait on this client's
+        own `P/wake-client` listener, whose id goes in the user header."""
         try:
             wake_server = self._node.service_builder(iox.ServiceName.new(f"{self.prefix}/wake-server")).event().open()
             wake_client = self._node.service_builder(iox.ServiceName.new(f"{self.prefix}/wake-client")).event().open()
+            wake_alternatives = (
+                self._node.service_builder(iox.ServiceName.new(f"{self.prefix}/wake-alternatives")).event().open()
+            )
             self._wake_daemon = wake_server.notifier_builder().create()
+            self._wake_alternatives = wake_alternatives.notifier_builder().create()
             self._listener = wake_client.listener_builder().create()
         except Exception as e:
             raise Unavailable(self.prefix, f"wake-up services: {e}") from None
@@ -167,7 +173,10 @@ class Client:
         header.lo, header.hi = self._listener_id if self._sleeps else (0, 0)
         fill(mem)
         pending = sample.assume_init().send()
-        if self._wake_daemon is not None and not self._daemon_spins:
+        if endpoint == "posed-alternatives":
+            # Served by the daemon's alternatives thread, which never spins.
+            self._wake_alternatives.notify()
+        elif self._wake_daemon is not None and not self._daemon_spins:
             self._wake_daemon.notify()
         deadline = time.monotonic() + self.timeout
         while True:

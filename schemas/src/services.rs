@@ -360,13 +360,16 @@ fn served_at<E: Endpoint>(node: &Node<Ipc>, prefix: &str) -> Served {
     served
 }
 
-/// Which of the two event services.
+/// Which of the event services.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Wake {
     /// Clients notify the daemon after sending a request.
     Server,
     /// The daemon notifies a client's listener after answering.
     Client,
+    /// Clients notify the daemon's alternatives thread after sending it a request
+    /// (whatever the serving mode: that thread never spins).
+    Alternatives,
 }
 
 impl Wake {
@@ -374,11 +377,12 @@ impl Wake {
         match self {
             Wake::Server => "wake-server",
             Wake::Client => "wake-client",
+            Wake::Alternatives => "wake-alternatives",
         }
     }
 }
 
-/// Daemon side: opens or creates one of the two event services with the daemon's limits.
+/// Daemon side: opens or creates one of the event services with the daemon's limits.
 pub fn wake_service(
     node: &Node<Ipc>,
     prefix: &str,
