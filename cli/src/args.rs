@@ -88,10 +88,11 @@ pub enum Command {
         "inhand rank --object can --task 8 --candidate 9:0.7:1 --candidate 1:0.95:2 --method weighted"
     ))]
     Rank(RankArgs),
-    /// Classify a cylinder (diameter, length) into an object class (naive Bayes).
+    /// Classify a cylinder (diameter, length) into an object class (naive Bayes), or
+    /// fit one to a segmented point cloud first.
     #[command(after_help = examples!(
         "inhand classify --diameter-mm 15 --length-mm 130",
-        "inhand --json classify --diameter-mm 66 --length-mm 120"
+        "inhand --json classify --cloud can.pcd --units m   (PLY, PCD or XYZ; a cylinder fitted, then classified)"
     ))]
     Classify(ClassifyArgs),
     /// Key grasps of the object-independent prior: linkability and walk frequency;
@@ -442,11 +443,28 @@ pub struct SelfExperienceArgs {
 #[derive(Args, Debug)]
 pub struct ClassifyArgs {
     /// Cylinder diameter in millimetres.
-    #[arg(long, value_parser = parse_length, allow_negative_numbers = true)]
-    pub diameter_mm: f64,
+    #[arg(long, value_parser = parse_length, allow_negative_numbers = true, required_unless_present = "cloud", conflicts_with = "cloud")]
+    pub diameter_mm: Option<f64>,
     /// Cylinder length in millimetres.
-    #[arg(long, value_parser = parse_length, allow_negative_numbers = true)]
-    pub length_mm: f64,
+    #[arg(long, value_parser = parse_length, allow_negative_numbers = true, required_unless_present = "cloud", conflicts_with = "cloud")]
+    pub length_mm: Option<f64>,
+    /// A segmented point cloud of the object (PLY or PCD, ASCII or binary, or XYZ
+    /// text): a cylinder is fitted to it (or, when none fits, the cylinder
+    /// approximation of its extents) and its dimensions classified.
+    #[arg(long, value_name = "FILE")]
+    pub cloud: Option<std::path::PathBuf>,
+    /// The cloud's units.
+    #[arg(long, value_enum, default_value = "mm", requires = "cloud")]
+    pub units: CloudUnits,
+}
+
+/// A point cloud file's units.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum CloudUnits {
+    /// Metres (most depth camera software).
+    M,
+    /// Millimetres.
+    Mm,
 }
 
 /// Flags of `inhand suggest`.

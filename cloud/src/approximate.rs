@@ -83,7 +83,7 @@ pub fn approximate(points: &[[f32; 3]]) -> Result<CylinderFit, CloudError> {
         .map(|p| Vector3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2])))
         .collect();
     let frame = Frame::of(&cloud);
-    if frame.diagonal < 1e-3 {
+    if frame.diagonal < 2.0 {
         return Err(CloudError::Degenerate(frame.diagonal));
     }
     Ok(approximate_with(&cloud, &frame, 0.0, 0.0, 0.0))

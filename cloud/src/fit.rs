@@ -41,7 +41,9 @@ pub enum CloudError {
     #[error("{0} points: at most {MAX_POINTS} per cloud (subsample it first)")]
     TooMany(usize),
     /// The points span almost nothing (all in one place, or on a line).
-    #[error("the points span {0:.3} mm across: too small to fit (are the units metres? give mm)")]
+    #[error(
+        "the points span {0:.3} mm across: too small to fit an object (in metres? give millimetres: `inhand classify --units m` converts)"
+    )]
     Degenerate(f64),
     /// The fitted dimensions are outside what the classifier accepts.
     #[error("{0}")]
@@ -194,7 +196,7 @@ pub fn fit_cylinder(points: &[[f32; 3]], options: &FitOptions) -> Result<Cylinde
         .collect();
     let frame = Frame::of(&cloud);
     let diagonal = frame.diagonal;
-    if diagonal < 1e-3 {
+    if diagonal < 2.0 {
         return Err(CloudError::Degenerate(diagonal));
     }
     let band = (0.02 * diagonal).clamp(1.0, 5.0);

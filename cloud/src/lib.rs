@@ -6,7 +6,8 @@
 //! hands its dimensions to the planner's classifier ([`classify_cloud`]).
 //!
 //! Why it is shaped this way:
-//! - **Pure and in its own crate.** No I/O, no transport: the CLI and the daemon call
+//! - **Pure and in its own crate.** No I/O, no transport (files are parsed from their
+//!   bytes, [`read_points`]: PLY, PCD, XYZ): the CLI and the daemon call
 //!   the same function on points they read or received, so both answer alike; the
 //!   planning core and a controller that never sees a cloud do not compile the
 //!   geometry.
@@ -29,7 +30,11 @@
 
 mod approximate;
 mod fit;
+mod formats;
 pub mod synthetic;
 
 pub use approximate::approximate;
-pub use fit::{CloudError, CylinderFit, FitMethod, FitOptions, MAX_POINTS, classify_cloud, fit_cylinder};
+pub use fit::{
+    CloudError, CylinderFit, FitMethod, FitOptions, MAX_POINTS, MIN_POINTS, classify_cloud, fit_cylinder,
+};
+pub use formats::{ReadError, read_points};
