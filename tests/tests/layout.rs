@@ -62,6 +62,8 @@ fn dependencies_point_down_the_layout() {
     // dependencies), as the layout in BEST_PRACTICES.md has it.
     let allowed: BTreeMap<&str, &[&str]> = [
         ("inhand-policies", &[][..]),
+        // The cylinder fit of point clouds: geometry over the planner's classifier.
+        ("inhand-cloud", &["inhand-policies"][..]),
         ("inhand-schemas", &["inhand-policies"][..]),
         ("inhand-state", &["inhand-policies"][..]),
         (
@@ -83,6 +85,7 @@ fn dependencies_point_down_the_layout() {
             "inhand-cli",
             &[
                 "inhand-policies",
+                "inhand-cloud",
                 "inhand-schemas",
                 "inhand-state",
                 "inhand-client",
@@ -92,6 +95,7 @@ fn dependencies_point_down_the_layout() {
             "inhand-benches",
             &[
                 "inhand-policies",
+                "inhand-cloud",
                 "inhand-schemas",
                 "inhand-state",
                 "inhand-client",
