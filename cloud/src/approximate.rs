@@ -12,7 +12,8 @@
 //! camera sees, so a side it cannot see (the back half of a sphere) is missing from
 //! them.
 
-use crate::fit::{CloudError, CylinderFit, FitMethod, check};
+use crate::fit::{CylinderFit, FitMethod};
+use inhand_policies::{CloudError, check_cloud};
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 use std::collections::HashMap;
 
@@ -77,7 +78,7 @@ pub(crate) fn percentile_extent(values: &mut [f64]) -> (f64, f64) {
 /// assert!((fit.length_mm - 133.0).abs() < 4.0 && (fit.diameter_mm - 40.0).abs() < 3.0, "{fit:?}");
 /// ```
 pub fn approximate(points: &[[f32; 3]]) -> Result<CylinderFit, CloudError> {
-    check(points)?;
+    check_cloud(points)?;
     let cloud: Vec<Vector3<f64>> = points
         .iter()
         .map(|p| Vector3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2])))

@@ -1,15 +1,11 @@
 //! The cylinder fit: RANSAC for the axis and radius, Gauss-Newton for the rest.
 
 use crate::approximate::{Frame, approximate_with, percentile_extent};
-use inhand_policies::{Classification, ClassifyError, ObjectCatalog};
+use inhand_policies::{Classification, CloudError, ObjectCatalog, check_cloud};
 use nalgebra::{Matrix3, Matrix5, SymmetricEigen, Vector3, Vector5};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
-/// Most points a cloud may have (what the daemon's service carries).
-pub const MAX_POINTS: usize = 65_536;
-/// Fewest points a cylinder is fitted to.
-pub const MIN_POINTS: usize = 20;
 /// Points RANSAC scores its hypotheses on (a random subsample of the cloud).
 const SCORED: usize = 1_500;
 /// Points whose normals are estimated (from their neighbours among the scored).
@@ -18,37 +14,6 @@ const ORIENTED: usize = 200;
 const NEIGHBOURS: usize = 15;
 /// Angular bins of the arc-coverage histogram (5 degrees each).
 const ARC_BINS: usize = 72;
-
-/// Why a cloud cannot be fitted.
-#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
-pub enum CloudError {
-    /// A coordinate is NaN or infinite.
-    #[error("point {index} is not finite: ({x}, {y}, {z})")]
-    NotFinite {
-        /// 0-based index of the point.
-        index: usize,
-        /// Its coordinates.
-        x: f32,
-        /// Its coordinates.
-        y: f32,
-        /// Its coordinates.
-        z: f32,
-    },
-    /// Too few points to fit a cylinder.
-    #[error("{0} points: at least {MIN_POINTS} are needed to fit a cylinder")]
-    TooFew(usize),
-    /// More points than a cloud may have.
-    #[error("{0} points: at most {MAX_POINTS} per cloud (subsample it first)")]
-    TooMany(usize),
-    /// The points span almost nothing (all in one place, or on a line).
-    #[error(
-        "the points span {0:.3} mm across: too small to fit an object (in metres? give millimetres: `inhand classify --units m` converts)"
-    )]
-    Degenerate(f64),
-    /// The fitted dimensions are outside what the classifier accepts.
-    #[error("{0}")]
-    Classify(ClassifyError),
-}
 
 /// How the dimensions were obtained.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -133,36 +98,6 @@ impl Cylinder {
     }
 }
 
-/// Checks a cloud: its size, every point finite.
-///
-/// ```
-/// use inhand_cloud::*;
-/// let mut points = vec![[1.0f32, 2.0, 3.0]; 30];
-/// points[7][1] = f32::NAN;
-/// assert!(matches!(fit_cylinder(&points, &FitOptions::default()), Err(CloudError::NotFinite { index: 7, .. })));
-/// ```
-pub(crate) fn check(points: &[[f32; 3]]) -> Result<(), CloudError> {
-    if points.len() > MAX_POINTS {
-        return Err(CloudError::TooMany(points.len()));
-    }
-    if let Some((index, p)) = points
-        .iter()
-        .enumerate()
-        .find(|(_, p)| !p.iter().all(|c| c.is_finite()))
-    {
-        return Err(CloudError::NotFinite {
-            index,
-            x: p[0],
-            y: p[1],
-            z: p[2],
-        });
-    }
-    if points.len() < MIN_POINTS {
-        return Err(CloudError::TooFew(points.len()));
-    }
-    Ok(())
-}
-
 /// Fits a cylinder to `points` (mm; a segmented object seen by a depth camera: noise,
 /// one side only, outliers, any orientation), or, when none fits, the cylinder
 /// approximation of the cloud ([`crate::approximate`]), saying which
@@ -189,7 +124,7 @@ pub(crate) fn check(points: &[[f32; 3]]) -> Result<(), CloudError> {
 /// assert!((fit.length_mm - 130.0).abs() < 5.0, "{fit:?}");
 /// ```
 pub fn fit_cylinder(points: &[[f32; 3]], options: &FitOptions) -> Result<CylinderFit, CloudError> {
-    check(points)?;
+    check_cloud(points)?;
     let cloud: Vec<Vector3<f64>> = points
         .iter()
         .map(|p| Vector3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2])))

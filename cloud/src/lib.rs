@@ -34,7 +34,8 @@ mod formats;
 pub mod synthetic;
 
 pub use approximate::approximate;
-pub use fit::{
-    CloudError, CylinderFit, FitMethod, FitOptions, MAX_POINTS, MIN_POINTS, classify_cloud, fit_cylinder,
-};
+pub use fit::{CylinderFit, FitMethod, FitOptions, classify_cloud, fit_cylinder};
 pub use formats::{ReadError, read_points};
+/// The cloud's check and errors live in the planner, so a client refuses a cloud in
+/// the fit's words without compiling the fit.
+pub use inhand_policies::{CloudError, MAX_CLOUD_POINTS, MIN_CLOUD_POINTS, check_cloud};

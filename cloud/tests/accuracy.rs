@@ -211,10 +211,10 @@ fn bad_clouds_are_refused_naming_the_point_or_the_count() {
         fit_cylinder(&points[..5], &FitOptions::default()).unwrap_err(),
         CloudError::TooFew(5)
     );
-    let many = vec![[0.0f32; 3]; MAX_POINTS + 1];
+    let many = vec![[0.0f32; 3]; MAX_CLOUD_POINTS + 1];
     assert_eq!(
         fit_cylinder(&many, &FitOptions::default()).unwrap_err(),
-        CloudError::TooMany(MAX_POINTS + 1)
+        CloudError::TooMany(MAX_CLOUD_POINTS + 1)
     );
     let still = vec![[1.0f32, 2.0, 3.0]; 50];
     assert!(matches!(

@@ -66,6 +66,7 @@ macro_rules! grasp_id {
 
 mod actions;
 mod cells;
+mod cloud;
 mod demonstrations;
 mod graph;
 mod hand;
@@ -92,6 +93,7 @@ pub use actions::{
     Action, ActionLibrary, ActionSequence, MAX_CANDIDATE_SEQUENCES, MAX_SEQUENCE_ACTIONS, SHIPPED_ACTIONS,
     TransitionActions, UnknownAction, category_of_shortest, derive_sequences,
 };
+pub use cloud::{CloudError, MAX_CLOUD_POINTS, MIN_CLOUD_POINTS, check_cloud};
 pub use demonstrations::{
     DemonstratedCount, Demonstration, DemonstrationCounts, DemonstrationError, check_sequence,
 };
