@@ -12,8 +12,7 @@
 //! camera sees, so a side it cannot see (the back half of a sphere) is missing from
 //! them.
 
-use crate::fit::{CylinderFit, FitMethod};
-use inhand_policies::{CloudError, check_cloud};
+use inhand_policies::{CloudError, CylinderFit, FitMethod, MIN_SPAN_MM, check_cloud, cloud_span};
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 use std::collections::HashMap;
 
@@ -83,10 +82,11 @@ pub fn approximate(points: &[[f32; 3]]) -> Result<CylinderFit, CloudError> {
         .iter()
         .map(|p| Vector3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2])))
         .collect();
-    let frame = Frame::of(&cloud);
-    if frame.diagonal < 2.0 {
-        return Err(CloudError::Degenerate(frame.diagonal));
+    let span = cloud_span(points);
+    if span < MIN_SPAN_MM {
+        return Err(CloudError::Degenerate(span));
     }
+    let frame = Frame::of(&cloud);
     Ok(approximate_with(&cloud, &frame, 0.0, 0.0, 0.0))
 }
 

@@ -1,7 +1,9 @@
 //! The cylinder fit: RANSAC for the axis and radius, Gauss-Newton for the rest.
 
 use crate::approximate::{Frame, approximate_with, percentile_extent};
-use inhand_policies::{Classification, CloudError, ObjectCatalog, check_cloud};
+use inhand_policies::{
+    Classification, CloudError, CylinderFit, FitMethod, MIN_SPAN_MM, ObjectCatalog, check_cloud, cloud_span,
+};
 use nalgebra::{Matrix3, Matrix5, SymmetricEigen, Vector3, Vector5};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
@@ -14,48 +16,6 @@ const ORIENTED: usize = 200;
 const NEIGHBOURS: usize = 15;
 /// Angular bins of the arc-coverage histogram (5 degrees each).
 const ARC_BINS: usize = 72;
-
-/// How the dimensions were obtained.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum FitMethod {
-    /// A cylinder fitted to the surface: its diameter and its extent along the axis.
-    Cylinder,
-    /// No cylinder fits (too few inliers, or too little of a circumference covered):
-    /// the thesis's cylinder approximation of the cloud's extents ([`crate::approximate`]).
-    Approximation,
-}
-
-impl FitMethod {
-    /// `"cylinder"` or `"approximation"`.
-    pub fn name(self) -> &'static str {
-        match self {
-            FitMethod::Cylinder => "cylinder",
-            FitMethod::Approximation => "approximation",
-        }
-    }
-}
-
-/// A cloud's cylinder, in the cloud's frame and units (mm).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct CylinderFit {
-    /// Diameter, mm.
-    pub diameter_mm: f64,
-    /// Length (extent along the axis), mm.
-    pub length_mm: f64,
-    /// Unit axis direction (its sign is arbitrary).
-    pub axis: [f64; 3],
-    /// The centre of the cylinder (on its axis, halfway along its length).
-    pub centre: [f64; 3],
-    /// RMS distance of the best cylinder's inliers to its surface, mm (also when the
-    /// answer is the approximation: how well a cylinder fitted).
-    pub rms_mm: f64,
-    /// Fraction of the points within the inlier band of the best cylinder.
-    pub inlier_fraction: f64,
-    /// Degrees of the best cylinder's circumference its inliers cover.
-    pub arc_degrees: f64,
-    /// Which rule gave the dimensions.
-    pub method: FitMethod,
-}
 
 /// What the fit may vary.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -129,11 +89,12 @@ pub fn fit_cylinder(points: &[[f32; 3]], options: &FitOptions) -> Result<Cylinde
         .iter()
         .map(|p| Vector3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2])))
         .collect();
+    let span = cloud_span(points);
+    if span < MIN_SPAN_MM {
+        return Err(CloudError::Degenerate(span));
+    }
     let frame = Frame::of(&cloud);
     let diagonal = frame.diagonal;
-    if diagonal < 2.0 {
-        return Err(CloudError::Degenerate(diagonal));
-    }
     let band = (0.02 * diagonal).clamp(1.0, 5.0);
     let mut rng = StdRng::seed_from_u64(options.seed);
     let scored: Vec<Vector3<f64>> = if cloud.len() <= SCORED {

@@ -34,8 +34,11 @@ mod formats;
 pub mod synthetic;
 
 pub use approximate::approximate;
-pub use fit::{CylinderFit, FitMethod, FitOptions, classify_cloud, fit_cylinder};
+pub use fit::{FitOptions, classify_cloud, fit_cylinder};
 pub use formats::{ReadError, read_points};
-/// The cloud's check and errors live in the planner, so a client refuses a cloud in
-/// the fit's words without compiling the fit.
-pub use inhand_policies::{CloudError, MAX_CLOUD_POINTS, MIN_CLOUD_POINTS, check_cloud};
+/// The cloud's check, errors and fit type live in the planner, so a client refuses a
+/// cloud in the fit's words and reads a fit without compiling the geometry.
+pub use inhand_policies::{
+    CloudError, CylinderFit, FitMethod, MAX_CLOUD_POINTS, MIN_CLOUD_POINTS, MIN_SPAN_MM, check_cloud,
+    cloud_span,
+};

@@ -10,6 +10,52 @@ pub const MAX_CLOUD_POINTS: usize = 65_536;
 /// Fewest points a cylinder is fitted to.
 pub const MIN_CLOUD_POINTS: usize = 20;
 
+/// A cloud spanning less than this (its bounding box's diagonal, mm) is refused: no
+/// object is that small, a cloud in metres read as millimetres is.
+pub const MIN_SPAN_MM: f64 = 2.0;
+
+/// How the dimensions were obtained.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FitMethod {
+    /// A cylinder fitted to the surface: its diameter and its extent along the axis.
+    Cylinder,
+    /// No cylinder fits (too few inliers, or too little of a circumference covered):
+    /// the thesis's cylinder approximation of the cloud's extents (`inhand_cloud::approximate`).
+    Approximation,
+}
+
+impl FitMethod {
+    /// `"cylinder"` or `"approximation"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            FitMethod::Cylinder => "cylinder",
+            FitMethod::Approximation => "approximation",
+        }
+    }
+}
+
+/// A cloud's cylinder, in the cloud's frame and units (mm).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CylinderFit {
+    /// Diameter, mm.
+    pub diameter_mm: f64,
+    /// Length (extent along the axis), mm.
+    pub length_mm: f64,
+    /// Unit axis direction (its sign is arbitrary).
+    pub axis: [f64; 3],
+    /// The centre of the cylinder (on its axis, halfway along its length).
+    pub centre: [f64; 3],
+    /// RMS distance of the best cylinder's inliers to its surface, mm (also when the
+    /// answer is the approximation: how well a cylinder fitted).
+    pub rms_mm: f64,
+    /// Fraction of the points within the inlier band of the best cylinder.
+    pub inlier_fraction: f64,
+    /// Degrees of the best cylinder's circumference its inliers cover.
+    pub arc_degrees: f64,
+    /// Which rule gave the dimensions.
+    pub method: FitMethod,
+}
+
 /// Why a cloud cannot be fitted or classified.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 pub enum CloudError {
@@ -39,6 +85,26 @@ pub enum CloudError {
     /// The fitted dimensions are outside what the classifier accepts.
     #[error("{0}")]
     Classify(ClassifyError),
+}
+
+/// The diagonal of a cloud's bounding box, mm (0 for no points).
+///
+/// ```
+/// assert_eq!(inhand_policies::cloud_span(&[[0.0, 0.0, 0.0], [3.0, 4.0, 0.0]]), 5.0);
+/// ```
+pub fn cloud_span(points: &[[f32; 3]]) -> f64 {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in points {
+        for k in 0..3 {
+            lo[k] = lo[k].min(f64::from(p[k]));
+            hi[k] = hi[k].max(f64::from(p[k]));
+        }
+    }
+    if points.is_empty() {
+        return 0.0;
+    }
+    (0..3).map(|k| (hi[k] - lo[k]).powi(2)).sum::<f64>().sqrt()
 }
 
 /// Checks a cloud's size and that every point is finite: what every fit refuses first.

@@ -93,7 +93,10 @@ pub use actions::{
     Action, ActionLibrary, ActionSequence, MAX_CANDIDATE_SEQUENCES, MAX_SEQUENCE_ACTIONS, SHIPPED_ACTIONS,
     TransitionActions, UnknownAction, category_of_shortest, derive_sequences,
 };
-pub use cloud::{CloudError, MAX_CLOUD_POINTS, MIN_CLOUD_POINTS, check_cloud};
+pub use cloud::{
+    CloudError, CylinderFit, FitMethod, MAX_CLOUD_POINTS, MIN_CLOUD_POINTS, MIN_SPAN_MM, check_cloud,
+    cloud_span,
+};
 pub use demonstrations::{
     DemonstratedCount, Demonstration, DemonstrationCounts, DemonstrationError, check_sequence,
 };
