@@ -167,6 +167,45 @@ class WirePosedPlanResponse(ctypes.Structure):
         return "inhand.PosedPlanResponse.v1"
 
 
+class WireClassifyCloudRequest(ctypes.Structure):
+    """`inhand.ClassifyCloudRequest.v1` (786456 bytes)."""
+
+    _fields_ = [
+        ("header", RequestHeader),
+        ("point_count", ctypes.c_uint32),
+        ("_reserved", ctypes.c_uint32),
+        ("points", ((ctypes.c_float * 3) * 65536)),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.ClassifyCloudRequest.v1"
+
+
+class WireClassifyCloudResponse(ctypes.Structure):
+    """`inhand.ClassifyCloudResponse.v1` (264 bytes)."""
+
+    _fields_ = [
+        ("header", ResponseHeader),
+        ("class_", ctypes.c_uint32),
+        ("class_count", ctypes.c_uint32),
+        ("method", ctypes.c_uint32),
+        ("_reserved", ctypes.c_uint32),
+        ("diameter_mm", ctypes.c_double),
+        ("length_mm", ctypes.c_double),
+        ("axis", (ctypes.c_double * 3)),
+        ("centre_mm", (ctypes.c_double * 3)),
+        ("rms_mm", ctypes.c_double),
+        ("inlier_fraction", ctypes.c_double),
+        ("arc_degrees", ctypes.c_double),
+        ("posterior", (ctypes.c_double * 16)),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.ClassifyCloudResponse.v1"
+
+
 class WirePosedAlternativesRequest(ctypes.Structure):
     """`inhand.PosedAlternativesRequest.v1` (384 bytes)."""
 
@@ -619,6 +658,8 @@ BY_TYPE_NAME: dict[str, type[ctypes.Structure]] = {
     "inhand.PosedPlanRequest.v2": WirePosedPlanRequest,
     "inhand.WirePosedPlan.v1": WirePosedPlan,
     "inhand.PosedPlanResponse.v1": WirePosedPlanResponse,
+    "inhand.ClassifyCloudRequest.v1": WireClassifyCloudRequest,
+    "inhand.ClassifyCloudResponse.v1": WireClassifyCloudResponse,
     "inhand.PosedAlternativesRequest.v1": WirePosedAlternativesRequest,
     "inhand.PosedAlternativesResponse.v1": WirePosedAlternativesResponse,
     "inhand.RankRequest.v1": WireRankRequest,

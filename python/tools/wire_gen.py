@@ -14,7 +14,7 @@ ROOT = Path(__file__).resolve().parents[2]
 LAYOUT = ROOT / "schemas" / "layout.json"
 TARGET = ROOT / "python" / "inhand" / "_wire.py"
 
-SCALARS = {"u8": "ctypes.c_uint8", "u16": "ctypes.c_uint16", "u32": "ctypes.c_uint32", "u64": "ctypes.c_uint64", "f64": "ctypes.c_double"}
+SCALARS = {"u8": "ctypes.c_uint8", "u16": "ctypes.c_uint16", "u32": "ctypes.c_uint32", "u64": "ctypes.c_uint64", "f32": "ctypes.c_float", "f64": "ctypes.c_double"}
 
 HEAD = '''"""The wire payloads as ctypes structures, laid out as `schemas/layout.json` says.
 

@@ -125,8 +125,12 @@ pub mod field {
     pub const AVOIDED_STATE_COUNT: u32 = 31;
     /// The avoided posed states.
     pub const AVOIDED_STATES: u32 = 32;
+    /// A cloud's number of points.
+    pub const POINT_COUNT: u32 = 33;
+    /// A cloud's points.
+    pub const POINTS: u32 = 34;
     /// Number of field codes.
-    pub const COUNT: usize = 33;
+    pub const COUNT: usize = 35;
     /// A short name for a field code.
     pub fn name(code: u32) -> &'static str {
         const NAMES: [&str; COUNT] = [
@@ -163,6 +167,8 @@ pub mod field {
             "to_pose",
             "avoided_state_count",
             "avoided_states",
+            "point_count",
+            "points",
         ];
         NAMES.get(code as usize).copied().unwrap_or("unknown-field")
     }
@@ -202,6 +208,9 @@ pub mod kind {
     /// The k best posed sequences (served by the daemon's alternatives thread, not
     /// counted in the request thread's statistics: beyond [`COUNT`]).
     pub const POSED_ALTERNATIVES: u32 = 13;
+    /// A cloud's cylinder fit and class (served by the daemon's worker thread, not
+    /// counted: beyond [`COUNT`]).
+    pub const CLASSIFY_CLOUD: u32 = 14;
     /// A short name for a kind.
     pub fn name(code: u32) -> &'static str {
         const NAMES: [&str; COUNT] = [

@@ -46,6 +46,9 @@ pub mod services;
 
 pub use codes::*;
 pub use endpoint::classify::{ClassifyEndpoint, Cylinder, WireClassifyRequest, WireClassifyResponse};
+pub use endpoint::classify_cloud::{
+    ClassifyCloudEndpoint, CloudClassification, WireClassifyCloudRequest, WireClassifyCloudResponse,
+};
 pub use endpoint::demonstration::{
     DemonstrationCall, DemonstrationEndpoint, DemonstrationQuery, WireDemonstrationRequest,
     WireDemonstrationResponse,

@@ -100,6 +100,9 @@ pub enum Refusal {
     /// A classification.
     #[error(transparent)]
     Classify(#[from] ClassifyError),
+    /// A point cloud to fit and classify.
+    #[error(transparent)]
+    Cloud(#[from] inhand_policies::CloudError),
     /// An outcome event.
     #[error(transparent)]
     Outcome(#[from] FoldError),
@@ -122,6 +125,7 @@ impl Refusal {
             Refusal::Posed(e) => e.into(),
             Refusal::Rank(e) => e.into(),
             Refusal::Classify(e) => e.into(),
+            Refusal::Cloud(e) => e.into(),
             Refusal::Outcome(e) => e.into(),
             Refusal::Demonstration(e) => e.into(),
             Refusal::Import(e) => e.into(),

@@ -140,6 +140,27 @@ fn layouts() -> Vec<Layout> {
             from_pose,
             plan
         }),
+        layout!(WireClassifyCloudRequest {
+            header,
+            point_count,
+            _reserved,
+            points
+        }),
+        layout!(WireClassifyCloudResponse {
+            header,
+            class,
+            class_count,
+            method,
+            _reserved,
+            diameter_mm,
+            length_mm,
+            axis,
+            centre_mm,
+            rms_mm,
+            inlier_fraction,
+            arc_degrees,
+            posterior
+        }),
         layout!(WirePosedAlternativesRequest {
             query,
             alternatives,

@@ -7,6 +7,7 @@
 //! module here and one line there.
 
 pub mod classify;
+pub mod classify_cloud;
 pub mod demonstration;
 pub mod demonstrations;
 pub mod fleet;
@@ -75,9 +76,9 @@ pub trait Call: Endpoint {
 
 /// Calls `$m!` with every endpoint the request thread serves: the query endpoints,
 /// answered at once, and the event endpoints, answered once the learner took the
-/// event. ([`import::ImportEndpoint`] and
-/// [`posed_alternatives::PosedAlternativesEndpoint`] are served by threads of their
-/// own and called through client ports opened on first use.) Each entry is the field
+/// event. ([`import::ImportEndpoint`], [`posed_alternatives::PosedAlternativesEndpoint`]
+/// and [`classify_cloud::ClassifyCloudEndpoint`] are served by threads of their own
+/// and called through client ports opened on first use.) Each entry is the field
 /// name its port goes by, a type-style name, and the endpoint type.
 ///
 /// ```
