@@ -429,6 +429,25 @@ impl Backend {
         }
     }
 
+    /// The cylinder fit of a point cloud (mm) and the class of its dimensions: in
+    /// this process, or by the daemon's classify-cloud service (the points written
+    /// into shared memory).
+    pub fn classify_cloud(
+        &mut self,
+        points: &[[f32; 3]],
+    ) -> Result<(inhand_policies::CylinderFit, Classification), Failure> {
+        match self {
+            Backend::Offline { planner, .. } => {
+                inhand_cloud::classify_cloud(planner.objects(), points, &inhand_cloud::FitOptions::default())
+                    .map_err(Failure::refused)
+            }
+            Backend::Daemon { client, .. } => {
+                let answer = client.classify_cloud(points).map_err(call_failure)?.value;
+                Ok((answer.fit, answer.classification))
+            }
+        }
+    }
+
     /// The model: the prior it started from, its current p and its counts.
     pub fn model(&mut self) -> Result<ModelView, Failure> {
         match self {

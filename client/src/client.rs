@@ -9,13 +9,13 @@ use inhand_policies::{
 };
 use inhand_schemas::services::{self, Ipc};
 use inhand_schemas::{
-    Alternatives, Catalog, ClassifyEndpoint, Cylinder, DemonstrationCall, DemonstrationEndpoint,
-    Demonstrations, DemonstrationsEndpoint, FleetEndpoint, FleetPeer, GRASPS, ImportEndpoint, Imports,
-    ImportsEndpoint, ModelEndpoint, ModelExport, OutcomeEndpoint, PlanCall, PlanEndpoint, Policy,
-    PosedAlternatives, PosedAlternativesCall, PosedAlternativesEndpoint, PosedCall, PosedPlanEndpoint,
-    PosedRoute, RankEndpoint, Ranking, Rejection, ReportedOutcome, RequestHeader, StatsEndpoint,
-    WireImportRequest, WireImportResponse, WireRequest as _, WireResponse as _, WireStatsResponse,
-    serving_mode, status, zeroed,
+    Alternatives, Catalog, ClassifyCloudEndpoint, ClassifyEndpoint, CloudClassification, Cylinder,
+    DemonstrationCall, DemonstrationEndpoint, Demonstrations, DemonstrationsEndpoint, FleetEndpoint,
+    FleetPeer, GRASPS, ImportEndpoint, Imports, ImportsEndpoint, ModelEndpoint, ModelExport, OutcomeEndpoint,
+    PlanCall, PlanEndpoint, Policy, PosedAlternatives, PosedAlternativesCall, PosedAlternativesEndpoint,
+    PosedCall, PosedPlanEndpoint, PosedRoute, RankEndpoint, Ranking, Rejection, ReportedOutcome,
+    RequestHeader, StatsEndpoint, WireImportRequest, WireImportResponse, WireRequest as _, WireResponse as _,
+    WireStatsResponse, serving_mode, status, zeroed,
 };
 use std::time::{Duration, Instant};
 
@@ -366,6 +366,19 @@ impl Client {
             request: *request,
             alternatives: k,
         })
+    }
+
+    /// The cylinder fit and object class of a segmented point cloud (x y z in mm, at
+    /// most 65,536 points; more are refused here, never truncated): the points are
+    /// written straight into the loaned shared-memory request and fitted by the
+    /// daemon's worker thread (milliseconds for tens of thousands of points), so
+    /// plans never wait for it. A point that is not finite is refused naming its index.
+    ///
+    /// # Real-time
+    /// No allocation on this side (one copy of the points into shared memory), but not
+    /// for a control loop: the fit takes milliseconds.
+    pub fn classify_cloud(&mut self, points: &[[f32; 3]]) -> Result<Answer<CloudClassification>, CallError> {
+        self.call::<ClassifyCloudEndpoint>(points)
     }
 
     /// Ranks candidate initial grasps (at most 64) for reaching the request's task.

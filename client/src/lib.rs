@@ -60,14 +60,14 @@ pub use ports::{Port, Ports, Reach};
 pub mod prelude {
     pub use crate::{Answer, CallError, Client, ClientOptions, ConnectError, Policies, WaitMode};
     pub use inhand_policies::{
-        ActionLibrary, ActionSequence, Candidate, CatalogSize, Classification, ClassifyError,
-        DemonstrationError, FoldError, GraspId, GraspIdError, MergeMethod, ObjectId, Outcome, Plan,
-        PlanError, PlanRequest, PosedError, PosedRequest, PosedState, RankError, RankRequest,
-        RankedCandidate, Step, UnknownGrasp, UnknownObject, grasp_id,
+        ActionLibrary, ActionSequence, Candidate, CatalogSize, Classification, ClassifyError, CloudError,
+        CylinderFit, DemonstrationError, FitMethod, FoldError, GraspId, GraspIdError, MAX_CLOUD_POINTS,
+        MergeMethod, ObjectId, Outcome, Plan, PlanError, PlanRequest, PosedError, PosedRequest, PosedState,
+        RankError, RankRequest, RankedCandidate, Step, UnknownGrasp, UnknownObject, grasp_id,
     };
     pub use inhand_schemas::{
-        Alternatives, BadResponse, Catalog, Demonstrations, FleetPeer, ImportFault, ImportedOrigin, Imports,
-        ModelExport, PosedAlternatives, PosedRoute, Ranking, Refusal, Rejection, ReportedOutcome,
-        WireImportRequest, WireImportResponse, WireStatsResponse, import_request,
+        Alternatives, BadResponse, Catalog, CloudClassification, Demonstrations, FleetPeer, ImportFault,
+        ImportedOrigin, Imports, ModelExport, PosedAlternatives, PosedRoute, Ranking, Refusal, Rejection,
+        ReportedOutcome, WireImportRequest, WireImportResponse, WireStatsResponse, import_request,
     };
 }

@@ -7,7 +7,9 @@ use iceoryx2::port::client::Client as ClientPort;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use inhand_schemas::services::{self, Ipc, ServiceOpenError, Wake};
-use inhand_schemas::{Call, Endpoint, FleetEndpoint, ImportEndpoint, PosedAlternativesEndpoint};
+use inhand_schemas::{
+    Call, ClassifyCloudEndpoint, Endpoint, FleetEndpoint, ImportEndpoint, PosedAlternativesEndpoint,
+};
 
 /// The client port of endpoint `E`.
 pub type Port<E> = ClientPort<Ipc, <E as Endpoint>::Request, u128, <E as Endpoint>::Response, ()>;
@@ -58,28 +60,61 @@ impl Reach for ImportEndpoint {
     }
 }
 
-/// Posed alternatives are served by the daemon's alternatives thread: opened on first
-/// use, so a client that never asks maps none of its 11 KiB responses.
-impl Reach for PosedAlternativesEndpoint {
-    fn port(ports: &Ports) -> Option<&Port<Self>> {
-        ports.posed_alternatives.as_ref().map(|(port, _)| port)
-    }
-    fn open_on_first_use(ports: &mut Ports, node: &Node<Ipc>, prefix: &str) -> Result<(), ConnectError> {
-        if ports.posed_alternatives.is_none() {
-            let wake = services::open_wake(node, prefix, Wake::Alternatives)
+/// Opens the worker's wake-up notifier, once for every endpoint it serves.
+fn worker_wake(ports: &mut Ports, node: &Node<Ipc>, prefix: &str) -> Result<(), ConnectError> {
+    if ports.worker_wake.is_none() {
+        ports.worker_wake = Some(
+            services::open_wake(node, prefix, Wake::Worker)
                 .map_err(|e| open_error(prefix, e))?
                 .notifier_builder()
                 .create()
-                .map_err(|_| ConnectError::Transport("cannot create a notifier"))?;
-            ports.posed_alternatives = Some((client::<PosedAlternativesEndpoint>(node, prefix)?, wake));
+                .map_err(|_| ConnectError::Transport("cannot create a notifier"))?,
+        );
+    }
+    Ok(())
+}
+
+/// Notifies the daemon's worker thread.
+fn wake_worker(ports: &Ports) -> bool {
+    ports
+        .worker_wake
+        .as_ref()
+        .is_some_and(|wake| wake.notify().is_ok())
+}
+
+/// Posed alternatives are served by the daemon's worker thread: opened on first use,
+/// so a client that never asks maps none of its 11 KiB responses.
+impl Reach for PosedAlternativesEndpoint {
+    fn port(ports: &Ports) -> Option<&Port<Self>> {
+        ports.posed_alternatives.as_ref()
+    }
+    fn open_on_first_use(ports: &mut Ports, node: &Node<Ipc>, prefix: &str) -> Result<(), ConnectError> {
+        worker_wake(ports, node, prefix)?;
+        if ports.posed_alternatives.is_none() {
+            ports.posed_alternatives = Some(client::<PosedAlternativesEndpoint>(node, prefix)?);
         }
         Ok(())
     }
     fn wake_server(ports: &Ports) -> bool {
-        ports
-            .posed_alternatives
-            .as_ref()
-            .is_some_and(|(_, wake)| wake.notify().is_ok())
+        wake_worker(ports)
+    }
+}
+
+/// Cloud classification is served by the daemon's worker thread: opened on first use,
+/// so a controller that never sends a cloud maps none of its 768 KiB requests.
+impl Reach for ClassifyCloudEndpoint {
+    fn port(ports: &Ports) -> Option<&Port<Self>> {
+        ports.classify_cloud.as_ref()
+    }
+    fn open_on_first_use(ports: &mut Ports, node: &Node<Ipc>, prefix: &str) -> Result<(), ConnectError> {
+        worker_wake(ports, node, prefix)?;
+        if ports.classify_cloud.is_none() {
+            ports.classify_cloud = Some(client::<ClassifyCloudEndpoint>(node, prefix)?);
+        }
+        Ok(())
+    }
+    fn wake_server(ports: &Ports) -> bool {
+        wake_worker(ports)
     }
 }
 
@@ -122,7 +157,9 @@ macro_rules! client_ports {
             $($e: Port<$et>,)*
             import: Option<Port<ImportEndpoint>>,
             fleet: Option<Port<FleetEndpoint>>,
-            posed_alternatives: Option<(Port<PosedAlternativesEndpoint>, Notifier<Ipc>)>,
+            posed_alternatives: Option<Port<PosedAlternativesEndpoint>>,
+            classify_cloud: Option<Port<ClassifyCloudEndpoint>>,
+            worker_wake: Option<Notifier<Ipc>>,
             pub(crate) wake_daemon: Notifier<Ipc>,
             pub(crate) wake_me: Listener<Ipc>,
         }
@@ -136,6 +173,8 @@ macro_rules! client_ports {
                     import: None,
                     fleet: None,
                     posed_alternatives: None,
+                    classify_cloud: None,
+                    worker_wake: None,
                     wake_daemon: services::open_wake(node, prefix, Wake::Server)
                         .map_err(|e| open_error(prefix, e))?
                         .notifier_builder()

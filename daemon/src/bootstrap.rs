@@ -168,7 +168,7 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
         size: catalog_size,
     }
     .spawn(import_tx, stop_side_threads.clone())?;
-    let alternatives = crate::alternatives::AlternativesService {
+    let worker = crate::worker::WorkerService {
         prefix: prefix.to_string(),
         settings,
         shared: shared.clone(),
@@ -202,12 +202,12 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
         "serving"
     );
     serving.serve(shutdown);
-    // Stop taking imports (one being merged is answered first) and alternatives (the
-    // one being searched is answered), then events; the learner folds what it
+    // Stop taking imports (one being merged is answered first) and the worker's
+    // queries (the one in hand is answered), then events; the learner folds what it
     // accepted, we answer those.
     stop_side_threads.store(true, Ordering::Relaxed);
     let _ = importer.join();
-    let _ = alternatives.join();
+    let _ = worker.join();
     serving.events.close();
     serving.drain_acks_until_learner_ends();
     let _ = learner.join();

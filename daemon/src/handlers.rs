@@ -11,14 +11,16 @@ use inhand_policies::{
     PosedModels, PosedState, PosedTaskCache, RankedCandidate, Scratch,
 };
 use inhand_schemas::endpoint::{
-    classify, demonstration, demonstrations, model, outcome, plan, posed, posed_alternatives, rank, stats,
+    classify, classify_cloud, demonstration, demonstrations, model, outcome, plan, posed, posed_alternatives,
+    rank, stats,
 };
 use inhand_schemas::{
     ClassifyEndpoint, DemonstrationEndpoint, DemonstrationsEndpoint, Endpoint, GRASPS, ImportsEndpoint,
     ModelEndpoint, OutcomeEndpoint, PlanEndpoint, Policy, PosedPlanEndpoint, RankEndpoint, Rejection,
-    StatsEndpoint, WireClassifyRequest, WireClassifyResponse, WirePlanRequest, WirePlanResponse,
-    WirePosedAlternativesRequest, WirePosedAlternativesResponse, WirePosedPlanRequest, WirePosedPlanResponse,
-    WireRankRequest, WireRankResponse, kind,
+    StatsEndpoint, WireClassifyCloudRequest, WireClassifyCloudResponse, WireClassifyRequest,
+    WireClassifyResponse, WirePlanRequest, WirePlanResponse, WirePosedAlternativesRequest,
+    WirePosedAlternativesResponse, WirePosedPlanRequest, WirePosedPlanResponse, WireRankRequest,
+    WireRankResponse, kind,
 };
 use inhand_state::Origin;
 use std::time::Instant;
@@ -249,6 +251,30 @@ pub fn answer_posed_alternatives(
         r.write(&mut out.header);
     }
     kind::POSED_ALTERNATIVES
+}
+
+/// Answers a cloud classification from a generation into `out` (header already set):
+/// the cylinder fit of the points, read in place, and the class of its dimensions.
+///
+/// Not real-time: the fit allocates its working copy of the points and takes
+/// milliseconds; the worker thread runs it, never the request thread.
+pub fn answer_classify_cloud(
+    request: &WireClassifyCloudRequest,
+    generation: &Generation,
+    out: &mut WireClassifyCloudResponse,
+) {
+    let answer = classify_cloud::decode(request).and_then(|points| {
+        let (fit, class) = inhand_cloud::classify_cloud(
+            generation.planner.objects(),
+            points,
+            &inhand_cloud::FitOptions::default(),
+        )?;
+        classify_cloud::write_cloud_answer(&fit, &class, out);
+        Ok(())
+    });
+    if let Err(r) = answer {
+        r.write(&mut out.header);
+    }
 }
 
 /// Answers a ranking request (see [`answer_plan`]).

@@ -6,8 +6,9 @@
 //! ports, start the learner, serve, stop), `serve` (the request loop over ports
 //! generated from the contract's endpoint list), `events` (event tickets, the queue to
 //! the learner and the requests waiting for acks), [`handlers`] (the answers, free of
-//! the transport), `learner` (the learner thread), `alternatives` (the thread that
-//! answers posed alternatives, milliseconds of search each, off the request thread), `syncer` (its sync thread), `policy_tables` (publishing each generation's
+//! the transport), `learner` (the learner thread), `worker` (the thread that
+//! answers the queries taking milliseconds, posed alternatives and cloud fits, off the
+//! request thread), `syncer` (its sync thread), `policy_tables` (publishing each generation's
 //! tables in shared memory),
 //! [`Generation`] (what queries are answered from), [`Shutdown`] and [`DaemonError`].
 //!
@@ -43,7 +44,6 @@
 #![warn(missing_docs)]
 
 mod alloc;
-mod alternatives;
 mod bootstrap;
 mod config;
 mod error;
@@ -59,6 +59,7 @@ mod serve;
 mod shutdown;
 mod stats;
 mod syncer;
+mod worker;
 
 pub use alloc::{CountingAllocator, handling_allocations, transport_allocations};
 pub use bootstrap::{RunSummary, run};

@@ -85,7 +85,7 @@ class Client:
         self._sleeps = False  # this client waits on its listener
         self._daemon_spins = True  # the daemon needs no wake-up notification
         self._wake_daemon = None
-        self._wake_alternatives = None
+        self._wake_worker = None
         self._listener = None
         self._listener_id = (0, 0)
         self._sequence = 0
@@ -135,16 +135,16 @@ class Client:
 
     def _open_events(self) -> None:
         """The daemon's wake-up services: notify `P/wake-server` after sending (and
-        `P/wake-alternatives` after a posed alternatives request), wait on this client's
+        `P/wake-worker` after a request its worker thread serves), wait on this client's
         own `P/wake-client` listener, whose id goes in the user header."""
         try:
             wake_server = self._node.service_builder(iox.ServiceName.new(f"{self.prefix}/wake-server")).event().open()
             wake_client = self._node.service_builder(iox.ServiceName.new(f"{self.prefix}/wake-client")).event().open()
-            wake_alternatives = (
-                self._node.service_builder(iox.ServiceName.new(f"{self.prefix}/wake-alternatives")).event().open()
+            wake_worker = (
+                self._node.service_builder(iox.ServiceName.new(f"{self.prefix}/wake-worker")).event().open()
             )
             self._wake_daemon = wake_server.notifier_builder().create()
-            self._wake_alternatives = wake_alternatives.notifier_builder().create()
+            self._wake_worker = wake_worker.notifier_builder().create()
             self._listener = wake_client.listener_builder().create()
         except Exception as e:
             raise Unavailable(self.prefix, f"wake-up services: {e}") from None
@@ -174,8 +174,8 @@ class Client:
         fill(mem)
         pending = sample.assume_init().send()
         if endpoint == "posed-alternatives":
-            # Served by the daemon's alternatives thread, which never spins.
-            self._wake_alternatives.notify()
+            # Served by the daemon's worker thread, which never spins.
+            self._wake_worker.notify()
         elif self._wake_daemon is not None and not self._daemon_spins:
             self._wake_daemon.notify()
         deadline = time.monotonic() + self.timeout

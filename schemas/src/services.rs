@@ -367,9 +367,10 @@ pub enum Wake {
     Server,
     /// The daemon notifies a client's listener after answering.
     Client,
-    /// Clients notify the daemon's alternatives thread after sending it a request
-    /// (whatever the serving mode: that thread never spins).
-    Alternatives,
+    /// Clients notify the daemon's worker thread after sending it a request (posed
+    /// alternatives, cloud classification; whatever the serving mode: that thread
+    /// never spins).
+    Worker,
 }
 
 impl Wake {
@@ -377,7 +378,7 @@ impl Wake {
         match self {
             Wake::Server => "wake-server",
             Wake::Client => "wake-client",
-            Wake::Alternatives => "wake-alternatives",
+            Wake::Worker => "wake-worker",
         }
     }
 }

@@ -138,3 +138,186 @@ fn bad_cloud_files_are_refused_naming_where_and_what() {
     let (code, _, err) = inhand(None, &["classify", "--cloud", &pcd, "--diameter-mm", "15"], None);
     assert_eq!(code, 2, "{err}");
 }
+
+#[test]
+fn the_daemons_classify_cloud_service_answers_as_the_fit_and_refuses_in_its_words() {
+    use inhand_client::prelude::*;
+    use inhand_cloud::FitOptions;
+    let daemon = Daemon::start("cloud-service", "spin", "");
+    let mut client = Client::connect(&daemon.prefix).unwrap();
+    let objects = inhand_policies::Planner::shipped().objects().clone();
+    for (d, l, points) in [
+        (15.0, 130.0, 2_000),
+        (66.0, 115.0, 20_000),
+        (40.0, 133.34, 65_536),
+    ] {
+        let cloud = cylinder(
+            d,
+            l,
+            &Scene {
+                points,
+                ..Scene::default()
+            },
+        )
+        .points;
+        let (fit, class) = inhand_cloud::classify_cloud(&objects, &cloud, &FitOptions::default()).unwrap();
+        let answer = client.classify_cloud(&cloud).unwrap().value;
+        assert_eq!(answer.fit, fit, "{d} x {l}, {points} points");
+        assert_eq!(answer.classification, class);
+    }
+    // Refused in the fit's words: before sending (too many) or by the daemon.
+    let words = |e: CloudError| e.to_string();
+    let many = vec![[1.0f32, 2.0, 3.0]; MAX_CLOUD_POINTS + 1];
+    match client.classify_cloud(&many) {
+        Err(CallError::Refused(r)) => {
+            assert_eq!(r.to_string(), words(CloudError::TooMany(MAX_CLOUD_POINTS + 1)))
+        }
+        other => panic!("{other:?}"),
+    }
+    let mut bad = cylinder(
+        15.0,
+        130.0,
+        &Scene {
+            points: 500,
+            ..Scene::default()
+        },
+    )
+    .points;
+    bad[321] = [f32::NAN, 0.0, 1.0];
+    let expected = inhand_cloud::fit_cylinder(&bad, &FitOptions::default()).unwrap_err();
+    match client.classify_cloud(&bad) {
+        Err(CallError::Refused(r)) => assert_eq!(r.to_string(), expected.to_string()),
+        other => panic!("{other:?}"),
+    }
+    for (cloud, what) in [
+        (vec![[1.0f32, 2.0, 3.0]; 5], "too few"),
+        (vec![[1.0f32, 2.0, 3.0]; 50], "one place"),
+    ] {
+        let expected = inhand_cloud::fit_cylinder(&cloud, &FitOptions::default()).unwrap_err();
+        match client.classify_cloud(&cloud) {
+            Err(CallError::Refused(r)) => assert_eq!(r.to_string(), expected.to_string(), "{what}"),
+            other => panic!("{what}: {other:?}"),
+        }
+    }
+    // The plans of the request thread are served meanwhile, without allocating.
+    let plan = client
+        .plan(&PlanRequest::new(ObjectId(2), grasp_id!(8), grasp_id!(15)))
+        .unwrap()
+        .value;
+    assert!(plan.probability() > 0.0);
+    assert_eq!(client.stats().unwrap().value.hot_path_allocations, 0);
+}
+
+#[test]
+fn every_bad_cloud_field_gets_its_status() {
+    use inhand_schemas::*;
+    use inhand_tests::harness::RawClient;
+    use std::time::Duration;
+    let daemon = Daemon::start("cloud-raw", "spin", "");
+    let raw = RawClient::<ClassifyCloudEndpoint>::open(&daemon.prefix);
+    let cloud = cylinder(
+        15.0,
+        130.0,
+        &Scene {
+            points: 3_000,
+            ..Scene::default()
+        },
+    )
+    .points;
+    let valid = || {
+        let mut r: Box<WireClassifyCloudRequest> = bytemuck::zeroed_box();
+        r.header = RequestHeader::new(61);
+        r.point_count = cloud.len() as u32;
+        r.points[..cloud.len()].copy_from_slice(&cloud);
+        r
+    };
+    let send = |r: &WireClassifyCloudRequest| {
+        raw.send_bytes(bytemuck::bytes_of(r), Duration::from_secs(10))
+            .expect("answered")
+    };
+    let good = send(&valid());
+    assert_eq!((good.header.sequence, good.header.status), (61, status::OK));
+    assert_eq!((good.method, good.class), (1, 2), "a cylinder, the pen: {good:?}");
+    type Change = Box<dyn Fn(&mut WireClassifyCloudRequest)>;
+    let cases: Vec<(&str, Change, u32, u32, u32)> = vec![
+        (
+            "version 2",
+            Box::new(|r| r.header.version = 2),
+            status::UNSUPPORTED_VERSION,
+            field::VERSION,
+            0,
+        ),
+        (
+            "reserved",
+            Box::new(|r| r._reserved = 1),
+            status::INVALID_FIELD,
+            field::RESERVED,
+            0,
+        ),
+        (
+            "65,537 points",
+            Box::new(|r| r.point_count = 65_537),
+            status::CAPACITY_EXCEEDED,
+            field::POINT_COUNT,
+            0,
+        ),
+        (
+            "u32::MAX points",
+            Box::new(|r| r.point_count = u32::MAX),
+            status::CAPACITY_EXCEEDED,
+            field::POINT_COUNT,
+            0,
+        ),
+        (
+            "19 points",
+            Box::new(|r| r.point_count = 19),
+            status::INVALID_FIELD,
+            field::POINT_COUNT,
+            0,
+        ),
+        (
+            "NaN at 2999",
+            Box::new(|r| r.points[2999][1] = f32::NAN),
+            status::INVALID_FIELD,
+            field::POINTS,
+            2999,
+        ),
+        (
+            "infinity at 0",
+            Box::new(|r| r.points[0][0] = f32::INFINITY),
+            status::INVALID_FIELD,
+            field::POINTS,
+            0,
+        ),
+        (
+            "all in one place",
+            Box::new(|r| r.points[..3000].fill([5.0, 5.0, 5.0])),
+            status::INVALID_FIELD,
+            field::POINTS,
+            0,
+        ),
+    ];
+    for (what, change, status, field, index) in cases {
+        let mut r = valid();
+        change(&mut r);
+        let answer = send(&r);
+        assert_eq!(
+            (
+                answer.header.status,
+                answer.header.bad_field,
+                answer.header.bad_index
+            ),
+            (status, field, index),
+            "{what}"
+        );
+        assert_eq!(
+            (answer.class_count, answer.method),
+            (0, 0),
+            "{what}: no answer in a refusal"
+        );
+    }
+    // A NaN past the count is not read.
+    let mut r = valid();
+    r.points[3000] = [f32::NAN; 3];
+    assert_eq!(send(&r).header.status, status::OK);
+}

@@ -46,6 +46,8 @@ fn the_client_links_no_cli_plotting_bench_or_daemon_crate() {
         "inhand-cli",
         "inhand-state",
         "inhand-benches",
+        // The cylinder fit: a client sends clouds, the daemon fits them.
+        "inhand-cloud",
         // The planner's simulations and key-grasp analysis are default features
         // the client leaves off.
         "rand",
@@ -68,7 +70,12 @@ fn dependencies_point_down_the_layout() {
         ("inhand-state", &["inhand-policies"][..]),
         (
             "inhand-daemon",
-            &["inhand-policies", "inhand-schemas", "inhand-state"][..],
+            &[
+                "inhand-policies",
+                "inhand-cloud",
+                "inhand-schemas",
+                "inhand-state",
+            ][..],
         ),
         ("inhand-client", &["inhand-policies", "inhand-schemas"][..]),
         // The bridge sits beside the daemon and talks to it as a client does.

@@ -5,7 +5,7 @@ use crate::args::{ClassifyArgs, CloudUnits, catalog};
 use crate::backend::Backend;
 use crate::output::Failure;
 use indexmap::IndexMap;
-use inhand_cloud::{CylinderFit, FitOptions, fit_cylinder, read_points};
+use inhand_cloud::{CylinderFit, read_points};
 use inhand_policies::Classification;
 use serde::Serialize;
 use std::fmt;
@@ -103,9 +103,9 @@ impl fmt::Display for ClassifyAnswer {
     }
 }
 
-/// `inhand classify --diameter-mm D --length-mm L`, or `--cloud FILE`: the cylinder
-/// is fitted in this process (the same function a daemon runs) and its dimensions
-/// classified by the backend.
+/// `inhand classify --diameter-mm D --length-mm L`, or `--cloud FILE`: the cloud is
+/// fitted and classified in this process or by the daemon's classify-cloud service
+/// (the same function).
 pub fn run(args: &ClassifyArgs, backend: &mut Backend) -> Result<ClassifyAnswer, Failure> {
     let (diameter_mm, length_mm, fit) = match (&args.cloud, args.diameter_mm, args.length_mm) {
         (Some(path), _, _) => {
@@ -118,9 +118,16 @@ pub fn run(args: &ClassifyArgs, backend: &mut Backend) -> Result<ClassifyAnswer,
             };
             let points = read_points(&bytes, scale)
                 .map_err(|e| Failure::input(format!("{shown}, {e}")).about("cloud"))?;
-            let fit = fit_cylinder(&points, &FitOptions::default())
-                .map_err(|e| Failure::input(format!("{shown}: {e}")).about("cloud"))?;
-            (fit.diameter_mm, fit.length_mm, Some((fit, points.len())))
+            let (fit, classification) = backend.classify_cloud(&points).map_err(|mut e| {
+                e.message = format!("{shown}: {}", e.message);
+                e
+            })?;
+            return Ok(ClassifyAnswer {
+                diameter_mm: fit.diameter_mm,
+                length_mm: fit.length_mm,
+                classification,
+                fit: Some((fit, points.len())),
+            });
         }
         (None, Some(d), Some(l)) => (d, l, None),
         _ => {
