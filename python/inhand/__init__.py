@@ -15,9 +15,10 @@ from .client import METHODS, Client
 from .errors import Busy, InhandError, Rejected, Timeout, Unavailable
 from .policies import Policies, Tables
 from .poses import POSE_CLASSES
-from .results import Answer, Classification, Model, Plan, PosedPlan, Ranked, Stats
+from .results import Answer, Classification, CloudFit, Model, Plan, PosedPlan, Ranked, Stats
 
 __all__ = [
+    "CloudFit",
     "ACTION_NAMES",
     "Answer",
     "Busy",

@@ -14,11 +14,12 @@ import iceoryx2 as iox
 from . import _refusals as r
 from . import _views as v
 from . import _wire as w
+from . import cloud
 from .actions import MAX_SEQUENCE_ACTIONS, action_codes
 from .poses import POSE_CLASSES, pose_number
 from .errors import Busy, InhandError, Rejected, Timeout, Unavailable
 from .policies import Policies
-from .results import Answer, Classification, Model, Plan, Ranked, Stats, cube
+from .results import Answer, Classification, CloudFit, Model, Plan, Ranked, Stats, cube
 
 GraspLike = Union[int, str]
 ObjectLike = Union[int, str, tuple]
@@ -67,6 +68,7 @@ class Client:
         "posed-plan": (w.WirePosedPlanRequest, w.WirePosedPlanResponse),
         "posed-alternatives": (w.WirePosedAlternativesRequest, w.WirePosedAlternativesResponse),
         "classify": (w.WireClassifyRequest, w.WireClassifyResponse),
+        "classify-cloud": (w.WireClassifyCloudRequest, w.WireClassifyCloudResponse),
         "rank": (w.WireRankRequest, w.WireRankResponse),
         "outcome": (w.WireOutcomeRequest, w.WireOutcomeResponse),
         "demonstration": (w.WireDemonstrationRequest, w.WireDemonstrationResponse),
@@ -606,6 +608,38 @@ class Client:
         head, answer = self._call("classify", fill)
         self._check(head, "classify", sent)
         return Classification(answer.class_, list(answer.posterior[: answer.class_count]))
+
+    def classify_cloud(self, points: object) -> CloudFit:
+        """The cylinder fit and object class of a segmented point cloud (mm): an (n, 3)
+        numpy array (any float dtype), a float32 buffer of that shape, or a sequence of
+        (x, y, z); at most 65,536 points (more are refused, never truncated). The
+        points are copied into the shared-memory request in one move and fitted by the
+        daemon's worker thread. Raises `Rejected` naming a point that is not finite by
+        its index, in the Rust client's words."""
+        buffer, count = cloud.cloud_buffer(points)
+        if count > cloud.MAX_CLOUD_POINTS:
+            raise Rejected("point_count", 0, count, cloud.too_many(count))
+
+        def fill(mem) -> None:
+            q = w.WireClassifyCloudRequest.from_buffer(mem)
+            q.point_count = count
+            # One memcpy from the caller's buffer into shared memory.
+            memoryview(q.points).cast("B")[: len(buffer)] = buffer
+
+        head, a = self._call("classify-cloud", fill)
+        _, _, status, bad_field, bad_index = head
+        if status in (r.INVALID_FIELD, r.CAPACITY_EXCEEDED):
+            rejection = (status, bad_field, bad_index)
+            name = r.FIELD_NAMES[bad_field] if 0 <= bad_field < len(r.FIELD_NAMES) else str(bad_field)
+            raise Rejected(name, bad_index, count, cloud.sentence(buffer, count, rejection))
+        self._check(head, "classify-cloud", {})
+        methods = {1: "cylinder", 2: "approximation"}
+        if a.method not in methods or not 0 < a.class_count <= len(a.posterior):
+            raise InhandError("malformed response from the daemon: a cloud answer outside the contract")
+        return CloudFit(
+            methods[a.method], a.diameter_mm, a.length_mm, tuple(a.axis), tuple(a.centre_mm), a.rms_mm,
+            a.inlier_fraction, a.arc_degrees, Classification(a.class_, list(a.posterior[: a.class_count])),
+        )
 
     def report(
         self,

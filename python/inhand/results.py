@@ -115,6 +115,25 @@ class Classification:
 
 
 @dataclass(frozen=True)
+class CloudFit:
+    """A point cloud's cylinder (`Client.classify_cloud`) and its class.
+
+    `method` is "cylinder" (fitted to the surface) or "approximation" (no cylinder
+    fits: Table 4.4's cylinder of the cloud's extents); `rms_mm`, `inlier_fraction`
+    and `arc_degrees` say how well the best cylinder fitted."""
+
+    method: str
+    diameter_mm: float
+    length_mm: float
+    axis: tuple[float, float, float]
+    centre_mm: tuple[float, float, float]
+    rms_mm: float
+    inlier_fraction: float
+    arc_degrees: float
+    classification: Classification
+
+
+@dataclass(frozen=True)
 class Stats:
     """What the daemon reports about itself."""
 
