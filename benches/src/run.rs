@@ -6,7 +6,7 @@ use crate::measure::{QUERIES, Row};
 use crate::pingpong::measure_pingpong;
 use crate::processes::{sibling, spawn_helper, wait_for_daemon};
 use crate::python::{python_client, python_ros2, python_seed};
-use crate::shm::{daemon_figures, event_stream, freshness, load_variant, measure_shm};
+use crate::shm::{daemon_figures, event_stream, freshness, load_variant, measure_cloud, measure_shm};
 use crate::uds::measure_uds;
 use crate::view::view_rows;
 use inhand_cli::output::{Failure, progress_bar, write};
@@ -97,10 +97,11 @@ pub fn run(options: &BenchOptions, json_out: bool) -> Result<(), Failure> {
     let mut rows: Vec<Row> = Vec::new();
     let mut notes: Vec<String> = Vec::new();
     // A progress bar on a terminal; nothing when stderr is a pipe or in --json mode.
+    // Per daemon mode: the queries, the cloud fit and four load variants.
     let steps = if options.spawn {
-        3 * (QUERIES.len() + 4) + 2 * QUERIES.len()
+        3 * (QUERIES.len() + 5) + 2 * QUERIES.len()
     } else {
-        QUERIES.len() + 4
+        QUERIES.len() + 5
     } + QUERIES.len()
         + PYTHON_ROWS.len()
         + 5;
@@ -163,6 +164,16 @@ pub fn run(options: &BenchOptions, json_out: bool) -> Result<(), Failure> {
                 hist,
             });
         }
+        // A cloud fit takes milliseconds: a hundredth of the iterations.
+        say(&format!("classify-cloud (20,000 points) over {transport}"));
+        let hist = measure_cloud(&prefix, (warmup / 100).max(5), (iterations / 100).max(20))?;
+        rows.push(Row {
+            query: "classify-cloud".into(),
+            transport: transport.clone(),
+            clients: 1,
+            events_per_s: 0,
+            hist,
+        });
         // From Python, through the package, against the daemon on its default mode
         // (the one measured when not spawning).
         if mode == "adaptive" || !options.spawn {

@@ -61,6 +61,25 @@ pub fn measure_shm(
     }
 }
 
+/// The `classify-cloud` row: a 20,000-point cloud (a can-sized cylinder seen from one
+/// side, 1 mm noise, 20% outliers) written into shared memory and fitted by the
+/// daemon's worker thread, per round trip.
+pub fn measure_cloud(prefix: &str, warmup: u64, iterations: u64) -> Result<Histogram<u64>, Failure> {
+    let mut client = Client::connect(prefix).map_err(|e| Failure::unreachable(e.to_string()))?;
+    let cloud =
+        inhand_cloud::synthetic::cylinder(66.0, 115.0, &inhand_cloud::synthetic::Scene::default()).points;
+    let mut failure = None;
+    let hist = measure(warmup, iterations, |_| {
+        if let Err(e) = client.classify_cloud(&cloud) {
+            failure.get_or_insert(e);
+        }
+    });
+    match failure {
+        Some(e) => Err(Failure::other(format!("classify-cloud over shared memory: {e}"))),
+        None => Ok(hist),
+    }
+}
+
 /// `inhand-bench client PREFIX QUERY ITERATIONS`: one load-variant client process;
 /// prints its histogram as [[value_ns, count], ...].
 pub fn bench_client(prefix: &str, query: &str, iterations: u64) -> Result<(), Failure> {

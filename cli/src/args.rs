@@ -90,7 +90,9 @@ pub enum Command {
     Rank(RankArgs),
     /// Classify a cylinder (diameter, length) into an object class (naive Bayes), or
     /// fit one to a segmented point cloud first.
-    #[command(after_help = examples!(
+    #[command(
+        override_usage = "inhand classify --diameter-mm <D> --length-mm <L>\n       inhand classify --cloud <FILE> [--units m|mm]",
+        after_help = examples!(
         "inhand classify --diameter-mm 15 --length-mm 130",
         "inhand --json classify --cloud can.pcd --units m   (PLY, PCD or XYZ; a cylinder fitted, then classified)"
     ))]

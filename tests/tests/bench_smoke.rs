@@ -31,6 +31,7 @@ fn the_quick_benchmark_produces_every_row() {
         }
     }
     for t in ["shm-spin", "shm-event", "shm-adaptive"] {
+        assert!(has("classify-cloud", t, 1, 0), "classify-cloud over {t} missing");
         assert!(
             has("plan", t, 4, 0) && has("plan", t, 1, 200) && has("plan", t, 4, 200),
             "load variants of {t}"
