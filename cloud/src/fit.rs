@@ -9,9 +9,13 @@ use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
 /// Points RANSAC scores its hypotheses on (a random subsample of the cloud).
-const SCORED: usize = 1_500;
+const SCORED: usize = 1_000;
+/// The first of the scored points every hypothesis is scored on.
+const PRESCORED: usize = 200;
+/// Points Gauss-Newton converges on before its last steps over the whole cloud.
+const REFINED: usize = 4_000;
 /// Points whose normals are estimated (from their neighbours among the scored).
-const ORIENTED: usize = 200;
+const ORIENTED: usize = 100;
 /// Neighbours a normal is estimated from.
 const NEIGHBOURS: usize = 15;
 /// Angular bins of the arc-coverage histogram (5 degrees each).
@@ -105,17 +109,24 @@ pub fn fit_cylinder(points: &[[f32; 3]], options: &FitOptions) -> Result<Cylinde
             .map(|i| cloud[i])
             .collect()
     };
-    let score = |c: &Cylinder| -> usize {
-        if !(c.radius > 0.0 && c.radius < diagonal) {
-            return 0;
-        }
-        scored.iter().filter(|p| c.residual(p).abs() < band).count()
-    };
-    let mut best: Option<(usize, Cylinder)> = None;
+    let inliers =
+        |c: &Cylinder, points: &[Vector3<f64>]| points.iter().filter(|p| c.residual(p).abs() < band).count();
+    // Preemptive scoring: a hypothesis whose inliers among the first points fall well
+    // short of the best's there is not scored on the rest (the sample is random, so
+    // its first points are too).
+    let (head, tail) = scored.split_at(scored.len().min(PRESCORED));
+    let mut best: Option<(usize, usize, Cylinder)> = None;
     let mut consider = |c: Cylinder| {
-        let s = score(&c);
-        if best.is_none_or(|(b, _)| s > b) {
-            best = Some((s, c));
+        if !(c.radius > 0.0 && c.radius < diagonal) {
+            return;
+        }
+        let first = inliers(&c, head);
+        if best.is_some_and(|(_, b, _)| 10 * first < 7 * b) {
+            return;
+        }
+        let s = first + inliers(&c, tail);
+        if best.is_none_or(|(b, _, _)| s > b) {
+            best = Some((s, first, c));
         }
     };
     // Hypotheses from oriented point pairs.
@@ -138,10 +149,18 @@ pub fn fit_cylinder(points: &[[f32; 3]], options: &FitOptions) -> Result<Cylinde
             }
         }
     }
-    let Some((_, start)) = best else {
+    let Some((_, _, start)) = best else {
         return Ok(approximate_with(&cloud, &frame, 0.0, 0.0, 0.0));
     };
-    let (cylinder, quality) = refine(&cloud, start, band);
+    let sample: Vec<Vector3<f64>> = if cloud.len() <= REFINED {
+        cloud.clone()
+    } else {
+        rand::seq::index::sample(&mut rng, cloud.len(), REFINED)
+            .iter()
+            .map(|i| cloud[i])
+            .collect()
+    };
+    let (cylinder, quality) = refine(&cloud, &sample, start, band);
     let accepted = quality.inlier_fraction >= options.min_inlier_fraction
         && quality.arc_degrees >= options.min_arc_degrees;
     if !accepted {
@@ -298,10 +317,30 @@ struct Quality {
 /// iteration, the band narrowed to 3 RMS once the fit settles), in a frame that
 /// follows the axis: parameters are the axis point's move across the axis (x, y), the
 /// axis's tilt towards the frame's two perpendiculars (a, b) and the radius.
-fn refine(cloud: &[Vector3<f64>], start: Cylinder, band: f64) -> (Cylinder, Quality) {
+fn refine(
+    cloud: &[Vector3<f64>],
+    sample: &[Vector3<f64>],
+    start: Cylinder,
+    band: f64,
+) -> (Cylinder, Quality) {
+    // Converge on the sample, then polish over every point.
+    let (c, threshold) = gauss_newton(sample, start, band, band, 15);
+    let (c, threshold) = gauss_newton(cloud, c, threshold, band, 3);
+    let quality = measure(cloud, sample, &c, threshold);
+    (c, quality)
+}
+
+/// Up to `iterations` Gauss-Newton steps from `start` over the points within
+/// `threshold` (at most `band`); the cylinder and the last threshold.
+fn gauss_newton(
+    cloud: &[Vector3<f64>],
+    start: Cylinder,
+    mut threshold: f64,
+    band: f64,
+    iterations: usize,
+) -> (Cylinder, f64) {
     let mut c = start;
-    let mut threshold = band;
-    for _ in 0..15 {
+    for _ in 0..iterations {
         let (u, v) = perpendicular(&c.axis);
         let mut jtj = Matrix5::<f64>::zeros();
         let mut jtr = Vector5::<f64>::zeros();
@@ -338,14 +377,23 @@ fn refine(cloud: &[Vector3<f64>], start: Cylinder, band: f64) -> (Cylinder, Qual
             break;
         }
     }
-    let quality = measure(cloud, &c, threshold);
-    (c, quality)
+    (c, threshold)
 }
 
-/// The inliers of `c` within `threshold`: their RMS, fraction, arc and extent.
-fn measure(cloud: &[Vector3<f64>], c: &Cylinder, threshold: f64) -> Quality {
+/// The inliers of `c` within `threshold`: their RMS, fraction and extent over the
+/// cloud, the arc they cover over the sample.
+fn measure(cloud: &[Vector3<f64>], sample: &[Vector3<f64>], c: &Cylinder, threshold: f64) -> Quality {
     let (u, v) = perpendicular(&c.axis);
+    // The arc from the sample's inliers (an angle per point costs; thousands suffice).
     let mut bins = [false; ARC_BINS];
+    for p in sample {
+        if c.residual(p).abs() < threshold {
+            let q = p - c.point;
+            let angle = q.dot(&v).atan2(q.dot(&u));
+            let bin = ((angle + std::f64::consts::PI) / std::f64::consts::TAU * ARC_BINS as f64) as usize;
+            bins[bin.min(ARC_BINS - 1)] = true;
+        }
+    }
     let mut along = Vec::with_capacity(cloud.len());
     let mut sum_sq = 0.0;
     for p in cloud {
@@ -353,12 +401,8 @@ fn measure(cloud: &[Vector3<f64>], c: &Cylinder, threshold: f64) -> Quality {
         if r.abs() >= threshold {
             continue;
         }
-        let q = p - c.point;
         sum_sq += r * r;
-        along.push(q.dot(&c.axis));
-        let angle = q.dot(&v).atan2(q.dot(&u));
-        let bin = ((angle + std::f64::consts::PI) / std::f64::consts::TAU * ARC_BINS as f64) as usize;
-        bins[bin.min(ARC_BINS - 1)] = true;
+        along.push((p - c.point).dot(&c.axis));
     }
     let n = along.len();
     if n == 0 {
