@@ -77,17 +77,24 @@ pub(crate) fn percentile_extent(values: &mut [f64]) -> (f64, f64) {
 /// assert!((fit.length_mm - 133.0).abs() < 4.0 && (fit.diameter_mm - 40.0).abs() < 3.0, "{fit:?}");
 /// ```
 pub fn approximate(points: &[[f32; 3]]) -> Result<CylinderFit, CloudError> {
+    let (cloud, frame) = prepare(points)?;
+    Ok(approximate_with(&cloud, &frame, 0.0, 0.0, 0.0))
+}
+
+/// What every fit starts from: the cloud checked ([`check_cloud`], the span), as f64
+/// points, and its frame.
+pub(crate) fn prepare(points: &[[f32; 3]]) -> Result<(Vec<Vector3<f64>>, Frame), CloudError> {
     check_cloud(points)?;
-    let cloud: Vec<Vector3<f64>> = points
-        .iter()
-        .map(|p| Vector3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2])))
-        .collect();
     let span = cloud_span(points);
     if span < MIN_SPAN_MM {
         return Err(CloudError::Degenerate(span));
     }
+    let cloud: Vec<Vector3<f64>> = points
+        .iter()
+        .map(|p| Vector3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2])))
+        .collect();
     let frame = Frame::of(&cloud);
-    Ok(approximate_with(&cloud, &frame, 0.0, 0.0, 0.0))
+    Ok((cloud, frame))
 }
 
 /// The points in dense cells of a grid of 1/50 of the cloud's diagonal: a cell holding

@@ -1,9 +1,7 @@
 //! The cylinder fit: RANSAC for the axis and radius, Gauss-Newton for the rest.
 
-use crate::approximate::{Frame, approximate_with, percentile_extent};
-use inhand_policies::{
-    Classification, CloudError, CylinderFit, FitMethod, MIN_SPAN_MM, ObjectCatalog, check_cloud, cloud_span,
-};
+use crate::approximate::{approximate_with, percentile_extent, prepare};
+use inhand_policies::{Classification, CloudError, CylinderFit, FitMethod, ObjectCatalog};
 use nalgebra::{Matrix3, Matrix5, SymmetricEigen, Vector3, Vector5};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
@@ -88,16 +86,7 @@ impl Cylinder {
 /// assert!((fit.length_mm - 130.0).abs() < 5.0, "{fit:?}");
 /// ```
 pub fn fit_cylinder(points: &[[f32; 3]], options: &FitOptions) -> Result<CylinderFit, CloudError> {
-    check_cloud(points)?;
-    let cloud: Vec<Vector3<f64>> = points
-        .iter()
-        .map(|p| Vector3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2])))
-        .collect();
-    let span = cloud_span(points);
-    if span < MIN_SPAN_MM {
-        return Err(CloudError::Degenerate(span));
-    }
-    let frame = Frame::of(&cloud);
+    let (cloud, frame) = prepare(points)?;
     let diagonal = frame.diagonal;
     let band = (0.02 * diagonal).clamp(1.0, 5.0);
     let mut rng = StdRng::seed_from_u64(options.seed);
