@@ -61,6 +61,8 @@ impl Generation {
         ledger: &Ledger,
         imported_at: &BTreeMap<Origin, u64>,
     ) -> Generation {
+        // Solved here, off the request thread, never by the first query.
+        let _ = planner.policies();
         let imports = ledger
             .imports
             .iter()

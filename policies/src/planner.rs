@@ -70,7 +70,9 @@ pub struct Planner {
     table: ExpertTable,
     config: PlannerConfig,
     model: TransitionModel,
-    policies: PolicySet,
+    /// Solved on first use: a planner built only for its catalog (a command talking
+    /// to the daemon) never solves, and [`Planner::with_hand`] does not solve twice.
+    policies: std::sync::OnceLock<PolicySet>,
     /// Per object; shared between clones until one of them learns a demonstration.
     demonstrations: Vec<Arc<DemonstrationCounts>>,
 }
@@ -111,7 +113,6 @@ impl Planner {
             config.prior_weight,
         )?
         .with_actions(actions);
-        let policies = PolicySet::solve(&model, config.horizon);
         // Shared until an object's first demonstration (make_mut copies then).
         let empty = Arc::new(DemonstrationCounts::new(taxonomy.len()));
         let demonstrations = vec![empty; objects.len()];
@@ -121,7 +122,7 @@ impl Planner {
             table,
             config,
             model,
-            policies,
+            policies: std::sync::OnceLock::new(),
             demonstrations,
         })
     }
@@ -133,7 +134,7 @@ impl Planner {
     pub fn with_hand(mut self, hand: &HandProfile) -> Planner {
         let actions = hand.transition_actions(&self.taxonomy, &ActionLibrary::shipped());
         self.model = self.model.with_actions(actions);
-        self.policies = PolicySet::solve(&self.model, self.config.horizon);
+        self.policies = std::sync::OnceLock::new();
         self
     }
 
@@ -194,8 +195,24 @@ impl Planner {
     }
 
     /// The precomputed policies.
+    ///
+    /// They are solved on the first call (every (object, task), backward induction
+    /// over the horizon), so a server calls this once before it answers queries.
     pub fn policies(&self) -> &PolicySet {
-        &self.policies
+        self.policies
+            .get_or_init(|| PolicySet::solve(&self.model, self.config.horizon))
+    }
+
+    /// The policies to update in place (solved first if they were not yet), with the
+    /// model they are solved on.
+    fn policies_mut(&mut self) -> (&mut PolicySet, &TransitionModel) {
+        if self.policies.get().is_none() {
+            let _ = self
+                .policies
+                .set(PolicySet::solve(&self.model, self.config.horizon));
+        }
+        let policies = self.policies.get_mut().expect("the policies were set just above");
+        (policies, &self.model)
     }
 
     /// How many grasp types and object classes this planner has.
@@ -276,7 +293,7 @@ impl Planner {
         if request.excluded.is_empty() && request.avoided.is_empty() && horizon == self.config.horizon {
             return Ok(self.with_actions(
                 request.object,
-                self.policies.plan(&self.model, request.object, from, to),
+                self.policies().plan(&self.model, request.object, from, to),
             ));
         }
         let query = Query {
@@ -286,7 +303,7 @@ impl Planner {
             horizon,
             excluded: &excluded[..request.excluded.len()],
             avoided: &avoided[..request.avoided.len()],
-            solved: self.policies.solved(request.object, request.to.index()),
+            solved: self.policies().solved(request.object, request.to.index()),
         };
         plan_constrained(&query, scratch)
             .map(|plan| self.with_actions(request.object, plan))
@@ -335,7 +352,7 @@ impl Planner {
             horizon,
             excluded: &excluded[..request.excluded.len()],
             avoided: &avoided[..request.avoided.len()],
-            solved: self.policies.solved(request.object, request.to.index()),
+            solved: self.policies().solved(request.object, request.to.index()),
         };
         let found = k_best(&query, k, scratch, out).map_err(map_solve_error)?;
         for plan in &mut out[..found] {
@@ -391,9 +408,9 @@ impl Planner {
         let Some(demonstrations) = self.demonstrations.get(request.object.index()) else {
             return Err(PlanError::Object(request.object));
         };
-        let steps = self.policies.horizon();
+        let steps = self.policies().horizon();
         let table = if excluded.is_empty() && avoided.is_empty() {
-            self.policies.table(request.object, to)
+            self.policies().table(request.object, to)
         } else {
             let query = Query {
                 matrix,
@@ -402,7 +419,7 @@ impl Planner {
                 horizon: steps,
                 excluded,
                 avoided,
-                solved: self.policies.solved(request.object, to),
+                solved: self.policies().solved(request.object, to),
             };
             Some(solve_constrained(&query, scratch).map_err(map_solve_error)?)
         };
@@ -442,7 +459,7 @@ impl Planner {
         Some(
             DemonstratedPolicy::from_policies(
                 &self.model,
-                &self.policies,
+                self.policies(),
                 object,
                 self.config.policy_prior_weight,
             )
@@ -473,7 +490,7 @@ impl Planner {
         let (object, to) = (request.object, request.task.index());
         rank_checked(
             request.candidates,
-            |g| self.policies.relevance(object, g.index(), to),
+            |g| self.policies().relevance(object, g.index(), to),
             request.method,
             out,
         )
@@ -499,7 +516,7 @@ impl Planner {
     /// assert_eq!(plan.grasps().collect::<Vec<_>>(), [grasp_id!(9), grasp_id!(8)]);
     /// ```
     pub fn ranked_plan(&self, request: &RankRequest<'_>, ranked: &RankedCandidate) -> Plan {
-        let plan = self.policies.plan(
+        let plan = self.policies().plan(
             &self.model,
             request.object,
             ranked.candidate.grasp.index(),
@@ -511,12 +528,25 @@ impl Planner {
     /// Fingerprint of the taxonomy and object classes (their parsed content), so a
     /// client and a daemon can check they speak of the same grasps and objects.
     pub fn catalog_fingerprint(&self) -> u64 {
+        Planner::catalog_fingerprint_of(&self.taxonomy, &self.objects)
+    }
+
+    /// [`Planner::catalog_fingerprint`] of a planner built on `taxonomy` and `objects`,
+    /// without building it (no policies solved).
+    ///
+    /// ```
+    /// use inhand_policies::Planner;
+    /// let planner = Planner::shipped();
+    /// let fingerprint = Planner::catalog_fingerprint_of(planner.taxonomy(), planner.objects());
+    /// assert_eq!(fingerprint, planner.catalog_fingerprint());
+    /// ```
+    pub fn catalog_fingerprint_of(taxonomy: &Taxonomy, objects: &ObjectCatalog) -> u64 {
         let mut hash = crate::model::Fnv1a::default();
-        for g in self.taxonomy.grasps() {
+        for g in taxonomy.grasps() {
             hash.write(g.slug.as_bytes());
             hash.write(&[g.id.get(), g.vf1.parts, g.vf2.parts, g.vf3.map_or(0, |v| v.parts)]);
         }
-        for c in self.objects.classes() {
+        for c in objects.classes() {
             hash.write(c.slug.as_bytes());
             for m in &c.members {
                 hash.write(m.as_bytes());
@@ -532,7 +562,8 @@ impl Planner {
     fn resolve_touched(&mut self, touched: u64) {
         for m in 0..self.objects.len() {
             if touched & (1 << m) != 0 {
-                self.policies.resolve_object(&self.model, ObjectId(m as u8));
+                let (policies, model) = self.policies_mut();
+                policies.resolve_object(model, ObjectId(m as u8));
             }
         }
     }

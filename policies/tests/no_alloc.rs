@@ -52,6 +52,8 @@ fn the_counter_sees_allocations() {
 #[test]
 fn queries_do_not_allocate() {
     let mut planner = Planner::shipped();
+    // Solved before the measured queries, as a server does (they are solved lazily).
+    let _ = planner.policies();
     let mut scratch = planner.scratch();
     let pen = planner.objects().resolve("pen").unwrap();
     let can = planner.objects().resolve("can").unwrap();
@@ -158,6 +160,7 @@ fn queries_do_not_allocate() {
 #[test]
 fn posed_alternatives_into_storage_made_before_do_not_allocate() {
     let planner = Planner::shipped();
+    let _ = planner.policies();
     let hand = HandProfile::default_hand(planner.taxonomy());
     let models = PosedModels::build(&planner, PoseCatalog::shipped(planner.objects()), hand);
     let mut scratch = PosedAlternativesScratch::for_models(&models);

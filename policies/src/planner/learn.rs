@@ -160,8 +160,8 @@ impl Planner {
     /// ([`TransitionModel::fold_sequence_outcome`]) and re-solves that object's tasks.
     pub fn fold_sequence_outcome(&mut self, outcome: Outcome, candidate: usize) -> Result<(), FoldError> {
         self.model.fold_sequence_outcome(outcome, candidate)?;
-        self.policies
-            .resolve_rows(&self.model, outcome.object, &[outcome.from.index()]);
+        let (policies, model) = self.policies_mut();
+        policies.resolve_rows(model, outcome.object, &[outcome.from.index()]);
         Ok(())
     }
 
@@ -252,7 +252,8 @@ impl Planner {
                 }
             }
             if !rows.is_empty() {
-                self.policies.resolve_rows(&self.model, ObjectId(m as u8), &rows);
+                let (policies, model) = self.policies_mut();
+                policies.resolve_rows(model, ObjectId(m as u8), &rows);
             }
         }
         result
@@ -331,7 +332,8 @@ impl Planner {
                 }
             }
             if !rows.is_empty() {
-                self.policies.resolve_rows(&self.model, ObjectId(m as u8), &rows);
+                let (policies, model) = self.policies_mut();
+                policies.resolve_rows(model, ObjectId(m as u8), &rows);
             }
         }
     }
