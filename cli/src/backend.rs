@@ -102,8 +102,12 @@ impl Backend {
         timeout: std::time::Duration,
         hand: Option<&HandProfile>,
     ) -> Result<Backend, Failure> {
+        // A command makes one or two calls: open only their services, and poll for
+        // the answers rather than open a listener.
         let options = ClientOptions {
             timeout,
+            ports: inhand_client::PortOpening::OnFirstUse,
+            wait: inhand_client::WaitMode::Poll,
             ..Default::default()
         };
         let client = Client::connect_with(prefix, options).map_err(|e| match e {
@@ -120,17 +124,22 @@ impl Backend {
                 .filter_map(|(name, _)| HandProfile::shipped(name, crate::args::taxonomy()).ok())
                 .collect(),
         };
+        // Fingerprints first (no policies solved), then the one planner that matches.
         let local = candidates
             .iter()
-            .map(|hand| {
+            .find(|hand| {
+                Planner::catalog_fingerprint_of(crate::args::taxonomy(), &crate::args::catalog().for_hand(hand))
+                    == served
+            })
+            .and_then(|hand| {
                 Planner::new(
                     crate::args::taxonomy().clone(),
                     crate::args::catalog().for_hand(hand),
                     hand.default_table(crate::args::taxonomy()),
                     PlannerConfig::default(),
                 )
+                .ok()
             })
-            .find_map(|planner| planner.ok().filter(|p| p.catalog_fingerprint() == served))
             .ok_or_else(|| match hand {
                 Some(hand) => Failure::unreachable(format!(
                     "the daemon at prefix '{prefix}' does not serve the grasps and object classes of hand '{}' \

@@ -1,7 +1,7 @@
 //! The typed, blocking client of `inhandd`.
 
 use crate::error::{CallError, ConnectError};
-use crate::ports::{Ports, Reach};
+use crate::ports::{PortOpening, Ports, Reach};
 use iceoryx2::node::Node;
 use inhand_policies::{
     ActionSequence, CatalogSize, Classification, GraspId, ObjectId, Outcome, Plan, PlanRequest, PosedRequest,
@@ -32,6 +32,10 @@ pub enum WaitMode {
     Spin,
     /// Notify the daemon after sending and sleep until it notifies back.
     Sleep,
+    /// Notify the daemon after sending, then look for the answer every 100 us: no
+    /// listener of our own, so one event service fewer to open (what a one-shot
+    /// command wants; a loop making many calls wants `Auto`).
+    Poll,
 }
 
 /// Settings of a connection.
@@ -43,6 +47,8 @@ pub struct ClientOptions {
     pub wait: WaitMode,
     /// In `Sleep`/`Auto` modes, spin this long before sleeping on the listener.
     pub spin_before_sleep: Duration,
+    /// Whether every port is opened at connect (the default) or on first use.
+    pub ports: PortOpening,
 }
 
 impl Default for ClientOptions {
@@ -51,6 +57,7 @@ impl Default for ClientOptions {
             timeout: DEFAULT_TIMEOUT,
             wait: WaitMode::Auto,
             spin_before_sleep: Duration::from_micros(50),
+            ports: PortOpening::AtConnect,
         }
     }
 }
@@ -108,7 +115,7 @@ impl Client {
     /// in [`WaitMode::Auto`], learns its serving mode).
     pub fn connect_with(prefix: &str, options: ClientOptions) -> Result<Client, ConnectError> {
         let node = services::create_node("inhand-client").map_err(ConnectError::Node)?;
-        let ports = Ports::open(&node, prefix)?;
+        let ports = Ports::open(&node, prefix, options)?;
         let mut client = Client {
             prefix: prefix.to_string(),
             node,
@@ -142,6 +149,12 @@ impl Client {
         crate::Policies::subscribe_with(&self.prefix, self.options.timeout)
     }
 
+    /// Subscribes to the daemon's model updates: one [`inhand_schemas::WireModelUpdate`]
+    /// per new generation (which objects changed, events folded, the fingerprint).
+    pub fn subscribe_updates(&self) -> Result<crate::ModelUpdates, ConnectError> {
+        crate::ModelUpdates::subscribe(&self.prefix)
+    }
+
     /// The daemon's statistics as read at connect: its pid, serving mode, horizon,
     /// object count and catalog fingerprint.
     pub fn daemon(&self) -> &WireStatsResponse {
@@ -172,7 +185,9 @@ impl Client {
             // re-creates them), reclaiming what a dead one left behind; its catalog
             // is read again when a name is next resolved.
             let _ = self.node.try_cleanup_dead_nodes();
-            self.ports = Some(Ports::open(&self.node, &self.prefix).map_err(|_| CallError::Unavailable)?);
+            self.ports = Some(
+                Ports::open(&self.node, &self.prefix, self.options).map_err(|_| CallError::Unavailable)?,
+            );
             self.catalog = None;
         }
         self.ports.as_ref().ok_or(CallError::Unavailable)
@@ -193,7 +208,7 @@ impl Client {
         let result = (|| {
             self.ports()?;
             if let Some(ports) = self.ports.as_mut() {
-                E::open_on_first_use(ports, &self.node, &self.prefix).map_err(|_| CallError::Unavailable)?;
+                E::open_on_first_use(ports, &self.node, &self.prefix).map_err(opening_failed)?;
             }
             let ports = self.ports()?;
             let client = E::port(ports).ok_or(CallError::Unavailable)?;
@@ -203,7 +218,10 @@ impl Client {
             let payload = zeroed(request.payload_mut());
             E::fill(&args, payload);
             *payload.header_mut() = RequestHeader::new(sequence);
-            *request.user_header_mut() = if spin_only { 0 } else { ports.wake_me.id().value() };
+            *request.user_header_mut() = match (&ports.wake_me, spin_only) {
+                (Some(listener), false) => listener.id().value(),
+                _ => 0,
+            };
             // SAFETY: `zeroed` initialised every byte; `fill` wrote plain values.
             let request = unsafe { request.assume_init() };
             let pending = request
@@ -258,13 +276,13 @@ impl Client {
                 } else {
                     options.spin_before_sleep
                 };
+                let left = options.timeout - waited;
                 if spin_only || waited < spin_for {
                     std::hint::spin_loop();
+                } else if let Some(listener) = &ports.wake_me {
+                    let _ = listener.timed_wait(|_| {}, left.min(Duration::from_millis(10)));
                 } else {
-                    let left = options.timeout - waited;
-                    let _ = ports
-                        .wake_me
-                        .timed_wait(|_| {}, left.min(Duration::from_millis(10)));
+                    std::thread::sleep(left.min(Duration::from_micros(100)));
                 }
             }
         })();
@@ -571,5 +589,19 @@ impl Client {
     /// `"Tip Pinch"`).
     pub fn grasp(&mut self, name: &str) -> Result<GraspId, CallError> {
         Ok(self.catalog()?.grasp(name)?)
+    }
+}
+
+/// A port the call needed could not be opened.
+fn opening_failed(e: ConnectError) -> CallError {
+    match e {
+        ConnectError::Incompatible { .. } => {
+            CallError::Transport("this call's service has other payload types (another inhand version?)")
+        }
+        ConnectError::PermissionDenied { .. } => {
+            CallError::Transport("permission denied opening this call's service")
+        }
+        ConnectError::Transport(what) => CallError::Transport(what),
+        _ => CallError::Unavailable,
     }
 }

@@ -1,6 +1,7 @@
 //! The client port of every endpoint, generated from the contract's endpoint list, and
 //! the two event ports of the request-with-events pattern.
 
+use crate::client::{ClientOptions, WaitMode};
 use crate::error::ConnectError;
 use iceoryx2::node::Node;
 use iceoryx2::port::client::Client as ClientPort;
@@ -21,42 +22,21 @@ const ACTIVE: usize = 1;
 pub trait Reach: Call + Sized {
     /// This endpoint's port among the client's (`None`: not opened yet).
     fn port(ports: &Ports) -> Option<&Port<Self>>;
-    /// Opens this endpoint's port if it is opened on first use only.
-    fn open_on_first_use(_ports: &mut Ports, _node: &Node<Ipc>, _prefix: &str) -> Result<(), ConnectError> {
+    /// Where this endpoint's port is kept.
+    fn slot(ports: &mut Ports) -> &mut Option<Port<Self>>;
+    /// Opens this endpoint's port (and whatever wakes the thread serving it) if it is
+    /// not open yet.
+    fn open_on_first_use(ports: &mut Ports, node: &Node<Ipc>, prefix: &str) -> Result<(), ConnectError> {
+        let slot = Self::slot(ports);
+        if slot.is_none() {
+            *slot = Some(client::<Self>(node, prefix)?);
+        }
         Ok(())
     }
     /// Wakes the thread that serves this endpoint after a request was sent; false when
     /// it is the request thread, woken (or not) by the serving mode.
     fn wake_server(_ports: &Ports) -> bool {
         false
-    }
-}
-
-/// The fleet is served by a bridge, not the daemon: opened on first use, and absent
-/// when no bridge runs.
-impl Reach for FleetEndpoint {
-    fn port(ports: &Ports) -> Option<&Port<Self>> {
-        ports.fleet.as_ref()
-    }
-    fn open_on_first_use(ports: &mut Ports, node: &Node<Ipc>, prefix: &str) -> Result<(), ConnectError> {
-        if ports.fleet.is_none() {
-            ports.fleet = Some(client::<FleetEndpoint>(node, prefix)?);
-        }
-        Ok(())
-    }
-}
-
-/// Imports are opened on first use: each client port of that service maps a
-/// 272 KiB request, and only a fleet bridge sends them.
-impl Reach for ImportEndpoint {
-    fn port(ports: &Ports) -> Option<&Port<Self>> {
-        ports.import.as_ref()
-    }
-    fn open_on_first_use(ports: &mut Ports, node: &Node<Ipc>, prefix: &str) -> Result<(), ConnectError> {
-        if ports.import.is_none() {
-            ports.import = Some(client::<ImportEndpoint>(node, prefix)?);
-        }
-        Ok(())
     }
 }
 
@@ -82,40 +62,66 @@ fn wake_worker(ports: &Ports) -> bool {
         .is_some_and(|wake| wake.notify().is_ok())
 }
 
-/// Posed alternatives are served by the daemon's worker thread: opened on first use,
-/// so a client that never asks maps none of its 11 KiB responses.
-impl Reach for PosedAlternativesEndpoint {
-    fn port(ports: &Ports) -> Option<&Port<Self>> {
-        ports.posed_alternatives.as_ref()
-    }
-    fn open_on_first_use(ports: &mut Ports, node: &Node<Ipc>, prefix: &str) -> Result<(), ConnectError> {
-        worker_wake(ports, node, prefix)?;
-        if ports.posed_alternatives.is_none() {
-            ports.posed_alternatives = Some(client::<PosedAlternativesEndpoint>(node, prefix)?);
+/// Endpoints served by the daemon's worker thread (posed alternatives, cloud fits):
+/// their port and the worker's notifier.
+macro_rules! worker_endpoint {
+    ($field:ident $E:ty) => {
+        impl Reach for $E {
+            fn port(ports: &Ports) -> Option<&Port<Self>> {
+                ports.$field.as_ref()
+            }
+            fn slot(ports: &mut Ports) -> &mut Option<Port<Self>> {
+                &mut ports.$field
+            }
+            fn open_on_first_use(
+                ports: &mut Ports,
+                node: &Node<Ipc>,
+                prefix: &str,
+            ) -> Result<(), ConnectError> {
+                worker_wake(ports, node, prefix)?;
+                if ports.$field.is_none() {
+                    ports.$field = Some(client::<$E>(node, prefix)?);
+                }
+                Ok(())
+            }
+            fn wake_server(ports: &Ports) -> bool {
+                wake_worker(ports)
+            }
         }
-        Ok(())
-    }
-    fn wake_server(ports: &Ports) -> bool {
-        wake_worker(ports)
-    }
+    };
 }
+worker_endpoint!(posed_alternatives PosedAlternativesEndpoint);
+worker_endpoint!(classify_cloud ClassifyCloudEndpoint);
 
-/// Cloud classification is served by the daemon's worker thread: opened on first use,
-/// so a controller that never sends a cloud maps none of its 768 KiB requests.
-impl Reach for ClassifyCloudEndpoint {
-    fn port(ports: &Ports) -> Option<&Port<Self>> {
-        ports.classify_cloud.as_ref()
-    }
-    fn open_on_first_use(ports: &mut Ports, node: &Node<Ipc>, prefix: &str) -> Result<(), ConnectError> {
-        worker_wake(ports, node, prefix)?;
-        if ports.classify_cloud.is_none() {
-            ports.classify_cloud = Some(client::<ClassifyCloudEndpoint>(node, prefix)?);
+/// Endpoints served by the request thread, or (the fleet) by a bridge, whose port
+/// is only opened on first use, even with [`PortOpening::AtConnect`]: imports map a
+/// 272 KiB request per client port and only a fleet bridge sends them; the fleet is
+/// absent when no bridge runs.
+macro_rules! plain_endpoint {
+    ($field:ident $E:ty) => {
+        impl Reach for $E {
+            fn port(ports: &Ports) -> Option<&Port<Self>> {
+                ports.$field.as_ref()
+            }
+            fn slot(ports: &mut Ports) -> &mut Option<Port<Self>> {
+                &mut ports.$field
+            }
         }
-        Ok(())
-    }
-    fn wake_server(ports: &Ports) -> bool {
-        wake_worker(ports)
-    }
+    };
+}
+plain_endpoint!(fleet FleetEndpoint);
+plain_endpoint!(import ImportEndpoint);
+
+/// When a [`crate::Client`] opens its ports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PortOpening {
+    /// Every query and event endpoint at connect, so no call opens a service (what a
+    /// controller's loop wants: its first plan costs what every later one costs).
+    #[default]
+    AtConnect,
+    /// Only the stats endpoint at connect, every other on its first call: what a
+    /// one-shot command wants (`inhand plan` opens two services, not eleven).
+    OnFirstUse,
 }
 
 fn open_error(prefix: &str, e: ServiceOpenError) -> ConnectError {
@@ -150,26 +156,30 @@ fn client<E: Endpoint>(node: &Node<Ipc>, prefix: &str) -> Result<Port<E>, Connec
 
 macro_rules! client_ports {
     (queries { $($q:ident $Q:ident $qt:ty),* $(,)? } events { $($e:ident $E:ident $et:ty),* $(,)? }) => {
-        /// The ports of one connection: one client port per endpoint, the notifier that
-        /// wakes the daemon, and this client's own listener.
+        /// The ports of one connection: one client port per endpoint (each opened at
+        /// connect or on first use, see [`PortOpening`]), the notifier that wakes the
+        /// daemon, and this client's own listener.
         pub struct Ports {
-            $($q: Port<$qt>,)*
-            $($e: Port<$et>,)*
+            $($q: Option<Port<$qt>>,)*
+            $($e: Option<Port<$et>>,)*
             import: Option<Port<ImportEndpoint>>,
             fleet: Option<Port<FleetEndpoint>>,
             posed_alternatives: Option<Port<PosedAlternativesEndpoint>>,
             classify_cloud: Option<Port<ClassifyCloudEndpoint>>,
             worker_wake: Option<Notifier<Ipc>>,
             pub(crate) wake_daemon: Notifier<Ipc>,
-            pub(crate) wake_me: Listener<Ipc>,
+            pub(crate) wake_me: Option<Listener<Ipc>>,
         }
 
         impl Ports {
-            /// Opens every endpoint of the daemon at `prefix`.
-            pub(crate) fn open(node: &Node<Ipc>, prefix: &str) -> Result<Ports, ConnectError> {
-                Ok(Ports {
-                    $($q: client::<$qt>(node, prefix)?,)*
-                    $($e: client::<$et>(node, prefix)?,)*
+            /// Opens the daemon's event services at `prefix` and its stats endpoint
+            /// (whose failure says whether a daemon serves the prefix), and, with
+            /// [`PortOpening::AtConnect`], every query and event endpoint; its own
+            /// listener unless it waits in [`WaitMode::Poll`].
+            pub(crate) fn open(node: &Node<Ipc>, prefix: &str, options: ClientOptions) -> Result<Ports, ConnectError> {
+                let mut ports = Ports {
+                    $($q: None,)*
+                    $($e: None,)*
                     import: None,
                     fleet: None,
                     posed_alternatives: None,
@@ -180,23 +190,40 @@ macro_rules! client_ports {
                         .notifier_builder()
                         .create()
                         .map_err(|_| ConnectError::Transport("cannot create a notifier"))?,
-                    wake_me: services::open_wake(node, prefix, Wake::Client)
-                        .map_err(|e| open_error(prefix, e))?
-                        .listener_builder()
-                        .create()
-                        .map_err(|_| ConnectError::Transport("cannot create a listener"))?,
-                })
+                    wake_me: None,
+                };
+                if options.wait != WaitMode::Poll {
+                    ports.wake_me = Some(
+                        services::open_wake(node, prefix, Wake::Client)
+                            .map_err(|e| open_error(prefix, e))?
+                            .listener_builder()
+                            .create()
+                            .map_err(|_| ConnectError::Transport("cannot create a listener"))?,
+                    );
+                }
+                <inhand_schemas::StatsEndpoint as Reach>::open_on_first_use(&mut ports, node, prefix)?;
+                if options.ports == PortOpening::AtConnect {
+                    $(<$qt as Reach>::open_on_first_use(&mut ports, node, prefix)?;)*
+                    $(<$et as Reach>::open_on_first_use(&mut ports, node, prefix)?;)*
+                }
+                Ok(ports)
             }
         }
 
         $(impl Reach for $qt {
             fn port(ports: &Ports) -> Option<&Port<Self>> {
-                Some(&ports.$q)
+                ports.$q.as_ref()
+            }
+            fn slot(ports: &mut Ports) -> &mut Option<Port<Self>> {
+                &mut ports.$q
             }
         })*
         $(impl Reach for $et {
             fn port(ports: &Ports) -> Option<&Port<Self>> {
-                Some(&ports.$e)
+                ports.$e.as_ref()
+            }
+            fn slot(ports: &mut Ports) -> &mut Option<Port<Self>> {
+                &mut ports.$e
             }
         })*
     };
