@@ -50,11 +50,14 @@ mod client;
 mod error;
 mod policies;
 mod ports;
+mod updates;
 
 pub use client::{Answer, Client, ClientOptions, DEFAULT_TIMEOUT, WaitMode};
 pub use error::{CallError, ConnectError};
+pub use inhand_schemas::WireModelUpdate;
 pub use policies::{Policies, REFRESH_EVERY};
-pub use ports::{Port, Ports, Reach};
+pub use ports::{Port, PortOpening, Ports, Reach};
+pub use updates::ModelUpdates;
 
 /// What a controller needs, in one `use`.
 pub mod prelude {

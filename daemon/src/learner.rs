@@ -61,6 +61,8 @@ pub struct Learner {
     /// Wakes the policy-table publisher after each new generation (`None`: tables
     /// not published).
     pub tables: Option<Sender<()>>,
+    /// Announces each new generation on `P/model-updates` (`None` in unit tests).
+    pub updates: Option<crate::updates::UpdateSender>,
 }
 
 /// The batches the learner committed and the time it spent on them, from the batch
@@ -77,6 +79,15 @@ pub struct LearnerTime {
 /// What the learner publishes generations with: the planner it folds into, the
 /// current number, and the generation replaced last (kept one publish longer, so the
 /// request thread never drops the last reference to one on its path).
+/// What a published generation changed, for its announcement.
+#[derive(Debug, Clone, Copy, Default)]
+struct Changed {
+    /// Bit i: object class i.
+    objects: u64,
+    events: u64,
+    imports: u64,
+}
+
 struct Publishing {
     planner: Planner,
     posed: PosedModels,
@@ -311,7 +322,20 @@ impl Learner {
                 self.ledger.apply(r);
             }
             self.last_seq.store(self.ledger.last_seq, Ordering::Relaxed);
-            self.publish(&mut publishing);
+            let objects = batch.iter().fold(0u64, |bits, e| {
+                bits | 1
+                    << match e.kind {
+                        EventKind::Outcome(o) => o.outcome.object.0,
+                        EventKind::Demonstration(d) => d.object().0,
+                        EventKind::Rotation(r) => r.object.0,
+                    }
+            });
+            let change = Changed {
+                objects,
+                events: batch.len() as u64,
+                imports: 0,
+            };
+            self.publish(&mut publishing, change);
             let generation = publishing.generation;
             self.folded.fetch_add(batch.len() as u64, Ordering::Relaxed);
             tracing::debug!(generation, events = batch.len(), "published a new generation");
@@ -346,7 +370,7 @@ impl Learner {
     }
 
     /// Publishes the planner as the generation of the ledger's last sequence number.
-    fn publish(&mut self, p: &mut Publishing) {
+    fn publish(&mut self, p: &mut Publishing, change: Changed) {
         p.generation = Generation::number_for(self.ledger.last_seq);
         let previous = self.shared.swap(Arc::new(Generation::new(
             p.generation,
@@ -356,6 +380,15 @@ impl Learner {
             &self.imported_at,
         )));
         drop(p.retired.replace(previous));
+        if let Some(updates) = &mut self.updates {
+            updates.send(crate::updates::ModelChange {
+                generation: self.shared.load_full(),
+                changed: change.objects,
+                events: change.events,
+                imports: change.imports,
+                events_folded: self.folded.load(Ordering::Relaxed) + change.events,
+            });
+        }
         if let Some(tables) = &self.tables {
             // Full: the publisher has a wake pending and publishes the newest then.
             let _ = tables.try_send(());
@@ -405,7 +438,13 @@ impl Learner {
             .duration_since(std::time::UNIX_EPOCH)
             .map_or(1, |d| d.as_nanos() as u64);
         self.imported_at.insert(export.origin, now);
-        self.publish(p);
+        // An import may add counts to any class.
+        let change = Changed {
+            objects: (1u64 << p.planner.objects().len()) - 1,
+            events: 0,
+            imports: 1,
+        };
+        self.publish(p, change);
         tracing::info!(
             origin = %export.origin,
             first = export.first,
@@ -527,6 +566,7 @@ mod tests {
             imported_at: BTreeMap::new(),
             sync_data: second_sync_fails,
             tables: None,
+            updates: None,
         };
         let (events, event_rx) = crossbeam_channel::bounded(4);
         let (_, import_rx) = crossbeam_channel::bounded(1);

@@ -43,6 +43,7 @@ mod header;
 pub mod policies;
 mod rejection;
 pub mod services;
+pub mod updates;
 
 pub use codes::*;
 pub use endpoint::classify::{ClassifyEndpoint, Cylinder, WireClassifyRequest, WireClassifyResponse};
@@ -92,3 +93,4 @@ pub use policies::{
     WirePoliciesHeader,
 };
 pub use rejection::{BadResponse, Refusal, Rejection};
+pub use updates::{MODEL_UPDATES_BUFFER, MODEL_UPDATES_SUFFIX, WireModelUpdate};

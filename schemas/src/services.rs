@@ -419,6 +419,49 @@ pub fn open_wake(
         })
 }
 
+/// The model updates' publish-subscribe service ([`crate::updates`]).
+pub type ModelUpdatesService =
+    iceoryx2::service::port_factory::publish_subscribe::PortFactory<Ipc, crate::WireModelUpdate, ()>;
+
+/// Daemon side: opens or creates `P/model-updates`: one publisher, a subscriber per
+/// client, history 1 (a new subscriber gets the latest update), a buffer of
+/// [`crate::MODEL_UPDATES_BUFFER`] whose oldest sample a slow subscriber loses.
+pub fn model_updates_service(
+    node: &Node<Ipc>,
+    prefix: &str,
+    settings: ServiceSettings,
+) -> Result<ModelUpdatesService, ServiceOpenError> {
+    validate_prefix(prefix)?;
+    node.service_builder(&service_name(prefix, crate::MODEL_UPDATES_SUFFIX)?)
+        .publish_subscribe::<crate::WireModelUpdate>()
+        .max_publishers(1)
+        .max_subscribers(settings.max_clients)
+        .max_nodes(nodes(settings))
+        .history_size(1)
+        .subscriber_max_buffer_size(crate::MODEL_UPDATES_BUFFER)
+        .enable_safe_overflow(true)
+        .open_or_create()
+        .map_err(|e| {
+            use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenOrCreateError as E;
+            match e {
+                E::PublishSubscribeOpenError(o) => policies_open_error(o),
+                _ => ServiceOpenError::Unavailable,
+            }
+        })
+}
+
+/// Client side: opens `P/model-updates`.
+pub fn open_model_updates(node: &Node<Ipc>, prefix: &str) -> Result<ModelUpdatesService, ServiceOpenError> {
+    validate_prefix(prefix)?;
+    node.service_builder(&service_name(prefix, crate::MODEL_UPDATES_SUFFIX)?)
+        .publish_subscribe::<crate::WireModelUpdate>()
+        .history_size(1)
+        .subscriber_max_buffer_size(crate::MODEL_UPDATES_BUFFER)
+        .enable_safe_overflow(true)
+        .open()
+        .map_err(policies_open_error)
+}
+
 /// The policy tables' publish-subscribe service ([`crate::policies`]).
 pub type PoliciesService =
     iceoryx2::service::port_factory::publish_subscribe::PortFactory<Ipc, [u64], crate::WirePoliciesHeader>;

@@ -21,6 +21,7 @@ pub mod rank;
 pub mod report;
 pub mod stats;
 pub mod suggest;
+pub mod watch;
 
 use crate::args::{catalog, taxonomy};
 use inhand_policies::{GraspId, ObjectId, Plan};

@@ -202,7 +202,14 @@ impl fmt::Display for Stats {
     }
 }
 
-/// `inhand stats`.
+impl Stats {
+    /// The model generation the daemon served.
+    pub fn generation(&self) -> u64 {
+        self.generation
+    }
+}
+
+/// `inhand stats`: the daemon's statistics and imports.
 pub fn run(backend: &mut Backend) -> Result<Stats, Failure> {
     let (generation, stats) = backend.stats()?;
     let imports = backend.imports()?;
