@@ -129,6 +129,8 @@ pub(crate) struct RequestLoop {
     pub(crate) stats: Stats,
     pub(crate) started: Instant,
     pub(crate) sources: InfoSources,
+    /// Bumped every pass, for the systemd watchdog.
+    pub(crate) heartbeat: Arc<crate::systemd::Heartbeat>,
 }
 
 impl RequestLoop {
@@ -150,6 +152,7 @@ impl RequestLoop {
         let spin_after_events = self.config.durability == inhand_state::Durability::Os;
         let mut last_summary = Instant::now();
         while !shutdown.is_triggered() {
+            self.heartbeat.beat();
             let polled = self.poll_once();
             let now = Instant::now();
             if polled.queries > 0 || (spin_after_events && polled.events > 0) {
