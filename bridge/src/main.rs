@@ -96,8 +96,8 @@ async fn run(config: BridgeConfig) -> Result<(), String> {
         robot = config.robot,
         prefix = config.service_prefix,
         mode = config.zenoh.mode,
-        connect = ?config.zenoh.connect,
-        listen = ?config.zenoh.listen,
+        connect = %config.zenoh.connect.join(","),
+        listen = %config.zenoh.listen.join(","),
         multicast_scouting = config.zenoh.multicast_scouting,
         "bridge started"
     );
@@ -150,13 +150,20 @@ fn main() -> ExitCode {
         print!("{}", config::DOCUMENTED);
         return ExitCode::SUCCESS;
     }
-    tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_env("INHAND_LOG")
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info,zenoh=warn")),
-        )
-        .with_writer(std::io::stderr)
-        .init();
+    // As inhandd logs: $INHAND_LOG filters, INHAND_LOG_FORMAT=json for a collector.
+    let filter = tracing_subscriber::EnvFilter::try_from_env("INHAND_LOG")
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info,zenoh=warn"));
+    let builder = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr);
+    match std::env::var("INHAND_LOG_FORMAT").unwrap_or_default().as_str() {
+        "" | "text" => builder.init(),
+        "json" => builder.json().flatten_event(true).init(),
+        other => {
+            eprintln!("inhand-bridge: INHAND_LOG_FORMAT={other}: expected text or json");
+            return ExitCode::from(2);
+        }
+    }
     let loaded = match &args.config {
         Some(path) => BridgeConfig::load(path),
         None => BridgeConfig::defaults(),

@@ -67,6 +67,17 @@ pub enum ServingMode {
     Adaptive,
 }
 
+impl std::fmt::Display for ServingMode {
+    /// The configuration's spelling: `spin`, `event` or `adaptive`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            ServingMode::Spin => "spin",
+            ServingMode::Event => "event",
+            ServingMode::Adaptive => "adaptive",
+        })
+    }
+}
+
 impl ServingMode {
     /// The wire code.
     pub fn code(self) -> u32 {
@@ -285,7 +296,7 @@ impl DaemonConfig {
     /// ```
     pub fn from_toml(text: &str) -> Result<DaemonConfig, ConfigError> {
         let raw: RawConfig =
-            toml::from_str(text).map_err(|e| ConfigError::Syntax(e.to_string().trim().replace('\n', " ")))?;
+            toml::from_str(text).map_err(|e| ConfigError::Syntax(e.to_string().trim_end().to_string()))?;
         let service_prefix = raw
             .service_prefix
             .unwrap_or_else(|| inhand_schemas::services::DEFAULT_PREFIX.into());

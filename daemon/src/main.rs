@@ -1,7 +1,7 @@
 //! `inhandd`: the inhand planner daemon.
 
 use clap::Parser;
-use inhand_daemon::{DaemonConfig, Shutdown, run};
+use inhand_daemon::{ConfigError, DaemonConfig, Shutdown, run};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -11,6 +11,9 @@ use std::process::ExitCode;
 #[command(name = "inhandd", version, about, max_term_width = 100)]
 struct Args {
     /// TOML configuration (every key is documented in `inhandd --help-config`).
+    /// Without it, /etc/inhand/inhandd.toml and then $XDG_CONFIG_HOME/inhand/inhandd.toml
+    /// (~/.config/inhand/inhandd.toml) are read if present, the later file's keys
+    /// replacing the earlier's; flags replace both.
     #[arg(long, value_name = "FILE")]
     config: Option<PathBuf>,
     /// Where durable state lives (overrides the config's state_dir). Default: one
@@ -86,22 +89,9 @@ fn main() -> ExitCode {
     }
     // iceoryx2 logs on its own; keep it to errors unless IOX2_LOG_LEVEL says otherwise.
     iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
-    tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_env("INHAND_LOG").unwrap_or_else(|_| "info".into()),
-        )
-        .with_writer(std::io::stderr)
-        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
-        .init();
-    let mut text = String::new();
-    if let Some(path) = &args.config {
-        match std::fs::read_to_string(path) {
-            Ok(t) => text = t,
-            Err(e) => {
-                eprintln!("inhandd: --config {}: {e}", path.display());
-                return ExitCode::from(2);
-            }
-        }
+    if let Err(e) = init_logging() {
+        eprintln!("inhandd: {e}");
+        return ExitCode::from(2);
     }
     let mut overrides = String::new();
     if let Some(p) = &args.service_prefix {
@@ -110,6 +100,44 @@ fn main() -> ExitCode {
     if let Some(d) = &args.state_dir {
         overrides.push_str(&format!("state_dir = {}\n", toml_string(&d.to_string_lossy())));
     }
+    let sources = match &args.config {
+        Some(path) => vec![path.clone()],
+        None => config_search_path(|key| std::env::var_os(key))
+            .into_iter()
+            .filter(|p| p.is_file())
+            .collect(),
+    };
+    // Each file is judged on its own, so an error names its file; then the later
+    // files' keys replace the earlier ones', and the flags replace both.
+    let mut layered = toml::Table::new();
+    for path in &sources {
+        let text = match std::fs::read_to_string(path) {
+            Ok(t) => t,
+            Err(e) => {
+                eprintln!("inhandd: --config {}: {e}", path.display());
+                return ExitCode::from(2);
+            }
+        };
+        // Judged as written, so TOML's line numbers are the file's; a state_dir may
+        // come from a later file or a flag.
+        let parsed = match DaemonConfig::from_toml(&text) {
+            Ok(_) | Err(ConfigError::NoStateDir) => {
+                toml::from_str::<toml::Table>(&text).map_err(|e| ConfigError::Syntax(e.to_string()))
+            }
+            Err(e) => Err(e),
+        };
+        match parsed {
+            Ok(table) => layer(&mut layered, table),
+            Err(e) => {
+                eprintln!("inhandd: {}: {e}", path.display());
+                return ExitCode::from(2);
+            }
+        }
+    }
+    if !sources.is_empty() {
+        tracing::info!(files = %sources.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "), "configuration read");
+    }
+    let text = toml::to_string(&layered).unwrap_or_default();
     let config = DaemonConfig::from_toml(&merge(&text, &overrides)).and_then(|mut c| {
         c.salvage = args.salvage;
         c.imports = args.import.clone();
@@ -124,12 +152,7 @@ fn main() -> ExitCode {
     let config = match config {
         Ok(c) => c,
         Err(e) => {
-            let source = args
-                .config
-                .as_ref()
-                .map(|p| format!("{}: ", p.display()))
-                .unwrap_or_default();
-            eprintln!("inhandd: {source}{e}");
+            eprintln!("inhandd: {e}");
             return ExitCode::from(2);
         }
     };
@@ -145,6 +168,55 @@ fn main() -> ExitCode {
         Err(e) => {
             eprintln!("inhandd: {e}");
             ExitCode::from(1)
+        }
+    }
+}
+
+/// Logs to stderr at `$INHAND_LOG` (an env filter, `info` by default), as text or, with
+/// `INHAND_LOG_FORMAT=json`, one JSON object per line (fields flattened beside
+/// `timestamp`, `level`, `target` and `message`) for a log collector.
+fn init_logging() -> Result<(), String> {
+    let filter = tracing_subscriber::EnvFilter::try_from_env("INHAND_LOG").unwrap_or_else(|_| "info".into());
+    let builder = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr);
+    match std::env::var("INHAND_LOG_FORMAT").unwrap_or_default().as_str() {
+        "" | "text" => builder
+            .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
+            .init(),
+        "json" => builder.json().flatten_event(true).init(),
+        other => return Err(format!("INHAND_LOG_FORMAT={other}: expected text or json")),
+    }
+    Ok(())
+}
+
+/// Where the configuration is looked for without `--config`, in the order read:
+/// `/etc/inhand/inhandd.toml`, then `$XDG_CONFIG_HOME/inhand/inhandd.toml` (or
+/// `~/.config/inhand/inhandd.toml`); a later file's keys replace an earlier one's.
+fn config_search_path(env: impl Fn(&str) -> Option<std::ffi::OsString>) -> Vec<PathBuf> {
+    let mut paths = vec![PathBuf::from("/etc/inhand/inhandd.toml")];
+    let user = env("XDG_CONFIG_HOME")
+        .filter(|d| !d.is_empty())
+        .map(PathBuf::from)
+        .or_else(|| {
+            env("HOME")
+                .filter(|h| !h.is_empty())
+                .map(|h| PathBuf::from(h).join(".config"))
+        });
+    if let Some(dir) = user {
+        paths.push(dir.join("inhand").join("inhandd.toml"));
+    }
+    paths
+}
+
+/// Lays `top` over `base`: tables merge key by key, any other value replaces.
+fn layer(base: &mut toml::Table, top: toml::Table) {
+    for (key, value) in top {
+        match (base.get_mut(&key), value) {
+            (Some(toml::Value::Table(below)), toml::Value::Table(above)) => layer(below, above),
+            (_, value) => {
+                base.insert(key, value);
+            }
         }
     }
 }
