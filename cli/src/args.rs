@@ -134,8 +134,12 @@ pub enum Command {
     ))]
     Demonstrate(DemonstrateArgs),
     /// The daemon's statistics, and the other robots it imported counts from.
-    #[command(after_help = examples!("inhand stats", "inhand --json --service-prefix robot-a stats"))]
-    Stats,
+    #[command(after_help = examples!("inhand stats", "inhand --json --service-prefix robot-a stats --watch"))]
+    Stats(StatsArgs),
+    /// The model's changes as they happen: one line per new generation (which objects
+    /// changed, events folded, fingerprint), JSON lines with --json.
+    #[command(after_help = examples!("inhand watch", "inhand --json watch --count 10 --for-s 60"))]
+    Watch(WatchArgs),
     /// The robots the fleet bridge (`inhand-bridge`) beside the daemon sees: present or
     /// not, their last published sequence, and how far behind this model is of each.
     #[command(after_help = examples!("inhand fleet", "inhand --json fleet"))]
@@ -159,6 +163,37 @@ pub enum Command {
     /// The shipped hand profiles: their parts, the grasps each holds and why not the rest.
     #[command(after_help = examples!("inhand hands", "inhand --offline --hand allegro plan --object pen --from 8 --to 15"))]
     Hands,
+}
+
+/// Flags of `inhand stats`.
+#[derive(Args, Debug)]
+pub struct StatsArgs {
+    /// Print the statistics again after every model update, until interrupted (or
+    /// --count updates, or --for-s seconds).
+    #[arg(long)]
+    pub watch: bool,
+    /// With --watch: the updates, as `inhand watch` takes them.
+    #[command(flatten)]
+    pub until: WatchArgs,
+}
+
+/// Flags of `inhand watch`.
+#[derive(Args, Debug)]
+pub struct WatchArgs {
+    /// Stop after N updates.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    pub count: Option<u64>,
+    /// Stop after S seconds.
+    #[arg(long, value_name = "S", value_parser = parse_seconds)]
+    pub for_s: Option<f64>,
+}
+
+/// Parses a positive, finite duration in seconds (so NaN fails).
+fn parse_seconds(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(s) if s > 0.0 && s <= 1e9 => Ok(s),
+        _ => Err(format!("expected seconds in (0, 1e9], got '{text}'")),
+    }
 }
 
 /// Flags of `inhand plan`.

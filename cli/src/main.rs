@@ -7,7 +7,7 @@ use inhand_cli::args::{Cli, Command, ExperimentCommand};
 use inhand_cli::backend::Backend;
 use inhand_cli::commands::{
     bench, classify, demonstrate, experiment, export_model, fleet, graph, hands, key_grasps, listing, plan,
-    prior, rank, report, stats, suggest,
+    prior, rank, report, stats, suggest, watch,
 };
 use inhand_cli::output::{Failure, print, write};
 use std::process::ExitCode;
@@ -144,7 +144,9 @@ fn run(cli: Cli) -> Result<u8, Failure> {
         Command::Prior(_) => print(&prior::table(&mut backend)?, json)?,
         Command::Report(args) => print(&report::run(args, &mut backend)?, json)?,
         Command::Demonstrate(args) => print(&demonstrate::run(args, &mut backend)?, json)?,
-        Command::Stats => print(&stats::run(&mut backend)?, json)?,
+        Command::Stats(args) if args.watch => return watch::run(&args.until, &mut backend, json, true),
+        Command::Stats(_) => print(&stats::run(&mut backend)?, json)?,
+        Command::Watch(args) => return watch::run(args, &mut backend, json, false),
         Command::Fleet => print(&fleet::run(&mut backend)?, json)?,
         Command::Grasps | Command::Objects | Command::Hands | Command::Bench(_) | Command::Experiment(_) => {
             return Err(Failure::other("handled before a backend is made"));

@@ -53,7 +53,12 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
     let maintenance = crate::maintenance::Maintenance::start(config.cleanup_interval)
         .map_err(transport("starting the maintenance threads"))?;
     let reclaimed = maintenance.wait_first_pass(std::time::Duration::from_secs(10));
-    tracing::debug!(?reclaimed, "reclaimed dead nodes at start");
+    tracing::debug!(
+        cleaned = reclaimed.map(|r| r.cleaned),
+        failed = reclaimed.map(|r| r.failed),
+        removed = reclaimed.map(|r| r.removed),
+        "reclaimed dead nodes at start"
+    );
     let node = services::create_node(&services::daemon_node_name(std::process::id())).map_err(|e| {
         DaemonError::Transport {
             what: "creating the node",
@@ -139,6 +144,8 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
             None
         };
     let (tables_thread, tables_wake) = tables.unzip();
+    let (updates_thread, updates) =
+        crate::updates::spawn(prefix.to_string(), config.services, shared.load().number)?;
     let learner = Learner {
         shared: shared.clone(),
         folded: folded.clone(),
@@ -155,6 +162,7 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
         imported_at: Default::default(),
         sync_data: std::fs::File::sync_data,
         tables: tables_wake,
+        updates: Some(updates),
     };
     // Imports go to the learner between batches; one waits at a time.
     let (import_tx, import_rx) = crossbeam_channel::bounded::<ImportJob>(1);
@@ -175,8 +183,13 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
     }
     .spawn(stop_side_threads.clone())?;
 
+    let heartbeat = Arc::new(crate::systemd::Heartbeat::default());
+    let watchdog =
+        crate::systemd::spawn_watchdog(heartbeat.clone(), stop_side_threads.clone(), config.idle_wake)
+            .map_err(transport("starting the watchdog thread"))?;
     let mut serving = RequestLoop {
         config: config.clone(),
+        heartbeat,
         _node: node,
         ports,
         wake,
@@ -195,19 +208,24 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
     };
     tracing::info!(
         prefix,
-        mode = ?config.mode,
+        mode = %config.mode,
         horizon = config.planner.horizon,
         prior_weight = config.planner.prior_weight,
         state_dir = %config.state_dir.display(),
         "serving"
     );
+    crate::systemd::ready(&format!("serving prefix {prefix} in {} mode", config.mode));
     serving.serve(shutdown);
+    crate::systemd::stopping();
     // Stop taking imports (one being merged is answered first) and the worker's
     // queries (the one in hand is answered), then events; the learner folds what it
     // accepted, we answer those.
     stop_side_threads.store(true, Ordering::Relaxed);
     let _ = importer.join();
     let _ = worker.join();
+    if let Some(thread) = watchdog {
+        let _ = thread.join();
+    }
     serving.events.close();
     serving.drain_acks_until_learner_ends();
     let _ = learner.join();
@@ -215,6 +233,7 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
     if let Some(thread) = tables_thread {
         let _ = thread.join();
     }
+    let _ = updates_thread.join();
     maintenance.stop();
     drop(state);
     let (requests, errors) = serving.stats.totals();
@@ -226,7 +245,15 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
         learner_batches: learner_time.batches.load(Ordering::Relaxed),
         learner_busy_ns: learner_time.busy_ns.load(Ordering::Relaxed),
     };
-    tracing::info!(?summary, "stopped");
+    tracing::info!(
+        requests = summary.requests,
+        errors = summary.errors,
+        events_folded = summary.events_folded,
+        generation = summary.generation,
+        learner_batches = summary.learner_batches,
+        learner_busy_ms = summary.learner_busy_ns / 1_000_000,
+        "stopped"
+    );
     Ok(summary)
 }
 

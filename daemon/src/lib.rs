@@ -59,6 +59,8 @@ mod serve;
 mod shutdown;
 mod stats;
 mod syncer;
+mod systemd;
+mod updates;
 mod worker;
 
 pub use alloc::{CountingAllocator, handling_allocations, transport_allocations};
