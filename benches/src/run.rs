@@ -96,6 +96,15 @@ pub fn run(options: &BenchOptions, json_out: bool) -> Result<(), Failure> {
     let load_iterations = if options.quick { 500 } else { 20_000 };
     let mut rows: Vec<Row> = Vec::new();
     let mut notes: Vec<String> = Vec::new();
+    if options.quick && !options.in_process {
+        // Measured: two quick runs read shm-adaptive plan p50 58 us, the full run 2.8 us.
+        notes.push(
+            "--quick: 2,000 round trips per row are too few for the event and adaptive modes' figures \
+             (their daemons and clients have not settled: quick runs read shm-adaptive plan p50 about 58 us \
+             where a full run reads 2.8 us); quote a full run"
+                .into(),
+        );
+    }
     // A progress bar on a terminal; nothing when stderr is a pipe or in --json mode.
     // Per daemon mode: the queries, the cloud fit and four load variants.
     let steps = if options.spawn {
@@ -338,7 +347,7 @@ pub fn run(options: &BenchOptions, json_out: bool) -> Result<(), Failure> {
     }
     if options.in_process {
         bar.finish_and_clear();
-        let doc = json!({"machine": machine(), "runs": rows.iter().map(Row::json).collect::<Vec<_>>(), "notes": notes});
+        let doc = json!({"schema": "inhand.v1", "machine": machine(), "runs": rows.iter().map(Row::json).collect::<Vec<_>>(), "notes": notes});
         return if json_out {
             write(&format!("{doc}\n"))
         } else {
@@ -383,6 +392,7 @@ pub fn run(options: &BenchOptions, json_out: bool) -> Result<(), Failure> {
     extra["resolve_us"] = json!({"object": (object_us * 10.0).round() / 10.0, "all": all_us.round()});
     bar.finish_and_clear();
     let doc = json!({
+        "schema": "inhand.v1",
         "machine": machine(),
         "runs": rows.iter().map(Row::json).collect::<Vec<_>>(),
         "freshness_us": extra["freshness_us"],

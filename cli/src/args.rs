@@ -27,9 +27,19 @@ macro_rules! examples {
 const ABOUT: &str =
     "inhand: plans how a robot hand regrasps an object, from the grasp it holds to the grasp its task needs.";
 
+/// `--version`: the release and the wire schema it speaks (a daemon of another
+/// schema is refused at connect).
+pub static VERSION: std::sync::LazyLock<String> = std::sync::LazyLock::new(|| {
+    format!(
+        "{} (wire schema {})",
+        env!("CARGO_PKG_VERSION"),
+        inhand_schemas::SCHEMA_VERSION
+    )
+});
+
 /// The `inhand` command line.
 #[derive(Parser, Debug)]
-#[command(name = "inhand", version, about = ABOUT, max_term_width = 100,
+#[command(name = "inhand", version = VERSION.as_str(), about = ABOUT, max_term_width = 100,
           after_help = "Answers come from the inhandd daemon at --service-prefix, or from this process with --offline.\nExit codes: 0 answered (an unreachable task is an answer; a closed stdout ends quietly), 1 any other failure (writing a file or a plot), 2 invalid input (flags, values, the prefix, a request the planner refuses), 3 the daemon cannot be used (not running, another version or catalog, another user's, full), 4 the --state-dir cannot be used (in use by a daemon, missing, damaged, unsafe).")]
 pub struct Cli {
     /// Compute in this process instead of asking the inhandd daemon.
@@ -83,9 +93,11 @@ pub enum Command {
     )]
     Plan(PlanArgs),
     /// Rank candidate initial grasps by how likely they lead to the task grasp.
-    #[command(after_help = examples!(
+    #[command(
+        override_usage = "inhand rank --object <OBJECT> --task <GRASP[@POSE]> --candidate <GRASP[@POSE][:QUALITY[:ID]]>... [OPTIONS]\n       inhand rank --object <OBJECT> --task <GRASP[@POSE]> --candidates <FILE|-> [OPTIONS]",
+        after_help = examples!(
         "inhand rank --object can --task 8 --candidate 9:0.7 --candidate 6:0.9",
-        "inhand rank --object can --task 8 --candidate 9:0.7:1 --candidate 1:0.95:2 --method weighted"
+        "inhand rank --object can --task 8 --candidates synthesis.csv   (grasp,quality,id lines; JSON too; - for stdin)"
     ))]
     Rank(RankArgs),
     /// Classify a cylinder (diameter, length) into an object class (naive Bayes), or
@@ -121,9 +133,11 @@ pub enum Command {
     #[command(after_help = examples!("inhand prior", "inhand prior --explain 22-2"))]
     Prior(PriorArgs),
     /// Report an executed transition to the daemon's learner.
-    #[command(after_help = examples!(
+    #[command(
+        override_usage = "inhand report --object <OBJECT> --from <GRASP[@POSE]> --to <GRASP[@POSE]> <--success|--failure> [OPTIONS]\n       inhand report --batch < outcomes.jsonl",
+        after_help = examples!(
         "inhand report --object can --from 9 --to 8 --success",
-        "inhand --json report --object pen --from 6 --to 22 --failure"
+        "inhand report --batch < outcomes.jsonl   ({\"object\":\"can\",\"from\":9,\"to\":8,\"success\":true} per line)"
     ))]
     Report(ReportArgs),
     /// Report a human demonstration (a grasp sequence, the last grasp the task) to
@@ -160,9 +174,29 @@ pub enum Command {
     /// The object classes, their members and compatible grasps.
     #[command(after_help = examples!("inhand objects", "inhand --json objects"))]
     Objects,
+    /// A shell completion script for inhand, on stdout.
+    #[command(after_help = examples!(
+        "inhand completions bash > ~/.local/share/bash-completion/completions/inhand",
+        "inhand completions zsh > ~/.zfunc/_inhand   (fish: ~/.config/fish/completions/inhand.fish)"
+    ))]
+    Completions(CompletionsArgs),
+    /// The manual page of inhand (roff), on stdout.
+    #[command(after_help = examples!(
+        "inhand man > ~/.local/share/man/man1/inhand.1",
+        "inhand man | man -l -"
+    ))]
+    Man,
     /// The shipped hand profiles: their parts, the grasps each holds and why not the rest.
     #[command(after_help = examples!("inhand hands", "inhand --offline --hand allegro plan --object pen --from 8 --to 15"))]
     Hands,
+}
+
+/// Flags of `inhand completions`.
+#[derive(Args, Debug)]
+pub struct CompletionsArgs {
+    /// The shell.
+    #[arg(value_enum)]
+    pub shell: clap_complete::Shell,
 }
 
 /// Flags of `inhand stats`.
@@ -271,7 +305,7 @@ pub enum Method {
 }
 
 /// Flags of `inhand rank`.
-#[derive(Args, Debug)]
+#[derive(Args, Debug, Clone)]
 pub struct RankArgs {
     /// Object class or member object.
     #[arg(long, value_parser = parse_object)]
@@ -282,8 +316,13 @@ pub struct RankArgs {
     /// A candidate: GRASP[@POSE][:QUALITY[:ID]], quality in [0, 1], id a whole number;
     /// repeatable. A pose anywhere ranks over grasps and poses (a candidate without
     /// one is in the class's default pose).
-    #[arg(long, value_parser = parse_posed_candidate, value_name = "GRASP[@POSE][:QUALITY[:ID]]", required = true)]
+    #[arg(long, value_parser = parse_posed_candidate, value_name = "GRASP[@POSE][:QUALITY[:ID]]",
+          required_unless_present = "candidates")]
     pub candidate: Vec<PosedCandidate>,
+    /// Candidates from a file, or stdin with `-`: JSON (an array of {"grasp", "quality",
+    /// "id"}) or CSV (grasp,quality,id per line); added after any --candidate.
+    #[arg(long, value_name = "FILE|-")]
+    pub candidates: Option<std::path::PathBuf>,
     /// How quality and relevance merge.
     #[arg(long, value_enum, default_value = "quality-first")]
     pub method: Method,
@@ -300,21 +339,21 @@ pub struct RankArgs {
 
 /// Flags of `inhand report`.
 #[derive(Args, Debug)]
-#[command(group(clap::ArgGroup::new("result").required(true).args(["success", "failure"])))]
+#[command(group(clap::ArgGroup::new("result").args(["success", "failure"])))]
 pub struct ReportArgs {
     /// Object class or member object.
-    #[arg(long, value_parser = parse_object)]
-    pub object: ObjectId,
+    #[arg(long, value_parser = parse_object, required_unless_present = "batch")]
+    pub object: Option<ObjectId>,
     /// Grasp before the attempt; GRASP@POSE names its pose class too (14@along+).
-    #[arg(long, value_parser = parse_posed_grasp, value_name = "GRASP[@POSE]")]
-    pub from: PosedGrasp,
+    #[arg(long, value_parser = parse_posed_grasp, value_name = "GRASP[@POSE]", required_unless_present = "batch")]
+    pub from: Option<PosedGrasp>,
     /// Grasp aimed at; GRASP@POSE for its pose class. The same grasp in another pose
     /// class is an in-hand rotation (--from 14@along+ --to 14@across+); a grasp change
     /// keeps its pose class.
-    #[arg(long, value_parser = parse_posed_grasp, value_name = "GRASP[@POSE]")]
-    pub to: PosedGrasp,
+    #[arg(long, value_parser = parse_posed_grasp, value_name = "GRASP[@POSE]", required_unless_present = "batch")]
+    pub to: Option<PosedGrasp>,
     /// The transition reached its grasp.
-    #[arg(long)]
+    #[arg(long, required_unless_present_any = ["failure", "batch"])]
     pub success: bool,
     /// The transition failed.
     #[arg(long)]
@@ -324,10 +363,14 @@ pub struct ReportArgs {
     /// trial counts for the sequence the plan named.
     #[arg(long, value_parser = parse_actions, value_name = "A,B,...")]
     pub actions: Option<inhand_policies::ActionSequence>,
+    /// Read one JSON report per stdin line ({"object", "from", "to", "success",
+    /// "actions"}), write one JSON answer (or refusal) per line, in order.
+    #[arg(long, conflicts_with_all = ["object", "from", "to", "success", "failure", "actions"])]
+    pub batch: bool,
 }
 
 /// Parses `--actions`: names of the shipped action library.
-fn parse_actions(text: &str) -> Result<inhand_policies::ActionSequence, String> {
+pub fn parse_actions(text: &str) -> Result<inhand_policies::ActionSequence, String> {
     inhand_policies::ActionLibrary::shipped().parse_sequence(text)
 }
 

@@ -27,6 +27,7 @@
 
 pub mod args;
 pub mod backend;
+pub mod candidates;
 pub mod commands;
 pub mod model_view;
 pub mod output;

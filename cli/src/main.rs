@@ -2,7 +2,7 @@
 //! outcomes and demonstrations; answered by the `inhandd` daemon, or in this process
 //! with `--offline`. Glue only: parse, pick the backend, run a command, print.
 
-use clap::Parser;
+use clap::{CommandFactory, Parser};
 use inhand_cli::args::{Cli, Command, ExperimentCommand};
 use inhand_cli::backend::Backend;
 use inhand_cli::commands::{
@@ -100,6 +100,18 @@ fn run(cli: Cli) -> Result<u8, Failure> {
         Command::Grasps => return print(&listing::Grasps, json).map(|_| 0),
         Command::Objects => return print(&listing::Objects, json).map(|_| 0),
         Command::Hands => return print(&hands::Hands::shipped(), json).map(|_| 0),
+        Command::Completions(args) => {
+            let mut script = Vec::new();
+            clap_complete::generate(args.shell, &mut Cli::command(), "inhand", &mut script);
+            return write(&String::from_utf8_lossy(&script)).map(|_| 0);
+        }
+        Command::Man => {
+            let mut page = Vec::new();
+            clap_mangen::Man::new(Cli::command())
+                .render(&mut page)
+                .map_err(|e| Failure::other(format!("writing the manual page: {e}")))?;
+            return write(&String::from_utf8_lossy(&page)).map(|_| 0);
+        }
         Command::Prior(args) if args.derive => return print(&prior::derived(), json).map(|_| 0),
         Command::Bench(args) => return bench::run(&args.args, json, &cli.service_prefix),
         Command::Experiment(ExperimentCommand::Teacher(a)) => {
@@ -130,6 +142,7 @@ fn run(cli: Cli) -> Result<u8, Failure> {
     };
     match &cli.command {
         Command::Plan(args) if args.batch => return plan::batch(&mut backend),
+        Command::Report(args) if args.batch => return report::batch(&mut backend),
         Command::Plan(args) => print(&plan::run(args, &mut backend)?, json)?,
         Command::Rank(args) => print(&rank::run(args, &mut backend)?, json)?,
         Command::Classify(args) => print(&classify::run(args, &mut backend)?, json)?,
@@ -148,7 +161,13 @@ fn run(cli: Cli) -> Result<u8, Failure> {
         Command::Stats(_) => print(&stats::run(&mut backend)?, json)?,
         Command::Watch(args) => return watch::run(args, &mut backend, json, false),
         Command::Fleet => print(&fleet::run(&mut backend)?, json)?,
-        Command::Grasps | Command::Objects | Command::Hands | Command::Bench(_) | Command::Experiment(_) => {
+        Command::Grasps
+        | Command::Objects
+        | Command::Hands
+        | Command::Bench(_)
+        | Command::Experiment(_)
+        | Command::Completions(_)
+        | Command::Man => {
             return Err(Failure::other("handled before a backend is made"));
         }
     }

@@ -94,9 +94,9 @@ impl Failure {
         self
     }
 
-    /// The JSON document of the failure: `{"error", "field", "exit_code"}`.
+    /// The JSON document of the failure: `{"schema", "error", "field", "exit_code"}`.
     pub fn document(&self) -> serde_json::Value {
-        serde_json::json!({"error": self.message, "field": self.field, "exit_code": self.code})
+        serde_json::json!({"schema": JSON_SCHEMA, "error": self.message, "field": self.field, "exit_code": self.code})
     }
 }
 
@@ -114,12 +114,36 @@ pub fn write(text: &str) -> Result<(), Failure> {
         })
 }
 
+/// The version of every JSON document's shape, its first key `"schema"`: a reader
+/// checks it before reading the rest. Raised when a key changes meaning or goes;
+/// added keys keep it.
+pub const JSON_SCHEMA: &str = "inhand.v1";
+
+/// `value` with `"schema"` first, when it is an object.
+fn stamped(value: serde_json::Value) -> serde_json::Value {
+    match value {
+        serde_json::Value::Object(map) => {
+            let mut out = serde_json::Map::with_capacity(map.len() + 1);
+            out.insert("schema".into(), JSON_SCHEMA.into());
+            out.extend(map.into_iter().filter(|(k, _)| k != "schema"));
+            serde_json::Value::Object(out)
+        }
+        other => other,
+    }
+}
+
+/// A command's JSON document: its result, `"schema"` first.
+pub fn document(result: &impl Serialize) -> Result<serde_json::Value, Failure> {
+    serde_json::to_value(result)
+        .map(stamped)
+        .map_err(|e| Failure::other(format!("writing JSON: {e}")))
+}
+
 /// Prints a command's result: its JSON document on one line with `json`, else its
 /// table.
 pub fn print(result: &(impl Serialize + Display), json: bool) -> Result<(), Failure> {
     if json {
-        let text = serde_json::to_string(result).map_err(|e| Failure::other(format!("writing JSON: {e}")))?;
-        write(&format!("{text}\n"))
+        write(&format!("{}\n", document(result)?))
     } else {
         write(&result.to_string())
     }

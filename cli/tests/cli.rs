@@ -52,7 +52,8 @@ fn plan_json_is_the_pipette_sequence() {
         steps[0],
         serde_json::json!({"from": 8, "to": 6, "p": 0.8, "actions": ["synergy-gait"]})
     );
-    assert!(doc.get("alternatives").is_none());
+    // Absent values are null, never left out.
+    assert!(doc.get("alternatives").is_some_and(|a| a.is_null()), "{doc}");
 }
 
 #[test]
@@ -208,7 +209,7 @@ fn rank_json() {
     assert_eq!(ranked[0]["grasp"], 6, "equal relevance 0.8: higher quality first");
     assert_eq!(
         ranked[1],
-        serde_json::json!({"grasp": 9, "quality": 0.7, "relevance": 0.8, "sequence": [9, 8], "selected": true, "score": 0.8})
+        serde_json::json!({"grasp": 9, "quality": 0.7, "relevance": 0.8, "sequence": [9, 8], "selected": true, "score": 0.8, "id": null})
     );
     assert_eq!(ranked[2]["id"], 42);
     assert_eq!(ranked[2]["selected"], false);
@@ -733,6 +734,9 @@ fn every_help_lists_its_flags_first_and_ends_with_examples_and_exit_codes() {
         (&["key-grasps"], &[]),
         (&["export-model"], &[]),
         (&["stats"], &[]),
+        (&["watch"], &[]),
+        (&["completions"], &["<SHELL>"]),
+        (&["man"], &[]),
         (&["grasps"], &[]),
         (&["objects"], &[]),
         (&["experiment"], &[]),

@@ -8,7 +8,7 @@ use std::process::ExitCode;
 /// Keeps per-object grasp-sequence policies in memory and answers plan, rank,
 /// classify and outcome requests over iceoryx2 shared memory.
 #[derive(Parser, Debug)]
-#[command(name = "inhandd", version, about, max_term_width = 100)]
+#[command(name = "inhandd", version = VERSION.as_str(), about, max_term_width = 100)]
 struct Args {
     /// TOML configuration (every key is documented in `inhandd --help-config`).
     /// Without it, /etc/inhand/inhandd.toml and then $XDG_CONFIG_HOME/inhand/inhandd.toml
@@ -44,6 +44,15 @@ struct Args {
     #[arg(long)]
     help_config: bool,
 }
+
+/// `--version`: the release and the wire schema it serves.
+static VERSION: std::sync::LazyLock<String> = std::sync::LazyLock::new(|| {
+    format!(
+        "{} (wire schema {})",
+        env!("CARGO_PKG_VERSION"),
+        inhand_schemas::SCHEMA_VERSION
+    )
+});
 
 /// Counts allocations on the request path for `inhand stats`.
 #[global_allocator]

@@ -250,7 +250,7 @@ fn sigterm_folds_what_was_accepted_and_exits_0() {
     assert!(acknowledged > 0);
     let log = daemon.log();
     let folded: u64 = log
-        .split("events_folded: ")
+        .split("events_folded=")
         .nth(1)
         .and_then(|s| s.split(|c: char| !c.is_ascii_digit()).next())
         .and_then(|n| n.parse().ok())

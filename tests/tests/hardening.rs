@@ -370,10 +370,11 @@ fn a_full_disk_logs_one_line_per_interval_not_one_per_event() {
 
 #[test]
 fn a_squatted_prefix_is_a_daemon_that_cannot_be_used_exit_3() {
-    // Another program holds `P/plan` with other payload types.
+    // Another program holds `P/stats` (the service every connection opens first)
+    // with other payload types.
     let prefix = unique_prefix("squatted");
     let node = inhand_schemas::services::create_node("inhand-test-squatter").unwrap();
-    let name = iceoryx2::prelude::ServiceName::new(&format!("{prefix}/plan")).unwrap();
+    let name = iceoryx2::prelude::ServiceName::new(&format!("{prefix}/stats")).unwrap();
     let _squatter = node
         .service_builder(&name)
         .request_response::<u64, u64>()

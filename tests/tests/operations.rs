@@ -332,3 +332,324 @@ fn watch_needs_the_daemon_and_checks_its_flags() {
     assert_eq!(code, 2, "{stderr}");
     assert!(stderr.contains("--for-s") && stderr.contains("nan"), "{stderr}");
 }
+
+/// 50 candidates a grasp-synthesis step might write: every grasp the can holds, some
+/// twice, with qualities and ids.
+fn synthesis_candidates() -> Vec<(u8, Option<f64>, u64)> {
+    let grasps: Vec<u8> = (1..=33).collect();
+    (0..50)
+        .map(|i| {
+            let grasp = grasps[(i * 7) % grasps.len()];
+            let quality = (i % 5 != 0).then(|| ((i * 37) % 100) as f64 / 100.0);
+            (grasp, quality, 1000 + i as u64)
+        })
+        .collect()
+}
+
+#[test]
+fn rank_reads_fifty_candidates_from_json_csv_or_stdin_as_the_flags_give_them() {
+    use inhand_tests::harness::inhand;
+    let candidates = synthesis_candidates();
+    let flags: Vec<String> = candidates
+        .iter()
+        .map(|(g, q, id)| match q {
+            Some(q) => format!("{g}:{q}:{id}"),
+            None => format!("{g}::{id}"),
+        })
+        .collect();
+    let base = ["--json", "rank", "--object", "can", "--task", "8"];
+    let dir = tempfile::tempdir().expect("a temporary directory");
+    // JSON, an array of objects; null quality where there is none.
+    let json: Vec<serde_json::Value> = candidates
+        .iter()
+        .map(|(g, q, id)| serde_json::json!({"grasp": g, "quality": q, "id": id}))
+        .collect();
+    let json_path = dir.path().join("candidates.json");
+    std::fs::write(&json_path, serde_json::to_string(&json).unwrap()).unwrap();
+    // CSV with a header; an empty quality field where there is none.
+    let mut csv = String::from("grasp,quality,id\n");
+    for (g, q, id) in &candidates {
+        csv.push_str(&format!(
+            "{g},{},{id}\n",
+            q.map(|q| q.to_string()).unwrap_or_default()
+        ));
+    }
+    let csv_path = dir.path().join("candidates.csv");
+    std::fs::write(&csv_path, &csv).unwrap();
+
+    let run = |extra: &[&str], stdin: Option<&str>| {
+        let mut args: Vec<&str> = base.to_vec();
+        args.extend_from_slice(extra);
+        let (code, out, err) = inhand(None, &args, stdin);
+        assert_eq!(code, 0, "{err}");
+        serde_json::from_str::<serde_json::Value>(&out).expect("a JSON document")
+    };
+    let from_json = run(&["--candidates", json_path.to_str().unwrap()], None);
+    let from_csv = run(&["--candidates", csv_path.to_str().unwrap()], None);
+    let from_stdin = run(&["--candidates", "-"], Some(&csv));
+    let ranked = from_json["ranked"].as_array().expect("ranked");
+    assert_eq!(ranked.len(), 50, "every candidate is ranked");
+    assert_eq!(from_json, from_csv);
+    assert_eq!(from_json, from_stdin);
+    // The flags' form gives the same ranking, where it can say "no quality": 9::1000
+    // is not a quality, so compare the candidates with one.
+    let with_quality: Vec<&String> = flags.iter().filter(|f| !f.contains("::")).collect();
+    let mut args: Vec<&str> = base.to_vec();
+    for f in &with_quality {
+        args.push("--candidate");
+        args.push(f);
+    }
+    let (code, out, err) = inhand(None, &args, None);
+    assert_eq!(code, 0, "{err}");
+    let from_flags: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let json_q: Vec<serde_json::Value> = json.iter().filter(|c| !c["quality"].is_null()).cloned().collect();
+    std::fs::write(&json_path, serde_json::to_string(&json_q).unwrap()).unwrap();
+    assert_eq!(
+        from_flags,
+        run(&["--candidates", json_path.to_str().unwrap()], None)
+    );
+
+    // The table has the score and selected columns.
+    let (code, table, err) = inhand(
+        None,
+        &[
+            "rank",
+            "--object",
+            "can",
+            "--task",
+            "8",
+            "--candidates",
+            csv_path.to_str().unwrap(),
+        ],
+        None,
+    );
+    assert_eq!(code, 0, "{err}");
+    let header = table.lines().nth(1).expect("a header line");
+    assert!(header.contains("score") && header.contains("selected"), "{table}");
+    assert_eq!(table.lines().count(), 52, "title, header and 50 rows: {table}");
+
+    // Bad files are refused naming the candidate or line.
+    for (text, expected) in [
+        (
+            "[{\"grasp\": 9, \"quality\": 1.5}]",
+            "candidate 1: quality '1.5' is not a number in [0, 1]",
+        ),
+        ("[{\"grasp\": 99}]", "candidate 1:"),
+        (
+            "[{\"grasp\": 9, \"colour\": 1}]",
+            "candidate 1: unknown key \"colour\"",
+        ),
+        (
+            "grasp,quality\n9,0.5\n6,nan\n",
+            "line 3: quality 'nan' is not a number in [0, 1]",
+        ),
+        ("9,0.5,x\n", "line 1: id 'x' is not a whole number"),
+        ("grasp,quality,id\n", "no candidates"),
+        ("", "no candidates"),
+        ("[1, 2", "JSON:"),
+    ] {
+        let (code, _, err) = inhand(
+            None,
+            &["rank", "--object", "can", "--task", "8", "--candidates", "-"],
+            Some(text),
+        );
+        assert_eq!(code, 2, "{text}: {err}");
+        assert!(
+            err.contains("--candidates -: ") && err.contains(expected),
+            "{text}: {err}"
+        );
+    }
+    let (code, _, err) = inhand(
+        None,
+        &[
+            "rank",
+            "--object",
+            "can",
+            "--task",
+            "8",
+            "--candidates",
+            "/nonexistent.csv",
+        ],
+        None,
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--candidates /nonexistent.csv"), "{err}");
+}
+
+#[test]
+fn report_batch_answers_each_line_in_order_offline_words_for_refusals() {
+    use inhand_tests::harness::inhand;
+    let daemon = inhand_tests::harness::Daemon::start("reportbatch", "adaptive", "");
+    let lines = [
+        r#"{"object": "can", "from": 9, "to": 8, "success": true}"#,
+        r#"{"object": "pen", "from": "prismatic-2-finger", "to": "6", "success": false, "actions": ["synergy-gait"]}"#,
+        r#"{"object": "pen", "from": 8, "to": 8, "success": true}"#,
+        r#"{"object": "pen", "from": 8, "to": 6}"#,
+        r#"{"object": "teapot", "from": 8, "to": 6, "success": true}"#,
+        "",
+        r#"{"object": "can", "from": 9, "to": 8, "success": false, "colour": 1}"#,
+        r#"{"object": "pen", "from": "8@along+", "to": "6@along+", "success": true}"#,
+    ];
+    let input = lines.join("\n") + "\n";
+    let (code, out, err) = inhand(Some(&daemon.prefix), &["report", "--batch"], Some(&input));
+    assert_eq!(code, 0, "{err}");
+    let answers: Vec<serde_json::Value> = out
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("JSON"))
+        .collect();
+    assert_eq!(answers.len(), 7, "one answer per non-empty line: {out}");
+    for a in &answers {
+        assert_eq!(a["schema"], "inhand.v1", "{a}");
+    }
+    assert_eq!(answers[0]["accepted"], true, "{}", answers[0]);
+    assert_eq!(
+        answers[1]["actions"],
+        serde_json::json!(["synergy-gait"]),
+        "{}",
+        answers[1]
+    );
+    assert!(answers[1]["generation"].as_u64() > answers[0]["generation"].as_u64());
+    // A refused line names why, in the words `inhand report` uses, and the rest go on.
+    let (_, _, single) = inhand(
+        Some(&daemon.prefix),
+        &[
+            "report",
+            "--object",
+            "pen",
+            "--from",
+            "8",
+            "--to",
+            "8",
+            "--success",
+        ],
+        None,
+    );
+    assert_eq!(
+        format!("inhand: {}", answers[2]["error"].as_str().unwrap()),
+        single.trim(),
+        "{}",
+        answers[2]
+    );
+    assert!(
+        answers[3]["error"].as_str().unwrap().contains("success"),
+        "{}",
+        answers[3]
+    );
+    assert!(
+        answers[4]["error"].as_str().unwrap().starts_with("object: "),
+        "{}",
+        answers[4]
+    );
+    assert!(
+        answers[5]["error"].as_str().unwrap().contains("colour"),
+        "{}",
+        answers[5]
+    );
+    assert_eq!(answers[6]["from_pose"], "along+", "{}", answers[6]);
+    // Three accepted: the daemon folded exactly those.
+    let (_, stats, _) = inhand(Some(&daemon.prefix), &["--json", "stats"], None);
+    let stats: serde_json::Value = serde_json::from_str(&stats).unwrap();
+    assert_eq!(stats["events_folded"], 3, "{stats}");
+}
+
+#[test]
+fn completions_man_and_version_come_from_the_command_itself() {
+    use inhand_tests::harness::inhand;
+    for (shell, marker) in [
+        ("bash", "complete -F _inhand"),
+        ("zsh", "#compdef inhand"),
+        ("fish", "complete -c inhand"),
+    ] {
+        let (code, out, err) = inhand(None, &["completions", shell], None);
+        assert_eq!(code, 0, "{err}");
+        assert!(out.contains(marker), "{shell}: {}", &out[..out.len().min(300)]);
+        for sub in ["plan", "rank", "report", "watch", "completions"] {
+            assert!(out.contains(sub), "{shell} completes {sub}");
+        }
+    }
+    let (code, _, err) = inhand(None, &["completions", "tcsh"], None);
+    assert_eq!(code, 2);
+    assert!(err.contains("tcsh") && err.contains("bash"), "{err}");
+    let (code, man, err) = inhand(None, &["man"], None);
+    assert_eq!(code, 0, "{err}");
+    assert!(man.contains(".TH inhand 1"), "{}", &man[..man.len().min(300)]);
+    assert!(
+        man.contains("watch") && man.contains("\\-\\-service\\-prefix"),
+        "the page lists commands and flags"
+    );
+    let schema = format!("wire schema {}", inhand_schemas::SCHEMA_VERSION);
+    let (code, version, _) = inhand(None, &["--version"], None);
+    assert_eq!(code, 0);
+    assert!(
+        version.contains(env!("CARGO_PKG_VERSION")) && version.contains(&schema),
+        "{version}"
+    );
+    let out = Command::new(binary("inhandd"))
+        .arg("--version")
+        .output()
+        .expect("inhandd --version");
+    let version = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        version.starts_with("inhandd ") && version.contains(&schema),
+        "{version}"
+    );
+}
+
+#[test]
+fn every_json_document_starts_with_its_schema_and_absent_values_are_null() {
+    use inhand_tests::harness::inhand;
+    for args in [
+        &["--json", "plan", "--object", "pen", "--from", "8", "--to", "15"][..],
+        &[
+            "--json",
+            "rank",
+            "--object",
+            "can",
+            "--task",
+            "8",
+            "--candidate",
+            "9:0.7",
+            "--candidate",
+            "6",
+        ],
+        &["--json", "classify", "--diameter-mm", "15", "--length-mm", "130"],
+        &["--json", "grasps"],
+        &["--json", "key-grasps"],
+        &["--json", "plan", "--object", "pen", "--from", "8", "--to", "99"],
+    ] {
+        let (_, out, _) = inhand(None, args, None);
+        assert!(out.starts_with("{\"schema\":\"inhand.v1\""), "{args:?}: {out}");
+    }
+    // A rank entry without an id or quality says null, as a plan without
+    // alternatives does.
+    let (_, out, _) = inhand(
+        None,
+        &[
+            "--json",
+            "rank",
+            "--object",
+            "can",
+            "--task",
+            "8",
+            "--candidate",
+            "6",
+        ],
+        None,
+    );
+    let doc: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let entry = doc["ranked"][0].as_object().expect("an entry");
+    assert!(entry["id"].is_null() && entry["quality"].is_null(), "{doc}");
+    let (_, out, _) = inhand(
+        None,
+        &["--json", "plan", "--object", "pen", "--from", "8", "--to", "15"],
+        None,
+    );
+    let doc: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!(
+        doc.as_object()
+            .unwrap()
+            .get("alternatives")
+            .is_some_and(|a| a.is_null()),
+        "{doc}"
+    );
+}

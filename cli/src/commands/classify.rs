@@ -33,7 +33,6 @@ impl ClassifyAnswer {
 struct ClassifyDocument {
     class: String,
     posterior: IndexMap<&'static str, f64>,
-    #[serde(skip_serializing_if = "Option::is_none")]
     fit: Option<FitDocument>,
 }
 

@@ -203,10 +203,8 @@ pub struct Point {
     /// Of them, those longer than the horizon (9 transitions).
     beyond_horizon: f64,
     /// Lowest and highest Euclidean distance over the seeds.
-    #[serde(skip_serializing_if = "Option::is_none")]
     euclidean_range: Option<[f64; 2]>,
     /// Lowest and highest Bhattacharyya distance over the seeds.
-    #[serde(skip_serializing_if = "Option::is_none")]
     bhattacharyya_range: Option<[f64; 2]>,
 }
 
@@ -437,7 +435,6 @@ pub struct TrialPoint {
     trials: u64,
     relative_success: f64,
     /// Lowest and highest over the seeds.
-    #[serde(skip_serializing_if = "Option::is_none")]
     relative_success_range: Option<[f64; 2]>,
 }
 

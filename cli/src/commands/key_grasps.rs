@@ -24,10 +24,8 @@ pub struct KeyGrasps {
 
 #[derive(Serialize)]
 struct Entry<'a> {
-    #[serde(skip_serializing_if = "Option::is_none")]
     state: Option<String>,
     grasp: GraspId,
-    #[serde(skip_serializing_if = "Option::is_none")]
     pose: Option<&'a str>,
     name: &'a str,
     linkability: f64,
@@ -37,7 +35,6 @@ struct Entry<'a> {
 
 #[derive(Serialize)]
 struct KeyGraspsDocument<'a> {
-    #[serde(skip_serializing_if = "Option::is_none")]
     object: Option<&'a str>,
     ranking: Vec<Entry<'a>>,
     frequency_method: &'a str,

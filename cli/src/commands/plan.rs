@@ -46,7 +46,6 @@ struct PlanDocument<'a> {
     probability: f64,
     sequence: Vec<u8>,
     steps: Vec<Step>,
-    #[serde(skip_serializing_if = "Option::is_none")]
     alternatives: Option<Vec<Alternative>>,
     policy: &'a str,
 }
@@ -317,7 +316,7 @@ pub fn batch(backend: &mut Backend) -> Result<u8, Failure> {
     for line in stdin.lock().lines() {
         let line = line.map_err(|e| Failure::other(format!("reading stdin: {e}")))?;
         let document = match batch_line(backend, &line) {
-            Ok(answer) => serde_json::to_value(&answer).map_err(|e| Failure::other(e.to_string()))?,
+            Ok(answer) => crate::output::document(&answer)?,
             Err(failure) => {
                 if failure.code == 3 {
                     code = 3;

@@ -62,7 +62,6 @@ struct Document<'a> {
     probability: f64,
     sequence: Vec<String>,
     steps: Vec<Step>,
-    #[serde(skip_serializing_if = "Option::is_none")]
     alternatives: Option<Vec<Alternative>>,
     poses: &'a [String],
     policy: &'a str,
@@ -246,7 +245,6 @@ struct RankEntry {
     sequence: Vec<String>,
     selected: bool,
     score: f64,
-    #[serde(skip_serializing_if = "Option::is_none")]
     id: Option<u64>,
 }
 
@@ -304,8 +302,8 @@ impl fmt::Display for PosedRanking {
         )?;
         writeln!(
             f,
-            "{:>4}  {:<20} {:>7} {:>9} {:>6}  sequence",
-            "rank", "candidate", "quality", "relevance", "id"
+            "{:>4}  {:<20} {:>7} {:>9} {:>7} {:>8} {:>6}  sequence",
+            "rank", "candidate", "quality", "relevance", "score", "selected", "id"
         )?;
         for (k, (r, s, plan)) in self.ranked.iter().enumerate() {
             let sequence: Vec<String> = plan.states.iter().map(|s| self.label(s)).collect();

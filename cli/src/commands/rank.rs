@@ -27,7 +27,6 @@ struct Entry {
     sequence: Vec<u8>,
     selected: bool,
     score: f64,
-    #[serde(skip_serializing_if = "Option::is_none")]
     id: Option<u64>,
 }
 
@@ -74,8 +73,8 @@ impl fmt::Display for RankAnswer {
         )?;
         writeln!(
             f,
-            "{:>4}  {:<26} {:>7} {:>9} {:>6}  sequence",
-            "rank", "grasp", "quality", "relevance", "id"
+            "{:>4}  {:<26} {:>7} {:>9} {:>7} {:>8} {:>6}  sequence",
+            "rank", "grasp", "quality", "relevance", "score", "selected", "id"
         )?;
         for (k, (r, plan)) in self.ranked.iter().enumerate() {
             write_row(f, k, &grasp_label(r.candidate.grasp), 26, r, &arrows(plan))?;
@@ -85,7 +84,8 @@ impl fmt::Display for RankAnswer {
 }
 
 /// One row of a ranking table: rank, the candidate's label in a column of `width`,
-/// quality, relevance, id, sequence, and whether it passed the method's threshold.
+/// quality, relevance, the method's score, whether it passed the method's threshold,
+/// id and sequence.
 pub(crate) fn write_row(
     f: &mut fmt::Formatter<'_>,
     k: usize,
@@ -96,7 +96,7 @@ pub(crate) fn write_row(
 ) -> fmt::Result {
     writeln!(
         f,
-        "{:>4}  {:<width$} {:>7} {:>9.4} {:>6}  {}{}",
+        "{:>4}  {:<width$} {:>7} {:>9.4} {:>7.4} {:>8} {:>6}  {}",
         k + 1,
         label,
         r.candidate
@@ -104,12 +104,13 @@ pub(crate) fn write_row(
             .map(|q| format!("{q:.3}"))
             .unwrap_or_else(|| "-".into()),
         r.relevance,
+        r.score,
+        if r.selected { "yes" } else { "no" },
         r.candidate
             .id
             .map(|i| i.to_string())
             .unwrap_or_else(|| "-".into()),
         sequence,
-        if r.selected { "" } else { "  (below threshold)" }
     )
 }
 
@@ -139,6 +140,15 @@ fn merge_method(args: &RankArgs) -> (MergeMethod, &'static str) {
 
 /// `inhand rank --object O --task G --candidate ...`.
 pub fn run(args: &RankArgs, backend: &mut Backend) -> Result<RankOutput, Failure> {
+    let mut all;
+    let args = match &args.candidates {
+        None => args,
+        Some(path) => {
+            all = args.clone();
+            all.candidate.extend(read_candidates(path)?);
+            &all
+        }
+    };
     if args.candidate.len() > MAX_CANDIDATES {
         return Err(Failure::input(format!(
             "--candidate given {} times; at most {MAX_CANDIDATES}",
@@ -163,6 +173,22 @@ pub fn run(args: &RankArgs, backend: &mut Backend) -> Result<RankOutput, Failure
         method: name,
         ranked: backend.rank(&request)?,
     }))
+}
+
+/// The candidates of `--candidates FILE` (`-`: stdin).
+fn read_candidates(path: &std::path::Path) -> Result<Vec<crate::args::PosedCandidate>, Failure> {
+    let name = path.display();
+    let text = if path.as_os_str() == "-" {
+        let mut text = String::new();
+        std::io::Read::read_to_string(&mut std::io::stdin(), &mut text)
+            .map_err(|e| Failure::input(format!("--candidates -: reading stdin: {e}")).about("candidates"))?;
+        text
+    } else {
+        std::fs::read_to_string(path)
+            .map_err(|e| Failure::input(format!("--candidates {name}: {e}")).about("candidates"))?
+    };
+    crate::candidates::parse(&text)
+        .map_err(|e| Failure::input(format!("--candidates {name}: {e}")).about("candidates"))
 }
 
 /// A ranking over grasps, or over grasps and poses.

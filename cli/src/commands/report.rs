@@ -2,12 +2,12 @@
 
 use super::posed::pose_of;
 use super::slug;
-use crate::args::ReportArgs;
+use crate::args::{PosedGrasp, ReportArgs, parse_actions, parse_object, parse_posed_grasp};
 use crate::backend::Backend;
 use crate::output::Failure;
-use inhand_policies::{ActionLibrary, FoldError, GraspId, Outcome, PoseCatalog};
+use inhand_policies::{ActionLibrary, ActionSequence, FoldError, GraspId, ObjectId, Outcome, PoseCatalog};
 use inhand_schemas::ReportedOutcome;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::fmt;
 
 /// The acknowledgement, echoing what was reported.
@@ -19,12 +19,9 @@ pub struct Reported {
     from: GraspId,
     to: GraspId,
     success: bool,
-    #[serde(skip_serializing_if = "Option::is_none")]
     actions: Option<Vec<String>>,
     /// The pose classes before and after, when named.
-    #[serde(skip_serializing_if = "Option::is_none")]
     from_pose: Option<String>,
-    #[serde(skip_serializing_if = "Option::is_none")]
     to_pose: Option<String>,
 }
 
@@ -34,9 +31,125 @@ impl fmt::Display for Reported {
     }
 }
 
+/// One report, from the flags or a batch line.
+#[derive(Debug, Clone)]
+pub struct Report {
+    object: ObjectId,
+    from: PosedGrasp,
+    to: PosedGrasp,
+    success: bool,
+    actions: Option<ActionSequence>,
+}
+
 /// `inhand report --object O --from A[@POSE] --to B[@POSE] (--success|--failure)
 /// [--actions A,B]`.
 pub fn run(args: &ReportArgs, backend: &mut Backend) -> Result<Reported, Failure> {
+    // clap requires these unless --batch, which main sends to `batch`.
+    let (Some(object), Some(from), Some(to)) = (args.object, args.from.clone(), args.to.clone()) else {
+        return Err(Failure::input(
+            "--object, --from and --to are required (or --batch)",
+        ));
+    };
+    let report = Report {
+        object,
+        from,
+        to,
+        success: args.success,
+        actions: args.actions,
+    };
+    submit(&report, backend)
+}
+
+/// One JSON line of `inhand report --batch`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct BatchReport {
+    object: String,
+    from: GraspField,
+    to: GraspField,
+    success: bool,
+    #[serde(default)]
+    actions: Option<ActionsField>,
+}
+
+/// A grasp as a number (8) or a string ("8", "prismatic-2-finger", "14@along+").
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+enum GraspField {
+    Id(u64),
+    Text(String),
+}
+
+/// Actions as "a,b" or ["a", "b"].
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+enum ActionsField {
+    Joined(String),
+    List(Vec<String>),
+}
+
+fn batch_report(line: &str) -> Result<Report, Failure> {
+    let request: BatchReport =
+        serde_json::from_str(line).map_err(|e| Failure::input(format!("bad report: {e}")))?;
+    let object =
+        parse_object(&request.object).map_err(|e| Failure::input(format!("object: {e}")).about("object"))?;
+    let grasp = |field: &GraspField, name: &str| {
+        let text = match field {
+            GraspField::Id(id) => id.to_string(),
+            GraspField::Text(t) => t.clone(),
+        };
+        parse_posed_grasp(&text).map_err(|e| Failure::input(format!("{name}: {e}")).about(name))
+    };
+    let actions = request
+        .actions
+        .map(|a| {
+            let joined = match a {
+                ActionsField::Joined(s) => s,
+                ActionsField::List(v) => v.join(","),
+            };
+            parse_actions(&joined).map_err(|e| Failure::input(format!("actions: {e}")).about("actions"))
+        })
+        .transpose()?;
+    Ok(Report {
+        object,
+        from: grasp(&request.from, "from")?,
+        to: grasp(&request.to, "to")?,
+        success: request.success,
+        actions,
+    })
+}
+
+/// `inhand report --batch`: one JSON report per stdin line, one JSON answer per line
+/// (the `--json` document of `inhand report`, or the refusal's), in order. Exit 3 if
+/// the daemon could not be used for some line, else 0.
+pub fn batch(backend: &mut Backend) -> Result<u8, Failure> {
+    use std::io::{BufRead, Write};
+    let stdin = std::io::stdin();
+    let mut out = std::io::stdout().lock();
+    let mut code = 0;
+    for line in stdin.lock().lines() {
+        let line = line.map_err(|e| Failure::other(format!("reading stdin: {e}")))?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let document = match batch_report(&line).and_then(|r| submit(&r, backend)) {
+            Ok(answer) => crate::output::document(&answer)?,
+            Err(failure) => {
+                if failure.code == 3 {
+                    code = 3;
+                }
+                failure.document()
+            }
+        };
+        writeln!(out, "{document}")
+            .and_then(|_| out.flush())
+            .map_err(|e| Failure::other(format!("writing output: {e}")))?;
+    }
+    Ok(code)
+}
+
+/// Checks one report in words and hands it to the backend.
+fn submit(args: &Report, backend: &mut Backend) -> Result<Reported, Failure> {
     let outcome = Outcome {
         object: args.object,
         from: args.from.grasp,
