@@ -177,6 +177,9 @@ macro_rules! client_ports {
             /// [`PortOpening::AtConnect`], every query and event endpoint; its own
             /// listener unless it waits in [`WaitMode::Poll`].
             pub(crate) fn open(node: &Node<Ipc>, prefix: &str, options: ClientOptions) -> Result<Ports, ConnectError> {
+                // Stats first: a foreign program squatting the prefix is told apart
+                // from no daemon by its payload types.
+                let stats = client::<inhand_schemas::StatsEndpoint>(node, prefix)?;
                 let mut ports = Ports {
                     $($q: None,)*
                     $($e: None,)*
@@ -201,7 +204,7 @@ macro_rules! client_ports {
                             .map_err(|_| ConnectError::Transport("cannot create a listener"))?,
                     );
                 }
-                <inhand_schemas::StatsEndpoint as Reach>::open_on_first_use(&mut ports, node, prefix)?;
+                *<inhand_schemas::StatsEndpoint as Reach>::slot(&mut ports) = Some(stats);
                 if options.ports == PortOpening::AtConnect {
                     $(<$qt as Reach>::open_on_first_use(&mut ports, node, prefix)?;)*
                     $(<$et as Reach>::open_on_first_use(&mut ports, node, prefix)?;)*

@@ -648,6 +648,27 @@ class WirePoliciesHeader(ctypes.Structure):
         return "inhand.PoliciesHeader.v2"
 
 
+class WireModelUpdate(ctypes.Structure):
+    """`inhand.ModelUpdate.v1` (72 bytes)."""
+
+    _fields_ = [
+        ("version", ctypes.c_uint32),
+        ("objects", ctypes.c_uint32),
+        ("generation", ctypes.c_uint64),
+        ("previous_generation", ctypes.c_uint64),
+        ("model_fingerprint", ctypes.c_uint64),
+        ("changed", ctypes.c_uint64),
+        ("events", ctypes.c_uint64),
+        ("events_folded", ctypes.c_uint64),
+        ("imports", ctypes.c_uint64),
+        ("published_unix_ns", ctypes.c_uint64),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.ModelUpdate.v1"
+
+
 #: Every payload structure, by iceoryx2 type name.
 BY_TYPE_NAME: dict[str, type[ctypes.Structure]] = {
     "inhand.RequestHeader.v1": RequestHeader,
@@ -685,4 +706,5 @@ BY_TYPE_NAME: dict[str, type[ctypes.Structure]] = {
     "inhand.FleetPeer.v1": WireFleetPeer,
     "inhand.FleetResponse.v1": WireFleetResponse,
     "inhand.PoliciesHeader.v2": WirePoliciesHeader,
+    "inhand.ModelUpdate.v1": WireModelUpdate,
 }

@@ -376,6 +376,18 @@ fn layouts() -> Vec<Layout> {
             next_at,
             actions_at
         }),
+        layout!(WireModelUpdate {
+            version,
+            objects,
+            generation,
+            previous_generation,
+            model_fingerprint,
+            changed,
+            events,
+            events_folded,
+            imports,
+            published_unix_ns
+        }),
     ]
 }
 

@@ -176,6 +176,7 @@ fn daemon_answers_the_same_documents_as_offline() {
     assert_eq!(
         doc,
         serde_json::json!({
+            "schema": "inhand.v1",
             "error": "avoided grasp 15 is the task grasp: a plan cannot avoid the grasp it must reach",
             "field": "avoided",
             "exit_code": 2
