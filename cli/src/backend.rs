@@ -117,24 +117,26 @@ impl Backend {
         // The daemon's catalog is the shipped one as one of the shipped hands (or the
         // hand given) holds it.
         let served = client.daemon().catalog_fingerprint;
-        let candidates: Vec<HandProfile> = match hand {
-            Some(hand) => vec![hand.clone()],
-            None => inhand_policies::SHIPPED_HANDS
-                .iter()
-                .filter_map(|(name, _)| HandProfile::shipped(name, crate::args::taxonomy()).ok())
-                .collect(),
+        // Fingerprints first (no planner built), shipped hands parsed one at a time
+        // until one matches, then the one planner that matches.
+        let mut candidates: Box<dyn Iterator<Item = HandProfile>> = match hand {
+            Some(hand) => Box::new(std::iter::once(hand.clone())),
+            None => Box::new(
+                inhand_policies::SHIPPED_HANDS
+                    .iter()
+                    .filter_map(|(name, _)| HandProfile::shipped(name, crate::args::taxonomy()).ok()),
+            ),
         };
-        // Fingerprints first (no policies solved), then the one planner that matches.
         let local = candidates
-            .iter()
-            .find(|hand| {
-                Planner::catalog_fingerprint_of(crate::args::taxonomy(), &crate::args::catalog().for_hand(hand))
-                    == served
+            .find_map(|hand| {
+                let objects = crate::args::catalog().for_hand(&hand);
+                (Planner::catalog_fingerprint_of(crate::args::taxonomy(), &objects) == served)
+                    .then_some((hand, objects))
             })
-            .and_then(|hand| {
+            .and_then(|(hand, objects)| {
                 Planner::new(
                     crate::args::taxonomy().clone(),
-                    crate::args::catalog().for_hand(hand),
+                    objects,
                     hand.default_table(crate::args::taxonomy()),
                     PlannerConfig::default(),
                 )

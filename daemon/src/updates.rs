@@ -9,10 +9,12 @@
 
 use crate::error::{DaemonError, transport};
 use crate::generation::Generation;
-use crossbeam_channel::{Receiver, Sender, TrySendError};
+use crossbeam_channel::{Receiver, RecvTimeoutError, Sender, TrySendError};
+use iceoryx2::port::update_connections::UpdateConnections;
 use inhand_schemas::services::{self, ServiceSettings};
 use inhand_schemas::{SCHEMA_VERSION, WireModelUpdate};
 use std::sync::Arc;
+use std::time::Duration;
 
 /// What one or more generations changed.
 #[derive(Debug, Clone)]
@@ -89,11 +91,20 @@ pub(crate) fn spawn(
             match opened {
                 Ok((_node, publisher)) => {
                     let _ = ready_tx.send(Ok(()));
-                    announce(&rx, first, |update| {
-                        if let Err(e) = publisher.send_copy(update) {
-                            tracing::warn!(error = ?e, "cannot publish a model update");
-                        }
-                    });
+                    announce(
+                        &rx,
+                        first,
+                        |update| {
+                            if let Err(e) = publisher.send_copy(update) {
+                                tracing::warn!(error = ?e, "cannot publish a model update");
+                            }
+                        },
+                        // A new subscriber gets the history when the publisher next
+                        // looks at its connections.
+                        || {
+                            let _ = publisher.update_connections();
+                        },
+                    );
                 }
                 Err(e) => {
                     let _ = ready_tx.send(Err(e));
@@ -114,11 +125,28 @@ pub(crate) fn spawn(
     }
 }
 
-/// Announces what `rx` brings, merging what is queued, until its sender is dropped.
-/// `previous` is the generation the daemon started on (announced as the first
-/// update's `previous_generation`).
-fn announce(rx: &Receiver<ModelChange>, mut previous: u64, mut publish: impl FnMut(WireModelUpdate)) {
-    while let Ok(mut change) = rx.recv() {
+/// How often new subscribers are connected (and handed the latest announcement)
+/// while nothing changes.
+const CONNECT_POLL: Duration = Duration::from_millis(20);
+
+/// Announces what `rx` brings, merging what is queued, until its sender is dropped;
+/// `connect` runs every [`CONNECT_POLL`] meanwhile. `previous` is the generation the
+/// daemon started on (announced as the first update's `previous_generation`).
+fn announce(
+    rx: &Receiver<ModelChange>,
+    mut previous: u64,
+    mut publish: impl FnMut(WireModelUpdate),
+    mut connect: impl FnMut(),
+) {
+    loop {
+        let mut change = match rx.recv_timeout(CONNECT_POLL) {
+            Ok(change) => change,
+            Err(RecvTimeoutError::Timeout) => {
+                connect();
+                continue;
+            }
+            Err(RecvTimeoutError::Disconnected) => return,
+        };
         while let Ok(later) = rx.try_recv() {
             change.merge(later);
         }

@@ -16,6 +16,7 @@ from .errors import Busy, InhandError, Rejected, Timeout, Unavailable
 from .policies import Policies, Tables
 from .poses import POSE_CLASSES
 from .results import Answer, Classification, CloudFit, Model, Plan, PosedPlan, Ranked, Stats
+from .updates import ModelUpdate, ModelUpdates
 
 __all__ = [
     "CloudFit",
@@ -27,6 +28,8 @@ __all__ = [
     "InhandError",
     "METHODS",
     "Model",
+    "ModelUpdate",
+    "ModelUpdates",
     "Plan",
     "Policies",
     "POSE_CLASSES",

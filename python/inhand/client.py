@@ -20,6 +20,7 @@ from .poses import POSE_CLASSES, pose_number
 from ._catalog import CatalogNames, GraspLike, ObjectLike, _nothing, _text
 from .errors import Busy, InhandError, Rejected, Timeout, Unavailable
 from .policies import Policies
+from .updates import ModelUpdates
 from .results import Answer, Classification, CloudFit, Model, Plan, Ranked, Stats, cube
 
 
@@ -243,6 +244,14 @@ class Client(CatalogNames):
         if self._clients is None:
             self._connect()
         return Policies(self, self.timeout if timeout is None else timeout)
+
+    def subscribe_updates(self) -> "ModelUpdates":
+        """The daemon's announcements of new model generations (`ModelUpdates`):
+        `updates.next(timeout)` returns a `ModelUpdate` (which classes changed, events
+        folded, fingerprint) or None."""
+        if self._clients is None:
+            self._connect()
+        return ModelUpdates(self)
 
     def plan(
         self,
