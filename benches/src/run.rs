@@ -97,11 +97,12 @@ pub fn run(options: &BenchOptions, json_out: bool) -> Result<(), Failure> {
     let mut rows: Vec<Row> = Vec::new();
     let mut notes: Vec<String> = Vec::new();
     if options.quick && !options.in_process {
-        // Measured: two quick runs read shm-adaptive plan p50 58 us, the full run 2.8 us.
+        // Measured (BENCHMARKS.md, "Operations"): quick and full runs of one hour
+        // disagree on these modes' medians by 2-3x, either way.
         notes.push(
             "--quick: 2,000 round trips per row are too few for the event and adaptive modes' figures \
-             (their daemons and clients have not settled: quick runs read shm-adaptive plan p50 about 58 us \
-             where a full run reads 2.8 us); quote a full run"
+             (they depend on when the daemon last slept, and quick runs read them 2-3x off a full run, \
+             either way); quote a full run (without --quick)"
                 .into(),
         );
     }

@@ -107,3 +107,31 @@ impl CallError {
         }
     }
 }
+
+/// Why a publish-subscribe service of the daemon at `prefix` could not be opened:
+/// `missing` when it does not exist; `what` names the service in the other errors.
+pub(crate) fn subscription_failed(
+    prefix: &str,
+    e: inhand_schemas::services::ServiceOpenError,
+    missing: ConnectError,
+    what: &'static str,
+) -> ConnectError {
+    use inhand_schemas::services::ServiceOpenError;
+    match e {
+        ServiceOpenError::InvalidName => ConnectError::InvalidPrefix {
+            prefix: prefix.into(),
+        },
+        ServiceOpenError::DoesNotExist => missing,
+        ServiceOpenError::PermissionDenied => ConnectError::PermissionDenied {
+            prefix: prefix.into(),
+            owner: inhand_schemas::services::iceoryx2_owner(),
+        },
+        ServiceOpenError::Incompatible => ConnectError::Incompatible {
+            prefix: prefix.into(),
+            what,
+        },
+        ServiceOpenError::Unavailable => {
+            ConnectError::Transport("a publish-subscribe service cannot be opened now")
+        }
+    }
+}

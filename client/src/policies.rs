@@ -76,24 +76,16 @@ impl Policies {
 
     /// [`Policies::subscribe`], waiting at most `timeout` for the current tables.
     pub fn subscribe_with(prefix: &str, timeout: Duration) -> Result<Policies, ConnectError> {
-        let opened = |e: ServiceOpenError| match e {
-            ServiceOpenError::InvalidName => ConnectError::InvalidPrefix {
+        let opened = |e: ServiceOpenError| {
+            let missing = ConnectError::NoTables {
                 prefix: prefix.into(),
-            },
-            ServiceOpenError::DoesNotExist => ConnectError::NoTables {
-                prefix: prefix.into(),
-            },
-            ServiceOpenError::PermissionDenied => ConnectError::PermissionDenied {
-                prefix: prefix.into(),
-                owner: services::iceoryx2_owner(),
-            },
-            ServiceOpenError::Incompatible => ConnectError::Incompatible {
-                prefix: prefix.into(),
-                what: "the policy tables' payload types or settings differ",
-            },
-            ServiceOpenError::Unavailable => {
-                ConnectError::Transport("the policy tables' service cannot be opened now")
-            }
+            };
+            crate::error::subscription_failed(
+                prefix,
+                e,
+                missing,
+                "the policy tables' payload types or settings differ",
+            )
         };
         let node = services::create_node("inhand-policies-view")?;
         let subscriber = services::open_policies(&node, prefix)

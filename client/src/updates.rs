@@ -34,24 +34,16 @@ impl ModelUpdates {
     /// Subscribes to the updates of the daemon serving `prefix`. The latest update
     /// published before (if any) comes first.
     pub fn subscribe(prefix: &str) -> Result<ModelUpdates, ConnectError> {
-        let opened = |e: ServiceOpenError| match e {
-            ServiceOpenError::InvalidName => ConnectError::InvalidPrefix {
+        let opened = |e: ServiceOpenError| {
+            let missing = ConnectError::NoDaemon {
                 prefix: prefix.into(),
-            },
-            ServiceOpenError::DoesNotExist => ConnectError::NoDaemon {
-                prefix: prefix.into(),
-            },
-            ServiceOpenError::PermissionDenied => ConnectError::PermissionDenied {
-                prefix: prefix.into(),
-                owner: services::iceoryx2_owner(),
-            },
-            ServiceOpenError::Incompatible => ConnectError::Incompatible {
-                prefix: prefix.into(),
-                what: "the model updates' payload type or settings differ",
-            },
-            ServiceOpenError::Unavailable => {
-                ConnectError::Transport("the model updates' service cannot be opened now")
-            }
+            };
+            crate::error::subscription_failed(
+                prefix,
+                e,
+                missing,
+                "the model updates' payload type or settings differ",
+            )
         };
         let node = services::create_node("inhand-model-updates")?;
         let subscriber = services::open_model_updates(&node, prefix)

@@ -86,6 +86,16 @@ fn the_quick_benchmark_produces_every_row() {
         ros2,
         "zenoh-ros2 runs exactly when {interpreter} has eclipse-zenoh and pycdr2"
     );
+    assert_eq!(doc["schema"], "inhand.v1");
+    let quick_note =
+        doc["notes"].as_array().unwrap().iter().any(|n| {
+            n.as_str().unwrap().starts_with("--quick: ") && n.as_str().unwrap().contains("adaptive")
+        });
+    assert!(
+        quick_note,
+        "a quick run says its event and adaptive figures are too short: {}",
+        doc["notes"]
+    );
     if !iceoryx2 {
         let notes = doc["notes"].as_array().unwrap();
         assert!(

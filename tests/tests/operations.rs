@@ -320,6 +320,55 @@ fn model_updates_announce_each_generation_to_subscribers_and_inhand_watch() {
         "a generation a report named: {doc} {reported:?}"
     );
     assert!(doc["events"].as_u64() >= Some(1), "{doc}");
+
+    // `inhand stats --watch`: the statistics at start, then again after an update.
+    let watch = Command::new(binary("inhand"))
+        .args([
+            "--service-prefix",
+            &daemon.prefix,
+            "--json",
+            "stats",
+            "--watch",
+            "--count",
+            "1",
+            "--for-s",
+            "20",
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("inhand stats --watch");
+    let watch_pid = watch.id();
+    let started = Instant::now();
+    while started.elapsed() < Duration::from_secs(15) {
+        client
+            .report(Outcome {
+                object: bottle,
+                from: nine,
+                to: eight,
+                success: false,
+            })
+            .expect("a report");
+        std::thread::sleep(Duration::from_millis(200));
+        if std::fs::read_to_string(format!("/proc/{watch_pid}/stat")).map_or(true, |s| s.contains(") Z ")) {
+            break;
+        }
+    }
+    let out = watch.wait_with_output().expect("its output");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let docs: Vec<serde_json::Value> = String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("a JSON line"))
+        .collect();
+    assert_eq!(
+        docs.len(),
+        2,
+        "the statistics at start and after one update: {docs:?}"
+    );
+    assert!(
+        docs[1]["generation"].as_u64() > docs[0]["generation"].as_u64(),
+        "{docs:?}"
+    );
 }
 
 #[test]
