@@ -423,7 +423,7 @@ fn table(doc: &Value) -> String {
             .and_then(|r| r["p50_us"].as_f64())
     };
     let mut out = format!(
-        "machine: {} cpus, {}\n{:<13} {:<16} {:>7} {:>6} {:>8} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>7} {:>7}\n",
+        "machine: {} cpus, {}\n{:<14} {:<16} {:>7} {:>6} {:>8} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>7} {:>7}\n",
         doc["machine"]["cpus"],
         doc["machine"]["model"].as_str().unwrap_or(""),
         "query",
@@ -447,7 +447,7 @@ fn table(doc: &Value) -> String {
             _ => "-".into(),
         };
         out.push_str(&format!(
-            "{:<13} {:<16} {:>7} {:>6} {:>8} {:>9.2} {:>9.2} {:>9.2} {:>9.2} {:>9.2} {:>9.2} {:>7} {:>7}\n",
+            "{:<14} {:<16} {:>7} {:>6} {:>8} {:>9.2} {:>9.2} {:>9.2} {:>9.2} {:>9.2} {:>9.2} {:>7} {:>7}\n",
             q,
             r["transport"].as_str().unwrap_or(""),
             r["clients"].as_u64().unwrap_or(0),

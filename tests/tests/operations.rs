@@ -702,3 +702,87 @@ fn every_json_document_starts_with_its_schema_and_absent_values_are_null() {
         "{doc}"
     );
 }
+
+/// Runs `inhandd` until it serves, stops it, and returns (success, stderr).
+fn run_logging(format: Option<&str>) -> (bool, String) {
+    let dir = tempfile::tempdir().expect("a temporary directory");
+    let prefix = unique_prefix("logfmt");
+    let mut command = Command::new(binary("inhandd"));
+    command
+        .args(["--service-prefix", &prefix, "--config", "/dev/null"])
+        .arg("--state-dir")
+        .arg(dir.path().join("state"))
+        .env_remove("NOTIFY_SOCKET")
+        .env_remove("INHAND_LOG")
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped());
+    match format {
+        Some(f) => command.env("INHAND_LOG_FORMAT", f),
+        None => command.env_remove("INHAND_LOG_FORMAT"),
+    };
+    let mut child = command.spawn().expect("starting inhandd");
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while Instant::now() < deadline {
+        if child.try_wait().expect("waiting").is_some() {
+            break;
+        }
+        if inhand_client::Client::connect(&prefix).is_ok() {
+            signal(child.id(), "TERM");
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let out = child.wait_with_output().expect("its exit");
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn logs_are_readable_text_or_json_lines() {
+    let (ok, text) = run_logging(None);
+    assert!(ok, "{text}");
+    assert!(
+        text.contains("mode=adaptive"),
+        "the mode by its configuration name: {text}"
+    );
+    assert!(
+        text.contains("stopped requests=") && text.contains("events_folded=0"),
+        "the summary as fields, not Debug: {text}"
+    );
+    assert!(
+        !text.contains("RunSummary") && !text.contains("Adaptive"),
+        "{text}"
+    );
+
+    let (ok, json) = run_logging(Some("json"));
+    assert!(ok, "{json}");
+    let lines: Vec<serde_json::Value> = json
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("not a JSON line ({e}): {l}")))
+        .collect();
+    let serving = lines
+        .iter()
+        .find(|l| l["message"] == "serving")
+        .unwrap_or_else(|| panic!("a serving line: {json}"));
+    assert_eq!(serving["level"], "INFO");
+    assert_eq!(serving["mode"], "adaptive", "{serving}");
+    assert!(
+        serving["timestamp"].is_string() && serving["target"].is_string(),
+        "{serving}"
+    );
+    let stopped = lines
+        .iter()
+        .find(|l| l["message"] == "stopped")
+        .expect("a stopped line");
+    assert_eq!(stopped["events_folded"], 0, "{stopped}");
+
+    let (ok, refused) = run_logging(Some("xml"));
+    assert!(!ok);
+    assert!(
+        refused.contains("INHAND_LOG_FORMAT=xml: expected text or json"),
+        "{refused}"
+    );
+}
