@@ -269,46 +269,18 @@ fn model_updates_announce_each_generation_to_subscribers_and_inhand_watch() {
     assert_eq!(newest.objects, stats.object_count);
 
     // `inhand watch`: one JSON line per update, from the generation it started at.
-    let watch = Command::new(binary("inhand"))
-        .args([
-            "--service-prefix",
-            &daemon.prefix,
-            "--json",
-            "watch",
-            "--count",
-            "1",
-            "--for-s",
-            "20",
-        ])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("inhand watch");
-    let watch_pid = watch.id();
-    let started = Instant::now();
     let bottle = client.object("bottle").expect("the bottle class");
     let (nine, eight) = (client.grasp("9").expect("9"), client.grasp("8").expect("8"));
-    // Report until the watcher has seen one (it subscribes some ms after starting).
     let mut reported = Vec::new();
-    while started.elapsed() < Duration::from_secs(15) {
-        let answer = client
-            .report(Outcome {
-                object: bottle,
-                from: nine,
-                to: eight,
-                success: true,
-            })
-            .expect("a report");
-        reported.push(answer.generation);
-        std::thread::sleep(Duration::from_millis(200));
-        if !std::path::Path::new(&format!("/proc/{watch_pid}")).exists()
-            || std::fs::read_to_string(format!("/proc/{watch_pid}/stat")).is_ok_and(|s| s.contains(") Z "))
-        {
-            break;
-        }
-    }
-    let out = watch.wait_with_output().expect("its output");
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = watch_while_reporting(&daemon.prefix, &["watch"], || {
+        let outcome = Outcome {
+            object: bottle,
+            from: nine,
+            to: eight,
+            success: true,
+        };
+        reported.push(client.report(outcome).expect("a report").generation);
+    });
     let text = String::from_utf8_lossy(&out.stdout);
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(lines.len(), 1, "--count 1 prints one line: {text}");
@@ -322,40 +294,15 @@ fn model_updates_announce_each_generation_to_subscribers_and_inhand_watch() {
     assert!(doc["events"].as_u64() >= Some(1), "{doc}");
 
     // `inhand stats --watch`: the statistics at start, then again after an update.
-    let watch = Command::new(binary("inhand"))
-        .args([
-            "--service-prefix",
-            &daemon.prefix,
-            "--json",
-            "stats",
-            "--watch",
-            "--count",
-            "1",
-            "--for-s",
-            "20",
-        ])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("inhand stats --watch");
-    let watch_pid = watch.id();
-    let started = Instant::now();
-    while started.elapsed() < Duration::from_secs(15) {
-        client
-            .report(Outcome {
-                object: bottle,
-                from: nine,
-                to: eight,
-                success: false,
-            })
-            .expect("a report");
-        std::thread::sleep(Duration::from_millis(200));
-        if std::fs::read_to_string(format!("/proc/{watch_pid}/stat")).map_or(true, |s| s.contains(") Z ")) {
-            break;
-        }
-    }
-    let out = watch.wait_with_output().expect("its output");
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = watch_while_reporting(&daemon.prefix, &["stats", "--watch"], || {
+        let outcome = Outcome {
+            object: bottle,
+            from: nine,
+            to: eight,
+            success: false,
+        };
+        client.report(outcome).expect("a report");
+    });
     let docs: Vec<serde_json::Value> = String::from_utf8_lossy(&out.stdout)
         .lines()
         .map(|l| serde_json::from_str(l).expect("a JSON line"))
@@ -369,6 +316,37 @@ fn model_updates_announce_each_generation_to_subscribers_and_inhand_watch() {
         docs[1]["generation"].as_u64() > docs[0]["generation"].as_u64(),
         "{docs:?}"
     );
+}
+
+/// Runs `inhand --json <command> --count 1 --for-s 20` against `prefix`, calling
+/// `report` every 200 ms until it exits (it subscribes some ms after starting), at
+/// most 15 s; returns its output, checked successful.
+fn watch_while_reporting(prefix: &str, command: &[&str], mut report: impl FnMut()) -> std::process::Output {
+    let watch = Command::new(binary("inhand"))
+        .args(["--service-prefix", prefix, "--json"])
+        .args(command)
+        .args(["--count", "1", "--for-s", "20"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("inhand watching");
+    let stat = format!("/proc/{}/stat", watch.id());
+    let started = Instant::now();
+    while started.elapsed() < Duration::from_secs(15) {
+        report();
+        std::thread::sleep(Duration::from_millis(200));
+        // Gone or a zombie: it has exited.
+        if std::fs::read_to_string(&stat).map_or(true, |s| s.contains(") Z ")) {
+            break;
+        }
+    }
+    let out = watch.wait_with_output().expect("its output");
+    assert!(
+        out.status.success(),
+        "{command:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
 }
 
 #[test]
