@@ -1,7 +1,8 @@
 //! The typed, blocking client of `inhandd`.
 
 use crate::error::{CallError, ConnectError};
-use crate::ports::{PortOpening, Ports, Reach};
+use crate::options::{ClientOptions, WaitMode};
+use crate::ports::{Ports, Reach};
 use iceoryx2::node::Node;
 use inhand_policies::{
     ActionSequence, CatalogSize, Classification, GraspId, ObjectId, Outcome, Plan, PlanRequest, PosedRequest,
@@ -15,52 +16,9 @@ use inhand_schemas::{
     PlanCall, PlanEndpoint, Policy, PosedAlternatives, PosedAlternativesCall, PosedAlternativesEndpoint,
     PosedCall, PosedPlanEndpoint, PosedRoute, RankEndpoint, Ranking, Rejection, ReportedOutcome,
     RequestHeader, StatsEndpoint, WireImportRequest, WireImportResponse, WireRequest as _, WireResponse as _,
-    WireStatsResponse, serving_mode, status, zeroed,
+    WireStatsResponse, sample, serving_mode, status,
 };
 use std::time::{Duration, Instant};
-
-/// Default time a call waits for its answer.
-pub const DEFAULT_TIMEOUT: Duration = Duration::from_secs(2);
-
-/// How a client waits for answers.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum WaitMode {
-    /// Ask the daemon at connect: spin against a spinning daemon, else notify it and
-    /// sleep on our own listener after a short spin.
-    Auto,
-    /// Busy-poll for the answer, never notify (lowest latency against `spin`).
-    Spin,
-    /// Notify the daemon after sending and sleep until it notifies back.
-    Sleep,
-    /// Notify the daemon after sending, then look for the answer every 100 us: no
-    /// listener of our own, so one event service fewer to open (what a one-shot
-    /// command wants; a loop making many calls wants `Auto`).
-    Poll,
-}
-
-/// Settings of a connection.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ClientOptions {
-    /// How long one call may wait for its answer.
-    pub timeout: Duration,
-    /// How to wait.
-    pub wait: WaitMode,
-    /// In `Sleep`/`Auto` modes, spin this long before sleeping on the listener.
-    pub spin_before_sleep: Duration,
-    /// Whether every port is opened at connect (the default) or on first use.
-    pub ports: PortOpening,
-}
-
-impl Default for ClientOptions {
-    fn default() -> Self {
-        ClientOptions {
-            timeout: DEFAULT_TIMEOUT,
-            wait: WaitMode::Auto,
-            spin_before_sleep: Duration::from_micros(50),
-            ports: PortOpening::AtConnect,
-        }
-    }
-}
 
 /// Answers carry the model generation they were computed on.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -212,21 +170,18 @@ impl Client {
             }
             let ports = self.ports()?;
             let client = E::port(ports).ok_or(CallError::Unavailable)?;
-            let mut request = client
-                .loan_uninit()
-                .map_err(|_| CallError::Transport("cannot loan a request"))?;
-            let payload = zeroed(request.payload_mut());
-            E::fill(&args, payload);
-            *payload.header_mut() = RequestHeader::new(sequence);
-            *request.user_header_mut() = match (&ports.wake_me, spin_only) {
+            let listener = match (&ports.wake_me, spin_only) {
                 (Some(listener), false) => listener.id().value(),
                 _ => 0,
             };
-            // SAFETY: `zeroed` initialised every byte; `fill` wrote plain values.
-            let request = unsafe { request.assume_init() };
-            let pending = request
-                .send()
-                .map_err(|_| CallError::Transport("cannot send the request"))?;
+            let pending = sample::send_request(client, listener, |payload| {
+                E::fill(&args, payload);
+                *payload.header_mut() = RequestHeader::new(sequence);
+            })
+            .map_err(|e| match e {
+                sample::SampleError::Loan => CallError::Transport("cannot loan a request"),
+                sample::SampleError::Send => CallError::Transport("cannot send the request"),
+            })?;
             if pending.number_of_server_connections() == 0 {
                 return Err(CallError::Unavailable);
             }

@@ -52,6 +52,22 @@ pub enum ConnectError {
         /// The prefix tried.
         prefix: String,
     },
+    /// Every client slot of a service stayed taken while the client waited: as many
+    /// clients are connected as the daemon allows.
+    #[error(
+        "all {} client slots of '{prefix}/{service}' stayed taken for {waited:?}: as many clients are connected as the daemon allows; raise serving.max_clients in the daemon's configuration, or close a client",
+        match max_clients { Some(n) => n.to_string(), None => "the".to_string() }
+    )]
+    NoClientSlot {
+        /// The prefix tried.
+        prefix: String,
+        /// The service whose slots are taken (`plan`).
+        service: &'static str,
+        /// Its limit, when iceoryx2 says (`serving.max_clients`, or the endpoint's own).
+        max_clients: Option<usize>,
+        /// How long the client waited for one.
+        waited: std::time::Duration,
+    },
     /// The transport failed.
     #[error("shared-memory transport failed: {0}")]
     Transport(&'static str),
@@ -130,7 +146,7 @@ pub(crate) fn subscription_failed(
             prefix: prefix.into(),
             what,
         },
-        ServiceOpenError::Unavailable => {
+        ServiceOpenError::Full | ServiceOpenError::Unavailable => {
             ConnectError::Transport("a publish-subscribe service cannot be opened now")
         }
     }

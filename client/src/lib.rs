@@ -48,15 +48,17 @@
 
 mod client;
 mod error;
+mod options;
 mod policies;
 mod ports;
 mod updates;
 
-pub use client::{Answer, Client, ClientOptions, DEFAULT_TIMEOUT, WaitMode};
+pub use client::{Answer, Client};
 pub use error::{CallError, ConnectError};
 pub use inhand_schemas::WireModelUpdate;
+pub use options::{ClientOptions, DEFAULT_SLOT_WAIT, DEFAULT_TIMEOUT, PortOpening, WaitMode};
 pub use policies::{Policies, REFRESH_EVERY};
-pub use ports::{Port, PortOpening, Ports, Reach};
+pub use ports::{Port, Ports, Reach};
 pub use updates::ModelUpdates;
 
 /// What a controller needs, in one `use`.

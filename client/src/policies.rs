@@ -1,8 +1,9 @@
 //! Plans without a round trip: a view of the daemon's policy tables in shared memory
 //! (`P/policies`, see [`inhand_schemas::policies`]).
 
-use crate::client::{Answer, DEFAULT_TIMEOUT};
+use crate::client::Answer;
 use crate::error::{CallError, ConnectError};
+use crate::options::DEFAULT_TIMEOUT;
 use iceoryx2::node::Node;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::sample::Sample;

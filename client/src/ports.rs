@@ -1,16 +1,20 @@
-//! The client port of every endpoint, generated from the contract's endpoint list, and
-//! the two event ports of the request-with-events pattern.
+//! The client port of every endpoint and what wakes the daemon thread serving it, both
+//! generated from the contract's endpoint list: a request-thread or event endpoint's
+//! port is opened at connect (with [`PortOpening::AtConnect`]) and its requests wake
+//! the request thread unless the daemon spins; a worker or maintenance endpoint's is
+//! opened on first use with the notifier of its thread; the bridge's fleet endpoint
+//! is polled by the bridge and wakes nobody.
 
-use crate::client::{ClientOptions, WaitMode};
 use crate::error::ConnectError;
+use crate::options::{ClientOptions, PortOpening, WaitMode};
 use iceoryx2::node::Node;
 use iceoryx2::port::client::Client as ClientPort;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
+use iceoryx2::service::port_factory::PortFactory as _;
 use inhand_schemas::services::{self, Ipc, ServiceOpenError, Wake};
-use inhand_schemas::{
-    Call, ClassifyCloudEndpoint, Endpoint, FleetEndpoint, ImportEndpoint, PosedAlternativesEndpoint,
-};
+use inhand_schemas::{Call, Endpoint, StatsEndpoint};
+use std::time::{Duration, Instant};
 
 /// The client port of endpoint `E`.
 pub type Port<E> = ClientPort<Ipc, <E as Endpoint>::Request, u128, <E as Endpoint>::Response, ()>;
@@ -18,33 +22,36 @@ pub type Port<E> = ClientPort<Ipc, <E as Endpoint>::Request, u128, <E as Endpoin
 /// Requests each client keeps in flight per service (one: calls are blocking).
 const ACTIVE: usize = 1;
 
+/// How often opening a port looks again for a free client slot.
+const SLOT_RETRY: Duration = Duration::from_millis(10);
+
 /// Endpoints a [`crate::Client`] can call: every endpoint of the contract.
 pub trait Reach: Call + Sized {
     /// This endpoint's port among the client's (`None`: not opened yet).
     fn port(ports: &Ports) -> Option<&Port<Self>>;
-    /// Where this endpoint's port is kept.
-    fn slot(ports: &mut Ports) -> &mut Option<Port<Self>>;
-    /// Opens this endpoint's port (and whatever wakes the thread serving it) if it is
-    /// not open yet.
-    fn open_on_first_use(ports: &mut Ports, node: &Node<Ipc>, prefix: &str) -> Result<(), ConnectError> {
-        let slot = Self::slot(ports);
-        if slot.is_none() {
-            *slot = Some(client::<Self>(node, prefix)?);
-        }
-        Ok(())
-    }
+    /// Opens this endpoint's port, and the notifier of the thread serving it, if they
+    /// are not open yet.
+    fn open_on_first_use(ports: &mut Ports, node: &Node<Ipc>, prefix: &str) -> Result<(), ConnectError>;
     /// Wakes the thread that serves this endpoint after a request was sent; false when
     /// it is the request thread, woken (or not) by the serving mode.
-    fn wake_server(_ports: &Ports) -> bool {
-        false
-    }
+    fn wake_server(ports: &Ports) -> bool;
 }
 
-/// Opens the worker's wake-up notifier, once for every endpoint it serves.
-fn worker_wake(ports: &mut Ports, node: &Node<Ipc>, prefix: &str) -> Result<(), ConnectError> {
-    if ports.worker_wake.is_none() {
-        ports.worker_wake = Some(
-            services::open_wake(node, prefix, Wake::Worker)
+/// Notifies the daemon's thread behind `notifier`, if it is open.
+fn wake(notifier: &Option<Notifier<Ipc>>) -> bool {
+    notifier.as_ref().is_some_and(|n| n.notify().is_ok())
+}
+
+/// Opens a notifier of the daemon's event service `which`, if it is not open yet.
+fn open_notifier(
+    slot: &mut Option<Notifier<Ipc>>,
+    node: &Node<Ipc>,
+    prefix: &str,
+    which: Wake,
+) -> Result<(), ConnectError> {
+    if slot.is_none() {
+        *slot = Some(
+            services::open_wake(node, prefix, which)
                 .map_err(|e| open_error(prefix, e))?
                 .notifier_builder()
                 .create()
@@ -52,76 +59,6 @@ fn worker_wake(ports: &mut Ports, node: &Node<Ipc>, prefix: &str) -> Result<(), 
         );
     }
     Ok(())
-}
-
-/// Notifies the daemon's worker thread.
-fn wake_worker(ports: &Ports) -> bool {
-    ports
-        .worker_wake
-        .as_ref()
-        .is_some_and(|wake| wake.notify().is_ok())
-}
-
-/// Endpoints served by the daemon's worker thread (posed alternatives, cloud fits):
-/// their port and the worker's notifier.
-macro_rules! worker_endpoint {
-    ($field:ident $E:ty) => {
-        impl Reach for $E {
-            fn port(ports: &Ports) -> Option<&Port<Self>> {
-                ports.$field.as_ref()
-            }
-            fn slot(ports: &mut Ports) -> &mut Option<Port<Self>> {
-                &mut ports.$field
-            }
-            fn open_on_first_use(
-                ports: &mut Ports,
-                node: &Node<Ipc>,
-                prefix: &str,
-            ) -> Result<(), ConnectError> {
-                worker_wake(ports, node, prefix)?;
-                if ports.$field.is_none() {
-                    ports.$field = Some(client::<$E>(node, prefix)?);
-                }
-                Ok(())
-            }
-            fn wake_server(ports: &Ports) -> bool {
-                wake_worker(ports)
-            }
-        }
-    };
-}
-worker_endpoint!(posed_alternatives PosedAlternativesEndpoint);
-worker_endpoint!(classify_cloud ClassifyCloudEndpoint);
-
-/// Endpoints served by the request thread, or (the fleet) by a bridge, whose port
-/// is only opened on first use, even with [`PortOpening::AtConnect`]: imports map a
-/// 272 KiB request per client port and only a fleet bridge sends them; the fleet is
-/// absent when no bridge runs.
-macro_rules! plain_endpoint {
-    ($field:ident $E:ty) => {
-        impl Reach for $E {
-            fn port(ports: &Ports) -> Option<&Port<Self>> {
-                ports.$field.as_ref()
-            }
-            fn slot(ports: &mut Ports) -> &mut Option<Port<Self>> {
-                &mut ports.$field
-            }
-        }
-    };
-}
-plain_endpoint!(fleet FleetEndpoint);
-plain_endpoint!(import ImportEndpoint);
-
-/// When a [`crate::Client`] opens its ports.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum PortOpening {
-    /// Every query and event endpoint at connect, so no call opens a service (what a
-    /// controller's loop wants: its first plan costs what every later one costs).
-    #[default]
-    AtConnect,
-    /// Only the stats endpoint at connect, every other on its first call: what a
-    /// one-shot command wants (`inhand plan` opens two services, not eleven).
-    OnFirstUse,
 }
 
 fn open_error(prefix: &str, e: ServiceOpenError) -> ConnectError {
@@ -140,60 +77,86 @@ fn open_error(prefix: &str, e: ServiceOpenError) -> ConnectError {
             prefix: prefix.to_string(),
             owner: services::iceoryx2_owner(),
         },
-        ServiceOpenError::Unavailable => {
-            ConnectError::Transport("a service exists but cannot be opened (full?)")
+        ServiceOpenError::Full | ServiceOpenError::Unavailable => {
+            ConnectError::Transport("a service exists but cannot be opened (being created or removed)")
         }
     }
 }
 
-fn client<E: Endpoint>(node: &Node<Ipc>, prefix: &str) -> Result<Port<E>, ConnectError> {
-    services::open::<E>(node, prefix, ACTIVE)
-        .map_err(|e| open_error(prefix, e))?
-        .client_builder()
-        .create()
-        .map_err(|_| ConnectError::Transport("no free client slot (max_clients reached?)"))
+/// Opens endpoint `E`'s client port. All of a service's client slots taken (or all
+/// its node slots) is retried for up to `slot_wait`, since the daemon's maintenance
+/// frees the slots of killed clients on its timer; then it is refused naming the
+/// limit and the setting that raises it.
+fn client<E: Endpoint>(node: &Node<Ipc>, prefix: &str, slot_wait: Duration) -> Result<Port<E>, ConnectError> {
+    let deadline = Instant::now() + slot_wait;
+    loop {
+        let full = match services::open::<E>(node, prefix, ACTIVE) {
+            Err(ServiceOpenError::Full) => None,
+            Err(e) => return Err(open_error(prefix, e)),
+            Ok(service) => match service.client_builder().create() {
+                Ok(port) => return Ok(port),
+                Err(
+                    iceoryx2::service::port_factory::client::ClientCreateError::ExceedsMaxSupportedClients,
+                ) => Some(service.static_config().max_clients()),
+                Err(_) => return Err(ConnectError::Transport("cannot create a client port")),
+            },
+        };
+        if Instant::now() >= deadline {
+            return Err(ConnectError::NoClientSlot {
+                prefix: prefix.to_string(),
+                service: E::SUFFIX,
+                max_clients: full,
+                waited: slot_wait,
+            });
+        }
+        std::thread::sleep(SLOT_RETRY);
+    }
 }
 
 macro_rules! client_ports {
-    (queries { $($q:ident $Q:ident $qt:ty),* $(,)? } events { $($e:ident $E:ident $et:ty),* $(,)? }) => {
+    (request { $($r:ident $R:ident $rt:ty),* $(,)? }
+     events { $($e:ident $E:ident $et:ty),* $(,)? }
+     worker { $($w:ident $W:ident $wt:ty),* $(,)? }
+     maintenance { $($m:ident $M:ident $mt:ty),* $(,)? }
+     bridge { $($b:ident $B:ident $bt:ty),* $(,)? }) => {
         /// The ports of one connection: one client port per endpoint (each opened at
-        /// connect or on first use, see [`PortOpening`]), the notifier that wakes the
-        /// daemon, and this client's own listener.
+        /// connect or on first use, see [`PortOpening`]), the notifiers that wake the
+        /// daemon's threads, and this client's own listener.
         pub struct Ports {
-            $($q: Option<Port<$qt>>,)*
+            $($r: Option<Port<$rt>>,)*
             $($e: Option<Port<$et>>,)*
-            import: Option<Port<ImportEndpoint>>,
-            fleet: Option<Port<FleetEndpoint>>,
-            posed_alternatives: Option<Port<PosedAlternativesEndpoint>>,
-            classify_cloud: Option<Port<ClassifyCloudEndpoint>>,
-            worker_wake: Option<Notifier<Ipc>>,
+            $($w: Option<Port<$wt>>,)*
+            $($m: Option<Port<$mt>>,)*
+            $($b: Option<Port<$bt>>,)*
+            wake_worker: Option<Notifier<Ipc>>,
+            wake_maintenance: Option<Notifier<Ipc>>,
             pub(crate) wake_daemon: Notifier<Ipc>,
             pub(crate) wake_me: Option<Listener<Ipc>>,
+            slot_wait: Duration,
         }
 
         impl Ports {
             /// Opens the daemon's event services at `prefix` and its stats endpoint
             /// (whose failure says whether a daemon serves the prefix), and, with
-            /// [`PortOpening::AtConnect`], every query and event endpoint; its own
-            /// listener unless it waits in [`WaitMode::Poll`].
+            /// [`PortOpening::AtConnect`], every request-thread and event endpoint;
+            /// its own listener unless it waits in [`WaitMode::Poll`].
             pub(crate) fn open(node: &Node<Ipc>, prefix: &str, options: ClientOptions) -> Result<Ports, ConnectError> {
                 // Stats first: a foreign program squatting the prefix is told apart
                 // from no daemon by its payload types.
-                let stats = client::<inhand_schemas::StatsEndpoint>(node, prefix)?;
+                let stats = client::<StatsEndpoint>(node, prefix, options.slot_wait)?;
+                let mut wake_daemon = None;
+                open_notifier(&mut wake_daemon, node, prefix, Wake::Server)?;
                 let mut ports = Ports {
-                    $($q: None,)*
+                    $($r: None,)*
                     $($e: None,)*
-                    import: None,
-                    fleet: None,
-                    posed_alternatives: None,
-                    classify_cloud: None,
-                    worker_wake: None,
-                    wake_daemon: services::open_wake(node, prefix, Wake::Server)
-                        .map_err(|e| open_error(prefix, e))?
-                        .notifier_builder()
-                        .create()
-                        .map_err(|_| ConnectError::Transport("cannot create a notifier"))?,
+                    $($w: None,)*
+                    $($m: None,)*
+                    $($b: None,)*
+                    wake_worker: None,
+                    wake_maintenance: None,
+                    wake_daemon: wake_daemon.ok_or(ConnectError::Transport("cannot create a notifier"))?,
                     wake_me: None,
+                    slot_wait: options.slot_wait,
                 };
                 if options.wait != WaitMode::Poll {
                     ports.wake_me = Some(
@@ -204,29 +167,59 @@ macro_rules! client_ports {
                             .map_err(|_| ConnectError::Transport("cannot create a listener"))?,
                     );
                 }
-                *<inhand_schemas::StatsEndpoint as Reach>::slot(&mut ports) = Some(stats);
+                ports.stats = Some(stats);
                 if options.ports == PortOpening::AtConnect {
-                    $(<$qt as Reach>::open_on_first_use(&mut ports, node, prefix)?;)*
+                    $(<$rt as Reach>::open_on_first_use(&mut ports, node, prefix)?;)*
                     $(<$et as Reach>::open_on_first_use(&mut ports, node, prefix)?;)*
                 }
                 Ok(ports)
             }
         }
 
-        $(impl Reach for $qt {
+        /// The request thread: woken (or not) by the serving mode.
+        fn request_thread(_: &Ports) -> bool {
+            false
+        }
+        /// Nothing of its own to open.
+        fn nothing(_: &mut Ports, _: &Node<Ipc>, _: &str) -> Result<(), ConnectError> {
+            Ok(())
+        }
+        fn worker(ports: &Ports) -> bool {
+            wake(&ports.wake_worker)
+        }
+        fn worker_notifier(ports: &mut Ports, node: &Node<Ipc>, prefix: &str) -> Result<(), ConnectError> {
+            open_notifier(&mut ports.wake_worker, node, prefix, Wake::Worker)
+        }
+        fn maintenance(ports: &Ports) -> bool {
+            wake(&ports.wake_maintenance)
+        }
+        fn maintenance_notifier(ports: &mut Ports, node: &Node<Ipc>, prefix: &str) -> Result<(), ConnectError> {
+            open_notifier(&mut ports.wake_maintenance, node, prefix, Wake::Maintenance)
+        }
+        /// The bridge polls its fleet endpoint: nothing to wake (and waking the
+        /// daemon's request thread for it would be wasted).
+        fn bridge(_: &Ports) -> bool {
+            true
+        }
+        client_ports!(@reach request_thread, nothing, $($r $rt,)* $($e $et,)*);
+        client_ports!(@reach worker, worker_notifier, $($w $wt,)*);
+        client_ports!(@reach maintenance, maintenance_notifier, $($m $mt,)*);
+        client_ports!(@reach bridge, nothing, $($b $bt,)*);
+    };
+    (@reach $wake:ident, $notifier:ident, $($f:ident $t:ty,)*) => {
+        $(impl Reach for $t {
             fn port(ports: &Ports) -> Option<&Port<Self>> {
-                ports.$q.as_ref()
+                ports.$f.as_ref()
             }
-            fn slot(ports: &mut Ports) -> &mut Option<Port<Self>> {
-                &mut ports.$q
+            fn open_on_first_use(ports: &mut Ports, node: &Node<Ipc>, prefix: &str) -> Result<(), ConnectError> {
+                $notifier(ports, node, prefix)?;
+                if ports.$f.is_none() {
+                    ports.$f = Some(client::<$t>(node, prefix, ports.slot_wait)?);
+                }
+                Ok(())
             }
-        })*
-        $(impl Reach for $et {
-            fn port(ports: &Ports) -> Option<&Port<Self>> {
-                ports.$e.as_ref()
-            }
-            fn slot(ports: &mut Ports) -> &mut Option<Port<Self>> {
-                &mut ports.$e
+            fn wake_server(ports: &Ports) -> bool {
+                $wake(ports)
             }
         })*
     };

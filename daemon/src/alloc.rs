@@ -1,19 +1,21 @@
-//! A counting global allocator. The request thread marks what it is doing: inside the
-//! transport (iceoryx2's receive, loan and send) or handling a request (validation,
-//! planning, writing the answer). Allocations are counted per zone, so `inhand stats`
-//! shows that the handling code allocates nothing, and what the transport costs.
-//! Outside the request thread it costs one thread-local read per allocation.
+//! A counting global allocator. A thread marks what it is doing: the request thread's
+//! own work (dispatching, validating, planning, writing answers, handing requests on,
+//! counting), and inside that iceoryx2's calls (receive, loan, send, notify).
+//! Allocations are counted per zone, so `inhand stats` shows that the request thread's
+//! code allocates nothing (`hot_path_allocations`) and what the transport costs
+//! (`transport_allocations`). The worker's allocation-free searches count as the
+//! former. Outside the zones it costs one thread-local read per allocation.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::sync::atomic::{AtomicU64, Ordering};
 
-static HANDLING: AtomicU64 = AtomicU64::new(0);
+static HOT: AtomicU64 = AtomicU64::new(0);
 static TRANSPORT: AtomicU64 = AtomicU64::new(0);
 
 const NONE: u8 = 0;
 const IN_TRANSPORT: u8 = 1;
-const IN_HANDLING: u8 = 2;
+const IN_HOT_PATH: u8 = 2;
 
 thread_local! {
     static ZONE: Cell<u8> = const { Cell::new(NONE) };
@@ -44,51 +46,75 @@ unsafe impl GlobalAlloc for CountingAllocator {
 fn count() {
     // `try_with`: during thread teardown the flag may be gone.
     match ZONE.try_with(Cell::get).unwrap_or(NONE) {
-        IN_HANDLING => HANDLING.fetch_add(1, Ordering::Relaxed),
+        IN_HOT_PATH => HOT.fetch_add(1, Ordering::Relaxed),
         IN_TRANSPORT => TRANSPORT.fetch_add(1, Ordering::Relaxed),
         _ => 0,
     };
 }
 
-/// While alive, the current thread counts as serving requests (transport zone).
-pub struct Serving(());
+/// While alive, the current thread's allocations count as the hot path's: the
+/// request thread over a whole pass of its loop, a worker over an allocation-free
+/// search. Restores the zone it found when dropped.
+pub struct HotPath(u8);
 
-impl Serving {
-    /// Enters the transport zone.
-    pub fn enter() -> Serving {
-        ZONE.with(|z| z.set(IN_TRANSPORT));
-        Serving(())
+impl HotPath {
+    /// Enters the hot-path zone.
+    pub fn enter() -> HotPath {
+        HotPath(ZONE.with(|z| z.replace(IN_HOT_PATH)))
     }
 }
 
-impl Drop for Serving {
-    fn drop(&mut self) {
-        ZONE.with(|z| z.set(NONE));
-    }
-}
-
-/// While alive, the current thread counts as handling one request.
-pub struct Handling(u8);
-
-impl Handling {
-    /// Enters the handling zone.
-    pub fn enter() -> Handling {
-        Handling(ZONE.with(|z| z.replace(IN_HANDLING)))
-    }
-}
-
-impl Drop for Handling {
+impl Drop for HotPath {
     fn drop(&mut self) {
         ZONE.with(|z| z.set(self.0));
     }
 }
 
-/// Allocations counted while handling requests (expected 0).
-pub fn handling_allocations() -> u64 {
-    HANDLING.load(Ordering::Relaxed)
+/// While alive, the current thread is inside an iceoryx2 call (transport zone).
+/// Restores the zone it found when dropped.
+pub struct Transport(u8);
+
+impl Transport {
+    /// Enters the transport zone.
+    pub fn enter() -> Transport {
+        Transport(ZONE.with(|z| z.replace(IN_TRANSPORT)))
+    }
 }
 
-/// Allocations counted inside the transport calls of the request loop.
+impl Drop for Transport {
+    fn drop(&mut self) {
+        ZONE.with(|z| z.set(self.0));
+    }
+}
+
+/// The zone the current thread is in, to restore inside a [`Transport`] call's
+/// callback ([`Zone::set`]).
+pub fn current() -> u8 {
+    ZONE.with(Cell::get)
+}
+
+/// While alive, the current thread is back in zone `z` (one [`current`] gave).
+pub struct Zone(u8);
+
+impl Zone {
+    /// Enters zone `z`.
+    pub fn set(z: u8) -> Zone {
+        Zone(ZONE.with(|c| c.replace(z)))
+    }
+}
+
+impl Drop for Zone {
+    fn drop(&mut self) {
+        ZONE.with(|z| z.set(self.0));
+    }
+}
+
+/// Allocations counted on the hot path (expected 0).
+pub fn handling_allocations() -> u64 {
+    HOT.load(Ordering::Relaxed)
+}
+
+/// Allocations counted inside iceoryx2's calls on the request thread.
 pub fn transport_allocations() -> u64 {
     TRANSPORT.load(Ordering::Relaxed)
 }

@@ -2,19 +2,22 @@
 //! learned, import other robots' exports, open the ports, start the learner, serve,
 //! and on shutdown let the learner fold and acknowledge what it accepted.
 
+use crate::answer::{LaneSetup, Workspace};
 use crate::config::DaemonConfig;
 use crate::error::{DaemonError, transport};
-use crate::events::{Ack, Event, EventQueue};
+use crate::events::{Ack, Event, ImportJob};
 use crate::generation::Generation;
-use crate::handlers::Workspace;
-use crate::imports::{ImportJob, ImportService};
+use crate::lanes::{Lane, MaintenanceEndpoints, WorkerEndpoints};
 use crate::learner::Learner;
-use crate::serve::{InfoSources, Ports, RequestLoop};
+use crate::pending::PendingTable;
+use crate::queue::EventQueue;
+use crate::request::{Core, InfoSources, Ports, RequestLoop};
 use crate::shutdown::Shutdown;
-use crate::stats::Stats;
+use crate::stats::{LaneCounters, Stats};
 use arc_swap::ArcSwap;
+use iceoryx2::node::Node;
 use inhand_policies::{ExpertTable, HandProfile, ObjectCatalog, Planner, Taxonomy};
-use inhand_schemas::services::{self, Wake};
+use inhand_schemas::services::{self, Ipc, Wake};
 use inhand_state::{ImportPlan, Ledger, LogWriter, ModelDocument, Origin, RecoverMode, Recovery, StateDir};
 use std::path::Path;
 use std::sync::Arc;
@@ -71,6 +74,48 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
     if let Some(cpu) = config.cpu {
         pin(cpu)?;
     }
+    let restored = restore_state(config, &state)?;
+    let mut running = start(config, node, &state, restored)?;
+    tracing::info!(
+        prefix,
+        mode = %config.mode,
+        horizon = config.planner.horizon,
+        prior_weight = config.planner.prior_weight,
+        state_dir = %config.state_dir.display(),
+        "serving"
+    );
+    crate::systemd::ready(&format!("serving prefix {prefix} in {} mode", config.mode));
+    running.serving.serve(shutdown);
+    crate::systemd::stopping();
+    let summary = running.stop();
+    maintenance.stop();
+    drop(state);
+    tracing::info!(
+        requests = summary.requests,
+        errors = summary.errors,
+        events_folded = summary.events_folded,
+        generation = summary.generation,
+        learner_batches = summary.learner_batches,
+        learner_busy_ms = summary.learner_busy_ns / 1_000_000,
+        "stopped"
+    );
+    Ok(summary)
+}
+
+/// What the state directory gave: the planner with what it learned, the ledger, the
+/// log to append to and the augmented models.
+struct Restored {
+    planner: Planner,
+    ledger: Ledger,
+    log: LogWriter,
+    posed: inhand_policies::PosedModels,
+    /// Events no snapshot covers yet (replayed at start, or imported).
+    unsnapshotted: u64,
+}
+
+/// Builds the planner, recovers what was learned, imports `--import`s and builds the
+/// augmented models.
+fn restore_state(config: &DaemonConfig, state: &StateDir) -> Result<Restored, DaemonError> {
     let (mut planner, hand) = build_planner(config)?;
     inhand_schemas::endpoint::model::check_catalog(&planner)?;
     let catalog_fingerprint = planner.catalog_fingerprint();
@@ -88,7 +133,6 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
     for path in &config.imports {
         imported += import(path, &mut planner, &mut ledger, &mut log, state.origin)?;
     }
-    let catalog_size = planner.catalog_size();
     let poses = crate::generation::pose_catalog(&planner, config.poses_file.as_deref())?;
     let mut posed = inhand_policies::PosedModels::build(&planner, poses, hand);
     crate::generation::restore_rotations(&mut posed, &ledger.rotations());
@@ -97,7 +141,47 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
         largest = posed.max_states(),
         "built the augmented models"
     );
-    let work = Workspace::with_posed_tasks(config.posed_tasks, posed.max_states());
+    Ok(Restored {
+        planner,
+        ledger,
+        log,
+        posed,
+        unsnapshotted: recovery.replayed + imported,
+    })
+}
+
+/// The daemon's threads once started, and the request loop on this one.
+struct Running {
+    serving: RequestLoop,
+    stop_side_threads: Arc<std::sync::atomic::AtomicBool>,
+    lanes: Vec<std::thread::JoinHandle<()>>,
+    watchdog: Option<std::thread::JoinHandle<()>>,
+    learner: std::thread::JoinHandle<()>,
+    tables: Option<std::thread::JoinHandle<()>>,
+    updates: std::thread::JoinHandle<()>,
+    learner_time: Arc<crate::learner::LearnerTime>,
+}
+
+/// Publishes the first generation, opens the request thread's ports and starts the
+/// learner, the publishers, the worker and maintenance threads and the watchdog.
+fn start(
+    config: &DaemonConfig,
+    node: Node<Ipc>,
+    state: &StateDir,
+    restored: Restored,
+) -> Result<Running, DaemonError> {
+    let prefix = config.service_prefix.as_str();
+    let settings = config.services;
+    let Restored {
+        planner,
+        ledger,
+        log,
+        posed,
+        unsnapshotted,
+    } = restored;
+    let catalog_fingerprint = planner.catalog_fingerprint();
+    let catalog_size = planner.catalog_size();
+    let max_states = posed.max_states();
     let shared = Arc::new(ArcSwap::from_pointee(Generation::new(
         Generation::number_for(ledger.last_seq),
         planner,
@@ -109,43 +193,16 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
     let learner_time = Arc::new(crate::learner::LearnerTime::default());
     let last_seq = Arc::new(AtomicU64::new(ledger.last_seq));
     let (event_tx, event_rx) = crossbeam_channel::bounded::<Event>(config.queue_capacity);
-    let pending_capacity = config.services.max_clients * config.services.max_active_requests_per_client;
+    // Every client of every request-thread endpoint may have requests in flight.
+    let pending_capacity = config.services.max_clients * config.services.max_active_requests_per_client * 4;
     let (ack_tx, ack_rx) = crossbeam_channel::bounded::<Ack>(config.queue_capacity + pending_capacity);
-
-    let settings = config.services;
     let ports = Ports::open(&node, prefix, settings)?;
-    let wake = services::wake_service(&node, prefix, Wake::Server, settings)
-        .map_err(|e| open_failed("wake-server", e))?
-        .listener_builder()
-        .create()
-        .map_err(transport("wake listener"))?;
-    let notify_clients = services::wake_service(&node, prefix, Wake::Client, settings)
-        .map_err(|e| open_failed("wake-client", e))?
-        .notifier_builder()
-        .create()
-        .map_err(transport("client notifier"))?;
-
-    let tables =
-        if config.policy_tables {
-            let layout = inhand_schemas::PoliciesLayout::new(catalog_size, config.planner.horizon)
-                .ok_or_else(|| DaemonError::Transport {
-                    what: "policy tables",
-                    detail: "the catalog is larger than the contract's tables allow".into(),
-                })?;
-            let publisher = crate::policy_tables::TablePublisher {
-                prefix: prefix.to_string(),
-                settings: config.services,
-                shared: shared.clone(),
-                layout,
-                catalog_fingerprint,
-            };
-            Some(publisher.spawn()?)
-        } else {
-            None
-        };
-    let (tables_thread, tables_wake) = tables.unzip();
+    let wake = crate::ports::open_listener(&node, prefix, Wake::Server, settings)?;
+    let notify_clients = crate::ports::open_notifier(&node, prefix, Wake::Client, settings)?;
+    let wake_worker = crate::ports::open_notifier(&node, prefix, Wake::Worker, settings)?;
+    let (tables, tables_wake) = publish_tables(config, &shared, catalog_size, catalog_fingerprint)?.unzip();
     let (updates_thread, updates) =
-        crate::updates::spawn(prefix.to_string(), config.services, shared.load().number)?;
+        crate::updates::spawn(prefix.to_string(), settings, shared.load().number)?;
     let learner = Learner {
         shared: shared.clone(),
         folded: folded.clone(),
@@ -156,7 +213,7 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
         state_dir: state.path().to_path_buf(),
         catalog_fingerprint,
         snapshot_every: config.snapshot_every,
-        unsnapshotted: recovery.replayed + imported,
+        unsnapshotted,
         last_seq: last_seq.clone(),
         origin: state.origin,
         imported_at: Default::default(),
@@ -164,97 +221,151 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
         tables: tables_wake,
         updates: Some(updates),
     };
-    // Imports go to the learner between batches; one waits at a time.
-    let (import_tx, import_rx) = crossbeam_channel::bounded::<ImportJob>(1);
+    // Imports go to the learner between batches.
+    let (import_tx, import_rx) = crossbeam_channel::bounded::<ImportJob>(8);
     let learner = spawn_learner(learner, event_rx, import_rx, ack_tx, prefix.to_string(), settings)?;
     let stop_side_threads = Arc::new(std::sync::atomic::AtomicBool::new(false));
-    let importer = ImportService {
-        prefix: prefix.to_string(),
-        settings,
+    let setup = LaneSetup {
+        shared: shared.clone(),
+        imports: import_tx,
         own_origin: state.origin,
         catalog_fingerprint,
         size: catalog_size,
-    }
-    .spawn(import_tx, stop_side_threads.clone())?;
-    let worker = crate::worker::WorkerService {
+    };
+    let (handoff, handon) = crate::handoff::channels(pending_capacity);
+    let summary = Arc::new(crate::request::Summary::default());
+    let worker_counters = Arc::new(LaneCounters::default());
+    let maintenance_counters = Arc::new(LaneCounters::default());
+    let lane = |name, wake, counters: &Arc<LaneCounters>| Lane {
+        name,
+        wake,
         prefix: prefix.to_string(),
         settings,
-        shared: shared.clone(),
+        setup: setup.clone(),
+        counters: counters.clone(),
+        handon: None,
+        summary: None,
+    };
+    let worker = Lane {
+        handon: Some((handon, max_states)),
+        ..lane("inhand-worker", Wake::Worker, &worker_counters)
     }
-    .spawn(stop_side_threads.clone())?;
-
+    .spawn::<WorkerEndpoints>(stop_side_threads.clone())?;
+    let maintenance_lane = Lane {
+        summary: config.summary_interval.map(|every| (summary.clone(), every)),
+        ..lane("inhand-maintain", Wake::Maintenance, &maintenance_counters)
+    }
+    .spawn::<MaintenanceEndpoints>(stop_side_threads.clone())?;
+    drop(setup);
     let heartbeat = Arc::new(crate::systemd::Heartbeat::default());
     let watchdog =
         crate::systemd::spawn_watchdog(heartbeat.clone(), stop_side_threads.clone(), config.idle_wake)
             .map_err(transport("starting the watchdog thread"))?;
-    let mut serving = RequestLoop {
+    let work = Workspace::with_posed_tasks(config.posed_tasks, max_states);
+    let serving = RequestLoop {
         config: config.clone(),
         heartbeat,
         _node: node,
         ports,
         wake,
-        notify_clients,
-        shared,
-        events: EventQueue::new(event_tx, ack_rx, pending_capacity),
-        work,
-        stats: Stats::new(),
-        started: Instant::now(),
-        sources: InfoSources {
-            folded,
-            last_seq,
-            catalog_fingerprint,
-            origin: state.origin,
+        core: Core {
+            shared,
+            events: EventQueue::new(event_tx, ack_rx),
+            pending: PendingTable::with_capacity(pending_capacity),
+            handoff,
+            handed_on: 0,
+            wake_worker,
+            notify_clients,
+            work,
+            stats: Stats::new(),
+            lanes: vec![worker_counters, maintenance_counters],
+            summary,
+            started: Instant::now(),
+            sources: InfoSources {
+                folded,
+                last_seq,
+                catalog_fingerprint,
+            },
+            mode: config.mode.code(),
+            queue_capacity: config.queue_capacity as u32,
         },
     };
-    tracing::info!(
-        prefix,
-        mode = %config.mode,
-        horizon = config.planner.horizon,
-        prior_weight = config.planner.prior_weight,
-        state_dir = %config.state_dir.display(),
-        "serving"
-    );
-    crate::systemd::ready(&format!("serving prefix {prefix} in {} mode", config.mode));
-    serving.serve(shutdown);
-    crate::systemd::stopping();
-    // Stop taking imports (one being merged is answered first) and the worker's
-    // queries (the one in hand is answered), then events; the learner folds what it
-    // accepted, we answer those.
-    stop_side_threads.store(true, Ordering::Relaxed);
-    let _ = importer.join();
-    let _ = worker.join();
-    if let Some(thread) = watchdog {
-        let _ = thread.join();
+    Ok(Running {
+        serving,
+        stop_side_threads,
+        lanes: vec![worker, maintenance_lane],
+        watchdog,
+        learner,
+        tables,
+        updates: updates_thread,
+        learner_time,
+    })
+}
+
+/// The policy-table publisher's thread and the sender that wakes it.
+type TablesThread = (std::thread::JoinHandle<()>, crossbeam_channel::Sender<()>);
+
+/// Starts the policy-table publisher when the configuration asks for it; returns it
+/// and the sender that wakes it.
+fn publish_tables(
+    config: &DaemonConfig,
+    shared: &Arc<ArcSwap<Generation>>,
+    catalog_size: inhand_policies::CatalogSize,
+    catalog_fingerprint: u64,
+) -> Result<Option<TablesThread>, DaemonError> {
+    if !config.policy_tables {
+        return Ok(None);
     }
-    serving.events.close();
-    serving.drain_acks_until_learner_ends();
-    let _ = learner.join();
-    // The learner's end dropped the publisher's wake sender, which ends it.
-    if let Some(thread) = tables_thread {
-        let _ = thread.join();
-    }
-    let _ = updates_thread.join();
-    maintenance.stop();
-    drop(state);
-    let (requests, errors) = serving.stats.totals();
-    let summary = RunSummary {
-        requests,
-        errors,
-        events_folded: serving.sources.folded.load(Ordering::Relaxed),
-        generation: serving.shared.load().number,
-        learner_batches: learner_time.batches.load(Ordering::Relaxed),
-        learner_busy_ns: learner_time.busy_ns.load(Ordering::Relaxed),
+    let layout =
+        inhand_schemas::PoliciesLayout::new(catalog_size, config.planner.horizon).ok_or_else(|| {
+            DaemonError::Transport {
+                what: "policy tables",
+                detail: "the catalog is larger than the contract's tables allow".into(),
+            }
+        })?;
+    let publisher = crate::policy_tables::TablePublisher {
+        prefix: config.service_prefix.clone(),
+        settings: config.services,
+        shared: shared.clone(),
+        layout,
+        catalog_fingerprint,
     };
-    tracing::info!(
-        requests = summary.requests,
-        errors = summary.errors,
-        events_folded = summary.events_folded,
-        generation = summary.generation,
-        learner_batches = summary.learner_batches,
-        learner_busy_ms = summary.learner_busy_ns / 1_000_000,
-        "stopped"
-    );
-    Ok(summary)
+    Ok(Some(publisher.spawn()?))
+}
+
+impl Running {
+    /// Stops taking requests and stops every thread: the worker's hand-offs are
+    /// answered, the worker and maintenance threads answer what they hold (an import
+    /// gets its verdict), then events are closed and the learner folds and
+    /// acknowledges what it accepted.
+    fn stop(mut self) -> RunSummary {
+        self.serving.finish_handed_on(std::time::Duration::from_secs(5));
+        self.stop_side_threads.store(true, Ordering::Relaxed);
+        for lane in self.lanes {
+            let _ = lane.join();
+        }
+        if let Some(thread) = self.watchdog {
+            let _ = thread.join();
+        }
+        self.serving.core.events.close();
+        self.serving.drain_acks_until_learner_ends();
+        let _ = self.learner.join();
+        // The learner's end dropped the publisher's wake sender, which ends it.
+        if let Some(thread) = self.tables {
+            let _ = thread.join();
+        }
+        let _ = self.updates.join();
+        let core = &self.serving.core;
+        let (requests, errors) = core.stats.totals();
+        RunSummary {
+            requests,
+            errors,
+            events_folded: core.sources.folded.load(Ordering::Relaxed),
+            generation: core.shared.load().number,
+            learner_batches: self.learner_time.batches.load(Ordering::Relaxed),
+            learner_busy_ns: self.learner_time.busy_ns.load(Ordering::Relaxed),
+        }
+    }
 }
 
 /// Refuses a prefix a live daemon serves. A server left by a daemon that died (not
@@ -276,13 +387,6 @@ fn wait_until_unserved(node: &iceoryx2::node::Node<services::Ipc>, prefix: &str)
                 std::thread::sleep(std::time::Duration::from_millis(50));
             }
         }
-    }
-}
-
-fn open_failed(what: &'static str, e: services::ServiceOpenError) -> DaemonError {
-    DaemonError::Transport {
-        what,
-        detail: e.to_string(),
     }
 }
 

@@ -44,6 +44,14 @@ impl Generation {
             .get_or_init(|| self.planner.model().fingerprint())
     }
 
+    /// The model's fingerprint if it was computed already (never computes it).
+    ///
+    /// # Real-time
+    /// No allocation, no lock: one atomic load.
+    pub fn known_fingerprint(&self) -> Option<u64> {
+        self.fingerprint.get().copied()
+    }
+
     /// The number of the generation that includes every event up to `last_seq`: 1 for
     /// the prior alone, then one past the last sequence number folded. Sequence
     /// numbers are durable and never reused (not even by `--salvage`), so numbers only

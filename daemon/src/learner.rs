@@ -5,9 +5,8 @@
 //! durable, then publishes a new generation and acknowledges them. Snapshots of the
 //! learned counts are written every `snapshot_every` events and when it stops.
 
-use crate::events::{Ack, Event, EventKind};
+use crate::events::{Ack, Event, EventKind, ImportJob, ImportVerdict};
 use crate::generation::Generation;
-use crate::imports::{ImportJob, ImportVerdict};
 use crate::log_limit::RepeatLimiter;
 use crate::syncer::{SyncData, Syncer};
 use arc_swap::ArcSwap;

@@ -44,24 +44,28 @@
 #![warn(missing_docs)]
 
 mod alloc;
+mod answer;
 mod bootstrap;
 mod config;
 mod error;
 mod events;
 mod generation;
 pub mod handlers;
-mod imports;
+mod handoff;
+mod lanes;
 mod learner;
 mod log_limit;
 mod maintenance;
+mod pending;
 mod policy_tables;
-mod serve;
+mod ports;
+mod queue;
+mod request;
 mod shutdown;
 mod stats;
 mod syncer;
 mod systemd;
 mod updates;
-mod worker;
 
 pub use alloc::{CountingAllocator, handling_allocations, transport_allocations};
 pub use bootstrap::{RunSummary, run};

@@ -121,8 +121,8 @@ pub use planner::{Planner, PlannerBuildError, PlannerConfig};
 pub use policy::PolicySet;
 pub use poses::{
     Avoid, PoseCatalog, PoseKind, PoseSet, PosedAlternativesScratch, PosedError, PosedModel, PosedModels,
-    PosedPlan, PosedRequest, PosedState, PosedTask, PosedTaskCache, Rotation, RotationOutcome, SHIPPED_POSES,
-    rank_posed,
+    PosedPlan, PosedRequest, PosedState, PosedTask, PosedTaskCache, PreparedTasks, Rotation, RotationOutcome,
+    SHIPPED_POSES, TaskKey, rank_posed,
 };
 pub use prior::{
     Category, CategoryProbabilities, EXCLUDED_GRASPS, ExpertTable, HOOK_GRASPS, OVERRIDES, PairDerivation,

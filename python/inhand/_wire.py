@@ -9,6 +9,7 @@ alignment. A field named like a Python keyword gets a trailing underscore (`from
 from __future__ import annotations
 
 import ctypes
+from typing import NamedTuple
 
 SCHEMA_VERSION = 1
 
@@ -457,15 +458,17 @@ class WirePercentiles(ctypes.Structure):
 
 
 class WireStatsResponse(ctypes.Structure):
-    """`inhand.StatsResponse.v4` (1272 bytes)."""
+    """`inhand.StatsResponse.v5` (3200 bytes)."""
 
     _fields_ = [
         ("header", ResponseHeader),
         ("uptime_ns", ctypes.c_uint64),
         ("pid", ctypes.c_uint32),
         ("serving_mode", ctypes.c_uint32),
-        ("requests", ((ctypes.c_uint64 * 7) * 12)),
-        ("latency", (WirePercentiles * 12)),
+        ("kind_count", ctypes.c_uint32),
+        ("_reserved", ctypes.c_uint32),
+        ("requests", ((ctypes.c_uint64 * 7) * 32)),
+        ("latency", (WirePercentiles * 32)),
         ("events_folded", ctypes.c_uint64),
         ("last_sequence", ctypes.c_uint64),
         ("queue_depth", ctypes.c_uint32),
@@ -481,7 +484,7 @@ class WireStatsResponse(ctypes.Structure):
 
     @staticmethod
     def type_name() -> str:
-        return "inhand.StatsResponse.v4"
+        return "inhand.StatsResponse.v5"
 
 
 class WireModelResponse(ctypes.Structure):
@@ -696,7 +699,7 @@ BY_TYPE_NAME: dict[str, type[ctypes.Structure]] = {
     "inhand.DemonstrationsRequest.v1": WireDemonstrationsRequest,
     "inhand.DemonstrationsResponse.v1": WireDemonstrationsResponse,
     "inhand.InfoRequest.v1": WireInfoRequest,
-    "inhand.StatsResponse.v4": WireStatsResponse,
+    "inhand.StatsResponse.v5": WireStatsResponse,
     "inhand.Percentiles.v1": WirePercentiles,
     "inhand.ModelResponse.v2": WireModelResponse,
     "inhand.ImportRequest.v1": WireImportRequest,
@@ -708,3 +711,58 @@ BY_TYPE_NAME: dict[str, type[ctypes.Structure]] = {
     "inhand.PoliciesHeader.v2": WirePoliciesHeader,
     "inhand.ModelUpdate.v1": WireModelUpdate,
 }
+
+
+class Endpoint(NamedTuple):
+    """One endpoint of the contract's list: its service (`P/<service>`), payloads, the
+    daemon thread that serves it, the event service to notify after sending (`None`:
+    the bridge polls; `wake-server` is not notified when the daemon spins), and the
+    request kind `stats` counts it as."""
+
+    service: str
+    request: type[ctypes.Structure]
+    response: type[ctypes.Structure]
+    runs: str
+    wake: str | None
+    kind: int
+
+
+#: Every endpoint, by service name, in the list's order.
+ENDPOINTS: dict[str, Endpoint] = {
+    "plan": Endpoint("plan", WirePlanRequest, WirePlanResponse, "request-thread", "wake-server", 0),
+    "posed-plan": Endpoint("posed-plan", WirePosedPlanRequest, WirePosedPlanResponse, "request-thread", "wake-server", 11),
+    "rank": Endpoint("rank", WireRankRequest, WireRankResponse, "request-thread", "wake-server", 2),
+    "classify": Endpoint("classify", WireClassifyRequest, WireClassifyResponse, "request-thread", "wake-server", 3),
+    "stats": Endpoint("stats", WireInfoRequest, WireStatsResponse, "request-thread", "wake-server", 5),
+    "imports": Endpoint("imports", WireInfoRequest, WireImportsResponse, "request-thread", "wake-server", 10),
+    "outcome": Endpoint("outcome", WireOutcomeRequest, WireOutcomeResponse, "learner", "wake-server", 4),
+    "demonstration": Endpoint("demonstration", WireDemonstrationRequest, WireDemonstrationResponse, "learner", "wake-server", 7),
+    "posed-alternatives": Endpoint("posed-alternatives", WirePosedAlternativesRequest, WirePosedAlternativesResponse, "worker", "wake-worker", 13),
+    "classify-cloud": Endpoint("classify-cloud", WireClassifyCloudRequest, WireClassifyCloudResponse, "maintenance", "wake-maintenance", 14),
+    "demonstrations": Endpoint("demonstrations", WireDemonstrationsRequest, WireDemonstrationsResponse, "maintenance", "wake-maintenance", 8),
+    "model": Endpoint("model", WireInfoRequest, WireModelResponse, "maintenance", "wake-maintenance", 6),
+    "import": Endpoint("import", WireImportRequest, WireImportResponse, "maintenance", "wake-maintenance", 9),
+    "fleet": Endpoint("fleet", WireInfoRequest, WireFleetResponse, "bridge", None, 12),
+}
+
+#: The request kinds `stats` counts, by code.
+KINDS: dict[int, str] = {
+    0: "plan",
+    1: "alternatives",
+    2: "rank",
+    3: "classify",
+    4: "outcome",
+    5: "stats",
+    6: "model",
+    7: "demonstration",
+    8: "demonstrations",
+    9: "import",
+    10: "imports",
+    11: "posed-plan",
+    12: "fleet",
+    13: "posed-alternatives",
+    14: "classify-cloud",
+}
+
+#: Kinds the statistics' arrays hold.
+MAX_KINDS = 32

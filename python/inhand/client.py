@@ -55,18 +55,10 @@ class Client(CatalogNames):
     One client is one iceoryx2 node; use it from one thread at a time.
     """
 
-    _ENDPOINTS = {
-        "plan": (w.WirePlanRequest, w.WirePlanResponse),
-        "posed-plan": (w.WirePosedPlanRequest, w.WirePosedPlanResponse),
-        "posed-alternatives": (w.WirePosedAlternativesRequest, w.WirePosedAlternativesResponse),
-        "classify": (w.WireClassifyRequest, w.WireClassifyResponse),
-        "classify-cloud": (w.WireClassifyCloudRequest, w.WireClassifyCloudResponse),
-        "rank": (w.WireRankRequest, w.WireRankResponse),
-        "outcome": (w.WireOutcomeRequest, w.WireOutcomeResponse),
-        "demonstration": (w.WireDemonstrationRequest, w.WireDemonstrationResponse),
-        "stats": (w.WireInfoRequest, w.WireStatsResponse),
-        "model": (w.WireInfoRequest, w.WireModelResponse),
-    }
+    #: The endpoints opened at connect: the request thread's and its events' (the
+    #: others, served by the daemon's worker and maintenance threads or by a bridge,
+    #: are opened on first use), from the contract's endpoint list.
+    _AT_CONNECT = tuple(name for name, e in w.ENDPOINTS.items() if e.runs in ("request-thread", "learner"))
 
     def __init__(self, prefix: str = "inhand", timeout: float = 2.0, wait: str = "auto") -> None:
         if wait not in ("spin", "event", "auto"):
@@ -79,7 +71,8 @@ class Client(CatalogNames):
         self._sleeps = False  # this client waits on its listener
         self._daemon_spins = True  # the daemon needs no wake-up notification
         self._wake_daemon = None
-        self._wake_worker = None
+        # Notifiers of the daemon threads that never spin, by event service.
+        self._wakes: dict[str, object] = {}
         self._listener = None
         self._listener_id = (0, 0)
         self._sequence = 0
@@ -87,8 +80,8 @@ class Client(CatalogNames):
         # Per endpoint: the request and response as byte arrays (made once; a ctypes
         # array type per call would cost more than the call) and the response type.
         self._buffers = {
-            name: (ctypes.c_char * ctypes.sizeof(req), ctypes.c_char * ctypes.sizeof(resp), resp)
-            for name, (req, resp) in self._ENDPOINTS.items()
+            name: (ctypes.c_char * ctypes.sizeof(e.request), ctypes.c_char * ctypes.sizeof(e.response), e.response)
+            for name, e in w.ENDPOINTS.items()
         }
         self._node = None
         self._catalog: tuple[dict[str, int], dict[str, int], list[str], tuple[int, int]] | None = None
@@ -105,19 +98,8 @@ class Client(CatalogNames):
                 .create(iox.ServiceType.Ipc)
             )
         clients = {}
-        for name, (req, resp) in self._ENDPOINTS.items():
-            try:
-                service = (
-                    self._node.service_builder(iox.ServiceName.new(f"{self.prefix}/{name}"))
-                    .request_response(req, resp)
-                    .request_header(w.U128)
-                    .enable_fire_and_forget_requests(False)
-                    .max_active_requests_per_client(1)
-                    .open()
-                )
-                clients[name] = service.client_builder().create()
-            except Exception as e:  # iceoryx2 raises its own error types
-                raise Unavailable(self.prefix, str(e) or type(e).__name__) from None
+        for name in self._AT_CONNECT:
+            clients[name] = self._open_port(name)
         self._clients = clients
         # Whatever this client's wait, a daemon that does not spin is woken after each
         # request (PROTOCOL.md, the request-with-events pattern).
@@ -127,23 +109,57 @@ class Client(CatalogNames):
         self._daemon_spins = mode == 0
         self._sleeps = self.wait == "event" or (self.wait == "auto" and mode != 0)
 
+    def _open_port(self, name: str):
+        """The client port of endpoint `name`."""
+        e = w.ENDPOINTS[name]
+        try:
+            service = (
+                self._node.service_builder(iox.ServiceName.new(f"{self.prefix}/{name}"))
+                .request_response(e.request, e.response)
+                .request_header(w.U128)
+                .enable_fire_and_forget_requests(False)
+                .max_active_requests_per_client(1)
+                .open()
+            )
+            return service.client_builder().create()
+        except Exception as err:  # iceoryx2 raises its own error types
+            if name == "fleet":
+                raise Unavailable(
+                    self.prefix, "no fleet bridge serves this prefix: start `inhand-bridge` beside the daemon"
+                ) from None
+            raise Unavailable(self.prefix, str(err) or type(err).__name__) from None
+
     def _open_events(self) -> None:
-        """The daemon's wake-up services: notify `P/wake-server` after sending (and
-        `P/wake-worker` after a request its worker thread serves), wait on this client's
-        own `P/wake-client` listener, whose id goes in the user header."""
+        """The daemon's wake-up services: notify `P/wake-server` after sending (unless
+        the daemon spins), wait on this client's own `P/wake-client` listener, whose id
+        goes in the user header. The worker's and maintenance thread's services are
+        opened with their first request."""
         try:
             wake_server = self._node.service_builder(iox.ServiceName.new(f"{self.prefix}/wake-server")).event().open()
             wake_client = self._node.service_builder(iox.ServiceName.new(f"{self.prefix}/wake-client")).event().open()
-            wake_worker = (
-                self._node.service_builder(iox.ServiceName.new(f"{self.prefix}/wake-worker")).event().open()
-            )
             self._wake_daemon = wake_server.notifier_builder().create()
-            self._wake_worker = wake_worker.notifier_builder().create()
             self._listener = wake_client.listener_builder().create()
         except Exception as e:
             raise Unavailable(self.prefix, f"wake-up services: {e}") from None
+        self._wakes = {}
         value = self._listener.id.value
         self._listener_id = (value & (2**64 - 1), value >> 64)
+
+    def _wake(self, endpoint: str) -> None:
+        """Wakes the daemon thread serving `endpoint` after a request was sent."""
+        wake = w.ENDPOINTS[endpoint].wake
+        if wake == "wake-server":
+            if self._wake_daemon is not None and not self._daemon_spins:
+                self._wake_daemon.notify()
+        elif wake is not None:
+            notifier = self._wakes.get(wake)
+            if notifier is None:
+                try:
+                    service = self._node.service_builder(iox.ServiceName.new(f"{self.prefix}/{wake}")).event().open()
+                    notifier = self._wakes[wake] = service.notifier_builder().create()
+                except Exception as e:
+                    raise Unavailable(self.prefix, f"{wake}: {e}") from None
+            notifier.notify()
 
     def _call(self, endpoint: str, fill, read=None) -> tuple[tuple, object]:
         """Sends one request of `endpoint`, written in place in the loaned sample by
@@ -154,6 +170,8 @@ class Client(CatalogNames):
             self._connect()
         request_bytes, response_bytes, response_type = self._buffers[endpoint]
         self._sequence += 1
+        if endpoint not in self._clients:
+            self._clients[endpoint] = self._open_port(endpoint)
         try:
             sample = self._clients[endpoint].loan_uninit()
         except Exception as e:
@@ -167,11 +185,7 @@ class Client(CatalogNames):
         header.lo, header.hi = self._listener_id if self._sleeps else (0, 0)
         fill(mem)
         pending = sample.assume_init().send()
-        if endpoint == "posed-alternatives":
-            # Served by the daemon's worker thread, which never spins.
-            self._wake_worker.notify()
-        elif self._wake_daemon is not None and not self._daemon_spins:
-            self._wake_daemon.notify()
+        self._wake(endpoint)
         deadline = time.monotonic() + self.timeout
         while True:
             # Connection first, then the answer: a server that answered and let go of
@@ -686,4 +700,9 @@ class Client(CatalogNames):
             object_count=answer.object_count,
             horizon=answer.horizon,
             serving_mode=answer.serving_mode,
+            requests={
+                w.KINDS.get(k, f"kind-{k}"): sum(answer.requests[k])
+                for k in range(min(answer.kind_count, w.MAX_KINDS))
+            },
+            hot_path_allocations=answer.hot_path_allocations,
         )

@@ -146,6 +146,11 @@ class Stats:
     object_count: int
     horizon: int
     serving_mode: int
+    #: Requests answered, by kind (`plan`, `alternatives`, `classify-cloud`, ...), every
+    #: status together, for every kind the daemon counts.
+    requests: dict[str, int] = field(default_factory=dict)
+    #: Allocations the daemon counted on its request thread (expected 0).
+    hot_path_allocations: int = 0
 
 
 @dataclass(frozen=True)

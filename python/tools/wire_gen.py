@@ -27,6 +27,7 @@ alignment. A field named like a Python keyword gets a trailing underscore (`from
 from __future__ import annotations
 
 import ctypes
+from typing import NamedTuple
 
 SCHEMA_VERSION = {version}
 
@@ -95,6 +96,13 @@ class {t["rust"]}(ctypes.Structure):
 '''
         )
     entries = "\n".join(f'    "{t["type_name"]}": {t["rust"]},' for t in layout["types"])
+    classes = {t["type_name"]: t["rust"] for t in layout["types"]}
+    endpoints = "\n".join(
+        f'    "{e["service"]}": Endpoint("{e["service"]}", {classes[e["request"]]}, {classes[e["response"]]}, '
+        f'"{e["runs"]}", {repr(e["wake"]) if e["wake"] else None}, {e["kind"]}),'.replace("'", '"')
+        for e in layout["endpoints"]
+    )
+    kinds = "\n".join(f'    {k["code"]}: "{k["name"]}",' for k in layout["kinds"])
     out.append(
         f'''
 
@@ -102,6 +110,34 @@ class {t["rust"]}(ctypes.Structure):
 BY_TYPE_NAME: dict[str, type[ctypes.Structure]] = {{
 {entries}
 }}
+
+
+class Endpoint(NamedTuple):
+    """One endpoint of the contract's list: its service (`P/<service>`), payloads, the
+    daemon thread that serves it, the event service to notify after sending (`None`:
+    the bridge polls; `wake-server` is not notified when the daemon spins), and the
+    request kind `stats` counts it as."""
+
+    service: str
+    request: type[ctypes.Structure]
+    response: type[ctypes.Structure]
+    runs: str
+    wake: str | None
+    kind: int
+
+
+#: Every endpoint, by service name, in the list's order.
+ENDPOINTS: dict[str, Endpoint] = {{
+{endpoints}
+}}
+
+#: The request kinds `stats` counts, by code.
+KINDS: dict[int, str] = {{
+{kinds}
+}}
+
+#: Kinds the statistics' arrays hold.
+MAX_KINDS = {layout["max_kinds"]}
 '''
     )
     return "".join(out)

@@ -1,5 +1,6 @@
 //! The contract's numbers: its version, capacities, and the codes of statuses, fields,
-//! request kinds, categories, ranking methods, policies and serving modes.
+//! categories, ranking methods, policies and serving modes (request kinds are each
+//! endpoint's own, gathered in [`kind`](crate::kind)).
 
 /// Version of this contract, sent in every request.
 pub const SCHEMA_VERSION: u32 = 1;
@@ -23,6 +24,9 @@ pub const GRASPS: usize = inhand_policies::GraspId::MAX as usize;
 pub const MODEL_CELLS: usize = MAX_OBJECTS * GRASPS * GRASPS;
 /// Other robots an imports answer lists.
 pub const MAX_ORIGINS: usize = 64;
+/// Request kinds the statistics' arrays hold (the endpoint list's kinds are checked to
+/// fit at compile time; room to grow, so a new endpoint keeps the layout).
+pub const MAX_KINDS: usize = 32;
 
 /// Response status codes.
 pub mod status {
@@ -171,63 +175,6 @@ pub mod field {
             "points",
         ];
         NAMES.get(code as usize).copied().unwrap_or("unknown-field")
-    }
-}
-
-/// Request kinds, as counted in the daemon's statistics.
-pub mod kind {
-    /// A plan (no alternatives).
-    pub const PLAN: u32 = 0;
-    /// A plan request with alternatives > 0.
-    pub const ALTERNATIVES: u32 = 1;
-    /// A ranking.
-    pub const RANK: u32 = 2;
-    /// A classification.
-    pub const CLASSIFY: u32 = 3;
-    /// An outcome event.
-    pub const OUTCOME: u32 = 4;
-    /// Statistics.
-    pub const STATS: u32 = 5;
-    /// A model export.
-    pub const MODEL: u32 = 6;
-    /// A demonstration event.
-    pub const DEMONSTRATION: u32 = 7;
-    /// An export of an object's demonstration counts.
-    pub const DEMONSTRATIONS: u32 = 8;
-    /// Another robot's counts merged at run time.
-    pub const IMPORT: u32 = 9;
-    /// The list of origins imported.
-    pub const IMPORTS: u32 = 10;
-    /// A plan over the augmented model (grasp and pose).
-    pub const POSED_PLAN: u32 = 11;
-    /// Number of kinds.
-    pub const COUNT: usize = 12;
-    /// The fleet as a bridge sees it (served by the bridge, so not counted by the
-    /// daemon: beyond [`COUNT`]).
-    pub const FLEET: u32 = 12;
-    /// The k best posed sequences (served by the daemon's alternatives thread, not
-    /// counted in the request thread's statistics: beyond [`COUNT`]).
-    pub const POSED_ALTERNATIVES: u32 = 13;
-    /// A cloud's cylinder fit and class (served by the daemon's worker thread, not
-    /// counted: beyond [`COUNT`]).
-    pub const CLASSIFY_CLOUD: u32 = 14;
-    /// A short name for a kind.
-    pub fn name(code: u32) -> &'static str {
-        const NAMES: [&str; COUNT] = [
-            "plan",
-            "alternatives",
-            "rank",
-            "classify",
-            "outcome",
-            "stats",
-            "model",
-            "demonstration",
-            "demonstrations",
-            "import",
-            "imports",
-            "posed-plan",
-        ];
-        NAMES.get(code as usize).copied().unwrap_or("unknown-kind")
     }
 }
 

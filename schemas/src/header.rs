@@ -1,5 +1,5 @@
-//! The headers every request and response start with, the traits that give generic
-//! code access to them, and zeroing a payload slot in place.
+//! The headers every request and response start with, and the traits that give
+//! generic code access to them.
 
 use crate::codes::{SCHEMA_VERSION, field, status};
 use bytemuck::{Pod, Zeroable};
@@ -91,17 +91,9 @@ macro_rules! headed {
 }
 pub(crate) use headed;
 
-/// Zeroes a payload slot in place (no stack copy of a large type) and returns it.
-///
-/// ```
-/// let mut slot = core::mem::MaybeUninit::<inhand_schemas::WireModelResponse>::uninit();
-/// let model = inhand_schemas::zeroed(&mut slot);
-/// assert_eq!(model.object_count, 0);
-/// ```
-pub fn zeroed<T: Zeroable>(slot: &mut core::mem::MaybeUninit<T>) -> &mut T {
-    // SAFETY: `Zeroable` promises that all-zero bytes are a valid `T`.
-    unsafe {
-        slot.as_mut_ptr().write_bytes(0, 1);
-        slot.assume_init_mut()
-    }
+/// The iceoryx2 type name of a payload (what `#[type_name(...)]` gave it), which
+/// iceoryx2 compares, with size and alignment, when a service is opened.
+pub fn type_name<T: ZeroCopySend>() -> &'static str {
+    // SAFETY: `type_name` only returns the name the derive wrote; nothing is sent.
+    unsafe { <T as ZeroCopySend>::type_name() }
 }

@@ -38,14 +38,20 @@
 #![warn(missing_docs)]
 
 mod codes;
+pub mod contract;
+pub mod decode;
 pub mod endpoint;
 mod header;
 pub mod policies;
 mod rejection;
+pub mod sample;
 pub mod services;
+pub mod settings;
 pub mod updates;
 
 pub use codes::*;
+pub use contract::{Call, Endpoint, Runs};
+pub use decode::check_header;
 pub use endpoint::classify::{ClassifyEndpoint, Cylinder, WireClassifyRequest, WireClassifyResponse};
 pub use endpoint::classify_cloud::{
     ClassifyCloudEndpoint, CloudClassification, WireClassifyCloudRequest, WireClassifyCloudResponse,
@@ -60,8 +66,8 @@ pub use endpoint::demonstrations::{
 };
 pub use endpoint::fleet::{FleetEndpoint, FleetPeer, WireFleetPeer, WireFleetResponse, write_robot_name};
 pub use endpoint::import::{
-    DecodedImport, ImportCell, ImportEndpoint, ImportFault, WireImportRequest, WireImportResponse, cell_of,
-    check_import, import_request,
+    DecodedImport, ImportCell, ImportEndpoint, WireImportRequest, WireImportResponse, cell_of, check_import,
+    import_request,
 };
 pub use endpoint::imports::{
     ImportedOrigin, Imports, ImportsEndpoint, WireImportedOrigin, WireImportsResponse,
@@ -74,23 +80,24 @@ pub use endpoint::outcome::{OutcomeEndpoint, ReportedOutcome, WireOutcomeRequest
 pub use endpoint::plan::{
     Alternatives, PlanCall, PlanEndpoint, PlanQuery, Policy, WirePlan, WirePlanRequest, WirePlanResponse,
 };
-pub use endpoint::posed::{
-    PosedCall, PosedPlanEndpoint, PosedQuery, PosedRoute, WirePosedPlan, WirePosedPlanRequest,
-    WirePosedPlanResponse,
-};
 pub use endpoint::posed_alternatives::{
     PosedAlternatives, PosedAlternativesCall, PosedAlternativesEndpoint, WirePosedAlternativesRequest,
     WirePosedAlternativesResponse,
+};
+pub use endpoint::posed_plan::{
+    PosedCall, PosedPlanEndpoint, PosedQuery, PosedRoute, WirePosedPlan, WirePosedPlanRequest,
+    WirePosedPlanResponse,
 };
 pub use endpoint::rank::{
     RankEndpoint, RankQuery, Ranking, WireCandidate, WireRankRequest, WireRankResponse, WireRanked,
 };
 pub use endpoint::stats::{StatsEndpoint, WireInfoRequest, WirePercentiles, WireStatsResponse};
-pub use endpoint::{Call, Endpoint, check_header};
-pub use header::{RequestHeader, ResponseHeader, WireRequest, WireResponse, zeroed};
+pub use endpoint::{EndpointInfo, kind};
+pub use header::{RequestHeader, ResponseHeader, WireRequest, WireResponse, type_name};
 pub use policies::{
     POLICIES_SUFFIX, PlanLookupError, PoliciesLayout, PoliciesStamp, PolicyTables, TablesImage,
     WirePoliciesHeader,
 };
-pub use rejection::{BadResponse, Refusal, Rejection};
+pub use rejection::{BadResponse, ImportFault, Refusal, Rejection};
+pub use sample::zeroed;
 pub use updates::{MODEL_UPDATES_BUFFER, MODEL_UPDATES_SUFFIX, WireModelUpdate};

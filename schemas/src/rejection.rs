@@ -2,9 +2,11 @@
 //! field, index), the core's own error it stands for ([`Refusal`], rebuilt by a client
 //! from what it asked), and a response that broke the contract ([`BadResponse`]).
 
-use crate::codes::{field, status};
+use crate::codes::{GRASPS, field, status};
 use crate::header::ResponseHeader;
-use inhand_policies::{ClassifyError, DemonstrationError, FoldError, PlanError, PosedError, RankError};
+use inhand_policies::{
+    ClassifyError, DemonstrationError, FoldError, GraspId, ObjectId, PlanError, PosedError, RankError,
+};
 
 /// Why a request was refused: a status and the field (and list position) at fault.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -111,7 +113,7 @@ pub enum Refusal {
     Demonstration(#[from] DemonstrationError),
     /// Another robot's counts.
     #[error(transparent)]
-    Import(#[from] crate::endpoint::import::ImportFault),
+    Import(#[from] ImportFault),
     /// About the contract, not the query.
     #[error("{0}")]
     Contract(Rejection),
@@ -154,4 +156,84 @@ pub struct BadResponse(pub &'static str);
 /// True for a probability.
 pub(crate) fn probability(p: f64) -> bool {
     (0.0..=1.0).contains(&p)
+}
+
+/// Why an import was refused, in words a client rebuilds from what it sent.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum ImportFault {
+    /// Origin 0 names no robot.
+    #[error("origin 0 is not a robot's origin id")]
+    NoOrigin,
+    /// The daemon's own origin: a robot does not import itself.
+    #[error("origin {0:032x} is this robot's own: its counts are already in the model")]
+    Own(u128),
+    /// `first` beyond `last`.
+    #[error("sequence range {first}..{last} is reversed")]
+    Sequence {
+        /// First.
+        first: u64,
+        /// Last.
+        last: u64,
+    },
+    /// Counts indexed by another catalog.
+    #[error(
+        "the counts index a catalog of {objects} object classes and {grasps} grasps (fingerprint {fingerprint:016x}) that is not this daemon's: import only from robots with the same taxonomy and classes"
+    )]
+    Catalog {
+        /// Object classes sent.
+        objects: u32,
+        /// Grasps sent.
+        grasps: u32,
+        /// Fingerprint sent.
+        fingerprint: u64,
+    },
+    /// A cell with more successes than attempts, a stay, or beyond the object count.
+    #[error(
+        "cell {cell} (object {object} {from}->{to}): {attempts} attempts, {successes} successes is not a count of a transition"
+    )]
+    Cell {
+        /// Cell index.
+        cell: usize,
+        /// Its object.
+        object: ObjectId,
+        /// Its start grasp.
+        from: GraspId,
+        /// Its end grasp.
+        to: GraspId,
+        /// Attempts sent.
+        attempts: u64,
+        /// Successes sent.
+        successes: u64,
+    },
+    /// Fewer counts than imported from that robot before: not a newer export of it.
+    #[error(
+        "object {object} {from}->{to}: fewer counts than imported from this robot before, so not a newer export of it"
+    )]
+    Fewer {
+        /// Its object.
+        object: ObjectId,
+        /// Its start grasp.
+        from: GraspId,
+        /// Its end grasp.
+        to: GraspId,
+    },
+}
+
+impl From<ImportFault> for Rejection {
+    fn from(e: ImportFault) -> Rejection {
+        let cell = |object: ObjectId, from: GraspId, to: GraspId| {
+            (usize::from(object.0) * GRASPS + from.index()) * GRASPS + to.index()
+        };
+        match e {
+            ImportFault::NoOrigin | ImportFault::Own(_) => Rejection::invalid(field::ORIGIN, 0),
+            ImportFault::Sequence { .. } => Rejection::invalid(field::SEQUENCE, 0),
+            ImportFault::Catalog { .. } => Rejection::invalid(field::CATALOG, 0),
+            ImportFault::Cell { cell, .. } => Rejection::invalid(field::COUNTS, cell),
+            ImportFault::Fewer { object, from, to } => Rejection {
+                status: status::INVALID_FIELD,
+                field: field::COUNTS,
+                index: cell(object, from, to) as u32,
+            },
+        }
+    }
 }

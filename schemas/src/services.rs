@@ -8,38 +8,16 @@
 //! listener named in the request's user header (a `u128` listener id, 0 = none) on
 //! `P/wake-client` after answering.
 
-use crate::endpoint::Endpoint;
+use crate::contract::Endpoint;
 use iceoryx2::node::Node;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::{event, request_response};
 
-/// The transport: inter-process iceoryx2 services.
-pub type Ipc = ipc::Service;
+pub use crate::settings::{DEFAULT_PREFIX, Ipc, ServiceSettings, Wake};
 
 /// A request/response service of this contract: requests carry a `u128` user header
 /// (the client's listener id, or 0).
 pub type Service<Req, Resp> = request_response::PortFactory<Ipc, Req, u128, Resp, ()>;
-
-/// The service prefix used when none is given.
-pub const DEFAULT_PREFIX: &str = "inhand";
-
-/// Limits of a daemon's services, chosen by the daemon's configuration.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct ServiceSettings {
-    /// Client ports per service (one per connected controller or command).
-    pub max_clients: usize,
-    /// Requests one client may have in flight per service.
-    pub max_active_requests_per_client: usize,
-}
-
-impl Default for ServiceSettings {
-    fn default() -> Self {
-        ServiceSettings {
-            max_clients: 32,
-            max_active_requests_per_client: 4,
-        }
-    }
-}
 
 /// Why a service could not be opened.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
@@ -57,8 +35,12 @@ pub enum ServiceOpenError {
     /// The service belongs to another user.
     #[error("the service belongs to another user (permission denied)")]
     PermissionDenied,
-    /// The service exists but cannot be opened now (full, being created).
-    #[error("the service exists but cannot be opened now (full or being created)")]
+    /// Every node slot of the service is taken (as many processes have it open as
+    /// the daemon allows).
+    #[error("every node slot of the service is taken (serving.max_clients processes have it open)")]
+    Full,
+    /// The service exists but cannot be opened now (being created or removed).
+    #[error("the service exists but cannot be opened now (being created or removed)")]
     Unavailable,
 }
 
@@ -272,6 +254,7 @@ fn open_error(e: iceoryx2::service::builder::request_response::RequestResponseOp
         | O::DoesNotSupportRequestedAmountOfActiveRequestsPerClient
         | O::DoesNotSupportRequestedResponseBufferSize => ServiceOpenError::Incompatible,
         O::InsufficientPermissions => ServiceOpenError::PermissionDenied,
+        O::ExceedsMaxNumberOfNodes => ServiceOpenError::Full,
         _ => ServiceOpenError::Unavailable,
     }
 }
@@ -318,11 +301,16 @@ pub enum Served {
 /// service can be free while the plan service still counts the dead server.
 pub fn served_by(node: &Node<Ipc>, prefix: &str) -> Served {
     macro_rules! each_endpoint {
-        (queries { $($q:ident $Q:ident $qt:ty),* $(,)? } events { $($e:ident $E:ident $et:ty),* $(,)? }) => {
+        (request { $($r:ident $R:ident $rt:ty),* $(,)? }
+         events { $($e:ident $E:ident $et:ty),* $(,)? }
+         worker { $($w:ident $W:ident $wt:ty),* $(,)? }
+         maintenance { $($m:ident $M:ident $mt:ty),* $(,)? }
+         bridge { $($b:ident $B:ident $bt:ty),* $(,)? }) => {
             [
-                $(served_at::<$qt>(node, prefix),)*
+                $(served_at::<$rt>(node, prefix),)*
                 $(served_at::<$et>(node, prefix),)*
-                served_at::<crate::endpoint::import::ImportEndpoint>(node, prefix),
+                $(served_at::<$wt>(node, prefix),)*
+                $(served_at::<$mt>(node, prefix),)*
             ]
         };
     }
@@ -358,29 +346,6 @@ fn served_at<E: Endpoint>(node: &Node<Ipc>, prefix: &str) -> Served {
         CallbackProgression::Continue
     });
     served
-}
-
-/// Which of the event services.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Wake {
-    /// Clients notify the daemon after sending a request.
-    Server,
-    /// The daemon notifies a client's listener after answering.
-    Client,
-    /// Clients notify the daemon's worker thread after sending it a request (posed
-    /// alternatives, cloud classification; whatever the serving mode: that thread
-    /// never spins).
-    Worker,
-}
-
-impl Wake {
-    fn suffix(self) -> &'static str {
-        match self {
-            Wake::Server => "wake-server",
-            Wake::Client => "wake-client",
-            Wake::Worker => "wake-worker",
-        }
-    }
 }
 
 /// Daemon side: opens or creates one of the event services with the daemon's limits.

@@ -5,7 +5,9 @@
 //! `WirePlan` v2 carries each step's action codes (4 per step, 128 bytes), and so
 //! `PlanResponse`, `WireRanked` and `RankResponse` are v2; `OutcomeRequest` v2 carries
 //! the executed action sequence and a reserved word. `StatsResponse` v4 counts posed
-//! plans, a new kind; the posed plan's payloads are new (v1).
+//! plans, a new kind; the posed plan's payloads are new (v1). `StatsResponse` v5 has
+//! room for 32 kinds (every endpoint counted, and new ones without a new layout) and
+//! says how many are in use.
 
 use inhand_schemas::*;
 use std::mem::{align_of, size_of};
@@ -50,7 +52,9 @@ fn payload_sizes_are_the_contracts() {
         (
             "StatsResponse",
             size_of::<WireStatsResponse>(),
-            984 + 3 * (7 * 8 + 40),
+            // v4's 1,272 bytes with room for 32 kinds instead of 12, and the kind
+            // count and its reserved word.
+            1272 + (MAX_KINDS - 12) * (7 * 8 + 40) + 8,
         ),
         // Header, 10 words, 16 transitions, 16 grasps, 16 posed states.
         (

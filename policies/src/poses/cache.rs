@@ -5,6 +5,7 @@
 
 use super::classes::PoseCatalog;
 use super::model::{PosedError, PosedModel, PosedTask};
+use super::prepared::TaskKey;
 use super::request::PosedRequest;
 use super::rotations::{Rotation, RotationOutcome};
 use crate::hand::HandProfile;
@@ -164,15 +165,6 @@ impl PosedModels {
                 .map(move |(r, a, s)| (ObjectId(i as u8), r, a, s))
         })
     }
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-struct TaskKey {
-    object: ObjectId,
-    version: u64,
-    to: GraspId,
-    pose: Option<usize>,
-    horizon: usize,
 }
 
 #[derive(Clone, Debug)]

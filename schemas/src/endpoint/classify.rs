@@ -1,7 +1,8 @@
 //! `P/classify`: the naive Bayes object class of a cylinder.
 
-use super::{Call, Endpoint, check_header};
-use crate::codes::{MAX_OBJECTS, field, kind};
+use crate::contract::{Call, Endpoint};
+use crate::decode::{check_header};
+use crate::codes::{MAX_OBJECTS, field};
 use crate::header::{RequestHeader, ResponseHeader, headed};
 use crate::rejection::{BadResponse, Refusal, Rejection, probability};
 use bytemuck::{Pod, Zeroable};
@@ -49,7 +50,8 @@ impl Endpoint for ClassifyEndpoint {
     type Request = WireClassifyRequest;
     type Response = WireClassifyResponse;
     const SUFFIX: &'static str = "classify";
-    const KIND: u32 = kind::CLASSIFY;
+    const KIND: u32 = 3;
+    const NAME: &'static str = "classify";
 }
 
 /// Decodes a classification request: (diameter, length) in mm, the header checked

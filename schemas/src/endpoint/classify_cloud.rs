@@ -6,11 +6,12 @@
 //! The request is large (768 KiB of points), so the service takes few clients and one
 //! request in flight each ([`ClassifyCloudEndpoint::max_clients`]).
 
-use super::{Call, Endpoint, check_header};
-use crate::codes::{MAX_OBJECTS, field, kind};
+use crate::contract::{Call, Endpoint};
+use crate::decode::{check_header};
+use crate::codes::{MAX_OBJECTS, field};
 use crate::header::{RequestHeader, ResponseHeader, headed};
 use crate::rejection::{BadResponse, Refusal, Rejection, probability};
-use crate::services::ServiceSettings;
+use crate::settings::ServiceSettings;
 use bytemuck::{Pod, Zeroable};
 use iceoryx2::prelude::ZeroCopySend;
 use inhand_policies::{
@@ -78,7 +79,8 @@ impl Endpoint for ClassifyCloudEndpoint {
     type Request = WireClassifyCloudRequest;
     type Response = WireClassifyCloudResponse;
     const SUFFIX: &'static str = "classify-cloud";
-    const KIND: u32 = kind::CLASSIFY_CLOUD;
+    const KIND: u32 = 14;
+    const NAME: &'static str = "classify-cloud";
     fn active_requests(_: ServiceSettings) -> usize {
         1
     }

@@ -1,7 +1,8 @@
 //! `P/demonstration`: a human demonstration, for the daemon's learner.
 
-use super::{Call, Endpoint, check_header, grasp, object};
-use crate::codes::{MAX_PLAN_GRASPS, field, kind};
+use crate::contract::{Call, Endpoint};
+use crate::decode::{check_header, grasp, object};
+use crate::codes::{MAX_PLAN_GRASPS, field};
 use crate::header::{RequestHeader, ResponseHeader, headed};
 use crate::rejection::{BadResponse, Refusal, Rejection};
 use bytemuck::{Pod, Zeroable};
@@ -61,7 +62,8 @@ impl Endpoint for DemonstrationEndpoint {
     type Request = WireDemonstrationRequest;
     type Response = WireDemonstrationResponse;
     const SUFFIX: &'static str = "demonstration";
-    const KIND: u32 = kind::DEMONSTRATION;
+    const KIND: u32 = 7;
+    const NAME: &'static str = "demonstration";
 }
 
 /// A demonstration as the daemon decoded it: the object and the grasps (structure

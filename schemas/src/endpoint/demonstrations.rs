@@ -1,10 +1,11 @@
 //! `P/demonstrations`: one object's demonstrated choices.
 
-use super::{Call, Endpoint, check_header, object};
-use crate::codes::{GRASPS, field, kind};
+use crate::contract::{Call, Endpoint};
+use crate::decode::{check_header, object};
+use crate::codes::{GRASPS, field};
 use crate::header::{RequestHeader, ResponseHeader, headed};
 use crate::rejection::{BadResponse, Refusal, Rejection};
-use crate::services::ServiceSettings;
+use crate::settings::ServiceSettings;
 use bytemuck::{Pod, Zeroable};
 use iceoryx2::prelude::ZeroCopySend;
 use inhand_policies::{CatalogSize, DemonstrationCounts, DemonstrationError, ObjectId};
@@ -65,7 +66,8 @@ impl Endpoint for DemonstrationsEndpoint {
     type Request = WireDemonstrationsRequest;
     type Response = WireDemonstrationsResponse;
     const SUFFIX: &'static str = "demonstrations";
-    const KIND: u32 = kind::DEMONSTRATIONS;
+    const KIND: u32 = 8;
+    const NAME: &'static str = "demonstrations";
     fn active_requests(_: ServiceSettings) -> usize {
         1
     }

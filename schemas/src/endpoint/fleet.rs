@@ -1,13 +1,13 @@
 //! `P/fleet`: the robots a fleet bridge sees, served by `inhand-bridge` (not the
 //! daemon) beside the daemon at prefix P, for `inhand fleet`.
 
-use super::stats::WireInfoRequest;
-use super::{Call, Endpoint};
-use crate::codes::{MAX_ORIGINS, kind};
+use crate::endpoint::stats::WireInfoRequest;
+use crate::contract::{Call, Endpoint};
+use crate::codes::{MAX_ORIGINS};
 use crate::endpoint::model::{NAME_BYTES, WireName, read_name};
 use crate::header::{ResponseHeader, headed};
 use crate::rejection::{BadResponse, Refusal, Rejection};
-use crate::services::ServiceSettings;
+use crate::settings::ServiceSettings;
 use bytemuck::{Pod, Zeroable};
 use iceoryx2::prelude::ZeroCopySend;
 use inhand_policies::CatalogSize;
@@ -58,7 +58,8 @@ impl Endpoint for FleetEndpoint {
     type Request = WireInfoRequest;
     type Response = WireFleetResponse;
     const SUFFIX: &'static str = "fleet";
-    const KIND: u32 = kind::FLEET;
+    const KIND: u32 = 12;
+    const NAME: &'static str = "fleet";
     fn max_clients(_: ServiceSettings) -> usize {
         8
     }

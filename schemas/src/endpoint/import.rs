@@ -8,11 +8,12 @@
 //! (`last` not beyond the one imported), so a message delivered twice, late, or again
 //! after a restart adds nothing.
 
-use super::{Call, Endpoint, check_header};
-use crate::codes::{GRASPS, MAX_OBJECTS, MODEL_CELLS, field, kind, status};
+use crate::contract::{Call, Endpoint};
+use crate::decode::{check_header};
+use crate::codes::{GRASPS, MAX_OBJECTS, MODEL_CELLS, field};
 use crate::header::{RequestHeader, ResponseHeader, headed};
-use crate::rejection::{BadResponse, Refusal, Rejection};
-use crate::services::ServiceSettings;
+use crate::rejection::{BadResponse, ImportFault, Refusal, Rejection};
+use crate::settings::ServiceSettings;
 use bytemuck::{Pod, Zeroable};
 use iceoryx2::prelude::ZeroCopySend;
 use inhand_policies::{CatalogSize, GraspId, ObjectId, grasp_id};
@@ -71,7 +72,8 @@ impl Endpoint for ImportEndpoint {
     type Request = WireImportRequest;
     type Response = WireImportResponse;
     const SUFFIX: &'static str = "import";
-    const KIND: u32 = kind::IMPORT;
+    const KIND: u32 = 9;
+    const NAME: &'static str = "import";
     fn active_requests(_: ServiceSettings) -> usize {
         1
     }
@@ -163,86 +165,6 @@ pub fn cell_of(cell: usize) -> (ObjectId, GraspId, GraspId) {
     // Below GRASPS by construction, so always a grasp id.
     let grasp = |i: usize| GraspId::from_index(i).unwrap_or(grasp_id!(1));
     (ObjectId(object as u8), grasp(from), grasp(to))
-}
-
-/// Why an import was refused, in words a client rebuilds from what it sent.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
-pub enum ImportFault {
-    /// Origin 0 names no robot.
-    #[error("origin 0 is not a robot's origin id")]
-    NoOrigin,
-    /// The daemon's own origin: a robot does not import itself.
-    #[error("origin {0:032x} is this robot's own: its counts are already in the model")]
-    Own(u128),
-    /// `first` beyond `last`.
-    #[error("sequence range {first}..{last} is reversed")]
-    Sequence {
-        /// First.
-        first: u64,
-        /// Last.
-        last: u64,
-    },
-    /// Counts indexed by another catalog.
-    #[error(
-        "the counts index a catalog of {objects} object classes and {grasps} grasps (fingerprint {fingerprint:016x}) that is not this daemon's: import only from robots with the same taxonomy and classes"
-    )]
-    Catalog {
-        /// Object classes sent.
-        objects: u32,
-        /// Grasps sent.
-        grasps: u32,
-        /// Fingerprint sent.
-        fingerprint: u64,
-    },
-    /// A cell with more successes than attempts, a stay, or beyond the object count.
-    #[error(
-        "cell {cell} (object {object} {from}->{to}): {attempts} attempts, {successes} successes is not a count of a transition"
-    )]
-    Cell {
-        /// Cell index.
-        cell: usize,
-        /// Its object.
-        object: ObjectId,
-        /// Its start grasp.
-        from: GraspId,
-        /// Its end grasp.
-        to: GraspId,
-        /// Attempts sent.
-        attempts: u64,
-        /// Successes sent.
-        successes: u64,
-    },
-    /// Fewer counts than imported from that robot before: not a newer export of it.
-    #[error(
-        "object {object} {from}->{to}: fewer counts than imported from this robot before, so not a newer export of it"
-    )]
-    Fewer {
-        /// Its object.
-        object: ObjectId,
-        /// Its start grasp.
-        from: GraspId,
-        /// Its end grasp.
-        to: GraspId,
-    },
-}
-
-impl From<ImportFault> for Rejection {
-    fn from(e: ImportFault) -> Rejection {
-        let cell = |object: ObjectId, from: GraspId, to: GraspId| {
-            (usize::from(object.0) * GRASPS + from.index()) * GRASPS + to.index()
-        };
-        match e {
-            ImportFault::NoOrigin | ImportFault::Own(_) => Rejection::invalid(field::ORIGIN, 0),
-            ImportFault::Sequence { .. } => Rejection::invalid(field::SEQUENCE, 0),
-            ImportFault::Catalog { .. } => Rejection::invalid(field::CATALOG, 0),
-            ImportFault::Cell { cell, .. } => Rejection::invalid(field::COUNTS, cell),
-            ImportFault::Fewer { object, from, to } => Rejection {
-                status: status::INVALID_FIELD,
-                field: field::COUNTS,
-                index: cell(object, from, to) as u32,
-            },
-        }
-    }
 }
 
 /// Decodes an import: the header, the origin, the range, the catalog against this

@@ -2,9 +2,9 @@
 //! sequence number imported from each and when (its request carries nothing but a
 //! header, as the stats' does).
 
-use super::stats::WireInfoRequest;
-use super::{Call, Endpoint};
-use crate::codes::{MAX_ORIGINS, kind};
+use crate::endpoint::stats::WireInfoRequest;
+use crate::contract::{Call, Endpoint};
+use crate::codes::{MAX_ORIGINS};
 use crate::header::{ResponseHeader, headed};
 use crate::rejection::{BadResponse, Refusal, Rejection};
 use bytemuck::{Pod, Zeroable};
@@ -58,7 +58,8 @@ impl Endpoint for ImportsEndpoint {
     type Request = WireInfoRequest;
     type Response = WireImportsResponse;
     const SUFFIX: &'static str = "imports";
-    const KIND: u32 = kind::IMPORTS;
+    const KIND: u32 = 10;
+    const NAME: &'static str = "imports";
 }
 
 /// One robot imported from, as read.

@@ -2,12 +2,12 @@
 //! expert table, whose counts they are) and the daemon's catalog of names, so a client
 //! resolves "test tube" or "tip-pinch" against the daemon it talks to.
 
-use super::stats::WireInfoRequest;
-use super::{Call, Endpoint};
-use crate::codes::{GRASPS, MAX_OBJECTS, MODEL_CELLS, category, kind};
+use crate::endpoint::stats::WireInfoRequest;
+use crate::contract::{Call, Endpoint};
+use crate::codes::{GRASPS, MAX_OBJECTS, MODEL_CELLS, category};
 use crate::header::{ResponseHeader, headed};
 use crate::rejection::{BadResponse, Refusal, Rejection, probability};
-use crate::services::ServiceSettings;
+use crate::settings::ServiceSettings;
 use bytemuck::{Pod, Zeroable};
 use iceoryx2::prelude::ZeroCopySend;
 use inhand_policies::{
@@ -96,7 +96,8 @@ impl Endpoint for ModelEndpoint {
     type Request = WireInfoRequest;
     type Response = WireModelResponse;
     const SUFFIX: &'static str = "model";
-    const KIND: u32 = kind::MODEL;
+    const KIND: u32 = 6;
+    const NAME: &'static str = "model";
     fn active_requests(_: ServiceSettings) -> usize {
         1
     }

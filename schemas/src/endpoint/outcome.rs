@@ -1,7 +1,8 @@
 //! `P/outcome`: an executed transition, for the daemon's learner.
 
-use super::{Call, Endpoint, check_header, grasp, object};
-use crate::codes::{field, kind};
+use crate::contract::{Call, Endpoint};
+use crate::decode::{check_header, grasp, object};
+use crate::codes::{field};
 use crate::header::{RequestHeader, ResponseHeader, headed};
 use crate::rejection::{BadResponse, Refusal, Rejection};
 use bytemuck::{Pod, Zeroable};
@@ -143,7 +144,8 @@ impl Endpoint for OutcomeEndpoint {
     type Request = WireOutcomeRequest;
     type Response = WireOutcomeResponse;
     const SUFFIX: &'static str = "outcome";
-    const KIND: u32 = kind::OUTCOME;
+    const KIND: u32 = 4;
+    const NAME: &'static str = "outcome";
 }
 
 /// Decodes an outcome event, checking its structure (whether the catalog has the

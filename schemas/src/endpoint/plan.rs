@@ -1,10 +1,9 @@
 //! `P/plan`: a plan, a replan under constraints, the k best alternatives, or the walk
 //! of the demonstrated policy.
 
-use super::{Call, Endpoint, check_header, grasp, object, read_grasp_lists};
-use crate::codes::{
-    MAX_ALTERNATIVES, MAX_AVOIDED, MAX_EXCLUDED, MAX_PLAN_GRASPS, MAX_TRANSITIONS, field, kind, policy,
-};
+use crate::contract::{Call, Endpoint};
+use crate::decode::{check_header, grasp, object, read_grasp_lists};
+use crate::codes::{MAX_ALTERNATIVES, MAX_AVOIDED, MAX_EXCLUDED, MAX_PLAN_GRASPS, MAX_TRANSITIONS, field, policy};
 use crate::header::{RequestHeader, ResponseHeader, headed};
 use crate::rejection::{BadResponse, Refusal, Rejection, probability};
 use bytemuck::{Pod, Zeroable};
@@ -101,8 +100,13 @@ impl Endpoint for PlanEndpoint {
     type Request = WirePlanRequest;
     type Response = WirePlanResponse;
     const SUFFIX: &'static str = "plan";
-    const KIND: u32 = kind::PLAN;
+    const KIND: u32 = 0;
+    const NAME: &'static str = "plan";
+    const OTHER_KINDS: &'static [(u32, &'static str)] = &[(ALTERNATIVES_KIND, "alternatives")];
 }
+
+/// The kind a plan request with alternatives > 0 is counted as.
+pub const ALTERNATIVES_KIND: u32 = 1;
 
 /// Which policy a plan follows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

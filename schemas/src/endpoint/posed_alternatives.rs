@@ -8,12 +8,12 @@
 //! many sequences; its policy must be the model's (0): alternatives rank the model's
 //! sequences, the demonstrated policy gives one walk.
 
-use super::posed::{
+use super::posed_plan::{
     PosedQuery, WirePosedPlan, WirePosedPlanRequest, fill_posed, posed_refusal, precheck_posed,
     read_posed_route, write_posed_plan,
 };
-use super::{Call, Endpoint};
-use crate::codes::{MAX_ALTERNATIVES, field, kind};
+use crate::contract::{Call, Endpoint};
+use crate::codes::{MAX_ALTERNATIVES, field};
 use crate::endpoint::plan::Policy;
 use crate::header::{RequestHeader, ResponseHeader, WireRequest, headed};
 use crate::rejection::{BadResponse, Refusal, Rejection};
@@ -73,16 +73,17 @@ impl Endpoint for PosedAlternativesEndpoint {
     type Request = WirePosedAlternativesRequest;
     type Response = WirePosedAlternativesResponse;
     const SUFFIX: &'static str = "posed-alternatives";
-    const KIND: u32 = kind::POSED_ALTERNATIVES;
+    const KIND: u32 = 13;
+    const NAME: &'static str = "posed-alternatives";
 }
 
 /// Decodes a posed alternatives request: the posed plan request's checks
-/// ([`super::posed::decode`]), its policy the model's, and the count within 1..=16.
+/// ([`super::posed_plan::decode`]), its policy the model's, and the count within 1..=16.
 ///
 /// # Real-time
 /// No allocation: fixed arrays.
 pub fn decode(request: &WirePosedAlternativesRequest) -> Result<(PosedQuery, usize), Rejection> {
-    let query = super::posed::decode(&request.query)?;
+    let query = super::posed_plan::decode(&request.query)?;
     if request._reserved != 0 {
         return Err(Rejection::invalid(field::RESERVED, 0));
     }
@@ -112,12 +113,12 @@ pub fn write_posed_alternatives(plans: &[Plan], model: &PosedModel, out: &mut Wi
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PosedAlternatives {
     count: usize,
-    routes: [super::posed::PosedRoute; MAX_ALTERNATIVES],
+    routes: [super::posed_plan::PosedRoute; MAX_ALTERNATIVES],
 }
 
 impl PosedAlternatives {
     /// The sequences found, best first (none when no sequence reaches the task).
-    pub fn routes(&self) -> &[super::posed::PosedRoute] {
+    pub fn routes(&self) -> &[super::posed_plan::PosedRoute] {
         &self.routes[..self.count]
     }
 }

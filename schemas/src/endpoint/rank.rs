@@ -1,8 +1,9 @@
 //! `P/rank`: candidate initial grasps ranked for a task.
 
 use super::plan::{WirePlan, read_plan, write_plan};
-use super::{Call, Endpoint, check_header, grasp, object};
-use crate::codes::{MAX_CANDIDATES, field, kind, method};
+use crate::contract::{Call, Endpoint};
+use crate::decode::{check_header, grasp, object};
+use crate::codes::{MAX_CANDIDATES, field, method};
 use crate::header::{RequestHeader, ResponseHeader, headed};
 use crate::rejection::{BadResponse, Refusal, Rejection, probability};
 use bytemuck::{Pod, Zeroable};
@@ -121,7 +122,8 @@ impl Endpoint for RankEndpoint {
     type Request = WireRankRequest;
     type Response = WireRankResponse;
     const SUFFIX: &'static str = "rank";
-    const KIND: u32 = kind::RANK;
+    const KIND: u32 = 2;
+    const NAME: &'static str = "rank";
 }
 
 /// A ranking request as the daemon decoded it (structure checked).

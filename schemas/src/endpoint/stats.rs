@@ -1,8 +1,9 @@
 //! `P/stats`: the daemon's statistics (its request carries nothing but a header, as
 //! the model's does).
 
-use super::{Call, Endpoint, check_header};
-use crate::codes::{kind, status};
+use crate::contract::{Call, Endpoint};
+use crate::decode::{check_header};
+use crate::codes::{MAX_KINDS, status};
 use crate::header::{RequestHeader, ResponseHeader, headed};
 use crate::rejection::{BadResponse, Refusal, Rejection};
 use bytemuck::{Pod, Zeroable};
@@ -37,7 +38,7 @@ pub struct WirePercentiles {
 
 /// The daemon's statistics.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, Pod, Zeroable)]
-#[type_name("inhand.StatsResponse.v4")]
+#[type_name("inhand.StatsResponse.v5")]
 #[repr(C)]
 pub struct WireStatsResponse {
     /// Sequence, generation, status.
@@ -48,10 +49,16 @@ pub struct WireStatsResponse {
     pub pid: u32,
     /// A [`serving_mode`] code.
     pub serving_mode: u32,
-    /// requests[kind][status]: answered requests.
-    pub requests: [[u64; status::COUNT]; kind::COUNT],
-    /// Server-side processing time per kind.
-    pub latency: [WirePercentiles; kind::COUNT],
+    /// Kinds counted in `requests` and `latency` (the rest are 0).
+    pub kind_count: u32,
+    /// 0.
+    pub _reserved: u32,
+    /// requests[kind][status]: answered requests, for every endpoint the daemon serves
+    /// whichever of its threads answers it.
+    pub requests: [[u64; status::COUNT]; MAX_KINDS],
+    /// Server-side processing time per kind: from the request taken to the answer
+    /// sent (for a request a thread hands on, its whole way).
+    pub latency: [WirePercentiles; MAX_KINDS],
     /// Outcome and demonstration events folded since the daemon started.
     pub events_folded: u64,
     /// The sequence number of the last record in the durable log (events and imports
@@ -71,8 +78,9 @@ pub struct WireStatsResponse {
     pub object_count: u32,
     /// The prior's weight in imaginary attempts.
     pub prior_weight: f64,
-    /// Heap allocations counted while handling requests: validation, planning,
-    /// writing answers (expected 0).
+    /// Heap allocations counted on the request thread outside iceoryx2's own calls
+    /// (dispatching, validating, planning, writing answers, handing work on, counting)
+    /// and in the worker's searches: expected 0.
     pub hot_path_allocations: u64,
     /// Heap allocations counted inside the transport's receive, loan and send
     /// (iceoryx2 0.10 makes two small reference-counted objects per request).
@@ -90,7 +98,8 @@ impl Endpoint for StatsEndpoint {
     type Request = WireInfoRequest;
     type Response = WireStatsResponse;
     const SUFFIX: &'static str = "stats";
-    const KIND: u32 = kind::STATS;
+    const KIND: u32 = 5;
+    const NAME: &'static str = "stats";
 }
 
 /// Decodes a request for statistics or the model: the header only.

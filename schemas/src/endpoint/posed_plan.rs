@@ -7,10 +7,9 @@
 //! list them (`inhand plan --json`, PROTOCOL.md "Poses"); 0 means none given: the
 //! class's default pose for the start, any pose for the task.
 
-use super::{Call, Endpoint, check_header, grasp, object, read_grasp_lists};
-use crate::codes::{
-    GRASPS, MAX_AVOIDED, MAX_EXCLUDED, MAX_PLAN_GRASPS, MAX_TRANSITIONS, field, kind, policy,
-};
+use crate::contract::{Call, Endpoint};
+use crate::decode::{check_header, grasp, object, read_grasp_lists};
+use crate::codes::{GRASPS, MAX_AVOIDED, MAX_EXCLUDED, MAX_PLAN_GRASPS, MAX_TRANSITIONS, field, policy};
 use crate::endpoint::plan::{Policy, read_actions};
 use crate::header::{RequestHeader, ResponseHeader, headed};
 use crate::rejection::{BadResponse, Refusal, Rejection, probability};
@@ -115,7 +114,8 @@ impl Endpoint for PosedPlanEndpoint {
     type Request = WirePosedPlanRequest;
     type Response = WirePosedPlanResponse;
     const SUFFIX: &'static str = "posed-plan";
-    const KIND: u32 = kind::POSED_PLAN;
+    const KIND: u32 = 11;
+    const NAME: &'static str = "posed-plan";
 }
 
 /// A posed plan request as the daemon decoded it (structure checked; poses against
