@@ -204,7 +204,7 @@ fn policy_tables(c: &mut Criterion, planner: &Planner) {
         &format!("encode the policy tables after a fold ({changed} tables changed)"),
         |b| b.iter(|| black_box(image.update(black_box(&folded), Some(planner)))),
     );
-    let mut sample = vec![std::mem::MaybeUninit::<u64>::uninit(); layout.words()];
+    let mut sample = vec![0u64; layout.words()];
     c.bench_function("copy the policy tables into a sample", |b| {
         b.iter(|| black_box(image.write_to(black_box(&mut sample))))
     });

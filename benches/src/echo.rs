@@ -13,14 +13,11 @@ fn echo<E: Endpoint>(port: &Port<E>, mut fill: impl FnMut(&E::Request, &mut E::R
     let mut any = false;
     while let Ok(Some(active)) = port.receive() {
         let request = *active.payload();
-        if let Ok(mut response) = active.loan_uninit() {
-            let out = zeroed(response.payload_mut());
+        let _ = sample::respond(&active, |out: &mut E::Response| {
             out.header_mut().sequence = request.header().sequence;
             out.header_mut().generation = 1;
             fill(&request, out);
-            // SAFETY: zeroed, then plain values written.
-            let _ = unsafe { response.assume_init() }.send();
-        }
+        });
         any = true;
     }
     any

@@ -5,7 +5,7 @@ use crate::fleet::SharedView;
 use inhand_schemas::services::{self, ServiceSettings};
 use inhand_schemas::{
     FleetEndpoint, MAX_ORIGINS, ResponseHeader, WireFleetPeer, WireFleetResponse, WireResponse as _,
-    endpoint::stats, write_robot_name, zeroed,
+    endpoint::stats, sample, write_robot_name,
 };
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -32,11 +32,7 @@ pub fn spawn(
         while !stop.load(Ordering::Relaxed) {
             while let Ok(Some(active)) = port.receive() {
                 let request = *active.payload();
-                let Ok(mut response) = active.loan_uninit() else { continue };
-                let out = zeroed(response.payload_mut());
-                fill(&request, &view, out);
-                // SAFETY: `zeroed` initialised every byte; `fill` writes plain values.
-                let _ = unsafe { response.assume_init() }.send();
+                let _ = sample::respond(&active, |out| fill(&request, &view, out));
             }
             std::thread::sleep(Duration::from_millis(5));
         }

@@ -1,5 +1,6 @@
 //! The typed, blocking client of `inhandd`.
 
+use crate::answer::Answer;
 use crate::error::{CallError, ConnectError};
 use crate::options::{ClientOptions, WaitMode};
 use crate::ports::{Ports, Reach};
@@ -19,15 +20,6 @@ use inhand_schemas::{
     WireStatsResponse, sample, serving_mode, status,
 };
 use std::time::{Duration, Instant};
-
-/// Answers carry the model generation they were computed on.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Answer<T> {
-    /// The model generation.
-    pub generation: u64,
-    /// The answer.
-    pub value: T,
-}
 
 /// A connection to `inhandd`: typed, blocking calls with timeouts, sequence-number
 /// matching, and reconnection after the daemon restarts. Answers are fixed-size `Copy`

@@ -46,6 +46,7 @@
 
 #![warn(missing_docs)]
 
+mod answer;
 mod client;
 mod error;
 mod options;
@@ -53,7 +54,8 @@ mod policies;
 mod ports;
 mod updates;
 
-pub use client::{Answer, Client};
+pub use answer::Answer;
+pub use client::Client;
 pub use error::{CallError, ConnectError};
 pub use inhand_schemas::WireModelUpdate;
 pub use options::{ClientOptions, DEFAULT_SLOT_WAIT, DEFAULT_TIMEOUT, PortOpening, WaitMode};

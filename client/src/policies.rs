@@ -1,7 +1,7 @@
 //! Plans without a round trip: a view of the daemon's policy tables in shared memory
 //! (`P/policies`, see [`inhand_schemas::policies`]).
 
-use crate::client::Answer;
+use crate::answer::Answer;
 use crate::error::{CallError, ConnectError};
 use crate::options::DEFAULT_TIMEOUT;
 use iceoryx2::node::Node;

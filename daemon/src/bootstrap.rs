@@ -76,6 +76,13 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
     }
     let restored = restore_state(config, &state)?;
     let mut running = start(config, node, &state, restored)?;
+    // Every thread and mapping exists now: the priority is the request thread's
+    // alone, and locking touches every page the services mapped.
+    if let Err(e) = realtime(config) {
+        running.stop();
+        maintenance.stop();
+        return Err(e);
+    }
     tracing::info!(
         prefix,
         mode = %config.mode,
@@ -100,6 +107,17 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
         "stopped"
     );
     Ok(summary)
+}
+
+/// Applies `serving.lock_memory` and `serving.priority` to this (the request) thread.
+fn realtime(config: &DaemonConfig) -> Result<(), DaemonError> {
+    if config.lock_memory {
+        crate::realtime::lock_memory()?;
+    }
+    if let Some(priority) = config.priority {
+        crate::realtime::set_priority(priority)?;
+    }
+    Ok(())
 }
 
 /// What the state directory gave: the planner with what it learned, the ledger, the
@@ -234,29 +252,7 @@ fn start(
     };
     let (handoff, handon) = crate::handoff::channels(pending_capacity);
     let summary = Arc::new(crate::request::Summary::default());
-    let worker_counters = Arc::new(LaneCounters::default());
-    let maintenance_counters = Arc::new(LaneCounters::default());
-    let lane = |name, wake, counters: &Arc<LaneCounters>| Lane {
-        name,
-        wake,
-        prefix: prefix.to_string(),
-        settings,
-        setup: setup.clone(),
-        counters: counters.clone(),
-        handon: None,
-        summary: None,
-    };
-    let worker = Lane {
-        handon: Some((handon, max_states)),
-        ..lane("inhand-worker", Wake::Worker, &worker_counters)
-    }
-    .spawn::<WorkerEndpoints>(stop_side_threads.clone())?;
-    let maintenance_lane = Lane {
-        summary: config.summary_interval.map(|every| (summary.clone(), every)),
-        ..lane("inhand-maintain", Wake::Maintenance, &maintenance_counters)
-    }
-    .spawn::<MaintenanceEndpoints>(stop_side_threads.clone())?;
-    drop(setup);
+    let (lanes, counters) = start_lanes(config, setup, handon, max_states, &summary, &stop_side_threads)?;
     let heartbeat = Arc::new(crate::systemd::Heartbeat::default());
     let watchdog =
         crate::systemd::spawn_watchdog(heartbeat.clone(), stop_side_threads.clone(), config.idle_wake)
@@ -278,7 +274,7 @@ fn start(
             notify_clients,
             work,
             stats: Stats::new(),
-            lanes: vec![worker_counters, maintenance_counters],
+            lanes: counters,
             summary,
             started: Instant::now(),
             sources: InfoSources {
@@ -293,13 +289,52 @@ fn start(
     Ok(Running {
         serving,
         stop_side_threads,
-        lanes: vec![worker, maintenance_lane],
+        lanes,
         watchdog,
         learner,
         tables,
         updates: updates_thread,
         learner_time,
     })
+}
+
+/// The worker and maintenance threads and their counters.
+type StartedLanes = (Vec<std::thread::JoinHandle<()>>, Vec<Arc<LaneCounters>>);
+
+/// Starts the worker and the maintenance thread; returns them and their counters.
+fn start_lanes(
+    config: &DaemonConfig,
+    setup: LaneSetup,
+    handon: crate::handoff::Handon,
+    max_states: usize,
+    summary: &Arc<crate::request::Summary>,
+    stop: &Arc<std::sync::atomic::AtomicBool>,
+) -> Result<StartedLanes, DaemonError> {
+    let counters = [
+        Arc::new(LaneCounters::default()),
+        Arc::new(LaneCounters::default()),
+    ];
+    let lane = |name, wake, counters: &Arc<LaneCounters>| Lane {
+        name,
+        wake,
+        prefix: config.service_prefix.clone(),
+        settings: config.services,
+        setup: setup.clone(),
+        counters: counters.clone(),
+        handon: None,
+        summary: None,
+    };
+    let worker = Lane {
+        handon: Some((handon, max_states)),
+        ..lane("inhand-worker", Wake::Worker, &counters[0])
+    }
+    .spawn::<WorkerEndpoints>(stop.clone())?;
+    let maintenance = Lane {
+        summary: config.summary_interval.map(|every| (summary.clone(), every)),
+        ..lane("inhand-maintain", Wake::Maintenance, &counters[1])
+    }
+    .spawn::<MaintenanceEndpoints>(stop.clone())?;
+    Ok((vec![worker, maintenance], counters.to_vec()))
 }
 
 /// The policy-table publisher's thread and the sender that wakes it.

@@ -34,7 +34,14 @@
 //! posed_tasks = 64            # posed plan tasks (grasp and pose) kept solved, 1-4096:
 //!                             # each takes 11 x 33 x (states + 1) bytes (288 KB for an
 //!                             # object of 792 states), made at start; a task not kept is
-//!                             # solved on its query (under 1 ms at 792 states)
+//!                             # solved by the worker thread on its query (under 1 ms at
+//!                             # 792 states), then kept
+//! # priority = 50             # run the request thread SCHED_FIFO at this priority,
+//!                             # 1-99 (off by default; needs CAP_SYS_NICE or an
+//!                             # RLIMIT_RTPRIO that allows it: LimitRTPRIO= under systemd)
+//! lock_memory = false         # mlockall the daemon's pages, now and future, with the
+//!                             # shared tables touched first (needs CAP_IPC_LOCK or an
+//!                             # unlimited RLIMIT_MEMLOCK: LimitMEMLOCK=infinity)
 //!
 //! [learner]
 //! queue_capacity = 1024       # outcome events waiting to be folded, 1-1000000
@@ -49,10 +56,20 @@
 //! [log]
 //! summary_interval_s = 60     # periodic summary line; 0 = off, up to 86400
 //! ```
+//!
+//! Layers, each a [`ConfigLayer`] (every key optional), later ones replacing earlier
+//! ones key by key: the defaults above, the configuration files, the environment
+//! (`INHANDD_<KEY>`, a table's keys as `INHANDD_<TABLE>__<KEY>`:
+//! `INHANDD_SERVING__MODE=spin`, `INHANDD_STATE_DIR=/var/lib/inhand`), the flags.
+//! Each layer is parsed into its typed form on its own, so an error names where it
+//! came from; the merged one is validated once and built.
 
 use serde::Deserialize;
 use std::path::PathBuf;
 use std::time::Duration;
+
+/// What an environment variable must start with to be a configuration key.
+pub const ENV_PREFIX: &str = "INHANDD_";
 
 /// How the request loop waits for work.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -75,6 +92,21 @@ impl std::fmt::Display for ServingMode {
             ServingMode::Event => "event",
             ServingMode::Adaptive => "adaptive",
         })
+    }
+}
+
+impl std::str::FromStr for ServingMode {
+    type Err = String;
+    /// The configuration's spelling.
+    fn from_str(text: &str) -> Result<ServingMode, String> {
+        match text {
+            "spin" => Ok(ServingMode::Spin),
+            "event" => Ok(ServingMode::Event),
+            "adaptive" => Ok(ServingMode::Adaptive),
+            _ => Err(format!(
+                "unknown serving mode `{text}`, expected one of `spin`, `event`, `adaptive`"
+            )),
+        }
     }
 }
 
@@ -131,6 +163,10 @@ pub struct DaemonConfig {
     pub policy_tables: bool,
     /// Posed plan tasks kept solved.
     pub posed_tasks: usize,
+    /// The request thread's SCHED_FIFO priority, if any.
+    pub priority: Option<u8>,
+    /// Lock every page of the daemon in memory (mlockall).
+    pub lock_memory: bool,
     /// Start despite a damaged log or snapshot, moving the damaged files aside.
     pub salvage: bool,
     /// Other robots' exports to merge in at start (`--import`).
@@ -149,6 +185,25 @@ pub enum ConfigError {
     /// Not TOML of the documented shape (unknown keys included).
     #[error("config: {0}")]
     Syntax(String),
+    /// An environment variable of the configuration's prefix names no key, or its
+    /// value is not one the key takes.
+    #[error("config: environment {variable}: {message}")]
+    Environment {
+        /// The variable, e.g. `INHANDD_SERVING__MODE`.
+        variable: String,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// A flag's value is not one its key takes.
+    #[error("{flag} {value}: {message}")]
+    Flag {
+        /// The flag, e.g. `--mode`.
+        flag: &'static str,
+        /// The value given.
+        value: String,
+        /// What is wrong with it.
+        message: String,
+    },
     /// A value is out of range.
     #[error("config: {key} = {value} is outside {range}")]
     Range {
@@ -167,68 +222,197 @@ pub enum ConfigError {
     NoStateDir,
 }
 
-#[derive(Deserialize, Default)]
-#[serde(deny_unknown_fields)]
-struct RawConfig {
-    service_prefix: Option<String>,
-    state_dir: Option<PathBuf>,
-    #[serde(default)]
-    planner: RawPlanner,
-    #[serde(default)]
-    serving: RawServing,
-    #[serde(default)]
-    learner: RawLearner,
-    #[serde(default)]
-    storage: RawStorage,
-    #[serde(default)]
-    log: RawLog,
+/// Defines a layer table: every key optional, and `over`, which lays one layer over
+/// another key by key (nested tables merged the same way).
+macro_rules! layer {
+    ($(#[$doc:meta])* $name:ident { $($(#[$fdoc:meta])* $field:ident: $t:ty),* $(,)? } $(tables { $($(#[$tdoc:meta])* $table:ident: $tt:ty),* $(,)? })?) => {
+        $(#[$doc])*
+        #[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+        #[serde(deny_unknown_fields)]
+        pub struct $name {
+            $($(#[$fdoc])* pub $field: Option<$t>,)*
+            $($($(#[$tdoc])* #[serde(default)] pub $table: $tt,)*)?
+        }
+
+        impl $name {
+            /// This layer over `below`: its keys where it has them, `below`'s
+            /// elsewhere.
+            pub fn over(self, below: $name) -> $name {
+                $name {
+                    $($field: self.$field.or(below.$field),)*
+                    $($($table: self.$table.over(below.$table),)*)?
+                }
+            }
+        }
+    };
 }
 
-#[derive(Deserialize, Default)]
-#[serde(deny_unknown_fields)]
-struct RawStorage {
-    durability: Option<inhand_state::Durability>,
-    snapshot_every: Option<i64>,
+layer! {
+    /// One layer of the configuration (a file, the environment, the flags): every key
+    /// optional, laid over the layers below it with [`ConfigLayer::over`].
+    ConfigLayer {
+        /// `service_prefix`.
+        service_prefix: String,
+        /// `state_dir`.
+        state_dir: PathBuf,
+    }
+    tables {
+        /// `[planner]`.
+        planner: PlannerLayer,
+        /// `[serving]`.
+        serving: ServingLayer,
+        /// `[learner]`.
+        learner: LearnerLayer,
+        /// `[storage]`.
+        storage: StorageLayer,
+        /// `[log]`.
+        log: LogLayer,
+    }
 }
 
-#[derive(Deserialize, Default)]
-#[serde(deny_unknown_fields)]
-struct RawPlanner {
-    horizon: Option<i64>,
-    prior_weight: Option<f64>,
-    policy_prior_weight: Option<f64>,
-    simple_p: Option<f64>,
-    complex_p: Option<f64>,
-    prior_file: Option<PathBuf>,
-    poses_file: Option<PathBuf>,
-    hand: Option<String>,
+layer! {
+    /// `[planner]` of a layer.
+    PlannerLayer {
+        /// `horizon`.
+        horizon: i64,
+        /// `prior_weight`.
+        prior_weight: f64,
+        /// `policy_prior_weight`.
+        policy_prior_weight: f64,
+        /// `simple_p`.
+        simple_p: f64,
+        /// `complex_p`.
+        complex_p: f64,
+        /// `prior_file`.
+        prior_file: PathBuf,
+        /// `poses_file`.
+        poses_file: PathBuf,
+        /// `hand`.
+        hand: String,
+    }
 }
 
-#[derive(Deserialize, Default)]
-#[serde(deny_unknown_fields)]
-struct RawServing {
-    mode: Option<ServingMode>,
-    spin_window_us: Option<i64>,
-    idle_wake_ms: Option<i64>,
-    max_clients: Option<i64>,
-    max_active_requests: Option<i64>,
-    cleanup_interval_ms: Option<i64>,
-    cpu: Option<i64>,
-    policy_tables: Option<bool>,
-    posed_tasks: Option<i64>,
+layer! {
+    /// `[serving]` of a layer.
+    ServingLayer {
+        /// `mode`.
+        mode: ServingMode,
+        /// `spin_window_us`.
+        spin_window_us: i64,
+        /// `idle_wake_ms`.
+        idle_wake_ms: i64,
+        /// `max_clients`.
+        max_clients: i64,
+        /// `max_active_requests`.
+        max_active_requests: i64,
+        /// `cleanup_interval_ms`.
+        cleanup_interval_ms: i64,
+        /// `cpu`.
+        cpu: i64,
+        /// `policy_tables`.
+        policy_tables: bool,
+        /// `posed_tasks`.
+        posed_tasks: i64,
+        /// `priority`.
+        priority: i64,
+        /// `lock_memory`.
+        lock_memory: bool,
+    }
 }
 
-#[derive(Deserialize, Default)]
-#[serde(deny_unknown_fields)]
-struct RawLearner {
-    queue_capacity: Option<i64>,
-    max_batch: Option<i64>,
+layer! {
+    /// `[learner]` of a layer.
+    LearnerLayer {
+        /// `queue_capacity`.
+        queue_capacity: i64,
+        /// `max_batch`.
+        max_batch: i64,
+    }
 }
 
-#[derive(Deserialize, Default)]
-#[serde(deny_unknown_fields)]
-struct RawLog {
-    summary_interval_s: Option<i64>,
+layer! {
+    /// `[storage]` of a layer.
+    StorageLayer {
+        /// `durability`.
+        durability: inhand_state::Durability,
+        /// `snapshot_every`.
+        snapshot_every: i64,
+    }
+}
+
+layer! {
+    /// `[log]` of a layer.
+    LogLayer {
+        /// `summary_interval_s`.
+        summary_interval_s: i64,
+    }
+}
+
+impl ConfigLayer {
+    /// Parses a TOML layer (unknown keys refused).
+    ///
+    /// ```
+    /// let layer = inhand_daemon::ConfigLayer::from_toml("[serving]\nmode = \"spin\"\n").unwrap();
+    /// assert_eq!(layer.serving.mode, Some(inhand_daemon::ServingMode::Spin));
+    /// assert!(inhand_daemon::ConfigLayer::from_toml("colour = 1\n").is_err());
+    /// ```
+    pub fn from_toml(text: &str) -> Result<ConfigLayer, ConfigError> {
+        toml::from_str(text).map_err(|e| ConfigError::Syntax(e.to_string().trim_end().to_string()))
+    }
+
+    /// The layer of the environment's [`ENV_PREFIX`] variables: `INHANDD_<KEY>` for a
+    /// top-level key, `INHANDD_<TABLE>__<KEY>` for a table's (any case). A value is an
+    /// integer, a number, `true`/`false` or else a string, then judged by the key's
+    /// type; a variable that names no key is refused.
+    ///
+    /// ```
+    /// let vars = [("INHANDD_SERVING__MODE".to_string(), "spin".to_string()), ("INHANDD_PLANNER__HORIZON".into(), "5".into())];
+    /// let layer = inhand_daemon::ConfigLayer::from_env(vars).unwrap();
+    /// assert_eq!((layer.serving.mode, layer.planner.horizon), (Some(inhand_daemon::ServingMode::Spin), Some(5)));
+    /// let bad = [("INHANDD_SERVING__COLOUR".to_string(), "1".to_string())];
+    /// assert!(inhand_daemon::ConfigLayer::from_env(bad).unwrap_err().to_string().contains("INHANDD_SERVING__COLOUR"));
+    /// ```
+    pub fn from_env(vars: impl IntoIterator<Item = (String, String)>) -> Result<ConfigLayer, ConfigError> {
+        let mut layer = ConfigLayer::default();
+        for (variable, value) in vars {
+            let Some(key) = variable.strip_prefix(ENV_PREFIX) else {
+                continue;
+            };
+            let key = key.to_ascii_lowercase();
+            let mut table = toml::Table::new();
+            match key.split_once("__") {
+                Some((section, name)) => {
+                    let mut inner = toml::Table::new();
+                    inner.insert(name.to_string(), env_value(&value));
+                    table.insert(section.to_string(), toml::Value::Table(inner));
+                }
+                None => {
+                    table.insert(key, env_value(&value));
+                }
+            }
+            let one = ConfigLayer::deserialize(toml::Value::Table(table)).map_err(|e| {
+                ConfigError::Environment {
+                    variable: variable.clone(),
+                    message: e.to_string().trim_end().to_string(),
+                }
+            })?;
+            layer = one.over(layer);
+        }
+        Ok(layer)
+    }
+}
+
+/// An environment variable's value as the TOML value it reads as.
+fn env_value(text: &str) -> toml::Value {
+    if let Ok(i) = text.parse::<i64>() {
+        toml::Value::Integer(i)
+    } else if let Ok(f) = text.parse::<f64>() {
+        toml::Value::Float(f)
+    } else if let Ok(b) = text.parse::<bool>() {
+        toml::Value::Boolean(b)
+    } else {
+        toml::Value::String(text.to_string())
+    }
 }
 
 fn int(
@@ -247,6 +431,20 @@ fn int(
             key,
             value: v.to_string(),
             range,
+        })
+    }
+}
+
+/// A weight in (0, 1e9] (NaN fails).
+fn weight(key: &'static str, value: Option<f64>, default: f64) -> Result<f64, ConfigError> {
+    let w = value.unwrap_or(default);
+    if w > 0.0 && w <= 1e9 {
+        Ok(w)
+    } else {
+        Err(ConfigError::Range {
+            key,
+            value: w.to_string(),
+            range: "(0, 1e9]",
         })
     }
 }
@@ -285,6 +483,100 @@ fn prefix_component(prefix: &str) -> String {
     }
 }
 
+/// The planner's settings of a layer, validated.
+fn planner(p: &PlannerLayer) -> Result<inhand_policies::PlannerConfig, ConfigError> {
+    let horizon = int(
+        "planner.horizon",
+        p.horizon,
+        9,
+        1,
+        inhand_policies::MAX_HORIZON as i64,
+        "1-32",
+    )? as usize;
+    let prior_weight = weight(
+        "planner.prior_weight",
+        p.prior_weight,
+        inhand_policies::DEFAULT_PRIOR_WEIGHT,
+    )?;
+    let policy_prior_weight = weight(
+        "planner.policy_prior_weight",
+        p.policy_prior_weight,
+        inhand_policies::DEFAULT_POLICY_PRIOR_WEIGHT,
+    )?;
+    let simple = p.simple_p.unwrap_or(0.8);
+    if !(0.0..=1.0).contains(&simple) {
+        return Err(ConfigError::Range {
+            key: "planner.simple_p",
+            value: simple.to_string(),
+            range: "[0, 1]",
+        });
+    }
+    let complex = p.complex_p.unwrap_or(0.2);
+    if !(0.0 <= complex && complex <= simple) {
+        return Err(ConfigError::Range {
+            key: "planner.complex_p",
+            value: complex.to_string(),
+            range: "[0, simple_p]",
+        });
+    }
+    Ok(inhand_policies::PlannerConfig {
+        horizon,
+        prior_weight,
+        probabilities: inhand_policies::CategoryProbabilities { simple, complex },
+        policy_prior_weight,
+    })
+}
+
+/// The serving settings of a layer, validated, written into `config`.
+fn serving(s: &ServingLayer, config: &mut DaemonConfig) -> Result<(), ConfigError> {
+    config.services = inhand_schemas::services::ServiceSettings {
+        max_clients: int("serving.max_clients", s.max_clients, 32, 1, 1024, "1-1024")? as usize,
+        max_active_requests_per_client: int(
+            "serving.max_active_requests",
+            s.max_active_requests,
+            4,
+            1,
+            64,
+            "1-64",
+        )? as usize,
+    };
+    config.mode = s.mode.unwrap_or(ServingMode::Adaptive);
+    let us = int(
+        "serving.spin_window_us",
+        s.spin_window_us,
+        2000,
+        0,
+        1_000_000,
+        "0-1000000",
+    )?;
+    config.spin_window = Duration::from_micros(us);
+    let ms = int("serving.idle_wake_ms", s.idle_wake_ms, 50, 1, 10_000, "1-10000")?;
+    config.idle_wake = Duration::from_millis(ms);
+    let ms = int(
+        "serving.cleanup_interval_ms",
+        s.cleanup_interval_ms,
+        1000,
+        10,
+        600_000,
+        "10-600000",
+    )?;
+    config.cleanup_interval = Duration::from_millis(ms);
+    config.cpu = s
+        .cpu
+        .map(|c| int("serving.cpu", Some(c), 0, 0, 1023, "0-1023"))
+        .transpose()?
+        .map(|c| c as usize);
+    config.policy_tables = s.policy_tables.unwrap_or(true);
+    config.posed_tasks = int("serving.posed_tasks", s.posed_tasks, 64, 1, 4096, "1-4096")? as usize;
+    config.priority = s
+        .priority
+        .map(|p| int("serving.priority", Some(p), 1, 1, 99, "1-99"))
+        .transpose()?
+        .map(|p| p as u8);
+    config.lock_memory = s.lock_memory.unwrap_or(false);
+    Ok(())
+}
+
 impl DaemonConfig {
     /// Parses and validates a TOML configuration (empty text = all defaults).
     ///
@@ -295,127 +587,57 @@ impl DaemonConfig {
     /// assert!(inhand_daemon::DaemonConfig::from_toml("colour = 1\n").is_err());
     /// ```
     pub fn from_toml(text: &str) -> Result<DaemonConfig, ConfigError> {
-        let raw: RawConfig =
-            toml::from_str(text).map_err(|e| ConfigError::Syntax(e.to_string().trim_end().to_string()))?;
-        let service_prefix = raw
+        DaemonConfig::from_layers([ConfigLayer::from_toml(text)?])
+    }
+
+    /// Lays `layers` over the defaults in order (each later one's keys replacing the
+    /// earlier ones'), then validates and builds the result.
+    ///
+    /// ```
+    /// use inhand_daemon::{ConfigLayer, DaemonConfig, ServingMode};
+    /// let file = ConfigLayer::from_toml("[serving]\nmode = \"event\"\nmax_clients = 8\n").unwrap();
+    /// let flags = ConfigLayer { serving: inhand_daemon::ServingLayer { mode: Some(ServingMode::Spin), ..Default::default() }, ..Default::default() };
+    /// let config = DaemonConfig::from_layers([file, flags]).unwrap();
+    /// assert_eq!((config.mode, config.services.max_clients), (ServingMode::Spin, 8));
+    /// ```
+    pub fn from_layers(layers: impl IntoIterator<Item = ConfigLayer>) -> Result<DaemonConfig, ConfigError> {
+        let layer = layers
+            .into_iter()
+            .fold(ConfigLayer::default(), |below, above| above.over(below));
+        let service_prefix = layer
             .service_prefix
             .unwrap_or_else(|| inhand_schemas::services::DEFAULT_PREFIX.into());
         if inhand_schemas::services::validate_prefix(&service_prefix).is_err() {
             return Err(ConfigError::Prefix(service_prefix));
         }
-        let state_dir = match raw.state_dir {
+        let state_dir = match layer.state_dir {
             Some(d) => d,
             None => default_state_dir(&service_prefix).ok_or(ConfigError::NoStateDir)?,
         };
-        let p = &raw.planner;
-        let horizon = int(
-            "planner.horizon",
-            p.horizon,
-            9,
-            1,
-            inhand_policies::MAX_HORIZON as i64,
-            "1-32",
-        )? as usize;
-        let prior_weight = p.prior_weight.unwrap_or(inhand_policies::DEFAULT_PRIOR_WEIGHT);
-        if !(prior_weight > 0.0 && prior_weight <= 1e9) {
-            return Err(ConfigError::Range {
-                key: "planner.prior_weight",
-                value: prior_weight.to_string(),
-                range: "(0, 1e9]",
-            });
-        }
-        let policy_prior_weight = p
-            .policy_prior_weight
-            .unwrap_or(inhand_policies::DEFAULT_POLICY_PRIOR_WEIGHT);
-        if !(policy_prior_weight > 0.0 && policy_prior_weight <= 1e9) {
-            return Err(ConfigError::Range {
-                key: "planner.policy_prior_weight",
-                value: policy_prior_weight.to_string(),
-                range: "(0, 1e9]",
-            });
-        }
-        let simple = p.simple_p.unwrap_or(0.8);
-        if !(0.0..=1.0).contains(&simple) {
-            return Err(ConfigError::Range {
-                key: "planner.simple_p",
-                value: simple.to_string(),
-                range: "[0, 1]",
-            });
-        }
-        let complex = p.complex_p.unwrap_or(0.2);
-        if !(0.0 <= complex && complex <= simple) {
-            return Err(ConfigError::Range {
-                key: "planner.complex_p",
-                value: complex.to_string(),
-                range: "[0, simple_p]",
-            });
-        }
-        let s = &raw.serving;
-        let services = inhand_schemas::services::ServiceSettings {
-            max_clients: int("serving.max_clients", s.max_clients, 32, 1, 1024, "1-1024")? as usize,
-            max_active_requests_per_client: int(
-                "serving.max_active_requests",
-                s.max_active_requests,
-                4,
-                1,
-                64,
-                "1-64",
-            )? as usize,
-        };
         let summary = int(
             "log.summary_interval_s",
-            raw.log.summary_interval_s,
+            layer.log.summary_interval_s,
             60,
             0,
             86_400,
             "0-86400",
         )?;
-        Ok(DaemonConfig {
+        let mut config = DaemonConfig {
             service_prefix,
             state_dir,
-            planner: inhand_policies::PlannerConfig {
-                horizon,
-                prior_weight,
-                probabilities: inhand_policies::CategoryProbabilities { simple, complex },
-                policy_prior_weight,
-            },
-            prior_file: raw.planner.prior_file,
-            poses_file: raw.planner.poses_file,
-            hand: raw.planner.hand,
-            mode: s.mode.unwrap_or(ServingMode::Adaptive),
-            spin_window: Duration::from_micros(int(
-                "serving.spin_window_us",
-                s.spin_window_us,
-                2000,
-                0,
-                1_000_000,
-                "0-1000000",
-            )?),
-            idle_wake: Duration::from_millis(int(
-                "serving.idle_wake_ms",
-                s.idle_wake_ms,
-                50,
-                1,
-                10_000,
-                "1-10000",
-            )?),
-            services,
-            cleanup_interval: Duration::from_millis(int(
-                "serving.cleanup_interval_ms",
-                s.cleanup_interval_ms,
-                1000,
-                10,
-                600_000,
-                "10-600000",
-            )?),
-            cpu: s
-                .cpu
-                .map(|c| int("serving.cpu", Some(c), 0, 0, 1023, "0-1023"))
-                .transpose()?
-                .map(|c| c as usize),
+            planner: planner(&layer.planner)?,
+            prior_file: layer.planner.prior_file,
+            poses_file: layer.planner.poses_file,
+            hand: layer.planner.hand,
+            mode: ServingMode::Adaptive,
+            spin_window: Duration::ZERO,
+            idle_wake: Duration::ZERO,
+            services: Default::default(),
+            cleanup_interval: Duration::ZERO,
+            cpu: None,
             queue_capacity: int(
                 "learner.queue_capacity",
-                raw.learner.queue_capacity,
+                layer.learner.queue_capacity,
                 1024,
                 1,
                 1_000_000,
@@ -423,26 +645,33 @@ impl DaemonConfig {
             )? as usize,
             max_batch: int(
                 "learner.max_batch",
-                raw.learner.max_batch,
+                layer.learner.max_batch,
                 256,
                 1,
                 65_536,
                 "1-65536",
             )? as usize,
             summary_interval: (summary > 0).then(|| Duration::from_secs(summary)),
-            durability: raw.storage.durability.unwrap_or(inhand_state::Durability::Fsync),
+            durability: layer
+                .storage
+                .durability
+                .unwrap_or(inhand_state::Durability::Fsync),
             snapshot_every: int(
                 "storage.snapshot_every",
-                raw.storage.snapshot_every,
+                layer.storage.snapshot_every,
                 10_000,
                 1,
                 100_000_000,
                 "1-100000000",
             )?,
-            policy_tables: s.policy_tables.unwrap_or(true),
-            posed_tasks: int("serving.posed_tasks", s.posed_tasks, 64, 1, 4096, "1-4096")? as usize,
+            policy_tables: true,
+            posed_tasks: 0,
+            priority: None,
+            lock_memory: false,
             salvage: false,
             imports: Vec::new(),
-        })
+        };
+        serving(&layer.serving, &mut config)?;
+        Ok(config)
     }
 }

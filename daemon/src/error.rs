@@ -64,6 +64,29 @@ pub enum DaemonError {
         /// How many this machine has.
         cores: usize,
     },
+    /// The request thread may not run at the configured real-time priority.
+    #[error(
+        "serving.priority = {priority}: the request thread may not use SCHED_FIFO ({error}): this process {} and its RLIMIT_RTPRIO is {rtprio}; give it the right (CAP_SYS_NICE, or an RLIMIT_RTPRIO of at least {priority}: under systemd LimitRTPRIO={priority} with RestrictRealtime=no) or leave serving.priority unset",
+        if *.sys_nice { "has CAP_SYS_NICE" } else { "has no CAP_SYS_NICE" }
+    )]
+    Priority {
+        /// The priority configured.
+        priority: u8,
+        /// What the system said.
+        error: String,
+        /// Whether the process holds CAP_SYS_NICE.
+        sys_nice: bool,
+        /// Its RLIMIT_RTPRIO (`unlimited` or a number).
+        rtprio: String,
+    },
+    /// The daemon's memory could not be locked.
+    #[error(
+        "serving.lock_memory = true: {why}; give it the right (CAP_IPC_LOCK, or an unlimited RLIMIT_MEMLOCK: under systemd LimitMEMLOCK=infinity) or leave serving.lock_memory false"
+    )]
+    LockMemory {
+        /// Why not.
+        why: String,
+    },
     /// Another daemon already serves the prefix; checked before the state is touched.
     #[error(
         "prefix {prefix} is already served by {}: stop it first, or give this daemon another --service-prefix",

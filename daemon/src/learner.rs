@@ -94,18 +94,59 @@ struct Publishing {
     retired: Option<Arc<Generation>>,
 }
 
+/// One batch of events on its way through the stages, and its working buffers (made
+/// once, at `max_batch`).
+struct Batch {
+    events: Vec<Event>,
+    records: Vec<Record>,
+    /// The batch's grasp trials, in order, with the actions they name.
+    reported: Vec<(Outcome, Option<ActionSequence>)>,
+    /// The candidate sequence each trial counted for.
+    candidates: Vec<usize>,
+    /// (object, grasp tried from) of the trials: the augmented models' rows to follow.
+    touched: Vec<(ObjectId, GraspId)>,
+    /// The generation current when it was gathered.
+    generation: u64,
+}
+
+/// What paces the loop: group commit's expectations and the idle fingerprint.
+#[derive(Debug, Default)]
+struct Pace {
+    /// Events were waiting when the last batch was acknowledged.
+    concurrent: bool,
+    /// Events expected in the next batch.
+    expected: usize,
+    /// The last batch's write, sync and fold.
+    last_commit: std::time::Duration,
+    /// The published generation's fingerprint is still to be computed.
+    fingerprint_due: bool,
+}
+
+/// Where the stages send their verdicts.
+struct Outlets<'a, W: FnMut()> {
+    acks: &'a Sender<Ack>,
+    wake: W,
+    storage_errors: RepeatLimiter,
+}
+
 impl Learner {
     /// Runs until every sender of `events` is dropped and the queue is empty, so what
     /// was accepted is always logged, folded and acknowledged; then writes a final
     /// snapshot. Imports are taken between batches (until their senders are gone).
     /// `wake` is called after acks are sent so a sleeping request thread answers them
     /// promptly.
+    ///
+    /// The loop only sequences the stages, each a function with one job: receive a
+    /// batch, fold its trials into the model (first: a trial without actions counts
+    /// for the sequence the model names, which its record keeps), log it, start its
+    /// sync, fold and re-solve the rest while the disk syncs, commit, publish,
+    /// acknowledge.
     pub fn run(
         mut self,
         events: Receiver<Event>,
         imports: Receiver<ImportJob>,
         acks: Sender<Ack>,
-        mut wake: impl FnMut(),
+        wake: impl FnMut(),
     ) {
         let mut publishing = Publishing {
             planner: self.shared.load().planner.clone(),
@@ -113,251 +154,67 @@ impl Learner {
             generation: self.shared.load().number,
             retired: None,
         };
-        let mut batch: Vec<Event> = Vec::with_capacity(self.max_batch);
-        let mut records: Vec<Record> = Vec::with_capacity(self.max_batch);
-        let mut reported: Vec<(Outcome, Option<ActionSequence>)> = Vec::with_capacity(self.max_batch);
-        let mut candidates: Vec<usize> = Vec::with_capacity(self.max_batch);
-        let mut touched: Vec<(ObjectId, GraspId)> = Vec::with_capacity(self.max_batch);
-        let mut since_snapshot = self.unsnapshotted;
-        let mut storage_errors = RepeatLimiter::new(std::time::Duration::from_secs(10));
-        let mut imports = Some(imports);
-        let mut concurrent = false;
-        // Events expected in the next batch when gathering (see below).
-        let mut expected = 0;
-        let mut last_commit = std::time::Duration::ZERO;
-        // In fsync mode the sync runs beside the fold (inline if no thread can start).
-        let syncer = if self.log.syncs() {
-            Syncer::spawn(self.sync_data)
-                .inspect_err(
-                    |error| tracing::warn!(%error, "could not start the sync thread; syncing on the learner"),
-                )
-                .ok()
-        } else {
-            None
+        let mut batch = Batch {
+            events: Vec::with_capacity(self.max_batch),
+            records: Vec::with_capacity(self.max_batch),
+            reported: Vec::with_capacity(self.max_batch),
+            candidates: Vec::with_capacity(self.max_batch),
+            touched: Vec::with_capacity(self.max_batch),
+            generation: 0,
         };
-        // Whether the published generation's fingerprint is still to be computed.
-        let mut fingerprint_due = false;
+        let mut out = Outlets {
+            acks: &acks,
+            wake,
+            storage_errors: RepeatLimiter::new(std::time::Duration::from_secs(10)),
+        };
+        let mut since_snapshot = self.unsnapshotted;
+        let mut imports = Some(imports);
+        let mut pace = Pace::default();
+        let syncer = self.start_syncer();
         loop {
-            // The fingerprint (about 50 us) is computed once no event has come for
-            // IDLE: under load the next batch's clients are only microseconds away.
-            let waiting = if fingerprint_due {
-                match events.recv_timeout(IDLE) {
-                    Ok(e) => Some(e),
-                    Err(crossbeam_channel::RecvTimeoutError::Timeout) => {
-                        self.shared.load().fingerprint();
-                        fingerprint_due = false;
-                        None
-                    }
-                    Err(crossbeam_channel::RecvTimeoutError::Disconnected) => break,
-                }
-            } else {
-                None
-            };
-            let first = match waiting {
-                Some(e) => e,
-                None => match &imports {
-                    Some(jobs) => crossbeam_channel::select! {
-                        recv(events) -> e => match e {
-                            Ok(e) => e,
-                            Err(_) => break,
-                        },
-                        recv(jobs) -> job => {
-                            match job {
-                                Ok(job) => {
-                                    let verdict = self.import(&job, &mut publishing);
-                                    let _ = job.reply.send(verdict);
-                                    since_snapshot += u64::from(matches!(verdict, ImportVerdict::Added { .. }));
-                                }
-                                Err(_) => imports = None,
-                            }
-                            continue;
-                        }
-                    },
-                    None => match events.recv() {
-                        Ok(e) => e,
-                        Err(_) => break,
-                    },
-                },
-            };
-            let generation = publishing.generation;
-            batch.clear();
-            batch.push(first);
-            while batch.len() < self.max_batch {
-                match events.try_recv() {
-                    Ok(e) => batch.push(e),
-                    Err(_) => break,
-                }
-            }
-            // Group commit: when events were already waiting as the last batch was
-            // acknowledged, other clients are reporting too, and the ones just
-            // acknowledged are about to send their next event. With syncing, waiting
-            // for them (up to the last batch's write, sync and fold, at most 100 us)
-            // lets one sync carry both halves instead of each half waiting for the
-            // other's sync. A lone client never waits: nothing is queued when its
-            // event is acked.
-            // It stops early once every client it expects is in: those waiting at the
-            // last acknowledgement and those it acknowledged.
-            if concurrent && self.log.syncs() {
-                let deadline = std::time::Instant::now() + last_commit.min(GATHER);
-                while batch.len() < self.max_batch.min(expected) {
-                    match events.recv_deadline(deadline) {
-                        Ok(e) => batch.push(e),
-                        Err(_) => break,
-                    }
-                }
-            }
-            let began = std::time::Instant::now();
-            // Trials fold into the model first, in order, because one without actions
-            // counts for the sequence the model names at that moment, and the log
-            // records which one that was. Nothing is published before the commit, and
-            // a failed one resets the learner's planner.
-            reported.clear();
-            reported.extend(batch.iter().filter_map(|e| match e.kind {
-                EventKind::Outcome(r) => Some((r.outcome, r.actions)),
-                EventKind::Demonstration(_) | EventKind::Rotation(_) => None,
-            }));
-            if let Err((index, error)) = publishing.planner.fold_reported(&reported, &mut candidates) {
-                // Validated by the request thread, so this cannot happen.
-                tracing::error!(%error, index, "a reported outcome did not fold");
-            }
-            records.clear();
-            let mut trial = 0;
-            for (i, e) in batch.iter().enumerate() {
-                let seq = self.ledger.last_seq + 1 + i as u64;
-                records.push(match e.kind {
-                    EventKind::Outcome(r) => {
-                        let o = r.outcome;
-                        let candidate = candidates.get(trial).copied().unwrap_or(0);
-                        trial += 1;
-                        let actions = publishing
-                            .planner
-                            .model()
-                            .actions()
-                            .candidates(o.from.index(), o.to.index());
-                        match actions.get(candidate) {
-                            Some(actions) if candidate > 0 => Record::SequenceOutcome {
-                                seq,
-                                outcome: o,
-                                actions: *actions,
-                            },
-                            _ => Record::Outcome { seq, outcome: o },
-                        }
-                    }
-                    EventKind::Demonstration(demonstration) => Record::Demonstration { seq, demonstration },
-                    EventKind::Rotation(r) => {
-                        // Checked against these pose classes by the request thread, so
-                        // both have names; a number would be set aside on replay.
-                        let rotation = NamedRotation::of(publishing.posed.poses(), r.object, r.rotation)
-                            .unwrap_or_else(|| NamedRotation {
-                                object: r.object,
-                                grasp: r.rotation.grasp,
-                                from: format!("#{}", r.rotation.from + 1),
-                                to: format!("#{}", r.rotation.to + 1),
-                            });
-                        Record::RotationOutcome {
-                            seq,
-                            rotation,
-                            success: r.success,
-                        }
-                    }
-                });
-            }
-            let appending = std::time::Instant::now();
-            let written = match self.log.write(&records) {
-                Ok(written) => written,
-                Err(error) => {
-                    refuse(&batch, generation, &error, &mut storage_errors, &acks);
-                    wake();
+            match self.receive(&events, &mut imports, &mut pace, &mut publishing, &mut batch) {
+                Received::Stop => break,
+                Received::Imported(added) => {
+                    since_snapshot += u64::from(added);
                     continue;
                 }
+                Received::Batch => {}
+            }
+            let began = std::time::Instant::now();
+            self.fold_trials(&mut publishing, &mut batch);
+            self.record(&publishing, &mut batch);
+            let appending = std::time::Instant::now();
+            let Some(written) = self.write_log(&batch, &mut out) else {
+                continue;
             };
             let target = self.log.sync_target();
             if let (Some(syncer), Some(file)) = (&syncer, &target) {
                 syncer.start(file.clone());
             }
-            // Solved and counted while the disk syncs, into the learner's planner only:
-            // nothing is published or acknowledged before the commit, and a failed one
-            // resets it.
-            for e in &batch {
-                // Validated by the request thread, so counting cannot fail.
-                if let EventKind::Demonstration(d) = e.kind
-                    && let Err(error) = publishing.planner.demonstrate(d.object(), d.sequence())
-                {
-                    tracing::error!(%error, "a logged demonstration was not counted");
-                }
-            }
-            publishing.planner.resolve_outcomes(reported.iter().map(|r| r.0));
-            for e in &batch {
-                if let EventKind::Rotation(r) = e.kind
-                    && let Err(error) = publishing.posed.fold_rotation(r)
-                {
-                    tracing::error!(%error, "a logged rotation was not folded");
-                }
-            }
-            // The augmented models follow, each object's rows out of each grasp tried.
-            touched.clear();
-            touched.extend(reported.iter().map(|(o, _)| (o.object, o.from)));
-            touched.sort_unstable_by_key(|&(o, g)| (o.0, g.get()));
-            touched.dedup();
-            for &(object, from) in &touched {
-                publishing.posed.follow_outcome(&publishing.planner, object, from);
-            }
+            fold_and_resolve(&mut publishing, &mut batch);
             let synced = match (&syncer, &target) {
                 (_, None) => Ok(()),
                 (Some(syncer), Some(_)) => syncer.finish(),
                 (None, Some(file)) => (self.sync_data)(file),
             };
-            last_commit = appending.elapsed();
-            if let Err(error) = self.log.commit(written, synced) {
-                // Not durable, so not taken: the events are refused, the model unchanged
-                // (the published planner is the learner's before this batch).
-                publishing.planner = self.shared.load().planner.clone();
-                publishing.posed = self.shared.load().posed.clone();
-                refuse(&batch, generation, &error, &mut storage_errors, &acks);
-                wake();
+            pace.last_commit = appending.elapsed();
+            if !self.commit(written, synced, &mut publishing, &batch, &mut out) {
                 continue;
             }
-            for r in &records {
-                self.ledger.apply(r);
-            }
-            self.last_seq.store(self.ledger.last_seq, Ordering::Relaxed);
-            let objects = batch.iter().fold(0u64, |bits, e| {
-                bits | 1
-                    << match e.kind {
-                        EventKind::Outcome(o) => o.outcome.object.0,
-                        EventKind::Demonstration(d) => d.object().0,
-                        EventKind::Rotation(r) => r.object.0,
-                    }
-            });
-            let change = Changed {
-                objects,
-                events: batch.len() as u64,
-                imports: 0,
-            };
-            self.publish(&mut publishing, change);
-            let generation = publishing.generation;
-            self.folded.fetch_add(batch.len() as u64, Ordering::Relaxed);
-            tracing::debug!(generation, events = batch.len(), "published a new generation");
-            for e in &batch {
-                // The request thread drains acks until the learner ends.
-                let _ = acks.send(Ack {
-                    ticket: e.ticket,
-                    generation,
-                    status: status::OK,
-                });
-            }
-            wake();
+            self.publish_batch(&mut publishing, &batch);
+            self.acknowledge(&publishing, &batch, &mut out);
             self.time.batches.fetch_add(1, Ordering::Relaxed);
             self.time
                 .busy_ns
                 .fetch_add(began.elapsed().as_nanos() as u64, Ordering::Relaxed);
-            concurrent = !events.is_empty();
-            expected = batch.len() + events.len();
+            pace.concurrent = !events.is_empty();
+            pace.expected = batch.events.len() + events.len();
             // Off the way to the acknowledgements, and only once the learner is idle
-            // (above): under load a generation is soon replaced, and a stats or model
-            // call that asks for one the learner skipped computes it then (once).
-            fingerprint_due = true;
-            since_snapshot += batch.len() as u64;
+            // (see `receive`): under load a generation is soon replaced, and a stats
+            // or model call that asks for one the learner skipped has it computed
+            // then (once, off the request thread).
+            pace.fingerprint_due = true;
+            since_snapshot += batch.events.len() as u64;
             if since_snapshot >= self.snapshot_every {
                 since_snapshot = 0;
                 self.snapshot();
@@ -366,6 +223,267 @@ impl Learner {
         if since_snapshot > 0 {
             self.snapshot();
         }
+    }
+
+    /// In fsync mode the sync runs beside the fold (inline if no thread can start).
+    fn start_syncer(&self) -> Option<Syncer> {
+        if !self.log.syncs() {
+            return None;
+        }
+        Syncer::spawn(self.sync_data)
+            .inspect_err(
+                |error| tracing::warn!(%error, "could not start the sync thread; syncing on the learner"),
+            )
+            .ok()
+    }
+
+    /// Receive: waits for the next event (computing the published generation's
+    /// fingerprint once no event has come for [`IDLE`], merging imports between
+    /// batches), then gathers the batch.
+    fn receive(
+        &mut self,
+        events: &Receiver<Event>,
+        imports: &mut Option<Receiver<ImportJob>>,
+        pace: &mut Pace,
+        publishing: &mut Publishing,
+        batch: &mut Batch,
+    ) -> Received {
+        // The fingerprint (about 50 us) is computed once no event has come for IDLE:
+        // under load the next batch's clients are only microseconds away.
+        let waiting = if pace.fingerprint_due {
+            match events.recv_timeout(IDLE) {
+                Ok(e) => Some(e),
+                Err(crossbeam_channel::RecvTimeoutError::Timeout) => {
+                    self.shared.load().fingerprint();
+                    pace.fingerprint_due = false;
+                    None
+                }
+                Err(crossbeam_channel::RecvTimeoutError::Disconnected) => return Received::Stop,
+            }
+        } else {
+            None
+        };
+        let first = match waiting {
+            Some(e) => e,
+            None => match imports {
+                Some(jobs) => crossbeam_channel::select! {
+                    recv(events) -> e => match e {
+                        Ok(e) => e,
+                        Err(_) => return Received::Stop,
+                    },
+                    recv(jobs) -> job => {
+                        return match job {
+                            Ok(job) => {
+                                let verdict = self.import(&job, publishing);
+                                let _ = job.reply.send(verdict);
+                                Received::Imported(matches!(verdict, ImportVerdict::Added { .. }))
+                            }
+                            Err(_) => {
+                                *imports = None;
+                                Received::Imported(false)
+                            }
+                        };
+                    }
+                },
+                None => match events.recv() {
+                    Ok(e) => e,
+                    Err(_) => return Received::Stop,
+                },
+            },
+        };
+        batch.generation = publishing.generation;
+        batch.events.clear();
+        batch.events.push(first);
+        self.gather(events, pace, batch);
+        Received::Batch
+    }
+
+    /// Gathers what else is queued, and (group commit) the clients just acknowledged.
+    ///
+    /// When events were already waiting as the last batch was acknowledged, other
+    /// clients are reporting too, and the ones just acknowledged are about to send
+    /// their next event. With syncing, waiting for them (up to the last batch's write,
+    /// sync and fold, at most [`GATHER`]) lets one sync carry both halves instead of
+    /// each half waiting for the other's sync. A lone client never waits: nothing is
+    /// queued when its event is acked. It stops early once every client it expects is
+    /// in: those waiting at the last acknowledgement and those it acknowledged.
+    fn gather(&self, events: &Receiver<Event>, pace: &Pace, batch: &mut Batch) {
+        while batch.events.len() < self.max_batch {
+            match events.try_recv() {
+                Ok(e) => batch.events.push(e),
+                Err(_) => break,
+            }
+        }
+        if pace.concurrent && self.log.syncs() {
+            let deadline = std::time::Instant::now() + pace.last_commit.min(GATHER);
+            while batch.events.len() < self.max_batch.min(pace.expected) {
+                match events.recv_deadline(deadline) {
+                    Ok(e) => batch.events.push(e),
+                    Err(_) => break,
+                }
+            }
+        }
+    }
+
+    /// Fold the trials: into the learner's planner, in order, first, because one
+    /// without actions counts for the sequence the model names at that moment, and the
+    /// log records which one that was. Nothing is published before the commit, and a
+    /// failed one resets the learner's planner.
+    fn fold_trials(&self, publishing: &mut Publishing, batch: &mut Batch) {
+        batch.reported.clear();
+        batch
+            .reported
+            .extend(batch.events.iter().filter_map(|e| match e.kind {
+                EventKind::Outcome(r) => Some((r.outcome, r.actions)),
+                EventKind::Demonstration(_) | EventKind::Rotation(_) => None,
+            }));
+        if let Err((index, error)) = publishing
+            .planner
+            .fold_reported(&batch.reported, &mut batch.candidates)
+        {
+            // Validated by the request thread, so this cannot happen.
+            tracing::error!(%error, index, "a reported outcome did not fold");
+        }
+    }
+
+    /// The batch's log records, each with the sequence number it takes and, for a
+    /// trial, the action sequence it counted for.
+    fn record(&self, publishing: &Publishing, batch: &mut Batch) {
+        batch.records.clear();
+        let mut trial = 0;
+        for (i, e) in batch.events.iter().enumerate() {
+            let seq = self.ledger.last_seq + 1 + i as u64;
+            batch.records.push(match e.kind {
+                EventKind::Outcome(r) => {
+                    let o = r.outcome;
+                    let candidate = batch.candidates.get(trial).copied().unwrap_or(0);
+                    trial += 1;
+                    let actions = publishing
+                        .planner
+                        .model()
+                        .actions()
+                        .candidates(o.from.index(), o.to.index());
+                    match actions.get(candidate) {
+                        Some(actions) if candidate > 0 => Record::SequenceOutcome {
+                            seq,
+                            outcome: o,
+                            actions: *actions,
+                        },
+                        _ => Record::Outcome { seq, outcome: o },
+                    }
+                }
+                EventKind::Demonstration(demonstration) => Record::Demonstration { seq, demonstration },
+                EventKind::Rotation(r) => {
+                    // Checked against these pose classes by the request thread, so
+                    // both have names; a number would be set aside on replay.
+                    let rotation = NamedRotation::of(publishing.posed.poses(), r.object, r.rotation)
+                        .unwrap_or_else(|| NamedRotation {
+                            object: r.object,
+                            grasp: r.rotation.grasp,
+                            from: format!("#{}", r.rotation.from + 1),
+                            to: format!("#{}", r.rotation.to + 1),
+                        });
+                    Record::RotationOutcome {
+                        seq,
+                        rotation,
+                        success: r.success,
+                    }
+                }
+            });
+        }
+    }
+
+    /// Log: one write of the batch's records; a failed write refuses the batch.
+    fn write_log<W: FnMut()>(
+        &mut self,
+        batch: &Batch,
+        out: &mut Outlets<'_, W>,
+    ) -> Option<inhand_state::Written> {
+        match self.log.write(&batch.records) {
+            Ok(written) => Some(written),
+            Err(error) => {
+                refuse(
+                    &batch.events,
+                    batch.generation,
+                    &error,
+                    &mut out.storage_errors,
+                    out.acks,
+                );
+                (out.wake)();
+                None
+            }
+        }
+    }
+
+    /// Commit: the log takes the batch once it is durable, and the ledger follows;
+    /// a batch that is not durable is refused and the learner's planner reset to the
+    /// published one. Returns whether it was taken.
+    fn commit<W: FnMut()>(
+        &mut self,
+        written: inhand_state::Written,
+        synced: std::io::Result<()>,
+        publishing: &mut Publishing,
+        batch: &Batch,
+        out: &mut Outlets<'_, W>,
+    ) -> bool {
+        if let Err(error) = self.log.commit(written, synced) {
+            // Not durable, so not taken: the events are refused, the model unchanged
+            // (the published planner is the learner's before this batch).
+            publishing.planner = self.shared.load().planner.clone();
+            publishing.posed = self.shared.load().posed.clone();
+            refuse(
+                &batch.events,
+                batch.generation,
+                &error,
+                &mut out.storage_errors,
+                out.acks,
+            );
+            (out.wake)();
+            return false;
+        }
+        for r in &batch.records {
+            self.ledger.apply(r);
+        }
+        self.last_seq.store(self.ledger.last_seq, Ordering::Relaxed);
+        true
+    }
+
+    /// Publish: the batch's generation, announcing the objects it changed.
+    fn publish_batch(&mut self, publishing: &mut Publishing, batch: &Batch) {
+        let objects = batch.events.iter().fold(0u64, |bits, e| {
+            bits | 1
+                << match e.kind {
+                    EventKind::Outcome(o) => o.outcome.object.0,
+                    EventKind::Demonstration(d) => d.object().0,
+                    EventKind::Rotation(r) => r.object.0,
+                }
+        });
+        let change = Changed {
+            objects,
+            events: batch.events.len() as u64,
+            imports: 0,
+        };
+        self.publish(publishing, change);
+        self.folded
+            .fetch_add(batch.events.len() as u64, Ordering::Relaxed);
+        tracing::debug!(
+            generation = publishing.generation,
+            events = batch.events.len(),
+            "published a new generation"
+        );
+    }
+
+    /// Acknowledge: every event of the batch, with the generation that includes it.
+    fn acknowledge<W: FnMut()>(&self, publishing: &Publishing, batch: &Batch, out: &mut Outlets<'_, W>) {
+        for e in &batch.events {
+            // The request thread drains acks until the learner ends.
+            let _ = out.acks.send(Ack {
+                ticket: e.ticket,
+                generation: publishing.generation,
+                status: status::OK,
+            });
+        }
+        (out.wake)();
     }
 
     /// Publishes the planner as the generation of the ledger's last sequence number.
@@ -474,6 +592,50 @@ impl Learner {
             // The log still holds everything: a failed snapshot costs replay time only.
             Err(error) => tracing::warn!(%error, "could not write a snapshot"),
         }
+    }
+}
+
+/// What [`Learner::receive`] got.
+enum Received {
+    /// A batch to commit.
+    Batch,
+    /// An import was merged (true: it added counts), or the import channel closed.
+    Imported(bool),
+    /// Every event sender is gone and the queue is empty.
+    Stop,
+}
+
+/// Fold and re-solve: the batch's demonstrations, its trials' re-solve, its rotations
+/// and the augmented models' rows out of each grasp tried, into the learner's planner
+/// only, while the disk syncs (nothing is published or acknowledged before the commit,
+/// and a failed one resets it).
+fn fold_and_resolve(publishing: &mut Publishing, batch: &mut Batch) {
+    for e in &batch.events {
+        // Validated by the request thread, so counting cannot fail.
+        if let EventKind::Demonstration(d) = e.kind
+            && let Err(error) = publishing.planner.demonstrate(d.object(), d.sequence())
+        {
+            tracing::error!(%error, "a logged demonstration was not counted");
+        }
+    }
+    publishing
+        .planner
+        .resolve_outcomes(batch.reported.iter().map(|r| r.0));
+    for e in &batch.events {
+        if let EventKind::Rotation(r) = e.kind
+            && let Err(error) = publishing.posed.fold_rotation(r)
+        {
+            tracing::error!(%error, "a logged rotation was not folded");
+        }
+    }
+    batch.touched.clear();
+    batch
+        .touched
+        .extend(batch.reported.iter().map(|(o, _)| (o.object, o.from)));
+    batch.touched.sort_unstable_by_key(|&(o, g)| (o.0, g.get()));
+    batch.touched.dedup();
+    for &(object, from) in &batch.touched {
+        publishing.posed.follow_outcome(&publishing.planner, object, from);
     }
 }
 

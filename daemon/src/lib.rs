@@ -60,6 +60,7 @@ mod pending;
 mod policy_tables;
 mod ports;
 mod queue;
+mod realtime;
 mod request;
 mod shutdown;
 mod stats;
@@ -69,7 +70,10 @@ mod updates;
 
 pub use alloc::{CountingAllocator, handling_allocations, transport_allocations};
 pub use bootstrap::{RunSummary, run};
-pub use config::{ConfigError, DaemonConfig, ServingMode, default_state_dir};
+pub use config::{
+    ConfigError, ConfigLayer, DaemonConfig, ENV_PREFIX, LearnerLayer, LogLayer, PlannerLayer, ServingLayer,
+    ServingMode, StorageLayer, default_state_dir,
+};
 pub use error::DaemonError;
 pub use generation::Generation;
 pub use shutdown::Shutdown;

@@ -1,7 +1,9 @@
 //! `inhandd`: the inhand planner daemon.
 
 use clap::Parser;
-use inhand_daemon::{ConfigError, DaemonConfig, Shutdown, run};
+use inhand_daemon::{
+    ConfigError, ConfigLayer, DaemonConfig, PlannerLayer, ServingLayer, ServingMode, Shutdown, run,
+};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -102,63 +104,7 @@ fn main() -> ExitCode {
         eprintln!("inhandd: {e}");
         return ExitCode::from(2);
     }
-    let mut overrides = String::new();
-    if let Some(p) = &args.service_prefix {
-        overrides.push_str(&format!("service_prefix = {}\n", toml_string(p)));
-    }
-    if let Some(d) = &args.state_dir {
-        overrides.push_str(&format!("state_dir = {}\n", toml_string(&d.to_string_lossy())));
-    }
-    let sources = match &args.config {
-        Some(path) => vec![path.clone()],
-        None => config_search_path(|key| std::env::var_os(key))
-            .into_iter()
-            .filter(|p| p.is_file())
-            .collect(),
-    };
-    // Each file is judged on its own, so an error names its file; then the later
-    // files' keys replace the earlier ones', and the flags replace both.
-    let mut layered = toml::Table::new();
-    for path in &sources {
-        let text = match std::fs::read_to_string(path) {
-            Ok(t) => t,
-            Err(e) => {
-                eprintln!("inhandd: --config {}: {e}", path.display());
-                return ExitCode::from(2);
-            }
-        };
-        // Judged as written, so TOML's line numbers are the file's; a state_dir may
-        // come from a later file or a flag.
-        let parsed = match DaemonConfig::from_toml(&text) {
-            Ok(_) | Err(ConfigError::NoStateDir) => {
-                toml::from_str::<toml::Table>(&text).map_err(|e| ConfigError::Syntax(e.to_string()))
-            }
-            Err(e) => Err(e),
-        };
-        match parsed {
-            Ok(table) => layer(&mut layered, table),
-            Err(e) => {
-                eprintln!("inhandd: {}: {e}", path.display());
-                return ExitCode::from(2);
-            }
-        }
-    }
-    if !sources.is_empty() {
-        tracing::info!(files = %sources.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "), "configuration read");
-    }
-    let text = toml::to_string(&layered).unwrap_or_default();
-    let config = DaemonConfig::from_toml(&merge(&text, &overrides)).and_then(|mut c| {
-        c.salvage = args.salvage;
-        c.imports = args.import.clone();
-        if let Some(hand) = &args.hand {
-            c.hand = Some(hand.clone());
-        }
-        if let Some(mode) = &args.mode {
-            c.mode = DaemonConfig::from_toml(&format!("[serving]\nmode = {}\n", toml_string(mode)))?.mode;
-        }
-        Ok(c)
-    });
-    let config = match config {
+    let config = match configuration(&args) {
         Ok(c) => c,
         Err(e) => {
             eprintln!("inhandd: {e}");
@@ -184,7 +130,7 @@ fn main() -> ExitCode {
 /// Logs to stderr at `$INHAND_LOG` (an env filter, `info` by default), as text or, with
 /// `INHAND_LOG_FORMAT=json`, one JSON object per line (fields flattened beside
 /// `timestamp`, `level`, `target` and `message`) for a log collector.
-fn init_logging() -> Result<(), String> {
+fn init_logging() -> Result<(), LogFormatError> {
     let filter = tracing_subscriber::EnvFilter::try_from_env("INHAND_LOG").unwrap_or_else(|_| "info".into());
     let builder = tracing_subscriber::fmt()
         .with_env_filter(filter)
@@ -194,10 +140,15 @@ fn init_logging() -> Result<(), String> {
             .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
             .init(),
         "json" => builder.json().flatten_event(true).init(),
-        other => return Err(format!("INHAND_LOG_FORMAT={other}: expected text or json")),
+        other => return Err(LogFormatError(other.to_string())),
     }
     Ok(())
 }
+
+/// `INHAND_LOG_FORMAT` names no format.
+#[derive(Debug, thiserror::Error)]
+#[error("INHAND_LOG_FORMAT={0}: expected text or json")]
+struct LogFormatError(String);
 
 /// Where the configuration is looked for without `--config`, in the order read:
 /// `/etc/inhand/inhandd.toml`, then `$XDG_CONFIG_HOME/inhand/inhandd.toml` (or
@@ -218,43 +169,94 @@ fn config_search_path(env: impl Fn(&str) -> Option<std::ffi::OsString>) -> Vec<P
     paths
 }
 
-/// Lays `top` over `base`: tables merge key by key, any other value replaces.
-fn layer(base: &mut toml::Table, top: toml::Table) {
-    for (key, value) in top {
-        match (base.get_mut(&key), value) {
-            (Some(toml::Value::Table(below)), toml::Value::Table(above)) => layer(below, above),
-            (_, value) => {
-                base.insert(key, value);
-            }
+/// Why the configuration could not be read.
+#[derive(Debug, thiserror::Error)]
+enum ConfigurationError {
+    /// A file could not be read.
+    #[error("--config {path}: {source}")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// A file's keys or values were refused.
+    #[error("{path}: {source}")]
+    File {
+        /// The file.
+        path: PathBuf,
+        /// What was refused.
+        source: ConfigError,
+    },
+    /// The environment's or the flags' values, or the merged configuration, were
+    /// refused.
+    #[error(transparent)]
+    Refused(#[from] ConfigError),
+}
+
+/// The configuration's layers in order (the files, the environment, the flags), each
+/// parsed on its own, then merged, validated and built.
+fn configuration(args: &Args) -> Result<DaemonConfig, ConfigurationError> {
+    let sources = match &args.config {
+        Some(path) => vec![path.clone()],
+        None => config_search_path(|key| std::env::var_os(key))
+            .into_iter()
+            .filter(|p| p.is_file())
+            .collect(),
+    };
+    let mut layers = Vec::new();
+    for path in &sources {
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigurationError::Read {
+            path: path.clone(),
+            source,
+        })?;
+        let file = |source| ConfigurationError::File {
+            path: path.clone(),
+            source,
+        };
+        // Judged as written, so TOML's line numbers are the file's, and on its own, so
+        // an error names its file (a state_dir may come from a later layer).
+        let layer = ConfigLayer::from_toml(&text).map_err(file)?;
+        match DaemonConfig::from_layers([layer.clone()]) {
+            Ok(_) | Err(ConfigError::NoStateDir) => layers.push(layer),
+            Err(e) => return Err(file(e)),
         }
     }
+    if !sources.is_empty() {
+        tracing::info!(files = %sources.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "), "configuration read");
+    }
+    layers.push(ConfigLayer::from_env(std::env::vars())?);
+    layers.push(flags(args)?);
+    let mut config = DaemonConfig::from_layers(layers)?;
+    config.salvage = args.salvage;
+    config.imports = args.import.clone();
+    Ok(config)
 }
 
-fn toml_string(s: &str) -> String {
-    toml::Value::String(s.to_string()).to_string()
-}
-
-/// Top-level keys from the command line replace the file's: they go first, and the
-/// file's own top-level lines for the same keys are dropped.
-fn merge(file: &str, overrides: &str) -> String {
-    let keys: Vec<&str> = overrides
-        .lines()
-        .filter_map(|l| l.split('=').next())
-        .map(str::trim)
-        .collect();
-    let mut in_table = false;
-    let kept: Vec<&str> = file
-        .lines()
-        .filter(|l| {
-            let t = l.trim_start();
-            if t.starts_with('[') {
-                in_table = true;
-            }
-            in_table
-                || !keys
-                    .iter()
-                    .any(|k| t.split('=').next().map(str::trim) == Some(*k))
+/// The flags' layer.
+fn flags(args: &Args) -> Result<ConfigLayer, ConfigError> {
+    let mode = args
+        .mode
+        .as_deref()
+        .map(|m| {
+            m.parse::<ServingMode>().map_err(|message| ConfigError::Flag {
+                flag: "--mode",
+                value: m.to_string(),
+                message,
+            })
         })
-        .collect();
-    format!("{overrides}{}\n", kept.join("\n"))
+        .transpose()?;
+    Ok(ConfigLayer {
+        service_prefix: args.service_prefix.clone(),
+        state_dir: args.state_dir.clone(),
+        planner: PlannerLayer {
+            hand: args.hand.clone(),
+            ..Default::default()
+        },
+        serving: ServingLayer {
+            mode,
+            ..Default::default()
+        },
+        ..Default::default()
+    })
 }

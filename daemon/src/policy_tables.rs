@@ -30,7 +30,7 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
 use inhand_schemas::services::{self, Ipc, ServiceSettings};
-use inhand_schemas::{PoliciesLayout, PoliciesStamp, TablesImage, WirePoliciesHeader};
+use inhand_schemas::{PoliciesLayout, PoliciesStamp, TablesImage, WirePoliciesHeader, sample};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -200,30 +200,41 @@ impl TablePublisher {
         publisher: &TablesPublisher,
         encoder: &mut Encoder,
         generation: &Arc<Generation>,
-    ) -> Result<(), String> {
+    ) -> Result<(), PublishError> {
         let since = encoder.encoded.as_ref().map(|encoded| &encoded.planner);
         if encoder.image.update(&generation.planner, since).is_none() {
-            return Err("the planner does not have the layout's sizes".into());
+            return Err(PublishError::Layout);
         }
         // The image is this generation's now, whether or not the send below works.
         encoder.encoded = Some(Arc::clone(generation));
-        let mut sample = publisher
-            .loan_slice_uninit(self.layout.words())
-            .map_err(|e| format!("loan: {e:?}"))?;
         let stamp = PoliciesStamp {
             generation: generation.number,
             fingerprint: generation.fingerprint(),
             catalog_fingerprint: self.catalog_fingerprint,
             published_unix_ns: generation.made_unix_ns,
         };
-        *sample.user_header_mut() = encoder.image.header(stamp);
-        if !encoder.image.write_to(sample.payload_mut()) {
-            return Err("the sample does not have the layout's size".into());
+        if encoder.image.words().len() != self.layout.words() {
+            return Err(PublishError::Layout);
         }
-        // SAFETY: write_to wrote every word of the payload (it returned true).
-        let sample = unsafe { sample.assume_init() };
-        sample.send().map(|_| ()).map_err(|e| format!("send: {e:?}"))
+        let header = encoder.image.header(stamp);
+        let image = &encoder.image;
+        sample::publish_slice(publisher, self.layout.words(), header, |words| {
+            image.write_to(words);
+        })
+        .map_err(PublishError::Sample)
     }
+}
+
+/// Why a generation's tables were not published.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+enum PublishError {
+    /// The planner or the image does not have the sizes of the layout the service
+    /// was made with.
+    #[error("the planner does not have the layout's sizes")]
+    Layout,
+    /// iceoryx2 gave no sample or did not take it.
+    #[error("{0}")]
+    Sample(#[from] sample::SampleError),
 }
 
 /// The thread's ports, dropped in this order.

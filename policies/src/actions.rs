@@ -14,6 +14,11 @@
 
 use crate::prior::{Category, EXCLUDED_GRASPS, ExpertTable, HOOK_GRASPS, is_transfer_grasp};
 use crate::taxonomy::{Grasp, GraspKind, Opposition, Taxonomy};
+
+/// The hand parts a profile may list, in the taxonomy's digit order (bit 0 the palm,
+/// bit d digit d: 1 the thumb ... 5 the little finger): the parts a single-digit
+/// action moves.
+pub const HAND_PARTS: [&str; 6] = ["palm", "thumb", "index", "middle", "ring", "little"];
 use serde::Deserialize;
 
 /// Text of the shipped action library (`policies/data/actions.toml`).
@@ -36,7 +41,7 @@ pub struct Action {
     /// `finger-gait`), or `human` for a movement the thesis cites that its platform
     /// did not run.
     pub node: String,
-    /// For a single-digit action, the hand part it moves (bit of [`crate::HAND_PARTS`]).
+    /// For a single-digit action, the hand part it moves (bit of [`HAND_PARTS`]).
     pub digit: Option<u8>,
     /// What it does.
     pub description: String,
@@ -98,7 +103,7 @@ impl ActionLibrary {
             }
             let digit = match a.digit {
                 None => None,
-                Some(part) => Some(crate::HAND_PARTS.iter().position(|p| *p == part).ok_or_else(|| {
+                Some(part) => Some(HAND_PARTS.iter().position(|p| *p == part).ok_or_else(|| {
                     format!("action library: '{}': digit '{part}' is not a hand part", a.name)
                 })? as u8),
             };
@@ -231,9 +236,9 @@ pub fn category_of_shortest(shortest: Option<usize>) -> Category {
     }
 }
 
-/// A hand part's name by bit (the digits of [`crate::HAND_PARTS`]).
+/// A hand part's name by bit (the digits of [`HAND_PARTS`]).
 fn gait_name(digit: u8) -> String {
-    format!("finger-gait-{}", crate::HAND_PARTS[usize::from(digit)])
+    format!("finger-gait-{}", HAND_PARTS[usize::from(digit)])
 }
 
 /// One attribute difference: the alternative runs of action names that perform it.

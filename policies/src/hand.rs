@@ -24,6 +24,7 @@
 //! The planner treats a grasp the hand cannot hold as it treats one an object class
 //! cannot take (Fig. 4.6): every transition from or to it has probability 0.
 
+pub use crate::actions::HAND_PARTS;
 use crate::actions::{ActionLibrary, MAX_SEQUENCE_ACTIONS, TransitionActions};
 use crate::taxonomy::{Grasp, GraspId, Opposition, Taxonomy};
 use serde::Deserialize;
@@ -33,10 +34,6 @@ pub const SHIPPED_HANDS: [(&str, &str); 2] = [
     ("shadow", include_str!("../data/hands/shadow.toml")),
     ("allegro", include_str!("../data/hands/allegro.toml")),
 ];
-
-/// The hand parts a profile may list, in the taxonomy's digit order (bit 0 the palm,
-/// bit d digit d: 1 the thumb ... 5 the little finger).
-pub const HAND_PARTS: [&str; 6] = ["palm", "thumb", "index", "middle", "ring", "little"];
 
 /// A hand: its name, its parts, the grasps it can hold and the atomic actions its
 /// low level runs.

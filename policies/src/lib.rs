@@ -73,6 +73,7 @@ mod hand;
 #[cfg(feature = "key-grasps")]
 mod keygrasps;
 mod learning;
+mod limits;
 mod model;
 mod names;
 mod objects;
@@ -90,8 +91,8 @@ mod taxonomy;
 mod trials;
 
 pub use actions::{
-    Action, ActionLibrary, ActionSequence, MAX_CANDIDATE_SEQUENCES, MAX_SEQUENCE_ACTIONS, SHIPPED_ACTIONS,
-    TransitionActions, UnknownAction, category_of_shortest, derive_sequences,
+    Action, ActionLibrary, ActionSequence, HAND_PARTS, MAX_CANDIDATE_SEQUENCES, MAX_SEQUENCE_ACTIONS,
+    SHIPPED_ACTIONS, TransitionActions, UnknownAction, category_of_shortest, derive_sequences,
 };
 pub use cloud::{
     CloudError, CylinderFit, FitMethod, MAX_CLOUD_POINTS, MIN_CLOUD_POINTS, MIN_SPAN_MM, check_cloud,
@@ -101,7 +102,7 @@ pub use demonstrations::{
     DemonstratedCount, Demonstration, DemonstrationCounts, DemonstrationError, check_sequence,
 };
 pub use graph::{GraphStyle, transition_graph_dot};
-pub use hand::{DEFAULT_MAX_ACTIONS, HAND_PARTS, HandError, HandPrior, HandProfile, SHIPPED_HANDS};
+pub use hand::{DEFAULT_MAX_ACTIONS, HandError, HandPrior, HandProfile, SHIPPED_HANDS};
 #[cfg(feature = "key-grasps")]
 pub use keygrasps::{KeyGraspScore, key_grasps};
 pub use learning::{

@@ -1,7 +1,7 @@
 //! A grasp sequence with its success probability: what every planning query answers.
 
 use crate::actions::ActionSequence;
-use crate::solver::{MAX_HORIZON, MAX_PLAN_LEN, probability_tie};
+use crate::limits::{MAX_HORIZON, MAX_PLAN_LEN, probability_tie};
 use crate::taxonomy::GraspId;
 
 /// A grasp sequence and its success probability; fixed capacity, `Copy`, no heap.

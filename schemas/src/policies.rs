@@ -36,7 +36,6 @@ use inhand_policies::{
     CatalogSize, Choices, GraspId, MAX_HORIZON, MAX_SEQUENCE_ACTIONS, ObjectId, Plan, PlanError, PlanRequest,
     Planner, ProbMatrix,
 };
-use std::mem::MaybeUninit;
 
 /// Appended to the prefix: `P/policies`.
 pub const POLICIES_SUFFIX: &str = "policies";
@@ -308,19 +307,16 @@ impl TablesImage {
         }
     }
 
-    /// Copies the image into a loaned sample's words; false, writing nothing, when
-    /// the sizes differ. After true, every word is written.
+    /// Copies the image into a loaned sample's words (made whole by
+    /// [`crate::sample::publish_slice`]); false, writing nothing, when the sizes differ.
     ///
     /// # Real-time
     /// No allocation: one copy.
-    pub fn write_to(&self, words: &mut [MaybeUninit<u64>]) -> bool {
+    pub fn write_to(&self, words: &mut [u64]) -> bool {
         if words.len() != self.words.len() {
             return false;
         }
-        // (`write_copy_of_slice` is newer than the MSRV; this compiles to one copy.)
-        for (slot, &word) in words.iter_mut().zip(&self.words) {
-            slot.write(word);
-        }
+        words.copy_from_slice(&self.words);
         true
     }
 

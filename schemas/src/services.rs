@@ -207,9 +207,14 @@ fn permission_denied(config: &Config) -> NodeCreateError {
     NodeCreateError::Other("insufficient permissions")
 }
 
+/// Ports the daemon's own threads open on one service at most, beside its clients':
+/// the request thread, the learner, the worker, the maintenance thread, the table
+/// and update publishers, with room to spare.
+const DAEMON_PORTS: usize = 8;
+
 fn nodes(settings: ServiceSettings) -> usize {
-    // Every client is a node; the daemon has its server node and its learner node.
-    settings.max_clients + 4
+    // Every client is a node; so is each of the daemon's threads that opens services.
+    settings.max_clients + DAEMON_PORTS
 }
 
 /// Daemon side: opens or creates an endpoint with the daemon's settings. Fire-and-forget
@@ -359,8 +364,8 @@ pub fn wake_service(
     node.service_builder(&service_name(prefix, wake.suffix())?)
         .event()
         .max_nodes(nodes(settings))
-        .max_listeners(settings.max_clients + 2)
-        .max_notifiers(settings.max_clients + 2)
+        .max_listeners(settings.max_clients + DAEMON_PORTS)
+        .max_notifiers(settings.max_clients + DAEMON_PORTS)
         .open_or_create()
         .map_err(|_| ServiceOpenError::Unavailable)
 }

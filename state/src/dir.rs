@@ -8,7 +8,7 @@
 //! snapshot-<last seq>.bin      learned counts up to a sequence number ([`crate::snapshot`])
 //! ```
 
-use crate::ledger::Origin;
+use crate::origin::Origin;
 use std::fs::{File, OpenOptions};
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};

@@ -12,9 +12,9 @@
 //! action` (bytes) and the count (u64).
 
 use crate::counts::{Choice, Choices, Counts, Tally, Transition};
-use crate::ledger::{Imported, Ledger, Origin};
-use crate::record::{KIND_DEMONSTRATION, KIND_IMPORT, KIND_OUTCOME, Record};
-use crate::snapshot::Snapshot;
+use crate::ledger::{Imported, Ledger};
+use crate::origin::Origin;
+use crate::record::{KIND_DEMONSTRATION, KIND_IMPORT, KIND_OUTCOME, PREFIX, RECORD_FORMAT, Record};
 use inhand_policies::{Demonstration, GraspId, MAX_PLAN_LEN, ObjectId, Outcome};
 use std::collections::BTreeMap;
 
@@ -116,8 +116,9 @@ fn counts(r: &mut Reader<'_>) -> Result<Counts, &'static str> {
     Ok(counts)
 }
 
-/// A snapshot body of format 1 or 2 (after its version word).
-pub(crate) fn snapshot_body(version: u32, body: &[u8]) -> Result<Snapshot, &'static str> {
+/// A snapshot body of format 1 or 2 (after its version word): the catalog's
+/// fingerprint and the ledger.
+pub(crate) fn snapshot_body(version: u32, body: &[u8]) -> Result<(u64, Ledger), &'static str> {
     let mut r = Reader(body);
     let catalog_fingerprint = r.u64()?;
     let last_seq = r.u64()?;
@@ -161,9 +162,9 @@ pub(crate) fn snapshot_body(version: u32, body: &[u8]) -> Result<Snapshot, &'sta
     if !r.0.is_empty() {
         return Err("trailing bytes in the snapshot body");
     }
-    Ok(Snapshot {
+    Ok((
         catalog_fingerprint,
-        ledger: Ledger {
+        Ledger {
             last_seq,
             own: own.into(),
             imports,
@@ -171,5 +172,25 @@ pub(crate) fn snapshot_body(version: u32, body: &[u8]) -> Result<Snapshot, &'sta
             own_sequences: Default::default(),
             own_rotations: Default::default(),
         },
-    })
+    ))
+}
+
+// The format dispatch lives here, beside the old formats' readers, so the record
+// module (the current format) needs nothing of this one.
+impl Record {
+    /// Decodes a payload of any format read so far.
+    pub(crate) fn decode(payload: &[u8]) -> Result<Record, &'static str> {
+        if payload.len() < PREFIX {
+            return Err("record too short");
+        }
+        let seq = u64::from_le_bytes(payload[..8].try_into().map_err(|_| "record too short")?);
+        let kind = u16::from_le_bytes([payload[8], payload[9]]);
+        let format = u16::from_le_bytes([payload[10], payload[11]]);
+        let body = &payload[PREFIX..];
+        match format {
+            1 => record_body(seq, kind, body),
+            RECORD_FORMAT => crate::record::decode_body(seq, kind, body),
+            _ => Err("unknown record format version"),
+        }
+    }
 }

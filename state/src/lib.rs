@@ -37,6 +37,7 @@ mod dir;
 mod ledger;
 pub mod legacy;
 mod log;
+mod origin;
 mod portable;
 mod record;
 mod recovery;
@@ -45,8 +46,9 @@ mod snapshot;
 
 pub use counts::{Choice, Choices, Counts, SequenceCounts, Tally, Transition};
 pub use dir::{StateDir, StoreError};
-pub use ledger::{ImportDetail, Imported, Ledger, Origin, split_by_sequence};
+pub use ledger::{Imported, Ledger, split_by_sequence};
 pub use log::{Durability, LogWriter, Written};
+pub use origin::{ImportDetail, Origin};
 pub use portable::{
     ChoiceEntry, Export, GraspName, ImportError, ImportPlan, ModelDocument, ObjectName, ObservedEntry,
     ObservedRotationEntry, ObservedSequenceEntry, SequenceRange, plan_import,

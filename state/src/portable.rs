@@ -3,7 +3,8 @@
 //! import takes from it ([`Export`]), and what importing adds ([`plan_import`]).
 
 use crate::counts::{Counts, Tally, Transition};
-use crate::ledger::{ImportDetail, Ledger, Origin};
+use crate::ledger::Ledger;
+use crate::origin::{ImportDetail, Origin};
 use crate::record::Record;
 use crate::rotations::NamedRotation;
 use indexmap::IndexMap;

@@ -7,7 +7,7 @@
 //! and are still read ([`crate::legacy`]).
 
 use crate::counts::{Counts, SequenceCounts};
-use crate::ledger::{ImportDetail, Origin};
+use crate::origin::{ImportDetail, Origin};
 use crate::rotations::NamedRotation;
 use crate::rotations::RotationCounts;
 use inhand_policies::{ActionSequence, Demonstration, GraspId, ObjectId, Outcome};
@@ -282,22 +282,6 @@ impl Record {
         out.extend_from_slice(&payload);
         Ok(())
     }
-
-    /// Decodes a payload of any format read so far.
-    pub(crate) fn decode(payload: &[u8]) -> Result<Record, &'static str> {
-        if payload.len() < PREFIX {
-            return Err("record too short");
-        }
-        let seq = u64::from_le_bytes(payload[..8].try_into().map_err(|_| "record too short")?);
-        let kind = u16::from_le_bytes([payload[8], payload[9]]);
-        let format = u16::from_le_bytes([payload[10], payload[11]]);
-        let body = &payload[PREFIX..];
-        match format {
-            1 => crate::legacy::record_body(seq, kind, body),
-            RECORD_FORMAT => decode_body(seq, kind, body),
-            _ => Err("unknown record format version"),
-        }
-    }
 }
 
 /// The whole of `bytes` as one `T`.
@@ -309,7 +293,7 @@ fn exactly<'a, T: Deserialize<'a>>(bytes: &'a [u8], what: &'static str) -> Resul
     }
 }
 
-fn decode_body(seq: u64, kind: u16, body: &[u8]) -> Result<Record, &'static str> {
+pub(crate) fn decode_body(seq: u64, kind: u16, body: &[u8]) -> Result<Record, &'static str> {
     match kind {
         KIND_OUTCOME => {
             let b: OutcomeBody = exactly(body, "outcome record out of range")?;

@@ -4,7 +4,8 @@
 
 use crate::counts::{Choices, Counts, SequenceCounts};
 use crate::dir::{StoreError, write_durably};
-use crate::ledger::{ImportDetail, Imported, Ledger, Origin};
+use crate::ledger::{Imported, Ledger};
+use crate::origin::{ImportDetail, Origin};
 use crate::rotations::RotationCounts;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -165,7 +166,12 @@ impl Snapshot {
         let version = u32::from_le_bytes([body[0], body[1], body[2], body[3]]);
         let at = |e| (16, e);
         match version {
-            1 | 2 => crate::legacy::snapshot_body(version, &body[4..]).map_err(at),
+            1 | 2 => crate::legacy::snapshot_body(version, &body[4..])
+                .map(|(catalog_fingerprint, ledger)| Snapshot {
+                    catalog_fingerprint,
+                    ledger,
+                })
+                .map_err(at),
             3..=SNAPSHOT_FORMAT => match match version {
                 3 => postcard::take_from_bytes::<Body3>(&body[4..]).map(|(b, rest)| (Body::from(b), rest)),
                 4 => postcard::take_from_bytes::<Body4>(&body[4..]).map(|(b, rest)| (Body::from(b), rest)),

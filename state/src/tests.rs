@@ -2,8 +2,9 @@
 //! of bad records, the writer's recovery from a failed append, and import deltas.
 
 use crate::counts::{Choice, Counts, Tally, Transition};
-use crate::ledger::{Ledger, Origin};
+use crate::ledger::Ledger;
 use crate::log::{Durability, LogWriter};
+use crate::origin::Origin;
 use crate::portable::{Export, ImportError, ImportPlan, plan_import};
 use crate::record::Record;
 use crate::recovery::{RecoverMode, recover};
@@ -614,7 +615,7 @@ fn a_rotation_record_with_the_same_or_an_empty_pose_is_refused() {
 
 #[test]
 fn imports_carry_sequence_and_rotation_trials_add_only_their_growth_and_survive_log_and_snapshot() {
-    use crate::ledger::ImportDetail;
+    use crate::origin::ImportDetail;
     use crate::rotations::NamedRotation;
     let fingers = inhand_policies::ActionLibrary::shipped()
         .parse_sequence("finger-gait-ring,finger-gait-little")

@@ -24,7 +24,8 @@ pub mod suggest;
 pub mod watch;
 
 use crate::args::{catalog, taxonomy};
-use inhand_policies::{GraspId, ObjectId, Plan};
+use inhand_policies::{GraspId, ObjectId, Plan, RankedCandidate};
+use std::fmt;
 
 /// An object class's slug ("" for an index the catalog does not have).
 pub(crate) fn slug(object: ObjectId) -> String {
@@ -56,4 +57,35 @@ pub(crate) fn arrows(plan: &Plan) -> String {
     } else {
         ids.join(" -> ")
     }
+}
+
+/// One row of a ranking table: rank, the candidate's label in a column of `width`,
+/// quality, relevance, the method's score, whether it passed the method's threshold,
+/// id and sequence.
+pub(crate) fn write_row(
+    f: &mut fmt::Formatter<'_>,
+    k: usize,
+    label: &str,
+    width: usize,
+    r: &RankedCandidate,
+    sequence: &str,
+) -> fmt::Result {
+    writeln!(
+        f,
+        "{:>4}  {:<width$} {:>7} {:>9.4} {:>7.4} {:>8} {:>6}  {}",
+        k + 1,
+        label,
+        r.candidate
+            .quality
+            .map(|q| format!("{q:.3}"))
+            .unwrap_or_else(|| "-".into()),
+        r.relevance,
+        r.score,
+        if r.selected { "yes" } else { "no" },
+        r.candidate
+            .id
+            .map(|i| i.to_string())
+            .unwrap_or_else(|| "-".into()),
+        sequence,
+    )
 }

@@ -1,7 +1,6 @@
 //! Line charts of the learning curves (`--plot FILE.png`), with plotters: behind the
 //! default-on `plots` feature, so an `inhand` built without it links no plotting stack.
 
-use super::experiment::Panel;
 use crate::output::Failure;
 use plotters::prelude::*;
 
@@ -19,6 +18,29 @@ const PALETTE: [RGBColor; 7] = [
 ];
 
 const PANEL_SIZE: (u32, u32) = (1000, 560);
+
+/// One curve of a figure: its legend (words, not flags), its points and, over several
+/// seeds, the band (x, lowest, highest) drawn behind it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Series {
+    /// The legend entry.
+    pub name: String,
+    /// (x, y) of the line: one run, or the mean over seeds.
+    pub points: Vec<(f64, f64)>,
+    /// (x, min, max) over seeds; empty for one run.
+    pub band: Vec<(f64, f64, f64)>,
+}
+
+/// One chart of a figure: its y-axis label and curves.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Panel {
+    /// The y-axis label.
+    pub y_label: String,
+    /// Whether the y axis starts at 0 (distances) or fits the data (entropy).
+    pub from_zero: bool,
+    /// The curves, in legend order.
+    pub series: Vec<Series>,
+}
 
 /// A titled figure of panels stacked vertically, sharing the x label, as PNG or SVG by
 /// the file's extension; says on stderr which file it wrote when stderr is a terminal.

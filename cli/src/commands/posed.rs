@@ -312,7 +312,7 @@ impl fmt::Display for PosedRanking {
             } else {
                 sequence.join(" -> ")
             };
-            super::rank::write_row(f, k, &self.label(s), 20, r, &sequence)?;
+            super::write_row(f, k, &self.label(s), 20, r, &sequence)?;
         }
         Ok(())
     }

@@ -1,6 +1,6 @@
 //! `inhand rank`: candidate initial grasps ranked for a task.
 
-use super::{arrows, grasp_ids, grasp_label, slug};
+use super::{arrows, grasp_ids, grasp_label, slug, write_row};
 use crate::args::{Method, RankArgs};
 use crate::backend::Backend;
 use crate::output::Failure;
@@ -81,37 +81,6 @@ impl fmt::Display for RankAnswer {
         }
         Ok(())
     }
-}
-
-/// One row of a ranking table: rank, the candidate's label in a column of `width`,
-/// quality, relevance, the method's score, whether it passed the method's threshold,
-/// id and sequence.
-pub(crate) fn write_row(
-    f: &mut fmt::Formatter<'_>,
-    k: usize,
-    label: &str,
-    width: usize,
-    r: &RankedCandidate,
-    sequence: &str,
-) -> fmt::Result {
-    writeln!(
-        f,
-        "{:>4}  {:<width$} {:>7} {:>9.4} {:>7.4} {:>8} {:>6}  {}",
-        k + 1,
-        label,
-        r.candidate
-            .quality
-            .map(|q| format!("{q:.3}"))
-            .unwrap_or_else(|| "-".into()),
-        r.relevance,
-        r.score,
-        if r.selected { "yes" } else { "no" },
-        r.candidate
-            .id
-            .map(|i| i.to_string())
-            .unwrap_or_else(|| "-".into()),
-        sequence,
-    )
 }
 
 /// The merge method of the flags, and its name.

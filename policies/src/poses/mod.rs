@@ -32,6 +32,7 @@ mod prepared;
 mod rank;
 mod request;
 mod rotations;
+mod trials;
 
 pub use alternatives::PosedAlternativesScratch;
 pub use cache::{PosedModels, PosedTaskCache};

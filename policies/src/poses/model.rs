@@ -72,7 +72,7 @@ pub struct PosedModel {
     /// ha of eq. 4.19, the planner's.
     pub(super) prior_weight: f64,
     /// The rotations tried, by (state before, state after): their prior and counts.
-    pub(super) learned: std::collections::BTreeMap<(u16, u16), super::rotations::RotationTrials>,
+    pub(super) learned: std::collections::BTreeMap<(u16, u16), super::trials::RotationTrials>,
 }
 
 /// Why a posed query was refused.

@@ -8,6 +8,7 @@
 //! successes; its plan steps name no actions, since the hand's library has none.
 
 use super::model::PosedModel;
+use super::trials::RotationTrials;
 use crate::model::{FoldError, eq_4_19};
 use crate::objects::ObjectId;
 use crate::taxonomy::GraspId;
@@ -33,17 +34,6 @@ pub struct RotationOutcome {
     pub rotation: Rotation,
     /// Whether the object reached the pose class aimed at.
     pub success: bool,
-}
-
-/// A rotation's prior and its trials.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct RotationTrials {
-    /// p_init: the category of its shortest turn sequence (0: none offered).
-    pub(crate) prior: f64,
-    /// Attempts.
-    pub(crate) attempts: u64,
-    /// Successes.
-    pub(crate) successes: u64,
 }
 
 impl PosedModel {

@@ -14,16 +14,9 @@
 //! smaller sequence; probabilities within a relative 1e-12 count as equal, because
 //! the same factors multiplied in another order differ in the last bits.
 
-/// Largest planning horizon (transitions) supported.
-pub const MAX_HORIZON: usize = 32;
-/// Longest plan, in grasps.
-pub const MAX_PLAN_LEN: usize = MAX_HORIZON + 1;
-/// The seed's horizon D (at most 10 grasps, 9 transitions).
-pub const DEFAULT_HORIZON: usize = 9;
-/// Most alternatives one query may ask for.
-pub const MAX_ALTERNATIVES: usize = 16;
-/// Relative tolerance under which two probabilities are a tie.
-pub const TIE_TOLERANCE: f64 = 1e-12;
+pub use crate::limits::{
+    DEFAULT_HORIZON, MAX_ALTERNATIVES, MAX_HORIZON, MAX_PLAN_LEN, TIE_TOLERANCE, probability_tie,
+};
 
 mod backward_induction;
 mod constrained;
@@ -41,11 +34,6 @@ use crate::plan::Plan;
 
 /// "No next state" in the stored choices.
 const NONE: u16 = u16::MAX;
-
-/// True when `a` and `b` are equal up to [`TIE_TOLERANCE`] (relative).
-pub fn probability_tie(a: f64, b: f64) -> bool {
-    (a - b).abs() <= TIE_TOLERANCE * a.abs().max(b.abs())
-}
 
 /// A row-major n x n matrix of transition success probabilities.
 #[derive(Clone, Copy, Debug)]

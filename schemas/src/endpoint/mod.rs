@@ -32,7 +32,7 @@ use crate::settings::ServiceSettings;
 /// }
 /// let all = inhand_schemas::for_each_endpoint!(names);
 /// assert_eq!(all[0], "plan");
-/// assert_eq!(all.len(), 15);
+/// assert_eq!(all.len(), 14);
 /// ```
 #[macro_export]
 macro_rules! for_each_endpoint {
