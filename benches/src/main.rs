@@ -6,6 +6,7 @@
 
 mod echo;
 mod inproc;
+mod load;
 mod measure;
 mod pingpong;
 mod processes;
@@ -69,6 +70,13 @@ enum Helper {
     /// (Started by the harness.) Plans through the policy-table view.
     #[command(hide = true)]
     View(ViewArgs),
+    /// (Started by the harness.) Spins THREADS threads until SIGTERM: the CPU hog of
+    /// the plan-hog rows.
+    #[command(hide = true)]
+    Hog {
+        /// Spinning threads.
+        threads: usize,
+    },
 }
 
 #[derive(Args, Debug)]
@@ -119,6 +127,7 @@ fn main() -> ExitCode {
         },
         Some(Helper::Client(args)) => shm::bench_client(&args.prefix, &args.query, args.iterations),
         Some(Helper::View(args)) => view::bench_view(&args.prefix, args.iterations, args.first_use),
+        Some(Helper::Hog { threads }) => load::hog(*threads),
         None => run::run(
             &run::BenchOptions {
                 spawn: cli.spawn,

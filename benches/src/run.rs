@@ -2,10 +2,11 @@
 //! freshness and the daemon's figures, then the table or the JSON document.
 
 use crate::inproc::measure_inproc;
+use crate::load::{plan_under_hog, plan_under_load};
 use crate::measure::{QUERIES, Row};
 use crate::pingpong::measure_pingpong;
 use crate::processes::{sibling, spawn_helper, wait_for_daemon};
-use crate::python::{python_client, python_ros2, python_seed};
+use crate::python::{RowNotMeasured, python_client, python_ros2, python_seed};
 use crate::shm::{daemon_figures, event_stream, freshness, load_variant, measure_cloud, measure_shm};
 use crate::uds::measure_uds;
 use crate::view::view_rows;
@@ -25,14 +26,18 @@ fn ros2_row(
     dir: &std::path::Path,
     warmup: u64,
     iterations: u64,
-) -> Result<hdrhistogram::Histogram<u64>, String> {
+) -> Result<hdrhistogram::Histogram<u64>, RowNotMeasured> {
+    const ROW: &str = "zenoh-ros2";
     let bridge = sibling("inhand-bridge");
     if !bridge.exists() {
-        return Err(format!("zenoh-ros2 skipped: {} is not built", bridge.display()));
+        return Err(RowNotMeasured::skipped(
+            ROW,
+            format!("{} is not built", bridge.display()),
+        ));
     }
     let port = std::net::TcpListener::bind("127.0.0.1:0")
         .and_then(|l| l.local_addr())
-        .map_err(|e| format!("zenoh-ros2: no free port: {e}"))?
+        .map_err(|e| RowNotMeasured::failed(ROW, format!("no free port: {e}")))?
         .port();
     let config = dir.join("bridge.toml");
     std::fs::write(
@@ -42,9 +47,9 @@ fn ros2_row(
              multicast_scouting = false\n[fleet]\nenabled = false\n"
         ),
     )
-    .map_err(|e| format!("zenoh-ros2: {e}"))?;
-    let _bridge =
-        spawn_helper(&bridge, &["--config", config.to_str().unwrap_or("")]).map_err(|e| e.message)?;
+    .map_err(|e| RowNotMeasured::failed(ROW, e))?;
+    let _bridge = spawn_helper(&bridge, &["--config", config.to_str().unwrap_or("")])
+        .map_err(|e| RowNotMeasured::failed(ROW, e.message))?;
     python_ros2(&format!("tcp/127.0.0.1:{port}"), warmup, iterations)
 }
 
@@ -109,7 +114,7 @@ pub fn run(options: &BenchOptions, json_out: bool) -> Result<(), Failure> {
     // A progress bar on a terminal; nothing when stderr is a pipe or in --json mode.
     // Per daemon mode: the queries, the cloud fit and four load variants.
     let steps = if options.spawn {
-        3 * (QUERIES.len() + 5) + 2 * QUERIES.len()
+        3 * (QUERIES.len() + 5) + 2 * QUERIES.len() + 2
     } else {
         QUERIES.len() + 5
     } + QUERIES.len()
@@ -174,6 +179,25 @@ pub fn run(options: &BenchOptions, json_out: bool) -> Result<(), Failure> {
                 hist,
             });
         }
+        // Plans while the daemon exports, fits clouds and imports (the request thread
+        // only answers; the rest is its worker's and maintenance thread's).
+        if mode == "spin" && options.spawn {
+            say("plan over shm-spin while exports, cloud fits and imports run");
+            let (hist, done) = plan_under_load(&prefix, warmup, iterations)?;
+            notes.push(format!(
+                "plan-under-load: while it was measured the daemon answered {} model exports, {} cloud fits (20,000 points) and {} imports",
+                done.exports.load(Ordering::Relaxed),
+                done.fits.load(Ordering::Relaxed),
+                done.imports.load(Ordering::Relaxed)
+            ));
+            rows.push(Row {
+                query: "plan-under-load".into(),
+                transport: transport.clone(),
+                clients: 1,
+                events_per_s: 0,
+                hist,
+            });
+        }
         // A cloud fit takes milliseconds: a hundredth of the iterations.
         say(&format!("classify-cloud (20,000 points) over {transport}"));
         let hist = measure_cloud(&prefix, (warmup / 100).max(5), (iterations / 100).max(20))?;
@@ -199,7 +223,7 @@ pub fn run(options: &BenchOptions, json_out: bool) -> Result<(), Failure> {
                         hist,
                     }),
                     Err(note) => {
-                        notes.push(note);
+                        notes.push(note.to_string());
                         break;
                     }
                 }
@@ -217,7 +241,7 @@ pub fn run(options: &BenchOptions, json_out: bool) -> Result<(), Failure> {
                     events_per_s: 0,
                     hist,
                 }),
-                Err(note) => notes.push(note),
+                Err(note) => notes.push(note.to_string()),
             }
         }
         // Load variants of the plan query: N client processes, and a background
@@ -292,6 +316,19 @@ pub fn run(options: &BenchOptions, json_out: bool) -> Result<(), Failure> {
         }
     }
     if options.spawn {
+        // Both CPUs taken by a hog: a daemon without and with serving.priority.
+        say("plan over shm-spin with a CPU hog on every core");
+        let (hog_rows, hog_notes) = plan_under_hog(dir.path(), warmup / 5, (iterations / 5).max(400))?;
+        for (transport, hist) in hog_rows {
+            rows.push(Row {
+                query: "plan-hog".into(),
+                transport: transport.into(),
+                clients: 1,
+                events_per_s: 0,
+                hist,
+            });
+        }
+        notes.extend(hog_notes);
         let prefix = format!("inhand-bench-{}-echo", std::process::id());
         let _echo = spawn_helper(
             &std::env::current_exe().unwrap_or_default(),
@@ -371,7 +408,7 @@ pub fn run(options: &BenchOptions, json_out: bool) -> Result<(), Failure> {
             events_per_s: 0,
             hist,
         }),
-        Err(note) => notes.push(note),
+        Err(note) => notes.push(note.to_string()),
     }
     say("re-solve timings");
     let planner = Planner::shipped();

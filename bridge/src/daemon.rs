@@ -3,23 +3,44 @@
 //! Zenoh side never blocks on shared memory. It connects lazily and again after a
 //! daemon restart.
 
-use inhand_client::prelude::{CallError, Client, ModelExport, WireImportRequest, WireImportResponse};
+use inhand_client::prelude::{
+    CallError, Client, ConnectError, ModelExport, WireImportRequest, WireImportResponse,
+};
 use inhand_client::{ClientOptions, WaitMode};
 use inhand_schemas::WireStatsResponse;
 use std::sync::mpsc;
 use std::time::Duration;
 use tokio::sync::oneshot;
 
+/// Why the link could not answer.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LinkError {
+    /// No daemon could be connected to.
+    #[error("no daemon at prefix '{prefix}': {error}")]
+    NoDaemon {
+        /// The prefix.
+        prefix: String,
+        /// Why not.
+        error: ConnectError,
+    },
+    /// The daemon refused or did not answer.
+    #[error(transparent)]
+    Call(#[from] CallError),
+    /// The link's thread ended.
+    #[error("the daemon link stopped")]
+    Stopped,
+}
+
 /// Work run on the daemon thread with the client, or with why there is none.
-type Job = Box<dyn FnOnce(Result<&mut Client, String>) + Send>;
+type Job = Box<dyn FnOnce(Result<&mut Client, LinkError>) + Send>;
 
 /// What the link can ask.
 enum Ask {
-    Stats(oneshot::Sender<Result<WireStatsResponse, String>>),
-    Model(oneshot::Sender<Result<Box<ModelExport>, String>>),
+    Stats(oneshot::Sender<Result<WireStatsResponse, LinkError>>),
+    Model(oneshot::Sender<Result<Box<ModelExport>, LinkError>>),
     Import(
         Box<WireImportRequest>,
-        oneshot::Sender<Result<(u64, WireImportResponse), String>>,
+        oneshot::Sender<Result<(u64, WireImportResponse), LinkError>>,
     ),
     /// Runs on the daemon thread with the client (a ROS 2 service call); `Err` when
     /// there is no daemon.
@@ -30,10 +51,6 @@ enum Ask {
 #[derive(Clone)]
 pub struct DaemonLink {
     asks: mpsc::Sender<Ask>,
-}
-
-fn describe(e: CallError) -> String {
-    e.to_string()
 }
 
 impl DaemonLink {
@@ -48,22 +65,20 @@ impl DaemonLink {
 
     async fn ask<T>(
         &self,
-        make: impl FnOnce(oneshot::Sender<Result<T, String>>) -> Ask,
-    ) -> Result<T, String> {
+        make: impl FnOnce(oneshot::Sender<Result<T, LinkError>>) -> Ask,
+    ) -> Result<T, LinkError> {
         let (tx, rx) = oneshot::channel();
-        self.asks
-            .send(make(tx))
-            .map_err(|_| "the daemon link stopped".to_string())?;
-        rx.await.map_err(|_| "the daemon link stopped".to_string())?
+        self.asks.send(make(tx)).map_err(|_| LinkError::Stopped)?;
+        rx.await.map_err(|_| LinkError::Stopped)?
     }
 
     /// The daemon's statistics.
-    pub async fn stats(&self) -> Result<WireStatsResponse, String> {
+    pub async fn stats(&self) -> Result<WireStatsResponse, LinkError> {
         self.ask(Ask::Stats).await
     }
 
     /// The daemon's model (with this robot's own counts and origin).
-    pub async fn model(&self) -> Result<Box<ModelExport>, String> {
+    pub async fn model(&self) -> Result<Box<ModelExport>, LinkError> {
         self.ask(Ask::Model).await
     }
 
@@ -71,19 +86,22 @@ impl DaemonLink {
     pub async fn with<T: Send + 'static>(
         &self,
         f: impl FnOnce(&mut Client) -> T + Send + 'static,
-    ) -> Result<T, String> {
+    ) -> Result<T, LinkError> {
         let (tx, rx) = oneshot::channel();
-        let job = move |client: Result<&mut Client, String>| {
+        let job = move |client: Result<&mut Client, LinkError>| {
             let _ = tx.send(client.map(f));
         };
         self.asks
             .send(Ask::With(Box::new(job)))
-            .map_err(|_| "the daemon link stopped".to_string())?;
-        rx.await.map_err(|_| "the daemon link stopped".to_string())?
+            .map_err(|_| LinkError::Stopped)?;
+        rx.await.map_err(|_| LinkError::Stopped)?
     }
 
     /// Merges another robot's counts; the generation and the daemon's answer.
-    pub async fn import(&self, request: Box<WireImportRequest>) -> Result<(u64, WireImportResponse), String> {
+    pub async fn import(
+        &self,
+        request: Box<WireImportRequest>,
+    ) -> Result<(u64, WireImportResponse), LinkError> {
         self.ask(|tx| Ask::Import(request, tx)).await
     }
 }
@@ -104,9 +122,14 @@ fn serve(prefix: &str, inbox: &mpsc::Receiver<Ask>) {
                     tracing::info!(prefix, "connected to the daemon");
                     client = Some(c);
                 }
-                Err(e) => {
-                    let why = format!("no daemon at prefix '{prefix}': {e}");
-                    answer_err(ask, why);
+                Err(error) => {
+                    answer_err(
+                        ask,
+                        LinkError::NoDaemon {
+                            prefix: prefix.to_string(),
+                            error,
+                        },
+                    );
                     continue;
                 }
             }
@@ -122,19 +145,19 @@ fn serve(prefix: &str, inbox: &mpsc::Receiver<Ask>) {
             Ask::Stats(tx) => {
                 let r = c.stats().map(|a| a.value);
                 let lost = r.as_ref().is_err_and(gone);
-                let _ = tx.send(r.map_err(describe));
+                let _ = tx.send(r.map_err(LinkError::from));
                 lost
             }
             Ask::Model(tx) => {
                 let r = c.model().map(|a| Box::new(a.value));
                 let lost = r.as_ref().is_err_and(gone);
-                let _ = tx.send(r.map_err(describe));
+                let _ = tx.send(r.map_err(LinkError::from));
                 lost
             }
             Ask::Import(request, tx) => {
                 let r = c.import(&request).map(|a| (a.generation, a.value));
                 let lost = r.as_ref().is_err_and(gone);
-                let _ = tx.send(r.map_err(describe));
+                let _ = tx.send(r.map_err(LinkError::from));
                 lost
             }
             Ask::With(job) => {
@@ -150,7 +173,7 @@ fn serve(prefix: &str, inbox: &mpsc::Receiver<Ask>) {
     }
 }
 
-fn answer_err(ask: Ask, why: String) {
+fn answer_err(ask: Ask, why: LinkError) {
     match ask {
         Ask::Stats(tx) => drop(tx.send(Err(why))),
         Ask::Model(tx) => drop(tx.send(Err(why))),

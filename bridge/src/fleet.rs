@@ -386,7 +386,7 @@ impl Importer {
                 self.warned.lock().map(|mut w| w.remove(&origin)).ok();
             }
             Ok(_) => tracing::debug!(robot = export.robot, last = export.last, "already imported"),
-            Err(e) => self.warn_once(origin, &export.robot, e),
+            Err(e) => self.warn_once(origin, &export.robot, e.to_string()),
         }
     }
 

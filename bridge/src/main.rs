@@ -49,15 +49,53 @@ struct Args {
     help_config: bool,
 }
 
-fn zenoh_config(z: &ZenohConfig) -> Result<zenoh::Config, String> {
+/// Why the bridge could not start or run.
+#[derive(Debug, thiserror::Error)]
+enum BridgeError {
+    /// Zenoh's configuration file was refused.
+    #[error("zenoh.config_file {path}: {error}")]
+    ZenohFile {
+        /// The file.
+        path: PathBuf,
+        /// Zenoh's words.
+        error: String,
+    },
+    /// A setting Zenoh refused.
+    #[error("zenoh setting {key} = {value}: {error}")]
+    ZenohSetting {
+        /// Zenoh's key.
+        key: String,
+        /// The value, as JSON5.
+        value: String,
+        /// Zenoh's words.
+        error: String,
+    },
+    /// The session could not be opened.
+    #[error("cannot open the Zenoh session: {0}")]
+    Session(String),
+    /// A thread or the signal handler could not be started.
+    #[error(transparent)]
+    Start(#[from] std::io::Error),
+    /// The session did not close.
+    #[error("closing the Zenoh session: {0}")]
+    Close(String),
+}
+
+fn zenoh_config(z: &ZenohConfig) -> Result<zenoh::Config, BridgeError> {
     let mut c = match &z.config_file {
-        Some(path) => zenoh::Config::from_file(path)
-            .map_err(|e| format!("zenoh.config_file {}: {e}", path.display()))?,
+        Some(path) => zenoh::Config::from_file(path).map_err(|e| BridgeError::ZenohFile {
+            path: path.clone(),
+            error: e.to_string(),
+        })?,
         None => zenoh::Config::default(),
     };
     let set = |c: &mut zenoh::Config, key: &str, value: String| {
         c.insert_json5(key, &value)
-            .map_err(|e| format!("zenoh setting {key} = {value}: {e}"))
+            .map_err(|e| BridgeError::ZenohSetting {
+                key: key.to_string(),
+                error: e.to_string(),
+                value,
+            })
     };
     set(&mut c, "mode", format!("{:?}", z.mode))?;
     if !z.connect.is_empty() {
@@ -82,15 +120,14 @@ fn zenoh_config(z: &ZenohConfig) -> Result<zenoh::Config, String> {
     Ok(c)
 }
 
-async fn run(config: BridgeConfig) -> Result<(), String> {
+async fn run(config: BridgeConfig) -> Result<(), BridgeError> {
     let session = zenoh::open(zenoh_config(&config.zenoh)?)
         .await
-        .map_err(|e| format!("cannot open the Zenoh session: {e}"))?;
-    let daemon = daemon::DaemonLink::start(config.service_prefix.clone()).map_err(|e| e.to_string())?;
+        .map_err(|e| BridgeError::Session(e.to_string()))?;
+    let daemon = daemon::DaemonLink::start(config.service_prefix.clone())?;
     let view = fleet::SharedView::default();
     let stop_threads = Arc::new(AtomicBool::new(false));
-    let server = fleet_service::spawn(config.service_prefix.clone(), view.clone(), stop_threads.clone())
-        .map_err(|e| e.to_string())?;
+    let server = fleet_service::spawn(config.service_prefix.clone(), view.clone(), stop_threads.clone())?;
     let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
     tracing::info!(
         robot = config.robot,
@@ -119,8 +156,7 @@ async fn run(config: BridgeConfig) -> Result<(), String> {
             stop_rx,
         ))
     });
-    let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
-        .map_err(|e| e.to_string())?;
+    let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())?;
     tokio::select! {
         _ = term.recv() => tracing::info!("SIGTERM: stopping"),
         _ = tokio::signal::ctrl_c() => tracing::info!("SIGINT: stopping"),
@@ -139,7 +175,7 @@ async fn run(config: BridgeConfig) -> Result<(), String> {
     session
         .close()
         .await
-        .map_err(|e| format!("closing the Zenoh session: {e}"))?;
+        .map_err(|e| BridgeError::Close(e.to_string()))?;
     tracing::info!("stopped");
     Ok(())
 }

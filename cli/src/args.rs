@@ -5,10 +5,9 @@
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use inhand_policies::{
-    Candidate, DEFAULT_QUALITY_THRESHOLD, DEFAULT_QUALITY_WEIGHT, DEFAULT_RELEVANCE_THRESHOLD, GraspId,
-    MAX_ALTERNATIVES, ObjectCatalog, ObjectId, Taxonomy,
+    DEFAULT_QUALITY_THRESHOLD, DEFAULT_QUALITY_WEIGHT, DEFAULT_RELEVANCE_THRESHOLD, GraspId,
+    MAX_ALTERNATIVES, ObjectId,
 };
-use std::sync::OnceLock;
 
 /// The end of a subcommand's help: two examples and the exit codes.
 macro_rules! examples {
@@ -222,14 +221,6 @@ pub struct WatchArgs {
     pub for_s: Option<f64>,
 }
 
-/// Parses a positive, finite duration in seconds (so NaN fails).
-fn parse_seconds(text: &str) -> Result<f64, String> {
-    match text.parse::<f64>() {
-        Ok(s) if s > 0.0 && s <= 1e9 => Ok(s),
-        _ => Err(format!("expected seconds in (0, 1e9], got '{text}'")),
-    }
-}
-
 /// Flags of `inhand plan`.
 #[derive(Args, Debug)]
 pub struct PlanArgs {
@@ -369,11 +360,6 @@ pub struct ReportArgs {
     pub batch: bool,
 }
 
-/// Parses `--actions`: names of the shipped action library.
-pub fn parse_actions(text: &str) -> Result<inhand_policies::ActionSequence, String> {
-    inhand_policies::ActionLibrary::shipped().parse_sequence(text)
-}
-
 /// Flags of `inhand demonstrate`.
 #[derive(Args, Debug)]
 pub struct DemonstrateArgs {
@@ -385,10 +371,6 @@ pub struct DemonstrateArgs {
     #[arg(long, value_parser = parse_sequence, value_name = "G,G,...")]
     pub sequence: Sequence,
 }
-
-/// A grasp sequence given on the command line.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct Sequence(pub Vec<GraspId>);
 
 /// `inhand bench`'s own flags, passed to the `inhand-bench` harness as they are.
 #[derive(Args, Debug)]
@@ -591,150 +573,8 @@ pub struct PriorArgs {
     pub explain: Option<(GraspId, GraspId)>,
 }
 
-/// The shipped taxonomy (what names are resolved against).
-pub fn taxonomy() -> &'static Taxonomy {
-    static TAXONOMY: OnceLock<Taxonomy> = OnceLock::new();
-    TAXONOMY.get_or_init(Taxonomy::shipped)
-}
-
-/// The shipped object classes.
-pub fn catalog() -> &'static ObjectCatalog {
-    static CATALOG: OnceLock<ObjectCatalog> = OnceLock::new();
-    CATALOG.get_or_init(|| ObjectCatalog::shipped(taxonomy()))
-}
-
-/// A grasp: its id or its name.
-pub fn parse_grasp(text: &str) -> Result<GraspId, String> {
-    taxonomy().parse_grasp(text).map_err(|e| e.to_string())
-}
-
-/// A grasp and, after `@`, a pose class name (checked against the object's classes
-/// once the object is known).
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct PosedGrasp {
-    /// The grasp.
-    pub grasp: GraspId,
-    /// The pose class as written, if any.
-    pub pose: Option<String>,
-}
-
-/// Parses `GRASP[@POSE]`.
-pub fn parse_posed_grasp(text: &str) -> Result<PosedGrasp, String> {
-    match text.split_once('@') {
-        None => Ok(PosedGrasp {
-            grasp: parse_grasp(text)?,
-            pose: None,
-        }),
-        Some((grasp, pose)) if !pose.trim().is_empty() => Ok(PosedGrasp {
-            grasp: parse_grasp(grasp)?,
-            pose: Some(pose.trim().to_string()),
-        }),
-        Some(_) => Err(format!("'{text}': a pose class name follows '@', e.g. 8@across+")),
-    }
-}
-
-/// A rank candidate, perhaps in a pose.
-#[derive(Clone, Debug, PartialEq)]
-pub struct PosedCandidate {
-    /// The candidate.
-    pub candidate: Candidate,
-    /// The pose class as written, if any.
-    pub pose: Option<String>,
-}
-
-/// Parses `GRASP[@POSE][:QUALITY[:ID]]`.
-pub fn parse_posed_candidate(text: &str) -> Result<PosedCandidate, String> {
-    let (head, rest) = match text.split_once(':') {
-        Some((h, r)) => (h, Some(r)),
-        None => (text, None),
-    };
-    let posed = parse_posed_grasp(head)?;
-    let plain = match rest {
-        Some(r) => format!("{}:{r}", posed.grasp.get()),
-        None => posed.grasp.get().to_string(),
-    };
-    Ok(PosedCandidate {
-        candidate: parse_candidate(&plain)?,
-        pose: posed.pose,
-    })
-}
-
-/// A demonstrated sequence: grasps separated by commas.
-pub fn parse_sequence(text: &str) -> Result<Sequence, String> {
-    let grasps = text
-        .split(',')
-        .enumerate()
-        .map(|(i, g)| parse_grasp(g.trim()).map_err(|e| format!("grasp {} of the sequence: {e}", i + 1)))
-        .collect::<Result<Vec<_>, String>>()?;
-    if grasps.len() < 2 {
-        return Err("a demonstration has at least two grasps (one transition), e.g. 8,6,22,2,15".into());
-    }
-    if grasps.len() > inhand_policies::MAX_PLAN_LEN {
-        return Err(format!(
-            "{} grasps; a demonstration has at most {}",
-            grasps.len(),
-            inhand_policies::MAX_PLAN_LEN
-        ));
-    }
-    Ok(Sequence(grasps))
-}
-
-/// An object: a class or a member object.
-pub fn parse_object(text: &str) -> Result<ObjectId, String> {
-    catalog().resolve(text).map_err(|e| e.to_string())
-}
-
-/// A transition FROM-TO of grasp ids.
-pub fn parse_transition(text: &str) -> Result<(GraspId, GraspId), String> {
-    let (a, b) = text
-        .split_once('-')
-        .filter(|(a, b)| {
-            !a.is_empty() && !b.is_empty() && a.trim().parse::<u8>().is_ok() && b.trim().parse::<u8>().is_ok()
-        })
-        .ok_or_else(|| format!("'{text}' is not a transition FROM-TO of grasp ids, such as 6-22"))?;
-    let (a, b) = (parse_grasp(a)?, parse_grasp(b)?);
-    if a == b {
-        return Err(format!(
-            "'{text}' goes from a grasp to itself; staying is not a transition"
-        ));
-    }
-    Ok((a, b))
-}
-
-/// A number in [0, 1] (NaN refused).
-pub fn parse_unit(text: &str) -> Result<f64, String> {
-    match text.trim().parse::<f64>() {
-        Ok(v) if (0.0..=1.0).contains(&v) => Ok(v),
-        _ => Err(format!("'{text}' is not a number in [0, 1]")),
-    }
-}
-
-/// A length in (0, 10000] mm (NaN refused).
-pub fn parse_length(text: &str) -> Result<f64, String> {
-    match text.trim().parse::<f64>() {
-        Ok(v) if v > 0.0 && v <= 10_000.0 => Ok(v),
-        _ => Err(format!("'{text}' is not a length in (0, 10000] mm")),
-    }
-}
-
-/// A candidate GRASP[:QUALITY[:ID]].
-pub fn parse_candidate(text: &str) -> Result<Candidate, String> {
-    let mut parts = text.split(':');
-    let grasp = parse_grasp(parts.next().unwrap_or(""))?;
-    let quality = parts
-        .next()
-        .map(|q| parse_unit(q).map_err(|e| format!("quality {e}")))
-        .transpose()?;
-    let id = parts
-        .next()
-        .map(|id| {
-            id.trim()
-                .parse::<u64>()
-                .map_err(|_| format!("id '{id}' is not a whole number"))
-        })
-        .transpose()?;
-    if parts.next().is_some() {
-        return Err(format!("'{text}' has more than GRASP:QUALITY:ID"));
-    }
-    Ok(Candidate { grasp, quality, id })
-}
+pub use crate::values::{
+    PosedCandidate, PosedGrasp, Sequence, ValueError, catalog, parse_actions, parse_candidate, parse_grasp,
+    parse_length, parse_object, parse_posed_candidate, parse_posed_grasp, parse_seconds, parse_sequence,
+    parse_transition, parse_unit, taxonomy,
+};

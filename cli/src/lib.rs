@@ -31,3 +31,4 @@ pub mod candidates;
 pub mod commands;
 pub mod model_view;
 pub mod output;
+pub mod values;

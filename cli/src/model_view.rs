@@ -54,6 +54,30 @@ pub struct Learned {
     pub sequences: inhand_state::SequenceCounts,
 }
 
+/// Why a model read from the daemon does not make a planner.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ModelViewError {
+    /// Its catalog or settings do not make a planner.
+    #[error(transparent)]
+    Planner(#[from] inhand_policies::PlannerBuildError),
+    /// An observed count the planner refuses.
+    #[error("observed entry {index}: {error}")]
+    Observed {
+        /// Its position.
+        index: usize,
+        /// Why.
+        error: inhand_policies::FoldError,
+    },
+    /// A demonstration count the planner refuses.
+    #[error("demonstration entry {index}: {error}")]
+    Demonstrated {
+        /// Its position.
+        index: usize,
+        /// Why.
+        error: inhand_policies::DemonstrationError,
+    },
+}
+
 impl ModelView {
     /// The model a daemon exported, with its demonstrations.
     pub fn of_export(
@@ -129,7 +153,7 @@ impl ModelView {
 
     /// A planner with this model: the prior, every observed count and every
     /// demonstration (for posteriors, entropies and walks computed client-side).
-    pub fn planner(&self, taxonomy: &Taxonomy, objects: &ObjectCatalog) -> Result<Planner, String> {
+    pub fn planner(&self, taxonomy: &Taxonomy, objects: &ObjectCatalog) -> Result<Planner, ModelViewError> {
         let mut planner = Planner::new(
             taxonomy.clone(),
             objects.clone(),
@@ -140,18 +164,17 @@ impl ModelView {
                 probabilities: self.probabilities,
                 policy_prior_weight: self.policy_prior_weight,
             },
-        )
-        .map_err(|e| e.to_string())?;
+        )?;
         let mut demonstrated = Vec::new();
         for (m, demos) in self.demonstrations.iter().enumerate() {
             demonstrated.extend(demos.counted(ObjectId(m as u8)));
         }
         planner
             .add_observed(&self.observed.observed())
-            .map_err(|(i, e)| format!("observed entry {i}: {e}"))?;
+            .map_err(|(index, error)| ModelViewError::Observed { index, error })?;
         planner
             .add_demonstrated(&demonstrated)
-            .map_err(|(i, e)| format!("demonstration entry {i}: {e}"))?;
+            .map_err(|(index, error)| ModelViewError::Demonstrated { index, error })?;
         Ok(planner)
     }
 

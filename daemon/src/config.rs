@@ -95,17 +95,20 @@ impl std::fmt::Display for ServingMode {
     }
 }
 
+/// A serving mode's name that is none of them.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown serving mode `{0}`, expected one of `spin`, `event`, `adaptive`")]
+pub struct UnknownMode(pub String);
+
 impl std::str::FromStr for ServingMode {
-    type Err = String;
+    type Err = UnknownMode;
     /// The configuration's spelling.
-    fn from_str(text: &str) -> Result<ServingMode, String> {
+    fn from_str(text: &str) -> Result<ServingMode, UnknownMode> {
         match text {
             "spin" => Ok(ServingMode::Spin),
             "event" => Ok(ServingMode::Event),
             "adaptive" => Ok(ServingMode::Adaptive),
-            _ => Err(format!(
-                "unknown serving mode `{text}`, expected one of `spin`, `event`, `adaptive`"
-            )),
+            _ => Err(UnknownMode(text.to_string())),
         }
     }
 }
@@ -194,16 +197,9 @@ pub enum ConfigError {
         /// What is wrong with it.
         message: String,
     },
-    /// A flag's value is not one its key takes.
-    #[error("{flag} {value}: {message}")]
-    Flag {
-        /// The flag, e.g. `--mode`.
-        flag: &'static str,
-        /// The value given.
-        value: String,
-        /// What is wrong with it.
-        message: String,
-    },
+    /// `--mode` names no serving mode.
+    #[error("--mode {given}: {error}", given = .0.0, error = .0)]
+    Mode(UnknownMode),
     /// A value is out of range.
     #[error("config: {key} = {value} is outside {range}")]
     Range {

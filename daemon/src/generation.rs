@@ -117,7 +117,7 @@ pub fn pose_catalog(
         message,
     };
     let text = std::fs::read_to_string(path).map_err(|e| failed(e.to_string()))?;
-    PoseCatalog::parse(&text, planner.objects()).map_err(failed)
+    PoseCatalog::parse(&text, planner.objects()).map_err(|e| failed(e.to_string()))
 }
 
 /// Adds rotation trials (a ledger's own and imported, [`Ledger::rotations`]) to

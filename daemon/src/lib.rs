@@ -72,7 +72,7 @@ pub use alloc::{CountingAllocator, handling_allocations, transport_allocations};
 pub use bootstrap::{RunSummary, run};
 pub use config::{
     ConfigError, ConfigLayer, DaemonConfig, ENV_PREFIX, LearnerLayer, LogLayer, PlannerLayer, ServingLayer,
-    ServingMode, StorageLayer, default_state_dir,
+    ServingMode, StorageLayer, UnknownMode, default_state_dir,
 };
 pub use error::DaemonError;
 pub use generation::Generation;

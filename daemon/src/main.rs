@@ -238,13 +238,7 @@ fn flags(args: &Args) -> Result<ConfigLayer, ConfigError> {
     let mode = args
         .mode
         .as_deref()
-        .map(|m| {
-            m.parse::<ServingMode>().map_err(|message| ConfigError::Flag {
-                flag: "--mode",
-                value: m.to_string(),
-                message,
-            })
-        })
+        .map(|m| m.parse::<ServingMode>().map_err(ConfigError::Mode))
         .transpose()?;
     Ok(ConfigLayer {
         service_prefix: args.service_prefix.clone(),

@@ -70,3 +70,57 @@ fn help_config_prints_every_documented_key() {
         "{config}"
     );
 }
+
+#[test]
+fn the_environment_is_a_layer_between_the_files_and_the_flags() {
+    use inhand_daemon::{ConfigLayer, DaemonConfig, ServingLayer, ServingMode};
+    let file =
+        ConfigLayer::from_toml("[planner]\nhorizon = 5\n[serving]\nmode = \"event\"\nmax_clients = 8\n")
+            .unwrap();
+    let env = ConfigLayer::from_env([
+        ("INHANDD_PLANNER__HORIZON".to_string(), "6".to_string()),
+        ("INHANDD_SERVING__MODE".into(), "spin".into()),
+        ("INHANDD_STATE_DIR".into(), "/tmp/inhand-env".into()),
+        // Not a configuration key of this daemon's prefix: ignored.
+        ("INHAND_LOG".into(), "debug".into()),
+    ])
+    .unwrap();
+    let flags = ConfigLayer {
+        serving: ServingLayer {
+            mode: Some(ServingMode::Adaptive),
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let config = DaemonConfig::from_layers([file, env, flags]).unwrap();
+    assert_eq!(config.planner.horizon, 6, "the environment replaces the file");
+    assert_eq!(
+        config.mode,
+        ServingMode::Adaptive,
+        "the flags replace the environment"
+    );
+    assert_eq!(config.services.max_clients, 8, "the file's other keys stay");
+    assert_eq!(config.state_dir, std::path::PathBuf::from("/tmp/inhand-env"));
+}
+
+#[test]
+fn a_bad_environment_variable_is_refused_naming_it() {
+    for (variable, value, needle) in [
+        ("INHANDD_SERVING__COLOUR", "1", "INHANDD_SERVING__COLOUR"),
+        ("INHANDD_SERVING__MODE", "fast", "fast"),
+        ("INHANDD_PLANNER__HORIZON", "0", "planner.horizon = 0"),
+        ("INHANDD_PLANNER__PRIOR_WEIGHT", "nan", "planner.prior_weight"),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_inhandd"))
+            .arg("--state-dir")
+            .arg(dir.path().join("state"))
+            .env(variable, value)
+            .env("XDG_CONFIG_HOME", dir.path())
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{variable}={value}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(stderr.contains(needle), "{variable}={value}: {stderr}");
+    }
+}

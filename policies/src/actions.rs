@@ -13,7 +13,7 @@
 //! success ([`crate::TransitionModel::fold_sequence_outcome`]).
 
 use crate::prior::{Category, EXCLUDED_GRASPS, ExpertTable, HOOK_GRASPS, is_transfer_grasp};
-use crate::taxonomy::{Grasp, GraspKind, Opposition, Taxonomy};
+use crate::taxonomy::{Grasp, GraspId, GraspKind, Opposition, Taxonomy};
 
 /// The hand parts a profile may list, in the taxonomy's digit order (bit 0 the palm,
 /// bit d digit d: 1 the thumb ... 5 the little finger): the parts a single-digit
@@ -69,6 +69,58 @@ struct RawAction {
     description: String,
 }
 
+/// Why an action library was refused.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ActionLibraryError {
+    /// Not TOML of the documented shape.
+    #[error("action library: {0}")]
+    Syntax(String),
+    /// More actions than a code can name.
+    #[error("action library: {0} actions, at most 63")]
+    TooMany(usize),
+    /// An action listed twice.
+    #[error("action library: '{0}' is listed twice")]
+    Twice(String),
+    /// A digit that is no hand part.
+    #[error("action library: '{action}': digit '{part}' is not a hand part")]
+    Digit {
+        /// The action.
+        action: String,
+        /// The part it names.
+        part: String,
+    },
+}
+
+/// Why an action sequence was refused.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ActionSequenceError {
+    /// An empty name between commas.
+    #[error("action sequence '{0}': an action name is empty")]
+    EmptyName(String),
+    /// A name no library entry has.
+    #[error(transparent)]
+    Unknown(#[from] UnknownAction),
+    /// More actions than a sequence holds.
+    #[error("action sequence '{text}' has {count} actions, at most {MAX_SEQUENCE_ACTIONS}")]
+    TooLong {
+        /// The sequence as given.
+        text: String,
+        /// Its actions.
+        count: usize,
+    },
+}
+
+/// Why two grasps have no direct action sequence (PRIOR.md, "Action sequences").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+enum NoDirectSequence {
+    /// R1: the grasp takes part in no transition.
+    #[error("grasp {0} takes part in no transition (R1)")]
+    Excluded(GraspId),
+    /// R2: the oppositions differ and neither grasp transfers between them.
+    #[error("{0} <-> {1} opposition needs an intermediate grasp (R2)")]
+    Opposition(Opposition, Opposition),
+}
+
 /// An action name no library entry has.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error("unknown action '{0}': `inhand hands` lists the action library")]
@@ -88,24 +140,24 @@ impl ActionLibrary {
     }
 
     /// Parses a library (TOML, `[[action]]` tables of name, node, digit, description).
-    pub fn parse(text: &str) -> Result<ActionLibrary, String> {
-        let raw: RawLibrary = toml::from_str(text).map_err(|e| format!("action library: {e}"))?;
+    pub fn parse(text: &str) -> Result<ActionLibrary, ActionLibraryError> {
+        let raw: RawLibrary = toml::from_str(text).map_err(|e| ActionLibraryError::Syntax(e.to_string()))?;
         if raw.action.len() > 63 {
-            return Err(format!(
-                "action library: {} actions, at most 63",
-                raw.action.len()
-            ));
+            return Err(ActionLibraryError::TooMany(raw.action.len()));
         }
         let mut actions: Vec<Action> = Vec::with_capacity(raw.action.len());
         for (k, a) in raw.action.into_iter().enumerate() {
             if actions.iter().any(|b| b.name == a.name) {
-                return Err(format!("action library: '{}' is listed twice", a.name));
+                return Err(ActionLibraryError::Twice(a.name));
             }
             let digit = match a.digit {
                 None => None,
-                Some(part) => Some(HAND_PARTS.iter().position(|p| *p == part).ok_or_else(|| {
-                    format!("action library: '{}': digit '{part}' is not a hand part", a.name)
-                })? as u8),
+                Some(part) => match HAND_PARTS.iter().position(|p| *p == part) {
+                    Some(bit) => Some(bit as u8),
+                    None => {
+                        return Err(ActionLibraryError::Digit { action: a.name, part });
+                    }
+                },
             };
             actions.push(Action {
                 code: k as u8 + 1,
@@ -150,19 +202,17 @@ impl ActionLibrary {
     /// assert_eq!(library.describe(&s), "rotate-z,finger-gait-index");
     /// assert!(library.parse_sequence("").is_err());
     /// ```
-    pub fn parse_sequence(&self, text: &str) -> Result<ActionSequence, String> {
+    pub fn parse_sequence(&self, text: &str) -> Result<ActionSequence, ActionSequenceError> {
         let mut codes = Vec::new();
         for name in text.split(',').map(str::trim) {
             if name.is_empty() {
-                return Err(format!("action sequence '{text}': an action name is empty"));
+                return Err(ActionSequenceError::EmptyName(text.to_string()));
             }
-            codes.push(self.code(name).map_err(|e| e.to_string())?);
+            codes.push(self.code(name)?);
         }
-        ActionSequence::new(&codes).ok_or_else(|| {
-            format!(
-                "action sequence '{text}' has {} actions, at most {MAX_SEQUENCE_ACTIONS}",
-                codes.len()
-            )
+        ActionSequence::new(&codes).ok_or_else(|| ActionSequenceError::TooLong {
+            text: text.to_string(),
+            count: codes.len(),
         })
     }
 
@@ -258,9 +308,9 @@ fn place_or_lift(digits: u8) -> Difference {
 /// The attribute differences from `a` to `b` as actions, or why there is no direct
 /// sequence (PRIOR.md, "Action sequences": R1 and R2 as the prior counts them, each
 /// counted action named).
-fn differences(a: &Grasp, b: &Grasp) -> Result<Vec<Difference>, String> {
+fn differences(a: &Grasp, b: &Grasp) -> Result<Vec<Difference>, NoDirectSequence> {
     if let Some(g) = [a, b].into_iter().find(|g| EXCLUDED_GRASPS.contains(&g.id.get())) {
-        return Err(format!("grasp {} takes part in no transition (R1)", g.id));
+        return Err(NoDirectSequence::Excluded(g.id));
     }
     let one = |name: &str| vec![vec![name.to_string()]];
     let mut out = Vec::new();
@@ -273,12 +323,7 @@ fn differences(a: &Grasp, b: &Grasp) -> Result<Vec<Difference>, String> {
                 // between pad and side the object rolls onto a finger's side.
                 out.push(one(if palm { "open-close" } else { "roll" }));
             }
-            _ => {
-                return Err(format!(
-                    "{} <-> {} opposition needs an intermediate grasp (R2)",
-                    a.opposition, b.opposition
-                ));
-            }
+            _ => return Err(NoDirectSequence::Opposition(a.opposition, b.opposition)),
         }
     } else {
         if a.thumb != b.thumb {

@@ -26,7 +26,7 @@
 
 pub use crate::actions::HAND_PARTS;
 use crate::actions::{ActionLibrary, MAX_SEQUENCE_ACTIONS, TransitionActions};
-use crate::taxonomy::{Grasp, GraspId, Opposition, Taxonomy};
+use crate::taxonomy::{Grasp, GraspId, Opposition, Taxonomy, VirtualFinger};
 use serde::Deserialize;
 
 /// The shipped profiles, by name: the default first.
@@ -118,6 +118,29 @@ struct RawOverrides {
     add: Vec<toml::Value>,
     #[serde(default)]
     remove: Vec<toml::Value>,
+}
+
+/// Why a hand cannot hold a grasp ([`HandProfile::rule`]).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum MissingParts {
+    /// The palm or the thumb is missing.
+    #[error("it needs the {part} (virtual finger {vf})")]
+    Part {
+        /// The part.
+        part: &'static str,
+        /// The virtual finger that needs it.
+        vf: VirtualFinger,
+    },
+    /// Too few of the fingers a virtual finger needs.
+    #[error("it needs {needed} of the fingers of virtual finger {vf} and the hand has no {absent}")]
+    Fingers {
+        /// How many it needs.
+        needed: u32,
+        /// The virtual finger.
+        vf: VirtualFinger,
+        /// The fingers the hand lacks, "ring or little".
+        absent: String,
+    },
 }
 
 impl HandProfile {
@@ -274,9 +297,9 @@ impl HandProfile {
     /// assert!(HandProfile::rule(t.grasp(grasp_id!(1)).unwrap(), four).is_ok());
     /// // Prismatic 4 finger (pad, thumb against 2-5): the little finger is missing.
     /// let why = HandProfile::rule(t.grasp(grasp_id!(6)).unwrap(), four).unwrap_err();
-    /// assert!(why.contains("little"), "{why}");
+    /// assert!(why.to_string().contains("little"), "{why}");
     /// ```
-    pub fn rule(grasp: &Grasp, parts: u8) -> Result<(), String> {
+    pub fn rule(grasp: &Grasp, parts: u8) -> Result<(), MissingParts> {
         let fingers_placed_one_by_one = grasp.opposition != Opposition::Palm;
         for vf in [Some(grasp.vf1), Some(grasp.vf2), grasp.vf3]
             .into_iter()
@@ -288,7 +311,7 @@ impl HandProfile {
             let missing = vf.parts & !parts;
             for (bit, part) in HAND_PARTS.iter().enumerate().take(2) {
                 if missing & (1 << bit) != 0 {
-                    return Err(format!("it needs the {part} (virtual finger {vf})"));
+                    return Err(MissingParts::Part { part, vf });
                 }
             }
             let wanted = vf.parts & 0b11_1100;
@@ -303,10 +326,11 @@ impl HandProfile {
                     .filter(|d| missing & (1 << d) != 0)
                     .map(|d| HAND_PARTS[d])
                     .collect();
-                return Err(format!(
-                    "it needs {needed} of the fingers of virtual finger {vf} and the hand has no {}",
-                    absent.join(" or ")
-                ));
+                return Err(MissingParts::Fingers {
+                    needed,
+                    vf,
+                    absent: absent.join(" or "),
+                });
             }
         }
         Ok(())

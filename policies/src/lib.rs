@@ -91,8 +91,9 @@ mod taxonomy;
 mod trials;
 
 pub use actions::{
-    Action, ActionLibrary, ActionSequence, HAND_PARTS, MAX_CANDIDATE_SEQUENCES, MAX_SEQUENCE_ACTIONS,
-    SHIPPED_ACTIONS, TransitionActions, UnknownAction, category_of_shortest, derive_sequences,
+    Action, ActionLibrary, ActionLibraryError, ActionSequence, ActionSequenceError, HAND_PARTS,
+    MAX_CANDIDATE_SEQUENCES, MAX_SEQUENCE_ACTIONS, SHIPPED_ACTIONS, TransitionActions, UnknownAction,
+    category_of_shortest, derive_sequences,
 };
 pub use cloud::{
     CloudError, CylinderFit, FitMethod, MAX_CLOUD_POINTS, MIN_CLOUD_POINTS, MIN_SPAN_MM, check_cloud,
@@ -102,7 +103,7 @@ pub use demonstrations::{
     DemonstratedCount, Demonstration, DemonstrationCounts, DemonstrationError, check_sequence,
 };
 pub use graph::{GraphStyle, transition_graph_dot};
-pub use hand::{DEFAULT_MAX_ACTIONS, HandError, HandPrior, HandProfile, SHIPPED_HANDS};
+pub use hand::{DEFAULT_MAX_ACTIONS, HandError, HandPrior, HandProfile, MissingParts, SHIPPED_HANDS};
 #[cfg(feature = "key-grasps")]
 pub use keygrasps::{KeyGraspScore, key_grasps};
 pub use learning::{
@@ -118,12 +119,12 @@ pub use objects::{
     ObjectId, SHIPPED_OBJECTS, UnknownObject, check_cylinder,
 };
 pub use plan::{Plan, Step};
-pub use planner::{Planner, PlannerBuildError, PlannerConfig};
+pub use planner::{NoSuchSequence, Planner, PlannerBuildError, PlannerConfig};
 pub use policy::PolicySet;
 pub use poses::{
     Avoid, PoseCatalog, PoseKind, PoseSet, PosedAlternativesScratch, PosedError, PosedModel, PosedModels,
-    PosedPlan, PosedRequest, PosedState, PosedTask, PosedTaskCache, PreparedTasks, Rotation, RotationOutcome,
-    SHIPPED_POSES, TaskKey, rank_posed,
+    PosedPlan, PosedRequest, PosedState, PosedTask, PosedTaskCache, PosesFileError, PreparedTasks, Rotation,
+    RotationOutcome, SHIPPED_POSES, TaskKey, UnknownPose, rank_posed,
 };
 pub use prior::{
     Category, CategoryProbabilities, EXCLUDED_GRASPS, ExpertTable, HOOK_GRASPS, OVERRIDES, PairDerivation,
@@ -141,6 +142,6 @@ pub use solver::{
 };
 pub use taxonomy::{
     Grasp, GraspId, GraspIdError, GraspKind, Opposition, SHIPPED_TAXONOMY, State, Taxonomy, TaxonomyError,
-    Thumb, UnknownGrasp, VirtualFinger,
+    Thumb, UnknownGrasp, VirtualFinger, VirtualFingerError,
 };
 pub use trials::rank_trials;

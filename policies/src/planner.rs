@@ -23,6 +23,8 @@ use std::sync::Arc;
 
 mod learn;
 
+pub use learn::NoSuchSequence;
+
 /// Settings of a planner.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlannerConfig {

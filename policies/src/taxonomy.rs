@@ -181,6 +181,17 @@ pub struct VirtualFinger {
     pub optional: bool,
 }
 
+/// Why a virtual finger's notation was refused.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum VirtualFingerError {
+    /// Not the palm or a digit 1-5.
+    #[error("'{0}' is not a hand part (P or digit 1-5)")]
+    Part(String),
+    /// A range that is not one of digits, low to high.
+    #[error("'{0}' is not a digit range such as 2-5")]
+    Range(String),
+}
+
 impl VirtualFinger {
     /// Parses the taxonomy notation: `P`, `1`, `2-5`, `(1)`.
     ///
@@ -190,18 +201,18 @@ impl VirtualFinger {
     /// assert_eq!(vf.digit_count(), 3);
     /// assert!(VirtualFinger::parse("2-9").is_err());
     /// ```
-    pub fn parse(text: &str) -> Result<VirtualFinger, String> {
+    pub fn parse(text: &str) -> Result<VirtualFinger, VirtualFingerError> {
         let text = text.trim();
         let (inner, optional) = match text.strip_prefix('(').and_then(|t| t.strip_suffix(')')) {
             Some(inner) => (inner.trim(), true),
             None => (text, false),
         };
-        let digit = |s: &str| -> Result<u8, String> {
+        let digit = |s: &str| -> Result<u8, VirtualFingerError> {
             match s.trim() {
                 "P" | "p" => Ok(0),
                 d => match d.parse::<u8>() {
                     Ok(n @ 1..=5) => Ok(n),
-                    _ => Err(format!("'{d}' is not a hand part (P or digit 1-5)")),
+                    _ => Err(VirtualFingerError::Part(d.to_string())),
                 },
             }
         };
@@ -209,7 +220,7 @@ impl VirtualFinger {
             Some((lo, hi)) => {
                 let (lo, hi) = (digit(lo)?, digit(hi)?);
                 if lo == 0 || lo > hi {
-                    return Err(format!("'{inner}' is not a digit range such as 2-5"));
+                    return Err(VirtualFingerError::Range(inner.to_string()));
                 }
                 (lo..=hi).fold(0u8, |acc, d| acc | (1 << d))
             }

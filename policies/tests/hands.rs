@@ -55,7 +55,7 @@ fn the_four_fingered_hand_loses_what_the_digit_rule_says() {
         let why = HandProfile::rule(g, 0b1_1111);
         assert_eq!(why.is_ok(), allegro.can_hold(g.id), "grasp {}: {why:?}", g.id);
         if let Err(why) = why {
-            assert!(why.contains("little"), "grasp {}: {why}", g.id);
+            assert!(why.to_string().contains("little"), "grasp {}: {why}", g.id);
         }
     }
     // Its plans never pass through a grasp it cannot hold, and the catalog differs.

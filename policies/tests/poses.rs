@@ -208,7 +208,7 @@ fn pose_transitions_follow_the_rule() {
     let orange = planner.objects().resolve("orange").unwrap();
     assert_eq!(models[orange.index()].states(), 33);
     // Pose names are checked, with the classes listed.
-    let err = set.parse("sideways").unwrap_err();
+    let err = set.parse("sideways").unwrap_err().to_string();
     assert!(
         err.contains("unknown pose 'sideways'") && err.contains("along+"),
         "{err}"

@@ -15,7 +15,20 @@ from .client import METHODS, Client
 from .errors import Busy, InhandError, Rejected, Timeout, Unavailable
 from .policies import Policies, Tables
 from .poses import POSE_CLASSES
-from .results import Answer, Classification, CloudFit, Model, Plan, PosedPlan, Ranked, Stats
+from .results import (
+    Answer,
+    Classification,
+    CloudFit,
+    Demonstrations,
+    FleetPeer,
+    Imported,
+    ImportedOrigin,
+    Model,
+    Plan,
+    PosedPlan,
+    Ranked,
+    Stats,
+)
 from .updates import ModelUpdate, ModelUpdates
 
 __all__ = [
@@ -25,6 +38,10 @@ __all__ = [
     "Busy",
     "Classification",
     "Client",
+    "Demonstrations",
+    "FleetPeer",
+    "Imported",
+    "ImportedOrigin",
     "InhandError",
     "METHODS",
     "Model",

@@ -317,6 +317,8 @@ def _fault(endpoint: str, sent: dict, size: tuple[int, int]) -> Fault:
         return outcome_fault(sent, size)
     if endpoint == "demonstration":
         return demonstration_fault(sent, size)
+    if endpoint == "demonstrations":
+        return _object_fault(sent["object"], size[1])
     return None
 
 

@@ -17,11 +17,12 @@ from . import _wire as w
 from . import cloud
 from .actions import MAX_SEQUENCE_ACTIONS, action_codes
 from .poses import POSE_CLASSES, pose_number
-from ._catalog import CatalogNames, GraspLike, ObjectLike, _nothing, _text
+from ._catalog import CatalogNames, GraspLike, ObjectLike, _nothing
+from ._exports import ExportCalls
 from .errors import Busy, InhandError, Rejected, Timeout, Unavailable
 from .policies import Policies
 from .updates import ModelUpdates
-from .results import Answer, Classification, CloudFit, Model, Plan, Ranked, Stats, cube
+from .results import Answer, Classification, CloudFit, Plan, Ranked, Stats
 
 
 
@@ -38,7 +39,7 @@ class _NotPlain(Exception):
     """A ranking's candidates are not all (grasp id, quality, id) tuples."""
 
 
-class Client(CatalogNames):
+class Client(ExportCalls, CatalogNames):
     """A connection to the `inhandd` serving `prefix`.
 
     `wait="spin"` polls for each answer (the lowest latency; it keeps a core busy while
@@ -668,23 +669,6 @@ class Client(CatalogNames):
                 return head[1]
             self.busy_retries += 1
             time.sleep(0.001)
-
-    def model(self) -> Answer:
-        """The learned transition model ([`Model`]) and its generation."""
-        head, answer = self._call("model", _nothing)
-        self._check(head, "model", {})
-        objects, grasps = answer.object_count, answer.grasp_count
-        model = Model(
-            generation=head[1],
-            prior_weight=answer.prior_weight,
-            horizon=answer.horizon,
-            objects=[_text(answer.object_slugs[i]) for i in range(objects)],
-            grasps=[_text(answer.grasp_slugs[i]) for i in range(grasps)],
-            p=cube(answer.p, objects, grasps),
-            attempts=cube(answer.attempts, objects, grasps),
-            successes=cube(answer.successes, objects, grasps),
-        )
-        return Answer(model, head[1])
 
     def stats(self) -> Stats:
         """The daemon's generation, uptime, counters."""

@@ -168,6 +168,15 @@ class Model:
     p: object
     attempts: object
     successes: object
+    #: This robot's own trials only (what an export carries), same shape.
+    own_attempts: object = None
+    own_successes: object = None
+    #: This robot's 128-bit origin id.
+    origin: int = 0
+    #: The last sequence number of its log.
+    last_sequence: int = 0
+    #: The fingerprint of the taxonomy and object classes its counts index.
+    catalog_fingerprint: int = 0
 
 
 def cube(flat, objects: int, grasps: int):
@@ -181,3 +190,51 @@ def cube(flat, objects: int, grasps: int):
             [list(flat[(m * grasps + i) * grasps : (m * grasps + i + 1) * grasps]) for i in range(grasps)]
             for m in range(objects)
         ]
+
+
+@dataclass(frozen=True)
+class Demonstrations:
+    """An object's demonstration counts: `counts[task - 1][state - 1][action - 1]` is
+    how often a person in `state`, on the way to `task`, went to `action` (nested
+    lists, or a numpy array of shape (33, 33, 33) when numpy is installed)."""
+
+    generation: int
+    object: int
+    transitions: int
+    policy_prior_weight: float
+    counts: object
+
+
+@dataclass(frozen=True)
+class ImportedOrigin:
+    """A robot this model imported counts from."""
+
+    origin: int
+    last: int
+    attempts: int
+    transitions: int
+    #: When it was last imported while the daemon ran, ns since the epoch (0: before).
+    imported_unix_ns: int
+
+
+@dataclass(frozen=True)
+class FleetPeer:
+    """A robot of the fleet, as the bridge beside the daemon sees it."""
+
+    origin: int
+    name: str
+    published_last: int
+    seen_unix_ns: int
+    present: bool
+    own: bool
+
+
+@dataclass(frozen=True)
+class Imported:
+    """What merging another robot's counts did."""
+
+    generation: int
+    #: Counts were added (False: that export, or a newer one, was already in).
+    added: bool
+    transitions: int
+    imported_last: int

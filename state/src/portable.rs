@@ -446,7 +446,9 @@ impl ModelDocument {
                 if from == to {
                     return Err(bad("a stay is not a transition".into()));
                 }
-                let actions = library.parse_sequence(&e.actions.join(",")).map_err(bad)?;
+                let actions = library
+                    .parse_sequence(&e.actions.join(","))
+                    .map_err(|e| bad(e.to_string()))?;
                 if actions.is_empty() {
                     return Err(bad("no actions".into()));
                 }

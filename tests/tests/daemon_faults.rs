@@ -124,3 +124,61 @@ fn clients_resume_after_the_daemon_is_killed_and_restarted() {
         }
     }
 }
+
+#[test]
+fn a_client_connecting_right_after_a_burst_of_kills_gets_its_slot_and_a_full_daemon_names_the_limit() {
+    let daemon = Daemon::start(
+        "kill-burst",
+        "adaptive",
+        "[serving]\nmax_clients = 4\ncleanup_interval_ms = 300\n",
+    );
+    // Every slot taken by a client process, then all of them killed at once.
+    let streams: Vec<_> = (0..4).map(|k| streamer(&daemon.prefix, 10 + k)).collect();
+    for (_, rx) in &streams {
+        assert_eq!(lines_within(rx, 3, Duration::from_secs(10)), 3);
+    }
+    for (mut child, _) in streams {
+        signal(child.id(), "KILL");
+        child.wait().unwrap();
+    }
+    // Right away: the connect waits for the maintenance to free the dead clients'
+    // slots instead of being refused.
+    let started = Instant::now();
+    let mut first = Client::connect(&daemon.prefix).expect("a slot after the kills");
+    first
+        .plan(&PlanRequest::new(ObjectId(2), grasp_id!(8), grasp_id!(15)))
+        .unwrap();
+    assert!(
+        started.elapsed() < Duration::from_secs(5),
+        "{:?}",
+        started.elapsed()
+    );
+    // Four live clients: the fifth waits its slot_wait, then is told which limit.
+    let mut live = vec![first];
+    for _ in 0..3 {
+        live.push(Client::connect(&daemon.prefix).unwrap());
+    }
+    let options = ClientOptions {
+        slot_wait: Duration::from_millis(300),
+        ..ClientOptions::default()
+    };
+    let refused = Client::connect_with(&daemon.prefix, options).unwrap_err();
+    let text = refused.to_string();
+    assert!(
+        matches!(
+            refused,
+            inhand_client::ConnectError::NoClientSlot {
+                max_clients: Some(4),
+                ..
+            }
+        ),
+        "{refused:?}"
+    );
+    assert!(
+        text.contains("serving.max_clients") && text.contains("all 4 client slots"),
+        "{text}"
+    );
+    // One leaves: the next one is served.
+    drop(live.pop());
+    Client::connect(&daemon.prefix).expect("the slot a client left");
+}

@@ -131,17 +131,29 @@ pub fn encode<T: Serialize>(value: &T) -> Vec<u8> {
     out
 }
 
+/// Why a payload off the wire was refused.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum DecodeError {
+    /// The body does not decode as the type.
+    #[error("not a CDR payload of this type: {0}")]
+    Body(String),
+    /// Another encapsulation than little-endian plain CDR.
+    #[error("encapsulation {0:02x} {1:02x} is not little-endian plain CDR (00 01)")]
+    Encapsulation(u8, u8),
+    /// Too short for the encapsulation header.
+    #[error("a payload of {0} bytes has no CDR header")]
+    NoHeader(usize),
+}
+
 /// A payload off the wire (little-endian CDR only; ROS 2 writes that on every
 /// platform it runs on).
-pub fn decode<T: for<'de> Deserialize<'de>>(bytes: &[u8]) -> Result<T, String> {
+pub fn decode<T: for<'de> Deserialize<'de>>(bytes: &[u8]) -> Result<T, DecodeError> {
     match bytes {
         [0x00, 0x01, _, _, body @ ..] => cdr_encoding::from_bytes::<T, byteorder::LittleEndian>(body)
             .map(|(v, _)| v)
-            .map_err(|e| format!("not a CDR payload of this type: {e}")),
-        [a, b, ..] => Err(format!(
-            "encapsulation {a:02x} {b:02x} is not little-endian plain CDR (00 01)"
-        )),
-        _ => Err(format!("a payload of {} bytes has no CDR header", bytes.len())),
+            .map_err(|e| DecodeError::Body(e.to_string())),
+        [a, b, ..] => Err(DecodeError::Encapsulation(*a, *b)),
+        _ => Err(DecodeError::NoHeader(bytes.len())),
     }
 }
 
@@ -215,11 +227,13 @@ mod tests {
         assert!(
             decode::<PlanGraspSequenceRequest>(&[0, 0, 0, 0, 1])
                 .unwrap_err()
+                .to_string()
                 .contains("not little-endian")
         );
         assert!(
             decode::<PlanGraspSequenceRequest>(&bytes[..9])
                 .unwrap_err()
+                .to_string()
                 .starts_with("not a CDR payload")
         );
     }

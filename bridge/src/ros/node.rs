@@ -16,9 +16,9 @@
 //! `outcomes` (reported to the daemon's learner) and `model_updates` (published when
 //! the daemon's generation changes), all in the node's namespace.
 
-use super::messages::{self as m, decode, encode};
+use super::messages::{self as m, DecodeError, decode, encode};
 use super::types::{catalog, dds_name, type_hash};
-use crate::daemon::DaemonLink;
+use crate::daemon::{DaemonLink, LinkError};
 use inhand_client::prelude::{
     ActionLibrary, ActionSequence, CallError, Candidate, Client, GraspId, MergeMethod, ObjectId, Outcome,
     Plan, PlanRequest, PosedRequest, RankRequest,
@@ -213,7 +213,8 @@ pub async fn run(
                         let what = format!("{} {}->{}", o.object, o.start, o.end);
                         match daemon.with(move |c| report(c, &o)).await {
                             Ok(Ok(generation)) => tracing::debug!(outcome = what, generation, "reported an outcome from ROS 2"),
-                            Ok(Err(e)) | Err(e) => tracing::warn!(outcome = what, error = %e, "refused an outcome from ROS 2"),
+                            Ok(Err(e)) => tracing::warn!(outcome = what, error = %e, "refused an outcome from ROS 2"),
+                            Err(e) => tracing::warn!(outcome = what, error = %e, "refused an outcome from ROS 2"),
                         }
                     }
                     Err(e) => tracing::warn!(error = %e, "ignored a message on outcomes"),
@@ -318,10 +319,79 @@ async fn answer(query: zenoh::query::Query, service: Service, daemon: DaemonLink
     }
 }
 
+/// Why a ROS 2 request or outcome was refused: its answer's (or the log's) `error`.
+#[derive(Debug, thiserror::Error)]
+pub(crate) enum Refused {
+    /// The payload is not the message.
+    #[error(transparent)]
+    Payload(#[from] DecodeError),
+    /// The daemon link could not answer.
+    #[error(transparent)]
+    Link(#[from] LinkError),
+    /// The daemon refused, or a name its catalog does not have.
+    #[error(transparent)]
+    Call(#[from] CallError),
+    /// A grasp id outside 1-33.
+    #[error("{what} {position}: {error}")]
+    Grasp {
+        /// What the grasp is ("avoided grasp").
+        what: &'static str,
+        /// 1-based.
+        position: usize,
+        /// Why.
+        error: inhand_policies::GraspIdError,
+    },
+    /// A pose class the object's set does not have.
+    #[error("{what} '{text}': {error}")]
+    Pose {
+        /// Which field ("start").
+        what: &'static str,
+        /// As given.
+        text: String,
+        /// Why.
+        error: inhand_policies::UnknownPose,
+    },
+    /// The daemon's pose classes are not the shipped ones the bridge names.
+    #[error(
+        "the daemon serves {served} pose classes for this object, the bridge knows {known} (policies/data/poses.toml): the daemon has a poses_file of its own"
+    )]
+    PoseClasses {
+        /// The daemon's.
+        served: usize,
+        /// The bridge's.
+        known: usize,
+    },
+    /// The two ends of the excluded transitions differ in length.
+    #[error(
+        "exclude_from has {from} entries and exclude_to {to}: give both ends of every excluded transition"
+    )]
+    Excluded {
+        /// `exclude_from`'s entries.
+        from: usize,
+        /// `exclude_to`'s entries.
+        to: usize,
+    },
+    /// Alternatives of the demonstrated policy.
+    #[error("alternatives are the model's: ask with policy \"model\"")]
+    DemonstratedAlternatives,
+    /// An unknown policy.
+    #[error("policy '{0}' is not model or demonstrated")]
+    Policy(String),
+    /// An unknown ranking method.
+    #[error("method '{0}' is not quality-first, relevance-first or weighted")]
+    Method(String),
+    /// Actions the shipped library does not name.
+    #[error("actions: {0}")]
+    Actions(inhand_policies::ActionSequenceError),
+    /// The same grasp at both ends without two poses.
+    #[error("start and end are both grasp {0}: a rotation names start_pose and end_pose")]
+    Stay(u8),
+}
+
 async fn respond<Q, R>(
     daemon: &DaemonLink,
     payload: &[u8],
-    handler: fn(&mut Client, Q) -> Result<R, String>,
+    handler: fn(&mut Client, Q) -> Result<R, Refused>,
     failed: fn(String) -> R,
 ) -> Vec<u8>
 where
@@ -329,31 +399,29 @@ where
     R: serde::Serialize + Send + 'static,
 {
     let response = match decode::<Q>(payload) {
-        Err(e) => failed(e),
+        Err(e) => failed(e.to_string()),
         Ok(request) => match daemon.with(move |c| handler(c, request)).await {
             Ok(Ok(r)) => r,
-            Ok(Err(e)) | Err(e) => failed(e),
+            Ok(Err(e)) => failed(e.to_string()),
+            Err(e) => failed(e.to_string()),
         },
     };
     encode(&response)
 }
 
-fn text(e: CallError) -> String {
-    e.to_string()
-}
-
-fn object(c: &mut Client, name: &str, diameter_mm: f64, length_mm: f64) -> Result<ObjectId, String> {
+fn object(c: &mut Client, name: &str, diameter_mm: f64, length_mm: f64) -> Result<ObjectId, Refused> {
     if name.is_empty() {
-        return c
-            .classify(diameter_mm, length_mm)
-            .map(|a| a.value.class)
-            .map_err(text);
+        return Ok(c.classify(diameter_mm, length_mm).map(|a| a.value.class)?);
     }
-    c.object(name).map_err(text)
+    Ok(c.object(name)?)
 }
 
-fn grasp_id(value: u8, what: &str, index: usize) -> Result<GraspId, String> {
-    GraspId::new(value).map_err(|e| format!("{what} {}: {e}", index + 1))
+fn grasp_id(value: u8, what: &'static str, index: usize) -> Result<GraspId, Refused> {
+    GraspId::new(value).map_err(|error| Refused::Grasp {
+        what,
+        position: index + 1,
+        error,
+    })
 }
 
 fn step_actions(steps: &[ActionSequence]) -> Vec<m::StepActions> {
@@ -388,16 +456,20 @@ fn posed_grasp(
     c: &mut Client,
     text: &str,
     object: ObjectId,
-    what: &str,
-) -> Result<(GraspId, Option<usize>), String> {
+    what: &'static str,
+) -> Result<(GraspId, Option<usize>), Refused> {
     match text.split_once('@') {
-        None => Ok((c.grasp(text).map_err(self::text)?, None)),
+        None => Ok((c.grasp(text)?, None)),
         Some((grasp, pose)) => {
-            let grasp = c.grasp(grasp.trim()).map_err(self::text)?;
+            let grasp = c.grasp(grasp.trim())?;
             let pose = pose_classes()
                 .of(object)
                 .parse(pose.trim())
-                .map_err(|e| format!("{what} '{text}': {e}"))?;
+                .map_err(|error| Refused::Pose {
+                    what,
+                    text: text.to_string(),
+                    error,
+                })?;
             Ok((grasp, Some(pose)))
         }
     }
@@ -411,15 +483,15 @@ fn posed(
     request: &PosedRequest<'_>,
     demonstrated: bool,
     k: usize,
-) -> Result<m::PlanGraspSequenceResponse, String> {
+) -> Result<m::PlanGraspSequenceResponse, Refused> {
     let (routes, generation) = if k > 0 {
-        let answer = c.posed_alternatives(request, k).map_err(text)?;
+        let answer = c.posed_alternatives(request, k)?;
         (answer.value.routes().to_vec(), answer.generation)
     } else if demonstrated {
-        let answer = c.plan_posed_demonstrated(request).map_err(text)?;
+        let answer = c.plan_posed_demonstrated(request)?;
         (vec![answer.value], answer.generation)
     } else {
-        let answer = c.plan_posed(request).map_err(text)?;
+        let answer = c.plan_posed(request)?;
         (vec![answer.value], answer.generation)
     };
     let names = pose_classes().of(request.grasps.object).names();
@@ -427,12 +499,10 @@ fn posed(
         .iter()
         .map(|route| {
             if route.pose_classes() != names.len() {
-                return Err(format!(
-                    "the daemon serves {} pose classes for this object, the bridge knows {} \
-                     (policies/data/poses.toml): the daemon has a poses_file of its own",
-                    route.pose_classes(),
-                    names.len()
-                ));
+                return Err(Refused::PoseClasses {
+                    served: route.pose_classes(),
+                    known: names.len(),
+                });
             }
             let states: Vec<_> = route.states().collect();
             Ok(m::GraspSequence {
@@ -443,7 +513,7 @@ fn posed(
                 poses: states.iter().map(|s| names[s.pose].clone()).collect(),
             })
         })
-        .collect::<Result<Vec<_>, String>>()?;
+        .collect::<Result<Vec<_>, Refused>>()?;
     Ok(m::PlanGraspSequenceResponse {
         sequences,
         generation,
@@ -451,16 +521,15 @@ fn posed(
     })
 }
 
-fn plan(c: &mut Client, r: m::PlanGraspSequenceRequest) -> Result<m::PlanGraspSequenceResponse, String> {
+fn plan(c: &mut Client, r: m::PlanGraspSequenceRequest) -> Result<m::PlanGraspSequenceResponse, Refused> {
     let object = object(c, &r.object, r.diameter_mm, r.length_mm)?;
     let (from, from_pose) = posed_grasp(c, &r.start, object, "start")?;
     let (to, to_pose) = posed_grasp(c, &r.task, object, "task")?;
     if r.exclude_from.len() != r.exclude_to.len() {
-        return Err(format!(
-            "exclude_from has {} entries and exclude_to {}: give both ends of every excluded transition",
-            r.exclude_from.len(),
-            r.exclude_to.len()
-        ));
+        return Err(Refused::Excluded {
+            from: r.exclude_from.len(),
+            to: r.exclude_to.len(),
+        });
     }
     let excluded = r
         .exclude_from
@@ -473,13 +542,13 @@ fn plan(c: &mut Client, r: m::PlanGraspSequenceRequest) -> Result<m::PlanGraspSe
                 grasp_id(b, "excluded transition", i)?,
             ))
         })
-        .collect::<Result<Vec<_>, String>>()?;
+        .collect::<Result<Vec<_>, Refused>>()?;
     let avoided = r
         .avoid
         .iter()
         .enumerate()
         .map(|(i, &g)| grasp_id(g, "avoided grasp", i))
-        .collect::<Result<Vec<_>, String>>()?;
+        .collect::<Result<Vec<_>, Refused>>()?;
     let request = PlanRequest {
         excluded: &excluded,
         avoided: &avoided,
@@ -491,25 +560,25 @@ fn plan(c: &mut Client, r: m::PlanGraspSequenceRequest) -> Result<m::PlanGraspSe
         return match (r.policy.as_str(), r.alternatives) {
             ("" | "model", k) => posed(c, &posed_request, false, usize::from(k)),
             ("demonstrated", 0) => posed(c, &posed_request, true, 0),
-            ("demonstrated", _) => Err("alternatives are the model's: ask with policy \"model\"".into()),
-            (other, _) => Err(format!("policy '{other}' is not model or demonstrated")),
+            ("demonstrated", _) => Err(Refused::DemonstratedAlternatives),
+            (other, _) => Err(Refused::Policy(other.to_string())),
         };
     }
     let (sequences, generation) = match (r.policy.as_str(), r.alternatives) {
         ("" | "model", 0) => {
-            let a = c.plan(&request).map_err(text)?;
+            let a = c.plan(&request)?;
             (vec![sequence(&a.value)], a.generation)
         }
         ("" | "model", k) => {
-            let a = c.alternatives(&request, usize::from(k)).map_err(text)?;
+            let a = c.alternatives(&request, usize::from(k))?;
             (a.value.plans().iter().map(sequence).collect(), a.generation)
         }
         ("demonstrated", 0) => {
-            let a = c.plan_demonstrated(&request).map_err(text)?;
+            let a = c.plan_demonstrated(&request)?;
             (vec![sequence(&a.value)], a.generation)
         }
-        ("demonstrated", _) => return Err("alternatives are the model's: ask with policy \"model\"".into()),
-        (other, _) => return Err(format!("policy '{other}' is not model or demonstrated")),
+        ("demonstrated", _) => return Err(Refused::DemonstratedAlternatives),
+        (other, _) => return Err(Refused::Policy(other.to_string())),
     };
     Ok(m::PlanGraspSequenceResponse {
         sequences,
@@ -518,9 +587,9 @@ fn plan(c: &mut Client, r: m::PlanGraspSequenceRequest) -> Result<m::PlanGraspSe
     })
 }
 
-fn rank(c: &mut Client, r: m::RankInitialGraspsRequest) -> Result<m::RankInitialGraspsResponse, String> {
+fn rank(c: &mut Client, r: m::RankInitialGraspsRequest) -> Result<m::RankInitialGraspsResponse, Refused> {
     let object = object(c, &r.object, r.diameter_mm, r.length_mm)?;
-    let task = c.grasp(&r.task).map_err(text)?;
+    let task = c.grasp(&r.task)?;
     let candidates = r
         .candidates
         .iter()
@@ -532,7 +601,7 @@ fn rank(c: &mut Client, r: m::RankInitialGraspsRequest) -> Result<m::RankInitial
                 id: Some(k.id),
             })
         })
-        .collect::<Result<Vec<_>, String>>()?;
+        .collect::<Result<Vec<_>, Refused>>()?;
     let p = |default: f64| if r.parameter < 0.0 { default } else { r.parameter };
     let method = match r.method.as_str() {
         "" | "quality-first" => MergeMethod::QualityFirst {
@@ -544,18 +613,12 @@ fn rank(c: &mut Client, r: m::RankInitialGraspsRequest) -> Result<m::RankInitial
         "weighted" => MergeMethod::Weighted {
             quality_weight: p(inhand_policies::DEFAULT_QUALITY_WEIGHT),
         },
-        other => {
-            return Err(format!(
-                "method '{other}' is not quality-first, relevance-first or weighted"
-            ));
-        }
+        other => return Err(Refused::Method(other.to_string())),
     };
-    let answer = c
-        .rank(&RankRequest {
-            method,
-            ..RankRequest::new(object, task, &candidates)
-        })
-        .map_err(text)?;
+    let answer = c.rank(&RankRequest {
+        method,
+        ..RankRequest::new(object, task, &candidates)
+    })?;
     let ranked = answer
         .value
         .ranked()
@@ -581,15 +644,9 @@ fn rank(c: &mut Client, r: m::RankInitialGraspsRequest) -> Result<m::RankInitial
     })
 }
 
-fn classify(c: &mut Client, r: m::ClassifyObjectRequest) -> Result<m::ClassifyObjectResponse, String> {
-    let answer = c.classify(r.diameter_mm, r.length_mm).map_err(text)?;
-    let classes: Vec<String> = c
-        .catalog()
-        .map_err(text)?
-        .objects
-        .iter()
-        .map(|o| o.slug.clone())
-        .collect();
+fn classify(c: &mut Client, r: m::ClassifyObjectRequest) -> Result<m::ClassifyObjectResponse, Refused> {
+    let answer = c.classify(r.diameter_mm, r.length_mm)?;
+    let classes: Vec<String> = c.catalog()?.objects.iter().map(|o| o.slug.clone()).collect();
     let k = answer.value;
     Ok(m::ClassifyObjectResponse {
         object: classes.get(usize::from(k.class.0)).cloned().unwrap_or_default(),
@@ -600,8 +657,8 @@ fn classify(c: &mut Client, r: m::ClassifyObjectRequest) -> Result<m::ClassifyOb
     })
 }
 
-fn report(c: &mut Client, o: &m::Outcome) -> Result<u64, String> {
-    let object = c.object(&o.object).map_err(text)?;
+fn report(c: &mut Client, o: &m::Outcome) -> Result<u64, Refused> {
+    let object = c.object(&o.object)?;
     let outcome = Outcome {
         object,
         from: grasp_id(o.start, "start grasp", 0)?,
@@ -613,13 +670,19 @@ fn report(c: &mut Client, o: &m::Outcome) -> Result<u64, String> {
     } else {
         let parsed = ActionLibrary::shipped()
             .parse_sequence(&o.actions.join(","))
-            .map_err(|e| format!("actions: {e}"))?;
+            .map_err(Refused::Actions)?;
         Some(parsed)
     };
     let set = pose_classes().of(object);
-    let pose = |name: &str, what: &str| -> Result<Option<usize>, String> {
+    let pose = |name: &str, what: &'static str| -> Result<Option<usize>, Refused> {
         (!name.is_empty())
-            .then(|| set.parse(name).map_err(|e| format!("{what} '{name}': {e}")))
+            .then(|| {
+                set.parse(name).map_err(|error| Refused::Pose {
+                    what,
+                    text: name.to_string(),
+                    error,
+                })
+            })
             .transpose()
     };
     let poses = match (pose(&o.start_pose, "start_pose")?, pose(&o.end_pose, "end_pose")?) {
@@ -627,12 +690,7 @@ fn report(c: &mut Client, o: &m::Outcome) -> Result<u64, String> {
         (Some(a), Some(b)) => Some((a, b)),
         // A grasp change keeps its pose class.
         (Some(a), None) | (None, Some(a)) if o.start != o.end => Some((a, a)),
-        _ => {
-            return Err(format!(
-                "start and end are both grasp {}: a rotation names start_pose and end_pose",
-                o.start
-            ));
-        }
+        _ => return Err(Refused::Stay(o.start)),
     };
     match (poses, actions) {
         (Some((a, b)), actions) => c.report_posed(outcome, a, b, actions),
@@ -640,7 +698,7 @@ fn report(c: &mut Client, o: &m::Outcome) -> Result<u64, String> {
         (None, Some(actions)) => c.report_actions(outcome, actions),
     }
     .map(|a| a.generation)
-    .map_err(text)
+    .map_err(Refused::from)
 }
 
 #[cfg(test)]

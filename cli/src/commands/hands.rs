@@ -78,7 +78,7 @@ fn entry(hand: &HandProfile, default: bool) -> HandEntry<'_> {
             // Removed by the profile itself when the rule would allow it.
             why: HandProfile::rule(g, hand.parts_mask())
                 .err()
-                .unwrap_or_else(|| "the profile removes it".into()),
+                .map_or_else(|| "the profile removes it".into(), |e| e.to_string()),
         })
         .collect();
     HandEntry {

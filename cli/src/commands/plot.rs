@@ -42,10 +42,15 @@ pub struct Panel {
     pub series: Vec<Series>,
 }
 
+/// What the plotting backend said when a figure could not be drawn or written.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+struct DrawError(String);
+
 /// A titled figure of panels stacked vertically, sharing the x label, as PNG or SVG by
 /// the file's extension; says on stderr which file it wrote when stderr is a terminal.
 pub fn draw(path: &str, title: &str, x_label: &str, panels: &[Panel]) -> Result<(), Failure> {
-    let fail = |e: String| Failure::other(format!("--plot {path}: {e}"));
+    let fail = |e: DrawError| Failure::other(format!("--plot {path}: {e}"));
     let extension = std::path::Path::new(path)
         .extension()
         .and_then(|e| e.to_str())
@@ -102,8 +107,8 @@ fn figure<DB: DrawingBackend>(
     title: &str,
     x_label: &str,
     panels: &[Panel],
-) -> Result<(), String> {
-    let fail = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+) -> Result<(), DrawError> {
+    let fail = |e: DrawingAreaErrorKind<DB::ErrorType>| DrawError(e.to_string());
     root.fill(&WHITE).map_err(fail)?;
     let root = root.titled(title, ("sans-serif", 22)).map_err(fail)?;
     for (panel, area) in panels.iter().zip(root.split_evenly((panels.len().max(1), 1))) {
@@ -116,8 +121,8 @@ fn chart<DB: DrawingBackend>(
     area: &DrawingArea<DB, plotters::coord::Shift>,
     x_label: &str,
     panel: &Panel,
-) -> Result<(), String> {
-    let fail = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+) -> Result<(), DrawError> {
+    let fail = |e: DrawingAreaErrorKind<DB::ErrorType>| DrawError(e.to_string());
     let xs = panel.series.iter().flat_map(|c| c.points.iter().map(|p| p.0));
     let x_max = xs.fold(1.0, f64::max);
     let ys = panel

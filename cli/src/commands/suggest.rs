@@ -96,7 +96,7 @@ pub fn run(args: &SuggestArgs, backend: &mut Backend) -> Result<Suggestions, Fai
     let core = backend
         .model()?
         .planner(taxonomy(), catalog())
-        .map_err(Failure::other)?;
+        .map_err(|e| Failure::other(e.to_string()))?;
     let count = args.count as usize;
     if args.trials {
         let n = core.taxonomy().len();

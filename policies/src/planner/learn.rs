@@ -174,7 +174,11 @@ impl Planner {
 
     /// The candidate of `outcome`'s transition that is `sequence`, or why none is:
     /// the sentence names the transition, the sequence and what the hand offers.
-    pub fn find_candidate(&self, outcome: Outcome, sequence: &ActionSequence) -> Result<usize, String> {
+    pub fn find_candidate(
+        &self,
+        outcome: Outcome,
+        sequence: &ActionSequence,
+    ) -> Result<usize, NoSuchSequence> {
         let (i, j) = (outcome.from.index(), outcome.to.index());
         self.model.actions().find(i, j, sequence).ok_or_else(|| {
             let library = ActionLibrary::shipped();
@@ -185,17 +189,16 @@ impl Planner {
                 .iter()
                 .map(|s| library.describe(s))
                 .collect();
-            format!(
-                "the hand offers no action sequence '{}' for {}->{}: it offers {}",
-                library.describe(sequence),
-                outcome.from,
-                outcome.to,
-                if offered.is_empty() {
+            NoSuchSequence {
+                sequence: library.describe(sequence),
+                from: outcome.from,
+                to: outcome.to,
+                offered: if offered.is_empty() {
                     "none".to_string()
                 } else {
                     offered.join(" or ")
-                }
-            )
+                },
+            }
         })
     }
 
@@ -371,4 +374,18 @@ impl AsOutcome for (Outcome, usize) {
     fn outcome(&self) -> Outcome {
         self.0
     }
+}
+
+/// A transition's action sequence the hand does not offer.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("the hand offers no action sequence '{sequence}' for {from}->{to}: it offers {offered}")]
+pub struct NoSuchSequence {
+    /// The sequence asked for, by name.
+    pub sequence: String,
+    /// The transition's start grasp.
+    pub from: GraspId,
+    /// Its end grasp.
+    pub to: GraspId,
+    /// What the hand offers for it ("none", or names joined by " or ").
+    pub offered: String,
 }

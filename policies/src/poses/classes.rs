@@ -144,15 +144,15 @@ impl PoseSet {
         self.default
     }
 
-    /// The class called `name`, or a sentence listing the names.
-    pub fn parse(&self, name: &str) -> Result<usize, String> {
-        self.names.iter().position(|n| n == name.trim()).ok_or_else(|| {
-            format!(
-                "unknown pose '{}': this object's pose classes are {}",
-                name.trim(),
-                self.names.join(", ")
-            )
-        })
+    /// The class called `name`, or why not (the sentence lists the names).
+    pub fn parse(&self, name: &str) -> Result<usize, UnknownPose> {
+        self.names
+            .iter()
+            .position(|n| n == name.trim())
+            .ok_or_else(|| UnknownPose {
+                name: name.trim().to_string(),
+                classes: self.names.join(", "),
+            })
     }
 
     /// For every pair of poses (row-major `from * len + to`), the shortest sequence
@@ -233,27 +233,35 @@ impl PoseCatalog {
     /// let pen = objects.resolve("pen").unwrap();
     /// assert_eq!(poses.of(pen).names().len(), 6);
     /// let bad = PoseCatalog::parse("[classes.pen]\nkind = \"axis\"\ndefault = \"up\"\n", &objects).unwrap_err();
-    /// assert!(bad.contains("unknown pose 'up'"), "{bad}");
+    /// assert!(bad.to_string().contains("unknown pose 'up'"), "{bad}");
     /// ```
-    pub fn parse(text: &str, objects: &ObjectCatalog) -> Result<PoseCatalog, String> {
-        let raw: RawPoses = toml::from_str(text).map_err(|e| format!("poses: {e}"))?;
+    pub fn parse(text: &str, objects: &ObjectCatalog) -> Result<PoseCatalog, PosesFileError> {
+        let raw: RawPoses = toml::from_str(text).map_err(|e| PosesFileError::Syntax(e.to_string()))?;
         let mut sets = vec![PoseSet::of_kind(PoseKind::None); objects.len()];
         for (slug, class) in &raw.classes {
             let m = objects
                 .classes()
                 .iter()
                 .position(|c| &c.slug == slug)
-                .ok_or_else(|| format!("poses: '{slug}' is not an object class"))?;
+                .ok_or_else(|| PosesFileError::Class(slug.clone()))?;
             let kind = match class.kind.as_str() {
                 "none" => PoseKind::None,
                 "axis" => PoseKind::Axis,
                 "box" => PoseKind::Box,
-                other => return Err(format!("poses: {slug}: kind '{other}' is not none, axis or box")),
+                other => {
+                    return Err(PosesFileError::Kind {
+                        class: slug.clone(),
+                        kind: other.to_string(),
+                    });
+                }
             };
             let mut set = PoseSet::of_kind(kind);
             set.default = set
                 .parse(&class.default)
-                .map_err(|e| format!("poses: {slug}: {e}"))?;
+                .map_err(|pose| PosesFileError::Default {
+                    class: slug.clone(),
+                    pose,
+                })?;
             sets[m] = set;
         }
         Ok(PoseCatalog { sets })
@@ -266,4 +274,41 @@ impl PoseCatalog {
             .get(object.index())
             .unwrap_or_else(|| NONE.get_or_init(|| PoseSet::of_kind(PoseKind::None)))
     }
+}
+
+/// A pose class name an object's set does not have.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown pose '{name}': this object's pose classes are {classes}")]
+pub struct UnknownPose {
+    /// The name given.
+    pub name: String,
+    /// The set's names, comma-separated.
+    pub classes: String,
+}
+
+/// Why a poses file was refused.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum PosesFileError {
+    /// Not TOML of the documented shape.
+    #[error("poses: {0}")]
+    Syntax(String),
+    /// A table named after no object class.
+    #[error("poses: '{0}' is not an object class")]
+    Class(String),
+    /// A kind that is not none, axis or box.
+    #[error("poses: {class}: kind '{kind}' is not none, axis or box")]
+    Kind {
+        /// The object class.
+        class: String,
+        /// The kind given.
+        kind: String,
+    },
+    /// A default pose the kind's classes do not have.
+    #[error("poses: {class}: {pose}")]
+    Default {
+        /// The object class.
+        class: String,
+        /// Why its default is refused.
+        pose: UnknownPose,
+    },
 }

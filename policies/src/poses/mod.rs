@@ -36,7 +36,7 @@ mod trials;
 
 pub use alternatives::PosedAlternativesScratch;
 pub use cache::{PosedModels, PosedTaskCache};
-pub use classes::{PoseCatalog, PoseKind, PoseSet, SHIPPED_POSES};
+pub use classes::{PoseCatalog, PoseKind, PoseSet, PosesFileError, SHIPPED_POSES, UnknownPose};
 pub use model::{Avoid, PosedError, PosedModel, PosedPlan, PosedState, PosedTask};
 pub use prepared::{PreparedTasks, TaskKey};
 pub use rank::rank_posed;
