@@ -168,76 +168,6 @@ class WirePosedPlanResponse(ctypes.Structure):
         return "inhand.PosedPlanResponse.v1"
 
 
-class WireClassifyCloudRequest(ctypes.Structure):
-    """`inhand.ClassifyCloudRequest.v1` (786456 bytes)."""
-
-    _fields_ = [
-        ("header", RequestHeader),
-        ("point_count", ctypes.c_uint32),
-        ("_reserved", ctypes.c_uint32),
-        ("points", ((ctypes.c_float * 3) * 65536)),
-    ]
-
-    @staticmethod
-    def type_name() -> str:
-        return "inhand.ClassifyCloudRequest.v1"
-
-
-class WireClassifyCloudResponse(ctypes.Structure):
-    """`inhand.ClassifyCloudResponse.v1` (264 bytes)."""
-
-    _fields_ = [
-        ("header", ResponseHeader),
-        ("class_", ctypes.c_uint32),
-        ("class_count", ctypes.c_uint32),
-        ("method", ctypes.c_uint32),
-        ("_reserved", ctypes.c_uint32),
-        ("diameter_mm", ctypes.c_double),
-        ("length_mm", ctypes.c_double),
-        ("axis", (ctypes.c_double * 3)),
-        ("centre_mm", (ctypes.c_double * 3)),
-        ("rms_mm", ctypes.c_double),
-        ("inlier_fraction", ctypes.c_double),
-        ("arc_degrees", ctypes.c_double),
-        ("posterior", (ctypes.c_double * 16)),
-    ]
-
-    @staticmethod
-    def type_name() -> str:
-        return "inhand.ClassifyCloudResponse.v1"
-
-
-class WirePosedAlternativesRequest(ctypes.Structure):
-    """`inhand.PosedAlternativesRequest.v1` (384 bytes)."""
-
-    _fields_ = [
-        ("query", WirePosedPlanRequest),
-        ("alternatives", ctypes.c_uint32),
-        ("_reserved", ctypes.c_uint32),
-    ]
-
-    @staticmethod
-    def type_name() -> str:
-        return "inhand.PosedAlternativesRequest.v1"
-
-
-class WirePosedAlternativesResponse(ctypes.Structure):
-    """`inhand.PosedAlternativesResponse.v1` (10672 bytes)."""
-
-    _fields_ = [
-        ("header", ResponseHeader),
-        ("pose_classes", ctypes.c_uint32),
-        ("from_pose", ctypes.c_uint32),
-        ("plan_count", ctypes.c_uint32),
-        ("_reserved", ctypes.c_uint32),
-        ("plans", (WirePosedPlan * 16)),
-    ]
-
-    @staticmethod
-    def type_name() -> str:
-        return "inhand.PosedAlternativesResponse.v1"
-
-
 class WireCandidate(ctypes.Structure):
     """`inhand.WireCandidate.v1` (32 bytes)."""
 
@@ -334,6 +264,97 @@ class WireClassifyResponse(ctypes.Structure):
         return "inhand.ClassifyResponse.v1"
 
 
+class WireInfoRequest(ctypes.Structure):
+    """`inhand.InfoRequest.v1` (16 bytes)."""
+
+    _fields_ = [
+        ("header", RequestHeader),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.InfoRequest.v1"
+
+
+class WirePercentiles(ctypes.Structure):
+    """`inhand.Percentiles.v1` (40 bytes)."""
+
+    _fields_ = [
+        ("p50_ns", ctypes.c_uint64),
+        ("p90_ns", ctypes.c_uint64),
+        ("p99_ns", ctypes.c_uint64),
+        ("p999_ns", ctypes.c_uint64),
+        ("max_ns", ctypes.c_uint64),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.Percentiles.v1"
+
+
+class WireStatsResponse(ctypes.Structure):
+    """`inhand.StatsResponse.v5` (3200 bytes)."""
+
+    _fields_ = [
+        ("header", ResponseHeader),
+        ("uptime_ns", ctypes.c_uint64),
+        ("pid", ctypes.c_uint32),
+        ("serving_mode", ctypes.c_uint32),
+        ("kind_count", ctypes.c_uint32),
+        ("_reserved", ctypes.c_uint32),
+        ("requests", ((ctypes.c_uint64 * 7) * 32)),
+        ("latency", (WirePercentiles * 32)),
+        ("events_folded", ctypes.c_uint64),
+        ("last_sequence", ctypes.c_uint64),
+        ("queue_depth", ctypes.c_uint32),
+        ("queue_capacity", ctypes.c_uint32),
+        ("model_fingerprint", ctypes.c_uint64),
+        ("catalog_fingerprint", ctypes.c_uint64),
+        ("horizon", ctypes.c_uint32),
+        ("object_count", ctypes.c_uint32),
+        ("prior_weight", ctypes.c_double),
+        ("hot_path_allocations", ctypes.c_uint64),
+        ("transport_allocations", ctypes.c_uint64),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.StatsResponse.v5"
+
+
+class WireImportedOrigin(ctypes.Structure):
+    """`inhand.ImportedOrigin.v1` (48 bytes)."""
+
+    _fields_ = [
+        ("origin_hi", ctypes.c_uint64),
+        ("origin_lo", ctypes.c_uint64),
+        ("last", ctypes.c_uint64),
+        ("imported_unix_ns", ctypes.c_uint64),
+        ("attempts", ctypes.c_uint64),
+        ("transitions", ctypes.c_uint32),
+        ("_reserved", ctypes.c_uint32),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.ImportedOrigin.v1"
+
+
+class WireImportsResponse(ctypes.Structure):
+    """`inhand.ImportsResponse.v1` (3112 bytes)."""
+
+    _fields_ = [
+        ("header", ResponseHeader),
+        ("count", ctypes.c_uint32),
+        ("total", ctypes.c_uint32),
+        ("origins", (WireImportedOrigin * 64)),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.ImportsResponse.v1"
+
+
 class WireOutcomeRequest(ctypes.Structure):
     """`inhand.OutcomeRequest.v3` (40 bytes)."""
 
@@ -397,6 +418,76 @@ class WireDemonstrationResponse(ctypes.Structure):
         return "inhand.DemonstrationResponse.v1"
 
 
+class WirePosedAlternativesRequest(ctypes.Structure):
+    """`inhand.PosedAlternativesRequest.v1` (384 bytes)."""
+
+    _fields_ = [
+        ("query", WirePosedPlanRequest),
+        ("alternatives", ctypes.c_uint32),
+        ("_reserved", ctypes.c_uint32),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.PosedAlternativesRequest.v1"
+
+
+class WirePosedAlternativesResponse(ctypes.Structure):
+    """`inhand.PosedAlternativesResponse.v1` (10672 bytes)."""
+
+    _fields_ = [
+        ("header", ResponseHeader),
+        ("pose_classes", ctypes.c_uint32),
+        ("from_pose", ctypes.c_uint32),
+        ("plan_count", ctypes.c_uint32),
+        ("_reserved", ctypes.c_uint32),
+        ("plans", (WirePosedPlan * 16)),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.PosedAlternativesResponse.v1"
+
+
+class WireClassifyCloudRequest(ctypes.Structure):
+    """`inhand.ClassifyCloudRequest.v1` (786456 bytes)."""
+
+    _fields_ = [
+        ("header", RequestHeader),
+        ("point_count", ctypes.c_uint32),
+        ("_reserved", ctypes.c_uint32),
+        ("points", ((ctypes.c_float * 3) * 65536)),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.ClassifyCloudRequest.v1"
+
+
+class WireClassifyCloudResponse(ctypes.Structure):
+    """`inhand.ClassifyCloudResponse.v1` (264 bytes)."""
+
+    _fields_ = [
+        ("header", ResponseHeader),
+        ("class_", ctypes.c_uint32),
+        ("class_count", ctypes.c_uint32),
+        ("method", ctypes.c_uint32),
+        ("_reserved", ctypes.c_uint32),
+        ("diameter_mm", ctypes.c_double),
+        ("length_mm", ctypes.c_double),
+        ("axis", (ctypes.c_double * 3)),
+        ("centre_mm", (ctypes.c_double * 3)),
+        ("rms_mm", ctypes.c_double),
+        ("inlier_fraction", ctypes.c_double),
+        ("arc_degrees", ctypes.c_double),
+        ("posterior", (ctypes.c_double * 16)),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.ClassifyCloudResponse.v1"
+
+
 class WireDemonstrationsRequest(ctypes.Structure):
     """`inhand.DemonstrationsRequest.v1` (24 bytes)."""
 
@@ -427,64 +518,6 @@ class WireDemonstrationsResponse(ctypes.Structure):
     @staticmethod
     def type_name() -> str:
         return "inhand.DemonstrationsResponse.v1"
-
-
-class WireInfoRequest(ctypes.Structure):
-    """`inhand.InfoRequest.v1` (16 bytes)."""
-
-    _fields_ = [
-        ("header", RequestHeader),
-    ]
-
-    @staticmethod
-    def type_name() -> str:
-        return "inhand.InfoRequest.v1"
-
-
-class WirePercentiles(ctypes.Structure):
-    """`inhand.Percentiles.v1` (40 bytes)."""
-
-    _fields_ = [
-        ("p50_ns", ctypes.c_uint64),
-        ("p90_ns", ctypes.c_uint64),
-        ("p99_ns", ctypes.c_uint64),
-        ("p999_ns", ctypes.c_uint64),
-        ("max_ns", ctypes.c_uint64),
-    ]
-
-    @staticmethod
-    def type_name() -> str:
-        return "inhand.Percentiles.v1"
-
-
-class WireStatsResponse(ctypes.Structure):
-    """`inhand.StatsResponse.v5` (3200 bytes)."""
-
-    _fields_ = [
-        ("header", ResponseHeader),
-        ("uptime_ns", ctypes.c_uint64),
-        ("pid", ctypes.c_uint32),
-        ("serving_mode", ctypes.c_uint32),
-        ("kind_count", ctypes.c_uint32),
-        ("_reserved", ctypes.c_uint32),
-        ("requests", ((ctypes.c_uint64 * 7) * 32)),
-        ("latency", (WirePercentiles * 32)),
-        ("events_folded", ctypes.c_uint64),
-        ("last_sequence", ctypes.c_uint64),
-        ("queue_depth", ctypes.c_uint32),
-        ("queue_capacity", ctypes.c_uint32),
-        ("model_fingerprint", ctypes.c_uint64),
-        ("catalog_fingerprint", ctypes.c_uint64),
-        ("horizon", ctypes.c_uint32),
-        ("object_count", ctypes.c_uint32),
-        ("prior_weight", ctypes.c_double),
-        ("hot_path_allocations", ctypes.c_uint64),
-        ("transport_allocations", ctypes.c_uint64),
-    ]
-
-    @staticmethod
-    def type_name() -> str:
-        return "inhand.StatsResponse.v5"
 
 
 class WireModelResponse(ctypes.Structure):
@@ -559,39 +592,6 @@ class WireImportResponse(ctypes.Structure):
     @staticmethod
     def type_name() -> str:
         return "inhand.ImportResponse.v1"
-
-
-class WireImportedOrigin(ctypes.Structure):
-    """`inhand.ImportedOrigin.v1` (48 bytes)."""
-
-    _fields_ = [
-        ("origin_hi", ctypes.c_uint64),
-        ("origin_lo", ctypes.c_uint64),
-        ("last", ctypes.c_uint64),
-        ("imported_unix_ns", ctypes.c_uint64),
-        ("attempts", ctypes.c_uint64),
-        ("transitions", ctypes.c_uint32),
-        ("_reserved", ctypes.c_uint32),
-    ]
-
-    @staticmethod
-    def type_name() -> str:
-        return "inhand.ImportedOrigin.v1"
-
-
-class WireImportsResponse(ctypes.Structure):
-    """`inhand.ImportsResponse.v1` (3112 bytes)."""
-
-    _fields_ = [
-        ("header", ResponseHeader),
-        ("count", ctypes.c_uint32),
-        ("total", ctypes.c_uint32),
-        ("origins", (WireImportedOrigin * 64)),
-    ]
-
-    @staticmethod
-    def type_name() -> str:
-        return "inhand.ImportsResponse.v1"
 
 
 class WireFleetPeer(ctypes.Structure):
@@ -682,30 +682,30 @@ BY_TYPE_NAME: dict[str, type[ctypes.Structure]] = {
     "inhand.PosedPlanRequest.v2": WirePosedPlanRequest,
     "inhand.WirePosedPlan.v1": WirePosedPlan,
     "inhand.PosedPlanResponse.v1": WirePosedPlanResponse,
-    "inhand.ClassifyCloudRequest.v1": WireClassifyCloudRequest,
-    "inhand.ClassifyCloudResponse.v1": WireClassifyCloudResponse,
-    "inhand.PosedAlternativesRequest.v1": WirePosedAlternativesRequest,
-    "inhand.PosedAlternativesResponse.v1": WirePosedAlternativesResponse,
     "inhand.RankRequest.v1": WireRankRequest,
     "inhand.WireCandidate.v1": WireCandidate,
     "inhand.RankResponse.v2": WireRankResponse,
     "inhand.WireRanked.v2": WireRanked,
     "inhand.ClassifyRequest.v1": WireClassifyRequest,
     "inhand.ClassifyResponse.v1": WireClassifyResponse,
+    "inhand.InfoRequest.v1": WireInfoRequest,
+    "inhand.StatsResponse.v5": WireStatsResponse,
+    "inhand.Percentiles.v1": WirePercentiles,
+    "inhand.ImportedOrigin.v1": WireImportedOrigin,
+    "inhand.ImportsResponse.v1": WireImportsResponse,
     "inhand.OutcomeRequest.v3": WireOutcomeRequest,
     "inhand.OutcomeResponse.v1": WireOutcomeResponse,
     "inhand.DemonstrationRequest.v1": WireDemonstrationRequest,
     "inhand.DemonstrationResponse.v1": WireDemonstrationResponse,
+    "inhand.PosedAlternativesRequest.v1": WirePosedAlternativesRequest,
+    "inhand.PosedAlternativesResponse.v1": WirePosedAlternativesResponse,
+    "inhand.ClassifyCloudRequest.v1": WireClassifyCloudRequest,
+    "inhand.ClassifyCloudResponse.v1": WireClassifyCloudResponse,
     "inhand.DemonstrationsRequest.v1": WireDemonstrationsRequest,
     "inhand.DemonstrationsResponse.v1": WireDemonstrationsResponse,
-    "inhand.InfoRequest.v1": WireInfoRequest,
-    "inhand.StatsResponse.v5": WireStatsResponse,
-    "inhand.Percentiles.v1": WirePercentiles,
     "inhand.ModelResponse.v2": WireModelResponse,
     "inhand.ImportRequest.v1": WireImportRequest,
     "inhand.ImportResponse.v1": WireImportResponse,
-    "inhand.ImportedOrigin.v1": WireImportedOrigin,
-    "inhand.ImportsResponse.v1": WireImportsResponse,
     "inhand.FleetPeer.v1": WireFleetPeer,
     "inhand.FleetResponse.v1": WireFleetResponse,
     "inhand.PoliciesHeader.v2": WirePoliciesHeader,

@@ -3,6 +3,7 @@
 //! themselves, so each endpoint module depends on this one and nothing depends back.
 
 use crate::header::{WireRequest, WireResponse};
+use crate::layout::TypeLayout;
 use crate::rejection::{BadResponse, Refusal, Rejection};
 use crate::settings::{ServiceSettings, Wake};
 use inhand_policies::CatalogSize;
@@ -88,6 +89,11 @@ pub trait Endpoint {
     fn max_clients(settings: ServiceSettings) -> usize {
         settings.max_clients
     }
+    /// The layouts of the payloads this endpoint's module defines (its request and
+    /// response, and the types they nest), listed beside the types
+    /// ([`wire_layout!`](crate::wire_layout)): what PROTOCOL.md and `layout.json` are
+    /// written from.
+    fn layouts() -> Vec<TypeLayout>;
 }
 
 /// How a client asks an endpoint and reads its answer.

@@ -97,3 +97,22 @@ pub fn type_name<T: ZeroCopySend>() -> &'static str {
     // SAFETY: `type_name` only returns the name the derive wrote; nothing is sent.
     unsafe { <T as ZeroCopySend>::type_name() }
 }
+
+/// The layouts of this module's payloads ([`crate::layout`]).
+pub fn layouts() -> Vec<crate::layout::TypeLayout> {
+    vec![
+        crate::wire_layout!(RequestHeader {
+            version,
+            _reserved,
+            sequence
+        }),
+        crate::wire_layout!(ResponseHeader {
+            sequence,
+            generation,
+            status,
+            bad_field,
+            bad_index,
+            _reserved
+        }),
+    ]
+}

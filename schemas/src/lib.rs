@@ -42,6 +42,7 @@ pub mod contract;
 pub mod decode;
 pub mod endpoint;
 mod header;
+pub mod layout;
 pub mod policies;
 mod rejection;
 pub mod sample;

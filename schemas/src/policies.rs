@@ -563,3 +563,22 @@ impl Choices for TaskTable<'_, '_> {
         }
     }
 }
+
+/// The layouts of this module's payloads ([`crate::layout`]).
+pub fn layouts() -> Vec<crate::layout::TypeLayout> {
+    vec![crate::wire_layout!(WirePoliciesHeader {
+        version,
+        grasps,
+        objects,
+        horizon,
+        generation,
+        fingerprint,
+        catalog_fingerprint,
+        published_unix_ns,
+        words,
+        probabilities_at,
+        values_at,
+        next_at,
+        actions_at
+    })]
+}

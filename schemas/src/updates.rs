@@ -82,3 +82,19 @@ impl WireModelUpdate {
         (0..self.objects.min(MAX_OBJECTS as u32) as usize).filter(|i| self.changed >> i & 1 == 1)
     }
 }
+
+/// The layouts of this module's payloads ([`crate::layout`]).
+pub fn layouts() -> Vec<crate::layout::TypeLayout> {
+    vec![crate::wire_layout!(WireModelUpdate {
+        version,
+        objects,
+        generation,
+        previous_generation,
+        model_fingerprint,
+        changed,
+        events,
+        events_folded,
+        imports,
+        published_unix_ns
+    })]
+}

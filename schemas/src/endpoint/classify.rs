@@ -1,6 +1,7 @@
 //! `P/classify`: the naive Bayes object class of a cylinder.
 
 use crate::contract::{Call, Endpoint};
+use crate::layout::TypeLayout;
 use crate::decode::{check_header};
 use crate::codes::{MAX_OBJECTS, field};
 use crate::header::{RequestHeader, ResponseHeader, headed};
@@ -47,6 +48,12 @@ headed!(WireResponse, ResponseHeader: WireClassifyResponse);
 pub struct ClassifyEndpoint;
 
 impl Endpoint for ClassifyEndpoint {
+    fn layouts() -> Vec<TypeLayout> {
+        vec![
+            crate::wire_layout!(WireClassifyRequest { header, diameter_mm, length_mm }),
+            crate::wire_layout!(WireClassifyResponse { header, class, class_count, posterior }),
+        ]
+    }
     type Request = WireClassifyRequest;
     type Response = WireClassifyResponse;
     const SUFFIX: &'static str = "classify";

@@ -7,6 +7,7 @@
 //! request in flight each ([`ClassifyCloudEndpoint::max_clients`]).
 
 use crate::contract::{Call, Endpoint};
+use crate::layout::TypeLayout;
 use crate::decode::{check_header};
 use crate::codes::{MAX_OBJECTS, field};
 use crate::header::{RequestHeader, ResponseHeader, headed};
@@ -76,6 +77,12 @@ headed!(WireResponse, ResponseHeader: WireClassifyCloudResponse);
 pub struct ClassifyCloudEndpoint;
 
 impl Endpoint for ClassifyCloudEndpoint {
+    fn layouts() -> Vec<TypeLayout> {
+        vec![
+            crate::wire_layout!(WireClassifyCloudRequest { header, point_count, _reserved, points }),
+            crate::wire_layout!(WireClassifyCloudResponse { header, class, class_count, method, _reserved, diameter_mm, length_mm, axis, centre_mm, rms_mm, inlier_fraction, arc_degrees, posterior }),
+        ]
+    }
     type Request = WireClassifyCloudRequest;
     type Response = WireClassifyCloudResponse;
     const SUFFIX: &'static str = "classify-cloud";

@@ -1,6 +1,7 @@
 //! `P/demonstration`: a human demonstration, for the daemon's learner.
 
 use crate::contract::{Call, Endpoint};
+use crate::layout::TypeLayout;
 use crate::decode::{check_header, grasp, object};
 use crate::codes::{MAX_PLAN_GRASPS, field};
 use crate::header::{RequestHeader, ResponseHeader, headed};
@@ -59,6 +60,12 @@ headed!(WireResponse, ResponseHeader: WireDemonstrationResponse);
 pub struct DemonstrationEndpoint;
 
 impl Endpoint for DemonstrationEndpoint {
+    fn layouts() -> Vec<TypeLayout> {
+        vec![
+            crate::wire_layout!(WireDemonstrationRequest { header, object, grasp_count, grasps, _reserved }),
+            crate::wire_layout!(WireDemonstrationResponse { header, queue_depth, transitions }),
+        ]
+    }
     type Request = WireDemonstrationRequest;
     type Response = WireDemonstrationResponse;
     const SUFFIX: &'static str = "demonstration";

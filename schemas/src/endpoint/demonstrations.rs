@@ -1,6 +1,7 @@
 //! `P/demonstrations`: one object's demonstrated choices.
 
 use crate::contract::{Call, Endpoint};
+use crate::layout::TypeLayout;
 use crate::decode::{check_header, object};
 use crate::codes::{GRASPS, field};
 use crate::header::{RequestHeader, ResponseHeader, headed};
@@ -63,6 +64,12 @@ headed!(WireResponse, ResponseHeader: WireDemonstrationsResponse);
 pub struct DemonstrationsEndpoint;
 
 impl Endpoint for DemonstrationsEndpoint {
+    fn layouts() -> Vec<TypeLayout> {
+        vec![
+            crate::wire_layout!(WireDemonstrationsRequest { header, object, _reserved }),
+            crate::wire_layout!(WireDemonstrationsResponse { header, object, grasp_count, policy_prior_weight, transitions, counts, _reserved }),
+        ]
+    }
     type Request = WireDemonstrationsRequest;
     type Response = WireDemonstrationsResponse;
     const SUFFIX: &'static str = "demonstrations";

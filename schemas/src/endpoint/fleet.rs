@@ -3,6 +3,7 @@
 
 use crate::endpoint::stats::WireInfoRequest;
 use crate::contract::{Call, Endpoint};
+use crate::layout::TypeLayout;
 use crate::codes::{MAX_ORIGINS};
 use crate::endpoint::model::{NAME_BYTES, WireName, read_name};
 use crate::header::{ResponseHeader, headed};
@@ -55,6 +56,12 @@ headed!(WireResponse, ResponseHeader: WireFleetResponse);
 pub struct FleetEndpoint;
 
 impl Endpoint for FleetEndpoint {
+    fn layouts() -> Vec<TypeLayout> {
+        vec![
+            crate::wire_layout!(WireFleetPeer { origin_hi, origin_lo, published_last, seen_unix_ns, present, own, name }),
+            crate::wire_layout!(WireFleetResponse { header, count, total, peers }),
+        ]
+    }
     type Request = WireInfoRequest;
     type Response = WireFleetResponse;
     const SUFFIX: &'static str = "fleet";

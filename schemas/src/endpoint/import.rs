@@ -9,6 +9,7 @@
 //! after a restart adds nothing.
 
 use crate::contract::{Call, Endpoint};
+use crate::layout::TypeLayout;
 use crate::decode::{check_header};
 use crate::codes::{GRASPS, MAX_OBJECTS, MODEL_CELLS, field};
 use crate::header::{RequestHeader, ResponseHeader, headed};
@@ -69,6 +70,12 @@ headed!(WireResponse, ResponseHeader: WireImportResponse);
 pub struct ImportEndpoint;
 
 impl Endpoint for ImportEndpoint {
+    fn layouts() -> Vec<TypeLayout> {
+        vec![
+            crate::wire_layout!(WireImportRequest { header, origin_hi, origin_lo, first, last, catalog_fingerprint, object_count, grasp_count, attempts, successes }),
+            crate::wire_layout!(WireImportResponse { header, added, transitions, imported_last }),
+        ]
+    }
     type Request = WireImportRequest;
     type Response = WireImportResponse;
     const SUFFIX: &'static str = "import";

@@ -4,6 +4,7 @@
 
 use crate::endpoint::stats::WireInfoRequest;
 use crate::contract::{Call, Endpoint};
+use crate::layout::TypeLayout;
 use crate::codes::{MAX_ORIGINS};
 use crate::header::{ResponseHeader, headed};
 use crate::rejection::{BadResponse, Refusal, Rejection};
@@ -55,6 +56,12 @@ headed!(WireResponse, ResponseHeader: WireImportsResponse);
 pub struct ImportsEndpoint;
 
 impl Endpoint for ImportsEndpoint {
+    fn layouts() -> Vec<TypeLayout> {
+        vec![
+            crate::wire_layout!(WireImportedOrigin { origin_hi, origin_lo, last, imported_unix_ns, attempts, transitions, _reserved }),
+            crate::wire_layout!(WireImportsResponse { header, count, total, origins }),
+        ]
+    }
     type Request = WireInfoRequest;
     type Response = WireImportsResponse;
     const SUFFIX: &'static str = "imports";

@@ -148,6 +148,28 @@ macro_rules! describe {
             ]
         }
 
+        /// The layout of every payload of the contract, each once: the headers, each
+        /// endpoint's in the list's order, the policy tables' header and the model
+        /// update.
+        pub fn layouts() -> Vec<crate::layout::TypeLayout> {
+            let mut all = crate::header::layouts();
+            let lists = [
+                $(<$rt as Endpoint>::layouts(),)*
+                $(<$et as Endpoint>::layouts(),)*
+                $(<$wt as Endpoint>::layouts(),)*
+                $(<$mt as Endpoint>::layouts(),)*
+                $(<$bt as Endpoint>::layouts(),)*
+                crate::policies::layouts(),
+                crate::updates::layouts(),
+            ];
+            for layout in lists.into_iter().flatten() {
+                if !all.iter().any(|l| l.type_name == layout.type_name) {
+                    all.push(layout);
+                }
+            }
+            all
+        }
+
         /// How many endpoints the list has.
         pub const ENDPOINT_COUNT: usize = [$(stringify!($r),)* $(stringify!($e),)* $(stringify!($w),)* $(stringify!($m),)* $(stringify!($b),)*].len();
 

@@ -4,6 +4,7 @@
 
 use crate::endpoint::stats::WireInfoRequest;
 use crate::contract::{Call, Endpoint};
+use crate::layout::TypeLayout;
 use crate::codes::{GRASPS, MAX_OBJECTS, MODEL_CELLS, category};
 use crate::header::{ResponseHeader, headed};
 use crate::rejection::{BadResponse, Refusal, Rejection, probability};
@@ -93,6 +94,11 @@ headed!(WireResponse, ResponseHeader: WireModelResponse);
 pub struct ModelEndpoint;
 
 impl Endpoint for ModelEndpoint {
+    fn layouts() -> Vec<TypeLayout> {
+        vec![
+            crate::wire_layout!(WireModelResponse { header, object_count, grasp_count, horizon, _reserved, prior_weight, catalog_fingerprint, model_fingerprint, simple_p, complex_p, prior, _reserved2, p, attempts, successes, own_attempts, own_successes, origin_hi, origin_lo, last_sequence, member_count, _reserved3, member_class, grasp_slugs, grasp_names, object_slugs, members }),
+        ]
+    }
     type Request = WireInfoRequest;
     type Response = WireModelResponse;
     const SUFFIX: &'static str = "model";

@@ -1,6 +1,7 @@
 //! `P/outcome`: an executed transition, for the daemon's learner.
 
 use crate::contract::{Call, Endpoint};
+use crate::layout::TypeLayout;
 use crate::decode::{check_header, grasp, object};
 use crate::codes::{field};
 use crate::header::{RequestHeader, ResponseHeader, headed};
@@ -141,6 +142,12 @@ headed!(WireResponse, ResponseHeader: WireOutcomeResponse);
 pub struct OutcomeEndpoint;
 
 impl Endpoint for OutcomeEndpoint {
+    fn layouts() -> Vec<TypeLayout> {
+        vec![
+            crate::wire_layout!(WireOutcomeRequest { header, object, from, to, success, actions, from_pose, to_pose }),
+            crate::wire_layout!(WireOutcomeResponse { header, queue_depth, _reserved }),
+        ]
+    }
     type Request = WireOutcomeRequest;
     type Response = WireOutcomeResponse;
     const SUFFIX: &'static str = "outcome";

@@ -2,6 +2,7 @@
 //! of the demonstrated policy.
 
 use crate::contract::{Call, Endpoint};
+use crate::layout::TypeLayout;
 use crate::decode::{check_header, grasp, object, read_grasp_lists};
 use crate::codes::{MAX_ALTERNATIVES, MAX_AVOIDED, MAX_EXCLUDED, MAX_PLAN_GRASPS, MAX_TRANSITIONS, field, policy};
 use crate::header::{RequestHeader, ResponseHeader, headed};
@@ -97,6 +98,13 @@ headed!(WireResponse, ResponseHeader: WirePlanResponse);
 pub struct PlanEndpoint;
 
 impl Endpoint for PlanEndpoint {
+    fn layouts() -> Vec<TypeLayout> {
+        vec![
+            crate::wire_layout!(WirePlanRequest { header, object, from, to, horizon, alternatives, excluded_count, avoided_count, policy, excluded, avoided }),
+            crate::wire_layout!(WirePlan { probability, grasp_count, _reserved, grasps, _reserved2, step_p, actions }),
+            crate::wire_layout!(WirePlanResponse { header, plan_count, _reserved, plans }),
+        ]
+    }
     type Request = WirePlanRequest;
     type Response = WirePlanResponse;
     const SUFFIX: &'static str = "plan";

@@ -13,6 +13,7 @@ use super::posed_plan::{
     read_posed_route, write_posed_plan,
 };
 use crate::contract::{Call, Endpoint};
+use crate::layout::TypeLayout;
 use crate::codes::{MAX_ALTERNATIVES, field};
 use crate::endpoint::plan::Policy;
 use crate::header::{RequestHeader, ResponseHeader, WireRequest, headed};
@@ -70,6 +71,12 @@ headed!(WireResponse, ResponseHeader: WirePosedAlternativesResponse);
 pub struct PosedAlternativesEndpoint;
 
 impl Endpoint for PosedAlternativesEndpoint {
+    fn layouts() -> Vec<TypeLayout> {
+        vec![
+            crate::wire_layout!(WirePosedAlternativesRequest { query, alternatives, _reserved }),
+            crate::wire_layout!(WirePosedAlternativesResponse { header, pose_classes, from_pose, plan_count, _reserved, plans }),
+        ]
+    }
     type Request = WirePosedAlternativesRequest;
     type Response = WirePosedAlternativesResponse;
     const SUFFIX: &'static str = "posed-alternatives";

@@ -8,6 +8,7 @@
 //! class's default pose for the start, any pose for the task.
 
 use crate::contract::{Call, Endpoint};
+use crate::layout::TypeLayout;
 use crate::decode::{check_header, grasp, object, read_grasp_lists};
 use crate::codes::{GRASPS, MAX_AVOIDED, MAX_EXCLUDED, MAX_PLAN_GRASPS, MAX_TRANSITIONS, field, policy};
 use crate::endpoint::plan::{Policy, read_actions};
@@ -111,6 +112,13 @@ headed!(WireResponse, ResponseHeader: WirePosedPlanResponse);
 pub struct PosedPlanEndpoint;
 
 impl Endpoint for PosedPlanEndpoint {
+    fn layouts() -> Vec<TypeLayout> {
+        vec![
+            crate::wire_layout!(WirePosedPlanRequest { header, object, from, from_pose, to, to_pose, horizon, excluded_count, avoided_count, avoided_state_count, policy, excluded, avoided, avoided_states }),
+            crate::wire_layout!(WirePosedPlan { probability, state_count, _reserved, grasps, poses, step_p, actions }),
+            crate::wire_layout!(WirePosedPlanResponse { header, pose_classes, from_pose, plan }),
+        ]
+    }
     type Request = WirePosedPlanRequest;
     type Response = WirePosedPlanResponse;
     const SUFFIX: &'static str = "posed-plan";

@@ -2,6 +2,7 @@
 
 use super::plan::{WirePlan, read_plan, write_plan};
 use crate::contract::{Call, Endpoint};
+use crate::layout::TypeLayout;
 use crate::decode::{check_header, grasp, object};
 use crate::codes::{MAX_CANDIDATES, field, method};
 use crate::header::{RequestHeader, ResponseHeader, headed};
@@ -119,6 +120,14 @@ headed!(WireResponse, ResponseHeader: WireRankResponse);
 pub struct RankEndpoint;
 
 impl Endpoint for RankEndpoint {
+    fn layouts() -> Vec<TypeLayout> {
+        vec![
+            crate::wire_layout!(WireRankRequest { header, object, task, method, candidate_count, parameter, candidates }),
+            crate::wire_layout!(WireCandidate { grasp, has_quality, quality, id, has_id, _reserved }),
+            crate::wire_layout!(WireRankResponse { header, count, _reserved, ranked }),
+            crate::wire_layout!(WireRanked { candidate, request_index, selected, relevance, score, plan }),
+        ]
+    }
     type Request = WireRankRequest;
     type Response = WireRankResponse;
     const SUFFIX: &'static str = "rank";

@@ -2,6 +2,7 @@
 //! the model's does).
 
 use crate::contract::{Call, Endpoint};
+use crate::layout::TypeLayout;
 use crate::decode::{check_header};
 use crate::codes::{MAX_KINDS, status};
 use crate::header::{RequestHeader, ResponseHeader, headed};
@@ -95,6 +96,13 @@ headed!(WireResponse, ResponseHeader: WireStatsResponse);
 pub struct StatsEndpoint;
 
 impl Endpoint for StatsEndpoint {
+    fn layouts() -> Vec<TypeLayout> {
+        vec![
+            crate::wire_layout!(WireInfoRequest { header }),
+            crate::wire_layout!(WireStatsResponse { header, uptime_ns, pid, serving_mode, kind_count, _reserved, requests, latency, events_folded, last_sequence, queue_depth, queue_capacity, model_fingerprint, catalog_fingerprint, horizon, object_count, prior_weight, hot_path_allocations, transport_allocations }),
+            crate::wire_layout!(WirePercentiles { p50_ns, p90_ns, p99_ns, p999_ns, max_ns }),
+        ]
+    }
     type Request = WireInfoRequest;
     type Response = WireStatsResponse;
     const SUFFIX: &'static str = "stats";
