@@ -1,45 +1,52 @@
 //! # inhand-daemon: `inhandd`, the shared-memory planner daemon
 //!
-//! `main.rs` is glue (flags, the configuration file, signals); the daemon is here, one
-//! job per module:
-//! [`bootstrap`](run) (open the state, build the planner, recover, import, open the
-//! ports, start the learner, serve, stop), `serve` (the request loop over ports
-//! generated from the contract's endpoint list), `events` (event tickets, the queue to
-//! the learner and the requests waiting for acks), [`handlers`] (the answers, free of
-//! the transport), `learner` (the learner thread), `worker` (the thread that
-//! answers the queries taking milliseconds, posed alternatives and cloud fits, off the
-//! request thread), `syncer` (its sync thread), `policy_tables` (publishing each generation's
-//! tables in shared memory),
-//! [`Generation`] (what queries are answered from), [`Shutdown`] and [`DaemonError`].
+//! `main.rs` is glue (flags, the configuration's layers, signals); the daemon is here,
+//! one job per module:
+//! [`bootstrap`](run) (open the state, build the planner, recover, import, start the
+//! threads, serve, stop), `request` (the request thread: its ports and loop over the
+//! request-thread and event endpoints of the contract's list, and the requests it
+//! holds), `lanes` (the worker and the maintenance thread, each serving its group of
+//! the list), [`handlers`] (one file per endpoint, free of the transport), `answer`
+//! (what a handler of each thread is given and returns), `pending`, `queue` and
+//! `handoff` (what waits, and the channels to the learner and the worker), `learner`
+//! (the learner thread, in stages), `syncer` (its sync thread), `policy_tables` and
+//! `updates` (publishing each generation), `maintenance` (reclaiming dead clients),
+//! `realtime` (`serving.priority`, `serving.lock_memory`), [`Generation`] (what
+//! queries are answered from), [`Shutdown`] and [`DaemonError`].
 //!
 //! Why it is shaped this way:
-//! - **One request thread, one learner thread.** The request thread answers every
-//!   service from an immutable [`Generation`] of the planner (policies precomputed),
-//!   so queries never wait for learning. The learner owns the only mutable planner: it
-//!   folds events from a bounded channel (robot outcomes into the transition model,
-//!   human demonstrations into the demonstrated policy), re-solves the affected
-//!   objects and publishes a new generation by atomic swap (`arc-swap`). With
-//!   `fsync`, a sync thread makes each batch durable while the learner folds it.
-//! - **The hot path does only its work.** Ports, scratch space, histograms and result
-//!   buffers are made before the loop; a query copies the request out of shared
-//!   memory, validates it, answers in place in shared memory, and records a counter
-//!   and a latency. No allocation, no lock of ours, nothing logged above trace.
-//! - **Nothing is dropped silently.** A full learner queue answers "busy, retry"; an
-//!   event is acknowledged only once the learner logged and folded it, with the
-//!   generation that includes it.
-//! - **Dependencies point down.** The daemon links the planning core, the wire
-//!   contract and durable state; nothing links the daemon but its binary and the
-//!   benchmarks. Imports inside it point one way too: the learner and the request loop
-//!   share the event and generation types and know nothing of each other.
+//! - **A request thread that only answers.** It answers the request-thread endpoints
+//!   from an immutable [`Generation`] (policies precomputed) in bounded microseconds,
+//!   judges events and hands them to the learner, and hands to the worker what a
+//!   handler cannot answer so (a posed task not prepared: the worker solves it into a
+//!   table the request thread lends it, which comes back solved and stays). The worker
+//!   serves the searches that take milliseconds; the maintenance thread the long or
+//!   rare jobs (cloud fits, model and demonstration exports, imports), so no search
+//!   waits behind an export and no plan behind either.
+//! - **Queries never wait for learning.** The learner owns the only mutable planner:
+//!   it folds events from a bounded channel, re-solves the affected objects and
+//!   publishes a new generation by atomic swap (`arc-swap`). With `fsync`, a sync
+//!   thread makes each batch durable while the learner folds it.
+//! - **The hot path does only its work.** Ports, scratch space, histograms, the
+//!   pending table and the channels are made before the loop; nothing on the request
+//!   thread allocates (counted), locks, logs or blocks.
+//! - **Nothing is dropped silently.** A full queue answers "busy, retry"; an event is
+//!   acknowledged only once the learner logged and folded it, with the generation
+//!   that includes it.
+//! - **Dependencies point down, and so do the files.** The daemon links the planning
+//!   core, the wire contract and durable state; its threads and its handlers share
+//!   only `answer`'s traits, `events`' messages and the generation, so no file uses one
+//!   that uses it back (`tests/tests/structure.rs`).
 //! - **Testable.** [`run`] takes its shutdown trigger as an argument (mini-redis
 //!   style), so tests and the binary stop it the same way.
 //!
 //! Dependencies: `iceoryx2` (the transport), `arc-swap` (publishing generations),
-//! `crossbeam-channel` (the bounded event queue), `hdrhistogram` (latency
-//! percentiles), `tracing` (logs), `signal-hook` (SIGINT/SIGTERM), `core_affinity`
-//! (pinning the request thread), `serde`/`toml` (the configuration), `serde_json`
-//! (reading exports to import), `clap` (flags), `rand` (none of its own: the state
-//! crate makes origin ids), `thiserror` (errors).
+//! `crossbeam-channel` (the bounded event, import and hand-off channels),
+//! `hdrhistogram` (latency percentiles), `tracing` and `tracing-subscriber` (logs),
+//! `sd-notify` (readiness and the watchdog under systemd), `signal-hook`
+//! (SIGINT/SIGTERM), `core_affinity` (pinning the request thread), `libc` (real-time
+//! scheduling and locked memory), `serde`/`toml` (the configuration), `serde_json`
+//! (reading exports to import), `clap` (flags), `thiserror` (errors).
 
 #![warn(missing_docs)]
 

@@ -479,3 +479,28 @@ fn one_module_makes_a_loaned_sample_whole() {
         "`assume_init` at {sites:?}: make samples whole with `inhand_schemas::sample` instead, whose one site is the only one"
     );
 }
+
+#[test]
+fn no_error_is_a_bare_string() {
+    let mut sites = Vec::new();
+    for krate in CRATES {
+        for dir in ["src", "benches", "tests", "examples"] {
+            let base = root().join(krate).join(dir);
+            for file in rust_files(&base) {
+                let code = code_of(&std::fs::read_to_string(&file).unwrap());
+                for (i, line) in code.lines().enumerate() {
+                    let compact: String = line.chars().filter(|c| !c.is_whitespace()).collect();
+                    if compact.contains(",String>") && compact.contains("Result<") {
+                        let rel = file.strip_prefix(root()).unwrap().display().to_string();
+                        sites.push(format!("{rel}:{}", i + 1));
+                    }
+                }
+            }
+        }
+    }
+    assert!(
+        sites.is_empty(),
+        "errors as String (name an error enum after the operation, with thiserror):\n{}",
+        sites.join("\n")
+    );
+}
