@@ -190,7 +190,7 @@ pub type HogRows = (Vec<(&'static str, Histogram<u64>)>, Vec<String>);
 pub fn plan_under_hog(dir: &std::path::Path, warmup: u64, iterations: u64) -> Result<HogRows, Failure> {
     const PRIORITY: i32 = 50;
     let cpus = std::thread::available_parallelism().map_or(2, |n| n.get());
-    let _hog = spawn_helper(
+    let hogging = spawn_helper(
         &std::env::current_exe().unwrap_or_default(),
         &["hog", &cpus.to_string()],
     )?;
@@ -222,6 +222,27 @@ pub fn plan_under_hog(dir: &std::path::Path, warmup: u64, iterations: u64) -> Re
             match both {
                 Some(h) => rows.push(("shm-spin-fifo-client", h)),
                 None => notes.push("plan-hog with a SCHED_FIFO client skipped: not allowed".into()),
+            }
+            // The hog gone: the load of plan-under-load, with both at that priority.
+            drop(hogging);
+            let loaded = std::thread::scope(|s| {
+                s.spawn(|| {
+                    if !fifo(PRIORITY) {
+                        return Ok(None);
+                    }
+                    plan_under_load(&prefix, warmup, iterations).map(Some)
+                })
+                .join()
+                .unwrap_or(Ok(None))
+            })?;
+            if let Some((h, done)) = loaded {
+                notes.push(format!(
+                    "plan-under-load with serving.priority {PRIORITY} and a client of that priority: the daemon answered {} model exports, {} cloud fits and {} imports meanwhile",
+                    done.exports.load(Ordering::Relaxed),
+                    done.fits.load(Ordering::Relaxed),
+                    done.imports.load(Ordering::Relaxed)
+                ));
+                rows.push(("load:shm-spin-fifo-client", h));
             }
         }
     }

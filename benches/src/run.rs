@@ -320,8 +320,12 @@ pub fn run(options: &BenchOptions, json_out: bool) -> Result<(), Failure> {
         say("plan over shm-spin with a CPU hog on every core");
         let (hog_rows, hog_notes) = plan_under_hog(dir.path(), warmup / 5, (iterations / 5).max(400))?;
         for (transport, hist) in hog_rows {
+            let (query, transport) = match transport.strip_prefix("load:") {
+                Some(t) => ("plan-under-load", t),
+                None => ("plan-hog", transport),
+            };
             rows.push(Row {
-                query: "plan-hog".into(),
+                query: query.into(),
                 transport: transport.into(),
                 clients: 1,
                 events_per_s: 0,

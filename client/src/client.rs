@@ -152,7 +152,8 @@ impl Client {
         E::precheck(&args, self.size()).map_err(CallError::Refused)?;
         self.sequence += 1;
         let sequence = self.sequence;
-        let spin_only = self.spin_only;
+        // A worker's or maintenance thread's answer takes milliseconds: sleep for it.
+        let spin_only = self.spin_only && !E::SLOW;
         let options = self.options;
         let size = self.size();
         let result = (|| {
@@ -216,18 +217,24 @@ impl Client {
                 if disconnected {
                     continue;
                 }
-                // Event answers wait for the log: spinning for them only takes the
-                // CPU the learner needs.
-                let spin_for = if E::AFTER_THE_LOG {
+                // Event answers wait for the log, a worker's for its search: spinning
+                // for them only takes the CPU the learner or the worker needs.
+                let spin_for = if E::AFTER_THE_LOG || E::SLOW {
                     Duration::ZERO
                 } else {
                     options.spin_before_sleep
                 };
                 let left = options.timeout - waited;
+                // A bridge wakes nobody: look again within a millisecond.
+                let nap = if E::SLOW {
+                    Duration::from_millis(1)
+                } else {
+                    Duration::from_millis(10)
+                };
                 if spin_only || waited < spin_for {
                     std::hint::spin_loop();
                 } else if let Some(listener) = &ports.wake_me {
-                    let _ = listener.timed_wait(|_| {}, left.min(Duration::from_millis(10)));
+                    let _ = listener.timed_wait(|_| {}, left.min(nap));
                 } else {
                     std::thread::sleep(left.min(Duration::from_micros(100)));
                 }

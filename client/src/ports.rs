@@ -35,6 +35,10 @@ pub trait Reach: Call + Sized {
     /// Wakes the thread that serves this endpoint after a request was sent; false when
     /// it is the request thread, woken (or not) by the serving mode.
     fn wake_server(ports: &Ports) -> bool;
+    /// Served by a thread whose answers take milliseconds (the worker, the maintenance
+    /// thread, a bridge): a client sleeps until it is woken instead of spinning for
+    /// them, whatever the daemon's serving mode, and leaves the CPU to that thread.
+    const SLOW: bool;
 }
 
 /// Notifies the daemon's thread behind `notifier`, if it is open.
@@ -201,13 +205,14 @@ macro_rules! client_ports {
         fn bridge(_: &Ports) -> bool {
             true
         }
-        client_ports!(@reach request_thread, nothing, $($r $rt,)* $($e $et,)*);
-        client_ports!(@reach worker, worker_notifier, $($w $wt,)*);
-        client_ports!(@reach maintenance, maintenance_notifier, $($m $mt,)*);
-        client_ports!(@reach bridge, nothing, $($b $bt,)*);
+        client_ports!(@reach request_thread, nothing, false, $($r $rt,)* $($e $et,)*);
+        client_ports!(@reach worker, worker_notifier, true, $($w $wt,)*);
+        client_ports!(@reach maintenance, maintenance_notifier, true, $($m $mt,)*);
+        client_ports!(@reach bridge, nothing, true, $($b $bt,)*);
     };
-    (@reach $wake:ident, $notifier:ident, $($f:ident $t:ty,)*) => {
+    (@reach $wake:ident, $notifier:ident, $slow:expr, $($f:ident $t:ty,)*) => {
         $(impl Reach for $t {
+            const SLOW: bool = $slow;
             fn port(ports: &Ports) -> Option<&Port<Self>> {
                 ports.$f.as_ref()
             }

@@ -323,6 +323,7 @@ fn start_lanes(
         counters: counters.clone(),
         handon: None,
         summary: None,
+        nice: 0,
     };
     let worker = Lane {
         handon: Some((handon, max_states)),
@@ -331,6 +332,7 @@ fn start_lanes(
     .spawn::<WorkerEndpoints>(stop.clone())?;
     let maintenance = Lane {
         summary: config.summary_interval.map(|every| (summary.clone(), every)),
+        nice: crate::lanes::MAINTENANCE_NICE,
         ..lane("inhand-maintain", Wake::Maintenance, &counters[1])
     }
     .spawn::<MaintenanceEndpoints>(stop.clone())?;

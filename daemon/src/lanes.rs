@@ -11,7 +11,9 @@
 //! [`POLL`] (a lost notification, shutdown), and wakes the asking client when it has
 //! answered. The worker also finishes what the request thread hands it
 //! ([`crate::handoff`]) and wakes the request thread with the result; the
-//! maintenance thread logs the request thread's summary line.
+//! maintenance thread logs the request thread's summary line, and runs at nice
+//! [`MAINTENANCE_NICE`], so its long jobs take the CPU only when the request thread
+//! and the controllers leave it.
 
 use crate::alloc::HotPath;
 use crate::answer::{LaneSetup, LaterSpace, Reply, Waiting as _, Work};
@@ -200,7 +202,17 @@ pub(crate) struct Lane {
     pub(crate) handon: Option<(Handon, usize)>,
     /// The maintenance thread: the summary line to log, and how often.
     pub(crate) summary: Option<(Arc<Summary>, Duration)>,
+    /// Its nice value: the maintenance thread's jobs yield the CPU to the request
+    /// thread and the controllers ([`MAINTENANCE_NICE`]); the worker's searches are a
+    /// controller's and keep 0.
+    pub(crate) nice: i32,
 }
+
+/// The maintenance thread's nice value. Measured (BENCHMARKS.md, "The request thread
+/// only answers"), plans over `shm-spin` on 2 vCPUs while exports, 20,000-point fits
+/// and imports ran back to back: p99.9 4.06 ms at nice 0 (99x the quiet run's), 217 us
+/// at nice 10 (1.7x), 125 us at 19, with 110, 37 and 4 fits done meanwhile.
+pub(crate) const MAINTENANCE_NICE: i32 = 10;
 
 /// A lane's iceoryx2 ports besides its endpoints'.
 struct Wakes {
@@ -222,6 +234,17 @@ impl Lane {
         let handle = std::thread::Builder::new()
             .name(name.into())
             .spawn(move || {
+                if self.nice != 0 {
+                    // On Linux a nice value is the calling thread's (its tid, 0 here).
+                    // SAFETY: setpriority takes plain integers.
+                    if unsafe { libc::setpriority(libc::PRIO_PROCESS, 0, self.nice) } != 0 {
+                        tracing::debug!(
+                            nice = self.nice,
+                            thread = name,
+                            "could not lower the thread's priority"
+                        );
+                    }
+                }
                 let opened = services::create_node(&format!("inhandd-{}-{}", std::process::id(), name))
                     .map_err(|e| DaemonError::Transport {
                         what: "lane node",
@@ -312,6 +335,8 @@ fn log_summary(summary: &Summary, shared: &ArcSwap<Generation>) {
         generation = shared.load().number,
         requests = summary.requests.load(Ordering::Relaxed),
         errors = summary.errors.load(Ordering::Relaxed),
+        events_folded = summary.events_folded.load(Ordering::Relaxed),
+        queue_depth = summary.queue_depth.load(Ordering::Relaxed),
         plan_p50_ns = summary.plan_p50_ns.load(Ordering::Relaxed),
         plan_p99_ns = summary.plan_p99_ns.load(Ordering::Relaxed),
         "summary"

@@ -54,6 +54,8 @@ pub(crate) struct InfoSources {
 pub(crate) struct Summary {
     pub(crate) requests: AtomicU64,
     pub(crate) errors: AtomicU64,
+    pub(crate) events_folded: AtomicU64,
+    pub(crate) queue_depth: AtomicU64,
     pub(crate) plan_p50_ns: AtomicU64,
     pub(crate) plan_p99_ns: AtomicU64,
 }
@@ -444,6 +446,10 @@ impl RequestLoop {
         let s = &self.core.summary;
         s.requests.store(requests, Ordering::Relaxed);
         s.errors.store(errors, Ordering::Relaxed);
+        let folded = self.core.sources.folded.load(Ordering::Relaxed);
+        s.events_folded.store(folded, Ordering::Relaxed);
+        s.queue_depth
+            .store(u64::from(self.core.events.depth()), Ordering::Relaxed);
         s.plan_p50_ns.store(plan.p50_ns, Ordering::Relaxed);
         s.plan_p99_ns.store(plan.p99_ns, Ordering::Relaxed);
     }

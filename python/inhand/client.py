@@ -182,8 +182,12 @@ class Client(ExportCalls, CatalogNames):
         ctypes.memset(mem, 0, ctypes.sizeof(mem))
         v.REQUEST_HEADER.pack_into(mem, 0, w.SCHEMA_VERSION, 0, self._sequence)
         header = w.U128.from_address(sample.user_header_ptr)
+        # A worker's or maintenance thread's answer takes milliseconds: sleep for it
+        # whatever the daemon's mode.
+        runs = w.ENDPOINTS[endpoint].runs
+        sleeps = self._sleeps or runs not in ("request-thread", "learner")
         # This client's listener, to be notified after the answer; 0: it polls.
-        header.lo, header.hi = self._listener_id if self._sleeps else (0, 0)
+        header.lo, header.hi = self._listener_id if sleeps else (0, 0)
         fill(mem)
         pending = sample.assume_init().send()
         self._wake(endpoint)
@@ -211,10 +215,11 @@ class Client(ExportCalls, CatalogNames):
             left = deadline - time.monotonic()
             if left <= 0:
                 raise Timeout(f"the daemon at prefix '{self.prefix}' did not answer within {self.timeout} s")
-            if self._sleeps:
+            if sleeps:
                 # Woken by the daemon's notification; a short bound keeps a lost
                 # notification (or a restart) from costing the whole timeout.
-                self._listener.timed_wait(iox.Duration.from_secs_f64(min(left, 0.05)))
+                # A bridge wakes nobody: look again within a millisecond.
+                self._listener.timed_wait(iox.Duration.from_secs_f64(min(left, 0.001 if runs == "bridge" else 0.05)))
 
     def _check(self, head: tuple, endpoint: str, sent: dict) -> None:
         """Raises what a refused answer means; the sentence is the Rust client's."""

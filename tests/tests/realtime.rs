@@ -146,3 +146,27 @@ fn without_the_rights_the_daemon_refuses_naming_them() {
         }
     }
 }
+
+/// The nice value of thread `tid` of `pid` (`/proc/.../stat` field 19).
+fn nice(pid: u32, tid: &str) -> i64 {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/task/{tid}/stat")).unwrap();
+    let after = &stat[stat.rfind(')').unwrap() + 2..];
+    after.split_whitespace().nth(19 - 3).unwrap().parse().unwrap()
+}
+
+#[test]
+fn the_maintenance_thread_yields_the_cpu_and_the_worker_does_not() {
+    let daemon = Daemon::start("lanes-nice", "adaptive", "");
+    let pid = daemon.pid();
+    let all = threads(pid);
+    let of = |name: &str| {
+        let (tid, _) = all
+            .iter()
+            .find(|(_, n)| n == name)
+            .unwrap_or_else(|| panic!("{name}: {all:?}"));
+        nice(pid, tid)
+    };
+    assert_eq!(of("inhand-maintain"), 10);
+    assert_eq!(of("inhand-worker"), 0);
+    assert_eq!(nice(pid, &pid.to_string()), 0, "the request thread");
+}
