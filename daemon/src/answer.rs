@@ -13,6 +13,7 @@
 
 use crate::events::{EventKind, ImportJob};
 use crate::generation::Generation;
+use crate::queue::EventQueue;
 use crate::stats::{LaneCounters, Stats};
 use arc_swap::ArcSwap;
 use crossbeam_channel::Sender;
@@ -24,6 +25,7 @@ use inhand_schemas::{Endpoint, GRASPS, Rejection};
 use inhand_state::Origin;
 use std::convert::Infallible;
 use std::sync::Arc;
+use std::sync::atomic::AtomicU64;
 use std::time::Instant;
 
 /// The request thread's working memory, made once at set-up so no answer allocates.
@@ -61,16 +63,18 @@ impl Default for Workspace {
     }
 }
 
-/// What the stats and model answers report besides the generation and the counters.
-#[derive(Debug, Clone, Copy)]
+/// What the stats answer reports besides the generation and the counters: fixed at
+/// start, or read when it answers (nothing is gathered on passes that do not ask).
+#[derive(Debug, Clone)]
 pub(crate) struct DaemonInfo {
     pub(crate) started: Instant,
     pub(crate) mode: u32,
-    pub(crate) queue_depth: u32,
     pub(crate) queue_capacity: u32,
-    pub(crate) events_folded: u64,
-    pub(crate) last_sequence: u64,
     pub(crate) catalog_fingerprint: u64,
+    /// Events folded so far (the learner counts them).
+    pub(crate) folded: Arc<AtomicU64>,
+    /// The last sequence number logged (the learner's).
+    pub(crate) last_seq: Arc<AtomicU64>,
 }
 
 /// What the request thread hands a query's handler.
@@ -79,8 +83,10 @@ pub(crate) struct Asked<'a> {
     pub(crate) generation: &'a Arc<Generation>,
     /// The thread's working memory.
     pub(crate) work: &'a mut Workspace,
-    /// The daemon's figures of the moment.
+    /// The daemon's figures.
     pub(crate) info: &'a DaemonInfo,
+    /// The learner's queue (its depth).
+    pub(crate) queue: &'a EventQueue,
     /// The request thread's counters.
     pub(crate) stats: &'a Stats,
     /// The other threads' counters.

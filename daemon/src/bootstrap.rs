@@ -2,7 +2,7 @@
 //! learned, import other robots' exports, open the ports, start the learner, serve,
 //! and on shutdown let the learner fold and acknowledge what it accepted.
 
-use crate::answer::{LaneSetup, Workspace};
+use crate::answer::{DaemonInfo, LaneSetup, Workspace};
 use crate::config::DaemonConfig;
 use crate::error::{DaemonError, transport};
 use crate::events::{Ack, Event, ImportJob};
@@ -11,7 +11,7 @@ use crate::lanes::{Lane, MaintenanceEndpoints, WorkerEndpoints};
 use crate::learner::Learner;
 use crate::pending::PendingTable;
 use crate::queue::EventQueue;
-use crate::request::{Core, InfoSources, Ports, RequestLoop};
+use crate::request::{Core, Ports, RequestLoop};
 use crate::shutdown::Shutdown;
 use crate::stats::{LaneCounters, Stats};
 use arc_swap::ArcSwap;
@@ -276,14 +276,14 @@ fn start(
             stats: Stats::new(),
             lanes: counters,
             summary,
-            started: Instant::now(),
-            sources: InfoSources {
+            info: DaemonInfo {
+                started: Instant::now(),
+                mode: config.mode.code(),
+                queue_capacity: config.queue_capacity as u32,
+                catalog_fingerprint,
                 folded,
                 last_seq,
-                catalog_fingerprint,
             },
-            mode: config.mode.code(),
-            queue_capacity: config.queue_capacity as u32,
         },
     };
     Ok(Running {
@@ -397,7 +397,7 @@ impl Running {
         RunSummary {
             requests,
             errors,
-            events_folded: core.sources.folded.load(Ordering::Relaxed),
+            events_folded: core.info.folded.load(Ordering::Relaxed),
             generation: core.shared.load().number,
             learner_batches: self.learner_time.batches.load(Ordering::Relaxed),
             learner_busy_ns: self.learner_time.busy_ns.load(Ordering::Relaxed),

@@ -38,16 +38,6 @@ struct Polled {
     events: usize,
 }
 
-/// Where the stats answer reads what the learner updates.
-pub(crate) struct InfoSources {
-    /// Events folded so far.
-    pub(crate) folded: Arc<AtomicU64>,
-    /// The last sequence number logged.
-    pub(crate) last_seq: Arc<AtomicU64>,
-    /// Fingerprint of the taxonomy and objects served.
-    pub(crate) catalog_fingerprint: u64,
-}
-
 /// What the request thread publishes for the summary line, which the maintenance
 /// thread logs (nothing is logged on the request thread).
 #[derive(Debug, Default)]
@@ -74,25 +64,10 @@ pub(crate) struct Core {
     pub(crate) stats: Stats,
     pub(crate) lanes: Vec<Arc<LaneCounters>>,
     pub(crate) summary: Arc<Summary>,
-    pub(crate) started: Instant,
-    pub(crate) sources: InfoSources,
-    pub(crate) mode: u32,
-    pub(crate) queue_capacity: u32,
+    pub(crate) info: DaemonInfo,
 }
 
 impl Core {
-    fn info(&self) -> DaemonInfo {
-        DaemonInfo {
-            started: self.started,
-            mode: self.mode,
-            queue_depth: self.events.depth(),
-            queue_capacity: self.queue_capacity,
-            events_folded: self.sources.folded.load(Ordering::Relaxed),
-            last_sequence: self.sources.last_seq.load(Ordering::Relaxed),
-            catalog_fingerprint: self.sources.catalog_fingerprint,
-        }
-    }
-
     /// Counts an answer and wakes its client.
     fn answered(&mut self, kind: u32, status: u32, started: Instant, listener: u128) {
         self.stats
@@ -152,12 +127,14 @@ macro_rules! request_thread {
             /// One pass over every endpoint, the learner's acks and the worker's answers.
             fn poll_services(&mut self) -> Polled {
                 let RequestLoop { ports, core, .. } = self;
-                let info = core.info();
                 let mut polled = Polled::default();
-                $(polled.queries += answer_queries::<$rt>(&ports.$r, core, &info, Waiting::$R, Job::$R);)*
+                $(polled.queries += answer_queries::<$rt>(&ports.$r, core, Waiting::$R, Job::$R);)*
                 $(polled.events += judge_events::<$et>(&ports.$e, core, Waiting::$E);)*
-                polled.events += core.answer_acks();
-                polled.queries += core.deliver_handed_on();
+                // Acks and hand-offs come back only for requests in the table.
+                if core.pending.len() > 0 {
+                    polled.events += core.answer_acks();
+                    polled.queries += core.deliver_handed_on();
+                }
                 polled
             }
         }
@@ -206,7 +183,6 @@ inhand_schemas::for_each_endpoint!(request_thread);
 fn answer_queries<E: Answer>(
     port: &Port<E>,
     core: &mut Core,
-    info: &DaemonInfo,
     wait: fn(Active<E>) -> Waiting,
     job: fn(u64, E::Later) -> Job,
 ) -> usize {
@@ -224,7 +200,8 @@ fn answer_queries<E: Answer>(
                 let mut asked = Asked {
                     generation,
                     work: &mut core.work,
-                    info,
+                    info: &core.info,
+                    queue: &core.events,
                     stats: &core.stats,
                     lanes: &core.lanes,
                 };
@@ -446,7 +423,7 @@ impl RequestLoop {
         let s = &self.core.summary;
         s.requests.store(requests, Ordering::Relaxed);
         s.errors.store(errors, Ordering::Relaxed);
-        let folded = self.core.sources.folded.load(Ordering::Relaxed);
+        let folded = self.core.info.folded.load(Ordering::Relaxed);
         s.events_folded.store(folded, Ordering::Relaxed);
         s.queue_depth
             .store(u64::from(self.core.events.depth()), Ordering::Relaxed);

@@ -7,6 +7,7 @@ use crate::generation::Generation;
 use inhand_schemas::endpoint::stats;
 use inhand_schemas::{Endpoint, StatsEndpoint, WireStatsResponse, kind};
 use std::sync::Arc;
+use std::sync::atomic::Ordering;
 
 /// A stats answer waiting for its generation's model fingerprint.
 pub(crate) struct FingerprintLater {
@@ -44,9 +45,9 @@ impl Answer for StatsEndpoint {
         for lane in cx.lanes {
             lane.add_to(&mut out.requests, &mut out.latency);
         }
-        out.events_folded = info.events_folded;
-        out.last_sequence = info.last_sequence;
-        out.queue_depth = info.queue_depth;
+        out.events_folded = info.folded.load(Ordering::Relaxed);
+        out.last_sequence = info.last_seq.load(Ordering::Relaxed);
+        out.queue_depth = cx.queue.depth();
         out.queue_capacity = info.queue_capacity;
         out.catalog_fingerprint = info.catalog_fingerprint;
         out.horizon = g.planner.horizon() as u32;
