@@ -167,6 +167,52 @@ fn shipped(c: &mut Criterion) {
             black_box(published)
         })
     });
+    // The daemon learner's model work per batch of 8 (`fold_and_resolve`): fold the
+    // outcomes, re-solve what they change and follow them in the posed models, while
+    // the published generation still shares planner and posed models. Outcomes of
+    // transitions the prior calls impossible among them, as the durability bench
+    // sends.
+    c.bench_function("a learner batch of 8 with posed models (daemon)", |b| {
+        let mut learner = planner.clone();
+        let hand = HandProfile::default_hand(planner.taxonomy());
+        let mut posed = PosedModels::build(&planner, PoseCatalog::shipped(planner.objects()), hand);
+        let pairs: Vec<Outcome> = (0..planner.objects().len())
+            .flat_map(|m| {
+                let grasps = planner
+                    .objects()
+                    .class(ObjectId(m as u8))
+                    .unwrap()
+                    .compatible_grasps();
+                let all: Vec<_> = grasps
+                    .iter()
+                    .flat_map(|&a| grasps.iter().filter(move |&&b| b != a).map(move |&b| (a, b)))
+                    .collect();
+                all.into_iter().map(move |(from, to)| Outcome {
+                    object: ObjectId(m as u8),
+                    from,
+                    to,
+                    success: true,
+                })
+            })
+            .collect();
+        let mut k = 0usize;
+        b.iter(|| {
+            let published = (learner.clone(), posed.clone());
+            let batch: [Outcome; 8] = std::array::from_fn(|c| {
+                k += 1;
+                let o = pairs[(k * 7919) % pairs.len()];
+                Outcome {
+                    success: !(k + c).is_multiple_of(3),
+                    ..o
+                }
+            });
+            learner.fold_outcomes(&batch).unwrap();
+            for o in &batch {
+                posed.follow_outcome(&learner, o.object, o.from);
+            }
+            black_box(published)
+        })
+    });
     c.bench_function("re-solve one object (33 tasks)", |b| {
         let mut policies = planner.policies().clone();
         b.iter(|| policies.resolve_object(planner.model(), black_box(can)))

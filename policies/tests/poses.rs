@@ -887,3 +887,55 @@ fn the_demonstrated_walk_over_one_pose_class_is_the_grasp_planners_and_with_pose
         }
     );
 }
+
+/// Every listed transition of a posed model: (from, to, p, actions).
+fn listing(model: &PosedModel) -> Vec<(usize, usize, f64, ActionSequence)> {
+    let n = model.states();
+    let dense = model.dense_matrix();
+    let mut out = Vec::new();
+    for s in 0..n {
+        for j in (0..n).filter(|&j| j != s && dense[s * n + j] > 0.0) {
+            out.push((s, j, dense[s * n + j], model.actions_of(s, j)));
+        }
+    }
+    out
+}
+
+#[test]
+fn a_followed_model_is_the_model_built_again_after_every_outcome() {
+    let mut planner = Planner::shipped();
+    let poses = PoseCatalog::shipped(planner.objects());
+    let hand = HandProfile::default_hand(planner.taxonomy());
+    let mut followed = models(&planner);
+    let mut folded = 0;
+    // A fixed walk over every object's transitions, the prior's zeros among them (an
+    // outcome there makes a transition possible: the lists must be rebuilt).
+    let mut state = 0x9e37_79b9_u64;
+    for step in 0..200 {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        let object = ObjectId(((state >> 33) % planner.objects().len() as u64) as u8);
+        let grasps = planner.objects().class(object).unwrap().compatible_grasps();
+        let from = grasps[((state >> 40) as usize) % grasps.len()];
+        let to = grasps[((state >> 48) as usize) % grasps.len()];
+        let outcome = Outcome {
+            object,
+            from,
+            to,
+            success: step % 3 != 0,
+        };
+        if from == to || planner.fold_outcome(outcome).is_err() {
+            continue;
+        }
+        folded += 1;
+        followed[object.index()].update_from(&planner, from);
+        let rebuilt = PosedModel::build(&planner, object, poses.of(object), &hand);
+        assert_eq!(
+            listing(&followed[object.index()]),
+            listing(&rebuilt),
+            "after {outcome:?}"
+        );
+    }
+    assert!(folded > 100, "{folded} outcomes folded");
+}

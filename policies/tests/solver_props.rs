@@ -318,3 +318,50 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    /// A splice of any changes is the lists built again from the edited rows, with
+    /// the same predecessors, and says where each listed transition came from.
+    #[test]
+    fn a_splice_is_the_lists_built_again(
+        n in 1usize..12,
+        cells in proptest::collection::vec((0usize..12, 0usize..12, 0.0f64..1.0), 0..60),
+        edits in proptest::collection::vec((0usize..12, 0usize..12, -0.5f64..1.0), 0..20),
+    ) {
+        let mut rows: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
+        for &(i, j, p) in &cells {
+            if i < n && j < n && i != j && p > 0.0 && !rows[i].iter().any(|&(k, _)| k == j) {
+                rows[i].push((j, p));
+            }
+        }
+        rows.iter_mut().for_each(|r| r.sort_by_key(|&(j, _)| j));
+        let mut succ = Successors::from_rows(n, &rows);
+        let before: Vec<(usize, usize, f64)> = (0..n).flat_map(|s| succ.of_state(s).map(move |(j, p)| (s, j, p))).collect();
+        let mut changes: Vec<(usize, usize, f64)> = edits;
+        changes.sort_by_key(|&(i, j, _)| (i, j));
+        changes.dedup_by_key(|c| (c.0, c.1));
+        let moved = succ.splice(&changes);
+        for &(i, j, p) in &changes {
+            if i < n && j < n && i != j {
+                rows[i].retain(|&(k, _)| k != j);
+                if p > 0.0 {
+                    rows[i].push((j, p));
+                }
+            }
+        }
+        rows.iter_mut().for_each(|r| r.sort_by_key(|&(j, _)| j));
+        let expected = Successors::from_rows(n, &rows);
+        let after: Vec<(usize, usize, f64)> = (0..n).flat_map(|s| succ.of_state(s).map(move |(j, p)| (s, j, p))).collect();
+        for s in 0..n {
+            prop_assert_eq!(succ.of_state(s).collect::<Vec<_>>(), expected.of_state(s).collect::<Vec<_>>());
+            prop_assert_eq!(succ.predecessors(s), expected.predecessors(s));
+        }
+        prop_assert_eq!(moved.len(), after.len());
+        for (m, &(s, j, p)) in moved.iter().zip(&after) {
+            match *m {
+                inhand_policies::Listed::Kept(k) => prop_assert_eq!((before[k].0, before[k].1), (s, j)),
+                inhand_policies::Listed::Inserted(c) => prop_assert_eq!(changes[c], (s, j, p)),
+            }
+        }
+    }
+}

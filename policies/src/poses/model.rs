@@ -7,7 +7,7 @@ use crate::hand::HandProfile;
 use crate::objects::ObjectId;
 use crate::plan::Plan;
 use crate::planner::Planner;
-use crate::solver::{MAX_HORIZON, Successors, ValueTable};
+use crate::solver::{Listed, MAX_HORIZON, Successors, ValueTable};
 use crate::taxonomy::{GraspId, GraspKind};
 
 /// The palmar pinch, where gravity turns the object about its two contacts.
@@ -288,8 +288,11 @@ impl PosedModel {
 
     /// Follows the grasp model after trials from grasp `from` (what one outcome can
     /// change): the grasp transitions out of `from` in every pose take `planner`'s
-    /// current probabilities and actions, and the sparse lists are rebuilt. Tasks
-    /// solved before are stale: solve again those still wanted.
+    /// current probabilities and actions, edited in place in the sparse lists (a
+    /// transition that becomes possible is inserted, one that becomes impossible taken
+    /// out): a few binary searches and shifts per pose, no rebuild, so the learner's
+    /// batch is not slowed by the posed models it keeps. Tasks solved before are
+    /// stale: solve again those still wanted.
     ///
     /// ```
     /// use inhand_policies::*;
@@ -304,79 +307,61 @@ impl PosedModel {
     /// assert_eq!(model.dense_matrix(), rebuilt.dense_matrix());
     /// ```
     pub fn update_from(&mut self, planner: &Planner, from: GraspId) {
-        let (g, n, i) = (self.grasps, self.n, from.index());
+        let (g, i) = (self.grasps, from.index());
         if i >= g {
             return;
         }
         let grasp_model = planner.model();
-        let (poses, object) = (self.poses.len(), self.object);
-        self.edit_rows(|s, row| {
-            let k = s / g;
-            if s % g != i || k >= poses {
-                return;
-            }
-            // Its rotations stay; its grasp transitions follow the grasp model.
-            row.retain(|&(j, _, _)| j / g != k);
+        let object = self.object;
+        let matrix = grasp_model.matrix(object);
+        let mut changes = Vec::new();
+        for k in 0..self.poses.len() {
+            // The row's grasp transitions are its targets in [k g, k g + g): walked
+            // beside j, no search per cell.
+            let (base, targets, probabilities) = self.succ.row_mut(k * g + i);
+            let mut c = targets.partition_point(|&t| usize::from(t) < k * g);
             for j in (0..g).filter(|&j| j != i) {
-                let p = grasp_model.matrix(object).map_or(0.0, |m| m[i * g + j]);
-                if p > 0.0 {
-                    row.push((k * g + j, p, grasp_model.named_sequence_at(object, i, j)));
+                let p = matrix.map_or(0.0, |m| m[i * g + j]);
+                while c < targets.len() && usize::from(targets[c]) < k * g + j {
+                    c += 1;
+                }
+                let listed = c < targets.len() && usize::from(targets[c]) == k * g + j;
+                match (listed, p > 0.0) {
+                    (true, true) => {
+                        probabilities[c] = p;
+                        self.actions[base + c] = grasp_model.named_sequence_at(object, i, j);
+                    }
+                    (false, false) => {}
+                    _ => changes.push((k * g + i, k * g + j, p)),
                 }
             }
-            row.sort_by_key(|&(j, _, _)| j);
-        });
-        debug_assert_eq!(n, self.n);
+        }
+        self.splice(&changes, |_, j| grasp_model.named_sequence_at(object, i, j % g));
     }
 
-    /// Rebuilds the sparse lists after `edit` changed rows (next state, p, actions; a
-    /// row left ascending): allocates the model's lists anew.
-    pub(super) fn edit_rows(&mut self, mut edit: impl FnMut(usize, &mut Vec<(usize, f64, ActionSequence)>)) {
-        let n = self.n;
-        let mut rows: Vec<Vec<(usize, f64, ActionSequence)>> = (0..n)
-            .map(|s| {
-                self.succ
-                    .of_state(s)
-                    .map(|(j, p)| (j, p, self.actions_of(s, j)))
-                    .collect()
-            })
-            .collect();
-        for (s, row) in rows.iter_mut().enumerate() {
-            edit(s, row);
+    /// Applies `changes` (from, to, p; ascending) to the lists in one pass
+    /// ([`Successors::splice`]), the actions in step: a transition inserted takes
+    /// `actions(from, to)`.
+    fn splice(&mut self, changes: &[(usize, usize, f64)], actions: impl Fn(usize, usize) -> ActionSequence) {
+        if changes.is_empty() {
+            return;
         }
-        let lists: Vec<Vec<(usize, f64)>> = rows
+        let moved = self.succ.splice(changes);
+        self.actions = moved
             .iter()
-            .map(|r| r.iter().map(|&(j, p, _)| (j, p)).collect())
-            .collect();
-        self.succ = Successors::from_rows(n, &lists);
-        self.actions = rows
-            .into_iter()
-            .flatten()
-            .filter(|&(_, p, _)| p > 0.0)
-            .map(|(_, _, a)| a)
+            .map(|&m| match m {
+                Listed::Kept(k) => self.actions[k],
+                Listed::Inserted(c) => actions(changes[c].0, changes[c].1),
+            })
             .collect();
     }
 
     /// Sets the probability of a transition between two states (inserting it, with no
     /// actions, when it was not listed).
     pub(super) fn set_probability(&mut self, from: usize, to: usize, p: f64) {
-        if self.succ.set_listed(from, to, p) {
-            return;
+        if !self.succ.set_listed(from, to, p) {
+            self.splice(&[(from, to, p)], |_, _| ActionSequence::EMPTY);
         }
-        let listed = self.succ.position(from, to).is_some();
-        if !listed && p <= 0.0 {
-            return;
-        }
-        self.edit_rows(|s, row| {
-            if s == from {
-                match row.binary_search_by_key(&to, |&(j, _, _)| j) {
-                    Ok(k) if p > 0.0 => row[k].1 = p,
-                    Ok(k) => {
-                        row.remove(k);
-                    }
-                    Err(k) => row.insert(k, (to, p, ActionSequence::EMPTY)),
-                }
-            }
-        });
     }
 
     /// Transitions with p > 0 (not counting stays).

@@ -203,6 +203,108 @@ impl Successors {
         }
     }
 
+    /// Applies `changes` (from, to, p), ascending in (from, to), in one pass over the
+    /// lists: a listed transition takes its new p, or leaves the lists when p is not
+    /// positive; one not listed is inserted where it belongs when p is positive.
+    /// Changes naming a stay or a state out of range are skipped. Returns, for each
+    /// listed transition after it, where it came from, so a caller keeps an array in
+    /// listing order in step ([`Listed`]).
+    ///
+    /// One pass, however many changes: a caller changing one grasp's row in every pose
+    /// pays one copy of the lists, not one per insertion.
+    ///
+    /// ```
+    /// use inhand_policies::{Listed, Successors};
+    /// let mut succ = Successors::from_rows(3, &[vec![(2, 0.9)], vec![(0, 0.4)], vec![(0, 0.5)]]);
+    /// let moved = succ.splice(&[(0, 1, 0.25), (1, 0, 0.0), (2, 0, 0.75)]);
+    /// assert_eq!(succ.of_state(0).collect::<Vec<_>>(), [(1, 0.25), (2, 0.9)]);
+    /// assert_eq!(succ.of_state(1).count(), 0);
+    /// assert_eq!(succ.of_state(2).collect::<Vec<_>>(), [(0, 0.75)]);
+    /// assert_eq!(succ.predecessors(1), [0b1]);
+    /// assert_eq!(succ.predecessors(0), [0b100]);
+    /// assert_eq!(moved, [Listed::Inserted(0), Listed::Kept(0), Listed::Kept(2)]);
+    /// ```
+    pub fn splice(&mut self, changes: &[(usize, usize, f64)]) -> Vec<Listed> {
+        let n = self.n;
+        let mut next = Vec::with_capacity(self.next.len() + changes.len());
+        let mut p = Vec::with_capacity(self.next.len() + changes.len());
+        let mut moved = Vec::with_capacity(self.next.len() + changes.len());
+        let mut start = Vec::with_capacity(n + 1);
+        let mut c = changes.iter().enumerate().peekable();
+        for s in 0..n {
+            start.push(next.len() as u32);
+            // Changes out of order before this row: skipped.
+            while c.peek().is_some_and(|&(_, ch)| ch.0 < s) {
+                c.next();
+            }
+            if c.peek().is_none_or(|&(_, ch)| ch.0 > s) {
+                // A row no change names: copied whole.
+                let range = self.range(s);
+                next.extend_from_slice(&self.next[range.clone()]);
+                p.extend_from_slice(&self.p[range.clone()]);
+                moved.extend(range.map(Listed::Kept));
+                continue;
+            }
+            let mut old = self.range(s).peekable();
+            loop {
+                // Changes out of order, stays or out of range: skipped.
+                while let Some(&(_, &(i, j, _))) = c.peek() {
+                    if i < s || (i == s && (j == s || j >= n)) {
+                        c.next();
+                    } else {
+                        break;
+                    }
+                }
+                let change = c
+                    .peek()
+                    .filter(|(_, ch)| ch.0 == s)
+                    .map(|&(k, ch)| (k, ch.1, ch.2));
+                let listed = old.peek().map(|&k| (k, usize::from(self.next[k])));
+                let take_listed = match (listed, change) {
+                    (Some((_, j)), Some((_, t, _))) => j < t,
+                    (listed, _) => listed.is_some(),
+                };
+                if take_listed && let Some((k, j)) = listed {
+                    next.push(j as u16);
+                    p.push(self.p[k]);
+                    moved.push(Listed::Kept(k));
+                    old.next();
+                    continue;
+                }
+                let Some((index, t, q)) = change else { break };
+                let same = listed.is_some_and(|(_, j)| j == t);
+                if q > 0.0 {
+                    next.push(t as u16);
+                    p.push(q);
+                    moved.push(match listed {
+                        Some((k, _)) if same => Listed::Kept(k),
+                        _ => Listed::Inserted(index),
+                    });
+                    self.before[t * self.words + s / 64] |= 1 << (s % 64);
+                } else if same {
+                    self.before[t * self.words + s / 64] &= !(1 << (s % 64));
+                }
+                if same {
+                    old.next();
+                }
+                c.next();
+            }
+        }
+        start.push(next.len() as u32);
+        self.next = next;
+        self.p = p;
+        self.start = start;
+        moved
+    }
+
+    /// Row `i`: its first index in listing order, its next states (ascending) and
+    /// their probabilities, to change in place (keep them positive); empty out of
+    /// range.
+    pub fn row_mut(&mut self, i: usize) -> (usize, &[u16], &mut [f64]) {
+        let range = self.range(i);
+        (range.start, &self.next[range.clone()], &mut self.p[range])
+    }
+
     /// Where `i -> j` is among all listed transitions (its index in listing order).
     pub fn position(&self, i: usize, j: usize) -> Option<usize> {
         let range = self.range(i);
@@ -248,6 +350,15 @@ impl Successors {
         }
         self.start[state] as usize..self.start[state + 1] as usize
     }
+}
+
+/// Where a listed transition came from after [`Successors::splice`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Listed {
+    /// It was listed at this index before.
+    Kept(usize),
+    /// It was inserted by the change at this index.
+    Inserted(usize),
 }
 
 /// Transitions and states a plan must not use, as bit masks (built once per query).
