@@ -616,6 +616,15 @@ fn report_recovery(recovery: &Recovery, ledger: &Ledger) {
     for path in &recovery.salvaged {
         tracing::warn!(file = %path.display(), "--salvage: moved a damaged log segment aside");
     }
+    if !recovery.salvaged.is_empty() {
+        tracing::warn!(
+            dropped_records = recovery.dropped,
+            "--salvage: kept the records before the damage; dropped the damaged record and every record after it"
+        );
+    }
+    for path in &recovery.upgraded {
+        tracing::info!(file = %path.display(), "upgraded a log segment to format 2 (every record's header checksummed); no record changed");
+    }
     tracing::info!(
         snapshot = recovery
             .snapshot

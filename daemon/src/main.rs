@@ -122,8 +122,24 @@ fn main() -> ExitCode {
         Ok(_) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("inhandd: {e}");
-            ExitCode::from(1)
+            ExitCode::from(exit_code(&e))
         }
+    }
+}
+
+/// 4 for durable state that cannot be recovered as it is (damage, a state directory
+/// another process holds, one that is unsafe), as `inhand` exits on state errors; 1
+/// otherwise.
+fn exit_code(error: &inhand_daemon::DaemonError) -> u8 {
+    use inhand_state::StoreError;
+    match error {
+        inhand_daemon::DaemonError::Storage(
+            StoreError::DamagedLog { .. }
+            | StoreError::Corrupt { .. }
+            | StoreError::Unrecoverable { .. }
+            | StoreError::Catalog { .. },
+        ) => 4,
+        _ => 1,
     }
 }
 

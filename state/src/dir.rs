@@ -46,6 +46,20 @@ pub enum StoreError {
         /// What.
         message: String,
     },
+    /// A log record that may have been acknowledged is damaged.
+    #[error(
+        "{path} is damaged at byte {offset}: {why}. Starting would lose {lost}, which may have been acknowledged, so inhandd does not start. To start anyway, keeping the records before the damage and the damaged file aside as *.damaged, run inhandd with --salvage"
+    )]
+    DamagedLog {
+        /// The segment.
+        path: PathBuf,
+        /// Where the damaged record starts.
+        offset: u64,
+        /// What is wrong with it.
+        why: String,
+        /// What salvaging would drop.
+        lost: crate::recovery::Lost,
+    },
     /// Nothing to rebuild the learned model from.
     #[error(
         "{path}: no usable snapshot ({why}) and the log does not go back to the first event, so the learned model cannot be rebuilt. To start from the expert prior instead, losing the {lost} learned events and keeping the damaged files aside as *.damaged, run inhandd with --salvage"

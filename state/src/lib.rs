@@ -54,7 +54,7 @@ pub use portable::{
     ObservedRotationEntry, ObservedSequenceEntry, SequenceRange, plan_import,
 };
 pub use record::{RECORD_FORMAT, Record};
-pub use recovery::{RecoverMode, Recovery, recover};
+pub use recovery::{Lost, RecoverMode, Recovery, recover};
 pub use rotations::{MAX_POSE_NAME, NamedRotation, RotationCounts};
 pub use snapshot::{SNAPSHOT_FORMAT, Snapshot};
 

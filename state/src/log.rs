@@ -7,8 +7,21 @@ use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// The first bytes of every log segment.
-pub(crate) const LOG_MAGIC: &[u8; 8] = b"INHLOG\0\x01";
+/// The first bytes of every log segment written now (format 2: each record's header
+/// has its own checksum, [`crate::record`]).
+pub(crate) const LOG_MAGIC: &[u8; 8] = b"INHLOG\0\x02";
+/// The first bytes of a format 1 segment (headers without a checksum): read, and
+/// upgraded to format 2 by recovery before anything is appended.
+pub(crate) const LOG_MAGIC_V1: &[u8; 8] = b"INHLOG\0\x01";
+
+/// The log format of a segment's first bytes: 2, 1, or `None` for neither.
+pub(crate) fn segment_format(bytes: &[u8]) -> Option<u8> {
+    match bytes.get(..LOG_MAGIC.len()) {
+        Some(m) if m == LOG_MAGIC => Some(2),
+        Some(m) if m == LOG_MAGIC_V1 => Some(1),
+        _ => None,
+    }
+}
 
 /// How outcome records reach the disk before an event is acknowledged.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
@@ -64,6 +77,22 @@ impl LogWriter {
             sync_dir(dir)?;
         }
         let len = file.metadata().map_err(io(&path))?.len();
+        if len > 0 {
+            let mut head = [0u8; 8];
+            let read = std::io::Read::read(
+                &mut crate::dir::nofollow().read(true).open(&path).map_err(io(&path))?,
+                &mut head,
+            )
+            .map_err(io(&path))?;
+            if segment_format(&head[..read]) != Some(2) {
+                // Recovery upgrades format 1 before a writer opens; never mix formats.
+                return Err(StoreError::Corrupt {
+                    path,
+                    offset: 0,
+                    message: "not a format 2 log segment; run recovery (start inhandd) first".into(),
+                });
+            }
+        }
         Ok(LogWriter {
             dir: dir.to_path_buf(),
             path,
@@ -158,6 +187,31 @@ impl LogWriter {
         *self = LogWriter::open(&self.dir, last_seq + 1, self.durability)?;
         prune(&self.dir)
     }
+}
+
+/// Rewrites the format 1 segment `path`, whose whole records are `bytes` (its magic
+/// first), in format 2, record for record: a temporary file beside it, synced, renamed
+/// over it, the directory synced. Nothing is lost at any point: until the rename the
+/// old segment is the one read.
+pub(crate) fn upgrade_segment(path: &Path, bytes: &[u8]) -> Result<(), StoreError> {
+    use crate::record::FRAME_HEADER_V1;
+    let mut out = LOG_MAGIC.to_vec();
+    let mut at = LOG_MAGIC_V1.len().min(bytes.len());
+    while at + FRAME_HEADER_V1 <= bytes.len() {
+        let len = u32::from_le_bytes([bytes[at], bytes[at + 1], bytes[at + 2], bytes[at + 3]]) as usize;
+        let Some(payload) = bytes.get(at + FRAME_HEADER_V1..at + FRAME_HEADER_V1 + len) else {
+            break;
+        };
+        crate::record::frame_into(payload, &mut out);
+        at += FRAME_HEADER_V1 + len;
+    }
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let tmp = path.with_extension("log.upgrading");
+    let _ = std::fs::remove_file(&tmp);
+    let mut f = crate::dir::create_new(&tmp)?;
+    f.write_all(&out).and_then(|_| f.sync_all()).map_err(io(&tmp))?;
+    std::fs::rename(&tmp, path).map_err(io(path))?;
+    sync_dir(dir)
 }
 
 /// Keeps the two newest snapshots and the log segments needed to replay from the

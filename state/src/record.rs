@@ -1,6 +1,11 @@
 //! Log records and their encoding.
 //!
-//! A record on disk is `len: u32 | crc32c(payload): u32 | payload`, little-endian. The
+//! A record on disk (log format 2, [`crate::log`]) is `len: u32 | crc32c(payload): u32 |
+//! crc32c(len, crc32c(payload)): u32 | payload`, little-endian: the header's own
+//! checksum covers the length that finds the record, so a damaged length is told apart
+//! from a write cut short (a torn write leaves a prefix of the right bytes: a whole
+//! header always checks). Log format 1 framed records without the header checksum
+//! (`len | crc32c(payload) | payload`); such segments are read and upgraded. The
 //! payload starts with `seq: u64, kind: u16, format: u16` in every format, so a reader
 //! learns what follows before reading it. Format 2 (written now) follows with the
 //! record's body in postcard; format 1 bodies (written before) were laid out by hand
@@ -277,11 +282,25 @@ impl Record {
                 payload,
             ),
         }?;
-        out.extend_from_slice(&(payload.len() as u32).to_le_bytes());
-        out.extend_from_slice(&crc32c::crc32c(&payload).to_le_bytes());
-        out.extend_from_slice(&payload);
+        frame_into(&payload, out);
         Ok(())
     }
+}
+
+/// Bytes of a record's frame header in log format 2: length, payload checksum, header
+/// checksum.
+pub(crate) const FRAME_HEADER: usize = 12;
+/// Bytes of a record's frame header in log format 1: length, payload checksum.
+pub(crate) const FRAME_HEADER_V1: usize = 8;
+
+/// Appends `payload` framed as log format 2 writes it.
+pub(crate) fn frame_into(payload: &[u8], out: &mut Vec<u8>) {
+    let start = out.len();
+    out.extend_from_slice(&(payload.len() as u32).to_le_bytes());
+    out.extend_from_slice(&crc32c::crc32c(payload).to_le_bytes());
+    let header_crc = crc32c::crc32c(&out[start..start + 8]);
+    out.extend_from_slice(&header_crc.to_le_bytes());
+    out.extend_from_slice(payload);
 }
 
 /// The whole of `bytes` as one `T`.

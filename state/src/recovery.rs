@@ -14,8 +14,8 @@
 
 use crate::dir::{StoreError, io, numbered, read, sync_dir};
 use crate::ledger::Ledger;
-use crate::log::LOG_MAGIC;
-use crate::record::{MAX_RECORD, MIN_PAYLOAD, Record};
+use crate::log::{LOG_MAGIC, segment_format, upgrade_segment};
+use crate::record::{FRAME_HEADER, FRAME_HEADER_V1, MAX_RECORD, MIN_PAYLOAD, Record};
 use crate::snapshot::Snapshot;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -35,28 +35,61 @@ pub struct Recovery {
     pub salvaged: Vec<PathBuf>,
     /// Damaged older segments the loaded snapshot fully covers, moved aside.
     pub covered_damage: Vec<PathBuf>,
+    /// Records `--salvage` dropped: the damaged one and every whole record after it.
+    pub dropped: u64,
+    /// Format 1 segments rewritten in format 2.
+    pub upgraded: Vec<PathBuf>,
     /// `--salvage` with nothing to rebuild from: the events lost (up to this
     /// sequence number) and the files moved aside; learning restarted from the prior.
     pub restarted_from_prior: Option<(u64, Vec<PathBuf>)>,
 }
 
-/// A frame at `at` in `bytes`: Ok(Some((record, next offset))), Ok(None) at the end,
-/// Err((reason, incomplete)) if damaged, `incomplete` when the bytes end before the
-/// record does (what a write cut short leaves).
-fn frame(bytes: &[u8], at: usize) -> Result<Option<(Record, usize)>, (&'static str, bool)> {
+/// A frame at `at` in `bytes` of a segment in log `format` (1 or 2):
+/// Ok(Some((record, next offset))), Ok(None) at the end, Err((reason, incomplete)) if
+/// damaged, `incomplete` when the bytes end before the record does (what a write cut
+/// short leaves: a prefix of the right bytes).
+///
+/// In format 2 every byte of a whole record is checked: the header (length and payload
+/// checksum) by its own checksum, the payload (sequence number, kind, body) by its. A
+/// damaged length therefore reads as damage, never as a record that runs past the end.
+/// Format 1 had no header checksum: a damaged length there can look like a torn write.
+pub(crate) fn frame(
+    bytes: &[u8],
+    at: usize,
+    format: u8,
+) -> Result<Option<(Record, usize)>, (&'static str, bool)> {
     if at == bytes.len() {
         return Ok(None);
     }
     let incomplete = |why| Err((why, true));
-    if bytes.len() - at < 8 {
+    let header = if format == 1 {
+        FRAME_HEADER_V1
+    } else {
+        FRAME_HEADER
+    };
+    if bytes.len() - at < header {
         return incomplete("record header cut short");
     }
-    let len = u32::from_le_bytes(bytes[at..at + 4].try_into().expect("4 bytes")) as usize;
-    let crc = u32::from_le_bytes(bytes[at + 4..at + 8].try_into().expect("4 bytes"));
+    let word = |k: usize| {
+        u32::from_le_bytes([
+            bytes[at + k],
+            bytes[at + k + 1],
+            bytes[at + k + 2],
+            bytes[at + k + 3],
+        ])
+    };
+    let (len, crc) = (word(0) as usize, word(4));
+    if format != 1 && crc32c::crc32c(&bytes[at..at + 8]) != word(8) {
+        // A whole header that does not check: damage, never a torn write.
+        return Err((
+            "checksum mismatch in a record header (its length or payload checksum)",
+            false,
+        ));
+    }
     if !(MIN_PAYLOAD..=MAX_RECORD).contains(&len) {
         return Err(("record length out of range", false));
     }
-    let Some(payload) = bytes.get(at + 8..at + 8 + len) else {
+    let Some(payload) = bytes.get(at + header..at + header + len) else {
         return incomplete("record cut short");
     };
     if crc32c::crc32c(payload) != crc {
@@ -64,13 +97,72 @@ fn frame(bytes: &[u8], at: usize) -> Result<Option<(Record, usize)>, (&'static s
         return Err(("checksum mismatch in a complete record", false));
     }
     let record = Record::decode(payload).map_err(|e| (e, false))?;
-    Ok(Some((record, at + 8 + len)))
+    Ok(Some((record, at + header + len)))
+}
+
+/// The well-formed records that start after `at`, found by trying every offset (a
+/// record after damage cannot be found by its predecessor's length): their count and
+/// sequence numbers' range.
+fn records_after(bytes: &[u8], at: usize, format: u8) -> (u64, Option<(u64, u64)>) {
+    let (mut count, mut range) = (0u64, None::<(u64, u64)>);
+    let mut i = at + 1;
+    while i + MIN_PAYLOAD < bytes.len() {
+        match frame(bytes, i, format) {
+            Ok(Some((record, next))) => {
+                count += 1;
+                let seq = record.seq();
+                range = Some(range.map_or((seq, seq), |(a, b)| (a.min(seq), b.max(seq))));
+                i = next;
+            }
+            _ => i += 1,
+        }
+    }
+    (count, range)
 }
 
 /// True if any well-formed record starts after `at` (then damage at `at` is not a torn
 /// tail: acknowledged records follow it).
-fn valid_record_after(bytes: &[u8], at: usize) -> bool {
-    (at + 1..bytes.len().saturating_sub(8)).any(|i| matches!(frame(bytes, i), Ok(Some(_))))
+fn valid_record_after(bytes: &[u8], at: usize, format: u8) -> bool {
+    (at + 1..bytes.len().saturating_sub(8)).any(|i| matches!(frame(bytes, i, format), Ok(Some(_))))
+}
+
+/// What salvaging damage at `at` of `segments[0]` (its bytes `bytes`, in `format`)
+/// would drop: the damaged record and every record after it, there and in the later
+/// segments.
+fn what_would_be_lost(bytes: &[u8], at: usize, format: u8, later: &[(u64, PathBuf)]) -> Lost {
+    let (mut records, mut range) = records_after(bytes, at, format);
+    for (_, path) in later {
+        let Ok(b) = read(path) else { continue };
+        let Some(f) = segment_format(&b) else { continue };
+        let (n, r) = records_after(&b, LOG_MAGIC.len() - 1, f);
+        records += n;
+        if let Some((a, z)) = r {
+            range = Some(range.map_or((a, z), |(x, y)| (x.min(a), y.max(z))));
+        }
+    }
+    Lost { records, range }
+}
+
+/// Records damage would drop (beside the damaged one itself).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Lost {
+    /// Whole records after the damage.
+    pub records: u64,
+    /// Their lowest and highest sequence numbers.
+    pub range: Option<(u64, u64)>,
+}
+
+impl std::fmt::Display for Lost {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.range {
+            None => write!(f, "the damaged record and nothing after it"),
+            Some((a, z)) => write!(
+                f,
+                "the damaged record and the {} after it (sequence numbers {a} to {z})",
+                self.records
+            ),
+        }
+    }
 }
 
 /// How recovery may change the state directory.
@@ -155,7 +247,7 @@ pub fn recover(
             }
             continue;
         }
-        if bytes.len() < LOG_MAGIC.len() || &bytes[..LOG_MAGIC.len()] != LOG_MAGIC {
+        let Some(format) = segment_format(&bytes) else {
             if i == last_segment && LOG_MAGIC.starts_with(&bytes) {
                 // A segment whose header write was cut short holds no records.
                 if !read_only {
@@ -163,20 +255,15 @@ pub fn recover(
                 }
                 continue;
             }
-            damaged(
-                path,
-                0,
-                "not an inhand log segment (bad magic)",
-                salvage,
-                &mut report,
-                &segments[i..],
-            )?;
+            let lost = what_would_be_lost(&bytes, 0, 2, &segments[i + 1..]);
+            let why = "not an inhand log segment (bad magic)";
+            damaged(path, 0, why, lost, salvage, &mut report, &segments[i..])?;
             skip_past_salvaged(dir, catalog_fingerprint, &mut ledger, &report)?;
             return Ok((ledger, report));
-        }
+        };
         let mut at = LOG_MAGIC.len();
         loop {
-            match frame(&bytes, at) {
+            match frame(&bytes, at, format) {
                 Ok(None) => break,
                 Ok(Some((record, next))) => {
                     let seq = record.seq();
@@ -186,7 +273,8 @@ pub fn recover(
                     }
                     if seq != ledger.last_seq + 1 {
                         let why = "sequence numbers jump: records are missing";
-                        damaged(path, at as u64, why, salvage, &mut report, &segments[i..])?;
+                        let lost = what_would_be_lost(&bytes, at, format, &segments[i + 1..]);
+                        damaged(path, at as u64, why, lost, salvage, &mut report, &segments[i..])?;
                         skip_past_salvaged(dir, catalog_fingerprint, &mut ledger, &report)?;
                         return Ok((ledger, report));
                     }
@@ -195,7 +283,7 @@ pub fn recover(
                     at = next;
                 }
                 Err((why, incomplete)) => {
-                    let torn = i == last_segment && incomplete && !valid_record_after(&bytes, at);
+                    let torn = i == last_segment && incomplete && !valid_record_after(&bytes, at, format);
                     if torn {
                         if read_only {
                             report.torn = Some((path.clone(), (bytes.len() - at) as u64));
@@ -204,11 +292,17 @@ pub fn recover(
                         }
                         break;
                     }
-                    damaged(path, at as u64, why, salvage, &mut report, &segments[i..])?;
+                    let lost = what_would_be_lost(&bytes, at, format, &segments[i + 1..]);
+                    damaged(path, at as u64, why, lost, salvage, &mut report, &segments[i..])?;
                     skip_past_salvaged(dir, catalog_fingerprint, &mut ledger, &report)?;
                     return Ok((ledger, report));
                 }
             }
+        }
+        if format == 1 && !read_only {
+            // Read whole (a torn tail cut): rewritten in format 2, record for record.
+            upgrade_segment(path, &bytes[..at.min(bytes.len())])?;
+            report.upgraded.push(path.clone());
         }
     }
     Ok((ledger, report))
@@ -227,17 +321,20 @@ fn damaged(
     path: &Path,
     offset: u64,
     why: &str,
+    lost: Lost,
     salvage: bool,
     report: &mut Recovery,
     segments: &[(u64, PathBuf)],
 ) -> Result<(), StoreError> {
     if !salvage {
-        return Err(StoreError::Corrupt {
+        return Err(StoreError::DamagedLog {
             path: path.to_path_buf(),
             offset,
-            message: why.to_string(),
+            why: why.to_string(),
+            lost,
         });
     }
+    report.dropped += 1 + lost.records;
     for (k, (_, p)) in segments.iter().enumerate() {
         let aside = p.with_extension("log.damaged");
         if k == 0 {
@@ -263,12 +360,12 @@ fn damaged(
 
 /// Where a segment is damaged, if it is (any frame that does not decode).
 fn segment_damage(bytes: &[u8]) -> Option<usize> {
-    if bytes.len() < LOG_MAGIC.len() || &bytes[..LOG_MAGIC.len()] != LOG_MAGIC {
+    let Some(format) = segment_format(bytes) else {
         return Some(0);
-    }
+    };
     let mut at = LOG_MAGIC.len();
     loop {
-        match frame(bytes, at) {
+        match frame(bytes, at, format) {
             Ok(None) => return None,
             Ok(Some((_, next))) => at = next,
             Err(_) => return Some(at),
@@ -281,11 +378,11 @@ fn last_logged_seq(segments: &[(u64, PathBuf)]) -> u64 {
     let mut last = 0;
     for (_, path) in segments {
         let Ok(bytes) = read(path) else { continue };
-        if bytes.len() < LOG_MAGIC.len() {
+        let Some(format) = segment_format(&bytes) else {
             continue;
-        }
+        };
         let mut at = LOG_MAGIC.len();
-        while let Ok(Some((record, next))) = frame(&bytes, at) {
+        while let Ok(Some((record, next))) = frame(&bytes, at, format) {
             last = last.max(record.seq());
             at = next;
         }
@@ -344,8 +441,9 @@ fn skip_past_salvaged(
     let mut high = ledger.last_seq + 1;
     for path in &report.salvaged {
         let Ok(bytes) = read(path) else { continue };
+        let format = segment_format(&bytes).unwrap_or(2);
         for at in LOG_MAGIC.len().min(bytes.len())..bytes.len() {
-            if let Ok(Some((record, _))) = frame(&bytes, at) {
+            if let Ok(Some((record, _))) = frame(&bytes, at, format) {
                 high = high.max(record.seq());
             }
         }

@@ -169,7 +169,7 @@ fn bad_records_are_refused() {
     let mut bytes = Vec::new();
     demonstration(1, &[8, 6, 15]).encode(&mut bytes).unwrap();
     assert_eq!(
-        Record::decode(&bytes[8..]).unwrap(),
+        Record::decode(&bytes[crate::record::FRAME_HEADER..]).unwrap(),
         demonstration(1, &[8, 6, 15])
     );
     // An outcome that stays, a grasp beyond 33, trailing bytes, an unknown format.
@@ -187,8 +187,11 @@ fn bad_records_are_refused() {
     }
     let mut bytes = Vec::new();
     outcome(1).encode(&mut bytes).unwrap();
-    bytes[8 + 10] = 9; // format 9
-    assert_eq!(Record::decode(&bytes[8..]), Err("unknown record format version"));
+    bytes[crate::record::FRAME_HEADER + 10] = 9; // format 9
+    assert_eq!(
+        Record::decode(&bytes[crate::record::FRAME_HEADER..]),
+        Err("unknown record format version")
+    );
 }
 
 #[test]
@@ -538,7 +541,7 @@ fn rotation_outcomes_are_logged_replayed_and_snapshotted_by_pose_name() {
     for r in &records {
         let mut bytes = Vec::new();
         r.encode(&mut bytes).unwrap();
-        assert_eq!(&Record::decode(&bytes[8..]).unwrap(), r);
+        assert_eq!(&Record::decode(&bytes[crate::record::FRAME_HEADER..]).unwrap(), r);
     }
     let mut log = LogWriter::open(dir.path(), 1, Durability::Os).unwrap();
     log.append(&records).unwrap();

@@ -34,18 +34,83 @@ const ORANGE: u8 = 6;
 /// The (kind, format) of every record framed in a log segment, read off the frames.
 fn kinds_and_formats(segment: &Path) -> Vec<(u16, u16)> {
     let bytes = std::fs::read(segment).unwrap();
+    // Log format 1 frames have an 8-byte header, format 2 a 12-byte one.
+    let header = match &bytes[..8] {
+        b"INHLOG\0\x01" => 8,
+        b"INHLOG\0\x02" => 12,
+        other => panic!("not a log segment: {other:?}"),
+    };
     let mut out = Vec::new();
     let mut at = 8; // the segment's magic
     while at < bytes.len() {
         let len = u32::from_le_bytes(bytes[at..at + 4].try_into().unwrap()) as usize;
-        let payload = &bytes[at + 8..at + 8 + len];
+        let payload = &bytes[at + header..at + header + len];
         out.push((
             u16::from_le_bytes([payload[8], payload[9]]),
             u16::from_le_bytes([payload[10], payload[11]]),
         ));
-        at += 8 + len;
+        at += header + len;
     }
     out
+}
+
+/// A copy of fixture `name` in a temporary directory, to recover with changes.
+fn copy_of(name: &str) -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    for entry in std::fs::read_dir(fixture(name)).unwrap() {
+        let path = entry.unwrap().path();
+        std::fs::copy(&path, dir.path().join(path.file_name().unwrap())).unwrap();
+    }
+    dir
+}
+
+#[test]
+fn format_1_segments_are_upgraded_to_format_2_without_loss_and_then_every_header_is_checked() {
+    for (name, expected) in [("v1-snapshot", v1_ledger()), ("v2-snapshot", v2_ledger())] {
+        let dir = copy_of(name);
+        let first = dir.path().join("log-00000000000000000001.log");
+        let before = kinds_and_formats(&first);
+        let (ledger, report) = recover(dir.path(), catalog(), RecoverMode::Repair).unwrap();
+        assert_eq!(ledger, expected, "{name}");
+        assert!(report.upgraded.contains(&first), "{name}: {report:?}");
+        let bytes = std::fs::read(&first).unwrap();
+        assert_eq!(&bytes[..8], b"INHLOG\0\x02", "{name}");
+        // Record for record: the same kinds, record formats and payloads.
+        assert_eq!(kinds_and_formats(&first), before, "{name}");
+        // Read again: nothing more to upgrade, the same counts; and the log alone too.
+        let (again, report) = recover(dir.path(), catalog(), RecoverMode::Repair).unwrap();
+        assert_eq!((again, report.upgraded.len()), (expected.clone(), 0), "{name}");
+        let log_only = tempfile::tempdir().unwrap();
+        std::fs::copy(&first, log_only.path().join("log-00000000000000000001.log")).unwrap();
+        let (replayed, _) = recover(log_only.path(), catalog(), RecoverMode::ReadOnly).unwrap();
+        assert_eq!(replayed.last_seq, before.len() as u64, "{name}");
+        // The upgraded log's last record's length field flipped: damage, not a torn tail.
+        let mut damaged = bytes.clone();
+        let last = last_record_offset(&damaged);
+        damaged[last] ^= 0x01;
+        std::fs::write(log_only.path().join("log-00000000000000000001.log"), &damaged).unwrap();
+        let refused = recover(log_only.path(), catalog(), RecoverMode::Repair).unwrap_err();
+        assert!(
+            matches!(refused, StoreError::DamagedLog { offset, .. } if offset == last as u64),
+            "{name}: {refused}"
+        );
+    }
+    // Read-only recovery changes nothing.
+    let dir = copy_of("v1-snapshot");
+    let (_, report) = recover(dir.path(), catalog(), RecoverMode::ReadOnly).unwrap();
+    assert!(report.upgraded.is_empty());
+    let bytes = std::fs::read(dir.path().join("log-00000000000000000001.log")).unwrap();
+    assert_eq!(&bytes[..8], b"INHLOG\0\x01");
+}
+
+/// Where the last record of a format 2 segment starts.
+fn last_record_offset(bytes: &[u8]) -> usize {
+    let (mut at, mut last) = (8, 8);
+    while at < bytes.len() {
+        last = at;
+        at += 12 + u32::from_le_bytes(bytes[at..at + 4].try_into().unwrap()) as usize;
+    }
+    last
 }
 
 fn catalog() -> u64 {

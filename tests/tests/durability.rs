@@ -199,13 +199,18 @@ fn a_torn_tail_is_truncated_with_a_warning() {
     let mut daemon = daemon_with_events("torn", 10, "");
     let log = segments(&daemon.state_dir()).pop().unwrap();
     let size = std::fs::metadata(&log).unwrap().len();
-    // Half a record: a header promising 16 bytes, then 5 of them.
-    let mut torn = Vec::new();
-    torn.extend_from_slice(&16u32.to_le_bytes());
-    torn.extend_from_slice(&0xdead_beefu32.to_le_bytes());
-    torn.extend_from_slice(&[1, 2, 3, 4, 5]);
+    // A write cut short: the first 13 bytes of the next record's frame (its whole
+    // 12-byte header, then 1 byte of its payload).
+    let mut frame = Vec::new();
+    inhand_state::Record::Outcome {
+        seq: 11,
+        outcome: outcome(10),
+    }
+    .encode(&mut frame)
+    .unwrap();
+    let torn = &frame[..13];
     let mut f = std::fs::OpenOptions::new().append(true).open(&log).unwrap();
-    std::io::Write::write_all(&mut f, &torn).unwrap();
+    std::io::Write::write_all(&mut f, torn).unwrap();
     drop(f);
     daemon.restart("event");
     assert!(
@@ -228,14 +233,17 @@ fn a_flipped_bit_in_a_middle_record_refuses_to_start_unless_salvaged() {
     let mut daemon = daemon_with_events("bitflip", 10, "");
     let log = segments(&daemon.state_dir()).pop().unwrap();
     let mut bytes = std::fs::read(&log).unwrap();
-    // Header 8 bytes, then 24-byte records: flip a payload bit of the third record.
-    let offset = 8 + 2 * 24;
-    bytes[offset + 8 + 10] ^= 0x10;
+    // Magic 8 bytes, then 28-byte records (12-byte frame header, 16-byte payload): flip
+    // a payload bit of the third record.
+    let offset = 8 + 2 * 28;
+    bytes[offset + 12 + 10] ^= 0x10;
     std::fs::write(&log, &bytes).unwrap();
     let (status, stderr) = daemon.run_once(&[]);
-    assert_eq!(status.code(), Some(1), "{stderr}");
+    assert_eq!(status.code(), Some(4), "{stderr}");
     assert!(
-        stderr.contains(&log.display().to_string()) && stderr.contains(&format!("byte {offset}")),
+        stderr.contains(&log.display().to_string())
+            && stderr.contains(&format!("byte {offset}"))
+            && stderr.contains("the damaged record and the 7 after it (sequence numbers 4 to 10)"),
         "{stderr}"
     );
     assert!(
@@ -245,7 +253,8 @@ fn a_flipped_bit_in_a_middle_record_refuses_to_start_unless_salvaged() {
     // With --salvage it starts, keeping the two records before the damage.
     daemon.restart_with("event", &["--salvage"]);
     assert!(
-        daemon.log().contains("moved a damaged log segment aside"),
+        daemon.log().contains("moved a damaged log segment aside")
+            && daemon.log().contains("dropped_records=8"),
         "{}",
         daemon.log()
     );
@@ -316,7 +325,7 @@ fn without_a_usable_snapshot_or_full_log_it_refuses_naming_the_file() {
         std::fs::write(&s, b"garbage").unwrap();
     }
     let (status, stderr) = daemon.run_once(&[]);
-    assert_eq!(status.code(), Some(1), "{stderr}");
+    assert_eq!(status.code(), Some(4), "{stderr}");
     assert!(
         stderr.contains("snapshot-") && stderr.contains("no usable snapshot"),
         "{stderr}"
