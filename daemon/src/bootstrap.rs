@@ -53,8 +53,9 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
     // A daemon that crashed left its node behind, killed clients theirs: the first
     // reclaim pass removes them (a dead daemon's server among them) before the
     // services are opened; from then on it runs away from the request thread.
-    let maintenance = crate::maintenance::Maintenance::start(config.cleanup_interval)
-        .map_err(transport("starting the maintenance threads"))?;
+    let maintenance =
+        crate::maintenance::Maintenance::start(config.cleanup_interval, config.services.max_clients)
+            .map_err(transport("starting the maintenance threads"))?;
     let reclaimed = maintenance.wait_first_pass(std::time::Duration::from_secs(10));
     tracing::debug!(
         cleaned = reclaimed.map(|r| r.cleaned),

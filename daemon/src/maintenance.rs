@@ -266,6 +266,38 @@ fn sweep(dir: &NodeDir) -> u64 {
         + dir.remove_unfinished_nodes(now, STALE_AFTER)
 }
 
+/// Says, in one sentence per minute at most, that clients could not be connected
+/// ([`crate::ports::UNCONNECTED`]), with the limit and the key that raises it.
+struct Unconnected {
+    seen: u64,
+    max_clients: usize,
+    limiter: RepeatLimiter,
+}
+
+impl Unconnected {
+    fn new(max_clients: usize) -> Unconnected {
+        Unconnected {
+            seen: 0,
+            max_clients,
+            limiter: RepeatLimiter::new(Duration::from_secs(60)),
+        }
+    }
+
+    fn report(&mut self) {
+        let now = crate::ports::UNCONNECTED.load(std::sync::atomic::Ordering::Relaxed);
+        if now == self.seen || self.limiter.allow().is_none() {
+            return;
+        }
+        tracing::warn!(
+            connections = now - self.seen,
+            max_clients = self.max_clients,
+            "could not connect clients to the daemon's services: all {} client slots may be taken (serving.max_clients raises the limit) or a client was killed while it connected; those clients are refused, the others served",
+            self.max_clients
+        );
+        self.seen = now;
+    }
+}
+
 /// The ids of the nodes iceoryx2 reports dead.
 fn dead_nodes(config: &Config) -> HashSet<String> {
     let mut dead = HashSet::new();
@@ -290,7 +322,7 @@ pub(crate) struct Maintenance {
 impl Maintenance {
     /// Starts both threads; each runs a pass at once and then every `interval`. Both
     /// run under `SCHED_IDLE`, so they never compete with the request thread or clients.
-    pub(crate) fn start(interval: Duration) -> std::io::Result<Maintenance> {
+    pub(crate) fn start(interval: Duration, max_clients: usize) -> std::io::Result<Maintenance> {
         let dir = NodeDir::of(inhand_schemas::services::iceoryx2_config());
         let (stop_sweep, sweep_stop) = crossbeam_channel::bounded::<()>(0);
         let sweep_dir = dir.clone();
@@ -323,6 +355,7 @@ impl Maintenance {
                 }
             };
             let mut failures = RepeatLimiter::new(Duration::from_secs(60));
+            let mut unconnected = Unconnected::new(max_clients);
             let mut failing_passes = 0u32;
             let mut first = Some(first_tx);
             loop {
@@ -346,6 +379,7 @@ impl Maintenance {
                         "dead iceoryx2 nodes that could not be cleaned up (another user's, or damaged)"
                     );
                 }
+                unconnected.report();
                 if !matches!(reclaim_stop.recv_timeout(interval), Err(crossbeam_channel::RecvTimeoutError::Timeout)) {
                     break;
                 }

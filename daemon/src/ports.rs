@@ -29,8 +29,25 @@ pub(crate) fn open_server<E: Endpoint>(
             detail: e.to_string(),
         })?
         .server_builder()
+        .set_request_degradation_handler(count_unconnected)
+        .set_response_degradation_handler(count_unconnected)
         .create()
         .map_err(transport(E::SUFFIX))
+}
+
+/// Connections to clients a server port could not set up or found corrupted since
+/// the daemon started (every slot of `serving.max_clients` taken, or a client killed
+/// while it connected). Counted instead of iceoryx2's own warning (a Debug dump of the
+/// port per attempt); the maintenance thread says it in one sentence per interval.
+pub(crate) static UNCONNECTED: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
+/// The servers' degradation handler: counts, and carries on serving the others.
+fn count_unconnected(
+    _cause: iceoryx2::port::DegradationCause,
+    _info: &iceoryx2::port::DegradationInfo,
+) -> iceoryx2::port::DegradationAction {
+    UNCONNECTED.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    iceoryx2::port::DegradationAction::Ignore
 }
 
 /// Opens the listener of the daemon's event service `which` (the thread sleeps on it).
