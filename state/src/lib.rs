@@ -14,7 +14,9 @@
 //!   to the live model.
 //! - **Hand-written framing, a maintained encoding.** Each record and snapshot is
 //!   framed by hand (length, CRC32C, and a format number read before anything else) so
-//!   a torn tail or a flipped bit is found and located to the byte. What is inside the
+//!   a torn tail or a flipped bit is found and located to the byte. A log record's
+//!   header has a checksum of its own (log format 2, [`Record`]): a flipped length is
+//!   damage, refused at its offset, never mistaken for a write cut short and dropped. What is inside the
 //!   frame is serde with postcard: a documented, stable encoding (postcard's wire format
 //!   is frozen since 1.0) from a maintained crate. The product design named bincode,
 //!   but bincode is unmaintained (its last release, 3.0.0, is only a `compile_error!`),
