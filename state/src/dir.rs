@@ -58,7 +58,7 @@ pub enum StoreError {
         /// What is wrong with it.
         why: String,
         /// What salvaging would drop.
-        lost: crate::recovery::Lost,
+        lost: Lost,
     },
     /// Nothing to rebuild the learned model from.
     #[error(
@@ -320,4 +320,26 @@ pub(crate) fn numbered(dir: &Path, prefix: &str, suffix: &str) -> Result<Vec<(u6
     }
     out.sort();
     Ok(out)
+}
+
+/// Records damage would drop (beside the damaged one itself).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Lost {
+    /// Whole records after the damage.
+    pub records: u64,
+    /// Their lowest and highest sequence numbers.
+    pub range: Option<(u64, u64)>,
+}
+
+impl std::fmt::Display for Lost {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.range {
+            None => write!(f, "the damaged record and nothing after it"),
+            Some((a, z)) => write!(
+                f,
+                "the damaged record and the {} after it (sequence numbers {a} to {z})",
+                self.records
+            ),
+        }
+    }
 }

@@ -47,7 +47,7 @@ mod rotations;
 mod snapshot;
 
 pub use counts::{Choice, Choices, Counts, SequenceCounts, Tally, Transition};
-pub use dir::{StateDir, StoreError};
+pub use dir::{Lost, StateDir, StoreError};
 pub use ledger::{Imported, Ledger, split_by_sequence};
 pub use log::{Durability, LogWriter, Written};
 pub use origin::{ImportDetail, Origin};
@@ -56,7 +56,7 @@ pub use portable::{
     ObservedRotationEntry, ObservedSequenceEntry, SequenceRange, plan_import,
 };
 pub use record::{RECORD_FORMAT, Record};
-pub use recovery::{Lost, RecoverMode, Recovery, recover};
+pub use recovery::{RecoverMode, Recovery, recover};
 pub use rotations::{MAX_POSE_NAME, NamedRotation, RotationCounts};
 pub use snapshot::{SNAPSHOT_FORMAT, Snapshot};
 

@@ -12,7 +12,7 @@
 //!   with `--salvage`, the damaged files are moved aside and learning starts again
 //!   from the prior, the sequence numbers continuing, with the lost count reported.
 
-use crate::dir::{StoreError, io, numbered, read, sync_dir};
+use crate::dir::{Lost, StoreError, io, numbered, read, sync_dir};
 use crate::ledger::Ledger;
 use crate::log::{LOG_MAGIC, segment_format, upgrade_segment};
 use crate::record::{FRAME_HEADER, FRAME_HEADER_V1, MAX_RECORD, MIN_PAYLOAD, Record};
@@ -141,28 +141,6 @@ fn what_would_be_lost(bytes: &[u8], at: usize, format: u8, later: &[(u64, PathBu
         }
     }
     Lost { records, range }
-}
-
-/// Records damage would drop (beside the damaged one itself).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct Lost {
-    /// Whole records after the damage.
-    pub records: u64,
-    /// Their lowest and highest sequence numbers.
-    pub range: Option<(u64, u64)>,
-}
-
-impl std::fmt::Display for Lost {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self.range {
-            None => write!(f, "the damaged record and nothing after it"),
-            Some((a, z)) => write!(
-                f,
-                "the damaged record and the {} after it (sequence numbers {a} to {z})",
-                self.records
-            ),
-        }
-    }
 }
 
 /// How recovery may change the state directory.
