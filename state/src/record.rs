@@ -194,7 +194,8 @@ impl Record {
         }
     }
 
-    /// Appends the framed bytes of this record (format [`RECORD_FORMAT`]) to `out`.
+    /// Appends the framed bytes of this record (record format [`RECORD_FORMAT`], framed
+    /// as log format 2 frames it) to `out`.
     ///
     /// ```
     /// use inhand_policies::{ObjectId, Outcome, grasp_id};
@@ -202,7 +203,9 @@ impl Record {
     /// let outcome = Outcome { object: ObjectId(8), from: grasp_id!(9), to: grasp_id!(8), success: true };
     /// let mut bytes = Vec::new();
     /// Record::Outcome { seq: 1, outcome }.encode(&mut bytes).unwrap();
-    /// assert_eq!(bytes.len(), 8 + 16); // frame, then seq, kind, format and four bytes
+    /// // The frame (length, payload checksum, header checksum), then seq, kind, format
+    /// // and four bytes.
+    /// assert_eq!(bytes.len(), 12 + 16);
     /// ```
     pub fn encode(&self, out: &mut Vec<u8>) -> Result<(), postcard::Error> {
         let mut payload = Vec::with_capacity(MIN_PAYLOAD);
