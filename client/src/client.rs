@@ -14,10 +14,10 @@ use inhand_schemas::{
     Alternatives, Catalog, ClassifyCloudEndpoint, ClassifyEndpoint, CloudClassification, Cylinder,
     DemonstrationCall, DemonstrationEndpoint, Demonstrations, DemonstrationsEndpoint, FleetEndpoint,
     FleetPeer, GRASPS, ImportEndpoint, Imports, ImportsEndpoint, ModelEndpoint, ModelExport, OutcomeEndpoint,
-    PlanCall, PlanEndpoint, Policy, PosedAlternatives, PosedAlternativesCall, PosedAlternativesEndpoint,
-    PosedCall, PosedPlanEndpoint, PosedRoute, RankEndpoint, Ranking, Rejection, ReportedOutcome,
-    RequestHeader, StatsEndpoint, WireImportRequest, WireImportResponse, WireRequest as _, WireResponse as _,
-    WireStatsResponse, sample, serving_mode, status,
+    OutcomeStreamEndpoint, PlanCall, PlanEndpoint, Policy, PosedAlternatives, PosedAlternativesCall,
+    PosedAlternativesEndpoint, PosedCall, PosedPlanEndpoint, PosedRoute, RankEndpoint, Ranking, Rejection,
+    ReportedOutcome, RequestHeader, StatsEndpoint, StreamBatch, WireImportRequest, WireImportResponse,
+    WireRequest as _, WireResponse as _, WireStatsResponse, sample, serving_mode, status,
 };
 use std::time::{Duration, Instant};
 
@@ -36,12 +36,12 @@ use std::time::{Duration, Instant};
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub struct Client {
-    prefix: String,
-    node: Node<Ipc>,
-    ports: Option<Ports>,
-    options: ClientOptions,
-    spin_only: bool,
-    sequence: u64,
+    pub(crate) prefix: String,
+    pub(crate) node: Node<Ipc>,
+    pub(crate) ports: Option<Ports>,
+    pub(crate) options: ClientOptions,
+    pub(crate) spin_only: bool,
+    pub(crate) sequence: u64,
     daemon: WireStatsResponse,
     catalog: Option<Catalog>,
 }
@@ -122,14 +122,14 @@ impl Client {
     }
 
     /// The daemon's catalog size, what its refusals are judged against.
-    fn size(&self) -> CatalogSize {
+    pub(crate) fn size(&self) -> CatalogSize {
         CatalogSize {
             grasps: GRASPS,
             objects: self.daemon.object_count as usize,
         }
     }
 
-    fn ports(&mut self) -> Result<&Ports, CallError> {
+    pub(crate) fn ports(&mut self) -> Result<&Ports, CallError> {
         if self.ports.is_none() {
             // The daemon went away: open the services again (a restarted daemon
             // re-creates them), reclaiming what a dead one left behind; its catalog
@@ -163,24 +163,7 @@ impl Client {
             }
             let ports = self.ports()?;
             let client = E::port(ports).ok_or(CallError::Unavailable)?;
-            let listener = match (&ports.wake_me, spin_only) {
-                (Some(listener), false) => listener.id().value(),
-                _ => 0,
-            };
-            let pending = sample::send_request(client, listener, |payload| {
-                E::fill(&args, payload);
-                *payload.header_mut() = RequestHeader::new(sequence);
-            })
-            .map_err(|e| match e {
-                sample::SampleError::Loan => CallError::Transport("cannot loan a request"),
-                sample::SampleError::Send => CallError::Transport("cannot send the request"),
-            })?;
-            if pending.number_of_server_connections() == 0 {
-                return Err(CallError::Unavailable);
-            }
-            if !E::wake_server(ports) && !spin_only {
-                let _ = ports.wake_daemon.notify();
-            }
+            let pending = send_on::<E>(ports, client, spin_only, &args, sequence)?;
             let started = Instant::now();
             let mut disconnected = false;
             loop {
@@ -189,20 +172,10 @@ impl Client {
                     .map_err(|_| CallError::Transport("cannot receive"))?
                 {
                     let payload = response.payload();
-                    let header = payload.header();
-                    if header.sequence != sequence {
+                    if payload.header().sequence != sequence {
                         continue; // a late answer to an earlier, timed-out call
                     }
-                    return match header.status {
-                        status::OK => Ok(Answer {
-                            generation: header.generation,
-                            value: E::read(&args, payload)?,
-                        }),
-                        status::BUSY_RETRY => Err(CallError::Busy),
-                        status::SHUTTING_DOWN => Err(CallError::ShuttingDown),
-                        status::STORAGE_FAILED => Err(CallError::Storage),
-                        _ => Err(CallError::Refused(E::refusal(&args, Rejection::of(header), size))),
-                    };
+                    return answer_of::<E>(&args, payload, size);
                 }
                 let waited = started.elapsed();
                 if waited >= options.timeout {
@@ -368,6 +341,20 @@ impl Client {
             diameter_mm,
             length_mm,
         })
+    }
+
+    /// Reports up to [`MAX_STREAM_BATCH`](inhand_schemas::MAX_STREAM_BATCH) outcomes in
+    /// one request, numbered `first`, `first + 1`, ... (`P/outcome-stream`), and waits
+    /// until all are logged and folded: the answer's value is the last one's number.
+    /// All are taken or, if one is bad, none ([`CallError::Refused`] names it, its
+    /// place in the batch as the rejection's index). [`Client::outcome_stream`] keeps
+    /// several batches in flight instead of waiting for each.
+    pub fn report_batch(
+        &mut self,
+        first: u64,
+        outcomes: &[ReportedOutcome],
+    ) -> Result<Answer<u64>, CallError> {
+        self.call::<OutcomeStreamEndpoint>(StreamBatch { first, outcomes })
     }
 
     /// Reports an executed transition. Answered once the learner folded it: the
@@ -557,5 +544,64 @@ fn opening_failed(e: ConnectError) -> CallError {
         }
         ConnectError::Transport(what) => CallError::Transport(what),
         _ => CallError::Unavailable,
+    }
+}
+
+/// Sends `args` to endpoint `E` as request `sequence` and wakes the thread that
+/// serves it: the first half of a call, and what a stream does per batch.
+pub(crate) fn send_on<E: Reach>(
+    ports: &Ports,
+    client: &crate::Port<E>,
+    spin_only: bool,
+    args: &E::Args<'_>,
+    sequence: u64,
+) -> Result<Pending<E>, CallError> {
+    let listener = match (&ports.wake_me, spin_only) {
+        (Some(listener), false) => listener.id().value(),
+        _ => 0,
+    };
+    let pending = sample::send_request(client, listener, |payload| {
+        E::fill(args, payload);
+        *payload.header_mut() = RequestHeader::new(sequence);
+    })
+    .map_err(|e| match e {
+        sample::SampleError::Loan => CallError::Transport("cannot loan a request"),
+        sample::SampleError::Send => CallError::Transport("cannot send the request"),
+    })?;
+    if pending.number_of_server_connections() == 0 {
+        return Err(CallError::Unavailable);
+    }
+    if !E::wake_server(ports) && !spin_only {
+        let _ = ports.wake_daemon.notify();
+    }
+    Ok(pending)
+}
+
+/// A request of endpoint `E` waiting for its answer.
+pub(crate) type Pending<E> = iceoryx2::pending_response::PendingResponse<
+    Ipc,
+    <E as inhand_schemas::Endpoint>::Request,
+    u128,
+    <E as inhand_schemas::Endpoint>::Response,
+    (),
+>;
+
+/// What an answer of endpoint `E` to `args` says: its value, or the refusal in the
+/// planner's words.
+pub(crate) fn answer_of<E: Reach>(
+    args: &E::Args<'_>,
+    payload: &E::Response,
+    size: CatalogSize,
+) -> Result<Answer<E::Output>, CallError> {
+    let header = payload.header();
+    match header.status {
+        status::OK => Ok(Answer {
+            generation: header.generation,
+            value: E::read(args, payload)?,
+        }),
+        status::BUSY_RETRY => Err(CallError::Busy),
+        status::SHUTTING_DOWN => Err(CallError::ShuttingDown),
+        status::STORAGE_FAILED => Err(CallError::Storage),
+        _ => Err(CallError::Refused(E::refusal(args, Rejection::of(header), size))),
     }
 }

@@ -52,6 +52,7 @@ mod error;
 mod options;
 mod policies;
 mod ports;
+mod stream;
 mod updates;
 
 pub use answer::Answer;
@@ -61,6 +62,7 @@ pub use inhand_schemas::WireModelUpdate;
 pub use options::{ClientOptions, DEFAULT_SLOT_WAIT, DEFAULT_TIMEOUT, PortOpening, WaitMode};
 pub use policies::{Policies, REFRESH_EVERY};
 pub use ports::{Port, Ports, Reach};
+pub use stream::{OutcomeStream, StreamError, StreamOptions};
 pub use updates::ModelUpdates;
 
 /// What a controller needs, in one `use`.

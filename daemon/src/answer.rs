@@ -156,6 +156,9 @@ impl LaterSpace {
     }
 }
 
+/// Most events one request carries (a stream batch).
+pub(crate) const MAX_EVENTS_PER_REQUEST: usize = inhand_schemas::endpoint::outcome_stream::MAX_STREAM_BATCH;
+
 /// Request-thread events: judged at once, answered when the learner took them.
 pub(crate) trait Judge: Endpoint {
     /// The event, if the planner accepts it.
@@ -163,6 +166,22 @@ pub(crate) trait Judge: Endpoint {
     /// # Real-time
     /// No allocation.
     fn judge(request: &Self::Request, generation: &Generation) -> Result<EventKind, Rejection>;
+    /// Every event the request carries, into `out` (cleared first; its capacity is
+    /// [`MAX_EVENTS_PER_REQUEST`]): all of them, or the refusal of the first bad one
+    /// and none. One event for most endpoints; a stream batch carries up to 64.
+    ///
+    /// # Real-time
+    /// No allocation: `out` is made at set-up with room for every event a request
+    /// can carry.
+    fn judge_all(
+        request: &Self::Request,
+        generation: &Generation,
+        out: &mut Vec<EventKind>,
+    ) -> Result<(), Rejection> {
+        out.clear();
+        out.push(Self::judge(request, generation)?);
+        Ok(())
+    }
     /// Writes what the answer reports besides its header.
     fn write_response(queue_depth: u32, taken: Option<&Self::Request>, out: &mut Self::Response);
 }

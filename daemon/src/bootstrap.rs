@@ -285,6 +285,7 @@ fn start(
                 folded,
                 last_seq,
             },
+            judged: Vec::with_capacity(crate::answer::MAX_EVENTS_PER_REQUEST),
         },
     };
     Ok(Running {

@@ -27,6 +27,10 @@ pub struct Event {
     pub ticket: u64,
     /// The validated event.
     pub kind: EventKind,
+    /// The last event of its request: the learner acknowledges the ticket with this
+    /// one (the events of a request reach it in order, so the ones before it are
+    /// logged and folded by then, in this batch or an earlier one).
+    pub last: bool,
 }
 
 /// The learner's verdict on an event.

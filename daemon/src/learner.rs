@@ -323,6 +323,15 @@ impl Learner {
                 }
             }
         }
+        // A request's events stay in one batch (a stream batch may end past
+        // `max_batch`), so each request is logged and acknowledged, or refused, whole.
+        // The request thread sends them back to back.
+        while batch.events.last().is_some_and(|e| !e.last) {
+            match events.recv_timeout(std::time::Duration::from_secs(1)) {
+                Ok(e) => batch.events.push(e),
+                Err(_) => break,
+            }
+        }
     }
 
     /// Fold the trials: into the learner's planner, in order, first, because one
@@ -475,7 +484,8 @@ impl Learner {
 
     /// Acknowledge: every event of the batch, with the generation that includes it.
     fn acknowledge<W: FnMut()>(&self, publishing: &Publishing, batch: &Batch, out: &mut Outlets<'_, W>) {
-        for e in &batch.events {
+        // One acknowledgement per request: its last event's.
+        for e in batch.events.iter().filter(|e| e.last) {
             // The request thread drains acks until the learner ends.
             let _ = out.acks.send(Ack {
                 ticket: e.ticket,
@@ -652,7 +662,7 @@ fn refuse(
     if let Some(repeats) = storage_errors.allow() {
         tracing::error!(%error, events = batch.len(), repeats, "could not log events; refused them (repeats: failures since the last line)");
     }
-    for e in batch {
+    for e in batch.iter().filter(|e| e.last) {
         let _ = acks.send(Ack {
             ticket: e.ticket,
             generation,
@@ -738,6 +748,7 @@ mod tests {
                 .send(Event {
                     ticket,
                     kind: EventKind::Outcome(outcome.into()),
+                    last: true,
                 })
                 .unwrap();
             let ack = acks.recv_timeout(std::time::Duration::from_secs(10)).unwrap();

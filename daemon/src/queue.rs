@@ -36,12 +36,27 @@ impl EventQueue {
     ///
     /// # Real-time
     /// No allocation: the channel is bounded and made at set-up.
-    pub(crate) fn offer(&self, ticket: u64, kind: EventKind) -> Result<(), u32> {
+    pub(crate) fn offer(&self, ticket: u64, kinds: &[EventKind]) -> Result<(), u32> {
         let sender = self.sender.as_ref().ok_or(status::SHUTTING_DOWN)?;
-        sender.try_send(Event { ticket, kind }).map_err(|e| match e {
-            TrySendError::Full(_) => status::BUSY_RETRY,
-            TrySendError::Disconnected(_) => status::SHUTTING_DOWN,
-        })
+        // All of a request's events or none: the request thread is the only sender,
+        // so room seen here is room the sends below find.
+        let room = sender
+            .capacity()
+            .unwrap_or(usize::MAX)
+            .saturating_sub(sender.len());
+        if room < kinds.len() {
+            return Err(status::BUSY_RETRY);
+        }
+        for (k, &kind) in kinds.iter().enumerate() {
+            let last = k + 1 == kinds.len();
+            sender
+                .try_send(Event { ticket, kind, last })
+                .map_err(|e| match e {
+                    TrySendError::Full(_) => status::BUSY_RETRY,
+                    TrySendError::Disconnected(_) => status::SHUTTING_DOWN,
+                })?;
+        }
+        Ok(())
     }
 
     /// The next acknowledgement the learner sent, if any.

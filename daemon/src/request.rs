@@ -13,6 +13,7 @@ use crate::alloc::HotPath;
 use crate::answer::{Answer, Asked, DaemonInfo, Judge, Later, Reply, Workspace};
 use crate::config::{DaemonConfig, ServingMode};
 use crate::error::DaemonError;
+use crate::events::EventKind;
 use crate::generation::Generation;
 use crate::handoff::{Done, Handoff, Job};
 use crate::pending::{Pending, PendingTable};
@@ -65,6 +66,8 @@ pub(crate) struct Core {
     pub(crate) lanes: Vec<Arc<LaneCounters>>,
     pub(crate) summary: Arc<Summary>,
     pub(crate) info: DaemonInfo,
+    /// The events of the request being judged (room for the most a request carries).
+    pub(crate) judged: Vec<EventKind>,
 }
 
 impl Core {
@@ -238,15 +241,15 @@ fn judge_events<E: Judge>(port: &Port<E>, core: &mut Core, wait: fn(Active<E>) -
         let listener = *active.user_header();
         let guard = core.shared.load();
         let number = guard.number;
-        let judged = E::judge(&request, &guard);
+        let judged = E::judge_all(&request, &guard, &mut core.judged);
         drop(guard);
         let event = match judged {
             Err(rejection) => Err(rejection),
-            Ok(_) if !core.pending.has_room() => Err(Rejection::status(status::BUSY_RETRY)),
-            Ok(event) => Ok(event),
+            Ok(()) if !core.pending.has_room() => Err(Rejection::status(status::BUSY_RETRY)),
+            Ok(()) => Ok(()),
         };
-        let event = match event {
-            Ok(event) => event,
+        match event {
+            Ok(()) => {}
             Err(verdict) => {
                 let status = respond_event::<E>(&active, number, core.events.depth(), verdict);
                 core.answered(E::KIND, status, started, listener);
@@ -260,7 +263,7 @@ fn judge_events<E: Judge>(port: &Port<E>, core: &mut Core, wait: fn(Active<E>) -
             kind: E::KIND,
         };
         if let Ok(ticket) = core.pending.insert(pending)
-            && let Err(status) = core.events.offer(ticket, event)
+            && let Err(status) = core.events.offer(ticket, &core.judged)
             && let Some(pending) = core.pending.take(ticket)
         {
             core.answer_waiting(pending, number, Rejection::status(status));

@@ -12,7 +12,8 @@ Rust client uses)::
 
 from .actions import ACTION_NAMES
 from .client import METHODS, Client
-from .errors import Busy, InhandError, Rejected, Timeout, Unavailable
+from .errors import Busy, InhandError, Rejected, Timeout, Unavailable, WindowFull
+from .stream import MAX_STREAM_BATCH, OutcomeStream
 from .policies import Policies, Tables
 from .poses import POSE_CLASSES
 from .results import (
@@ -57,4 +58,7 @@ __all__ = [
     "Tables",
     "Timeout",
     "Unavailable",
+    "WindowFull",
+    "OutcomeStream",
+    "MAX_STREAM_BATCH",
 ]

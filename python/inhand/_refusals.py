@@ -32,14 +32,14 @@ FIELD_NAMES = (
     "candidate.grasp", "candidate.quality", "candidate.has_id", "diameter_mm", "length_mm",
     "success", "reserved", "policy", "grasp_count", "grasps", "origin", "sequence", "catalog",
     "counts", "actions", "from_pose", "to_pose", "avoided_state_count", "avoided_states",
-    "point_count", "points",
+    "point_count", "points", "count",
 )
 (F_NONE, F_VERSION, F_OBJECT, F_FROM, F_TO, F_HORIZON, F_ALTERNATIVES, F_EXCLUDED_COUNT,
  F_EXCLUDED, F_AVOIDED_COUNT, F_AVOIDED, F_METHOD, F_PARAMETER, F_CANDIDATE_COUNT,
  F_CANDIDATE_GRASP, F_CANDIDATE_QUALITY, F_CANDIDATE_ID, F_DIAMETER, F_LENGTH, F_SUCCESS,
  F_RESERVED, F_POLICY, F_GRASP_COUNT, F_GRASPS, F_ORIGIN, F_SEQUENCE, F_CATALOG, F_COUNTS,
  F_ACTIONS, F_FROM_POSE, F_TO_POSE, F_AVOIDED_STATE_COUNT, F_AVOIDED_STATES, F_POINT_COUNT,
- F_POINTS) = range(35)
+ F_POINTS, F_OUTCOME_COUNT) = range(36)
 
 # Limits of the contract (`inhand_policies`, `inhand_schemas`).
 GRASP_ID_MAX = 33

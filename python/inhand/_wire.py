@@ -418,6 +418,55 @@ class WireDemonstrationResponse(ctypes.Structure):
         return "inhand.DemonstrationResponse.v1"
 
 
+class WireStreamedOutcome(ctypes.Structure):
+    """`inhand.StreamedOutcome.v1` (24 bytes)."""
+
+    _fields_ = [
+        ("object", ctypes.c_uint32),
+        ("from_", ctypes.c_uint32),
+        ("to", ctypes.c_uint32),
+        ("success", ctypes.c_uint32),
+        ("actions", (ctypes.c_uint8 * 4)),
+        ("from_pose", ctypes.c_uint16),
+        ("to_pose", ctypes.c_uint16),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.StreamedOutcome.v1"
+
+
+class WireOutcomeStreamRequest(ctypes.Structure):
+    """`inhand.OutcomeStreamRequest.v1` (1568 bytes)."""
+
+    _fields_ = [
+        ("header", RequestHeader),
+        ("first", ctypes.c_uint64),
+        ("count", ctypes.c_uint32),
+        ("_reserved", ctypes.c_uint32),
+        ("outcomes", (WireStreamedOutcome * 64)),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.OutcomeStreamRequest.v1"
+
+
+class WireOutcomeStreamResponse(ctypes.Structure):
+    """`inhand.OutcomeStreamResponse.v1` (48 bytes)."""
+
+    _fields_ = [
+        ("header", ResponseHeader),
+        ("acked_through", ctypes.c_uint64),
+        ("queue_depth", ctypes.c_uint32),
+        ("_reserved", ctypes.c_uint32),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "inhand.OutcomeStreamResponse.v1"
+
+
 class WirePosedAlternativesRequest(ctypes.Structure):
     """`inhand.PosedAlternativesRequest.v1` (384 bytes)."""
 
@@ -697,6 +746,9 @@ BY_TYPE_NAME: dict[str, type[ctypes.Structure]] = {
     "inhand.OutcomeResponse.v1": WireOutcomeResponse,
     "inhand.DemonstrationRequest.v1": WireDemonstrationRequest,
     "inhand.DemonstrationResponse.v1": WireDemonstrationResponse,
+    "inhand.OutcomeStreamRequest.v1": WireOutcomeStreamRequest,
+    "inhand.StreamedOutcome.v1": WireStreamedOutcome,
+    "inhand.OutcomeStreamResponse.v1": WireOutcomeStreamResponse,
     "inhand.PosedAlternativesRequest.v1": WirePosedAlternativesRequest,
     "inhand.PosedAlternativesResponse.v1": WirePosedAlternativesResponse,
     "inhand.ClassifyCloudRequest.v1": WireClassifyCloudRequest,
@@ -737,6 +789,7 @@ ENDPOINTS: dict[str, Endpoint] = {
     "imports": Endpoint("imports", WireInfoRequest, WireImportsResponse, "request-thread", "wake-server", 10),
     "outcome": Endpoint("outcome", WireOutcomeRequest, WireOutcomeResponse, "learner", "wake-server", 4),
     "demonstration": Endpoint("demonstration", WireDemonstrationRequest, WireDemonstrationResponse, "learner", "wake-server", 7),
+    "outcome-stream": Endpoint("outcome-stream", WireOutcomeStreamRequest, WireOutcomeStreamResponse, "learner", "wake-server", 15),
     "posed-alternatives": Endpoint("posed-alternatives", WirePosedAlternativesRequest, WirePosedAlternativesResponse, "worker", "wake-worker", 13),
     "classify-cloud": Endpoint("classify-cloud", WireClassifyCloudRequest, WireClassifyCloudResponse, "maintenance", "wake-maintenance", 14),
     "demonstrations": Endpoint("demonstrations", WireDemonstrationsRequest, WireDemonstrationsResponse, "maintenance", "wake-maintenance", 8),
@@ -762,6 +815,7 @@ KINDS: dict[int, str] = {
     12: "fleet",
     13: "posed-alternatives",
     14: "classify-cloud",
+    15: "outcome-stream",
 }
 
 #: Kinds the statistics' arrays hold.

@@ -167,9 +167,28 @@ class Client(ExportCalls, CatalogNames):
         `fill(memory)`, and returns the answer's header (sequence, generation, status,
         bad_field, bad_index) and, when it is OK, `read(memory)` of the answer in place
         (by default a copy of the whole response structure)."""
+        pending, sequence, sleeps = self._send(endpoint, fill)
+        runs = w.ENDPOINTS[endpoint].runs
+        deadline = time.monotonic() + self.timeout
+        while True:
+            answered = self._receive(endpoint, pending, sequence, read)
+            if answered is not None:
+                return answered
+            left = deadline - time.monotonic()
+            if left <= 0:
+                raise Timeout(f"the daemon at prefix '{self.prefix}' did not answer within {self.timeout} s")
+            if sleeps:
+                # Woken by the daemon's notification; a short bound keeps a lost
+                # notification (or a restart) from costing the whole timeout.
+                # A bridge wakes nobody: look again within a millisecond.
+                self._listener.timed_wait(iox.Duration.from_secs_f64(min(left, 0.001 if runs == "bridge" else 0.05)))
+
+    def _send(self, endpoint: str, fill):
+        """Sends one request of `endpoint` without waiting: (pending answer, its
+        sequence, whether to sleep for it)."""
         if self._clients is None:
             self._connect()
-        request_bytes, response_bytes, response_type = self._buffers[endpoint]
+        request_bytes, _, _ = self._buffers[endpoint]
         self._sequence += 1
         if endpoint not in self._clients:
             self._clients[endpoint] = self._open_port(endpoint)
@@ -191,35 +210,32 @@ class Client(ExportCalls, CatalogNames):
         fill(mem)
         pending = sample.assume_init().send()
         self._wake(endpoint)
-        deadline = time.monotonic() + self.timeout
-        while True:
-            # Connection first, then the answer: a server that answered and let go of
-            # the request has its answer already delivered.
-            connected = pending.is_connected
-            response = pending.receive()
-            if response is not None:
-                # Read in place while `response` holds the sample.
-                answer = response_bytes.from_address(response.payload_ptr)
-                head = v.RESPONSE_HEADER.unpack_from(answer, 0)
-                if head[0] != self._sequence:
-                    raise InhandError("the daemon answered another request (sequence mismatch)")
-                if head[2] != r.OK:
-                    return head, None
-                try:
-                    return head, (read(answer) if read else response_type.from_buffer_copy(answer))
-                except v.Malformed as e:
-                    raise InhandError(f"malformed response from the daemon: {e}") from None
-            if not connected:
-                self._clients = None
-                raise Unavailable(self.prefix, "the daemon went away")
-            left = deadline - time.monotonic()
-            if left <= 0:
-                raise Timeout(f"the daemon at prefix '{self.prefix}' did not answer within {self.timeout} s")
-            if sleeps:
-                # Woken by the daemon's notification; a short bound keeps a lost
-                # notification (or a restart) from costing the whole timeout.
-                # A bridge wakes nobody: look again within a millisecond.
-                self._listener.timed_wait(iox.Duration.from_secs_f64(min(left, 0.001 if runs == "bridge" else 0.05)))
+        return pending, self._sequence, sleeps
+
+    def _receive(self, endpoint: str, pending, sequence: int, read=None):
+        """The answer to a request sent with `_send`, if it came: (header, value) as
+        `_call` returns them; None while it has not."""
+        # Connection first, then the answer: a server that answered and let go of
+        # the request has its answer already delivered.
+        connected = pending.is_connected
+        response = pending.receive()
+        if response is not None:
+            _, response_bytes, response_type = self._buffers[endpoint]
+            # Read in place while `response` holds the sample.
+            answer = response_bytes.from_address(response.payload_ptr)
+            head = v.RESPONSE_HEADER.unpack_from(answer, 0)
+            if head[0] != sequence:
+                raise InhandError("the daemon answered another request (sequence mismatch)")
+            if head[2] != r.OK:
+                return head, None
+            try:
+                return head, (read(answer) if read else response_type.from_buffer_copy(answer))
+            except v.Malformed as e:
+                raise InhandError(f"malformed response from the daemon: {e}") from None
+        if not connected:
+            self._clients = None
+            raise Unavailable(self.prefix, "the daemon went away")
+        return None
 
     def _check(self, head: tuple, endpoint: str, sent: dict) -> None:
         """Raises what a refused answer means; the sentence is the Rust client's."""
@@ -663,6 +679,28 @@ class Client(ExportCalls, CatalogNames):
             q.from_pose, q.to_pose = (min(sent.get(k, 0), 0xFFFF) for k in ("from_pose", "to_pose"))
 
         return self._event("outcome", fill, sent)
+
+    def report_batch(self, first: int, outcomes: Sequence[tuple]) -> int:
+        """Reports up to 64 outcomes `(object, start, end, success)` in one request,
+        numbered `first`, `first + 1`, ... (`P/outcome-stream`), and waits until all
+        are logged and folded; returns the last one's number. All are taken or, if one
+        is bad, none (`Rejected` names it). `outcome_stream` keeps several batches in
+        flight instead of waiting for each."""
+        if not 1 <= len(outcomes) <= 64:
+            raise ValueError(f"a batch carries 1 to 64 outcomes, not {len(outcomes)}")
+        stream = self.outcome_stream(batch=len(outcomes), window=1)
+        stream._next = first
+        for o in outcomes:
+            stream.send(*o)
+        return stream.flush()
+
+    def outcome_stream(self, batch: int = 64, window: int = 4) -> "OutcomeStream":
+        """A stream of outcomes numbered from 1 (`inhand.stream.OutcomeStream`):
+        `send` (waits for room in the window), `try_send` (raises `WindowFull`),
+        `flush` and `acked_through`, as the Rust client's."""
+        from .stream import OutcomeStream
+
+        return OutcomeStream(self, batch, window)
 
     def _event(self, endpoint: str, fill, sent: dict) -> int:
         """Sends an event, retrying while the learner is busy, until the timeout."""

@@ -39,3 +39,9 @@ class Rejected(InhandError):
         self.value = value
         self.reason = reason
         super().__init__(reason)
+
+
+class WindowFull(InhandError):
+    """`OutcomeStream.try_send` found every batch of the window waiting for its
+    acknowledgement: the outcome was not taken. Call `poll()` or `flush()`, or use
+    `send()`, which waits for room."""

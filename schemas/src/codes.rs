@@ -133,8 +133,10 @@ pub mod field {
     pub const POINT_COUNT: u32 = 33;
     /// A cloud's points.
     pub const POINTS: u32 = 34;
+    /// A stream batch's `count`.
+    pub const OUTCOME_COUNT: u32 = 35;
     /// Number of field codes.
-    pub const COUNT: usize = 35;
+    pub const COUNT: usize = 36;
     /// A short name for a field code.
     pub fn name(code: u32) -> &'static str {
         const NAMES: [&str; COUNT] = [
@@ -173,6 +175,7 @@ pub mod field {
             "avoided_states",
             "point_count",
             "points",
+            "count",
         ];
         NAMES.get(code as usize).copied().unwrap_or("unknown-field")
     }

@@ -78,6 +78,10 @@ pub use endpoint::model::{
     ModelSource, NAME_BYTES, WireModelResponse,
 };
 pub use endpoint::outcome::{OutcomeEndpoint, ReportedOutcome, WireOutcomeRequest, WireOutcomeResponse};
+pub use endpoint::outcome_stream::{
+    MAX_STREAM_BATCH, OutcomeStreamEndpoint, StreamBatch, WireOutcomeStreamRequest,
+    WireOutcomeStreamResponse, WireStreamedOutcome,
+};
 pub use endpoint::plan::{
     Alternatives, PlanCall, PlanEndpoint, PlanQuery, Policy, WirePlan, WirePlanRequest, WirePlanResponse,
 };

@@ -380,3 +380,81 @@ fn a_rename_lost_with_an_unsynced_directory_recovers_from_the_previous_snapshot(
     assert_eq!(client.stats().unwrap().value.model_fingerprint, live);
     assert_eq!(total_attempts(&mut client), 8);
 }
+
+#[test]
+fn kill_9_during_streams_loses_no_acknowledged_outcome_and_acknowledges_none_not_logged() {
+    let mut daemon = Daemon::start("kill9-stream", "adaptive", "[storage]\nsnapshot_every = 500\n");
+    let mut rng = rand::rngs::StdRng::seed_from_u64(7);
+    // Every outcome up to a stream's watermark is acknowledged; after it, unsure.
+    let (mut acked, mut unsure) = (vec![0u64; 9 * 33 * 33], 0u64);
+    let mut acked_total = 0u64;
+    let mut k = 0u64;
+    for cycle in 0..6 {
+        let prefix = daemon.prefix.clone();
+        let kill_after = Duration::from_millis(rng.random_range(30..300));
+        let (ready_tx, ready_rx) = std::sync::mpsc::channel();
+        let first_k = k;
+        let streamer = std::thread::spawn(move || {
+            let options = ClientOptions {
+                timeout: Duration::from_millis(500),
+                ..ClientOptions::default()
+            };
+            let mut client =
+                Client::connect_with(&prefix, options).unwrap_or_else(|e| panic!("cycle {cycle}: {e:?}"));
+            let mut stream = client
+                .outcome_stream(inhand_client::StreamOptions { batch: 16, window: 4 })
+                .unwrap();
+            ready_tx.send(()).unwrap();
+            let mut sent = 0u64;
+            loop {
+                match stream.send(outcome(first_k + sent)) {
+                    Ok(_) => sent += 1,
+                    Err(inhand_client::StreamError::Call(CallError::Timeout | CallError::Unavailable)) => {
+                        return (stream.acked_through(), sent);
+                    }
+                    Err(e) => panic!("stream: {e}"),
+                }
+                // Bounded: a daemon that never dies ends the test.
+                assert!(sent < 5_000_000, "the daemon was not killed");
+            }
+        });
+        ready_rx.recv().unwrap();
+        std::thread::sleep(kill_after);
+        daemon.kill9();
+        let (through, sent) = streamer.join().unwrap();
+        assert!(
+            through <= sent,
+            "cycle {cycle}: acknowledged {through} of {sent} sent"
+        );
+        for j in 0..through {
+            acked[cell(&outcome(first_k + j))] += 1;
+        }
+        acked_total += through;
+        unsure += sent - through;
+        k += sent;
+        daemon.restart("adaptive");
+        let mut client = Client::connect(&daemon.prefix).unwrap();
+        let model = client.model().unwrap().value;
+        for (i, want) in acked.iter().enumerate() {
+            let got = u64::from(model.attempts[i]);
+            assert!(
+                got >= *want,
+                "cycle {cycle}: cell {i} has {got} attempts, {want} acknowledged"
+            );
+        }
+        let total: u64 = model.attempts.iter().map(|a| u64::from(*a)).sum();
+        assert!(
+            total >= acked_total && total <= acked_total + unsure,
+            "cycle {cycle}: {total} in the model, {acked_total} acknowledged, {unsure} unsure"
+        );
+        assert_eq!(
+            client.stats().unwrap().value.last_sequence,
+            total,
+            "one log record per outcome"
+        );
+    }
+    assert!(
+        acked_total > 1000,
+        "only {acked_total} outcomes were acknowledged"
+    );
+}

@@ -173,6 +173,19 @@ fn call_every_endpoint(client: &mut Client, import: &WireImportRequest, cloud: &
                     .demonstrate(pen, &[from, grasp_id!(6), grasp_id!(22), grasp_id!(5), to])
                     .unwrap();
             }
+            "outcome_stream" => {
+                let outcome = Outcome {
+                    object: pen,
+                    from,
+                    to: grasp_id!(6),
+                    success: false,
+                };
+                let mut stream = client.outcome_stream(Default::default()).unwrap();
+                for _ in 0..100 {
+                    stream.send(outcome).unwrap();
+                }
+                assert_eq!(stream.flush().unwrap(), 100);
+            }
             "posed_alternatives" => {
                 let posed = PosedRequest::new(PlanRequest::new(pen, from, to), None, None);
                 client.posed_alternatives(&posed, 3).unwrap();

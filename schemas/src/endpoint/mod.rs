@@ -32,7 +32,7 @@ use crate::settings::ServiceSettings;
 /// }
 /// let all = inhand_schemas::for_each_endpoint!(names);
 /// assert_eq!(all[0], "plan");
-/// assert_eq!(all.len(), 14);
+/// assert_eq!(all.len(), 15);
 /// ```
 #[macro_export]
 macro_rules! for_each_endpoint {
@@ -49,6 +49,7 @@ macro_rules! for_each_endpoint {
             events {
                 outcome Outcome $crate::endpoint::outcome::OutcomeEndpoint,
                 demonstration Demonstration $crate::endpoint::demonstration::DemonstrationEndpoint,
+                outcome_stream OutcomeStream $crate::endpoint::outcome_stream::OutcomeStreamEndpoint,
             }
             worker {
                 posed_alternatives PosedAlternatives $crate::endpoint::posed_alternatives::PosedAlternativesEndpoint,

@@ -1,0 +1,158 @@
+//! Outcome streams against a real daemon: everything sent is acknowledged and folded
+//! once, a batch with a bad outcome is refused whole naming that outcome, and a full
+//! window is said, not dropped.
+
+use inhand_client::{Client, StreamError, StreamOptions};
+use inhand_policies::{GraspId, ObjectId, Outcome, grasp_id};
+use inhand_tests::harness::Daemon;
+
+fn total_attempts(client: &mut Client) -> u64 {
+    client
+        .model()
+        .unwrap()
+        .value
+        .attempts
+        .iter()
+        .map(|a| u64::from(*a))
+        .sum()
+}
+
+/// Valid outcomes spread over objects: grasps each class holds.
+fn outcome(k: u64) -> Outcome {
+    let taxonomy = inhand_policies::Taxonomy::shipped();
+    let objects = inhand_policies::ObjectCatalog::shipped(&taxonomy);
+    let object = ObjectId((k % 9) as u8);
+    let held: Vec<GraspId> = objects.classes()[object.index()].compatible_grasps();
+    Outcome {
+        object,
+        from: held[(k as usize * 5) % held.len()],
+        to: held[(k as usize * 5 + 1) % held.len()],
+        success: !k.is_multiple_of(3),
+    }
+}
+
+#[test]
+fn a_stream_is_acknowledged_through_its_last_outcome_and_folded_once() {
+    let daemon = Daemon::start("stream", "adaptive", "");
+    let outcomes: Vec<Outcome> = (0..3_000).map(outcome).collect();
+    let mut client = Client::connect(&daemon.prefix).unwrap();
+    let before = total_attempts(&mut client);
+    let mut stream = client
+        .outcome_stream(StreamOptions { batch: 50, window: 4 })
+        .unwrap();
+    for (k, o) in outcomes.iter().enumerate() {
+        assert_eq!(stream.send(*o).unwrap(), k as u64 + 1);
+        assert!(stream.acked_through() <= k as u64 + 1);
+    }
+    // 3,000 is not a multiple of 50 * 4: the last batch goes out on flush.
+    assert_eq!(stream.flush().unwrap(), 3_000);
+    assert_eq!(stream.unacknowledged(), 0);
+    drop(stream);
+    assert_eq!(total_attempts(&mut client) - before, 3_000);
+    let stats = client.stats().unwrap().value;
+    assert_eq!(stats.last_sequence, 3_000, "one log record per outcome");
+    assert_eq!(stats.hot_path_allocations, 0);
+    let kind = <inhand_schemas::OutcomeStreamEndpoint as inhand_schemas::Endpoint>::KIND as usize;
+    assert_eq!(
+        stats.requests[kind][0], 60,
+        "60 batches counted as outcome-stream requests"
+    );
+}
+
+#[test]
+fn a_bad_outcome_refuses_its_whole_batch_naming_it_and_later_batches_are_taken() {
+    let daemon = Daemon::start("stream-bad", "adaptive", "");
+    let mut client = Client::connect(&daemon.prefix).unwrap();
+    let mut stream = client
+        .outcome_stream(StreamOptions { batch: 10, window: 1 })
+        .unwrap();
+    for k in 0..10 {
+        stream.send(outcome(k)).unwrap();
+    }
+    stream.flush().unwrap();
+    // Outcome 14 of the stream: the pen (class 2) cannot be held in grasp 33.
+    let mut error = None;
+    for k in 10..20 {
+        let o = if k == 13 {
+            Outcome {
+                object: ObjectId(2),
+                from: grasp_id!(33),
+                to: grasp_id!(1),
+                success: true,
+            }
+        } else {
+            outcome(k)
+        };
+        if let Err(e) = stream.send(o) {
+            error = Some(e);
+        }
+    }
+    let error = match error {
+        Some(e) => e,
+        None => stream.flush().unwrap_err(),
+    };
+    let text = error.to_string();
+    match error {
+        StreamError::Refused { seq, first, last, .. } => {
+            assert_eq!((seq, first, last), (14, 11, 20), "{text}")
+        }
+        other => panic!("{other}"),
+    }
+    assert!(
+        text.contains(
+            "outcome 14 of the stream was refused: to grasp 1 is not a grasp object class 2 can be held in"
+        ),
+        "{text}"
+    );
+    // The refused batch is gone; the stream goes on.
+    for k in 20..30 {
+        stream.send(outcome(k)).unwrap();
+    }
+    assert_eq!(stream.flush().unwrap(), 30);
+    drop(stream);
+    assert_eq!(
+        total_attempts(&mut client),
+        20,
+        "the first and third batches, not the refused one"
+    );
+}
+
+#[test]
+fn a_full_window_is_said_and_out_of_range_options_are_refused() {
+    let daemon = Daemon::start("stream-window", "event", "");
+    let mut client = Client::connect(&daemon.prefix).unwrap();
+    let refused = client
+        .outcome_stream(StreamOptions { batch: 65, window: 4 })
+        .unwrap_err();
+    assert!(
+        refused.to_string().contains("batch = 65 is outside 1..=64"),
+        "{refused}"
+    );
+    let refused = client
+        .outcome_stream(StreamOptions { batch: 8, window: 0 })
+        .unwrap_err();
+    assert!(refused.to_string().contains("window = 0"), "{refused}");
+    let mut stream = client
+        .outcome_stream(StreamOptions { batch: 1, window: 1 })
+        .unwrap();
+    // try_send never waits: with one batch of one in flight, the next finds no room
+    // until its answer comes (bounded: the answer comes within the timeout).
+    let mut full = None;
+    let mut sent = 0;
+    for k in 0..10_000 {
+        match stream.try_send(outcome(k)) {
+            Ok(_) => sent += 1,
+            Err(e @ StreamError::WindowFull { .. }) => {
+                full = Some(e);
+                break;
+            }
+            Err(e) => panic!("{e}"),
+        }
+    }
+    let full = full.expect("a window of one batch of one fills");
+    assert!(full.to_string().contains("window is full"), "{full}");
+    // Nothing was dropped: what try_send took goes out with the flush; the outcome it
+    // refused was not taken.
+    assert_eq!(stream.flush().unwrap(), sent);
+    assert_eq!(stream.send(outcome(0)).unwrap(), sent + 1);
+}
