@@ -12,6 +12,7 @@
 
 use crate::client::{Pending, answer_of, send_on};
 use crate::{CallError, Client, Reach};
+use iceoryx2::service::port_factory::PortFactory as _;
 use inhand_schemas::{
     MAX_STREAM_BATCH, OutcomeStreamEndpoint, Refusal, ReportedOutcome, StreamBatch, WireResponse as _,
 };
@@ -25,7 +26,7 @@ pub struct StreamOptions {
     /// when full or on [`OutcomeStream::flush`].
     pub batch: usize,
     /// Batches in flight at once, at least 1 and at most the daemon's
-    /// `serving.max_active_requests_per_client` (default 4, the daemon's default).
+    /// `serving.max_active_requests` (default 4, the daemon's default).
     pub window: usize,
 }
 
@@ -60,6 +61,16 @@ pub enum StreamError {
         value: usize,
         /// What it may be.
         range: &'static str,
+    },
+    /// More batches in flight than the daemon lets a client have.
+    #[error(
+        "stream window {window} is more than the {limit} requests in flight the daemon allows a client: use a window of at most {limit}, or raise serving.max_active_requests in the daemon's configuration"
+    )]
+    WindowOverLimit {
+        /// The window asked for.
+        window: usize,
+        /// The daemon's `serving.max_active_requests`.
+        limit: usize,
     },
     /// The daemon refused an outcome: nothing of its batch was taken.
     #[error(
@@ -147,8 +158,21 @@ impl Client {
             return Err(StreamError::Options {
                 name: "window",
                 value: options.window,
-                range: "1..=1024 (and at most the daemon's serving.max_active_requests_per_client)",
+                range: "1..=1024 (and at most the daemon's serving.max_active_requests)",
             });
+        }
+        // The daemon's limit of requests in flight per client: a window past it
+        // would have its sends refused by the transport.
+        if let Ok(service) =
+            inhand_schemas::services::open::<OutcomeStreamEndpoint>(&self.node, &self.prefix, 1)
+        {
+            let limit = service.static_config().max_active_requests_per_client();
+            if options.window > limit {
+                return Err(StreamError::WindowOverLimit {
+                    window: options.window,
+                    limit,
+                });
+            }
         }
         Ok(OutcomeStream {
             client: self,
@@ -286,6 +310,9 @@ impl OutcomeStream<'_> {
         let mut k = 0;
         while k < self.in_flight.len() {
             let batch = &self.in_flight[k];
+            // Connection first, then the answer: a server that answered and let go
+            // of the request has its answer delivered already.
+            let connected = batch.pending.is_connected();
             let answer = loop {
                 match batch.pending.receive() {
                     Err(_) => return Err(CallError::Transport("cannot receive").into()),
@@ -305,7 +332,7 @@ impl OutcomeStream<'_> {
                 }
             };
             let Some((answer, index)) = answer else {
-                if !batch.pending.is_connected() {
+                if !connected {
                     return Err(CallError::Unavailable.into());
                 }
                 if batch.sent.elapsed() > self.client.options.timeout {

@@ -45,7 +45,7 @@ class OutcomeStream:
         if not 1 <= window <= 1024:
             raise ValueError(
                 f"stream option window = {window} is outside 1..=1024 "
-                "(and at most the daemon's serving.max_active_requests_per_client)"
+                "(and at most the daemon's serving.max_active_requests)"
             )
         self._client = client
         self.batch, self.window = batch, window
