@@ -177,10 +177,10 @@ fn stream_outcomes(
                 object,
                 from,
                 to,
-                success: k % 3 != 0,
+                success: !k.is_multiple_of(3),
             })
             .expect("taken");
-        if seq % batch as u64 == 0 {
+        if seq.is_multiple_of(batch as u64) {
             waiting.push_back((seq, Instant::now()));
         }
         k += clients;
