@@ -132,6 +132,8 @@ pub struct OutcomeStream<'c> {
     buffer: Vec<ReportedOutcome>,
     in_flight: VecDeque<InFlight>,
     acked_through: u64,
+    /// (watermark, generation) of each batch acknowledged, until taken.
+    acks: VecDeque<(u64, u64)>,
 }
 
 impl std::fmt::Debug for OutcomeStream<'_> {
@@ -181,6 +183,7 @@ impl Client {
             buffer: Vec::with_capacity(options.batch),
             in_flight: VecDeque::with_capacity(options.window),
             acked_through: 0,
+            acks: VecDeque::new(),
         })
     }
 }
@@ -223,6 +226,12 @@ impl OutcomeStream<'_> {
     /// folded (0 before the first acknowledgement).
     pub fn acked_through(&self) -> u64 {
         self.acked_through
+    }
+
+    /// The oldest acknowledgement not taken yet: (watermark, the first generation that
+    /// includes every outcome up to it), one per batch, in order.
+    pub fn take_ack(&mut self) -> Option<(u64, u64)> {
+        self.acks.pop_front()
     }
 
     /// Outcomes sent or queued and not yet acknowledged.
@@ -347,7 +356,10 @@ impl OutcomeStream<'_> {
             };
             let last = batch.first + batch.outcomes.len() as u64 - 1;
             match answer {
-                Ok(answer) => self.acked_through = self.acked_through.max(answer.value),
+                Ok(answer) => {
+                    self.acked_through = self.acked_through.max(answer.value);
+                    self.acks.push_back((answer.value, answer.generation));
+                }
                 Err(CallError::Busy) => {
                     // The learner's queue was full: the same batch again, in its place.
                     let again = self.send_batch(batch.first, batch.outcomes)?;

@@ -535,7 +535,9 @@ fn report_batch_answers_each_line_in_order_offline_words_for_refusals() {
         "{}",
         answers[1]
     );
-    assert!(answers[1]["generation"].as_u64() > answers[0]["generation"].as_u64());
+    // Lines sent on one stream batch share the first generation that includes them.
+    assert!(answers[0]["generation"].as_u64() > Some(1), "{}", answers[0]);
+    assert!(answers[1]["generation"].as_u64() >= answers[0]["generation"].as_u64());
     // A refused line names why, in the words `inhand report` uses, and the rest go on.
     let (_, _, single) = inhand(
         Some(&daemon.prefix),

@@ -156,3 +156,41 @@ fn a_full_window_is_said_and_out_of_range_options_are_refused() {
     assert_eq!(stream.flush().unwrap(), sent);
     assert_eq!(stream.send(outcome(0)).unwrap(), sent + 1);
 }
+
+#[test]
+fn report_batch_streams_a_file_of_trials_and_answers_every_line_in_order() {
+    use inhand_tests::harness::inhand;
+    let daemon = Daemon::start("stream-cli", "adaptive", "");
+    let input: String = (0..2_000)
+        .map(|k| {
+            format!(
+                "{{\"object\": \"pen\", \"from\": 8, \"to\": 6, \"success\": {}}}\n",
+                k % 2 == 0
+            )
+        })
+        .collect();
+    let (code, out, err) = inhand(Some(&daemon.prefix), &["report", "--batch"], Some(&input));
+    assert_eq!(code, 0, "{err}");
+    let answers: Vec<serde_json::Value> = out.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(answers.len(), 2_000);
+    assert!(answers.iter().all(|a| a["accepted"] == true));
+    for (k, a) in answers.iter().enumerate() {
+        assert_eq!(a["success"], k % 2 == 0, "line {k} answered out of order: {a}");
+    }
+    let generations: Vec<u64> = answers
+        .iter()
+        .map(|a| a["generation"].as_u64().unwrap())
+        .collect();
+    assert!(
+        generations.windows(2).all(|w| w[0] <= w[1]),
+        "generations never go back"
+    );
+    let mut client = Client::connect(&daemon.prefix).unwrap();
+    assert_eq!(client.stats().unwrap().value.last_sequence, 2_000);
+    let kind = <inhand_schemas::OutcomeStreamEndpoint as inhand_schemas::Endpoint>::KIND as usize;
+    let batches = client.stats().unwrap().value.requests[kind][0];
+    assert!(
+        batches < 2_000 / 8,
+        "the lines went out in batches, not one by one: {batches} requests"
+    );
+}

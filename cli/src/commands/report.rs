@@ -122,41 +122,128 @@ fn batch_report(line: &str) -> Result<Report, Failure> {
 /// `inhand report --batch`: one JSON report per stdin line, one JSON answer per line
 /// (the `--json` document of `inhand report`, or the refusal's), in order. Exit 3 if
 /// the daemon could not be used for some line, else 0.
+///
+/// Through the daemon the lines go out on an outcome stream (`P/outcome-stream`):
+/// batches of up to 64 while more input is already read, so a file of a million
+/// trials costs a sync per batch, not per line; when the input pauses (a person
+/// typing, a pipe waiting), what was read is sent and answered at once.
 pub fn batch(backend: &mut Backend) -> Result<u8, Failure> {
     use std::io::{BufRead, Write};
-    let stdin = std::io::stdin();
+    // Our own buffer, so a pause in the input (nothing buffered) can be seen.
+    let mut input = std::io::BufReader::with_capacity(1 << 16, std::io::stdin());
     let mut out = std::io::stdout().lock();
-    let mut code = 0;
-    for line in stdin.lock().lines() {
-        let line = line.map_err(|e| Failure::other(format!("reading stdin: {e}")))?;
-        if line.trim().is_empty() {
-            continue;
-        }
-        let document = match batch_report(&line).and_then(|r| submit(&r, backend)) {
-            Ok(answer) => crate::output::document(&answer)?,
-            Err(failure) => {
-                if failure.code == 3 {
-                    code = 3;
-                }
-                failure.document()
-            }
-        };
+    let mut write = |document: serde_json::Value| {
         writeln!(out, "{document}")
             .and_then(|_| out.flush())
-            .map_err(|e| Failure::other(format!("writing output: {e}")))?;
+            .map_err(|e| Failure::other(format!("writing output: {e}")))
+    };
+    let Backend::Daemon { client, local } = backend else {
+        // Offline: each line is refused in words (report needs the daemon).
+        let mut code = 0;
+        for line in input.lines() {
+            let line = line.map_err(|e| Failure::other(format!("reading stdin: {e}")))?;
+            if line.trim().is_empty() {
+                continue;
+            }
+            let document = match batch_report(&line).and_then(|r| submit(&r, backend)) {
+                Ok(answer) => crate::output::document(&answer)?,
+                Err(failure) => {
+                    code = code.max(u8::from(failure.code == 3) * 3);
+                    failure.document()
+                }
+            };
+            write(document)?;
+        }
+        return Ok(code);
+    };
+    let mut stream = client
+        .outcome_stream(inhand_client::StreamOptions::default())
+        .map_err(|e| Failure::other(e.to_string()))?;
+    // Answers in input order: a refusal at once, an outcome once its batch is acked.
+    let mut waiting: std::collections::VecDeque<(Option<u64>, Result<Reported, serde_json::Value>)> =
+        Default::default();
+    let mut acks: std::collections::VecDeque<(u64, u64)> = Default::default();
+    let mut line = String::new();
+    loop {
+        line.clear();
+        let read = input
+            .read_line(&mut line)
+            .map_err(|e| Failure::other(format!("reading stdin: {e}")))?;
+        if read > 0 && !line.trim().is_empty() {
+            match batch_report(line.trim_end()).and_then(|r| check(&r, local)) {
+                Ok((reported, answer)) => {
+                    let seq = stream.send(reported).map_err(stream_failure)?;
+                    waiting.push_back((Some(seq), Ok(answer)));
+                }
+                Err(failure) => waiting.push_back((None, Err(failure.document()))),
+            }
+        }
+        // The input paused or ended: send what was read and wait for its answers.
+        if read == 0 || input.buffer().is_empty() {
+            stream.flush().map_err(stream_failure)?;
+        } else {
+            stream.poll().map_err(stream_failure)?;
+        }
+        while let Some(ack) = stream.take_ack() {
+            acks.push_back(ack);
+        }
+        while let Some((seq, _)) = waiting.front() {
+            let generation = match seq {
+                None => 0,
+                Some(seq) => {
+                    while acks.front().is_some_and(|&(through, _)| through < *seq) {
+                        acks.pop_front();
+                    }
+                    match acks.front() {
+                        Some(&(_, generation)) => generation,
+                        None => break,
+                    }
+                }
+            };
+            let Some((_, answer)) = waiting.pop_front() else {
+                break;
+            };
+            let document = match answer {
+                Ok(mut reported) => {
+                    reported.generation = generation;
+                    crate::output::document(&reported)?
+                }
+                Err(document) => document,
+            };
+            write(document)?;
+        }
+        if read == 0 {
+            return Ok(0);
+        }
     }
-    Ok(code)
+}
+
+/// A stream's failure as the command says it (3 when the daemon cannot be used).
+fn stream_failure(e: inhand_client::StreamError) -> Failure {
+    match e {
+        inhand_client::StreamError::Call(call) => crate::backend::call_failure(call),
+        inhand_client::StreamError::Refused { refusal, .. } => Failure::refused(refusal),
+        other => Failure::other(other.to_string()),
+    }
 }
 
 /// Checks one report in words and hands it to the backend.
 fn submit(args: &Report, backend: &mut Backend) -> Result<Reported, Failure> {
+    let (reported, mut answer) = check(args, backend.local())?;
+    answer.generation = backend.report(reported)?;
+    Ok(answer)
+}
+
+/// Checks one report in words, as the daemon would judge it: the outcome to send and
+/// its answer (generation 0 until it is acknowledged).
+fn check(args: &Report, local: &inhand_policies::Planner) -> Result<(ReportedOutcome, Reported), Failure> {
     let outcome = Outcome {
         object: args.object,
         from: args.from.grasp,
         to: args.to.grasp,
         success: args.success,
     };
-    let poses = PoseCatalog::shipped(backend.local().objects());
+    let poses = PoseCatalog::shipped(local.objects());
     let set = poses.of(args.object);
     let named = (pose_of(set, &args.from, "from")?, pose_of(set, &args.to, "to")?);
     let rotation = outcome.from == outcome.to;
@@ -174,11 +261,9 @@ fn submit(args: &Report, backend: &mut Backend) -> Result<Reported, Failure> {
     };
     // Checked here first so a stay, a grasp the class cannot hold or a bad pair of
     // poses is named in words, in either mode (the daemon refuses them as well).
-    reported
-        .check(backend.local().catalog_size())
-        .map_err(Failure::refused)?;
+    reported.check(local.catalog_size()).map_err(Failure::refused)?;
     if rotation && pair.is_some() {
-        let class = backend.local().objects().class(outcome.object);
+        let class = local.objects().class(outcome.object);
         if class.is_some_and(|c| !c.is_compatible(outcome.from)) {
             return Err(Failure::refused(FoldError::FromNotHeld {
                 object: outcome.object,
@@ -186,19 +271,18 @@ fn submit(args: &Report, backend: &mut Backend) -> Result<Reported, Failure> {
             }));
         }
     } else {
-        backend.local().check_outcome(outcome).map_err(Failure::refused)?;
+        local.check_outcome(outcome).map_err(Failure::refused)?;
         if let Some(actions) = &args.actions {
-            backend
-                .local()
+            local
                 .find_candidate(outcome, actions)
                 .map_err(|e| Failure::input(format!("--actions: {e}")).about("actions"))?;
         }
     }
     let library = ActionLibrary::shipped();
     let name = |k: usize| set.names()[k].clone();
-    Ok(Reported {
+    let answer = Reported {
         accepted: true,
-        generation: backend.report(reported)?,
+        generation: 0,
         actions: args.actions.map(|s| library.names(&s).collect()),
         object: slug(args.object),
         from: outcome.from,
@@ -206,5 +290,6 @@ fn submit(args: &Report, backend: &mut Backend) -> Result<Reported, Failure> {
         success: args.success,
         from_pose: pair.map(|(a, _)| name(a)),
         to_pose: pair.map(|(_, b)| name(b)),
-    })
+    };
+    Ok((reported, answer))
 }
