@@ -153,6 +153,15 @@ pub enum Command {
     /// changed, events folded, fingerprint), JSON lines with --json.
     #[command(after_help = examples!("inhand watch", "inhand --json watch --count 10 --for-s 60"))]
     Watch(WatchArgs),
+    /// A simulation farm: thousands of simulated hands execute the daemon's plans
+    /// against a hidden ground truth and stream their outcomes to it; shows the learned
+    /// model's distance to the truth against outcomes folded. Point it at a daemon of
+    /// its own, never the robot's.
+    #[command(after_help = examples!(
+        "inhandd --service-prefix sim --state-dir /tmp/inhand-sim &",
+        "inhand --service-prefix sim sim --hands 4096 --outcomes 1000000 --plot sim.png"
+    ))]
+    Sim(SimArgs),
     /// The robots the fleet bridge (`inhand-bridge`) beside the daemon sees: present or
     /// not, their last published sequence, and how far behind this model is of each.
     #[command(after_help = examples!("inhand fleet", "inhand --json fleet"))]
@@ -219,6 +228,45 @@ pub struct WatchArgs {
     /// Stop after S seconds.
     #[arg(long, value_name = "S", value_parser = parse_seconds)]
     pub for_s: Option<f64>,
+}
+
+/// Flags of `inhand sim`.
+#[derive(Args, Debug)]
+pub struct SimArgs {
+    /// Simulated hands, each holding one object (the classes in turn).
+    #[arg(long, default_value_t = 4096, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
+    pub hands: u64,
+    /// Outcomes to stream.
+    #[arg(long, default_value_t = 200_000, value_parser = clap::value_parser!(u64).range(1..=1_000_000_000))]
+    pub outcomes: u64,
+    /// Checkpoints at which the learned model is compared with the truth.
+    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u64).range(1..=1000))]
+    pub points: u64,
+    /// Standard deviation of the truth's noise around the prior, 0-0.5.
+    #[arg(long, default_value_t = 0.2, value_parser = parse_spread)]
+    pub spread: f64,
+    /// Share of the prior's transitions impossible for the simulated hand, 0-1.
+    #[arg(long, default_value_t = 0.1, value_parser = parse_share)]
+    pub broken: f64,
+    /// Chance that a hand tries another allowed transition instead of its plan's step, 0-1.
+    #[arg(long, default_value_t = 0.2, value_parser = parse_share)]
+    pub explore: f64,
+    /// Random seed (the truth and the hands).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Draw the distance against outcomes into this file (.png or .svg).
+    #[arg(long, value_name = "FILE.png|FILE.svg")]
+    pub plot: Option<String>,
+}
+
+/// A share in 0..=1 (NaN refused).
+fn parse_share(text: &str) -> Result<f64, crate::values::ValueError> {
+    crate::values::parse_fraction(text, 1.0)
+}
+
+/// A spread in 0..=0.5 (NaN refused).
+fn parse_spread(text: &str) -> Result<f64, crate::values::ValueError> {
+    crate::values::parse_fraction(text, 0.5)
 }
 
 /// Flags of `inhand plan`.

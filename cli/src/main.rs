@@ -7,7 +7,7 @@ use inhand_cli::args::{Cli, Command, ExperimentCommand};
 use inhand_cli::backend::Backend;
 use inhand_cli::commands::{
     bench, classify, demonstrate, experiment, export_model, fleet, graph, hands, key_grasps, listing, plan,
-    prior, rank, report, stats, suggest, watch,
+    prior, rank, report, sim, stats, suggest, watch,
 };
 use inhand_cli::output::{Failure, print, write};
 use std::process::ExitCode;
@@ -117,6 +117,7 @@ fn run(cli: Cli) -> Result<u8, Failure> {
         Command::Experiment(ExperimentCommand::Teacher(a)) => {
             return print(&experiment::teacher(a, json)?, json).map(|_| 0);
         }
+        Command::Sim(_) => sim::check_prefix(&cli.service_prefix)?,
         Command::Experiment(ExperimentCommand::SelfExperience(a)) => {
             return print(&experiment::self_experience(a, json)?, json).map(|_| 0);
         }
@@ -161,6 +162,7 @@ fn run(cli: Cli) -> Result<u8, Failure> {
         Command::Stats(_) => print(&stats::run(&mut backend)?, json)?,
         Command::Watch(args) => return watch::run(args, &mut backend, json, false),
         Command::Fleet => print(&fleet::run(&mut backend)?, json)?,
+        Command::Sim(args) => print(&sim::run(args, &mut backend, &cli.service_prefix, json)?, json)?,
         Command::Grasps
         | Command::Objects
         | Command::Hands

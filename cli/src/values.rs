@@ -13,6 +13,14 @@ pub enum ValueError {
     /// Not a number of seconds in range.
     #[error("expected seconds in (0, 1e9], got '{0}'")]
     Seconds(String),
+    /// Not a number in the range a share or a spread takes.
+    #[error("'{text}' is not a number from 0 to {max}")]
+    Fraction {
+        /// What was given.
+        text: String,
+        /// The largest it may be.
+        max: f64,
+    },
     /// Not a sequence of the shipped library's actions.
     #[error(transparent)]
     Actions(#[from] ActionSequenceError),
@@ -79,6 +87,17 @@ pub fn parse_seconds(text: &str) -> Result<f64, ValueError> {
     match text.parse::<f64>() {
         Ok(s) if s > 0.0 && s <= 1e9 => Ok(s),
         _ => Err(ValueError::Seconds(text.to_string())),
+    }
+}
+
+/// A number in 0..=`max` (NaN refused): a share (`--broken`, `--explore`) or a spread.
+pub fn parse_fraction(text: &str, max: f64) -> Result<f64, ValueError> {
+    match text.parse::<f64>() {
+        Ok(v) if (0.0..=max).contains(&v) => Ok(v),
+        _ => Err(ValueError::Fraction {
+            text: text.to_string(),
+            max,
+        }),
     }
 }
 

@@ -194,3 +194,47 @@ fn report_batch_streams_a_file_of_trials_and_answers_every_line_in_order() {
         "the lines went out in batches, not one by one: {batches} requests"
     );
 }
+
+#[test]
+fn a_simulation_farm_streams_its_hands_outcomes_and_the_model_moves_toward_the_truth() {
+    use inhand_tests::harness::inhand;
+    let daemon = Daemon::start("sim", "adaptive", "");
+    let (code, out, err) = inhand(
+        Some(&daemon.prefix),
+        &[
+            "--json",
+            "sim",
+            "--hands",
+            "256",
+            "--outcomes",
+            "6000",
+            "--points",
+            "3",
+            "--seed",
+            "5",
+        ],
+        None,
+    );
+    assert_eq!(code, 0, "{err}");
+    let report: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    assert_eq!(report["outcomes"], 6000, "{report}");
+    assert_eq!(report["hands"], 256);
+    let points = report["points"].as_array().unwrap();
+    assert_eq!(points.len(), 4, "the start and 3 checkpoints: {report}");
+    let distance = |k: usize| points[k]["distance"].as_f64().unwrap();
+    assert!(
+        distance(3) < distance(0),
+        "learning moves the model toward the truth: {report}"
+    );
+    assert!(report["events_per_s"].as_f64().unwrap() > 0.0);
+    let mut client = Client::connect(&daemon.prefix).unwrap();
+    assert_eq!(
+        client.stats().unwrap().value.last_sequence,
+        6000,
+        "every outcome logged once"
+    );
+    // The robot's own prefix is refused before anything connects.
+    let (code, _, err) = inhand(None, &["sim", "--outcomes", "10"], None);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("prefix 'inhand' is the robot's own"), "{err}");
+}

@@ -2,7 +2,7 @@
 //! robot's own trials, on simulated teachers and robots, as curves (JSON), summaries
 //! and PNG plots.
 
-pub use super::plot::{Panel, Series};
+pub use super::figure::{Panel, Series};
 use crate::args::{ObserveArg, SelectionArg, SelfExperienceArgs, TeacherArg, TeacherArgs};
 use crate::output::{Failure, progress_bar};
 use inhand_policies::sim::{

@@ -19,28 +19,7 @@ const PALETTE: [RGBColor; 7] = [
 
 const PANEL_SIZE: (u32, u32) = (1000, 560);
 
-/// One curve of a figure: its legend (words, not flags), its points and, over several
-/// seeds, the band (x, lowest, highest) drawn behind it.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Series {
-    /// The legend entry.
-    pub name: String,
-    /// (x, y) of the line: one run, or the mean over seeds.
-    pub points: Vec<(f64, f64)>,
-    /// (x, min, max) over seeds; empty for one run.
-    pub band: Vec<(f64, f64, f64)>,
-}
-
-/// One chart of a figure: its y-axis label and curves.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Panel {
-    /// The y-axis label.
-    pub y_label: String,
-    /// Whether the y axis starts at 0 (distances) or fits the data (entropy).
-    pub from_zero: bool,
-    /// The curves, in legend order.
-    pub series: Vec<Series>,
-}
+use super::figure::Panel;
 
 /// What the plotting backend said when a figure could not be drawn or written.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
