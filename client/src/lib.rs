@@ -32,6 +32,11 @@
 //! - **Plans without a round trip.** [`Policies`] reads the daemon's policy tables
 //!   where the daemon published them, in shared memory: the plan a controller asks
 //!   for each time its grasp changes is a walk of a few lookups, no request.
+//! - **Outcomes at simulation speed.** [`OutcomeStream`] sends outcomes in batches
+//!   with several in flight and learns which are logged and folded from a watermark
+//!   ([`OutcomeStream::acked_through`]): a simulation farm or an executor replaying
+//!   its trials is not held to one sync per outcome. The window is bounded and a full
+//!   one is said ([`StreamError::WindowFull`]), never dropped.
 //! - **Refusals in the planner's words.** When the daemon refuses a request, the
 //!   client runs the planner's check on what it asked and returns that error
 //!   ([`CallError::Refused`]): the same sentence, naming the field and the value, that
