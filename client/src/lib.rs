@@ -72,7 +72,10 @@ pub use updates::ModelUpdates;
 
 /// What a controller needs, in one `use`.
 pub mod prelude {
-    pub use crate::{Answer, CallError, Client, ClientOptions, ConnectError, Policies, WaitMode};
+    pub use crate::{
+        Answer, CallError, Client, ClientOptions, ConnectError, OutcomeStream, Policies, StreamError,
+        StreamOptions, WaitMode,
+    };
     pub use inhand_policies::{
         ActionLibrary, ActionSequence, Candidate, CatalogSize, Classification, ClassifyError, CloudError,
         CylinderFit, DemonstrationError, FitMethod, FoldError, GraspId, GraspIdError, MAX_CLOUD_POINTS,
