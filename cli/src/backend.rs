@@ -23,6 +23,16 @@ pub fn call_failure(e: CallError) -> Failure {
     }
 }
 
+/// A failure of an outcome stream, with its exit code (3 when the daemon cannot be
+/// used, a refusal in the planner's words).
+pub fn stream_failure(e: inhand_client::StreamError) -> Failure {
+    match e {
+        inhand_client::StreamError::Call(call) => call_failure(call),
+        inhand_client::StreamError::Refused { refusal, .. } => Failure::refused(refusal),
+        other => Failure::other(other.to_string()),
+    }
+}
+
 /// Answers from this process or from `inhandd`.
 pub enum Backend {
     /// In-process (with what a state directory holds, if one was given).

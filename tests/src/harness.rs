@@ -423,3 +423,16 @@ pub fn inhand(prefix: Option<&str>, args: &[&str], stdin: Option<&str>) -> (i32,
         String::from_utf8_lossy(&out.stderr).into_owned(),
     )
 }
+
+/// Every attempt the daemon's model holds, over all objects and transitions (from its
+/// model export).
+pub fn total_attempts(client: &mut inhand_client::Client) -> u64 {
+    client
+        .model()
+        .expect("the model")
+        .value
+        .attempts
+        .iter()
+        .map(|a| u64::from(*a))
+        .sum()
+}

@@ -3,7 +3,7 @@
 
 use inhand_client::{CallError, Client, ClientOptions};
 use inhand_policies::{GraspId, ObjectId, Outcome, Planner};
-use inhand_tests::harness::Daemon;
+use inhand_tests::harness::{Daemon, total_attempts};
 use rand::{Rng, SeedableRng};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -34,17 +34,6 @@ fn outcome(k: u64) -> Outcome {
 
 fn cell(o: &Outcome) -> usize {
     (o.object.index() * 33 + o.from.index()) * 33 + o.to.index()
-}
-
-fn total_attempts(client: &mut Client) -> u64 {
-    client
-        .model()
-        .unwrap()
-        .value
-        .attempts
-        .iter()
-        .map(|a| u64::from(*a))
-        .sum()
 }
 
 fn segments(dir: &Path) -> Vec<PathBuf> {

@@ -4,18 +4,7 @@
 
 use inhand_client::{Client, StreamError, StreamOptions};
 use inhand_policies::{GraspId, ObjectId, Outcome, grasp_id};
-use inhand_tests::harness::Daemon;
-
-fn total_attempts(client: &mut Client) -> u64 {
-    client
-        .model()
-        .unwrap()
-        .value
-        .attempts
-        .iter()
-        .map(|a| u64::from(*a))
-        .sum()
-}
+use inhand_tests::harness::{Daemon, total_attempts};
 
 /// Valid outcomes spread over objects: grasps each class holds.
 fn outcome(k: u64) -> Outcome {

@@ -172,7 +172,7 @@ pub fn batch(backend: &mut Backend) -> Result<u8, Failure> {
         if read > 0 && !line.trim().is_empty() {
             match batch_report(line.trim_end()).and_then(|r| check(&r, local)) {
                 Ok((reported, answer)) => {
-                    let seq = stream.send(reported).map_err(stream_failure)?;
+                    let seq = stream.send(reported).map_err(crate::backend::stream_failure)?;
                     waiting.push_back((Some(seq), Ok(answer)));
                 }
                 Err(failure) => waiting.push_back((None, Err(failure.document()))),
@@ -180,9 +180,9 @@ pub fn batch(backend: &mut Backend) -> Result<u8, Failure> {
         }
         // The input paused or ended: send what was read and wait for its answers.
         if read == 0 || input.buffer().is_empty() {
-            stream.flush().map_err(stream_failure)?;
+            stream.flush().map_err(crate::backend::stream_failure)?;
         } else {
-            stream.poll().map_err(stream_failure)?;
+            stream.poll().map_err(crate::backend::stream_failure)?;
         }
         while let Some(ack) = stream.take_ack() {
             acks.push_back(ack);
@@ -215,15 +215,6 @@ pub fn batch(backend: &mut Backend) -> Result<u8, Failure> {
         if read == 0 {
             return Ok(0);
         }
-    }
-}
-
-/// A stream's failure as the command says it (3 when the daemon cannot be used).
-fn stream_failure(e: inhand_client::StreamError) -> Failure {
-    match e {
-        inhand_client::StreamError::Call(call) => crate::backend::call_failure(call),
-        inhand_client::StreamError::Refused { refusal, .. } => Failure::refused(refusal),
-        other => Failure::other(other.to_string()),
     }
 }
 

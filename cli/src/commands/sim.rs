@@ -14,9 +14,9 @@
 //! picks it up again in a random grasp with a new task.
 
 use crate::args::SimArgs;
-use crate::backend::{Backend, call_failure};
+use crate::backend::{Backend, call_failure, stream_failure};
 use crate::output::{Failure, progress_bar};
-use inhand_client::{StreamError, StreamOptions};
+use inhand_client::StreamOptions;
 use inhand_policies::sim::SimulatedRobot;
 use inhand_policies::{CatalogSize, GraspId, ObjectId, Outcome, Planner};
 use rand::{Rng, SeedableRng};
@@ -262,14 +262,6 @@ fn distance(local: &Planner, truth: &[SimulatedRobot], p: &[f64], size: CatalogS
         }
     }
     total / n.max(1) as f64
-}
-
-fn stream_failure(e: StreamError) -> Failure {
-    match e {
-        StreamError::Call(call) => call_failure(call),
-        StreamError::Refused { refusal, .. } => Failure::refused(refusal),
-        other => Failure::other(other.to_string()),
-    }
 }
 
 #[cfg(feature = "plots")]
