@@ -436,3 +436,15 @@ pub fn total_attempts(client: &mut inhand_client::Client) -> u64 {
         .map(|a| u64::from(*a))
         .sum()
 }
+
+/// Folds `events` (outcomes reported without actions) into `core` as the daemon's
+/// learner does: each counts for the candidate the model names at that moment, which
+/// after enough failures is not always the first; then the touched objects are
+/// re-solved. What a test replays to check answers at a generation.
+pub fn fold_as_reported(core: &mut inhand_policies::Planner, events: &[inhand_policies::Outcome]) {
+    let trials: Vec<_> = events.iter().map(|&o| (o, None)).collect();
+    let mut candidates = Vec::with_capacity(trials.len());
+    core.fold_reported(&trials, &mut candidates)
+        .expect("a reported outcome folds");
+    core.resolve_outcomes(events.iter().copied());
+}

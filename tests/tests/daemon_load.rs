@@ -5,7 +5,7 @@ use inhand_client::Client;
 use inhand_policies::{
     Candidate, GraspId, MergeMethod, ObjectId, Outcome, Plan, PlanRequest, Planner, RankedCandidate,
 };
-use inhand_tests::harness::{Daemon, binary};
+use inhand_tests::harness::{Daemon, binary, fold_as_reported};
 use serde_json::Value;
 use std::process::{Command, Stdio};
 
@@ -180,7 +180,7 @@ fn eight_clients_and_an_event_stream_get_answers_of_the_generation_they_name() {
         let g = line["generation"].as_u64().unwrap() as usize;
         assert!(g >= 1 && g - 1 <= events.len());
         if g - 1 > folded {
-            core.fold_outcomes(&events[folded..g - 1]).unwrap();
+            fold_as_reported(&mut core, &events[folded..g - 1]);
             folded = g - 1;
         }
         check(&core, line);

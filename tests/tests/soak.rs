@@ -6,7 +6,7 @@
 
 use inhand_client::Client;
 use inhand_policies::{GraspId, ObjectId, Outcome, PlanRequest, Planner};
-use inhand_tests::harness::Daemon;
+use inhand_tests::harness::{Daemon, fold_as_reported};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -124,7 +124,7 @@ fn eight_clients_at_1khz_for_10_s_with_an_event_stream_get_exact_answers_and_no_
             a.generation
         );
         if included > folded {
-            core.fold_outcomes(&events[folded..included]).unwrap();
+            fold_as_reported(&mut core, &events[folded..included]);
             folded = included;
             scratch = core.scratch();
         }
