@@ -172,29 +172,30 @@ fn shipped(c: &mut Criterion) {
     // the published generation still shares planner and posed models. Outcomes of
     // transitions the prior calls impossible among them, as the durability bench
     // sends.
+    // Every transition between grasps each object's class can hold.
+    let pairs: Vec<Outcome> = (0..planner.objects().len())
+        .flat_map(|m| {
+            let grasps = planner
+                .objects()
+                .class(ObjectId(m as u8))
+                .unwrap()
+                .compatible_grasps();
+            let all: Vec<_> = grasps
+                .iter()
+                .flat_map(|&a| grasps.iter().filter(move |&&b| b != a).map(move |&b| (a, b)))
+                .collect();
+            all.into_iter().map(move |(from, to)| Outcome {
+                object: ObjectId(m as u8),
+                from,
+                to,
+                success: true,
+            })
+        })
+        .collect();
     c.bench_function("a learner batch of 8 with posed models (daemon)", |b| {
         let mut learner = planner.clone();
         let hand = HandProfile::default_hand(planner.taxonomy());
         let mut posed = PosedModels::build(&planner, PoseCatalog::shipped(planner.objects()), hand);
-        let pairs: Vec<Outcome> = (0..planner.objects().len())
-            .flat_map(|m| {
-                let grasps = planner
-                    .objects()
-                    .class(ObjectId(m as u8))
-                    .unwrap()
-                    .compatible_grasps();
-                let all: Vec<_> = grasps
-                    .iter()
-                    .flat_map(|&a| grasps.iter().filter(move |&&b| b != a).map(move |&b| (a, b)))
-                    .collect();
-                all.into_iter().map(move |(from, to)| Outcome {
-                    object: ObjectId(m as u8),
-                    from,
-                    to,
-                    success: true,
-                })
-            })
-            .collect();
         let mut k = 0usize;
         b.iter(|| {
             let published = (learner.clone(), posed.clone());
@@ -210,6 +211,27 @@ fn shipped(c: &mut Criterion) {
             for o in &batch {
                 posed.follow_outcome(&learner, o.object, o.from);
             }
+            black_box(published)
+        })
+    });
+    // An outcome stream's batch: a few hundred outcomes over every object, so nearly
+    // every row of every object changes.
+    c.bench_function("fold and re-solve a stream batch of 256 outcomes", |b| {
+        let mut learner = planner.clone();
+        let mut k = 0usize;
+        b.iter(|| {
+            let published = learner.clone();
+            let batch: Vec<Outcome> = (0..256)
+                .map(|c| {
+                    k += 1;
+                    let o = pairs[(k * 7919) % pairs.len()];
+                    Outcome {
+                        success: !(k + c).is_multiple_of(3),
+                        ..o
+                    }
+                })
+                .collect();
+            learner.fold_outcomes(&batch).unwrap();
             black_box(published)
         })
     });
