@@ -182,3 +182,61 @@ fn a_client_connecting_right_after_a_burst_of_kills_gets_its_slot_and_a_full_dae
     drop(live.pop());
     Client::connect(&daemon.prefix).expect("the slot a client left");
 }
+
+#[test]
+fn a_client_over_the_default_slot_limit_is_told_the_limit_and_the_daemon_logs_a_sentence() {
+    let daemon = Daemon::start(
+        "default-slots",
+        "adaptive",
+        "[serving]\ncleanup_interval_ms = 100\n",
+    );
+    let mut live = Vec::new();
+    let refused = loop {
+        let options = ClientOptions {
+            slot_wait: Duration::from_millis(300),
+            ..ClientOptions::default()
+        };
+        match Client::connect_with(&daemon.prefix, options) {
+            Ok(mut client) => {
+                client
+                    .plan(&PlanRequest::new(ObjectId(2), grasp_id!(8), grasp_id!(15)))
+                    .unwrap();
+                live.push(client);
+                assert!(live.len() <= 64, "no limit reached with 64 clients");
+            }
+            Err(e) => break e,
+        }
+    };
+    let text = refused.to_string();
+    assert!(
+        matches!(
+            refused,
+            inhand_client::ConnectError::NoClientSlot {
+                max_clients: Some(32),
+                ..
+            }
+        ),
+        "{refused:?}"
+    );
+    assert_eq!(live.len(), 32);
+    assert!(
+        text.contains("all 32 client slots") && text.contains("serving.max_clients"),
+        "{text}"
+    );
+    // Past a maintenance interval: the daemon logged no iceoryx2 dump of the
+    // connection it could not make, and any word on it is the sentence with the key.
+    // (Here the client is refused before any server sees it; the dump the issue saw
+    // came from a server's degradation handler, now `ports::count_unconnected`.)
+    std::thread::sleep(Duration::from_millis(500));
+    let log = daemon.log();
+    assert!(
+        !log.contains("Unable to establish connection") && !log.contains("iceoryx2"),
+        "{log}"
+    );
+    if log.contains("could not connect clients") {
+        assert!(log.contains("serving.max_clients"), "{log}");
+    }
+    // The slots come back when clients leave.
+    live.clear();
+    Client::connect(&daemon.prefix).expect("a slot once clients left");
+}
