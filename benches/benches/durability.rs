@@ -4,7 +4,9 @@
 //! `cargo bench -p inhand-benches --bench durability [-- --clients 8 --seconds 3]`
 //! (`--mode adaptive|event`, `--durability fsync|os`, `--tables on|off`: only those;
 //! `--streams 64`: each client an outcome stream with 64 outcomes in flight, batches
-//! of 16, instead of waiting for each acknowledgement)
+//! of 16, instead of waiting for each acknowledgement; `--max-unpublished-ms N`: the
+//! learner's `max_unpublished_ms`, 0 to publish every stream batch before its
+//! acknowledgement)
 //!
 //! Each durability mode runs against the daemon in two serving modes: `adaptive`
 //! (its default) and `event` (the one that never spins, which this bench used before),
@@ -30,11 +32,16 @@ fn run(mode: &str, durability: &str, tables: &str, clients: u64, seconds: u64, s
     let dir = tempfile::tempdir().expect("a temporary directory");
     let prefix = format!("inhand-bench-{}-{mode}-{durability}-{tables}", std::process::id());
     // Streams fill the learner's queue faster than 256-event batches fold it.
-    let learner = if streams > 0 {
-        "queue_capacity = 65536\nmax_batch = 8192\n"
+    let mut learner = if streams > 0 {
+        "queue_capacity = 65536\nmax_batch = 8192\n".to_string()
     } else {
-        ""
+        String::new()
     };
+    // `--max-unpublished-ms N`: how long a stream's acknowledged batches may wait for
+    // their publish (0: never; the daemon's default otherwise).
+    if let Some(ms) = text_arg("--max-unpublished-ms") {
+        learner.push_str(&format!("max_unpublished_ms = {ms}\n"));
+    }
     // A stream keeps `streams / 16` batches in flight: the daemon must allow them.
     let active = (streams as usize).div_ceil(16).max(4);
     let config = DaemonConfig::from_toml(&format!(
@@ -124,7 +131,7 @@ fn run(mode: &str, durability: &str, tables: &str, clients: u64, seconds: u64, s
         format!("clients={clients}")
     };
     println!(
-        "mode={mode:<8} durability={durability:<5} tables={tables:<3} {how} events={:>7} events/s={:>9.0} ack{} p50={:>6} us p90={:>6} us p99={:>6} us p99.9={:>6} us max={:>7} us, learner {:>6.1} us per batch of {:.1}",
+        "mode={mode:<8} durability={durability:<5} tables={tables:<3} {how} events={:>7} events/s={:>9.0} ack{} p50={:>6} us p90={:>6} us p99={:>6} us p99.9={:>6} us max={:>7} us, learner {:>6.1} us per batch of {:.1}, {} acknowledged before their publish (waited p99 {} us, max {} us)",
         events,
         events as f64 / elapsed,
         if streams > 0 {
@@ -139,6 +146,9 @@ fn run(mode: &str, durability: &str, tables: &str, clients: u64, seconds: u64, s
         all.max(),
         summary.learner_busy_ns as f64 / 1e3 / summary.learner_batches.max(1) as f64,
         summary.events_folded as f64 / summary.learner_batches.max(1) as f64,
+        summary.learner_deferred,
+        summary.unpublished_p99_us,
+        summary.unpublished_max_us,
     );
 }
 

@@ -134,6 +134,8 @@ pub struct OutcomeStream<'c> {
     acked_through: u64,
     /// (watermark, generation) of each batch acknowledged, until taken.
     acks: VecDeque<(u64, u64)>,
+    /// The highest generation an acknowledgement named.
+    newest: u64,
 }
 
 impl std::fmt::Debug for OutcomeStream<'_> {
@@ -184,6 +186,7 @@ impl Client {
             in_flight: VecDeque::with_capacity(options.window),
             acked_through: 0,
             acks: VecDeque::new(),
+            newest: 0,
         })
     }
 }
@@ -201,8 +204,12 @@ impl OutcomeStream<'_> {
         self.queue(outcome.into(), false)
     }
 
-    /// Sends what is queued and waits until every outcome sent is acknowledged;
-    /// returns the watermark.
+    /// Sends what is queued and waits until every outcome sent is acknowledged and
+    /// the generation that includes them serves plans; returns the watermark.
+    ///
+    /// A stream's acknowledgement means logged and counted: under a backlog the daemon
+    /// publishes the generation it names a little later (`learner.max_unpublished_ms`).
+    /// After `flush`, every plan includes what the stream sent.
     pub fn flush(&mut self) -> Result<u64, StreamError> {
         if !self.buffer.is_empty() {
             self.ship(true)?;
@@ -212,6 +219,12 @@ impl OutcomeStream<'_> {
             if !self.poll_answers()? {
                 self.wait_a_little(deadline)?;
             }
+        }
+        while self.client.stats()?.generation < self.newest {
+            if Instant::now() >= deadline {
+                return Err(CallError::Timeout.into());
+            }
+            std::thread::sleep(Duration::from_micros(100));
         }
         Ok(self.acked_through)
     }
@@ -359,6 +372,7 @@ impl OutcomeStream<'_> {
                 Ok(answer) => {
                     self.acked_through = self.acked_through.max(answer.value);
                     self.acks.push_back((answer.value, answer.generation));
+                    self.newest = self.newest.max(answer.generation);
                 }
                 Err(CallError::Busy) => {
                     // The learner's queue was full: the same batch again, in its place.

@@ -166,6 +166,10 @@ pub(crate) trait Judge: Endpoint {
     /// # Real-time
     /// No allocation.
     fn judge(request: &Self::Request, generation: &Generation) -> Result<EventKind, Rejection>;
+    /// Whether the events may be acknowledged before the generation the answer names
+    /// is published (logged and counted, their re-solve behind a stream's backlog).
+    /// False: the answer's generation serves plans that include them when it arrives.
+    const PUBLISH_LATER: bool = false;
     /// Every event the request carries, into `out` (cleared first; its capacity is
     /// [`MAX_EVENTS_PER_REQUEST`]): all of them, or the refusal of the first bad one
     /// and none. One event for most endpoints; a stream batch carries up to 64.

@@ -39,6 +39,13 @@ pub struct RunSummary {
     pub learner_batches: u64,
     /// The learner's time on them, ns: from a batch gathered to its acknowledgements.
     pub learner_busy_ns: u64,
+    /// Of those batches, the ones acknowledged before their publish (a stream's).
+    pub learner_deferred: u64,
+    /// How long those waited for their publish, us: p99 and maximum of each waiting
+    /// run's first batch.
+    pub unpublished_p99_us: u64,
+    /// See `unpublished_p99_us`.
+    pub unpublished_max_us: u64,
 }
 
 /// Runs the daemon until `shutdown` is triggered: builds the planner and every
@@ -105,6 +112,8 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
         generation = summary.generation,
         learner_batches = summary.learner_batches,
         learner_busy_ms = summary.learner_busy_ns / 1_000_000,
+        learner_deferred = summary.learner_deferred,
+        unpublished_p99_us = summary.unpublished_p99_us,
         "stopped"
     );
     Ok(summary)
@@ -227,6 +236,7 @@ fn start(
         folded: folded.clone(),
         time: learner_time.clone(),
         max_batch: config.max_batch,
+        max_unpublished: config.max_unpublished,
         log,
         ledger,
         state_dir: state.path().to_path_buf(),
@@ -396,6 +406,7 @@ impl Running {
         let _ = self.updates.join();
         let core = &self.serving.core;
         let (requests, errors) = core.stats.totals();
+        let unpublished = self.learner_time.unpublished_us();
         RunSummary {
             requests,
             errors,
@@ -403,6 +414,9 @@ impl Running {
             generation: core.shared.load().number,
             learner_batches: self.learner_time.batches.load(Ordering::Relaxed),
             learner_busy_ns: self.learner_time.busy_ns.load(Ordering::Relaxed),
+            learner_deferred: self.learner_time.deferred.load(Ordering::Relaxed),
+            unpublished_p99_us: unpublished.1,
+            unpublished_max_us: unpublished.2,
         }
     }
 }

@@ -46,6 +46,9 @@
 //! [learner]
 //! queue_capacity = 1024       # outcome events waiting to be folded, 1-1000000
 //! max_batch = 256             # events folded before one re-solve and publish, 1-65536
+//! max_unpublished_ms = 2      # outcome streams: how long acknowledged batches may wait
+//!                             # for their re-solve and publish (plus that re-solve), 0-1000
+//!                             # (0: every batch is published before it is acknowledged)
 //!
 //! [storage]
 //! durability = "fsync"        # "fsync": acknowledged events survive a power cut;
@@ -156,6 +159,9 @@ pub struct DaemonConfig {
     pub queue_capacity: usize,
     /// Events per fold batch.
     pub max_batch: usize,
+    /// How long a stream's acknowledged batches may wait for their publish while more
+    /// are queued (zero: never).
+    pub max_unpublished: Duration,
     /// Summary line period; `None` = off.
     pub summary_interval: Option<Duration>,
     /// When an outcome counts as stored.
@@ -323,6 +329,8 @@ layer! {
         queue_capacity: i64,
         /// `max_batch`.
         max_batch: i64,
+        /// `max_unpublished_ms`.
+        max_unpublished_ms: i64,
     }
 }
 
@@ -647,6 +655,14 @@ impl DaemonConfig {
                 65_536,
                 "1-65536",
             )? as usize,
+            max_unpublished: Duration::from_millis(int(
+                "learner.max_unpublished_ms",
+                layer.learner.max_unpublished_ms,
+                2,
+                0,
+                1000,
+                "0-1000",
+            )?),
             summary_interval: (summary > 0).then(|| Duration::from_secs(summary)),
             durability: layer
                 .storage

@@ -31,6 +31,9 @@ pub struct Event {
     /// one (the events of a request reach it in order, so the ones before it are
     /// logged and folded by then, in this batch or an earlier one).
     pub last: bool,
+    /// Its acknowledgement may go before the generation it names is published (an
+    /// outcome stream's: see `learner.max_unpublished_ms`).
+    pub publish_later: bool,
 }
 
 /// The learner's verdict on an event.

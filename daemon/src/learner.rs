@@ -4,6 +4,12 @@
 //! them and re-solves the objects they touch while the sync thread makes the batch
 //! durable, then publishes a new generation and acknowledges them. Snapshots of the
 //! learned counts are written every `snapshot_every` events and when it stops.
+//!
+//! An outcome stream's batches are the exception: such a batch is acknowledged once
+//! logged and counted, and its re-solve and publish wait (a re-solve costs about as
+//! much for one batch as for several: a stream touches every object) until the stream
+//! pauses, a batch of any other event comes (published before it is acknowledged,
+//! with everything waiting), or the first one waiting has waited `max_unpublished`.
 
 use crate::events::{Ack, Event, EventKind, ImportJob, ImportVerdict};
 use crate::generation::Generation;
@@ -22,6 +28,10 @@ use std::sync::atomic::{AtomicU64, Ordering};
 /// Longest group-commit window (see [`Learner::run`]).
 const GATHER: std::time::Duration = std::time::Duration::from_micros(100);
 
+/// How long a stream may pause before the batches it left waiting are published (see
+/// [`Learner::defers`]).
+const QUIET: std::time::Duration = std::time::Duration::from_micros(100);
+
 /// How long no event must come before the learner computes the published
 /// generation's fingerprint (see [`Learner::run`]).
 const IDLE: std::time::Duration = std::time::Duration::from_millis(1);
@@ -36,6 +46,9 @@ pub struct Learner {
     pub time: Arc<LearnerTime>,
     /// Most events per batch.
     pub max_batch: usize,
+    /// How long a stream's acknowledged batches may wait for their publish while more
+    /// events are queued (zero: never; `learner.max_unpublished_ms`).
+    pub max_unpublished: std::time::Duration,
     /// The log.
     pub log: LogWriter,
     /// The learned counts, in step with the published planner.
@@ -73,6 +86,34 @@ pub struct LearnerTime {
     pub batches: AtomicU64,
     /// Their time, ns.
     pub busy_ns: AtomicU64,
+    /// Batches acknowledged before their publish (a stream's backlog).
+    pub deferred: AtomicU64,
+    /// How long acknowledged batches waited for the publish that included them, us:
+    /// the first of each waiting run, recorded at that publish.
+    pub unpublished: std::sync::Mutex<Option<hdrhistogram::Histogram<u64>>>,
+}
+
+impl LearnerTime {
+    /// Records how long the first of the published batches waited since its
+    /// acknowledgement.
+    fn record_unpublished(&self, waited: std::time::Duration) {
+        if let Ok(mut histogram) = self.unpublished.lock() {
+            if histogram.is_none() {
+                *histogram = hdrhistogram::Histogram::new_with_bounds(1, 60_000_000, 2).ok();
+            }
+            if let Some(h) = histogram.as_mut() {
+                h.saturating_record(waited.as_micros() as u64);
+            }
+        }
+    }
+
+    /// Of the waits recorded: how many, their p99 and their maximum, us.
+    pub fn unpublished_us(&self) -> (u64, u64, u64) {
+        match self.unpublished.lock().ok().as_deref() {
+            Some(Some(h)) => (h.len(), h.value_at_quantile(0.99), h.max()),
+            _ => (0, 0, 0),
+        }
+    }
 }
 
 /// What the learner publishes generations with: the planner it folds into, the
@@ -92,6 +133,44 @@ struct Publishing {
     posed: PosedModels,
     generation: u64,
     retired: Option<Arc<Generation>>,
+    unpublished: Unpublished,
+}
+
+/// Batches committed and acknowledged whose re-solve and publish wait behind a
+/// stream's backlog (see [`Learner::defers`]).
+#[derive(Default)]
+struct Unpublished {
+    /// Their trials, for the re-solve.
+    outcomes: Vec<Outcome>,
+    /// What the publish will announce for them.
+    change: Changed,
+    /// When the first of them was acknowledged (`None`: nothing waits).
+    since: Option<std::time::Instant>,
+    /// The model as the last of them left it: what a failed batch goes back to.
+    committed: Option<(Planner, PosedModels)>,
+}
+
+impl Unpublished {
+    /// Adds a committed batch, acknowledged before its publish.
+    fn add(&mut self, batch: &Batch, planner: &Planner, posed: &PosedModels) {
+        self.outcomes.extend(batch.reported.iter().map(|r| r.0));
+        self.change.objects |= objects_of(&batch.events);
+        self.change.events += batch.events.len() as u64;
+        self.since.get_or_insert_with(std::time::Instant::now);
+        self.committed = Some((planner.clone(), posed.clone()));
+    }
+}
+
+/// Bit i: the batch holds an event of object class i.
+fn objects_of(events: &[Event]) -> u64 {
+    events.iter().fold(0u64, |bits, e| {
+        bits | 1
+            << match e.kind {
+                EventKind::Outcome(o) => o.outcome.object.0,
+                EventKind::Demonstration(d) => d.object().0,
+                EventKind::Rotation(r) => r.object.0,
+            }
+    })
 }
 
 /// One batch of events on its way through the stages, and its working buffers (made
@@ -153,6 +232,7 @@ impl Learner {
             posed: self.shared.load().posed.clone(),
             generation: self.shared.load().number,
             retired: None,
+            unpublished: Unpublished::default(),
         };
         let mut batch = Batch {
             events: Vec::with_capacity(self.max_batch),
@@ -185,13 +265,17 @@ impl Learner {
             self.record(&publishing, &mut batch);
             let appending = std::time::Instant::now();
             let Some(written) = self.write_log(&batch, &mut out) else {
+                // Refused, so not counted: back to the model before it.
+                self.reset_model(&mut publishing);
+                self.publish_unpublished(&mut publishing);
                 continue;
             };
             let target = self.log.sync_target();
             if let (Some(syncer), Some(file)) = (&syncer, &target) {
                 syncer.start(file.clone());
             }
-            fold_and_resolve(&mut publishing, &mut batch);
+            let defer = self.defers(&batch);
+            fold_and_resolve(&mut publishing, &mut batch, defer);
             let synced = match (&syncer, &target) {
                 (_, None) => Ok(()),
                 (Some(syncer), Some(_)) => syncer.finish(),
@@ -199,10 +283,28 @@ impl Learner {
             };
             pace.last_commit = appending.elapsed();
             if !self.commit(written, synced, &mut publishing, &batch, &mut out) {
+                self.publish_unpublished(&mut publishing);
                 continue;
             }
-            self.publish_batch(&mut publishing, &batch);
-            self.acknowledge(&publishing, &batch, &mut out);
+            if defer {
+                // Logged and counted; the generation it names comes with a later batch.
+                let (planner, posed) = (&publishing.planner, &publishing.posed);
+                publishing.unpublished.add(&batch, planner, posed);
+                let generation = Generation::number_for(self.ledger.last_seq);
+                self.acknowledge(generation, &batch, &mut out);
+                self.time.deferred.fetch_add(1, Ordering::Relaxed);
+                // Answered first: the re-solve delays the next batches, not this one.
+                if publishing
+                    .unpublished
+                    .since
+                    .is_some_and(|since| since.elapsed() >= self.max_unpublished)
+                {
+                    self.publish_unpublished(&mut publishing);
+                }
+            } else {
+                self.publish_batch(&mut publishing, &batch);
+                self.acknowledge(publishing.generation, &batch, &mut out);
+            }
             self.time.batches.fetch_add(1, Ordering::Relaxed);
             self.time
                 .busy_ns
@@ -220,9 +322,52 @@ impl Learner {
                 self.snapshot();
             }
         }
+        self.publish_unpublished(&mut publishing);
         if since_snapshot > 0 {
             self.snapshot();
         }
+    }
+
+    /// Whether `batch` is acknowledged before its publish: a stream's only. What waits
+    /// is published right after the acknowledgement of the batch that finds the first
+    /// one waiting `max_unpublished` or longer, with the next batch of any other
+    /// event, or once the stream pauses ([`QUIET`]), whichever comes first.
+    fn defers(&self, batch: &Batch) -> bool {
+        !self.max_unpublished.is_zero() && batch.events.iter().all(|e| e.publish_later)
+    }
+
+    /// Back to the model as the last committed batch left it (a batch that could not
+    /// be logged or made durable is not counted).
+    fn reset_model(&self, p: &mut Publishing) {
+        match &p.unpublished.committed {
+            Some((planner, posed)) => {
+                p.planner = planner.clone();
+                p.posed = posed.clone();
+            }
+            None => {
+                p.planner = self.shared.load().planner.clone();
+                p.posed = self.shared.load().posed.clone();
+            }
+        }
+    }
+
+    /// Re-solves and publishes what acknowledged batches left waiting, if any.
+    fn publish_unpublished(&mut self, p: &mut Publishing) {
+        let Some(since) = p.unpublished.since else {
+            return;
+        };
+        let mut touched = Vec::new();
+        resolve_and_follow(
+            &mut p.planner,
+            &mut p.posed,
+            p.unpublished.outcomes.iter().copied(),
+            &mut touched,
+        );
+        let change = p.unpublished.change;
+        p.unpublished = Unpublished::default();
+        self.time.record_unpublished(since.elapsed());
+        self.publish(p, change);
+        self.folded.fetch_add(change.events, Ordering::Relaxed);
     }
 
     /// In fsync mode the sync runs beside the fold (inline if no thread can start).
@@ -248,9 +393,25 @@ impl Learner {
         publishing: &mut Publishing,
         batch: &mut Batch,
     ) -> Received {
+        // Acknowledged batches wait for their publish until the stream pauses for
+        // QUIET or the first of them has waited `max_unpublished`.
+        let mut waiting = None;
+        if let Some(since) = publishing.unpublished.since {
+            let deadline = (since + self.max_unpublished).min(std::time::Instant::now() + QUIET);
+            match events.recv_deadline(deadline) {
+                Ok(e) => waiting = Some(e),
+                Err(crossbeam_channel::RecvTimeoutError::Timeout) => {
+                    self.publish_unpublished(publishing);
+                    pace.fingerprint_due = true;
+                }
+                Err(crossbeam_channel::RecvTimeoutError::Disconnected) => return Received::Stop,
+            }
+        }
         // The fingerprint (about 50 us) is computed once no event has come for IDLE:
         // under load the next batch's clients are only microseconds away.
-        let waiting = if pace.fingerprint_due {
+        let waiting = if waiting.is_some() {
+            waiting
+        } else if pace.fingerprint_due {
             match events.recv_timeout(IDLE) {
                 Ok(e) => Some(e),
                 Err(crossbeam_channel::RecvTimeoutError::Timeout) => {
@@ -436,10 +597,9 @@ impl Learner {
         out: &mut Outlets<'_, W>,
     ) -> bool {
         if let Err(error) = self.log.commit(written, synced) {
-            // Not durable, so not taken: the events are refused, the model unchanged
-            // (the published planner is the learner's before this batch).
-            publishing.planner = self.shared.load().planner.clone();
-            publishing.posed = self.shared.load().posed.clone();
+            // Not durable, so not taken: the events are refused, the model as it was
+            // before this batch.
+            self.reset_model(publishing);
             refuse(
                 &batch.events,
                 batch.generation,
@@ -458,23 +618,19 @@ impl Learner {
     }
 
     /// Publish: the batch's generation, announcing the objects it changed.
+    /// What acknowledged batches left waiting is published with it.
     fn publish_batch(&mut self, publishing: &mut Publishing, batch: &Batch) {
-        let objects = batch.events.iter().fold(0u64, |bits, e| {
-            bits | 1
-                << match e.kind {
-                    EventKind::Outcome(o) => o.outcome.object.0,
-                    EventKind::Demonstration(d) => d.object().0,
-                    EventKind::Rotation(r) => r.object.0,
-                }
-        });
+        let waiting = std::mem::take(&mut publishing.unpublished);
         let change = Changed {
-            objects,
-            events: batch.events.len() as u64,
+            objects: objects_of(&batch.events) | waiting.change.objects,
+            events: batch.events.len() as u64 + waiting.change.events,
             imports: 0,
         };
+        if let Some(since) = waiting.since {
+            self.time.record_unpublished(since.elapsed());
+        }
         self.publish(publishing, change);
-        self.folded
-            .fetch_add(batch.events.len() as u64, Ordering::Relaxed);
+        self.folded.fetch_add(change.events, Ordering::Relaxed);
         tracing::debug!(
             generation = publishing.generation,
             events = batch.events.len(),
@@ -482,14 +638,15 @@ impl Learner {
         );
     }
 
-    /// Acknowledge: every event of the batch, with the generation that includes it.
-    fn acknowledge<W: FnMut()>(&self, publishing: &Publishing, batch: &Batch, out: &mut Outlets<'_, W>) {
+    /// Acknowledge: every event of the batch, with the generation that includes it
+    /// (published, or to be published within `max_unpublished` for a stream's).
+    fn acknowledge<W: FnMut()>(&self, generation: u64, batch: &Batch, out: &mut Outlets<'_, W>) {
         // One acknowledgement per request: its last event's.
         for e in batch.events.iter().filter(|e| e.last) {
             // The request thread drains acks until the learner ends.
             let _ = out.acks.send(Ack {
                 ticket: e.ticket,
-                generation: publishing.generation,
+                generation,
                 status: status::OK,
             });
         }
@@ -526,6 +683,8 @@ impl Learner {
     /// robot before is logged (one record, synced as events are), folded and published
     /// before the verdict; an export already in adds nothing.
     fn import(&mut self, job: &ImportJob, p: &mut Publishing) -> ImportVerdict {
+        // Its re-solve covers only what it changes: publish what waits first.
+        self.publish_unpublished(p);
         let export = &job.export;
         let refused = |rejection: Rejection| ImportVerdict::Refused {
             generation: p.generation,
@@ -615,11 +774,12 @@ enum Received {
     Stop,
 }
 
-/// Fold and re-solve: the batch's demonstrations, its trials' re-solve, its rotations
-/// and the augmented models' rows out of each grasp tried, into the learner's planner
-/// only, while the disk syncs (nothing is published or acknowledged before the commit,
-/// and a failed one resets it).
-fn fold_and_resolve(publishing: &mut Publishing, batch: &mut Batch) {
+/// Fold and re-solve: the batch's demonstrations and rotations, then (unless it is
+/// `defer`red) the re-solve of its trials and of those still waiting and the augmented
+/// models' rows out of each grasp tried, into the learner's planner only, while the
+/// disk syncs (nothing is published or acknowledged before the commit, and a failed
+/// one resets it).
+fn fold_and_resolve(publishing: &mut Publishing, batch: &mut Batch, defer: bool) {
     for e in &batch.events {
         // Validated by the request thread, so counting cannot fail.
         if let EventKind::Demonstration(d) = e.kind
@@ -628,9 +788,6 @@ fn fold_and_resolve(publishing: &mut Publishing, batch: &mut Batch) {
             tracing::error!(%error, "a logged demonstration was not counted");
         }
     }
-    publishing
-        .planner
-        .resolve_outcomes(batch.reported.iter().map(|r| r.0));
     for e in &batch.events {
         if let EventKind::Rotation(r) = e.kind
             && let Err(error) = publishing.posed.fold_rotation(r)
@@ -638,14 +795,34 @@ fn fold_and_resolve(publishing: &mut Publishing, batch: &mut Batch) {
             tracing::error!(%error, "a logged rotation was not folded");
         }
     }
-    batch.touched.clear();
-    batch
-        .touched
-        .extend(batch.reported.iter().map(|(o, _)| (o.object, o.from)));
-    batch.touched.sort_unstable_by_key(|&(o, g)| (o.0, g.get()));
-    batch.touched.dedup();
-    for &(object, from) in &batch.touched {
-        publishing.posed.follow_outcome(&publishing.planner, object, from);
+    if !defer {
+        let outcomes =
+            (publishing.unpublished.outcomes.iter().copied()).chain(batch.reported.iter().map(|r| r.0));
+        resolve_and_follow(
+            &mut publishing.planner,
+            &mut publishing.posed,
+            outcomes,
+            &mut batch.touched,
+        );
+    }
+}
+
+/// Re-solves, once per object, the grasp tasks the trials `outcomes` can change, and
+/// follows them in the posed models (each (object, grasp tried from) once, `touched`
+/// the buffer).
+fn resolve_and_follow(
+    planner: &mut Planner,
+    posed: &mut PosedModels,
+    outcomes: impl Iterator<Item = Outcome> + Clone,
+    touched: &mut Vec<(ObjectId, GraspId)>,
+) {
+    planner.resolve_outcomes(outcomes.clone());
+    touched.clear();
+    touched.extend(outcomes.map(|o| (o.object, o.from)));
+    touched.sort_unstable_by_key(|&(o, g)| (o.0, g.get()));
+    touched.dedup();
+    for &(object, from) in touched.iter() {
+        posed.follow_outcome(planner, object, from);
     }
 }
 
@@ -726,6 +903,7 @@ mod tests {
             folded: Arc::default(),
             time: Arc::default(),
             max_batch: 16,
+            max_unpublished: std::time::Duration::ZERO,
             log: LogWriter::open(dir.path(), 1, Durability::Fsync).unwrap(),
             ledger,
             state_dir: dir.path().to_path_buf(),
@@ -749,6 +927,7 @@ mod tests {
                     ticket,
                     kind: EventKind::Outcome(outcome.into()),
                     last: true,
+                    publish_later: false,
                 })
                 .unwrap();
             let ack = acks.recv_timeout(std::time::Duration::from_secs(10)).unwrap();
@@ -787,5 +966,115 @@ mod tests {
         let mut replayed = planner.clone();
         replayed.add_observed(&recovered.observed()).unwrap();
         assert_eq!(replayed.model().fingerprint(), expected.model().fingerprint());
+    }
+
+    static STREAM_SYNCS: AtomicUsize = AtomicUsize::new(0);
+
+    /// Syncs, except the second time (a counter of its own: tests run in parallel).
+    fn second_stream_sync_fails(file: &std::fs::File) -> std::io::Result<()> {
+        match STREAM_SYNCS.fetch_add(1, Ordering::SeqCst) {
+            1 => Err(std::io::Error::other("injected sync failure")),
+            _ => file.sync_data(),
+        }
+    }
+
+    #[test]
+    fn a_stream_batch_is_acknowledged_before_its_publish_and_published_when_the_stream_pauses() {
+        let dir = tempfile::tempdir().unwrap();
+        let planner = Planner::shipped();
+        let [first, failed, third] = outcomes(&planner);
+        let ledger = Ledger::default();
+        let shared = Arc::new(ArcSwap::from_pointee(Generation::new(
+            1,
+            planner.clone(),
+            PosedModels::build(
+                &planner,
+                inhand_policies::PoseCatalog::shipped(planner.objects()),
+                HandProfile::default_hand(planner.taxonomy()),
+            ),
+            &ledger,
+            &BTreeMap::new(),
+        )));
+        let time = Arc::new(LearnerTime::default());
+        let learner = Learner {
+            shared: shared.clone(),
+            folded: Arc::default(),
+            time: time.clone(),
+            max_batch: 16,
+            max_unpublished: std::time::Duration::from_secs(5),
+            log: LogWriter::open(dir.path(), 1, Durability::Fsync).unwrap(),
+            ledger,
+            state_dir: dir.path().to_path_buf(),
+            catalog_fingerprint: planner.catalog_fingerprint(),
+            snapshot_every: 1_000,
+            unsnapshotted: 0,
+            last_seq: Arc::default(),
+            origin: Origin(1),
+            imported_at: BTreeMap::new(),
+            sync_data: second_stream_sync_fails,
+            tables: None,
+            updates: None,
+        };
+        let (events, event_rx) = crossbeam_channel::bounded(4);
+        let (_, import_rx) = crossbeam_channel::bounded(1);
+        let (ack_tx, acks) = crossbeam_channel::unbounded();
+        let thread = std::thread::spawn(move || learner.run(event_rx, import_rx, ack_tx, || {}));
+        let send = |ticket, outcome: Outcome, publish_later| {
+            events
+                .send(Event {
+                    ticket,
+                    kind: EventKind::Outcome(outcome.into()),
+                    last: true,
+                    publish_later,
+                })
+                .unwrap();
+            let ack = acks.recv_timeout(std::time::Duration::from_secs(10)).unwrap();
+            assert_eq!(ack.ticket, ticket);
+            (ack.status, ack.generation)
+        };
+        let published_within = |number: u64| {
+            let deadline = std::time::Instant::now() + std::time::Duration::from_secs(10);
+            while shared.load().number < number {
+                assert!(
+                    std::time::Instant::now() < deadline,
+                    "generation {number} never published"
+                );
+                std::thread::sleep(std::time::Duration::from_micros(50));
+            }
+        };
+        let mut expected = planner.clone();
+        // A stream's batch: acknowledged logged and counted, naming generation 2; it is
+        // published once nothing follows it for a moment.
+        assert_eq!(send(1, first, true), (status::OK, 2));
+        assert_eq!(time.deferred.load(Ordering::Relaxed), 1);
+        published_within(2);
+        expected.fold_outcomes(&[first]).unwrap();
+        assert_eq!(
+            shared.load().planner.model().fingerprint(),
+            expected.model().fingerprint()
+        );
+        // One whose sync fails is refused and not counted.
+        assert_eq!(send(2, failed, true), (status::STORAGE_FAILED, 2));
+        // Any other event is published before it is answered.
+        assert_eq!(send(3, third, false), (status::OK, 3));
+        assert_eq!(shared.load().number, 3);
+        expected.fold_outcomes(&[third]).unwrap();
+        drop(events);
+        thread.join().unwrap();
+        let published = shared.load();
+        assert_eq!(
+            published.planner.model().fingerprint(),
+            expected.model().fingerprint()
+        );
+        let n = planner.taxonomy().len();
+        for from in 0..n {
+            for to in 0..n {
+                let plan = |p: &Planner| format!("{:?}", p.policies().plan(p.model(), ObjectId(0), from, to));
+                assert_eq!(plan(&published.planner), plan(&expected), "{from} -> {to}");
+            }
+        }
+        let (count, _, max) = time.unpublished_us();
+        assert_eq!(count, 1);
+        assert!(max < 5_000_000, "waited {max} us");
     }
 }

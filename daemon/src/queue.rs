@@ -36,7 +36,7 @@ impl EventQueue {
     ///
     /// # Real-time
     /// No allocation: the channel is bounded and made at set-up.
-    pub(crate) fn offer(&self, ticket: u64, kinds: &[EventKind]) -> Result<(), u32> {
+    pub(crate) fn offer(&self, ticket: u64, kinds: &[EventKind], publish_later: bool) -> Result<(), u32> {
         let sender = self.sender.as_ref().ok_or(status::SHUTTING_DOWN)?;
         // All of a request's events or none: the request thread is the only sender,
         // so room seen here is room the sends below find.
@@ -50,7 +50,12 @@ impl EventQueue {
         for (k, &kind) in kinds.iter().enumerate() {
             let last = k + 1 == kinds.len();
             sender
-                .try_send(Event { ticket, kind, last })
+                .try_send(Event {
+                    ticket,
+                    kind,
+                    last,
+                    publish_later,
+                })
                 .map_err(|e| match e {
                     TrySendError::Full(_) => status::BUSY_RETRY,
                     TrySendError::Disconnected(_) => status::SHUTTING_DOWN,

@@ -263,7 +263,7 @@ fn judge_events<E: Judge>(port: &Port<E>, core: &mut Core, wait: fn(Active<E>) -
             kind: E::KIND,
         };
         if let Ok(ticket) = core.pending.insert(pending)
-            && let Err(status) = core.events.offer(ticket, &core.judged)
+            && let Err(status) = core.events.offer(ticket, &core.judged, E::PUBLISH_LATER)
             && let Some(pending) = core.pending.take(ticket)
         {
             core.answer_waiting(pending, number, Rejection::status(status));

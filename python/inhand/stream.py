@@ -53,6 +53,7 @@ class OutcomeStream:
         self._buffer: list[dict] = []
         self._in_flight: deque[_InFlight] = deque()
         self._acked_through = 0
+        self._newest = 0  # the highest generation an acknowledgement named
 
     @property
     def acked_through(self) -> int:
@@ -76,14 +77,20 @@ class OutcomeStream:
         return self._queue(object, start, end, success, wait=False)
 
     def flush(self) -> int:
-        """Sends what is queued and waits until every outcome sent is acknowledged;
-        returns the watermark."""
+        """Sends what is queued and waits until every outcome sent is acknowledged and
+        the generation that includes them serves plans; returns the watermark.
+
+        A stream's acknowledgement means logged and counted: under a backlog the daemon
+        publishes the generation it names a little later (`learner.max_unpublished_ms`).
+        After `flush`, every plan includes what the stream sent."""
         if self._buffer:
             self._ship(wait=True)
         deadline = time.monotonic() + self._client.timeout
         while self._in_flight:
             if not self._poll_answers():
                 self._wait_a_little(deadline)
+        while self._client.stats().generation < self._newest:
+            self._wait_a_little(deadline)
         return self._acked_through
 
     def poll(self) -> int:
@@ -153,8 +160,9 @@ class OutcomeStream:
             del self._in_flight[k]
             head, answer = answered
             last = b.first + len(b.outcomes) - 1
-            _, _, status, bad_field, bad_index = head
+            _, generation, status, bad_field, bad_index = head
             if status == r.OK:
+                self._newest = max(self._newest, generation)
                 if answer.acked_through != last:
                     raise InhandError("malformed response from the daemon: acked_through is not the batch's last")
                 self._acked_through = max(self._acked_through, last)

@@ -9,6 +9,10 @@ use inhand_schemas::endpoint::outcome_stream;
 use inhand_schemas::{OutcomeEndpoint, OutcomeStreamEndpoint, Rejection};
 
 impl Judge for OutcomeStreamEndpoint {
+    /// A stream's answer is a watermark: logged and counted. While more is queued
+    /// the learner publishes at most `learner.max_unpublished_ms` later.
+    const PUBLISH_LATER: bool = true;
+
     /// The first outcome of the batch (what a batch of one carries); the request
     /// thread judges batches with [`Judge::judge_all`].
     fn judge(r: &Self::Request, g: &Generation) -> Result<EventKind, Rejection> {
