@@ -345,16 +345,34 @@ impl Client {
 
     /// Reports up to [`MAX_STREAM_BATCH`](inhand_schemas::MAX_STREAM_BATCH) outcomes in
     /// one request, numbered `first`, `first + 1`, ... (`P/outcome-stream`), and waits
-    /// until all are logged and folded: the answer's value is the last one's number.
-    /// All are taken or, if one is bad, none ([`CallError::Refused`] names it, its
-    /// place in the batch as the rejection's index). [`Client::outcome_stream`] keeps
-    /// several batches in flight instead of waiting for each.
+    /// until all are logged and the generation that includes them serves plans (a
+    /// stream's answer may come before that publish: see
+    /// [`OutcomeStream::flush`](crate::OutcomeStream::flush)): the answer's value is the
+    /// last one's number. All are taken or, if one is bad, none
+    /// ([`CallError::Refused`] names it, its place in the batch as the rejection's
+    /// index). [`Client::outcome_stream`] keeps several batches in flight instead of
+    /// waiting for each.
     pub fn report_batch(
         &mut self,
         first: u64,
         outcomes: &[ReportedOutcome],
     ) -> Result<Answer<u64>, CallError> {
-        self.call::<OutcomeStreamEndpoint>(StreamBatch { first, outcomes })
+        let answer = self.call::<OutcomeStreamEndpoint>(StreamBatch { first, outcomes })?;
+        self.wait_for_generation(answer.generation)?;
+        Ok(answer)
+    }
+
+    /// Waits (up to the timeout) until the daemon serves generation `number` or a later
+    /// one.
+    pub(crate) fn wait_for_generation(&mut self, number: u64) -> Result<(), CallError> {
+        let deadline = Instant::now() + self.options.timeout;
+        while self.stats()?.generation < number {
+            if Instant::now() >= deadline {
+                return Err(CallError::Timeout);
+            }
+            std::thread::sleep(Duration::from_micros(100));
+        }
+        Ok(())
     }
 
     /// Reports an executed transition. Answered once the learner folded it: the

@@ -220,12 +220,7 @@ impl OutcomeStream<'_> {
                 self.wait_a_little(deadline)?;
             }
         }
-        while self.client.stats()?.generation < self.newest {
-            if Instant::now() >= deadline {
-                return Err(CallError::Timeout.into());
-            }
-            std::thread::sleep(Duration::from_micros(100));
-        }
+        self.client.wait_for_generation(self.newest)?;
         Ok(self.acked_through)
     }
 
