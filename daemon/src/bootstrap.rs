@@ -37,8 +37,13 @@ pub struct RunSummary {
     pub generation: u64,
     /// Batches the learner committed.
     pub learner_batches: u64,
-    /// The learner's time on them, ns: from a batch gathered to its acknowledgements.
+    /// The learner's time on them, ns: from a batch gathered to its hand-off to the
+    /// publisher (and a stream's acknowledgement).
     pub learner_busy_ns: u64,
+    /// Generations the publisher published.
+    pub publishes: u64,
+    /// Its time on them, ns: fold, re-solve, publish and the answers waiting for them.
+    pub publisher_busy_ns: u64,
     /// Of those batches, the ones acknowledged before their publish (a stream's).
     pub learner_deferred: u64,
     /// How long those waited for their publish, us: p99 and maximum of each waiting
@@ -112,6 +117,8 @@ pub fn run(config: &DaemonConfig, shutdown: &Shutdown) -> Result<RunSummary, Dae
         generation = summary.generation,
         learner_batches = summary.learner_batches,
         learner_busy_ms = summary.learner_busy_ns / 1_000_000,
+        publishes = summary.publishes,
+        publisher_busy_ms = summary.publisher_busy_ns / 1_000_000,
         learner_deferred = summary.learner_deferred,
         unpublished_p99_us = summary.unpublished_p99_us,
         "stopped"
@@ -188,6 +195,7 @@ struct Running {
     tables: Option<std::thread::JoinHandle<()>>,
     updates: std::thread::JoinHandle<()>,
     learner_time: Arc<crate::learner::LearnerTime>,
+    publisher_time: Arc<crate::publisher::PublisherTime>,
 }
 
 /// Publishes the first generation, opens the request thread's ports and starts the
@@ -218,7 +226,6 @@ fn start(
         &Default::default(),
     )));
     let folded = Arc::new(AtomicU64::new(0));
-    let learner_time = Arc::new(crate::learner::LearnerTime::default());
     let last_seq = Arc::new(AtomicU64::new(ledger.last_seq));
     let (event_tx, event_rx) = crossbeam_channel::bounded::<Event>(config.queue_capacity);
     // Every client of every request-thread endpoint may have requests in flight.
@@ -231,28 +238,26 @@ fn start(
     let (tables, tables_wake) = publish_tables(config, &shared, catalog_size, catalog_fingerprint)?.unzip();
     let (updates_thread, updates) =
         crate::updates::spawn(prefix.to_string(), settings, shared.load().number)?;
-    let learner = Learner {
-        shared: shared.clone(),
-        folded: folded.clone(),
-        time: learner_time.clone(),
-        max_batch: config.max_batch,
-        max_unpublished: config.max_unpublished,
-        log,
-        ledger,
-        state_dir: state.path().to_path_buf(),
+    let (learner, publisher) = learning(
+        config,
+        state,
+        &shared,
+        (log, ledger, unsnapshotted),
         catalog_fingerprint,
-        snapshot_every: config.snapshot_every,
-        unsnapshotted,
-        last_seq: last_seq.clone(),
-        origin: state.origin,
-        imported_at: Default::default(),
-        sync_data: std::fs::File::sync_data,
-        tables: tables_wake,
-        updates: Some(updates),
-    };
+        (tables_wake, updates),
+        (&folded, &last_seq),
+    );
+    let (learner_time, publisher_time) = (learner.time.clone(), publisher.time.clone());
     // Imports go to the learner between batches.
     let (import_tx, import_rx) = crossbeam_channel::bounded::<ImportJob>(8);
-    let learner = spawn_learner(learner, event_rx, import_rx, ack_tx, prefix.to_string(), settings)?;
+    let learner = spawn_learner(
+        (learner, publisher),
+        event_rx,
+        import_rx,
+        ack_tx,
+        prefix.to_string(),
+        settings,
+    )?;
     let stop_side_threads = Arc::new(std::sync::atomic::AtomicBool::new(false));
     let setup = LaneSetup {
         shared: shared.clone(),
@@ -307,6 +312,7 @@ fn start(
         tables,
         updates: updates_thread,
         learner_time,
+        publisher_time,
     })
 }
 
@@ -406,7 +412,7 @@ impl Running {
         let _ = self.updates.join();
         let core = &self.serving.core;
         let (requests, errors) = core.stats.totals();
-        let unpublished = self.learner_time.unpublished_us();
+        let unpublished = self.publisher_time.unpublished_us();
         RunSummary {
             requests,
             errors,
@@ -414,6 +420,8 @@ impl Running {
             generation: core.shared.load().number,
             learner_batches: self.learner_time.batches.load(Ordering::Relaxed),
             learner_busy_ns: self.learner_time.busy_ns.load(Ordering::Relaxed),
+            publishes: self.publisher_time.publishes.load(Ordering::Relaxed),
+            publisher_busy_ns: self.publisher_time.busy_ns.load(Ordering::Relaxed),
             learner_deferred: self.learner_time.deferred.load(Ordering::Relaxed),
             unpublished_p99_us: unpublished.1,
             unpublished_max_us: unpublished.2,
@@ -526,30 +534,92 @@ fn restore(planner: &mut Planner, ledger: &Ledger) -> Result<(), DaemonError> {
 
 /// Starts the learner thread; it wakes the request thread through the same event
 /// service clients use.
+/// The learner over the restored log and ledger, and the publisher it hands its
+/// batches to.
+fn learning(
+    config: &DaemonConfig,
+    state: &StateDir,
+    shared: &Arc<ArcSwap<Generation>>,
+    (log, ledger, unsnapshotted): (inhand_state::LogWriter, inhand_state::Ledger, u64),
+    catalog_fingerprint: u64,
+    (tables, updates): (
+        Option<crossbeam_channel::Sender<()>>,
+        crate::updates::UpdateSender,
+    ),
+    (folded, last_seq): (&Arc<AtomicU64>, &Arc<AtomicU64>),
+) -> (Learner, crate::publisher::Publisher) {
+    let publisher = crate::publisher::Publisher {
+        shared: shared.clone(),
+        folded: folded.clone(),
+        time: Arc::default(),
+        max_unpublished: config.max_unpublished,
+        tables,
+        updates: Some(updates),
+    };
+    let learner = Learner {
+        shared: shared.clone(),
+        time: Arc::default(),
+        max_batch: config.max_batch,
+        max_unpublished: config.max_unpublished,
+        log,
+        ledger,
+        state_dir: state.path().to_path_buf(),
+        catalog_fingerprint,
+        snapshot_every: config.snapshot_every,
+        unsnapshotted,
+        last_seq: last_seq.clone(),
+        origin: state.origin,
+        imported_at: Default::default(),
+        sync_data: std::fs::File::sync_data,
+    };
+    (learner, publisher)
+}
+
+/// Committed batches the learner may hand the publisher ahead of its publishes.
+const WORK_CAPACITY: usize = 1024;
+
 fn spawn_learner(
-    learner: Learner,
+    (learner, publisher): (Learner, crate::publisher::Publisher),
     events: crossbeam_channel::Receiver<Event>,
     imports: crossbeam_channel::Receiver<ImportJob>,
     acks: crossbeam_channel::Sender<Ack>,
     prefix: String,
     settings: services::ServiceSettings,
 ) -> Result<std::thread::JoinHandle<()>, DaemonError> {
+    // Each thread wakes the request thread with a notifier of its own (iceoryx2 ports
+    // stay on the thread that made them).
+    let waker = move |name: &'static str| {
+        let notifier = services::create_node(name).ok().and_then(|node| {
+            let notifier = services::wake_service(&node, &prefix, Wake::Server, settings)
+                .ok()?
+                .notifier_builder()
+                .create()
+                .ok()?;
+            Some((node, notifier))
+        });
+        move || {
+            if let Some((_, n)) = &notifier {
+                let _ = n.notify();
+            }
+        }
+    };
+    // The publisher takes everything queued into each publish, so the queue holds
+    // at most what the learner commits during one re-solve; full, it holds the
+    // learner back (never the request thread, whose queue then fills and says busy).
+    let (work_tx, work_rx) = crossbeam_channel::bounded(WORK_CAPACITY);
+    let publisher_acks = acks.clone();
+    let publisher_waker = waker.clone();
+    let publisher = std::thread::Builder::new()
+        .name("inhand-publisher".into())
+        .spawn(move || publisher.run(work_rx, publisher_acks, publisher_waker("inhandd-publisher")))
+        .map_err(transport("starting the publisher thread"))?;
     std::thread::Builder::new()
         .name("inhand-learner".into())
         .spawn(move || {
-            let notifier = services::create_node("inhandd-learner").ok().and_then(|node| {
-                let notifier = services::wake_service(&node, &prefix, Wake::Server, settings)
-                    .ok()?
-                    .notifier_builder()
-                    .create()
-                    .ok()?;
-                Some((node, notifier))
-            });
-            learner.run(events, imports, acks, || {
-                if let Some((_, n)) = &notifier {
-                    let _ = n.notify();
-                }
-            });
+            learner.run(events, imports, acks, work_tx, waker("inhandd-learner"));
+            // Its end dropped the publisher's work sender: what is left is published,
+            // and every answer sent, before the learner counts as ended.
+            let _ = publisher.join();
         })
         .map_err(transport("starting the learner thread"))
 }

@@ -45,7 +45,7 @@
 //!
 //! [learner]
 //! queue_capacity = 1024       # outcome events waiting to be folded, 1-1000000
-//! max_batch = 256             # events folded before one re-solve and publish, 1-65536
+//! max_batch = 256             # events logged in one write (and one sync), 1-65536
 //! max_unpublished_ms = 2      # outcome streams: how long acknowledged batches may wait
 //!                             # for their re-solve and publish (plus that re-solve), 0-1000
 //!                             # (0: every batch is published before it is acknowledged)
@@ -160,7 +160,7 @@ pub struct DaemonConfig {
     /// Events per fold batch.
     pub max_batch: usize,
     /// How long a stream's acknowledged batches may wait for their publish while more
-    /// are queued (zero: never).
+    /// come (zero: never).
     pub max_unpublished: Duration,
     /// Summary line period; `None` = off.
     pub summary_interval: Option<Duration>,

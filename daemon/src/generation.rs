@@ -6,6 +6,7 @@ use inhand_policies::{Planner, PoseCatalog, PosedModels};
 use inhand_schemas::WireImportedOrigin;
 use inhand_state::{Counts, Ledger, Origin};
 use std::collections::BTreeMap;
+use std::sync::Arc;
 
 /// An immutable planner state queries are answered from.
 #[derive(Debug)]
@@ -27,7 +28,7 @@ pub struct Generation {
     /// The last sequence number logged.
     pub last_seq: u64,
     /// The robots imported from, by origin id, as the imports endpoint answers.
-    pub imports: Vec<WireImportedOrigin>,
+    pub imports: Arc<[WireImportedOrigin]>,
     /// When it was made (published by the learner), ns since the Unix epoch: the
     /// policy tables carry it, so a reader can tell how long a generation took to
     /// reach it.
@@ -69,21 +70,13 @@ impl Generation {
         ledger: &Ledger,
         imported_at: &BTreeMap<Origin, u64>,
     ) -> Generation {
+        Generation::of_view(number, planner, posed, &LedgerView::of(ledger, imported_at))
+    }
+
+    /// [`Generation::new`] from what a generation carries of the ledger.
+    pub fn of_view(number: u64, planner: Planner, posed: PosedModels, ledger: &LedgerView) -> Generation {
         // Solved here, off the request thread, never by the first query.
         let _ = planner.policies();
-        let imports = ledger
-            .imports
-            .iter()
-            .map(|(origin, imported)| WireImportedOrigin {
-                origin_hi: (origin.0 >> 64) as u64,
-                origin_lo: origin.0 as u64,
-                last: imported.last,
-                imported_unix_ns: imported_at.get(origin).copied().unwrap_or(0),
-                attempts: imported.counts.iter().map(|(_, t)| t.attempts).sum(),
-                transitions: imported.counts.len() as u32,
-                _reserved: 0,
-            })
-            .collect();
         Generation {
             number,
             planner,
@@ -91,10 +84,59 @@ impl Generation {
             fingerprint: std::sync::OnceLock::new(),
             own: ledger.own.clone(),
             last_seq: ledger.last_seq,
-            imports,
+            imports: ledger.imports.clone(),
             made_unix_ns: unix_ns(),
         }
     }
+}
+
+/// What a generation carries of the ledger, cheap to clone: the learner hands one
+/// with every committed batch to the publisher, which owns no ledger.
+#[derive(Debug, Clone, Default)]
+pub struct LedgerView {
+    /// This robot's own counts.
+    pub own: Arc<Counts>,
+    /// The last sequence number logged.
+    pub last_seq: u64,
+    /// The robots imported from (made again only when an import changes them).
+    pub imports: Arc<[WireImportedOrigin]>,
+}
+
+impl LedgerView {
+    /// The view of `ledger`, with when each origin was last imported during this run.
+    pub fn of(ledger: &Ledger, imported_at: &BTreeMap<Origin, u64>) -> LedgerView {
+        LedgerView {
+            own: ledger.own.clone(),
+            last_seq: ledger.last_seq,
+            imports: imported_origins(ledger, imported_at),
+        }
+    }
+
+    /// The view of `ledger` after a batch of events: `imports` as before.
+    pub fn after_events(ledger: &Ledger, imports: &Arc<[WireImportedOrigin]>) -> LedgerView {
+        LedgerView {
+            own: ledger.own.clone(),
+            last_seq: ledger.last_seq,
+            imports: imports.clone(),
+        }
+    }
+}
+
+/// The robots imported from, by origin id, as the imports endpoint answers.
+pub fn imported_origins(ledger: &Ledger, imported_at: &BTreeMap<Origin, u64>) -> Arc<[WireImportedOrigin]> {
+    ledger
+        .imports
+        .iter()
+        .map(|(origin, imported)| WireImportedOrigin {
+            origin_hi: (origin.0 >> 64) as u64,
+            origin_lo: origin.0 as u64,
+            last: imported.last,
+            imported_unix_ns: imported_at.get(origin).copied().unwrap_or(0),
+            attempts: imported.counts.iter().map(|(_, t)| t.attempts).sum(),
+            transitions: imported.counts.len() as u32,
+            _reserved: 0,
+        })
+        .collect()
 }
 
 /// Now, in ns since the Unix epoch (0 before it).

@@ -1,24 +1,26 @@
 //! The learner thread: writes each batch of events (robot outcomes and human
 //! demonstrations) to the log (one write and, in fsync mode, one fdatasync: group
-//! commit, gathering a little longer when other clients are reporting too), folds
-//! them and re-solves the objects they touch while the sync thread makes the batch
-//! durable, then publishes a new generation and acknowledges them. Snapshots of the
-//! learned counts are written every `snapshot_every` events and when it stops.
+//! commit, gathering a little longer when other clients are reporting too), counts
+//! it into its model and hands it to the publisher thread ([`crate::publisher`]),
+//! which re-solves and publishes it and answers the requests that wait for that.
+//! Snapshots of the learned counts are written every `snapshot_every` events and when
+//! it stops.
 //!
-//! An outcome stream's batches are the exception: such a batch is acknowledged once
-//! logged and counted, and its re-solve and publish wait (a re-solve costs about as
-//! much for one batch as for several: a stream touches every object) until the stream
-//! pauses, a batch of any other event comes (published before it is acknowledged,
-//! with everything waiting), or the first one waiting has waited `max_unpublished`.
+//! The learner never re-solves: its model only names the candidate sequence a trial
+//! without actions counts for (which the log records) and goes back to the last
+//! committed state when a batch cannot be made durable. So its cycle is the log's,
+//! and an outcome stream's batches are answered as soon as they are logged and
+//! counted.
 
 use crate::events::{Ack, Event, EventKind, ImportJob, ImportVerdict};
-use crate::generation::Generation;
+use crate::generation::{Generation, LedgerView};
 use crate::log_limit::RepeatLimiter;
+use crate::publisher::{Changed, Committed, Imported, Work};
 use crate::syncer::{SyncData, Syncer};
 use arc_swap::ArcSwap;
 use crossbeam_channel::{Receiver, Sender};
-use inhand_policies::{ActionSequence, GraspId, ObjectId, Outcome, Planner, PosedModels};
-use inhand_schemas::{ImportFault, Rejection, status};
+use inhand_policies::{ActionSequence, Outcome, Planner, PosedModels};
+use inhand_schemas::{ImportFault, Rejection, WireImportedOrigin, status};
 use inhand_state::{ImportError, ImportPlan, Ledger, LogWriter, NamedRotation, Origin, Record};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -28,30 +30,22 @@ use std::sync::atomic::{AtomicU64, Ordering};
 /// Longest group-commit window (see [`Learner::run`]).
 const GATHER: std::time::Duration = std::time::Duration::from_micros(100);
 
-/// How long a stream may pause before the batches it left waiting are published (see
-/// [`Learner::defers`]).
-const QUIET: std::time::Duration = std::time::Duration::from_micros(100);
-
-/// How long no event must come before the learner computes the published
-/// generation's fingerprint (see [`Learner::run`]).
-const IDLE: std::time::Duration = std::time::Duration::from_millis(1);
-
 /// State the learner owns or shares with the request thread.
 pub struct Learner {
-    /// Published generations.
+    /// Published generations: the learner starts from the current one's model and
+    /// names it in refusals.
     pub shared: Arc<ArcSwap<Generation>>,
-    /// Events folded so far.
-    pub folded: Arc<AtomicU64>,
     /// The learner's own time over the committed batches.
     pub time: Arc<LearnerTime>,
     /// Most events per batch.
     pub max_batch: usize,
     /// How long a stream's acknowledged batches may wait for their publish while more
-    /// events are queued (zero: never; `learner.max_unpublished_ms`).
+    /// events come (zero: a stream's batches are answered after their publish, as
+    /// others are; `learner.max_unpublished_ms`).
     pub max_unpublished: std::time::Duration,
     /// The log.
     pub log: LogWriter,
-    /// The learned counts, in step with the published planner.
+    /// The learned counts, in step with the learner's model (the publisher follows).
     pub ledger: Ledger,
     /// Where snapshots go.
     pub state_dir: PathBuf,
@@ -70,15 +64,10 @@ pub struct Learner {
     /// How a batch is synced in `fsync` mode ([`std::fs::File::sync_data`]; a fault
     /// in tests).
     pub sync_data: SyncData,
-    /// Wakes the policy-table publisher after each new generation (`None`: tables
-    /// not published).
-    pub tables: Option<Sender<()>>,
-    /// Announces each new generation on `P/model-updates` (`None` in unit tests).
-    pub updates: Option<crate::updates::UpdateSender>,
 }
 
 /// The batches the learner committed and the time it spent on them, from the batch
-/// gathered to its acknowledgements sent: what a publish of the policy tables on
+/// gathered to its hand-off to the publisher: what a publish of the policy tables on
 /// another thread must not slow by more than 10% (`cargo bench --bench durability`).
 #[derive(Debug, Default)]
 pub struct LearnerTime {
@@ -86,79 +75,20 @@ pub struct LearnerTime {
     pub batches: AtomicU64,
     /// Their time, ns.
     pub busy_ns: AtomicU64,
-    /// Batches acknowledged before their publish (a stream's backlog).
+    /// Batches acknowledged before their publish (a stream's).
     pub deferred: AtomicU64,
-    /// How long acknowledged batches waited for the publish that included them, us:
-    /// the first of each waiting run, recorded at that publish.
-    pub unpublished: std::sync::Mutex<Option<hdrhistogram::Histogram<u64>>>,
 }
 
-impl LearnerTime {
-    /// Records how long the first of the published batches waited since its
-    /// acknowledgement.
-    fn record_unpublished(&self, waited: std::time::Duration) {
-        if let Ok(mut histogram) = self.unpublished.lock() {
-            if histogram.is_none() {
-                *histogram = hdrhistogram::Histogram::new_with_bounds(1, 60_000_000, 2).ok();
-            }
-            if let Some(h) = histogram.as_mut() {
-                h.saturating_record(waited.as_micros() as u64);
-            }
-        }
-    }
-
-    /// Of the waits recorded: how many, their p99 and their maximum, us.
-    pub fn unpublished_us(&self) -> (u64, u64, u64) {
-        match self.unpublished.lock().ok().as_deref() {
-            Some(Some(h)) => (h.len(), h.value_at_quantile(0.99), h.max()),
-            _ => (0, 0, 0),
-        }
-    }
-}
-
-/// What the learner publishes generations with: the planner it folds into, the
-/// current number, and the generation replaced last (kept one publish longer, so the
-/// request thread never drops the last reference to one on its path).
-/// What a published generation changed, for its announcement.
-#[derive(Debug, Clone, Copy, Default)]
-struct Changed {
-    /// Bit i: object class i.
-    objects: u64,
-    events: u64,
-    imports: u64,
-}
-
-struct Publishing {
+/// The learner's model: counted, never solved (the publisher solves).
+struct Counting {
+    /// The model with every batch committed so far and the one in hand.
     planner: Planner,
+    /// The model with every batch committed so far: where a refused batch goes back to.
+    committed: Planner,
+    /// The pose classes (rotation records name their poses).
     posed: PosedModels,
-    generation: u64,
-    retired: Option<Arc<Generation>>,
-    unpublished: Unpublished,
-}
-
-/// Batches committed and acknowledged whose re-solve and publish wait behind a
-/// stream's backlog (see [`Learner::defers`]).
-#[derive(Default)]
-struct Unpublished {
-    /// Their trials, for the re-solve.
-    outcomes: Vec<Outcome>,
-    /// What the publish will announce for them.
-    change: Changed,
-    /// When the first of them was acknowledged (`None`: nothing waits).
-    since: Option<std::time::Instant>,
-    /// The model as the last of them left it: what a failed batch goes back to.
-    committed: Option<(Planner, PosedModels)>,
-}
-
-impl Unpublished {
-    /// Adds a committed batch, acknowledged before its publish.
-    fn add(&mut self, batch: &Batch, planner: &Planner, posed: &PosedModels) {
-        self.outcomes.extend(batch.reported.iter().map(|r| r.0));
-        self.change.objects |= objects_of(&batch.events);
-        self.change.events += batch.events.len() as u64;
-        self.since.get_or_insert_with(std::time::Instant::now);
-        self.committed = Some((planner.clone(), posed.clone()));
-    }
+    /// The robots imported from, as generations carry them (made again on import).
+    imports: Arc<[WireImportedOrigin]>,
 }
 
 /// Bit i: the batch holds an event of object class i.
@@ -182,8 +112,6 @@ struct Batch {
     reported: Vec<(Outcome, Option<ActionSequence>)>,
     /// The candidate sequence each trial counted for.
     candidates: Vec<usize>,
-    /// (object, grasp tried from) of the trials: the augmented models' rows to follow.
-    touched: Vec<(ObjectId, GraspId)>,
     /// The generation current when it was gathered.
     generation: u64,
 }
@@ -195,10 +123,8 @@ struct Pace {
     concurrent: bool,
     /// Events expected in the next batch.
     expected: usize,
-    /// The last batch's write, sync and fold.
+    /// The last batch's write and sync.
     last_commit: std::time::Duration,
-    /// The published generation's fingerprint is still to be computed.
-    fingerprint_due: bool,
 }
 
 /// Where the stages send their verdicts.
@@ -210,36 +136,37 @@ struct Outlets<'a, W: FnMut()> {
 
 impl Learner {
     /// Runs until every sender of `events` is dropped and the queue is empty, so what
-    /// was accepted is always logged, folded and acknowledged; then writes a final
-    /// snapshot. Imports are taken between batches (until their senders are gone).
-    /// `wake` is called after acks are sent so a sleeping request thread answers them
-    /// promptly.
+    /// was accepted is always logged, counted and handed to the publisher (`work`,
+    /// dropped at the end: the publisher then publishes what is left and stops); then
+    /// writes a final snapshot. Imports are taken between batches (until their senders
+    /// are gone). `wake` is called after acks are sent so a sleeping request thread
+    /// answers them promptly.
     ///
     /// The loop only sequences the stages, each a function with one job: receive a
-    /// batch, fold its trials into the model (first: a trial without actions counts
-    /// for the sequence the model names, which its record keeps), log it, start its
-    /// sync, fold and re-solve the rest while the disk syncs, commit, publish,
-    /// acknowledge.
+    /// batch, count its trials into the model (first: a trial without actions counts
+    /// for the sequence the model names, which its record keeps), log it, sync it,
+    /// commit, hand it to the publisher, acknowledge a stream's batch.
     pub fn run(
         mut self,
         events: Receiver<Event>,
         imports: Receiver<ImportJob>,
         acks: Sender<Ack>,
+        work: Sender<Work>,
         wake: impl FnMut(),
     ) {
-        let mut publishing = Publishing {
-            planner: self.shared.load().planner.clone(),
-            posed: self.shared.load().posed.clone(),
-            generation: self.shared.load().number,
-            retired: None,
-            unpublished: Unpublished::default(),
+        let current = self.shared.load_full();
+        let mut counting = Counting {
+            planner: current.planner.clone(),
+            committed: current.planner.clone(),
+            posed: current.posed.clone(),
+            imports: crate::generation::imported_origins(&self.ledger, &self.imported_at),
         };
+        drop(current);
         let mut batch = Batch {
             events: Vec::with_capacity(self.max_batch),
             records: Vec::with_capacity(self.max_batch),
             reported: Vec::with_capacity(self.max_batch),
             candidates: Vec::with_capacity(self.max_batch),
-            touched: Vec::with_capacity(self.max_batch),
             generation: 0,
         };
         let mut out = Outlets {
@@ -252,7 +179,7 @@ impl Learner {
         let mut pace = Pace::default();
         let syncer = self.start_syncer();
         loop {
-            match self.receive(&events, &mut imports, &mut pace, &mut publishing, &mut batch) {
+            match self.receive(&events, &mut imports, &pace, &mut counting, &work, &mut batch) {
                 Received::Stop => break,
                 Received::Imported(added) => {
                     since_snapshot += u64::from(added);
@@ -261,13 +188,12 @@ impl Learner {
                 Received::Batch => {}
             }
             let began = std::time::Instant::now();
-            self.fold_trials(&mut publishing, &mut batch);
-            self.record(&publishing, &mut batch);
+            self.count(&mut counting, &mut batch);
+            self.record(&counting, &mut batch);
             let appending = std::time::Instant::now();
             let Some(written) = self.write_log(&batch, &mut out) else {
                 // Refused, so not counted: back to the model before it.
-                self.reset_model(&mut publishing);
-                self.publish_unpublished(&mut publishing);
+                counting.planner = counting.committed.clone();
                 continue;
             };
             let target = self.log.sync_target();
@@ -275,99 +201,49 @@ impl Learner {
                 syncer.start(file.clone());
             }
             let defer = self.defers(&batch);
-            fold_and_resolve(&mut publishing, &mut batch, defer);
+            // Made while the disk syncs; handed over only once the batch is durable.
+            let mut committed = handoff(&batch, defer);
+            let counted = counting.planner.clone();
             let synced = match (&syncer, &target) {
                 (_, None) => Ok(()),
                 (Some(syncer), Some(_)) => syncer.finish(),
                 (None, Some(file)) => (self.sync_data)(file),
             };
             pace.last_commit = appending.elapsed();
-            if !self.commit(written, synced, &mut publishing, &batch, &mut out) {
-                self.publish_unpublished(&mut publishing);
+            if !self.commit(written, synced, &mut counting, &batch, &mut out) {
                 continue;
             }
+            counting.committed = counted;
+            committed.ledger = LedgerView::after_events(&self.ledger, &counting.imports);
             if defer {
-                // Logged and counted; the generation it names comes with a later batch.
-                let (planner, posed) = (&publishing.planner, &publishing.posed);
-                publishing.unpublished.add(&batch, planner, posed);
-                let generation = Generation::number_for(self.ledger.last_seq);
-                self.acknowledge(generation, &batch, &mut out);
+                // Logged and counted; the generation it names is published soon after.
+                committed.answered_at = Some(std::time::Instant::now());
+                self.acknowledge(Generation::number_for(self.ledger.last_seq), &batch, &mut out);
                 self.time.deferred.fetch_add(1, Ordering::Relaxed);
-                // Answered first: the re-solve delays the next batches, not this one.
-                if publishing
-                    .unpublished
-                    .since
-                    .is_some_and(|since| since.elapsed() >= self.max_unpublished)
-                {
-                    self.publish_unpublished(&mut publishing);
-                }
-            } else {
-                self.publish_batch(&mut publishing, &batch);
-                self.acknowledge(publishing.generation, &batch, &mut out);
             }
+            // The publisher ends only after the learner, so this cannot fail.
+            let _ = work.send(Work::Committed(committed));
             self.time.batches.fetch_add(1, Ordering::Relaxed);
             self.time
                 .busy_ns
                 .fetch_add(began.elapsed().as_nanos() as u64, Ordering::Relaxed);
             pace.concurrent = !events.is_empty();
             pace.expected = batch.events.len() + events.len();
-            // Off the way to the acknowledgements, and only once the learner is idle
-            // (see `receive`): under load a generation is soon replaced, and a stats
-            // or model call that asks for one the learner skipped has it computed
-            // then (once, off the request thread).
-            pace.fingerprint_due = true;
             since_snapshot += batch.events.len() as u64;
             if since_snapshot >= self.snapshot_every {
                 since_snapshot = 0;
                 self.snapshot();
             }
         }
-        self.publish_unpublished(&mut publishing);
         if since_snapshot > 0 {
             self.snapshot();
         }
     }
 
-    /// Whether `batch` is acknowledged before its publish: a stream's only. What waits
-    /// is published right after the acknowledgement of the batch that finds the first
-    /// one waiting `max_unpublished` or longer, with the next batch of any other
-    /// event, or once the stream pauses ([`QUIET`]), whichever comes first.
+    /// Whether `batch` is acknowledged before its publish: a stream's only, unless
+    /// `max_unpublished` is zero.
     fn defers(&self, batch: &Batch) -> bool {
         !self.max_unpublished.is_zero() && batch.events.iter().all(|e| e.publish_later)
-    }
-
-    /// Back to the model as the last committed batch left it (a batch that could not
-    /// be logged or made durable is not counted).
-    fn reset_model(&self, p: &mut Publishing) {
-        match &p.unpublished.committed {
-            Some((planner, posed)) => {
-                p.planner = planner.clone();
-                p.posed = posed.clone();
-            }
-            None => {
-                p.planner = self.shared.load().planner.clone();
-                p.posed = self.shared.load().posed.clone();
-            }
-        }
-    }
-
-    /// Re-solves and publishes what acknowledged batches left waiting, if any.
-    fn publish_unpublished(&mut self, p: &mut Publishing) {
-        let Some(since) = p.unpublished.since else {
-            return;
-        };
-        let mut touched = Vec::new();
-        resolve_and_follow(
-            &mut p.planner,
-            &mut p.posed,
-            p.unpublished.outcomes.iter().copied(),
-            &mut touched,
-        );
-        let change = p.unpublished.change;
-        p.unpublished = Unpublished::default();
-        self.time.record_unpublished(since.elapsed());
-        self.publish(p, change);
-        self.folded.fetch_add(change.events, Ordering::Relaxed);
     }
 
     /// In fsync mode the sync runs beside the fold (inline if no thread can start).
@@ -382,77 +258,39 @@ impl Learner {
             .ok()
     }
 
-    /// Receive: waits for the next event (computing the published generation's
-    /// fingerprint once no event has come for [`IDLE`], merging imports between
-    /// batches), then gathers the batch.
+    /// Receive: waits for the next event (merging imports between batches), then
+    /// gathers the batch.
     fn receive(
         &mut self,
         events: &Receiver<Event>,
         imports: &mut Option<Receiver<ImportJob>>,
-        pace: &mut Pace,
-        publishing: &mut Publishing,
+        pace: &Pace,
+        counting: &mut Counting,
+        work: &Sender<Work>,
         batch: &mut Batch,
     ) -> Received {
-        // Acknowledged batches wait for their publish until the stream pauses for
-        // QUIET or the first of them has waited `max_unpublished`.
-        let mut waiting = None;
-        if let Some(since) = publishing.unpublished.since {
-            let deadline = (since + self.max_unpublished).min(std::time::Instant::now() + QUIET);
-            match events.recv_deadline(deadline) {
-                Ok(e) => waiting = Some(e),
-                Err(crossbeam_channel::RecvTimeoutError::Timeout) => {
-                    self.publish_unpublished(publishing);
-                    pace.fingerprint_due = true;
-                }
-                Err(crossbeam_channel::RecvTimeoutError::Disconnected) => return Received::Stop,
-            }
-        }
-        // The fingerprint (about 50 us) is computed once no event has come for IDLE:
-        // under load the next batch's clients are only microseconds away.
-        let waiting = if waiting.is_some() {
-            waiting
-        } else if pace.fingerprint_due {
-            match events.recv_timeout(IDLE) {
-                Ok(e) => Some(e),
-                Err(crossbeam_channel::RecvTimeoutError::Timeout) => {
-                    self.shared.load().fingerprint();
-                    pace.fingerprint_due = false;
-                    None
-                }
-                Err(crossbeam_channel::RecvTimeoutError::Disconnected) => return Received::Stop,
-            }
-        } else {
-            None
-        };
-        let first = match waiting {
-            Some(e) => e,
-            None => match imports {
-                Some(jobs) => crossbeam_channel::select! {
-                    recv(events) -> e => match e {
-                        Ok(e) => e,
-                        Err(_) => return Received::Stop,
-                    },
-                    recv(jobs) -> job => {
-                        return match job {
-                            Ok(job) => {
-                                let verdict = self.import(&job, publishing);
-                                let _ = job.reply.send(verdict);
-                                Received::Imported(matches!(verdict, ImportVerdict::Added { .. }))
-                            }
-                            Err(_) => {
-                                *imports = None;
-                                Received::Imported(false)
-                            }
-                        };
-                    }
-                },
-                None => match events.recv() {
+        let first = match imports {
+            Some(jobs) => crossbeam_channel::select! {
+                recv(events) -> e => match e {
                     Ok(e) => e,
                     Err(_) => return Received::Stop,
                 },
+                recv(jobs) -> job => {
+                    return match job {
+                        Ok(job) => Received::Imported(self.import(job, counting, work)),
+                        Err(_) => {
+                            *imports = None;
+                            Received::Imported(false)
+                        }
+                    };
+                }
+            },
+            None => match events.recv() {
+                Ok(e) => e,
+                Err(_) => return Received::Stop,
             },
         };
-        batch.generation = publishing.generation;
+        batch.generation = self.shared.load().number;
         batch.events.clear();
         batch.events.push(first);
         self.gather(events, pace, batch);
@@ -495,11 +333,11 @@ impl Learner {
         }
     }
 
-    /// Fold the trials: into the learner's planner, in order, first, because one
-    /// without actions counts for the sequence the model names at that moment, and the
-    /// log records which one that was. Nothing is published before the commit, and a
-    /// failed one resets the learner's planner.
-    fn fold_trials(&self, publishing: &mut Publishing, batch: &mut Batch) {
+    /// Count: the trials into the learner's model, in order, first, because one without
+    /// actions counts for the sequence the model names at that moment, and the log
+    /// records which one that was; then the demonstrations. A batch that is not
+    /// committed puts the model back ([`Counting::committed`]).
+    fn count(&self, counting: &mut Counting, batch: &mut Batch) {
         batch.reported.clear();
         batch
             .reported
@@ -507,18 +345,25 @@ impl Learner {
                 EventKind::Outcome(r) => Some((r.outcome, r.actions)),
                 EventKind::Demonstration(_) | EventKind::Rotation(_) => None,
             }));
-        if let Err((index, error)) = publishing
+        if let Err((index, error)) = counting
             .planner
             .fold_reported(&batch.reported, &mut batch.candidates)
         {
             // Validated by the request thread, so this cannot happen.
             tracing::error!(%error, index, "a reported outcome did not fold");
         }
+        for e in &batch.events {
+            if let EventKind::Demonstration(d) = e.kind
+                && let Err(error) = counting.planner.demonstrate(d.object(), d.sequence())
+            {
+                tracing::error!(%error, "a logged demonstration was not counted");
+            }
+        }
     }
 
     /// The batch's log records, each with the sequence number it takes and, for a
     /// trial, the action sequence it counted for.
-    fn record(&self, publishing: &Publishing, batch: &mut Batch) {
+    fn record(&self, counting: &Counting, batch: &mut Batch) {
         batch.records.clear();
         let mut trial = 0;
         for (i, e) in batch.events.iter().enumerate() {
@@ -528,7 +373,7 @@ impl Learner {
                     let o = r.outcome;
                     let candidate = batch.candidates.get(trial).copied().unwrap_or(0);
                     trial += 1;
-                    let actions = publishing
+                    let actions = counting
                         .planner
                         .model()
                         .actions()
@@ -546,7 +391,7 @@ impl Learner {
                 EventKind::Rotation(r) => {
                     // Checked against these pose classes by the request thread, so
                     // both have names; a number would be set aside on replay.
-                    let rotation = NamedRotation::of(publishing.posed.poses(), r.object, r.rotation)
+                    let rotation = NamedRotation::of(counting.posed.poses(), r.object, r.rotation)
                         .unwrap_or_else(|| NamedRotation {
                             object: r.object,
                             grasp: r.rotation.grasp,
@@ -586,20 +431,20 @@ impl Learner {
     }
 
     /// Commit: the log takes the batch once it is durable, and the ledger follows;
-    /// a batch that is not durable is refused and the learner's planner reset to the
-    /// published one. Returns whether it was taken.
+    /// a batch that is not durable is refused and the learner's model put back to the
+    /// last committed one. Returns whether it was taken.
     fn commit<W: FnMut()>(
         &mut self,
         written: inhand_state::Written,
         synced: std::io::Result<()>,
-        publishing: &mut Publishing,
+        counting: &mut Counting,
         batch: &Batch,
         out: &mut Outlets<'_, W>,
     ) -> bool {
         if let Err(error) = self.log.commit(written, synced) {
             // Not durable, so not taken: the events are refused, the model as it was
             // before this batch.
-            self.reset_model(publishing);
+            counting.planner = counting.committed.clone();
             refuse(
                 &batch.events,
                 batch.generation,
@@ -617,29 +462,8 @@ impl Learner {
         true
     }
 
-    /// Publish: the batch's generation, announcing the objects it changed.
-    /// What acknowledged batches left waiting is published with it.
-    fn publish_batch(&mut self, publishing: &mut Publishing, batch: &Batch) {
-        let waiting = std::mem::take(&mut publishing.unpublished);
-        let change = Changed {
-            objects: objects_of(&batch.events) | waiting.change.objects,
-            events: batch.events.len() as u64 + waiting.change.events,
-            imports: 0,
-        };
-        if let Some(since) = waiting.since {
-            self.time.record_unpublished(since.elapsed());
-        }
-        self.publish(publishing, change);
-        self.folded.fetch_add(change.events, Ordering::Relaxed);
-        tracing::debug!(
-            generation = publishing.generation,
-            events = batch.events.len(),
-            "published a new generation"
-        );
-    }
-
-    /// Acknowledge: every event of the batch, with the generation that includes it
-    /// (published, or to be published within `max_unpublished` for a stream's).
+    /// Acknowledge a stream's batch: every request of it, with the generation that
+    /// will include it (published within `max_unpublished` and one re-solve).
     fn acknowledge<W: FnMut()>(&self, generation: u64, batch: &Batch, out: &mut Outlets<'_, W>) {
         // One acknowledgement per request: its last event's.
         for e in batch.events.iter().filter(|e| e.last) {
@@ -653,97 +477,85 @@ impl Learner {
         (out.wake)();
     }
 
-    /// Publishes the planner as the generation of the ledger's last sequence number.
-    fn publish(&mut self, p: &mut Publishing, change: Changed) {
-        p.generation = Generation::number_for(self.ledger.last_seq);
-        let previous = self.shared.swap(Arc::new(Generation::new(
-            p.generation,
-            p.planner.clone(),
-            p.posed.clone(),
-            &self.ledger,
-            &self.imported_at,
-        )));
-        drop(p.retired.replace(previous));
-        if let Some(updates) = &mut self.updates {
-            updates.send(crate::updates::ModelChange {
-                generation: self.shared.load_full(),
-                changed: change.objects,
-                events: change.events,
-                imports: change.imports,
-                events_folded: self.folded.load(Ordering::Relaxed) + change.events,
-            });
-        }
-        if let Some(tables) = &self.tables {
-            // Full: the publisher has a wake pending and publishes the newest then.
-            let _ = tables.try_send(());
-        }
-    }
-
     /// Merges another robot's export: what it adds to what was imported from that
-    /// robot before is logged (one record, synced as events are), folded and published
-    /// before the verdict; an export already in adds nothing.
-    fn import(&mut self, job: &ImportJob, p: &mut Publishing) -> ImportVerdict {
-        // Its re-solve covers only what it changes: publish what waits first.
-        self.publish_unpublished(p);
+    /// robot before is logged (one record, synced as events are), counted and handed
+    /// to the publisher, which sends the verdict once it is published; an export
+    /// already in adds nothing. Returns whether counts were added.
+    fn import(&mut self, job: ImportJob, counting: &mut Counting, work: &Sender<Work>) -> bool {
         let export = &job.export;
+        let generation = self.shared.load().number;
         let refused = |rejection: Rejection| ImportVerdict::Refused {
-            generation: p.generation,
+            generation,
             rejection,
         };
-        let record = match inhand_state::plan_import(&self.ledger, self.origin, export) {
+        let verdict = match inhand_state::plan_import(&self.ledger, self.origin, export) {
             Ok(ImportPlan::AlreadyImported { last } | ImportPlan::NothingNew { last }) => {
-                return ImportVerdict::Already {
-                    generation: p.generation,
-                    last,
-                };
+                ImportVerdict::Already { generation, last }
             }
-            Ok(ImportPlan::Apply(record)) => record,
+            Ok(ImportPlan::Apply(record)) => match self.apply_import(record, counting) {
+                Ok(imported) => {
+                    tracing::info!(
+                        origin = %export.origin,
+                        first = export.first,
+                        last = export.last,
+                        transitions = imported.0.len(),
+                        generation = Generation::number_for(self.ledger.last_seq),
+                        "imported learned counts"
+                    );
+                    let _ = work.send(Work::Imported(Imported {
+                        transitions: imported.0.len() as u32,
+                        observed: imported.0,
+                        ledger: imported.1,
+                        reply: job.reply,
+                        last: export.last,
+                    }));
+                    return true;
+                }
+                Err(rejection) => refused(rejection),
+            },
             Err(ImportError::Fewer { object, from, to, .. } | ImportError::Missing { object, from, to }) => {
                 tracing::warn!(origin = %export.origin, last = export.last, "refused an import with fewer counts than imported before");
-                return refused(ImportFault::Fewer { object, from, to }.into());
+                refused(ImportFault::Fewer { object, from, to }.into())
             }
             Err(error) => {
                 tracing::warn!(%error, origin = %export.origin, "refused an import");
-                return refused(ImportFault::Own(export.origin.0).into());
+                refused(ImportFault::Own(export.origin.0).into())
             }
         };
+        let _ = job.reply.send(verdict);
+        false
+    }
+
+    /// Logs an import's record and counts it: the counts it adds and the ledger after.
+    fn apply_import(
+        &mut self,
+        record: Record,
+        counting: &mut Counting,
+    ) -> Result<(Vec<inhand_policies::Observed>, LedgerView), Rejection> {
+        let Record::Import { counts, origin, .. } = &record else {
+            return Err(Rejection::status(status::STORAGE_FAILED));
+        };
         if let Err(error) = self.log.append(std::slice::from_ref(&record)) {
-            tracing::error!(%error, origin = %export.origin, "could not log an import; refused it");
-            return refused(Rejection::status(status::STORAGE_FAILED));
+            tracing::error!(%error, %origin, "could not log an import; refused it");
+            return Err(Rejection::status(status::STORAGE_FAILED));
         }
+        let observed = counts.observed();
+        let origin = *origin;
         self.ledger.apply(&record);
         self.last_seq.store(self.ledger.last_seq, Ordering::Relaxed);
-        let Record::Import { counts, .. } = &record else {
-            return refused(Rejection::status(status::STORAGE_FAILED));
-        };
-        if let Err((index, error)) = p.planner.add_observed(&counts.observed()) {
+        if let Err((index, error)) = counting.planner.add_observed(&observed) {
             tracing::error!(%error, index, "a logged import did not fold");
         }
-        p.posed.rebuild(&p.planner);
+        counting.committed = counting.planner.clone();
         let now = std::time::SystemTime::now()
             .duration_since(std::time::UNIX_EPOCH)
             .map_or(1, |d| d.as_nanos() as u64);
-        self.imported_at.insert(export.origin, now);
-        // An import may add counts to any class.
-        let change = Changed {
-            objects: (1u64 << p.planner.objects().len()) - 1,
-            events: 0,
-            imports: 1,
-        };
-        self.publish(p, change);
-        tracing::info!(
-            origin = %export.origin,
-            first = export.first,
-            last = export.last,
-            transitions = counts.len(),
-            generation = p.generation,
-            "imported learned counts"
-        );
-        ImportVerdict::Added {
-            generation: p.generation,
-            transitions: counts.len() as u32,
-            last: export.last,
-        }
+        self.imported_at.insert(origin, now);
+        counting.imports = crate::generation::imported_origins(&self.ledger, &self.imported_at);
+        Ok((
+            observed,
+            LedgerView::after_events(&self.ledger, &counting.imports),
+        ))
     }
 
     fn snapshot(&mut self) {
@@ -774,56 +586,35 @@ enum Received {
     Stop,
 }
 
-/// Fold and re-solve: the batch's demonstrations and rotations, then (unless it is
-/// `defer`red) the re-solve of its trials and of those still waiting and the augmented
-/// models' rows out of each grasp tried, into the learner's planner only, while the
-/// disk syncs (nothing is published or acknowledged before the commit, and a failed
-/// one resets it).
-fn fold_and_resolve(publishing: &mut Publishing, batch: &mut Batch, defer: bool) {
+/// What the publisher gets of a batch (its ledger view is set once committed):
+/// trials with their candidates, demonstrations, rotations, and the requests it
+/// answers after the publish (none for a batch answered before it, `defer`).
+fn handoff(batch: &Batch, defer: bool) -> Committed {
+    let mut committed = Committed {
+        outcomes: batch
+            .reported
+            .iter()
+            .zip(&batch.candidates)
+            .map(|(r, &candidate)| (r.0, candidate))
+            .collect(),
+        change: Changed {
+            objects: objects_of(&batch.events),
+            events: batch.events.len() as u64,
+            imports: 0,
+        },
+        ..Committed::default()
+    };
     for e in &batch.events {
-        // Validated by the request thread, so counting cannot fail.
-        if let EventKind::Demonstration(d) = e.kind
-            && let Err(error) = publishing.planner.demonstrate(d.object(), d.sequence())
-        {
-            tracing::error!(%error, "a logged demonstration was not counted");
+        match e.kind {
+            EventKind::Outcome(_) => {}
+            EventKind::Demonstration(d) => committed.demonstrations.push(d),
+            EventKind::Rotation(r) => committed.rotations.push(r),
+        }
+        if e.last && !defer {
+            committed.tickets.push(e.ticket);
         }
     }
-    for e in &batch.events {
-        if let EventKind::Rotation(r) = e.kind
-            && let Err(error) = publishing.posed.fold_rotation(r)
-        {
-            tracing::error!(%error, "a logged rotation was not folded");
-        }
-    }
-    if !defer {
-        let outcomes =
-            (publishing.unpublished.outcomes.iter().copied()).chain(batch.reported.iter().map(|r| r.0));
-        resolve_and_follow(
-            &mut publishing.planner,
-            &mut publishing.posed,
-            outcomes,
-            &mut batch.touched,
-        );
-    }
-}
-
-/// Re-solves, once per object, the grasp tasks the trials `outcomes` can change, and
-/// follows them in the posed models (each (object, grasp tried from) once, `touched`
-/// the buffer).
-fn resolve_and_follow(
-    planner: &mut Planner,
-    posed: &mut PosedModels,
-    outcomes: impl Iterator<Item = Outcome> + Clone,
-    touched: &mut Vec<(ObjectId, GraspId)>,
-) {
-    planner.resolve_outcomes(outcomes.clone());
-    touched.clear();
-    touched.extend(outcomes.map(|o| (o.object, o.from)));
-    touched.sort_unstable_by_key(|&(o, g)| (o.0, g.get()));
-    touched.dedup();
-    for &(object, from) in touched.iter() {
-        posed.follow_outcome(planner, object, from);
-    }
+    committed
 }
 
 /// Refuses a batch that could not be logged: "storage failed" for each event. A full

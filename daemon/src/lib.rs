@@ -9,7 +9,8 @@
 //! the list), [`handlers`] (one file per endpoint, free of the transport), `answer`
 //! (what a handler of each thread is given and returns), `pending`, `queue` and
 //! `handoff` (what waits, and the channels to the learner and the worker), `learner`
-//! (the learner thread, in stages), `syncer` (its sync thread), `policy_tables` and
+//! (the learner thread, in stages: log, sync, count), `syncer` (its sync thread),
+//! `publisher` (the thread that re-solves, publishes and answers what waits for it), `policy_tables` and
 //! `updates` (publishing each generation), `maintenance` (reclaiming dead clients),
 //! `realtime` (`serving.priority`, `serving.lock_memory`), [`Generation`] (what
 //! queries are answered from), [`Shutdown`] and [`DaemonError`].
@@ -23,16 +24,18 @@
 //!   serves the searches that take milliseconds; the maintenance thread the long or
 //!   rare jobs (cloud fits, model and demonstration exports, imports), so no search
 //!   waits behind an export and no plan behind either.
-//! - **Queries never wait for learning.** The learner owns the only mutable planner:
-//!   it folds events from a bounded channel, re-solves the affected objects and
-//!   publishes a new generation by atomic swap (`arc-swap`). With `fsync`, a sync
-//!   thread makes each batch durable while the learner folds it.
+//! - **Queries never wait for learning, and logging never waits for solving.** The
+//!   learner takes events from a bounded channel, logs them (with `fsync`, a sync
+//!   thread makes each batch durable), counts them and hands them on; the publisher
+//!   owns the only planner that is solved: it folds what was committed, re-solves the
+//!   affected objects once for everything that came meanwhile, and publishes a new
+//!   generation by atomic swap (`arc-swap`).
 //! - **The hot path does only its work.** Ports, scratch space, histograms, the
 //!   pending table and the channels are made before the loop; nothing on the request
 //!   thread allocates (counted), locks, logs or blocks.
 //! - **Nothing is dropped silently.** A full queue answers "busy, retry"; an event is
-//!   acknowledged only once the learner logged and folded it, with the generation
-//!   that includes it.
+//!   acknowledged only once it is logged and folded, with the generation that
+//!   includes it (published before the answer, except an outcome stream's).
 //! - **Dependencies point down, and so do the files.** The daemon links the planning
 //!   core, the wire contract and durable state; its threads and its handlers share
 //!   only `answer`'s traits, `events`' messages and the generation, so no file uses one
@@ -66,6 +69,7 @@ mod maintenance;
 mod pending;
 mod policy_tables;
 mod ports;
+mod publisher;
 mod queue;
 mod realtime;
 mod request;

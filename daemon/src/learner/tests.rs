@@ -2,7 +2,9 @@
 //! directory: one harness, [`Running`], for every test.
 
 use super::*;
+use crate::publisher::{Publisher, PublisherTime};
 use inhand_policies::HandProfile;
+use inhand_policies::{GraspId, ObjectId};
 use inhand_state::{Durability, RecoverMode};
 use std::sync::atomic::AtomicUsize;
 
@@ -48,6 +50,7 @@ struct Running {
     planner: Planner,
     shared: Arc<ArcSwap<Generation>>,
     time: Arc<LearnerTime>,
+    published: Arc<PublisherTime>,
     events: Sender<Event>,
     acks: Receiver<Ack>,
     thread: std::thread::JoinHandle<()>,
@@ -70,9 +73,17 @@ impl Running {
             &BTreeMap::new(),
         )));
         let time = Arc::new(LearnerTime::default());
-        let learner = Learner {
+        let published = Arc::new(PublisherTime::default());
+        let publisher = Publisher {
             shared: shared.clone(),
             folded: Arc::default(),
+            time: published.clone(),
+            max_unpublished,
+            tables: None,
+            updates: None,
+        };
+        let learner = Learner {
+            shared: shared.clone(),
             time: time.clone(),
             max_batch: 16,
             max_unpublished,
@@ -86,18 +97,23 @@ impl Running {
             origin: Origin(1),
             imported_at: BTreeMap::new(),
             sync_data,
-            tables: None,
-            updates: None,
         };
         let (events, event_rx) = crossbeam_channel::bounded(4);
         let (_, import_rx) = crossbeam_channel::bounded(1);
         let (ack_tx, acks) = crossbeam_channel::unbounded();
-        let thread = std::thread::spawn(move || learner.run(event_rx, import_rx, ack_tx, || {}));
+        let (work, work_rx) = crossbeam_channel::unbounded();
+        let publisher_acks = ack_tx.clone();
+        let publisher = std::thread::spawn(move || publisher.run(work_rx, publisher_acks, || {}));
+        let thread = std::thread::spawn(move || {
+            learner.run(event_rx, import_rx, ack_tx, work, || {});
+            publisher.join().unwrap();
+        });
         Running {
             dir,
             planner,
             shared,
             time,
+            published,
             events,
             acks,
             thread,
@@ -129,11 +145,11 @@ impl Running {
         tempfile::TempDir,
         Planner,
         Arc<ArcSwap<Generation>>,
-        Arc<LearnerTime>,
+        Arc<PublisherTime>,
     ) {
         drop(self.events);
         self.thread.join().unwrap();
-        (self.dir, self.planner, self.shared, self.time)
+        (self.dir, self.planner, self.shared, self.published)
     }
 }
 
@@ -184,7 +200,11 @@ fn a_batch_whose_sync_fails_is_refused_and_leaves_log_and_model_as_they_were() {
 fn a_stream_batch_is_acknowledged_before_its_publish_and_published_when_the_stream_pauses() {
     let running = Running::start(second_stream_sync_fails, std::time::Duration::from_secs(5));
     let [first, failed, third] = outcomes(&running.planner);
-    let (shared, time) = (running.shared.clone(), running.time.clone());
+    let (shared, time, waits) = (
+        running.shared.clone(),
+        running.time.clone(),
+        running.published.clone(),
+    );
     let published_within = |number: u64| {
         let deadline = std::time::Instant::now() + std::time::Duration::from_secs(10);
         while shared.load().number < number {
@@ -219,7 +239,7 @@ fn a_stream_batch_is_acknowledged_before_its_publish_and_published_when_the_stre
         expected.model().fingerprint()
     );
     assert_same_plans(&published.planner, &expected);
-    let (count, _, max) = time.unpublished_us();
+    let (count, _, max) = waits.unpublished_us();
     assert_eq!(count, 1);
     assert!(max < 5_000_000, "waited {max} us");
 }

@@ -218,6 +218,36 @@ impl Planner {
         self.fold_batch(outcomes, |_| 0)
     }
 
+    /// Folds trials of named candidates, `(trial, candidate)`, into the model only:
+    /// the policies are not solved again until [`Planner::resolve_outcomes`] is given
+    /// them. For a thread that counts (the daemon's learner names each trial's
+    /// candidate and logs it) apart from the one that solves. Stops at the first bad
+    /// trial, returning its position; the trials before it stay folded.
+    ///
+    /// ```
+    /// use inhand_policies::*;
+    /// let mut planner = Planner::shipped();
+    /// let can = planner.objects().resolve("can").unwrap();
+    /// let trial = Outcome { object: can, from: grasp_id!(9), to: grasp_id!(8), success: false };
+    /// let before = planner.clone();
+    /// planner.fold_counted(&[(trial, 0)]).unwrap();
+    /// assert_eq!(planner.model().observed(can, grasp_id!(9), grasp_id!(8)), (1, 0));
+    /// // Solved only once told which trials to re-solve for.
+    /// let mut solved = before.clone();
+    /// solved.fold_outcomes(&[trial]).unwrap();
+    /// planner.resolve_outcomes([trial].into_iter());
+    /// let plan = |p: &Planner| p.policies().plan(p.model(), can, 8, 16);
+    /// assert_eq!(plan(&planner), plan(&solved));
+    /// ```
+    pub fn fold_counted(&mut self, outcomes: &[(Outcome, usize)]) -> Result<(), (usize, FoldError)> {
+        for (index, &(outcome, candidate)) in outcomes.iter().enumerate() {
+            self.model
+                .fold_sequence_outcome(outcome, candidate)
+                .map_err(|e| (index, e))?;
+        }
+        Ok(())
+    }
+
     /// [`Planner::fold_outcomes`] for trials of named candidates: `(trial, candidate)`.
     pub fn fold_sequence_outcomes(
         &mut self,

@@ -1,0 +1,389 @@
+//! The publisher thread: folds what the learner committed into the planner it
+//! publishes from, re-solves what that can change, publishes the generation, and
+//! answers the requests that wait for it.
+//!
+//! It is a thread of its own so the learner's cycle (gather, log, sync, acknowledge)
+//! never waits on a re-solve: while one re-solve runs, the learner commits the next
+//! batches, and the publisher takes everything that came meanwhile into one re-solve
+//! (a re-solve costs about as much for several batches as for one). What it folds is
+//! only what was logged and made durable, in the log's order, so every generation is
+//! the model a replay of the log up to its sequence number gives, solved exactly.
+//!
+//! A `report`'s answer, a demonstration's, a rotation's and an import's verdict are
+//! sent from here, after the publish that includes them. An outcome stream's batches
+//! were answered by the learner once logged and counted; their publish waits until
+//! the stream pauses ([`QUIET`]), a batch that waits for its answer comes, or the
+//! first of them has waited `learner.max_unpublished_ms`, whichever comes first.
+
+use crate::events::{Ack, ImportVerdict};
+use crate::generation::{Generation, LedgerView};
+use arc_swap::ArcSwap;
+use crossbeam_channel::{Receiver, RecvTimeoutError, Sender};
+use inhand_policies::{
+    Demonstration, GraspId, ObjectId, Observed, Outcome, Planner, PosedModels, RotationOutcome,
+};
+use inhand_schemas::status;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::{Duration, Instant};
+
+/// How long a stream may pause before the batches it left waiting are published.
+const QUIET: Duration = Duration::from_micros(100);
+
+/// How long no work must come before the publisher computes the published
+/// generation's fingerprint (about 50 us: under load the next batch is only
+/// microseconds away, and a stats call that needs it sooner computes it then).
+const IDLE: Duration = Duration::from_millis(1);
+
+/// What a published generation changed, for its announcement.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Changed {
+    /// Bit i: object class i.
+    pub objects: u64,
+    /// Events it adds.
+    pub events: u64,
+    /// Imports it adds.
+    pub imports: u64,
+}
+
+impl Changed {
+    fn add(&mut self, other: Changed) {
+        self.objects |= other.objects;
+        self.events += other.events;
+        self.imports += other.imports;
+    }
+}
+
+/// A batch the learner logged, made durable and counted, for the publisher.
+#[derive(Debug, Default)]
+pub struct Committed {
+    /// Its trials, in order, each with the candidate sequence it counted for.
+    pub outcomes: Vec<(Outcome, usize)>,
+    /// Its demonstrations, in order.
+    pub demonstrations: Vec<Demonstration>,
+    /// Its rotation trials, in order.
+    pub rotations: Vec<RotationOutcome>,
+    /// Requests answered once a generation includes the batch (empty: the learner
+    /// answered them already).
+    pub tickets: Vec<u64>,
+    /// What its publish announces.
+    pub change: Changed,
+    /// The ledger after it.
+    pub ledger: LedgerView,
+    /// When the learner answered it (`None`: it waits for its publish).
+    pub answered_at: Option<Instant>,
+}
+
+/// An import the learner logged: the counts it adds and where its verdict goes.
+#[derive(Debug)]
+pub struct Imported {
+    /// The counts, added to the model as logged.
+    pub observed: Vec<Observed>,
+    /// The ledger after it.
+    pub ledger: LedgerView,
+    /// Where the verdict goes, once published.
+    pub reply: Sender<ImportVerdict>,
+    /// Transitions whose counts grew.
+    pub transitions: u32,
+    /// The last sequence of that origin now imported.
+    pub last: u64,
+}
+
+/// What the learner hands the publisher, in the log's order.
+#[derive(Debug)]
+pub enum Work {
+    /// A batch of events.
+    Committed(Committed),
+    /// An import.
+    Imported(Imported),
+}
+
+/// The publishes and how long they took, and how long acknowledged stream batches
+/// waited for theirs.
+#[derive(Debug, Default)]
+pub struct PublisherTime {
+    /// Generations published.
+    pub publishes: AtomicU64,
+    /// Their time (fold, re-solve, publish, answer), ns.
+    pub busy_ns: AtomicU64,
+    /// How long acknowledged batches waited for the publish that included them, us:
+    /// the first of each waiting run, recorded at that publish.
+    pub unpublished: std::sync::Mutex<Option<hdrhistogram::Histogram<u64>>>,
+}
+
+impl PublisherTime {
+    /// Records how long the first of the published batches waited since its
+    /// acknowledgement.
+    fn record_unpublished(&self, waited: Duration) {
+        if let Ok(mut histogram) = self.unpublished.lock() {
+            if histogram.is_none() {
+                *histogram = hdrhistogram::Histogram::new_with_bounds(1, 60_000_000, 2).ok();
+            }
+            if let Some(h) = histogram.as_mut() {
+                h.saturating_record(waited.as_micros() as u64);
+            }
+        }
+    }
+
+    /// Of the waits recorded: how many, their p99 and their maximum, us.
+    pub fn unpublished_us(&self) -> (u64, u64, u64) {
+        match self.unpublished.lock().ok().as_deref() {
+            Some(Some(h)) => (h.len(), h.value_at_quantile(0.99), h.max()),
+            _ => (0, 0, 0),
+        }
+    }
+}
+
+/// The publisher's state and where its generations go.
+pub struct Publisher {
+    /// Published generations; the planner and posed models of the current one are
+    /// where folding starts.
+    pub shared: Arc<ArcSwap<Generation>>,
+    /// Events folded into a published generation so far.
+    pub folded: Arc<AtomicU64>,
+    /// Its publishes.
+    pub time: Arc<PublisherTime>,
+    /// How long an answered stream batch may wait for its publish while more come.
+    pub max_unpublished: Duration,
+    /// Wakes the policy-table publisher after each new generation (`None`: tables
+    /// not published).
+    pub tables: Option<Sender<()>>,
+    /// Announces each new generation on `P/model-updates` (`None` in unit tests).
+    pub updates: Option<crate::updates::UpdateSender>,
+}
+
+/// What was folded since the last publish.
+#[derive(Default)]
+struct Pending {
+    /// Trials folded, whose re-solve is due.
+    outcomes: Vec<Outcome>,
+    /// Requests answered after the publish.
+    tickets: Vec<u64>,
+    /// Imports answered after the publish.
+    imports: Vec<(Sender<ImportVerdict>, u32, u64)>,
+    change: Changed,
+    /// The ledger after the newest of them (`None`: nothing is pending).
+    ledger: Option<LedgerView>,
+    /// When the first of the answered batches waiting was answered.
+    since: Option<Instant>,
+}
+
+impl Pending {
+    /// Whether something waits for its answer: then the publish is now.
+    fn urgent(&self) -> bool {
+        !self.tickets.is_empty() || !self.imports.is_empty()
+    }
+}
+
+/// The planner the publisher folds into, and the generation it replaced last (kept
+/// one publish longer, so the request thread never drops the last reference to one
+/// on its path).
+struct Folding {
+    planner: Planner,
+    posed: PosedModels,
+    retired: Option<Arc<Generation>>,
+    touched: Vec<(ObjectId, GraspId)>,
+    fingerprint_due: bool,
+}
+
+impl Publisher {
+    /// Runs until every sender of `work` is gone and what it sent is published.
+    /// `wake` is called after answers are sent, so a sleeping request thread sends
+    /// them promptly.
+    pub fn run(mut self, work: Receiver<Work>, acks: Sender<Ack>, mut wake: impl FnMut()) {
+        let current = self.shared.load_full();
+        let mut folding = Folding {
+            planner: current.planner.clone(),
+            posed: current.posed.clone(),
+            retired: None,
+            touched: Vec::new(),
+            fingerprint_due: false,
+        };
+        drop(current);
+        let mut pending = Pending::default();
+        loop {
+            if pending.urgent() {
+                self.publish(&mut folding, &mut pending, &acks, &mut wake);
+                continue;
+            }
+            let next = match pending.since {
+                // Answered batches wait: until the stream pauses or the first of them
+                // has waited `max_unpublished`.
+                Some(since) => {
+                    let deadline = (since + self.max_unpublished).min(Instant::now() + QUIET);
+                    work.recv_deadline(deadline)
+                }
+                None if pending.ledger.is_some() => Err(RecvTimeoutError::Timeout),
+                None if folding.fingerprint_due => work.recv_timeout(IDLE),
+                None => work.recv().map_err(|_| RecvTimeoutError::Disconnected),
+            };
+            match next {
+                Ok(item) => {
+                    fold(&mut folding, &mut pending, item);
+                    // Everything queued meanwhile goes into the same re-solve.
+                    while let Ok(item) = work.try_recv() {
+                        fold(&mut folding, &mut pending, item);
+                    }
+                }
+                Err(RecvTimeoutError::Timeout) if pending.ledger.is_some() => {
+                    self.publish(&mut folding, &mut pending, &acks, &mut wake);
+                }
+                Err(RecvTimeoutError::Timeout) => {
+                    self.shared.load().fingerprint();
+                    folding.fingerprint_due = false;
+                }
+                Err(RecvTimeoutError::Disconnected) => break,
+            }
+        }
+        self.publish(&mut folding, &mut pending, &acks, &mut wake);
+    }
+
+    /// Re-solves what the pending trials can change, publishes the generation of the
+    /// newest ledger pending, and sends the answers waiting for it.
+    fn publish(
+        &mut self,
+        f: &mut Folding,
+        pending: &mut Pending,
+        acks: &Sender<Ack>,
+        wake: &mut impl FnMut(),
+    ) {
+        let Some(ledger) = pending.ledger.take() else {
+            return;
+        };
+        let began = Instant::now();
+        resolve_and_follow(
+            &mut f.planner,
+            &mut f.posed,
+            pending.outcomes.iter().copied(),
+            &mut f.touched,
+        );
+        let number = Generation::number_for(ledger.last_seq);
+        let generation = Arc::new(Generation::of_view(
+            number,
+            f.planner.clone(),
+            f.posed.clone(),
+            &ledger,
+        ));
+        drop(f.retired.replace(self.shared.swap(generation.clone())));
+        let change = pending.change;
+        let folded = self.folded.fetch_add(change.events, Ordering::Relaxed) + change.events;
+        if let Some(updates) = &mut self.updates {
+            updates.send(crate::updates::ModelChange {
+                generation,
+                changed: change.objects,
+                events: change.events,
+                imports: change.imports,
+                events_folded: folded,
+            });
+        }
+        if let Some(tables) = &self.tables {
+            // Full: the publisher has a wake pending and publishes the newest then.
+            let _ = tables.try_send(());
+        }
+        for &ticket in &pending.tickets {
+            // The request thread drains acks until the learner ends.
+            let _ = acks.send(Ack {
+                ticket,
+                generation: number,
+                status: status::OK,
+            });
+        }
+        for (reply, transitions, last) in pending.imports.drain(..) {
+            let _ = reply.send(ImportVerdict::Added {
+                generation: number,
+                transitions,
+                last,
+            });
+        }
+        if !pending.tickets.is_empty() {
+            wake();
+        }
+        if let Some(since) = pending.since {
+            self.time.record_unpublished(since.elapsed());
+        }
+        tracing::debug!(
+            generation = number,
+            events = change.events,
+            "published a new generation"
+        );
+        pending.outcomes.clear();
+        pending.tickets.clear();
+        pending.change = Changed::default();
+        pending.since = None;
+        f.fingerprint_due = true;
+        self.time.publishes.fetch_add(1, Ordering::Relaxed);
+        self.time
+            .busy_ns
+            .fetch_add(began.elapsed().as_nanos() as u64, Ordering::Relaxed);
+    }
+}
+
+/// Folds one item of work into the publisher's planner (the re-solve of its trials
+/// waits for the publish) and adds it to what is pending.
+fn fold(f: &mut Folding, pending: &mut Pending, work: Work) {
+    match work {
+        Work::Committed(batch) => {
+            // Logged, so counted by the learner already with the same model: folding
+            // cannot fail here.
+            if let Err((index, error)) = f.planner.fold_counted(&batch.outcomes) {
+                tracing::error!(%error, index, "a logged outcome did not fold");
+            }
+            for d in &batch.demonstrations {
+                if let Err(error) = f.planner.demonstrate(d.object(), d.sequence()) {
+                    tracing::error!(%error, "a logged demonstration was not counted");
+                }
+            }
+            for &r in &batch.rotations {
+                if let Err(error) = f.posed.fold_rotation(r) {
+                    tracing::error!(%error, "a logged rotation was not folded");
+                }
+            }
+            pending.outcomes.extend(batch.outcomes.iter().map(|&(o, _)| o));
+            pending.tickets.extend_from_slice(&batch.tickets);
+            pending.change.add(batch.change);
+            pending.ledger = Some(batch.ledger);
+            if let Some(at) = batch.answered_at {
+                pending.since.get_or_insert(at);
+            }
+        }
+        Work::Imported(import) => {
+            // An import may add counts to any class: its objects are solved again
+            // whole here, the pending trials' rows at the publish.
+            if let Err((index, error)) = f.planner.add_observed(&import.observed) {
+                tracing::error!(%error, index, "a logged import did not fold");
+            }
+            f.posed.rebuild(&f.planner);
+            pending
+                .imports
+                .push((import.reply, import.transitions, import.last));
+            pending.change.add(Changed {
+                objects: (1u64 << f.planner.objects().len()) - 1,
+                events: 0,
+                imports: 1,
+            });
+            pending.ledger = Some(import.ledger);
+        }
+    }
+}
+
+/// Re-solves, once per object, the grasp tasks the trials `outcomes` can change, and
+/// follows them in the posed models (each (object, grasp tried from) once, `touched`
+/// the buffer).
+fn resolve_and_follow(
+    planner: &mut Planner,
+    posed: &mut PosedModels,
+    outcomes: impl Iterator<Item = Outcome> + Clone,
+    touched: &mut Vec<(ObjectId, GraspId)>,
+) {
+    planner.resolve_outcomes(outcomes.clone());
+    touched.clear();
+    touched.extend(outcomes.map(|o| (o.object, o.from)));
+    touched.sort_unstable_by_key(|&(o, g)| (o.0, g.get()));
+    touched.dedup();
+    for &(object, from) in touched.iter() {
+        posed.follow_outcome(planner, object, from);
+    }
+}
+
+#[cfg(test)]
+mod tests;
