@@ -131,7 +131,7 @@ fn run(mode: &str, durability: &str, tables: &str, clients: u64, seconds: u64, s
         format!("clients={clients}")
     };
     println!(
-        "mode={mode:<8} durability={durability:<5} tables={tables:<3} {how} events={:>7} events/s={:>9.0} ack{} p50={:>6} us p90={:>6} us p99={:>6} us p99.9={:>6} us max={:>7} us, learner {:>6.1} us per batch of {:.1}, publisher {:>6.1} us per publish of {:.1}, {} acknowledged before their publish (waited p99 {} us, max {} us)",
+        "mode={mode:<8} durability={durability:<5} tables={tables:<3} {how} events={:>7} events/s={:>9.0} ack{} p50={:>6} us p90={:>6} us p99={:>6} us p99.9={:>6} us max={:>7} us, learner {:>6.1} us per batch of {:.1}, publish {:>6.1} us per publish of {:.1} ({} of {} by the learner), {} acknowledged before their publish (waited p99 {} us, max {} us)",
         events,
         events as f64 / elapsed,
         if streams > 0 {
@@ -148,6 +148,8 @@ fn run(mode: &str, durability: &str, tables: &str, clients: u64, seconds: u64, s
         summary.events_folded as f64 / summary.learner_batches.max(1) as f64,
         summary.publisher_busy_ns as f64 / 1e3 / summary.publishes.max(1) as f64,
         summary.events_folded as f64 / summary.publishes.max(1) as f64,
+        summary.inline_publishes,
+        summary.publishes,
         summary.learner_deferred,
         summary.unpublished_p99_us,
         summary.unpublished_max_us,

@@ -37,12 +37,15 @@ pub struct RunSummary {
     pub generation: u64,
     /// Batches the learner committed.
     pub learner_batches: u64,
-    /// The learner's time on them, ns: from a batch gathered to its hand-off to the
-    /// publisher (and a stream's acknowledgement).
+    /// The learner's time on them, ns: from a batch gathered to its answers or
+    /// hand-off, the publishes it made itself included.
     pub learner_busy_ns: u64,
-    /// Generations the publisher published.
+    /// Generations published.
     pub publishes: u64,
-    /// Its time on them, ns: fold, re-solve, publish and the answers waiting for them.
+    /// Of those, published by the learner (the publisher thread was idle).
+    pub inline_publishes: u64,
+    /// Their time, ns: re-solve, publish and the answers waiting for them, on
+    /// either thread.
     pub publisher_busy_ns: u64,
     /// Of those batches, the ones acknowledged before their publish (a stream's).
     pub learner_deferred: u64,
@@ -421,6 +424,7 @@ impl Running {
             learner_batches: self.learner_time.batches.load(Ordering::Relaxed),
             learner_busy_ns: self.learner_time.busy_ns.load(Ordering::Relaxed),
             publishes: self.publisher_time.publishes.load(Ordering::Relaxed),
+            inline_publishes: self.publisher_time.inline.load(Ordering::Relaxed),
             publisher_busy_ns: self.publisher_time.busy_ns.load(Ordering::Relaxed),
             learner_deferred: self.learner_time.deferred.load(Ordering::Relaxed),
             unpublished_p99_us: unpublished.1,
@@ -607,16 +611,28 @@ fn spawn_learner(
     // at most what the learner commits during one re-solve; full, it holds the
     // learner back (never the request thread, whose queue then fills and says busy).
     let (work_tx, work_rx) = crossbeam_channel::bounded(WORK_CAPACITY);
-    let publisher_acks = acks.clone();
+    let publishing = Arc::new(crate::publisher::Publishing::new(
+        publisher,
+        work_rx,
+        acks.clone(),
+    ));
     let publisher_waker = waker.clone();
+    let desk = publishing.clone();
     let publisher = std::thread::Builder::new()
         .name("inhand-publisher".into())
-        .spawn(move || publisher.run(work_rx, publisher_acks, publisher_waker("inhandd-publisher")))
+        .spawn(move || desk.run(publisher_waker("inhandd-publisher")))
         .map_err(transport("starting the publisher thread"))?;
     std::thread::Builder::new()
         .name("inhand-learner".into())
         .spawn(move || {
-            learner.run(events, imports, acks, work_tx, waker("inhandd-learner"));
+            learner.run(
+                events,
+                imports,
+                acks,
+                work_tx,
+                &publishing,
+                waker("inhandd-learner"),
+            );
             // Its end dropped the publisher's work sender: what is left is published,
             // and every answer sent, before the learner counts as ended.
             let _ = publisher.join();

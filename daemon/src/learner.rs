@@ -15,7 +15,7 @@
 use crate::events::{Ack, Event, EventKind, ImportJob, ImportVerdict};
 use crate::generation::{Generation, LedgerView};
 use crate::log_limit::RepeatLimiter;
-use crate::publisher::{Changed, Committed, Imported, Work};
+use crate::publisher::{Changed, Committed, Imported, Publishing, Work};
 use crate::syncer::{SyncData, Syncer};
 use arc_swap::ArcSwap;
 use crossbeam_channel::{Receiver, Sender};
@@ -67,7 +67,7 @@ pub struct Learner {
 }
 
 /// The batches the learner committed and the time it spent on them, from the batch
-/// gathered to its hand-off to the publisher: what a publish of the policy tables on
+/// gathered to its answers or hand-off (a publish it made itself included): what a publish of the policy tables on
 /// another thread must not slow by more than 10% (`cargo bench --bench durability`).
 #[derive(Debug, Default)]
 pub struct LearnerTime {
@@ -81,10 +81,9 @@ pub struct LearnerTime {
 
 /// The learner's model: counted, never solved (the publisher solves).
 struct Counting {
-    /// The model with every batch committed so far and the one in hand.
+    /// The model with every batch committed so far and the one in hand (a refused
+    /// batch goes back to [`Publishing::committed_planner`]).
     planner: Planner,
-    /// The model with every batch committed so far: where a refused batch goes back to.
-    committed: Planner,
     /// The pose classes (rotation records name their poses).
     posed: PosedModels,
     /// The robots imported from, as generations carry them (made again on import).
@@ -136,9 +135,10 @@ struct Outlets<'a, W: FnMut()> {
 
 impl Learner {
     /// Runs until every sender of `events` is dropped and the queue is empty, so what
-    /// was accepted is always logged, counted and handed to the publisher (`work`,
-    /// dropped at the end: the publisher then publishes what is left and stops); then
-    /// writes a final snapshot. Imports are taken between batches (until their senders
+    /// was accepted is always logged, counted and handed on (`work`, dropped at the
+    /// end: the publisher thread then publishes what is left and stops); then writes a
+    /// final snapshot. A batch that waits for its answer is published on this thread
+    /// when the publisher thread is idle ([`Publishing::publish_if_idle`]). Imports are taken between batches (until their senders
     /// are gone). `wake` is called after acks are sent so a sleeping request thread
     /// answers them promptly.
     ///
@@ -152,12 +152,12 @@ impl Learner {
         imports: Receiver<ImportJob>,
         acks: Sender<Ack>,
         work: Sender<Work>,
+        publishing: &Publishing,
         wake: impl FnMut(),
     ) {
         let current = self.shared.load_full();
         let mut counting = Counting {
             planner: current.planner.clone(),
-            committed: current.planner.clone(),
             posed: current.posed.clone(),
             imports: crate::generation::imported_origins(&self.ledger, &self.imported_at),
         };
@@ -179,7 +179,14 @@ impl Learner {
         let mut pace = Pace::default();
         let syncer = self.start_syncer();
         loop {
-            match self.receive(&events, &mut imports, &pace, &mut counting, &work, &mut batch) {
+            match self.receive(
+                &events,
+                &mut imports,
+                &pace,
+                &mut counting,
+                (&work, publishing),
+                &mut batch,
+            ) {
                 Received::Stop => break,
                 Received::Imported(added) => {
                     since_snapshot += u64::from(added);
@@ -193,7 +200,7 @@ impl Learner {
             let appending = std::time::Instant::now();
             let Some(written) = self.write_log(&batch, &mut out) else {
                 // Refused, so not counted: back to the model before it.
-                counting.planner = counting.committed.clone();
+                counting.planner = publishing.committed_planner();
                 continue;
             };
             let target = self.log.sync_target();
@@ -203,26 +210,43 @@ impl Learner {
             let defer = self.defers(&batch);
             // Made while the disk syncs; handed over only once the batch is durable.
             let mut committed = handoff(&batch, defer);
-            let counted = counting.planner.clone();
+            // A batch that waits for its answer is folded and re-solved meanwhile, if
+            // the publisher is idle (published only once committed).
+            let mut ahead = if defer { None } else { publishing.ahead() };
+            if let Some(ahead) = &mut ahead {
+                ahead.fold(&committed);
+            }
             let synced = match (&syncer, &target) {
                 (_, None) => Ok(()),
                 (Some(syncer), Some(_)) => syncer.finish(),
                 (None, Some(file)) => (self.sync_data)(file),
             };
             pace.last_commit = appending.elapsed();
-            if !self.commit(written, synced, &mut counting, &batch, &mut out) {
+            if !self.commit(written, synced, &batch, &mut out) {
+                // Not durable, so not taken: the model as it was before this batch.
+                if let Some(ahead) = ahead {
+                    ahead.undo();
+                }
+                counting.planner = publishing.committed_planner();
                 continue;
             }
-            counting.committed = counted;
             committed.ledger = LedgerView::after_events(&self.ledger, &counting.imports);
             if defer {
                 // Logged and counted; the generation it names is published soon after.
                 committed.answered_at = Some(std::time::Instant::now());
-                self.acknowledge(Generation::number_for(self.ledger.last_seq), &batch, &mut out);
                 self.time.deferred.fetch_add(1, Ordering::Relaxed);
+                self.acknowledge(Generation::number_for(self.ledger.last_seq), &batch, &mut out);
             }
-            // The publisher ends only after the learner, so this cannot fail.
-            let _ = work.send(Work::Committed(committed));
+            match ahead {
+                Some(ahead) => ahead.publish(committed, &mut out.wake),
+                None => {
+                    // The publisher ends only after the learner, so this cannot fail.
+                    let _ = work.send(Work::Committed(committed));
+                    if !defer {
+                        publishing.publish_if_idle(&mut out.wake);
+                    }
+                }
+            }
             self.time.batches.fetch_add(1, Ordering::Relaxed);
             self.time
                 .busy_ns
@@ -266,7 +290,7 @@ impl Learner {
         imports: &mut Option<Receiver<ImportJob>>,
         pace: &Pace,
         counting: &mut Counting,
-        work: &Sender<Work>,
+        (work, publishing): (&Sender<Work>, &Publishing),
         batch: &mut Batch,
     ) -> Received {
         let first = match imports {
@@ -277,7 +301,12 @@ impl Learner {
                 },
                 recv(jobs) -> job => {
                     return match job {
-                        Ok(job) => Received::Imported(self.import(job, counting, work)),
+                        Ok(job) => {
+                            let added = self.import(job, counting, work);
+                            // Its verdict waits for the publish.
+                            publishing.publish_if_idle(&mut || {});
+                            Received::Imported(added)
+                        }
                         Err(_) => {
                             *imports = None;
                             Received::Imported(false)
@@ -431,20 +460,16 @@ impl Learner {
     }
 
     /// Commit: the log takes the batch once it is durable, and the ledger follows;
-    /// a batch that is not durable is refused and the learner's model put back to the
-    /// last committed one. Returns whether it was taken.
+    /// a batch that is not durable is refused (the caller puts the models back).
+    /// Returns whether it was taken.
     fn commit<W: FnMut()>(
         &mut self,
         written: inhand_state::Written,
         synced: std::io::Result<()>,
-        counting: &mut Counting,
         batch: &Batch,
         out: &mut Outlets<'_, W>,
     ) -> bool {
         if let Err(error) = self.log.commit(written, synced) {
-            // Not durable, so not taken: the events are refused, the model as it was
-            // before this batch.
-            counting.planner = counting.committed.clone();
             refuse(
                 &batch.events,
                 batch.generation,
@@ -546,7 +571,6 @@ impl Learner {
         if let Err((index, error)) = counting.planner.add_observed(&observed) {
             tracing::error!(%error, index, "a logged import did not fold");
         }
-        counting.committed = counting.planner.clone();
         let now = std::time::SystemTime::now()
             .duration_since(std::time::UNIX_EPOCH)
             .map_or(1, |d| d.as_nanos() as u64);

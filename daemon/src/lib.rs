@@ -10,7 +10,7 @@
 //! (what a handler of each thread is given and returns), `pending`, `queue` and
 //! `handoff` (what waits, and the channels to the learner and the worker), `learner`
 //! (the learner thread, in stages: log, sync, count), `syncer` (its sync thread),
-//! `publisher` (the thread that re-solves, publishes and answers what waits for it), `policy_tables` and
+//! `publisher` (re-solving, publishing and answering what waits for a publish), `policy_tables` and
 //! `updates` (publishing each generation), `maintenance` (reclaiming dead clients),
 //! `realtime` (`serving.priority`, `serving.lock_memory`), [`Generation`] (what
 //! queries are answered from), [`Shutdown`] and [`DaemonError`].
@@ -26,10 +26,11 @@
 //!   waits behind an export and no plan behind either.
 //! - **Queries never wait for learning, and logging never waits for solving.** The
 //!   learner takes events from a bounded channel, logs them (with `fsync`, a sync
-//!   thread makes each batch durable), counts them and hands them on; the publisher
-//!   owns the only planner that is solved: it folds what was committed, re-solves the
-//!   affected objects once for everything that came meanwhile, and publishes a new
-//!   generation by atomic swap (`arc-swap`).
+//!   thread makes each batch durable) and counts them; the planner that is solved is
+//!   `publisher`'s, under one lock: a batch that waits for its answer is re-solved by
+//!   the learner while it syncs, an outcome stream's by the publisher thread, once for
+//!   everything that came meanwhile, and each new generation is published by atomic
+//!   swap (`arc-swap`).
 //! - **The hot path does only its work.** Ports, scratch space, histograms, the
 //!   pending table and the channels are made before the loop; nothing on the request
 //!   thread allocates (counted), locks, logs or blocks.

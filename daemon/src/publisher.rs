@@ -1,24 +1,27 @@
-//! The publisher thread: folds what the learner committed into the planner it
-//! publishes from, re-solves what that can change, publishes the generation, and
-//! answers the requests that wait for it.
+//! Publishing: folding what the learner committed into the planner generations are
+//! made of, re-solving what that can change, publishing the generation, and answering
+//! the requests that wait for it. The planner is under one lock ([`Publishing`]),
+//! and either of two threads publishes:
+//! - the learner, for a batch that waits for its answer (`report`, demonstrations,
+//!   rotations, imports) when the publisher thread is idle: it folds and re-solves the
+//!   batch while the disk syncs it ([`Ahead`]) and publishes once it is durable, so a
+//!   closed loop's outcome never hops to another thread;
+//! - the publisher thread, for what the learner hands on instead (an outcome stream's
+//!   batches, which the learner answered once logged and counted, or work queued while
+//!   the lock was taken): everything queued goes into one re-solve, once the streams
+//!   pause ([`QUIET`]), a batch that waits for its answer comes, or the first batch
+//!   waiting has waited `learner.max_unpublished_ms`.
 //!
-//! It is a thread of its own so the learner's cycle (gather, log, sync, acknowledge)
-//! never waits on a re-solve: while one re-solve runs, the learner commits the next
-//! batches, and the publisher takes everything that came meanwhile into one re-solve
-//! (a re-solve costs about as much for several batches as for one). What it folds is
-//! only what was logged and made durable, in the log's order, so every generation is
-//! the model a replay of the log up to its sequence number gives, solved exactly.
-//!
-//! A `report`'s answer, a demonstration's, a rotation's and an import's verdict are
-//! sent from here, after the publish that includes them. An outcome stream's batches
-//! were answered by the learner once logged and counted; their publish waits until
-//! the stream pauses ([`QUIET`]), a batch that waits for its answer comes, or the
-//! first of them has waited `learner.max_unpublished_ms`, whichever comes first.
+//! So the learner's cycle (gather, log, sync, acknowledge) never waits behind a
+//! stream's re-solve, and a re-solve costs one pass for many batches. Work is taken
+//! from the queue only under the lock, in the log's order, and only once durable, so
+//! every generation is the model a replay of the log up to its sequence number gives,
+//! solved exactly.
 
 use crate::events::{Ack, ImportVerdict};
 use crate::generation::{Generation, LedgerView};
 use arc_swap::ArcSwap;
-use crossbeam_channel::{Receiver, RecvTimeoutError, Sender};
+use crossbeam_channel::{Receiver, Sender};
 use inhand_policies::{
     Demonstration, GraspId, ObjectId, Observed, Outcome, Planner, PosedModels, RotationOutcome,
 };
@@ -104,6 +107,8 @@ pub enum Work {
 pub struct PublisherTime {
     /// Generations published.
     pub publishes: AtomicU64,
+    /// Of those, published by the learner (the publisher thread was idle).
+    pub inline: AtomicU64,
     /// Their time (fold, re-solve, publish, answer), ns.
     pub busy_ns: AtomicU64,
     /// How long acknowledged batches waited for the publish that included them, us:
@@ -186,58 +191,213 @@ struct Folding {
     fingerprint_due: bool,
 }
 
-impl Publisher {
-    /// Runs until every sender of `work` is gone and what it sent is published.
-    /// `wake` is called after answers are sent, so a sleeping request thread sends
-    /// them promptly.
-    pub fn run(mut self, work: Receiver<Work>, acks: Sender<Ack>, mut wake: impl FnMut()) {
-        let current = self.shared.load_full();
-        let mut folding = Folding {
+/// What the learner and the publisher thread share: the queue of committed work and,
+/// under one lock, the planner it is folded into. Work is taken from the queue only
+/// under the lock, so it is folded in the log's order whichever thread takes it.
+/// The learner publishes a batch that waits for its answer itself when the lock is
+/// free (no hop to another thread on a `report`'s way); the publisher thread takes
+/// what the learner leaves (while it held the lock, or answered already: a stream's).
+pub struct Publishing {
+    state: std::sync::Mutex<Desk>,
+    work: Receiver<Work>,
+    acks: Sender<Ack>,
+    max_unpublished: Duration,
+}
+
+/// The state under [`Publishing`]'s lock.
+struct Desk {
+    publisher: Publisher,
+    folding: Folding,
+    pending: Pending,
+}
+
+/// How [`Desk::take`] left the queue.
+#[derive(PartialEq)]
+enum Queue {
+    /// Empty, for now.
+    Open,
+    /// Empty, and every sender gone.
+    Closed,
+}
+
+impl Publishing {
+    /// The desk over `publisher`'s current generation, taking work from `work`, sending
+    /// answers to `acks`.
+    pub fn new(publisher: Publisher, work: Receiver<Work>, acks: Sender<Ack>) -> Publishing {
+        let current = publisher.shared.load_full();
+        let folding = Folding {
             planner: current.planner.clone(),
             posed: current.posed.clone(),
             retired: None,
             touched: Vec::new(),
             fingerprint_due: false,
         };
-        drop(current);
-        let mut pending = Pending::default();
+        Publishing {
+            max_unpublished: publisher.max_unpublished,
+            state: std::sync::Mutex::new(Desk {
+                publisher,
+                folding,
+                pending: Pending::default(),
+            }),
+            work,
+            acks,
+        }
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, Desk> {
+        // A panic while publishing leaves a planner that is still a whole state.
+        self.state
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+    }
+
+    /// Called by the learner after handing on work that waits for its answer: unless
+    /// the publisher thread is at work (then it takes this too, right after), takes
+    /// everything queued and publishes it on the calling thread. Returns whether it
+    /// published.
+    pub fn publish_if_idle(&self, wake: &mut impl FnMut()) -> bool {
+        let Ok(mut desk) = self.state.try_lock() else {
+            return false;
+        };
+        desk.take(&self.work);
+        if !desk.pending.urgent() {
+            return false;
+        }
+        desk.publish(&self.acks, wake);
+        desk.publisher.time.inline.fetch_add(1, Ordering::Relaxed);
+        true
+    }
+
+    /// The desk, if no other thread has it and nothing is queued or pending: the
+    /// learner folds and re-solves a batch that waits for its answer while the disk
+    /// syncs it, then publishes it ([`Ahead::publish`]) or, if it is not made durable,
+    /// puts the planner back ([`Ahead::undo`]). Nothing is published before either.
+    pub fn ahead(&self) -> Option<Ahead<'_>> {
+        let desk = self.state.try_lock().ok()?;
+        (desk.pending.ledger.is_none() && self.work.is_empty()).then_some(Ahead {
+            desk,
+            acks: &self.acks,
+        })
+    }
+
+    /// The model with everything committed so far (taken from the queue first): where
+    /// the learner goes back to when a batch cannot be made durable.
+    pub fn committed_planner(&self) -> Planner {
+        let mut desk = self.lock();
+        desk.take(&self.work);
+        desk.folding.planner.clone()
+    }
+
+    /// The publisher thread: runs until every sender of the work queue is gone and what
+    /// they sent is published. `wake` is called after answers are sent, so a sleeping
+    /// request thread sends them promptly.
+    pub fn run(&self, mut wake: impl FnMut()) {
         loop {
-            if pending.urgent() {
-                self.publish(&mut folding, &mut pending, &acks, &mut wake);
-                continue;
-            }
-            let next = match pending.since {
+            let (waiting_since, fingerprint_due, pending) = {
+                let desk = self.lock();
+                let d = &desk.pending;
+                (d.since, desk.folding.fingerprint_due, d.ledger.is_some())
+            };
+            let mut select = crossbeam_channel::Select::new();
+            select.recv(&self.work);
+            let ready = match waiting_since {
                 // Answered batches wait: until the stream pauses or the first of them
                 // has waited `max_unpublished`.
                 Some(since) => {
                     let deadline = (since + self.max_unpublished).min(Instant::now() + QUIET);
-                    work.recv_deadline(deadline)
+                    select.ready_deadline(deadline).is_ok()
                 }
-                None if pending.ledger.is_some() => Err(RecvTimeoutError::Timeout),
-                None if folding.fingerprint_due => work.recv_timeout(IDLE),
-                None => work.recv().map_err(|_| RecvTimeoutError::Disconnected),
+                None if pending => false,
+                None if fingerprint_due => select.ready_timeout(IDLE).is_ok(),
+                None => {
+                    select.ready();
+                    true
+                }
             };
-            match next {
-                Ok(item) => {
-                    fold(&mut folding, &mut pending, item);
-                    // Everything queued meanwhile goes into the same re-solve.
-                    while let Ok(item) = work.try_recv() {
-                        fold(&mut folding, &mut pending, item);
-                    }
-                }
-                Err(RecvTimeoutError::Timeout) if pending.ledger.is_some() => {
-                    self.publish(&mut folding, &mut pending, &acks, &mut wake);
-                }
-                Err(RecvTimeoutError::Timeout) => {
-                    self.shared.load().fingerprint();
-                    folding.fingerprint_due = false;
-                }
-                Err(RecvTimeoutError::Disconnected) => break,
+            let mut desk = self.lock();
+            if desk.take(&self.work) == Queue::Closed {
+                desk.publish(&self.acks, &mut wake);
+                return;
+            }
+            if desk.pending.urgent() || (!ready && desk.pending.ledger.is_some()) {
+                desk.publish(&self.acks, &mut wake);
+            } else if !ready && desk.folding.fingerprint_due {
+                desk.publisher.shared.load().fingerprint();
+                desk.folding.fingerprint_due = false;
             }
         }
-        self.publish(&mut folding, &mut pending, &acks, &mut wake);
+    }
+}
+
+/// A batch folded and re-solved before its commit, with the desk held: see
+/// [`Publishing::ahead`].
+pub struct Ahead<'a> {
+    desk: std::sync::MutexGuard<'a, Desk>,
+    acks: &'a Sender<Ack>,
+}
+
+impl Ahead<'_> {
+    /// Folds `batch` into the desk's planner and re-solves what it can change.
+    pub fn fold(&mut self, batch: &Committed) {
+        let began = Instant::now();
+        let Desk { folding, .. } = &mut *self.desk;
+        fold_events(folding, batch);
+        resolve_and_follow(
+            &mut folding.planner,
+            &mut folding.posed,
+            batch.outcomes.iter().map(|&(o, _)| o),
+            &mut folding.touched,
+        );
+        let time = &self.desk.publisher.time;
+        time.busy_ns
+            .fetch_add(began.elapsed().as_nanos() as u64, Ordering::Relaxed);
     }
 
+    /// Publishes the folded batch, now committed (`batch` with its ledger), and sends
+    /// its answers.
+    pub fn publish(mut self, batch: Committed, wake: &mut impl FnMut()) {
+        let desk = &mut *self.desk;
+        desk.pending.tickets.extend_from_slice(&batch.tickets);
+        desk.pending.change.add(batch.change);
+        desk.pending.ledger = Some(batch.ledger);
+        desk.publish(self.acks, wake);
+        desk.publisher.time.inline.fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// The batch was not made durable: the planner goes back to the published
+    /// generation's (nothing was pending when the desk was taken).
+    pub fn undo(mut self) {
+        let current = self.desk.publisher.shared.load_full();
+        self.desk.folding.planner = current.planner.clone();
+        self.desk.folding.posed = current.posed.clone();
+    }
+}
+
+impl Desk {
+    /// Folds everything queued into the planner (the re-solve of its trials waits for
+    /// the publish) and adds it to what is pending.
+    fn take(&mut self, work: &Receiver<Work>) -> Queue {
+        loop {
+            match work.try_recv() {
+                Ok(item) => fold(&mut self.folding, &mut self.pending, item),
+                Err(crossbeam_channel::TryRecvError::Empty) => return Queue::Open,
+                Err(crossbeam_channel::TryRecvError::Disconnected) => return Queue::Closed,
+            }
+        }
+    }
+
+    /// [`Publisher::publish`] of what is pending.
+    fn publish(&mut self, acks: &Sender<Ack>, wake: &mut impl FnMut()) {
+        let Desk {
+            publisher,
+            folding,
+            pending,
+        } = self;
+        publisher.publish(folding, pending, acks, wake);
+    }
+}
+
+impl Publisher {
     /// Re-solves what the pending trials can change, publishes the generation of the
     /// newest ledger pending, and sends the answers waiting for it.
     fn publish(
@@ -323,21 +483,7 @@ impl Publisher {
 fn fold(f: &mut Folding, pending: &mut Pending, work: Work) {
     match work {
         Work::Committed(batch) => {
-            // Logged, so counted by the learner already with the same model: folding
-            // cannot fail here.
-            if let Err((index, error)) = f.planner.fold_counted(&batch.outcomes) {
-                tracing::error!(%error, index, "a logged outcome did not fold");
-            }
-            for d in &batch.demonstrations {
-                if let Err(error) = f.planner.demonstrate(d.object(), d.sequence()) {
-                    tracing::error!(%error, "a logged demonstration was not counted");
-                }
-            }
-            for &r in &batch.rotations {
-                if let Err(error) = f.posed.fold_rotation(r) {
-                    tracing::error!(%error, "a logged rotation was not folded");
-                }
-            }
+            fold_events(f, &batch);
             pending.outcomes.extend(batch.outcomes.iter().map(|&(o, _)| o));
             pending.tickets.extend_from_slice(&batch.tickets);
             pending.change.add(batch.change);
@@ -362,6 +508,25 @@ fn fold(f: &mut Folding, pending: &mut Pending, work: Work) {
                 imports: 1,
             });
             pending.ledger = Some(import.ledger);
+        }
+    }
+}
+
+/// Folds a batch's trials, demonstrations and rotations (not re-solved).
+fn fold_events(f: &mut Folding, batch: &Committed) {
+    // Logged, so counted by the learner already with the same model: folding cannot
+    // fail here.
+    if let Err((index, error)) = f.planner.fold_counted(&batch.outcomes) {
+        tracing::error!(%error, index, "a logged outcome did not fold");
+    }
+    for d in &batch.demonstrations {
+        if let Err(error) = f.planner.demonstrate(d.object(), d.sequence()) {
+            tracing::error!(%error, "a logged demonstration was not counted");
+        }
+    }
+    for &r in &batch.rotations {
+        if let Err(error) = f.posed.fold_rotation(r) {
+            tracing::error!(%error, "a logged rotation was not folded");
         }
     }
 }

@@ -2,7 +2,7 @@
 //! directory: one harness, [`Running`], for every test.
 
 use super::*;
-use crate::publisher::{Publisher, PublisherTime};
+use crate::publisher::{Publisher, PublisherTime, Publishing};
 use inhand_policies::HandProfile;
 use inhand_policies::{GraspId, ObjectId};
 use inhand_state::{Durability, RecoverMode};
@@ -102,10 +102,11 @@ impl Running {
         let (_, import_rx) = crossbeam_channel::bounded(1);
         let (ack_tx, acks) = crossbeam_channel::unbounded();
         let (work, work_rx) = crossbeam_channel::unbounded();
-        let publisher_acks = ack_tx.clone();
-        let publisher = std::thread::spawn(move || publisher.run(work_rx, publisher_acks, || {}));
+        let publishing = Arc::new(Publishing::new(publisher, work_rx, ack_tx.clone()));
+        let desk = publishing.clone();
+        let publisher = std::thread::spawn(move || desk.run(|| {}));
         let thread = std::thread::spawn(move || {
-            learner.run(event_rx, import_rx, ack_tx, work, || {});
+            learner.run(event_rx, import_rx, ack_tx, work, &publishing, || {});
             publisher.join().unwrap();
         });
         Running {

@@ -112,7 +112,7 @@ fn work_queued_while_it_was_busy_goes_into_one_publish_and_every_waiting_request
     let (acks, answers) = crossbeam_channel::unbounded();
     let (time, folded) = (publisher.time.clone(), publisher.folded.clone());
     let wakes = std::cell::Cell::new(0);
-    publisher.run(work_rx, acks, || wakes.set(wakes.get() + 1));
+    Publishing::new(publisher, work_rx, acks).run(|| wakes.set(wakes.get() + 1));
 
     assert_eq!(
         time.publishes.load(Ordering::Relaxed),
@@ -148,4 +148,38 @@ fn work_queued_while_it_was_busy_goes_into_one_publish_and_every_waiting_request
     );
     assert_eq!(plans(&published.planner), plans(&expected));
     assert_eq!(folded.load(Ordering::Relaxed), 6);
+}
+
+#[test]
+fn the_learner_publishes_what_waits_for_its_answer_itself_and_leaves_a_streams_batch_to_the_thread() {
+    let (publisher, shared, planner) = publisher(Duration::from_secs(5));
+    let trials = outcomes(&planner);
+    let time = publisher.time.clone();
+    let (work, work_rx) = crossbeam_channel::unbounded();
+    let (acks, answers) = crossbeam_channel::unbounded();
+    let publishing = Publishing::new(publisher, work_rx, acks);
+    let mut wakes = 0;
+    // A stream's batch, answered already: nothing here waits for it, so it stays
+    // pending for the publisher thread.
+    work.send(batch(&trials[..1], 1, None)).unwrap();
+    assert!(!publishing.publish_if_idle(&mut || wakes += 1));
+    assert_eq!(shared.load().number, 1);
+    // A report: published on the calling thread, with the stream's batch before it.
+    work.send(batch(&trials[1..3], 3, Some(9))).unwrap();
+    assert!(publishing.publish_if_idle(&mut || wakes += 1));
+    assert_eq!(shared.load().number, Generation::number_for(3));
+    let answer = answers.try_recv().unwrap();
+    assert_eq!((answer.ticket, answer.generation), (9, 4));
+    assert_eq!(wakes, 1);
+    assert_eq!(time.inline.load(Ordering::Relaxed), 1);
+    let mut expected = planner.clone();
+    expected.fold_outcomes(&trials[..3]).unwrap();
+    assert_eq!(plans(&shared.load().planner), plans(&expected));
+    // What a refused batch goes back to: everything committed, taken from the queue.
+    work.send(batch(&trials[3..4], 4, None)).unwrap();
+    expected.fold_outcomes(&trials[3..4]).unwrap();
+    assert_eq!(
+        publishing.committed_planner().model().fingerprint(),
+        expected.model().fingerprint()
+    );
 }
