@@ -19,7 +19,7 @@ use crate::publisher::{Changed, Committed, Imported, Publishing, Work};
 use crate::syncer::{SyncData, Syncer};
 use arc_swap::ArcSwap;
 use crossbeam_channel::{Receiver, Sender};
-use inhand_policies::{ActionSequence, Outcome, Planner, PosedModels};
+use inhand_policies::{ActionSequence, Outcome, Planner, PoseCatalog};
 use inhand_schemas::{ImportFault, Rejection, WireImportedOrigin, status};
 use inhand_state::{ImportError, ImportPlan, Ledger, LogWriter, NamedRotation, Origin, Record};
 use std::collections::BTreeMap;
@@ -85,7 +85,7 @@ struct Counting {
     /// batch goes back to [`Publishing::committed_planner`]).
     planner: Planner,
     /// The pose classes (rotation records name their poses).
-    posed: PosedModels,
+    poses: PoseCatalog,
     /// The robots imported from, as generations carry them (made again on import).
     imports: Arc<[WireImportedOrigin]>,
 }
@@ -158,7 +158,7 @@ impl Learner {
         let current = self.shared.load_full();
         let mut counting = Counting {
             planner: current.planner.clone(),
-            posed: current.posed.clone(),
+            poses: current.posed.poses().clone(),
             imports: crate::generation::imported_origins(&self.ledger, &self.imported_at),
         };
         drop(current);
@@ -420,7 +420,7 @@ impl Learner {
                 EventKind::Rotation(r) => {
                     // Checked against these pose classes by the request thread, so
                     // both have names; a number would be set aside on replay.
-                    let rotation = NamedRotation::of(counting.posed.poses(), r.object, r.rotation)
+                    let rotation = NamedRotation::of(&counting.poses, r.object, r.rotation)
                         .unwrap_or_else(|| NamedRotation {
                             object: r.object,
                             grasp: r.rotation.grasp,
