@@ -420,12 +420,14 @@ impl Learner {
                 EventKind::Rotation(r) => {
                     // Checked against these pose classes by the request thread, so
                     // both have names; a number would be set aside on replay.
-                    let rotation = NamedRotation::of(&counting.poses, r.object, r.rotation)
-                        .unwrap_or_else(|| NamedRotation {
-                            object: r.object,
-                            grasp: r.rotation.grasp,
-                            from: format!("#{}", r.rotation.from + 1),
-                            to: format!("#{}", r.rotation.to + 1),
+                    let rotation =
+                        NamedRotation::of(&counting.poses, r.object, r.rotation).unwrap_or_else(|| {
+                            NamedRotation {
+                                object: r.object,
+                                grasp: r.rotation.grasp,
+                                from: format!("#{}", r.rotation.from + 1),
+                                to: format!("#{}", r.rotation.to + 1),
+                            }
                         });
                     Record::RotationOutcome {
                         seq,

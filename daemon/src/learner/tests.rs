@@ -4,7 +4,7 @@
 use super::*;
 use crate::publisher::{Publisher, PublisherTime, Publishing};
 use inhand_policies::HandProfile;
-use inhand_policies::{GraspId, ObjectId};
+use inhand_policies::{GraspId, ObjectId, PosedModels};
 use inhand_state::{Durability, RecoverMode};
 use std::sync::atomic::AtomicUsize;
 
