@@ -67,9 +67,11 @@ pub enum PlannerBuildError {
 /// Planner state: everything a query reads.
 #[derive(Clone, Debug)]
 pub struct Planner {
-    taxonomy: Taxonomy,
-    objects: ObjectCatalog,
-    table: ExpertTable,
+    /// Never changed after the build: shared between clones (the daemon clones a
+    /// planner for every generation it publishes).
+    taxonomy: Arc<Taxonomy>,
+    objects: Arc<ObjectCatalog>,
+    table: Arc<ExpertTable>,
     config: PlannerConfig,
     model: TransitionModel,
     /// Solved on first use: a planner built only for its catalog (a command talking
@@ -119,9 +121,9 @@ impl Planner {
         let empty = Arc::new(DemonstrationCounts::new(taxonomy.len()));
         let demonstrations = vec![empty; objects.len()];
         Ok(Planner {
-            taxonomy,
-            objects,
-            table,
+            taxonomy: Arc::new(taxonomy),
+            objects: Arc::new(objects),
+            table: Arc::new(table),
             config,
             model,
             policies: std::sync::OnceLock::new(),

@@ -114,7 +114,7 @@ impl PolicySet {
         ) else {
             return 0;
         };
-        Arc::make_mut(succ).build(matrix, None);
+        Arc::make_mut(succ).update_rows(matrix, rows);
         let Repair {
             sources,
             work,

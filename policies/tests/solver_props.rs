@@ -365,3 +365,36 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    /// Rows updated in place (or, when their transitions change, the lists built again)
+    /// are the lists built from the edited matrix, with the same predecessors.
+    #[test]
+    fn updated_rows_are_the_lists_built_again(
+        n in 1usize..12,
+        cells in proptest::collection::vec(0.0f64..1.0, 144),
+        edits in proptest::collection::vec((0usize..12, 0usize..12, -0.5f64..1.0), 0..20),
+        keep_transitions in proptest::bool::ANY,
+    ) {
+        // About half the cells possible, as in the shipped objects.
+        let mut p: Vec<f64> = (0..n * n).map(|k| if cells[k] > 0.5 { cells[k] } else { 0.0 }).collect();
+        let mut succ = Successors::of(ProbMatrix::new(n, &p).unwrap());
+        let mut rows = Vec::new();
+        for &(i, j, v) in &edits {
+            if i < n && j < n {
+                // Keeping the transitions: only the probability of a listed one moves.
+                if keep_transitions && (p[i * n + j] <= 0.0 || v <= 0.0) {
+                    continue;
+                }
+                p[i * n + j] = v.max(0.0);
+                rows.push(i);
+            }
+        }
+        prop_assert!(succ.update_rows(ProbMatrix::new(n, &p).unwrap(), &rows));
+        let expected = Successors::of(ProbMatrix::new(n, &p).unwrap());
+        for s in 0..n {
+            prop_assert_eq!(succ.of_state(s).collect::<Vec<_>>(), expected.of_state(s).collect::<Vec<_>>());
+            prop_assert_eq!(succ.predecessors(s), expected.predecessors(s));
+        }
+    }
+}

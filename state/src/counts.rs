@@ -52,12 +52,17 @@ impl Tally {
 /// assert_eq!(counts.get(can), Tally { attempts: 2, successes: 1 });
 /// ```
 ///
-/// One map per object class, each behind its own `Arc`: a clone (what every
-/// published generation of the daemon holds) shares them, and adding to one copies
-/// only that class's map when a clone still holds it.
+/// One map per object class and grasp tried from, each behind its own `Arc`: a clone
+/// (what every published generation of the daemon holds) shares them, and adding to
+/// one copies only that class's list of rows and that row's map (at most 32
+/// transitions) when a clone still holds them, not the class's map (a copy of a whole class per batch cost the daemon's learner
+/// about a tenth of its time).
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
 #[serde(into = "Vec<CountEntry>", try_from = "Vec<CountEntry>")]
-pub struct Counts(Vec<Arc<BTreeMap<(GraspId, GraspId), Tally>>>);
+pub struct Counts(Vec<Arc<Vec<Arc<Row>>>>);
+
+/// The tallies of one object class's transitions out of one grasp.
+type Row = BTreeMap<(GraspId, GraspId), Tally>;
 
 impl PartialEq for Counts {
     fn eq(&self, other: &Counts) -> bool {
@@ -82,11 +87,15 @@ struct CountEntry {
 impl Counts {
     /// Adds a tally to a transition (saturating).
     pub fn add(&mut self, transition: Transition, tally: Tally) {
-        let m = transition.object.index();
+        let (m, f) = (transition.object.index(), transition.from.index());
         if self.0.len() <= m {
             self.0.resize_with(m + 1, Default::default);
         }
-        let e = Arc::make_mut(&mut self.0[m])
+        let rows = Arc::make_mut(&mut self.0[m]);
+        if rows.len() <= f {
+            rows.resize_with(f + 1, Default::default);
+        }
+        let e = Arc::make_mut(&mut rows[f])
             .entry((transition.from, transition.to))
             .or_default();
         e.attempts = e.attempts.saturating_add(tally.attempts);
@@ -112,8 +121,7 @@ impl Counts {
 
     /// The tally of a transition (zero if never tried).
     pub fn get(&self, transition: Transition) -> Tally {
-        self.0
-            .get(transition.object.index())
+        self.row(transition)
             .and_then(|m| m.get(&(transition.from, transition.to)))
             .copied()
             .unwrap_or_default()
@@ -121,29 +129,36 @@ impl Counts {
 
     /// True when the transition has a tally (even one of zero attempts).
     pub fn contains(&self, transition: Transition) -> bool {
-        self.0
-            .get(transition.object.index())
+        self.row(transition)
             .is_some_and(|m| m.contains_key(&(transition.from, transition.to)))
+    }
+
+    /// The map of the transition's object class and grasp tried from, if any.
+    fn row(&self, transition: Transition) -> Option<&Row> {
+        let rows = self.0.get(transition.object.index())?;
+        rows.get(transition.from.index()).map(|m| &**m)
     }
 
     /// Every transition tried, in order (object, then grasp before, then after).
     pub fn iter(&self) -> impl Iterator<Item = (Transition, Tally)> + '_ {
-        self.0.iter().enumerate().flat_map(|(m, map)| {
-            map.iter().map(move |(&(from, to), &c)| {
-                let object = ObjectId(m as u8);
-                (Transition { object, from, to }, c)
+        self.0.iter().enumerate().flat_map(|(m, rows)| {
+            rows.iter().flat_map(move |map| {
+                map.iter().map(move |(&(from, to), &c)| {
+                    let object = ObjectId(m as u8);
+                    (Transition { object, from, to }, c)
+                })
             })
         })
     }
 
     /// Transitions with a tally.
     pub fn len(&self) -> usize {
-        self.0.iter().map(|m| m.len()).sum()
+        self.0.iter().flat_map(|rows| rows.iter()).map(|m| m.len()).sum()
     }
 
     /// True when nothing was counted.
     pub fn is_empty(&self) -> bool {
-        self.0.iter().all(|m| m.is_empty())
+        self.0.iter().flat_map(|rows| rows.iter()).all(|m| m.is_empty())
     }
 
     /// The counts as the core's observations (what a planner adds).

@@ -135,6 +135,52 @@ impl Successors {
         true
     }
 
+    /// [`Successors::build`] (without a mask) for `matrix` when only the rows `rows`
+    /// changed since the lists were built: each such row whose transitions are the same
+    /// ones (only their probabilities moved, the common case after an outcome) is
+    /// written in place; otherwise everything is built again. The lists equal
+    /// `build(matrix, None)`'s either way. False when the sizes differ.
+    ///
+    /// # Real-time
+    /// No allocation: one pass over each changed row.
+    ///
+    /// ```
+    /// use inhand_policies::{ProbMatrix, Successors};
+    /// let mut p = [1.0, 0.5, 0.0, 0.25, 1.0, 0.0, 0.0, 0.0, 1.0];
+    /// let mut succ = Successors::of(ProbMatrix::new(3, &p).unwrap());
+    /// p[1] = 0.75; // the same transition, another probability
+    /// assert!(succ.update_rows(ProbMatrix::new(3, &p).unwrap(), &[0]));
+    /// assert_eq!(succ.probability(0, 1), 0.75);
+    /// p[2] = 0.5; // a new transition
+    /// assert!(succ.update_rows(ProbMatrix::new(3, &p).unwrap(), &[0]));
+    /// assert_eq!(succ.of_state(0).collect::<Vec<_>>(), [(1, 0.75), (2, 0.5)]);
+    /// assert_eq!(succ.predecessors(2), [0b1]);
+    /// ```
+    pub fn update_rows(&mut self, matrix: ProbMatrix<'_>, rows: &[usize]) -> bool {
+        let n = self.n;
+        if matrix.states() != n {
+            return false;
+        }
+        let same_transitions = |s: usize| {
+            let mut listed = self.next[self.range(s)].iter();
+            let row = &matrix.p[s * n..(s + 1) * n];
+            row.iter()
+                .enumerate()
+                .filter(|&(j, &p)| j != s && p > 0.0)
+                .all(|(j, _)| listed.next().is_some_and(|&k| usize::from(k) == j))
+                && listed.next().is_none()
+        };
+        if !rows.iter().all(|&s| s >= n || same_transitions(s)) {
+            return self.build(matrix, None);
+        }
+        for &s in rows.iter().filter(|&&s| s < n) {
+            for k in self.range(s) {
+                self.p[k] = matrix.p[s * n + usize::from(self.next[k])];
+            }
+        }
+        true
+    }
+
     /// Lists given row by row: `rows[s]` is (next state, p) with p > 0, no stay,
     /// ascending in the next state (for models whose rows are built directly, too
     /// large to be read from a dense matrix).
