@@ -137,10 +137,11 @@ impl Learner {
     /// Runs until every sender of `events` is dropped and the queue is empty, so what
     /// was accepted is always logged, counted and handed on (`work`, dropped at the
     /// end: the publisher thread then publishes what is left and stops); then writes a
-    /// final snapshot. A batch that waits for its answer is published on this thread
-    /// when the publisher thread is idle ([`Publishing::publish_if_idle`]). Imports are taken between batches (until their senders
-    /// are gone). `wake` is called after acks are sent so a sleeping request thread
-    /// answers them promptly.
+    /// final snapshot. A batch that waits for its answer is re-solved and published on
+    /// this thread when the publisher thread is idle ([`Publishing::ahead`],
+    /// [`Publishing::publish_if_idle`]). Imports are taken between batches (until their
+    /// senders are gone). `wake` is called after acks are sent so a sleeping request
+    /// thread answers them promptly.
     ///
     /// The loop only sequences the stages, each a function with one job: receive a
     /// batch, count its trials into the model (first: a trial without actions counts

@@ -10,7 +10,8 @@
 //! (what a handler of each thread is given and returns), `pending`, `queue` and
 //! `handoff` (what waits, and the channels to the learner and the worker), `learner`
 //! (the learner thread, in stages: log, sync, count), `syncer` (its sync thread),
-//! `publisher` (re-solving, publishing and answering what waits for a publish), `policy_tables` and
+//! `publisher` (re-solving, publishing and answering what waits for a publish),
+//! `learning` (starting those two threads), `policy_tables` and
 //! `updates` (publishing each generation), `maintenance` (reclaiming dead clients),
 //! `realtime` (`serving.priority`, `serving.lock_memory`), [`Generation`] (what
 //! queries are answered from), [`Shutdown`] and [`DaemonError`].
@@ -65,6 +66,7 @@ pub mod handlers;
 mod handoff;
 mod lanes;
 mod learner;
+mod learning;
 mod log_limit;
 mod maintenance;
 mod pending;
