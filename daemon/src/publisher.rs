@@ -201,7 +201,6 @@ pub struct Publishing {
     state: std::sync::Mutex<Desk>,
     work: Receiver<Work>,
     acks: Sender<Ack>,
-    max_unpublished: Duration,
 }
 
 /// The state under [`Publishing`]'s lock.
@@ -233,7 +232,6 @@ impl Publishing {
             fingerprint_due: false,
         };
         Publishing {
-            max_unpublished: publisher.max_unpublished,
             state: std::sync::Mutex::new(Desk {
                 publisher,
                 folding,
@@ -293,18 +291,19 @@ impl Publishing {
     /// request thread sends them promptly.
     pub fn run(&self, mut wake: impl FnMut()) {
         loop {
-            let (waiting_since, fingerprint_due, pending) = {
+            let (waiting_until, fingerprint_due, pending) = {
                 let desk = self.lock();
                 let d = &desk.pending;
-                (d.since, desk.folding.fingerprint_due, d.ledger.is_some())
+                let until = d.since.map(|since| since + desk.publisher.max_unpublished);
+                (until, desk.folding.fingerprint_due, d.ledger.is_some())
             };
             let mut select = crossbeam_channel::Select::new();
             select.recv(&self.work);
-            let ready = match waiting_since {
+            let ready = match waiting_until {
                 // Answered batches wait: until the stream pauses or the first of them
                 // has waited `max_unpublished`.
-                Some(since) => {
-                    let deadline = (since + self.max_unpublished).min(Instant::now() + QUIET);
+                Some(until) => {
+                    let deadline = until.min(Instant::now() + QUIET);
                     select.ready_deadline(deadline).is_ok()
                 }
                 None if pending => false,
