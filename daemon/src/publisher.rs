@@ -187,7 +187,7 @@ struct Folding {
     planner: Planner,
     posed: PosedModels,
     retired: Option<Arc<Generation>>,
-    touched: Vec<(ObjectId, GraspId)>,
+    touched: Vec<(ObjectId, GraspId, GraspId)>,
     fingerprint_due: bool,
 }
 
@@ -531,21 +531,22 @@ fn fold_events(f: &mut Folding, batch: &Committed) {
 }
 
 /// Re-solves, once per object, the grasp tasks the trials `outcomes` can change, and
-/// follows them in the posed models (each (object, grasp tried from) once, `touched`
-/// the buffer).
+/// follows them in the posed models: each (object, grasp tried from) once, for the
+/// transitions tried (`touched` the buffer, sorted by object, from and to).
 fn resolve_and_follow(
     planner: &mut Planner,
     posed: &mut PosedModels,
     outcomes: impl Iterator<Item = Outcome> + Clone,
-    touched: &mut Vec<(ObjectId, GraspId)>,
+    touched: &mut Vec<(ObjectId, GraspId, GraspId)>,
 ) {
     planner.resolve_outcomes(outcomes.clone());
     touched.clear();
-    touched.extend(outcomes.map(|o| (o.object, o.from)));
-    touched.sort_unstable_by_key(|&(o, g)| (o.0, g.get()));
+    touched.extend(outcomes.map(|o| (o.object, o.from, o.to)));
+    touched.sort_unstable_by_key(|&(o, from, to)| (o.0, from.get(), to.get()));
     touched.dedup();
-    for &(object, from) in touched.iter() {
-        posed.follow_outcome(planner, object, from);
+    for run in touched.chunk_by(|a, b| (a.0, a.1) == (b.0, b.1)) {
+        let (object, from, _) = run[0];
+        posed.follow_outcomes(planner, object, from, run.iter().map(|&(_, _, to)| to));
     }
 }
 

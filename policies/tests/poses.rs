@@ -903,6 +903,7 @@ fn listing(model: &PosedModel) -> Vec<(usize, usize, f64, ActionSequence)> {
 
 #[test]
 fn a_followed_model_is_the_model_built_again_after_every_outcome() {
+    // update_from and update_cells alternate: both must give the model built again.
     let mut planner = Planner::shipped();
     let poses = PoseCatalog::shipped(planner.objects());
     let hand = HandProfile::default_hand(planner.taxonomy());
@@ -929,7 +930,12 @@ fn a_followed_model_is_the_model_built_again_after_every_outcome() {
             continue;
         }
         folded += 1;
-        followed[object.index()].update_from(&planner, from);
+        // Every row out of `from`, or only the cell the trial changed.
+        if step % 2 == 0 {
+            followed[object.index()].update_from(&planner, from);
+        } else {
+            followed[object.index()].update_cells(&planner, from, [to]);
+        }
         let rebuilt = PosedModel::build(&planner, object, poses.of(object), &hand);
         assert_eq!(
             listing(&followed[object.index()]),

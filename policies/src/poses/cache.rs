@@ -97,6 +97,23 @@ impl PosedModels {
         }
     }
 
+    /// [`PosedModels::follow_outcome`] for only the transitions `from -> to` of `tos`
+    /// (ascending; [`PosedModel::update_cells`]): what a batch of trials of `object`
+    /// from `from` changed.
+    pub fn follow_outcomes(
+        &mut self,
+        planner: &Planner,
+        object: ObjectId,
+        from: GraspId,
+        tos: impl IntoIterator<Item = GraspId, IntoIter: Clone>,
+    ) {
+        let i = object.index();
+        if let Some(model) = self.models.get_mut(i) {
+            Arc::make_mut(model).update_cells(planner, from, tos);
+            self.bump(i);
+        }
+    }
+
     /// Builds every object's model again from `planner` (after an import, which can
     /// change any grasp transition), keeping the rotations learned; every version
     /// changes.

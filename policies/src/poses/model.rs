@@ -307,6 +307,38 @@ impl PosedModel {
     /// assert_eq!(model.dense_matrix(), rebuilt.dense_matrix());
     /// ```
     pub fn update_from(&mut self, planner: &Planner, from: GraspId) {
+        let g = self.grasps;
+        self.update_targets(planner, from, 0..g);
+    }
+
+    /// [`PosedModel::update_from`] for only the transitions `from -> to` of `tos`
+    /// (ascending), the cells a batch of trials changed (a trial changes the
+    /// probability and the named actions of its own transition only): one search per
+    /// pose and target instead of a walk of every target.
+    ///
+    /// ```
+    /// use inhand_policies::*;
+    /// let mut planner = Planner::shipped();
+    /// let pen = planner.objects().resolve("pen").unwrap();
+    /// let poses = PoseCatalog::shipped(planner.objects());
+    /// let hand = HandProfile::default_hand(planner.taxonomy());
+    /// let mut model = PosedModel::build(&planner, pen, poses.of(pen), &hand);
+    /// planner.fold_outcome(Outcome { object: pen, from: grasp_id!(8), to: grasp_id!(6), success: false }).unwrap();
+    /// model.update_cells(&planner, grasp_id!(8), [grasp_id!(6)]);
+    /// let rebuilt = PosedModel::build(&planner, pen, poses.of(pen), &hand);
+    /// assert_eq!(model.dense_matrix(), rebuilt.dense_matrix());
+    /// ```
+    pub fn update_cells(
+        &mut self,
+        planner: &Planner,
+        from: GraspId,
+        tos: impl IntoIterator<Item = GraspId, IntoIter: Clone>,
+    ) {
+        self.update_targets(planner, from, tos.into_iter().map(|t| t.index()));
+    }
+
+    /// The rows out of `from`, in every pose, for the targets `js` (ascending).
+    fn update_targets(&mut self, planner: &Planner, from: GraspId, js: impl Iterator<Item = usize> + Clone) {
         let (g, i) = (self.grasps, from.index());
         if i >= g {
             return;
@@ -316,15 +348,13 @@ impl PosedModel {
         let matrix = grasp_model.matrix(object);
         let mut changes = Vec::new();
         for k in 0..self.poses.len() {
-            // The row's grasp transitions are its targets in [k g, k g + g): walked
-            // beside j, no search per cell.
+            // The row's grasp transitions are its targets in [k g, k g + g), found
+            // by searching on from the last one (the targets ascend).
             let (base, targets, probabilities) = self.succ.row_mut(k * g + i);
-            let mut c = targets.partition_point(|&t| usize::from(t) < k * g);
-            for j in (0..g).filter(|&j| j != i) {
+            let mut c = 0;
+            for j in js.clone().filter(|&j| j != i && j < g) {
                 let p = matrix.map_or(0.0, |m| m[i * g + j]);
-                while c < targets.len() && usize::from(targets[c]) < k * g + j {
-                    c += 1;
-                }
+                c += targets[c..].partition_point(|&t| usize::from(t) < k * g + j);
                 let listed = c < targets.len() && usize::from(targets[c]) == k * g + j;
                 match (listed, p > 0.0) {
                     (true, true) => {
