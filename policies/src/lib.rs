@@ -136,9 +136,9 @@ pub use rank::{
 };
 pub use request::{MAX_AVOIDED, MAX_EXCLUDED, PlanError, PlanRequest};
 pub use solver::{
-    Choices, DEFAULT_HORIZON, Listed, MAX_ALTERNATIVES, MAX_HORIZON, MAX_PLAN_LEN, Mask, ProbMatrix, Query,
-    Scratch, SolveError, Solved, Successors, TIE_TOLERANCE, ValueTable, k_best, plan_constrained,
-    probability_tie, solve_constrained, walk_choices,
+    CellChange, Choices, DEFAULT_HORIZON, Listed, MAX_ALTERNATIVES, MAX_HORIZON, MAX_PLAN_LEN, Mask,
+    ProbMatrix, Query, Scratch, SolveError, Solved, Successors, TIE_TOLERANCE, ValueTable, k_best,
+    plan_constrained, probability_tie, solve_constrained, walk_choices,
 };
 pub use taxonomy::{
     Grasp, GraspId, GraspIdError, GraspKind, Opposition, SHIPPED_TAXONOMY, State, Taxonomy, TaxonomyError,

@@ -4,7 +4,7 @@
 use crate::model::TransitionModel;
 use crate::objects::ObjectId;
 use crate::plan::Plan;
-use crate::solver::{MAX_HORIZON, Mask, ProbMatrix, Solved, Successors, ValueTable};
+use crate::solver::{CellChange, MAX_HORIZON, Mask, ProbMatrix, Solved, Successors, ValueTable};
 use std::sync::Arc;
 
 /// Every (object, task) solved for one horizon.
@@ -29,6 +29,7 @@ pub struct PolicySet {
 /// mask and the table the repair is written to (swapped with the old one).
 #[derive(Clone, Debug)]
 struct Repair {
+    changed: Vec<CellChange>,
     sources: Vec<u64>,
     work: Vec<u64>,
     unconstrained: Mask,
@@ -67,6 +68,7 @@ impl PolicySet {
                 .map(|_| Arc::new(Successors::with_capacity(n)))
                 .collect(),
             repair: Repair {
+                changed: Vec::with_capacity(n),
                 sources: vec![0; n.div_ceil(64)],
                 work: vec![0; 3 * n.div_ceil(64)],
                 unconstrained: Mask::new(n),
@@ -114,20 +116,26 @@ impl PolicySet {
         ) else {
             return 0;
         };
-        Arc::make_mut(succ).update_rows(matrix, rows);
         let Repair {
+            changed,
             sources,
             work,
             unconstrained,
             spare,
         } = &mut self.repair;
+        changed.clear();
+        succ.changed_cells(matrix, rows, changed);
+        if changed.is_empty() {
+            return 0;
+        }
+        Arc::make_mut(succ).update_rows(matrix, rows);
         sources.fill(0);
         for &r in rows.iter().filter(|&&r| r < self.n) {
             sources[r / 64] |= 1 << (r % 64);
         }
         let mut solved = 0;
         for (task, table) in tables.iter_mut().enumerate() {
-            if !table.unchanged_by(succ, rows) {
+            if !table.unchanged_by(succ, changed) {
                 if !spare.solve_from(table, succ, unconstrained, sources, self.horizon, work) {
                     spare.solve_sparse(succ, task, self.horizon, None);
                 }

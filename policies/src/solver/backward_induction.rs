@@ -3,7 +3,11 @@
 //! choices.
 
 use super::walk::{Choices, walk_choices};
-use super::{MAX_HORIZON, Mask, NONE, ProbMatrix, Successors, probability_tie};
+use super::{CellChange, MAX_HORIZON, Mask, NONE, ProbMatrix, Successors, probability_tie};
+
+/// How far below the best a candidate's value must be (relative) to be neither better
+/// nor a tie ([`probability_tie`]'s tolerance is 1e-12) without a closer look.
+const FAR_BELOW: f64 = 1e-9;
 use crate::plan::Plan;
 
 /// The optimal values of every state at every number of remaining steps, for one task.
@@ -180,22 +184,54 @@ impl ValueTable {
         true
     }
 
-    /// Whether solving again with `succ` (the same matrix except in the rows of the
-    /// states listed in `rows`) would give exactly this table. By induction over the
-    /// levels: if every listed row's cell recomputed from the stored level below
-    /// equals the stored cell, at every level up to one past the fixed point, no other
-    /// cell can differ either (only those rows read the changed probabilities), so the
-    /// induction would produce the same values, lengths, choices and fixed point.
+    /// Whether solving again with `succ` (the same matrix except in the cells
+    /// `changed`, [`Successors::changed_cells`]) would give exactly this table. By
+    /// induction over the levels: if every changed row's cell recomputed from the
+    /// stored level below equals the stored cell, at every level up to one past the
+    /// fixed point, no other cell can differ either (only those rows read the changed
+    /// probabilities), so the induction would produce the same values, lengths,
+    /// choices and fixed point.
+    ///
+    /// A level's cell is not recomputed when no changed candidate of its row can be
+    /// the best so far in [`best_cell`]'s scan, before or after the change: each is
+    /// worth far less (by much more than the tie tolerance) than the stay option, or
+    /// than the stored best when that is an unchanged candidate listed before it (see
+    /// `outclassed`). Then both scans take the same steps. Most of a table's levels
+    /// are decided so, without a pass over the row.
     ///
     /// # Real-time
-    /// No allocation: O(levels x the listed rows' successors).
-    pub fn unchanged_by(&self, succ: &Successors, rows: &[usize]) -> bool {
+    /// No allocation: O(levels x the changed cells), and a pass over a row's
+    /// successors only at the levels where a changed candidate can compete.
+    ///
+    /// ```
+    /// use inhand_policies::{CellChange, ProbMatrix, Successors, ValueTable};
+    /// // To task 2: 0 -> 1 -> 2 is 0.81; 0 -> 2 direct is 0.5.
+    /// let mut p = [1.0, 0.9, 0.5,  0.0, 1.0, 0.9,  0.0, 0.0, 1.0];
+    /// let mut succ = Successors::of(ProbMatrix::new(3, &p).unwrap());
+    /// let mut table = ValueTable::with_capacity(3, 9);
+    /// assert!(table.solve_sparse(&succ, 2, 9, None));
+    /// let mut changed = Vec::new();
+    /// p[3] = 0.3; // 1 -> 0: never worth it from 1, whose step to 2 is 0.9
+    /// succ.changed_cells(ProbMatrix::new(3, &p).unwrap(), &[1], &mut changed);
+    /// assert!(succ.update_rows(ProbMatrix::new(3, &p).unwrap(), &[1]));
+    /// assert!(table.unchanged_by(&succ, &changed));
+    /// changed.clear();
+    /// p[2] = 0.6; // 0 -> 2 with one step left is now worth 0.6
+    /// succ.changed_cells(ProbMatrix::new(3, &p).unwrap(), &[0], &mut changed);
+    /// assert!(succ.update_rows(ProbMatrix::new(3, &p).unwrap(), &[0]));
+    /// assert!(!table.unchanged_by(&succ, &changed));
+    /// ```
+    pub fn unchanged_by(&self, succ: &Successors, changed: &[CellChange]) -> bool {
         let n = self.n;
         if succ.states() != n {
             return false;
         }
+        // Each of at most n - 1 replacements may lower the best by TIE_TOLERANCE
+        // (1e-12, relative); FAR_BELOW leaves a margin of 1e-9 - n x 1e-12.
+        let shortcut = n <= 512;
         let last = (self.levels + 1).min(self.horizon);
-        for &s in rows {
+        for row in changed.chunk_by(|a, b| a.from == b.from) {
+            let s = row[0].from;
             if s >= n || s == self.task {
                 continue;
             }
@@ -207,6 +243,9 @@ impl ValueTable {
                     next: &self.next[prev..prev + n],
                 };
                 let stored = (self.value[here + s], self.len[here + s], self.next[here + s]);
+                if shortcut && outclassed(&below, s, stored, row) {
+                    continue;
+                }
                 let cell = best_cell(&below, s, succ.of_state(s), None);
                 if cell.0.to_bits() != stored.0.to_bits() || (cell.1, cell.2) != (stored.1, stored.2) {
                     return false;
@@ -348,6 +387,35 @@ impl Level<'_> {
     }
 }
 
+/// Whether no changed candidate of row `s` can be the best so far in [`best_cell`]'s
+/// scan at this level, before or after the change, so that the scan takes the same
+/// steps and `stored` (the old scan's result) stands. The scan starts at the stay
+/// option and each replacement lowers the best by at most the tie tolerance, so a
+/// candidate far below the stay's value replaces nothing. When the stored best is a
+/// listed candidate other than a changed one (not the stay), it was the best at every
+/// later position of the old scan (the lists ascend by target, and a best is only
+/// ever the candidate being scanned), so a changed candidate after it need only be far
+/// below it, at its new probability (its old one replaced nothing).
+fn outclassed(below: &Level<'_>, s: usize, stored: (f64, u8, u16), row: &[CellChange]) -> bool {
+    let stay = below.cell(s);
+    let same_as_stay = stored.0.to_bits() == stay.0.to_bits() && (stored.1, stored.2) == (stay.1, stay.2);
+    let best_at = (!same_as_stay
+        && stored.2 != NONE
+        && usize::from(stored.2) != s
+        && !row.iter().any(|c| c.to == usize::from(stored.2)))
+    .then_some(usize::from(stored.2));
+    row.iter().all(|c| {
+        let after_c = below.value.get(c.to).copied().unwrap_or(0.0);
+        if after_c <= 0.0 {
+            return true;
+        }
+        match best_at {
+            Some(at) if c.to > at => c.after * after_c < stored.0 * (1.0 - FAR_BELOW),
+            _ => c.before.max(c.after) * after_c < stay.0 * (1.0 - FAR_BELOW),
+        }
+    })
+}
+
 /// The cell of state `s` one level above `prev`: staying (the level below), or the
 /// candidate `(j, p)` of highest p * V(j), ties (see [`probability_tie`]) to the
 /// shorter chain, then the lower j, in the order given. Candidates that are `s`
@@ -374,7 +442,7 @@ pub(super) fn best_cell(
         let v = p * after_j;
         // Far below the best (by much more than the tie tolerance): neither better
         // nor a tie. The common case, decided by one comparison.
-        if v < best_v * (1.0 - 1e-9) {
+        if v < best_v * (1.0 - FAR_BELOW) {
             continue;
         }
         let l = prev.len[j] + 1;
@@ -418,7 +486,7 @@ pub(super) fn best_of(
         }
         // Far below the best (by much more than the tie tolerance): neither better
         // nor a tie. The common case, decided by one comparison.
-        let threshold = best_v * (1.0 - 1e-9);
+        let threshold = best_v * (1.0 - FAR_BELOW);
         let Some((after_j, len_j)) = below(j, p, threshold) else {
             continue;
         };

@@ -35,6 +35,20 @@ use crate::plan::Plan;
 /// "No next state" in the stored choices.
 const NONE: u16 = u16::MAX;
 
+/// One transition whose probability moved: what a re-solve must check
+/// ([`Successors::changed_cells`], [`ValueTable::unchanged_by`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CellChange {
+    /// The state the transition leaves.
+    pub from: usize,
+    /// The state it reaches.
+    pub to: usize,
+    /// Its probability before (0 when it was not listed).
+    pub before: f64,
+    /// Its probability after (0 when it is no longer listed).
+    pub after: f64,
+}
+
 /// A row-major n x n matrix of transition success probabilities.
 #[derive(Clone, Copy, Debug)]
 pub struct ProbMatrix<'a> {
@@ -133,6 +147,59 @@ impl Successors {
         }
         self.start[n] = self.next.len() as u32;
         true
+    }
+
+    /// The cells of the rows `rows` whose probability in `matrix` is not the listed
+    /// one (an unlisted transition reads 0, as does a p <= 0 in `matrix`), appended to
+    /// `out` by row and target: read before [`Successors::update_rows`], what
+    /// [`ValueTable::unchanged_by`] checks. Out-of-range rows are skipped.
+    ///
+    /// # Real-time
+    /// No allocation while `out` has room: one pass over each row.
+    ///
+    /// ```
+    /// use inhand_policies::{CellChange, ProbMatrix, Successors};
+    /// let mut p = [1.0, 0.5, 0.0, 0.25, 1.0, 0.0, 0.0, 0.0, 1.0];
+    /// let succ = Successors::of(ProbMatrix::new(3, &p).unwrap());
+    /// p[1] = 0.75;
+    /// p[2] = 0.5;
+    /// let mut changed = Vec::new();
+    /// succ.changed_cells(ProbMatrix::new(3, &p).unwrap(), &[0, 1], &mut changed);
+    /// assert_eq!(changed, [
+    ///     CellChange { from: 0, to: 1, before: 0.5, after: 0.75 },
+    ///     CellChange { from: 0, to: 2, before: 0.0, after: 0.5 },
+    /// ]);
+    /// ```
+    pub fn changed_cells(&self, matrix: ProbMatrix<'_>, rows: &[usize], out: &mut Vec<CellChange>) {
+        let n = self.n;
+        if matrix.states() != n {
+            return;
+        }
+        for &s in rows.iter().filter(|&&s| s < n) {
+            let range = self.range(s);
+            let mut listed = self.next[range.clone()].iter().zip(&self.p[range]).peekable();
+            for (j, &p) in matrix.p[s * n..(s + 1) * n].iter().enumerate() {
+                if j == s {
+                    continue;
+                }
+                let before = match listed.peek() {
+                    Some(&(&k, &q)) if usize::from(k) == j => {
+                        listed.next();
+                        q
+                    }
+                    _ => 0.0,
+                };
+                let after = if p > 0.0 { p } else { 0.0 };
+                if before.to_bits() != after.to_bits() {
+                    out.push(CellChange {
+                        from: s,
+                        to: j,
+                        before,
+                        after,
+                    });
+                }
+            }
+        }
     }
 
     /// [`Successors::build`] (without a mask) for `matrix` when only the rows `rows`
