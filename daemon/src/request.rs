@@ -35,8 +35,14 @@ use std::time::{Duration, Instant};
 struct Polled {
     /// Queries answered or handed on, and answers the worker sent back.
     queries: usize,
-    /// Event requests judged and acknowledged events answered.
+    /// Event requests judged and acknowledged events answered, whose clients wait for
+    /// each answer.
     events: usize,
+    /// The same for outcome streams, whose clients keep batches in flight: no reason
+    /// to spin for the next one (spinning took the CPU the streams need: 350-420k
+    /// acked events/s and ack p99 6.1-6.8 ms against `event` mode's 560-650k and
+    /// 4.5-5.5 ms, 8 streams x 64, `os`, 2026-12-25).
+    streamed: usize,
 }
 
 /// What the request thread publishes for the summary line, which the maintenance
@@ -126,16 +132,35 @@ macro_rules! request_thread {
             )*
         }
 
+        impl Waiting {
+            /// Whether its answer may come before its publish (an outcome stream's).
+            fn publish_later(&self) -> bool {
+                match self {
+                    $(Waiting::$E(_) => <$et as Judge>::PUBLISH_LATER,)*
+                    $(Waiting::$R(_) => false,)*
+                }
+            }
+        }
+
         impl RequestLoop {
             /// One pass over every endpoint, the learner's acks and the worker's answers.
             fn poll_services(&mut self) -> Polled {
                 let RequestLoop { ports, core, .. } = self;
                 let mut polled = Polled::default();
                 $(polled.queries += answer_queries::<$rt>(&ports.$r, core, Waiting::$R, Job::$R);)*
-                $(polled.events += judge_events::<$et>(&ports.$e, core, Waiting::$E);)*
+                $(
+                    let judged = judge_events::<$et>(&ports.$e, core, Waiting::$E);
+                    if <$et as Judge>::PUBLISH_LATER {
+                        polled.streamed += judged;
+                    } else {
+                        polled.events += judged;
+                    }
+                )*
                 // Acks and hand-offs come back only for requests in the table.
                 if core.pending.len() > 0 {
-                    polled.events += core.answer_acks();
+                    let (waited, streamed) = core.answer_acks();
+                    polled.events += waited;
+                    polled.streamed += streamed;
                     polled.queries += core.deliver_handed_on();
                 }
                 polled
@@ -317,15 +342,19 @@ impl Core {
     }
 
     /// Answers the event requests the learner has acknowledged.
-    fn answer_acks(&mut self) -> usize {
-        let mut n = 0;
+    fn answer_acks(&mut self) -> (usize, usize) {
+        let (mut waited, mut streamed) = (0, 0);
         while let Some(ack) = self.events.next_ack() {
             if let Some(pending) = self.pending.take(ack.ticket) {
+                if pending.request.publish_later() {
+                    streamed += 1;
+                } else {
+                    waited += 1;
+                }
                 self.answer_waiting(pending, ack.generation, Rejection::status(ack.status));
-                n += 1;
             }
         }
-        n
+        (waited, streamed)
     }
 
     /// Answers the queries the worker has done.
@@ -375,7 +404,8 @@ impl RequestLoop {
     /// learner and the clients need. Measured with 8 clients (alternating runs): with
     /// `fsync` 10.7-13.0k events/s and ack p99 2.6-3.2 ms when it spun through events,
     /// 12.9-13.8k and 1.0-1.4 ms without; with `os` spinning was as fast or faster
-    /// (18.2-24.6k against 16.9-22.9k).
+    /// (18.2-24.6k against 16.9-22.9k). An outcome stream's batch never makes it
+    /// spin: its client keeps batches in flight and does not wait for each answer.
     pub(crate) fn serve(&mut self, shutdown: &crate::Shutdown) {
         let mut last_spun_for = Instant::now();
         let spin_after_events = self.config.durability == inhand_state::Durability::Os;
@@ -397,7 +427,7 @@ impl RequestLoop {
                 last_summary = now;
                 self.publish_summary();
             }
-            if polled.queries + polled.events > 0 {
+            if polled.queries + polled.events + polled.streamed > 0 {
                 continue;
             }
             let spin = match self.config.mode {
