@@ -209,7 +209,7 @@ fn shipped(c: &mut Criterion) {
             });
             learner.fold_outcomes(&batch).unwrap();
             for o in &batch {
-                posed.follow_outcome(&learner, o.object, o.from);
+                posed.follow_outcomes(&learner, o.object, o.from, [o.to]);
             }
             black_box(published)
         })

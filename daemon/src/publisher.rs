@@ -187,7 +187,7 @@ struct Folding {
     planner: Planner,
     posed: PosedModels,
     retired: Option<Arc<Generation>>,
-    touched: Vec<(ObjectId, GraspId, GraspId)>,
+    touched: Vec<u64>,
     fingerprint_due: bool,
 }
 
@@ -532,21 +532,28 @@ fn fold_events(f: &mut Folding, batch: &Committed) {
 
 /// Re-solves, once per object, the grasp tasks the trials `outcomes` can change, and
 /// follows them in the posed models: each (object, grasp tried from) once, for the
-/// transitions tried (`touched` the buffer, sorted by object, from and to).
+/// transitions tried (`touched` the buffer: object, from and to packed in one integer,
+/// so that sorting thousands of a stream's trials is an integer sort).
 fn resolve_and_follow(
     planner: &mut Planner,
     posed: &mut PosedModels,
     outcomes: impl Iterator<Item = Outcome> + Clone,
-    touched: &mut Vec<(ObjectId, GraspId, GraspId)>,
+    touched: &mut Vec<u64>,
 ) {
     planner.resolve_outcomes(outcomes.clone());
     touched.clear();
-    touched.extend(outcomes.map(|o| (o.object, o.from, o.to)));
-    touched.sort_unstable_by_key(|&(o, from, to)| (o.0, from.get(), to.get()));
+    touched.extend(
+        outcomes.map(|o| u64::from(o.object.0) << 16 | u64::from(o.from.get()) << 8 | u64::from(o.to.get())),
+    );
+    touched.sort_unstable();
     touched.dedup();
-    for run in touched.chunk_by(|a, b| (a.0, a.1) == (b.0, b.1)) {
-        let (object, from, _) = run[0];
-        posed.follow_outcomes(planner, object, from, run.iter().map(|&(_, _, to)| to));
+    let grasp = |bits: u64| GraspId::new(bits as u8).ok();
+    for run in touched.chunk_by(|a, b| a >> 8 == b >> 8) {
+        let Some(from) = grasp(run[0] >> 8) else {
+            continue;
+        };
+        let object = ObjectId((run[0] >> 16) as u8);
+        posed.follow_outcomes(planner, object, from, run.iter().filter_map(|&t| grasp(t)));
     }
 }
 

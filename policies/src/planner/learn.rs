@@ -355,19 +355,17 @@ impl Planner {
 
     /// Re-solves, once per object, the tasks trials of `outcomes` can change (after
     /// [`Planner::fold_reported`]).
-    pub fn resolve_outcomes(&mut self, outcomes: impl Iterator<Item = Outcome> + Clone) {
+    pub fn resolve_outcomes(&mut self, outcomes: impl Iterator<Item = Outcome>) {
+        // (object, row) pairs, sorted: one pass however many objects there are.
+        let mut tried: Vec<(usize, usize)> = outcomes.map(|o| (o.object.index(), o.from.index())).collect();
+        tried.sort_unstable();
+        tried.dedup();
         let mut rows: Vec<usize> = Vec::new();
-        for m in 0..self.objects.len() {
+        for run in tried.chunk_by(|a, b| a.0 == b.0) {
             rows.clear();
-            for o in outcomes.clone().filter(|o| o.object.index() == m) {
-                if !rows.contains(&o.from.index()) {
-                    rows.push(o.from.index());
-                }
-            }
-            if !rows.is_empty() {
-                let (policies, model) = self.policies_mut();
-                policies.resolve_rows(model, ObjectId(m as u8), &rows);
-            }
+            rows.extend(run.iter().map(|&(_, row)| row));
+            let (policies, model) = self.policies_mut();
+            policies.resolve_rows(model, ObjectId(run[0].0 as u8), &rows);
         }
     }
 

@@ -72,7 +72,8 @@ pub struct PosedModel {
     /// ha of eq. 4.19, the planner's.
     pub(super) prior_weight: f64,
     /// The rotations tried, by (state before, state after): their prior and counts.
-    pub(super) learned: std::collections::BTreeMap<(u16, u16), super::trials::RotationTrials>,
+    /// Behind an `Arc`: a publish copies the model, and only rotation trials change it.
+    pub(super) learned: std::sync::Arc<std::collections::BTreeMap<(u16, u16), super::trials::RotationTrials>>,
 }
 
 /// Why a posed query was refused.
@@ -241,7 +242,7 @@ impl PosedModel {
                 .filter(|&i| held(i))
                 .fold(0, |bits, i| bits | 1 << i),
             prior_weight: grasp_model.prior_weight(),
-            learned: std::collections::BTreeMap::new(),
+            learned: std::sync::Arc::default(),
         }
     }
 

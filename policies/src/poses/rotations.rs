@@ -108,8 +108,7 @@ impl PosedModel {
         };
         let (from, to) = (state(rotation.from), state(rotation.to));
         let prior = self.probability(from, to);
-        let trials = self
-            .learned
+        let trials = std::sync::Arc::make_mut(&mut self.learned)
             .entry((from as u16, to as u16))
             .or_insert(RotationTrials {
                 prior,

@@ -423,7 +423,7 @@ fn outclassed(below: &Level<'_>, s: usize, stored: (f64, u8, u16), row: &[CellCh
 ///
 /// # Real-time
 /// No allocation: one pass over the candidates.
-#[inline]
+#[inline(always)]
 pub(super) fn best_cell(
     prev: &Level<'_>,
     s: usize,
