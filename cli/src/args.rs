@@ -443,6 +443,13 @@ pub enum ExperimentCommand {
         "inhand --json experiment self-experience --object can --trials 300 --seed 7"
     ))]
     SelfExperience(SelfExperienceArgs),
+    /// Objects of one class whose true transitions differ, learned per object pooled
+    /// with the class, per class only and per object alone, from the same trials.
+    #[command(after_help = examples!(
+        "inhand experiment pooling --seeds 5 --plot pooling.png",
+        "inhand --json experiment pooling --class ladle --objects 12 --object-spread 0.05"
+    ))]
+    Pooling(PoolingArgs),
 }
 
 /// How parent sets are chosen, on the command line.
@@ -542,6 +549,44 @@ pub struct SelfExperienceArgs {
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=100))]
     pub seeds: u64,
     /// A short run (200 trials).
+    #[arg(long)]
+    pub quick: bool,
+    /// Draw the curves into this file (.png or .svg).
+    #[arg(long, value_name = "FILE.png|FILE.svg")]
+    pub plot: Option<String>,
+}
+
+/// Flags of `inhand experiment pooling`.
+#[derive(Args, Debug)]
+pub struct PoolingArgs {
+    /// Object class whose prior the simulated objects start from.
+    #[arg(long, value_parser = parse_object, default_value = "pen")]
+    pub class: ObjectId,
+    /// Simulated objects in the class (2-1000); object k is tried with weight 1 / (k + 1).
+    #[arg(long, default_value_t = 6, value_parser = clap::value_parser!(u64).range(2..=1000))]
+    pub objects: u64,
+    /// How far the class's true probabilities are from the prior: a uniform noise of
+    /// this half-width on each feasible transition (0-0.5).
+    #[arg(long, default_value_t = 0.2, value_parser = parse_spread)]
+    pub class_spread: f64,
+    /// How far each object's are from its class's (0-0.5).
+    #[arg(long, default_value_t = 0.15, value_parser = parse_spread)]
+    pub object_spread: f64,
+    /// The pool strength k: the class's evidence weighs like this many of an
+    /// object's own trials.
+    #[arg(long, default_value_t = inhand_policies::DEFAULT_POOL_STRENGTH, value_parser = crate::values::parse_strength)]
+    pub strength: f64,
+    /// Trials in all, over every object.
+    #[arg(long, default_value_t = 20_000, value_parser = clap::value_parser!(u64).range(1..=10_000_000))]
+    pub trials: u64,
+    /// Random seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Seeds to run, from --seed on: each draws its own objects and trials; the
+    /// curves are their mean, the plot shows the pooled band (1-100).
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u64).range(1..=100))]
+    pub seeds: u64,
+    /// A short run (2,000 trials).
     #[arg(long)]
     pub quick: bool,
     /// Draw the curves into this file (.png or .svg).

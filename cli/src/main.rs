@@ -7,7 +7,7 @@ use inhand_cli::args::{Cli, Command, ExperimentCommand};
 use inhand_cli::backend::Backend;
 use inhand_cli::commands::{
     bench, classify, demonstrate, experiment, export_model, fleet, graph, hands, key_grasps, listing, plan,
-    prior, rank, report, sim, stats, suggest, watch,
+    pooling, prior, rank, report, sim, stats, suggest, watch,
 };
 use inhand_cli::output::{Failure, print, write};
 use std::process::ExitCode;
@@ -120,6 +120,9 @@ fn run(cli: Cli) -> Result<u8, Failure> {
         Command::Sim(_) => sim::check_prefix(&cli.service_prefix)?,
         Command::Experiment(ExperimentCommand::SelfExperience(a)) => {
             return print(&experiment::self_experience(a, json)?, json).map(|_| 0);
+        }
+        Command::Experiment(ExperimentCommand::Pooling(a)) => {
+            return print(&pooling::pooling(a, json)?, json).map(|_| 0);
         }
         _ => {}
     }

@@ -13,6 +13,11 @@ pub enum ValueError {
     /// Not a number of seconds in range.
     #[error("expected seconds in (0, 1e9], got '{0}'")]
     Seconds(String),
+    /// Not a pool strength: a number above 0, at most 10000.
+    #[error(
+        "'{0}' is not a pool strength: a number above 0, at most 10000 (trials the class's evidence weighs like)"
+    )]
+    Strength(String),
     /// Not a number in the range a share or a spread takes.
     #[error("'{text}' is not a number from 0 to {max}")]
     Fraction {
@@ -87,6 +92,14 @@ pub fn parse_seconds(text: &str) -> Result<f64, ValueError> {
     match text.parse::<f64>() {
         Ok(s) if s > 0.0 && s <= 1e9 => Ok(s),
         _ => Err(ValueError::Seconds(text.to_string())),
+    }
+}
+
+/// `--strength`: a number in (0, 10000] (NaN refused).
+pub fn parse_strength(text: &str) -> Result<f64, ValueError> {
+    match text.parse::<f64>() {
+        Ok(v) if v > 0.0 && v <= 10_000.0 => Ok(v),
+        _ => Err(ValueError::Strength(text.to_string())),
     }
 }
 

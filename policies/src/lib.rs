@@ -27,6 +27,12 @@
 //!   and [`k_best`] (`solver/k_best.rs`); the greedy walk of eq. 4.23 exists once
 //!   (`learning::greedy_walk`), used by the planner, [`DemonstratedPolicy`] and the
 //!   simulations.
+//! - **Objects pool with their class.** [`ClassPool`] and [`pooled_probability`]
+//!   give each object its own probabilities, shrunk toward its class's evidence (its
+//!   own trials left out) with a bounded strength k: `q = (ha p + S - s) / (ha + A -
+//!   a)`, `p_object = (k q + s) / (k + a)`. The class's evidence weighs like k of the
+//!   object's trials, so a new object plans from its class and its own evidence takes
+//!   over as it grows (`pooling.rs` says why; `docs/learning.md` measures it).
 //! - **What a controller does not need is optional.** The simulated teacher and robot
 //!   ([`sim`], with `rand`) and the key-grasp analysis (with `nalgebra`) are the
 //!   default features `sim` and `key-grasps`; the client library builds without them.
@@ -80,6 +86,7 @@ mod objects;
 mod plan;
 mod planner;
 mod policy;
+mod pooling;
 mod poses;
 mod prior;
 mod rank;
@@ -115,12 +122,13 @@ pub use model::{
 };
 pub use names::{GraspKey, grasp_key, object_key, slugify};
 pub use objects::{
-    CatalogError, Classification, ClassifyError, Gaussian, MAX_OBJECT_CLASSES, ObjectCatalog, ObjectClass,
-    ObjectId, SHIPPED_OBJECTS, UnknownObject, check_cylinder,
+    CatalogError, Classification, ClassifyError, Gaussian, KnownObject, MAX_OBJECT_CLASSES, ObjectCatalog,
+    ObjectClass, ObjectId, SHIPPED_OBJECTS, UnknownObject, check_cylinder,
 };
 pub use plan::{Plan, Step};
 pub use planner::{NoSuchSequence, Planner, PlannerBuildError, PlannerConfig};
 pub use policy::PolicySet;
+pub use pooling::{ClassPool, DEFAULT_POOL_STRENGTH, Tries, pooled_probability};
 pub use poses::{
     Avoid, PoseCatalog, PoseKind, PoseSet, PosedAlternativesScratch, PosedError, PosedModel, PosedModels,
     PosedPlan, PosedRequest, PosedState, PosedTask, PosedTaskCache, PosesFileError, PreparedTasks, Rotation,

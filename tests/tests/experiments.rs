@@ -155,3 +155,60 @@ fn self_experience_json_has_every_strategy() {
         }
     }
 }
+
+#[test]
+fn pooling_experiment_json_plot_and_a_refused_strength() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("pooling.png");
+    let doc = run(&[
+        "--json",
+        "experiment",
+        "pooling",
+        "--seeds",
+        "2",
+        "--trials",
+        "6000",
+        "--plot",
+        png.to_str().unwrap(),
+    ]);
+    assert_eq!(doc["class"], "pen");
+    assert_eq!(doc["objects"], 6);
+    assert_eq!(doc["seeds"], serde_json::json!([1, 2]));
+    let points = doc["points"].as_array().unwrap();
+    let (first, last) = (&points[0], points.last().unwrap());
+    assert_eq!(first["trials"], 0);
+    assert_eq!(first["pooled"], first["class_only"]);
+    assert_eq!(last["trials"], 6000);
+    // Objects that differ (the default spread): pooling ends closest to the truth.
+    let d = |key: &str| last[key].as_f64().unwrap();
+    assert!(
+        d("pooled") < d("class_only") && d("pooled") < d("own_only"),
+        "{last}"
+    );
+    assert!(d("pooled") < first["pooled"].as_f64().unwrap());
+    let range = last["pooled_range"].as_array().unwrap();
+    assert!(range[0].as_f64() <= range[1].as_f64(), "{last}");
+    assert_eq!(&std::fs::read(&png).unwrap()[..8], b"\x89PNG\r\n\x1a\n");
+    // Identical objects: the per-class model is right, and the document says where
+    // pooling is not the closest.
+    let same = run(&[
+        "--json",
+        "experiment",
+        "pooling",
+        "--object-spread",
+        "0",
+        "--seeds",
+        "1",
+    ]);
+    assert!(
+        !same["pooled_not_best_at"].as_array().unwrap().is_empty(),
+        "{same}"
+    );
+    let out = std::process::Command::new(binary("inhand"))
+        .args(["experiment", "pooling", "--strength", "nan"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("'nan' is not a pool strength"), "{stderr}");
+}

@@ -64,22 +64,22 @@ impl TeacherRun {
 
 /// Mixed into a run's seed for the learner's random stream, so that it is not the
 /// stream the teacher (or robot) of the same seed was drawn from.
-const LEARNER_STREAM: u64 = 0x9E37_79B9_7F4A_7C15;
+pub(super) const LEARNER_STREAM: u64 = 0x9E37_79B9_7F4A_7C15;
 
 /// The seeds a run uses: `first` and the `count - 1` after it.
-fn seed_list(first: u64, count: u64) -> Vec<u64> {
+pub(super) fn seed_list(first: u64, count: u64) -> Vec<u64> {
     (0..count).map(|k| first.wrapping_add(k)).collect()
 }
 
 /// One run's curve as (x, metrics).
-type Run = Vec<(f64, Vec<f64>)>;
+pub(super) type Run = Vec<(f64, Vec<f64>)>;
 
 /// One point of the summary over seeds: x and, per metric, mean, lowest and highest.
-struct Summary {
-    x: f64,
-    mean: Vec<f64>,
-    low: Vec<f64>,
-    high: Vec<f64>,
+pub(super) struct Summary {
+    pub(super) x: f64,
+    pub(super) mean: Vec<f64>,
+    pub(super) low: Vec<f64>,
+    pub(super) high: Vec<f64>,
 }
 
 /// The metrics of `run` at `x`, linearly between its points (its last values past it).
@@ -98,7 +98,7 @@ fn at(run: &Run, x: f64) -> Vec<f64> {
 
 /// One seed: its own points. Several: 101 points from 0 to where the shortest run
 /// ends, each run read there by [`at`], then mean, lowest and highest per metric.
-fn summarise(runs: &[Run]) -> Vec<Summary> {
+pub(super) fn summarise(runs: &[Run]) -> Vec<Summary> {
     if let [one] = runs {
         return one
             .iter()
@@ -141,7 +141,7 @@ fn summarise(runs: &[Run]) -> Vec<Summary> {
 
 /// A plotted series of metric `m` from a summary: the mean line and, over several
 /// seeds, the band.
-fn series(name: &str, summary: &[Summary], m: usize, seeds: usize) -> Series {
+pub(super) fn series(name: &str, summary: &[Summary], m: usize, seeds: usize) -> Series {
     Series {
         name: name.to_string(),
         points: summary.iter().map(|p| (p.x, p.mean[m])).collect(),
@@ -154,7 +154,7 @@ fn series(name: &str, summary: &[Summary], m: usize, seeds: usize) -> Series {
 }
 
 /// "seed 3" or "mean of runs with seeds 3-7; band: lowest to highest".
-fn seeds_caption(seeds: &[u64]) -> String {
+pub(super) fn seeds_caption(seeds: &[u64]) -> String {
     match seeds {
         [one] => format!("seed {one}"),
         [first, .., last] => format!("mean of runs {first}-{last}, band: lowest to highest"),
@@ -269,7 +269,7 @@ impl fmt::Display for TeacherResult {
 }
 
 /// The shipped planner, the object's prior matrix and its class slug.
-fn shipped_object(object: ObjectId) -> Result<(Planner, Vec<f64>, String), Failure> {
+pub(super) fn shipped_object(object: ObjectId) -> Result<(Planner, Vec<f64>, String), Failure> {
     let planner = Planner::shipped();
     let prior = planner
         .model()
@@ -552,13 +552,13 @@ pub fn self_experience(args: &SelfExperienceArgs, json: bool) -> Result<SelfExpe
 
 /// Draws the panels into a PNG or SVG file.
 #[cfg(feature = "plots")]
-fn plot(path: &str, title: &str, x: &str, panels: &[Panel]) -> Result<(), Failure> {
+pub(super) fn plot(path: &str, title: &str, x: &str, panels: &[Panel]) -> Result<(), Failure> {
     super::plot::draw(path, title, x, panels)
 }
 
 /// Without the `plots` feature there is no plotting stack to draw with.
 #[cfg(not(feature = "plots"))]
-fn plot(path: &str, _: &str, _: &str, _: &[Panel]) -> Result<(), Failure> {
+pub(super) fn plot(path: &str, _: &str, _: &str, _: &[Panel]) -> Result<(), Failure> {
     Err(Failure::input(format!(
         "--plot {path}: this inhand was built without the plots feature; build it with `cargo build -p inhand-cli --features plots`"
     ))

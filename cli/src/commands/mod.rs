@@ -16,6 +16,7 @@ pub mod listing;
 pub mod plan;
 #[cfg(feature = "plots")]
 mod plot;
+pub mod pooling;
 pub mod posed;
 pub mod prior;
 pub mod rank;

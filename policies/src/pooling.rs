@@ -1,0 +1,248 @@
+//! Objects of one class pool their evidence: each object has its own transition
+//! probabilities, shrunk toward its class's pooled evidence with a bounded strength.
+//!
+//! The thesis's model is object-dependent (P(S_t+1 | S_t, A_t, O), its line 1137):
+//! every object starts from its class (p_ijm = p_ij, 0 where the class cannot hold the
+//! grasp, section 4.3.3) and "the learning process will take into account the
+//! influence of the object and tune the probabilities differently from an object to
+//! another" (line 1470). Learning per class only makes 40 failures on the pen move the
+//! spoon's and the test tube's plans as well; learning per object only leaves a new or
+//! rarely tried object at the expert prior although its class-mates have been tried
+//! thousands of times. Pooling is the middle:
+//!
+//! ```text
+//! class pool, without the object:  q_ij = (ha p_ij + S_ij - s_ijm) / (ha + A_ij - a_ijm)
+//! the object:                       p_ijm = (k q_ij + s_ijm) / (k + a_ijm)
+//! ```
+//!
+//! with ha the prior weight and p_ij the prior of eq. 4.19, A and S the attempts and
+//! successes of every object of the class, a and s the object's own, and k the pool
+//! strength ([`DEFAULT_POOL_STRENGTH`]). The pool leaves the object's own trials out,
+//! so they are not counted twice. Why the strength is bounded (a constant, not the
+//! class's whole count): the class's evidence then weighs like k trials of the object,
+//! however many the class has, so after about k trials of its own an object's own
+//! evidence weighs as much as its class's, and it takes over as it grows. A pool
+//! strength that grew with A would pin a well-tried class's objects to its mean, the
+//! per-class model again. With no class evidence beyond the object's, q = p_ij and, for
+//! k = ha, the object's estimate is exactly eq. 4.19 on its own counts.
+
+use crate::model::eq_4_19;
+
+/// The pool strength k: the class's evidence weighs like this many of the object's own
+/// trials (the expert prior's weight ha by default, so an object whose class has no
+/// other evidence learns exactly as eq. 4.19 on its own counts).
+pub const DEFAULT_POOL_STRENGTH: f64 = crate::model::DEFAULT_PRIOR_WEIGHT;
+
+/// Attempts and successes of one transition.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Tries {
+    /// Trials.
+    pub attempts: u64,
+    /// Of which succeeded.
+    pub successes: u64,
+}
+
+impl Tries {
+    /// One more trial.
+    pub fn add(&mut self, success: bool) {
+        self.attempts += 1;
+        self.successes += u64::from(success);
+    }
+}
+
+/// One transition of one object: the probability pooled with its class (see the
+/// module doc). `class` counts every object of the class, `own` among them.
+///
+/// ```
+/// use inhand_policies::{pooled_probability, Tries};
+/// let none = Tries::default();
+/// // No evidence at all: the prior.
+/// assert_eq!(pooled_probability(10.0, 0.8, none, none, 10.0), 0.8);
+/// // Class-mates failed 40 times; this object was never tried: it plans from the pool.
+/// let class = Tries { attempts: 40, successes: 0 };
+/// let p = pooled_probability(10.0, 0.8, class, none, 10.0);
+/// assert!((p - 8.0 / 50.0).abs() < 1e-12);
+/// // After 100 successes of its own, its evidence outweighs the pool (worth 10 trials).
+/// let own = Tries { attempts: 100, successes: 100 };
+/// let class = Tries { attempts: 140, successes: 100 };
+/// assert!((pooled_probability(10.0, 0.8, class, own, 10.0) - 101.6 / 110.0).abs() < 1e-12);
+/// ```
+pub fn pooled_probability(prior_weight: f64, prior: f64, class: Tries, own: Tries, strength: f64) -> f64 {
+    let others = Tries {
+        attempts: class.attempts.saturating_sub(own.attempts),
+        successes: class.successes.saturating_sub(own.successes),
+    };
+    let pool = eq_4_19(prior_weight, prior, others.attempts, others.successes);
+    eq_4_19(strength, pool, own.attempts, own.successes)
+}
+
+/// The evidence of one class's objects: the counts per object and transition, the
+/// class's sums, and the prior they share; three estimates of each object's
+/// probabilities from them: pooled ([`ClassPool::pooled`]), the class's alone
+/// ([`ClassPool::class_only`], the per-class model) and the object's alone
+/// ([`ClassPool::own_only`]).
+#[derive(Clone, Debug)]
+pub struct ClassPool {
+    n: usize,
+    prior: Vec<f64>,
+    prior_weight: f64,
+    strength: f64,
+    class: Vec<Tries>,
+    objects: Vec<Vec<Tries>>,
+}
+
+impl ClassPool {
+    /// A pool of `objects` objects over the n x n `prior` (row-major; n = its square
+    /// root), with no trials yet. A `strength` that is not a finite positive number
+    /// is taken as [`DEFAULT_POOL_STRENGTH`].
+    ///
+    /// ```
+    /// use inhand_policies::ClassPool;
+    /// let prior = [1.0, 0.8, 0.2, 1.0];
+    /// let mut pool = ClassPool::new(&prior, 2, 10.0, 10.0);
+    /// pool.fold(0, 0, 1, false);
+    /// assert_eq!(pool.own_only(1, 0, 1), 0.8); // the other object: untouched alone,
+    /// assert!(pool.pooled(1, 0, 1) < 0.8); // moved by its class-mate's failure
+    /// assert_eq!(pool.pooled(1, 1, 1), 1.0); // staying always succeeds
+    /// ```
+    pub fn new(prior: &[f64], objects: usize, prior_weight: f64, strength: f64) -> ClassPool {
+        let n = prior.len().isqrt();
+        let strength = if strength.is_finite() && strength > 0.0 {
+            strength
+        } else {
+            DEFAULT_POOL_STRENGTH
+        };
+        ClassPool {
+            n,
+            prior: prior[..n * n].to_vec(),
+            prior_weight,
+            strength,
+            class: vec![Tries::default(); n * n],
+            objects: vec![vec![Tries::default(); n * n]; objects],
+        }
+    }
+
+    /// States per side.
+    pub fn states(&self) -> usize {
+        self.n
+    }
+
+    /// Objects in the pool.
+    pub fn objects(&self) -> usize {
+        self.objects.len()
+    }
+
+    /// One trial of `from -> to` (0-based states) on `object`; out-of-range or
+    /// staying trials are ignored.
+    pub fn fold(&mut self, object: usize, from: usize, to: usize, success: bool) {
+        let k = from * self.n + to;
+        if from >= self.n || to >= self.n || from == to {
+            return;
+        }
+        if let Some(own) = self.objects.get_mut(object) {
+            own[k].add(success);
+            self.class[k].add(success);
+        }
+    }
+
+    /// The object's own counts of `from -> to`.
+    pub fn tries(&self, object: usize, from: usize, to: usize) -> Tries {
+        self.cell(from, to)
+            .and_then(|k| self.objects.get(object).map(|o| o[k]))
+            .unwrap_or_default()
+    }
+
+    fn cell(&self, from: usize, to: usize) -> Option<usize> {
+        (from < self.n && to < self.n).then_some(from * self.n + to)
+    }
+
+    /// The object's probability of `from -> to`, pooled with its class (staying: 1;
+    /// out of range or a transition the prior makes impossible: 0).
+    pub fn pooled(&self, object: usize, from: usize, to: usize) -> f64 {
+        self.estimate(from, to, |k| {
+            pooled_probability(
+                self.prior_weight,
+                self.prior[k],
+                self.class[k],
+                self.tries(object, from, to),
+                self.strength,
+            )
+        })
+    }
+
+    /// The per-class model: eq. 4.19 on the class's counts, the same for every object.
+    pub fn class_only(&self, from: usize, to: usize) -> f64 {
+        self.estimate(from, to, |k| {
+            eq_4_19(
+                self.prior_weight,
+                self.prior[k],
+                self.class[k].attempts,
+                self.class[k].successes,
+            )
+        })
+    }
+
+    /// Per object without pooling: eq. 4.19 on the object's own counts only.
+    pub fn own_only(&self, object: usize, from: usize, to: usize) -> f64 {
+        self.estimate(from, to, |k| {
+            let own = self.tries(object, from, to);
+            eq_4_19(self.prior_weight, self.prior[k], own.attempts, own.successes)
+        })
+    }
+
+    fn estimate(&self, from: usize, to: usize, p: impl FnOnce(usize) -> f64) -> f64 {
+        match self.cell(from, to) {
+            None => 0.0,
+            Some(_) if from == to => 1.0,
+            Some(k) if self.prior[k] <= 0.0 => 0.0,
+            Some(k) => p(k),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn own_trials_are_not_counted_twice() {
+        // One object alone in its class: pooling adds nothing to its own evidence, so
+        // with k = ha it is eq. 4.19 on its counts, trial for trial.
+        let prior = [1.0, 0.5, 0.5, 1.0];
+        let mut pool = ClassPool::new(&prior, 1, 10.0, 10.0);
+        for t in 0..50 {
+            pool.fold(0, 0, 1, t % 3 == 0);
+            assert!((pool.pooled(0, 0, 1) - pool.own_only(0, 0, 1)).abs() < 1e-12);
+            assert!((pool.pooled(0, 0, 1) - pool.class_only(0, 1)).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn an_untried_object_follows_its_class_and_a_tried_one_its_own_evidence() {
+        let prior = [1.0, 0.8, 0.8, 1.0];
+        let mut pool = ClassPool::new(&prior, 3, 10.0, 10.0);
+        // Object 0 fails 0 -> 1 always; objects 1 and 2 succeed always.
+        for _ in 0..200 {
+            pool.fold(0, 0, 1, false);
+            pool.fold(1, 0, 1, true);
+        }
+        // Object 2, never tried, plans from the pool of the other two: about half.
+        assert!((pool.pooled(2, 0, 1) - pool.class_only(0, 1)).abs() < 0.01);
+        // Objects 0 and 1 have their own answers, unlike the per-class model.
+        assert!(pool.pooled(0, 0, 1) < 0.1, "{}", pool.pooled(0, 0, 1));
+        assert!(pool.pooled(1, 0, 1) > 0.9, "{}", pool.pooled(1, 0, 1));
+        // Impossible in the prior stays impossible; bad input is ignored.
+        pool.fold(7, 0, 1, true);
+        pool.fold(0, 5, 1, true);
+        assert_eq!(pool.tries(7, 0, 1), Tries::default());
+        assert_eq!(pool.pooled(0, 3, 3), 0.0);
+    }
+
+    #[test]
+    fn a_bad_strength_is_the_default() {
+        for strength in [f64::NAN, 0.0, -3.0, f64::INFINITY] {
+            let pool = ClassPool::new(&[1.0, 0.5, 0.5, 1.0], 1, 10.0, strength);
+            assert_eq!(pool.strength, DEFAULT_POOL_STRENGTH);
+        }
+    }
+}
