@@ -483,8 +483,19 @@ fn grasps_and_objects_list() {
     assert_eq!(grasps["grasps"][23]["slug"], "tip-pinch");
     let objects = json(&["--json", "objects"]);
     assert_eq!(
-        objects["objects"][8]["members"],
+        objects["classes"][8]["members"],
         serde_json::json!(["bottle", "can", "spray"])
+    );
+    assert_eq!(objects["objects"].as_array().unwrap().len(), 19);
+    assert_eq!(
+        objects["objects"][4],
+        serde_json::json!({"name": "test tube", "class": "pen", "diameter_mm": 20.0, "length_mm": 170.0})
+    );
+    let text = String::from_utf8(inhand(&["objects"]).success().get_output().stdout.clone()).unwrap();
+    assert!(
+        text.lines()
+            .any(|l| l.split_whitespace().collect::<Vec<_>>() == ["remote", "control", "phone", "50", "140"]),
+        "{text}"
     );
 }
 
@@ -742,6 +753,7 @@ fn every_help_lists_its_flags_first_and_ends_with_examples_and_exit_codes() {
         (&["experiment"], &[]),
         (&["experiment", "teacher"], &[]),
         (&["experiment", "self-experience"], &[]),
+        (&["experiment", "pooling"], &[]),
     ];
     for (command, flags) in required {
         let mut args = command.to_vec();

@@ -126,10 +126,35 @@ pub struct Classification {
 /// Most object classes a catalog may hold (the classifier's posterior is a fixed array).
 pub const MAX_OBJECT_CLASSES: usize = 32;
 
-/// The object classes.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ObjectRecord {
+    name: String,
+    class: String,
+    diameter_mm: f64,
+    length_mm: f64,
+}
+
+/// An object the catalog knows: its name, its class and its cylinder (Tables 4.2 and
+/// 4.3 for the shipped ones).
+#[derive(Clone, Debug, PartialEq)]
+pub struct KnownObject {
+    /// Its name (lowercase), e.g. "test tube".
+    pub name: String,
+    /// Its class.
+    pub class: ObjectId,
+    /// Cylinder diameter, mm.
+    pub diameter_mm: f64,
+    /// Cylinder length, mm.
+    pub length_mm: f64,
+}
+
+/// The object classes, and the objects of each.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ObjectCatalog {
     classes: Vec<ObjectClass>,
+    /// In file order; each class's members are its objects' names, in this order.
+    objects: Vec<KnownObject>,
     /// The hand whose grasps the classes were restricted to (`None`: the Shadow
     /// hand's, every grasp).
     hand: Option<String>,
@@ -139,6 +164,8 @@ pub struct ObjectCatalog {
 #[serde(deny_unknown_fields)]
 struct CatalogFile {
     class: Vec<ClassRecord>,
+    #[serde(default)]
+    object: Vec<ObjectRecord>,
 }
 
 #[derive(Deserialize)]
@@ -146,7 +173,6 @@ struct CatalogFile {
 struct ClassRecord {
     slug: String,
     name: String,
-    members: Vec<String>,
     compatible: Vec<u32>,
     diameter_mm: Gaussian,
     length_mm: Gaussian,
@@ -232,26 +258,97 @@ impl ObjectCatalog {
                     )));
                 }
             }
-            let members: Vec<String> = record.members.iter().map(|m| m.trim().to_lowercase()).collect();
             let class = ObjectClass {
                 slug: record.slug.clone(),
                 name: record.name,
-                members,
+                members: Vec::new(),
                 compatible,
                 diameter_mm: record.diameter_mm,
                 length_mm: record.length_mm,
             };
-            let keys: Vec<String> = std::iter::once(class.slug.clone())
-                .chain(class.members.iter().map(|m| slugify(m)))
-                .collect();
-            for key in keys {
-                if classes.iter().any(|c| c.resolves(&key)) {
-                    return Err(invalid(format!("name '{key}' already names another class")));
-                }
+            if classes.iter().any(|c| c.resolves(&class.slug)) {
+                return Err(invalid(format!(
+                    "name '{}' already names another class",
+                    class.slug
+                )));
             }
             classes.push(class);
         }
-        Ok(ObjectCatalog { classes, hand: None })
+        let objects = Self::parse_objects(file.object, &mut classes)?;
+        Ok(ObjectCatalog {
+            classes,
+            objects,
+            hand: None,
+        })
+    }
+
+    /// The `[[object]]` entries: a known class, a name no other class or object has,
+    /// and a cylinder [`check_cylinder`] takes; each becomes a member of its class.
+    fn parse_objects(
+        records: Vec<ObjectRecord>,
+        classes: &mut [ObjectClass],
+    ) -> Result<Vec<KnownObject>, CatalogError> {
+        let mut objects: Vec<KnownObject> = Vec::with_capacity(records.len());
+        for record in records {
+            let name = record.name.trim().to_lowercase();
+            let invalid = |message: String| CatalogError::Invalid {
+                class: record.class.clone(),
+                message: format!("object '{name}': {message}"),
+            };
+            let Some(class) = classes.iter().position(|c| c.slug == record.class) else {
+                return Err(invalid(format!("no class '{}'", record.class)));
+            };
+            let key = slugify(&name);
+            if key.is_empty() {
+                return Err(invalid("a name needs a letter or a digit".into()));
+            }
+            if let Some(other) = classes.iter().position(|c| c.resolves(&key))
+                && other != class
+            {
+                return Err(invalid(format!(
+                    "the name already names class '{}'",
+                    classes[other].slug
+                )));
+            }
+            if objects.iter().any(|o| slugify(&o.name) == key) {
+                return Err(invalid("two objects have this name".into()));
+            }
+            check_cylinder(record.diameter_mm, record.length_mm).map_err(|e| invalid(e.to_string()))?;
+            classes[class].members.push(name.clone());
+            objects.push(KnownObject {
+                name,
+                class: ObjectId(class as u8),
+                diameter_mm: record.diameter_mm,
+                length_mm: record.length_mm,
+            });
+        }
+        if let Some(empty) = classes.iter().find(|c| c.members.is_empty()) {
+            return Err(CatalogError::Invalid {
+                class: empty.slug.clone(),
+                message: "no [[object]] of this class".into(),
+            });
+        }
+        Ok(objects)
+    }
+
+    /// The objects, in file order (the shipped: Table 4.3's 19).
+    ///
+    /// ```
+    /// let t = inhand_policies::Taxonomy::shipped();
+    /// let objects = inhand_policies::ObjectCatalog::shipped(&t);
+    /// assert_eq!(objects.objects().len(), 19);
+    /// let tube = objects.object("Test Tube").unwrap();
+    /// assert_eq!((tube.diameter_mm, tube.length_mm), (20.0, 170.0));
+    /// assert_eq!(objects.class(tube.class).unwrap().slug, "pen");
+    /// ```
+    pub fn objects(&self) -> &[KnownObject] {
+        &self.objects
+    }
+
+    /// The object of this name (case, spaces and hyphens as [`ObjectCatalog::resolve`]).
+    pub fn object(&self, name: &str) -> Option<&KnownObject> {
+        let key = object_key(name)?;
+        self.objects.iter().find(|o| slugify(&o.name) == key)
     }
 
     /// Number of classes.

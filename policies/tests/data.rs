@@ -233,3 +233,76 @@ fn a_users_table_changes_the_plans() {
     assert_eq!(plan.transitions(), 2);
     assert!((plan.probability() - 0.64).abs() < 1e-12);
 }
+
+#[test]
+fn the_shipped_objects_are_table_4_3s_with_table_4_2s_cylinders() {
+    let t = Taxonomy::shipped();
+    let objects = ObjectCatalog::shipped(&t);
+    // Table 4.2, in centimetres: (diameter, length); the phone and the remote share a row.
+    let table_4_2 = [
+        ("key", 1, 6),
+        ("mug handle", 1, 4),
+        ("pen", 1, 15),
+        ("spoon", 1, 9),
+        ("test tube", 2, 17),
+        ("ladle", 2, 15),
+        ("marker", 2, 15),
+        ("screwdriver", 2, 10),
+        ("hammer", 2, 25),
+        ("mug body", 7, 10),
+        ("phone", 5, 14),
+        ("remote control", 5, 14),
+        ("orange", 7, 7),
+        ("rubik's cube", 6, 6),
+        ("book", 15, 2),
+        ("sponge", 10, 2),
+        ("bottle", 9, 25),
+        ("can", 7, 12),
+        ("spray", 5, 13),
+    ];
+    assert_eq!(objects.objects().len(), 19);
+    for (known, (name, d, l)) in objects.objects().iter().zip(table_4_2) {
+        assert_eq!(known.name, name);
+        assert_eq!(
+            (known.diameter_mm, known.length_mm),
+            (f64::from(d) * 10.0, f64::from(l) * 10.0)
+        );
+        // Its class is the one its name resolves to, and lists it.
+        assert_eq!(objects.resolve(name).unwrap(), known.class);
+        assert!(objects.class(known.class).unwrap().members.contains(&known.name));
+    }
+    assert!(objects.object("RUBIK'S CUBE").is_some());
+    assert!(objects.object("anvil").is_none());
+}
+
+#[test]
+fn a_bad_object_entry_is_refused_with_its_name() {
+    let t = Taxonomy::shipped();
+    let class = "[[class]]\nslug = \"pen\"\nname = \"Pen\"\ncompatible = [2, 3]\ndiameter_mm = { mean = 15.0, variance = 15.0 }\nlength_mm = { mean = 130.0, variance = 200.0 }\n";
+    let object = |name: &str, class: &str, d: &str| {
+        format!("[[object]]\nname = \"{name}\"\nclass = \"{class}\"\ndiameter_mm = {d}\nlength_mm = 150.0\n")
+    };
+    let refused = |text: String| ObjectCatalog::parse(&text, &t).unwrap_err().to_string();
+    let e = refused(format!("{class}{}", object("pen", "mug", "10.0")));
+    assert!(e.contains("object 'pen'") && e.contains("no class 'mug'"), "{e}");
+    let e = refused(format!(
+        "{class}{}{}",
+        object("pen", "pen", "10.0"),
+        object("Pen", "pen", "12.0")
+    ));
+    assert!(e.contains("two objects have this name"), "{e}");
+    let e = refused(format!("{class}{}", object("stylus", "pen", "nan")));
+    assert!(
+        e.contains("object 'stylus'") && e.contains("diameter NaN mm"),
+        "{e}"
+    );
+    let e = refused(format!("{class}{}", object("!!", "pen", "10.0")));
+    assert!(e.contains("a name needs a letter"), "{e}");
+    let e = refused(class.to_string());
+    assert!(
+        e.contains("class 'pen'") && e.contains("no [[object]] of this class"),
+        "{e}"
+    );
+    let ok = ObjectCatalog::parse(&format!("{class}{}", object("Stylus", "pen", "9.5")), &t).unwrap();
+    assert_eq!(ok.classes()[0].members, ["stylus"]);
+}

@@ -88,9 +88,17 @@ impl fmt::Display for Grasps {
     }
 }
 
-/// The object classes.
+/// The objects (name, class, cylinder), then the object classes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Objects;
+
+#[derive(Serialize)]
+struct KnownObjectEntry<'a> {
+    name: &'a str,
+    class: &'a str,
+    diameter_mm: f64,
+    length_mm: f64,
+}
 
 #[derive(Serialize)]
 struct Moments {
@@ -129,13 +137,29 @@ impl<'a> From<&'a ObjectClass> for ObjectEntry<'a> {
 
 #[derive(Serialize)]
 struct ObjectsDocument<'a> {
-    objects: Vec<ObjectEntry<'a>>,
+    objects: Vec<KnownObjectEntry<'a>>,
+    classes: Vec<ObjectEntry<'a>>,
+}
+
+/// The slug of an object's class.
+fn class_slug(class: inhand_policies::ObjectId) -> &'static str {
+    catalog().class(class).map_or("", |c| c.slug.as_str())
 }
 
 impl Serialize for Objects {
     fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
         ObjectsDocument {
-            objects: catalog().classes().iter().map(ObjectEntry::from).collect(),
+            objects: catalog()
+                .objects()
+                .iter()
+                .map(|o| KnownObjectEntry {
+                    name: &o.name,
+                    class: class_slug(o.class),
+                    diameter_mm: o.diameter_mm,
+                    length_mm: o.length_mm,
+                })
+                .collect(),
+            classes: catalog().classes().iter().map(ObjectEntry::from).collect(),
         }
         .serialize(serializer)
     }
@@ -143,6 +167,22 @@ impl Serialize for Objects {
 
 impl fmt::Display for Objects {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(
+            f,
+            "{:<15} {:<11} {:>11} {:>9}",
+            "object", "class", "diameter mm", "length mm"
+        )?;
+        for o in catalog().objects() {
+            writeln!(
+                f,
+                "{:<15} {:<11} {:>11} {:>9}",
+                o.name,
+                class_slug(o.class),
+                o.diameter_mm,
+                o.length_mm
+            )?;
+        }
+        writeln!(f, "\nclasses:")?;
         for c in catalog().classes() {
             let grasps: Vec<String> = c.compatible_grasps().iter().map(|g| g.to_string()).collect();
             writeln!(
