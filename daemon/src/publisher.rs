@@ -542,9 +542,14 @@ fn resolve_and_follow(
 ) {
     planner.resolve_outcomes(outcomes.clone());
     touched.clear();
-    touched.extend(
-        outcomes.map(|o| u64::from(o.object.0) << 16 | u64::from(o.from.get()) << 8 | u64::from(o.to.get())),
-    );
+    // A trial moves its transition for every object of its pool.
+    for o in outcomes {
+        let cell = u64::from(o.from.get()) << 8 | u64::from(o.to.get());
+        match planner.model().pool_members(o.object) {
+            [] | [_] => touched.push(u64::from(o.object.0) << 16 | cell),
+            members => touched.extend(members.iter().map(|&m| u64::from(m) << 16 | cell)),
+        }
+    }
     touched.sort_unstable();
     touched.dedup();
     let grasp = |bits: u64| GraspId::new(bits as u8).ok();

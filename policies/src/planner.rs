@@ -563,7 +563,20 @@ impl Planner {
     }
 
     /// Re-solves the objects whose bit is set in `touched`, once each.
-    fn resolve_touched(&mut self, touched: u64) {
+    fn resolve_touched(&mut self, mut touched: u64) {
+        // Counts added to an object move its whole pool.
+        for m in 0..self.model.objects().min(64) {
+            if touched & (1 << m) != 0 {
+                for &member in self
+                    .model
+                    .pool_members(ObjectId(m as u8))
+                    .iter()
+                    .filter(|&&p| p < 64)
+                {
+                    touched |= 1 << member;
+                }
+            }
+        }
         for m in 0..self.objects.len() {
             if touched & (1 << m) != 0 {
                 let (policies, model) = self.policies_mut();

@@ -157,7 +157,8 @@ impl ClassPool {
     }
 
     /// The object's probability of `from -> to`, pooled with its class (staying: 1;
-    /// out of range or a transition the prior makes impossible: 0).
+    /// out of range: 0). A transition the prior makes impossible starts at 0 and, as
+    /// in eq. 4.19, becomes possible once trials of it succeed.
     pub fn pooled(&self, object: usize, from: usize, to: usize) -> f64 {
         self.estimate(from, to, |k| {
             pooled_probability(
@@ -194,7 +195,6 @@ impl ClassPool {
         match self.cell(from, to) {
             None => 0.0,
             Some(_) if from == to => 1.0,
-            Some(k) if self.prior[k] <= 0.0 => 0.0,
             Some(k) => p(k),
         }
     }
@@ -231,7 +231,7 @@ mod tests {
         // Objects 0 and 1 have their own answers, unlike the per-class model.
         assert!(pool.pooled(0, 0, 1) < 0.1, "{}", pool.pooled(0, 0, 1));
         assert!(pool.pooled(1, 0, 1) > 0.9, "{}", pool.pooled(1, 0, 1));
-        // Impossible in the prior stays impossible; bad input is ignored.
+        // Bad input is ignored.
         pool.fold(7, 0, 1, true);
         pool.fold(0, 5, 1, true);
         assert_eq!(pool.tries(7, 0, 1), Tries::default());

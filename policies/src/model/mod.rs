@@ -1,5 +1,7 @@
-//! The learned transition model: per object class, the success probability of every
-//! transition as the expert prior held as pseudo-counts plus observed trials (eq. 4.19).
+//! The learned transition model: per object, the success probability of every
+//! transition as the expert prior held as pseudo-counts plus observed trials (eq. 4.19),
+//! or, for objects given pools ([`TransitionModel::with_pools`]), pooled with the other
+//! objects of their pool (`pooling.rs`).
 
 use crate::actions::{ActionSequence, TransitionActions, category_of_shortest};
 use crate::objects::{ObjectCatalog, ObjectId};
@@ -45,6 +47,31 @@ pub struct TransitionModel {
     /// Per object: the named candidate's actions, what each plan step carries (kept
     /// so a plan reads one cell per step).
     named_actions: Vec<Arc<Vec<ActionSequence>>>,
+    /// How objects pool their evidence ([`TransitionModel::with_pools`]): each
+    /// object alone in its pool unless pools were given.
+    pools: Arc<Pools>,
+    /// Per pool: the sum of its members' (attempts, successes) per cell, and per
+    /// candidate slot (empty for a pool of one, which needs no sums).
+    pool_counts: Vec<Arc<Vec<[u64; 2]>>>,
+    pool_sequence_counts: Vec<Arc<Vec<[u64; 2]>>>,
+}
+
+/// Which pool each object learns with, and each pool's members.
+#[derive(Clone, Debug, PartialEq)]
+struct Pools {
+    of: Vec<u32>,
+    members: Vec<Vec<u32>>,
+    strength: f64,
+}
+
+impl Pools {
+    fn alone(objects: usize) -> Pools {
+        Pools {
+            of: (0..objects as u32).collect(),
+            members: (0..objects as u32).map(|m| vec![m]).collect(),
+            strength: crate::pooling::DEFAULT_POOL_STRENGTH,
+        }
+    }
 }
 
 impl TransitionModel {
@@ -143,7 +170,116 @@ impl TransitionModel {
             named_actions: (0..objects)
                 .map(|_| Arc::new(vec![ActionSequence::EMPTY; n * n]))
                 .collect(),
+            pools: Arc::new(Pools::alone(objects)),
+            pool_counts: (0..objects).map(|_| Arc::new(Vec::new())).collect(),
+            pool_sequence_counts: (0..objects).map(|_| Arc::new(Vec::new())).collect(),
         }
+    }
+
+    /// Objects that pool their evidence: `pool_of[m]` is object m's pool (its class),
+    /// `strength` the pool strength k of [`crate::pooled_probability`]. An object
+    /// alone in its pool learns by eq. 4.19 on its own counts, as without pools; the
+    /// others by the pooled estimate (`pooling.rs`), every count already held kept.
+    /// Refused: a `pool_of` that does not name every object, or a strength that is
+    /// not a finite number above 0.
+    ///
+    /// ```
+    /// use inhand_policies::*;
+    /// let prior = vec![1.0, 0.8, 0.8, 1.0];
+    /// // Objects 0 and 1 pool; object 2 learns alone.
+    /// let mut model = TransitionModel::from_initial(2, 10.0, vec![prior.clone(); 3])
+    ///     .with_pools(&[0, 0, 1], 10.0).unwrap();
+    /// let (a, b) = (grasp_id!(1), grasp_id!(2));
+    /// for _ in 0..20 {
+    ///     model.fold_outcome(Outcome { object: ObjectId(0), from: a, to: b, success: false }).unwrap();
+    /// }
+    /// assert!(model.probability(ObjectId(1), a, b) < 0.8); // its pool-mate failed
+    /// assert_eq!(model.probability(ObjectId(2), a, b), 0.8); // alone: untouched
+    /// assert_eq!(model.pool_members(ObjectId(0)), [0, 1]);
+    /// ```
+    pub fn with_pools(mut self, pool_of: &[usize], strength: f64) -> Result<TransitionModel, ModelError> {
+        let objects = self.objects();
+        if pool_of.len() != objects {
+            return Err(ModelError::Pools {
+                objects,
+                given: pool_of.len(),
+            });
+        }
+        if !(strength.is_finite() && strength > 0.0) {
+            return Err(ModelError::PoolStrength(strength));
+        }
+        let pools = pool_of.iter().copied().max().map_or(0, |p| p + 1);
+        let mut members = vec![Vec::new(); pools];
+        for (m, &pool) in pool_of.iter().enumerate() {
+            members[pool].push(m as u32);
+        }
+        self.pools = Arc::new(Pools {
+            of: pool_of.iter().map(|&p| p as u32).collect(),
+            members,
+            strength,
+        });
+        let cells = self.n * self.n;
+        let slots = self.actions.total();
+        self.pool_counts = (0..pools).map(|_| Arc::new(vec![[0u64; 2]; cells])).collect();
+        self.pool_sequence_counts = (0..pools).map(|_| Arc::new(vec![[0u64; 2]; slots])).collect();
+        for m in 0..objects {
+            let pool = pool_of[m];
+            let counts = Arc::make_mut(&mut self.pool_counts[pool]);
+            for (k, c) in counts.iter_mut().enumerate() {
+                c[0] += self.attempts[m][k];
+                c[1] += self.successes[m][k];
+            }
+            let sequence = Arc::make_mut(&mut self.pool_sequence_counts[pool]);
+            for (slot, c) in sequence.iter_mut().enumerate() {
+                if let Some([a, s]) = self.sequence_counts[m].get(slot) {
+                    c[0] += a;
+                    c[1] += s;
+                }
+            }
+        }
+        for m in 0..objects {
+            for k in 0..cells {
+                self.update_cell(m, k);
+            }
+        }
+        Ok(self)
+    }
+
+    /// The objects that learn with `object` (its pool, itself included, ascending):
+    /// the ones whose probabilities a trial of `object` changes.
+    pub fn pool_members(&self, object: ObjectId) -> &[u32] {
+        self.pools
+            .of
+            .get(object.index())
+            .map_or(&[][..], |&p| &self.pools.members[p as usize])
+    }
+
+    /// A probability from a prior and counts: eq. 4.19 on the object's own counts when
+    /// it is alone in its pool, else pooled with the pool's sums (`pool` for the cell
+    /// or candidate slot, None when alone).
+    fn estimate(&self, prior: f64, own: [u64; 2], pool: Option<[u64; 2]>) -> f64 {
+        match pool {
+            None => eq_4_19(self.prior_weight, prior, own[0], own[1]),
+            Some([a, s]) => crate::pooling::pooled_probability(
+                self.prior_weight,
+                prior,
+                crate::pooling::Tries {
+                    attempts: a,
+                    successes: s,
+                },
+                crate::pooling::Tries {
+                    attempts: own[0],
+                    successes: own[1],
+                },
+                self.pools.strength,
+            ),
+        }
+    }
+
+    /// Object m's pool, when it has other members (its sums are then kept).
+    fn shared_pool(&self, m: usize) -> Option<usize> {
+        let pool = *self.pools.of.get(m)? as usize;
+        (self.pools.members[pool].len() > 1).then_some(pool)
     }
 
     /// Puts action sequences behind the transitions: each candidate learns its own
@@ -184,6 +320,14 @@ impl TransitionModel {
                 self.update_cell(m, k);
             }
         }
+        if self.pools.members.iter().any(|m| m.len() > 1) {
+            // The candidate slots changed: the pools' sums are made again.
+            let pools = self.pools.clone();
+            let pool_of: Vec<usize> = pools.of.iter().map(|&p| p as usize).collect();
+            return self
+                .with_pools(&pool_of, pools.strength)
+                .expect("the pools were valid");
+        }
         self
     }
 
@@ -212,20 +356,18 @@ impl TransitionModel {
         if i == j {
             return;
         }
+        let pool = self.shared_pool(m);
         let (p, named) = if count == 0 {
-            let p = eq_4_19(
-                self.prior_weight,
-                self.initial[m][k],
-                self.attempts[m][k],
-                self.successes[m][k],
-            );
+            let own = [self.attempts[m][k], self.successes[m][k]];
+            let p = self.estimate(self.initial[m][k], own, pool.map(|p| self.pool_counts[p][k]));
             (p, 0)
         } else {
             let base = self.actions.offset(k);
             let mut best = (f64::NEG_INFINITY, 0usize);
             for c in 0..count {
-                let [a, s] = self.sequence_counts[m][base + c];
-                let p = eq_4_19(self.prior_weight, self.candidate_prior(m, k, c), a, s);
+                let own = self.sequence_counts[m][base + c];
+                let pooled = pool.map(|p| self.pool_sequence_counts[p][base + c]);
+                let p = self.estimate(self.candidate_prior(m, k, c), own, pooled);
                 if p > best.0 {
                     best = (p, c);
                 }
@@ -294,8 +436,13 @@ impl TransitionModel {
             return 0.0;
         }
         let k = i * self.n + j;
-        let [a, s] = self.sequence_counts[m][self.actions.offset(k) + candidate];
-        eq_4_19(self.prior_weight, self.candidate_prior(m, k, candidate), a, s)
+        let slot = self.actions.offset(k) + candidate;
+        let pool = self.shared_pool(m).map(|p| self.pool_sequence_counts[p][slot]);
+        self.estimate(
+            self.candidate_prior(m, k, candidate),
+            self.sequence_counts[m][slot],
+            pool,
+        )
     }
 
     /// Observed (attempts, successes) of one candidate of `from -> to`.
@@ -479,13 +626,30 @@ impl TransitionModel {
         attempts[k] = attempts[k].saturating_add(observed.attempts);
         let successes = Arc::make_mut(&mut self.successes[m]);
         successes[k] = successes[k].saturating_add(observed.successes);
-        if !self.actions.candidates(k / self.n, k % self.n).is_empty() {
-            let slot = self.actions.offset(k) + candidate;
+        let with_candidates = !self.actions.candidates(k / self.n, k % self.n).is_empty();
+        let slot = self.actions.offset(k) + candidate;
+        if with_candidates {
             let counts = &mut Arc::make_mut(&mut self.sequence_counts[m])[slot];
             counts[0] = counts[0].saturating_add(observed.attempts);
             counts[1] = counts[1].saturating_add(observed.successes);
         }
-        self.update_cell(m, k);
+        let Some(pool) = self.shared_pool(m) else {
+            self.update_cell(m, k);
+            return Ok(());
+        };
+        let add = |c: &mut [u64; 2]| {
+            c[0] = c[0].saturating_add(observed.attempts);
+            c[1] = c[1].saturating_add(observed.successes);
+        };
+        add(&mut Arc::make_mut(&mut self.pool_counts[pool])[k]);
+        if with_candidates {
+            add(&mut Arc::make_mut(&mut self.pool_sequence_counts[pool])[slot]);
+        }
+        // The pool moved: every member's estimate of this transition with it.
+        let pools = Arc::clone(&self.pools);
+        for &member in &pools.members[pool] {
+            self.update_cell(member as usize, k);
+        }
         Ok(())
     }
 
@@ -548,6 +712,14 @@ impl TransitionModel {
                         hash.write_u64(s);
                     }
                 }
+            }
+        }
+        // Pools only when some object has company: a model without pools hashes as
+        // it did before them.
+        if self.pools.members.iter().any(|m| m.len() > 1) {
+            hash.write_u64(self.pools.strength.to_bits());
+            for &pool in &self.pools.of {
+                hash.write_u64(u64::from(pool));
             }
         }
         hash.finish()

@@ -43,6 +43,17 @@ pub enum ModelError {
         /// Grasps in the taxonomy.
         taxonomy: usize,
     },
+    /// The pools do not name every object once.
+    #[error("pools name {given} objects but the model has {objects}: give each object's pool")]
+    Pools {
+        /// Objects in the model.
+        objects: usize,
+        /// Pools given.
+        given: usize,
+    },
+    /// The pool strength is not a finite number above 0.
+    #[error("pool strength {0} is not a finite number above 0")]
+    PoolStrength(f64),
 }
 
 /// Why an outcome or observed counts could not be folded into the model.

@@ -160,8 +160,7 @@ impl Planner {
     /// ([`TransitionModel::fold_sequence_outcome`]) and re-solves that object's tasks.
     pub fn fold_sequence_outcome(&mut self, outcome: Outcome, candidate: usize) -> Result<(), FoldError> {
         self.model.fold_sequence_outcome(outcome, candidate)?;
-        let (policies, model) = self.policies_mut();
-        policies.resolve_rows(model, outcome.object, &[outcome.from.index()]);
+        self.resolve_outcomes(std::iter::once(outcome));
         Ok(())
     }
 
@@ -272,23 +271,7 @@ impl Planner {
         }
         // Per object, the states whose outgoing probabilities changed: only tasks
         // whose tables those rows can change are solved again.
-        let mut rows: Vec<usize> = Vec::with_capacity(folded);
-        for m in 0..self.objects.len() {
-            rows.clear();
-            for o in outcomes[..folded]
-                .iter()
-                .map(AsOutcome::outcome)
-                .filter(|o| o.object.index() == m)
-            {
-                if !rows.contains(&o.from.index()) {
-                    rows.push(o.from.index());
-                }
-            }
-            if !rows.is_empty() {
-                let (policies, model) = self.policies_mut();
-                policies.resolve_rows(model, ObjectId(m as u8), &rows);
-            }
-        }
+        self.resolve_outcomes(outcomes[..folded].iter().map(AsOutcome::outcome));
         result
     }
 
@@ -356,8 +339,16 @@ impl Planner {
     /// Re-solves, once per object, the tasks trials of `outcomes` can change (after
     /// [`Planner::fold_reported`]).
     pub fn resolve_outcomes(&mut self, outcomes: impl Iterator<Item = Outcome>) {
-        // (object, row) pairs, sorted: one pass however many objects there are.
-        let mut tried: Vec<(usize, usize)> = outcomes.map(|o| (o.object.index(), o.from.index())).collect();
+        // (object, row) pairs, sorted: one pass however many objects there are. A
+        // trial moves its row for every object of its pool.
+        let mut tried: Vec<(usize, usize)> = Vec::new();
+        for o in outcomes {
+            let row = o.from.index();
+            match self.model.pool_members(o.object) {
+                [] | [_] => tried.push((o.object.index(), row)),
+                members => tried.extend(members.iter().map(|&m| (m as usize, row))),
+            }
+        }
         tried.sort_unstable();
         tried.dedup();
         let mut rows: Vec<usize> = Vec::new();
