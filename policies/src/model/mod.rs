@@ -222,8 +222,7 @@ impl TransitionModel {
         let slots = self.actions.total();
         self.pool_counts = (0..pools).map(|_| Arc::new(vec![[0u64; 2]; cells])).collect();
         self.pool_sequence_counts = (0..pools).map(|_| Arc::new(vec![[0u64; 2]; slots])).collect();
-        for m in 0..objects {
-            let pool = pool_of[m];
+        for (m, &pool) in pool_of.iter().enumerate() {
             let counts = Arc::make_mut(&mut self.pool_counts[pool]);
             for (k, c) in counts.iter_mut().enumerate() {
                 c[0] += self.attempts[m][k];
