@@ -128,7 +128,7 @@ pub use objects::{
 pub use plan::{Plan, Step};
 pub use planner::{NoSuchSequence, Planner, PlannerBuildError, PlannerConfig};
 pub use policy::PolicySet;
-pub use pooling::{ClassPool, DEFAULT_POOL_STRENGTH, Tries, pooled_probability};
+pub use pooling::{ClassPool, DEFAULT_POOL_STRENGTH, MAX_FITTED_STRENGTH, Tries, pooled_probability};
 pub use poses::{
     Avoid, PoseCatalog, PoseKind, PoseSet, PosedAlternativesScratch, PosedError, PosedModel, PosedModels,
     PosedPlan, PosedRequest, PosedState, PosedTask, PosedTaskCache, PosesFileError, PreparedTasks, Rotation,

@@ -33,6 +33,15 @@ use crate::model::eq_4_19;
 /// other evidence learns exactly as eq. 4.19 on its own counts).
 pub const DEFAULT_POOL_STRENGTH: f64 = crate::model::DEFAULT_PRIOR_WEIGHT;
 
+/// The largest pool strength [`ClassPool::fitted_strength`] gives: objects that do
+/// not differ at all would give an infinite one, the per-class model.
+pub const MAX_FITTED_STRENGTH: f64 = 10_000.0;
+
+/// How much the default strength counts for in [`ClassPool::fitted_strength`], in
+/// its own unit: the sum over transitions of A - sum a^2 / A - (m - 1), about the
+/// trials beyond each object's first of each transition.
+pub const MIN_FITTING_TRIALS: f64 = 1000.0;
+
 /// Attempts and successes of one transition.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Tries {
@@ -169,6 +178,89 @@ impl ClassPool {
                 self.strength,
             )
         })
+    }
+
+    /// [`ClassPool::pooled`] with another pool strength (a fitted one, say).
+    pub fn pooled_with(&self, object: usize, from: usize, to: usize, strength: f64) -> f64 {
+        self.estimate(from, to, |k| {
+            pooled_probability(
+                self.prior_weight,
+                self.prior[k],
+                self.class[k],
+                self.tries(object, from, to),
+                strength,
+            )
+        })
+    }
+
+    /// The pool strength the counts suggest (empirical Bayes): how much the objects'
+    /// success rates differ beyond what their numbers of trials explain, as the
+    /// intra-class correlation rho of a beta-binomial, a moment estimate pooled over
+    /// every transition two objects or more have tried:
+    ///
+    /// ```text
+    /// rho = sum (B - (m - 1)) / sum (A - sum a^2 / A - (m - 1)),  B = sum a (s/a - mu)^2 / (mu (1 - mu))
+    /// ```
+    ///
+    /// per transition, with m the objects that tried it, A their trials and mu their
+    /// pooled rate; then k = 1 / rho - 1, kept in [1, [`MAX_FITTED_STRENGTH`]]. Objects
+    /// that do not differ give a large k (the pool's evidence counts for much), objects
+    /// that differ a small one. The default strength's rho counts as
+    /// [`MIN_FITTING_TRIALS`] of evidence, so the fit moves from it as trials come.
+    /// None until two objects have tried a transition that neither always succeeded
+    /// nor always failed.
+    ///
+    /// ```
+    /// use inhand_policies::ClassPool;
+    /// let mut pool = ClassPool::new(&[1.0, 0.5, 0.5, 1.0], 2, 10.0, 10.0);
+    /// assert_eq!(pool.fitted_strength(), None);
+    /// // Object 0 succeeds 9 times in 10, object 1 once in 10: they differ, so the
+    /// // pool's evidence is worth little to either.
+    /// for t in 0..1000 {
+    ///     pool.fold(0, 0, 1, t % 10 != 0);
+    ///     pool.fold(1, 0, 1, t % 10 == 0);
+    /// }
+    /// assert!(pool.fitted_strength().unwrap() < 1.5);
+    /// ```
+    pub fn fitted_strength(&self) -> Option<f64> {
+        let (mut above, mut below) = (0.0, 0.0);
+        for k in 0..self.n * self.n {
+            let (mut m, mut a_sum, mut s_sum, mut a_sq) = (0.0, 0.0, 0.0, 0.0);
+            for own in self.objects.iter().map(|o| o[k]).filter(|t| t.attempts > 0) {
+                let a = own.attempts as f64;
+                m += 1.0;
+                a_sum += a;
+                s_sum += own.successes as f64;
+                a_sq += a * a;
+            }
+            let mu = if a_sum > 0.0 { s_sum / a_sum } else { 0.0 };
+            if m < 2.0 || mu <= 0.0 || mu >= 1.0 {
+                continue;
+            }
+            let between: f64 = self
+                .objects
+                .iter()
+                .map(|o| o[k])
+                .filter(|t| t.attempts > 0)
+                .map(|t| {
+                    let a = t.attempts as f64;
+                    let d = t.successes as f64 / a - mu;
+                    a * d * d
+                })
+                .sum::<f64>()
+                / (mu * (1.0 - mu));
+            above += between - (m - 1.0);
+            below += a_sum - a_sq / a_sum - (m - 1.0);
+        }
+        if below <= 0.0 {
+            return None;
+        }
+        // Early estimates are noisy: the default's rho counts as MIN_FITTING_TRIALS of
+        // evidence, so the fit starts at the default and leaves it as evidence grows.
+        let prior_rho = 1.0 / (DEFAULT_POOL_STRENGTH + 1.0);
+        let rho = ((above + prior_rho * MIN_FITTING_TRIALS) / (below + MIN_FITTING_TRIALS))
+            .clamp(1.0 / (MAX_FITTED_STRENGTH + 1.0), 0.5);
+        Some((1.0 / rho - 1.0).clamp(1.0, MAX_FITTED_STRENGTH))
     }
 
     /// The per-class model: eq. 4.19 on the class's counts, the same for every object.

@@ -204,6 +204,18 @@ fn pooling_experiment_json_plot_and_a_refused_strength() {
         !same["pooled_not_best_at"].as_array().unwrap().is_empty(),
         "{same}"
     );
+    // The strength fitted to the counts: small when objects differ, large when not.
+    let fitted = |doc: &Value| {
+        doc["points"].as_array().unwrap().last().unwrap()["fitted_strength"]
+            .as_f64()
+            .unwrap()
+    };
+    assert!(
+        fitted(&doc) < 50.0 && fitted(&same) > 100.0,
+        "{} {}",
+        fitted(&doc),
+        fitted(&same)
+    );
     let out = std::process::Command::new(binary("inhand"))
         .args(["experiment", "pooling", "--strength", "nan"])
         .output()

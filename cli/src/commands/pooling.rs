@@ -14,10 +14,11 @@ use serde::Serialize;
 use std::fmt;
 
 /// The three estimates, in the order the curves are drawn.
-const ESTIMATES: [(&str, &str); 3] = [
+const ESTIMATES: [(&str, &str); 4] = [
     ("pooled", "per object, pooled with the class"),
     ("class-only", "per class only"),
     ("own-only", "per object, without pooling"),
+    ("fitted", "per object, pooled, strength fitted to the counts"),
 ];
 
 /// One point of the curves (over several seeds: their means, and the range of the
@@ -28,6 +29,10 @@ pub struct PoolingPointOut {
     pooled: f64,
     class_only: f64,
     own_only: f64,
+    /// Pooled with the strength fitted to the counts (empirical Bayes).
+    fitted: f64,
+    /// That strength (mean over the seeds).
+    fitted_strength: f64,
     /// Lowest and highest of the pooled distance over the seeds.
     pooled_range: Option<[f64; 2]>,
 }
@@ -65,16 +70,16 @@ impl fmt::Display for PoolingResult {
         )?;
         writeln!(
             f,
-            "{:>9}  {:>7}  {:>10}  {:>8}",
-            "trials", "pooled", "class-only", "own-only"
+            "{:>9}  {:>7}  {:>10}  {:>8}  {:>7} (k)",
+            "trials", "pooled", "class-only", "own-only", "fitted"
         )?;
         let shown = (self.points.len() / 8).max(1);
         for (k, p) in self.points.iter().enumerate() {
             if k % shown == 0 || k + 1 == self.points.len() {
                 writeln!(
                     f,
-                    "{:>9}  {:>7.4}  {:>10.4}  {:>8.4}",
-                    p.trials, p.pooled, p.class_only, p.own_only
+                    "{:>9}  {:>7.4}  {:>10.4}  {:>8.4}  {:>7.4} ({:.0})",
+                    p.trials, p.pooled, p.class_only, p.own_only, p.fitted, p.fitted_strength
                 )?;
             }
         }
@@ -146,7 +151,10 @@ pub fn pooling(args: &PoolingArgs, json: bool) -> Result<PoolingResult, Failure>
         per_seed.push(
             curve
                 .iter()
-                .map(|p| (p.trials as f64, vec![p.pooled, p.class_only, p.own_only]))
+                .map(|p| {
+                    let metrics = vec![p.pooled, p.class_only, p.own_only, p.fitted, p.fitted_strength];
+                    (p.trials as f64, metrics)
+                })
                 .collect(),
         );
     }
@@ -179,6 +187,8 @@ pub fn pooling(args: &PoolingArgs, json: bool) -> Result<PoolingResult, Failure>
             pooled: p.mean[0],
             class_only: p.mean[1],
             own_only: p.mean[2],
+            fitted: p.mean[3],
+            fitted_strength: p.mean[4],
             pooled_range: (seeds.len() > 1).then(|| [p.low[0], p.high[0]]),
         })
         .collect();

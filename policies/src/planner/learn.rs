@@ -160,7 +160,17 @@ impl Planner {
     /// ([`TransitionModel::fold_sequence_outcome`]) and re-solves that object's tasks.
     pub fn fold_sequence_outcome(&mut self, outcome: Outcome, candidate: usize) -> Result<(), FoldError> {
         self.model.fold_sequence_outcome(outcome, candidate)?;
-        self.resolve_outcomes(std::iter::once(outcome));
+        // Its row, for every object of its pool; no allocation (the hot-path test
+        // folds one outcome).
+        let row = [outcome.from.index()];
+        for k in 0..self.model.pool_members(outcome.object).len().max(1) {
+            let object = match self.model.pool_members(outcome.object) {
+                [] => outcome.object,
+                members => ObjectId(members[k] as u8),
+            };
+            let (policies, model) = self.policies_mut();
+            policies.resolve_rows(model, object, &row);
+        }
         Ok(())
     }
 

@@ -96,6 +96,11 @@ pub struct PoolingPoint {
     pub class_only: f64,
     /// Per object, without pooling.
     pub own_only: f64,
+    /// Per object, pooled with the strength the counts suggest
+    /// ([`ClassPool::fitted_strength`]; the run's until it can be fitted).
+    pub fitted: f64,
+    /// That strength.
+    pub fitted_strength: f64,
 }
 
 /// Tries random feasible transitions on the objects of `class`, object k chosen with
@@ -114,11 +119,14 @@ pub fn learn_objects(
     let weights: Vec<f64> = (0..objects).map(|k| 1.0 / (k + 1) as f64).collect();
     let total: f64 = weights.iter().sum();
     let measure = |pool: &ClassPool, trials: u64| {
+        let strength = pool.fitted_strength().unwrap_or(run.strength);
         let mut point = PoolingPoint {
             trials,
             pooled: 0.0,
             class_only: 0.0,
             own_only: 0.0,
+            fitted: 0.0,
+            fitted_strength: strength,
         };
         let cells = class.feasible.len().max(1) as f64;
         for (o, truth) in class.truth.iter().enumerate() {
@@ -127,12 +135,14 @@ pub fn learn_objects(
                 point.pooled += (pool.pooled(o, i, j) - truth[k]).abs();
                 point.class_only += (pool.class_only(i, j) - truth[k]).abs();
                 point.own_only += (pool.own_only(o, i, j) - truth[k]).abs();
+                point.fitted += (pool.pooled_with(o, i, j, strength) - truth[k]).abs();
             }
         }
         let scale = 1.0 / (cells * objects.max(1) as f64);
         point.pooled *= scale;
         point.class_only *= scale;
         point.own_only *= scale;
+        point.fitted *= scale;
         point
     };
     let mut points = vec![measure(&pool, 0)];
@@ -201,5 +211,21 @@ mod tests {
         // The per-class model stops at the objects' spread; the pooled one goes on.
         let last = points[4];
         assert!(last.pooled < 0.85 * last.class_only, "{last:?}");
+        // Objects that do not differ: the fitted strength is far larger (their pool
+        // is worth more), and the fitted estimate comes closer than the fixed one.
+        let same = SimulatedObjects::new(&prior, 33, 6, 0.2, 0.0, &mut rand::rngs::StdRng::seed_from_u64(3));
+        let alike = learn_objects(
+            &prior,
+            &same,
+            run,
+            &mut rand::rngs::StdRng::seed_from_u64(4),
+            &mut |_| {},
+        );
+        let (differ, alike) = (points[4], alike[4]);
+        assert!(
+            alike.fitted_strength > 4.0 * differ.fitted_strength,
+            "{differ:?} {alike:?}"
+        );
+        assert!(alike.fitted < alike.pooled, "{alike:?}");
     }
 }
