@@ -26,12 +26,18 @@
 //! per-class model again. With no class evidence beyond the object's, q = p_ij and, for
 //! k = ha, the object's estimate is exactly eq. 4.19 on its own counts.
 
-use crate::model::eq_4_19;
-
 /// The pool strength k: the class's evidence weighs like this many of the object's own
-/// trials (the expert prior's weight ha by default, so an object whose class has no
-/// other evidence learns exactly as eq. 4.19 on its own counts).
-pub const DEFAULT_POOL_STRENGTH: f64 = crate::model::DEFAULT_PRIOR_WEIGHT;
+/// trials (the expert prior's weight ha, [`crate::DEFAULT_PRIOR_WEIGHT`], so an object
+/// whose class has no other evidence learns exactly as eq. 4.19 on its own counts; a
+/// test holds them equal).
+pub const DEFAULT_POOL_STRENGTH: f64 = 10.0;
+
+/// p = (ha * p_init + Ns) / (ha + Na), eq. 4.18-4.19: an object's estimate from its
+/// own counts, which pooling generalises (here so the model builds on this file, not
+/// the other way round).
+pub fn eq_4_19(prior_weight: f64, initial: f64, attempts: u64, successes: u64) -> f64 {
+    (prior_weight * initial + successes as f64) / (prior_weight + attempts as f64)
+}
 
 /// The largest pool strength [`ClassPool::fitted_strength`] gives: objects that do
 /// not differ at all would give an infinite one, the per-class model.
@@ -328,6 +334,11 @@ mod tests {
         pool.fold(0, 5, 1, true);
         assert_eq!(pool.tries(7, 0, 1), Tries::default());
         assert_eq!(pool.pooled(0, 3, 3), 0.0);
+    }
+
+    #[test]
+    fn the_default_strength_is_the_prior_weight() {
+        assert_eq!(DEFAULT_POOL_STRENGTH, crate::DEFAULT_PRIOR_WEIGHT);
     }
 
     #[test]

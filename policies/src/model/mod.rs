@@ -758,7 +758,4 @@ impl Fnv1a {
     }
 }
 
-/// p = (ha * p_init + Ns) / (ha + Na), eq. 4.18-4.19.
-pub fn eq_4_19(prior_weight: f64, initial: f64, attempts: u64, successes: u64) -> f64 {
-    (prior_weight * initial + successes as f64) / (prior_weight + attempts as f64)
-}
+pub use crate::pooling::eq_4_19;
