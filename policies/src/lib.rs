@@ -74,6 +74,7 @@ mod actions;
 mod cells;
 mod cloud;
 mod demonstrations;
+mod fnv;
 mod graph;
 mod hand;
 #[cfg(feature = "key-grasps")]

@@ -65,6 +65,56 @@ impl Tries {
     }
 }
 
+/// Which pool each object learns with, and each pool's members.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Pools {
+    /// Per object, its pool.
+    pub(crate) of: Vec<u32>,
+    /// Per pool, its members (ascending).
+    pub(crate) members: Vec<Vec<u32>>,
+    /// The pool strength k.
+    pub(crate) strength: f64,
+}
+
+impl Pools {
+    /// Every object alone in a pool of its own.
+    pub(crate) fn alone(objects: usize) -> Pools {
+        Pools {
+            of: (0..objects as u32).collect(),
+            members: (0..objects as u32).map(|m| vec![m]).collect(),
+            strength: DEFAULT_POOL_STRENGTH,
+        }
+    }
+
+    /// A probability from a prior and counts: eq. 4.19 on the object's own counts when
+    /// it is alone in its pool, else pooled with the pool's sums (`pool` for the cell
+    /// or candidate slot, None when alone).
+    pub(crate) fn estimate(
+        &self,
+        prior_weight: f64,
+        prior: f64,
+        own: [u64; 2],
+        pool: Option<[u64; 2]>,
+    ) -> f64 {
+        match pool {
+            None => eq_4_19(prior_weight, prior, own[0], own[1]),
+            Some([a, s]) => pooled_probability(
+                prior_weight,
+                prior,
+                Tries {
+                    attempts: a,
+                    successes: s,
+                },
+                Tries {
+                    attempts: own[0],
+                    successes: own[1],
+                },
+                self.strength,
+            ),
+        }
+    }
+}
+
 /// One transition of one object: the probability pooled with its class (see the
 /// module doc). `class` counts every object of the class, `own` among them.
 ///
@@ -175,15 +225,7 @@ impl ClassPool {
     /// out of range: 0). A transition the prior makes impossible starts at 0 and, as
     /// in eq. 4.19, becomes possible once trials of it succeed.
     pub fn pooled(&self, object: usize, from: usize, to: usize) -> f64 {
-        self.estimate(from, to, |k| {
-            pooled_probability(
-                self.prior_weight,
-                self.prior[k],
-                self.class[k],
-                self.tries(object, from, to),
-                self.strength,
-            )
-        })
+        self.pooled_with(object, from, to, self.strength)
     }
 
     /// [`ClassPool::pooled`] with another pool strength (a fitted one, say).
@@ -231,30 +273,21 @@ impl ClassPool {
     pub fn fitted_strength(&self) -> Option<f64> {
         let (mut above, mut below) = (0.0, 0.0);
         for k in 0..self.n * self.n {
-            let (mut m, mut a_sum, mut s_sum, mut a_sq) = (0.0, 0.0, 0.0, 0.0);
+            // One pass: sum a (s/a - mu)^2 = sum s^2 / a - S^2 / A.
+            let (mut m, mut a_sum, mut s_sum, mut a_sq, mut s_sq_a) = (0.0, 0.0, 0.0, 0.0, 0.0);
             for own in self.objects.iter().map(|o| o[k]).filter(|t| t.attempts > 0) {
-                let a = own.attempts as f64;
+                let (a, s) = (own.attempts as f64, own.successes as f64);
                 m += 1.0;
                 a_sum += a;
-                s_sum += own.successes as f64;
+                s_sum += s;
                 a_sq += a * a;
+                s_sq_a += s * s / a;
             }
             let mu = if a_sum > 0.0 { s_sum / a_sum } else { 0.0 };
             if m < 2.0 || mu <= 0.0 || mu >= 1.0 {
                 continue;
             }
-            let between: f64 = self
-                .objects
-                .iter()
-                .map(|o| o[k])
-                .filter(|t| t.attempts > 0)
-                .map(|t| {
-                    let a = t.attempts as f64;
-                    let d = t.successes as f64 / a - mu;
-                    a * d * d
-                })
-                .sum::<f64>()
-                / (mu * (1.0 - mu));
+            let between = (s_sq_a - s_sum * s_sum / a_sum) / (mu * (1.0 - mu));
             above += between - (m - 1.0);
             below += a_sum - a_sq / a_sum - (m - 1.0);
         }

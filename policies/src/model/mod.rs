@@ -5,10 +5,12 @@
 
 use crate::actions::{ActionSequence, TransitionActions, category_of_shortest};
 use crate::objects::{ObjectCatalog, ObjectId};
+use crate::pooling::Pools;
 use crate::prior::{CategoryProbabilities, ExpertTable};
 use crate::taxonomy::{GraspId, State, Taxonomy};
 use std::sync::Arc;
 
+pub use crate::fnv::Fnv1a;
 mod trials;
 pub use trials::{CatalogSize, FoldError, ModelError, Observed, Outcome};
 
@@ -54,24 +56,6 @@ pub struct TransitionModel {
     /// candidate slot (empty for a pool of one, which needs no sums).
     pool_counts: Vec<Arc<Vec<[u64; 2]>>>,
     pool_sequence_counts: Vec<Arc<Vec<[u64; 2]>>>,
-}
-
-/// Which pool each object learns with, and each pool's members.
-#[derive(Clone, Debug, PartialEq)]
-struct Pools {
-    of: Vec<u32>,
-    members: Vec<Vec<u32>>,
-    strength: f64,
-}
-
-impl Pools {
-    fn alone(objects: usize) -> Pools {
-        Pools {
-            of: (0..objects as u32).collect(),
-            members: (0..objects as u32).map(|m| vec![m]).collect(),
-            strength: crate::pooling::DEFAULT_POOL_STRENGTH,
-        }
-    }
 }
 
 impl TransitionModel {
@@ -253,28 +237,6 @@ impl TransitionModel {
             .map_or(&[][..], |&p| &self.pools.members[p as usize])
     }
 
-    /// A probability from a prior and counts: eq. 4.19 on the object's own counts when
-    /// it is alone in its pool, else pooled with the pool's sums (`pool` for the cell
-    /// or candidate slot, None when alone).
-    fn estimate(&self, prior: f64, own: [u64; 2], pool: Option<[u64; 2]>) -> f64 {
-        match pool {
-            None => eq_4_19(self.prior_weight, prior, own[0], own[1]),
-            Some([a, s]) => crate::pooling::pooled_probability(
-                self.prior_weight,
-                prior,
-                crate::pooling::Tries {
-                    attempts: a,
-                    successes: s,
-                },
-                crate::pooling::Tries {
-                    attempts: own[0],
-                    successes: own[1],
-                },
-                self.pools.strength,
-            ),
-        }
-    }
-
     /// Object m's pool, when it has other members (its sums are then kept).
     fn shared_pool(&self, m: usize) -> Option<usize> {
         let pool = *self.pools.of.get(m)? as usize;
@@ -358,7 +320,12 @@ impl TransitionModel {
         let pool = self.shared_pool(m);
         let (p, named) = if count == 0 {
             let own = [self.attempts[m][k], self.successes[m][k]];
-            let p = self.estimate(self.initial[m][k], own, pool.map(|p| self.pool_counts[p][k]));
+            let p = self.pools.estimate(
+                self.prior_weight,
+                self.initial[m][k],
+                own,
+                pool.map(|p| self.pool_counts[p][k]),
+            );
             (p, 0)
         } else {
             let base = self.actions.offset(k);
@@ -366,7 +333,9 @@ impl TransitionModel {
             for c in 0..count {
                 let own = self.sequence_counts[m][base + c];
                 let pooled = pool.map(|p| self.pool_sequence_counts[p][base + c]);
-                let p = self.estimate(self.candidate_prior(m, k, c), own, pooled);
+                let p = self
+                    .pools
+                    .estimate(self.prior_weight, self.candidate_prior(m, k, c), own, pooled);
                 if p > best.0 {
                     best = (p, c);
                 }
@@ -437,7 +406,8 @@ impl TransitionModel {
         let k = i * self.n + j;
         let slot = self.actions.offset(k) + candidate;
         let pool = self.shared_pool(m).map(|p| self.pool_sequence_counts[p][slot]);
-        self.estimate(
+        self.pools.estimate(
+            self.prior_weight,
             self.candidate_prior(m, k, candidate),
             self.sequence_counts[m][slot],
             pool,
@@ -722,39 +692,6 @@ impl TransitionModel {
             }
         }
         hash.finish()
-    }
-}
-
-/// 64-bit FNV-1a (bytes, or whole 64-bit words): tiny, stable across platforms and
-/// releases (unlike `DefaultHasher`).
-#[derive(Clone, Copy, Debug)]
-pub struct Fnv1a(u64);
-
-impl Default for Fnv1a {
-    fn default() -> Self {
-        Fnv1a(0xcbf2_9ce4_8422_2325)
-    }
-}
-
-impl Fnv1a {
-    /// Feeds bytes.
-    pub fn write(&mut self, bytes: &[u8]) {
-        for b in bytes {
-            self.0 ^= u64::from(*b);
-            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
-        }
-    }
-
-    /// Feeds a u64 as one word (FNV-1a over 64-bit words: 8 times fewer steps than
-    /// bytes, which matters for a model of 30,000 counts hashed every generation).
-    pub fn write_u64(&mut self, value: u64) {
-        self.0 ^= value;
-        self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-
-    /// The hash so far.
-    pub fn finish(self) -> u64 {
-        self.0
     }
 }
 
