@@ -173,11 +173,11 @@ fn shipped(c: &mut Criterion) {
     // transitions the prior calls impossible among them, as the durability bench
     // sends.
     // Every transition between grasps each object's class can hold.
-    let pairs: Vec<Outcome> = (0..planner.objects().len())
+    let pairs: Vec<Outcome> = (0..planner.objects().object_count())
         .flat_map(|m| {
             let grasps = planner
                 .objects()
-                .class(ObjectId(m as u8))
+                .class_of(ObjectId(m as u32))
                 .unwrap()
                 .compatible_grasps();
             let all: Vec<_> = grasps
@@ -185,7 +185,7 @@ fn shipped(c: &mut Criterion) {
                 .flat_map(|&a| grasps.iter().filter(move |&&b| b != a).map(move |&b| (a, b)))
                 .collect();
             all.into_iter().map(move |(from, to)| Outcome {
-                object: ObjectId(m as u8),
+                object: ObjectId(m as u32),
                 from,
                 to,
                 success: true,

@@ -63,9 +63,9 @@ fn run(mode: &str, durability: &str, tables: &str, clients: u64, seconds: u64, s
     // Transitions every class can attempt (both grasps held by it), cycled through.
     let planner = inhand_policies::Planner::shipped();
     let transitions: std::sync::Arc<Vec<(ObjectId, GraspId, GraspId)>> = std::sync::Arc::new(
-        (0..planner.objects().len())
+        (0..planner.objects().object_count())
             .flat_map(|m| {
-                let class = planner.objects().class(ObjectId(m as u8)).expect("a class");
+                let class = planner.objects().class_of(ObjectId(m as u32)).expect("a class");
                 let grasps: Vec<GraspId> = class.compatible_grasps();
                 let pairs: Vec<(ObjectId, GraspId, GraspId)> = grasps
                     .iter()
@@ -73,7 +73,7 @@ fn run(mode: &str, durability: &str, tables: &str, clients: u64, seconds: u64, s
                         grasps
                             .iter()
                             .filter(move |&&b| b != a)
-                            .map(move |&b| (ObjectId(m as u8), a, b))
+                            .map(move |&b| (ObjectId(m as u32), a, b))
                     })
                     .collect();
                 pairs

@@ -34,8 +34,8 @@ fn poses(c: &mut Criterion) {
         let poses = catalog(&planner, kind, default);
         let states = 33 * poses.of(pen).len();
         let build_all = || -> Vec<PosedModel> {
-            (0..planner.objects().len())
-                .map(|m| PosedModel::build(&planner, ObjectId(m as u8), poses.of(ObjectId(m as u8)), &hand))
+            (0..planner.objects().object_count())
+                .map(|m| PosedModel::build(&planner, ObjectId(m as u32), poses.of(ObjectId(m as u32)), &hand))
                 .collect()
         };
         let models = build_all();

@@ -77,7 +77,7 @@ pub fn plan_under_load(
     // One transition the first class can make: its count grows with every import.
     let grasps = Planner::shipped()
         .objects()
-        .class(ObjectId(0))
+        .class_of(ObjectId(0))
         .map(|c| c.compatible_grasps().to_vec())
         .unwrap_or_default();
     let cell = inhand_policies::CatalogSize {

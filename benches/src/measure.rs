@@ -25,7 +25,7 @@ pub fn mix(n: usize) -> Vec<(ObjectId, GraspId, GraspId)> {
         (ObjectId(2), grasp_id!(1), grasp_id!(15)), // grasp 1 does not fit a pen: unreachable
     ];
     while out.len() < n {
-        out.push((ObjectId((next() % 9) as u8), grasp(next()), grasp(next())));
+        out.push((ObjectId((next() % 9) as u32), grasp(next()), grasp(next())));
     }
     out
 }

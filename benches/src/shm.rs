@@ -139,7 +139,7 @@ pub fn event_stream(prefix: String, rate: u64, stop: Arc<AtomicBool>) -> std::th
         let mut next = Instant::now();
         while !stop.load(Ordering::Relaxed) {
             let o = Outcome {
-                object: ObjectId((sent % 9) as u8),
+                object: ObjectId((sent % 9) as u32),
                 from: grasp_id!(9),
                 to: grasp_id!(8),
                 success: !sent.is_multiple_of(3),

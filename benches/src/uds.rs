@@ -122,7 +122,7 @@ pub fn measure_uds(path: &str, query: &str, warmup: u64, iterations: u64) -> Res
             "plan" | "replan" | "alternatives" => {
                 *plan_rq = WirePlanRequest {
                     header,
-                    object: u32::from(object.0),
+                    object: object.0,
                     from: u32::from(from.get()),
                     to: u32::from(to.get()),
                     ..WirePlanRequest::default()
@@ -144,7 +144,7 @@ pub fn measure_uds(path: &str, query: &str, warmup: u64, iterations: u64) -> Res
                 let n = if query == "rank16" { 16 } else { 64 };
                 *rank_rq = WireRankRequest {
                     header,
-                    object: u32::from(object.0),
+                    object: object.0,
                     task: u32::from(to.get()),
                     candidate_count: n as u32,
                     ..WireRankRequest::default()

@@ -116,7 +116,7 @@ fn first_uses(prefix: &str, view: &mut Policies, samples: u64) -> Result<Histogr
             let mut k = 0u64;
             while !stop.load(Ordering::Relaxed) {
                 let outcome = Outcome {
-                    object: ObjectId((k % 9) as u8),
+                    object: ObjectId((k % 9) as u32),
                     from: grasp_id!(9),
                     to: grasp_id!(8),
                     success: !k.is_multiple_of(3),

@@ -479,7 +479,7 @@ impl Backend {
             Backend::Daemon { client, local } => {
                 let m = client.model().map_err(call_failure)?.value;
                 if m.source.catalog_fingerprint != local.catalog_fingerprint()
-                    || m.size().objects != local.objects().len()
+                    || m.size().objects != local.objects().object_count()
                 {
                     return Err(Failure::other(
                         "the daemon's model is for other grasp types or object classes",

@@ -8,8 +8,7 @@ use inhand_policies::{
 };
 use inhand_schemas::{GRASPS, ModelExport, category};
 use inhand_state::{
-    ChoiceEntry, Counts, GraspName, ModelDocument, ObjectName, ObservedEntry, Origin, SequenceRange, Tally,
-    Transition,
+    ChoiceEntry, Counts, GraspName, ModelDocument, ObservedEntry, Origin, SequenceRange, Tally, Transition,
 };
 
 /// A model as either backend has it: the prior it started from and its current p.
@@ -33,6 +32,8 @@ pub struct ModelView {
     pub learned: Option<Learned>,
     /// h of eq. 4.23: the weight of the policy demonstrations update.
     pub policy_prior_weight: f64,
+    /// k: the strength of an object's class pool.
+    pub pool_strength: f64,
     /// Per object, the demonstrated choices.
     pub demonstrations: Vec<DemonstrationCounts>,
 }
@@ -100,6 +101,7 @@ impl ModelView {
         let cells = GRASPS * GRASPS;
         ModelView {
             policy_prior_weight,
+            pool_strength: m.pool_strength,
             demonstrations,
             horizon: m.horizon,
             prior_weight: m.prior_weight,
@@ -127,23 +129,24 @@ impl ModelView {
     pub fn of(planner: &inhand_policies::Planner) -> ModelView {
         let n = planner.taxonomy().len();
         let model = planner.model();
-        let objects = planner.objects().len();
+        let objects = planner.objects().object_count();
         ModelView {
             horizon: planner.horizon(),
             prior_weight: model.prior_weight(),
             table: planner.prior_table().clone(),
             probabilities: planner.config().probabilities,
             p: (0..objects)
-                .map(|m| model.matrix(ObjectId(m as u8)).unwrap_or(&[]).to_vec())
+                .map(|m| model.matrix(ObjectId(m as u32)).unwrap_or(&[]).to_vec())
                 .collect(),
             observed: observed_counts(planner),
             fingerprint: model.fingerprint(),
             learned: None,
             policy_prior_weight: planner.config().policy_prior_weight,
+            pool_strength: planner.config().pool_strength,
             demonstrations: (0..objects)
                 .map(|m| {
                     planner
-                        .demonstrations(ObjectId(m as u8))
+                        .demonstrations(ObjectId(m as u32))
                         .cloned()
                         .unwrap_or_else(|| DemonstrationCounts::new(n))
                 })
@@ -163,11 +166,12 @@ impl ModelView {
                 prior_weight: self.prior_weight,
                 probabilities: self.probabilities,
                 policy_prior_weight: self.policy_prior_weight,
+                pool_strength: self.pool_strength,
             },
         )?;
         let mut demonstrated = Vec::new();
         for (m, demos) in self.demonstrations.iter().enumerate() {
-            demonstrated.extend(demos.counted(ObjectId(m as u8)));
+            demonstrated.extend(demos.counted(ObjectId(m as u32)));
         }
         planner
             .add_observed(&self.observed.observed())
@@ -220,7 +224,7 @@ fn counts_of(size: CatalogSize, attempts: &[u32], successes: &[u32]) -> Counts {
 fn observed_counts(planner: &Planner) -> Counts {
     let mut counts = Counts::default();
     let model = planner.model();
-    for object in (0..planner.objects().len()).map(|m| ObjectId(m as u8)) {
+    for object in (0..planner.objects().object_count()).map(|m| ObjectId(m as u32)) {
         for from in planner.taxonomy().grasps().iter().map(|g| g.id) {
             for to in planner.taxonomy().grasps().iter().map(|g| g.id) {
                 let (attempts, successes) = model.observed(object, from, to);
@@ -237,7 +241,7 @@ fn observed_counts(planner: &Planner) -> Counts {
 /// The `export-model` document: row i / column j = p(grasp i+1 -> grasp j+1), diagonal 1.
 pub fn document(taxonomy: &Taxonomy, objects: &ObjectCatalog, model: &ModelView) -> ModelDocument {
     let n = taxonomy.len();
-    let slug = |object: ObjectId| objects.class(object).map(|c| c.slug.clone()).unwrap_or_default();
+    let slug = |object: ObjectId| objects.known(object).map(|o| o.name.clone()).unwrap_or_default();
     let mut observed: IndexMap<String, Vec<ObservedEntry>> = IndexMap::new();
     if let Some(learned) = &model.learned {
         for (t, tally) in learned.own.iter().filter(|(_, c)| c.attempts > 0) {
@@ -248,8 +252,8 @@ pub fn document(taxonomy: &Taxonomy, objects: &ObjectCatalog, model: &ModelView)
                 successes: tally.successes,
             });
         }
-        // Class order, as the classes are listed.
-        observed.sort_by_cached_key(|class, _| objects.classes().iter().position(|c| &c.slug == class));
+        // Object order, as the objects are listed.
+        observed.sort_by_cached_key(|name, _| objects.objects().iter().position(|o| &o.name == name));
     }
     let (mut sequences, mut rotations) = (IndexMap::new(), IndexMap::new());
     if let Some(learned) = &model.learned {
@@ -278,7 +282,7 @@ pub fn document(taxonomy: &Taxonomy, objects: &ObjectCatalog, model: &ModelView)
         }
     }
     let mut demonstrations: IndexMap<String, Vec<ChoiceEntry>> = IndexMap::new();
-    for (class, counts) in objects.classes().iter().zip(&model.demonstrations) {
+    for (object, counts) in objects.objects().iter().zip(&model.demonstrations) {
         let entries: Vec<ChoiceEntry> = counts
             .entries()
             .map(|(state, task, action, count)| ChoiceEntry {
@@ -289,7 +293,7 @@ pub fn document(taxonomy: &Taxonomy, objects: &ObjectCatalog, model: &ModelView)
             })
             .collect();
         if !entries.is_empty() {
-            demonstrations.insert(class.slug.clone(), entries);
+            demonstrations.insert(object.name.clone(), entries);
         }
     }
     ModelDocument {
@@ -303,21 +307,15 @@ pub fn document(taxonomy: &Taxonomy, objects: &ObjectCatalog, model: &ModelView)
                 name: g.name.clone(),
             })
             .collect(),
-        objects: objects
-            .classes()
-            .iter()
-            .map(|c| ObjectName {
-                name: c.slug.clone(),
-                members: c.members.clone(),
-            })
-            .collect(),
+        objects: inhand_state::catalog_entries(objects).0,
+        classes: inhand_state::catalog_entries(objects).1,
         p: objects
-            .classes()
+            .objects()
             .iter()
             .zip(&model.p)
-            .map(|(class, matrix)| {
+            .map(|(object, matrix)| {
                 (
-                    class.slug.clone(),
+                    object.name.clone(),
                     matrix.chunks(n).map(<[f64]>::to_vec).collect(),
                 )
             })

@@ -307,13 +307,18 @@ fn export_model_json() {
         serde_json::json!({"id": 1, "name": "Large Diameter"})
     );
     let objects = doc["objects"].as_array().unwrap();
-    assert_eq!(objects.len(), 9);
+    assert_eq!(objects.len(), 19);
     assert_eq!(
-        objects[2],
+        objects[10],
+        serde_json::json!({"id": 10, "name": "test tube", "class": "pen", "diameter_mm": 20.0, "length_mm": 170.0})
+    );
+    let classes = doc["classes"].as_array().unwrap();
+    assert_eq!(
+        classes[2],
         serde_json::json!({"name": "pen", "members": ["pen", "spoon", "test tube"]})
     );
     let p = doc["p"].as_object().unwrap();
-    assert_eq!(p.len(), 9);
+    assert_eq!(p.len(), 19);
     for (slug, rows) in p {
         let rows = rows.as_array().unwrap();
         assert_eq!(rows.len(), 33, "{slug}");
@@ -488,13 +493,14 @@ fn grasps_and_objects_list() {
     );
     assert_eq!(objects["objects"].as_array().unwrap().len(), 19);
     assert_eq!(
-        objects["objects"][4],
-        serde_json::json!({"name": "test tube", "class": "pen", "diameter_mm": 20.0, "length_mm": 170.0})
+        objects["objects"][10],
+        serde_json::json!({"id": 10, "name": "test tube", "class": "pen", "diameter_mm": 20.0, "length_mm": 170.0})
     );
     let text = String::from_utf8(inhand(&["objects"]).success().get_output().stdout.clone()).unwrap();
     assert!(
         text.lines()
-            .any(|l| l.split_whitespace().collect::<Vec<_>>() == ["remote", "control", "phone", "50", "140"]),
+            .any(|l| l.split_whitespace().collect::<Vec<_>>()
+                == ["14", "remote", "control", "phone", "50", "140"]),
         "{text}"
     );
 }

@@ -12,6 +12,9 @@
 //! prior_weight = 10.0         # ha: the prior's weight in imaginary attempts, (0, 1e9]
 //! policy_prior_weight = 30.0  # h: the weight of the Algorithm 1 policy that human
 //!                             # demonstrations update, in imaginary demonstrations, (0, 1e9]
+//! pool_strength = 10.0        # k: an object's class pool in imaginary trials, (0, 1e9]:
+//!                             # about this many own trials and an object's evidence
+//!                             # weighs as much as its class-mates'
 //! simple_p = 0.8              # p of an "a" transition, [0, 1]
 //! complex_p = 0.2             # p of an "h" transition, [0, simple_p]
 //! # prior_file = "my_prior.txt"   # an expert table instead of the shipped one
@@ -281,6 +284,8 @@ layer! {
         prior_weight: f64,
         /// `policy_prior_weight`.
         policy_prior_weight: f64,
+        /// `pool_strength`.
+        pool_strength: f64,
         /// `simple_p`.
         simple_p: f64,
         /// `complex_p`.
@@ -507,6 +512,11 @@ fn planner(p: &PlannerLayer) -> Result<inhand_policies::PlannerConfig, ConfigErr
         p.policy_prior_weight,
         inhand_policies::DEFAULT_POLICY_PRIOR_WEIGHT,
     )?;
+    let pool_strength = weight(
+        "planner.pool_strength",
+        p.pool_strength,
+        inhand_policies::DEFAULT_POOL_STRENGTH,
+    )?;
     let simple = p.simple_p.unwrap_or(0.8);
     if !(0.0..=1.0).contains(&simple) {
         return Err(ConfigError::Range {
@@ -528,6 +538,7 @@ fn planner(p: &PlannerLayer) -> Result<inhand_policies::PlannerConfig, ConfigErr
         prior_weight,
         probabilities: inhand_policies::CategoryProbabilities { simple, complex },
         policy_prior_weight,
+        pool_strength,
     })
 }
 

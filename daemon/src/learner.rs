@@ -90,15 +90,15 @@ struct Counting {
     imports: Arc<[WireImportedOrigin]>,
 }
 
-/// Bit i: the batch holds an event of object class i.
+/// Bit i: the batch holds an event of object i (the wire contract has at most 64).
 fn objects_of(events: &[Event]) -> u64 {
     events.iter().fold(0u64, |bits, e| {
-        bits | 1
-            << match e.kind {
-                EventKind::Outcome(o) => o.outcome.object.0,
-                EventKind::Demonstration(d) => d.object().0,
-                EventKind::Rotation(r) => r.object.0,
-            }
+        let object = match e.kind {
+            EventKind::Outcome(o) => o.outcome.object.0,
+            EventKind::Demonstration(d) => d.object().0,
+            EventKind::Rotation(r) => r.object.0,
+        };
+        bits | 1u64.checked_shl(object).unwrap_or(0)
     })
 }
 

@@ -38,6 +38,17 @@ const QUIET: Duration = Duration::from_micros(100);
 /// microseconds away, and a stats call that needs it sooner computes it then).
 const IDLE: Duration = Duration::from_millis(1);
 
+/// The objects of `bits` and every object that pools with one of them: a trial moves
+/// its class-mates' probabilities too (objects past 63 are not in a mask; the wire
+/// contract has at most 64).
+fn with_pool_mates(bits: u64, model: &inhand_policies::TransitionModel) -> u64 {
+    (0..64u32)
+        .filter(|m| bits >> m & 1 == 1)
+        .flat_map(|m| model.pool_members(ObjectId(m)).iter().copied())
+        .filter(|&m| m < 64)
+        .fold(bits, |out, m| out | 1 << m)
+}
+
 /// What a published generation changed, for its announcement.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Changed {
@@ -428,8 +439,8 @@ impl Publisher {
         let folded = self.folded.fetch_add(change.events, Ordering::Relaxed) + change.events;
         if let Some(updates) = &mut self.updates {
             updates.send(crate::updates::ModelChange {
+                changed: with_pool_mates(change.objects, f.planner.model()),
                 generation,
-                changed: change.objects,
                 events: change.events,
                 imports: change.imports,
                 events_folded: folded,
@@ -502,7 +513,7 @@ fn fold(f: &mut Folding, pending: &mut Pending, work: Work) {
                 .imports
                 .push((import.reply, import.transitions, import.last));
             pending.change.add(Changed {
-                objects: (1u64 << f.planner.objects().len()) - 1,
+                objects: u64::MAX >> (64 - f.planner.objects().object_count().clamp(1, 64)),
                 events: 0,
                 imports: 1,
             });
@@ -557,7 +568,7 @@ fn resolve_and_follow(
         let Some(from) = grasp(run[0] >> 8) else {
             continue;
         };
-        let object = ObjectId((run[0] >> 16) as u8);
+        let object = ObjectId((run[0] >> 16) as u32);
         posed.follow_outcomes(planner, object, from, run.iter().filter_map(|&t| grasp(t)));
     }
 }

@@ -156,7 +156,7 @@ fn announce(
         }
         let update = WireModelUpdate {
             version: SCHEMA_VERSION,
-            objects: generation.planner.objects().len() as u32,
+            objects: generation.planner.objects().object_count() as u32,
             generation: generation.number,
             previous_generation: previous,
             model_fingerprint: generation.fingerprint(),

@@ -33,7 +33,7 @@ impl CatalogSize {
         if cell >= self.transition_cells() {
             return None;
         }
-        let object = ObjectId(u8::try_from(cell / (n * n)).ok()?);
+        let object = ObjectId(u32::try_from(cell / (n * n)).ok()?);
         Some((
             object,
             GraspId::from_index((cell / n) % n)?,

@@ -218,7 +218,7 @@ pub struct DemonstratedCount {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
 pub enum DemonstrationError {
     /// The object class is not in the catalog.
-    #[error("object {0} is not a known object class")]
+    #[error("object {0} is not a known object")]
     Object(ObjectId),
     /// Fewer than two grasps (no transition) or more than a plan can hold.
     #[error("a demonstration has 2 to {max} grasps, this one has {len}")]
@@ -236,8 +236,8 @@ pub enum DemonstrationError {
         /// The grasp given.
         grasp: GraspId,
     },
-    /// The object class cannot be held in a grasp of the sequence (Fig. 4.6).
-    #[error("grasp {grasp}, number {} of the sequence, is not a grasp this object class can be held in (its compatible grasps, Fig. 4.6)", .index + 1)]
+    /// The object cannot be held in a grasp of the sequence (Fig. 4.6).
+    #[error("grasp {grasp}, number {} of the sequence, is not a grasp this object can be held in (its class's compatible grasps, Fig. 4.6)", .index + 1)]
     NotHeld {
         /// Position in the sequence (0-based).
         index: usize,

@@ -1,7 +1,8 @@
 //! # inhand-policies: the planning science of inhand
 //!
 //! Grasp-sequence planning for in-hand manipulation after U. Prieur's thesis: states
-//! are the 33 Feix grasp types plus an absorbing failure state; per object class each
+//! are the 33 Feix grasp types plus an absorbing failure state; per object (the
+//! thesis's p_ijm; its class gives its feasible grasps, its prior and its pool) each
 //! transition has a success probability; a finite-horizon MDP gives the most likely
 //! grasp sequence to the task grasp and ranks candidate initial grasps.
 //!
@@ -27,12 +28,15 @@
 //!   and [`k_best`] (`solver/k_best.rs`); the greedy walk of eq. 4.23 exists once
 //!   (`learning::greedy_walk`), used by the planner, [`DemonstratedPolicy`] and the
 //!   simulations.
-//! - **Objects pool with their class.** [`ClassPool`] and [`pooled_probability`]
-//!   give each object its own probabilities, shrunk toward its class's evidence (its
-//!   own trials left out) with a bounded strength k: `q = (ha p + S - s) / (ha + A -
-//!   a)`, `p_object = (k q + s) / (k + a)`. The class's evidence weighs like k of the
-//!   object's trials, so a new object plans from its class and its own evidence takes
-//!   over as it grows (`pooling.rs` says why; `docs/learning.md` measures it).
+//! - **The object is the unit; it pools with its class.** [`ObjectId`] names an
+//!   object, [`ClassId`] a class. [`Planner`]'s model gives each object its own
+//!   probabilities, shrunk toward its class's evidence (its own trials left out) with
+//!   a bounded strength k ([`PlannerConfig::pool_strength`], [`pooled_probability`]):
+//!   `q = (ha p + S - s) / (ha + A - a)`, `p_object = (k q + s) / (k + a)`, with S, A
+//!   the class's successes and attempts and s, a the object's. The class's evidence
+//!   weighs like k of the object's trials, so a new or rarely tried object plans from
+//!   its class and its own evidence takes over as it grows (`pooling.rs` says why;
+//!   `docs/learning.md` measures it against per class only and per object alone).
 //! - **What a controller does not need is optional.** The simulated teacher and robot
 //!   ([`sim`], with `rand`) and the key-grasp analysis (with `nalgebra`) are the
 //!   default features `sim` and `key-grasps`; the client library builds without them.
@@ -123,8 +127,8 @@ pub use model::{
 };
 pub use names::{GraspKey, grasp_key, object_key, slugify};
 pub use objects::{
-    CatalogError, Classification, ClassifyError, Gaussian, KnownObject, MAX_OBJECT_CLASSES, ObjectCatalog,
-    ObjectClass, ObjectId, SHIPPED_OBJECTS, UnknownObject, check_cylinder,
+    CatalogError, ClassId, Classification, ClassifyError, Gaussian, KnownObject, MAX_OBJECT_CLASSES,
+    ObjectCatalog, ObjectClass, ObjectId, SHIPPED_OBJECTS, UnknownObject, check_cylinder,
 };
 pub use plan::{Plan, Step};
 pub use planner::{NoSuchSequence, Planner, PlannerBuildError, PlannerConfig};

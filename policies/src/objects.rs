@@ -1,5 +1,13 @@
-//! The 9 object classes, their members, compatible grasps and the naive Bayes
-//! classifier over cylinder dimensions (section 4.2 of the seed).
+//! The objects and their 9 classes: each object's class and cylinder, each class's
+//! compatible grasps and the naive Bayes classifier over cylinder dimensions (section
+//! 4.2 of the seed).
+//!
+//! The object is the unit of the model (the thesis's p_ijm): an [`ObjectId`] names
+//! one object; its class ([`ClassId`]) gives its feasible grasps, its prior and its
+//! pool. Ids are stable: class k's first object is object k (so a state directory
+//! from when classes were the unit keeps its meaning, each class's counts its first
+//! object's, which the shipped catalog names as the class), the others follow in
+//! file order.
 
 use crate::names::{object_key, slugify};
 use crate::taxonomy::{GraspId, Taxonomy};
@@ -9,19 +17,37 @@ use std::fmt;
 /// Text of the shipped object classes (Tables 4.1, 4.3, 4.4 and Fig. 4.6).
 pub const SHIPPED_OBJECTS: &str = include_str!("../data/objects.toml");
 
+/// An object's stable id (0-based): the unit of the model, what the wire carries.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(transparent)]
+pub struct ObjectId(pub u32);
+
+impl ObjectId {
+    /// The 0-based index.
+    pub fn index(self) -> usize {
+        self.0 as usize
+    }
+}
+
+impl fmt::Display for ObjectId {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.0)
+    }
+}
+
 /// Index of an object class in its [`ObjectCatalog`] (0-based, in file order).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize)]
 #[serde(transparent)]
-pub struct ObjectId(pub u8);
+pub struct ClassId(pub u8);
 
-impl ObjectId {
+impl ClassId {
     /// The 0-based index.
     pub fn index(self) -> usize {
         usize::from(self.0)
     }
 }
 
-impl fmt::Display for ObjectId {
+impl fmt::Display for ClassId {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "{}", self.0)
     }
@@ -92,12 +118,23 @@ pub enum CatalogError {
 
 /// Why an object name was not resolved.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("unknown object '{text}': expected a class ({classes}) or a member object such as can")]
-pub struct UnknownObject {
-    /// What was given.
-    pub text: String,
-    /// The class slugs, comma separated.
-    pub classes: String,
+pub enum UnknownObject {
+    /// No object has this name.
+    #[error(
+        "unknown object '{text}': expected an object's name such as can or test tube (`inhand objects` lists them)"
+    )]
+    Name {
+        /// What was given.
+        text: String,
+    },
+    /// The name is a class's, and no object of the class has it.
+    #[error("'{text}' is a class, not an object: name one of its objects ({objects})")]
+    Class {
+        /// What was given.
+        text: String,
+        /// The class's objects, comma separated.
+        objects: String,
+    },
 }
 
 /// Why a classification was refused.
@@ -115,7 +152,7 @@ pub enum ClassifyError {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Classification {
     /// The most probable class.
-    pub class: ObjectId,
+    pub class: ClassId,
     /// Posterior probability of each class (uniform class prior), summing to 1.
     /// Only the first `count` entries are meaningful.
     pub posterior: [f64; MAX_OBJECT_CLASSES],
@@ -142,7 +179,7 @@ pub struct KnownObject {
     /// Its name (lowercase), e.g. "test tube".
     pub name: String,
     /// Its class.
-    pub class: ObjectId,
+    pub class: ClassId,
     /// Cylinder diameter, mm.
     pub diameter_mm: f64,
     /// Cylinder length, mm.
@@ -184,7 +221,8 @@ impl ObjectCatalog {
     /// ```
     /// let taxonomy = inhand_policies::Taxonomy::shipped();
     /// let objects = inhand_policies::ObjectCatalog::shipped(&taxonomy);
-    /// assert_eq!(objects.len(), 9);
+    /// assert_eq!(objects.class_count(), 9);
+    /// assert_eq!(objects.object_count(), 19);
     /// ```
     pub fn shipped(taxonomy: &Taxonomy) -> ObjectCatalog {
         ObjectCatalog::parse(SHIPPED_OBJECTS, taxonomy).expect("the shipped objects are valid")
@@ -203,7 +241,7 @@ impl ObjectCatalog {
     /// assert_eq!((objects.hand(), shadow.hand()), ("shadow", "shadow"));
     /// let allegro = objects.for_hand(&HandProfile::shipped("allegro", &t).unwrap());
     /// let pen = objects.resolve("pen").unwrap();
-    /// assert!(!allegro.class(pen).unwrap().is_compatible(grasp_id!(6)));
+    /// assert!(!allegro.class_of(pen).unwrap().is_compatible(grasp_id!(6)));
     /// ```
     pub fn for_hand(&self, hand: &crate::HandProfile) -> ObjectCatalog {
         let mut out = self.clone();
@@ -317,7 +355,7 @@ impl ObjectCatalog {
             classes[class].members.push(name.clone());
             objects.push(KnownObject {
                 name,
-                class: ObjectId(class as u8),
+                class: ClassId(class as u8),
                 diameter_mm: record.diameter_mm,
                 length_mm: record.length_mm,
             });
@@ -328,10 +366,23 @@ impl ObjectCatalog {
                 message: "no [[object]] of this class".into(),
             });
         }
-        Ok(objects)
+        // Stable ids: class k's first object is object k, the others follow in file
+        // order (see the module doc).
+        let firsts: Vec<usize> = (0..classes.len())
+            .map(|c| {
+                objects
+                    .iter()
+                    .position(|o| o.class.index() == c)
+                    .expect("every class has an object")
+            })
+            .collect();
+        let rest = (0..objects.len()).filter(|i| !firsts.contains(i));
+        let order: Vec<usize> = firsts.iter().copied().chain(rest).collect();
+        Ok(order.into_iter().map(|i| objects[i].clone()).collect())
     }
 
-    /// The objects, in file order (the shipped: Table 4.3's 19).
+    /// The objects in id order (the shipped: Table 4.3's 19, each class's first
+    /// object first).
     ///
     /// ```
     /// let t = inhand_policies::Taxonomy::shipped();
@@ -351,14 +402,19 @@ impl ObjectCatalog {
         self.objects.iter().find(|o| slugify(&o.name) == key)
     }
 
-    /// Number of classes.
-    pub fn len(&self) -> usize {
-        self.classes.len()
+    /// The object with this id.
+    pub fn known(&self, id: ObjectId) -> Option<&KnownObject> {
+        self.objects.get(id.index())
     }
 
-    /// Always false: a catalog has at least one class.
-    pub fn is_empty(&self) -> bool {
-        self.classes.is_empty()
+    /// Number of objects: the model's unit.
+    pub fn object_count(&self) -> usize {
+        self.objects.len()
+    }
+
+    /// Number of classes.
+    pub fn class_count(&self) -> usize {
+        self.classes.len()
     }
 
     /// All classes, in id order.
@@ -367,33 +423,56 @@ impl ObjectCatalog {
     }
 
     /// The class with this id.
-    pub fn class(&self, id: ObjectId) -> Option<&ObjectClass> {
+    pub fn class(&self, id: ClassId) -> Option<&ObjectClass> {
         self.classes.get(id.index())
     }
 
-    /// Resolves a class slug (`"bottle"`) or a member object (`"can"`, `"Test Tube"`,
-    /// `"rubik's cube"`), case-insensitively; spaces and hyphens are alike.
+    /// The class of an object.
+    ///
+    /// ```
+    /// let t = inhand_policies::Taxonomy::shipped();
+    /// let objects = inhand_policies::ObjectCatalog::shipped(&t);
+    /// let spoon = objects.resolve("spoon").unwrap();
+    /// assert_eq!(objects.class_of(spoon).unwrap().slug, "pen");
+    /// ```
+    pub fn class_of(&self, id: ObjectId) -> Option<&ObjectClass> {
+        self.class(self.known(id)?.class)
+    }
+
+    /// Each object's class index, in object id order (the model's pools).
+    pub fn pool_of(&self) -> Vec<usize> {
+        self.objects.iter().map(|o| o.class.index()).collect()
+    }
+
+    /// Resolves an object's name (`"can"`, `"Test Tube"`, `"rubik's cube"`),
+    /// case-insensitively; spaces and hyphens are alike. A class slug that is no
+    /// object's name is refused with the class's objects.
     ///
     /// ```
     /// let t = inhand_policies::Taxonomy::shipped();
     /// let objects = inhand_policies::ObjectCatalog::shipped(&t);
     /// let can = objects.resolve("Can").unwrap();
-    /// assert_eq!(objects.class(can).unwrap().slug, "bottle");
+    /// assert_eq!(objects.class_of(can).unwrap().slug, "bottle");
+    /// assert_ne!(can, objects.resolve("bottle").unwrap());
     /// assert!(objects.resolve("anvil").is_err());
     /// ```
     pub fn resolve(&self, text: &str) -> Result<ObjectId, UnknownObject> {
-        object_key(text)
-            .and_then(|key| self.classes.iter().position(|c| c.resolves(&key)))
-            .map(|i| ObjectId(i as u8))
-            .ok_or_else(|| UnknownObject {
+        let key = object_key(text);
+        if let Some(i) = key
+            .as_deref()
+            .and_then(|key| self.objects.iter().position(|o| slugify(&o.name) == key))
+        {
+            return Ok(ObjectId(i as u32));
+        }
+        if let Some(class) = key.and_then(|key| self.classes.iter().find(|c| c.slug == key)) {
+            return Err(UnknownObject::Class {
                 text: text.to_string(),
-                classes: self
-                    .classes
-                    .iter()
-                    .map(|c| c.slug.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", "),
-            })
+                objects: class.members.join(", "),
+            });
+        }
+        Err(UnknownObject::Name {
+            text: text.to_string(),
+        })
     }
 
     /// Naive Bayes classification of a cylinder (Table 4.4): the product of the
@@ -433,7 +512,7 @@ impl ObjectCatalog {
             *p /= sum;
         }
         Ok(Classification {
-            class: ObjectId(best as u8),
+            class: ClassId(best as u8),
             posterior,
             count: self.classes.len(),
         })

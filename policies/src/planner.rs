@@ -37,6 +37,10 @@ pub struct PlannerConfig {
     /// h_i of eq. 4.23: the weight, in imaginary demonstrations, of the Algorithm 1
     /// policy that demonstrations update (seed: 30).
     pub policy_prior_weight: f64,
+    /// k, the strength in imaginary trials of an object's class pool
+    /// ([`crate::pooled_probability`]): how many of its own trials it takes for an
+    /// object's evidence to weigh as much as its class-mates'.
+    pub pool_strength: f64,
 }
 
 impl Default for PlannerConfig {
@@ -46,6 +50,7 @@ impl Default for PlannerConfig {
             prior_weight: DEFAULT_PRIOR_WEIGHT,
             probabilities: CategoryProbabilities::default(),
             policy_prior_weight: DEFAULT_POLICY_PRIOR_WEIGHT,
+            pool_strength: crate::pooling::DEFAULT_POOL_STRENGTH,
         }
     }
 }
@@ -116,10 +121,12 @@ impl Planner {
             config.probabilities,
             config.prior_weight,
         )?
-        .with_actions(actions);
+        .with_actions(actions)
+        // The object is the unit; its class is its pool.
+        .with_pools(&objects.pool_of(), config.pool_strength)?;
         // Shared until an object's first demonstration (make_mut copies then).
         let empty = Arc::new(DemonstrationCounts::new(taxonomy.len()));
-        let demonstrations = vec![empty; objects.len()];
+        let demonstrations = vec![empty; objects.object_count()];
         Ok(Planner {
             taxonomy: Arc::new(taxonomy),
             objects: Arc::new(objects),
@@ -223,7 +230,7 @@ impl Planner {
     pub fn catalog_size(&self) -> CatalogSize {
         CatalogSize {
             grasps: self.taxonomy.len(),
-            objects: self.objects.len(),
+            objects: self.objects.object_count(),
         }
     }
 
@@ -562,26 +569,18 @@ impl Planner {
         hash.finish()
     }
 
-    /// Re-solves the objects whose bit is set in `touched`, once each.
-    fn resolve_touched(&mut self, mut touched: u64) {
+    /// Re-solves the objects `touched` and their pools' members, once each.
+    fn resolve_touched(&mut self, touched: &[u32]) {
         // Counts added to an object move its whole pool.
-        for m in 0..self.model.objects().min(64) {
-            if touched & (1 << m) != 0 {
-                for &member in self
-                    .model
-                    .pool_members(ObjectId(m as u8))
-                    .iter()
-                    .filter(|&&p| p < 64)
-                {
-                    touched |= 1 << member;
-                }
-            }
-        }
-        for m in 0..self.objects.len() {
-            if touched & (1 << m) != 0 {
-                let (policies, model) = self.policies_mut();
-                policies.resolve_object(model, ObjectId(m as u8));
-            }
+        let mut objects: Vec<u32> = touched
+            .iter()
+            .flat_map(|&m| self.model.pool_members(ObjectId(m)).iter().copied())
+            .collect();
+        objects.sort_unstable();
+        objects.dedup();
+        for m in objects {
+            let (policies, model) = self.policies_mut();
+            policies.resolve_object(model, ObjectId(m));
         }
     }
 

@@ -76,7 +76,7 @@ impl PolicySet {
             },
         };
         for m in 0..model.objects() {
-            set.resolve_object(model, ObjectId(m as u8));
+            set.resolve_object(model, ObjectId(m as u32));
         }
         set
     }

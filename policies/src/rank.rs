@@ -58,7 +58,7 @@ impl Default for MergeMethod {
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 pub enum RankError {
     /// The object class index is unknown.
-    #[error("object {0} is not a known object class")]
+    #[error("object {0} is not a known object")]
     Object(ObjectId),
     /// The task grasp is outside the taxonomy.
     #[error("task grasp {0} is not in the taxonomy")]

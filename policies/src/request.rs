@@ -108,7 +108,7 @@ impl<'a> PlanRequest<'a> {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
 pub enum PlanError {
     /// The object class index is unknown.
-    #[error("object {0} is not a known object class")]
+    #[error("object {0} is not a known object")]
     Object(ObjectId),
     /// The start grasp is outside the taxonomy.
     #[error("from grasp {0} is not in the taxonomy")]

@@ -76,21 +76,63 @@ fn every_member_object_resolves_to_its_class() {
             let id = objects
                 .resolve(&spelling)
                 .unwrap_or_else(|e| panic!("{spelling}: {e}"));
-            assert_eq!(objects.class(id).unwrap().slug, class, "{spelling}");
+            assert_eq!(objects.class_of(id).unwrap().slug, class, "{spelling}");
         }
     }
     let total: usize = objects.classes().iter().map(|c| c.members.len()).sum();
     assert_eq!(total, expected.len());
-    assert_eq!(objects.len(), 9);
+    assert_eq!((objects.class_count(), objects.object_count()), (9, 19));
     let err = objects.resolve("anvil").unwrap_err().to_string();
-    assert!(err.contains("anvil") && err.contains("bottle"), "{err}");
+    assert!(
+        err.contains("unknown object 'anvil'") && err.contains("inhand objects"),
+        "{err}"
+    );
+}
+
+#[test]
+fn an_object_id_is_stable_and_a_class_is_not_an_object() {
+    let t = Taxonomy::shipped();
+    let objects = ObjectCatalog::shipped(&t);
+    // Class k's first object is object k (the one named as the class), the others
+    // follow in file order: what a state directory from per-class days relies on.
+    for (k, class) in objects.classes().iter().enumerate() {
+        let first = objects.known(ObjectId(k as u32)).unwrap();
+        assert_eq!(first.class, ClassId(k as u8));
+        assert_eq!(first.name, class.members[0]);
+        assert_eq!(slugify(&first.name), class.slug);
+    }
+    let rest: Vec<&str> = objects.objects()[9..].iter().map(|o| o.name.as_str()).collect();
+    assert_eq!(
+        rest,
+        [
+            "spoon",
+            "test tube",
+            "marker",
+            "screwdriver",
+            "hammer",
+            "remote control",
+            "rubik's cube",
+            "sponge",
+            "can",
+            "spray"
+        ]
+    );
+    // A class slug that no object is named is refused with the class's objects.
+    let text = "[[class]]\nslug = \"writing\"\nname = \"Writing\"\ncompatible = [2, 3]\ndiameter_mm = { mean = 15.0, variance = 15.0 }\nlength_mm = { mean = 130.0, variance = 200.0 }\n[[object]]\nname = \"pen\"\nclass = \"writing\"\ndiameter_mm = 10.0\nlength_mm = 150.0\n[[object]]\nname = \"chalk\"\nclass = \"writing\"\ndiameter_mm = 10.0\nlength_mm = 80.0\n";
+    let catalog = ObjectCatalog::parse(text, &t).unwrap();
+    let e = catalog.resolve("Writing").unwrap_err().to_string();
+    assert_eq!(
+        e,
+        "'Writing' is a class, not an object: name one of its objects (pen, chalk)"
+    );
+    assert_eq!(catalog.resolve("chalk").unwrap(), ObjectId(1));
 }
 
 #[test]
 fn compatible_grasps_follow_fig_4_6() {
     let t = Taxonomy::shipped();
     let objects = ObjectCatalog::shipped(&t);
-    let class = |name: &str| objects.class(objects.resolve(name).unwrap()).unwrap();
+    let class = |name: &str| objects.class_of(objects.resolve(name).unwrap()).unwrap();
     let ids = |name: &str| {
         class(name)
             .compatible_grasps()
@@ -118,7 +160,7 @@ fn classifier_recognises_every_class_at_its_table_4_4_means() {
         let c = objects
             .classify(class.diameter_mm.mean, class.length_mm.mean)
             .unwrap();
-        assert_eq!(c.class, ObjectId(i as u8), "{} at its means", class.slug);
+        assert_eq!(c.class, ClassId(i as u8), "{} at its means", class.slug);
         let sum: f64 = c.posterior[..c.count].iter().sum();
         assert!((sum - 1.0).abs() < 1e-12);
         assert!(
@@ -261,14 +303,18 @@ fn the_shipped_objects_are_table_4_3s_with_table_4_2s_cylinders() {
         ("spray", 5, 13),
     ];
     assert_eq!(objects.objects().len(), 19);
-    for (known, (name, d, l)) in objects.objects().iter().zip(table_4_2) {
+    for (name, d, l) in table_4_2 {
+        let known = objects.object(name).unwrap();
         assert_eq!(known.name, name);
         assert_eq!(
             (known.diameter_mm, known.length_mm),
             (f64::from(d) * 10.0, f64::from(l) * 10.0)
         );
         // Its class is the one its name resolves to, and lists it.
-        assert_eq!(objects.resolve(name).unwrap(), known.class);
+        assert_eq!(
+            objects.class_of(objects.resolve(name).unwrap()).unwrap().slug,
+            objects.class(known.class).unwrap().slug
+        );
         assert!(objects.class(known.class).unwrap().members.contains(&known.name));
     }
     assert!(objects.object("RUBIK'S CUBE").is_some());

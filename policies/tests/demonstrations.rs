@@ -14,7 +14,7 @@ fn ids(sequence: &[u8]) -> Vec<GraspId> {
 /// A random demonstration between distinct grasps the object's class can be held in
 /// that never revisits its task early.
 fn random_demonstration(rng: &mut StdRng, planner: &Planner, object: ObjectId) -> Vec<GraspId> {
-    let held = planner.objects().classes()[object.index()].compatible_grasps();
+    let held = planner.objects().class_of(object).unwrap().compatible_grasps();
     let pick = |rng: &mut StdRng| held[rng.random_range(0..held.len())];
     let task = pick(rng);
     let len = rng.random_range(2..=6usize);
@@ -58,7 +58,10 @@ fn the_walk_equals_the_table_policys_greedy_walk() {
         }
     }
     // Demonstrations pass only through grasps the ball can be held in.
-    let held = planner.objects().classes()[ball.index()]
+    let held = planner
+        .objects()
+        .class_of(ball)
+        .unwrap()
         .compatible_grasps()
         .len();
     assert!(
@@ -201,9 +204,9 @@ fn bad_demonstrations_are_named_and_count_nothing() {
             },
         ),
         (
-            ObjectId(9),
+            ObjectId(19),
             ids(&[8, 15]),
-            DemonstrationError::Object(ObjectId(9)),
+            DemonstrationError::Object(ObjectId(19)),
         ),
     ];
     for (object, sequence, error) in cases {
@@ -250,7 +253,7 @@ proptest! {
     fn restored_counts_equal_live_counting(seed in any::<u64>(), count in 1usize..40) {
         let mut live = Planner::shipped();
         let mut rng = StdRng::seed_from_u64(seed);
-        let object = ObjectId(rng.random_range(0..9u8));
+        let object = ObjectId(rng.random_range(0..19u32));
         for _ in 0..count {
             let demonstration = random_demonstration(&mut rng, &live, object);
             live.demonstrate(object, &demonstration).unwrap();

@@ -27,7 +27,7 @@ fn the_shadow_hand_holds_every_grasp_and_changes_no_answer() {
     assert_eq!(today.catalog_fingerprint(), with_hand.catalog_fingerprint());
     assert_eq!(with_hand.objects().hand(), "shadow");
     let mut scratch = today.scratch();
-    for m in 0..9u8 {
+    for m in 0..19u32 {
         for a in GraspId::all() {
             for b in GraspId::all() {
                 let request = PlanRequest::new(ObjectId(m), a, b);
@@ -66,7 +66,7 @@ fn the_four_fingered_hand_loses_what_the_digit_rule_says() {
     );
     let mut scratch = planner.scratch();
     let mut reachable = 0;
-    for m in 0..9u8 {
+    for m in 0..19u32 {
         for a in GraspId::all() {
             for b in GraspId::all() {
                 let plan = planner

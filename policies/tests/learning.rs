@@ -1,4 +1,5 @@
-//! Folding outcomes: eq. 4.19 exactly, deterministic replay, and plans that follow.
+//! Folding outcomes: the pooled estimate (eq. 4.19 pooled with the class) exactly,
+//! deterministic replay, and plans that follow.
 
 use inhand_policies::*;
 use rand::{Rng, SeedableRng};
@@ -13,7 +14,7 @@ fn outcomes(seed: u64, count: usize, objects: usize) -> Vec<Outcome> {
                 to = from % 33 + 1;
             }
             Outcome {
-                object: ObjectId(rng.random_range(0..objects) as u8),
+                object: ObjectId(rng.random_range(0..objects) as u32),
                 from: GraspId::new(from).unwrap(),
                 to: GraspId::new(to).unwrap(),
                 success: rng.random_bool(0.6),
@@ -23,11 +24,11 @@ fn outcomes(seed: u64, count: usize, objects: usize) -> Vec<Outcome> {
 }
 
 fn bits(planner: &Planner) -> Vec<u64> {
-    (0..planner.objects().len())
+    (0..planner.objects().object_count())
         .flat_map(|m| {
             planner
                 .model()
-                .matrix(ObjectId(m as u8))
+                .matrix(ObjectId(m as u32))
                 .unwrap()
                 .iter()
                 .map(|p| p.to_bits())
@@ -36,10 +37,11 @@ fn bits(planner: &Planner) -> Vec<u64> {
 }
 
 #[test]
-fn folded_probability_is_eq_4_19_exactly() {
+fn folded_probability_is_the_pooled_estimate_exactly() {
     let mut planner = Planner::shipped();
     let ha = planner.model().prior_weight();
-    let log = outcomes(1, 5_000, 9);
+    let k = planner.config().pool_strength;
+    let log = outcomes(1, 5_000, 19);
     planner.fold_outcomes(&log).unwrap();
     let mut counts = std::collections::HashMap::new();
     for x in &log {
@@ -48,7 +50,7 @@ fn folded_probability_is_eq_4_19_exactly() {
         entry.1 += u64::from(x.success);
     }
     let mut checked = 0;
-    for m in 0..9u8 {
+    for m in 0..19u32 {
         for from in 1..=33u8 {
             for to in 1..=33u8 {
                 if from == to {
@@ -62,7 +64,15 @@ fn folded_probability_is_eq_4_19_exactly() {
                 let (attempts, successes) = counts.get(&(o, a, b)).copied().unwrap_or((0, 0));
                 assert_eq!(planner.model().observed(o, a, b), (attempts, successes));
                 let p0 = planner.model().initial_probability(o, a, b);
-                let mut expected = (ha * p0 + successes as f64) / (ha + attempts as f64);
+                // The class's sums: every object of its pool, this one among them.
+                let mut class = Tries::default();
+                for &member in planner.model().pool_members(o) {
+                    let (ma, ms) = counts.get(&(ObjectId(member), a, b)).copied().unwrap_or((0, 0));
+                    class.attempts += ma;
+                    class.successes += ms;
+                }
+                let own = Tries { attempts, successes };
+                let mut expected = pooled_probability(ha, p0, class, own, k);
                 // Every trial went to the first candidate action sequence; a later,
                 // untried one keeps its prior (p0, or 0.2 when it is longer), and the
                 // transition is worth its best candidate.
@@ -85,7 +95,7 @@ fn folded_probability_is_eq_4_19_exactly() {
 
 #[test]
 fn replaying_outcomes_gives_an_identical_model_in_any_order() {
-    let log = outcomes(2, 3_000, 9);
+    let log = outcomes(2, 3_000, 19);
     let mut first = Planner::shipped();
     let mut second = Planner::shipped();
     let mut shuffled = Planner::shipped();
@@ -103,7 +113,7 @@ fn replaying_outcomes_gives_an_identical_model_in_any_order() {
     assert_ne!(bits(&first), bits(&Planner::shipped()));
     // The re-solved policies agree too.
     let mut scratch = first.scratch();
-    for m in 0..9u8 {
+    for m in 0..19u32 {
         for (from, to) in [(8, 15), (9, 8), (1, 33), (24, 16)] {
             let request = PlanRequest::new(
                 ObjectId(m),
@@ -179,7 +189,7 @@ fn bad_outcomes_are_refused_and_change_nothing() {
     let before = bits(&planner);
     let bad = [
         Outcome {
-            object: ObjectId(9),
+            object: ObjectId(19),
             from: grasp_id!(1),
             to: grasp_id!(2),
             success: true,

@@ -14,7 +14,7 @@ fn a_pooled_model_estimates_as_class_pool_does() {
         .with_pools(&[0, 0, 0], 10.0)
         .unwrap();
     let mut pool = ClassPool::new(&prior, 3, 10.0, 10.0);
-    let grasps = planner.objects().class(pen).unwrap().compatible_grasps();
+    let grasps = planner.objects().class_of(pen).unwrap().compatible_grasps();
     let mut state = 7u64;
     for t in 0..3_000 {
         state = state
@@ -31,7 +31,7 @@ fn a_pooled_model_estimates_as_class_pool_does() {
         let success = t % 3 != 0;
         model
             .fold_outcome(Outcome {
-                object: ObjectId(object as u8),
+                object: ObjectId(object as u32),
                 from,
                 to,
                 success,
@@ -40,7 +40,7 @@ fn a_pooled_model_estimates_as_class_pool_does() {
         pool.fold(object, from.index(), to.index(), success);
         for o in 0..3 {
             let (a, b) = (
-                model.probability(ObjectId(o as u8), from, to),
+                model.probability(ObjectId(o as u32), from, to),
                 pool.pooled(o, from.index(), to.index()),
             );
             assert_eq!(a.to_bits(), b.to_bits(), "trial {t}, object {o}");
@@ -88,7 +88,7 @@ proptest! {
     fn re_solving_a_pool_equals_a_full_solve(
         n in 3usize..=12,
         cells in prop::collection::vec(prop::sample::select(vec![0.0, 0.0, 0.2, 0.5, 0.8, 0.8, 1.0]), 12 * 12),
-        batches in prop::collection::vec(prop::collection::vec((0..4u8, 0..12usize, 0..12usize, any::<bool>()), 1..6), 1..4),
+        batches in prop::collection::vec(prop::collection::vec((0..4u32, 0..12usize, 0..12usize, any::<bool>()), 1..6), 1..4),
         horizon in 1usize..=9,
     ) {
         let prior = cells[..n * n].to_vec();
@@ -115,10 +115,10 @@ proptest! {
             tried.dedup();
             for run in tried.chunk_by(|a, b| a.0 == b.0) {
                 let rows: Vec<usize> = run.iter().map(|&(_, r)| r).collect();
-                policies.resolve_rows(&model, ObjectId(run[0].0 as u8), &rows);
+                policies.resolve_rows(&model, ObjectId(run[0].0), &rows);
             }
             let full = PolicySet::solve(&model, horizon);
-            for m in 0..4u8 {
+            for m in 0..4u32 {
                 for task in 0..n {
                     let (a, b) = (policies.table(ObjectId(m), task).unwrap(), full.table(ObjectId(m), task).unwrap());
                     for steps in 0..=horizon {
@@ -130,4 +130,53 @@ proptest! {
             }
         }
     }
+}
+
+/// The measurement, now per object: forty failures of the pen's 8 -> 6 (its
+/// first action sequence, the synergy gait). The spoon and the test tube, never tried,
+/// plan from the class's evidence (with k = ha an untried object's estimate is eq.
+/// 4.19 on its class-mates' counts: the pen's 0.16); an object of another class does
+/// not move. Then the spoon's own twenty successes take over for the spoon alone,
+/// where a per-class model would give every object of the class 0.4. (The
+/// transition's p is its best candidate's, so it stays at the untried second
+/// sequence's 0.2.)
+#[test]
+fn the_pens_failures_reach_its_class_mates_and_their_own_trials_take_over() {
+    let mut planner = Planner::shipped();
+    let objects = planner.objects();
+    let [pen, spoon, tube, marker] =
+        ["pen", "spoon", "test tube", "marker"].map(|n| objects.resolve(n).unwrap());
+    let (from, to) = (grasp_id!(8), grasp_id!(6));
+    let gait = |p: &Planner, o| p.model().sequence_probability(o, from, to, 0);
+    let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
+    assert_eq!(gait(&planner, pen), 0.8);
+    let fail = Outcome {
+        object: pen,
+        from,
+        to,
+        success: false,
+    };
+    planner.fold_outcomes(&[fail; 40]).unwrap();
+    for o in [pen, spoon, tube] {
+        assert!(close(gait(&planner, o), 8.0 / 50.0), "{o}: {}", gait(&planner, o));
+    }
+    assert_eq!(
+        planner.model().probability(pen, from, to),
+        0.2,
+        "the untried sequence's floor"
+    );
+    assert_eq!(gait(&planner, marker), 0.8, "another class is untouched");
+    let succeed = Outcome {
+        object: spoon,
+        from,
+        to,
+        success: true,
+    };
+    planner.fold_outcomes(&[succeed; 20]).unwrap();
+    // The spoon: its pool (the pen's 40 failures) at 0.16, weighing 10, and its own 20
+    // successes. The tube: the class's 60 trials, as a per-class model. The pen: the
+    // spoon's 20 successes as its pool, its own 40 failures.
+    assert!(close(gait(&planner, spoon), (10.0 * 0.16 + 20.0) / 30.0));
+    assert!(close(gait(&planner, tube), (8.0 + 20.0) / 70.0));
+    assert!(close(gait(&planner, pen), (10.0 * (28.0 / 30.0)) / 50.0));
 }

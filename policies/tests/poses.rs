@@ -8,8 +8,8 @@ use inhand_policies::*;
 fn models(planner: &Planner) -> Vec<PosedModel> {
     let poses = PoseCatalog::shipped(planner.objects());
     let hand = HandProfile::default_hand(planner.taxonomy());
-    (0..planner.objects().len())
-        .map(|m| PosedModel::build(planner, ObjectId(m as u8), poses.of(ObjectId(m as u8)), &hand))
+    (0..planner.objects().object_count())
+        .map(|m| PosedModel::build(planner, ObjectId(m as u32), poses.of(ObjectId(m as u32)), &hand))
         .collect()
 }
 
@@ -31,7 +31,7 @@ fn without_poses_every_answer_is_the_grasp_models() {
     let models = models(&planner);
     let mut compared = 0;
     for (m, model) in models.iter().enumerate() {
-        let object = ObjectId(m as u8);
+        let object = ObjectId(m as u32);
         let default = model.poses().default_pose();
         for to in GraspId::all() {
             let task = model.solve(to, None, 9).unwrap();
@@ -69,7 +69,7 @@ fn without_poses_every_answer_is_the_grasp_models() {
             }
         }
     }
-    assert_eq!(compared, 9 * 33 * 33);
+    assert_eq!(compared, 19 * 33 * 33);
 }
 
 /// The best product over every sequence of at most `horizon` transitions with p > 0
@@ -339,7 +339,7 @@ fn a_posed_ranking_without_poses_is_the_grasp_ranking_and_with_poses_orders_by_t
     ];
     let mut compared = 0;
     for (m, model) in models.iter().enumerate() {
-        let object = ObjectId(m as u8);
+        let object = ObjectId(m as u32);
         let default = model.poses().default_pose();
         // Every grasp once, with qualities that make thresholds and weights matter.
         let candidates: Vec<Candidate> = GraspId::all()
@@ -373,7 +373,7 @@ fn a_posed_ranking_without_poses_is_the_grasp_ranking_and_with_poses_orders_by_t
             }
         }
     }
-    assert_eq!(compared, 9 * 3 * 3);
+    assert_eq!(compared, 19 * 3 * 3);
 
     // With poses: the pen's candidates in every pose of grasp 14 and 8, ranked for
     // 14 across+, each relevance the brute-force best product.
@@ -722,7 +722,7 @@ fn a_rotation_the_prior_calls_impossible_is_learned_from_its_successes_and_bad_r
     );
     let not_held = (1..=33)
         .filter_map(|g| GraspId::new(g).ok())
-        .find(|&g| !planner.objects().class(pen).unwrap().is_compatible(g))
+        .find(|&g| !planner.objects().class_of(pen).unwrap().is_compatible(g))
         .unwrap();
     assert_eq!(
         check(Rotation {
@@ -788,7 +788,7 @@ fn the_demonstrated_walk_over_one_pose_class_is_the_grasp_planners_and_with_pose
     let pen = planner.objects().resolve("pen").unwrap();
     let g = |id| GraspId::new(id).unwrap();
     // Demonstrations that leave the model's best way, for both objects.
-    let held = planner.objects().class(orange).unwrap().compatible_grasps();
+    let held = planner.objects().class_of(orange).unwrap().compatible_grasps();
     let ball_demo = vec![held[1], held[4], held[2]];
     for (object, shown) in [(pen, vec![g(8), g(6), g(22), g(5), g(15)]), (orange, ball_demo)] {
         for _ in 0..6 {
@@ -798,7 +798,7 @@ fn the_demonstrated_walk_over_one_pose_class_is_the_grasp_planners_and_with_pose
     let weight = planner.config().policy_prior_weight;
     let models = models(&planner);
     let model = &models[orange.index()];
-    let grasps = planner.objects().class(orange).unwrap().compatible_grasps();
+    let grasps = planner.objects().class_of(orange).unwrap().compatible_grasps();
     let mut compared = 0;
     for &from in grasps.iter().step_by(2) {
         for &to in grasps.iter().step_by(3).filter(|&&t| t != from) {
@@ -916,8 +916,8 @@ fn a_followed_model_is_the_model_built_again_after_every_outcome() {
         state = state
             .wrapping_mul(6_364_136_223_846_793_005)
             .wrapping_add(1_442_695_040_888_963_407);
-        let object = ObjectId(((state >> 33) % planner.objects().len() as u64) as u8);
-        let grasps = planner.objects().class(object).unwrap().compatible_grasps();
+        let object = ObjectId(((state >> 33) % planner.objects().object_count() as u64) as u32);
+        let grasps = planner.objects().class_of(object).unwrap().compatible_grasps();
         let from = grasps[((state >> 40) as usize) % grasps.len()];
         let to = grasps[((state >> 48) as usize) % grasps.len()];
         let outcome = Outcome {
@@ -930,18 +930,22 @@ fn a_followed_model_is_the_model_built_again_after_every_outcome() {
             continue;
         }
         folded += 1;
-        // Every row out of `from`, or only the cell the trial changed.
-        if step % 2 == 0 {
-            followed[object.index()].update_from(&planner, from);
-        } else {
-            followed[object.index()].update_cells(&planner, from, [to]);
+        // Every row out of `from`, or only the cell the trial changed, of every
+        // object the trial moved (its class pool).
+        for &member in planner.model().pool_members(object) {
+            let member = ObjectId(member);
+            if step % 2 == 0 {
+                followed[member.index()].update_from(&planner, from);
+            } else {
+                followed[member.index()].update_cells(&planner, from, [to]);
+            }
+            let rebuilt = PosedModel::build(&planner, member, poses.of(member), &hand);
+            assert_eq!(
+                listing(&followed[member.index()]),
+                listing(&rebuilt),
+                "{member} after {outcome:?}"
+            );
         }
-        let rebuilt = PosedModel::build(&planner, object, poses.of(object), &hand);
-        assert_eq!(
-            listing(&followed[object.index()]),
-            listing(&rebuilt),
-            "after {outcome:?}"
-        );
     }
     assert!(folded > 100, "{folded} outcomes folded");
 }

@@ -90,12 +90,12 @@ fn bad_requests_name_the_bad_field() {
     assert_eq!(
         plan(
             PlanRequest {
-                object: ObjectId(9),
+                object: ObjectId(19),
                 ..base
             },
             &mut scratch
         ),
-        Err(PlanError::Object(ObjectId(9)))
+        Err(PlanError::Object(ObjectId(19)))
     );
     // Ids outside 1-33 cannot be made at all; grasps beyond a smaller taxonomy are
     // named by the check a planner runs.
@@ -362,7 +362,7 @@ fn ranking_follows_the_three_merge_methods() {
     assert_eq!(
         RankRequest::new(can, grasp_id!(8), &far).check(CatalogSize {
             grasps: 30,
-            objects: 9
+            objects: 19
         }),
         Err(RankError::CandidateGrasp {
             index: 1,

@@ -199,7 +199,7 @@ proptest! {
     fn resolving_only_changed_tasks_equals_a_full_solve(
         n in 3usize..=20,
         cells in prop::collection::vec(prop::sample::select(vec![0.0, 0.0, 0.0, 0.2, 0.5, 0.8, 0.8, 1.0]), 2 * 20 * 20),
-        batches in prop::collection::vec(prop::collection::vec((0..2u8, 0..20usize, 0..20usize, any::<bool>()), 1..6), 1..5),
+        batches in prop::collection::vec(prop::collection::vec((0..2u32, 0..20usize, 0..20usize, any::<bool>()), 1..6), 1..5),
         horizon in 1usize..=9,
     ) {
         let initial: Vec<Vec<f64>> = (0..2).map(|m| cells[m * 400..m * 400 + n * n].to_vec()).collect();
@@ -219,16 +219,16 @@ proptest! {
                     success,
                 };
                 if model.fold_outcome(outcome).is_ok() {
-                    rows[usize::from(m)].push(from);
+                    rows[m as usize].push(from);
                 }
             }
             for (m, rows) in rows.iter().enumerate() {
                 if !rows.is_empty() {
-                    policies.resolve_rows(&model, ObjectId(m as u8), rows);
+                    policies.resolve_rows(&model, ObjectId(m as u32), rows);
                 }
             }
             let full = PolicySet::solve(&model, horizon);
-            for m in 0..2u8 {
+            for m in 0..2u32 {
                 for task in 0..n {
                     let (a, b) = (policies.table(ObjectId(m), task).unwrap(), full.table(ObjectId(m), task).unwrap());
                     for steps in 0..=horizon {

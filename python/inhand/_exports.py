@@ -38,7 +38,7 @@ class ExportCalls:
             generation=head[1],
             prior_weight=answer.prior_weight,
             horizon=answer.horizon,
-            objects=[_text(answer.object_slugs[i]) for i in range(objects)],
+            objects=[_text(answer.object_names[i]) for i in range(objects)],
             grasps=[_text(answer.grasp_slugs[i]) for i in range(grasps)],
             p=cube(answer.p, objects, grasps),
             attempts=cube(answer.attempts, objects, grasps),
@@ -48,6 +48,9 @@ class ExportCalls:
             origin=_origin(answer.origin_hi, answer.origin_lo),
             last_sequence=answer.last_sequence,
             catalog_fingerprint=answer.catalog_fingerprint,
+            classes=[_text(answer.class_slugs[i]) for i in range(answer.class_count)],
+            object_class=[answer.object_class[i] for i in range(objects)],
+            pool_strength=answer.pool_strength,
         )
         return Answer(model, head[1])
 
@@ -55,7 +58,7 @@ class ExportCalls:
         """An object's demonstration counts and the weight of the policy they update."""
         obj = self.object(object)
         if not 0 <= obj < 2**32:
-            raise Rejected("object", 0, obj, f"object class {obj} does not fit the wire's word")
+            raise Rejected("object", 0, obj, f"object {obj} does not fit the wire's word")
 
         def fill(mem) -> None:
             w.WireDemonstrationsRequest.from_buffer(mem).object = obj

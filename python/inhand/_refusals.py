@@ -91,7 +91,7 @@ Fault = Optional[tuple[Rejection, str]]
 
 def _object_fault(object: int, objects: int) -> Fault:
     if not 0 <= object < objects:
-        return invalid(F_OBJECT), f"object {object} is not a known object class"
+        return invalid(F_OBJECT), f"object {object} is not a known object"
     return None
 
 
@@ -328,13 +328,13 @@ def _not_held(endpoint: str, sent: dict, rejection: Rejection) -> Optional[str]:
     status, field, index = rejection
     if status != INVALID_FIELD:
         return None
-    held = "(its compatible grasps, Fig. 4.6)"
+    held = "(its class's compatible grasps, Fig. 4.6)"
     if endpoint == "outcome" and field in (F_FROM, F_TO):
         end, grasp = ("from", sent["from"]) if field == F_FROM else ("to", sent["to"])
-        return f"{end} grasp {grasp} is not a grasp object class {sent['object']} can be held in {held}"
+        return f"{end} grasp {grasp} is not a grasp object {sent['object']} can be held in {held}"
     if endpoint == "demonstration" and field == F_GRASPS and index < len(sent["grasps"]):
         grasp = sent["grasps"][index]
-        return f"grasp {grasp}, number {index + 1} of the sequence, is not a grasp this object class can be held in {held}"
+        return f"grasp {grasp}, number {index + 1} of the sequence, is not a grasp this object can be held in {held}"
     return None
 
 
@@ -422,8 +422,8 @@ def grasp_key(text: str) -> Optional[object]:
 
 
 def object_key(text: str) -> Optional[str]:
-    """`object_key`: the slug of a class or member name, None for text that can name
-    no object."""
+    """`object_key`: the slug of an object's name, None for text that can name no
+    object."""
     if all((c.isascii() and c.isalnum()) or c in " -_'" for c in text):
         return slugify(text)
     return None
@@ -433,5 +433,8 @@ def unknown_grasp(text: str, count: int) -> str:
     return f"unknown grasp '{text}': expected an id 1-{count} or a name such as tip-pinch"
 
 
-def unknown_object(text: str, classes: Sequence[str]) -> str:
-    return f"unknown object '{text}': expected a class ({', '.join(classes)}) or a member object such as can"
+def unknown_object(text: str, key: Optional[str], members: dict[str, list[str]]) -> str:
+    """Why `text` names no object: a class's slug (with its objects) or no name."""
+    if key is not None and key in members:
+        return f"'{text}' is a class, not an object: name one of its objects ({', '.join(members[key])})"
+    return f"unknown object '{text}': expected an object's name such as can or test tube (`inhand objects` lists them)"

@@ -11,7 +11,7 @@ from __future__ import annotations
 import ctypes
 from typing import NamedTuple
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 
 
 class U128(ctypes.Structure):
@@ -570,45 +570,46 @@ class WireDemonstrationsResponse(ctypes.Structure):
 
 
 class WireModelResponse(ctypes.Structure):
-    """`inhand.ModelResponse.v2` (427584 bytes)."""
+    """`inhand.ModelResponse.v3` (1683136 bytes)."""
 
     _fields_ = [
         ("header", ResponseHeader),
         ("object_count", ctypes.c_uint32),
         ("grasp_count", ctypes.c_uint32),
         ("horizon", ctypes.c_uint32),
-        ("_reserved", ctypes.c_uint32),
+        ("class_count", ctypes.c_uint32),
         ("prior_weight", ctypes.c_double),
         ("catalog_fingerprint", ctypes.c_uint64),
         ("model_fingerprint", ctypes.c_uint64),
         ("simple_p", ctypes.c_double),
         ("complex_p", ctypes.c_double),
+        ("pool_strength", ctypes.c_double),
         ("prior", (ctypes.c_uint32 * 1089)),
         ("_reserved2", ctypes.c_uint32),
-        ("p", (ctypes.c_double * 17424)),
-        ("attempts", (ctypes.c_uint32 * 17424)),
-        ("successes", (ctypes.c_uint32 * 17424)),
-        ("own_attempts", (ctypes.c_uint32 * 17424)),
-        ("own_successes", (ctypes.c_uint32 * 17424)),
+        ("p", (ctypes.c_double * 69696)),
+        ("attempts", (ctypes.c_uint32 * 69696)),
+        ("successes", (ctypes.c_uint32 * 69696)),
+        ("own_attempts", (ctypes.c_uint32 * 69696)),
+        ("own_successes", (ctypes.c_uint32 * 69696)),
         ("origin_hi", ctypes.c_uint64),
         ("origin_lo", ctypes.c_uint64),
         ("last_sequence", ctypes.c_uint64),
-        ("member_count", ctypes.c_uint32),
-        ("_reserved3", ctypes.c_uint32),
-        ("member_class", (ctypes.c_uint32 * 64)),
+        ("object_diameter_mm", (ctypes.c_double * 64)),
+        ("object_length_mm", (ctypes.c_double * 64)),
+        ("object_class", (ctypes.c_uint32 * 64)),
         ("grasp_slugs", ((ctypes.c_uint8 * 32) * 33)),
         ("grasp_names", ((ctypes.c_uint8 * 32) * 33)),
-        ("object_slugs", ((ctypes.c_uint8 * 32) * 16)),
-        ("members", ((ctypes.c_uint8 * 32) * 64)),
+        ("class_slugs", ((ctypes.c_uint8 * 32) * 16)),
+        ("object_names", ((ctypes.c_uint8 * 32) * 64)),
     ]
 
     @staticmethod
     def type_name() -> str:
-        return "inhand.ModelResponse.v2"
+        return "inhand.ModelResponse.v3"
 
 
 class WireImportRequest(ctypes.Structure):
-    """`inhand.ImportRequest.v1` (278848 bytes)."""
+    """`inhand.ImportRequest.v1` (1115200 bytes)."""
 
     _fields_ = [
         ("header", RequestHeader),
@@ -619,8 +620,8 @@ class WireImportRequest(ctypes.Structure):
         ("catalog_fingerprint", ctypes.c_uint64),
         ("object_count", ctypes.c_uint32),
         ("grasp_count", ctypes.c_uint32),
-        ("attempts", (ctypes.c_uint64 * 17424)),
-        ("successes", (ctypes.c_uint64 * 17424)),
+        ("attempts", (ctypes.c_uint64 * 69696)),
+        ("successes", (ctypes.c_uint64 * 69696)),
     ]
 
     @staticmethod
@@ -755,7 +756,7 @@ BY_TYPE_NAME: dict[str, type[ctypes.Structure]] = {
     "inhand.ClassifyCloudResponse.v1": WireClassifyCloudResponse,
     "inhand.DemonstrationsRequest.v1": WireDemonstrationsRequest,
     "inhand.DemonstrationsResponse.v1": WireDemonstrationsResponse,
-    "inhand.ModelResponse.v2": WireModelResponse,
+    "inhand.ModelResponse.v3": WireModelResponse,
     "inhand.ImportRequest.v1": WireImportRequest,
     "inhand.ImportResponse.v1": WireImportResponse,
     "inhand.FleetPeer.v1": WireFleetPeer,

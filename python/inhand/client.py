@@ -460,10 +460,17 @@ class Client(ExportCalls, CatalogNames):
                 plan.pose_names = list(names)
         return Answer(found, head[1])
 
-    def _class_slug(self, index: int) -> str:
-        """The slug of object class `index` ("" outside the daemon's classes)."""
-        classes = self._names()[2]
-        return classes[index] if 0 <= index < len(classes) else ""
+    def _class_slug(self, obj: int) -> str:
+        """The slug of object `obj`'s class ("" outside the daemon's objects)."""
+        names = self._names()
+        if not 0 <= obj < len(names.object_class):
+            return ""
+        return names.classes[names.object_class[obj]]
+
+    def _object_name(self, obj: int) -> str:
+        """The name of object `obj` ("" outside the daemon's objects)."""
+        names = self._names().object_names
+        return names[obj] if 0 <= obj < len(names) else ""
 
     def rank(
         self,
@@ -592,7 +599,9 @@ class Client(ExportCalls, CatalogNames):
 
         head, answer = self._call("classify", fill)
         self._check(head, "classify", sent)
-        return Classification(answer.class_, list(answer.posterior[: answer.class_count]))
+        return Classification(
+            answer.class_, self.first_object(answer.class_), list(answer.posterior[: answer.class_count])
+        )
 
     def classify_cloud(self, points: object) -> CloudFit:
         """The cylinder fit and object class of a segmented point cloud (mm): an (n, 3)
@@ -623,7 +632,8 @@ class Client(ExportCalls, CatalogNames):
             raise InhandError("malformed response from the daemon: a cloud answer outside the contract")
         return CloudFit(
             methods[a.method], a.diameter_mm, a.length_mm, tuple(a.axis), tuple(a.centre_mm), a.rms_mm,
-            a.inlier_fraction, a.arc_degrees, Classification(a.class_, list(a.posterior[: a.class_count])),
+            a.inlier_fraction, a.arc_degrees,
+            Classification(a.class_, self.first_object(a.class_), list(a.posterior[: a.class_count])),
         )
 
     def report(

@@ -108,8 +108,10 @@ class Ranked:
 
 @dataclass(frozen=True)
 class Classification:
-    """The most probable object class and the posterior of every class."""
+    """The most probable object class (its index), the object a plan for the cylinder
+    uses (the class's first object), and the posterior of every class."""
 
+    class_index: int
     object: int
     posterior: list[float]
 
@@ -163,6 +165,7 @@ class Model:
     generation: int
     prior_weight: float
     horizon: int
+    #: The objects' names, by id.
     objects: list[str]
     grasps: list[str]
     p: object
@@ -177,6 +180,12 @@ class Model:
     last_sequence: int = 0
     #: The fingerprint of the taxonomy and object classes its counts index.
     catalog_fingerprint: int = 0
+    #: The class slugs, by class index.
+    classes: list[str] = field(default_factory=list)
+    #: Per object id, its class index.
+    object_class: list[int] = field(default_factory=list)
+    #: k: the strength, in imaginary trials, of an object's class pool.
+    pool_strength: float = 0.0
 
 
 def cube(flat, objects: int, grasps: int):

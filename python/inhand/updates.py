@@ -2,7 +2,7 @@
 (PROTOCOL.md "Model updates"), the Python twin of the Rust client's `ModelUpdates`.
 
 Each announcement is a `ModelUpdate`: the new generation, the one announced before
-it, the object classes whose counts changed in between (their slugs), the events
+it, the objects whose probabilities changed in between (their names), the events
 folded and the model fingerprint.
 """
 
@@ -17,7 +17,7 @@ from . import _wire as w
 from .errors import InhandError, Unavailable
 
 #: The contract's limit on object classes (`schemas/src/codes.rs`).
-MAX_OBJECTS = 16
+MAX_OBJECTS = 64
 #: Samples a subscriber keeps before the oldest is overwritten (the daemon's setting).
 BUFFER = 16
 
@@ -25,7 +25,8 @@ BUFFER = 16
 @dataclass(frozen=True, slots=True)
 class ModelUpdate:
     """One announcement: `generation` covers every generation after
-    `previous_generation`; `changed` are the object classes (slugs) they changed."""
+    `previous_generation`; `changed` are the objects (names) whose probabilities they
+    changed: the objects tried and their class-mates, who pool with them."""
 
     generation: int
     previous_generation: int
@@ -43,7 +44,7 @@ def _checked(update: w.WireModelUpdate, slug) -> ModelUpdate:
     if update.version != w.SCHEMA_VERSION:
         bad = "a model update of another schema version"
     elif not 1 <= update.objects <= MAX_OBJECTS:
-        bad = "a model update's object count is outside 1-16"
+        bad = "a model update's object count is outside 1-64"
     elif update.changed >> update.objects:
         bad = "a model update names an object past the catalog"
     elif update.generation <= update.previous_generation:
@@ -92,7 +93,7 @@ class ModelUpdates:
             return None
         update = w.WireModelUpdate.from_address(sample.payload_ptr)
         try:
-            return _checked(update, self._client._class_slug)
+            return _checked(update, self._client._object_name)
         finally:
             del sample
 

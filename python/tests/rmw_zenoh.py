@@ -198,6 +198,7 @@ class ClassifyRequest(IdlStruct, typename="inhand_msgs/srv/ClassifyObject_Reques
 @dataclass
 class ClassifyResponse(IdlStruct, typename="inhand_msgs/srv/ClassifyObject_Response"):
     object: str
+    object_class: str
     posterior: sequence[float64]
     classes: sequence[str]
     generation: uint64

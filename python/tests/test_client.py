@@ -13,12 +13,17 @@ from conftest import binary
 
 
 #: The shipped classes in index order (`inhand objects`).
-CLASSES = ["key", "mug-handle", "pen", "ladle", "mug-body", "phone", "orange", "book", "bottle"]
+# The shipped objects by id: each class's first object, then the others.
+OBJECTS = [
+    "key", "mug handle", "pen", "ladle", "mug body", "phone", "orange", "book", "bottle",
+    "spoon", "test tube", "marker", "screwdriver", "hammer", "remote control", "rubik's cube",
+    "sponge", "can", "spray",
+]
 
 
 def offline_plan(obj: int, start: int, task: int) -> dict:
     out = subprocess.run(
-        [str(binary("inhand")), "--offline", "--json", "plan", "--object", CLASSES[obj], "--from", str(start), "--to", str(task)],
+        [str(binary("inhand")), "--offline", "--json", "plan", "--object", OBJECTS[obj], "--from", str(start), "--to", str(task)],
         capture_output=True, text=True, check=True,
     )
     return json.loads(out.stdout)
@@ -36,14 +41,14 @@ def test_the_pipette_case_and_names(daemon):
 def test_plans_equal_the_offline_planners(daemon):
     client = inhand.Client(daemon.prefix)
     rng = random.Random(7)
-    queries = [(rng.randrange(9), rng.randint(1, 33), rng.randint(1, 33)) for _ in range(300)]
-    lines = "".join(json.dumps({"object": CLASSES[o], "from": a, "to": b}) + "\n" for o, a, b in queries)
+    queries = [(rng.randrange(19), rng.randint(1, 33), rng.randint(1, 33)) for _ in range(300)]
+    lines = "".join(json.dumps({"object": OBJECTS[o], "from": a, "to": b}) + "\n" for o, a, b in queries)
     batch = subprocess.run(
         [str(binary("inhand")), "--offline", "--json", "plan", "--batch"], input=lines, capture_output=True, text=True, check=True
     )
     for (obj, start, task), line in zip(queries, batch.stdout.splitlines(), strict=True):
         expected = json.loads(line)
-        got = client.plan(CLASSES[obj], start, task).value
+        got = client.plan(OBJECTS[obj], start, task).value
         assert got == client.plan(obj, start, task).value, "by name and by index alike"
         assert got.grasps == expected["sequence"], (obj, start, task)
         assert got.probability == expected["probability"], (obj, start, task)
@@ -52,13 +57,15 @@ def test_plans_equal_the_offline_planners(daemon):
 def test_the_model_is_the_daemons_and_learns(daemon):
     client = inhand.Client(daemon.prefix)
     before = client.model().value
-    assert before.objects[:3] == ["key", "mug-handle", "pen"] and len(before.grasps) == 33
-    bottle = before.objects.index("bottle")
+    assert before.objects[:3] == ["key", "mug handle", "pen"] and len(before.grasps) == 33
+    assert len(before.objects) == 19 and before.objects[10] == "test tube"
+    assert before.classes[before.object_class[10]] == "pen" and before.pool_strength == 10.0
+    can = before.objects.index("can")
     client.report("can", 9, 8, True)
     after = client.model().value
     assert after.generation > before.generation
-    assert after.attempts[bottle][8][7] == before.attempts[bottle][8][7] + 1
-    assert after.successes[bottle][8][7] == before.successes[bottle][8][7] + 1
+    assert after.attempts[can][8][7] == before.attempts[can][8][7] + 1
+    assert after.successes[can][8][7] == before.successes[can][8][7] + 1
 
 
 def test_reports_are_counted_and_generations_grow(daemon):
@@ -98,7 +105,7 @@ def test_the_client_reconnects_after_a_restart(daemon):
 
 
 def offline_rank(obj: int, task: int, candidates, method: str) -> dict:
-    args = [str(binary("inhand")), "--offline", "--json", "rank", "--object", CLASSES[obj], "--task", str(task), "--method", method]
+    args = [str(binary("inhand")), "--offline", "--json", "rank", "--object", OBJECTS[obj], "--task", str(task), "--method", method]
     for grasp, quality in candidates:
         args += ["--candidate", f"{grasp}:{quality}"]
     return json.loads(subprocess.run(args, capture_output=True, text=True, check=True).stdout)
@@ -108,11 +115,11 @@ def test_rankings_equal_the_offline_planners(daemon):
     client = inhand.Client(daemon.prefix)
     rng = random.Random(11)
     for k in range(30):
-        obj, task = rng.randrange(9), rng.randint(1, 33)
+        obj, task = rng.randrange(19), rng.randint(1, 33)
         method = list(inhand.METHODS)[k % 3]
         candidates = [(rng.randint(1, 33), round(rng.random(), 3)) for _ in range(rng.randint(1, 16))]
         expected = offline_rank(obj, task, candidates, method)["ranked"]
-        got = client.rank(CLASSES[obj], task, candidates, method=method).value
+        got = client.rank(OBJECTS[obj], task, candidates, method=method).value
         assert [(r.grasp, r.quality, r.plan.grasps, r.selected) for r in got] == [
             (e["grasp"], e["quality"], e["sequence"], e["selected"]) for e in expected
         ], (obj, task, candidates, method)

@@ -50,7 +50,9 @@ def test_a_cloud_is_fitted_and_classed_as_offline(daemon, tmp_path, diameter, le
     assert fit.length_mm == pytest.approx(doc["fit"]["length_mm"], abs=1e-9)
     assert abs(fit.diameter_mm - diameter) < 1.0
     names = list(doc["posterior"])
-    assert names[fit.classification.object] == doc["class"] == slug
+    assert names[fit.classification.class_index] == doc["class"] == slug
+    # A cylinder plans as its class's first object, the one named as the class.
+    assert client.model().value.objects[fit.classification.object].replace(" ", "-") == slug
     # float64, float32 and a list of triples give the same answer.
     assert client.classify_cloud(points.astype(np.float32)) == fit
     assert client.classify_cloud(points.astype(np.float32).tolist()) == fit

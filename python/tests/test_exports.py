@@ -41,7 +41,7 @@ def test_demonstrations_are_counted_per_object_and_refused_for_an_unknown_one(da
     assert after.policy_prior_weight == before.policy_prior_weight > 0
     with pytest.raises(inhand.Rejected) as refused:
         client.demonstrations(99)
-    assert str(refused.value) == "object 99 is not a known object class"
+    assert str(refused.value) == "object 99 is not a known object"
 
 
 def test_another_robots_counts_are_merged_once_and_listed(daemon):

@@ -12,7 +12,7 @@ import inhand
 
 
 def all_queries():
-    return [(m, a, b) for m in range(9) for a in range(1, 34) for b in range(1, 34)]
+    return [(m, a, b) for m in range(19) for a in range(1, 34) for b in range(1, 34)]
 
 
 def assert_view_matches_service(client, view, generation):
@@ -54,7 +54,7 @@ def test_the_view_plans_what_the_plan_service_answers_before_and_after_learning(
 def test_ids_outside_the_catalog_are_refused_in_the_plan_services_words(daemon):
     client = inhand.Client(daemon.prefix)
     view = client.policies()
-    for obj, start, task in [(9, 8, 15), (0, 34, 15), (0, 8, 0), (2**40, 8, 15)]:
+    for obj, start, task in [(19, 8, 15), (0, 34, 15), (0, 8, 0), (2**40, 8, 15)]:
         with pytest.raises(inhand.Rejected) as served:
             client.plan(obj, start, task)
         with pytest.raises(inhand.Rejected) as viewed:
@@ -74,11 +74,11 @@ def test_the_arrays_are_the_shared_sample_read_only(daemon):
     view = client.policies()
     tables = view.tables()
     layout = tables.layout
-    assert (layout.grasps, layout.objects, layout.horizon) == (33, 9, 9)
-    assert tables.header.words == 132_314 + 4_901
-    assert len(tables.probabilities) == 9 * 33 * 33
-    assert len(tables.values) == len(tables.next) == 9 * 33 * 10 * 33
-    assert len(tables.actions) == 4 * 9 * 33 * 33 and tables.actions.readonly
+    assert (layout.grasps, layout.objects, layout.horizon) == (33, 19, 9)
+    assert tables.header.words == 19 * 15_246 + 1
+    assert len(tables.probabilities) == 19 * 33 * 33
+    assert len(tables.values) == len(tables.next) == 19 * 33 * 10 * 33
+    assert len(tables.actions) == 4 * 19 * 33 * 33 and tables.actions.readonly
     # No copy: every array's memory is the sample's.
     base = tables._sample.payload_ptr
     assert ctypes.addressof(tables.values.obj) == base

@@ -14,7 +14,7 @@ import inhand
 from inhand import _refusals as r
 
 REFUSALS = json.loads((Path(__file__).resolve().parents[2] / "schemas" / "refusals.json").read_text())
-SHIPPED = (33, 9)  # the catalog a daemon on its defaults serves: (grasps, objects)
+SHIPPED = (33, 19)  # the catalog a daemon on its defaults serves: (grasps, objects)
 CONTRACT = "the daemon refused the request"
 
 
@@ -115,7 +115,7 @@ def test_values_the_wire_cannot_carry_are_refused_before_sending(daemon):
     cases = [
         (lambda: client.plan("pen", 8, 2**40), "to", "to grasp 1099511627776 is not in the taxonomy"),
         (lambda: client.plan("pen", -1, 15), "from", "from grasp -1 is not in the taxonomy"),
-        (lambda: client.plan(-3, 8, 15), "object", "object -3 is not a known object class"),
+        (lambda: client.plan(-3, 8, 15), "object", "object -3 is not a known object"),
         (lambda: client.plan("pen", 8, 15, horizon=0), "horizon", "horizon 0 is outside 1..=32"),
         (lambda: client.plan("pen", 8, 15, alternatives=-2), "alternatives", "-2 alternatives asked; between 1 and 16 allowed"),
         (lambda: client.demonstrate("pen", [8, 40, 15]), "grasps", "grasp 40, number 2 of the sequence, is not in the taxonomy"),

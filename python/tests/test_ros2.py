@@ -137,7 +137,8 @@ def test_plan_rank_and_classify_answer_as_the_offline_planner(ros_bridge):
 
     got = call(session, "classify_object", "inhand_msgs/srv/ClassifyObject", types, ClassifyRequest(63.0, 120.0), ClassifyResponse)
     expected = offline("classify", "--diameter-mm", "63", "--length-mm", "120")
-    assert got.error == "" and got.object == expected["class"]
+    assert got.error == "" and got.object_class == expected["class"]
+    assert got.object.replace(" ", "-") == expected["class"], "the class's first object"
     assert len(got.classes) == 9 and abs(sum(got.posterior) - 1.0) < 1e-9
     got = call(session, "classify_object", "inhand_msgs/srv/ClassifyObject", types, ClassifyRequest(-1.0, 120.0), ClassifyResponse)
     assert got.error == "diameter -1 mm is not a finite length in (0, 10000] mm"
@@ -183,7 +184,8 @@ def test_an_outcome_published_is_learned_and_announced(ros_bridge):
         if sample is not None:
             update = ModelUpdate.deserialize(sample.payload.to_bytes())
     assert update is not None, "no model update after publishing outcomes"
-    assert update.generation > 1 and update.changed_objects == ["bottle"], update
+    # The bottle and its class-mates, who pool with it.
+    assert update.generation > 1 and update.changed_objects == ["bottle", "can", "spray"], update
     assert len(update.model_fingerprint) == 16
     stats = subprocess.run([str(binary("inhand")), "--service-prefix", daemon.prefix, "--json", "stats"],
                            capture_output=True, text=True, check=True)

@@ -30,11 +30,11 @@ def test_a_bad_outcome_refuses_its_batch_naming_it(daemon):
     stream.flush()
     with pytest.raises(inhand.Rejected) as refused:
         for k in range(10):
-            # The pen (class 2) cannot be held in grasp 1.
+            # The pen (object 2) cannot be held in grasp 1.
             stream.send("pen", 33, 1, True) if k == 3 else stream.send("pen", 8, 6, True)
         stream.flush()
     text = str(refused.value)
-    assert "outcome 14 of the stream was refused: to grasp 1 is not a grasp object class 2 can be held in" in text, text
+    assert "outcome 14 of the stream was refused: to grasp 1 is not a grasp object 2 can be held in" in text, text
     assert "nothing of its batch (11 to 20) was taken" in text, text
     assert client.stats().last_sequence == 10
     # One batch in one request, waited for: the same rule.

@@ -1,5 +1,5 @@
 """Model updates against a real daemon: every folded report is announced once, with
-the classes it changed, and the newest announcement is the last report's generation
+the objects it changed, and the newest announcement is the last report's generation
 and the stats service's count."""
 
 import time
@@ -17,7 +17,7 @@ def collect(updates, events, timeout=10.0):
     return seen
 
 
-def test_reports_are_announced_with_the_classes_they_changed(daemon):
+def test_reports_are_announced_with_the_objects_they_changed(daemon):
     client = inhand.Client(daemon.prefix)
     updates = client.subscribe_updates()
     assert updates.try_next() is None, "nothing was announced before any report"
@@ -26,7 +26,9 @@ def test_reports_are_announced_with_the_classes_they_changed(daemon):
         generation = client.report(obj, start, task, success)
     seen = collect(updates, 3)
     assert sum(u.events for u in seen) == 3, seen
-    assert {c for u in seen for c in u.changed} == {"pen", "bottle"}, seen
+    # A trial moves its object and, through the class pool, its class-mates.
+    changed = {c for u in seen for c in u.changed}
+    assert changed == {"pen", "spoon", "test tube", "can", "bottle", "spray"}, seen
     assert all(u.generation > u.previous_generation for u in seen)
     newest = seen[-1]
     assert newest.generation == generation

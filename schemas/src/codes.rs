@@ -2,8 +2,9 @@
 //! categories, ranking methods, policies and serving modes (request kinds are each
 //! endpoint's own, gathered in [`kind`](crate::kind)).
 
-/// Version of this contract, sent in every request.
-pub const SCHEMA_VERSION: u32 = 1;
+/// Version of this contract, sent in every request (2: objects, not classes, are what
+/// an `object` field names).
+pub const SCHEMA_VERSION: u32 = 2;
 /// Longest plan, in transitions (the core's `MAX_HORIZON`).
 pub const MAX_TRANSITIONS: usize = inhand_policies::MAX_HORIZON;
 /// Longest plan, in grasps.
@@ -16,8 +17,11 @@ pub const MAX_AVOIDED: usize = inhand_policies::MAX_AVOIDED;
 pub const MAX_ALTERNATIVES: usize = inhand_policies::MAX_ALTERNATIVES;
 /// Candidates per ranking request.
 pub const MAX_CANDIDATES: usize = inhand_policies::MAX_CANDIDATES;
+/// Objects a model export, an import or the policy tables can carry (a changed-objects
+/// mask is one `u64`).
+pub const MAX_OBJECTS: usize = 64;
 /// Object classes a classification or model export can carry.
-pub const MAX_OBJECTS: usize = 16;
+pub const MAX_CLASSES: usize = 16;
 /// Grasp types of the taxonomy the daemon serves.
 pub const GRASPS: usize = inhand_policies::GraspId::MAX as usize;
 /// Cells of a model export: objects x grasps x grasps.

@@ -26,9 +26,7 @@ pub fn check_header(h: &crate::header::RequestHeader) -> Result<(), Rejection> {
 /// A u32 object index off the wire (structure only: whether the catalog has it is the
 /// planner's to say).
 pub fn object(value: u32) -> Result<inhand_policies::ObjectId, Rejection> {
-    u8::try_from(value)
-        .map(inhand_policies::ObjectId)
-        .map_err(|_| Rejection::invalid(crate::codes::field::OBJECT, 0))
+    Ok(inhand_policies::ObjectId(value))
 }
 
 /// Reads the excluded transitions and avoided grasps of a plan or posed plan request

@@ -74,7 +74,7 @@ pub use endpoint::imports::{
     ImportedOrigin, Imports, ImportsEndpoint, WireImportedOrigin, WireImportsResponse,
 };
 pub use endpoint::model::{
-    Catalog, CatalogGrasp, CatalogObject, ContractError, MAX_MEMBERS, ModelEndpoint, ModelExport,
+    Catalog, CatalogClass, CatalogGrasp, CatalogObject, ContractError, ModelEndpoint, ModelExport,
     ModelSource, NAME_BYTES, WireModelResponse,
 };
 pub use endpoint::outcome::{OutcomeEndpoint, ReportedOutcome, WireOutcomeRequest, WireOutcomeResponse};

@@ -91,7 +91,7 @@ impl PoliciesLayout {
     /// use inhand_schemas::PoliciesLayout;
     /// let layout = PoliciesLayout::new(CatalogSize { grasps: 33, objects: 9 }, 9).unwrap();
     /// assert_eq!(layout.words(), 9_801 + 98_010 + 24_503 + 4_901);
-    /// assert!(PoliciesLayout::new(CatalogSize { grasps: 33, objects: 17 }, 9).is_none());
+    /// assert!(PoliciesLayout::new(CatalogSize { grasps: 33, objects: 65 }, 9).is_none());
     /// ```
     pub fn new(size: CatalogSize, horizon: usize) -> Option<PoliciesLayout> {
         let fits = (1..=GRASPS).contains(&size.grasps)
@@ -223,7 +223,7 @@ impl TablesImage {
     /// let mut planner = Planner::shipped();
     /// let layout = PoliciesLayout::new(planner.catalog_size(), planner.horizon()).unwrap();
     /// let mut image = TablesImage::new(layout);
-    /// assert_eq!(image.update(&planner, None), Some(9 * 33));
+    /// assert_eq!(image.update(&planner, None), Some(19 * 33));
     /// let before = planner.clone();
     /// let pen = planner.objects().resolve("pen").unwrap();
     /// planner.fold_outcomes(&[Outcome { object: pen, from: grasp_id!(8), to: grasp_id!(6), success: false }]).unwrap();
@@ -247,7 +247,7 @@ impl TablesImage {
             &mut bytemuck::cast_slice_mut(actions)[..layout.transitions()];
         for object in 0..m {
             let at = object * n * n;
-            let id = ObjectId(object as u8);
+            let id = ObjectId(object as u32);
             let row = planner.model().matrix(id);
             match row {
                 Some(row) if row.len() == n * n => probabilities[at..at + n * n].copy_from_slice(row),
@@ -259,7 +259,7 @@ impl TablesImage {
         }
         let mut written = 0;
         for object in 0..m {
-            let id = ObjectId(object as u8);
+            let id = ObjectId(object as u32);
             for task in 0..n {
                 if since.is_some_and(|s| planner.policies().shares_table(s.policies(), id, task)) {
                     continue;

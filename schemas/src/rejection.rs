@@ -177,7 +177,7 @@ pub enum ImportFault {
     },
     /// Counts indexed by another catalog.
     #[error(
-        "the counts index a catalog of {objects} object classes and {grasps} grasps (fingerprint {fingerprint:016x}) that is not this daemon's: import only from robots with the same taxonomy and classes"
+        "the counts index a catalog of {objects} objects and {grasps} grasps (fingerprint {fingerprint:016x}) that is not this daemon's: import only from robots with the same taxonomy and objects"
     )]
     Catalog {
         /// Object classes sent.
@@ -222,7 +222,7 @@ pub enum ImportFault {
 impl From<ImportFault> for Rejection {
     fn from(e: ImportFault) -> Rejection {
         let cell = |object: ObjectId, from: GraspId, to: GraspId| {
-            (usize::from(object.0) * GRASPS + from.index()) * GRASPS + to.index()
+            (object.index() * GRASPS + from.index()) * GRASPS + to.index()
         };
         match e {
             ImportFault::NoOrigin | ImportFault::Own(_) => Rejection::invalid(field::ORIGIN, 0),

@@ -90,11 +90,17 @@ fn payload_sizes_are_the_contracts() {
     }
     assert_eq!(align_of::<WirePlanRequest>(), 8);
     assert_eq!(align_of::<WireModelResponse>(), 8);
-    // v2: v1's 422,648 bytes plus the names (2 x 33 grasp names, 16 class names, 64
-    // members, 64 member classes, two count words); its padding after `prior` is an
-    // explicit word now.
+    // v3 (objects): a 32-byte header, four count words, six f64s, the prior and its
+    // padding word, p and four count arrays per cell, three u64s, per object its
+    // cylinder (two f64s), class (u32) and name, the grasp names and class slugs.
     assert_eq!(
         size_of::<WireModelResponse>(),
-        422_648 + (2 * GRASPS + MAX_OBJECTS + MAX_MEMBERS) * NAME_BYTES + MAX_MEMBERS * 4 + 8
+        32 + 16
+            + 48
+            + (GRASPS * GRASPS + 1) * 4
+            + MODEL_CELLS * (8 + 16)
+            + 24
+            + MAX_OBJECTS * (16 + 4 + NAME_BYTES)
+            + (2 * GRASPS + MAX_CLASSES) * NAME_BYTES
     );
 }

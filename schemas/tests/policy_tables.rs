@@ -18,7 +18,7 @@ fn grasp(id: u8) -> GraspId {
 fn encode(planner: &Planner) -> (WirePoliciesHeader, Vec<u64>) {
     let layout = PoliciesLayout::new(planner.catalog_size(), planner.horizon()).unwrap();
     let mut image = TablesImage::new(layout);
-    assert_eq!(image.update(planner, None), Some(9 * 33));
+    assert_eq!(image.update(planner, None), Some(19 * 33));
     let stamp = PoliciesStamp {
         generation: 7,
         fingerprint: planner.model().fingerprint(),
@@ -60,11 +60,12 @@ fn learned() -> Planner {
 fn tables_read_back_to_the_planners_plans_and_values() {
     for planner in [Planner::shipped(), learned()] {
         let (header, words) = encode(&planner);
-        assert_eq!(header.words, 132_314 + 4_901);
+        // 19 objects of 15,246 words each, and one.
+        assert_eq!(header.words, 19 * 15_246 + 1);
         let tables = PolicyTables::new(&header, &words).unwrap();
         assert_eq!((tables.generation(), tables.horizon()), (7, 9));
         let mut scratch = planner.scratch();
-        for m in 0..9u8 {
+        for m in 0..19u32 {
             for from in 1..=33 {
                 for to in 1..=33 {
                     let (object, from, to) = (ObjectId(m), grasp(from), grasp(to));
@@ -100,8 +101,9 @@ fn an_update_rewrites_what_changed_to_the_full_encoding() {
     };
     after.fold_outcomes(&[outcome, outcome]).unwrap();
     let written = image.update(&after, Some(&before)).unwrap();
-    // Only the pen's tables can change, and not all of them do.
-    assert!(written > 0 && written <= 33, "{written}");
+    // Only the tables of the pen's class (pen, spoon, test tube) can change, and not
+    // all of them do.
+    assert!(written > 0 && written <= 3 * 33, "{written}");
     let (_, full) = encode(&after);
     assert_eq!(image.words(), &full[..]);
     // Nothing changed: only the probabilities are written.
@@ -121,7 +123,7 @@ fn headers_and_sizes_that_do_not_fit_are_refused() {
     let all = words.len();
     let cases: [(WirePoliciesHeader, usize, &str); 9] = [
         (
-            WirePoliciesHeader { version: 2, ..header },
+            WirePoliciesHeader { version: 1, ..header },
             all,
             "another schema version",
         ),
@@ -137,7 +139,7 @@ fn headers_and_sizes_that_do_not_fit_are_refused() {
         ),
         (
             WirePoliciesHeader {
-                objects: 17,
+                objects: 65,
                 ..header
             },
             all,
@@ -183,7 +185,7 @@ fn bad_entries_are_reported_not_followed() {
     let layout = PoliciesLayout::of(&header, words.len()).unwrap();
     let (pen, from, to) = (ObjectId(0), grasp(8), grasp(15));
     // The pen's 8 -> 15 starts 8 -> 6: its next grasp at the full horizon.
-    let cell = ((usize::from(pen.0) * 33 + to.index()) * 10 + 9) * 33 + from.index();
+    let cell = ((pen.index() * 33 + to.index()) * 10 + 9) * 33 + from.index();
     let at = layout.next_at() + cell / 4;
     let shift = 16 * (cell % 4);
     let original = words[at];
@@ -199,7 +201,7 @@ fn bad_entries_are_reported_not_followed() {
     }
     words[at] = original;
     // A step probability that is not one.
-    let p = usize::from(pen.0) * 33 * 33 + from.index() * 33 + grasp(6).index();
+    let p = pen.index() * 33 * 33 + from.index() * 33 + grasp(6).index();
     for bad in [f64::NAN, -0.5, 1.5] {
         let saved = words[p];
         words[p] = bad.to_bits();
@@ -212,8 +214,8 @@ fn bad_entries_are_reported_not_followed() {
     }
     // Ids outside the catalog are the planner's refusal, as the plan service's.
     let tables = PolicyTables::new(&header, &words).unwrap();
-    let error = tables.plan(ObjectId(9), from, to).unwrap_err();
-    let expected = PlanRequest::new(ObjectId(9), from, to)
+    let error = tables.plan(ObjectId(19), from, to).unwrap_err();
+    let expected = PlanRequest::new(ObjectId(19), from, to)
         .check(planner.catalog_size(), 0)
         .unwrap_err();
     assert_eq!(error, PlanLookupError::Refused(expected));
@@ -249,7 +251,7 @@ proptest! {
         }
         if let Ok(tables) = PolicyTables::new(&header, &words) {
             for (m, a, b, steps) in ids {
-                let (object, a, b) = (ObjectId(m), grasp(a), grasp(b));
+                let (object, a, b) = (ObjectId(u32::from(m)), grasp(a), grasp(b));
                 let _ = tables.plan(object, a, b);
                 let _ = tables.value_at(object, a, b, steps);
                 let _ = tables.next(object, a, b, steps);

@@ -31,7 +31,7 @@ proptest! {
 
     #[test]
     fn every_plan_is_its_grasps_also_when_grasps_repeat(
-        object in 0u8..9,
+        object in 0u32..19,
         task in 1u8..=33,
         grasps in prop::collection::vec(1u8..=33, 1..=inhand_policies::MAX_CANDIDATES),
     ) {

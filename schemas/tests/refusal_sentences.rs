@@ -11,9 +11,9 @@
 use std::path::Path;
 
 use inhand_policies::{
-    Candidate, CatalogSize, FoldError, GraspId, HandProfile, MAX_ALTERNATIVES, MAX_AVOIDED, MAX_CANDIDATES,
-    MAX_EXCLUDED, MAX_HORIZON, MergeMethod, ObjectId, Outcome, PlanRequest, Planner, PoseCatalog,
-    PosedModels, RankRequest,
+    Candidate, CatalogSize, ClassId, FoldError, GraspId, HandProfile, MAX_ALTERNATIVES, MAX_AVOIDED,
+    MAX_CANDIDATES, MAX_EXCLUDED, MAX_HORIZON, MergeMethod, ObjectId, Outcome, PlanRequest, Planner,
+    PoseCatalog, PosedModels, RankRequest,
 };
 use inhand_schemas::{
     Call, ClassifyEndpoint, Cylinder, DemonstrationCall, DemonstrationEndpoint, MAX_PLAN_GRASPS,
@@ -65,7 +65,7 @@ impl Cases {
         self.push::<PlanEndpoint>("plan", sent, &call, r);
     }
 
-    fn rank(&mut self, object: u8, task: u8, candidates: &[Candidate], method: MergeMethod) {
+    fn rank(&mut self, object: u32, task: u8, candidates: &[Candidate], method: MergeMethod) {
         let request = RankRequest {
             object: ObjectId(object),
             task: g(task),
@@ -101,7 +101,7 @@ impl Cases {
         );
     }
 
-    fn outcome(&mut self, planner: &Planner, object: u8, from: u8, to: u8, success: bool) {
+    fn outcome(&mut self, planner: &Planner, object: u32, from: u8, to: u8, success: bool) {
         let o = Outcome {
             object: ObjectId(object),
             from: g(from),
@@ -116,7 +116,7 @@ impl Cases {
 
     /// An outcome naming pose classes (numbered from 1), refused as the daemon judges
     /// it: the client-side check, then the object's pose classes.
-    fn posed_outcome(&mut self, planner: &Planner, object: u8, (from, to): (u8, u8), (a, b): (u16, u16)) {
+    fn posed_outcome(&mut self, planner: &Planner, object: u32, (from, to): (u8, u8), (a, b): (u16, u16)) {
         let o = Outcome {
             object: ObjectId(object),
             from: g(from),
@@ -150,7 +150,7 @@ impl Cases {
         self.push::<OutcomeEndpoint>("outcome", sent, &reported, r);
     }
 
-    fn demonstration(&mut self, object: u8, grasps: &[u8], r: Option<Rejection>) {
+    fn demonstration(&mut self, object: u32, grasps: &[u8], r: Option<Rejection>) {
         let sequence: Vec<GraspId> = grasps.iter().map(|&id| g(id)).collect();
         let call = DemonstrationCall {
             object: ObjectId(object),
@@ -172,8 +172,8 @@ impl Cases {
 }
 
 /// A grasp of the taxonomy that `object`'s class cannot be held in.
-fn not_held(planner: &Planner, object: u8) -> u8 {
-    let class = &planner.objects().classes()[usize::from(object)];
+fn not_held(planner: &Planner, object: u32) -> u8 {
+    let class = &planner.objects().class_of(ObjectId(object)).unwrap();
     GraspId::all().find(|&id| !class.is_compatible(id)).unwrap().get()
 }
 
@@ -184,10 +184,10 @@ fn cases() -> Vec<Value> {
         size,
         cases: Vec::new(),
     };
-    let new = |object: u8, from: u8, to: u8| PlanRequest::new(ObjectId(object), g(from), g(to));
+    let new = |object: u32, from: u8, to: u8| PlanRequest::new(ObjectId(object), g(from), g(to));
 
     // Plan: each check in the order the planner looks.
-    c.plan(new(9, 8, 15), 0, None);
+    c.plan(new(19, 8, 15), 0, None);
     c.plan(new(200, 8, 15), 0, None);
     // 0 on the wire is "the planner's horizon", so only too long a horizon is refused.
     c.plan(
@@ -258,7 +258,7 @@ fn cases() -> Vec<Value> {
     };
     let qf = |threshold| MergeMethod::QualityFirst { threshold };
     let two = [cand(8, Some(0.5), Some(7)), cand(3, None, None)];
-    c.rank(9, 15, &two, qf(0.5));
+    c.rank(19, 15, &two, qf(0.5));
     c.rank(3, 15, &[], qf(0.5));
     let many: Vec<Candidate> = (0..=MAX_CANDIDATES)
         .map(|i| cand(1 + (i % 33) as u8, None, None))
@@ -289,11 +289,16 @@ fn cases() -> Vec<Value> {
     }
 
     // Outcome: the catalog's checks, then what the class can hold.
-    c.outcome(&planner, 9, 8, 15, true);
+    c.outcome(&planner, 19, 8, 15, true);
     c.outcome(&planner, 2, 6, 6, false);
-    let (pen, orange) = (2u8, 6u8);
+    let (pen, orange) = (2u32, 6u32);
     c.outcome(&planner, orange, not_held(&planner, orange), 15, false);
-    let held = planner.objects().classes()[usize::from(pen)].compatible_grasps()[0].get();
+    let held = planner
+        .objects()
+        .class_of(ObjectId(pen))
+        .unwrap()
+        .compatible_grasps()[0]
+        .get();
     c.outcome(&planner, pen, held, not_held(&planner, pen), true);
     // With pose classes (the pen has 6; its tripod grasp, 14, turns it): a rotation to
     // the same class or outside them, in a grasp it cannot be held in; a grasp change
@@ -307,12 +312,17 @@ fn cases() -> Vec<Value> {
     c.posed_outcome(&planner, pen, (8, 6), (7, 7));
 
     // Demonstration.
-    c.demonstration(9, &[8, 6, 15], None);
+    c.demonstration(19, &[8, 6, 15], None);
     c.demonstration(2, &[8], None);
     c.demonstration(2, &[8, 6, 6, 15], None);
     c.demonstration(2, &[8, 15, 6, 15], None);
     let bad = not_held(&planner, orange);
-    let first = planner.objects().classes()[usize::from(orange)].compatible_grasps()[0].get();
+    let first = planner
+        .objects()
+        .class_of(ObjectId(orange))
+        .unwrap()
+        .compatible_grasps()[0]
+        .get();
     c.demonstration(
         orange,
         &[first, bad, 15],
@@ -399,7 +409,10 @@ fn pose_classes() -> Value {
     let poses = PoseCatalog::shipped(planner.objects());
     let mut out = serde_json::Map::new();
     for (i, class) in planner.objects().classes().iter().enumerate() {
-        out.insert(class.slug.clone(), json!(poses.of(ObjectId(i as u8)).names()));
+        out.insert(
+            class.slug.clone(),
+            json!(poses.of_class(ClassId(i as u8)).names()),
+        );
     }
     Value::Object(out)
 }

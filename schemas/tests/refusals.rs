@@ -16,7 +16,7 @@ proptest! {
 
     #[test]
     fn plan_refusals_round_trip(
-        object in 0u8..12,
+        object in 0u32..24,
         from in grasp(),
         to in grasp(),
         excluded in prop::collection::vec((grasp(), grasp()), 0..4),
@@ -26,7 +26,7 @@ proptest! {
         small in any::<bool>(),
     ) {
         // A smaller taxonomy makes "not in the taxonomy" reachable with valid ids.
-        let size = CatalogSize { grasps: if small { 30 } else { 33 }, objects: 9 };
+        let size = CatalogSize { grasps: if small { 30 } else { 33 }, objects: 19 };
         let request = PlanRequest { object: ObjectId(object), from, to, excluded: &excluded, avoided: &avoided, horizon };
         if let Err(e) = request.check(size, alternatives) {
             let call = PlanCall { request, alternatives, policy: Policy::Model };
@@ -36,14 +36,14 @@ proptest! {
 
     #[test]
     fn rank_refusals_round_trip(
-        object in 0u8..12,
+        object in 0u32..24,
         task in grasp(),
         grasps in prop::collection::vec(grasp(), 0..5),
         qualities in prop::collection::vec(prop::option::of(-0.5f64..1.5), 5),
         parameter in -0.5f64..1.5,
         small in any::<bool>(),
     ) {
-        let size = CatalogSize { grasps: if small { 30 } else { 33 }, objects: 9 };
+        let size = CatalogSize { grasps: if small { 30 } else { 33 }, objects: 19 };
         let candidates: Vec<Candidate> = grasps.iter().zip(&qualities)
             .map(|(&grasp, &quality)| Candidate { grasp, quality, id: None }).collect();
         let request = RankRequest {
@@ -58,8 +58,8 @@ proptest! {
     }
 
     #[test]
-    fn event_refusals_round_trip(object in 0u8..12, grasps in prop::collection::vec(grasp(), 0..6), success in any::<bool>()) {
-        let size = CatalogSize { grasps: 30, objects: 9 };
+    fn event_refusals_round_trip(object in 0u32..24, grasps in prop::collection::vec(grasp(), 0..6), success in any::<bool>()) {
+        let size = CatalogSize { grasps: 30, objects: 19 };
         if let [from, to, ..] = grasps[..] {
             let outcome = Outcome { object: ObjectId(object), from, to, success };
             if let Err(e) = outcome.check(size) {

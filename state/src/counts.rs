@@ -144,7 +144,7 @@ impl Counts {
         self.0.iter().enumerate().flat_map(|(m, rows)| {
             rows.iter().flat_map(move |map| {
                 map.iter().map(move |(&(from, to), &c)| {
-                    let object = ObjectId(m as u8);
+                    let object = ObjectId(m as u32);
                     (Transition { object, from, to }, c)
                 })
             })

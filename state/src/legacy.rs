@@ -55,7 +55,7 @@ pub(crate) fn record_body(seq: u64, kind: u16, body: &[u8]) -> Result<Record, &'
             Record::Outcome {
                 seq,
                 outcome: Outcome {
-                    object: ObjectId(o),
+                    object: ObjectId(u32::from(o)),
                     from,
                     to,
                     success: s == 1,
@@ -80,7 +80,7 @@ pub(crate) fn record_body(seq: u64, kind: u16, body: &[u8]) -> Result<Record, &'
             for _ in 0..len {
                 grasps.push(r.grasp("demonstration record out of range")?);
             }
-            let demonstration = Demonstration::new(ObjectId(object), &grasps)
+            let demonstration = Demonstration::new(ObjectId(u32::from(object)), &grasps)
                 .map_err(|_| "demonstration record out of range")?;
             Record::Demonstration { seq, demonstration }
         }
@@ -107,7 +107,7 @@ fn counts(r: &mut Reader<'_>) -> Result<Counts, &'static str> {
             return Err("counts out of range");
         }
         let transition = Transition {
-            object: ObjectId(o),
+            object: ObjectId(u32::from(o)),
             from,
             to,
         };
@@ -151,7 +151,7 @@ pub(crate) fn snapshot_body(version: u32, body: &[u8]) -> Result<(u64, Ledger), 
                 return Err("demonstration counts out of range");
             }
             let choice = Choice {
-                object: ObjectId(o),
+                object: ObjectId(u32::from(o)),
                 state,
                 task,
                 action,

@@ -52,8 +52,8 @@ pub use ledger::{Imported, Ledger, split_by_sequence};
 pub use log::{Durability, LogWriter, Written};
 pub use origin::{ImportDetail, Origin};
 pub use portable::{
-    ChoiceEntry, Export, GraspName, ImportError, ImportPlan, ModelDocument, ObjectName, ObservedEntry,
-    ObservedRotationEntry, ObservedSequenceEntry, SequenceRange, plan_import,
+    ChoiceEntry, ClassName, Export, GraspName, ImportError, ImportPlan, ModelDocument, ObjectEntry,
+    ObservedEntry, ObservedRotationEntry, ObservedSequenceEntry, SequenceRange, catalog_entries, plan_import,
 };
 pub use record::{RECORD_FORMAT, Record};
 pub use recovery::{RecoverMode, Recovery, recover};

@@ -11,18 +11,21 @@ use indexmap::IndexMap;
 use inhand_policies::{GraspId, ObjectCatalog, ObjectId, Taxonomy};
 use serde::{Deserialize, Serialize};
 
-/// The model document: grasps, object classes, every transition probability, and,
-/// when it comes from a robot's state, whose counts they are. Field order is the JSON
-/// key order.
+/// The model document: grasps, objects and their classes, every transition
+/// probability, and, when it comes from a robot's state, whose counts they are. Maps
+/// are keyed by object name. Field order is the JSON key order.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ModelDocument {
     /// The planning horizon.
     pub horizon: usize,
     /// The taxonomy, in id order.
     pub grasps: Vec<GraspName>,
+    /// The objects, in id order: by stable id, name and cylinder, so another robot
+    /// tells an object of the same name and another shape from its own.
+    pub objects: Vec<ObjectEntry>,
     /// The object classes, in index order.
-    pub objects: Vec<ObjectName>,
-    /// Per class slug, p(grasp i+1 -> grasp j+1) as rows (diagonal 1).
+    pub classes: Vec<ClassName>,
+    /// Per object name, p(grasp i+1 -> grasp j+1) as rows (diagonal 1).
     pub p: IndexMap<String, Vec<Vec<f64>>>,
     /// ha: the prior's weight in imaginary attempts.
     pub prior_weight: f64,
@@ -32,10 +35,10 @@ pub struct ModelDocument {
     /// The sequence numbers of its log the counts cover.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sequence: Option<SequenceRange>,
-    /// Per class slug, this robot's own trial counts.
+    /// Per object name, this robot's own trial counts.
     #[serde(default)]
     pub observed: IndexMap<String, Vec<ObservedEntry>>,
-    /// Per class slug, the demonstrated choices (not imported: `inhandd --import`
+    /// Per object name, the demonstrated choices (not imported: `inhandd --import`
     /// merges other robots' trials).
     #[serde(default)]
     pub demonstrations: IndexMap<String, Vec<ChoiceEntry>>,
@@ -46,12 +49,12 @@ pub struct ModelDocument {
     /// hand profiles, which were all the Shadow hand's.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub hand: Option<String>,
-    /// Per class slug, this robot's own trials of action sequences other than a
+    /// Per object name, this robot's own trials of action sequences other than a
     /// transition's first candidate (part of `observed`'s counts), by action names.
     /// Absent from exports that carry totals only (a daemon's model endpoint).
     #[serde(default, skip_serializing_if = "IndexMap::is_empty")]
     pub sequences: IndexMap<String, Vec<ObservedSequenceEntry>>,
-    /// Per class slug, this robot's own rotation trials (grasp kept, pose class
+    /// Per object name, this robot's own rotation trials (grasp kept, pose class
     /// changed), pose classes by name.
     #[serde(default, skip_serializing_if = "IndexMap::is_empty")]
     pub rotations: IndexMap<String, Vec<ObservedRotationEntry>>,
@@ -96,13 +99,63 @@ pub struct GraspName {
     pub name: String,
 }
 
+/// An object of the document.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ObjectEntry {
+    /// Its stable id.
+    pub id: u64,
+    /// Its name, e.g. "test tube".
+    pub name: String,
+    /// Its class's slug, e.g. "pen".
+    pub class: String,
+    /// Its cylinder's diameter, mm.
+    pub diameter_mm: f64,
+    /// Its cylinder's length, mm.
+    pub length_mm: f64,
+}
+
+impl std::fmt::Display for ObjectEntry {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "'{}' ({}, {} x {} mm)",
+            self.name, self.class, self.diameter_mm, self.length_mm
+        )
+    }
+}
+
 /// An object class of the document.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-pub struct ObjectName {
+pub struct ClassName {
     /// Its slug, e.g. "bottle".
     pub name: String,
-    /// Its member objects.
+    /// Its objects' names.
     pub members: Vec<String>,
+}
+
+/// The document's entries of a catalog's objects and classes.
+pub fn catalog_entries(objects: &ObjectCatalog) -> (Vec<ObjectEntry>, Vec<ClassName>) {
+    let entries = objects
+        .objects()
+        .iter()
+        .enumerate()
+        .map(|(m, o)| ObjectEntry {
+            id: m as u64,
+            name: o.name.clone(),
+            class: objects.class(o.class).map(|c| c.slug.clone()).unwrap_or_default(),
+            diameter_mm: o.diameter_mm,
+            length_mm: o.length_mm,
+        })
+        .collect();
+    let classes = objects
+        .classes()
+        .iter()
+        .map(|c| ClassName {
+            name: c.slug.clone(),
+            members: c.members.clone(),
+        })
+        .collect();
+    (entries, classes)
 }
 
 /// A range of log sequence numbers.
@@ -141,7 +194,7 @@ pub struct ChoiceEntry {
 }
 
 /// Why an export was refused.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ImportError {
     /// Another number of grasp types.
     #[error("the export has {export} grasp types, this daemon {ours}")]
@@ -163,19 +216,37 @@ pub enum ImportError {
     },
     /// Another number of object classes.
     #[error("the export has {export} object classes, this daemon {ours}")]
-    ObjectCount {
+    ClassCount {
         /// In the export.
         export: usize,
         /// Here.
         ours: usize,
     },
-    /// An object class of another name or members.
-    #[error("object class '{export}' differs from this daemon's '{ours}': another object set")]
-    Object {
+    /// An object class of another name.
+    #[error("object class '{export}' differs from this daemon's '{ours}': another class set")]
+    Class {
         /// Its slug in the export.
         export: String,
         /// The slug here.
         ours: String,
+    },
+    /// An object whose id names another object here: never merged.
+    #[error("object {id} of the export is {export}, here {ours}: not the same object, not merged")]
+    ObjectDiffers {
+        /// The id.
+        id: u64,
+        /// The export's object.
+        export: Box<ObjectEntry>,
+        /// This daemon's.
+        ours: Box<ObjectEntry>,
+    },
+    /// An object this daemon does not have.
+    #[error("object {id} of the export, {export}, is not known here")]
+    ObjectUnknownHere {
+        /// The id.
+        id: u64,
+        /// The export's object.
+        export: Box<ObjectEntry>,
     },
     /// Counts of another hand: its transitions are other actions, some impossible here.
     #[error("the export is of hand '{export}', this daemon plans for hand '{ours}': another hand")]
@@ -202,9 +273,9 @@ pub enum ImportError {
         /// Its last.
         last: u64,
     },
-    /// Counts of a class this daemon does not have.
-    #[error("unknown object class '{0}'")]
-    UnknownClass(String),
+    /// Counts of an object the export does not list.
+    #[error("unknown object '{0}': the export's \"objects\" do not list it")]
+    UnknownObject(String),
     /// Counts that cannot be: a grasp outside the taxonomy, a stay, more successes
     /// than attempts.
     #[error("observed.{class}: entry out of range: from {from} to {to}, {successes} of {attempts}")]
@@ -335,20 +406,46 @@ impl ModelDocument {
             }
         }
         let classes = objects.classes();
-        if self.objects.len() != classes.len() {
-            return Err(ImportError::ObjectCount {
-                export: self.objects.len(),
+        if self.classes.len() != classes.len() {
+            return Err(ImportError::ClassCount {
+                export: self.classes.len(),
                 ours: classes.len(),
             });
         }
-        for (o, mine) in self.objects.iter().zip(classes) {
-            if o.name != mine.slug || o.members != mine.members {
-                return Err(ImportError::Object {
-                    export: o.name.clone(),
+        for (c, mine) in self.classes.iter().zip(classes) {
+            if c.name != mine.slug {
+                return Err(ImportError::Class {
+                    export: c.name.clone(),
                     ours: mine.slug.clone(),
                 });
             }
         }
+        let (ours, _) = catalog_entries(objects);
+        for o in &self.objects {
+            match ours.get(o.id as usize) {
+                Some(mine) if mine == o => {}
+                Some(mine) => {
+                    return Err(ImportError::ObjectDiffers {
+                        id: o.id,
+                        export: Box::new(o.clone()),
+                        ours: Box::new(mine.clone()),
+                    });
+                }
+                None => {
+                    return Err(ImportError::ObjectUnknownHere {
+                        id: o.id,
+                        export: Box::new(o.clone()),
+                    });
+                }
+            }
+        }
+        let object_of = |name: &String| {
+            self.objects
+                .iter()
+                .find(|o| &o.name == name)
+                .map(|o| ObjectId(o.id as u32))
+                .ok_or_else(|| ImportError::UnknownObject(name.clone()))
+        };
         let origin = self.origin.as_deref().ok_or(ImportError::NoOrigin)?;
         let origin: Origin = origin
             .parse()
@@ -359,10 +456,7 @@ impl ModelDocument {
         }
         let mut counts = Counts::default();
         for (slug, entries) in &self.observed {
-            let object = classes
-                .iter()
-                .position(|c| &c.slug == slug)
-                .ok_or_else(|| ImportError::UnknownClass(slug.clone()))?;
+            let object = object_of(slug)?;
             for e in entries {
                 let grasp = |id: u64| {
                     u8::try_from(id)
@@ -383,11 +477,7 @@ impl ModelDocument {
                 if from == to || e.successes > e.attempts {
                     return Err(bad());
                 }
-                let transition = Transition {
-                    object: ObjectId(object as u8),
-                    from,
-                    to,
-                };
+                let transition = Transition { object, from, to };
                 counts.add(
                     transition,
                     Tally {
@@ -414,13 +504,13 @@ impl ModelDocument {
         objects: &ObjectCatalog,
         counts: &Counts,
     ) -> Result<ImportDetail, ImportError> {
-        let classes = objects.classes();
-        let class_of = |slug: &String| {
-            classes
+        let _ = objects;
+        let class_of = |name: &String| {
+            self.objects
                 .iter()
-                .position(|c| &c.slug == slug)
-                .map(|i| ObjectId(i as u8))
-                .ok_or_else(|| ImportError::UnknownClass(slug.clone()))
+                .find(|o| &o.name == name)
+                .map(|o| ObjectId(o.id as u32))
+                .ok_or_else(|| ImportError::UnknownObject(name.clone()))
         };
         let grasp = |id: u64| {
             u8::try_from(id)

@@ -25,7 +25,7 @@ pub(crate) fn outcome(seq: u64) -> Record {
     }
 }
 
-fn transition(object: u8, from: GraspId, to: GraspId) -> Transition {
+fn transition(object: u32, from: GraspId, to: GraspId) -> Transition {
     Transition {
         object: ObjectId(object),
         from,
@@ -338,7 +338,7 @@ mod merges {
             let from = GraspId::from_index(usize::from(cell % 8)).unwrap();
             let to = GraspId::from_index(usize::from(cell % 8) + 8).unwrap();
             counts.add(
-                transition(cell % 3, from, to),
+                transition(u32::from(cell % 3), from, to),
                 Tally {
                     attempts,
                     successes: successes.min(attempts),

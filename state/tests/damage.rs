@@ -23,7 +23,7 @@ fn record(seq: u64) -> Record {
         _ => Record::Outcome {
             seq,
             outcome: Outcome {
-                object: ObjectId((seq % 9) as u8),
+                object: ObjectId((seq % 9) as u32),
                 from: grasp(1 + (seq % 30) as u8),
                 to: grasp(2 + (seq % 30) as u8),
                 success: seq.is_multiple_of(2),

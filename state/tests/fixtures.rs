@@ -17,7 +17,7 @@ fn fixture(name: &str) -> PathBuf {
 
 fn t(object: u8, from: GraspId, to: GraspId) -> Transition {
     Transition {
-        object: ObjectId(object),
+        object: ObjectId(u32::from(object)),
         from,
         to,
     }
@@ -120,7 +120,7 @@ fn catalog() -> u64 {
 /// The model a planner rebuilds from a ledger, as the daemon does at start, on the
 /// expert table the fixtures' daemon shipped with (the table has since been rebuilt;
 /// the counts are independent of it, the model's fingerprint is not).
-fn model_fingerprint(ledger: &Ledger) -> u64 {
+fn planner_of(ledger: &Ledger) -> Planner {
     let taxonomy = Taxonomy::shipped();
     let objects = ObjectCatalog::shipped(&taxonomy);
     let table = ExpertTable::parse(include_str!("fixtures/expert_prior-v1.txt")).unwrap();
@@ -129,7 +129,11 @@ fn model_fingerprint(ledger: &Ledger) -> u64 {
     planner
         .add_demonstrated(&ledger.demonstrations.demonstrated())
         .unwrap();
-    planner.model().fingerprint()
+    planner
+}
+
+fn model_fingerprint(ledger: &Ledger) -> u64 {
+    planner_of(ledger).model().fingerprint()
 }
 
 fn v1_ledger() -> Ledger {
@@ -152,7 +156,7 @@ fn v2_ledger() -> Ledger {
     imported.add(t(PEN, grasp_id!(22), grasp_id!(2)), tally(1, 0));
     let mut demonstrations = Choices::default();
     let choice = |object: u8, state, task, action| Choice {
-        object: ObjectId(object),
+        object: ObjectId(u32::from(object)),
         state,
         task,
         action,
@@ -237,9 +241,26 @@ fn a_format_1_log_of_every_kind_and_a_format_2_snapshot_are_read_with_their_coun
     .unwrap();
     let (replayed, report) = recover(log_only.path(), catalog(), RecoverMode::ReadOnly).unwrap();
     assert_eq!((replayed, report.replayed), (v2_ledger(), 7));
-    // And the model rebuilt from them is the old daemon's (`inhand stats` before it
-    // stopped said d47a22edd8e3145f).
-    assert_eq!(format!("{:016x}", model_fingerprint(&ledger)), "d47a22edd8e3145f");
+    // The state of per-class days opens with every count kept: class k's counts are
+    // its first object's (object k, named as the class), and reach the class's other
+    // objects through the pool.
+    let planner = planner_of(&ledger);
+    for o in ledger.observed() {
+        let object = planner.objects().known(o.object).unwrap();
+        assert_eq!(object.class.index(), o.object.index(), "{}", object.name);
+        assert_eq!(
+            planner.model().observed(o.object, o.from, o.to),
+            (o.attempts, o.successes)
+        );
+    }
+    let spoon = planner.objects().resolve("spoon").unwrap();
+    let (from, to) = (grasp_id!(6), grasp_id!(22));
+    assert_eq!(planner.model().observed(spoon, from, to), (0, 0));
+    assert_ne!(
+        planner.model().probability(spoon, from, to),
+        planner.model().initial_probability(spoon, from, to),
+        "the pen's trial moves its class-mate"
+    );
     let origin = std::fs::read_to_string(dir.join("ORIGIN")).unwrap();
     assert_eq!(origin.trim(), "bf5901c951f85bf012b22cd558edd5a1");
 }
@@ -277,7 +298,7 @@ fn the_same_events_logged_in_format_2_give_the_same_counts() {
     let outcome = |seq, object, from, to, success| Record::Outcome {
         seq,
         outcome: inhand_policies::Outcome {
-            object: ObjectId(object),
+            object: ObjectId(u32::from(object)),
             from,
             to,
             success,
@@ -287,7 +308,7 @@ fn the_same_events_logged_in_format_2_give_the_same_counts() {
         let grasps: Vec<GraspId> = grasps.iter().map(|&g| GraspId::new(g).unwrap()).collect();
         Record::Demonstration {
             seq,
-            demonstration: inhand_policies::Demonstration::new(ObjectId(object), &grasps).unwrap(),
+            demonstration: inhand_policies::Demonstration::new(ObjectId(u32::from(object)), &grasps).unwrap(),
         }
     };
     log.append(&[

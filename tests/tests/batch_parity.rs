@@ -20,7 +20,7 @@ fn teach(client: &mut Client, rng: &mut impl Rng) {
     for _ in 0..300 {
         let (from, to) = (grasp(rng), grasp(rng));
         let object = ObjectId(rng.random_range(0..9));
-        let class = &shipped.objects().classes()[object.index()];
+        let class = &shipped.objects().class_of(object).unwrap();
         let (from, to) = (GraspId::new(from).unwrap(), GraspId::new(to).unwrap());
         if from == to || !class.is_compatible(from) || !class.is_compatible(to) {
             continue; // refused: the class cannot be held in it
@@ -40,7 +40,7 @@ fn teach(client: &mut Client, rng: &mut impl Rng) {
     }
     let orange = client.object("orange").unwrap();
     // Three grasps an orange can be held in.
-    let route: Vec<GraspId> = shipped.objects().classes()[orange.index()].compatible_grasps()[..3].to_vec();
+    let route: Vec<GraspId> = shipped.objects().class_of(orange).unwrap().compatible_grasps()[..3].to_vec();
     client.demonstrate(orange, &route).unwrap();
 }
 

@@ -44,8 +44,8 @@ fn the_quick_benchmark_produces_every_row() {
     );
     let view = &doc["view_memory_kib"];
     assert_eq!(
-        view["sample_kib"], 1071,
-        "9 objects at horizon 9: 137,215 words (v2, with actions)"
+        view["sample_kib"], 2263,
+        "19 objects at horizon 9: 289,675 words (with actions)"
     );
     assert!(view["rss"]["after_reading_all"].as_u64() >= view["rss"]["before"].as_u64());
     let python = std::process::Command::new("python3")

@@ -112,8 +112,8 @@ fn a_refusal_reads_as_the_offline_planners_error() {
         quality: Some(2.0),
         id: None,
     }];
-    match client.rank(&RankRequest::new(ObjectId(12), to, &candidates)) {
-        Err(CallError::Refused(Refusal::Rank(RankError::Object(ObjectId(12))))) => {}
+    match client.rank(&RankRequest::new(ObjectId(19), to, &candidates)) {
+        Err(CallError::Refused(Refusal::Rank(RankError::Object(ObjectId(19))))) => {}
         other => panic!("{other:?}"),
     }
     match client.rank(&RankRequest::new(pen, to, &candidates)) {

@@ -241,8 +241,8 @@ fn every_bad_cloud_field_gets_its_status() {
     type Change = Box<dyn Fn(&mut WireClassifyCloudRequest)>;
     let cases: Vec<(&str, Change, u32, u32, u32)> = vec![
         (
-            "version 2",
-            Box::new(|r| r.header.version = 2),
+            "version 3",
+            Box::new(|r| r.header.version = 3),
             status::UNSUPPORTED_VERSION,
             field::VERSION,
             0,

@@ -21,7 +21,7 @@ fn check_answers(mode: &str) {
     let core = Planner::shipped();
     let mut scratch = core.scratch();
     let mut client = Client::connect(&daemon.prefix).unwrap();
-    for m in 0..9u8 {
+    for m in 0..19u32 {
         for (from, to) in [(8, 15), (9, 8), (1, 33), (24, 16), (5, 5), (1, 2)] {
             let (object, from, to) = (
                 ObjectId(m),
@@ -169,7 +169,7 @@ fn outcomes_fold_like_the_core_and_new_generations_are_seen() {
     }
     let model = client.model().unwrap().value;
     assert_eq!(model.source.model_fingerprint, core.model().fingerprint());
-    let cell = (usize::from(can.0) * 33 + 8) * 33 + 7;
+    let cell = (can.index() * 33 + 8) * 33 + 7;
     assert_eq!((model.attempts[cell], model.successes[cell]), (30, 6));
     assert_eq!(
         model.p[cell].to_bits(),
@@ -195,7 +195,7 @@ fn outcomes_fold_like_the_core_and_new_generations_are_seen() {
             success: true,
         },
         Outcome {
-            object: ObjectId(9),
+            object: ObjectId(19),
             from: grasp_id!(9),
             to: grasp_id!(8),
             success: true,

@@ -108,7 +108,7 @@ fn daemon_answers_the_same_documents_as_offline() {
     assert_eq!(
         (&ack["object"], &ack["from"], &ack["to"], &ack["success"]),
         (
-            &Value::from("bottle"),
+            &Value::from("can"),
             &Value::from(9),
             &Value::from(8),
             &Value::from(false)

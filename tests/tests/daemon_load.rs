@@ -27,7 +27,7 @@ fn grasp(v: &Value) -> GraspId {
 
 fn check(core: &Planner, line: &Value) {
     let mut scratch = core.scratch();
-    let object = ObjectId(line["object"].as_u64().unwrap_or(0) as u8);
+    let object = ObjectId(line["object"].as_u64().unwrap_or(0) as u32);
     match line["kind"].as_str().unwrap() {
         "plan" | "replan" => {
             let excluded: Vec<(GraspId, GraspId)> = line["excluded"]
@@ -133,8 +133,8 @@ fn eight_clients_and_an_event_stream_get_answers_of_the_generation_they_name() {
     let mut running = true;
     while running || k < 20 {
         // Grasps the object's class can be held in (others are refused).
-        let object = ObjectId((k % 9) as u8);
-        let held = catalog.objects().classes()[object.index()].compatible_grasps();
+        let object = ObjectId((k % 9) as u32);
+        let held = catalog.objects().class_of(object).unwrap().compatible_grasps();
         let from = held[(k * 7) as usize % held.len()];
         let to = held[(k * 7 + 1 + k % 5) as usize % held.len()];
         let to = if to == from {

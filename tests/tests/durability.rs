@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 
 fn outcome(k: u64) -> Outcome {
     // Spread over objects and transitions; all valid: grasps each class can be held in.
-    let object = ObjectId((k % 9) as u8);
+    let object = ObjectId((k % 9) as u32);
     static HELD: std::sync::OnceLock<Vec<Vec<GraspId>>> = std::sync::OnceLock::new();
     let held = &HELD.get_or_init(|| {
         let taxonomy = inhand_policies::Taxonomy::shipped();

@@ -99,14 +99,14 @@ fn grasps_the_class_cannot_hold_are_refused_by_the_daemon_and_the_cli() {
     assert!(
         refused
             .to_string()
-            .contains("grasp 30, number 2 of the sequence, is not a grasp this object class can be held in"),
+            .contains("grasp 30, number 2 of the sequence, is not a grasp this object can be held in"),
         "{refused}"
     );
     // The model did not learn it.
     let stats = client.stats().unwrap();
     assert_eq!(stats.value.events_folded, 0);
     // The command says why, the same sentence as offline.
-    let sentence = "to grasp 30 is not a grasp object class";
+    let sentence = "to grasp 30 is not a grasp object 17 can be held in";
     for mode in [
         &["--service-prefix", daemon.prefix.as_str()][..],
         &["--offline"][..],

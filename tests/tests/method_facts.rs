@@ -60,8 +60,8 @@ fn table_and_prior_model_are_symmetric() {
         for b in 1..=33 {
             let (a, b) = (GraspId::new(a).unwrap(), GraspId::new(b).unwrap());
             assert_eq!(planner.prior_table().get(a, b), planner.prior_table().get(b, a));
-            for m in 0..planner.objects().len() {
-                let o = inhand_policies::ObjectId(m as u8);
+            for m in 0..planner.objects().object_count() {
+                let o = inhand_policies::ObjectId(m as u32);
                 assert_eq!(
                     planner.model().probability(o, a, b),
                     planner.model().probability(o, b, a)

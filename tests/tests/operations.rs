@@ -255,7 +255,12 @@ fn model_updates_announce_each_generation_to_subscribers_and_inhand_watch() {
     }
     let newest = newest.expect("at least one update");
     assert_eq!(events, 3, "every folded event is announced once");
-    assert_eq!(changed, 1 << pen.0, "only the pen changed");
+    // The pen and its class-mates, who pool with it: spoon 9, test tube 10.
+    assert_eq!(
+        changed,
+        1 << pen.0 | 1 << 9 | 1 << 10,
+        "only the pen's class changed"
+    );
     assert_eq!(
         newest.generation, last_generation,
         "the newest update is the last report's generation"
@@ -285,7 +290,11 @@ fn model_updates_announce_each_generation_to_subscribers_and_inhand_watch() {
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(lines.len(), 1, "--count 1 prints one line: {text}");
     let doc: serde_json::Value = serde_json::from_str(lines[0]).expect("a JSON line");
-    assert_eq!(doc["changed"], serde_json::json!(["bottle"]), "{doc}");
+    assert_eq!(
+        doc["changed"],
+        serde_json::json!(["bottle", "can", "spray"]),
+        "the can and its class-mates: {doc}"
+    );
     let generation = doc["generation"].as_u64().expect("a generation");
     assert!(
         reported.contains(&generation),

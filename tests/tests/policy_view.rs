@@ -59,8 +59,8 @@ fn grasp(id: u8) -> GraspId {
 /// Every (object, from, to): the view's plan is the plan service's, on the same
 /// generation, bit for bit.
 fn assert_view_matches_service(client: &mut Client, view: &mut Policies, generation: u64) {
-    let objects = client.daemon().object_count as u8;
-    assert_eq!(objects, 9);
+    let objects = client.daemon().object_count;
+    assert_eq!(objects, 19);
     for m in 0..objects {
         for from in 1..=33 {
             for to in 1..=33 {
@@ -111,7 +111,7 @@ fn the_view_plans_what_the_plan_service_answers_before_and_after_learning() {
     // Every value and next grasp is the core's, at every number of steps left.
     let core = Planner::shipped();
     let tables = view.tables();
-    for m in 0..9u8 {
+    for m in 0..19u32 {
         for task in 1..=33 {
             let table = core.policies().table(ObjectId(m), grasp(task).index()).unwrap();
             for steps in 0..=core.horizon() {
@@ -150,7 +150,7 @@ fn the_view_plans_what_the_plan_service_answers_before_and_after_learning() {
             to: grasp(to),
             success,
         };
-        let class = core.objects().class(ObjectId(m)).unwrap();
+        let class = core.objects().class_of(ObjectId(m)).unwrap();
         if !class.is_compatible(outcome.from) || !class.is_compatible(outcome.to) {
             continue;
         }
@@ -169,7 +169,7 @@ fn the_view_plans_what_the_plan_service_answers_before_and_after_learning() {
     let mut scratch = core.scratch();
     let excluded = [(grasp(6), grasp(22)), (grasp(8), grasp(6))];
     let avoided = [grasp(2)];
-    for m in 0..9u8 {
+    for m in 0..19u32 {
         for (from, to) in [(8, 15), (9, 8), (24, 16), (1, 33)] {
             let request = inhand_policies::PlanRequest {
                 excluded: &excluded,
@@ -272,7 +272,7 @@ fn the_view_refuses_what_the_plan_service_refuses_in_the_same_words() {
     let daemon = Daemon::start("view-refusals", "spin", "");
     let mut client = Client::connect(&daemon.prefix).unwrap();
     let mut view = client.policies().unwrap();
-    for object in [ObjectId(9), ObjectId(15), ObjectId(255)] {
+    for object in [ObjectId(19), ObjectId(25), ObjectId(255)] {
         let request = inhand_policies::PlanRequest::new(object, grasp(8), grasp(15));
         let served = client.plan(&request).unwrap_err();
         let viewed = view.plan(object, grasp(8), grasp(15)).unwrap_err();

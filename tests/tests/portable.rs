@@ -126,7 +126,7 @@ fn an_export_of_another_taxonomy_or_object_set_is_refused() {
     let mut renamed: Value = serde_json::from_str(&good).unwrap();
     renamed["grasps"][4]["name"] = "Heavy Tool".into();
     let mut fewer: Value = serde_json::from_str(&good).unwrap();
-    fewer["objects"].as_array_mut().unwrap().pop();
+    fewer["classes"].as_array_mut().unwrap().pop();
     let mut no_origin: Value = serde_json::from_str(&good).unwrap();
     no_origin.as_object_mut().unwrap().remove("origin");
     // Sequence and rotation trials that cannot be: an action outside the library,

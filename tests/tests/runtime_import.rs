@@ -6,7 +6,7 @@ use inhand_client::prelude::{CallError, Client, Refusal, WireImportRequest, impo
 use inhand_policies::{ObjectId, Outcome, grasp_id};
 use inhand_tests::harness::Daemon;
 
-fn report(client: &mut Client, n: u64, object: u8) {
+fn report(client: &mut Client, n: u64, object: u32) {
     for k in 0..n {
         let (from, to) = if object == 8 {
             (grasp_id!(9), grasp_id!(8))
@@ -125,7 +125,7 @@ fn bad_imports_are_refused_with_the_field_and_the_reason() {
     let r = refused(&mut client_b, &other_catalog);
     assert!(
         r.to_string()
-            .starts_with("the counts index a catalog of 9 object classes and 33 grasps"),
+            .starts_with("the counts index a catalog of 19 objects and 33 grasps"),
         "{r}"
     );
 

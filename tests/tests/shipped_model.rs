@@ -37,8 +37,8 @@ fn every_shipped_plan_is_a_valid_optimal_chain() {
     let n = planner.taxonomy().len();
     let mut scratch = planner.scratch();
     let (mut reachable, mut unreachable) = (0, 0);
-    for m in 0..planner.objects().len() {
-        let object = ObjectId(m as u8);
+    for m in 0..planner.objects().object_count() {
+        let object = ObjectId(m as u32);
         let p = planner.model().matrix(object).unwrap();
         let closure = max_product_closure(n, p, planner.horizon());
         for from in 1..=n as u8 {
@@ -53,7 +53,7 @@ fn every_shipped_plan_is_a_valid_optimal_chain() {
                 // The prior links every pair of grasps the class can take, except
                 // the one grasp the rules leave isolated in its class (PRIOR.md): 25
                 // Lateral Tripod for the mug handle.
-                let class = planner.objects().class(object).unwrap();
+                let class = planner.objects().class_of(object).unwrap();
                 let isolated = |g: u8| class.slug == "mug-handle" && g == 25;
                 let both_compatible = class.is_compatible(GraspId::new(from).unwrap())
                     && class.is_compatible(GraspId::new(to).unwrap())
@@ -94,7 +94,7 @@ fn every_shipped_plan_is_a_valid_optimal_chain() {
             }
         }
     }
-    assert_eq!(reachable + unreachable, 9 * 33 * 33);
+    assert_eq!(reachable + unreachable, 19 * 33 * 33);
     assert!(
         reachable > 3000 && unreachable > 6000,
         "{reachable} reachable, {unreachable} not"

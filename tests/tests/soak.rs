@@ -26,7 +26,7 @@ impl Stream {
     /// An object class and two different grasps it can be held in.
     fn transition(&mut self, core: &Planner) -> (ObjectId, GraspId, GraspId) {
         let classes = core.objects().classes();
-        let object = ObjectId(self.below(classes.len() as u64) as u8);
+        let object = ObjectId(self.below(classes.len() as u64) as u32);
         let grasps = classes[object.index()].compatible_grasps();
         let from = grasps[self.below(grasps.len() as u64) as usize];
         let mut to = from;

@@ -10,8 +10,8 @@ use inhand_tests::harness::{Daemon, total_attempts};
 fn outcome(k: u64) -> Outcome {
     let taxonomy = inhand_policies::Taxonomy::shipped();
     let objects = inhand_policies::ObjectCatalog::shipped(&taxonomy);
-    let object = ObjectId((k % 9) as u8);
-    let held: Vec<GraspId> = objects.classes()[object.index()].compatible_grasps();
+    let object = ObjectId((k % 9) as u32);
+    let held: Vec<GraspId> = objects.class_of(object).unwrap().compatible_grasps();
     Outcome {
         object,
         from: held[(k as usize * 5) % held.len()],
@@ -89,7 +89,7 @@ fn a_bad_outcome_refuses_its_whole_batch_naming_it_and_later_batches_are_taken()
     }
     assert!(
         text.contains(
-            "outcome 14 of the stream was refused: to grasp 1 is not a grasp object class 2 can be held in"
+            "outcome 14 of the stream was refused: to grasp 1 is not a grasp object 2 can be held in"
         ),
         "{text}"
     );

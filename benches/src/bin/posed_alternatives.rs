@@ -62,7 +62,7 @@ fn main() {
     let rounds: usize = args.next().and_then(|r| r.parse().ok()).unwrap_or(30).max(1);
     let mut client = connect(&prefix);
     let pid = client.daemon().pid;
-    let objects = client.daemon().object_count as u8;
+    let objects = client.daemon().object_count;
     println!("daemon pid {pid}: VmRSS {} KiB", vm_rss(pid));
     let (from, to) = (GraspId::new(8).unwrap(), GraspId::new(14).unwrap());
     let mut largest = (ObjectId(0), 0);

@@ -43,11 +43,11 @@ fn main() {
         std::process::exit(3);
     });
     let pid = client.daemon().pid;
-    let objects = client.daemon().object_count as u8;
+    let objects = client.daemon().object_count;
     let (rss0, _) = memory(pid);
     println!("daemon pid {pid}: VmRSS {rss0} KiB before any posed query");
     let from = GraspId::new(8).expect("8 is a grasp");
-    let mut ask = |object: u8, to: u8, pose: Option<usize>| -> Option<(Duration, usize)> {
+    let mut ask = |object: u32, to: u8, pose: Option<usize>| -> Option<(Duration, usize)> {
         let to = GraspId::new(to).ok()?;
         let request = PosedRequest::new(PlanRequest::new(ObjectId(object), from, to), None, pose);
         let t = Instant::now();

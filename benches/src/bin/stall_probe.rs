@@ -59,7 +59,7 @@ fn main() {
                 return vec![format!("client {k}: cannot connect to '{prefix}'")];
             };
             let request = PlanRequest::new(
-                ObjectId(k % 9),
+                ObjectId(u32::from(k % 9)),
                 GraspId::new(9).unwrap(),
                 GraspId::new(2).unwrap(),
             );

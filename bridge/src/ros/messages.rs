@@ -114,6 +114,7 @@ pub struct ClassifyObjectRequest {
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct ClassifyObjectResponse {
     pub object: String,
+    pub object_class: String,
     pub posterior: Vec<f64>,
     pub classes: Vec<String>,
     pub generation: u64,

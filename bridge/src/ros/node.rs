@@ -246,7 +246,7 @@ pub async fn run(
                         .iter()
                         .enumerate()
                         .filter(|(i, _)| before.get(i * cells..(i + 1) * cells) != model.p.get(i * cells..(i + 1) * cells))
-                        .map(|(_, o)| o.slug.clone())
+                        .map(|(_, o)| o.name.clone())
                         .collect(),
                 };
                 let first = last.is_none();
@@ -411,7 +411,13 @@ where
 
 fn object(c: &mut Client, name: &str, diameter_mm: f64, length_mm: f64) -> Result<ObjectId, Refused> {
     if name.is_empty() {
-        return Ok(c.classify(diameter_mm, length_mm).map(|a| a.value.class)?);
+        // An unnamed cylinder plans as its class's first object (the one named as
+        // the class).
+        let class = c.classify(diameter_mm, length_mm)?.value.class;
+        return Ok(c
+            .catalog()?
+            .first_of(class)
+            .unwrap_or(ObjectId(u32::from(class.0))));
     }
     Ok(c.object(name)?)
 }
@@ -646,10 +652,17 @@ fn rank(c: &mut Client, r: m::RankInitialGraspsRequest) -> Result<m::RankInitial
 
 fn classify(c: &mut Client, r: m::ClassifyObjectRequest) -> Result<m::ClassifyObjectResponse, Refused> {
     let answer = c.classify(r.diameter_mm, r.length_mm)?;
-    let classes: Vec<String> = c.catalog()?.objects.iter().map(|o| o.slug.clone()).collect();
+    let catalog = c.catalog()?;
+    let classes: Vec<String> = catalog.classes.iter().map(|o| o.slug.clone()).collect();
     let k = answer.value;
+    let object = catalog
+        .first_of(k.class)
+        .and_then(|o| catalog.objects.get(o.index()))
+        .map(|o| o.name.clone())
+        .unwrap_or_default();
     Ok(m::ClassifyObjectResponse {
-        object: classes.get(usize::from(k.class.0)).cloned().unwrap_or_default(),
+        object,
+        object_class: classes.get(k.class.index()).cloned().unwrap_or_default(),
         posterior: k.posterior[..k.count].to_vec(),
         classes,
         generation: answer.generation,

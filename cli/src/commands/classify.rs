@@ -1,6 +1,5 @@
 //! `inhand classify`: the object class of a cylinder, given or fitted to a point cloud.
 
-use super::slug;
 use crate::args::{ClassifyArgs, CloudUnits, catalog};
 use crate::backend::Backend;
 use crate::output::Failure;
@@ -52,7 +51,10 @@ struct FitDocument {
 impl Serialize for ClassifyAnswer {
     fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
         ClassifyDocument {
-            class: slug(self.classification.class),
+            class: catalog()
+                .class(self.classification.class)
+                .map(|c| c.slug.clone())
+                .unwrap_or_default(),
             posterior: self.posterior().collect(),
             fit: self.fit.map(|(f, points)| FitDocument {
                 method: f.method.name(),

@@ -1,6 +1,6 @@
 //! `inhand demonstrate`: a human demonstration, for the daemon's learner.
 
-use super::slug;
+use super::object_name;
 use crate::args::DemonstrateArgs;
 use crate::backend::Backend;
 use crate::output::Failure;
@@ -34,7 +34,7 @@ pub fn run(args: &DemonstrateArgs, backend: &mut Backend) -> Result<Demonstrated
     Ok(Demonstrated {
         accepted: true,
         generation: backend.demonstrate(args.object, sequence)?,
-        object: slug(args.object),
+        object: object_name(args.object),
         sequence: sequence.clone(),
         transitions: sequence.len() - 1,
     })

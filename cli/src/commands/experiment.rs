@@ -278,7 +278,7 @@ pub(super) fn shipped_object(object: ObjectId) -> Result<(Planner, Vec<f64>, Str
         .to_vec();
     let slug = planner
         .objects()
-        .class(object)
+        .class_of(object)
         .map(|c| c.slug.clone())
         .unwrap_or_default();
     Ok((planner, prior, slug))

@@ -38,7 +38,7 @@ pub fn run(args: &GraphArgs, backend: &mut Backend) -> Result<Graph, Failure> {
         .collect();
     let (mut title, matrix, object_prior) = match args.object {
         Some(object) => {
-            let class = catalog().class(object);
+            let class = catalog().class_of(object);
             // The object's prior: the table, 0 for grasps the class cannot take.
             let compatible = |i: usize| {
                 class.is_some_and(|c| {

@@ -124,7 +124,7 @@ pub fn run(backend: &mut Backend, args: &KeyGraspsArgs) -> Result<KeyGrasps, Fai
                 model.dense_matrix(),
                 Some((model, names)),
                 start,
-                Some(super::slug(object)),
+                Some(super::object_name(object)),
             )
         }
     };

@@ -94,6 +94,7 @@ pub struct Objects;
 
 #[derive(Serialize)]
 struct KnownObjectEntry<'a> {
+    id: u32,
     name: &'a str,
     class: &'a str,
     diameter_mm: f64,
@@ -142,7 +143,7 @@ struct ObjectsDocument<'a> {
 }
 
 /// The slug of an object's class.
-fn class_slug(class: inhand_policies::ObjectId) -> &'static str {
+fn class_slug(class: inhand_policies::ClassId) -> &'static str {
     catalog().class(class).map_or("", |c| c.slug.as_str())
 }
 
@@ -152,7 +153,9 @@ impl Serialize for Objects {
             objects: catalog()
                 .objects()
                 .iter()
-                .map(|o| KnownObjectEntry {
+                .enumerate()
+                .map(|(m, o)| KnownObjectEntry {
+                    id: m as u32,
                     name: &o.name,
                     class: class_slug(o.class),
                     diameter_mm: o.diameter_mm,
@@ -169,13 +172,14 @@ impl fmt::Display for Objects {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(
             f,
-            "{:<15} {:<11} {:>11} {:>9}",
-            "object", "class", "diameter mm", "length mm"
+            "{:>3}  {:<15} {:<11} {:>11} {:>9}",
+            "id", "object", "class", "diameter mm", "length mm"
         )?;
-        for o in catalog().objects() {
+        for (m, o) in catalog().objects().iter().enumerate() {
             writeln!(
                 f,
-                "{:<15} {:<11} {:>11} {:>9}",
+                "{:>3}  {:<15} {:<11} {:>11} {:>9}",
+                m,
                 o.name,
                 class_slug(o.class),
                 o.diameter_mm,

@@ -30,11 +30,11 @@ use crate::args::{catalog, taxonomy};
 use inhand_policies::{GraspId, ObjectId, Plan, RankedCandidate};
 use std::fmt;
 
-/// An object class's slug ("" for an index the catalog does not have).
-pub(crate) fn slug(object: ObjectId) -> String {
+/// An object's name ("" for an id the catalog does not have).
+pub(crate) fn object_name(object: ObjectId) -> String {
     catalog()
-        .class(object)
-        .map(|c| c.slug.clone())
+        .known(object)
+        .map(|o| o.name.clone())
         .unwrap_or_default()
 }
 

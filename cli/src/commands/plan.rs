@@ -1,7 +1,7 @@
 //! `inhand plan`: the most likely grasp sequence (with constraints, alternatives, or
 //! the demonstrated policy), one query or a batch of JSON lines.
 
-use super::{arrows, grasp_ids, grasp_label, slug};
+use super::{arrows, grasp_ids, grasp_label, object_name};
 use crate::args::{PlanArgs, PolicyChoice, parse_grasp, parse_object};
 use crate::backend::Backend;
 use crate::output::Failure;
@@ -65,7 +65,7 @@ impl Serialize for PlanAnswer {
             })
             .collect();
         PlanDocument {
-            object: slug(self.object),
+            object: object_name(self.object),
             from: self.from,
             to: self.to,
             probability: self.plan.probability(),
@@ -91,7 +91,7 @@ impl fmt::Display for PlanAnswer {
         writeln!(
             f,
             "{}: {} -> {}",
-            slug(self.object),
+            object_name(self.object),
             grasp_label(self.from),
             grasp_label(self.to)
         )?;

@@ -3,7 +3,7 @@
 //! daemon's `posed-plan` service (`--exclude` and `--avoid` apply to the grasps in
 //! every pose), and candidates in poses ranked by their posed plans.
 
-use super::{grasp_label, slug};
+use super::{grasp_label, object_name};
 use crate::args::{PlanArgs, PolicyChoice, PosedGrasp, RankArgs};
 use crate::backend::Backend;
 use crate::output::Failure;
@@ -78,7 +78,7 @@ impl Serialize for PosedAnswer {
         let library = ActionLibrary::shipped();
         let states = &self.plan.states;
         Document {
-            object: slug(self.object),
+            object: object_name(self.object),
             from: &self.from,
             to: &self.to,
             probability: self.plan.probability,
@@ -117,7 +117,7 @@ impl fmt::Display for PosedAnswer {
         writeln!(
             f,
             "{}: {} -> {} (pose classes: {})",
-            slug(self.object),
+            object_name(self.object),
             self.from,
             self.to,
             self.names.join(", ")
@@ -266,7 +266,7 @@ impl PosedRanking {
 impl Serialize for PosedRanking {
     fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
         RankDocument {
-            object: slug(self.object),
+            object: object_name(self.object),
             task: &self.task,
             method: self.method,
             poses: &self.names,
@@ -295,7 +295,7 @@ impl fmt::Display for PosedRanking {
         writeln!(
             f,
             "{}: task {} ({}; pose classes: {})",
-            slug(self.object),
+            object_name(self.object),
             self.task,
             self.method,
             self.names.join(", ")

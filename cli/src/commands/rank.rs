@@ -1,6 +1,6 @@
 //! `inhand rank`: candidate initial grasps ranked for a task.
 
-use super::{arrows, grasp_ids, grasp_label, slug, write_row};
+use super::{arrows, grasp_ids, grasp_label, object_name, write_row};
 use crate::args::{Method, RankArgs};
 use crate::backend::Backend;
 use crate::output::Failure;
@@ -41,7 +41,7 @@ struct RankDocument {
 impl Serialize for RankAnswer {
     fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
         RankDocument {
-            object: slug(self.object),
+            object: object_name(self.object),
             task: self.task,
             method: self.method,
             ranked: self
@@ -67,7 +67,7 @@ impl fmt::Display for RankAnswer {
         writeln!(
             f,
             "{}: task {} ({})",
-            slug(self.object),
+            object_name(self.object),
             grasp_label(self.task),
             self.method
         )?;

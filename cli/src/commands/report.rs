@@ -1,7 +1,7 @@
 //! `inhand report`: an executed transition, for the daemon's learner.
 
+use super::object_name;
 use super::posed::pose_of;
-use super::slug;
 use crate::args::{PosedGrasp, ReportArgs, parse_actions, parse_object, parse_posed_grasp};
 use crate::backend::Backend;
 use crate::output::Failure;
@@ -254,7 +254,7 @@ fn check(args: &Report, local: &inhand_policies::Planner) -> Result<(ReportedOut
     // poses is named in words, in either mode (the daemon refuses them as well).
     reported.check(local.catalog_size()).map_err(Failure::refused)?;
     if rotation && pair.is_some() {
-        let class = local.objects().class(outcome.object);
+        let class = local.objects().class_of(outcome.object);
         if class.is_some_and(|c| !c.is_compatible(outcome.from)) {
             return Err(Failure::refused(FoldError::FromNotHeld {
                 object: outcome.object,
@@ -275,7 +275,7 @@ fn check(args: &Report, local: &inhand_policies::Planner) -> Result<(ReportedOut
         accepted: true,
         generation: 0,
         actions: args.actions.map(|s| library.names(&s).collect()),
-        object: slug(args.object),
+        object: object_name(args.object),
         from: outcome.from,
         to: outcome.to,
         success: args.success,

@@ -98,9 +98,9 @@ pub fn run(args: &SimArgs, backend: &mut Backend, prefix: &str, json: bool) -> R
         ));
     };
     let mut rng = rand::rngs::StdRng::seed_from_u64(args.seed);
-    let truth: Vec<SimulatedRobot> = (0..local.objects().len())
+    let truth: Vec<SimulatedRobot> = (0..local.objects().object_count())
         .map(|m| {
-            let prior = local.model().matrix(ObjectId(m as u8)).unwrap_or(&[]);
+            let prior = local.model().matrix(ObjectId(m as u32)).unwrap_or(&[]);
             SimulatedRobot::new(prior, 33, args.spread, args.broken, &mut rng)
         })
         .collect();
@@ -112,7 +112,7 @@ pub fn run(args: &SimArgs, backend: &mut Backend, prefix: &str, json: bool) -> R
         .collect();
     let mut hands: Vec<Hand> = (0..args.hands)
         .map(|h| {
-            let object = ObjectId((h % held.len() as u64) as u8);
+            let object = ObjectId((h % held.len() as u64) as u32);
             let (grasp, task) = start_and_task(&held[object.index()], &mut rng);
             Hand { object, grasp, task }
         })
@@ -246,7 +246,7 @@ fn next_step(
 fn distance(local: &Planner, truth: &[SimulatedRobot], p: &[f64], size: CatalogSize) -> f64 {
     let (mut total, mut n) = (0.0, 0u64);
     for (m, robot) in truth.iter().enumerate() {
-        let object = ObjectId(m as u8);
+        let object = ObjectId(m as u32);
         for from in GraspId::all() {
             for to in GraspId::all().filter(|&to| to != from) {
                 if local.model().initial_probability(object, from, to) <= 0.0 {

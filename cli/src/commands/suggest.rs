@@ -2,7 +2,7 @@
 //! a human to demonstrate (highest normalised entropy of the demonstrated policy), or
 //! the transitions to try on the robot.
 
-use super::slug;
+use super::object_name;
 use crate::args::{SuggestArgs, catalog, taxonomy};
 use crate::backend::Backend;
 use crate::output::Failure;
@@ -117,7 +117,7 @@ pub fn run(args: &SuggestArgs, backend: &mut Backend) -> Result<Suggestions, Fai
             })
             .collect();
         return Ok(Suggestions::Trials {
-            object: slug(object),
+            object: object_name(object),
             trials,
         });
     }
@@ -135,7 +135,7 @@ pub fn run(args: &SuggestArgs, backend: &mut Backend) -> Result<Suggestions, Fai
         })
         .collect();
     Ok(Suggestions::ParentSets {
-        object: slug(object),
+        object: object_name(object),
         parent_sets,
         demonstrated_transitions: policy.demonstrations().transitions(),
     })

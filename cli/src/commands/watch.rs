@@ -30,7 +30,7 @@ impl From<&WireModelUpdate> for Update {
             previous_generation: u.previous_generation,
             changed: u
                 .changed_objects()
-                .map(|i| super::slug(inhand_policies::ObjectId(i as u8)))
+                .map(|i| super::object_name(inhand_policies::ObjectId(i as u32)))
                 .collect(),
             events: u.events,
             events_folded: u.events_folded,

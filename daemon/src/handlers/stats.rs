@@ -51,7 +51,7 @@ impl Answer for StatsEndpoint {
         out.queue_capacity = info.queue_capacity;
         out.catalog_fingerprint = info.catalog_fingerprint;
         out.horizon = g.planner.horizon() as u32;
-        out.object_count = g.planner.objects().len() as u32;
+        out.object_count = g.planner.objects().object_count() as u32;
         out.prior_weight = g.planner.model().prior_weight();
         out.hot_path_allocations = crate::alloc::handling_allocations();
         out.transport_allocations = crate::alloc::transport_allocations();

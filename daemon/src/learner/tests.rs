@@ -30,7 +30,11 @@ fn second_stream_sync_fails(file: &std::fs::File) -> std::io::Result<()> {
 
 /// Three transitions the first object class can attempt.
 fn outcomes(planner: &Planner) -> [Outcome; 3] {
-    let grasps = planner.objects().class(ObjectId(0)).unwrap().compatible_grasps();
+    let grasps = planner
+        .objects()
+        .class_of(ObjectId(0))
+        .unwrap()
+        .compatible_grasps();
     let outcome = |from: GraspId, to: GraspId, success| Outcome {
         object: ObjectId(0),
         from,

@@ -53,7 +53,11 @@ fn batch(outcomes: &[Outcome], last_seq: u64, ticket: Option<u64>) -> Work {
 
 /// Transitions the first object class can attempt.
 fn outcomes(planner: &Planner) -> Vec<Outcome> {
-    let grasps = planner.objects().class(ObjectId(0)).unwrap().compatible_grasps();
+    let grasps = planner
+        .objects()
+        .class_of(ObjectId(0))
+        .unwrap()
+        .compatible_grasps();
     (0..6)
         .map(|k| Outcome {
             object: ObjectId(0),

@@ -94,8 +94,8 @@ impl TransitionModel {
             });
         }
         let n = taxonomy.len();
-        let mut initial = Vec::with_capacity(objects.len());
-        for class in objects.classes() {
+        let mut initial = Vec::with_capacity(objects.object_count());
+        for class in objects.objects().iter().filter_map(|o| objects.class(o.class)) {
             let mut matrix = vec![0.0; n * n];
             for gi in taxonomy.grasps().iter().map(|g| g.id) {
                 for gj in taxonomy.grasps().iter().map(|g| g.id) {

@@ -59,8 +59,8 @@ pub enum ModelError {
 /// Why an outcome or observed counts could not be folded into the model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
 pub enum FoldError {
-    /// The object class is not in the model.
-    #[error("object {0} is not a known object class")]
+    /// The object is not in the model.
+    #[error("object {0} is not a known object")]
     Object(ObjectId),
     /// The grasp before the attempt is outside the taxonomy.
     #[error("from grasp {0} is not in the taxonomy")]
@@ -68,22 +68,22 @@ pub enum FoldError {
     /// The grasp aimed at is outside the taxonomy.
     #[error("to grasp {0} is not in the taxonomy")]
     To(GraspId),
-    /// The object class cannot be held in the grasp before the attempt (Fig. 4.6).
+    /// The object cannot be held in the grasp before the attempt (Fig. 4.6).
     #[error(
-        "from grasp {grasp} is not a grasp object class {object} can be held in (its compatible grasps, Fig. 4.6)"
+        "from grasp {grasp} is not a grasp object {object} can be held in (its class's compatible grasps, Fig. 4.6)"
     )]
     FromNotHeld {
-        /// The object class.
+        /// The object.
         object: ObjectId,
         /// The grasp given.
         grasp: GraspId,
     },
-    /// The object class cannot be held in the grasp aimed at (Fig. 4.6).
+    /// The object cannot be held in the grasp aimed at (Fig. 4.6).
     #[error(
-        "to grasp {grasp} is not a grasp object class {object} can be held in (its compatible grasps, Fig. 4.6)"
+        "to grasp {grasp} is not a grasp object {object} can be held in (its class's compatible grasps, Fig. 4.6)"
     )]
     ToNotHeld {
-        /// The object class.
+        /// The object.
         object: ObjectId,
         /// The grasp given.
         grasp: GraspId,

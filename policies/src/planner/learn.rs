@@ -64,7 +64,10 @@ impl Planner {
     ) -> Result<Demonstration, DemonstrationError> {
         let demonstration = Demonstration::new(object, sequence)?;
         demonstration.check(self.catalog_size())?;
-        let class = &self.objects().classes()[object.index()];
+        let class = self
+            .objects()
+            .class_of(object)
+            .expect("checked against the catalog size");
         if let Some((index, &grasp)) = sequence
             .iter()
             .enumerate()
@@ -93,7 +96,10 @@ impl Planner {
     /// ```
     pub fn check_outcome(&self, outcome: Outcome) -> Result<(), FoldError> {
         outcome.check(self.catalog_size())?;
-        let class = &self.objects().classes()[outcome.object.index()];
+        let class = self
+            .objects()
+            .class_of(outcome.object)
+            .expect("checked against the catalog size");
         if !class.is_compatible(outcome.from) {
             return Err(FoldError::FromNotHeld {
                 object: outcome.object,
@@ -166,7 +172,7 @@ impl Planner {
         for k in 0..self.model.pool_members(outcome.object).len().max(1) {
             let object = match self.model.pool_members(outcome.object) {
                 [] => outcome.object,
-                members => ObjectId(members[k] as u8),
+                members => ObjectId(members[k]),
             };
             let (policies, model) = self.policies_mut();
             policies.resolve_rows(model, object, &row);
@@ -292,7 +298,7 @@ impl Planner {
         &mut self,
         observed: &[(Observed, Option<ActionSequence>)],
     ) -> Result<(), (usize, FoldError)> {
-        let mut touched = 0u64;
+        let mut touched = Vec::new();
         let mut result = Ok(());
         for (index, (o, actions)) in observed.iter().enumerate() {
             let candidate =
@@ -309,9 +315,9 @@ impl Planner {
                 result = Err((index, e));
                 break;
             }
-            touched |= 1 << o.object.index();
+            touched.push(o.object.0);
         }
-        self.resolve_touched(touched);
+        self.resolve_touched(&touched);
         result
     }
 
@@ -366,7 +372,7 @@ impl Planner {
             rows.clear();
             rows.extend(run.iter().map(|&(_, row)| row));
             let (policies, model) = self.policies_mut();
-            policies.resolve_rows(model, ObjectId(run[0].0 as u8), &rows);
+            policies.resolve_rows(model, ObjectId(run[0].0 as u32), &rows);
         }
     }
 
@@ -374,16 +380,16 @@ impl Planner {
     /// each object that changed once. Stops at the first bad entry, returning its
     /// position; the entries before it stay added.
     pub fn add_observed(&mut self, observed: &[Observed]) -> Result<(), (usize, FoldError)> {
-        let mut touched = 0u64;
+        let mut touched = Vec::new();
         let mut result = Ok(());
         for (index, o) in observed.iter().enumerate() {
             if let Err(e) = self.model.add_observed(*o) {
                 result = Err((index, e));
                 break;
             }
-            touched |= 1 << o.object.index();
+            touched.push(o.object.0);
         }
-        self.resolve_touched(touched);
+        self.resolve_touched(&touched);
         result
     }
 }

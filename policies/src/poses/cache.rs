@@ -39,10 +39,10 @@ impl PosedModels {
     /// assert_eq!(models.get(pen).unwrap().0.states(), 33 * 6);
     /// ```
     pub fn build(planner: &Planner, poses: PoseCatalog, hand: HandProfile) -> PosedModels {
-        let objects = planner.objects().classes().len();
+        let objects = planner.objects().object_count();
         let models = (0..objects)
             .map(|o| {
-                let object = ObjectId(o as u8);
+                let object = ObjectId(o as u32);
                 Arc::new(PosedModel::build(planner, object, poses.of(object), &hand))
             })
             .collect();
@@ -119,7 +119,7 @@ impl PosedModels {
     /// changes.
     pub fn rebuild(&mut self, planner: &Planner) {
         for i in 0..self.models.len() {
-            let object = ObjectId(i as u8);
+            let object = ObjectId(i as u32);
             let mut model = PosedModel::build(planner, object, self.poses.of(object), &self.hand);
             model.keep_rotations_of(&self.models[i]);
             self.models[i] = Arc::new(model);
@@ -179,7 +179,7 @@ impl PosedModels {
     pub fn rotation_trials(&self) -> impl Iterator<Item = (ObjectId, Rotation, u64, u64)> + '_ {
         self.models.iter().enumerate().flat_map(|(i, m)| {
             m.rotation_trials()
-                .map(move |(r, a, s)| (ObjectId(i as u8), r, a, s))
+                .map(move |(r, a, s)| (ObjectId(i as u32), r, a, s))
         })
     }
 }

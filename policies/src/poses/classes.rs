@@ -3,7 +3,7 @@
 //! has (`policies/data/poses.toml`).
 
 use crate::actions::ActionSequence;
-use crate::objects::{ObjectCatalog, ObjectId};
+use crate::objects::{ClassId, ObjectCatalog, ObjectId};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 
@@ -213,7 +213,10 @@ struct RawClass {
 /// The pose classes of every object class.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct PoseCatalog {
+    /// Per class.
     sets: Vec<PoseSet>,
+    /// Per object, its class: an object poses as its class does.
+    class_of: Vec<u8>,
 }
 
 impl PoseCatalog {
@@ -237,7 +240,7 @@ impl PoseCatalog {
     /// ```
     pub fn parse(text: &str, objects: &ObjectCatalog) -> Result<PoseCatalog, PosesFileError> {
         let raw: RawPoses = toml::from_str(text).map_err(|e| PosesFileError::Syntax(e.to_string()))?;
-        let mut sets = vec![PoseSet::of_kind(PoseKind::None); objects.len()];
+        let mut sets = vec![PoseSet::of_kind(PoseKind::None); objects.class_count()];
         for (slug, class) in &raw.classes {
             let m = objects
                 .classes()
@@ -264,15 +267,26 @@ impl PoseCatalog {
                 })?;
             sets[m] = set;
         }
-        Ok(PoseCatalog { sets })
+        let class_of = objects.objects().iter().map(|o| o.class.0).collect();
+        Ok(PoseCatalog { sets, class_of })
     }
 
-    /// The pose classes of `object` (one, `any`, outside the catalog).
+    /// The pose classes of `object`: its class's (one, `any`, outside the catalog).
     pub fn of(&self, object: ObjectId) -> &PoseSet {
+        match self.class_of.get(object.index()) {
+            Some(&class) => self.of_class(ClassId(class)),
+            None => Self::none(),
+        }
+    }
+
+    /// The pose classes of a class (one, `any`, outside the catalog).
+    pub fn of_class(&self, class: ClassId) -> &PoseSet {
+        self.sets.get(class.index()).unwrap_or_else(|| Self::none())
+    }
+
+    fn none() -> &'static PoseSet {
         static NONE: std::sync::OnceLock<PoseSet> = std::sync::OnceLock::new();
-        self.sets
-            .get(object.index())
-            .unwrap_or_else(|| NONE.get_or_init(|| PoseSet::of_kind(PoseKind::None)))
+        NONE.get_or_init(|| PoseSet::of_kind(PoseKind::None))
     }
 }
 

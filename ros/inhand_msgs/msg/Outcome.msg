@@ -1,5 +1,5 @@
 # An executed transition, for the planner's learner (topic `outcomes`).
-string object                  # object class or member, e.g. "bottle" or "can"
+string object                  # an object's name, e.g. "bottle" or "can"
 uint8 start                    # grasp before the attempt, 1-33
 uint8 end                      # grasp aimed at, 1-33
 bool success                   # end was reached

@@ -3,13 +3,13 @@
 use crate::contract::{Call, Endpoint};
 use crate::layout::TypeLayout;
 use crate::decode::{check_header};
-use crate::codes::{MAX_OBJECTS, field};
+use crate::codes::{MAX_CLASSES, field};
 use crate::header::{RequestHeader, ResponseHeader, headed};
 use crate::rejection::{BadResponse, Refusal, Rejection, probability};
 use bytemuck::{Pod, Zeroable};
 use iceoryx2::prelude::ZeroCopySend;
 use inhand_policies::{
-    CatalogSize, Classification, ClassifyError, MAX_OBJECT_CLASSES, ObjectId, check_cylinder,
+    CatalogSize, ClassId, Classification, ClassifyError, MAX_OBJECT_CLASSES, check_cylinder,
 };
 
 /// Classify a cylinder.
@@ -37,7 +37,7 @@ pub struct WireClassifyResponse {
     /// Entries used in `posterior`.
     pub class_count: u32,
     /// Posterior per class index.
-    pub posterior: [f64; MAX_OBJECTS],
+    pub posterior: [f64; MAX_CLASSES],
 }
 
 headed!(WireRequest, RequestHeader: WireClassifyRequest);
@@ -83,7 +83,7 @@ impl From<ClassifyError> for Rejection {
 /// No allocation.
 pub fn write_classification(c: &Classification, out: &mut WireClassifyResponse) {
     out.class = u32::from(c.class.0);
-    let count = c.count.min(MAX_OBJECTS);
+    let count = c.count.min(MAX_CLASSES);
     out.class_count = count as u32;
     out.posterior[..count].copy_from_slice(&c.posterior[..count]);
 }
@@ -108,7 +108,7 @@ impl Call for ClassifyEndpoint {
 
     fn read(_: &Cylinder, r: &WireClassifyResponse) -> Result<Classification, BadResponse> {
         let count = r.class_count as usize;
-        if count == 0 || count > MAX_OBJECTS || r.class as usize >= count {
+        if count == 0 || count > MAX_CLASSES || r.class as usize >= count {
             return Err(BadResponse("classification out of range"));
         }
         if !r.posterior[..count].iter().all(|p| probability(*p)) {
@@ -117,7 +117,7 @@ impl Call for ClassifyEndpoint {
         let mut posterior = [0.0; MAX_OBJECT_CLASSES];
         posterior[..count].copy_from_slice(&r.posterior[..count]);
         Ok(Classification {
-            class: ObjectId(r.class as u8),
+            class: ClassId(r.class as u8),
             posterior,
             count,
         })

@@ -9,7 +9,7 @@
 use crate::contract::{Call, Endpoint};
 use crate::layout::TypeLayout;
 use crate::decode::{check_header};
-use crate::codes::{MAX_OBJECTS, field};
+use crate::codes::{MAX_CLASSES, field};
 use crate::header::{RequestHeader, ResponseHeader, headed};
 use crate::rejection::{BadResponse, Refusal, Rejection, probability};
 use crate::settings::ServiceSettings;
@@ -17,7 +17,7 @@ use bytemuck::{Pod, Zeroable};
 use iceoryx2::prelude::ZeroCopySend;
 use inhand_policies::{
     CatalogSize, Classification, CloudError, CylinderFit, FitMethod, MAX_CLOUD_POINTS, MAX_OBJECT_CLASSES,
-    MIN_SPAN_MM, ObjectId, check_cloud, cloud_span,
+    MIN_SPAN_MM, ClassId, check_cloud, cloud_span,
 };
 
 /// A cloud to fit and classify.
@@ -66,7 +66,7 @@ pub struct WireClassifyCloudResponse {
     /// Degrees of its circumference the inliers cover.
     pub arc_degrees: f64,
     /// Posterior per class index.
-    pub posterior: [f64; MAX_OBJECTS],
+    pub posterior: [f64; MAX_CLASSES],
 }
 
 headed!(WireRequest, RequestHeader: WireClassifyCloudRequest);
@@ -134,7 +134,7 @@ pub fn decode(request: &WireClassifyCloudRequest) -> Result<&[[f32; 3]], Rejecti
 /// Writes a fit and its class.
 pub fn write_cloud_answer(fit: &CylinderFit, class: &Classification, out: &mut WireClassifyCloudResponse) {
     out.class = u32::from(class.class.0);
-    out.class_count = class.count.min(MAX_OBJECTS) as u32;
+    out.class_count = class.count.min(MAX_CLASSES) as u32;
     out.posterior[..out.class_count as usize].copy_from_slice(&class.posterior[..out.class_count as usize]);
     out.method = match fit.method {
         FitMethod::Cylinder => 1,
@@ -161,7 +161,7 @@ pub struct CloudClassification {
 /// Reads a cloud answer, checking every field.
 pub fn read_cloud_answer(r: &WireClassifyCloudResponse) -> Result<CloudClassification, BadResponse> {
     let count = r.class_count as usize;
-    if count == 0 || count > MAX_OBJECTS || count > MAX_OBJECT_CLASSES || r.class as usize >= count {
+    if count == 0 || count > MAX_CLASSES || count > MAX_OBJECT_CLASSES || r.class as usize >= count {
         return Err(BadResponse("classification out of range"));
     }
     if !r.posterior[..count].iter().all(|p| probability(*p)) {
@@ -194,7 +194,7 @@ pub fn read_cloud_answer(r: &WireClassifyCloudResponse) -> Result<CloudClassific
             method,
         },
         classification: Classification {
-            class: ObjectId(r.class as u8),
+            class: ClassId(r.class as u8),
             posterior,
             count,
         },

@@ -179,7 +179,7 @@ impl Call for DemonstrationEndpoint {
     }
 
     fn fill(args: &DemonstrationCall<'_>, r: &mut WireDemonstrationRequest) {
-        r.object = u32::from(args.object.0);
+        r.object = args.object.0;
         r.grasp_count = args.sequence.len() as u32;
         for (slot, g) in r.grasps.iter_mut().zip(args.sequence) {
             *slot = u32::from(g.get());

@@ -99,7 +99,7 @@ pub fn write_counts(
     weight: f64,
     out: &mut WireDemonstrationsResponse,
 ) {
-    out.object = u32::from(object.0);
+    out.object = object.0;
     out.grasp_count = GRASPS as u32;
     out.policy_prior_weight = weight;
     out.transitions = counts.transitions();
@@ -124,12 +124,12 @@ impl Call for DemonstrationsEndpoint {
     type Output = Demonstrations;
 
     fn fill(object: &ObjectId, r: &mut WireDemonstrationsRequest) {
-        r.object = u32::from(object.0);
+        r.object = object.0;
     }
 
     fn read(object: &ObjectId, r: &WireDemonstrationsResponse) -> Result<Demonstrations, BadResponse> {
         let weight = r.policy_prior_weight;
-        if r.object != u32::from(object.0)
+        if r.object != object.0
             || r.grasp_count as usize != GRASPS
             || !(weight > 0.0 && weight <= 1e9)
         {

@@ -171,7 +171,7 @@ pub fn cell_of(cell: usize) -> (ObjectId, GraspId, GraspId) {
     let to = cell % GRASPS;
     // Below GRASPS by construction, so always a grasp id.
     let grasp = |i: usize| GraspId::from_index(i).unwrap_or(grasp_id!(1));
-    (ObjectId(object as u8), grasp(from), grasp(to))
+    (ObjectId(object as u32), grasp(from), grasp(to))
 }
 
 /// Decodes an import: the header, the origin, the range, the catalog against this

@@ -5,40 +5,38 @@
 use crate::endpoint::stats::WireInfoRequest;
 use crate::contract::{Call, Endpoint};
 use crate::layout::TypeLayout;
-use crate::codes::{GRASPS, MAX_OBJECTS, MODEL_CELLS, category};
+use crate::codes::{GRASPS, MAX_CLASSES, MAX_OBJECTS, MODEL_CELLS, category};
 use crate::header::{ResponseHeader, headed};
 use crate::rejection::{BadResponse, Refusal, Rejection, probability};
 use crate::settings::ServiceSettings;
 use bytemuck::{Pod, Zeroable};
 use iceoryx2::prelude::ZeroCopySend;
 use inhand_policies::{
-    CatalogSize, Category, GraspId, GraspKey, ObjectId, Planner, UnknownGrasp, UnknownObject, grasp_key,
+    CatalogSize, Category, ClassId, GraspId, GraspKey, ObjectId, Planner, UnknownGrasp, UnknownObject, grasp_key,
     object_key, slugify,
 };
 
 /// Bytes of one name slot (UTF-8, padded with zero bytes).
 pub const NAME_BYTES: usize = 32;
-/// Member objects the catalog can name, over all classes.
-pub const MAX_MEMBERS: usize = 64;
 
 /// A name as the wire carries it.
 pub type WireName = [u8; NAME_BYTES];
 
-/// The learned model and the names of its grasps and objects.
+/// The learned model and the names of its grasps, objects and classes.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Pod, Zeroable)]
-#[type_name("inhand.ModelResponse.v2")]
+#[type_name("inhand.ModelResponse.v3")]
 #[repr(C)]
 pub struct WireModelResponse {
     /// Sequence, generation, status.
     pub header: ResponseHeader,
-    /// Object classes used (the rest of the arrays is 0).
+    /// Objects (the rest of the per-object arrays is 0).
     pub object_count: u32,
     /// [`GRASPS`].
     pub grasp_count: u32,
     /// The default horizon.
     pub horizon: u32,
-    /// 0.
-    pub _reserved: u32,
+    /// Object classes (the rest of `class_slugs` is 0).
+    pub class_count: u32,
     /// The prior's weight in imaginary attempts.
     pub prior_weight: f64,
     /// Fingerprint of the taxonomy and object classes.
@@ -49,6 +47,8 @@ pub struct WireModelResponse {
     pub simple_p: f64,
     /// The prior's p of a complex ("h") transition.
     pub complex_p: f64,
+    /// The strength of an object's class pool, in imaginary trials.
+    pub pool_strength: f64,
     /// The object-independent expert table: [`category`] codes, from * GRASPS + to.
     pub prior: [u32; GRASPS * GRASPS],
     /// 0.
@@ -71,20 +71,20 @@ pub struct WireModelResponse {
     pub origin_lo: u64,
     /// The last sequence number of its log.
     pub last_sequence: u64,
-    /// Entries used in `members` and `member_class`.
-    pub member_count: u32,
-    /// 0.
-    pub _reserved3: u32,
-    /// The class index of each member object.
-    pub member_class: [u32; MAX_MEMBERS],
+    /// Per object: its cylinder's diameter, mm.
+    pub object_diameter_mm: [f64; MAX_OBJECTS],
+    /// Per object: its cylinder's length, mm.
+    pub object_length_mm: [f64; MAX_OBJECTS],
+    /// Per object: its class index.
+    pub object_class: [u32; MAX_OBJECTS],
     /// Grasp slugs by id - 1, e.g. "tip-pinch".
     pub grasp_slugs: [WireName; GRASPS],
     /// Grasp names by id - 1, e.g. "Tip Pinch".
     pub grasp_names: [WireName; GRASPS],
-    /// Object class slugs by index, e.g. "bottle".
-    pub object_slugs: [WireName; MAX_OBJECTS],
-    /// Member objects, e.g. "can", "test tube".
-    pub members: [WireName; MAX_MEMBERS],
+    /// Class slugs by index, e.g. "bottle".
+    pub class_slugs: [WireName; MAX_CLASSES],
+    /// Object names by id, e.g. "can", "test tube".
+    pub object_names: [WireName; MAX_OBJECTS],
 }
 
 headed!(WireResponse, ResponseHeader: WireModelResponse);
@@ -96,7 +96,7 @@ pub struct ModelEndpoint;
 impl Endpoint for ModelEndpoint {
     fn layouts() -> Vec<TypeLayout> {
         vec![
-            crate::wire_layout!(WireModelResponse { header, object_count, grasp_count, horizon, _reserved, prior_weight, catalog_fingerprint, model_fingerprint, simple_p, complex_p, prior, _reserved2, p, attempts, successes, own_attempts, own_successes, origin_hi, origin_lo, last_sequence, member_count, _reserved3, member_class, grasp_slugs, grasp_names, object_slugs, members }),
+            crate::wire_layout!(WireModelResponse { header, object_count, grasp_count, horizon, class_count, prior_weight, catalog_fingerprint, model_fingerprint, simple_p, complex_p, pool_strength, prior, _reserved2, p, attempts, successes, own_attempts, own_successes, origin_hi, origin_lo, last_sequence, object_diameter_mm, object_length_mm, object_class, grasp_slugs, grasp_names, class_slugs, object_names }),
         ]
     }
     type Request = WireInfoRequest;
@@ -115,12 +115,12 @@ pub enum ContractError {
     /// Another number of grasp types than the contract's.
     #[error("the wire contract carries {GRASPS} grasp types; this taxonomy has {0}")]
     Grasps(usize),
-    /// More object classes than the contract carries.
-    #[error("the wire contract carries at most {MAX_OBJECTS} object classes; this catalog has {0}")]
+    /// More objects than the contract carries.
+    #[error("the wire contract carries at most {MAX_OBJECTS} objects; this catalog has {0}")]
     Objects(usize),
-    /// More member objects than the contract names.
-    #[error("the wire contract names at most {MAX_MEMBERS} member objects; this catalog has {0}")]
-    Members(usize),
+    /// More object classes than the contract carries.
+    #[error("the wire contract carries at most {MAX_CLASSES} object classes; this catalog has {0}")]
+    Classes(usize),
     /// A name longer than its slot.
     #[error("name '{0}' is longer than the contract's {NAME_BYTES} bytes")]
     Name(String),
@@ -136,16 +136,15 @@ pub fn check_catalog(planner: &Planner) -> Result<(), ContractError> {
         return Err(ContractError::Objects(size.objects));
     }
     let classes = planner.objects().classes();
-    let members: usize = classes.iter().map(|c| c.members.len()).sum();
-    if members > MAX_MEMBERS {
-        return Err(ContractError::Members(members));
+    if classes.len() > MAX_CLASSES {
+        return Err(ContractError::Classes(classes.len()));
     }
     let grasps = planner.taxonomy().grasps();
     let names = grasps
         .iter()
         .flat_map(|g| [g.slug.as_str(), g.name.as_str()])
         .chain(classes.iter().map(|c| c.slug.as_str()))
-        .chain(classes.iter().flat_map(|c| c.members.iter().map(String::as_str)));
+        .chain(planner.objects().objects().iter().map(|o| o.name.as_str()));
     for name in names {
         if name.len() > NAME_BYTES {
             return Err(ContractError::Name(name.to_string()));
@@ -202,8 +201,11 @@ pub fn write_model(
         objects: MAX_OBJECTS,
     };
     let model = planner.model();
-    let objects = planner.objects().classes();
+    let objects = planner.objects().objects();
+    let classes = planner.objects().classes();
     out.object_count = objects.len().min(MAX_OBJECTS) as u32;
+    out.class_count = classes.len().min(MAX_CLASSES) as u32;
+    out.pool_strength = planner.config().pool_strength;
     out.grasp_count = GRASPS as u32;
     out.horizon = planner.horizon() as u32;
     out.prior_weight = model.prior_weight();
@@ -224,7 +226,7 @@ pub fn write_model(
             };
         }
     }
-    for object in (0..objects.len()).map(|m| ObjectId(m as u8)) {
+    for object in (0..objects.len().min(MAX_OBJECTS)).map(|m| ObjectId(m as u32)) {
         for a in GraspId::all() {
             for b in GraspId::all() {
                 let Some(cell) = size.transition_cell(object, a, b) else {
@@ -252,18 +254,15 @@ pub fn write_model(
         write_name(slug, &g.slug);
         write_name(name, &g.name);
     }
-    let mut members = 0;
-    for (m, class) in objects.iter().enumerate().take(MAX_OBJECTS) {
-        write_name(&mut out.object_slugs[m], &class.slug);
-        for member in &class.members {
-            if members < MAX_MEMBERS {
-                write_name(&mut out.members[members], member);
-                out.member_class[members] = m as u32;
-                members += 1;
-            }
-        }
+    for (slot, class) in out.class_slugs.iter_mut().zip(classes) {
+        write_name(slot, &class.slug);
     }
-    out.member_count = members as u32;
+    for (m, object) in objects.iter().enumerate().take(MAX_OBJECTS) {
+        write_name(&mut out.object_names[m], &object.name);
+        out.object_class[m] = u32::from(object.class.0);
+        out.object_diameter_mm[m] = object.diameter_mm;
+        out.object_length_mm[m] = object.length_mm;
+    }
 }
 
 /// A grasp of the daemon's catalog.
@@ -277,18 +276,33 @@ pub struct CatalogGrasp {
     pub name: String,
 }
 
+/// An object of the daemon's catalog.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CatalogObject {
+    /// Its id.
+    pub id: ObjectId,
+    /// Its name, e.g. "test tube".
+    pub name: String,
+    /// Its class.
+    pub class: ClassId,
+    /// Its cylinder's diameter, mm.
+    pub diameter_mm: f64,
+    /// Its cylinder's length, mm.
+    pub length_mm: f64,
+}
+
 /// An object class of the daemon's catalog.
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub struct CatalogObject {
+pub struct CatalogClass {
     /// Its index.
-    pub id: ObjectId,
+    pub id: ClassId,
     /// Its slug, e.g. "bottle".
     pub slug: String,
-    /// Its member objects, e.g. "can".
+    /// The names of its objects, e.g. "bottle", "can", "spray".
     pub members: Vec<String>,
 }
 
-/// The names of a daemon's grasps and object classes, resolved by the same rule as
+/// The names of a daemon's grasps, objects and classes, resolved by the same rule as
 /// the planner's own ([`inhand_policies::Taxonomy::parse_grasp`],
 /// [`inhand_policies::ObjectCatalog::resolve`]).
 ///
@@ -297,15 +311,19 @@ pub struct CatalogObject {
 /// use inhand_schemas::Catalog;
 /// let catalog = Catalog::of(&Planner::shipped());
 /// assert_eq!(catalog.grasp("Tip Pinch").unwrap(), grasp_id!(24));
-/// assert_eq!(catalog.object("test tube").unwrap(), catalog.object("pen").unwrap());
+/// let tube = catalog.object("test tube").unwrap();
+/// assert_ne!(tube, catalog.object("pen").unwrap());
+/// assert_eq!(catalog.class_of(tube).unwrap().slug, "pen");
 /// assert!(catalog.object("anvil").is_err());
 /// ```
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Catalog {
     /// The grasps, in id order.
     pub grasps: Vec<CatalogGrasp>,
-    /// The object classes, in index order.
+    /// The objects, in id order.
     pub objects: Vec<CatalogObject>,
+    /// The object classes, in index order.
+    pub classes: Vec<CatalogClass>,
 }
 
 impl Catalog {
@@ -324,11 +342,24 @@ impl Catalog {
                 .collect(),
             objects: planner
                 .objects()
+                .objects()
+                .iter()
+                .enumerate()
+                .map(|(m, o)| CatalogObject {
+                    id: ObjectId(m as u32),
+                    name: o.name.clone(),
+                    class: o.class,
+                    diameter_mm: o.diameter_mm,
+                    length_mm: o.length_mm,
+                })
+                .collect(),
+            classes: planner
+                .objects()
                 .classes()
                 .iter()
                 .enumerate()
-                .map(|(m, c)| CatalogObject {
-                    id: ObjectId(m as u8),
+                .map(|(m, c)| CatalogClass {
+                    id: ClassId(m as u8),
                     slug: c.slug.clone(),
                     members: c.members.clone(),
                 })
@@ -349,25 +380,37 @@ impl Catalog {
         })
     }
 
-    /// An object class given as its slug (`"bottle"`) or a member (`"can"`,
-    /// `"Test Tube"`, `"rubik's cube"`).
+    /// An object given as its name (`"can"`, `"Test Tube"`, `"rubik's cube"`); a
+    /// class slug no object is named is refused with the class's objects.
     pub fn object(&self, text: &str) -> Result<ObjectId, UnknownObject> {
-        object_key(text)
-            .and_then(|key| {
-                self.objects
-                    .iter()
-                    .find(|o| o.slug == key || o.members.iter().any(|m| slugify(m) == key))
-            })
-            .map(|o| o.id)
-            .ok_or_else(|| UnknownObject {
+        let key = object_key(text);
+        if let Some(o) = key
+            .as_deref()
+            .and_then(|key| self.objects.iter().find(|o| slugify(&o.name) == key))
+        {
+            return Ok(o.id);
+        }
+        if let Some(class) = key.and_then(|key| self.classes.iter().find(|c| c.slug == key)) {
+            return Err(UnknownObject::Class {
                 text: text.to_string(),
-                classes: self
-                    .objects
-                    .iter()
-                    .map(|o| o.slug.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", "),
-            })
+                objects: class.members.join(", "),
+            });
+        }
+        Err(UnknownObject::Name {
+            text: text.to_string(),
+        })
+    }
+
+    /// The first object of a class (the one named as the class in the shipped
+    /// catalog).
+    pub fn first_of(&self, class: ClassId) -> Option<ObjectId> {
+        self.objects.iter().find(|o| o.class == class).map(|o| o.id)
+    }
+
+    /// The class of an object.
+    pub fn class_of(&self, object: ObjectId) -> Option<&CatalogClass> {
+        let class = self.objects.get(object.index())?.class;
+        self.classes.get(class.index())
     }
 }
 
@@ -378,6 +421,8 @@ pub struct ModelExport {
     pub horizon: usize,
     /// ha.
     pub prior_weight: f64,
+    /// k: the strength of an object's class pool.
+    pub pool_strength: f64,
     /// p of simple prior transitions.
     pub simple_p: f64,
     /// p of complex prior transitions.
@@ -418,20 +463,25 @@ pub fn read_model(r: &WireModelResponse) -> Result<ModelExport, BadResponse> {
         return Err(BadResponse("model size out of range"));
     }
     let cells = objects * GRASPS * GRASPS;
+    // Written so that NaN fails.
+    if !(r.pool_strength > 0.0 && r.pool_strength <= 1e9) {
+        return Err(BadResponse("pool strength out of range"));
+    }
     if !r.p[..cells].iter().all(|p| probability(*p)) || r.prior.iter().any(|c| *c > category::SIMPLE) {
         return Err(BadResponse("model values out of range"));
     }
-    let member_count = r.member_count as usize;
-    if member_count > MAX_MEMBERS
-        || r.member_class[..member_count]
-            .iter()
-            .any(|&m| m as usize >= objects)
-    {
-        return Err(BadResponse("catalog members out of range"));
+    let classes = r.class_count as usize;
+    if classes == 0 || classes > MAX_CLASSES || r.object_class[..objects].iter().any(|&c| c as usize >= classes) {
+        return Err(BadResponse("object classes out of range"));
+    }
+    let cylinder = |d: f64, l: f64| inhand_policies::check_cylinder(d, l).is_ok();
+    if !(0..objects).all(|m| cylinder(r.object_diameter_mm[m], r.object_length_mm[m])) {
+        return Err(BadResponse("an object's cylinder out of range"));
     }
     let mut catalog = Catalog {
         grasps: Vec::with_capacity(GRASPS),
         objects: Vec::with_capacity(objects),
+        classes: Vec::with_capacity(classes),
     };
     for (id, (slug, name)) in GraspId::all().zip(r.grasp_slugs.iter().zip(&r.grasp_names)) {
         catalog.grasps.push(CatalogGrasp {
@@ -440,19 +490,28 @@ pub fn read_model(r: &WireModelResponse) -> Result<ModelExport, BadResponse> {
             name: read_name(name)?,
         });
     }
-    for (m, slug) in r.object_slugs[..objects].iter().enumerate() {
-        catalog.objects.push(CatalogObject {
-            id: ObjectId(m as u8),
+    for (m, slug) in r.class_slugs[..classes].iter().enumerate() {
+        catalog.classes.push(CatalogClass {
+            id: ClassId(m as u8),
             slug: read_name(slug)?,
             members: Vec::new(),
         });
     }
-    for (name, &class) in r.members[..member_count].iter().zip(&r.member_class) {
-        catalog.objects[class as usize].members.push(read_name(name)?);
+    for (m, name) in r.object_names[..objects].iter().enumerate() {
+        let (name, class) = (read_name(name)?, r.object_class[m]);
+        catalog.classes[class as usize].members.push(name.clone());
+        catalog.objects.push(CatalogObject {
+            id: ObjectId(m as u32),
+            name,
+            class: ClassId(class as u8),
+            diameter_mm: r.object_diameter_mm[m],
+            length_mm: r.object_length_mm[m],
+        });
     }
     Ok(ModelExport {
         horizon: r.horizon as usize,
         prior_weight: r.prior_weight,
+        pool_strength: r.pool_strength,
         simple_p: r.simple_p,
         complex_p: r.complex_p,
         prior: r.prior.to_vec(),

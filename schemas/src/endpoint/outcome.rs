@@ -222,7 +222,7 @@ impl Call for OutcomeEndpoint {
 
     fn fill(reported: &ReportedOutcome, r: &mut WireOutcomeRequest) {
         let o = &reported.outcome;
-        r.object = u32::from(o.object.0);
+        r.object = o.object.0;
         r.from = u32::from(o.from.get());
         r.to = u32::from(o.to.get());
         r.success = u32::from(o.success);

@@ -360,7 +360,7 @@ impl Call for PlanEndpoint {
 
     fn fill(args: &PlanCall<'_>, r: &mut WirePlanRequest) {
         let q = &args.request;
-        r.object = u32::from(q.object.0);
+        r.object = q.object.0;
         r.from = u32::from(q.from.get());
         r.to = u32::from(q.to.get());
         r.horizon = q.horizon.map_or(0, |h| u32::try_from(h).unwrap_or(u32::MAX));

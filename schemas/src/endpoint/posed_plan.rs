@@ -443,7 +443,7 @@ pub(crate) fn fill_posed(args: &PosedRequest<'_>, policy: Policy, r: &mut WirePo
     r.policy = policy.code();
     let q = &args.grasps;
     let code = |k: Option<usize>| k.map_or(0, |k| u32::try_from(k + 1).unwrap_or(u32::MAX));
-    r.object = u32::from(q.object.0);
+    r.object = q.object.0;
     r.from = u32::from(q.from.get());
     r.from_pose = code(args.from_pose);
     r.to = u32::from(q.to.get());

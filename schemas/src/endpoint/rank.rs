@@ -299,7 +299,7 @@ impl Call for RankEndpoint {
             MergeMethod::RelevanceFirst { threshold } => (method::RELEVANCE_FIRST, threshold),
             MergeMethod::Weighted { quality_weight } => (method::WEIGHTED, quality_weight),
         };
-        r.object = u32::from(args.object.0);
+        r.object = args.object.0;
         r.task = u32::from(args.task.get());
         r.method = code;
         r.parameter = parameter;

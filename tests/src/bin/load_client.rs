@@ -46,7 +46,7 @@ fn main() {
     let mut rng = Stream(seed | 1);
     let mut out = std::io::stdout().lock();
     for i in 0..count {
-        let object = ObjectId(rng.below(9) as u8);
+        let object = ObjectId(rng.below(9) as u32);
         let (from, to) = (rng.grasp(), rng.grasp());
         let line = match rng.below(5) {
             0 => {
