@@ -584,6 +584,8 @@ fn load_state(dir: &Path, planner: &mut Planner) -> Result<Learned, Failure> {
         inhand_state::RecoverMode::ReadOnly,
     )
     .map_err(|e| at(&e))?;
+    inhand_state::replay_objects(&ledger.objects, planner, inhand_schemas::MAX_OBJECTS)
+        .map_err(|e| at(&e))?;
     planner
         .add_observed_sequences(&ledger.observed_by_sequence())
         .map_err(|(i, e)| at(&format!("entry {i}: {e}")))?;

@@ -517,8 +517,19 @@ fn build_planner(config: &DaemonConfig) -> Result<(Planner, HandProfile), Daemon
     })
 }
 
-/// Adds what the state directory holds to a fresh planner.
+/// Adds what the state directory holds to a fresh planner: the registered objects
+/// first (so every count finds its object), then the counts.
 fn restore(planner: &mut Planner, ledger: &Ledger) -> Result<(), DaemonError> {
+    inhand_state::replay_objects(&ledger.objects, planner, inhand_schemas::MAX_OBJECTS).map_err(|e| {
+        DaemonError::Restore {
+            what: "objects",
+            index: match &e {
+                inhand_state::ReplayObjectError::Refused { index, .. }
+                | inhand_state::ReplayObjectError::Id { index, .. } => *index,
+            },
+            message: e.to_string(),
+        }
+    })?;
     planner
         .add_observed_sequences(&ledger.observed_by_sequence())
         .map_err(|(index, e)| DaemonError::Restore {

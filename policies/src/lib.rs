@@ -128,7 +128,8 @@ pub use model::{
 pub use names::{GraspKey, grasp_key, object_key, slugify};
 pub use objects::{
     CatalogError, ClassId, Classification, ClassifyError, Gaussian, KnownObject, MAX_OBJECT_CLASSES,
-    ObjectCatalog, ObjectClass, ObjectId, SHIPPED_OBJECTS, UnknownObject, check_cylinder,
+    MAX_OBJECT_NAME, ObjectCatalog, ObjectChangeError, ObjectClass, ObjectId, Registered, SHIPPED_OBJECTS,
+    UnknownObject, check_cylinder,
 };
 pub use plan::{Plan, Step};
 pub use planner::{NoSuchSequence, Planner, PlannerBuildError, PlannerConfig};

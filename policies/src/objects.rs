@@ -36,7 +36,9 @@ impl fmt::Display for ObjectId {
 }
 
 /// Index of an object class in its [`ObjectCatalog`] (0-based, in file order).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize,
+)]
 #[serde(transparent)]
 pub struct ClassId(pub u8);
 
@@ -184,6 +186,77 @@ pub struct KnownObject {
     pub diameter_mm: f64,
     /// Cylinder length, mm.
     pub length_mm: f64,
+    /// Retired ([`ObjectCatalog::retire`]): its history kept, it learns no more.
+    pub retired: bool,
+    /// Retired with its name given up: no longer found by it, free for another.
+    pub name_freed: bool,
+}
+
+impl KnownObject {
+    /// True when its name still names it (not retired with the name given up).
+    fn holds_name(&self) -> bool {
+        !self.name_freed
+    }
+}
+
+/// Longest object name, in bytes (a wire name slot).
+pub const MAX_OBJECT_NAME: usize = 32;
+
+/// Why a registration, rename or retirement was refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ObjectChangeError {
+    /// Empty, over-long, or without a letter or digit.
+    #[error(
+        "object name '{0}' is not a name: 1 to 32 bytes of letters, digits, spaces, '-', '_' or \"'\", with a letter or a digit"
+    )]
+    Name(String),
+    /// The name is another object's.
+    #[error("the name '{name}' is object {id}'s already")]
+    Taken {
+        /// The name given.
+        name: String,
+        /// The object that has it.
+        id: ObjectId,
+    },
+    /// The name is a class's slug of another class than the object's.
+    #[error("the name '{name}' is class '{class}''s: name the object otherwise")]
+    ClassName {
+        /// The name given.
+        name: String,
+        /// The class.
+        class: String,
+    },
+    /// NaN, negative or absurd dimensions.
+    #[error(transparent)]
+    Cylinder(#[from] ClassifyError),
+    /// No class of this name.
+    #[error("unknown class '{text}': expected one of {classes}")]
+    Class {
+        /// What was given.
+        text: String,
+        /// The class slugs, comma separated.
+        classes: String,
+    },
+    /// No object of this name or id.
+    #[error("{0}")]
+    Unknown(UnknownObject),
+    /// Retired already.
+    #[error("object {0} is retired already")]
+    Retired(ObjectId),
+    /// The catalog holds as many objects as it can.
+    #[error("the catalog holds {0} objects, as many as it can")]
+    Full(usize),
+}
+
+/// What a registration made.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Registered {
+    /// The new object's id.
+    pub id: ObjectId,
+    /// Its class.
+    pub class: ClassId,
+    /// The classification that chose the class, when none was given.
+    pub classification: Option<Classification>,
 }
 
 /// The object classes, and the objects of each.
@@ -358,6 +431,8 @@ impl ObjectCatalog {
                 class: ClassId(class as u8),
                 diameter_mm: record.diameter_mm,
                 length_mm: record.length_mm,
+                retired: false,
+                name_freed: false,
             });
         }
         if let Some(empty) = classes.iter().find(|c| c.members.is_empty()) {
@@ -399,7 +474,197 @@ impl ObjectCatalog {
     /// The object of this name (case, spaces and hyphens as [`ObjectCatalog::resolve`]).
     pub fn object(&self, name: &str) -> Option<&KnownObject> {
         let key = object_key(name)?;
-        self.objects.iter().find(|o| slugify(&o.name) == key)
+        self.objects
+            .iter()
+            .find(|o| o.holds_name() && slugify(&o.name) == key)
+    }
+
+    /// The id of the object that holds this name's key, if any.
+    fn holder(&self, key: &str) -> Option<ObjectId> {
+        self.objects
+            .iter()
+            .position(|o| o.holds_name() && slugify(&o.name) == key)
+            .map(|i| ObjectId(i as u32))
+    }
+
+    /// The name, checked: 1 to [`MAX_OBJECT_NAME`] bytes, with a letter or digit, no
+    /// other characters than an object key takes; lowercase, trimmed.
+    fn checked_name(name: &str) -> Result<(String, String), ObjectChangeError> {
+        let trimmed = name.trim().to_lowercase();
+        let key = object_key(&trimmed).filter(|k| !k.is_empty());
+        match key {
+            Some(key) if trimmed.len() <= MAX_OBJECT_NAME => Ok((trimmed, key)),
+            _ => Err(ObjectChangeError::Name(name.to_string())),
+        }
+    }
+
+    /// A name for `class`'s new or renamed object: free, and no other class's slug.
+    fn free_name(&self, name: &str, class: ClassId) -> Result<String, ObjectChangeError> {
+        let (name, key) = Self::checked_name(name)?;
+        if let Some(id) = self.holder(&key) {
+            return Err(ObjectChangeError::Taken { name, id });
+        }
+        if let Some(other) = self
+            .classes
+            .iter()
+            .position(|c| c.slug == key)
+            .filter(|&c| c != class.index())
+        {
+            return Err(ObjectChangeError::ClassName {
+                name,
+                class: self.classes[other].slug.clone(),
+            });
+        }
+        Ok(name)
+    }
+
+    /// A class given by its slug (`"mug-body"`, `"Mug body"`).
+    pub fn class_by_slug(&self, text: &str) -> Result<ClassId, ObjectChangeError> {
+        let key = object_key(text).unwrap_or_default();
+        self.classes
+            .iter()
+            .position(|c| c.slug == key)
+            .map(|i| ClassId(i as u8))
+            .ok_or_else(|| ObjectChangeError::Class {
+                text: text.to_string(),
+                classes: self
+                    .classes
+                    .iter()
+                    .map(|c| c.slug.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            })
+    }
+
+    /// Registers a robot's own object: a free name, its cylinder, and its class (by
+    /// default the naive Bayes classifier's on the cylinder, as the thesis does for a
+    /// new object). The new object takes the next id, for ever. Refused, changing
+    /// nothing: a name that is not one or is taken, NaN, negative or absurd
+    /// dimensions, an unknown class, a catalog of `max_objects` already.
+    ///
+    /// ```
+    /// let t = inhand_policies::Taxonomy::shipped();
+    /// let mut objects = inhand_policies::ObjectCatalog::shipped(&t);
+    /// let mug = objects.register("Red mug", 80.0, 95.0, None, 64).unwrap();
+    /// assert_eq!(mug.id.0, 19);
+    /// assert_eq!(objects.class(mug.class).unwrap().slug, "mug-body");
+    /// assert!(mug.classification.unwrap().posterior[mug.class.index()] > 0.5);
+    /// assert_eq!(objects.resolve("red mug"), Ok(mug.id));
+    /// assert!(objects.register("red-mug", 80.0, 95.0, None, 64).is_err()); // taken
+    /// assert!(objects.register("jar", f64::NAN, 95.0, None, 64).is_err());
+    /// ```
+    pub fn register(
+        &mut self,
+        name: &str,
+        diameter_mm: f64,
+        length_mm: f64,
+        class: Option<ClassId>,
+        max_objects: usize,
+    ) -> Result<Registered, ObjectChangeError> {
+        if self.objects.len() >= max_objects.min(u32::MAX as usize) {
+            return Err(ObjectChangeError::Full(self.objects.len()));
+        }
+        let classification = match class {
+            Some(_) => {
+                check_cylinder(diameter_mm, length_mm)?;
+                None
+            }
+            None => Some(self.classify(diameter_mm, length_mm)?),
+        };
+        let class = class.or(classification.map(|c| c.class)).unwrap_or_default();
+        if class.index() >= self.classes.len() {
+            return Err(ObjectChangeError::Class {
+                text: class.to_string(),
+                classes: self
+                    .classes
+                    .iter()
+                    .map(|c| c.slug.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            });
+        }
+        let name = self.free_name(name, class)?;
+        let id = ObjectId(self.objects.len() as u32);
+        self.classes[class.index()].members.push(name.clone());
+        self.objects.push(KnownObject {
+            name,
+            class,
+            diameter_mm,
+            length_mm,
+            retired: false,
+            name_freed: false,
+        });
+        Ok(Registered {
+            id,
+            class,
+            classification,
+        })
+    }
+
+    /// Renames an object (a retired one too); its id, class and history stay.
+    ///
+    /// ```
+    /// let t = inhand_policies::Taxonomy::shipped();
+    /// let mut objects = inhand_policies::ObjectCatalog::shipped(&t);
+    /// let can = objects.resolve("can").unwrap();
+    /// objects.rename(can, "coke can").unwrap();
+    /// assert_eq!(objects.resolve("Coke can"), Ok(can));
+    /// assert!(objects.resolve("can").is_err());
+    /// assert!(objects.rename(can, "bottle").is_err()); // another object's
+    /// ```
+    pub fn rename(&mut self, id: ObjectId, name: &str) -> Result<(), ObjectChangeError> {
+        let Some(object) = self.objects.get(id.index()) else {
+            return Err(ObjectChangeError::Unknown(UnknownObject::Name {
+                text: id.to_string(),
+            }));
+        };
+        let class = object.class;
+        let (_, key) = Self::checked_name(name)?;
+        if self.holder(&key) == Some(id) {
+            // The same name respelled.
+            let (name, _) = Self::checked_name(name)?;
+            self.set_name(id, name);
+            return Ok(());
+        }
+        let name = self.free_name(name, class)?;
+        self.objects[id.index()].name_freed = false;
+        self.set_name(id, name);
+        Ok(())
+    }
+
+    fn set_name(&mut self, id: ObjectId, name: String) {
+        let object = &mut self.objects[id.index()];
+        let members = &mut self.classes[object.class.index()].members;
+        if let Some(slot) = members.iter_mut().find(|m| **m == object.name) {
+            *slot = name.clone();
+        }
+        object.name = name;
+    }
+
+    /// Retires an object: its id and history are kept, it learns no more; with
+    /// `free_name` its name is given up (found no more, free for another object).
+    ///
+    /// ```
+    /// let t = inhand_policies::Taxonomy::shipped();
+    /// let mut objects = inhand_policies::ObjectCatalog::shipped(&t);
+    /// let spray = objects.resolve("spray").unwrap();
+    /// objects.retire(spray, false).unwrap();
+    /// assert!(objects.known(spray).unwrap().retired);
+    /// assert_eq!(objects.resolve("spray"), Ok(spray)); // still its name
+    /// assert!(objects.retire(spray, true).is_err()); // retired already
+    /// ```
+    pub fn retire(&mut self, id: ObjectId, free_name: bool) -> Result<(), ObjectChangeError> {
+        let Some(object) = self.objects.get_mut(id.index()) else {
+            return Err(ObjectChangeError::Unknown(UnknownObject::Name {
+                text: id.to_string(),
+            }));
+        };
+        if object.retired {
+            return Err(ObjectChangeError::Retired(id));
+        }
+        object.retired = true;
+        object.name_freed = free_name;
+        Ok(())
     }
 
     /// The object with this id.
@@ -458,11 +723,8 @@ impl ObjectCatalog {
     /// ```
     pub fn resolve(&self, text: &str) -> Result<ObjectId, UnknownObject> {
         let key = object_key(text);
-        if let Some(i) = key
-            .as_deref()
-            .and_then(|key| self.objects.iter().position(|o| slugify(&o.name) == key))
-        {
-            return Ok(ObjectId(i as u32));
+        if let Some(id) = key.as_deref().and_then(|key| self.holder(key)) {
+            return Ok(id);
         }
         if let Some(class) = key.and_then(|key| self.classes.iter().find(|c| c.slug == key)) {
             return Err(UnknownObject::Class {

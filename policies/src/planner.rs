@@ -22,6 +22,7 @@ use crate::taxonomy::Taxonomy;
 use std::sync::Arc;
 
 mod learn;
+mod register;
 
 pub use learn::NoSuchSequence;
 

@@ -81,6 +81,22 @@ impl PolicySet {
         set
     }
 
+    /// Makes tables for the objects `model` has beyond this set's (registered since)
+    /// and solves them (allocates).
+    pub fn add_objects(&mut self, model: &TransitionModel) {
+        let n = self.n;
+        while self.objects.len() < model.objects() {
+            let object = ObjectId(self.objects.len() as u32);
+            self.objects.push(
+                (0..n)
+                    .map(|_| Arc::new(ValueTable::with_capacity(n, self.horizon)))
+                    .collect(),
+            );
+            self.succ.push(Arc::new(Successors::with_capacity(n)));
+            self.resolve_object(model, object);
+        }
+    }
+
     /// Re-solves the tasks of one object after its probabilities changed. Allocates
     /// only to copy that object's tables when another clone still shares them.
     pub fn resolve_object(&mut self, model: &TransitionModel, object: ObjectId) {

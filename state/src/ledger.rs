@@ -2,6 +2,7 @@
 //! other robots' imported trials by origin, and human demonstrations.
 
 use crate::counts::{Choices, Counts, SequenceCounts, Tally, Transition};
+use crate::objects::ObjectChange;
 use crate::origin::{ImportDetail, Origin};
 use crate::record::Record;
 use crate::rotations::RotationCounts;
@@ -36,6 +37,9 @@ pub struct Ledger {
     pub own_sequences: SequenceCounts,
     /// This robot's rotation trials (grasp kept, pose class changed).
     pub own_rotations: RotationCounts,
+    /// The objects registered, renamed and retired, in log order (replayed before
+    /// any count: [`crate::replay_objects`]).
+    pub objects: Vec<ObjectChange>,
 }
 
 impl Ledger {
@@ -107,6 +111,7 @@ impl Ledger {
             Record::Demonstration { demonstration, .. } => {
                 self.demonstrations.add_demonstration(demonstration)
             }
+            Record::Object { change, .. } => self.objects.push(change.clone()),
         }
     }
 }

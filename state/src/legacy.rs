@@ -171,6 +171,7 @@ pub(crate) fn snapshot_body(version: u32, body: &[u8]) -> Result<(u64, Ledger), 
             demonstrations,
             own_sequences: Default::default(),
             own_rotations: Default::default(),
+            objects: Vec::new(),
         },
     ))
 }

@@ -39,6 +39,7 @@ mod dir;
 mod ledger;
 pub mod legacy;
 mod log;
+mod objects;
 mod origin;
 mod portable;
 mod record;
@@ -50,6 +51,7 @@ pub use counts::{Choice, Choices, Counts, SequenceCounts, Tally, Transition};
 pub use dir::{Lost, StateDir, StoreError};
 pub use ledger::{Imported, Ledger, split_by_sequence};
 pub use log::{Durability, LogWriter, Written};
+pub use objects::{Millimetres, ObjectChange, ReplayObjectError, replay_objects};
 pub use origin::{ImportDetail, Origin};
 pub use portable::{
     ChoiceEntry, ClassName, Export, GraspName, ImportError, ImportPlan, ModelDocument, ObjectEntry,

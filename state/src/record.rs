@@ -12,6 +12,7 @@
 //! and are still read ([`crate::legacy`]).
 
 use crate::counts::{Counts, SequenceCounts};
+use crate::objects::ObjectChange;
 use crate::origin::{ImportDetail, Origin};
 use crate::rotations::NamedRotation;
 use crate::rotations::RotationCounts;
@@ -26,6 +27,7 @@ pub(crate) const KIND_DEMONSTRATION: u16 = 3;
 pub(crate) const KIND_SEQUENCE_OUTCOME: u16 = 4;
 pub(crate) const KIND_ROTATION_OUTCOME: u16 = 5;
 pub(crate) const KIND_DETAILED_IMPORT: u16 = 6;
+pub(crate) const KIND_OBJECT: u16 = 7;
 /// Bytes of `seq`, `kind` and `format` before a record's body.
 pub(crate) const PREFIX: usize = 12;
 /// The largest payload a reader accepts.
@@ -85,6 +87,13 @@ pub enum Record {
         seq: u64,
         /// The object and the grasps.
         demonstration: Demonstration,
+    },
+    /// An object registered, renamed or retired (kind 7).
+    Object {
+        /// Sequence number.
+        seq: u64,
+        /// The change.
+        change: ObjectChange,
     },
 }
 
@@ -179,7 +188,8 @@ impl Record {
             | Record::SequenceOutcome { seq, .. }
             | Record::RotationOutcome { seq, .. }
             | Record::Import { seq, .. }
-            | Record::Demonstration { seq, .. } => *seq,
+            | Record::Demonstration { seq, .. }
+            | Record::Object { seq, .. } => *seq,
         }
     }
 
@@ -191,6 +201,7 @@ impl Record {
             Record::Import { detail, .. } if !detail.is_empty() => KIND_DETAILED_IMPORT,
             Record::Import { .. } => KIND_IMPORT,
             Record::Demonstration { .. } => KIND_DEMONSTRATION,
+            Record::Object { .. } => KIND_OBJECT,
         }
     }
 
@@ -284,6 +295,7 @@ impl Record {
                 },
                 payload,
             ),
+            Record::Object { change, .. } => postcard::to_extend(change, payload),
         }?;
         frame_into(&payload, out);
         Ok(())
@@ -398,6 +410,10 @@ pub(crate) fn decode_body(seq: u64, kind: u16, body: &[u8]) -> Result<Record, &'
             let demonstration =
                 Demonstration::new(b.object, &b.grasps).map_err(|_| "demonstration record out of range")?;
             Ok(Record::Demonstration { seq, demonstration })
+        }
+        KIND_OBJECT => {
+            let change: ObjectChange = exactly(body, "object record out of range")?;
+            Ok(Record::Object { seq, change })
         }
         _ => Err("unknown record kind"),
     }

@@ -5,6 +5,7 @@
 use crate::counts::{Choices, Counts, SequenceCounts};
 use crate::dir::{StoreError, write_durably};
 use crate::ledger::{Imported, Ledger};
+use crate::objects::ObjectChange;
 use crate::origin::{ImportDetail, Origin};
 use crate::rotations::RotationCounts;
 use serde::{Deserialize, Serialize};
@@ -12,10 +13,11 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 pub(crate) const SNAPSHOT_MAGIC: &[u8; 8] = b"INHSNAP\x01";
-/// The snapshot format written (1 to 5 are read). Format 4 added the counts of
-/// action sequences other than a transition's first candidate; format 5 adds the
-/// rotation trials, own and imported (with imported sequence counts).
-pub const SNAPSHOT_FORMAT: u32 = 5;
+/// The snapshot format written (1 to 6 are read). Format 4 added the counts of
+/// action sequences other than a transition's first candidate; format 5 the
+/// rotation trials, own and imported (with imported sequence counts); format 6 adds
+/// the registered objects' changes.
+pub const SNAPSHOT_FORMAT: u32 = 6;
 
 /// A snapshot's content.
 #[derive(Debug, Clone, PartialEq)]
@@ -35,6 +37,34 @@ struct Body {
     demonstrations: Choices,
     own_sequences: SequenceCounts,
     own_rotations: RotationCounts,
+    objects: Vec<ObjectChange>,
+}
+
+/// Format 5: format 6 without the objects' changes.
+#[derive(Deserialize)]
+struct Body5 {
+    catalog_fingerprint: u64,
+    last_seq: u64,
+    own: Counts,
+    imports: Vec<DetailedImportedEntry>,
+    demonstrations: Choices,
+    own_sequences: SequenceCounts,
+    own_rotations: RotationCounts,
+}
+
+impl From<Body5> for Body {
+    fn from(b: Body5) -> Body {
+        Body {
+            catalog_fingerprint: b.catalog_fingerprint,
+            last_seq: b.last_seq,
+            own: b.own,
+            imports: b.imports,
+            demonstrations: b.demonstrations,
+            own_sequences: b.own_sequences,
+            own_rotations: b.own_rotations,
+            objects: Vec::new(),
+        }
+    }
 }
 
 /// An origin's imports in format 5: with the sequence and rotation counts.
@@ -82,7 +112,7 @@ struct Body3 {
 
 impl From<Body4> for Body {
     fn from(b: Body4) -> Body {
-        Body {
+        Body::from(Body5 {
             catalog_fingerprint: b.catalog_fingerprint,
             last_seq: b.last_seq,
             own: b.own,
@@ -90,7 +120,7 @@ impl From<Body4> for Body {
             demonstrations: b.demonstrations,
             own_sequences: b.own_sequences,
             own_rotations: RotationCounts::default(),
-        }
+        })
     }
 }
 
@@ -136,6 +166,7 @@ impl Snapshot {
             demonstrations: ledger.demonstrations.clone(),
             own_sequences: ledger.own_sequences.clone(),
             own_rotations: ledger.own_rotations.clone(),
+            objects: ledger.objects.clone(),
         };
         let body = postcard::to_extend(&body, SNAPSHOT_FORMAT.to_le_bytes().to_vec())?;
         let mut out = Vec::with_capacity(body.len() + 16);
@@ -175,6 +206,7 @@ impl Snapshot {
             3..=SNAPSHOT_FORMAT => match match version {
                 3 => postcard::take_from_bytes::<Body3>(&body[4..]).map(|(b, rest)| (Body::from(b), rest)),
                 4 => postcard::take_from_bytes::<Body4>(&body[4..]).map(|(b, rest)| (Body::from(b), rest)),
+                5 => postcard::take_from_bytes::<Body5>(&body[4..]).map(|(b, rest)| (Body::from(b), rest)),
                 _ => postcard::take_from_bytes::<Body>(&body[4..]),
             } {
                 Ok((b, [])) => Ok(Snapshot {
@@ -200,6 +232,7 @@ impl Snapshot {
                         demonstrations: b.demonstrations,
                         own_sequences: b.own_sequences,
                         own_rotations: b.own_rotations,
+                        objects: b.objects,
                     },
                 }),
                 Ok(_) => Err(at("trailing bytes in the snapshot body")),

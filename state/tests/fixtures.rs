@@ -183,6 +183,7 @@ fn v2_ledger() -> Ledger {
         demonstrations,
         own_sequences: Default::default(),
         own_rotations: Default::default(),
+        objects: Vec::new(),
     }
 }
 

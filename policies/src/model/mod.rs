@@ -228,6 +228,84 @@ impl TransitionModel {
         Ok(self)
     }
 
+    /// An object's prior p_init, row-major n x n.
+    pub fn initial_matrix(&self, object: ObjectId) -> Option<&[f64]> {
+        self.initial.get(object.index()).map(|m| m.as_slice())
+    }
+
+    /// Adds an object with no trials: its prior `initial` (row-major n x n, as
+    /// [`TransitionModel::from_initial`] takes it), in pool `pool` (its class's; a pool
+    /// that does not exist yet is made). Returns the objects whose probabilities may
+    /// have moved: the new one, and, when its pool had one member until now (whose
+    /// estimate was then eq. 4.19 alone), that member too.
+    pub fn add_object(&mut self, mut initial: Vec<f64>, pool: usize) -> Vec<u32> {
+        let n = self.n;
+        initial.resize(n * n, 0.0);
+        for i in 0..n {
+            for j in 0..n {
+                let v = &mut initial[i * n + j];
+                *v = if i == j {
+                    1.0
+                } else if v.is_nan() {
+                    0.0
+                } else {
+                    v.clamp(0.0, 1.0)
+                };
+            }
+        }
+        let m = self.objects();
+        self.p.push(Arc::new(initial.clone()));
+        self.initial.push(Arc::new(initial));
+        self.attempts.push(Arc::new(vec![0; n * n]));
+        self.successes.push(Arc::new(vec![0; n * n]));
+        self.sequence_counts
+            .push(Arc::new(vec![[0; 2]; self.actions.total()]));
+        self.named.push(Arc::new(vec![0; n * n]));
+        self.named_actions
+            .push(Arc::new(vec![ActionSequence::EMPTY; n * n]));
+        let pools = Arc::make_mut(&mut self.pools);
+        pools.of.push(pool as u32);
+        if pools.members.len() <= pool {
+            pools.members.resize(pool + 1, Vec::new());
+        }
+        let was = pools.members[pool].clone();
+        pools.members[pool].push(m as u32);
+        let (cells, slots) = (n * n, self.actions.total());
+        while self.pool_counts.len() <= pool {
+            self.pool_counts.push(Arc::new(Vec::new()));
+            self.pool_sequence_counts.push(Arc::new(Vec::new()));
+        }
+        if was.len() < 2 {
+            // Sums were not kept for a pool of one: its member's counts are its sums.
+            let mut counts = vec![[0u64; 2]; cells];
+            let mut sequence = vec![[0u64; 2]; slots];
+            for &member in &was {
+                let member = member as usize;
+                for (k, c) in counts.iter_mut().enumerate() {
+                    *c = [self.attempts[member][k], self.successes[member][k]];
+                }
+                for (slot, c) in sequence.iter_mut().enumerate() {
+                    *c = self.sequence_counts[member]
+                        .get(slot)
+                        .copied()
+                        .unwrap_or_default();
+                }
+            }
+            self.pool_counts[pool] = Arc::new(counts);
+            self.pool_sequence_counts[pool] = Arc::new(sequence);
+        }
+        let mut moved = vec![m as u32];
+        if was.len() == 1 {
+            moved.extend(&was);
+        }
+        for &o in &moved {
+            for k in 0..cells {
+                self.update_cell(o as usize, k);
+            }
+        }
+        moved
+    }
+
     /// The objects that learn with `object` (its pool, itself included, ascending):
     /// the ones whose probabilities a trial of `object` changes.
     pub fn pool_members(&self, object: ObjectId) -> &[u32] {

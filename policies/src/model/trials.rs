@@ -62,6 +62,9 @@ pub enum FoldError {
     /// The object is not in the model.
     #[error("object {0} is not a known object")]
     Object(ObjectId),
+    /// The object is retired: its history is kept, it learns no more.
+    #[error("object {0} is retired: its history is kept, it learns no more")]
+    Retired(ObjectId),
     /// The grasp before the attempt is outside the taxonomy.
     #[error("from grasp {0} is not in the taxonomy")]
     From(GraspId),

@@ -96,6 +96,9 @@ impl Planner {
     /// ```
     pub fn check_outcome(&self, outcome: Outcome) -> Result<(), FoldError> {
         outcome.check(self.catalog_size())?;
+        if self.objects().known(outcome.object).is_some_and(|o| o.retired) {
+            return Err(FoldError::Retired(outcome.object));
+        }
         let class = self
             .objects()
             .class_of(outcome.object)

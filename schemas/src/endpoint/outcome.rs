@@ -193,6 +193,8 @@ impl From<FoldError> for Rejection {
     fn from(e: FoldError) -> Rejection {
         match e {
             FoldError::Object(_) => Rejection::invalid(field::OBJECT, 0),
+            // Index 1: the object is known but retired.
+            FoldError::Retired(_) => Rejection::invalid(field::OBJECT, 1),
             FoldError::From(_) | FoldError::FromNotHeld { .. } => Rejection::invalid(field::FROM, 0),
             FoldError::To(_) | FoldError::ToNotHeld { .. } | FoldError::SameGrasp(_) => {
                 Rejection::invalid(field::TO, 0)
@@ -267,6 +269,7 @@ impl Call for OutcomeEndpoint {
         // From or to refused although in the taxonomy and different: the only
         // remaining reason is that the object's class cannot be held in it.
         let not_held = match (rejection.status, rejection.field) {
+            (crate::status::INVALID_FIELD, field::OBJECT) if rejection.index == 1 => Some(FoldError::Retired(o.object)),
             (crate::status::INVALID_FIELD, field::FROM) => Some(FoldError::FromNotHeld {
                 object: o.object,
                 grasp: o.from,
