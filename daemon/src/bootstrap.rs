@@ -560,8 +560,18 @@ fn import(
         message,
     };
     let text = std::fs::read_to_string(path).map_err(|e| refuse(e.to_string()))?;
-    let document: ModelDocument =
-        serde_json::from_str(&text).map_err(|e| refuse(format!("not a JSON export: {e}")))?;
+    let document: ModelDocument = serde_json::from_str(&text).map_err(|e| {
+        // An export of a build whose unit was the class lists classes as "objects".
+        let value: Option<serde_json::Value> = serde_json::from_str(&text).ok();
+        match value {
+            Some(v) if v.get("objects").is_some() && v.get("classes").is_none() => refuse(
+                "an export from before objects were the model's unit (its \"objects\" are classes): \
+                 export it again with this build (that robot's state directory opens unchanged)"
+                    .into(),
+            ),
+            _ => refuse(format!("not a JSON export: {e}")),
+        }
+    })?;
     let export = document
         .export(planner.taxonomy(), planner.objects())
         .map_err(|e| refuse(e.to_string()))?;

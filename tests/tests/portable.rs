@@ -127,6 +127,10 @@ fn an_export_of_another_taxonomy_or_object_set_is_refused() {
     renamed["grasps"][4]["name"] = "Heavy Tool".into();
     let mut fewer: Value = serde_json::from_str(&good).unwrap();
     fewer["classes"].as_array_mut().unwrap().pop();
+    // An export of the per-class days: classes listed as "objects", no "classes".
+    let mut per_class: Value = serde_json::from_str(&good).unwrap();
+    per_class.as_object_mut().unwrap().remove("classes");
+    per_class["objects"] = serde_json::json!([{"name": "pen", "members": ["pen", "spoon", "test tube"]}]);
     let mut no_origin: Value = serde_json::from_str(&good).unwrap();
     no_origin.as_object_mut().unwrap().remove("origin");
     // Sequence and rotation trials that cannot be: an action outside the library,
@@ -154,6 +158,11 @@ fn an_export_of_another_taxonomy_or_object_set_is_refused() {
         ("fewer", fewer.to_string(), "8 object classes"),
         ("no-origin", no_origin.to_string(), "no \"origin\""),
         ("garbage", "{not json".to_string(), "not a JSON export"),
+        (
+            "per-class",
+            per_class.to_string(),
+            "export it again with this build",
+        ),
         (
             "unknown-action",
             unknown_action,
