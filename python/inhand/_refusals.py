@@ -323,12 +323,15 @@ def _fault(endpoint: str, sent: dict, size: tuple[int, int]) -> Fault:
 
 
 def _not_held(endpoint: str, sent: dict, rejection: Rejection) -> Optional[str]:
-    """A grasp refused although in the taxonomy and well placed: the only remaining
-    reason is that the object's class cannot be held in it (Fig. 4.6)."""
+    """What the daemon alone can tell: an outcome's object retired (field object,
+    index 1), or a grasp refused although in the taxonomy and well placed, whose only
+    remaining reason is that the object's class cannot be held in it (Fig. 4.6)."""
     status, field, index = rejection
     if status != INVALID_FIELD:
         return None
     held = "(its class's compatible grasps, Fig. 4.6)"
+    if endpoint == "outcome" and field == F_OBJECT and index == 1:
+        return f"object {sent['object']} is retired: its history is kept, it learns no more"
     if endpoint == "outcome" and field in (F_FROM, F_TO):
         end, grasp = ("from", sent["from"]) if field == F_FROM else ("to", sent["to"])
         return f"{end} grasp {grasp} is not a grasp object {sent['object']} can be held in {held}"
