@@ -472,11 +472,11 @@ fn sequence_outcomes_round_trip_through_the_log_and_a_format_4_snapshot() {
     };
     let bytes = snapshot.encode().unwrap();
     assert_eq!(Snapshot::decode(&bytes).unwrap(), snapshot);
-    // Format 3 is format 5 without the trailing sequence and rotation counts (an
-    // empty list is one 0 byte in postcard): read with none.
+    // Format 3 is format 6 without the trailing sequence, rotation and object lists
+    // (an empty list is one 0 byte in postcard): read with none.
     let mut old = ledger.clone();
     old.own_sequences = SequenceCounts::default();
-    assert_eq!(Snapshot::decode(&older_snapshot(&old, 3, 2)).unwrap().ledger, old);
+    assert_eq!(Snapshot::decode(&older_snapshot(&old, 3, 3)).unwrap().ledger, old);
 }
 
 /// `ledger`'s snapshot written as format `version`: today's format without its last
@@ -578,8 +578,9 @@ fn rotation_outcomes_are_logged_replayed_and_snapshotted_by_pose_name() {
     );
     assert_eq!(unknown, [turn("along+", "sideways")]);
 
-    // Format 5 snapshots carry them; format 4 (without the trailing list, one 0 byte
-    // when empty) is read with none.
+    // Format 5 and 6 snapshots carry them; format 4 (without the trailing rotation
+    // and object lists, one 0 byte each when empty) is read with none, format 5
+    // (without the object list) with them.
     let snapshot = Snapshot {
         catalog_fingerprint: 5,
         ledger: ledger.clone(),
@@ -587,7 +588,11 @@ fn rotation_outcomes_are_logged_replayed_and_snapshotted_by_pose_name() {
     assert_eq!(Snapshot::decode(&snapshot.encode().unwrap()).unwrap(), snapshot);
     let mut old = ledger.clone();
     old.own_rotations = RotationCounts::default();
-    assert_eq!(Snapshot::decode(&older_snapshot(&old, 4, 1)).unwrap().ledger, old);
+    assert_eq!(Snapshot::decode(&older_snapshot(&old, 4, 2)).unwrap().ledger, old);
+    assert_eq!(
+        Snapshot::decode(&older_snapshot(&ledger, 5, 1)).unwrap().ledger,
+        ledger
+    );
 }
 
 #[test]
