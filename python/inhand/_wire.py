@@ -570,7 +570,7 @@ class WireDemonstrationsResponse(ctypes.Structure):
 
 
 class WireModelResponse(ctypes.Structure):
-    """`inhand.ModelResponse.v3` (1683136 bytes)."""
+    """`inhand.ModelResponse.v3` (845120 bytes)."""
 
     _fields_ = [
         ("header", ResponseHeader),
@@ -586,21 +586,21 @@ class WireModelResponse(ctypes.Structure):
         ("pool_strength", ctypes.c_double),
         ("prior", (ctypes.c_uint32 * 1089)),
         ("_reserved2", ctypes.c_uint32),
-        ("p", (ctypes.c_double * 69696)),
-        ("attempts", (ctypes.c_uint32 * 69696)),
-        ("successes", (ctypes.c_uint32 * 69696)),
-        ("own_attempts", (ctypes.c_uint32 * 69696)),
-        ("own_successes", (ctypes.c_uint32 * 69696)),
+        ("p", (ctypes.c_double * 34848)),
+        ("attempts", (ctypes.c_uint32 * 34848)),
+        ("successes", (ctypes.c_uint32 * 34848)),
+        ("own_attempts", (ctypes.c_uint32 * 34848)),
+        ("own_successes", (ctypes.c_uint32 * 34848)),
         ("origin_hi", ctypes.c_uint64),
         ("origin_lo", ctypes.c_uint64),
         ("last_sequence", ctypes.c_uint64),
-        ("object_diameter_mm", (ctypes.c_double * 64)),
-        ("object_length_mm", (ctypes.c_double * 64)),
-        ("object_class", (ctypes.c_uint32 * 64)),
+        ("object_diameter_mm", (ctypes.c_double * 32)),
+        ("object_length_mm", (ctypes.c_double * 32)),
+        ("object_class", (ctypes.c_uint32 * 32)),
         ("grasp_slugs", ((ctypes.c_uint8 * 32) * 33)),
         ("grasp_names", ((ctypes.c_uint8 * 32) * 33)),
         ("class_slugs", ((ctypes.c_uint8 * 32) * 16)),
-        ("object_names", ((ctypes.c_uint8 * 32) * 64)),
+        ("object_names", ((ctypes.c_uint8 * 32) * 32)),
     ]
 
     @staticmethod
@@ -609,7 +609,7 @@ class WireModelResponse(ctypes.Structure):
 
 
 class WireImportRequest(ctypes.Structure):
-    """`inhand.ImportRequest.v1` (1115200 bytes)."""
+    """`inhand.ImportRequest.v1` (557632 bytes)."""
 
     _fields_ = [
         ("header", RequestHeader),
@@ -620,8 +620,8 @@ class WireImportRequest(ctypes.Structure):
         ("catalog_fingerprint", ctypes.c_uint64),
         ("object_count", ctypes.c_uint32),
         ("grasp_count", ctypes.c_uint32),
-        ("attempts", (ctypes.c_uint64 * 69696)),
-        ("successes", (ctypes.c_uint64 * 69696)),
+        ("attempts", (ctypes.c_uint64 * 34848)),
+        ("successes", (ctypes.c_uint64 * 34848)),
     ]
 
     @staticmethod

@@ -25,7 +25,7 @@ from .results import Answer, Plan
 
 #: The contract's limit on a sample's object classes (`schemas/src/codes.rs`); the
 #: grasp and horizon limits are the refusals' own.
-MAX_OBJECTS = 64
+MAX_OBJECTS = 32
 #: Samples a subscriber may hold at once: the one it reads and the newer one.
 BORROWED = 2
 

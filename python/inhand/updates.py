@@ -17,7 +17,7 @@ from . import _wire as w
 from .errors import InhandError, Unavailable
 
 #: The contract's limit on object classes (`schemas/src/codes.rs`).
-MAX_OBJECTS = 64
+MAX_OBJECTS = 32
 #: Samples a subscriber keeps before the oldest is overwritten (the daemon's setting).
 BUFFER = 16
 
@@ -44,7 +44,7 @@ def _checked(update: w.WireModelUpdate, slug) -> ModelUpdate:
     if update.version != w.SCHEMA_VERSION:
         bad = "a model update of another schema version"
     elif not 1 <= update.objects <= MAX_OBJECTS:
-        bad = "a model update's object count is outside 1-64"
+        bad = "a model update's object count is outside 1-32"
     elif update.changed >> update.objects:
         bad = "a model update names an object past the catalog"
     elif update.generation <= update.previous_generation:

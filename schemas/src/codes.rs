@@ -19,7 +19,7 @@ pub const MAX_ALTERNATIVES: usize = inhand_policies::MAX_ALTERNATIVES;
 pub const MAX_CANDIDATES: usize = inhand_policies::MAX_CANDIDATES;
 /// Objects a model export, an import or the policy tables can carry (a changed-objects
 /// mask is one `u64`).
-pub const MAX_OBJECTS: usize = 64;
+pub const MAX_OBJECTS: usize = 32;
 /// Object classes a classification or model export can carry.
 pub const MAX_CLASSES: usize = 16;
 /// Grasp types of the taxonomy the daemon serves.

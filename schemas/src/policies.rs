@@ -91,7 +91,7 @@ impl PoliciesLayout {
     /// use inhand_schemas::PoliciesLayout;
     /// let layout = PoliciesLayout::new(CatalogSize { grasps: 33, objects: 9 }, 9).unwrap();
     /// assert_eq!(layout.words(), 9_801 + 98_010 + 24_503 + 4_901);
-    /// assert!(PoliciesLayout::new(CatalogSize { grasps: 33, objects: 65 }, 9).is_none());
+    /// assert!(PoliciesLayout::new(CatalogSize { grasps: 33, objects: 33 }, 9).is_none());
     /// ```
     pub fn new(size: CatalogSize, horizon: usize) -> Option<PoliciesLayout> {
         let fits = (1..=GRASPS).contains(&size.grasps)

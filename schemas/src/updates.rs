@@ -66,7 +66,7 @@ impl WireModelUpdate {
             return Err(BadResponse("a model update of another schema version"));
         }
         if self.objects == 0 || self.objects as usize > MAX_OBJECTS {
-            return Err(BadResponse("a model update's object count is outside 1-64"));
+            return Err(BadResponse("a model update's object count is outside 1-32"));
         }
         if self.changed >> self.objects != 0 {
             return Err(BadResponse("a model update names an object past the catalog"));

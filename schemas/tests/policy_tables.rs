@@ -139,7 +139,7 @@ fn headers_and_sizes_that_do_not_fit_are_refused() {
         ),
         (
             WirePoliciesHeader {
-                objects: 65,
+                objects: 33,
                 ..header
             },
             all,

@@ -60,8 +60,8 @@ fn every_bad_field_gets_its_status() {
     let plan = RawClient::<PlanEndpoint>::open(&daemon.prefix);
     let cases: Vec<Case<WirePlanRequest>> = vec![
         (
-            "version 2",
-            Box::new(|r| r.header.version = 2),
+            "version 3",
+            Box::new(|r| r.header.version = 3),
             status::UNSUPPORTED_VERSION,
             field::VERSION,
             0,
@@ -98,8 +98,8 @@ fn every_bad_field_gets_its_status() {
             0,
         ),
         (
-            "object 9",
-            Box::new(|r| r.object = 9),
+            "object 19",
+            Box::new(|r| r.object = 19),
             status::INVALID_FIELD,
             field::OBJECT,
             0,
@@ -252,7 +252,7 @@ fn every_bad_field_gets_its_status() {
         ),
         (
             "object",
-            Box::new(|r| r.object = 9),
+            Box::new(|r| r.object = 19),
             status::INVALID_FIELD,
             field::OBJECT,
             0,
@@ -449,7 +449,7 @@ fn every_bad_field_gets_its_status() {
         (posed(2, 14, 14, 1, 1), field::TO_POSE),
         (posed(2, 14, 14, 1, 7), field::TO_POSE),
         (posed(2, 14, 14, 7, 1), field::FROM_POSE),
-        (posed(9, 14, 14, 1, 2), field::OBJECT),
+        (posed(19, 14, 14, 1, 2), field::OBJECT),
         (
             WireOutcomeRequest {
                 actions: [6, 0, 0, 0],
@@ -496,7 +496,7 @@ fn every_bad_field_gets_its_status() {
         r
     };
     for (request, status, field, index) in [
-        (d(9, &[8, 6, 15]), status::INVALID_FIELD, field::OBJECT, 0),
+        (d(19, &[8, 6, 15]), status::INVALID_FIELD, field::OBJECT, 0),
         (d(2, &[]), status::INVALID_FIELD, field::GRASP_COUNT, 0),
         (d(2, &[8]), status::INVALID_FIELD, field::GRASP_COUNT, 0),
         (too_long, status::CAPACITY_EXCEEDED, field::GRASP_COUNT, 0),
@@ -519,7 +519,7 @@ fn every_bad_field_gets_its_status() {
     }
     let demonstrations = RawClient::<DemonstrationsEndpoint>::open(&daemon.prefix);
     for (object, reserved, field) in [
-        (9, 0, field::OBJECT),
+        (19, 0, field::OBJECT),
         (u32::MAX, 0, field::OBJECT),
         (2, 5, field::RESERVED),
     ] {
@@ -555,15 +555,25 @@ fn every_bad_field_gets_its_status() {
         0,
         "stats",
     );
-    let model = RawClient::<ModelEndpoint>::open(&daemon.prefix);
-    expect(
-        &model.send(bad_version, WAIT).unwrap().header,
-        81,
-        status::UNSUPPORTED_VERSION,
-        field::VERSION,
-        0,
-        "model",
-    );
+    // The model answer is over half a megabyte, returned by value: on a thread with
+    // the stack for it (a test thread has 2 MiB, and a debug build copies it).
+    let prefix = daemon.prefix.clone();
+    std::thread::Builder::new()
+        .stack_size(64 << 20)
+        .spawn(move || {
+            let model = RawClient::<ModelEndpoint>::open(&prefix);
+            expect(
+                &model.send(bad_version, WAIT).unwrap().header,
+                81,
+                status::UNSUPPORTED_VERSION,
+                field::VERSION,
+                0,
+                "model",
+            );
+        })
+        .unwrap()
+        .join()
+        .unwrap();
     // Nothing was folded by the refused outcomes and demonstrations.
     let s = stats
         .send(
@@ -713,8 +723,8 @@ fn valid_posed() -> WirePosedPlanRequest {
 fn posed_cases() -> Vec<Case<WirePosedPlanRequest>> {
     vec![
         (
-            "version 2",
-            Box::new(|r| r.header.version = 2),
+            "version 3",
+            Box::new(|r| r.header.version = 3),
             status::UNSUPPORTED_VERSION,
             field::VERSION,
             0,
@@ -727,8 +737,8 @@ fn posed_cases() -> Vec<Case<WirePosedPlanRequest>> {
             0,
         ),
         (
-            "object 9",
-            Box::new(|r| r.object = 9),
+            "object 19",
+            Box::new(|r| r.object = 19),
             status::INVALID_FIELD,
             field::OBJECT,
             0,
