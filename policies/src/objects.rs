@@ -518,6 +518,19 @@ impl ObjectCatalog {
         Ok(name)
     }
 
+    /// The refusal of a class this catalog does not have, listing the ones it has.
+    fn unknown_class(&self, text: &str) -> ObjectChangeError {
+        ObjectChangeError::Class {
+            text: text.to_string(),
+            classes: self
+                .classes
+                .iter()
+                .map(|c| c.slug.as_str())
+                .collect::<Vec<_>>()
+                .join(", "),
+        }
+    }
+
     /// A class given by its slug (`"mug-body"`, `"Mug body"`).
     pub fn class_by_slug(&self, text: &str) -> Result<ClassId, ObjectChangeError> {
         let key = object_key(text).unwrap_or_default();
@@ -525,15 +538,7 @@ impl ObjectCatalog {
             .iter()
             .position(|c| c.slug == key)
             .map(|i| ClassId(i as u8))
-            .ok_or_else(|| ObjectChangeError::Class {
-                text: text.to_string(),
-                classes: self
-                    .classes
-                    .iter()
-                    .map(|c| c.slug.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", "),
-            })
+            .ok_or_else(|| self.unknown_class(text))
     }
 
     /// Registers a robot's own object: a free name, its cylinder, and its class (by
@@ -573,15 +578,7 @@ impl ObjectCatalog {
         };
         let class = class.or(classification.map(|c| c.class)).unwrap_or_default();
         if class.index() >= self.classes.len() {
-            return Err(ObjectChangeError::Class {
-                text: class.to_string(),
-                classes: self
-                    .classes
-                    .iter()
-                    .map(|c| c.slug.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", "),
-            });
+            return Err(self.unknown_class(&class.to_string()));
         }
         let name = self.free_name(name, class)?;
         let id = ObjectId(self.objects.len() as u32);
